@@ -1,0 +1,396 @@
+//! One environment: `reset` and `step` as a transition, with dynamics, reward, termination
+//! and truncation each their own function (STYLE.md habit 6). Nothing is allocated per step:
+//! the observation buffer and the lidar directions are made once.
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::config::{ActionType, EnvConfig};
+use crate::error::{Error, Result};
+use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
+use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
+
+/// Height above the ground after which the drone counts as airborne: touching the ground
+/// after that ends the episode, m.
+pub const TAKEOFF_HEIGHT_M: f64 = 0.2;
+
+/// What ended an episode badly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Collision {
+    /// Contact with the building of this index.
+    Building(usize),
+    /// Touched the ground after take-off.
+    Ground,
+    /// Left the bounds.
+    OutOfBounds,
+}
+
+impl Collision {
+    /// The name given in `info["collision"]`: `"building 3"`, `"ground"`, `"out_of_bounds"`.
+    pub fn describe(&self) -> String {
+        match self {
+            Collision::Building(k) => format!("building {k}"),
+            Collision::Ground => "ground".to_string(),
+            Collision::OutOfBounds => "out_of_bounds".to_string(),
+        }
+    }
+}
+
+/// Where the env's scenario comes from.
+#[derive(Debug, Clone)]
+pub enum ScenarioSource {
+    /// One scenario for every episode (its collision world shared by every env that has it).
+    Fixed(Arc<Scenario>, Arc<World>),
+    /// A new procedural city per reset, from the reset seed.
+    Random(CityParams),
+}
+
+impl ScenarioSource {
+    /// A fixed scenario and its collision world.
+    pub fn fixed(scenario: Scenario) -> Self {
+        let world = Arc::new(World::new(&scenario, DRONE_RADIUS_M));
+        ScenarioSource::Fixed(Arc::new(scenario), world)
+    }
+}
+
+/// What a step returns besides the observation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub is_success: bool,
+    pub collision: Option<Collision>,
+}
+
+/// One DroneBuildings environment.
+#[derive(Debug, Clone)]
+pub struct Env {
+    cfg: EnvConfig,
+    source: ScenarioSource,
+    scenario: Arc<Scenario>,
+    world: Arc<World>,
+    rng: ChaCha8Rng,
+    drone: Quadrotor,
+    /// Rotor commands held during the last step, rad^2/s^2.
+    rotor_cmd: [f64; 4],
+    lidar_dirs: Vec<(f64, f64)>,
+    obs: Vec<f32>,
+    steps: u64,
+    max_steps: u64,
+    took_off: bool,
+    prev_distance_m: f64,
+    path_length_m: f64,
+    energy_j: f64,
+    saturated_steps: u64,
+    last: Option<StepOutcome>,
+    needs_reset: bool,
+}
+
+impl Env {
+    /// A new environment; call [`Env::reset`] before [`Env::step`].
+    pub fn new(cfg: EnvConfig, source: ScenarioSource) -> Result<Self> {
+        cfg.validate()?;
+        let (scenario, world) = match &source {
+            ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
+            ScenarioSource::Random(p) => {
+                let s = Scenario::random(0, p)?;
+                let w = Arc::new(World::new(&s, DRONE_RADIUS_M));
+                (Arc::new(s), w)
+            }
+        };
+        let n = cfg.lidar_rays;
+        let lidar_dirs = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                (a.cos(), a.sin())
+            })
+            .collect();
+        let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
+        let obs = vec![0.0; cfg.observation_len()];
+        let mut env = Env {
+            cfg,
+            source,
+            scenario,
+            world,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            drone,
+            rotor_cmd: [0.0; 4],
+            lidar_dirs,
+            obs,
+            steps: 0,
+            max_steps: 0,
+            took_off: false,
+            prev_distance_m: 0.0,
+            path_length_m: 0.0,
+            energy_j: 0.0,
+            saturated_steps: 0,
+            last: None,
+            needs_reset: true,
+        };
+        env.max_steps = env.time_limit_steps();
+        Ok(env)
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The scenario of the current episode.
+    pub fn scenario(&self) -> &Arc<Scenario> {
+        &self.scenario
+    }
+
+    /// The collision world of the current episode.
+    pub fn world(&self) -> &Arc<World> {
+        &self.world
+    }
+
+    pub fn drone(&self) -> &Quadrotor {
+        &self.drone
+    }
+
+    /// The latest observation.
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// Agent steps since reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Agent steps after which an episode is truncated.
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
+    }
+
+    /// Distance from the drone to the target, m.
+    pub fn distance_m(&self) -> f64 {
+        (self.drone.state.pos_world - Vector3::from(self.scenario.target)).norm()
+    }
+
+    /// Flown path length since reset, m.
+    pub fn path_length_m(&self) -> f64 {
+        self.path_length_m
+    }
+
+    /// Rotor energy since reset, J ([`rotor_power_w`]).
+    pub fn energy_j(&self) -> f64 {
+        self.energy_j
+    }
+
+    /// Physics steps whose commanded rotor values were clipped.
+    pub fn saturated_steps(&self) -> u64 {
+        self.saturated_steps
+    }
+
+    /// Rotor commands held during the last step, rad^2/s^2.
+    pub fn rotor_commands(&self) -> [f64; 4] {
+        self.rotor_cmd
+    }
+
+    /// Time since reset, s.
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 * self.cfg.substeps() as f64 * DT_S
+    }
+
+    /// The outcome of the last step, if any since reset.
+    pub fn last_outcome(&self) -> Option<StepOutcome> {
+        self.last
+    }
+
+    /// Whether the episode has ended (or never started) and `reset` is due.
+    pub fn needs_reset(&self) -> bool {
+        self.needs_reset
+    }
+
+    fn time_limit_steps(&self) -> u64 {
+        let secs = self.cfg.max_episode_s.unwrap_or_else(|| {
+            1.5 * self.scenario.straight_line_m() + self.scenario.cruise_altitude_m / 0.5 + 60.0
+        });
+        ((secs * self.cfg.control_hz as f64).ceil() as u64).max(1)
+    }
+
+    /// Starts an episode. With `Some(seed)` the episode is a pure function of the seed and the
+    /// actions; with `None` the env's generator goes on from its last seed.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32]> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        if let ScenarioSource::Random(p) = &self.source {
+            let city_seed = match seed {
+                Some(s) => s,
+                None => self.rng.random::<u64>(),
+            };
+            let s = Scenario::random(city_seed, p)?;
+            self.world = Arc::new(World::new(&s, DRONE_RADIUS_M));
+            self.scenario = Arc::new(s);
+            self.max_steps = self.time_limit_steps();
+        }
+        self.drone = Quadrotor::new(self.cfg.params, Vector3::from(self.scenario.start));
+        self.rotor_cmd = [0.0; 4];
+        self.steps = 0;
+        self.took_off = self.drone.state.pos_world.z > TAKEOFF_HEIGHT_M;
+        self.prev_distance_m = self.distance_m();
+        self.path_length_m = 0.0;
+        self.energy_j = 0.0;
+        self.saturated_steps = 0;
+        self.last = None;
+        self.needs_reset = false;
+        self.write_observation();
+        Ok(&self.obs)
+    }
+
+    /// Checks an action without touching the state: its length and that it is finite.
+    pub fn check_action(&self, action: &[f32]) -> Result<()> {
+        let n = self.cfg.action_type.action_len();
+        if action.len() != n {
+            return Err(Error::Action(format!(
+                "expected {n} values for action_type {:?}, got {}",
+                self.cfg.action_type.name(),
+                action.len()
+            )));
+        }
+        if let Some((i, v)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::Action(format!(
+                "action[{i}] = {v} is not finite; actions must be finite numbers in [-1, 1] (out-of-range values are clipped)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// One agent step: `substeps` physics steps with the action held. A bad action or a step
+    /// before reset returns an error and leaves the episode as it was.
+    pub fn step(&mut self, action: &[f32]) -> Result<StepOutcome> {
+        if self.needs_reset {
+            return Err(Error::State(
+                "step() called before reset() or after the episode ended; call reset() first".into(),
+            ));
+        }
+        self.check_action(action)?;
+        self.rotor_cmd = self.command(action);
+        let collision_or_success = self.advance();
+        self.steps += 1;
+        let (terminated, is_success, collision) = collision_or_success;
+        let truncated = !terminated && self.truncated();
+        let reward = self.reward(is_success, collision);
+        self.write_observation();
+        let out = StepOutcome { reward, terminated, truncated, is_success, collision };
+        self.last = Some(out);
+        self.needs_reset = terminated || truncated;
+        Ok(out)
+    }
+
+    /// Rotor commands from an action (clipped into [-1, 1]).
+    #[inline]
+    fn command(&self, action: &[f32]) -> [f64; 4] {
+        match self.cfg.action_type {
+            ActionType::Rotor => {
+                let tf_max = self.cfg.params.tf_max();
+                let mut tf = [0.0; 4];
+                for i in 0..4 {
+                    tf[i] = tf_max * ((action[i] as f64).clamp(-1.0, 1.0) + 1.0) / 2.0;
+                }
+                tf
+            }
+        }
+    }
+
+    /// The dynamics: physics steps until the agent step is over or the episode ends.
+    /// Returns (terminated, success, collision).
+    fn advance(&mut self) -> (bool, bool, Option<Collision>) {
+        let target = Vector3::from(self.scenario.target);
+        for _ in 0..self.cfg.substeps() {
+            let mut tf = self.rotor_cmd;
+            if self.drone.clip_rotors(&mut tf) > 0 {
+                self.saturated_steps += 1;
+            }
+            let before = self.drone.state.pos_world;
+            let touched_ground = self.drone.step(&tf, DT_S);
+            let after = self.drone.state.pos_world;
+            self.energy_j += rotor_power_w(&self.cfg.params, &tf) * DT_S;
+            self.path_length_m += (after - before).norm();
+            if after.z > TAKEOFF_HEIGHT_M {
+                self.took_off = true;
+            }
+            if let Some(c) = self.contact(before, after, touched_ground) {
+                return (true, false, Some(c));
+            }
+            if (after - target).norm() <= self.cfg.success_radius_m {
+                return (true, true, None);
+            }
+        }
+        (false, false, None)
+    }
+
+    /// Termination by contact: a building met by the swept ball, the ground after take-off,
+    /// or leaving the bounds.
+    #[inline]
+    fn contact(&self, before: Vector3<f64>, after: Vector3<f64>, touched_ground: bool) -> Option<Collision> {
+        if let Some(hit) = self.world.sweep_ball(before.into(), after.into()) {
+            return Some(Collision::Building(hit.building));
+        }
+        if touched_ground && self.took_off {
+            return Some(Collision::Ground);
+        }
+        if !self.scenario.bounds.contains(after.into()) {
+            return Some(Collision::OutOfBounds);
+        }
+        None
+    }
+
+    /// Truncation: the episode time limit.
+    #[inline]
+    fn truncated(&self) -> bool {
+        self.steps >= self.max_steps
+    }
+
+    /// Reward: metres closer to the target this step, minus `effort_weight` times the mean
+    /// squared normalised rotor command (`2 TF / TF_max - 1`, zero at hover with TWR 2), plus
+    /// `success_reward` on success, minus `crash_penalty` on a crash.
+    #[inline]
+    fn reward(&mut self, is_success: bool, collision: Option<Collision>) -> f64 {
+        let d = self.distance_m();
+        let progress = self.prev_distance_m - d;
+        self.prev_distance_m = d;
+        let tf_max = self.cfg.params.tf_max();
+        let effort = self.rotor_cmd.iter().map(|t| (2.0 * t / tf_max - 1.0).powi(2)).sum::<f64>() / 4.0;
+        let mut r = progress - self.cfg.effort_weight * effort;
+        if is_success {
+            r += self.cfg.success_reward;
+        }
+        if collision.is_some() {
+            r -= self.cfg.crash_penalty;
+        }
+        r
+    }
+
+    /// Observation: position, target minus position, velocity, Euler angles (wrapped to
+    /// [-pi, pi)), Euler rates, then the lidar ranges over the sensor range.
+    fn write_observation(&mut self) {
+        let s = &self.drone.state;
+        let t = self.scenario.target;
+        let o = &mut self.obs;
+        for i in 0..3 {
+            o[i] = s.pos_world[i] as f32;
+            o[3 + i] = (t[i] - s.pos_world[i]) as f32;
+            o[6 + i] = s.vel_world[i] as f32;
+            o[9 + i] = wrap_angle(s.euler[i]) as f32;
+            o[12 + i] = s.euler_rates[i] as f32;
+        }
+        if !self.lidar_dirs.is_empty() {
+            let (sy, cy) = s.euler.z.sin_cos();
+            let origin: [f64; 3] = s.pos_world.into();
+            let range = self.cfg.lidar_range_m;
+            for (k, &(c, sn)) in self.lidar_dirs.iter().enumerate() {
+                let dir = [cy * c - sy * sn, sy * c + cy * sn, 0.0];
+                let d = self.world.ray_distance(origin, dir, range);
+                o[15 + k] = ((d / range) as f32).clamp(0.0, 1.0);
+            }
+        }
+    }
+}

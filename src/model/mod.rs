@@ -1,0 +1,18 @@
+//! The quadrotor model: the paper's Eqs. 1-11 as corrected in DESIGN.md section 2.
+//!
+//! - [`params`]: Table 1 of the paper and the rotor limits.
+//! - [`dynamics`]: the equations of motion (Eqs. 1-8, with Eqs. 9-11 replaced by the plus-frame
+//!   moments), classic RK4 at the paper's sampling time, and the ground that holds the drone.
+//! - [`mixer`]: the inverse of the moment equations, from total thrust and moments to the four
+//!   rotor commands.
+
+pub mod dynamics;
+pub mod mixer;
+pub mod params;
+
+pub use dynamics::{Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
+pub use mixer::{mix, moments};
+pub use params::Params;
+
+/// The paper's sampling time and our physics step, s.
+pub const DT_S: f64 = 0.01;

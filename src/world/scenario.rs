@@ -1,0 +1,313 @@
+//! Scenarios: a map of box buildings, bounds, a start and a target (DESIGN.md section 3),
+//! validated when built, read from and written to TOML, and the built-in paper city.
+
+use serde::{Deserialize, Serialize};
+
+use super::geometry::Rect;
+use crate::error::{Error, Result};
+
+/// Radius of the drone's collision ball, m (arm plus propeller).
+pub const DRONE_RADIUS_M: f64 = 0.35;
+/// At most this many buildings in a scenario.
+pub const MAX_BUILDINGS: usize = 100_000;
+/// No coordinate or size may exceed this magnitude, m.
+pub const MAX_COORD_M: f64 = 1.0e6;
+
+/// A box building standing on the ground: footprint `[x0, x1] x [y0, y1]` and height, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Building {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+    pub height_m: f64,
+}
+
+impl Building {
+    pub const fn new(x0: f64, y0: f64, x1: f64, y1: f64, height_m: f64) -> Self {
+        Building { x0, y0, x1, y1, height_m }
+    }
+
+    /// The footprint as a rectangle.
+    #[inline]
+    pub fn footprint(&self) -> Rect {
+        Rect::new(self.x0, self.y0, self.x1, self.y1)
+    }
+
+    /// Distance from a point to the solid box (0 inside).
+    pub fn distance3(&self, p: [f64; 3]) -> f64 {
+        let dxy = self.footprint().distance([p[0], p[1]]);
+        let dz = (p[2] - self.height_m).max(-p[2]).max(0.0);
+        dxy.hypot(dz)
+    }
+}
+
+/// The flight volume, m: leaving it ends an episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// Whether `p` lies in the closed box.
+    #[inline]
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
+    }
+}
+
+/// A map plus a start and a target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub bounds: Bounds,
+    /// Where the drone starts, m; z = 0 means resting on the ground.
+    pub start: [f64; 3],
+    /// Where it must go, m; reached within 1 m.
+    pub target: [f64; 3],
+    /// Altitude of the planned flight, m.
+    pub cruise_altitude_m: f64,
+    pub buildings: Vec<Building>,
+}
+
+/// The paper-city map (DESIGN.md section 3): (x0, y0, x1, y1, height).
+pub const PAPER_CITY: [(f64, f64, f64, f64, f64); 12] = [
+    (50.0, 20.0, 90.0, 80.0, 40.0),
+    (120.0, 55.0, 170.0, 118.0, 60.0),
+    (185.0, 105.0, 228.0, 172.0, 35.0),
+    (60.0, 126.0, 100.0, 165.0, 25.0),
+    (262.0, 88.0, 300.0, 130.0, 45.0),
+    (100.0, 0.0, 115.0, 40.0, 20.0),
+    (238.0, 15.0, 280.0, 62.0, 30.0),
+    (300.0, 142.0, 342.0, 190.0, 50.0),
+    (135.0, 150.0, 175.0, 196.0, 20.0),
+    (8.0, 62.0, 38.0, 108.0, 15.0),
+    (195.0, 20.0, 225.0, 75.0, 28.0),
+    (312.0, 18.0, 352.0, 58.0, 22.0),
+];
+
+/// Names accepted by [`Scenario::builtin`].
+pub const BUILTIN_NAMES: [&str; 2] = ["case1", "case2"];
+
+fn scen_err(msg: impl Into<String>) -> Error {
+    Error::Scenario(msg.into())
+}
+
+impl Scenario {
+    /// Builds and validates a scenario.
+    pub fn new(
+        name: impl Into<String>,
+        bounds: Bounds,
+        start: [f64; 3],
+        target: [f64; 3],
+        cruise_altitude_m: f64,
+        buildings: Vec<Building>,
+    ) -> Result<Self> {
+        let s = Scenario { name: name.into(), bounds, start, target, cruise_altitude_m, buildings };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// A built-in scenario: `case1` or `case2` of the paper city (also `paper-city/case1`).
+    pub fn builtin(name: &str) -> Result<Self> {
+        let case = name.strip_prefix("paper-city/").unwrap_or(name);
+        let (start, target) = match case {
+            "case1" => ([10.0, 15.0, 0.0], [250.0, 150.0, 5.0]),
+            "case2" => ([25.0, 148.0, 0.0], [340.0, 100.0, 5.0]),
+            _ => {
+                return Err(scen_err(format!(
+                    "unknown built-in scenario {name:?}; allowed: \"case1\", \"case2\" (or \"paper-city/case1\", \"paper-city/case2\")"
+                )));
+            }
+        };
+        let buildings = PAPER_CITY.iter().map(|&(a, b, c, d, h)| Building::new(a, b, c, d, h)).collect();
+        Scenario::new(
+            format!("paper-city/{case}"),
+            Bounds { min: [0.0, 0.0, 0.0], max: [360.0, 200.0, 12.0] },
+            start,
+            target,
+            5.0,
+            buildings,
+        )
+    }
+
+    /// Checks every rule of a flyable scenario; the error names the field and the value.
+    pub fn validate(&self) -> Result<()> {
+        let finite3 = |field: &str, v: [f64; 3]| -> Result<()> {
+            for (i, x) in v.iter().enumerate() {
+                if !x.is_finite() || x.abs() > MAX_COORD_M {
+                    return Err(scen_err(format!(
+                        "{field}[{i}] = {x} must be finite with magnitude at most {MAX_COORD_M:e} m (got {v:?})"
+                    )));
+                }
+            }
+            Ok(())
+        };
+        finite3("bounds.min", self.bounds.min)?;
+        finite3("bounds.max", self.bounds.max)?;
+        finite3("start", self.start)?;
+        finite3("target", self.target)?;
+        for i in 0..3 {
+            if self.bounds.max[i] <= self.bounds.min[i] {
+                return Err(scen_err(format!(
+                    "bounds: max[{i}] = {} must be greater than min[{i}] = {}",
+                    self.bounds.max[i], self.bounds.min[i]
+                )));
+            }
+        }
+        if self.bounds.min[2] > 0.0 {
+            return Err(scen_err(format!(
+                "bounds.min[2] = {} must be at most 0 (the ground is at z = 0)",
+                self.bounds.min[2]
+            )));
+        }
+        if self.buildings.len() > MAX_BUILDINGS {
+            return Err(scen_err(format!(
+                "{} buildings: at most {MAX_BUILDINGS} are allowed",
+                self.buildings.len()
+            )));
+        }
+        let c = self.cruise_altitude_m;
+        if !(c.is_finite() && c > 0.0 && c <= self.bounds.max[2] - DRONE_RADIUS_M) {
+            return Err(scen_err(format!(
+                "cruise_altitude = {c} must be in (0, {}] m (bounds.max[2] less the drone radius {DRONE_RADIUS_M} m)",
+                self.bounds.max[2] - DRONE_RADIUS_M
+            )));
+        }
+        for (k, b) in self.buildings.iter().enumerate() {
+            let v = [b.x0, b.y0, b.x1, b.y1, b.height_m];
+            if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD_M) {
+                return Err(scen_err(format!(
+                    "building[{k}] = {v:?}: every value must be finite with magnitude at most {MAX_COORD_M:e} m"
+                )));
+            }
+            if !(b.x1 > b.x0 && b.y1 > b.y0) {
+                return Err(scen_err(format!(
+                    "building[{k}].footprint = [{}, {}, {}, {}]: needs x0 < x1 and y0 < y1 (a positive size)",
+                    b.x0, b.y0, b.x1, b.y1
+                )));
+            }
+            if b.height_m <= 0.0 {
+                return Err(scen_err(format!("building[{k}].height = {} must be > 0 m", b.height_m)));
+            }
+        }
+        for (field, p) in [("start", self.start), ("target", self.target)] {
+            if !self.bounds.contains(p) || p[2] < 0.0 {
+                return Err(scen_err(format!(
+                    "{field} = {p:?} is outside the bounds {:?} .. {:?}",
+                    self.bounds.min, self.bounds.max
+                )));
+            }
+            if let Some((k, b)) = self
+                .buildings
+                .iter()
+                .enumerate()
+                .find(|(_, b)| b.distance3(p) < DRONE_RADIUS_M)
+            {
+                return Err(scen_err(format!(
+                    "{field} = {p:?} is inside building[{k}] (footprint [{}, {}, {}, {}], height {}) or closer to it than the drone radius {DRONE_RADIUS_M} m",
+                    b.x0, b.y0, b.x1, b.y1, b.height_m
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Footprints as rectangles.
+    pub fn footprints(&self) -> impl Iterator<Item = Rect> + '_ {
+        self.buildings.iter().map(|b| b.footprint())
+    }
+
+    /// Straight-line distance from start to target in the plane of flight, m (DESIGN.md's
+    /// "straight line" column: 275.36 m for case1).
+    pub fn straight_line_m(&self) -> f64 {
+        (self.target[0] - self.start[0]).hypot(self.target[1] - self.start[1])
+    }
+
+    /// Parses a scenario from TOML text (DESIGN.md section 3's format) and validates it.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Toml(e.to_string()))?;
+        let buildings = raw
+            .building
+            .iter()
+            .map(|b| Building::new(b.footprint[0], b.footprint[1], b.footprint[2], b.footprint[3], b.height))
+            .collect();
+        Scenario::new(
+            raw.name,
+            Bounds { min: raw.bounds.min, max: raw.bounds.max },
+            raw.start,
+            raw.target,
+            raw.cruise_altitude,
+            buildings,
+        )
+    }
+
+    /// Writes the scenario as TOML; `from_toml(to_toml())` gives it back exactly.
+    pub fn to_toml(&self) -> String {
+        let raw = RawScenario {
+            name: self.name.clone(),
+            bounds: RawBounds { min: self.bounds.min, max: self.bounds.max },
+            start: self.start,
+            target: self.target,
+            cruise_altitude: self.cruise_altitude_m,
+            building: self
+                .buildings
+                .iter()
+                .map(|b| RawBuilding { footprint: [b.x0, b.y0, b.x1, b.y1], height: b.height_m })
+                .collect(),
+        };
+        toml::to_string(&raw).expect("a scenario always serialises")
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBounds {
+    min: [f64; 3],
+    max: [f64; 3],
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBuilding {
+    footprint: [f64; 4],
+    height: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    #[serde(default = "default_name")]
+    name: String,
+    bounds: RawBounds,
+    start: [f64; 3],
+    target: [f64; 3],
+    #[serde(default = "default_cruise")]
+    cruise_altitude: f64,
+    #[serde(default)]
+    building: Vec<RawBuilding>,
+}
+
+fn default_name() -> String {
+    "custom".to_string()
+}
+
+fn default_cruise() -> f64 {
+    5.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_cases() {
+        let s = Scenario::builtin("case1").unwrap();
+        assert_eq!(s.buildings.len(), 12);
+        assert!((s.straight_line_m() - 275.36).abs() < 0.005, "{}", s.straight_line_m());
+        let s2 = Scenario::builtin("paper-city/case2").unwrap();
+        assert!((s2.straight_line_m() - 318.64).abs() < 0.005, "{}", s2.straight_line_m());
+        assert!(Scenario::builtin("case3").unwrap_err().to_string().contains("case1"));
+    }
+}
