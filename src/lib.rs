@@ -10,6 +10,7 @@ pub mod model;
 pub mod world;
 pub mod env;
 pub mod plan;
+pub mod control;
 
 #[cfg(feature = "python")]
 mod python;

@@ -36,6 +36,12 @@ impl ActionType {
 
 /// Physics rate, Hz (the paper's 0.01 s sampling time).
 pub const PHYSICS_HZ: u32 = 100;
+/// Observation limits per group of three: position (m), target minus position (m), velocity
+/// (m/s), Euler angles (rad, wrapped), Euler rates (rad/s). Finite so that checkers accept the
+/// space; values are clipped into them (positions and distances never reach them: coordinates
+/// are at most 1e6 m).
+pub const OBS_LIMITS: [f32; 5] = [1.0e6, 2.0e6, 1.0e3, std::f32::consts::PI, 1.0e3];
+
 /// Largest number of lidar rays.
 pub const MAX_LIDAR_RAYS: usize = 360;
 
@@ -133,6 +139,19 @@ impl EnvConfig {
     /// Length of the observation vector: 15 state values plus the lidar rays.
     pub fn observation_len(&self) -> usize {
         15 + self.lidar_rays
+    }
+
+    /// Bounds of the observation, one value each (see [`OBS_LIMITS`]); observations are clipped
+    /// into them so that they always lie in the observation space.
+    pub fn observation_bounds(&self) -> (Vec<f32>, Vec<f32>) {
+        let mut high = Vec::with_capacity(self.observation_len());
+        for limit in OBS_LIMITS {
+            high.extend([limit; 3]);
+        }
+        high.extend(std::iter::repeat_n(1.0, self.lidar_rays));
+        let mut low: Vec<f32> = high.iter().map(|h| -h).collect();
+        low[15..].fill(0.0);
+        (low, high)
     }
 }
 

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ActionType, EnvConfig};
+use super::config::{ActionType, EnvConfig, OBS_LIMITS};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
 use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
@@ -79,6 +79,7 @@ pub struct Env {
     rotor_cmd: [f64; 4],
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
+    obs_limit: [f32; 15],
     steps: u64,
     max_steps: u64,
     took_off: bool,
@@ -111,6 +112,13 @@ impl Env {
             .collect();
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let obs = vec![0.0; cfg.observation_len()];
+        let obs_limit = {
+            let mut l = [0f32; 15];
+            for (g, limit) in OBS_LIMITS.iter().enumerate() {
+                l[3 * g..3 * g + 3].fill(*limit);
+            }
+            l
+        };
         let mut env = Env {
             cfg,
             source,
@@ -121,6 +129,7 @@ impl Env {
             rotor_cmd: [0.0; 4],
             lidar_dirs,
             obs,
+            obs_limit,
             steps: 0,
             max_steps: 0,
             took_off: false,
@@ -381,6 +390,10 @@ impl Env {
             o[6 + i] = s.vel_world[i] as f32;
             o[9 + i] = wrap_angle(s.euler[i]) as f32;
             o[12 + i] = s.euler_rates[i] as f32;
+        }
+        for (v, l) in o[..15].iter_mut().zip(self.obs_limit) {
+            // NaN cannot occur from a finite state; map it to 0 rather than leave the space
+            *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
         }
         if !self.lidar_dirs.is_empty() {
             let (sy, cy) = s.euler.z.sin_cos();

@@ -1,0 +1,57 @@
+"""drone_buildings: a quadrotor flying between buildings, as a Gymnasium environment.
+
+``import drone_buildings`` registers ``DroneBuildings-v0``::
+
+    import gymnasium as gym
+    import drone_buildings
+
+    env = gym.make("DroneBuildings-v0", scenario="case1", lidar_rays=16)
+    obs, info = env.reset(seed=0)
+
+The core (model, world, planners, controller) is Rust, in ``drone_buildings._core``.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from drone_buildings._core import (
+    ActionError,
+    ConfigError,
+    DroneBuildingsError,
+    PlanningError,
+    ResetNeeded,
+    Scenario,
+    ScenarioError,
+    __version__,
+)
+
+ENV_ID = "DroneBuildings-v0"
+
+
+def register_envs() -> None:
+    """Registers ``DroneBuildings-v0`` with Gymnasium (done on import; safe to call again)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="drone_buildings.env:DroneBuildingsEnv",
+        )
+
+
+register_envs()
+
+from drone_buildings.env import DroneBuildingsEnv  # noqa: E402
+
+__all__ = [
+    "ENV_ID",
+    "ActionError",
+    "ConfigError",
+    "DroneBuildingsEnv",
+    "DroneBuildingsError",
+    "PlanningError",
+    "ResetNeeded",
+    "Scenario",
+    "ScenarioError",
+    "__version__",
+    "register_envs",
+]

@@ -1,0 +1,18 @@
+//! The Python bindings, `drone_buildings._core`: the only `#[pyclass]` / `#[pyfunction]` code.
+//! Each wrapper converts its arguments, calls the core and converts the result back.
+
+use pyo3::prelude::*;
+
+mod env;
+mod error;
+mod scenario;
+
+/// The compiled core of drone_buildings.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    error::register(m)?;
+    scenario::register(m)?;
+    env::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
