@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::{ActionType, EnvConfig, OBS_LIMITS};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
-use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
+use crate::world::{CityParams, ColliderHandle, DRONE_RADIUS_M, Scenario, World};
 
 /// Height above the ground after which the drone counts as airborne: touching the ground
 /// after that ends the episode, m.
@@ -80,6 +80,7 @@ pub struct Env {
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
     obs_limit: [f32; 15],
+    lidar_scratch: Vec<ColliderHandle>,
     steps: u64,
     max_steps: u64,
     took_off: bool,
@@ -130,6 +131,7 @@ impl Env {
             lidar_dirs,
             obs,
             obs_limit,
+            lidar_scratch: Vec::with_capacity(64),
             steps: 0,
             max_steps: 0,
             took_off: false,
@@ -396,14 +398,14 @@ impl Env {
             *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
         }
         if !self.lidar_dirs.is_empty() {
-            let (sy, cy) = s.euler.z.sin_cos();
-            let origin: [f64; 3] = s.pos_world.into();
-            let range = self.cfg.lidar_range_m;
-            for (k, &(c, sn)) in self.lidar_dirs.iter().enumerate() {
-                let dir = [cy * c - sy * sn, sy * c + cy * sn, 0.0];
-                let d = self.world.ray_distance(origin, dir, range);
-                o[15 + k] = ((d / range) as f32).clamp(0.0, 1.0);
-            }
+            self.world.lidar_scan(
+                s.pos_world.into(),
+                s.euler.z,
+                &self.lidar_dirs,
+                self.cfg.lidar_range_m,
+                &mut o[15..],
+                &mut self.lidar_scratch,
+            );
         }
     }
 }

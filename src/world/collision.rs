@@ -10,6 +10,9 @@ use rapier3d::prelude::*;
 
 use super::scenario::Scenario;
 
+/// Handle of a building's collider (scratch space for [`World::lidar_scan`]).
+pub use rapier3d::prelude::ColliderHandle;
+
 /// What the drone's ball met during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
@@ -104,6 +107,43 @@ impl World {
             .map(|(h, hit)| Hit { building: self.building_of(h), fraction: hit.time_of_impact as f64 })
     }
 
+    /// A horizontal range scan at `origin`: ray k points at `yaw + angle_k`, given as
+    /// `(cos angle_k, sin angle_k)` in `dirs`; `out[k]` gets the range over `range_m`, in [0, 1].
+    ///
+    /// One broad-phase query gathers the buildings within range (into `scratch`, reused, so
+    /// nothing is allocated once it has grown), then each ray is cast against those cuboids
+    /// only: the same parry ray casts as [`World::ray_distance`], without a BVH walk per ray.
+    pub fn lidar_scan(
+        &self,
+        origin: [f64; 3],
+        yaw: f64,
+        dirs: &[(f64, f64)],
+        range_m: f64,
+        out: &mut [f32],
+        scratch: &mut Vec<ColliderHandle>,
+    ) {
+        let q = self.query();
+        let o = v3(origin);
+        let r = range_m as Real;
+        let aabb = Aabb::new(o - Vector::new(r, r, 1e-3), o + Vector::new(r, r, 1e-3));
+        scratch.clear();
+        scratch.extend(q.intersect_aabb_conservative(aabb).map(|(h, _)| h));
+        let (sy, cy) = yaw.sin_cos();
+        for (k, &(c, s)) in dirs.iter().enumerate() {
+            let dir = Vector::new((cy * c - sy * s) as Real, (sy * c + cy * s) as Real, 0.0);
+            let ray = Ray::new(o, dir);
+            let mut best = r;
+            for h in scratch.iter() {
+                if let Some(co) = self.colliders.get(*h) {
+                    if let Some(t) = co.shape().cast_ray(co.position(), &ray, best, true) {
+                        best = best.min(t);
+                    }
+                }
+            }
+            out[k] = ((best / r) as f32).clamp(0.0, 1.0);
+        }
+    }
+
     /// Distance (m) along the ray from `origin` in direction `dir` (need not be unit) to the first
     /// building, or `max_m` when none is nearer.
     #[inline]
@@ -145,6 +185,26 @@ mod tests {
         assert!((d - 30.0).abs() < 1e-3, "{d}");
         let d = w.ray_distance([10.0, 50.0, 5.0], [-1.0, 0.0, 0.0], 25.0);
         assert_eq!(d, 25.0);
+    }
+
+    #[test]
+    fn scan_equals_single_rays() {
+        let w = World::new(&one_box(), 0.35);
+        let n = 64;
+        let dirs: Vec<(f64, f64)> = (0..n)
+            .map(|k| (std::f64::consts::TAU * k as f64 / n as f64).sin_cos())
+            .map(|(s, c)| (c, s))
+            .collect();
+        let mut out = vec![0f32; n];
+        let mut scratch = Vec::new();
+        for (origin, yaw) in [([10.0, 50.0, 5.0], 0.3), ([30.0, 30.0, 0.0], -2.0), ([50.0, 20.0, 29.0], 1.0)] {
+            w.lidar_scan(origin, yaw, &dirs, 30.0, &mut out, &mut scratch);
+            for (k, &(c, s)) in dirs.iter().enumerate() {
+                let (sy, cy) = f64::sin_cos(yaw);
+                let d = w.ray_distance(origin, [cy * c - sy * s, sy * c + cy * s, 0.0], 30.0);
+                assert!((out[k] as f64 * 30.0 - d).abs() < 1e-4, "{origin:?} ray {k}: {} vs {d}", out[k] * 30.0);
+            }
+        }
     }
 
     #[test]

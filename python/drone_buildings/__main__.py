@@ -1,0 +1,3 @@
+from drone_buildings.cli import main
+
+raise SystemExit(main())
