@@ -1,0 +1,227 @@
+//! Closed-loop flight of a [`Trajectory`] with the six-PID [`Controller`] on the model at
+//! 100 Hz (the paper's section 4: RK4 at 0.01 s), the drone's ball swept against the
+//! [`World`] each step, and the flight metrics (Figs. 8-13 and Table 7 of the paper).
+//!
+//! Metrics, all over the recorded flight:
+//! - tracking error: the 3-D distance `|p_ref - p|`; max and RMS after take-off (from the end
+//!   of Region I).
+//! - altitude overshoot: `max(z) - cruise altitude`, clamped at 0 (the paper's take-off overshoot).
+//! - steady-state attitude error: the largest `|euler - euler_des|` component over the settle
+//!   period after the trajectory ends.
+//! - roll oscillation: the largest `|phi - phi_ref|` after take-off, where `phi_ref` is the roll
+//!   the reference's own acceleration needs (Eq. 28 exact): the part of the roll that is not
+//!   steering. `max_abs_roll_rad` reports the roll itself.
+//! - saturated steps, the largest per-step change of a rotor command (rad^2/s^2, also as a
+//!   fraction of `TF_hover`), energy (the model's rotor power `P = d sum TF_i^1.5`, i.e. drag
+//!   torque times rotor speed, integrated), flown length, and whether the target was reached
+//!   (within 1 m at the end) without contact.
+
+use std::time::Instant;
+
+use nalgebra::Vector3;
+
+use super::controller::{Controller, ControllerConfig, Gains};
+use super::trajectory::Trajectory;
+use super::tuning::OnlineTuning;
+use crate::error::Result;
+use crate::model::{DT_S, Quadrotor, rotor_power_w};
+use crate::world::{DRONE_RADIUS_M, Scenario, World};
+
+/// How to fly. Every field says its unit and default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlyOptions {
+    pub controller: ControllerConfig,
+    /// Hover at the target after the trajectory ends, s. Default 3.0.
+    pub settle_s: f64,
+    /// Online gain tuning during the flight. Default None (fixed gains).
+    pub online: Option<OnlineTuning>,
+    /// Record per-step logs (false keeps only the metrics). Default true.
+    pub record: bool,
+}
+
+impl Default for FlyOptions {
+    fn default() -> Self {
+        FlyOptions { controller: ControllerConfig::default(), settle_s: 3.0, online: None, record: true }
+    }
+}
+
+/// What ended a flight early.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Contact {
+    /// The ball touched building `building` (scenario index) at time `t_s`.
+    Building { building: usize, t_s: f64 },
+    /// The drone touched the ground after take-off.
+    Ground { t_s: f64 },
+    /// The state became non-finite.
+    Diverged { t_s: f64 },
+}
+
+/// The numbers of one flight.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlightMetrics {
+    pub max_tracking_error_m: f64,
+    pub rms_tracking_error_m: f64,
+    pub altitude_overshoot_m: f64,
+    pub steady_state_attitude_error_rad: f64,
+    pub roll_oscillation_rad: f64,
+    pub max_abs_roll_rad: f64,
+    pub saturated_steps: usize,
+    pub max_rotor_step_change: f64,
+    pub max_rotor_step_change_frac_hover: f64,
+    pub energy_j: f64,
+    pub flown_length_m: f64,
+    pub final_distance_m: f64,
+    pub reached_target: bool,
+    pub contact: bool,
+    pub flight_time_s: f64,
+    pub steps: usize,
+    /// Wall-clock CPU time of the whole flight (control, physics, collision, tuning), s.
+    pub cpu_s: f64,
+    /// Of which online tuning, s.
+    pub tuning_cpu_s: f64,
+    /// Online re-tunings done.
+    pub retunes: usize,
+}
+
+/// Per-step records (empty when `FlyOptions::record` is false).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FlightLog {
+    pub t_s: Vec<f64>,
+    pub pos_des: Vec<[f64; 3]>,
+    pub pos: Vec<[f64; 3]>,
+    pub vel_des: Vec<[f64; 3]>,
+    pub vel: Vec<[f64; 3]>,
+    pub euler_des: Vec<[f64; 3]>,
+    pub euler: Vec<[f64; 3]>,
+    /// Rotor commands `TF_i`, rad^2/s^2.
+    pub tf: Vec<[f64; 4]>,
+    pub speed_mps: Vec<f64>,
+    pub saturated: Vec<bool>,
+    /// `(time, gains)` at the start and after every online re-tune.
+    pub gains: Vec<(f64, Gains)>,
+    pub contact: Option<Contact>,
+    pub metrics: FlightMetrics,
+}
+
+fn a3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Flies `trajectory` in `scenario` with `gains`: steps the model at 100 Hz under the
+/// controller until the trajectory's end plus `settle_s`, or until contact.
+pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &FlyOptions) -> Result<FlightLog> {
+    let cpu0 = Instant::now();
+    let world = World::new(scenario, DRONE_RADIUS_M);
+    let p = opts.controller.params;
+    let mut ctl = Controller::new(*gains, opts.controller)?;
+    let mut quad = Quadrotor::new(p, Vector3::from(scenario.start));
+    let dt = DT_S;
+    let t_end = trajectory.duration_s() + opts.settle_s.max(0.0);
+    let n = (t_end / dt).round() as usize;
+    let t_takeoff = trajectory.takeoff_duration_s();
+    let zc = trajectory.cruise_altitude_m();
+    let mut log = FlightLog::default();
+    if opts.record {
+        for v in [&mut log.pos_des, &mut log.pos, &mut log.vel_des, &mut log.vel, &mut log.euler_des, &mut log.euler] {
+            v.reserve(n);
+        }
+        log.t_s.reserve(n);
+        log.tf.reserve(n);
+        log.speed_mps.reserve(n);
+        log.saturated.reserve(n);
+    }
+    log.gains.push((0.0, *gains));
+    let mut m = FlightMetrics::default();
+    let (mut sq_sum, mut n_after) = (0.0, 0usize);
+    let mut prev_tf: Option<[f64; 4]> = None;
+    let mut airborne = false;
+    let mut tuner = opts.online.map(|o| (o, 0.0f64));
+    let mut k = 0;
+    while k < n {
+        let t = k as f64 * dt;
+        // Online re-tuning over a receding horizon from the current state.
+        if let Some((o, ref mut next_t)) = tuner {
+            if t >= *next_t && t < trajectory.duration_s() {
+                let c0 = Instant::now();
+                let g = super::tuning::retune(&ctl, &quad, trajectory, t, &o, k as u64);
+                ctl.set_gains(g);
+                m.tuning_cpu_s += c0.elapsed().as_secs_f64();
+                m.retunes += 1;
+                log.gains.push((t, g));
+                *next_t = t + o.period_s;
+            }
+        }
+        let r = trajectory.sample(t);
+        let out = ctl.step(&quad.state, &r);
+        let from = quad.state.pos_world;
+        let touched = quad.step(&out.tf, dt);
+        let s = &quad.state;
+        if !quad.on_ground {
+            airborne = true;
+        }
+        let tn = t + dt;
+        let rn = trajectory.sample(tn);
+        k += 1;
+        // Metrics at the new state against the reference at the new time.
+        let err = (rn.pos_world - s.pos_world).norm();
+        if tn >= t_takeoff {
+            m.max_tracking_error_m = m.max_tracking_error_m.max(err);
+            sq_sum += err * err;
+            n_after += 1;
+            let (phi_ref, _, _) = super::controller::attitude_from_accel(&opts.controller, s, rn.acc_world, s.euler.z);
+            m.roll_oscillation_rad = m.roll_oscillation_rad.max((s.euler.x - phi_ref).abs());
+            m.max_abs_roll_rad = m.max_abs_roll_rad.max(s.euler.x.abs());
+        }
+        m.altitude_overshoot_m = m.altitude_overshoot_m.max(s.pos_world.z - zc);
+        if tn > trajectory.duration_s() {
+            let ea = (out.euler_des - s.euler).abs().max();
+            m.steady_state_attitude_error_rad = m.steady_state_attitude_error_rad.max(ea);
+        }
+        if out.saturated {
+            m.saturated_steps += 1;
+        }
+        if let Some(pt) = prev_tf {
+            for i in 0..4 {
+                m.max_rotor_step_change = m.max_rotor_step_change.max((out.tf[i] - pt[i]).abs());
+            }
+        }
+        prev_tf = Some(out.tf);
+        m.energy_j += rotor_power_w(&p, &out.tf) * dt;
+        m.flown_length_m += (s.pos_world - from).norm();
+        if opts.record {
+            log.t_s.push(tn);
+            log.pos_des.push(a3(&rn.pos_world));
+            log.pos.push(a3(&s.pos_world));
+            log.vel_des.push(a3(&rn.vel_world));
+            log.vel.push(a3(&s.vel_world));
+            log.euler_des.push(a3(&out.euler_des));
+            log.euler.push(a3(&s.euler));
+            log.tf.push(out.tf);
+            log.speed_mps.push(s.vel_world.norm());
+            log.saturated.push(out.saturated);
+        }
+        if !s.is_finite() {
+            log.contact = Some(Contact::Diverged { t_s: tn });
+            break;
+        }
+        if let Some(hit) = world.sweep_ball(a3(&from), a3(&s.pos_world)) {
+            log.contact = Some(Contact::Building { building: hit.building, t_s: tn });
+            break;
+        }
+        if touched && airborne {
+            log.contact = Some(Contact::Ground { t_s: tn });
+            break;
+        }
+    }
+    m.steps = k;
+    m.flight_time_s = k as f64 * dt;
+    m.rms_tracking_error_m = if n_after > 0 { (sq_sum / n_after as f64).sqrt() } else { 0.0 };
+    m.altitude_overshoot_m = m.altitude_overshoot_m.max(0.0);
+    m.max_rotor_step_change_frac_hover = m.max_rotor_step_change / p.tf_hover();
+    m.final_distance_m = (quad.state.pos_world - Vector3::from(scenario.target)).norm();
+    m.contact = log.contact.is_some();
+    m.reached_target = !m.contact && m.final_distance_m <= 1.0;
+    m.cpu_s = cpu0.elapsed().as_secs_f64();
+    log.metrics = m;
+    Ok(log)
+}
