@@ -54,6 +54,8 @@ pub enum Contact {
     Ground { t_s: f64 },
     /// The state became non-finite.
     Diverged { t_s: f64 },
+    /// The drone left the scenario's bounds.
+    OutOfBounds { t_s: f64 },
 }
 
 /// The numbers of one flight.
@@ -206,6 +208,10 @@ pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &F
         }
         if let Some(hit) = world.sweep_ball(a3(&from), a3(&s.pos_world)) {
             log.contact = Some(Contact::Building { building: hit.building, t_s: tn });
+            break;
+        }
+        if !scenario.bounds.contains(a3(&s.pos_world)) {
+            log.contact = Some(Contact::OutOfBounds { t_s: tn });
             break;
         }
         if touched && airborne {
