@@ -1,6 +1,11 @@
 """``drone-buildings bench``: env-steps per second, the raw Rust step beside one env through
-``gymnasium.make`` with its default wrappers, actions drawn beforehand (uniform in [-1, 1]),
-resets included. Run it as ``python -m drone_buildings.bench`` or ``drone-buildings bench``.
+``gymnasium.make`` with its default wrappers, actions drawn beforehand, resets included.
+
+The actions are rotor commands around 1.1 times hover (``a = 0.1 + 0.1 N(0, 1)`` per rotor,
+clipped): the drone lifts off, tumbles and ends on the ground, a building or the ceiling,
+about half its steps in the air. (Uniform actions in [-1, 1] average hover thrust, so the
+drone would mostly rest on the ground, where a step costs next to nothing.) The default
+scenario is ``random``: a new city per reset, with buildings within the sensor's range. Run it as ``python -m drone_buildings.bench`` or ``drone-buildings bench``.
 
 These machines are shared and noisy: compare the ratios within one run."""
 
@@ -55,10 +60,15 @@ def bench_gym(scenario: str, lidar_rays: int, actions: np.ndarray, seed: int = 0
     return StepRate("gymnasium.make", lidar_rays, len(actions), episodes, seconds)
 
 
+def bench_actions(steps: int, seed: int = 0) -> np.ndarray:
+    """The (steps, 4) float32 actions of the bench (see the module docs)."""
+    rng = np.random.default_rng(seed)
+    return np.clip(0.1 + 0.1 * rng.standard_normal((steps, 4)), -1.0, 1.0).astype(np.float32)
+
+
 def run(scenario: str = "random", steps: int = 200_000, rays: tuple[int, ...] = (0, 16), seed: int = 0) -> list[StepRate]:
     resolve_scenario(scenario)  # fail early on a bad name
-    rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1.0, 1.0, size=(steps, 4)).astype(np.float32)
+    actions = bench_actions(steps, seed)
     out = []
     for r in rays:
         out.append(bench_raw(scenario, r, actions, seed))
@@ -93,7 +103,7 @@ def main_from_args(args: argparse.Namespace) -> int:
         print(json.dumps({"machine": platform.processor() or platform.machine(),
                           "results": [dict(asdict(r), steps_per_s=r.steps_per_s) for r in rates]}))
     else:
-        print(f"env-steps per second on {args.scenario}, random actions in [-1, 1], resets included")
+        print(f"env-steps per second on {args.scenario}, rotor actions 0.1 + 0.1 N(0, 1), resets included")
         print(format_table(rates))
     return 0
 

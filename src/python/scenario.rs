@@ -34,15 +34,16 @@ pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
 #[pymethods]
 impl PyScenario {
     #[new]
-    #[pyo3(signature = (*, buildings, start, target, bounds, cruise_altitude = 5.0, name = "custom".to_string()))]
+    #[pyo3(signature = (*, buildings, start, target, bounds, cruise_altitude = 5.0, name = None))]
     fn new(
         buildings: Vec<Vec<f64>>,
         start: [f64; 3],
         target: [f64; 3],
         bounds: [f64; 6],
         cruise_altitude: f64,
-        name: String,
+        name: Option<String>,
     ) -> PyResult<Self> {
+        let name = name.unwrap_or_else(|| "custom".to_string());
         let mut bs = Vec::with_capacity(buildings.len());
         for (k, b) in buildings.iter().enumerate() {
             if b.len() != 5 {
