@@ -69,8 +69,8 @@ impl Gains {
     /// attitude at ~17 rad/s with damping ~0.85, yaw slower.
     pub const fn hand_set() -> Self {
         Gains {
-            x: LoopGains::new(4.0, 0.2, 3.0),
-            y: LoopGains::new(4.0, 0.2, 3.0),
+            x: LoopGains::new(4.0, 1.0, 3.0),
+            y: LoopGains::new(4.0, 1.0, 3.0),
             z: LoopGains::new(6.0, 1.5, 1.0),
             roll: LoopGains::new(1.5, 0.3, 1.5),
             pitch: LoopGains::new(1.5, 0.3, 1.5),

@@ -841,7 +841,8 @@ mod tests {
         let b = Blend::new([0.0, 0.0], [8.0, 0.0], [4.0, 4.0], [0.0, 8.0]);
         for s in [0.0, 0.3, 1.7, 3.3, b.length()] {
             let u = b.u_at(s);
-            let back = b.arc(0.0, u);
+            // Independent: a fine composite quadrature from 0 to u.
+            let back: f64 = (0..200).map(|i| b.arc(u * i as f64 / 200.0, u * (i + 1) as f64 / 200.0)).sum();
             assert!((back - s).abs() < 1e-6, "{s} -> {u} -> {back}");
         }
     }
