@@ -18,7 +18,7 @@ fn report(case: &str, speed: f64, g: &Gains, opts: &FlyOptions) -> FlightMetrics
     let log = fly(&s, &t, g, opts).unwrap();
     let m = log.metrics;
     println!(
-        "{case} {speed} m/s: reached {} contact {:?} max_err {:.4} rms {:.4} overshoot {:.4} ss_att {:.5} roll_osc {:.4} max_roll {:.4} sat {} dTF {:.0} ({:.3} hover) E {:.0} J len {:.2} (curve {:.2}) T {:.1}s cpu {:.3}s tune {:.3}s retunes {}",
+        "{case} {speed} m/s: reached {} contact {:?} max_err {:.5} rms {:.6} overshoot {:.4} ss_att {:.5} roll_osc {:.4} max_roll {:.4} sat {} dTF {:.0} ({:.3} hover) E {:.0} J len {:.2} (curve {:.2}) T {:.1}s cpu {:.3}s tune {:.3}s retunes {}",
         m.reached_target, log.contact, m.max_tracking_error_m, m.rms_tracking_error_m, m.altitude_overshoot_m,
         m.steady_state_attitude_error_rad, m.roll_oscillation_rad, m.max_abs_roll_rad, m.saturated_steps,
         m.max_rotor_step_change, m.max_rotor_step_change_frac_hover, m.energy_j, m.flown_length_m,
@@ -348,18 +348,5 @@ fn print_tuning_report() {
         }
         println!(" online:");
         report(case, 1.0, &g0, &FlyOptions { online: Some(OnlineTuning::default()), ..Default::default() });
-    }
-}
-
-#[test]
-#[ignore]
-fn probe_tuning_budget() {
-    let (s, t) = setup("case2", 3.0);
-    for (it, pop) in [(4, 6), (6, 8), (8, 10), (10, 12)] {
-        for seed in 0..4 {
-            let opts = TuneOptions { window_s: Some((0.0, 30.0)), ..Default::default() };
-            let a = tune_pid(&s, &t, seed, it, pop, &opts).unwrap();
-            println!("{it}x{pop} seed {seed}: {:.4e} vs {:.4e} {}", a.cost, a.hand_set_cost, a.cost < a.hand_set_cost);
-        }
     }
 }
