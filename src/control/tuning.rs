@@ -31,8 +31,9 @@ use crate::world::Scenario;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TuneOptions {
     pub controller: ControllerConfig,
-    /// Simulated time window `(t0, t1)` of the trajectory, s, flown from rest at the start
-    /// with the reference at `t0`... `None` (default): the whole trajectory from `t = 0`.
+    /// Simulated time window `(t0, t1)` of the trajectory, s; for `t0 > 0` the drone starts
+    /// airborne on the reference (its position and velocity at `t0`, level). `None` (default):
+    /// the whole trajectory from rest on the ground at `t = 0`.
     pub window_s: Option<(f64, f64)>,
 }
 
@@ -176,7 +177,7 @@ pub fn tune_pid(
     }
     let mut quad = Quadrotor::new(opts.controller.params, nalgebra::Vector3::from(scenario.start));
     if t0 > 0.0 {
-        // Start on the reference at rest... in its own motion: place the drone on it.
+        // Start airborne on the reference: its position and velocity at t0, level.
         let r = trajectory.sample(t0);
         quad.state = State { pos_world: r.pos_world, vel_world: r.vel_world, ..Default::default() };
         quad.on_ground = false;
