@@ -1,0 +1,364 @@
+//! The path problem: `K` intermediate waypoints at the cruise altitude between start and
+//! target, cost = polyline length (the paper's Eq. 12 summed over the legs) plus a penalty.
+//!
+//! Parameterisation (18 weights for the default K = 9, as the paper's Table 5): waypoint `i`
+//! is `(s_i, d_i)`, its position along the start-target line as a fraction of the line's
+//! length (`s` in [-0.1, 1.1]) and its signed offset perpendicular to it (`d` in [-W, W], W
+//! the largest distance of a corner of the flight area from the line, so every point of the
+//! area is reachable). Decoding sorts the waypoints by `s`, so every point of the search box
+//! is a path that runs forward along the line, never a loop.
+//!
+//! Penalty: `penalty_per_m` (100) times the length of the path strictly inside the
+//! footprints grown by the clearance ([`Obstacles`]), plus the same factor times the distance
+//! by which a waypoint lies outside the flight area. Cost evaluation allocates nothing
+//! (a stack buffer of [`MAX_WAYPOINTS`] points) and tests a leg against a box only when their
+//! bounding boxes overlap.
+
+use super::optimizer::Problem;
+use super::visibility::Obstacles;
+use crate::error::{Error, Result};
+use crate::world::geometry::{Rect, dist2};
+
+/// Largest number of intermediate waypoints.
+pub const MAX_WAYPOINTS: usize = 64;
+/// Capacity of a decoded polyline (waypoints plus detour corners).
+pub const MAX_POINTS: usize = 4 * MAX_WAYPOINTS + 2;
+
+/// The path problem of a scenario (see the module docs).
+#[derive(Debug, Clone)]
+pub struct PathProblem {
+    pub obstacles: Obstacles,
+    pub start: [f64; 2],
+    pub target: [f64; 2],
+    /// Intermediate waypoints K.
+    pub waypoints: usize,
+    /// Penalty per metre inside a grown footprint or outside the area (100).
+    pub penalty_per_m: f64,
+    /// Repair waypoints in decoding (see [`PathProblem::repair`]).
+    pub repair: bool,
+    dir: [f64; 2],
+    normal: [f64; 2],
+    line_m: f64,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl PathProblem {
+    /// The problem for `waypoints` guide waypoints, offsets up to `spread` times the
+    /// start-target distance, penalty `penalty_per_m`, with or without the repair decoder.
+    pub fn new(
+        obstacles: Obstacles,
+        start: [f64; 2],
+        target: [f64; 2],
+        waypoints: usize,
+        spread: f64,
+        penalty_per_m: f64,
+        repair: bool,
+    ) -> Result<Self> {
+        if !(spread.is_finite() && spread > 0.0) {
+            return Err(Error::Config(format!("spread must be a finite number > 0, got {spread}")));
+        }
+        if waypoints == 0 || waypoints > MAX_WAYPOINTS {
+            return Err(Error::Config(format!("waypoints must be in 1..={MAX_WAYPOINTS}, got {waypoints}")));
+        }
+        if !(penalty_per_m.is_finite() && penalty_per_m > 0.0) {
+            return Err(Error::Config(format!("penalty_per_m must be a finite number > 0, got {penalty_per_m}")));
+        }
+        let line_m = dist2(start, target);
+        let (dir, normal) = if line_m > 1e-9 {
+            let u = [(target[0] - start[0]) / line_m, (target[1] - start[1]) / line_m];
+            (u, [-u[1], u[0]])
+        } else {
+            ([1.0, 0.0], [0.0, 1.0])
+        };
+        let a = &obstacles.area;
+        let w = a
+            .corners()
+            .iter()
+            .map(|c| ((c[0] - start[0]) * normal[0] + (c[1] - start[1]) * normal[1]).abs())
+            .fold(1.0_f64, f64::max);
+        let w = w.min(spread * line_m).max(1.0);
+        let mut lower = Vec::with_capacity(2 * waypoints);
+        let mut upper = Vec::with_capacity(2 * waypoints);
+        for i in 0..waypoints {
+            let h = 1.0 / waypoints as f64;
+            lower.extend([i as f64 * h, -w]);
+            upper.extend([(i + 1) as f64 * h, w]);
+        }
+        Ok(PathProblem { obstacles, start, target, waypoints, penalty_per_m, repair, dir, normal, line_m, lower, upper })
+    }
+
+    /// Decodes `x` into the polyline start, waypoints sorted by `s`, target; returns the number
+    /// of points written into `out` (K + 2).
+    #[inline]
+    pub fn decode_into(&self, x: &[f64], out: &mut [[f64; 2]]) -> usize {
+        let k = self.waypoints;
+        let mut s = [0.0_f64; MAX_WAYPOINTS];
+        let mut p = [[0.0_f64; 2]; MAX_WAYPOINTS];
+        for i in 0..k {
+            let (si, di) = (x[2 * i], x[2 * i + 1]);
+            let along = si * self.line_m;
+            let pi = self.repair([
+                self.start[0] + self.dir[0] * along + self.normal[0] * di,
+                self.start[1] + self.dir[1] * along + self.normal[1] * di,
+            ]);
+            // insertion sort by s (stable: equal s keep their order)
+            let mut j = i;
+            while j > 0 && s[j - 1] > si {
+                s[j] = s[j - 1];
+                p[j] = p[j - 1];
+                j -= 1;
+            }
+            s[j] = si;
+            p[j] = pi;
+        }
+        if !self.repair {
+            out[0] = self.start;
+            out[1..=k].copy_from_slice(&p[..k]);
+            out[k + 1] = self.target;
+            return k + 2;
+        }
+        // leg detours: an explicit stack of pending targets, corners pushed in reverse
+        let mut n = 1;
+        out[0] = self.start;
+        let mut stack = [[0.0_f64; 2]; 8];
+        for i in 0..=k {
+            let q = if i < k { p[i] } else { self.target };
+            let mut sp = 1;
+            stack[0] = q;
+            while sp > 0 {
+                let b = stack[sp - 1];
+                let a = out[n - 1];
+                // room for the detour corners (<= 3) and the remaining targets
+                let room = out.len() - n > sp + 4 + (k - i) && sp + 3 <= stack.len();
+                let det = if room { self.detour(a, b) } else { None };
+                match det {
+                    Some((c, m)) => {
+                        for j in (0..m).rev() {
+                            stack[sp] = c[j];
+                            sp += 1;
+                        }
+                    }
+                    None => {
+                        out[n] = b;
+                        n += 1;
+                        sp -= 1;
+                    }
+                }
+            }
+        }
+        n
+    }
+
+    /// The detour of leg `a b` around the first grown footprint it crosses: the corners
+    /// (1 to 3, in order) of the shorter way around its boundary that stays in the area, or
+    /// `None` when the leg is free or cannot be repaired (an end inside the footprint, both
+    /// ways leaving the area).
+    #[inline]
+    fn detour(&self, a: [f64; 2], b: [f64; 2]) -> Option<([[f64; 2]; 3], usize)> {
+        let (xmin, xmax) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
+        let (ymin, ymax) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+        let mut first: Option<(f64, f64, &Rect)> = None;
+        for r in &self.obstacles.rects {
+            if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
+                continue;
+            }
+            if let Some((t0, t1)) = r.clip_segment(a, b) {
+                if t1 > t0 && first.is_none_or(|f| t0 < f.0) && r.segment_crosses(a, b) {
+                    first = Some((t0, t1, r));
+                }
+            }
+        }
+        let (t0, t1, r) = first?;
+        if t0 <= 0.0 || t1 >= 1.0 || r.contains_strict(a) || r.contains_strict(b) {
+            return None;
+        }
+        let at = |t: f64| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+        let e_in = edge_of(r, at(t0));
+        let e_out = edge_of(r, at(t1));
+        if e_in == e_out {
+            return None;
+        }
+        let cs = r.corners();
+        let area = &self.obstacles.area;
+        let in_area = |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
+        // anticlockwise: corners e_in+1 ..= e_out; clockwise: corners e_in, e_in-1, ..., e_out+1
+        let n_ccw = (e_out + 4 - e_in) % 4;
+        let mut best: Option<([[f64; 2]; 3], usize, f64)> = None;
+        for ccw in [true, false] {
+            let m = if ccw { n_ccw } else { 4 - n_ccw };
+            let mut c = [[0.0; 2]; 3];
+            let mut ok = true;
+            for j in 0..m {
+                let idx = if ccw { (e_in + 1 + j) % 4 } else { (e_in + 4 - j) % 4 };
+                c[j] = cs[idx];
+                ok &= in_area(c[j]);
+            }
+            if !ok {
+                continue;
+            }
+            let mut len = dist2(a, c[0]) + dist2(c[m - 1], b);
+            for j in 1..m {
+                len += dist2(c[j - 1], c[j]);
+            }
+            if best.is_none_or(|bb| len < bb.2) {
+                best = Some((c, m, len));
+            }
+        }
+        best.map(|(c, m, _)| (c, m))
+    }
+
+    /// The repair of a waypoint: clamped into the flight area, then, while it lies strictly
+    /// inside a grown footprint, moved to the nearest point of that footprint's boundary (at
+    /// most 4 times, for overlapping footprints).
+    #[inline]
+    pub fn repair(&self, mut p: [f64; 2]) -> [f64; 2] {
+        if !self.repair {
+            return p;
+        }
+        let a = &self.obstacles.area;
+        p[0] = p[0].clamp(a.x0, a.x1);
+        p[1] = p[1].clamp(a.y0, a.y1);
+        for _ in 0..4 {
+            let Some(r) = self.obstacles.rects.iter().find(|r| r.contains_strict(p)) else { break };
+            let dx0 = p[0] - r.x0;
+            let dx1 = r.x1 - p[0];
+            let dy0 = p[1] - r.y0;
+            let dy1 = r.y1 - p[1];
+            let m = dx0.min(dx1).min(dy0).min(dy1);
+            if m == dx0 {
+                p[0] = r.x0;
+            } else if m == dx1 {
+                p[0] = r.x1;
+            } else if m == dy0 {
+                p[1] = r.y0;
+            } else {
+                p[1] = r.y1;
+            }
+        }
+        p
+    }
+
+    /// The polyline of `x`, start to target.
+    pub fn decode(&self, x: &[f64]) -> Vec<[f64; 2]> {
+        let mut buf = [[0.0; 2]; MAX_POINTS];
+        let n = self.decode_into(x, &mut buf);
+        buf[..n].to_vec()
+    }
+
+    /// Cost of one leg: its length plus the penalty for its length inside grown footprints.
+    #[inline]
+    pub fn leg_cost(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        dist2(a, b) + self.penalty_per_m * inside_len(&self.obstacles.rects, a, b)
+    }
+
+    /// Penalty of a waypoint outside the flight area.
+    #[inline]
+    pub fn point_cost(&self, p: [f64; 2]) -> f64 {
+        let a = &self.obstacles.area;
+        let out = (a.x0 - p[0]).max(0.0) + (p[0] - a.x1).max(0.0) + (a.y0 - p[1]).max(0.0) + (p[1] - a.y1).max(0.0);
+        self.penalty_per_m * out
+    }
+
+    /// Cost of a whole polyline (length + penalties); the cost of the problem is this of the
+    /// decoded point.
+    pub fn polyline_cost(&self, pts: &[[f64; 2]]) -> f64 {
+        let mut c = 0.0;
+        for w in pts.windows(2) {
+            c += self.leg_cost(w[0], w[1]);
+        }
+        for p in pts {
+            c += self.point_cost(*p);
+        }
+        c
+    }
+}
+
+/// The edge of `r` (0 bottom, 1 right, 2 top, 3 left; edge i runs from corner i to corner
+/// i + 1 anticlockwise) that point `p` on its boundary is nearest to.
+#[inline]
+fn edge_of(r: &Rect, p: [f64; 2]) -> usize {
+    let d = [(p[1] - r.y0).abs(), (p[0] - r.x1).abs(), (p[1] - r.y1).abs(), (p[0] - r.x0).abs()];
+    let mut e = 0;
+    for i in 1..4 {
+        if d[i] < d[e] {
+            e = i;
+        }
+    }
+    e
+}
+
+/// Length of segment `a b` strictly inside any of `rects` (summed), with a bounding-box test
+/// first.
+#[inline]
+pub fn inside_len(rects: &[Rect], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (xmin, xmax) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
+    let (ymin, ymax) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+    let mut sum = 0.0;
+    for r in rects {
+        if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
+            continue;
+        }
+        sum += r.length_inside(a, b);
+    }
+    sum
+}
+
+impl Problem for PathProblem {
+    fn dim(&self) -> usize {
+        2 * self.waypoints
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    #[inline]
+    fn cost(&self, x: &[f64]) -> f64 {
+        let mut buf = [[0.0; 2]; MAX_POINTS];
+        let n = self.decode_into(x, &mut buf);
+        self.polyline_cost(&buf[..n])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Scenario;
+
+    fn problem() -> PathProblem {
+        let s = Scenario::builtin("case1").unwrap();
+        let obs = Obstacles::new(&s, 2.0).unwrap();
+        PathProblem::new(obs, [s.start[0], s.start[1]], [s.target[0], s.target[1]], 9, 1.0, 100.0, false).unwrap()
+    }
+
+    #[test]
+    fn decode_sorts_and_cost_matches_obstacles() {
+        let p = problem();
+        let mut x = vec![0.0; 18];
+        for i in 0..9 {
+            x[2 * i] = 1.0 - (i as f64 + 1.0) / 10.0; // reversed order of s
+            x[2 * i + 1] = if i % 2 == 0 { 10.0 } else { -10.0 };
+        }
+        let pts = p.decode(&x);
+        assert_eq!(pts.len(), 11);
+        assert_eq!(pts[0], p.start);
+        assert_eq!(pts[10], p.target);
+        let proj = |q: [f64; 2]| (q[0] - p.start[0]) * p.dir[0] + (q[1] - p.start[1]) * p.dir[1];
+        for w in pts.windows(2) {
+            assert!(proj(w[0]) <= proj(w[1]) + 1e-9);
+        }
+        let want = crate::world::geometry::polyline_length(&pts) + 100.0 * p.obstacles.length_inside(&pts);
+        assert!((p.cost(&x) - want).abs() < 1e-9 * want);
+        assert!(p.obstacles.length_inside(&pts) > 0.0);
+    }
+
+    #[test]
+    fn outside_area_is_penalised() {
+        let p = problem();
+        let inside = p.polyline_cost(&[p.start, [100.0, 190.0], p.target]);
+        let outside = p.polyline_cost(&[p.start, [100.0, 210.0], p.target]);
+        assert!(outside > inside + 100.0 * 10.0 - 1e-6);
+    }
+}
