@@ -35,6 +35,7 @@ def register_envs() -> None:
         gymnasium.register(
             id=ENV_ID,
             entry_point="drone_buildings.env:DroneBuildingsEnv",
+            vector_entry_point="drone_buildings.vector:DroneBuildingsVectorEnv",
         )
 
 

@@ -1,8 +1,10 @@
 //! The environment (DESIGN.md section 4): configuration ([`config`]) and the single
-//! environment's reset / step ([`single`]).
+//! environment's reset / step ([`single`]) and the batched environment ([`batch`]).
 
+pub mod batch;
 pub mod config;
 pub mod single;
 
+pub use batch::{Autoreset, Row, VecEnv};
 pub use config::{ActionType, EnvConfig};
 pub use single::{Collision, Env, ScenarioSource, StepOutcome};

@@ -131,7 +131,7 @@ impl Env {
             lidar_dirs,
             obs,
             obs_limit,
-            lidar_scratch: Vec::with_capacity(64),
+            lidar_scratch: Vec::with_capacity(8),
             steps: 0,
             max_steps: 0,
             took_off: false,
@@ -212,6 +212,15 @@ impl Env {
     /// The outcome of the last step, if any since reset.
     pub fn last_outcome(&self) -> Option<StepOutcome> {
         self.last
+    }
+
+    /// Bytes this env holds beyond the shared scenario and world: the struct and its own heap
+    /// buffers (observation, lidar directions, scan scratch).
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.obs.capacity() * std::mem::size_of::<f32>()
+            + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
+            + self.lidar_scratch.capacity() * std::mem::size_of::<ColliderHandle>()
     }
 
     /// Whether the episode has ended (or never started) and `reset` is due.

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod env;
 mod error;
 mod scenario;
+mod vector;
 
 /// The compiled core of drone_buildings.
 #[pymodule]
@@ -13,6 +14,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     error::register(m)?;
     scenario::register(m)?;
     env::register(m)?;
+    vector::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

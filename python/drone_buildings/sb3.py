@@ -1,0 +1,110 @@
+"""stable-baselines3 on the Rust batch: ``make_vec_env(n_envs=N, **env_kwargs)`` returns a
+``stable_baselines3.common.vec_env.VecEnv`` whose transitions equal SB3's ``DummyVecEnv`` over
+N single ``DroneBuildings-v0`` envs: same-step reset, ``info["terminal_observation"]`` and
+``info["TimeLimit.truncated"]`` on the step an episode ends, ``seed(s)`` seeding env ``i``
+with ``s + i`` at the next reset.
+
+Needs the ``[sb3]`` extra (``pip install "drone-buildings[sb3]"``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+try:
+    from stable_baselines3.common.vec_env import VecEnv
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
+except ImportError as e:  # pragma: no cover - exercised without the extra
+    raise ImportError(
+        "drone_buildings.sb3 needs stable-baselines3: pip install 'drone-buildings[sb3]'"
+    ) from e
+
+import gymnasium as gym
+from gymnasium import spaces
+
+from drone_buildings._core import ConfigError
+from drone_buildings.vector import collision_names, make_core
+
+
+class DroneBuildingsVecEnv(VecEnv):
+    """N DroneBuildings envs in one Rust batch, as a stable-baselines3 ``VecEnv``."""
+
+    def __init__(self, n_envs: int, scenario: Any = "case1", num_threads: int = 0, **env_kwargs: Any):
+        self._core = make_core(n_envs, scenario, "same_step", num_threads, **env_kwargs)
+        low, high = self._core.observation_bounds()
+        obs_space = spaces.Box(low, high, dtype=np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
+        super().__init__(self._core.num_envs, obs_space, act_space)
+        self._actions: np.ndarray | None = None
+        self._seed: int | None = None
+        self._env_kwargs = dict(scenario=scenario, **env_kwargs)
+
+    @property
+    def core(self):
+        return self._core
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        self._seed = seed
+        return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+    def reset(self) -> VecEnvObs:
+        obs = self._core.reset(self._seed)
+        self._seed = None
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise ConfigError("step_wait() called without step_async(actions)")
+        obs, rewards, terminated, truncated = self._core.step(self._actions)
+        self._actions = None
+        dones = terminated | truncated
+        raw = self._core.infos()
+        distance, success = raw["distance"], raw["is_success"]
+        infos: list[dict[str, Any]] = [{"distance": float(d)} for d in distance]
+        ended = np.flatnonzero(dones)
+        if len(ended):
+            final = self._core.final_observations()
+            names = collision_names(raw["collision_kind"], raw["collision_building"])
+            for i in ended:
+                info = infos[i]
+                info.update(
+                    is_success=bool(success[i]), collision=names[i], path_length=float(raw["path_length"][i]),
+                    energy=float(raw["energy"][i]), time=float(raw["time"][i]),
+                )
+                info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+                info["terminal_observation"] = final[i].copy()
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        pass
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        idx = self._get_indices(indices)
+        if attr_name == "render_mode":
+            return [None for _ in idx]
+        if attr_name == "scenario":
+            return [self._core.scenario(i) for i in idx]
+        raise AttributeError(f"DroneBuildingsVecEnv has no per-env attribute {attr_name!r}")
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError("the Rust batch has no settable per-env attributes")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+        raise AttributeError(f"the Rust batch has no per-env method {method_name!r}")
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+
+def make_vec_env(n_envs: int = 1, scenario: Any = "case1", num_threads: int = 0, **env_kwargs: Any) -> DroneBuildingsVecEnv:
+    """A stable-baselines3 ``VecEnv`` of ``n_envs`` DroneBuildings envs batched in Rust."""
+    return DroneBuildingsVecEnv(n_envs, scenario=scenario, num_threads=num_threads, **env_kwargs)

@@ -1,0 +1,261 @@
+//! The batched environment: N [`Env`]s stepped in one call into preallocated buffers, spread
+//! over a thread pool of its own. Each env only ever touches its own state and its own rows of
+//! the buffers, so the results do not depend on the number of threads.
+//!
+//! Seeding follows Gymnasium and stable-baselines3: `reset(Some(s))` resets env `i` with seed
+//! `s + i`; an autoreset calls `reset(None)`, so env `i` goes on exactly as a single env would.
+//!
+//! Two autoreset modes:
+//! - [`Autoreset::NextStep`] (Gymnasium's default): the step after an episode ended resets that
+//!   env and ignores its action, reporting reward 0 and neither terminated nor truncated.
+//! - [`Autoreset::SameStep`] (stable-baselines3): an env whose episode ends is reset in the same
+//!   step; the final observation is kept in [`VecEnv::final_observations`].
+
+use rayon::prelude::*;
+
+use super::config::EnvConfig;
+use super::single::{Collision, Env, ScenarioSource};
+use crate::error::{Error, Result};
+
+/// When an env whose episode ended is reset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autoreset {
+    NextStep,
+    SameStep,
+}
+
+/// Per-env outputs of one batched step, one row per env.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Row {
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub is_success: bool,
+    /// 0 none, 1 building, 2 ground, 3 out of bounds.
+    pub collision_kind: u8,
+    /// Building index when `collision_kind == 1`.
+    pub collision_building: u32,
+    /// This step reset the env (NextStep: its action was ignored).
+    pub was_reset: bool,
+    pub distance_m: f64,
+    pub path_length_m: f64,
+    pub energy_j: f64,
+    pub time_s: f64,
+}
+
+impl Row {
+    fn collision(c: Option<Collision>) -> (u8, u32) {
+        match c {
+            None => (0, 0),
+            Some(Collision::Building(k)) => (1, k as u32),
+            Some(Collision::Ground) => (2, 0),
+            Some(Collision::OutOfBounds) => (3, 0),
+        }
+    }
+}
+
+/// N environments of one configuration and scenario source.
+pub struct VecEnv {
+    envs: Vec<Env>,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    rows: Vec<Row>,
+    obs_len: usize,
+    act_len: usize,
+    mode: Autoreset,
+    pool: rayon::ThreadPool,
+    num_threads: usize,
+}
+
+impl std::fmt::Debug for VecEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VecEnv").field("num_envs", &self.envs.len()).field("mode", &self.mode).finish()
+    }
+}
+
+/// Batches smaller than this are stepped on the calling thread.
+const SEQUENTIAL_BELOW: usize = 8;
+
+/// Largest batch.
+pub const MAX_ENVS: usize = 1 << 20;
+
+impl VecEnv {
+    /// `num_envs` envs sharing `source` (a fixed scenario's world is shared, not copied), stepped
+    /// by `num_threads` threads (0 means one per core).
+    pub fn new(cfg: EnvConfig, source: ScenarioSource, num_envs: usize, num_threads: usize, mode: Autoreset) -> Result<Self> {
+        if num_envs == 0 || num_envs > MAX_ENVS {
+            return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {MAX_ENVS}")));
+        }
+        if num_threads > 1024 {
+            return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")));
+        }
+        let first = Env::new(cfg.clone(), source)?;
+        let obs_len = cfg.observation_len();
+        let act_len = cfg.action_type.action_len();
+        let envs = vec![first; num_envs];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(num_threads)
+            .thread_name(|i| format!("drone-buildings-{i}"))
+            .build()
+            .map_err(|e| Error::Config(format!("cannot start {num_threads} threads: {e}")))?;
+        let num_threads = pool.current_num_threads();
+        Ok(VecEnv {
+            envs,
+            obs: vec![0.0; num_envs * obs_len],
+            final_obs: vec![0.0; num_envs * obs_len],
+            rows: vec![Row::default(); num_envs],
+            obs_len,
+            act_len,
+            mode,
+            pool,
+            num_threads,
+        })
+    }
+
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn num_threads(&self) -> usize {
+        self.num_threads
+    }
+
+    pub fn observation_len(&self) -> usize {
+        self.obs_len
+    }
+
+    pub fn action_len(&self) -> usize {
+        self.act_len
+    }
+
+    pub fn mode(&self) -> Autoreset {
+        self.mode
+    }
+
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+
+    /// Observations, `num_envs * observation_len`, row-major.
+    pub fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// SameStep mode: the last observation of the episodes that ended in the last step (rows of
+    /// envs whose episode did not end hold stale values).
+    pub fn final_observations(&self) -> &[f32] {
+        &self.final_obs
+    }
+
+    pub fn rows(&self) -> &[Row] {
+        &self.rows
+    }
+
+    /// Bytes each env holds beyond the shared world (its struct and its own heap buffers).
+    pub fn bytes_per_env(&self) -> usize {
+        self.envs.first().map_or(0, |e| e.memory_bytes()) + self.obs_len * 4 * 2 + std::mem::size_of::<Row>()
+    }
+
+    /// Resets every env: env `i` with seed `seed + i` (or each going on from its own state with
+    /// `None`).
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<()> {
+        let n = self.obs_len;
+        let rows = &mut self.rows;
+        let obs = &mut self.obs;
+        let envs = &mut self.envs;
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(n))
+                .zip(rows.par_iter_mut())
+                .enumerate()
+                .try_for_each(|(i, ((env, o), row))| -> Result<()> {
+                    env.reset(seed.map(|s| s.wrapping_add(i as u64)))?;
+                    o.copy_from_slice(env.observation());
+                    *row = Row { distance_m: env.distance_m(), ..Row::default() };
+                    Ok(())
+                })
+        })
+    }
+
+    /// Checks a batch of actions without stepping anything: the length and finiteness.
+    pub fn check_actions(&self, actions: &[f32]) -> Result<()> {
+        let want = self.envs.len() * self.act_len;
+        if actions.len() != want {
+            return Err(Error::Action(format!(
+                "expected actions of shape ({}, {}) ({want} values), got {} values",
+                self.envs.len(),
+                self.act_len,
+                actions.len()
+            )));
+        }
+        if let Some(k) = actions.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Action(format!(
+                "actions[{}, {}] = {} is not finite; nothing was stepped",
+                k / self.act_len,
+                k % self.act_len,
+                actions[k]
+            )));
+        }
+        Ok(())
+    }
+
+    /// Steps every env with its row of `actions` (`num_envs * action_len`, row-major). A bad
+    /// batch returns an error and steps nothing.
+    pub fn step(&mut self, actions: &[f32]) -> Result<()> {
+        self.check_actions(actions)?;
+        let (n, a, mode) = (self.obs_len, self.act_len, self.mode);
+        let envs = &mut self.envs;
+        let obs = &mut self.obs;
+        let fin = &mut self.final_obs;
+        let rows = &mut self.rows;
+        if envs.len() < SEQUENTIAL_BELOW || self.num_threads == 1 {
+            // too few envs to pay for waking the pool: the same per-env work, in order
+            return envs
+                .iter_mut()
+                .zip(obs.chunks_mut(n))
+                .zip(fin.chunks_mut(n))
+                .zip(rows.iter_mut())
+                .zip(actions.chunks(a))
+                .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode));
+        }
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(n))
+                .zip(fin.par_chunks_mut(n))
+                .zip(rows.par_iter_mut())
+                .zip(actions.par_chunks(a))
+                .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode))
+        })
+    }
+}
+
+fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], row: &mut Row, mode: Autoreset) -> Result<()> {
+    if mode == Autoreset::NextStep && env.needs_reset() {
+        env.reset(None)?;
+        o.copy_from_slice(env.observation());
+        *row = Row { distance_m: env.distance_m(), was_reset: true, ..Row::default() };
+        return Ok(());
+    }
+    let out = env.step(act)?;
+    let (kind, building) = Row::collision(out.collision);
+    *row = Row {
+        reward: out.reward,
+        terminated: out.terminated,
+        truncated: out.truncated,
+        is_success: out.is_success,
+        collision_kind: kind,
+        collision_building: building,
+        was_reset: false,
+        distance_m: env.distance_m(),
+        path_length_m: env.path_length_m(),
+        energy_j: env.energy_j(),
+        time_s: env.time_s(),
+    };
+    if mode == Autoreset::SameStep && (out.terminated || out.truncated) {
+        f.copy_from_slice(env.observation());
+        env.reset(None)?;
+        row.was_reset = true;
+    }
+    o.copy_from_slice(env.observation());
+    Ok(())
+}

@@ -1,0 +1,233 @@
+//! `CoreVecEnv`: the Rust batch behind `drone_buildings.vector` and `drone_buildings.sb3`.
+//! Every batched call releases the GIL.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::intern;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::scenario::{PyScenario, seed_from};
+use crate::env::{ActionType, Autoreset, EnvConfig, ScenarioSource, VecEnv};
+use crate::error::Error;
+use crate::world::CityParams;
+
+/// N environments stepped in one call, in Rust, without the GIL.
+#[pyclass(name = "CoreVecEnv", module = "drone_buildings._core")]
+pub struct PyCoreVecEnv {
+    inner: VecEnv,
+}
+
+fn array2<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    Ok(PyArray1::from_slice(py, data).reshape([rows, cols])?)
+}
+
+#[pymethods]
+impl PyCoreVecEnv {
+    #[new]
+    #[pyo3(signature = (num_envs, scenario = None, *, random_city = false, autoreset = "next_step",
+        num_threads = 0, action_type = "rotor", lidar_rays = 16, lidar_range = 30.0, control_hz = 100,
+        max_episode_s = None, twr = 2.0, success_radius = 1.0, effort_weight = 0.01,
+        success_reward = 100.0, crash_penalty = 100.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        num_envs: i64,
+        scenario: Option<PyRef<'_, PyScenario>>,
+        random_city: bool,
+        autoreset: &str,
+        num_threads: i64,
+        action_type: &str,
+        lidar_rays: i64,
+        lidar_range: f64,
+        control_hz: i64,
+        max_episode_s: Option<f64>,
+        twr: f64,
+        success_radius: f64,
+        effort_weight: f64,
+        success_reward: f64,
+        crash_penalty: f64,
+    ) -> PyResult<Self> {
+        let mode = match autoreset {
+            "next_step" => Autoreset::NextStep,
+            "same_step" => Autoreset::SameStep,
+            _ => return Err(Error::Config(format!("autoreset = {autoreset:?}; allowed: \"next_step\", \"same_step\"")).into()),
+        };
+        if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
+            return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
+        }
+        if !(1..=100).contains(&control_hz) {
+            return Err(Error::Config(format!("control_hz = {control_hz} must divide the physics rate 100 Hz")).into());
+        }
+        if !(1..=crate::env::batch::MAX_ENVS as i64).contains(&num_envs) {
+            return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
+        }
+        if !(0..=1024).contains(&num_threads) {
+            return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")).into());
+        }
+        let mut cfg = EnvConfig {
+            action_type: ActionType::parse(action_type)?,
+            lidar_rays: lidar_rays as usize,
+            lidar_range_m: lidar_range,
+            control_hz: control_hz as u32,
+            max_episode_s,
+            success_radius_m: success_radius,
+            effort_weight,
+            success_reward,
+            crash_penalty,
+            ..Default::default()
+        };
+        cfg.params.twr = twr;
+        let source = match (scenario, random_city) {
+            (Some(s), false) => ScenarioSource::fixed((*s.inner).clone()),
+            (None, true) => ScenarioSource::Random(CityParams::default()),
+            _ => return Err(Error::Config("give either a Scenario or random_city=True".into()).into()),
+        };
+        let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads as usize, mode))?;
+        Ok(PyCoreVecEnv { inner })
+    }
+
+    /// Resets every env (env i with seed + i); returns the (N, obs_len) observations.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = match seed {
+            Some(s) if !s.is_none() => Some(seed_from(s, "seed")?),
+            _ => None,
+        };
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seed))?;
+        array2(py, self.inner.observations(), self.inner.num_envs(), self.inner.observation_len())
+    }
+
+    /// Steps every env with its row of the (N, action_len) actions; returns
+    /// ``(obs, rewards, terminated, truncated)``. Per-env details: ``infos()``.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
+        let (n, a) = (self.inner.num_envs(), self.inner.action_len());
+        let arr: PyReadonlyArray2<'py, f32> = match actions.extract::<PyReadonlyArray2<'py, f32>>() {
+            Ok(x) if x.is_c_contiguous() => x,
+            _ => {
+                let np = py.import(intern!(py, "numpy"))?;
+                let conv = np
+                    .getattr(intern!(py, "ascontiguousarray"))?
+                    .call1((actions, np.getattr(intern!(py, "float32"))?))
+                    .map_err(|e| Error::Action(format!("cannot convert the actions to a float32 array: {e}")))?;
+                let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
+                if shape != [n, a] {
+                    return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into());
+                }
+                conv.extract()?
+            }
+        };
+        if arr.shape() != [n, a] {
+            return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {:?}; nothing was stepped", arr.shape())).into());
+        }
+        let slice = arr.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(slice))?;
+        let rows = self.inner.rows();
+        let rewards: Vec<f64> = rows.iter().map(|r| r.reward).collect();
+        let term: Vec<bool> = rows.iter().map(|r| r.terminated).collect();
+        let trunc: Vec<bool> = rows.iter().map(|r| r.truncated).collect();
+        Ok((
+            array2(py, self.inner.observations(), n, self.inner.observation_len())?,
+            PyArray1::from_vec(py, rewards),
+            PyArray1::from_vec(py, term),
+            PyArray1::from_vec(py, trunc),
+        ))
+    }
+
+    /// Per-env details of the last step as arrays: ``distance``, ``is_success``,
+    /// ``collision_kind`` (0 none, 1 building, 2 ground, 3 out of bounds),
+    /// ``collision_building``, ``path_length``, ``energy``, ``time``, ``was_reset``.
+    fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let rows = self.inner.rows();
+        let d = PyDict::new(py);
+        let f = |g: fn(&crate::env::Row) -> f64| PyArray1::from_iter(py, rows.iter().map(g));
+        d.set_item(intern!(py, "distance"), f(|r| r.distance_m))?;
+        d.set_item(intern!(py, "path_length"), f(|r| r.path_length_m))?;
+        d.set_item(intern!(py, "energy"), f(|r| r.energy_j))?;
+        d.set_item(intern!(py, "time"), f(|r| r.time_s))?;
+        d.set_item(intern!(py, "is_success"), PyArray1::from_iter(py, rows.iter().map(|r| r.is_success)))?;
+        d.set_item(intern!(py, "was_reset"), PyArray1::from_iter(py, rows.iter().map(|r| r.was_reset)))?;
+        d.set_item(intern!(py, "collision_kind"), PyArray1::from_iter(py, rows.iter().map(|r| r.collision_kind)))?;
+        d.set_item(intern!(py, "collision_building"), PyArray1::from_iter(py, rows.iter().map(|r| r.collision_building)))?;
+        Ok(d)
+    }
+
+    /// Same-step mode: the (N, obs_len) last observations of the episodes that just ended.
+    fn final_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        array2(py, self.inner.final_observations(), self.inner.num_envs(), self.inner.observation_len())
+    }
+
+    /// ``(low, high)`` of one env's observation.
+    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let (lo, hi) = self.inner.envs()[0].config().observation_bounds();
+        (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
+    }
+
+    /// The scenario of env ``index``'s current episode.
+    fn scenario(&self, index: usize) -> PyResult<PyScenario> {
+        let e = self.inner.envs().get(index).ok_or_else(|| {
+            PyErr::from(Error::Config(format!("index {index} out of range for {} envs", self.inner.num_envs())))
+        })?;
+        Ok(PyScenario { inner: e.scenario().clone() })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.inner.num_threads()
+    }
+
+    #[getter]
+    fn observation_len(&self) -> usize {
+        self.inner.observation_len()
+    }
+
+    #[getter]
+    fn action_len(&self) -> usize {
+        self.inner.action_len()
+    }
+
+    #[getter]
+    fn control_hz(&self) -> u32 {
+        self.inner.envs()[0].config().control_hz
+    }
+
+    /// Bytes each env holds beyond the world its scenario shares.
+    #[getter]
+    fn bytes_per_env(&self) -> usize {
+        self.inner.bytes_per_env()
+    }
+
+    /// Steps the batch through a (T, N, action_len) float32 array drawn beforehand, GIL
+    /// released; returns seconds (the bench's raw batched rate).
+    fn run_actions(&mut self, py: Python<'_>, actions: numpy::PyReadonlyArray3<'_, f32>) -> PyResult<f64> {
+        let (n, a) = (self.inner.num_envs(), self.inner.action_len());
+        if actions.shape()[1..] != [n, a] {
+            return Err(Error::Action(format!("actions must have shape (T, {n}, {a}), got {:?}", actions.shape())).into());
+        }
+        let s = actions.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let inner = &mut self.inner;
+        py.detach(|| -> crate::Result<f64> {
+            let t0 = std::time::Instant::now();
+            for chunk in s.chunks_exact(n * a) {
+                inner.step(chunk)?;
+            }
+            Ok(t0.elapsed().as_secs_f64())
+        })
+        .map_err(PyErr::from)
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCoreVecEnv>()
+}
