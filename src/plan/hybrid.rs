@@ -19,12 +19,12 @@
 //!
 //! How the agents are handed between the parts (the paper's Fig. 3 is not available; this is
 //! the choice made): of the `population` (50) evaluations of an iteration,
-//! - `population - sites * recruits - scouts` (35) go to the CPSO-FF swarm, one per particle;
+//! - `population - sites * recruits - scouts` (30) go to the CPSO-FF swarm, one per particle;
 //! - `sites * recruits` (5 x 2) go to the Bees neighbourhood search: the `sites` best personal
 //!   bests (the selected bees) each recruit `recruits` bees by Eq. 21 (centred patch, size 0.05
 //!   of the range shrinking geometrically to 0.001, see [`super::bees`]); a recruit better than
 //!   its site becomes that particle's personal best, so the swarm follows it;
-//! - `scouts` (5) go to the Bees global search: random points; a scout better than the worst
+//! - `scouts` (10) go to the Bees global search: random points; a scout better than the worst
 //!   personal best replaces that particle (position, personal best, zero velocity), which is
 //!   how stuck particles escape a local minimum.
 //!
@@ -55,7 +55,8 @@ pub struct Hybrid {
     /// Selected sites of the neighbourhood search (5) and recruits per site (2).
     pub sites: usize,
     pub recruits: usize,
-    /// Random scouts per iteration (5).
+    /// Random scouts per iteration (10; with the 10 recruits, the Bees part spends 20 of the
+    /// 50 evaluations of an iteration, Table 4's SB = 20).
     pub scouts: usize,
     /// Patch size as a fraction of the range, first and last iteration (0.05, 0.001).
     pub ngh0: f64,
@@ -75,7 +76,7 @@ impl Default for Hybrid {
             v_max_frac: 0.2,
             sites: 5,
             recruits: 2,
-            scouts: 5,
+            scouts: 10,
             ngh0: 0.05,
             ngh_end: 0.001,
         }
@@ -196,3 +197,4 @@ impl Optimizer for Hybrid {
         tr.finish()
     }
 }
+

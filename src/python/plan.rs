@@ -1,0 +1,267 @@
+//! Planners for Python: `plan_path`, `bench_plans` and the `PathCost` object. Thin: each
+//! converts its arguments, calls `crate::plan` with the GIL released, and converts back.
+
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use super::scenario::PyScenario;
+use crate::error::Error;
+use crate::plan::{Algorithm, Obstacles, PathProblem, PlanOptions, PlanResult, Problem, bench, plan};
+use crate::world::Scenario;
+
+/// A scenario from Python: a `Scenario` or a built-in name such as `"case1"`.
+fn scenario_from(v: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<Scenario>> {
+    if v.is_instance_of::<PyString>() {
+        let name: String = v.extract()?;
+        return Ok(std::sync::Arc::new(Scenario::builtin(&name)?));
+    }
+    match v.cast::<PyScenario>() {
+        Ok(s) => Ok(s.get().inner.clone()),
+        Err(_) => Err(Error::Config(format!(
+            "scenario must be a Scenario or a built-in name (\"case1\", \"case2\"), got {}",
+            v.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+        .into()),
+    }
+}
+
+/// A non-negative integer budget from Python (a negative one is a ConfigError, not an
+/// OverflowError).
+fn count_from(v: i64, what: &str) -> PyResult<usize> {
+    if v < 1 {
+        return Err(Error::Config(format!("{what} must be a positive integer (>= 1), got {v}")).into());
+    }
+    Ok(v as usize)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn options(
+    seed: u64,
+    iterations: i64,
+    population: i64,
+    clearance: f64,
+    waypoints: i64,
+    spread: f64,
+    penalty: f64,
+    repair: bool,
+    polish: bool,
+) -> PyResult<PlanOptions> {
+    let o = PlanOptions {
+        seed,
+        iterations: count_from(iterations, "iterations")?,
+        population: count_from(population, "population")?,
+        clearance_m: clearance,
+        waypoints: count_from(waypoints, "waypoints")?,
+        spread,
+        penalty_per_m: penalty,
+        repair,
+        polish,
+        reference: true,
+    };
+    o.validate()?;
+    Ok(o)
+}
+
+fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let flat: Vec<f64> = r.waypoints.iter().flatten().copied().collect();
+    d.set_item("algorithm", r.algorithm.name())?;
+    d.set_item("waypoints", PyArray1::from_vec(py, flat).reshape([r.waypoints.len(), 2])?)?;
+    d.set_item("length", r.length_m)?;
+    d.set_item("cost", r.cost)?;
+    d.set_item("history", PyArray1::from_slice(py, &r.history))?;
+    let he: Vec<i64> = r.history_evals.iter().map(|&e| e as i64).collect();
+    d.set_item("history_evaluations", PyArray1::from_vec(py, he))?;
+    d.set_item("evaluations", r.evaluations)?;
+    d.set_item("polish_evaluations", r.polish_evaluations)?;
+    d.set_item("evaluations_to_1pct", r.evaluations_to_within(0.01))?;
+    d.set_item("raw_length", r.raw_length_m)?;
+    d.set_item("raw_collision_free", r.raw_collision_free)?;
+    d.set_item("collision_free", r.collision_free)?;
+    d.set_item("seconds", r.seconds)?;
+    d.set_item("optimal_length", r.optimal_length_m)?;
+    d.set_item("gap", r.gap)?;
+    Ok(d)
+}
+
+/// Plans a path (the Rust `plan::plan`); returns a dict of plain values and numpy arrays.
+#[pyfunction]
+#[pyo3(signature = (scenario, algorithm = "hybrid", *, seed = None, iterations = 50, population = 50,
+    clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
+#[allow(clippy::too_many_arguments)]
+fn plan_path<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    algorithm: &str,
+    seed: Option<&Bound<'py, PyAny>>,
+    iterations: i64,
+    population: i64,
+    clearance: f64,
+    waypoints: i64,
+    spread: f64,
+    penalty: f64,
+    repair: bool,
+    polish: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let alg = Algorithm::parse(algorithm)?;
+    let seed = match seed {
+        Some(s) => super::scenario::seed_from(s, "seed")?,
+        None => 0,
+    };
+    let o = options(seed, iterations, population, clearance, waypoints, spread, penalty, repair, polish)?;
+    let sc = scenario_from(scenario)?;
+    let r = py.detach(|| plan(&sc, alg, &o))?;
+    result_dict(py, &r)
+}
+
+/// Plans every scenario with every seed (the Rust `plan::bench::run`, GIL released); returns
+/// a dict of numpy arrays, one entry per run.
+#[pyfunction]
+#[pyo3(signature = (scenarios, algorithm, seeds, *, iterations = 50, population = 50,
+    clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
+#[allow(clippy::too_many_arguments)]
+fn bench_plans<'py>(
+    py: Python<'py>,
+    scenarios: Vec<Bound<'py, PyAny>>,
+    algorithm: &str,
+    seeds: Vec<u64>,
+    iterations: i64,
+    population: i64,
+    clearance: f64,
+    waypoints: i64,
+    spread: f64,
+    penalty: f64,
+    repair: bool,
+    polish: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let alg = Algorithm::parse(algorithm)?;
+    let o = options(0, iterations, population, clearance, waypoints, spread, penalty, repair, polish)?;
+    let scs: Vec<Scenario> = scenarios.iter().map(|s| scenario_from(s).map(|a| (*a).clone())).collect::<PyResult<_>>()?;
+    let recs = py.detach(|| bench::run(&scs, alg, &seeds, &o))?;
+    let d = PyDict::new(py);
+    macro_rules! col {
+        ($name:literal, $f:expr) => {
+            d.set_item($name, PyArray1::from_vec(py, recs.iter().map($f).collect::<Vec<_>>()))?;
+        };
+    }
+    col!("scenario", |r: &bench::Record| r.scenario as i64);
+    col!("seed", |r: &bench::Record| r.seed);
+    col!("length", |r: &bench::Record| r.length_m);
+    col!("optimal_length", |r: &bench::Record| r.optimal_length_m);
+    col!("gap", |r: &bench::Record| r.gap);
+    col!("raw_gap", |r: &bench::Record| r.raw_gap);
+    col!("collision_free", |r: &bench::Record| r.collision_free);
+    col!("raw_collision_free", |r: &bench::Record| r.raw_collision_free);
+    col!("evaluations", |r: &bench::Record| r.evaluations as i64);
+    col!("evaluations_to_1pct", |r: &bench::Record| r.evaluations_to_1pct as i64);
+    col!("seconds", |r: &bench::Record| r.seconds);
+    Ok(d)
+}
+
+/// The planners' cost function as a callable, for outside optimizers (mealpy):
+/// ``PathCost(scenario, clearance=2.0, waypoints=3, spread=0.3, penalty=100.0, repair=True)``;
+/// ``cost(x)`` for a flat array of ``2 * waypoints`` values in ``[lower, upper]``.
+#[pyclass(name = "PathCost", module = "drone_buildings", frozen)]
+pub struct PyPathCost {
+    problem: PathProblem,
+}
+
+#[pymethods]
+impl PyPathCost {
+    #[new]
+    #[pyo3(signature = (scenario, *, clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true))]
+    fn new(scenario: &Bound<'_, PyAny>, clearance: f64, waypoints: i64, spread: f64, penalty: f64, repair: bool) -> PyResult<Self> {
+        let o = options(0, 1, 1, clearance, waypoints, spread, penalty, repair, true)?;
+        let sc = scenario_from(scenario)?;
+        let obs = Obstacles::new(&sc, o.clearance_m)?;
+        let problem = PathProblem::new(
+            obs,
+            [sc.start[0], sc.start[1]],
+            [sc.target[0], sc.target[1]],
+            o.waypoints,
+            o.spread,
+            o.penalty_per_m,
+            o.repair,
+        )?;
+        Ok(PyPathCost { problem })
+    }
+
+    /// Number of decision variables (2 per waypoint).
+    #[getter]
+    fn dim(&self) -> usize {
+        self.problem.dim()
+    }
+
+    #[getter]
+    fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.problem.lower())
+    }
+
+    #[getter]
+    fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.problem.upper())
+    }
+
+    fn __call__(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let v = self.vector(x)?;
+        Ok(self.problem.cost(&v))
+    }
+
+    /// The polyline (start to target, an (M, 2) array) that `x` decodes to.
+    fn decode<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let v = self.vector(x)?;
+        let pts = self.problem.decode(&v);
+        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?)
+    }
+
+    /// What `plan` does with an optimizer's best point, for an outside optimizer's result:
+    /// decode, the same post-processing (if `polish`), the exact collision check. Returns a
+    /// dict with `waypoints`, `length`, `raw_length`, `collision_free`, `raw_collision_free`,
+    /// `polish_evaluations`.
+    #[pyo3(signature = (x, polish = true))]
+    fn finish<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, polish: bool) -> PyResult<Bound<'py, PyDict>> {
+        let v = self.vector(x)?;
+        let mut pts = self.problem.decode(&v);
+        let raw_length = crate::world::geometry::polyline_length(&pts);
+        let raw_free = self.problem.obstacles.path_free(&pts);
+        let evals = if polish { crate::plan::polish::polish(&self.problem, &mut pts, &Default::default()) } else { 0 };
+        let d = PyDict::new(py);
+        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+        d.set_item("waypoints", PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?)?;
+        d.set_item("length", crate::world::geometry::polyline_length(&pts))?;
+        d.set_item("raw_length", raw_length)?;
+        d.set_item("collision_free", self.problem.obstacles.path_free(&pts))?;
+        d.set_item("raw_collision_free", raw_free)?;
+        d.set_item("polish_evaluations", evals)?;
+        Ok(d)
+    }
+}
+
+impl PyPathCost {
+    fn vector(&self, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        let v: Vec<f64> = match x.extract::<PyReadonlyArray1<'_, f64>>() {
+            Ok(a) => a.as_slice()?.to_vec(),
+            Err(_) => x.extract()?,
+        };
+        if v.len() != self.problem.dim() || v.iter().any(|t| !t.is_finite()) {
+            return Err(Error::Config(format!(
+                "x must be {} finite numbers (2 per waypoint), got {} values",
+                self.problem.dim(),
+                v.len()
+            ))
+            .into());
+        }
+        Ok(v)
+    }
+}
+
+/// Adds `plan_path`, `bench_plans`, `PathCost` and `PLANNER_NAMES` to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(plan_path, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_plans, m)?)?;
+    m.add_class::<PyPathCost>()?;
+    m.add("PLANNER_NAMES", Algorithm::NAMES.to_vec())?;
+    Ok(())
+}
