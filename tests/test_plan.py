@@ -94,7 +94,9 @@ def test_path_cost_object() -> None:
     pts = c.decode(x)
     assert pts.shape[1] == 2 and pts.shape[0] >= 5
     fin = c.finish(x)
-    assert fin["length"] <= fin["raw_length"] + 1e-9
+    assert fin["polish_evaluations"] > 0 and fin["waypoints"].shape[1] == 2
+    if fin["raw_collision_free"]:
+        assert fin["length"] <= fin["raw_length"] + 1e-9
     with pytest.raises(ValueError):
         c(np.zeros(5))
 

@@ -224,21 +224,26 @@ def _summary(name: str, suite: str, d: dict[str, np.ndarray]) -> dict[str, Any]:
         "collision_free": float(np.mean(d["collision_free"])),
         "evals_to_1pct_median": _q(d["evaluations_to_1pct"], 0.5),
         "evals_to_1pct_mean": float(np.mean(d["evaluations_to_1pct"])),
+        "reach_1pct_of_optimum": float(np.mean(d["evaluations_to_1pct_of_optimum"] >= 0)),
+        "evals_to_1pct_of_optimum_median": _q(d["evaluations_to_1pct_of_optimum"][d["evaluations_to_1pct_of_optimum"] >= 0], 0.5),
         "evaluations_median": _q(d["evaluations"], 0.5),
         "ms_median": 1e3 * _q(d["seconds"], 0.5),
     }
 
 
-def _mealpy_pso(scs: list[Scenario], seeds: Iterable[int], iterations: int, population: int, clearance: float) -> dict[str, np.ndarray] | None:
+def _mealpy_pso(
+    scs: list[Scenario], seeds: Iterable[int], iterations: int, population: int, clearance: float, repair: bool, polish: bool
+) -> dict[str, np.ndarray] | None:
     """mealpy's OriginalPSO on the same cost (``PathCost``), budget (initial population +
     ``iterations - 1`` epochs) and post-processing; ``None`` when mealpy is missing."""
     try:
         from mealpy import PSO, FloatVar  # type: ignore[import-not-found]
     except ImportError:
         return None
-    cols: dict[str, list[Any]] = {k: [] for k in ("gap", "raw_gap", "collision_free", "evaluations", "evaluations_to_1pct", "seconds")}
+    keys = ("gap", "raw_gap", "collision_free", "evaluations", "evaluations_to_1pct", "evaluations_to_1pct_of_optimum", "seconds")
+    cols: dict[str, list[Any]] = {k: [] for k in keys}
     for sc in scs:
-        cost = _core.PathCost(sc, clearance=clearance)
+        cost = _core.PathCost(sc, clearance=clearance, repair=repair)
         opt = plan(sc, "visibility", clearance=clearance).length
         for seed in seeds:
             evals = [0]
@@ -260,18 +265,21 @@ def _mealpy_pso(scs: list[Scenario], seeds: Iterable[int], iterations: int, popu
             model = PSO.OriginalPSO(epoch=max(iterations - 1, 1), pop_size=population)
             t0 = time.perf_counter()
             g = model.solve(problem, seed=int(seed))
-            fin = cost.finish(np.asarray(g.solution, dtype=float))
+            fin = cost.finish(np.asarray(g.solution, dtype=float), polish)
             secs = time.perf_counter() - t0
             # mealpy keeps the best fitness per epoch in its history
             hist = list(getattr(model.history, "list_global_best_fit", []))
             final = hist[-1] if hist else best[0]
             per_epoch = population
-            e1 = next((population + i * per_epoch for i, c in enumerate(hist) if c <= final * 1.01), evals[0])
+            # mealpy's history: one entry per epoch, the first after initial population + 1 epoch
+            e1 = next((population + (i + 1) * per_epoch for i, c in enumerate(hist) if c <= final * 1.01), evals[0])
+            eo = next((population + (i + 1) * per_epoch for i, c in enumerate(hist) if c <= opt * 1.01), -1)
             cols["gap"].append(fin["length"] / opt - 1)
             cols["raw_gap"].append(fin["raw_length"] / opt - 1)
             cols["collision_free"].append(bool(fin["collision_free"]))
             cols["evaluations"].append(evals[0] + int(fin["polish_evaluations"]))
             cols["evaluations_to_1pct"].append(e1)
+            cols["evaluations_to_1pct_of_optimum"].append(eo)
             cols["seconds"].append(secs)
     return {k: np.asarray(v) for k, v in cols.items()}
 
@@ -286,6 +294,8 @@ def bench_planners(
     clearance: float = 2.0,
     mealpy: bool = True,
     mealpy_seeds: int | None = None,
+    repair: bool = True,
+    polish: bool = True,
 ) -> list[dict[str, Any]]:
     """The planner benchmark of issue 3: every algorithm on ``case1`` and ``case2`` over
     ``seeds`` seeds and on ``cities`` procedural cities (``Scenario.random(seed=i)``, planner
@@ -295,7 +305,11 @@ def bench_planners(
 
     Returns one row (a dict) per suite and algorithm: ``gap_median``, ``gap_p90``,
     ``collision_free`` (rate), ``evals_to_1pct_median`` (evaluations until the best cost of
-    the optimizer was within 1% of its final value), ``ms_median`` (wall time per plan), ...
+    the optimizer was within 1% of its final value), ``reach_1pct_of_optimum`` (share of runs
+    whose optimizer got within 1% of the exact optimum before the post-processing) and
+    ``evals_to_1pct_of_optimum_median`` (evaluations it took them), ``ms_median`` (wall time
+    per plan), ... ``repair`` / ``polish`` switch the decoder repair and the post-processing
+    off for every algorithm alike (the plain penalty method of the paper).
     Format it with :func:`format_bench_table`. The loops over runs are in Rust, GIL released.
     """
     for name, v in (("seeds", seeds), ("cities", cities)):
@@ -310,14 +324,16 @@ def bench_planners(
     for suite, scs, sd in suites:
         hybrid_ms = None
         for alg in algorithms:
-            d = _core.bench_plans(scs, alg, sd, iterations=iterations, population=population, clearance=clearance)
+            d = _core.bench_plans(
+                scs, alg, sd, iterations=iterations, population=population, clearance=clearance, repair=repair, polish=polish
+            )
             row = _summary(alg, suite, d)
             if alg == "hybrid":
                 hybrid_ms = row["ms_median"]
             rows.append(row)
         if mealpy:
             ms = sd if mealpy_seeds is None or len(scs) > 1 else list(range(mealpy_seeds))
-            d = _mealpy_pso(scs, ms, iterations, population, clearance)
+            d = _mealpy_pso(scs, ms, iterations, population, clearance, repair, polish)
             if d is not None:
                 row = _summary("mealpy-pso", suite, d)
                 if hybrid_ms:
@@ -328,13 +344,17 @@ def bench_planners(
 
 def format_bench_table(rows: list[dict[str, Any]]) -> str:
     """The rows of :func:`bench_planners` as a fixed-width text table."""
-    head = f"{'suite':<11} {'algorithm':<11} {'runs':>4} {'gap med':>8} {'gap p90':>8} {'free':>6} {'ev->1% med':>10} {'ev->1% mean':>11} {'evals':>6} {'ms/plan':>8} {'x hybrid':>8}"
+    head = (
+        f"{'suite':<11} {'algorithm':<11} {'runs':>4} {'gap med':>8} {'gap p90':>8} {'free':>6} {'ev->1% med':>10} "
+        f"{'ev->1% mean':>11} {'1%opt':>6} {'ev->1%opt':>9} {'evals':>6} {'ms/plan':>8} {'x hybrid':>8}"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         ratio = r.get("time_ratio_vs_hybrid")
         lines.append(
             f"{r['suite']:<11} {r['algorithm']:<11} {r['runs']:>4} {100 * r['gap_median']:>7.2f}% {100 * r['gap_p90']:>7.2f}% "
             f"{100 * r['collision_free']:>5.1f}% {r['evals_to_1pct_median']:>10.0f} {r['evals_to_1pct_mean']:>11.0f} "
+            f"{100 * r['reach_1pct_of_optimum']:>5.0f}% {r['evals_to_1pct_of_optimum_median']:>9.0f} "
             f"{r['evaluations_median']:>6.0f} {r['ms_median']:>8.2f} {('' if ratio is None else f'{ratio:.1f}'):>8}"
         )
     return "\n".join(lines)

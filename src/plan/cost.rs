@@ -1,17 +1,35 @@
-//! The path problem: `K` intermediate waypoints at the cruise altitude between start and
-//! target, cost = polyline length (the paper's Eq. 12 summed over the legs) plus a penalty.
+//! The path problem: `K` guide waypoints at the cruise altitude between start and target,
+//! cost = polyline length (the paper's Eq. 12 summed over the legs) plus a penalty.
 //!
-//! Parameterisation (18 weights for the default K = 9, as the paper's Table 5): waypoint `i`
-//! is `(s_i, d_i)`, its position along the start-target line as a fraction of the line's
-//! length (`s` in [-0.1, 1.1]) and its signed offset perpendicular to it (`d` in [-W, W], W
-//! the largest distance of a corner of the flight area from the line, so every point of the
-//! area is reachable). Decoding sorts the waypoints by `s`, so every point of the search box
-//! is a path that runs forward along the line, never a loop.
+//! Parameterisation (`2 K` weights; default K = 3): waypoint `i` is `(s_i, d_i)`, its position
+//! along the start-target line as a fraction of the line's length, `s_i` in its own slot
+//! `[i / K, (i + 1) / K]` (so the waypoints are always in order along the line, never a loop;
+//! decoding also sorts by `s`, a no-op then), and its signed offset perpendicular to the line,
+//! `d_i` in `[-W, W]`, `W = spread x` the line's length (`spread` 0.3), capped by the farthest
+//! corner of the flight area.
+//!
+//! Repair decoding (`repair`, on by default; a standard constraint-handling decoder, not in the
+//! paper). With the plain penalty method the paper's budget (2,500 evaluations) is far from
+//! enough on these maps: every route of `case1` passes a 6 m or 8 m wide corridor between
+//! grown footprints, and without the repair (K = 9, 18 weights, d over the whole area, 30
+//! seeds) the best path of CPSO / firefly / bees / hybrid was collision-free in only 10% /
+//! 3% / 63% / 10% of the runs on `case1` (60% / 60% / 77% / 77% on `case2`), with median
+//! gaps of 25-60%. The decoder therefore
+//! 1. clamps a waypoint into the flight area and, if it lies inside a grown footprint, moves it
+//!    to the nearest point of that footprint's boundary (up to 4 times, for overlaps);
+//! 2. walks the legs in order; a leg that crosses a grown footprint is replaced by the shorter
+//!    of the two ways around that footprint's boundary through its corners (1 to 3 corners,
+//!    staying in the area), and the new legs are processed the same way (a bounded stack; at
+//!    most [`MAX_POINTS`] points in all).
+//!
+//! The optimizers still do the search: the guide waypoints decide on which side of every
+//! building the path goes (the homotopy class) and the order. The decoded polyline is what is
+//! costed, returned and checked; whatever the repair could not fix is penalised.
 //!
 //! Penalty: `penalty_per_m` (100) times the length of the path strictly inside the
 //! footprints grown by the clearance ([`Obstacles`]), plus the same factor times the distance
 //! by which a waypoint lies outside the flight area. Cost evaluation allocates nothing
-//! (a stack buffer of [`MAX_WAYPOINTS`] points) and tests a leg against a box only when their
+//! (stack buffers of [`MAX_POINTS`] points) and tests a leg against a box only when their
 //! bounding boxes overlap.
 
 use super::optimizer::Problem;

@@ -215,6 +215,13 @@ impl PlanResult {
     }
 }
 
+impl PlanResult {
+    /// Evaluations until the metaheuristic's best cost was at most `cost` (`None`: never).
+    pub fn evaluations_to_reach(&self, cost: f64) -> Option<usize> {
+        self.history.iter().zip(&self.history_evals).find(|(c, _)| **c <= cost).map(|(_, e)| *e)
+    }
+}
+
 /// Plans a path through `scenario` with `algorithm` (see the module docs).
 pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Result<PlanResult> {
     opts.validate()?;
@@ -308,6 +315,9 @@ pub mod bench {
         pub raw_collision_free: bool,
         pub evaluations: usize,
         pub evaluations_to_1pct: usize,
+        /// Evaluations until the optimizer's best cost was within 1% of the exact optimum
+        /// (`None`: never, or no optimum).
+        pub evaluations_to_1pct_of_optimum: Option<usize>,
         pub seconds: f64,
     }
 
@@ -331,6 +341,7 @@ pub mod bench {
                     raw_collision_free: r.raw_collision_free,
                     evaluations: r.evaluations,
                     evaluations_to_1pct: r.evaluations_to_within(0.01),
+                    evaluations_to_1pct_of_optimum: r.evaluations_to_reach(optimal * 1.01),
                     seconds: r.seconds,
                 });
             }

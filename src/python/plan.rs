@@ -155,6 +155,7 @@ fn bench_plans<'py>(
     col!("raw_collision_free", |r: &bench::Record| r.raw_collision_free);
     col!("evaluations", |r: &bench::Record| r.evaluations as i64);
     col!("evaluations_to_1pct", |r: &bench::Record| r.evaluations_to_1pct as i64);
+    col!("evaluations_to_1pct_of_optimum", |r: &bench::Record| r.evaluations_to_1pct_of_optimum.map_or(-1, |e| e as i64));
     col!("seconds", |r: &bench::Record| r.seconds);
     Ok(d)
 }
