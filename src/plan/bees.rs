@@ -120,3 +120,19 @@ impl Optimizer for Bees {
         tr.finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::optimizer::Sphere;
+    use rand::SeedableRng;
+
+    #[test]
+    fn table_4_budget() {
+        // SB at iteration 0, then RB + (SB - FB) = 50 + 10 per iteration
+        let p = Sphere::new(4, 3.0);
+        let r = Bees::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(2), Budget::default());
+        assert_eq!(r.evaluations, 20 + 49 * 60);
+        assert_eq!(r.history_evals[1], 80);
+    }
+}

@@ -188,7 +188,8 @@ impl PathProblem {
             }
         }
         let (t0, t1, r) = first?;
-        if t0 <= 0.0 || t1 >= 1.0 || r.contains_strict(a) || r.contains_strict(b) {
+        // an end on the boundary is fine (t0 = 0 or t1 = 1): the walk starts or ends there
+        if r.contains_strict(a) || r.contains_strict(b) {
             return None;
         }
         let at = |t: f64| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
@@ -370,6 +371,22 @@ mod tests {
         let want = crate::world::geometry::polyline_length(&pts) + 100.0 * p.obstacles.length_inside(&pts);
         assert!((p.cost(&x) - want).abs() < 1e-9 * want);
         assert!(p.obstacles.length_inside(&pts) > 0.0);
+    }
+
+    #[test]
+    fn repair_detours_around_a_crossed_footprint() {
+        let s = Scenario::builtin("case1").unwrap();
+        let obs = Obstacles::new(&s, 2.0).unwrap();
+        let p = PathProblem::new(obs, [s.start[0], s.start[1]], [s.target[0], s.target[1]], 3, 0.3, 100.0, true).unwrap();
+        // the straight line crosses several footprints; decoded, it goes around them
+        let x = [1.0 / 6.0, 0.0, 0.5, 0.0, 5.0 / 6.0, 0.0];
+        let pts = p.decode(&x);
+        assert!(pts.len() > 5, "{pts:?}");
+        assert!(p.obstacles.length_inside(&pts) < 1e-9, "{pts:?}");
+        assert!((p.cost(&x) - crate::world::geometry::polyline_length(&pts)).abs() < 1e-9);
+        // edges: bottom, right, top, left
+        let r = Rect::new(0.0, 0.0, 10.0, 10.0);
+        assert_eq!([edge_of(&r, [5.0, 0.0]), edge_of(&r, [10.0, 5.0]), edge_of(&r, [5.0, 10.0]), edge_of(&r, [0.0, 5.0])], [0, 1, 2, 3]);
     }
 
     #[test]

@@ -100,3 +100,27 @@ impl Optimizer for Cpso {
         tr.finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::optimizer::Sphere;
+    use rand::SeedableRng;
+
+    #[test]
+    fn inertia_goes_linearly_from_w_max_to_w_min() {
+        // Eq. 14 over 50 iterations
+        assert_eq!(inertia(0.9, 0.3, 0, 50), 0.9);
+        assert!((inertia(0.9, 0.3, 49, 50) - 0.3).abs() < 1e-12);
+        assert!((inertia(0.9, 0.3, 1, 3) - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn spends_population_times_iterations() {
+        let p = Sphere::new(4, 3.0);
+        let r = Cpso::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget::default());
+        assert_eq!(r.evaluations, 2500);
+        assert_eq!(r.history_evals[0], 50);
+        assert!(r.history.windows(2).all(|w| w[1] <= w[0]));
+    }
+}

@@ -103,3 +103,24 @@ impl Optimizer for Firefly {
         tr.finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::optimizer::Sphere;
+    use rand::SeedableRng;
+
+    #[test]
+    fn alpha_decays_geometrically_between_its_ends() {
+        assert_eq!(geometric(0.2, 0.002, 1, 50), 0.2);
+        assert!((geometric(0.2, 0.002, 49, 50) - 0.002).abs() < 1e-15);
+        assert!(geometric(0.2, 0.002, 25, 50) < 0.2 && geometric(0.2, 0.002, 25, 50) > 0.002);
+    }
+
+    #[test]
+    fn one_evaluation_per_firefly_and_iteration() {
+        let p = Sphere::new(3, 2.0);
+        let r = Firefly::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(1), Budget { iterations: 10, population: 7 });
+        assert_eq!(r.evaluations, 70);
+    }
+}

@@ -164,8 +164,8 @@ impl Optimizer for Hybrid {
             // Bees neighbourhood search around the best personal bests (Eq. 21)
             porder.sort_by(|&a, &b| pcost[a].total_cmp(&pcost[b]).then(a.cmp(&b)));
             let ngh = geometric(self.ngh0, self.ngh_end, k, budget.iterations);
-            for s in 0..sites.min(n) {
-                let site = porder[s];
+            for s in 0..sites {
+                let site = porder[s % n];
                 for _ in 0..self.recruits {
                     let centre = &pbest[site * d..(site + 1) * d];
                     for t in 0..d {
@@ -198,3 +198,21 @@ impl Optimizer for Hybrid {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::optimizer::Sphere;
+    use rand::SeedableRng;
+
+    #[test]
+    fn spends_exactly_the_table_5_budget_and_handles_tiny_populations() {
+        let p = Sphere::new(4, 3.0);
+        let r = Hybrid::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget::default());
+        assert_eq!(r.evaluations, 2500);
+        for pop in 1..=21 {
+            let r = Hybrid::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget { iterations: 3, population: pop });
+            assert_eq!(r.evaluations, 3 * pop, "population {pop}");
+        }
+    }
+}
