@@ -94,9 +94,9 @@ fn same_step_autoreset_keeps_the_final_observation() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let src = ScenarioSource::Random(CityParams::default());
-    let one = run_batch(src.clone(), 9, 1, Autoreset::NextStep, 400);
-    assert_eq!(one, run_batch(src.clone(), 9, 2, Autoreset::NextStep, 400));
-    assert_eq!(one, run_batch(src, 9, 4, Autoreset::NextStep, 400));
+    let one = run_batch(src.clone(), 80, 1, Autoreset::NextStep, 300);
+    assert_eq!(one, run_batch(src.clone(), 80, 2, Autoreset::NextStep, 300));
+    assert_eq!(one, run_batch(src, 80, 4, Autoreset::NextStep, 300));
 }
 
 #[test]

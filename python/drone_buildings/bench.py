@@ -76,6 +76,63 @@ def run(scenario: str = "random", steps: int = 200_000, rays: tuple[int, ...] = 
     return out
 
 
+@dataclass
+class VectorRate:
+    num_envs: int
+    rust_batch: float
+    vector_env: float
+    sync_vector_env: float
+    bytes_per_env: int
+
+    @property
+    def speedup(self) -> float:
+        return self.vector_env / self.sync_vector_env
+
+
+def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 1024), lidar_rays: int = 16,
+                 env_steps: int = 1_000_000, sync_env_steps: int = 50_000, num_threads: int = 0,
+                 seed: int = 0) -> list[VectorRate]:
+    """Env-steps per second of the Rust batch (raw, GIL released), of ``make_vec``'s VectorEnv
+    stepped from Python (infos included), and of Gymnasium's ``SyncVectorEnv`` over N single
+    envs, in the same run, with the same pre-drawn actions."""
+    from drone_buildings.vector import DroneBuildingsVectorEnv
+
+    out = []
+    for n in sizes:
+        t_steps = max(env_steps // n, 20)
+        actions = bench_actions(t_steps * n, seed).reshape(t_steps, n, 4)
+        v = DroneBuildingsVectorEnv(n, scenario=scenario, lidar_rays=lidar_rays, num_threads=num_threads)
+        v.reset(seed=seed)
+        raw = t_steps * n / v.core.run_actions(actions)
+        v.reset(seed=seed)
+        t0 = time.perf_counter()
+        for a in actions:
+            v.step(a)
+        vec = t_steps * n / (time.perf_counter() - t0)
+        s_steps = max(sync_env_steps // n, 10)
+        sync = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="sync",
+                            scenario=scenario, lidar_rays=lidar_rays)
+        sync.reset(seed=seed)
+        t0 = time.perf_counter()
+        for a in actions[:s_steps]:
+            sync.step(a)
+        syn = min(s_steps, t_steps) * n / (time.perf_counter() - t0)
+        sync.close()
+        out.append(VectorRate(n, raw, vec, syn, v.core.bytes_per_env))
+    return out
+
+
+def format_vector_table(rates: list[VectorRate]) -> str:
+    lines = [
+        f"{'N':>5} {'Rust batch':>12} {'make_vec':>12} {'SyncVectorEnv':>14} {'ratio':>6} {'bytes/env':>9}",
+        "-" * 63,
+    ]
+    for r in rates:
+        lines.append(f"{r.num_envs:>5} {r.rust_batch:>12,.0f} {r.vector_env:>12,.0f} {r.sync_vector_env:>14,.0f} "
+                     f"{r.speedup:>5.0f}x {r.bytes_per_env:>9}")
+    return "\n".join(lines)
+
+
 def format_table(rates: list[StepRate]) -> str:
     lines = [
         f"{'path':<16} {'lidar':>5} {'steps':>9} {'episodes':>8} {'env-steps/s':>13}",
@@ -92,11 +149,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rays", default="0,16", help="comma-separated lidar ray counts (default 0,16)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--vector", action="store_true",
+                   help="the batched env: N = 1, 16, 256, 1024 (16 rays) beside SyncVectorEnv")
+    p.add_argument("--sizes", default="1,16,256,1024", help="batch sizes for --vector")
+    p.add_argument("--threads", type=int, default=0, help="threads of the batch for --vector (0: one per core)")
 
 
 def main_from_args(args: argparse.Namespace) -> int:
     if args.steps <= 0:
         raise SystemExit("--steps must be a positive integer")
+    if args.vector:
+        sizes = tuple(int(n) for n in str(args.sizes).split(",") if n.strip())
+        vrates = bench_vector(args.scenario if args.scenario != "random" else "case1", sizes,
+                              num_threads=args.threads, seed=args.seed)
+        if args.json:
+            print(json.dumps([dict(asdict(r), speedup=r.speedup) for r in vrates]))
+        else:
+            print("env-steps per second, 16 lidar rays, rotor actions 0.1 + 0.1 N(0, 1), autoresets included")
+            print("Rust batch: raw, GIL released; make_vec: the VectorEnv stepped from Python with infos;")
+            print("ratio: make_vec over Gymnasium's SyncVectorEnv of N single envs, in this run")
+            print(format_vector_table(vrates))
+        return 0
     rays = tuple(int(r) for r in str(args.rays).split(",") if r.strip())
     rates = run(args.scenario, args.steps, rays, args.seed)
     if args.json:

@@ -62,6 +62,7 @@ class DroneBuildingsVectorEnv(VectorEnv):
         self.render_mode = None
         self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
         self._mask = np.ones(self.num_envs, dtype=bool)
+        self._mask.setflags(write=False)  # shared by every info key of every step
 
     @property
     def core(self) -> CoreVecEnv:
@@ -87,9 +88,9 @@ class DroneBuildingsVectorEnv(VectorEnv):
         out: dict[str, Any] = {}
         for key in ("distance", "is_success", "path_length", "energy", "time"):
             out[key] = raw[key]
-            out["_" + key] = mask.copy()
+            out["_" + key] = mask
         out["collision"] = collision_names(raw["collision_kind"], raw["collision_building"])
-        out["_collision"] = mask.copy()
+        out["_collision"] = mask
         return out
 
     def close_extras(self, **kwargs: Any) -> None:

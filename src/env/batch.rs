@@ -74,7 +74,7 @@ impl std::fmt::Debug for VecEnv {
 }
 
 /// Batches smaller than this are stepped on the calling thread.
-const SEQUENTIAL_BELOW: usize = 8;
+const SEQUENTIAL_BELOW: usize = 64;
 
 /// Largest batch.
 pub const MAX_ENVS: usize = 1 << 20;
@@ -218,12 +218,16 @@ impl VecEnv {
                 .zip(actions.chunks(a))
                 .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode));
         }
+        // a few large contiguous pieces per thread: rayon's default splitting down to single
+        // envs costs more than a step of a few envs
+        let min_len = (envs.len() / (4 * self.num_threads)).max(16);
         self.pool.install(|| {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(n))
                 .zip(fin.par_chunks_mut(n))
                 .zip(rows.par_iter_mut())
                 .zip(actions.par_chunks(a))
+                .with_min_len(min_len)
                 .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode))
         })
     }

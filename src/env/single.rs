@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::{ActionType, EnvConfig, OBS_LIMITS};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
-use crate::world::{CityParams, ColliderHandle, DRONE_RADIUS_M, Scenario, World};
+use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
 
 /// Height above the ground after which the drone counts as airborne: touching the ground
 /// after that ends the episode, m.
@@ -80,7 +80,7 @@ pub struct Env {
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
     obs_limit: [f32; 15],
-    lidar_scratch: Vec<ColliderHandle>,
+    lidar_scratch: Vec<u32>,
     steps: u64,
     max_steps: u64,
     took_off: bool,
@@ -220,7 +220,7 @@ impl Env {
         std::mem::size_of::<Self>()
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
-            + self.lidar_scratch.capacity() * std::mem::size_of::<ColliderHandle>()
+            + self.lidar_scratch.capacity() * std::mem::size_of::<u32>()
     }
 
     /// Whether the episode has ended (or never started) and `reset` is due.

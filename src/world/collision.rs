@@ -5,13 +5,12 @@
 //! rapier3d 0.36 works in f32 with glam-style types; the conversion from the core's f64
 //! stays in this file. f32 resolves 3e-5 m at 300 m, well inside the 1 mm the sensor promises.
 
-use rapier3d::parry::query::{DefaultQueryDispatcher, ShapeCastOptions};
+use rapier3d::parry::query::{DefaultQueryDispatcher, RayCast, ShapeCastOptions};
 use rapier3d::prelude::*;
 
 use super::scenario::Scenario;
 
-/// Handle of a building's collider (scratch space for [`World::lidar_scan`]).
-pub use rapier3d::prelude::ColliderHandle;
+
 
 /// What the drone's ball met during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,6 +28,8 @@ pub struct World {
     broad_phase: BroadPhaseBvh,
     ball: Ball,
     radius_m: f64,
+    /// World-space box of each building, by building index, for the range scan.
+    boxes: Vec<Aabb>,
 }
 
 impl std::fmt::Debug for World {
@@ -49,6 +50,7 @@ impl World {
         let mut colliders = ColliderSet::new();
         let mut broad_phase = BroadPhaseBvh::new();
         let params = IntegrationParameters::default();
+        let mut boxes = Vec::with_capacity(scenario.buildings.len());
         for (k, b) in scenario.buildings.iter().enumerate() {
             let half = [(b.x1 - b.x0) / 2.0, (b.y1 - b.y0) / 2.0, b.height_m / 2.0];
             let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.height_m / 2.0];
@@ -57,10 +59,11 @@ impl World {
                 .user_data(k as u128)
                 .build();
             let aabb = co.compute_aabb();
+            boxes.push(aabb);
             let h = colliders.insert(co);
             broad_phase.set_aabb(&params, h, aabb);
         }
-        World { bodies, colliders, broad_phase, ball: Ball::new(radius_m as Real), radius_m }
+        World { bodies, colliders, broad_phase, ball: Ball::new(radius_m as Real), radius_m, boxes }
     }
 
     /// Number of buildings.
@@ -111,8 +114,8 @@ impl World {
     /// `(cos angle_k, sin angle_k)` in `dirs`; `out[k]` gets the range over `range_m`, in [0, 1].
     ///
     /// One broad-phase query gathers the buildings within range (into `scratch`, reused, so
-    /// nothing is allocated once it has grown), then each ray is cast against those cuboids
-    /// only: the same parry ray casts as [`World::ray_distance`], without a BVH walk per ray.
+    /// nothing is allocated once it has grown), then each ray is cast against those buildings'
+    /// boxes only (parry's box ray cast, the one its cuboids use), without a BVH walk per ray.
     pub fn lidar_scan(
         &self,
         origin: [f64; 3],
@@ -120,24 +123,22 @@ impl World {
         dirs: &[(f64, f64)],
         range_m: f64,
         out: &mut [f32],
-        scratch: &mut Vec<ColliderHandle>,
+        scratch: &mut Vec<u32>,
     ) {
         let q = self.query();
         let o = v3(origin);
         let r = range_m as Real;
         let aabb = Aabb::new(o - Vector::new(r, r, 1e-3), o + Vector::new(r, r, 1e-3));
         scratch.clear();
-        scratch.extend(q.intersect_aabb_conservative(aabb).map(|(h, _)| h));
+        scratch.extend(q.intersect_aabb_conservative(aabb).map(|(_, co)| co.user_data as u32));
         let (sy, cy) = yaw.sin_cos();
         for (k, &(c, s)) in dirs.iter().enumerate() {
             let dir = Vector::new((cy * c - sy * s) as Real, (sy * c + cy * s) as Real, 0.0);
             let ray = Ray::new(o, dir);
             let mut best = r;
-            for h in scratch.iter() {
-                if let Some(co) = self.colliders.get(*h) {
-                    if let Some(t) = co.shape().cast_ray(co.position(), &ray, best, true) {
-                        best = best.min(t);
-                    }
+            for &k in scratch.iter() {
+                if let Some(t) = self.boxes[k as usize].cast_local_ray(&ray, best, true) {
+                    best = best.min(t);
                 }
             }
             out[k] = ((best / r) as f32).clamp(0.0, 1.0);

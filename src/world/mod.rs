@@ -8,5 +8,5 @@ pub mod geometry;
 pub mod scenario;
 
 pub use city::CityParams;
-pub use collision::{ColliderHandle, Hit, World};
+pub use collision::{Hit, World};
 pub use scenario::{BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, Scenario};
