@@ -140,8 +140,7 @@ impl PathProblem {
         let mut n = 1;
         out[0] = self.start;
         let mut stack = [[0.0_f64; 2]; 8];
-        for i in 0..=k {
-            let q = if i < k { p[i] } else { self.target };
+        for (i, q) in p[..k].iter().copied().chain(std::iter::once(self.target)).enumerate() {
             let mut sp = 1;
             stack[0] = q;
             while sp > 0 {
@@ -208,10 +207,10 @@ impl PathProblem {
             let m = if ccw { n_ccw } else { 4 - n_ccw };
             let mut c = [[0.0; 2]; 3];
             let mut ok = true;
-            for j in 0..m {
+            for (j, cj) in c.iter_mut().enumerate().take(m) {
                 let idx = if ccw { (e_in + 1 + j) % 4 } else { (e_in + 4 - j) % 4 };
-                c[j] = cs[idx];
-                ok &= in_area(c[j]);
+                *cj = cs[idx];
+                ok &= in_area(*cj);
             }
             if !ok {
                 continue;

@@ -214,7 +214,7 @@ impl PyPathCost {
         let v = self.vector(x)?;
         let pts = self.problem.decode(&v);
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?)
+        PyArray1::from_vec(py, flat).reshape([pts.len(), 2])
     }
 
     /// What `plan` does with an optimizer's best point, for an outside optimizer's result:
