@@ -248,12 +248,14 @@ def _mealpy_pso(
         for seed in seeds:
             evals = [0]
             best = [float("inf")]
+            trace: list[tuple[int, float]] = []  # (evaluations so far, new best)
 
             def f(x: np.ndarray) -> float:
                 c = cost(np.asarray(x, dtype=float))
                 evals[0] += 1
                 if c < best[0]:
                     best[0] = c
+                    trace.append((evals[0], c))
                 return c
 
             problem = {
@@ -267,13 +269,9 @@ def _mealpy_pso(
             g = model.solve(problem, seed=int(seed))
             fin = cost.finish(np.asarray(g.solution, dtype=float), polish)
             secs = time.perf_counter() - t0
-            # mealpy keeps the best fitness per epoch in its history
-            hist = list(getattr(model.history, "list_global_best_fit", []))
-            final = hist[-1] if hist else best[0]
-            per_epoch = population
-            # mealpy's history: one entry per epoch, the first after initial population + 1 epoch
-            e1 = next((population + (i + 1) * per_epoch for i, c in enumerate(hist) if c <= final * 1.01), evals[0])
-            eo = next((population + (i + 1) * per_epoch for i, c in enumerate(hist) if c <= opt * 1.01), -1)
+            final = best[0]
+            e1 = next((e for e, c in trace if c <= final * 1.01), evals[0])
+            eo = next((e for e, c in trace if c <= opt * 1.01), -1)
             cols["gap"].append(fin["length"] / opt - 1)
             cols["raw_gap"].append(fin["raw_length"] / opt - 1)
             cols["collision_free"].append(bool(fin["collision_free"]))

@@ -187,6 +187,8 @@ pub struct PlanResult {
     pub history: Vec<f64>,
     /// Cost evaluations spent up to the end of each iteration.
     pub history_evals: Vec<usize>,
+    /// Every improvement of the metaheuristic's best: (evaluations so far, new best cost).
+    pub improvements: Vec<(usize, f64)>,
     /// All cost evaluations, the post-processing included.
     pub evaluations: usize,
     /// Of which the post-processing.
@@ -207,18 +209,18 @@ pub struct PlanResult {
 
 impl PlanResult {
     /// Evaluations until the best cost of the metaheuristic was within `rel` (0.01) of its
-    /// final value: the first iteration's evaluation count where `history <= (1 + rel) final`.
+    /// final value, counted to the evaluation (not the iteration).
     pub fn evaluations_to_within(&self, rel: f64) -> usize {
         let Some(&last) = self.history.last() else { return 0 };
-        let thr = last * (1.0 + rel);
-        self.history.iter().zip(&self.history_evals).find(|(c, _)| **c <= thr).map(|(_, e)| *e).unwrap_or(0)
+        self.evaluations_to_reach(last * (1.0 + rel)).unwrap_or(0)
     }
 }
 
 impl PlanResult {
-    /// Evaluations until the metaheuristic's best cost was at most `cost` (`None`: never).
+    /// Evaluations until the metaheuristic's best cost was at most `cost` (`None`: never),
+    /// counted to the evaluation.
     pub fn evaluations_to_reach(&self, cost: f64) -> Option<usize> {
-        self.history.iter().zip(&self.history_evals).find(|(c, _)| **c <= cost).map(|(_, e)| *e)
+        self.improvements.iter().find(|(_, c)| *c <= cost).map(|(e, _)| *e)
     }
 }
 
@@ -260,6 +262,7 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
             cost,
             history: Vec::new(),
             history_evals: Vec::new(),
+            improvements: Vec::new(),
             evaluations: 0,
             polish_evaluations: 0,
             raw_length_m: sp.length_m,
@@ -287,6 +290,7 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
         length_m,
         history: res.history,
         history_evals: res.history_evals,
+        improvements: res.improvements,
         evaluations: res.evaluations + polish_evaluations,
         polish_evaluations,
         raw_length_m,

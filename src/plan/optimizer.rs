@@ -54,6 +54,8 @@ pub struct OptResult {
     pub history_evals: Vec<usize>,
     /// Total cost evaluations.
     pub evaluations: usize,
+    /// Every improvement of the best: (evaluations so far, new best cost).
+    pub improvements: Vec<(usize, f64)>,
 }
 
 /// A minimiser. Object safe: planners hold `Box<dyn Optimizer>`.
@@ -72,6 +74,7 @@ pub(crate) struct Tracker<'a> {
     pub best_cost: f64,
     pub history: Vec<f64>,
     pub history_evals: Vec<usize>,
+    pub improvements: Vec<(usize, f64)>,
 }
 
 impl<'a> Tracker<'a> {
@@ -83,6 +86,7 @@ impl<'a> Tracker<'a> {
             best_cost: f64::INFINITY,
             history: Vec::with_capacity(iterations),
             history_evals: Vec::with_capacity(iterations),
+            improvements: Vec::with_capacity(64),
         }
     }
 
@@ -94,6 +98,7 @@ impl<'a> Tracker<'a> {
         if c < self.best_cost {
             self.best_cost = c;
             self.best_x.copy_from_slice(x);
+            self.improvements.push((self.evaluations, c));
         }
         c
     }
@@ -111,6 +116,7 @@ impl<'a> Tracker<'a> {
             history: self.history,
             history_evals: self.history_evals,
             evaluations: self.evaluations,
+            improvements: self.improvements,
         }
     }
 }
