@@ -42,6 +42,9 @@ def register_envs() -> None:
 register_envs()
 
 from drone_buildings.env import DroneBuildingsEnv  # noqa: E402
+from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan  # noqa: E402
+from drone_buildings.baselines import PlannerPidPolicy, TunedGains, tune_pid  # noqa: E402
+from drone_buildings._core import Trajectory  # noqa: E402
 
 __all__ = [
     "ENV_ID",
@@ -49,10 +52,19 @@ __all__ = [
     "ConfigError",
     "DroneBuildingsEnv",
     "DroneBuildingsError",
+    "PlanResult",
+    "PlannerPidPolicy",
     "PlanningError",
     "ResetNeeded",
     "Scenario",
     "ScenarioError",
+    "Trajectory",
+    "TunedGains",
     "__version__",
+    "bench_planners",
+    "format_bench_table",
+    "plan",
+    "plot_plan",
     "register_envs",
+    "tune_pid",
 ]

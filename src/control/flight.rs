@@ -20,11 +20,11 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::controller::{Controller, ControllerConfig, Gains};
-use super::trajectory::Trajectory;
+use super::controller::{ControlOutput, Controller, ControllerConfig, Gains};
+use super::trajectory::{Reference, Trajectory};
 use super::tuning::OnlineTuning;
 use crate::error::Result;
-use crate::model::{DT_S, Quadrotor, rotor_power_w};
+use crate::model::{DT_S, Quadrotor, State, rotor_power_w};
 use crate::world::{DRONE_RADIUS_M, Scenario, World};
 
 /// How to fly. Every field says its unit and default.
@@ -109,88 +109,79 @@ fn a3(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// Flies `trajectory` in `scenario` with `gains`: steps the model at 100 Hz under the
-/// controller until the trajectory's end plus `settle_s`, or until contact.
-pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &FlyOptions) -> Result<FlightLog> {
-    let cpu0 = Instant::now();
-    let world = World::new(scenario, DRONE_RADIUS_M);
-    let p = opts.controller.params;
-    let mut ctl = Controller::new(*gains, opts.controller)?;
-    let mut quad = Quadrotor::new(p, Vector3::from(scenario.start));
-    let dt = DT_S;
-    let t_end = trajectory.duration_s() + opts.settle_s.max(0.0);
-    let n = (t_end / dt).round() as usize;
-    let t_takeoff = trajectory.takeoff_duration_s();
-    let zc = trajectory.cruise_altitude_m();
-    let mut log = FlightLog::default();
-    if opts.record {
-        for v in [&mut log.pos_des, &mut log.pos, &mut log.vel_des, &mut log.vel, &mut log.euler_des, &mut log.euler] {
-            v.reserve(n);
-        }
-        log.t_s.reserve(n);
-        log.tf.reserve(n);
-        log.speed_mps.reserve(n);
-        log.saturated.reserve(n);
-    }
-    log.gains.push((0.0, *gains));
-    let mut m = FlightMetrics::default();
-    let (mut sq_sum, mut n_after) = (0.0, 0usize);
-    let mut prev_tf: Option<[f64; 4]> = None;
-    let mut airborne = false;
-    let mut tuner = opts.online.map(|o| (o, 0.0f64));
-    let mut k = 0;
-    while k < n {
-        let t = k as f64 * dt;
-        // Online re-tuning over a receding horizon from the current state.
-        if let Some((o, ref mut next_t)) = tuner {
-            if t >= *next_t && t < trajectory.duration_s() {
-                let c0 = Instant::now();
-                let g = super::tuning::retune(&ctl, &quad, trajectory, t, &o, k as u64);
-                ctl.set_gains(g);
-                m.tuning_cpu_s += c0.elapsed().as_secs_f64();
-                m.retunes += 1;
-                log.gains.push((t, g));
-                *next_t = t + o.period_s;
+/// Accumulates the metrics (and, optionally, the per-step log) of a flight step by step, for
+/// [`fly`] and for a pilot that flies through the env.
+#[derive(Debug, Clone)]
+pub struct FlightRecorder {
+    cfg: ControllerConfig,
+    t_takeoff: f64,
+    t_traj_end: f64,
+    cruise_z: f64,
+    record: bool,
+    sq_sum: f64,
+    n_after: usize,
+    prev_tf: Option<[f64; 4]>,
+    pub log: FlightLog,
+}
+
+impl FlightRecorder {
+    /// A recorder for `trajectory` flown with controller settings `cfg`.
+    pub fn new(trajectory: &Trajectory, cfg: ControllerConfig, record: bool, capacity: usize) -> Self {
+        let mut log = FlightLog::default();
+        if record {
+            for v in [&mut log.pos_des, &mut log.pos, &mut log.vel_des, &mut log.vel, &mut log.euler_des, &mut log.euler] {
+                v.reserve(capacity);
             }
+            log.t_s.reserve(capacity);
+            log.tf.reserve(capacity);
+            log.speed_mps.reserve(capacity);
+            log.saturated.reserve(capacity);
         }
-        let r = trajectory.sample(t);
-        let out = ctl.step(&quad.state, &r);
-        let from = quad.state.pos_world;
-        let touched = quad.step(&out.tf, dt);
-        let s = &quad.state;
-        if !quad.on_ground {
-            airborne = true;
+        FlightRecorder {
+            cfg,
+            t_takeoff: trajectory.takeoff_duration_s(),
+            t_traj_end: trajectory.duration_s(),
+            cruise_z: trajectory.cruise_altitude_m(),
+            record,
+            sq_sum: 0.0,
+            n_after: 0,
+            prev_tf: None,
+            log,
         }
-        let tn = t + dt;
-        let rn = trajectory.sample(tn);
-        k += 1;
-        // Metrics at the new state against the reference at the new time.
+    }
+
+    /// Records one step: the state `s` reached at time `tn` from position `from`, the reference
+    /// `rn` at `tn`, and the controller's output that drove the step.
+    pub fn record(&mut self, tn: f64, from: &Vector3<f64>, s: &State, rn: &Reference, out: &ControlOutput) {
+        let m = &mut self.log.metrics;
         let err = (rn.pos_world - s.pos_world).norm();
-        if tn >= t_takeoff {
+        if tn >= self.t_takeoff {
             m.max_tracking_error_m = m.max_tracking_error_m.max(err);
-            sq_sum += err * err;
-            n_after += 1;
-            let (phi_ref, _, _) = super::controller::attitude_from_accel(&opts.controller, s, rn.acc_world, s.euler.z);
+            self.sq_sum += err * err;
+            self.n_after += 1;
+            let (phi_ref, _, _) = super::controller::attitude_from_accel(&self.cfg, s, rn.acc_world, s.euler.z);
             m.roll_oscillation_rad = m.roll_oscillation_rad.max((s.euler.x - phi_ref).abs());
             m.max_abs_roll_rad = m.max_abs_roll_rad.max(s.euler.x.abs());
         }
-        m.altitude_overshoot_m = m.altitude_overshoot_m.max(s.pos_world.z - zc);
-        if tn > trajectory.duration_s() {
+        m.altitude_overshoot_m = m.altitude_overshoot_m.max(s.pos_world.z - self.cruise_z);
+        if tn > self.t_traj_end {
             let ea = (out.euler_des - s.euler).abs().max();
             m.steady_state_attitude_error_rad = m.steady_state_attitude_error_rad.max(ea);
         }
         if out.saturated {
             m.saturated_steps += 1;
         }
-        if let Some(pt) = prev_tf {
+        if let Some(pt) = self.prev_tf {
             for i in 0..4 {
                 m.max_rotor_step_change = m.max_rotor_step_change.max((out.tf[i] - pt[i]).abs());
             }
         }
-        prev_tf = Some(out.tf);
-        m.energy_j += rotor_power_w(&p, &out.tf) * dt;
+        self.prev_tf = Some(out.tf);
+        m.energy_j += rotor_power_w(&self.cfg.params, &out.tf) * DT_S;
         m.flown_length_m += (s.pos_world - from).norm();
-        if opts.record {
+        m.steps += 1;
+        if self.record {
+            let log = &mut self.log;
             log.t_s.push(tn);
             log.pos_des.push(a3(&rn.pos_world));
             log.pos.push(a3(&s.pos_world));
@@ -202,32 +193,82 @@ pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &F
             log.speed_mps.push(s.vel_world.norm());
             log.saturated.push(out.saturated);
         }
+    }
+
+    /// The metrics so far, finished for a drone at `pos` with target `target` (steps of `dt_s`).
+    pub fn metrics(&self, pos: &Vector3<f64>, target: &Vector3<f64>, contact: bool, dt_s: f64) -> FlightMetrics {
+        let mut m = self.log.metrics;
+        m.flight_time_s = m.steps as f64 * dt_s;
+        m.rms_tracking_error_m = if self.n_after > 0 { (self.sq_sum / self.n_after as f64).sqrt() } else { 0.0 };
+        m.altitude_overshoot_m = m.altitude_overshoot_m.max(0.0);
+        m.max_rotor_step_change_frac_hover = m.max_rotor_step_change / self.cfg.params.tf_hover();
+        m.final_distance_m = (pos - target).norm();
+        m.contact = contact;
+        m.reached_target = !contact && m.final_distance_m <= 1.0;
+        m
+    }
+}
+
+/// Flies `trajectory` in `scenario` with `gains`: steps the model at 100 Hz under the
+/// controller until the trajectory's end plus `settle_s`, or until contact.
+pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &FlyOptions) -> Result<FlightLog> {
+    let cpu0 = Instant::now();
+    let world = World::new(scenario, DRONE_RADIUS_M);
+    let p = opts.controller.params;
+    let mut ctl = Controller::new(*gains, opts.controller)?;
+    let mut quad = Quadrotor::new(p, Vector3::from(scenario.start));
+    let dt = DT_S;
+    let t_end = trajectory.duration_s() + opts.settle_s.max(0.0);
+    let n = (t_end / dt).round() as usize;
+    let mut rec = FlightRecorder::new(trajectory, opts.controller, opts.record, n);
+    rec.log.gains.push((0.0, *gains));
+    let mut airborne = false;
+    let mut tuner = opts.online.map(|o| (o, 0.0f64));
+    let mut contact = None;
+    let (mut tuning_cpu_s, mut retunes) = (0.0, 0);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        // Online re-tuning over a receding horizon from the current state.
+        if let Some((o, ref mut next_t)) = tuner {
+            if t >= *next_t && t < trajectory.duration_s() {
+                let c0 = Instant::now();
+                let g = super::tuning::retune(&ctl, &quad, trajectory, t, &o, k as u64);
+                ctl.set_gains(g);
+                tuning_cpu_s += c0.elapsed().as_secs_f64();
+                retunes += 1;
+                rec.log.gains.push((t, g));
+                *next_t = t + o.period_s;
+            }
+        }
+        let r = trajectory.sample(t);
+        let out = ctl.step(&quad.state, &r);
+        let from = quad.state.pos_world;
+        let touched = quad.step(&out.tf, dt);
+        if !quad.on_ground {
+            airborne = true;
+        }
+        let tn = t + dt;
+        rec.record(tn, &from, &quad.state, &trajectory.sample(tn), &out);
+        let s = &quad.state;
         if !s.is_finite() {
-            log.contact = Some(Contact::Diverged { t_s: tn });
-            break;
+            contact = Some(Contact::Diverged { t_s: tn });
+        } else if let Some(hit) = world.sweep_ball(a3(&from), a3(&s.pos_world)) {
+            contact = Some(Contact::Building { building: hit.building, t_s: tn });
+        } else if !scenario.bounds.contains(a3(&s.pos_world)) {
+            contact = Some(Contact::OutOfBounds { t_s: tn });
+        } else if touched && airborne {
+            contact = Some(Contact::Ground { t_s: tn });
         }
-        if let Some(hit) = world.sweep_ball(a3(&from), a3(&s.pos_world)) {
-            log.contact = Some(Contact::Building { building: hit.building, t_s: tn });
-            break;
-        }
-        if !scenario.bounds.contains(a3(&s.pos_world)) {
-            log.contact = Some(Contact::OutOfBounds { t_s: tn });
-            break;
-        }
-        if touched && airborne {
-            log.contact = Some(Contact::Ground { t_s: tn });
+        if contact.is_some() {
             break;
         }
     }
-    m.steps = k;
-    m.flight_time_s = k as f64 * dt;
-    m.rms_tracking_error_m = if n_after > 0 { (sq_sum / n_after as f64).sqrt() } else { 0.0 };
-    m.altitude_overshoot_m = m.altitude_overshoot_m.max(0.0);
-    m.max_rotor_step_change_frac_hover = m.max_rotor_step_change / p.tf_hover();
-    m.final_distance_m = (quad.state.pos_world - Vector3::from(scenario.target)).norm();
-    m.contact = log.contact.is_some();
-    m.reached_target = !m.contact && m.final_distance_m <= 1.0;
+    let mut m = rec.metrics(&quad.state.pos_world, &Vector3::from(scenario.target), contact.is_some(), dt);
+    m.tuning_cpu_s = tuning_cpu_s;
+    m.retunes = retunes;
     m.cpu_s = cpu0.elapsed().as_secs_f64();
+    let mut log = rec.log;
+    log.contact = contact;
     log.metrics = m;
     Ok(log)
 }

@@ -13,12 +13,15 @@
 //!   interfaces the env's `action_type`s use.
 //! - [`tuning`]: chaotic PSO (Eqs. 26-27 on the CPSO of Eqs. 13-17) over the 18 gains in
 //!   Table 6's box against tracking MSE, offline and online.
+//! - [`pilot`]: the same controller and metrics, stepped by the env's observations (the
+//!   baseline policy).
 //! - [`flight`]: the closed-loop flight at 100 Hz with collision sweeps and the metrics of the
 //!   paper's Figs. 8-13 and Table 7.
 
 pub mod controller;
 pub mod flight;
 pub mod pid;
+pub mod pilot;
 pub mod trajectory;
 pub mod tuning;
 
@@ -26,7 +29,8 @@ pub use controller::{
     ATTITUDE_SCALE, AttitudeController, ControlOutput, Controller, ControllerConfig, Gains, POSITION_SCALE,
     VelocityController, attitude_from_accel, mix_limited,
 };
-pub use flight::{Contact, FlightLog, FlightMetrics, FlyOptions, fly};
+pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pid::{LoopGains, Pid, PidForm};
+pub use pilot::Pilot;
 pub use trajectory::{Reference, RegionEquation, Trajectory, TrajectoryConfig};
 pub use tuning::{OnlineTuning, TuneOptions, TuneResult, tune_pid};

@@ -3,8 +3,10 @@
 
 use pyo3::prelude::*;
 
+mod control;
 mod env;
 mod error;
+mod plan;
 mod scenario;
 mod vector;
 
@@ -15,6 +17,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scenario::register(m)?;
     env::register(m)?;
     vector::register(m)?;
+    control::register(m)?;
+    plan::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,175 @@
+"""The paper's baseline as a policy: plan with a metaheuristic, turn the plan into a flyable
+trajectory, and fly it with six PID loops (gains hand-set, or tuned by chaotic PSO offline
+or online), acting through ``DroneBuildings-v0`` exactly as an agent does.
+
+``PlannerPidPolicy.predict`` has stable-baselines3's signature, so one evaluation loop runs
+the baseline and trained agents alike::
+
+    env = gym.make("DroneBuildings-v0", scenario="case1")
+    policy = PlannerPidPolicy(algorithm="hybrid", speed=1.0)
+    obs, info = env.reset(seed=0)
+    policy.reset(env)
+    while True:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+
+from drone_buildings._core import (
+    ConfigError,
+    PidPilot,
+    PlanningError,
+    ResetNeeded,
+    Scenario,
+    Trajectory,
+    gain_bounds,
+    hand_set_gains,
+)
+from drone_buildings._core import tune_pid as _tune_pid
+from drone_buildings.planning import PlanResult, plan
+
+__all__ = ["PlannerPidPolicy", "TunedGains", "Trajectory", "gain_bounds", "hand_set_gains", "tune_pid"]
+
+
+@dataclass(frozen=True)
+class TunedGains(Mapping[str, float]):
+    """The 18 named PID gains chaotic PSO found (a mapping ``name -> value``), with the
+    tracking mean-squared error they reach (``cost``, m^2), the hand-set gains' error on the
+    same simulation (``hand_set_cost``), the best cost per iteration and the evaluations."""
+
+    gains: Mapping[str, float]
+    cost: float
+    hand_set_cost: float
+    history: tuple[float, ...]
+    evaluations: int
+
+    def __getitem__(self, key: str) -> float:
+        return self.gains[key]
+
+    def __iter__(self):
+        return iter(self.gains)
+
+    def __len__(self) -> int:
+        return len(self.gains)
+
+
+def tune_pid(scenario: Scenario, trajectory: Trajectory, seed: int = 0, iterations: int = 10,
+             population: int = 12, window: tuple[float, float] | None = None, twr: float = 2.0) -> TunedGains:
+    """Chaotic PSO over the 18 gains within the paper's Table 6 ranges; fitness is the tracking
+    mean-squared error of a closed-loop simulation of ``trajectory`` (over ``window`` seconds
+    if given). Deterministic for a seed."""
+    r = _tune_pid(scenario, trajectory, seed=seed, iterations=iterations, population=population,
+                  window=window, twr=twr)
+    return TunedGains(dict(r["gains"]), r["cost"], r["hand_set_cost"], tuple(r["history"]), r["evaluations"])
+
+
+class PlannerPidPolicy:
+    """Planner + six-PID baseline (the paper's section 3).
+
+    ``reset(env)`` plans for the env's scenario with ``algorithm`` (``cpso``, ``firefly``,
+    ``bees``, ``hybrid`` or ``visibility``), builds the trajectory at ``speed`` m/s, optionally
+    tunes the gains offline (``tune=True``), and starts the pilot; ``predict(obs)`` returns
+    the rotor action. Acts with ``action_type="rotor"`` at 100 Hz (``env_kwargs``).
+    ``online_tuning=True`` re-tunes the gains during flight over a receding horizon.
+    """
+
+    env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100}
+
+    def __init__(self, algorithm: str = "hybrid", speed: float = 1.0, online_tuning: bool = False, seed: int = 0,
+                 *, tune: bool = False, gains: Mapping[str, float] | None = None, clearance: float = 2.0,
+                 iterations: int = 50, population: int = 50, record: bool = True):
+        if not (isinstance(speed, (int, float)) and np.isfinite(speed) and 0 < speed <= 20):
+            raise ConfigError(f"speed = {speed!r} must be in (0, 20] m/s")
+        self.algorithm = algorithm
+        self.speed = float(speed)
+        self.online_tuning = bool(online_tuning)
+        self.seed = int(seed)
+        self.tune = bool(tune)
+        self.gains = dict(gains) if gains is not None else None
+        self.clearance = float(clearance)
+        self.iterations = int(iterations)
+        self.population = int(population)
+        self.record = bool(record)
+        self.plan: PlanResult | None = None
+        self.trajectory: Trajectory | None = None
+        self.tuned: TunedGains | None = None
+        self.pilot: PidPilot | None = None
+        self.name = f"planner-pid:{algorithm}"
+
+    def reset(self, env: gym.Env) -> None:
+        """Plans and builds the trajectory for ``env``'s current scenario (call after
+        ``env.reset``)."""
+        u = env.unwrapped
+        core = getattr(u, "core", None)
+        if core is None:
+            raise ConfigError("PlannerPidPolicy needs a DroneBuildings-v0 env")
+        if core.action_type != "rotor" or core.control_hz != 100:
+            raise ConfigError(
+                f"PlannerPidPolicy acts with action_type='rotor' at control_hz=100; the env has "
+                f"action_type={core.action_type!r}, control_hz={core.control_hz}"
+            )
+        scenario = u.scenario
+        self.plan = plan(scenario, self.algorithm, seed=self.seed, iterations=self.iterations,
+                         population=self.population, clearance=self.clearance)
+        if not self.plan.collision_free:
+            raise PlanningError(f"{self.algorithm} found no collision-free path on {scenario.name}")
+        self.trajectory = Trajectory(scenario, self.plan.waypoints, speed=self.speed)
+        twr = core.tf_max / core.tf_hover
+        gains = self.gains
+        if self.tune:
+            self.tuned = tune_pid(scenario, self.trajectory, seed=self.seed, twr=twr)
+            gains = dict(self.tuned.gains)
+        self.pilot = PidPilot(self.trajectory, gains, online=self.online_tuning, seed=self.seed, twr=twr,
+                              record=self.record)
+        if hasattr(u, "set_planned_path"):
+            u.set_planned_path(self.plan.waypoints)
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The rotor action for ``observation``, as stable-baselines3's ``predict``."""
+        if self.pilot is None:
+            raise ResetNeeded("call policy.reset(env) after env.reset() before predict()")
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.ndim == 2:
+            if obs.shape[0] != 1:
+                raise ConfigError("PlannerPidPolicy flies one env; got a batch of "
+                                  f"{obs.shape[0]} observations")
+            return self.pilot.act(np.ascontiguousarray(obs[0]))[None, :], state
+        return self.pilot.act(np.ascontiguousarray(obs)), state
+
+    def tracking_error(self) -> float | None:
+        """Largest 3-D tracking error after take-off so far, m."""
+        return None if self.pilot is None else self.pilot.tracking_error
+
+    def finish(self, observation: np.ndarray, contact: bool) -> dict[str, Any]:
+        """Records the final observation; returns the flight's metrics."""
+        if self.pilot is None:
+            raise ResetNeeded("call policy.reset(env) first")
+        return dict(self.pilot.finish(np.ascontiguousarray(np.asarray(observation, np.float32)), contact))
+
+
+def fly_episode(env: gym.Env, policy: PlannerPidPolicy, seed: int = 0) -> dict[str, Any]:
+    """Flies one episode of ``policy`` through ``env``; returns the metrics, the env's final
+    info, the return and the pilot's log."""
+    obs, info = env.reset(seed=seed)
+    policy.reset(env)
+    total = 0.0
+    while True:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        if terminated or truncated:
+            break
+    metrics = policy.finish(obs, contact=info["collision"] is not None)
+    assert policy.pilot is not None
+    return {"metrics": metrics, "info": info, "return": total, "terminated": terminated,
+            "truncated": truncated, "log": policy.pilot.log()}

@@ -1,0 +1,112 @@
+//! A pilot that flies a [`Trajectory`] through the environment, as an agent does: each call
+//! gets the state the env observed and returns rotor commands, recording the flight's metrics
+//! with the same [`FlightRecorder`] as [`super::fly`].
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+
+use super::controller::{ControlOutput, Controller, ControllerConfig, Gains};
+use super::flight::{FlightMetrics, FlightRecorder};
+use super::trajectory::Trajectory;
+use super::tuning::{OnlineTuning, retune};
+use crate::error::Result;
+use crate::model::{Quadrotor, State};
+
+/// Trajectory plus controller plus recorder, stepped once per env step.
+#[derive(Debug, Clone)]
+pub struct Pilot {
+    traj: Arc<Trajectory>,
+    ctl: Controller,
+    cfg: ControllerConfig,
+    rec: FlightRecorder,
+    online: Option<OnlineTuning>,
+    next_tune_s: f64,
+    k: u64,
+    prev: Option<(Vector3<f64>, ControlOutput)>,
+    last_pos: Vector3<f64>,
+    pub tuning_cpu_s: f64,
+    pub retunes: usize,
+}
+
+impl Pilot {
+    pub fn new(traj: Arc<Trajectory>, gains: Gains, cfg: ControllerConfig, online: Option<OnlineTuning>, record: bool) -> Result<Self> {
+        if let Some(o) = &online {
+            o.validate()?;
+        }
+        let ctl = Controller::new(gains, cfg)?;
+        let n = ((traj.duration_s() + 5.0) / cfg.dt_s) as usize;
+        let mut rec = FlightRecorder::new(&traj, cfg, record, n);
+        rec.log.gains.push((0.0, gains));
+        Ok(Pilot { traj, ctl, cfg, rec, online, next_tune_s: 0.0, k: 0, prev: None, last_pos: Vector3::zeros(), tuning_cpu_s: 0.0, retunes: 0 })
+    }
+
+    /// Time of the next action, s.
+    pub fn time_s(&self) -> f64 {
+        self.k as f64 * self.cfg.dt_s
+    }
+
+    pub fn trajectory(&self) -> &Arc<Trajectory> {
+        &self.traj
+    }
+
+    fn observe(&mut self, s: &State) {
+        if let Some((from, out)) = self.prev {
+            let t = self.time_s();
+            self.rec.record(t, &from, s, &self.traj.sample(t), &out);
+        }
+        self.last_pos = s.pos_world;
+    }
+
+    /// The rotor commands for the observed state `s` at the pilot's current time; records the
+    /// step that led to `s`.
+    pub fn act(&mut self, s: &State) -> ControlOutput {
+        self.observe(s);
+        let t = self.time_s();
+        if let Some(o) = self.online {
+            if t >= self.next_tune_s && t < self.traj.duration_s() {
+                let c0 = Instant::now();
+                let mut quad = Quadrotor::new(self.cfg.params, s.pos_world);
+                quad.state = *s;
+                quad.on_ground = s.pos_world.z <= 0.0;
+                let g = retune(&self.ctl, &quad, &self.traj, t, &o, self.k);
+                self.ctl.set_gains(g);
+                self.rec.log.gains.push((t, g));
+                self.tuning_cpu_s += c0.elapsed().as_secs_f64();
+                self.retunes += 1;
+                self.next_tune_s = t + o.period_s;
+            }
+        }
+        let out = self.ctl.step(s, &self.traj.sample(t));
+        self.prev = Some((s.pos_world, out));
+        self.k += 1;
+        out
+    }
+
+    /// Records the final observed state (after the last action) and returns the metrics.
+    pub fn finish(&mut self, s: &State, contact: bool) -> FlightMetrics {
+        self.observe(s);
+        self.prev = None;
+        self.metrics(contact)
+    }
+
+    /// The metrics so far.
+    pub fn metrics(&self, contact: bool) -> FlightMetrics {
+        let target = self.traj.end();
+        let mut m = self.rec.metrics(&self.last_pos, &target, contact, self.cfg.dt_s);
+        m.tuning_cpu_s = self.tuning_cpu_s;
+        m.retunes = self.retunes;
+        m
+    }
+
+    /// The per-step log (empty when not recording).
+    pub fn log(&self) -> &super::flight::FlightLog {
+        &self.rec.log
+    }
+
+    /// Largest tracking error after take-off so far, m.
+    pub fn max_tracking_error_m(&self) -> f64 {
+        self.rec.log.metrics.max_tracking_error_m
+    }
+}

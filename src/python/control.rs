@@ -1,0 +1,419 @@
+//! `Trajectory`, `PidPilot`, `tune_pid`, `simulate_flight`: thin wrappers over
+//! [`crate::control`].
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::scenario::{PyScenario, seed_from};
+use crate::control::{
+    ControllerConfig, FlightLog, FlightMetrics, FlyOptions, Gains, OnlineTuning, Pilot, Trajectory, TrajectoryConfig,
+    TuneOptions, fly, tune_pid,
+};
+use crate::error::Error;
+use crate::model::{Params, State};
+
+/// A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
+/// curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth
+/// speed-up and slow-down; its corridor is checked against the buildings (ball 0.35 m plus
+/// ``margin``) and repaired where a corner cuts too close.
+#[pyclass(name = "Trajectory", module = "drone_buildings", frozen)]
+pub struct PyTrajectory {
+    pub(crate) inner: Arc<Trajectory>,
+    scenario: PyScenario,
+}
+
+fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 3])?)
+}
+
+fn waypoints_from(w: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
+    let rows: Vec<Vec<f64>> = w.extract().map_err(|_| Error::Config("waypoints must be an (M, 2) array of x, y in m".into()))?;
+    rows.iter()
+        .map(|r| {
+            if r.len() == 2 || r.len() == 3 {
+                Ok([r[0], r[1]])
+            } else {
+                Err(Error::Config(format!("each waypoint is (x, y); got {} values", r.len())).into())
+            }
+        })
+        .collect()
+}
+
+#[pymethods]
+impl PyTrajectory {
+    #[new]
+    #[pyo3(signature = (scenario, waypoints, *, speed = 1.0, climb_rate = 0.5, max_accel = 0.2, margin = 0.5,
+        corner_length = 8.0, takeoff_blend = 1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        scenario: PyRef<'_, PyScenario>,
+        waypoints: &Bound<'_, PyAny>,
+        speed: f64,
+        climb_rate: f64,
+        max_accel: f64,
+        margin: f64,
+        corner_length: f64,
+        takeoff_blend: f64,
+    ) -> PyResult<Self> {
+        let wp = waypoints_from(waypoints)?;
+        let cfg = TrajectoryConfig {
+            cruise_speed_mps: speed,
+            climb_rate_mps: climb_rate,
+            max_accel_mps2: max_accel,
+            margin_m: margin,
+            corner_length_m: corner_length,
+            takeoff_blend_s: takeoff_blend,
+            ..TrajectoryConfig::default()
+        };
+        let s = scenario.inner.clone();
+        let t = py.detach(|| Trajectory::new(&s, &wp, cfg))?;
+        Ok(PyTrajectory { inner: Arc::new(t), scenario: scenario.clone() })
+    }
+
+    /// Total duration, take-off included, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration_s()
+    }
+
+    #[getter]
+    fn takeoff_duration(&self) -> f64 {
+        self.inner.takeoff_duration_s()
+    }
+
+    /// Length of the curve at cruise altitude, m.
+    #[getter]
+    fn length(&self) -> f64 {
+        self.inner.curve_length_m()
+    }
+
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.inner.cruise_speed_mps()
+    }
+
+    /// Smallest distance from the corridor's centre line to a building, m.
+    #[getter]
+    fn min_clearance(&self) -> f64 {
+        self.inner.min_clearance_m()
+    }
+
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        self.scenario.clone()
+    }
+
+    /// The waypoints the curve passes, (M, 2).
+    #[getter]
+    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let w = self.inner.waypoints();
+        let flat: Vec<f64> = w.iter().flatten().copied().collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([w.len(), 2])?)
+    }
+
+    /// Position, velocity and acceleration references at time ``t`` (s), each (3,).
+    #[allow(clippy::type_complexity)]
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let r = self.inner.sample(t);
+        (
+            PyArray1::from_slice(py, r.pos_world.as_slice()),
+            PyArray1::from_slice(py, r.vel_world.as_slice()),
+            PyArray1::from_slice(py, r.acc_world.as_slice()),
+        )
+    }
+
+    /// Positions every ``dt`` s, (N, 3).
+    #[pyo3(signature = (dt = 0.1))]
+    fn points<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::Config(format!("dt = {dt} must be > 0 s")).into());
+        }
+        let n = (self.inner.duration_s() / dt).ceil() as usize + 1;
+        let v: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                let p = self.inner.sample((k as f64 * dt).min(self.inner.duration_s())).pos_world;
+                [p.x, p.y, p.z]
+            })
+            .collect();
+        points(py, &v)
+    }
+
+    /// The per-region polynomial flight-path equations, in the form of the paper's Eqs. 30-34:
+    /// a list of dicts with ``name``, ``t_start``, ``t_end``, ``independent``, ``coeffs``
+    /// (ascending powers), ``z``, ``max_fit_error`` and ``text``.
+    fn equations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for e in self.inner.equations() {
+            let d = PyDict::new(py);
+            d.set_item("name", &e.name)?;
+            d.set_item("t_start", e.t_start_s)?;
+            d.set_item("t_end", e.t_end_s)?;
+            d.set_item("independent", e.independent.to_string())?;
+            d.set_item("coeffs", e.coeffs.clone())?;
+            d.set_item("z", e.z_m)?;
+            d.set_item("max_fit_error", e.max_fit_error_m)?;
+            d.set_item("text", &e.text)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+}
+
+fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
+    let Some(g) = g.filter(|g| !g.is_none()) else { return Ok(Gains::hand_set()) };
+    let d: std::collections::HashMap<String, f64> =
+        g.extract().map_err(|_| Error::Config("gains must be a mapping of the 18 gain names to numbers".into()))?;
+    let mut a = Gains::hand_set().to_array();
+    for (k, v) in &d {
+        let i = Gains::NAMES.iter().position(|n| n == k).ok_or_else(|| {
+            Error::Config(format!("unknown gain {k:?}; allowed: {}", Gains::NAMES.join(", ")))
+        })?;
+        a[i] = *v;
+    }
+    let gains = Gains::from_array(&a);
+    gains.validate()?;
+    Ok(gains)
+}
+
+fn gains_dict<'py>(py: Python<'py>, g: &Gains) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in g.named() {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max_tracking_error", m.max_tracking_error_m)?;
+    d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
+    d.set_item("altitude_overshoot", m.altitude_overshoot_m)?;
+    d.set_item("steady_state_attitude_error", m.steady_state_attitude_error_rad)?;
+    d.set_item("roll_oscillation", m.roll_oscillation_rad)?;
+    d.set_item("max_abs_roll", m.max_abs_roll_rad)?;
+    d.set_item("saturated_steps", m.saturated_steps)?;
+    d.set_item("max_rotor_step_change", m.max_rotor_step_change)?;
+    d.set_item("max_rotor_step_change_frac_hover", m.max_rotor_step_change_frac_hover)?;
+    d.set_item("energy", m.energy_j)?;
+    d.set_item("flown_length", m.flown_length_m)?;
+    d.set_item("final_distance", m.final_distance_m)?;
+    d.set_item("reached_target", m.reached_target)?;
+    d.set_item("contact", m.contact)?;
+    d.set_item("flight_time", m.flight_time_s)?;
+    d.set_item("steps", m.steps)?;
+    d.set_item("cpu_s", m.cpu_s)?;
+    d.set_item("tuning_cpu_s", m.tuning_cpu_s)?;
+    d.set_item("retunes", m.retunes)?;
+    Ok(d)
+}
+
+fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_slice(py, &log.t_s))?;
+    d.set_item("pos_des", points(py, &log.pos_des)?)?;
+    d.set_item("pos", points(py, &log.pos)?)?;
+    d.set_item("vel_des", points(py, &log.vel_des)?)?;
+    d.set_item("vel", points(py, &log.vel)?)?;
+    d.set_item("euler_des", points(py, &log.euler_des)?)?;
+    d.set_item("euler", points(py, &log.euler)?)?;
+    let flat: Vec<f64> = log.tf.iter().flatten().copied().collect();
+    d.set_item("rotor", PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?)?;
+    d.set_item("speed", PyArray1::from_slice(py, &log.speed_mps))?;
+    d.set_item("saturated", PyArray1::from_iter(py, log.saturated.iter().copied()))?;
+    Ok(d)
+}
+
+fn controller_config(twr: f64) -> PyResult<ControllerConfig> {
+    let mut params = Params::paper();
+    params.twr = twr;
+    params.validate()?;
+    Ok(ControllerConfig { params, ..ControllerConfig::default() })
+}
+
+fn online_from(online: bool, period: f64, horizon: f64, seed: u64) -> Option<OnlineTuning> {
+    online.then_some(OnlineTuning { period_s: period, horizon_s: horizon, seed, ..OnlineTuning::default() })
+}
+
+/// The six-PID controller flying a ``Trajectory`` from the env's observations: ``act(obs)``
+/// returns the rotor action in [-1, 1] for ``action_type="rotor"`` at 100 Hz.
+#[pyclass(name = "PidPilot", module = "drone_buildings")]
+pub struct PyPidPilot {
+    inner: Pilot,
+    tf_max: f64,
+}
+
+fn state_from_obs(obs: &PyReadonlyArray1<'_, f32>) -> PyResult<State> {
+    let o = obs.as_slice().map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?;
+    if o.len() < 15 {
+        return Err(Error::Action(format!("obs has {} values; a DroneBuildings observation has at least 15", o.len())).into());
+    }
+    let v = |i: usize| Vector3::new(o[i] as f64, o[i + 1] as f64, o[i + 2] as f64);
+    Ok(State { pos_world: v(0), vel_world: v(6), euler: v(9), euler_rates: v(12) })
+}
+
+#[pymethods]
+impl PyPidPilot {
+    #[new]
+    #[pyo3(signature = (trajectory, gains = None, *, online = false, online_period = 5.0, online_horizon = 2.0,
+        seed = 0, twr = 2.0, record = true))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        trajectory: PyRef<'_, PyTrajectory>,
+        gains: Option<&Bound<'_, PyAny>>,
+        online: bool,
+        online_period: f64,
+        online_horizon: f64,
+        seed: u64,
+        twr: f64,
+        record: bool,
+    ) -> PyResult<Self> {
+        let cfg = controller_config(twr)?;
+        let pilot = Pilot::new(
+            trajectory.inner.clone(),
+            gains_from(gains)?,
+            cfg,
+            online_from(online, online_period, online_horizon, seed),
+            record,
+        )?;
+        Ok(PyPidPilot { inner: pilot, tf_max: cfg.params.tf_max() })
+    }
+
+    /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
+    fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let s = state_from_obs(&obs)?;
+        let out = self.inner.act(&s);
+        let a = out.tf.map(|t| ((2.0 * t / self.tf_max - 1.0) as f32).clamp(-1.0, 1.0));
+        Ok(PyArray1::from_slice(py, &a))
+    }
+
+    /// Records the final observation and returns the flight's metrics (a dict).
+    fn finish<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+        let s = state_from_obs(&obs)?;
+        let m = self.inner.finish(&s, contact);
+        metrics_dict(py, &m)
+    }
+
+    /// Metrics so far (a dict).
+    #[pyo3(signature = (contact = false))]
+    fn metrics<'py>(&self, py: Python<'py>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+        metrics_dict(py, &self.inner.metrics(contact))
+    }
+
+    /// The per-step log: ``t``, ``pos_des``, ``pos``, ``vel_des``, ``vel``, ``euler_des``,
+    /// ``euler``, ``rotor`` (TF, rad^2/s^2), ``speed``, ``saturated``.
+    fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        log_dict(py, self.inner.log())
+    }
+
+    /// Largest tracking error after take-off so far, m.
+    #[getter]
+    fn tracking_error(&self) -> f64 {
+        self.inner.max_tracking_error_m()
+    }
+
+    /// Time of the next action, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time_s()
+    }
+}
+
+/// Chaotic PSO over the 18 gains within the paper's Table 6 box, fitness the tracking MSE of a
+/// closed-loop simulation of ``trajectory``. Returns a dict: ``gains`` (the 18 named gains),
+/// ``cost``, ``hand_set_cost``, ``history``, ``evaluations``.
+#[pyfunction]
+#[pyo3(name = "tune_pid", signature = (scenario, trajectory, *, seed = None, iterations = 10, population = 12,
+    window = None, twr = 2.0))]
+#[allow(clippy::too_many_arguments)]
+fn py_tune_pid<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    trajectory: PyRef<'py, PyTrajectory>,
+    seed: Option<&Bound<'py, PyAny>>,
+    iterations: i64,
+    population: i64,
+    window: Option<(f64, f64)>,
+    twr: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let seed = match seed {
+        Some(s) if !s.is_none() => seed_from(s, "seed")?,
+        _ => 0,
+    };
+    if iterations < 1 || population < 1 || iterations > 10_000 || population > 10_000 {
+        return Err(Error::Config(format!(
+            "iterations = {iterations} and population = {population} must be between 1 and 10000"
+        ))
+        .into());
+    }
+    let opts = TuneOptions { controller: controller_config(twr)?, window_s: window };
+    let traj = trajectory.inner.clone();
+    let s = scenario.inner.clone();
+    let r = py.detach(|| tune_pid(&s, &traj, seed, iterations as usize, population as usize, &opts))?;
+    let d = PyDict::new(py);
+    d.set_item("gains", gains_dict(py, &r.gains)?)?;
+    d.set_item("cost", r.cost)?;
+    d.set_item("hand_set_cost", r.hand_set_cost)?;
+    d.set_item("history", r.history)?;
+    d.set_item("evaluations", r.evaluations)?;
+    Ok(d)
+}
+
+/// The hand-set default gains, a dict of the 18 names.
+#[pyfunction]
+fn hand_set_gains(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    gains_dict(py, &Gains::hand_set())
+}
+
+/// ``(lower, upper)`` of each of the 18 gains (the paper's Table 6 box), a dict.
+#[pyfunction]
+fn gain_bounds(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, b) in Gains::NAMES.iter().zip(Gains::table6_bounds()) {
+        d.set_item(*k, b)?;
+    }
+    Ok(d)
+}
+
+/// Flies ``trajectory`` in Rust alone (model, controller and collision sweeps at 100 Hz, no
+/// env); returns ``(metrics, log)`` dicts. For tuning studies; the baseline flies through the env.
+#[pyfunction]
+#[pyo3(signature = (scenario, trajectory, gains = None, *, online = false, settle = 3.0, seed = 0, twr = 2.0))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_flight<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    trajectory: PyRef<'py, PyTrajectory>,
+    gains: Option<&Bound<'py, PyAny>>,
+    online: bool,
+    settle: f64,
+    seed: u64,
+    twr: f64,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let opts = FlyOptions {
+        controller: controller_config(twr)?,
+        settle_s: settle,
+        online: online_from(online, 5.0, 2.0, seed),
+        record: true,
+    };
+    let g = gains_from(gains)?;
+    let traj = trajectory.inner.clone();
+    let s = scenario.inner.clone();
+    let log = py.detach(|| fly(&s, &traj, &g, &opts))?;
+    Ok((metrics_dict(py, &log.metrics)?, log_dict(py, &log)?))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTrajectory>()?;
+    m.add_class::<PyPidPilot>()?;
+    m.add_function(wrap_pyfunction!(py_tune_pid, m)?)?;
+    m.add_function(wrap_pyfunction!(hand_set_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(gain_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_flight, m)?)?;
+    Ok(())
+}
