@@ -1,0 +1,276 @@
+"""The evaluation harness (drone_buildings.evaluate) and the report (drone_buildings.report)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import drone_buildings
+from drone_buildings import ConfigError
+from drone_buildings.evaluate import (
+    FIELDS,
+    RESULTS_JSONL,
+    add_evaluate_arguments,
+    evaluate,
+    evaluate_main,
+    mean_ci,
+    parse_scenarios,
+    read_records,
+    summary_markdown,
+    wilson_ci,
+)
+
+SHORT = {"max_episode_s": 3.0, "lidar_rays": 16}
+
+
+def _lines(out: Path) -> list[str]:
+    return (out / RESULTS_JSONL).read_text().splitlines()
+
+
+def test_records_csv_summary_and_trajectories(tmp_path):
+    recs = evaluate(["random", "hover"], "case1,random:2", episodes=2, workers=1, out=tmp_path,
+                    env_kwargs=SHORT, progress=False)
+    assert len(recs) == 2 * (2 + 2)
+    assert {r["scenario"] for r in recs} == {"case1", "random/0", "random/1"}
+    assert {r["family"] for r in recs} == {"case1", "random"}
+    for r in recs:
+        assert set(r) == set(FIELDS)
+        assert r["optimal_length_m"] > 0
+        assert r["episode_time_s"] == pytest.approx(3.0)
+        assert r["truncated"] and not r["success"] and r["length_ratio"] is None
+        assert r["max_tracking_error_m"] is None
+        xyz = np.load(tmp_path / r["trajectory"])["xyz"]
+        assert xyz.shape[1] == 3 and len(xyz) >= 30
+    case1 = [r for r in recs if r["scenario"] == "case1"]
+    assert sorted(r["seed"] for r in case1) == [0, 0, 1, 1]
+    assert case1[0]["optimal_length_m"] == pytest.approx(309.80, abs=0.01)
+    csv = (tmp_path / "results.csv").read_text().splitlines()
+    assert csv[0].split(",")[:3] == ["policy", "scenario", "family"] and len(csv) == 1 + len(recs)
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| case1 | `hover` | 2 |" in summary and "| random | `random` | 2 |" in summary
+
+
+def test_rerun_skips_finished_episodes(tmp_path):
+    evaluate(["hover"], "case1,case2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT, progress=False)
+    lines = _lines(tmp_path)
+    assert len(lines) == 4
+    evaluate(["hover"], "case1,case2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT, progress=False)
+    assert _lines(tmp_path) == lines
+    # a lost episode and a torn last line (a kill mid-write) are flown again on the rerun
+    (tmp_path / RESULTS_JSONL).write_text("\n".join(lines[:3]) + "\n" + lines[3][:20])
+    recs = evaluate(["hover"], "case1,case2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT,
+                    progress=False)
+    assert len(recs) == 4
+    assert sorted((r["scenario"], r["seed"]) for r in recs) == [("case1", 0), ("case1", 1), ("case2", 0), ("case2", 1)]
+    # the same episodes with other env kwargs are refused, not mixed
+    with pytest.raises(ConfigError, match="other output folder|another output folder"):
+        evaluate(["hover"], "case1", workers=1, out=tmp_path, env_kwargs={"max_episode_s": 4.0}, progress=False)
+
+
+def test_interrupted_run_loses_no_finished_episode(tmp_path):
+    code = (
+        "from drone_buildings.evaluate import evaluate\n"
+        f"evaluate(['hover'], 'random:40', workers=1, out={str(tmp_path)!r}, env_kwargs={{'max_episode_s': 20.0}}, progress=False)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.time() + 120
+    jsonl = tmp_path / RESULTS_JSONL
+    while time.time() < deadline and (not jsonl.exists() or len(jsonl.read_text().splitlines()) < 3):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    kept = read_records(tmp_path)
+    assert 3 <= len(kept) < 40
+    recs = evaluate(["hover"], "random:40", workers=1, out=tmp_path, env_kwargs={"max_episode_s": 20.0}, progress=False)
+    assert sorted(r["scenario"] for r in recs) == sorted(f"random/{k}" for k in range(40))
+    assert _lines(tmp_path)[: len(kept)] == [json.dumps(r) for r in kept]
+
+
+def test_parallel_workers_match_serial(tmp_path):
+    kw = dict(env_kwargs=SHORT, progress=False, episodes=2)
+    serial = evaluate(["random"], "case1,case2", workers=1, out=tmp_path / "a", **kw)
+    parallel = evaluate(["random"], "case1,case2", workers=2, out=tmp_path / "b", **kw)
+    key = lambda r: (r["scenario"], r["seed"])  # noqa: E731
+    drop = ("wall_s",)
+    assert [{k: v for k, v in r.items() if k not in drop} for r in sorted(serial, key=key)] == [
+        {k: v for k, v in r.items() if k not in drop} for r in sorted(parallel, key=key)
+    ]
+
+
+class Tracker:
+    """A policy object: climbs, follows nothing, reports a made-up tracking error."""
+
+    env_kwargs = {"control_hz": 20}
+
+    def __init__(self):
+        self.resets = 0
+        self._unpicklable = lambda: None  # forces the in-process path with workers > 1
+
+    def reset(self, env):
+        self.resets += 1
+        assert env.unwrapped.core.control_hz == 20
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.full(4, 0.2, np.float32), state
+
+    def tracking_error(self):
+        return 0.125
+
+
+def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
+    pol = Tracker()
+    recs = evaluate({"tracker": pol, "hover": "hover"}, "case1", episodes=2, workers=2, out=tmp_path,
+                    env_kwargs=SHORT, progress=False)
+    mine = [r for r in recs if r["policy"] == "tracker"]
+    assert pol.resets == 2 and len(mine) == 2
+    assert all(r["max_tracking_error_m"] == 0.125 for r in mine)
+    assert all(r["steps"] == 60 for r in mine)  # 3 s at 20 Hz
+    assert json.loads(mine[0]["env_kwargs"])["control_hz"] == 20
+    assert all(r["flown_length_m"] > 1.0 for r in mine)  # it climbed
+
+
+@pytest.mark.parametrize(
+    "policies, scenarios, match",
+    [
+        (["nonsense"], "case1", "unknown policy spec"),
+        (["sb3:ppo:/no/such/model.zip"], "case1", "does not exist"),
+        (["sb3:dqn:model.zip"], "case1", "expected sb3:<algo>"),
+        (["planner-pid:magic"], "case1", "unknown algorithm"),
+        (["hover"], "case9", "unknown scenario spec"),
+        (["hover"], "random", "unknown scenario spec"),
+        (["hover"], "random:0", "holds no cities"),
+        (["hover"], "nothere.toml", "does not exist"),
+        (["hover", "hover"], "case1", "policy given twice"),
+        ([object()], "case1", "predict"),
+    ],
+)
+def test_bad_input_is_a_config_error_before_any_episode(tmp_path, policies, scenarios, match):
+    with pytest.raises(ConfigError, match=match):
+        evaluate(policies, scenarios, workers=1, out=tmp_path / "out", env_kwargs=SHORT, progress=False)
+    assert not (tmp_path / "out" / RESULTS_JSONL).exists()
+    assert issubclass(ConfigError, ValueError)
+
+
+def test_unwritable_output_folder(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ConfigError, match="not writable"):
+        evaluate(["hover"], "case1", out=blocker / "sub", progress=False)
+
+
+def test_env_rejecting_kwargs_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="env rejects"):
+        evaluate(["hover"], "case1", out=tmp_path, env_kwargs={"control_hz": 7}, progress=False)
+    with pytest.raises(ConfigError, match="env rejects"):
+        evaluate(["hover"], "case1", out=tmp_path, env_kwargs={"no_such_kwarg": 1}, progress=False)
+
+
+# --- stable-baselines3 -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny_models(tmp_path_factory):
+    sb3 = pytest.importorskip("stable_baselines3")
+    from drone_buildings.sb3 import make_vec_env
+
+    d = tmp_path_factory.mktemp("models")
+    venv = make_vec_env(n_envs=2, scenario="case1", lidar_rays=16, control_hz=10, max_episode_s=2.0)
+    model = sb3.PPO("MlpPolicy", venv, n_steps=32, batch_size=64, device="cpu", seed=0)
+    model.learn(64)
+    model.save(d / "ppo.zip")
+    (d / "ppo.env.json").write_text(json.dumps({"lidar_rays": 16, "control_hz": 10}))
+    other = make_vec_env(n_envs=2, scenario="case1", lidar_rays=8, max_episode_s=2.0)
+    sb3.PPO("MlpPolicy", other, n_steps=32, batch_size=64, device="cpu").save(d / "lidar8.zip")
+    (d / "broken.zip").write_bytes(b"not a zip")
+    return d
+
+
+def test_sb3_model_through_the_harness(tmp_path, tiny_models):
+    spec = f"sb3:ppo:{tiny_models / 'ppo.zip'}"
+    recs = evaluate([spec, "hover"], "case1,random:1", workers=2, out=tmp_path, env_kwargs=SHORT, progress=False)
+    ppo = [r for r in recs if r["policy"] == spec]
+    assert len(ppo) == 2
+    assert all(r["steps"] <= 30 for r in ppo)  # 3 s at the sidecar's 10 Hz
+    assert json.loads(ppo[0]["env_kwargs"]) == {"control_hz": 10, "lidar_rays": 16, "max_episode_s": 3.0}
+
+
+def test_sb3_model_object_through_the_harness(tmp_path, tiny_models):
+    import stable_baselines3 as sb3
+
+    model = sb3.PPO.load(tiny_models / "ppo.zip", device="cpu")
+    recs = evaluate({"ppo-object": model}, "case1", workers=1, out=tmp_path,
+                    env_kwargs={**SHORT, "control_hz": 10}, progress=False)
+    assert len(recs) == 1 and recs[0]["steps"] == 30
+
+
+def test_incompatible_or_broken_model_file(tmp_path, tiny_models):
+    with pytest.raises(ConfigError, match="observation space does not match"):
+        evaluate([f"sb3:ppo:{tiny_models / 'lidar8.zip'}"], "case1", out=tmp_path, env_kwargs=SHORT, progress=False)
+    with pytest.raises(ConfigError, match="cannot load"):
+        evaluate([f"sb3:ppo:{tiny_models / 'broken.zip'}"], "case1", out=tmp_path, env_kwargs=SHORT, progress=False)
+    assert not (tmp_path / RESULTS_JSONL).exists()
+
+
+def test_cli_entry_points(tmp_path, tiny_models, capsys):
+    p = argparse.ArgumentParser()
+    add_evaluate_arguments(p)
+    args = p.parse_args(["--policy", "hover", "--policy", f"sb3:ppo:{tiny_models / 'ppo.zip'}",
+                         "--scenarios", "case2", "--workers", "1", "--out", str(tmp_path), "--no-progress",
+                         "--env-kwargs", json.dumps(SHORT)])
+    assert evaluate_main(args) == 0
+    assert "| case2 | `hover` | 1 |" in capsys.readouterr().out
+    bad = p.parse_args(["--policy", "hover", "--out", str(tmp_path), "--env-kwargs", "{oops"])
+    with pytest.raises(ConfigError, match="JSON"):
+        evaluate_main(bad)
+
+
+# --- the baseline (planner + PID) ---------------------------------------------------------------
+
+
+def test_planner_pid_policy(tmp_path):
+    try:
+        import drone_buildings.baselines  # noqa: F401
+    except ImportError as e:  # not landed yet, or the extension is older than it
+        pytest.skip(f"drone_buildings.baselines: {e}")
+    recs = evaluate(["planner-pid:hybrid"], "case1", workers=1, out=tmp_path, env_kwargs={"max_episode_s": 20.0},
+                    progress=False)
+    (r,) = recs
+    assert json.loads(r["env_kwargs"])["action_type"] == "rotor"
+    assert r["max_tracking_error_m"] is not None and r["max_tracking_error_m"] >= 0
+    assert r["collision"] is None
+    assert r["flown_length_m"] > 5.0  # it took off and followed the path for 20 s
+
+
+# --- statistics ---------------------------------------------------------------------------------
+
+
+def test_statistics():
+    m, h, n = mean_ci([1.0, 2.0, 3.0, None])
+    assert (m, n) == (2.0, 3) and h == pytest.approx(4.303 * 1.0 / math.sqrt(3), rel=1e-3)
+    assert mean_ci([None])[2] == 0 and math.isnan(mean_ci([5.0])[1])
+    lo, hi = wilson_ci(0, 10)
+    assert lo == 0.0 and 0.25 < hi < 0.35
+    lo, hi = wilson_ci(10, 10)
+    assert hi == 1.0 and 0.65 < lo < 0.75
+    recs = [dict(policy="p", family="case1", success=s, collision=c, truncated=False, length_ratio=x)
+            for s, c, x in [(True, None, 1.1), (True, None, 1.3), (False, "building 3", None)]]
+    md = summary_markdown(recs)
+    assert "67% (21-94%)" in md and "building 1" in md and "1.200 ± " in md
+
+
+def test_parse_scenarios():
+    items = parse_scenarios(["case1", "random:3-5"], episodes=4)
+    assert [(i.name, i.family, i.episodes) for i in items] == [
+        ("case1", "case1", 4), ("random/3", "random", 1), ("random/4", "random", 1)
+    ]
+    assert items[1].scenario == drone_buildings.Scenario.random(seed=3)
