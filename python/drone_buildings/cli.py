@@ -2,7 +2,9 @@
 
 Subcommands:
 
-- ``fly SCENARIO``: fly one episode and write its picture.
+- ``fly SCENARIO``: fly one episode with the planner-PID baseline (or ``--policy random|hover``),
+  print its metrics and a row of the paper's Table 7, write Figs. 8-13 and the episode's picture.
+- ``plan SCENARIO``: plan a path with a metaheuristic, beside the exact optimum.
 - ``bench``: env-steps per second (see ``drone_buildings.bench``).
 - ``scenario NAME``: print a scenario as TOML, with its straight-line and optimal lengths.
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -21,10 +24,10 @@ import drone_buildings
 from drone_buildings import DroneBuildingsError, bench
 from drone_buildings.env import resolve_scenario
 
-POLICIES = ("random", "hover")
+POLICIES = ("planner-pid", "random", "hover")
 
 
-def _policy(name: str, env: gym.Env, seed: int):
+def _simple_policy(name: str, env: gym.Env, seed: int):
     if name == "random":
         env.action_space.seed(seed)
         return lambda obs: env.action_space.sample()
@@ -34,32 +37,60 @@ def _policy(name: str, env: gym.Env, seed: int):
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
+    """Flies one episode through the env; with the planner-PID baseline (the default) prints its
+    flight metrics and a row of the paper's Table 7, and writes Figs. 8-13."""
+    from drone_buildings import plots
+    from drone_buildings.baselines import PlannerPidPolicy
+
     env = gym.make("DroneBuildings-v0", scenario=args.scenario, render_mode="rgb_array",
                    lidar_rays=args.lidar_rays)
-    policy = _policy(args.policy, env, args.seed)
     obs, info = env.reset(seed=args.seed)
     scenario = env.unwrapped.scenario
-    try:
-        env.unwrapped.set_planned_path(scenario.optimal_path(2.0))
-    except DroneBuildingsError:
-        pass
+    baseline = None
+    if args.policy == "planner-pid":
+        baseline = PlannerPidPolicy(args.algorithm, speed=args.speed, online_tuning=args.online,
+                                    seed=args.seed, tune=args.tune)
+        baseline.reset(env)
+        act = lambda o: baseline.predict(o)[0]  # noqa: E731
+    else:
+        act = _simple_policy(args.policy, env, args.seed)
+        try:
+            env.unwrapped.set_planned_path(scenario.optimal_path(2.0))
+        except DroneBuildingsError:
+            pass
     total, steps = 0.0, 0
+    t0 = time.process_time()
     while True:
-        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        obs, reward, terminated, truncated, info = env.step(act(obs))
         total += float(reward)
         steps += 1
         if terminated or truncated:
             break
-    result = {
+    cpu = time.process_time() - t0
+    result: dict = {
         "scenario": scenario.name,
-        "policy": args.policy,
+        "policy": args.policy if baseline is None else baseline.name,
         "seed": args.seed,
         "steps": steps,
         "return": total,
         "terminated": terminated,
         "truncated": truncated,
         **{k: info[k] for k in ("is_success", "collision", "distance", "path_length", "energy", "time")},
+        "cpu_s": cpu,
     }
+    if baseline is not None:
+        assert baseline.plan is not None and baseline.trajectory is not None
+        metrics = baseline.finish(obs, contact=info["collision"] is not None)
+        result.update(speed=args.speed, online=args.online, plan_length=baseline.plan.length,
+                      optimal_length=baseline.plan.optimal_length, plan_gap=baseline.plan.gap,
+                      trajectory_duration=baseline.trajectory.duration, metrics=metrics)
+        if baseline.tuned is not None:
+            result["tuned_cost"] = baseline.tuned.cost
+            result["hand_set_cost"] = baseline.tuned.hand_set_cost
+        if args.plots:
+            assert baseline.pilot is not None
+            figs = plots.flight_figures(baseline.pilot.log(), args.plots)
+            result["plots"] = [str(p) for p in figs]
     if args.out:
         _save_png(env.render(), Path(args.out))
         result["picture"] = str(args.out)
@@ -67,9 +98,20 @@ def cmd_fly(args: argparse.Namespace) -> int:
         print(json.dumps(result))
     else:
         for k, v in result.items():
-            print(f"{k:>12}: {v:.3f}" if isinstance(v, float) else f"{k:>12}: {v}")
+            if k == "metrics":
+                for mk, mv in v.items():
+                    print(f"{mk:>34}: {mv:.6g}" if isinstance(mv, float) else f"{mk:>34}: {mv}")
+            elif k != "plots":
+                print(f"{k:>34}: {v:.6g}" if isinstance(v, float) else f"{k:>34}: {v}")
+        if baseline is not None:
+            tuning = ("On-line MSE (CPSO)" if args.online else "Off-line MSE (CPSO)" if args.tune
+                      else "hand-set gains")
+            row = plots.table7_row(f"ours: {args.algorithm} + PID at {args.speed:g} m/s", result["metrics"],
+                                   scenario.cruise_altitude, tuning)
+            print()
+            print(plots.table7([row]))
     env.close()
-    return 0
+    return 0 if (baseline is None or info["is_success"]) else 1
 
 
 def _save_png(frame: np.ndarray, path: Path) -> None:
@@ -80,6 +122,42 @@ def _save_png(frame: np.ndarray, path: Path) -> None:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     plt.imsave(path, frame)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plans one path and reports it beside the exact optimum."""
+    from drone_buildings.planning import plan, plot_plan
+
+    scenario = resolve_scenario(args.scenario) if args.scenario != "random" else drone_buildings.Scenario.random(seed=args.seed)
+    assert scenario is not None
+    r = plan(scenario, args.algorithm, seed=args.seed, iterations=args.iterations, population=args.population,
+             clearance=args.clearance)
+    out = {
+        "scenario": scenario.name, "algorithm": r.algorithm, "seed": args.seed, "length": r.length,
+        "optimal_length": r.optimal_length, "gap": r.gap, "collision_free": r.collision_free,
+        "evaluations": r.evaluations, "seconds": r.seconds, "waypoints": r.waypoints.tolist(),
+    }
+    if args.plot:
+        plot_plan(scenario, r, args.plot, clearance=args.clearance)
+        out["plot"] = args.plot
+    if args.json:
+        print(json.dumps(out))
+    else:
+        gap = "n/a" if r.gap is None else f"{100 * r.gap:.3f} %"
+        opt = "n/a" if r.optimal_length is None else f"{r.optimal_length:.2f} m"
+        print(f"{scenario.name} {r.algorithm} seed {args.seed}: length {r.length:.2f} m, optimum {opt}, gap {gap}, "
+              f"collision-free {r.collision_free}, {r.evaluations} evaluations, {1000 * r.seconds:.2f} ms")
+    return 0 if r.collision_free else 1
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if args.planners:
+        from drone_buildings.planning import bench_planners, format_bench_table
+
+        rows = bench_planners(seeds=args.plan_seeds, cities=args.cities)
+        print(json.dumps(rows) if args.json else format_bench_table(rows))
+        return 0
+    return bench.main_from_args(args)
 
 
 def cmd_scenario(args: argparse.Namespace) -> int:
@@ -97,18 +175,38 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=drone_buildings.__version__)
     sub = p.add_subparsers(dest="command", required=True)
 
-    fly = sub.add_parser("fly", help="fly one episode and write its picture")
+    fly = sub.add_parser("fly", help="fly one episode (default: the planner-PID baseline) and report it")
     fly.add_argument("scenario", nargs="?", default="case1", help="case1, case2, random or a .toml path")
-    fly.add_argument("--policy", default="hover", choices=POLICIES)
+    fly.add_argument("--policy", default="planner-pid", choices=POLICIES)
+    fly.add_argument("--algorithm", default="hybrid", help="planner: cpso, firefly, bees, hybrid, visibility")
+    fly.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1)")
+    fly.add_argument("--online", action="store_true", help="re-tune the PID gains online during flight")
+    fly.add_argument("--tune", action="store_true", help="tune the PID gains offline with chaotic PSO first")
+    fly.add_argument("--plots", default=None, metavar="DIR", help="write Figs. 8-13 as PNG files here")
     fly.add_argument("--seed", type=int, default=0)
     fly.add_argument("--lidar-rays", type=int, default=16)
     fly.add_argument("--out", default=None, help="write the episode's picture here (PNG)")
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     fly.set_defaults(func=cmd_fly)
 
-    b = sub.add_parser("bench", help="env-steps per second")
+    pl = sub.add_parser("plan", help="plan a path and compare it with the exact optimum")
+    pl.add_argument("scenario", nargs="?", default="case1", help="case1, case2, random or a .toml path")
+    pl.add_argument("--algorithm", default="hybrid", help="cpso, firefly, bees, hybrid or visibility")
+    pl.add_argument("--seed", type=int, default=0)
+    pl.add_argument("--iterations", type=int, default=50)
+    pl.add_argument("--population", type=int, default=50)
+    pl.add_argument("--clearance", type=float, default=2.0, help="m (default 2)")
+    pl.add_argument("--plot", default=None, help="write the map with the path and the cost per iteration (PNG)")
+    pl.add_argument("--json", action="store_true", help="print one JSON object")
+    pl.set_defaults(func=cmd_plan)
+
+    b = sub.add_parser("bench", help="env-steps per second (--vector: batched; --planners: planners)")
     bench.add_arguments(b)
-    b.set_defaults(func=bench.main_from_args)
+    b.add_argument("--planners", action="store_true",
+                   help="the four planners on case1/case2 over seeds and on procedural cities, beside mealpy's PSO")
+    b.add_argument("--plan-seeds", type=int, default=30, help="seeds per paper case for --planners (default 30)")
+    b.add_argument("--cities", type=int, default=100, help="procedural cities for --planners (default 100)")
+    b.set_defaults(func=cmd_bench)
 
     sc = sub.add_parser("scenario", help="print a scenario as TOML with its optimal lengths")
     sc.add_argument("name", help="case1, case2, random or a .toml path")
