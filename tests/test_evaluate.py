@@ -274,3 +274,35 @@ def test_parse_scenarios():
         ("case1", "case1", 4), ("random/3", "random", 1), ("random/4", "random", 1)
     ]
     assert items[1].scenario == drone_buildings.Scenario.random(seed=3)
+
+
+# --- the report ---------------------------------------------------------------------------------
+
+
+def test_report_writes_summary_pictures_and_html(tmp_path):
+    from drone_buildings.report import add_report_arguments, report, report_main
+
+    res = tmp_path / "results"
+    evaluate(["random", "hover"], "case1,case2,random:2", workers=1, out=res, env_kwargs=SHORT, progress=False)
+    # a successful record, so that the ratio plot has data
+    recs = read_records(res)
+    ok = dict(recs[0], policy="oracle", success=True, length_ratio=1.05, time_to_target_s=300.0, truncated=False)
+    with open(res / RESULTS_JSONL, "a") as f:
+        f.write(json.dumps(ok) + "\n")
+    files = report(res, tmp_path / "report")
+    names = {f.name for f in files}
+    for n in ("summary.md", "results.csv", "index.html", "success_rate.png", "length_ratio.png"):
+        assert n in names
+    pngs = [f for f in files if f.suffix == ".png"]
+    assert sum("case1" in f.name for f in pngs) == 2 and sum("case2" in f.name for f in pngs) == 2
+    assert sum("random_0" in f.name for f in pngs) == 2
+    for f in pngs:
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert all(f.name in page for f in pngs) and "<table>" in page and "oracle" in page
+
+    p = argparse.ArgumentParser()
+    add_report_arguments(p)
+    assert report_main(p.parse_args([str(res), "--out", str(tmp_path / "r2")])) == 0
+    with pytest.raises(ConfigError, match="not a results folder"):
+        report(tmp_path / "nothing", tmp_path / "r3")
