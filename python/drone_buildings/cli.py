@@ -23,6 +23,8 @@ import numpy as np
 import drone_buildings
 from drone_buildings import DroneBuildingsError, bench
 from drone_buildings.env import resolve_scenario
+from drone_buildings.evaluate import add_evaluate_arguments, evaluate_main
+from drone_buildings.report import add_report_arguments, report_main
 
 POLICIES = ("planner-pid", "random", "hover")
 
@@ -207,6 +209,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--plan-seeds", type=int, default=30, help="seeds per paper case for --planners (default 30)")
     b.add_argument("--cities", type=int, default=100, help="procedural cities for --planners (default 100)")
     b.set_defaults(func=cmd_bench)
+
+    ev = sub.add_parser("evaluate", help="every policy on every scenario, one record per episode (resumable)")
+    add_evaluate_arguments(ev)
+    ev.set_defaults(func=evaluate_main)
+
+    rp = sub.add_parser("report", help="summary, pictures and an HTML page from an evaluate results folder")
+    add_report_arguments(rp)
+    rp.set_defaults(func=report_main)
 
     sc = sub.add_parser("scenario", help="print a scenario as TOML with its optimal lengths")
     sc.add_argument("name", help="case1, case2, random or a .toml path")

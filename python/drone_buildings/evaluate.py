@@ -854,8 +854,14 @@ def evaluate_main(args: argparse.Namespace) -> int:
     if not isinstance(env_kwargs, dict):
         raise ConfigError(f"--env-kwargs must be a JSON object; got {args.env_kwargs!r}")
     t0 = time.perf_counter()
-    records = evaluate(args.policy, args.scenarios, episodes=args.episodes, seed=args.seed, workers=args.workers,
-                       out=args.out, env_kwargs=env_kwargs, progress=not args.no_progress)
+    try:
+        records = evaluate(args.policy, args.scenarios, episodes=args.episodes, seed=args.seed, workers=args.workers,
+                           out=args.out, env_kwargs=env_kwargs, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        n = len(read_records(args.out))
+        print(f"\ninterrupted: {n} finished episodes are kept in {args.out}/{RESULTS_JSONL}; "
+              "run the same command again to continue", file=sys.stderr)
+        return 130
     print(summary_markdown([r for r in records if r["policy"] in set(args.policy)]))
     print(f"{len(records)} episodes in {args.out}/ ({RESULTS_JSONL}, {RESULTS_CSV}, {SUMMARY_MD}); "
           f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
