@@ -156,3 +156,43 @@ fn lidar_sees_a_wall_at_the_right_range() {
     assert!((o[15] - 10.0 / 30.0).abs() < 1e-4, "{:?}", &o[15..]);
     assert_eq!(&o[16..], &[1.0, 1.0, 1.0]);
 }
+
+#[test]
+fn velocity_actions_climb_and_move_at_the_set_speed() {
+    use drone_buildings::env::ActionType;
+    let cfg = EnvConfig { action_type: ActionType::Velocity, ..Default::default() };
+    let mut e = env_for(open_field([90.0, 90.0, 5.0], vec![]), cfg);
+    // climb at 0.5 m/s (a_z = 0.5 / 2 m/s) for 6 s, then +x at 1 m/s (a_x = 1 / 5 m/s) for 8 s
+    for _ in 0..600 {
+        assert!(!e.step(&[0.0, 0.0, 0.25, 0.0]).unwrap().terminated);
+    }
+    let s = e.drone().state;
+    assert!((s.vel_world.z - 0.5).abs() < 0.05, "{:?}", s.vel_world);
+    assert!(s.pos_world.z > 2.0 && s.pos_world.z < 3.0, "{:?}", s.pos_world);
+    for _ in 0..800 {
+        assert!(!e.step(&[0.2, 0.0, 0.0, 0.0]).unwrap().terminated);
+    }
+    let s = e.drone().state;
+    assert!((s.vel_world.x - 1.0).abs() < 0.05 && s.vel_world.z.abs() < 0.05, "{:?}", s.vel_world);
+    assert!(s.vel_world.y.abs() < 0.05);
+}
+
+#[test]
+fn attitude_actions_hold_the_set_angles() {
+    use drone_buildings::env::ActionType;
+    let cfg = EnvConfig { action_type: ActionType::Attitude, ..Default::default() };
+    let mut e = env_for(open_field([90.0, 90.0, 5.0], vec![]), cfg);
+    // 1.1 x hover thrust, level: the climb z = 0.4905 t^2 of the rotor test, nearly
+    for _ in 0..100 {
+        e.step(&[0.1, 0.0, 0.0, 0.0]).unwrap();
+    }
+    let z = e.drone().state.pos_world.z;
+    assert!((z - 0.4905).abs() < 0.02, "{z}");
+    // roll set-point 0.05 rad (a = 0.1): reached within a second; rolling right moves -y
+    for _ in 0..100 {
+        e.step(&[0.0, 0.1, 0.0, 0.0]).unwrap();
+    }
+    let s = e.drone().state;
+    assert!((s.euler.x - 0.05).abs() < 0.005, "{:?}", s.euler);
+    assert!(s.vel_world.y < 0.0);
+}

@@ -35,15 +35,18 @@ def test_registered_on_import():
     assert isinstance(env.unwrapped, db.DroneBuildingsEnv)
 
 
-@pytest.mark.parametrize("scenario", ["case1", "case2", "random"])
-@pytest.mark.parametrize("lidar_rays", [0, 16])
-@pytest.mark.parametrize("control_hz", [100, 20])
-def test_gymnasium_and_sb3_checkers_pass_with_warnings_as_errors(scenario, lidar_rays, control_hz):
+CHECKED = [(s, r, hz, "rotor") for s in ("case1", "case2", "random") for r in (0, 16) for hz in (100, 20)]
+CHECKED += [("case1", 16, 100, "attitude"), ("random", 16, 20, "velocity"), ("case2", 0, 50, "velocity")]
+
+
+@pytest.mark.parametrize(("scenario", "lidar_rays", "control_hz", "action_type"), CHECKED)
+def test_gymnasium_and_sb3_checkers_pass_with_warnings_as_errors(scenario, lidar_rays, control_hz, action_type):
     from gymnasium.utils.env_checker import check_env
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make("DroneBuildings-v0", scenario=scenario, lidar_rays=lidar_rays, control_hz=control_hz)
+        env = gym.make("DroneBuildings-v0", scenario=scenario, lidar_rays=lidar_rays, control_hz=control_hz,
+                       action_type=action_type)
         check_env(env.unwrapped)
         try:
             from stable_baselines3.common.env_checker import check_env as sb3_check_env

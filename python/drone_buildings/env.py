@@ -44,11 +44,19 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Action Space
 
-    ``action_type="rotor"`` (default): ``Box(-1, 1, (4,), float32)``, the four rotor commands
-    ``TF_i = TF_max (a_i + 1) / 2`` with ``TF_max = twr * TF_hover`` (rad^2/s^2). Zeros hover at
-    the default ``twr=2``. Rotor 1 is at +x, 2 at -y, 3 at -x, 4 at +y; 1 and 3 spin
-    anticlockwise seen from above. Out-of-range values are clipped; a non-finite action or a
-    wrong shape raises ``ActionError`` (a ``ValueError``) and leaves the episode as it was.
+    Every action type is ``Box(-1, 1, (4,), float32)``:
+
+    - ``action_type="rotor"`` (default): the four rotor commands ``TF_i = TF_max (a_i + 1) / 2``
+      with ``TF_max = twr * TF_hover`` (rad^2/s^2). Zeros hover at the default ``twr=2``.
+      Rotor 1 is at +x, 2 at -y, 3 at -x, 4 at +y; 1 and 3 spin anticlockwise seen from above.
+    - ``"attitude"``: collective thrust ``TF_max * 4 b (a_0 + 1) / 2`` N (zero: hover at
+      ``twr=2``), roll and pitch set-points ``0.5 a_1``, ``0.5 a_2`` rad, yaw rate ``a_3`` rad/s,
+      flown by the baseline controller's attitude loops at 100 Hz.
+    - ``"velocity"``: velocity set-points (world frame) ``5 a_0``, ``5 a_1``, ``2 a_2`` m/s and yaw
+      rate ``a_3`` rad/s, flown by the controller's velocity and attitude loops at 100 Hz.
+
+    Out-of-range values are clipped; a non-finite action or a wrong shape raises
+    ``ActionError`` (a ``ValueError``) and leaves the episode as it was.
 
     ## Observation Space
 
@@ -96,7 +104,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     - ``scenario``: ``"case1"`` (default), ``"case2"``, ``"random"``, a path to a ``.toml`` file, or a
       ``Scenario``.
-    - ``action_type``: ``"rotor"``.
+    - ``action_type``: ``"rotor"`` (default), ``"attitude"`` or ``"velocity"``.
     - ``lidar_rays``: 0 to 360 (default 16); ``lidar_range``: m (default 30).
     - ``control_hz``: the agent's rate, must divide 100 (default 100).
     - ``max_episode_s``: time limit, s (default: see Episode End).

@@ -3,28 +3,45 @@
 use crate::error::{Result, config_err};
 use crate::model::Params;
 
-/// How actions drive the drone.
+/// Largest roll / pitch set-point of `attitude` actions, rad (a = +-1).
+pub const MAX_TILT_RAD: f64 = 0.5;
+/// Largest yaw-rate set-point of `attitude` and `velocity` actions, rad/s (a = +-1).
+pub const MAX_YAW_RATE_RPS: f64 = 1.0;
+/// Largest velocity set-points of `velocity` actions, m/s (x, y, z; a = +-1).
+pub const MAX_VELOCITY_MPS: [f64; 3] = [5.0, 5.0, 2.0];
+
+/// How actions drive the drone. Every action is a `Box(-1, 1, (4,))`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ActionType {
-    /// Four rotor commands in [-1, 1]: `TF_i = TF_max (a_i + 1) / 2` (zeros hover at TWR 2).
+    /// Four rotor commands: `TF_i = TF_max (a_i + 1) / 2` (zeros hover at TWR 2).
     Rotor,
+    /// Collective thrust `TF_max * 4 b (a_0 + 1) / 2` N (zero: hover at TWR 2), roll and pitch
+    /// set-points `a_1, a_2 * MAX_TILT_RAD`, yaw rate `a_3 * MAX_YAW_RATE_RPS`; flown by the
+    /// baseline controller's attitude loops at 100 Hz.
+    Attitude,
+    /// Velocity set-points (world) `a_0..a_2 * MAX_VELOCITY_MPS` and yaw rate
+    /// `a_3 * MAX_YAW_RATE_RPS`; flown by the controller's velocity and attitude loops.
+    Velocity,
 }
 
 impl ActionType {
-    /// Parses `"rotor"`; the error lists what is allowed.
+    /// Parses `"rotor"`, `"attitude"` or `"velocity"`; the error lists what is allowed.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "rotor" => Ok(ActionType::Rotor),
-            "attitude" | "velocity" => Err(config_err(format!(
-                "action_type {s:?} needs the PID controller, which this build does not have yet; allowed: \"rotor\""
+            "attitude" => Ok(ActionType::Attitude),
+            "velocity" => Ok(ActionType::Velocity),
+            _ => Err(config_err(format!(
+                "unknown action_type {s:?}; allowed: \"rotor\", \"attitude\", \"velocity\""
             ))),
-            _ => Err(config_err(format!("unknown action_type {s:?}; allowed: \"rotor\""))),
         }
     }
 
     pub fn name(&self) -> &'static str {
         match self {
             ActionType::Rotor => "rotor",
+            ActionType::Attitude => "attitude",
+            ActionType::Velocity => "velocity",
         }
     }
 

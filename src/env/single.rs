@@ -8,7 +8,8 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ActionType, EnvConfig, OBS_LIMITS};
+use super::config::{ActionType, EnvConfig, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS, OBS_LIMITS};
+use crate::control::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
 use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
@@ -35,6 +36,31 @@ impl Collision {
             Collision::Building(k) => format!("building {k}"),
             Collision::Ground => "ground".to_string(),
             Collision::OutOfBounds => "out_of_bounds".to_string(),
+        }
+    }
+}
+
+/// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
+#[derive(Debug, Clone)]
+enum InnerLoops {
+    Attitude(AttitudeController),
+    Velocity(VelocityController),
+}
+
+impl InnerLoops {
+    fn new(cfg: &EnvConfig) -> Result<Option<Box<Self>>> {
+        let cc = ControllerConfig { params: cfg.params, ..ControllerConfig::default() };
+        Ok(match cfg.action_type {
+            ActionType::Rotor => None,
+            ActionType::Attitude => Some(Box::new(InnerLoops::Attitude(AttitudeController::new(Gains::hand_set(), cc)?))),
+            ActionType::Velocity => Some(Box::new(InnerLoops::Velocity(VelocityController::new(Gains::hand_set(), cc)?))),
+        })
+    }
+
+    fn reset(&mut self) {
+        match self {
+            InnerLoops::Attitude(c) => c.reset(),
+            InnerLoops::Velocity(c) => c.reset(),
         }
     }
 }
@@ -77,6 +103,9 @@ pub struct Env {
     drone: Quadrotor,
     /// Rotor commands held during the last step, rad^2/s^2.
     rotor_cmd: [f64; 4],
+    /// The held action, clipped to [-1, 1] (set-points for attitude / velocity actions).
+    action: [f64; 4],
+    inner: Option<Box<InnerLoops>>,
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
     obs_limit: [f32; 15],
@@ -112,6 +141,7 @@ impl Env {
             })
             .collect();
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
+        let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
         let obs_limit = {
             let mut l = [0f32; 15];
@@ -128,6 +158,8 @@ impl Env {
             rng: ChaCha8Rng::seed_from_u64(0),
             drone,
             rotor_cmd: [0.0; 4],
+            action: [0.0; 4],
+            inner,
             lidar_dirs,
             obs,
             obs_limit,
@@ -218,6 +250,7 @@ impl Env {
     /// buffers (observation, lidar directions, scan scratch).
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
+            + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
             + self.lidar_scratch.capacity() * std::mem::size_of::<u32>()
@@ -253,6 +286,10 @@ impl Env {
         }
         self.drone = Quadrotor::new(self.cfg.params, Vector3::from(self.scenario.start));
         self.rotor_cmd = [0.0; 4];
+        self.action = [0.0; 4];
+        if let Some(c) = self.inner.as_mut() {
+            c.reset();
+        }
         self.steps = 0;
         self.took_off = self.drone.state.pos_world.z > TAKEOFF_HEIGHT_M;
         self.prev_distance_m = self.distance_m();
@@ -292,7 +329,9 @@ impl Env {
             ));
         }
         self.check_action(action)?;
-        self.rotor_cmd = self.command(action);
+        for i in 0..4 {
+            self.action[i] = (action[i] as f64).clamp(-1.0, 1.0);
+        }
         let collision_or_success = self.advance();
         self.steps += 1;
         let (terminated, is_success, collision) = collision_or_success;
@@ -305,17 +344,25 @@ impl Env {
         Ok(out)
     }
 
-    /// Rotor commands from an action (clipped into [-1, 1]).
+    /// Rotor commands for this physics step from the held action: directly for `rotor`, through
+    /// the controller's loops from the current state for `attitude` and `velocity`.
     #[inline]
-    fn command(&self, action: &[f32]) -> [f64; 4] {
-        match self.cfg.action_type {
-            ActionType::Rotor => {
-                let tf_max = self.cfg.params.tf_max();
-                let mut tf = [0.0; 4];
-                for i in 0..4 {
-                    tf[i] = tf_max * ((action[i] as f64).clamp(-1.0, 1.0) + 1.0) / 2.0;
-                }
-                tf
+    fn command(&mut self) -> ([f64; 4], bool) {
+        let a = self.action;
+        let p = &self.cfg.params;
+        let tf_max = p.tf_max();
+        let s = &self.drone.state;
+        match self.inner.as_deref_mut() {
+            None => (a.map(|v| tf_max * (v + 1.0) / 2.0), false),
+            Some(InnerLoops::Attitude(c)) => {
+                let thrust_n = tf_max * 4.0 * p.thrust_coeff * (a[0] + 1.0) / 2.0;
+                let out = c.step(s, thrust_n, a[1] * MAX_TILT_RAD, a[2] * MAX_TILT_RAD, a[3] * MAX_YAW_RATE_RPS);
+                (out.tf, out.saturated)
+            }
+            Some(InnerLoops::Velocity(c)) => {
+                let v = [a[0] * MAX_VELOCITY_MPS[0], a[1] * MAX_VELOCITY_MPS[1], a[2] * MAX_VELOCITY_MPS[2]];
+                let out = c.step(s, v, a[3] * MAX_YAW_RATE_RPS);
+                (out.tf, out.saturated)
             }
         }
     }
@@ -325,10 +372,11 @@ impl Env {
     fn advance(&mut self) -> (bool, bool, Option<Collision>) {
         let target = Vector3::from(self.scenario.target);
         for _ in 0..self.cfg.substeps() {
-            let mut tf = self.rotor_cmd;
-            if self.drone.clip_rotors(&mut tf) > 0 {
+            let (mut tf, limited) = self.command();
+            if self.drone.clip_rotors(&mut tf) > 0 || limited {
                 self.saturated_steps += 1;
             }
+            self.rotor_cmd = tf;
             let before = self.drone.state.pos_world;
             let touched_ground = self.drone.step(&tf, DT_S);
             let after = self.drone.state.pos_world;
