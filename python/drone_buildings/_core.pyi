@@ -10,12 +10,23 @@ __all__ = [
     "ActionError",
     "ConfigError",
     "CoreEnv",
+    "CoreVecEnv",
     "DroneBuildingsError",
+    "PLANNER_NAMES",
+    "PathCost",
+    "PidPilot",
     "PlanningError",
     "ResetNeeded",
     "Scenario",
     "ScenarioError",
+    "Trajectory",
     "__version__",
+    "bench_plans",
+    "gain_bounds",
+    "hand_set_gains",
+    "plan_path",
+    "simulate_flight",
+    "tune_pid",
 ]
 
 __version__: str
@@ -139,3 +150,180 @@ class CoreEnv:
     def tf_hover(self) -> float: ...
     @property
     def saturated_steps(self) -> int: ...
+
+@final
+class CoreVecEnv:
+    def __new__(
+        cls,
+        num_envs: int,
+        scenario: Scenario | None = None,
+        *,
+        random_city: bool = False,
+        autoreset: str = "next_step",
+        num_threads: int = 0,
+        action_type: str = "rotor",
+        lidar_rays: int = 16,
+        lidar_range: float = 30.0,
+        control_hz: int = 100,
+        max_episode_s: float | None = None,
+        twr: float = 2.0,
+        success_radius: float = 1.0,
+        effort_weight: float = 0.01,
+        success_reward: float = 100.0,
+        crash_penalty: float = 100.0,
+    ) -> CoreVecEnv: ...
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: Any
+    ) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]
+    ]: ...
+    def infos(self) -> dict[str, npt.NDArray[Any]]: ...
+    def final_observations(self) -> npt.NDArray[np.float32]: ...
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def scenario(self, index: int) -> Scenario: ...
+    def run_actions(self, actions: npt.NDArray[np.float32]) -> float: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def num_threads(self) -> int: ...
+    @property
+    def observation_len(self) -> int: ...
+    @property
+    def action_len(self) -> int: ...
+    @property
+    def control_hz(self) -> int: ...
+    @property
+    def bytes_per_env(self) -> int: ...
+
+@final
+class Trajectory:
+    def __new__(
+        cls,
+        scenario: Scenario,
+        waypoints: Any,
+        *,
+        speed: float = 1.0,
+        climb_rate: float = 0.5,
+        max_accel: float = 0.2,
+        margin: float = 0.5,
+        corner_length: float = 8.0,
+        takeoff_blend: float = 1.0,
+    ) -> Trajectory: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def takeoff_duration(self) -> float: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def min_clearance(self) -> float: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    @property
+    def waypoints(self) -> npt.NDArray[np.float64]: ...
+    def sample(
+        self, t: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def points(self, dt: float = 0.1) -> npt.NDArray[np.float64]: ...
+    def equations(self) -> list[dict[str, Any]]: ...
+
+@final
+class PidPilot:
+    def __new__(
+        cls,
+        trajectory: Trajectory,
+        gains: dict[str, float] | None = None,
+        *,
+        online: bool = False,
+        online_period: float = 5.0,
+        online_horizon: float = 2.0,
+        seed: int = 0,
+        twr: float = 2.0,
+        record: bool = True,
+    ) -> PidPilot: ...
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
+    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]: ...
+    def metrics(self, contact: bool = False) -> dict[str, Any]: ...
+    def log(self) -> dict[str, npt.NDArray[Any]]: ...
+    @property
+    def tracking_error(self) -> float: ...
+    @property
+    def time(self) -> float: ...
+
+def tune_pid(
+    scenario: Scenario,
+    trajectory: Trajectory,
+    *,
+    seed: int | None = None,
+    iterations: int = 10,
+    population: int = 12,
+    window: tuple[float, float] | None = None,
+    twr: float = 2.0,
+) -> dict[str, Any]: ...
+def hand_set_gains() -> dict[str, float]: ...
+def gain_bounds() -> dict[str, tuple[float, float]]: ...
+def simulate_flight(
+    scenario: Scenario,
+    trajectory: Trajectory,
+    gains: dict[str, float] | None = None,
+    *,
+    online: bool = False,
+    settle: float = 3.0,
+    seed: int = 0,
+    twr: float = 2.0,
+) -> tuple[dict[str, Any], dict[str, npt.NDArray[Any]]]: ...
+
+PLANNER_NAMES: list[str]
+
+def plan_path(
+    scenario: Scenario | str,
+    algorithm: str = "hybrid",
+    *,
+    seed: int | None = None,
+    iterations: int = 50,
+    population: int = 50,
+    clearance: float = 2.0,
+    waypoints: int = 3,
+    spread: float = 0.3,
+    penalty: float = 100.0,
+    repair: bool = True,
+    polish: bool = True,
+) -> dict[str, Any]: ...
+def bench_plans(
+    scenarios: list[Scenario | str],
+    algorithm: str,
+    seeds: list[int],
+    *,
+    iterations: int = 50,
+    population: int = 50,
+    clearance: float = 2.0,
+    waypoints: int = 3,
+    spread: float = 0.3,
+    penalty: float = 100.0,
+    repair: bool = True,
+    polish: bool = True,
+) -> dict[str, npt.NDArray[Any]]: ...
+@final
+class PathCost:
+    def __new__(
+        cls,
+        scenario: Scenario | str,
+        *,
+        clearance: float = 2.0,
+        waypoints: int = 3,
+        spread: float = 0.3,
+        penalty: float = 100.0,
+        repair: bool = True,
+    ) -> PathCost: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def lower(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def upper(self) -> npt.NDArray[np.float64]: ...
+    def __call__(self, x: Any) -> float: ...
+    def decode(self, x: Any) -> npt.NDArray[np.float64]: ...
+    def finish(self, x: Any, polish: bool = True) -> dict[str, Any]: ...
