@@ -46,6 +46,60 @@ fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f
     Ok(())
 }
 
+/// The env configuration from the keyword arguments `CoreEnv` and `CoreVecEnv` share; the
+/// integer ranges are checked here, everything else by `EnvConfig::validate`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn env_config(
+    action_type: &str,
+    lidar_rays: i64,
+    lidar_range: f64,
+    control_hz: i64,
+    max_episode_s: Option<f64>,
+    twr: f64,
+    success_radius: f64,
+    effort_weight: f64,
+    success_reward: f64,
+    crash_penalty: f64,
+) -> PyResult<EnvConfig> {
+    if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
+        return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
+    }
+    if !(1..=100).contains(&control_hz) {
+        return Err(Error::Config(format!(
+            "control_hz = {control_hz} must divide the physics rate 100 Hz (1, 2, 4, 5, 10, 20, 25, 50 or 100)"
+        ))
+        .into());
+    }
+    let mut cfg = EnvConfig {
+        action_type: ActionType::parse(action_type)?,
+        lidar_rays: lidar_rays as usize,
+        lidar_range_m: lidar_range,
+        control_hz: control_hz as u32,
+        max_episode_s,
+        success_radius_m: success_radius,
+        effort_weight,
+        success_reward,
+        crash_penalty,
+        ..Default::default()
+    };
+    cfg.params.twr = twr;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// A fixed scenario (its collision world built once, shared by every env made from it) or
+/// procedural cities.
+pub(crate) fn scenario_source(scenario: Option<PyRef<'_, PyScenario>>, random_city: bool) -> PyResult<ScenarioSource> {
+    match (scenario, random_city) {
+        (Some(s), false) => Ok(ScenarioSource::Fixed(
+            s.inner.clone(),
+            std::sync::Arc::new(crate::world::World::new(&s.inner, crate::world::DRONE_RADIUS_M)),
+        )),
+        (None, true) => Ok(ScenarioSource::Random(CityParams::default())),
+        _ => Err(Error::Config("give either a Scenario or random_city=True".into()).into()),
+    }
+}
+
 impl PyCoreEnv {
     fn info<'py>(&self, py: Python<'py>, out: Option<&StepOutcome>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -84,36 +138,9 @@ impl PyCoreEnv {
         success_reward: f64,
         crash_penalty: f64,
     ) -> PyResult<Self> {
-        if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
-            return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
-        }
-        if !(1..=100).contains(&control_hz) {
-            return Err(Error::Config(format!(
-                "control_hz = {control_hz} must divide the physics rate 100 Hz (1, 2, 4, 5, 10, 20, 25, 50 or 100)"
-            ))
-            .into());
-        }
-        let mut cfg = EnvConfig {
-            action_type: ActionType::parse(action_type)?,
-            lidar_rays: lidar_rays as usize,
-            lidar_range_m: lidar_range,
-            control_hz: control_hz as u32,
-            max_episode_s,
-            success_radius_m: success_radius,
-            effort_weight,
-            success_reward,
-            crash_penalty,
-            ..Default::default()
-        };
-        cfg.params.twr = twr;
-        let source = match (scenario, random_city) {
-            (Some(s), false) => ScenarioSource::Fixed(s.inner.clone(), std::sync::Arc::new(
-                crate::world::World::new(&s.inner, crate::world::DRONE_RADIUS_M))),
-            (None, true) => ScenarioSource::Random(CityParams::default()),
-            _ => {
-                return Err(Error::Config("give either a Scenario or random_city=True".into()).into());
-            }
-        };
+        let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
+            effort_weight, success_reward, crash_penalty)?;
+        let source = scenario_source(scenario, random_city)?;
         let env = py.detach(|| Env::new(cfg, source))?;
         Ok(PyCoreEnv { env })
     }

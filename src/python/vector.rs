@@ -6,10 +6,10 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::env::{env_config, scenario_source};
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{ActionType, Autoreset, EnvConfig, ScenarioSource, VecEnv};
+use crate::env::{Autoreset, VecEnv};
 use crate::error::Error;
-use crate::world::CityParams;
 
 /// N environments stepped in one call, in Rust, without the GIL.
 #[pyclass(name = "CoreVecEnv", module = "drone_buildings._core")]
@@ -52,36 +52,15 @@ impl PyCoreVecEnv {
             "same_step" => Autoreset::SameStep,
             _ => return Err(Error::Config(format!("autoreset = {autoreset:?}; allowed: \"next_step\", \"same_step\"")).into()),
         };
-        if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
-            return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
-        }
-        if !(1..=100).contains(&control_hz) {
-            return Err(Error::Config(format!("control_hz = {control_hz} must divide the physics rate 100 Hz")).into());
-        }
         if !(1..=crate::env::batch::MAX_ENVS as i64).contains(&num_envs) {
             return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
         }
         if !(0..=1024).contains(&num_threads) {
             return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")).into());
         }
-        let mut cfg = EnvConfig {
-            action_type: ActionType::parse(action_type)?,
-            lidar_rays: lidar_rays as usize,
-            lidar_range_m: lidar_range,
-            control_hz: control_hz as u32,
-            max_episode_s,
-            success_radius_m: success_radius,
-            effort_weight,
-            success_reward,
-            crash_penalty,
-            ..Default::default()
-        };
-        cfg.params.twr = twr;
-        let source = match (scenario, random_city) {
-            (Some(s), false) => ScenarioSource::fixed((*s.inner).clone()),
-            (None, true) => ScenarioSource::Random(CityParams::default()),
-            _ => return Err(Error::Config("give either a Scenario or random_city=True".into()).into()),
-        };
+        let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
+            effort_weight, success_reward, crash_penalty)?;
+        let source = scenario_source(scenario, random_city)?;
         let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads as usize, mode))?;
         Ok(PyCoreVecEnv { inner })
     }
