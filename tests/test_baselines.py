@@ -120,3 +120,13 @@ def test_fly_command_writes_the_figures(tmp_path):
     assert names == ["fig08_09_position.png", "fig09_path_xy.png", "fig10_tracking_error.png", "fig11_attitude.png",
                      "fig12_rotor_commands.png", "fig13_speed.png"]
     assert (tmp_path / "map.png").stat().st_size > 1000
+
+
+def test_paper_command_prints_table7_and_writes_the_report(tmp_path, capsys):
+    from drone_buildings.cli import main
+
+    assert main(["paper", "--out", str(tmp_path), "--speed", "5", "--episodes", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "paper: PID, CPSO tuning" in out and out.count("ours: case") == 8
+    assert (tmp_path / "report" / "index.html").exists()
+    assert (tmp_path / "results" / "results.jsonl").read_text().count("\n") == 8

@@ -45,6 +45,7 @@ from drone_buildings.env import DroneBuildingsEnv  # noqa: E402
 from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan  # noqa: E402
 from drone_buildings.baselines import PlannerPidPolicy, TunedGains, tune_pid  # noqa: E402
 from drone_buildings._core import Trajectory  # noqa: E402
+from drone_buildings.evaluate import evaluate  # noqa: E402  (the function; the module stays importable)
 
 __all__ = [
     "ENV_ID",
@@ -62,6 +63,7 @@ __all__ = [
     "TunedGains",
     "__version__",
     "bench_planners",
+    "evaluate",
     "format_bench_table",
     "plan",
     "plot_plan",

@@ -5,6 +5,8 @@ Subcommands:
 - ``fly SCENARIO``: fly one episode with the planner-PID baseline (or ``--policy random|hover``),
   print its metrics and a row of the paper's Table 7, write Figs. 8-13 and the episode's picture.
 - ``plan SCENARIO``: plan a path with a metaheuristic, beside the exact optimum.
+- ``paper``: the main job, the four planners with the PID on the paper's cases, Table 7 and the report.
+- ``evaluate`` / ``report``: the evaluation harness (``drone_buildings.evaluate``).
 - ``bench``: env-steps per second (see ``drone_buildings.bench``).
 - ``scenario NAME``: print a scenario as TOML, with its straight-line and optimal lengths.
 """
@@ -162,6 +164,47 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return bench.main_from_args(args)
 
 
+PAPER_PLANNERS = ("cpso", "firefly", "bees", "hybrid")
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    """The main job: the paper's baseline, each of the four planners with the PID controller,
+    on the paper's two cases; prints the comparison in the form of the paper's Table 7 next to
+    the paper's figures, runs the evaluation harness on the same episodes and writes the report."""
+    from drone_buildings import plots
+    from drone_buildings.baselines import PlannerPidPolicy, fly_episode
+    from drone_buildings.evaluate import evaluate
+    from drone_buildings.report import report
+
+    out = Path(args.out)
+    rows = []
+    lines = []
+    for case in ("case1", "case2"):
+        for alg in PAPER_PLANNERS:
+            env = gym.make("DroneBuildings-v0", scenario=case)
+            policy = PlannerPidPolicy(alg, speed=args.speed, online_tuning=args.online, seed=args.seed)
+            r = fly_episode(env, policy, seed=args.seed)
+            m, info = r["metrics"], r["info"]
+            assert policy.plan is not None
+            tuning = "On-line MSE (CPSO)" if args.online else "hand-set gains"
+            rows.append(plots.table7_row(f"ours: {case}, {alg} + PID, {args.speed:g} m/s", m, 5.0, tuning))
+            lines.append(f"{case:6} {alg:8} plan {policy.plan.length:7.2f} m (optimum {policy.plan.optimal_length:.2f}, "
+                         f"paper's hybrid {'310' if case == 'case1' else '337'}), flown {info['path_length']:7.2f} m in "
+                         f"{info['time']:6.1f} s, success {info['is_success']}, contact {info['collision']}")
+    print("Planned and flown paths:")
+    print("\n".join(lines))
+    print()
+    print("Table 7 of the paper, with our flights below its rows:")
+    print(plots.table7(rows))
+    policies = [f"planner-pid:{a}" for a in PAPER_PLANNERS]
+    evaluate(policies, ["case1", "case2"], episodes=args.episodes, seed=args.seed, workers=args.workers,
+             out=str(out / "results"), progress=False)
+    written = report(str(out / "results"), str(out / "report"))
+    print()
+    print(f"evaluation records: {out / 'results'}; report: {out / 'report' / 'index.html'} ({len(written)} files)")
+    return 0
+
+
 def cmd_scenario(args: argparse.Namespace) -> int:
     s = resolve_scenario(args.name) if args.name != "random" else drone_buildings.Scenario.random(seed=args.seed)
     assert s is not None
@@ -209,6 +252,16 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--plan-seeds", type=int, default=30, help="seeds per paper case for --planners (default 30)")
     b.add_argument("--cities", type=int, default=100, help="procedural cities for --planners (default 100)")
     b.set_defaults(func=cmd_bench)
+
+    pp = sub.add_parser("paper", help="the main job: the four planners with the PID on case1 and case2, "
+                        "Table 7 and the report")
+    pp.add_argument("--out", default="paper", help="folder for the results and the report (default paper/)")
+    pp.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1, as the paper)")
+    pp.add_argument("--online", action="store_true", help="tune the gains online")
+    pp.add_argument("--seed", type=int, default=0)
+    pp.add_argument("--episodes", type=int, default=3, help="evaluation episodes per planner and case (default 3)")
+    pp.add_argument("--workers", type=int, default=1, help="worker processes for the evaluation (default 1)")
+    pp.set_defaults(func=cmd_paper)
 
     ev = sub.add_parser("evaluate", help="every policy on every scenario, one record per episode (resumable)")
     add_evaluate_arguments(ev)
