@@ -696,6 +696,8 @@ def evaluate(
     out: str | os.PathLike[str] = "results",
     env_kwargs: Mapping[str, Any] | None = None,
     progress: bool = True,
+    backend: str = "local",
+    address: str | None = None,
 ) -> list[dict[str, Any]]:
     """Flies every policy on every scenario and returns all records in ``out`` (old and new).
 
@@ -710,12 +712,26 @@ def evaluate(
         env_kwargs: ``gym.make`` kwargs for every policy (e.g. ``lidar_rays``,
             ``max_episode_s``); a policy's own ``env_kwargs`` override them.
         progress: show tqdm progress bars (one per policy).
+        backend: ``"local"`` (spawned worker processes) or ``"ray"`` (one Ray task per episode,
+            the same records; see ``docs/ray.md``). With ``"ray"``, ``workers`` caps the episodes
+            in flight (default: the cluster's CPUs) and sizes a local Ray instance.
+        address: with ``backend="ray"``, the cluster to join (``ray.init(address=...)``, e.g.
+            ``"auto"`` or ``"ray://head:10001"``); ``None`` starts a local instance
+            (``ray.init(num_cpus=workers)``). If Ray is already initialised in this process,
+            that instance is used and left running.
 
     Raises:
         ConfigError (a ``ValueError``): bad policy or scenario spec, a missing or incompatible
             model file, an unwritable folder, or a folder holding the same episodes run with
-            other env kwargs. Raised before any episode runs.
+            other env kwargs, an unknown backend, or ``backend="ray"`` without Ray installed.
+            Raised before any episode runs.
     """
+    if backend not in BACKENDS:
+        raise ConfigError(f"unknown backend {backend!r}; allowed: {', '.join(BACKENDS)}")
+    if backend == "ray":
+        _import_ray()
+    elif address is not None:
+        raise ConfigError("address is only used with backend='ray'")
     specs = parse_policies(policies)
     items = parse_scenarios(scenarios, episodes)
     base = dict(env_kwargs or {})
@@ -755,7 +771,7 @@ def evaluate(
     prev = json.loads(idx_path.read_text()) if idx_path.exists() else {}
     idx_path.write_text(json.dumps({**prev, **index}, indent=1, sort_keys=True))
 
-    _run_tasks(tasks, specs, out_dir, workers, progress)
+    _run_tasks(tasks, specs, out_dir, workers, progress, backend=backend, address=address)
     records = read_records(out_dir)
     write_csv(records, out_dir / RESULTS_CSV)
     (out_dir / SUMMARY_MD).write_text(summary_markdown(records), encoding="utf-8")
@@ -780,8 +796,11 @@ def _bars(tasks: Sequence[Task], specs: Sequence[PolicySpec], progress: bool) ->
 
 
 def _run_tasks(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, workers: int | None,
-               progress: bool) -> None:
+               progress: bool, backend: str = "local", address: str | None = None) -> None:
     if not tasks:
+        return
+    if backend == "ray":
+        _run_tasks_ray(tasks, specs, out, workers, progress, address)
         return
     workers = (os.cpu_count() or 1) if workers is None else workers
     if workers < 1:
@@ -827,6 +846,126 @@ def _run_tasks(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, worker
 
 
 # --------------------------------------------------------------------------------------------
+# The Ray backend
+# --------------------------------------------------------------------------------------------
+
+BACKENDS = ("local", "ray")
+#: Ray re-runs an episode whose worker process died this many times before giving up on it.
+RAY_MAX_RETRIES = 3
+
+_RAY_WORKER_READY = False
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError as e:
+        raise ConfigError("backend 'ray' needs Ray: pip install 'drone-buildings[ray]'") from e
+    return ray
+
+
+def _ray_episode(task: Task) -> tuple[dict[str, Any], bytes]:
+    """A Ray task: flies one episode into a scratch folder on the worker's node and returns the
+    record with the trajectory file's bytes, which the driver writes (the nodes of a cluster do not
+    share the driver's results folder)."""
+    import tempfile
+
+    global _RAY_WORKER_READY
+    if not _RAY_WORKER_READY:
+        _worker_init()
+        _RAY_WORKER_READY = True
+    with tempfile.TemporaryDirectory(prefix="drone-buildings-ep-") as tmp:
+        rec = run_episode(dataclasses.replace(task, out=tmp))
+        data = (Path(tmp) / task.trajectory).read_bytes()
+    return rec, data
+
+
+def _run_tasks_ray(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, workers: int | None,
+                   progress: bool, address: str | None) -> None:
+    """Episodes as Ray tasks (``num_cpus=1``, retried ``RAY_MAX_RETRIES`` times if their worker
+    dies). The driver appends one record per finished episode, at most once per (policy,
+    scenario, seed). Policy objects that cannot be pickled fly in this process meanwhile, as with
+    the local backend."""
+    ray = _import_ray()
+    if workers is not None and workers < 1:
+        raise ConfigError(f"workers must be >= 1; got {workers}")
+    started = False
+    if not ray.is_initialized():
+        init: dict[str, Any] = {"include_dashboard": False} if address is None else {}
+        if address is None:
+            init["num_cpus"] = workers or os.cpu_count() or 1
+        try:
+            ray.init(address=address, log_to_driver=True, **init)
+        except (ConnectionError, ValueError, RuntimeError) as e:
+            raise ConfigError(f"cannot start or join Ray (address {address!r}): {e}") from e
+        started = True
+    in_flight = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    remote_fn = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(_ray_episode)
+
+    bars = _bars(tasks, specs, progress)
+    writer = _Writer(out)
+    written: set[str] = set()
+
+    def done(rec: dict[str, Any], traj: bytes | None) -> None:
+        key = episode_key(rec["policy"], rec["scenario"], rec["seed"])
+        if key in written:  # a re-executed task: the episode is in the file already
+            return
+        if traj is not None:
+            path = out / rec["trajectory"]
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(path.name + ".tmp")
+            tmp.write_bytes(traj)
+            os.replace(tmp, path)
+        writer.write(rec)
+        written.add(key)
+        bar = bars.get(rec["policy"])
+        if bar is not None:
+            bar.set_postfix_str(f"{rec['scenario']} {'ok' if rec['success'] else rec['collision'] or 'timeout'}")
+            bar.update(1)
+
+    remote = [t for t in tasks if t.policy.picklable]
+    local = [t for t in tasks if not t.policy.picklable]
+    queue = list(reversed(remote))
+    pending: list[Any] = []
+
+    def fill() -> None:
+        while queue and len(pending) < in_flight:
+            pending.append(remote_fn.remote(queue.pop()))
+
+    def collect(block: bool) -> None:
+        """Records the finished tasks (waits for one if ``block``) and tops the window up."""
+        if pending:
+            ready, rest = ray.wait(pending, num_returns=1 if block else len(pending), timeout=None if block else 0)
+            pending[:] = rest
+            for ref in ready:
+                rec, traj = ray.get(ref)
+                done(rec, traj)
+        fill()
+
+    try:
+        fill()
+        for t in local:
+            done(run_episode(t), None)
+            collect(block=False)
+        while pending:
+            collect(block=True)
+    except BaseException:
+        for ref in pending:
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:  # pragma: no cover - already finished or gone
+                pass
+        raise
+    finally:
+        writer.close()
+        for bar in bars.values():
+            bar.close()
+        write_csv(read_records(out), out / RESULTS_CSV)
+        if started:
+            ray.shutdown()
+
+
+# --------------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------------
 
@@ -844,6 +983,10 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env-kwargs", default="{}", metavar="JSON",
                    help='gym.make kwargs for every policy, e.g. \'{"lidar_rays": 16, "max_episode_s": 60}\'')
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local: worker processes on this machine (default); ray: one Ray task per episode (docs/ray.md)")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="with --backend ray: the cluster to join (e.g. auto, ray://head:10001); default: a local Ray instance")
 
 
 def evaluate_main(args: argparse.Namespace) -> int:
@@ -856,7 +999,8 @@ def evaluate_main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         records = evaluate(args.policy, args.scenarios, episodes=args.episodes, seed=args.seed, workers=args.workers,
-                           out=args.out, env_kwargs=env_kwargs, progress=not args.no_progress)
+                           out=args.out, env_kwargs=env_kwargs, progress=not args.no_progress,
+                           backend=getattr(args, "backend", "local"), address=getattr(args, "address", None))
     except KeyboardInterrupt:
         n = len(read_records(args.out))
         print(f"\ninterrupted: {n} finished episodes are kept in {args.out}/{RESULTS_JSONL}; "
