@@ -142,14 +142,23 @@ def write_csv(records: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
 # --------------------------------------------------------------------------------------------
 
 
-def _t_quantile(n: int) -> float:
-    """The two-sided 95% Student t quantile for n samples (n - 1 degrees of freedom)."""
-    try:
-        from scipy.stats import t
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
+         2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
+         2.045, 2.042)
 
-        return float(t.ppf(0.975, n - 1))
-    except ImportError:  # pragma: no cover
-        return 1.96
+
+def _t_quantile(n: int) -> float:
+    """The two-sided 95% Student t quantile for n samples (n - 1 degrees of freedom): the table
+    to 30 degrees of freedom, then the Cornish-Fisher expansion (error below 1e-4), so that
+    no scipy is needed."""
+    df = n - 1
+    if df < 1:
+        return math.nan
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959963984540054
+    return (z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+            + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * df**3))
 
 
 def mean_ci(values: Iterable[float | None]) -> tuple[float, float, int]:
