@@ -113,6 +113,7 @@ class CoreEnv:
         effort_weight: float = 0.01,
         success_reward: float = 100.0,
         crash_penalty: float = 100.0,
+        realism: dict[str, Any] | None = None,
     ) -> CoreEnv: ...
     def reset(self, seed: int | None = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
@@ -171,6 +172,7 @@ class CoreVecEnv:
         effort_weight: float = 0.01,
         success_reward: float = 100.0,
         crash_penalty: float = 100.0,
+        realism: dict[str, Any] | None = None,
     ) -> CoreVecEnv: ...
     def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(

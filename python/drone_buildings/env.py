@@ -10,7 +10,6 @@ from gymnasium import spaces
 
 from drone_buildings._core import ConfigError, CoreEnv, Scenario
 
-ScenarioLike = "str | Scenario"
 
 
 def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
@@ -28,6 +27,82 @@ def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
         f"scenario must be a built-in name ({', '.join(Scenario.builtin_names())}), "
         f"'random', a path to a .toml file or a Scenario; got {scenario!r}"
     )
+
+
+def _vec3(name: str, v: Any) -> list[float]:
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    if a.shape == (2,):
+        a = np.append(a, 0.0)
+    if a.shape != (3,):
+        raise ConfigError(f"{name} must be a vector (x, y) or (x, y, z) in m/s, got {v!r}")
+    return [float(x) for x in a]
+
+
+def _number(name: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"{name} must be a number, got {v!r}")
+    return float(v)
+
+
+def _options(name: str, v: Any, keys: dict[str, str], scalar: tuple[str, ...]) -> dict[str, float]:
+    """``v`` as a dict of canonical keys: a number sets every key in ``scalar``; a dict maps its
+    keys through ``keys`` (unknown keys are refused, naming the allowed ones)."""
+    if v is None:
+        return {}
+    if isinstance(v, dict):
+        out = {}
+        for k, x in v.items():
+            if k not in keys:
+                raise ConfigError(f"unknown {name} key {k!r}; allowed: {', '.join(keys)}")
+            out[keys[k]] = _number(f"{name}[{k!r}]", x)
+        return out
+    x = _number(name, v)
+    return {k: x for k in scalar}
+
+
+REALISM_KEYS = ("wind", "drag", "randomize", "motor_tau", "obs_noise")
+
+
+def realism_options(wind: Any = None, drag: Any = None, randomize: Any = None, motor_tau: Any = None,
+                    obs_noise: Any = None) -> dict[str, Any] | None:
+    """The realism keyword arguments of the env as the core's option dict (``None``: all off).
+
+    - ``wind``: a steady wind vector ``(wx, wy[, wz])`` m/s, or a dict ``{"velocity": (wx, wy, wz),
+      "gust": sigma m/s, "gust_tau": s}`` (gusts: an Ornstein-Uhlenbeck process with standard
+      deviation sigma on x and y, sigma / 2 on z, correlation time ``gust_tau``, default 2 s).
+      Wind acts through the drag: without ``drag`` it uses 0.25 N s/m.
+    - ``drag``: a translational coefficient (N s/m, force ``-k (v - wind)``), or a dict
+      ``{"linear": N s/m, "angular": N m s/rad}``.
+    - ``randomize``: a relative spread for every parameter (uniform in ``1 +- spread`` per
+      episode), or a dict of ``mass``, ``inertia``, ``thrust``, ``drag``, ``arm``.
+    - ``motor_tau``: first-order rotor lag time constant, s.
+    - ``obs_noise``: a dict of Gaussian standard deviations ``position`` (m), ``velocity`` (m/s),
+      ``attitude`` (rad), ``rates`` (rad/s), ``lidar`` (fraction of the range) and the
+      ``lidar_dropout`` probability.
+    """
+    out: dict[str, Any] = {}
+    if wind is not None:
+        if isinstance(wind, dict):
+            unknown = set(wind) - {"velocity", "gust", "gust_tau"}
+            if unknown:
+                raise ConfigError(f"unknown wind key(s) {sorted(unknown)}; allowed: velocity, gust, gust_tau")
+            if "velocity" in wind:
+                out["wind"] = _vec3("wind['velocity']", wind["velocity"])
+            for k in ("gust", "gust_tau"):
+                if k in wind:
+                    out[k] = _number(f"wind[{k!r}]", wind[k])
+        else:
+            out["wind"] = _vec3("wind", wind)
+    out |= _options("drag", drag, {"linear": "drag_linear", "angular": "drag_angular"}, ("drag_linear",))
+    out |= _options("randomize", randomize, {k: f"randomize_{k}" for k in ("mass", "inertia", "thrust", "drag", "arm")},
+                    tuple(f"randomize_{k}" for k in ("mass", "inertia", "thrust", "drag", "arm")))
+    if motor_tau is not None:
+        out["motor_tau"] = _number("motor_tau", motor_tau)
+    if obs_noise is not None and not isinstance(obs_noise, dict):
+        raise ConfigError("obs_noise must be a dict of position, velocity, attitude, rates, lidar, lidar_dropout")
+    out |= _options("obs_noise", obs_noise, {k: f"noise_{k}" for k in ("position", "velocity", "attitude", "rates", "lidar")}
+                    | {"lidar_dropout": "lidar_dropout"}, ())
+    return out or None
 
 
 class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -111,6 +186,12 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``twr``: thrust-to-weight ratio (default 2).
     - ``success_radius`` (1 m), ``effort_weight`` (0.01), ``success_reward`` (100),
       ``crash_penalty`` (100).
+    - Realism, each off by default (the default env is the paper's model exactly; see
+      ``realism_options``): ``wind`` (steady vector, or ``{"velocity", "gust", "gust_tau"}``, acting
+      through air drag), ``drag`` (N s/m, or ``{"linear", "angular"}``), ``randomize`` (relative
+      spread of mass, inertia, thrust and drag coefficients, arm length, per episode),
+      ``motor_tau`` (rotor lag, s), ``obs_noise`` (``{"position", "velocity", "attitude", "rates",
+      "lidar", "lidar_dropout"}``). All random draws come from the reset seed.
     - ``render_mode``: ``"rgb_array"`` (a top-down picture) or ``"human"`` (the same in a window).
 
     Seeding: ``reset(seed=s)`` makes the episode a pure function of ``s`` and the actions, bit for
@@ -118,7 +199,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version (realism options added, off by default).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
@@ -136,6 +217,11 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         effort_weight: float = 0.01,
         success_reward: float = 100.0,
         crash_penalty: float = 100.0,
+        wind: Any = None,
+        drag: Any = None,
+        randomize: Any = None,
+        motor_tau: float | None = None,
+        obs_noise: dict[str, float] | None = None,
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -156,6 +242,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             effort_weight=effort_weight,
             success_reward=success_reward,
             crash_penalty=crash_penalty,
+            realism=realism_options(wind, drag, randomize, motor_tau, obs_noise),
         )
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)

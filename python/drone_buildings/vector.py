@@ -18,7 +18,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from drone_buildings._core import ConfigError, CoreVecEnv
-from drone_buildings.env import resolve_scenario
+from drone_buildings.env import REALISM_KEYS, realism_options, resolve_scenario
 
 _COLLISION = np.array([None, "building", "ground", "out_of_bounds"], dtype=object)
 
@@ -31,8 +31,9 @@ def make_core(num_envs: int, scenario: Any = "case1", autoreset: str = "next_ste
     if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
         raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
     fixed = resolve_scenario(scenario)
+    realism = realism_options(**{k: env_kwargs.pop(k) for k in REALISM_KEYS if k in env_kwargs})
     return CoreVecEnv(int(num_envs), fixed, random_city=fixed is None, autoreset=autoreset,
-                      num_threads=num_threads, **env_kwargs)
+                      num_threads=num_threads, realism=realism, **env_kwargs)
 
 
 def collision_names(kind: np.ndarray, building: np.ndarray) -> np.ndarray:

@@ -86,6 +86,9 @@ pub struct EnvConfig {
     pub success_reward: f64,
     /// Penalty on a crash, subtracted (default 100).
     pub crash_penalty: f64,
+    /// Wind, drag, randomisation, rotor lag, observation noise (default: all off, the paper's
+    /// model exactly).
+    pub realism: super::realism::Realism,
 }
 
 impl Default for EnvConfig {
@@ -101,6 +104,7 @@ impl Default for EnvConfig {
             effort_weight: 0.01,
             success_reward: 100.0,
             crash_penalty: 100.0,
+            realism: super::realism::Realism::default(),
         }
     }
 }
@@ -142,6 +146,7 @@ impl EnvConfig {
                 return Err(config_err(format!("{name} = {v} must be finite and >= 0")));
             }
         }
+        self.realism.validated()?;
         if self.success_radius_m <= 0.0 {
             return Err(config_err("success_radius must be > 0 m".to_string()));
         }

@@ -3,8 +3,10 @@
 
 pub mod batch;
 pub mod config;
+pub mod realism;
 pub mod single;
 
 pub use batch::{Autoreset, Row, VecEnv};
 pub use config::{ActionType, EnvConfig};
+pub use realism::Realism;
 pub use single::{Collision, Env, ScenarioSource, StepOutcome};

@@ -9,6 +9,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::config::{ActionType, EnvConfig, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS, OBS_LIMITS};
+use super::realism::RealismState;
 use crate::control::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
@@ -106,6 +107,8 @@ pub struct Env {
     /// The held action, clipped to [-1, 1] (set-points for attitude / velocity actions).
     action: [f64; 4],
     inner: Option<Box<InnerLoops>>,
+    /// Realism options' state (boxed: envs with every option off carry none).
+    realism: Option<Box<RealismState>>,
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
     obs_limit: [f32; 15],
@@ -123,8 +126,10 @@ pub struct Env {
 
 impl Env {
     /// A new environment; call [`Env::reset`] before [`Env::step`].
-    pub fn new(cfg: EnvConfig, source: ScenarioSource) -> Result<Self> {
+    pub fn new(mut cfg: EnvConfig, source: ScenarioSource) -> Result<Self> {
         cfg.validate()?;
+        cfg.realism = cfg.realism.validated()?;
+        let realism = cfg.realism.active().then(|| Box::new(RealismState::new(cfg.realism)));
         let (scenario, world) = match &source {
             ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
             ScenarioSource::Random(p) => {
@@ -160,6 +165,7 @@ impl Env {
             rotor_cmd: [0.0; 4],
             action: [0.0; 4],
             inner,
+            realism,
             lidar_dirs,
             obs,
             obs_limit,
@@ -251,6 +257,7 @@ impl Env {
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
+            + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
             + self.lidar_scratch.capacity() * std::mem::size_of::<u32>()
@@ -284,7 +291,14 @@ impl Env {
             self.scenario = Arc::new(s);
             self.max_steps = self.time_limit_steps();
         }
-        self.drone = Quadrotor::new(self.cfg.params, Vector3::from(self.scenario.start));
+        let params = match self.realism.as_mut() {
+            Some(r) => {
+                let s = self.rng.random::<u64>();
+                r.reset(s, &self.cfg.params)
+            }
+            None => self.cfg.params,
+        };
+        self.drone = Quadrotor::new(params, Vector3::from(self.scenario.start));
         self.rotor_cmd = [0.0; 4];
         self.action = [0.0; 4];
         if let Some(c) = self.inner.as_mut() {
@@ -373,14 +387,29 @@ impl Env {
         let target = Vector3::from(self.scenario.target);
         for _ in 0..self.cfg.substeps() {
             let (mut tf, limited) = self.command();
-            if self.drone.clip_rotors(&mut tf) > 0 || limited {
+            // the rotors' limits are the nominal drone's, whatever the episode's parameters
+            let tf_max = self.cfg.params.tf_max();
+            let mut clipped = limited;
+            for t in tf.iter_mut() {
+                let c = t.clamp(0.0, tf_max);
+                clipped |= c != *t;
+                *t = c;
+            }
+            if clipped {
                 self.saturated_steps += 1;
             }
             self.rotor_cmd = tf;
             let before = self.drone.state.pos_world;
-            let touched_ground = self.drone.step(&tf, DT_S);
+            let touched_ground = match self.realism.as_mut() {
+                None => self.drone.step(&tf, DT_S),
+                Some(r) => {
+                    tf = r.lag(&tf, DT_S);
+                    let ext = r.disturbance(DT_S);
+                    self.drone.step_disturbed(&tf, DT_S, ext.as_ref())
+                }
+            };
             let after = self.drone.state.pos_world;
-            self.energy_j += rotor_power_w(&self.cfg.params, &tf) * DT_S;
+            self.energy_j += rotor_power_w(&self.drone.params, &tf) * DT_S;
             self.path_length_m += (after - before).norm();
             if after.z > TAKEOFF_HEIGHT_M {
                 self.took_off = true;
@@ -450,10 +479,6 @@ impl Env {
             o[9 + i] = wrap_angle(s.euler[i]) as f32;
             o[12 + i] = s.euler_rates[i] as f32;
         }
-        for (v, l) in o[..15].iter_mut().zip(self.obs_limit) {
-            // NaN cannot occur from a finite state; map it to 0 rather than leave the space
-            *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
-        }
         if !self.lidar_dirs.is_empty() {
             self.world.lidar_scan(
                 s.pos_world.into(),
@@ -463,6 +488,13 @@ impl Env {
                 &mut o[15..],
                 &mut self.lidar_scratch,
             );
+        }
+        if let Some(r) = self.realism.as_mut() {
+            r.noise(o);
+        }
+        for (v, l) in o[..15].iter_mut().zip(self.obs_limit) {
+            // NaN cannot occur from a finite state; map it to 0 rather than leave the space
+            *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
         }
     }
 }

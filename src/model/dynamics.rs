@@ -52,19 +52,33 @@ impl State {
     }
 }
 
+/// External forces beyond the paper's model (all off by default): linear air drag on the
+/// velocity relative to the wind, and linear rotational drag. The paper's model says "with air
+/// drag" yet has none; with this left at `None` the equations are exactly the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Disturbance {
+    /// Wind velocity, world frame, m/s.
+    pub wind_world: Vector3<f64>,
+    /// Translational drag coefficient: force `-k (v - wind)`, N s/m.
+    pub drag_linear: f64,
+    /// Rotational drag coefficient: moment `-k * euler rate`, N m s/rad.
+    pub drag_angular: f64,
+}
+
 /// Precomputed per-command terms, constant over one step (the rotor commands are held).
 #[derive(Clone, Copy)]
 struct Inputs {
     u1: f64,
     tau: [f64; 3],
     omega_r: f64,
+    ext: Option<Disturbance>,
 }
 
 #[inline]
 fn inputs(p: &Params, tf: &[f64; 4]) -> Inputs {
     let (thrust_n, tau) = moments(p, tf);
     let w = [tf[0].sqrt(), tf[1].sqrt(), tf[2].sqrt(), tf[3].sqrt()];
-    Inputs { u1: thrust_n / p.mass_kg, tau, omega_r: -w[0] + w[1] - w[2] + w[3] }
+    Inputs { u1: thrust_n / p.mass_kg, tau, omega_r: -w[0] + w[1] - w[2] + w[3], ext: None }
 }
 
 #[inline]
@@ -79,11 +93,16 @@ fn deriv(p: &Params, s: &State, u: &Inputs) -> State {
         cphi * cth * u.u1 - p.gravity,
     );
     let jr = p.rotor_inertia * u.omega_r;
-    let ang = Vector3::new(
+    let mut ang = Vector3::new(
         ((p.iyy - p.izz) * dth * dpsi + jr * dth + u.tau[0]) / p.ixx,
         ((p.izz - p.ixx) * dphi * dpsi - jr * dphi + u.tau[1]) / p.iyy,
         ((p.ixx - p.iyy) * dphi * dth + u.tau[2]) / p.izz,
     );
+    let mut acc = acc;
+    if let Some(d) = &u.ext {
+        acc -= (s.vel_world - d.wind_world) * (d.drag_linear / p.mass_kg);
+        ang -= Vector3::new(dphi / p.ixx, dth / p.iyy, dpsi / p.izz) * d.drag_angular;
+    }
     State { pos_world: s.vel_world, vel_world: acc, euler: s.euler_rates, euler_rates: ang }
 }
 
@@ -172,8 +191,14 @@ impl Quadrotor {
     /// Advances one RK4 step of `dt_s` with the (already clipped) rotor commands `tf`.
     /// Returns true when the step touched the ground from the air.
     pub fn step(&mut self, tf: &[f64; 4], dt_s: f64) -> bool {
+        self.step_disturbed(tf, dt_s, None)
+    }
+
+    /// [`Quadrotor::step`] with external forces (`None`: exactly the paper's model).
+    pub fn step_disturbed(&mut self, tf: &[f64; 4], dt_s: f64, ext: Option<&Disturbance>) -> bool {
         let p = &self.params;
-        let u = inputs(p, tf);
+        let mut u = inputs(p, tf);
+        u.ext = ext.copied();
         if self.on_ground {
             let lift = self.state.euler.x.cos() * self.state.euler.y.cos() * u.u1;
             if lift <= p.gravity {

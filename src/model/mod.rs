@@ -10,7 +10,7 @@ pub mod dynamics;
 pub mod mixer;
 pub mod params;
 
-pub use dynamics::{Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
+pub use dynamics::{Disturbance, Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
 pub use mixer::{mix, moments};
 pub use params::Params;
 

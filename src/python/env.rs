@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{ActionType, Env, EnvConfig, ScenarioSource, StepOutcome};
+use crate::env::{ActionType, Env, EnvConfig, Realism, ScenarioSource, StepOutcome};
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
 use crate::world::CityParams;
@@ -60,6 +60,7 @@ pub(crate) fn env_config(
     effort_weight: f64,
     success_reward: f64,
     crash_penalty: f64,
+    realism: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<EnvConfig> {
     if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
         return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
@@ -83,8 +84,45 @@ pub(crate) fn env_config(
         ..Default::default()
     };
     cfg.params.twr = twr;
+    if let Some(d) = realism {
+        cfg.realism = realism_from(d)?;
+    }
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// The core's realism options from the dict `drone_buildings.env.realism_options` makes.
+fn realism_from(d: &Bound<'_, PyDict>) -> PyResult<Realism> {
+    let mut r = Realism::default();
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let num = || -> PyResult<f64> {
+            v.extract::<f64>().map_err(|_| Error::Config(format!("realism option {key} must be a number")).into())
+        };
+        match key.as_str() {
+            "wind" => {
+                r.wind_mps = v.extract::<[f64; 3]>().map_err(|_| Error::Config("wind must be (wx, wy, wz) in m/s".into()))?
+            }
+            "gust" => r.gust_sigma_mps = num()?,
+            "gust_tau" => r.gust_tau_s = num()?,
+            "drag_linear" => r.drag_linear = num()?,
+            "drag_angular" => r.drag_angular = num()?,
+            "randomize_mass" => r.spread_mass = num()?,
+            "randomize_inertia" => r.spread_inertia = num()?,
+            "randomize_thrust" => r.spread_thrust = num()?,
+            "randomize_drag" => r.spread_drag = num()?,
+            "randomize_arm" => r.spread_arm = num()?,
+            "motor_tau" => r.motor_tau_s = num()?,
+            "noise_position" => r.noise_position = num()?,
+            "noise_velocity" => r.noise_velocity = num()?,
+            "noise_attitude" => r.noise_attitude = num()?,
+            "noise_rates" => r.noise_rates = num()?,
+            "noise_lidar" => r.noise_lidar = num()?,
+            "lidar_dropout" => r.lidar_dropout = num()?,
+            _ => return Err(Error::Config(format!("unknown realism option {key:?}")).into()),
+        }
+    }
+    Ok(r)
 }
 
 /// A fixed scenario (its collision world built once, shared by every env made from it) or
@@ -121,7 +159,7 @@ impl PyCoreEnv {
     #[new]
     #[pyo3(signature = (scenario = None, *, random_city = false, action_type = "rotor", lidar_rays = 16,
         lidar_range = 30.0, control_hz = 100, max_episode_s = None, twr = 2.0, success_radius = 1.0,
-        effort_weight = 0.01, success_reward = 100.0, crash_penalty = 100.0))]
+        effort_weight = 0.01, success_reward = 100.0, crash_penalty = 100.0, realism = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -137,9 +175,10 @@ impl PyCoreEnv {
         effort_weight: f64,
         success_reward: f64,
         crash_penalty: f64,
+        realism: Option<Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
-            effort_weight, success_reward, crash_penalty)?;
+            effort_weight, success_reward, crash_penalty, realism.as_ref())?;
         let source = scenario_source(scenario, random_city)?;
         let env = py.detach(|| Env::new(cfg, source))?;
         Ok(PyCoreEnv { env })

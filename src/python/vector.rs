@@ -27,7 +27,7 @@ impl PyCoreVecEnv {
     #[pyo3(signature = (num_envs, scenario = None, *, random_city = false, autoreset = "next_step",
         num_threads = 0, action_type = "rotor", lidar_rays = 16, lidar_range = 30.0, control_hz = 100,
         max_episode_s = None, twr = 2.0, success_radius = 1.0, effort_weight = 0.01,
-        success_reward = 100.0, crash_penalty = 100.0))]
+        success_reward = 100.0, crash_penalty = 100.0, realism = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -46,6 +46,7 @@ impl PyCoreVecEnv {
         effort_weight: f64,
         success_reward: f64,
         crash_penalty: f64,
+        realism: Option<Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let mode = match autoreset {
             "next_step" => Autoreset::NextStep,
@@ -59,7 +60,7 @@ impl PyCoreVecEnv {
             return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")).into());
         }
         let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
-            effort_weight, success_reward, crash_penalty)?;
+            effort_weight, success_reward, crash_penalty, realism.as_ref())?;
         let source = scenario_source(scenario, random_city)?;
         let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads as usize, mode))?;
         Ok(PyCoreVecEnv { inner })

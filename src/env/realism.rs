@@ -1,0 +1,218 @@
+//! Realism options, each off by default so that the default env is the paper's model exactly:
+//! wind with gusts acting through air drag, parameter randomisation per episode, first-order
+//! rotor lag, and observation noise with lidar dropout. Every random draw comes from the
+//! episode's own ChaCha8 stream, so an episode stays a pure function of its seed and actions.
+
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::{Result, config_err};
+use crate::model::{Disturbance, Params};
+
+/// Default translational drag when wind is given without a drag coefficient, N s/m: a 0.65 kg
+/// quadrotor then drifts with the wind with a time constant of M / k = 2.6 s.
+pub const DEFAULT_DRAG_LINEAR: f64 = 0.25;
+
+/// The realism options; every field's zero means off.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Realism {
+    /// Steady wind, world frame, m/s.
+    pub wind_mps: [f64; 3],
+    /// Gust intensity: the standard deviation of an Ornstein-Uhlenbeck process added to the
+    /// wind on x and y (half of it on z), m/s.
+    pub gust_sigma_mps: f64,
+    /// Gust correlation time, s (default 2 when gusts are on).
+    pub gust_tau_s: f64,
+    /// Translational drag coefficient, N s/m (force `-k (v - wind)`).
+    pub drag_linear: f64,
+    /// Rotational drag coefficient, N m s/rad (moment `-k * rate`).
+    pub drag_angular: f64,
+    /// Per-episode relative spread (uniform in `1 +- spread`) of mass, inertia, thrust and drag
+    /// coefficients, and arm length.
+    pub spread_mass: f64,
+    pub spread_inertia: f64,
+    pub spread_thrust: f64,
+    pub spread_drag: f64,
+    pub spread_arm: f64,
+    /// First-order rotor lag time constant, s.
+    pub motor_tau_s: f64,
+    /// Gaussian observation noise, standard deviations: position (m), velocity (m/s), Euler
+    /// angles (rad), rates (rad/s), lidar (fraction of the range).
+    pub noise_position: f64,
+    pub noise_velocity: f64,
+    pub noise_attitude: f64,
+    pub noise_rates: f64,
+    pub noise_lidar: f64,
+    /// Probability that a lidar ray returns nothing (reads 1.0).
+    pub lidar_dropout: f64,
+}
+
+impl Realism {
+    /// True when any option is on.
+    pub fn active(&self) -> bool {
+        *self != Realism::default()
+    }
+
+    /// Checks every value: finite, non-negative (the wind may point anywhere), spreads below 1,
+    /// dropout a probability. Fills the gust time constant and the wind's drag defaults.
+    pub fn validated(mut self) -> Result<Self> {
+        for (i, w) in self.wind_mps.iter().enumerate() {
+            if !w.is_finite() || w.abs() > 100.0 {
+                return Err(config_err(format!("wind[{i}] = {w} must be finite, within +-100 m/s")));
+            }
+        }
+        let fields = [
+            ("gust", self.gust_sigma_mps, 50.0),
+            ("gust_tau", self.gust_tau_s, 1.0e4),
+            ("drag linear", self.drag_linear, 100.0),
+            ("drag angular", self.drag_angular, 10.0),
+            ("randomize mass", self.spread_mass, 0.9),
+            ("randomize inertia", self.spread_inertia, 0.9),
+            ("randomize thrust", self.spread_thrust, 0.9),
+            ("randomize drag", self.spread_drag, 0.9),
+            ("randomize arm", self.spread_arm, 0.9),
+            ("motor_tau", self.motor_tau_s, 10.0),
+            ("obs_noise position", self.noise_position, 1.0e3),
+            ("obs_noise velocity", self.noise_velocity, 1.0e3),
+            ("obs_noise attitude", self.noise_attitude, 10.0),
+            ("obs_noise rates", self.noise_rates, 1.0e3),
+            ("obs_noise lidar", self.noise_lidar, 10.0),
+            ("obs_noise lidar_dropout", self.lidar_dropout, 1.0),
+        ];
+        for (name, v, max) in fields {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return Err(config_err(format!("{name} = {v} must be a finite number in [0, {max}]")));
+            }
+        }
+        if self.gust_sigma_mps > 0.0 && self.gust_tau_s == 0.0 {
+            self.gust_tau_s = 2.0;
+        }
+        let windy = self.wind_mps.iter().any(|w| *w != 0.0) || self.gust_sigma_mps > 0.0;
+        if windy && self.drag_linear == 0.0 {
+            self.drag_linear = DEFAULT_DRAG_LINEAR;
+        }
+        Ok(self)
+    }
+}
+
+/// A standard normal draw (Box-Muller on the ChaCha8 stream; deterministic on every machine).
+#[inline]
+pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The per-episode state of the options: the drawn parameters, the gusts, the rotors' actual
+/// commands, and the noise stream.
+#[derive(Debug, Clone)]
+pub struct RealismState {
+    pub cfg: Realism,
+    rng: ChaCha8Rng,
+    gust: Vector3<f64>,
+    /// Rotor commands the rotors actually deliver under the lag, rad^2/s^2.
+    pub rotor_actual: [f64; 4],
+}
+
+impl RealismState {
+    pub fn new(cfg: Realism) -> Self {
+        RealismState { cfg, rng: ChaCha8Rng::seed_from_u64(0), gust: Vector3::zeros(), rotor_actual: [0.0; 4] }
+    }
+
+    /// Starts an episode from `seed`: draws the parameters of this episode's drone from the
+    /// nominal ones, and the gusts' initial value from their stationary distribution.
+    pub fn reset(&mut self, seed: u64, nominal: &Params) -> Params {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let c = self.cfg;
+        let mut p = *nominal;
+        let mut f = |spread: f64| if spread > 0.0 { 1.0 + spread * (2.0 * self.rng.random::<f64>() - 1.0) } else { 1.0 };
+        p.mass_kg *= f(c.spread_mass);
+        let k = f(c.spread_inertia);
+        p.ixx *= k;
+        p.iyy *= k;
+        p.izz *= k;
+        p.thrust_coeff *= f(c.spread_thrust);
+        p.drag_coeff *= f(c.spread_drag);
+        p.arm_m *= f(c.spread_arm);
+        self.gust = if c.gust_sigma_mps > 0.0 {
+            let s = c.gust_sigma_mps;
+            Vector3::new(s * gauss(&mut self.rng), s * gauss(&mut self.rng), 0.5 * s * gauss(&mut self.rng))
+        } else {
+            Vector3::zeros()
+        };
+        self.rotor_actual = [0.0; 4];
+        p
+    }
+
+    /// The rotor commands delivered after one physics step of `dt_s` towards `cmd` (exact
+    /// discretisation of `dTF/dt = (cmd - TF) / tau`); `cmd` itself without lag.
+    #[inline]
+    pub fn lag(&mut self, cmd: &[f64; 4], dt_s: f64) -> [f64; 4] {
+        if self.cfg.motor_tau_s <= 0.0 {
+            self.rotor_actual = *cmd;
+            return *cmd;
+        }
+        let a = 1.0 - (-dt_s / self.cfg.motor_tau_s).exp();
+        for i in 0..4 {
+            self.rotor_actual[i] += (cmd[i] - self.rotor_actual[i]) * a;
+        }
+        self.rotor_actual
+    }
+
+    /// The disturbance for this physics step (advancing the gusts by `dt_s`), or `None` when
+    /// neither wind nor drag is on.
+    #[inline]
+    pub fn disturbance(&mut self, dt_s: f64) -> Option<Disturbance> {
+        let c = self.cfg;
+        if c.drag_linear == 0.0 && c.drag_angular == 0.0 {
+            return None;
+        }
+        if c.gust_sigma_mps > 0.0 {
+            let e = (-dt_s / c.gust_tau_s).exp();
+            let q = c.gust_sigma_mps * (1.0 - e * e).sqrt();
+            let n = Vector3::new(gauss(&mut self.rng), gauss(&mut self.rng), 0.5 * gauss(&mut self.rng));
+            self.gust = self.gust * e + n * q;
+        }
+        Some(Disturbance {
+            wind_world: Vector3::from(c.wind_mps) + self.gust,
+            drag_linear: c.drag_linear,
+            drag_angular: c.drag_angular,
+        })
+    }
+
+    /// The current wind (steady plus gust), m/s.
+    pub fn wind(&self) -> Vector3<f64> {
+        Vector3::from(self.cfg.wind_mps) + self.gust
+    }
+
+    /// Adds the observation noise in place (`obs` as the env writes it: 15 state values, then
+    /// the lidar ranges over the range).
+    pub fn noise(&mut self, obs: &mut [f32]) {
+        let c = self.cfg;
+        if c.noise_position > 0.0 {
+            // one position error per axis; target minus position carries the same error
+            for i in 0..3 {
+                let e = (c.noise_position * gauss(&mut self.rng)) as f32;
+                obs[i] += e;
+                obs[3 + i] -= e;
+            }
+        }
+        for (g, sigma) in [(2, c.noise_velocity), (3, c.noise_attitude), (4, c.noise_rates)] {
+            if sigma > 0.0 {
+                for v in &mut obs[3 * g..3 * g + 3] {
+                    *v += (sigma * gauss(&mut self.rng)) as f32;
+                }
+            }
+        }
+        if c.noise_lidar > 0.0 || c.lidar_dropout > 0.0 {
+            for v in &mut obs[15..] {
+                if c.lidar_dropout > 0.0 && self.rng.random::<f64>() < c.lidar_dropout {
+                    *v = 1.0;
+                } else if c.noise_lidar > 0.0 {
+                    *v = (*v + (c.noise_lidar * gauss(&mut self.rng)) as f32).clamp(0.0, 1.0);
+                }
+            }
+        }
+    }
+}
