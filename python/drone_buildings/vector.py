@@ -38,9 +38,10 @@ def make_core(num_envs: int, scenario: Any = "case1", autoreset: str = "next_ste
 
 def collision_names(kind: np.ndarray, building: np.ndarray) -> np.ndarray:
     """Object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"``."""
-    names = _COLLISION[kind]
-    for i in np.flatnonzero(kind == 1):
-        names[i] = f"building {building[i]}"
+    hit = np.flatnonzero(kind)
+    names = np.full(len(kind), None, dtype=object)
+    for i in hit:
+        names[i] = f"building {building[i]}" if kind[i] == 1 else _COLLISION[kind[i]]
     return names
 
 
