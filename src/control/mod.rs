@@ -22,6 +22,7 @@ pub mod controller;
 pub mod flight;
 pub mod pid;
 pub mod pilot;
+pub mod reactive;
 pub mod trajectory;
 pub mod tuning;
 

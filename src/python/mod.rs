@@ -7,6 +7,7 @@ mod control;
 mod env;
 mod error;
 mod plan;
+mod reactive;
 mod scenario;
 mod vector;
 
@@ -19,6 +20,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     vector::register(m)?;
     control::register(m)?;
     plan::register(m)?;
+    reactive::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

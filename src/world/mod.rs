@@ -6,6 +6,7 @@ pub mod city;
 pub mod collision;
 pub mod geometry;
 pub mod scenario;
+pub mod seen;
 
 pub use city::CityParams;
 pub use collision::{Hit, World};

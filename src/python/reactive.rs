@@ -1,0 +1,356 @@
+//! `SeenMap` and `SensedPilot`: thin wrappers over [`crate::world::seen`] and
+//! [`crate::control::reactive`] (issue 10, the baseline that knows only what its lidar saw).
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::scenario::PyScenario;
+use crate::control::reactive::{ReactiveConfig, ReactivePilot};
+use crate::control::{ControllerConfig, FlightLog, FlightMetrics, Gains, TrajectoryConfig};
+use crate::error::Error;
+use crate::model::Params;
+use crate::plan::{Algorithm, PlanOptions};
+use crate::world::geometry::Rect;
+use crate::world::seen::SeenMap;
+use crate::world::Bounds;
+
+fn bounds_from(lo: [f64; 3], hi: [f64; 3]) -> Bounds {
+    Bounds { min: lo, max: hi }
+}
+
+fn slice<'a>(a: &'a PyReadonlyArray1<'_, f32>, what: &str) -> PyResult<&'a [f32]> {
+    a.as_slice().map_err(|_| Error::Action(format!("{what} must be a contiguous float32 vector")).into())
+}
+
+fn rects_array<'py>(py: Python<'py>, rects: &[Rect]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = rects.iter().flat_map(|r| [r.x0, r.y0, r.x1, r.y1]).collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([rects.len(), 4])?)
+}
+
+fn points2<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 2])?)
+}
+
+fn points3<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 3])?)
+}
+
+/// The occupancy grid of what a horizontal lidar has seen over ``bounds``: each hit marks its
+/// cell (side ``cell`` m, origin ``bounds_min - cell/2``) occupied and grows the cell's box of
+/// hit points; ``rects()`` merges the occupied cells into rectangles. Deterministic.
+#[pyclass(name = "SeenMap", module = "drone_buildings")]
+pub struct PySeenMap {
+    inner: SeenMap,
+}
+
+#[pymethods]
+impl PySeenMap {
+    #[new]
+    #[pyo3(signature = (bounds_min, bounds_max, lidar_rays = 16, lidar_range = 30.0, cell = 1.0))]
+    fn new(bounds_min: [f64; 3], bounds_max: [f64; 3], lidar_rays: usize, lidar_range: f64, cell: f64) -> PyResult<Self> {
+        Ok(PySeenMap { inner: SeenMap::new(bounds_from(bounds_min, bounds_max), lidar_rays, lidar_range, cell)? })
+    }
+
+    /// Adds one scan (``ranges`` over the range, 1 = no hit) taken at ``pos`` with heading
+    /// ``yaw``; returns the number of cells that are new or whose hit box grew.
+    fn observe(&mut self, pos: [f64; 3], yaw: f64, ranges: PyReadonlyArray1<'_, f32>) -> PyResult<usize> {
+        let r = slice(&ranges, "ranges")?;
+        Ok(self.inner.observe(pos, yaw, r))
+    }
+
+    /// Adds the scan of a DroneBuildings observation (position, yaw, lidar from ``obs``).
+    fn observe_obs(&mut self, obs: PyReadonlyArray1<'_, f32>) -> PyResult<usize> {
+        let o = slice(&obs, "obs")?;
+        if o.len() < 15 {
+            return Err(Error::Action(format!("obs has {} values; expected at least 15", o.len())).into());
+        }
+        let pos = [o[0] as f64, o[1] as f64, o[2] as f64];
+        Ok(self.inner.observe(pos, o[11] as f64, &o[15..]))
+    }
+
+    /// The (ix, iy) cell holding point ``p``, or None outside the grid.
+    fn cell_of(&self, p: [f64; 2]) -> Option<(usize, usize)> {
+        self.inner.cell_of(p)
+    }
+
+    /// Whether cell (ix, iy) is occupied.
+    fn occupied(&self, ix: usize, iy: usize) -> bool {
+        self.inner.occupied(ix, iy)
+    }
+
+    /// The occupied cells, (N, 2) int64 (ix, iy), in the order first seen.
+    fn occupied_cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let flat: Vec<i64> = self.inner.cells().iter().flat_map(|c| [c.ix as i64, c.iy as i64]).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([self.inner.cells().len(), 2])?)
+    }
+
+    /// The hit points of one scan, (N, 2): what ``observe`` would mark.
+    fn hit_points<'py>(&self, py: Python<'py>, pos: [f64; 3], yaw: f64, ranges: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let r = slice(&ranges, "ranges")?;
+        let p: Vec<[f64; 2]> = self.inner.hit_points(pos, yaw, r).collect();
+        points2(py, &p)
+    }
+
+    /// The seen obstacles: merged rectangles, (M, 4) ``x0, y0, x1, y1``, m.
+    fn rects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rects_array(py, &self.inner.rects())
+    }
+
+    /// A synthetic scenario of the seen rectangles (as buildings taller than the bounds).
+    #[pyo3(signature = (start, target, cruise_altitude = 5.0, name = "sensed"))]
+    fn scenario(&self, start: [f64; 3], target: [f64; 3], cruise_altitude: f64, name: &str) -> PyResult<PyScenario> {
+        Ok(PyScenario { inner: std::sync::Arc::new(self.inner.scenario(name, start, target, cruise_altitude)?) })
+    }
+
+    /// Cell side, m.
+    #[getter]
+    fn cell(&self) -> f64 {
+        self.inner.cell_m()
+    }
+
+    /// (cells along x, cells along y).
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        self.inner.shape()
+    }
+
+    /// Lower-left corner of cell (0, 0), m.
+    #[getter]
+    fn origin(&self) -> [f64; 2] {
+        self.inner.origin()
+    }
+
+    /// Hit points recorded so far.
+    #[getter]
+    fn hits(&self) -> u64 {
+        self.inner.hits()
+    }
+}
+
+fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
+    let Some(g) = g.filter(|g| !g.is_none()) else { return Ok(Gains::hand_set()) };
+    let d: std::collections::HashMap<String, f64> =
+        g.extract().map_err(|_| Error::Config("gains must be a mapping of the 18 gain names to numbers".into()))?;
+    let mut a = Gains::hand_set().to_array();
+    for (k, v) in &d {
+        let i = Gains::NAMES.iter().position(|n| n == k).ok_or_else(|| {
+            Error::Config(format!("unknown gain {k:?}; allowed: {}", Gains::NAMES.join(", ")))
+        })?;
+        a[i] = *v;
+    }
+    let gains = Gains::from_array(&a);
+    gains.validate()?;
+    Ok(gains)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max_tracking_error", m.max_tracking_error_m)?;
+    d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
+    d.set_item("altitude_overshoot", m.altitude_overshoot_m)?;
+    d.set_item("steady_state_attitude_error", m.steady_state_attitude_error_rad)?;
+    d.set_item("roll_oscillation", m.roll_oscillation_rad)?;
+    d.set_item("max_abs_roll", m.max_abs_roll_rad)?;
+    d.set_item("saturated_steps", m.saturated_steps)?;
+    d.set_item("max_rotor_step_change", m.max_rotor_step_change)?;
+    d.set_item("max_rotor_step_change_frac_hover", m.max_rotor_step_change_frac_hover)?;
+    d.set_item("energy", m.energy_j)?;
+    d.set_item("flown_length", m.flown_length_m)?;
+    d.set_item("final_distance", m.final_distance_m)?;
+    d.set_item("reached_target", m.reached_target)?;
+    d.set_item("contact", m.contact)?;
+    d.set_item("flight_time", m.flight_time_s)?;
+    d.set_item("steps", m.steps)?;
+    d.set_item("cpu_s", m.cpu_s)?;
+    d.set_item("tuning_cpu_s", m.tuning_cpu_s)?;
+    d.set_item("retunes", m.retunes)?;
+    Ok(d)
+}
+
+fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_slice(py, &log.t_s))?;
+    d.set_item("pos_des", points3(py, &log.pos_des)?)?;
+    d.set_item("pos", points3(py, &log.pos)?)?;
+    d.set_item("vel_des", points3(py, &log.vel_des)?)?;
+    d.set_item("vel", points3(py, &log.vel)?)?;
+    d.set_item("euler_des", points3(py, &log.euler_des)?)?;
+    d.set_item("euler", points3(py, &log.euler)?)?;
+    let flat: Vec<f64> = log.tf.iter().flatten().copied().collect();
+    d.set_item("rotor", PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?)?;
+    d.set_item("speed", PyArray1::from_slice(py, &log.speed_mps))?;
+    d.set_item("saturated", PyArray1::from_iter(py, log.saturated.iter().copied()))?;
+    Ok(d)
+}
+
+/// The planner + six-PID baseline that knows only what its lidar has seen, flying from the
+/// env's observations: built from the first observation (state, target offset, lidar), it
+/// plans toward the target with unseen space free, and on every ``act(obs)`` adds the scan to
+/// its ``SeenMap``, brakes smoothly and replans when the trajectory ahead meets a newly seen
+/// obstacle within ``lookahead`` m. ``act`` returns the rotor action in [-1, 1]
+/// (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
+/// ``cruise_altitude`` are the mission's, given up front.
+#[pyclass(name = "SensedPilot", module = "drone_buildings")]
+pub struct PySensedPilot {
+    inner: ReactivePilot,
+    tf_max: f64,
+}
+
+#[pymethods]
+impl PySensedPilot {
+    #[new]
+    #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
+        lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
+        cruise_altitude = 5.0, clearance = 2.0, iterations = 50, population = 50, lookahead = 8.0,
+        trigger = 1.0, brake_accel = 0.5, cell = 1.0, margin = 0.75, record = true))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        obs: PyReadonlyArray1<'_, f32>,
+        algorithm: &str,
+        speed: f64,
+        gains: Option<&Bound<'_, PyAny>>,
+        seed: u64,
+        twr: f64,
+        lidar_rays: usize,
+        lidar_range: f64,
+        bounds_min: [f64; 3],
+        bounds_max: [f64; 3],
+        cruise_altitude: f64,
+        clearance: f64,
+        iterations: usize,
+        population: usize,
+        lookahead: f64,
+        trigger: f64,
+        brake_accel: f64,
+        cell: f64,
+        margin: f64,
+        record: bool,
+    ) -> PyResult<Self> {
+        let mut params = Params::paper();
+        params.twr = twr;
+        params.validate()?;
+        let ctl = ControllerConfig { params, ..ControllerConfig::default() };
+        let cfg = ReactiveConfig {
+            algorithm: Algorithm::parse(algorithm)?,
+            plan: PlanOptions { seed, iterations, population, clearance_m: clearance, reference: false, ..PlanOptions::default() },
+            trajectory: TrajectoryConfig { cruise_speed_mps: speed, margin_m: margin, ..TrajectoryConfig::default() },
+            bounds: bounds_from(bounds_min, bounds_max),
+            cruise_altitude_m: cruise_altitude,
+            lidar_rays,
+            lidar_range_m: lidar_range,
+            cell_m: cell,
+            lookahead_m: lookahead,
+            trigger_m: trigger,
+            brake_accel_mps2: brake_accel,
+            check_step_m: 0.25,
+        };
+        let o = slice(&obs, "obs")?;
+        let inner = ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?;
+        Ok(PySensedPilot { inner, tf_max: params.tf_max() })
+    }
+
+    /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
+    fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let out = self.inner.act(slice(&obs, "obs")?)?;
+        let a = out.tf.map(|t| ((2.0 * t / self.tf_max - 1.0) as f32).clamp(-1.0, 1.0));
+        Ok(PyArray1::from_slice(py, &a))
+    }
+
+    /// Records the final observation and returns the flight's metrics (a dict; ``retunes`` is
+    /// the number of replans after the first plan, ``tuning_cpu_s`` their CPU time).
+    fn finish<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.inner.finish(slice(&obs, "obs")?, contact)?;
+        metrics_dict(py, &m)
+    }
+
+    /// Metrics so far (a dict).
+    #[pyo3(signature = (contact = false))]
+    fn metrics<'py>(&self, py: Python<'py>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+        metrics_dict(py, &self.inner.metrics(contact))
+    }
+
+    /// The per-step log, as ``PidPilot.log()``.
+    fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        log_dict(py, self.inner.log())
+    }
+
+    /// Every plan so far (the first included): a list of dicts ``t``, ``cpu_s``, ``plan_s``,
+    /// ``clearance``, ``obstacles``, ``waypoints`` ((K, 2)), ``ok``.
+    fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for r in self.inner.replans() {
+            let d = PyDict::new(py);
+            d.set_item("t", r.t_s)?;
+            d.set_item("cpu_s", r.cpu_s)?;
+            d.set_item("plan_s", r.plan_s)?;
+            d.set_item("clearance", r.clearance_m)?;
+            d.set_item("obstacles", r.obstacles)?;
+            d.set_item("waypoints", points2(py, &r.waypoints)?)?;
+            d.set_item("ok", r.ok)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// The reference (position, velocity, acceleration) at flight time ``t`` of the current
+    /// trajectory (with its braking, if any).
+    fn reference<'py>(&self, py: Python<'py>, t: f64) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let r = self.inner.reference(t);
+        (
+            PyArray1::from_slice(py, r.pos_world.as_slice()),
+            PyArray1::from_slice(py, r.vel_world.as_slice()),
+            PyArray1::from_slice(py, r.acc_world.as_slice()),
+        )
+    }
+
+    /// The seen obstacles so far, (M, 4) ``x0, y0, x1, y1``, m.
+    fn seen_rects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rects_array(py, &self.inner.map().rects())
+    }
+
+    /// The occupied cells so far, (N, 2) (ix, iy).
+    fn seen_cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let c = self.inner.map().cells();
+        let flat: Vec<i64> = c.iter().flat_map(|c| [c.ix as i64, c.iy as i64]).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([c.len(), 2])?)
+    }
+
+    /// Waypoints of the current plan, (K, 2).
+    #[getter]
+    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        points2(py, self.inner.trajectory().0.waypoints())
+    }
+
+    /// The target read from the first observation, m.
+    #[getter]
+    fn target(&self) -> [f64; 3] {
+        self.inner.target()
+    }
+
+    /// Whether the reference is braking toward a replan.
+    #[getter]
+    fn braking(&self) -> bool {
+        self.inner.braking()
+    }
+
+    /// Largest tracking error after take-off so far, m.
+    #[getter]
+    fn tracking_error(&self) -> f64 {
+        self.inner.max_tracking_error_m()
+    }
+
+    /// Time of the next action, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time_s()
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySeenMap>()?;
+    m.add_class::<PySensedPilot>()?;
+    Ok(())
+}

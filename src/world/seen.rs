@@ -1,0 +1,276 @@
+//! What the range sensor has seen: a deterministic occupancy grid over the flight area, filled
+//! from the horizontal lidar ranges and the drone's own state, and the planning obstacles it
+//! implies (issue 10, the "sensed" knowledge of the baseline).
+//!
+//! - Grid: square cells of `cell_m` over the bounds' footprint, with the origin shifted by half
+//!   a cell (faces on whole metres fall mid-cell). Memory is one `u32` per cell plus one box per
+//!   occupied cell: bounded by the area (at most [`MAX_CELLS`] cells; a larger area gets larger
+//!   cells).
+//! - A ray `k` of `n` points at `yaw + 2 pi k / n` in the horizontal plane; a reading below 1
+//!   (the range over `range_m`) is a hit at `pos + reading * range_m * dir`, which marks the
+//!   cell holding it occupied. Each occupied cell also keeps the bounding box of its hit points,
+//!   so the obstacles lie on the seen faces rather than on the cell edges. A reading of 1 (no
+//!   hit) marks nothing: unseen space is free, and nothing is ever cleared.
+//! - Obstacles: occupied cells merged into rectangles (runs along x, then runs with the same
+//!   span stacked along y), each the union of its cells' hit boxes, at least `MIN_THICKNESS_M`
+//!   thick. [`SeenMap::scenario`] turns them into a synthetic [`Scenario`] (buildings taller than
+//!   the flight volume) so the planners and the trajectory builder work unchanged.
+
+use super::geometry::Rect;
+use super::scenario::{Bounds, Building, DRONE_RADIUS_M, Scenario};
+use crate::error::{Error, Result};
+
+/// Largest number of grid cells; a larger area gets coarser cells.
+pub const MAX_CELLS: usize = 1 << 22;
+/// Smallest side of an obstacle rectangle, m (a face seen edge-on is a line of hits).
+pub const MIN_THICKNESS_M: f64 = 0.02;
+const EMPTY: u32 = u32::MAX;
+
+/// The hit box of one occupied cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeenCell {
+    pub ix: usize,
+    pub iy: usize,
+    /// Bounding box of the hit points in the cell, m.
+    pub hits: Rect,
+}
+
+/// The occupancy grid of what the lidar has seen.
+#[derive(Debug, Clone)]
+pub struct SeenMap {
+    bounds: Bounds,
+    origin: [f64; 2],
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    grid: Vec<u32>,
+    cells: Vec<SeenCell>,
+    range_m: f64,
+    dirs: Vec<(f64, f64)>,
+    /// Cells new or whose hit box grew in the last `observe`, indices into `cells`.
+    changed: Vec<u32>,
+    hits: u64,
+}
+
+impl SeenMap {
+    /// An empty map over `bounds` for a lidar of `rays` horizontal rays of `range_m`, cells of
+    /// `cell_m` (grown if the area would need more than [`MAX_CELLS`]).
+    pub fn new(bounds: Bounds, rays: usize, range_m: f64, cell_m: f64) -> Result<Self> {
+        if !(cell_m.is_finite() && cell_m > 0.0 && cell_m <= 100.0) {
+            return Err(Error::Config(format!("cell size must be in (0, 100] m, got {cell_m}")));
+        }
+        if !(range_m.is_finite() && range_m > 0.0) {
+            return Err(Error::Config(format!("lidar range must be a finite number > 0 m, got {range_m}")));
+        }
+        if rays > 4096 {
+            return Err(Error::Config(format!("at most 4096 lidar rays, got {rays}")));
+        }
+        for i in 0..3 {
+            if !(bounds.min[i].is_finite() && bounds.max[i].is_finite() && bounds.max[i] > bounds.min[i]) {
+                return Err(Error::Config(format!("bounds must be finite with max > min, got {bounds:?}")));
+            }
+        }
+        let (w, h) = (bounds.max[0] - bounds.min[0], bounds.max[1] - bounds.min[1]);
+        let mut cell = cell_m;
+        while ((w / cell).ceil() + 1.0) * ((h / cell).ceil() + 1.0) > MAX_CELLS as f64 {
+            cell *= 2.0;
+        }
+        let nx = (w / cell).ceil() as usize + 1;
+        let ny = (h / cell).ceil() as usize + 1;
+        let dirs = (0..rays)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / rays as f64;
+                (a.cos(), a.sin())
+            })
+            .collect();
+        Ok(SeenMap {
+            bounds,
+            origin: [bounds.min[0] - cell / 2.0, bounds.min[1] - cell / 2.0],
+            cell_m: cell,
+            nx,
+            ny,
+            grid: vec![EMPTY; nx * ny],
+            cells: Vec::new(),
+            range_m,
+            dirs,
+            changed: Vec::new(),
+            hits: 0,
+        })
+    }
+
+    /// Cell side, m.
+    pub fn cell_m(&self) -> f64 {
+        self.cell_m
+    }
+
+    /// Grid size (cells along x, along y).
+    pub fn shape(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    pub fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    /// Lower-left corner of cell (0, 0), m.
+    pub fn origin(&self) -> [f64; 2] {
+        self.origin
+    }
+
+    /// Hit points recorded so far.
+    pub fn hits(&self) -> u64 {
+        self.hits
+    }
+
+    /// The cell holding `p`, if inside the grid.
+    pub fn cell_of(&self, p: [f64; 2]) -> Option<(usize, usize)> {
+        let fx = ((p[0] - self.origin[0]) / self.cell_m).floor();
+        let fy = ((p[1] - self.origin[1]) / self.cell_m).floor();
+        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f64 || fy >= self.ny as f64 || !fx.is_finite() || !fy.is_finite() {
+            return None;
+        }
+        Some((fx as usize, fy as usize))
+    }
+
+    /// Whether cell (ix, iy) is occupied.
+    pub fn occupied(&self, ix: usize, iy: usize) -> bool {
+        ix < self.nx && iy < self.ny && self.grid[iy * self.nx + ix] != EMPTY
+    }
+
+    /// The occupied cells, in the order they were first seen.
+    pub fn cells(&self) -> &[SeenCell] {
+        &self.cells
+    }
+
+    /// Cells new, or whose hit box grew, in the last [`SeenMap::observe`].
+    pub fn changed(&self) -> impl Iterator<Item = &SeenCell> + '_ {
+        self.changed.iter().map(|&i| &self.cells[i as usize])
+    }
+
+    /// The hit points of one scan: ray `k` at `yaw + 2 pi k / n` from `pos`, `ranges` over the
+    /// range (1 = no hit). Ranges that are not finite are ignored.
+    pub fn hit_points<'a>(&'a self, pos: [f64; 3], yaw: f64, ranges: &'a [f32]) -> impl Iterator<Item = [f64; 2]> + 'a {
+        let (sy, cy) = yaw.sin_cos();
+        let r = self.range_m;
+        self.dirs.iter().zip(ranges).filter_map(move |(&(c, s), &v)| {
+            if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+                return None;
+            }
+            let d = v as f64 * r;
+            Some([pos[0] + d * (cy * c - sy * s), pos[1] + d * (sy * c + cy * s)])
+        })
+    }
+
+    /// Adds one scan from `pos` with heading `yaw`; returns the number of cells that are new or
+    /// whose hit box grew (listed by [`SeenMap::changed`]).
+    pub fn observe(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
+        self.changed.clear();
+        if !(pos.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
+            return 0;
+        }
+        let n = ranges.len().min(self.dirs.len());
+        let pts: Vec<[f64; 2]> = self.hit_points(pos, yaw, &ranges[..n]).collect();
+        for p in pts {
+            self.hits += 1;
+            let Some((ix, iy)) = self.cell_of(p) else { continue };
+            let g = iy * self.nx + ix;
+            let idx = self.grid[g];
+            if idx == EMPTY {
+                self.grid[g] = self.cells.len() as u32;
+                self.changed.push(self.cells.len() as u32);
+                self.cells.push(SeenCell { ix, iy, hits: Rect { x0: p[0], y0: p[1], x1: p[0], y1: p[1] } });
+            } else {
+                let h = &mut self.cells[idx as usize].hits;
+                if p[0] < h.x0 || p[0] > h.x1 || p[1] < h.y0 || p[1] > h.y1 {
+                    h.x0 = h.x0.min(p[0]);
+                    h.y0 = h.y0.min(p[1]);
+                    h.x1 = h.x1.max(p[0]);
+                    h.y1 = h.y1.max(p[1]);
+                    if !self.changed.contains(&idx) {
+                        self.changed.push(idx);
+                    }
+                }
+            }
+        }
+        self.changed.len()
+    }
+
+    /// The seen obstacles: occupied cells merged into rectangles (runs along x, then equal runs
+    /// stacked along y), each the union of its cells' hit boxes, at least
+    /// [`MIN_THICKNESS_M`] thick. Deterministic.
+    pub fn rects(&self) -> Vec<Rect> {
+        // (ix0, ix1, box) of the runs open from the previous row.
+        let mut open: Vec<(usize, usize, Rect)> = Vec::new();
+        let mut out = Vec::new();
+        let mut row: Vec<(usize, usize, Rect)> = Vec::new();
+        for iy in 0..self.ny {
+            row.clear();
+            let base = iy * self.nx;
+            let mut ix = 0;
+            while ix < self.nx {
+                if self.grid[base + ix] == EMPTY {
+                    ix += 1;
+                    continue;
+                }
+                let i0 = ix;
+                let mut b = self.cells[self.grid[base + ix] as usize].hits;
+                while ix + 1 < self.nx && self.grid[base + ix + 1] != EMPTY {
+                    ix += 1;
+                    b = union(b, self.cells[self.grid[base + ix] as usize].hits);
+                }
+                row.push((i0, ix, b));
+                ix += 1;
+            }
+            // Extend the open runs with the same span; close the others.
+            let mut next = Vec::with_capacity(row.len());
+            let mut oi = 0;
+            for &(a, z, b) in &row {
+                while oi < open.len() && open[oi].0 < a {
+                    out.push(open[oi].2);
+                    oi += 1;
+                }
+                if oi < open.len() && open[oi].0 == a && open[oi].1 == z {
+                    next.push((a, z, union(open[oi].2, b)));
+                    oi += 1;
+                } else {
+                    next.push((a, z, b));
+                }
+            }
+            out.extend(open[oi..].iter().map(|o| o.2));
+            open = next;
+        }
+        out.extend(open.iter().map(|o| o.2));
+        out.into_iter().map(thicken).collect()
+    }
+
+    /// A synthetic scenario for planning: the flight volume, `start`, `target` and cruise
+    /// altitude of the mission, and one building per seen rectangle, taller than the volume.
+    /// Rectangles closer to `start` or `target` than the drone's radius are left out (the
+    /// scenario would be invalid; they can only come from hits inside that radius).
+    pub fn scenario(&self, name: &str, start: [f64; 3], target: [f64; 3], cruise_altitude_m: f64) -> Result<Scenario> {
+        let height = self.bounds.max[2] + 10.0;
+        let buildings = self
+            .rects()
+            .into_iter()
+            .map(|r| Building::new(r.x0, r.y0, r.x1, r.y1, height))
+            .filter(|b| b.distance3(start) >= DRONE_RADIUS_M * 1.01 && b.distance3(target) >= DRONE_RADIUS_M * 1.01)
+            .collect();
+        Scenario::new(name, self.bounds, start, target, cruise_altitude_m, buildings)
+    }
+}
+
+fn union(a: Rect, b: Rect) -> Rect {
+    Rect { x0: a.x0.min(b.x0), y0: a.y0.min(b.y0), x1: a.x1.max(b.x1), y1: a.y1.max(b.y1) }
+}
+
+fn thicken(mut r: Rect) -> Rect {
+    for (lo, hi) in [(&mut r.x0, &mut r.x1), (&mut r.y0, &mut r.y1)] {
+        let w = *hi - *lo;
+        if w < MIN_THICKNESS_M {
+            let e = (MIN_THICKNESS_M - w) / 2.0;
+            *lo -= e;
+            *hi += e;
+        }
+    }
+    r
+}
