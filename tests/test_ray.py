@@ -154,3 +154,17 @@ def test_backend_errors_are_config_errors(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match=r"drone-buildings\[ray\]"):
         evaluate(["hover"], "case1", backend="ray", out=tmp_path / "c", progress=False)
     assert not any((tmp_path / d / RESULTS_JSONL).exists() for d in "abc")
+
+
+def test_rllib_example_smoke(tmp_path):
+    """docs/rllib_train.py: one PPO iteration on DroneBuildings-v0 (skipped without RLlib, which is
+    not in the test install: RLlib 2.61 pins gymnasium==1.2.2)."""
+    pytest.importorskip("ray.rllib.algorithms.ppo", exc_type=ImportError)
+    import subprocess
+
+    script = HERE.parent / "docs" / "rllib_train.py"
+    proc = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "ckpt")], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "iteration 1: 400" in proc.stdout and "mean episode return" in proc.stdout
+    assert (tmp_path / "ckpt").is_dir()

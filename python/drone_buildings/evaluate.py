@@ -861,6 +861,8 @@ def _run_tasks(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, worker
 BACKENDS = ("local", "ray")
 #: Ray re-runs an episode whose worker process died this many times before giving up on it.
 RAY_MAX_RETRIES = 3
+#: Episodes submitted per cluster CPU at a time.
+RAY_TASKS_PER_CPU = 4
 
 _RAY_WORKER_READY = False
 
@@ -908,7 +910,12 @@ def _run_tasks_ray(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, wo
         except (ConnectionError, ValueError, RuntimeError) as e:
             raise ConfigError(f"cannot start or join Ray (address {address!r}): {e}") from e
         started = True
-    in_flight = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    # Episodes in flight: a few per CPU keep every worker's queue full (an episode is often
+    # shorter than a scheduling round trip); ``workers`` on a cluster we joined is an exact cap.
+    if workers is not None and not started:
+        in_flight = workers
+    else:
+        in_flight = RAY_TASKS_PER_CPU * max(1, int(ray.cluster_resources().get("CPU", 1)))
     remote_fn = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(_ray_episode)
 
     bars = _bars(tasks, specs, progress)
