@@ -911,8 +911,9 @@ def _run_tasks_ray(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, wo
             raise ConfigError(f"cannot start or join Ray (address {address!r}): {e}") from e
         started = True
     # Episodes in flight: a few per CPU keep every worker's queue full (an episode is often
-    # shorter than a scheduling round trip); ``workers`` on a cluster we joined is an exact cap.
-    if workers is not None and not started:
+    # shorter than a scheduling round trip); ``workers`` is an exact cap unless it sized the local
+    # instance we started (which then runs ``workers`` episodes at a time anyway).
+    if workers is not None and not (started and address is None):
         in_flight = workers
     else:
         in_flight = RAY_TASKS_PER_CPU * max(1, int(ray.cluster_resources().get("CPU", 1)))
