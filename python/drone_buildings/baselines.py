@@ -30,6 +30,7 @@ from drone_buildings._core import (
     PlanningError,
     ResetNeeded,
     Scenario,
+    SensedPilot,
     Trajectory,
     gain_bounds,
     hand_set_gains,
@@ -80,13 +81,28 @@ class PlannerPidPolicy:
     tunes the gains offline (``tune=True``), and starts the pilot; ``predict(obs)`` returns
     the rotor action. Acts with ``action_type="rotor"`` at 100 Hz (``env_kwargs``).
     ``online_tuning=True`` re-tunes the gains during flight over a receding horizon.
+
+    ``knowledge="full"`` (the default) plans on the whole map. ``knowledge="sensed"`` knows no
+    building at the start: it reads nothing but the observation (state, target offset, lidar)
+    and the env's sensor settings (``lidar_rays``, ``lidar_range``), keeps a ``SeenMap`` of the
+    lidar hits, plans toward the target treating unseen space as free, and replans with
+    ``algorithm`` whenever the trajectory ahead (``lookahead`` m) meets a newly seen obstacle,
+    through a transition continuous in position, velocity and acceleration (or, if that is not
+    clear, by braking to rest along the current path first). The flight volume ``bounds`` and
+    the cruise altitude are mission knowledge given up front: ``bounds`` defaults to the paper
+    city's (``(0, 0, 0)`` .. ``(360, 200, 12)``, also every procedural city's) and the cruise
+    altitude to the target's altitude (both paper cases and the cities fly at the target's
+    altitude). Offline tuning (``tune=True``) needs the whole trajectory up front and is not
+    available with ``knowledge="sensed"``; neither is ``online_tuning``.
     """
 
     env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100}
 
     def __init__(self, algorithm: str = "hybrid", speed: float = 1.0, online_tuning: bool = False, seed: int = 0,
                  *, tune: bool = False, gains: Mapping[str, float] | None = None, clearance: float = 2.0,
-                 iterations: int = 50, population: int = 50, record: bool = True):
+                 iterations: int = 50, population: int = 50, record: bool = True, knowledge: str = "full",
+                 bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
+                 lookahead: float = 8.0):
         if not (isinstance(speed, (int, float)) and np.isfinite(speed) and 0 < speed <= 20):
             raise ConfigError(f"speed = {speed!r} must be in (0, 20] m/s")
         self.algorithm = algorithm
@@ -99,11 +115,19 @@ class PlannerPidPolicy:
         self.iterations = int(iterations)
         self.population = int(population)
         self.record = bool(record)
+        if knowledge not in ("full", "sensed"):
+            raise ConfigError(f"knowledge = {knowledge!r} must be 'full' or 'sensed'")
+        self.knowledge = knowledge
+        if knowledge == "sensed" and (self.tune or self.online_tuning):
+            raise ConfigError("knowledge='sensed' flies without the map up front: tune and online_tuning are not available")
+        self.bounds = None if bounds is None else (tuple(map(float, bounds[0])), tuple(map(float, bounds[1])))
+        self.lookahead = float(lookahead)
         self.plan: PlanResult | None = None
         self.trajectory: Trajectory | None = None
         self.tuned: TunedGains | None = None
-        self.pilot: PidPilot | None = None
-        self.name = f"planner-pid:{algorithm}"
+        self.pilot: PidPilot | SensedPilot | None = None
+        self.name = f"planner-pid:{algorithm}" if knowledge == "full" else f"planner-pid-sensed:{algorithm}"
+        self._sensed_pending = False
 
     def reset(self, env: gym.Env) -> None:
         """Plans and builds the trajectory for ``env``'s current scenario (call after
@@ -117,6 +141,9 @@ class PlannerPidPolicy:
                 f"PlannerPidPolicy acts with action_type='rotor' at control_hz=100; the env has "
                 f"action_type={core.action_type!r}, control_hz={core.control_hz}"
             )
+        if self.knowledge == "sensed":
+            self._reset_sensed(core)
+            return
         scenario = u.scenario
         self.plan = plan(scenario, self.algorithm, seed=self.seed, iterations=self.iterations,
                          population=self.population, clearance=self.clearance)
@@ -133,12 +160,41 @@ class PlannerPidPolicy:
         if hasattr(u, "set_planned_path"):
             u.set_planned_path(self.plan.waypoints)
 
+    def _reset_sensed(self, core: Any) -> None:
+        # The pilot is built from the first observation (in predict): nothing here reads the map.
+        self._sensed_env = {"lidar_rays": int(core.lidar_rays), "lidar_range": float(core.lidar_range),
+                            "twr": float(core.tf_max / core.tf_hover)}
+        self.pilot = None
+        self.plan = None
+        self.trajectory = None
+        self._sensed_pending = True
+
+    def _start_sensed(self, obs: np.ndarray) -> None:
+        target = obs[:3].astype(np.float64) + obs[3:6].astype(np.float64)
+        lo, hi = self.bounds if self.bounds is not None else ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0))
+        e = self._sensed_env
+        self.pilot = SensedPilot(obs, self.algorithm, speed=self.speed, gains=self.gains, seed=self.seed, twr=e["twr"],
+                                 lidar_rays=e["lidar_rays"], lidar_range=e["lidar_range"], bounds_min=list(lo),
+                                 bounds_max=list(hi), cruise_altitude=float(target[2]), clearance=self.clearance,
+                                 iterations=self.iterations, population=self.population, lookahead=self.lookahead,
+                                 record=self.record)
+        self._sensed_pending = False
+
+    def replans(self) -> list[dict[str, Any]]:
+        """Every plan of a ``knowledge="sensed"`` flight so far (the first included): ``t``,
+        ``cpu_s``, ``plan_s``, ``clearance``, ``obstacles``, ``waypoints``, ``ok``; empty for
+        ``knowledge="full"``."""
+        return list(self.pilot.replans()) if isinstance(self.pilot, SensedPilot) else []
+
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """The rotor action for ``observation``, as stable-baselines3's ``predict``."""
-        if self.pilot is None:
+        if self.pilot is None and not getattr(self, "_sensed_pending", False):
             raise ResetNeeded("call policy.reset(env) after env.reset() before predict()")
         obs = np.asarray(observation, dtype=np.float32)
+        if self.pilot is None:
+            self._start_sensed(np.ascontiguousarray(obs.reshape(-1) if obs.ndim == 2 and obs.shape[0] == 1 else obs))
+        assert self.pilot is not None
         if obs.ndim == 2:
             if obs.shape[0] != 1:
                 raise ConfigError("PlannerPidPolicy flies one env; got a batch of "

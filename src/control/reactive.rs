@@ -42,7 +42,7 @@ pub struct ReactiveConfig {
     /// Planner options; `clearance_m` is the first clearance tried (default: Table 5 budget,
     /// 2 m clearance, no exact reference).
     pub plan: PlanOptions,
-    /// Trajectory settings (default: cruise 1 m/s, margin 0.75 m).
+    /// Trajectory settings (default: cruise 1 m/s, margin 0.5 m).
     pub trajectory: TrajectoryConfig,
     /// The flight volume (known to the mission). Default: the paper city's.
     pub bounds: Bounds,
@@ -56,12 +56,16 @@ pub struct ReactiveConfig {
     /// Path ahead of the reference within which a conflict starts a replan, m (8.0; at least
     /// twice the braking distance plus 2 m is used).
     pub lookahead_m: f64,
-    /// A trajectory sample closer than this to a seen hit is a conflict, m (1.0).
+    /// A trajectory sample closer than this to a newly seen hit is a conflict, m (0.85: below
+    /// the 0.9 m a trajectory keeps from what was seen when it was built).
     pub trigger_m: f64,
     /// Peak deceleration of the braking before a replan, m/s^2 (0.5).
     pub brake_accel_mps2: f64,
     /// Spacing of the conflict samples along the trajectory, m (0.25).
     pub check_step_m: f64,
+    /// Replan in flight through a quintic transition (true); braking to rest first is the
+    /// fallback, and the only way when false.
+    pub flying_replan: bool,
 }
 
 impl Default for ReactiveConfig {
@@ -69,16 +73,17 @@ impl Default for ReactiveConfig {
         ReactiveConfig {
             algorithm: Algorithm::Hybrid,
             plan: PlanOptions { reference: false, ..PlanOptions::default() },
-            trajectory: TrajectoryConfig { margin_m: 0.75, ..TrajectoryConfig::default() },
+            trajectory: TrajectoryConfig::default(),
             bounds: Bounds { min: [0.0, 0.0, 0.0], max: [360.0, 200.0, 12.0] },
             cruise_altitude_m: 5.0,
             lidar_rays: 16,
             lidar_range_m: 30.0,
             cell_m: 1.0,
             lookahead_m: 8.0,
-            trigger_m: 1.0,
+            trigger_m: 0.85,
             brake_accel_mps2: 0.5,
             check_step_m: 0.25,
+            flying_replan: true,
         }
     }
 }
@@ -121,41 +126,92 @@ pub struct Replan {
     pub ok: bool,
 }
 
-/// The current reference: a trajectory started at `t0`, possibly braking from `brake_t0`.
+/// A C2 quintic in time from one (p, v, a) to another over `dur_s`, per axis.
+#[derive(Debug, Clone, Copy)]
+struct Quintic {
+    t_start: f64,
+    dur_s: f64,
+    c: [[f64; 6]; 3],
+}
+
+impl Quintic {
+    fn new(t_start: f64, dur_s: f64, a: &Reference, b: &Reference) -> Self {
+        let t = dur_s;
+        let mut c = [[0.0; 6]; 3];
+        for k in 0..3 {
+            let (p0, v0, a0) = (a.pos_world[k], a.vel_world[k], a.acc_world[k]);
+            let (p1, v1, a1) = (b.pos_world[k], b.vel_world[k], b.acc_world[k]);
+            let (t2, t3, t4, t5) = (t * t, t * t * t, t * t * t * t, t * t * t * t * t);
+            let h = p1 - p0 - v0 * t - 0.5 * a0 * t2;
+            let hv = v1 - v0 - a0 * t;
+            let ha = a1 - a0;
+            c[k] = [
+                p0,
+                v0,
+                0.5 * a0,
+                (10.0 * h - 4.0 * hv * t + 0.5 * ha * t2) / t3,
+                (-15.0 * h + 7.0 * hv * t - ha * t2) / t4,
+                (6.0 * h - 3.0 * hv * t + 0.5 * ha * t2) / t5,
+            ];
+        }
+        Quintic { t_start, dur_s, c }
+    }
+
+    fn at(&self, t: f64) -> Reference {
+        let u = (t - self.t_start).clamp(0.0, self.dur_s);
+        let mut r = Reference::default();
+        for k in 0..3 {
+            let c = &self.c[k];
+            r.pos_world[k] = c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
+            r.vel_world[k] = c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
+            r.acc_world[k] = 2.0 * c[2] + u * (6.0 * c[3] + u * (12.0 * c[4] + u * 20.0 * c[5]));
+        }
+        r
+    }
+}
+
+/// The current reference: a trajectory whose local time 0 is global time `t0`, entered through
+/// an optional quintic transition, possibly braking (a time warp from `brake.0` over `brake.1`).
 #[derive(Debug, Clone)]
 struct Segment {
     traj: Arc<Trajectory>,
     t0: f64,
-    /// (global time the braking starts, trajectory time then, braking duration).
-    brake: Option<(f64, f64, f64)>,
+    trans: Option<Quintic>,
+    brake: Option<(f64, f64)>,
 }
 
 impl Segment {
+    fn base(&self, t: f64) -> Reference {
+        match &self.trans {
+            Some(q) if t < q.t_start + q.dur_s => q.at(t),
+            _ => self.traj.sample(t - self.t0),
+        }
+    }
+
     fn sample(&self, t: f64) -> Reference {
-        let local = t - self.t0;
         match self.brake {
-            Some((tb, tau0, dur)) if t > tb => {
+            Some((tb, dur)) if t > tb => {
                 let u = ((t - tb) / dur).clamp(0.0, 1.0);
                 let (u2, u3) = (u * u, u * u * u);
                 let s = u3 * (10.0 - 15.0 * u + 6.0 * u2);
                 let ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / dur;
-                let tau = tau0 + dur * (u - u3 * u * (2.5 - 3.0 * u + u2));
+                let tau = tb + dur * (u - u3 * u * (2.5 - 3.0 * u + u2));
                 let (td, tdd) = (1.0 - s, -ds);
-                let r = self.traj.sample(tau);
+                let r = self.base(tau);
                 Reference {
                     pos_world: r.pos_world,
                     vel_world: r.vel_world * td,
                     acc_world: r.acc_world * (td * td) + r.vel_world * tdd,
                 }
             }
-            _ => self.traj.sample(local),
+            _ => self.base(t),
         }
     }
 
     /// Global time at which the segment is at rest for good.
     fn end_s(&self) -> f64 {
         match self.brake {
-            Some((tb, _, dur)) => tb + dur,
+            Some((tb, dur)) => tb + dur,
             None => self.t0 + self.traj.duration_s(),
         }
     }
@@ -209,7 +265,7 @@ impl ReactivePilot {
             target,
             ctl,
             rec,
-            seg: Segment { traj, t0: 0.0, brake: None },
+            seg: Segment { traj, t0: 0.0, trans: None, brake: None },
             samples: Vec::new(),
             chunks: Vec::new(),
             conflict_s: None,
@@ -222,7 +278,7 @@ impl ReactivePilot {
         };
         p.rec.log.gains.push((0.0, gains));
         p.map.observe(s.pos_world.into(), s.euler.z, ranges);
-        if !p.replan(0.0, start) {
+        if !p.replan(0.0, Reference { pos_world: Vector3::from(start), ..Default::default() }, false) {
             return Err(Error::Plan("the first plan failed".into()));
         }
         p.rec = FlightRecorder::new(&p.seg.traj, ctl_cfg, record, ((p.seg.traj.duration_s() + 5.0) / ctl_cfg.dt_s) as usize);
@@ -263,11 +319,15 @@ impl ReactivePilot {
         self.target
     }
 
-    /// Plans from the rest point `from` at global time `t`; true if a new trajectory took over.
-    fn replan(&mut self, t: f64, from: [f64; 3]) -> bool {
+    /// Plans from the reference `from` at global time `t`; true if a new trajectory took over.
+    /// At rest (or below the cruise altitude) the new trajectory starts at `from`; in flight
+    /// (`flying`) a quintic transition joins `from` to the new trajectory at the end of its
+    /// speed-up, and the plan fails if that transition is not clear of the seen obstacles.
+    fn replan(&mut self, t: f64, from: Reference, flying: bool) -> bool {
         let c0 = Instant::now();
         self.plans += 1;
-        let start = [from[0], from[1], from[2].min(self.cfg.cruise_altitude_m).max(0.0)];
+        let p = from.pos_world;
+        let start = [p.x, p.y, p.z.min(self.cfg.cruise_altitude_m).max(0.0)];
         let mut rec = Replan { t_s: t, cpu_s: 0.0, plan_s: 0.0, clearance_m: f64::NAN, obstacles: 0, waypoints: Vec::new(), ok: false };
         let sc = match self.map.scenario("sensed", start, self.target, self.cfg.cruise_altitude_m) {
             Ok(sc) => sc,
@@ -278,29 +338,86 @@ impl ReactivePilot {
             }
         };
         rec.obstacles = sc.buildings.len();
-        let c_first = self.cfg.plan.clearance_m;
-        let c_min = crate::world::DRONE_RADIUS_M + self.cfg.trajectory.margin_m + self.cfg.trajectory.check_step_m;
-        let mut ladder: Vec<(Algorithm, f64)> = vec![(self.cfg.algorithm, c_first)];
-        for c in [0.75 * c_first, 0.5 * c_first + 0.5 * c_min, c_min] {
-            if c < c_first && c >= c_min {
-                ladder.push((self.cfg.algorithm, c));
+        let tc = &self.cfg.trajectory;
+        let required = crate::world::DRONE_RADIUS_M + tc.margin_m + tc.check_step_m / 2.0;
+        let c_min = required + 0.1;
+        let c_first = self.cfg.plan.clearance_m.max(c_min);
+        // The start must lie outside the grown obstacles: clearances below its distance.
+        let d_start = sc.buildings.iter().map(|b| b.footprint().distance([start[0], start[1]])).fold(f64::INFINITY, f64::min);
+        let mut ladder: Vec<(Algorithm, f64)> = Vec::new();
+        for (alg, c) in [
+            (self.cfg.algorithm, c_first),
+            (self.cfg.algorithm, 0.75 * c_first + 0.25 * c_min),
+            (self.cfg.algorithm, 0.5 * (c_first + c_min)),
+            (self.cfg.algorithm, c_min),
+            (Algorithm::Visibility, 0.5 * (c_first + c_min)),
+            (Algorithm::Visibility, c_min),
+        ] {
+            let c = c.min(d_start - 0.02);
+            if c >= required && !ladder.contains(&(alg, c)) {
+                ladder.push((alg, c));
             }
         }
-        ladder.push((Algorithm::Visibility, c_min.max(c_first.min(1.5 * c_min))));
-        ladder.push((Algorithm::Visibility, c_min));
         let seed = self.cfg.plan.seed.wrapping_add(self.plans - 1);
-        for (alg, c) in ladder {
+        // Closer than the clearance to a seen obstacle: first step straight away from the
+        // nearest one to the full clearance, and plan from there.
+        let mut escape: Option<(Scenario, [f64; 2])> = None;
+        if d_start < c_first {
+            if let Some(b) = sc.buildings.iter().min_by(|a, b| {
+                a.footprint().distance([start[0], start[1]]).total_cmp(&b.footprint().distance([start[0], start[1]]))
+            }) {
+                let f = b.footprint();
+                let q = [start[0].clamp(f.x0, f.x1), start[1].clamp(f.y0, f.y1)];
+                let (dx, dy) = (start[0] - q[0], start[1] - q[1]);
+                let n = dx.hypot(dy);
+                if n > 1e-6 {
+                    let go = c_first + 0.1 - d_start;
+                    let e = [start[0] + dx / n * go, start[1] + dy / n * go];
+                    let de = sc.buildings.iter().map(|b| b.footprint().distance(e)).fold(f64::INFINITY, f64::min);
+                    if de >= c_first {
+                        let mut se = sc.clone();
+                        se.start = [e[0], e[1], start[2]];
+                        if se.validate().is_ok() {
+                            escape = Some((se, e));
+                        }
+                    }
+                }
+            }
+        }
+        if escape.is_some() {
+            ladder.insert(0, (self.cfg.algorithm, c_first));
+        }
+        for (li, (alg, c)) in ladder.into_iter().enumerate() {
             let o = PlanOptions { clearance_m: c, seed, reference: false, ..self.cfg.plan };
-            let Ok(r) = plan(&sc, alg, &o) else { continue };
+            let (scp, pre) = match (&escape, li) {
+                (Some((se, e)), 0) => (se, Some(*e)),
+                _ => (&sc, None),
+            };
+            let Ok(mut r) = plan(scp, alg, &o) else { continue };
             rec.plan_s += r.seconds;
             if !r.collision_free {
                 continue;
             }
+            if pre.is_some() {
+                r.waypoints.insert(0, [start[0], start[1]]);
+            }
             let Ok(traj) = Trajectory::new(&sc, &r.waypoints, self.cfg.trajectory) else { continue };
+            let traj = Arc::new(traj);
+            let trans = if flying {
+                match self.transition(t, &from, &traj, &sc, required) {
+                    Some(q) => Some(q),
+                    None => continue,
+                }
+            } else {
+                None
+            };
             rec.clearance_m = c;
             rec.waypoints = r.waypoints;
             rec.ok = true;
-            self.install(Arc::new(traj), t);
+            match trans {
+                Some((q, t0)) => self.install(traj, t, t0, Some(q)),
+                None => self.install(traj, t, t, None),
+            }
             break;
         }
         rec.cpu_s = c0.elapsed().as_secs_f64();
@@ -308,23 +425,51 @@ impl ReactivePilot {
         self.replans.last().unwrap().ok
     }
 
-    fn install(&mut self, traj: Arc<Trajectory>, t0: f64) {
+    /// A quintic from `from` (at `t`) onto `traj` at the end of its speed-up; (transition, the
+    /// global time of the trajectory's local 0), if clear of the seen obstacles by `required`
+    /// and within 1.5 m/s^2.
+    fn transition(&self, t: f64, from: &Reference, traj: &Trajectory, sc: &Scenario, required: f64) -> Option<(Quintic, f64)> {
+        let v1 = traj.cruise_speed_mps();
+        let ramp = 1.875 * v1 / traj.config().max_accel_mps2;
+        let tau1 = traj.takeoff_duration_s() + ramp.min(0.5 * (traj.duration_s() - traj.takeoff_duration_s()));
+        let to = traj.sample(tau1);
+        let d = (to.pos_world - from.pos_world).norm();
+        let v0 = from.vel_world.norm();
+        let dur = (2.0 * d / (v0 + to.vel_world.norm()).max(0.1)).max(0.5);
+        let q = Quintic::new(t, dur, from, &to);
+        let n = (dur / 0.05).ceil() as usize;
+        for i in 0..=n {
+            let r = q.at(t + dur * i as f64 / n as f64);
+            if r.acc_world.norm() > 1.5 {
+                return None;
+            }
+            let p = [r.pos_world.x, r.pos_world.y, r.pos_world.z];
+            if sc.buildings.iter().any(|b| b.distance3(p) < required) || !sc.bounds.contains(p) {
+                return None;
+            }
+        }
+        Some((q, t + dur - tau1))
+    }
+
+    fn install(&mut self, traj: Arc<Trajectory>, t_start: f64, t0: f64, trans: Option<Quintic>) {
         let step = self.cfg.check_step_m;
-        let dur = traj.duration_s();
+        self.seg = Segment { traj, t0, trans, brake: None };
+        let end = self.seg.end_s().max(t_start);
         self.samples.clear();
         self.chunks.clear();
         let mut s = 0.0;
-        let mut last = traj.sample(0.0).pos_world;
+        let mut last = self.seg.sample(t_start).pos_world;
         // Time step: the check step at the fastest of cruise and climb speed.
-        let vmax = traj.config().cruise_speed_mps.max(traj.config().climb_rate_mps);
+        let c = self.seg.traj.config();
+        let vmax = c.cruise_speed_mps.max(c.climb_rate_mps);
         let dt = (step / vmax).max(1e-3);
-        let n = (dur / dt).ceil() as usize + 1;
+        let n = ((end - t_start) / dt).ceil() as usize + 1;
         for i in 0..=n {
-            let tl = (i as f64 * dt).min(dur);
-            let p = traj.sample(tl).pos_world;
+            let tg = (t_start + i as f64 * dt).min(end);
+            let p = self.seg.sample(tg).pos_world;
             s += (p - last).norm();
             last = p;
-            self.samples.push((t0 + tl, s, [p.x, p.y]));
+            self.samples.push((tg, s, [p.x, p.y]));
         }
         for c in self.samples.chunks(CHUNK) {
             let mut r = Rect { x0: f64::INFINITY, y0: f64::INFINITY, x1: f64::NEG_INFINITY, y1: f64::NEG_INFINITY };
@@ -336,10 +481,10 @@ impl ReactivePilot {
             }
             self.chunks.push(r);
         }
-        self.seg = Segment { traj, t0, brake: None };
         self.conflict_s = None;
         self.replan_at = None;
-        self.check_conflicts(t0, true);
+        // The new trajectory clears everything seen so far (it was built on it): only what is
+        // seen from now on can conflict.
     }
 
     /// Checks the changed cells (or all cells) against the rest of the current segment.
@@ -375,8 +520,7 @@ impl ReactivePilot {
         let r = self.seg.sample(t);
         let v = r.vel_world.norm();
         let dur = (1.875 * v / self.cfg.brake_accel_mps2).max(self.ctl_cfg.dt_s);
-        let tau0 = t - self.seg.t0;
-        self.seg.brake = Some((t, tau0, dur));
+        self.seg.brake = Some((t, dur));
         self.replan_at = Some(t + dur);
     }
 
@@ -396,14 +540,18 @@ impl ReactivePilot {
                 let v = self.seg.sample(t).vel_world.norm().max(self.seg.traj.cruise_speed_mps());
                 let brake_m = 0.9375 * v * v / self.cfg.brake_accel_mps2;
                 if cs - s_now <= self.cfg.lookahead_m.max(2.0 * brake_m + 2.0) {
-                    self.brake(t);
+                    let r = self.seg.sample(t);
+                    let flying = r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01 && r.vel_world.norm() > 0.05;
+                    if !(flying && self.cfg.flying_replan && self.replan(t, r, true)) {
+                        self.brake(t);
+                    }
                 }
             }
         }
         if let Some(tr) = self.replan_at {
             if t >= tr - 1e-9 {
-                let from = self.seg.sample(t).pos_world;
-                if !self.replan(t, from.into()) {
+                let from = Reference { pos_world: self.seg.sample(t).pos_world, ..Default::default() };
+                if !self.replan(t, from, false) {
                     // Hold the stop point; retry in a second.
                     self.replan_at = Some(t + 1.0);
                 }

@@ -205,7 +205,7 @@ impl PySensedPilot {
     #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
         lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
         cruise_altitude = 5.0, clearance = 2.0, iterations = 50, population = 50, lookahead = 8.0,
-        trigger = 1.0, brake_accel = 0.5, cell = 1.0, margin = 0.75, record = true))]
+        trigger = 0.85, brake_accel = 0.5, cell = 1.0, margin = 0.5, flying = true, record = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         obs: PyReadonlyArray1<'_, f32>,
@@ -227,6 +227,7 @@ impl PySensedPilot {
         brake_accel: f64,
         cell: f64,
         margin: f64,
+        flying: bool,
         record: bool,
     ) -> PyResult<Self> {
         let mut params = Params::paper();
@@ -246,6 +247,7 @@ impl PySensedPilot {
             trigger_m: trigger,
             brake_accel_mps2: brake_accel,
             check_step_m: 0.25,
+            flying_replan: flying,
         };
         let o = slice(&obs, "obs")?;
         let inner = ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?;
