@@ -436,11 +436,13 @@ def build_policy(spec: str, seed: int = 0) -> Any:
     if spec.startswith("sb3:"):
         _, algo, path = spec.split(":", 2)
         return SB3Policy(algo, path)
-    if spec.startswith("planner-pid:"):
+    if spec.startswith(("planner-pid:", "planner-pid-sensed:")):
         from drone_buildings.baselines import PlannerPidPolicy
 
         algorithm, kw = _planner_pid_parts(spec)
         kw.setdefault("seed", seed)
+        if spec.startswith("planner-pid-sensed:"):
+            kw["knowledge"] = "sensed"
         return PlannerPidPolicy(algorithm=algorithm, **kw)
     raise ConfigError(f"unknown policy spec {spec!r}")
 
@@ -458,8 +460,10 @@ def _check_spec(spec: str) -> dict[str, Any]:
         if not Path(parts[2]).is_file():
             raise ConfigError(f"policy spec {spec!r}: model file {parts[2]!r} does not exist")
         return SB3Policy(parts[1], parts[2]).env_kwargs
-    if spec.startswith("planner-pid:"):
+    if spec.startswith(("planner-pid:", "planner-pid-sensed:")):
         algorithm, kw = _planner_pid_parts(spec)
+        if spec.startswith("planner-pid-sensed:"):
+            kw["knowledge"] = "sensed"
         from drone_buildings.planning import ALGORITHMS
 
         if algorithm not in ALGORITHMS:
@@ -585,7 +589,7 @@ def _policy_for(task: Task) -> Any:
     if p.obj is not None:
         return p.obj
     assert p.spec is not None
-    if p.spec.startswith("planner-pid:"):
+    if p.spec.startswith(("planner-pid:", "planner-pid-sensed:")):
         return build_policy(p.spec, seed=task.seed)  # a fresh planner per episode, seeded by it
     if p.spec not in _WORKER_POLICIES:
         _WORKER_POLICIES[p.spec] = build_policy(p.spec)
