@@ -330,6 +330,7 @@ class PathCost:
     def decode(self, x: Any) -> npt.NDArray[np.float64]: ...
     def finish(self, x: Any, polish: bool = True) -> dict[str, Any]: ...
 
+@final
 class SeenMap:
     def __new__(
         cls,
@@ -358,6 +359,7 @@ class SeenMap:
     @property
     def hits(self) -> int: ...
 
+@final
 class SensedPilot:
     def __new__(
         cls,
