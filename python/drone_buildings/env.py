@@ -228,6 +228,12 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ConfigError(
                 f"render_mode must be None, 'rgb_array' or 'human'; got {render_mode!r}"
             )
+        self._init_kwargs = dict(
+            scenario=scenario, action_type=action_type, lidar_rays=lidar_rays, lidar_range=lidar_range,
+            control_hz=control_hz, max_episode_s=max_episode_s, twr=twr, success_radius=success_radius,
+            effort_weight=effort_weight, success_reward=success_reward, crash_penalty=crash_penalty, wind=wind,
+            drag=drag, randomize=randomize, motor_tau=motor_tau, obs_noise=obs_noise, render_mode=render_mode,
+        )
         fixed = resolve_scenario(scenario)
         self._core = CoreEnv(
             fixed,
@@ -271,8 +277,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self._core.reset(seed)  # validates the seed first: ConfigError, a ValueError
         super().reset(seed=seed)
-        obs, info = self._core.reset(seed)
         if self._trail is not None:
             self._trail = [obs[:3].astype(np.float64)]
         self._planned_path = None
@@ -320,4 +326,29 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    # Copies. ``copy.deepcopy`` gives an exact copy, the same point of the same episode.
+    # ``pickle`` (what multiprocessing and SubprocVecEnv need) keeps the configuration: the
+    # Rust state does not cross processes, so an unpickled env starts fresh and needs reset();
+    # with reset(seed=s) it then replays exactly what the original did from reset(seed=s).
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"init_kwargs": self._init_kwargs}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_kwargs"])  # type: ignore[misc]
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
+        import copy
+
+        new = self.__class__.__new__(self.__class__)
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            if k == "_core":
+                new._core = v.clone()
+            elif k == "_renderer":
+                new._renderer = None
+            else:
+                new.__dict__[k] = copy.deepcopy(v, memo)
+        return new
 

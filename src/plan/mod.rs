@@ -141,9 +141,19 @@ impl Default for PlanOptions {
     }
 }
 
+/// Largest planner budget, iterations times population (cost evaluations): 10 million, about
+/// 10 s of planning; a larger request is refused before anything is allocated.
+pub const MAX_EVALUATIONS: usize = 10_000_000;
+
 impl PlanOptions {
     /// Checks every field; the error says what is allowed.
     pub fn validate(&self) -> Result<()> {
+        if self.iterations.saturating_mul(self.population) > MAX_EVALUATIONS {
+            return Err(Error::Config(format!(
+                "iterations * population = {} * {} exceeds the largest budget, {MAX_EVALUATIONS} evaluations",
+                self.iterations, self.population
+            )));
+        }
         if self.iterations == 0 {
             return Err(Error::Config("iterations must be a positive integer (>= 1), got 0".into()));
         }

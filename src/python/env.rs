@@ -237,6 +237,12 @@ impl PyCoreEnv {
         .map_err(PyErr::from)
     }
 
+    /// An exact copy: the same configuration and the same point of the same episode (the
+    /// collision world is shared, not copied).
+    fn clone(&self) -> Self {
+        PyCoreEnv { env: self.env.clone() }
+    }
+
     /// The scenario of the current episode.
     #[getter]
     fn scenario(&self) -> PyScenario {

@@ -31,12 +31,23 @@ pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
     u64::try_from(s).map_err(|_| Error::Config(format!("{what} = {s} must be in [0, 2**64)")).into())
 }
 
+/// Reads a scenario file, refusing one larger than the TOML limit before reading it.
+fn read_file(path: &str) -> PyResult<String> {
+    let io = |e: std::io::Error| Error::Io(format!("cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"));
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    let max = crate::world::scenario::MAX_TOML_BYTES;
+    if len > max as u64 {
+        return Err(Error::Toml(format!("{path:?} has {len} bytes; a scenario file may have at most {max}")).into());
+    }
+    Ok(std::fs::read_to_string(path).map_err(io)?)
+}
+
 #[pymethods]
 impl PyScenario {
     #[new]
     #[pyo3(signature = (*, buildings, start, target, bounds, cruise_altitude = 5.0, name = None))]
     fn new(
-        buildings: Vec<Vec<f64>>,
+        buildings: &Bound<'_, PyAny>,
         start: [f64; 3],
         target: [f64; 3],
         bounds: [f64; 6],
@@ -44,6 +55,18 @@ impl PyScenario {
         name: Option<String>,
     ) -> PyResult<Self> {
         let name = name.unwrap_or_else(|| "custom".to_string());
+        // refuse a huge list before converting (and allocating for) any of it
+        let n = buildings.len().map_err(|_| Error::Scenario("buildings must be a sequence of (x0, y0, x1, y1, height)".into()))?;
+        if n > crate::world::scenario::MAX_BUILDINGS {
+            return Err(Error::Scenario(format!(
+                "{n} buildings: at most {} are allowed",
+                crate::world::scenario::MAX_BUILDINGS
+            ))
+            .into());
+        }
+        let buildings: Vec<Vec<f64>> = buildings
+            .extract()
+            .map_err(|_| Error::Scenario("buildings must be a sequence of (x0, y0, x1, y1, height) numbers".into()))?;
         let mut bs = Vec::with_capacity(buildings.len());
         for (k, b) in buildings.iter().enumerate() {
             if b.len() != 5 {
@@ -80,9 +103,7 @@ impl PyScenario {
             let s: String = source.extract()?;
             let looks_like_path = !s.contains('\n') && !s.contains('=');
             if looks_like_path {
-                std::fs::read_to_string(&s).map_err(|e| {
-                    Error::Io(format!("cannot read scenario file {s:?}: {e} (pass TOML text or a path to a .toml file)"))
-                })?
+                read_file(&s)?
             } else {
                 s
             }
@@ -91,7 +112,7 @@ impl PyScenario {
                 Error::Toml("from_toml takes TOML text (str) or a path (str or os.PathLike)".into())
             })?;
             let p: String = path.extract()?;
-            std::fs::read_to_string(&p).map_err(|e| Error::Io(format!("cannot read scenario file {p:?}: {e}")))?
+            read_file(&p)?
         };
         Ok(PyScenario { inner: Arc::new(Scenario::from_toml(&text)?) })
     }

@@ -10,6 +10,8 @@ use crate::error::{Error, Result};
 pub const DRONE_RADIUS_M: f64 = 0.35;
 /// At most this many buildings in a scenario.
 pub const MAX_BUILDINGS: usize = 100_000;
+/// Largest scenario TOML text, bytes (100 000 buildings take about 6 MB).
+pub const MAX_TOML_BYTES: usize = 16 << 20;
 /// No coordinate or size may exceed this magnitude, m.
 pub const MAX_COORD_M: f64 = 1.0e6;
 
@@ -227,6 +229,12 @@ impl Scenario {
 
     /// Parses a scenario from TOML text (DESIGN.md section 3's format) and validates it.
     pub fn from_toml(text: &str) -> Result<Self> {
+        if text.len() > MAX_TOML_BYTES {
+            return Err(Error::Toml(format!(
+                "the text has {} bytes; a scenario file may have at most {MAX_TOML_BYTES}",
+                text.len()
+            )));
+        }
         let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Toml(e.to_string()))?;
         let buildings = raw
             .building
