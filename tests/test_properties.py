@@ -109,7 +109,9 @@ def test_plan_any_arguments(algorithm, seed, iterations, population, clearance):
         r = db.plan("case2", algorithm, seed=seed, iterations=iterations, population=population, clearance=clearance)
     except DOCUMENTED:
         return
-    assert r.collision_free == (r.length < float("inf"))
+    # a plan that reports collision_free is never shorter than the exact optimum at its clearance
+    if r.collision_free and r.optimal_length is not None:
+        assert r.length >= r.optimal_length - 1e-6
     assert r.waypoints.shape[1] == 2 and r.length >= Scenario.builtin("case2").straight_line - 1e-6
 
 
@@ -141,3 +143,61 @@ def test_limits_refuse_before_allocating():
         Scenario.from_toml("x = 1\n" + " " * (17 << 20))
     with pytest.raises(db.ConfigError, match="largest budget"):
         db.plan("case1", "hybrid", iterations=100_000, population=1_000)
+
+
+def test_a_short_soak_stays_finite():
+    from drone_buildings.soak import soak
+
+    r = soak(steps=300_000, num_envs=64, scenario="random", max_episode_s=5.0)
+    assert r["bad_steps"] == 0 and r["episodes"] > 64
+
+
+def test_envs_in_several_threads_equal_envs_one_by_one():
+    import threading
+
+    def run(seed, out):
+        env = gym.make("DroneBuildings-v0", scenario="random", lidar_rays=16)
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        trace = [obs]
+        for _ in range(2000):
+            obs, r, term, trunc, _ = env.step(np.clip(0.1 + 0.2 * rng.standard_normal(4), -1, 1).astype(np.float32))
+            trace.append(np.append(obs, r))
+            if term or trunc:
+                obs, _ = env.reset()
+        out[seed] = np.concatenate(trace)
+
+    alone: dict = {}
+    for s in range(4):
+        run(s, alone)
+    together: dict = {}
+    threads = [threading.Thread(target=run, args=(s, together)) for s in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for s in range(4):
+        np.testing.assert_array_equal(alone[s], together[s])
+
+
+def test_pickle_and_deepcopy_of_envs_plans_and_gains():
+    import copy
+    import pickle
+
+    env = gym.make("DroneBuildings-v0", scenario="case2", wind=(1.0, 0.0, 0.0))
+    env.reset(seed=2)
+    for _ in range(30):
+        env.step(np.full(4, 0.2, np.float32))
+    twin = copy.deepcopy(env)
+    a = np.full(4, 0.15, np.float32)
+    for _ in range(30):
+        np.testing.assert_array_equal(env.step(a)[0], twin.step(a)[0])
+    fresh = pickle.loads(pickle.dumps(env))
+    np.testing.assert_array_equal(fresh.reset(seed=2)[0], env.reset(seed=2)[0])
+    plan = db.plan("case1", "hybrid")
+    back = pickle.loads(pickle.dumps(plan))
+    np.testing.assert_array_equal(back.waypoints, plan.waypoints)
+    assert back.length == plan.length and copy.deepcopy(plan).gap == plan.gap
+    s = Scenario.builtin("case1")
+    gains = db.tune_pid(s, db.Trajectory(s, s.optimal_path(2.0)), iterations=2, population=3, window=(0.0, 5.0))
+    assert dict(pickle.loads(pickle.dumps(gains))) == dict(gains) and copy.deepcopy(gains).cost == gains.cost

@@ -128,6 +128,8 @@ impl FlightRecorder {
     /// A recorder for `trajectory` flown with controller settings `cfg`.
     pub fn new(trajectory: &Trajectory, cfg: ControllerConfig, record: bool, capacity: usize) -> Self {
         let mut log = FlightLog::default();
+        // a first reservation only (a day of flight at most): the logs grow past it if need be
+        let capacity = capacity.min(10_000_000);
         if record {
             for v in [&mut log.pos_des, &mut log.pos, &mut log.vel_des, &mut log.vel, &mut log.euler_des, &mut log.euler] {
                 v.reserve(capacity);

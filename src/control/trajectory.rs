@@ -65,8 +65,18 @@ impl TrajectoryConfig {
         TrajectoryConfig { cruise_speed_mps, ..Default::default() }
     }
 
-    /// Checks every field's range.
+    /// Checks every field's range. Speeds and rates have floors (0.01 m/s, 0.001 m/s^2) so that
+    /// a flight's duration, and every buffer sized by it, stays bounded.
     pub fn validate(&self) -> Result<()> {
+        for (name, v, min) in [
+            ("cruise_speed_mps", self.cruise_speed_mps, 0.01),
+            ("max_accel_mps2", self.max_accel_mps2, 0.001),
+            ("climb_rate_mps", self.climb_rate_mps, 0.01),
+        ] {
+            if v.is_finite() && v < min {
+                return Err(config_err(format!("{name} must be at least {min}, got {v}")));
+            }
+        }
         let pos = [
             ("cruise_speed_mps", self.cruise_speed_mps, 50.0),
             ("max_accel_mps2", self.max_accel_mps2, 20.0),
