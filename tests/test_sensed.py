@@ -103,11 +103,7 @@ def _fly(scenario, blind=False, seed=0):
     return policy, fly_episode(env, policy, seed=seed)
 
 
-@pytest.mark.parametrize("case", [
-    pytest.param("case1", marks=pytest.mark.xfail(
-        strict=True, reason="known gap (issue 10 open): the sensed policy gets stuck by building 2 of case1 and times out")),
-    "case2",
-])
+@pytest.mark.parametrize("case", ["case1", "case2"])
 def test_sensed_reaches_both_paper_cases_without_contact(case):
     policy, out = _fly(case)
     assert out["info"]["collision"] is None

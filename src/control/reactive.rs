@@ -359,30 +359,17 @@ impl ReactivePilot {
             }
         }
         let seed = self.cfg.plan.seed.wrapping_add(self.plans - 1);
-        // Closer than the clearance to a seen obstacle: first step straight away from the
-        // nearest one to the full clearance, and plan from there.
+        // Closer than the clearance to a seen obstacle: first step straight out to the full
+        // clearance (away from the nearest obstacle if that is clear, else the clear direction
+        // closest to the target), and plan from there.
         let mut escape: Option<(Scenario, [f64; 2])> = None;
         if d_start < c_first {
-            if let Some(b) = sc.buildings.iter().min_by(|a, b| {
-                a.footprint().distance([start[0], start[1]]).total_cmp(&b.footprint().distance([start[0], start[1]]))
-            }) {
-                let f = b.footprint();
-                let q = [start[0].clamp(f.x0, f.x1), start[1].clamp(f.y0, f.y1)];
-                let (dx, dy) = (start[0] - q[0], start[1] - q[1]);
-                let n = dx.hypot(dy);
-                if n > 1e-6 {
-                    let go = c_first + 0.1 - d_start;
-                    let e = [start[0] + dx / n * go, start[1] + dy / n * go];
-                    let de = sc.buildings.iter().map(|b| b.footprint().distance(e)).fold(f64::INFINITY, f64::min);
-                    if de >= c_first {
-                        let mut se = sc.clone();
-                        se.start = [e[0], e[1], start[2]];
-                        if se.validate().is_ok() {
-                            escape = Some((se, e));
-                        }
-                    }
-                }
-            }
+            escape = escape_point(&sc, [start[0], start[1]], [self.target[0], self.target[1]], d_start, c_first)
+                .and_then(|e| {
+                    let mut se = sc.clone();
+                    se.start = [e[0], e[1], start[2]];
+                    se.validate().ok().map(|_| (se, e))
+                });
         }
         if escape.is_some() {
             ladder.insert(0, (self.cfg.algorithm, c_first));
@@ -401,7 +388,12 @@ impl ReactivePilot {
             if pre.is_some() {
                 r.waypoints.insert(0, [start[0], start[1]]);
             }
-            let Ok(traj) = Trajectory::new(&sc, &r.waypoints, self.cfg.trajectory) else { continue };
+            let mut tcfg = self.cfg.trajectory;
+            if d_start < required + 0.01 {
+                // Already closer than the margin (seen late): fly out with the margin it has.
+                tcfg.margin_m = (d_start - crate::world::DRONE_RADIUS_M - tcfg.check_step_m / 2.0 - 0.02).max(0.0);
+            }
+            let Ok(traj) = Trajectory::new(&sc, &r.waypoints, tcfg) else { continue };
             let traj = Arc::new(traj);
             let trans = if flying {
                 match self.transition(t, &from, &traj, &sc, required) {
@@ -601,6 +593,50 @@ impl ReactivePilot {
     pub fn segment_end_s(&self) -> f64 {
         self.seg.end_s()
     }
+}
+
+/// A point at clearance `c_first` + 0.1 from every obstacle of `sc`, reached from `p` (at
+/// `d_start` from the nearest) by a straight step that never gets closer than `d_start` - 0.01:
+/// away from the nearest obstacle if possible, else the direction closest to `target`.
+fn escape_point(sc: &Scenario, p: [f64; 2], target: [f64; 2], d_start: f64, c_first: f64) -> Option<[f64; 2]> {
+    let dist = |q: [f64; 2]| sc.buildings.iter().map(|b| b.footprint().distance(q)).fold(f64::INFINITY, f64::min);
+    let mut dirs: Vec<[f64; 2]> = Vec::with_capacity(17);
+    if let Some(b) = sc.buildings.iter().min_by(|a, b| a.footprint().distance(p).total_cmp(&b.footprint().distance(p))) {
+        let f = b.footprint();
+        let q = [p[0].clamp(f.x0, f.x1), p[1].clamp(f.y0, f.y1)];
+        let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+        let n = dx.hypot(dy);
+        if n > 1e-6 {
+            dirs.push([dx / n, dy / n]);
+        }
+    }
+    let (tx, ty) = (target[0] - p[0], target[1] - p[1]);
+    let tn = tx.hypot(ty).max(1e-9);
+    let mut ring: Vec<[f64; 2]> = (0..16)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 16.0;
+            [a.cos(), a.sin()]
+        })
+        .collect();
+    ring.sort_by(|a, b| (b[0] * tx + b[1] * ty).total_cmp(&(a[0] * tx + a[1] * ty)));
+    let _ = tn;
+    dirs.extend(ring);
+    for d in dirs {
+        for go in [c_first + 0.1 - d_start, c_first + 0.6 - d_start, c_first + 1.5 - d_start] {
+            let e = [p[0] + d[0] * go, p[1] + d[1] * go];
+            if dist(e) < c_first || !sc.bounds.contains([e[0], e[1], sc.cruise_altitude_m]) {
+                continue;
+            }
+            let n = (go / 0.05).ceil() as usize;
+            if (1..n).all(|i| {
+                let u = go * i as f64 / n as f64;
+                dist([p[0] + d[0] * u, p[1] + d[1] * u]) >= d_start - 0.01
+            }) {
+                return Some(e);
+            }
+        }
+    }
+    None
 }
 
 fn rect_gap(a: &Rect, b: &Rect) -> f64 {
