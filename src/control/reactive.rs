@@ -107,13 +107,39 @@ impl ReactiveConfig {
     }
 }
 
+/// CPU time of the calling thread, s (Linux: `CLOCK_THREAD_CPUTIME_ID`; elsewhere wall time
+/// since the first call). Background load does not inflate it the way wall time is.
+pub fn thread_cpu_s() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        #[repr(C)]
+        struct Timespec {
+            tv_sec: i64,
+            tv_nsec: i64,
+        }
+        unsafe extern "C" {
+            fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
+        }
+        let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux).
+        if unsafe { clock_gettime(3, &mut ts) } == 0 {
+            return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
+        }
+    }
+    static T0: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    T0.get_or_init(Instant::now).elapsed().as_secs_f64()
+}
+
 /// One (re)plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Replan {
     /// Flight time at which the plan was made, s.
     pub t_s: f64,
-    /// CPU time of the plan: merging the map, planning and building the trajectory, s.
+    /// CPU time of the plan (the thread's): merging the map, planning and building the
+    /// trajectory, s.
     pub cpu_s: f64,
+    /// Wall time of the same, s.
+    pub wall_s: f64,
     /// Of which the metaheuristic (the planner's own timing), s.
     pub plan_s: f64,
     /// Clearance that succeeded, m (NaN if none did).
@@ -240,9 +266,15 @@ pub struct ReactivePilot {
     prev: Option<(Vector3<f64>, ControlOutput)>,
     last_pos: Vector3<f64>,
     plans: u64,
+    /// The escape leg of the current trajectory: (path length, m; a sample on it conflicts only
+    /// closer than this, m).
+    exempt_s: (f64, f64),
 }
 
 const CHUNK: usize = 32;
+/// On an escape leg, a newly seen hit conflicts only closer than this, m (the ball's radius
+/// plus 0.15).
+const ESCAPE_FLOOR_M: f64 = crate::world::DRONE_RADIUS_M + 0.15;
 
 impl ReactivePilot {
     /// A pilot for the mission seen in the first observation: the state and target from
@@ -275,6 +307,7 @@ impl ReactivePilot {
             prev: None,
             last_pos: s.pos_world,
             plans: 0,
+            exempt_s: (0.0, 0.0),
         };
         p.rec.log.gains.push((0.0, gains));
         p.map.observe(s.pos_world.into(), s.euler.z, ranges);
@@ -328,11 +361,13 @@ impl ReactivePilot {
         self.plans += 1;
         let p = from.pos_world;
         let start = [p.x, p.y, p.z.min(self.cfg.cruise_altitude_m).max(0.0)];
-        let mut rec = Replan { t_s: t, cpu_s: 0.0, plan_s: 0.0, clearance_m: f64::NAN, obstacles: 0, waypoints: Vec::new(), ok: false };
+        let cpu0 = thread_cpu_s();
+        let mut rec = Replan { t_s: t, cpu_s: 0.0, wall_s: 0.0, plan_s: 0.0, clearance_m: f64::NAN, obstacles: 0, waypoints: Vec::new(), ok: false };
         let sc = match self.map.scenario("sensed", start, self.target, self.cfg.cruise_altitude_m) {
             Ok(sc) => sc,
             Err(_) => {
-                rec.cpu_s = c0.elapsed().as_secs_f64();
+                rec.wall_s = c0.elapsed().as_secs_f64();
+                rec.cpu_s = thread_cpu_s() - cpu0;
                 self.replans.push(rec);
                 return false;
             }
@@ -404,6 +439,10 @@ impl ReactivePilot {
                 None
             };
             rec.clearance_m = c;
+            self.exempt_s = match pre {
+                Some(e) => ((e[0] - start[0]).hypot(e[1] - start[1]) + 0.3, ESCAPE_FLOOR_M),
+                None => (0.0, 0.0),
+            };
             rec.waypoints = r.waypoints;
             rec.ok = true;
             match trans {
@@ -412,7 +451,8 @@ impl ReactivePilot {
             }
             break;
         }
-        rec.cpu_s = c0.elapsed().as_secs_f64();
+        rec.wall_s = c0.elapsed().as_secs_f64();
+        rec.cpu_s = thread_cpu_s() - cpu0;
         self.replans.push(rec);
         self.replans.last().unwrap().ok
     }
@@ -495,7 +535,11 @@ impl ReactivePilot {
                 if rect_gap(&cb, &b) < trig {
                     let lo = (ci * CHUNK).max(i_now);
                     let hi = ((ci + 1) * CHUNK).min(self.samples.len());
-                    if let Some(&(_, s, _)) = self.samples[lo..hi].iter().find(|x| b.distance(x.2) < trig) {
+                    let (ex_s, ex_d) = self.exempt_s;
+                    if let Some(&(_, s, _)) = self.samples[lo..hi].iter().find(|x| {
+                        let d = b.distance(x.2);
+                        d < trig && !(x.1 < ex_s && d >= ex_d)
+                    }) {
                         if self.conflict_s.is_none_or(|c| s < c) {
                             self.conflict_s = Some(s);
                         }

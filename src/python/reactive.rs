@@ -279,7 +279,7 @@ impl PySensedPilot {
         log_dict(py, self.inner.log())
     }
 
-    /// Every plan so far (the first included): a list of dicts ``t``, ``cpu_s``, ``plan_s``,
+    /// Every plan so far (the first included): a list of dicts ``t``, ``cpu_s`` (thread CPU time), ``wall_s``, ``plan_s``,
     /// ``clearance``, ``obstacles``, ``waypoints`` ((K, 2)), ``ok``.
     fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let out = PyList::empty(py);
@@ -287,6 +287,7 @@ impl PySensedPilot {
             let d = PyDict::new(py);
             d.set_item("t", r.t_s)?;
             d.set_item("cpu_s", r.cpu_s)?;
+            d.set_item("wall_s", r.wall_s)?;
             d.set_item("plan_s", r.plan_s)?;
             d.set_item("clearance", r.clearance_m)?;
             d.set_item("obstacles", r.obstacles)?;
