@@ -1,0 +1,137 @@
+//! The sensed-knowledge baseline (issue 10): the seen map is exact and deterministic, its
+//! memory is bounded by the area, and the reactive pilot flies case1 (the case that used to
+//! get stuck by a building corner) to the target without contact, reading only observations.
+
+use drone_buildings::control::reactive::{ReactiveConfig, ReactivePilot};
+use drone_buildings::control::{ControllerConfig, Gains};
+use drone_buildings::env::{ActionType, Env, EnvConfig, ScenarioSource};
+use drone_buildings::world::geometry::Rect;
+use drone_buildings::world::seen::{MAX_CELLS, SeenMap};
+use drone_buildings::world::{Bounds, Scenario};
+
+/// Exact horizontal ray ranges (over `range`) from `p` to the box, `rays` rays at 2 pi k / n.
+fn box_ranges(p: [f64; 2], b: Rect, rays: usize, range: f64) -> Vec<f32> {
+    (0..rays)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / rays as f64;
+            let d = [a.cos(), a.sin()];
+            let (mut t0, mut t1) = (0.0f64, range);
+            for (i, (lo, hi)) in [(b.x0, b.x1), (b.y0, b.y1)].into_iter().enumerate() {
+                if d[i].abs() < 1e-12 {
+                    if !(lo..=hi).contains(&p[i]) {
+                        return 1.0;
+                    }
+                    continue;
+                }
+                let (u, v) = ((lo - p[i]) / d[i], (hi - p[i]) / d[i]);
+                t0 = t0.max(u.min(v));
+                t1 = t1.min(u.max(v));
+            }
+            if t0 <= t1 && t0 < range { (t0 / range) as f32 } else { 1.0 }
+        })
+        .collect()
+}
+
+fn bounds() -> Bounds {
+    Bounds { min: [0.0; 3], max: [100.0, 100.0, 12.0] }
+}
+
+#[test]
+fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
+    let b = Rect { x0: 60.0, y0: 38.0, x1: 70.0, y1: 62.0 };
+    let pos = [50.0, 50.0, 5.0];
+    let ranges = box_ranges([pos[0], pos[1]], b, 16, 30.0);
+    assert_eq!(ranges.iter().filter(|&&r| r < 1.0).count(), 5, "rays at 0, +-22.5, +-45 degrees hit x = 60");
+    let mut maps: Vec<SeenMap> = (0..2).map(|_| SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap()).collect();
+    for m in &mut maps {
+        assert_eq!(m.observe(pos, 0.0, &ranges), 5);
+    }
+    let m = &maps[0];
+    assert_eq!(m.origin(), [-0.5, -0.5]);
+    assert_eq!(m.shape(), (101, 101));
+    // The expected cells, from the hit points.
+    let mut want: Vec<(usize, usize)> = m
+        .hit_points(pos, 0.0, &ranges)
+        .map(|p| {
+            assert!((p[0] - 60.0).abs() < 1e-4, "a hit off the face: {p:?}");
+            (((p[0] + 0.5) / 1.0).floor() as usize, ((p[1] + 0.5) / 1.0).floor() as usize)
+        })
+        .collect();
+    want.sort();
+    want.dedup();
+    let mut got: Vec<(usize, usize)> = m.cells().iter().map(|c| (c.ix, c.iy)).collect();
+    got.sort();
+    assert_eq!(got, want);
+    for &(ix, iy) in &want {
+        assert!(m.occupied(ix, iy));
+    }
+    assert!(!m.occupied(50, 50));
+    // Bit-identical maps and rectangles, all lying on the seen face.
+    assert_eq!(maps[0].cells(), maps[1].cells());
+    assert_eq!(maps[0].rects(), maps[1].rects());
+    for r in maps[0].rects() {
+        assert!((r.x0 - 60.0).abs() < 0.02 && (r.x1 - 60.0).abs() < 0.02, "{r:?}");
+        assert!(r.y0 >= 38.0 - 1e-6 && r.y1 <= 62.0 + 1e-6, "{r:?}");
+    }
+    // Nothing seen: nothing changes; rotating the heading rotates the rays.
+    assert_eq!(maps[0].observe(pos, 0.0, &vec![1.0; 16]), 0);
+    assert_eq!(maps[0].cells().len(), want.len());
+    let mut rot = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
+    let mut shifted = ranges.clone();
+    shifted.rotate_left(4); // heading +90 degrees: ray k now points where ray k + 4 did
+    rot.observe(pos, std::f64::consts::FRAC_PI_2, &shifted);
+    let mut got_rot: Vec<(usize, usize)> = rot.cells().iter().map(|c| (c.ix, c.iy)).collect();
+    got_rot.sort();
+    assert_eq!(got_rot, want);
+    // The synthetic scenario holds the seen rectangles as buildings.
+    let sc = maps[0].scenario("seen", [50.0, 50.0, 0.0], [90.0, 50.0, 5.0], 5.0).unwrap();
+    assert_eq!(sc.buildings.len(), maps[0].rects().len());
+}
+
+#[test]
+fn seen_map_memory_is_bounded_by_the_area() {
+    let huge = Bounds { min: [0.0; 3], max: [1.0e5, 1.0e5, 12.0] };
+    let m = SeenMap::new(huge, 16, 30.0, 1.0).unwrap();
+    let (nx, ny) = m.shape();
+    assert!(nx * ny <= MAX_CELLS, "{nx} x {ny}");
+    assert!(m.cell_m() > 1.0);
+    assert!(SeenMap::new(bounds(), 16, 30.0, 0.0).is_err());
+    assert!(SeenMap::new(bounds(), 16, f64::NAN, 1.0).is_err());
+    // Bad readings are ignored.
+    let mut m = SeenMap::new(bounds(), 4, 30.0, 1.0).unwrap();
+    assert_eq!(m.observe([50.0, 50.0, 5.0], 0.0, &[f32::NAN, -1.0, 1.0, f32::INFINITY]), 0);
+    assert_eq!(m.observe([f64::NAN, 50.0, 5.0], 0.0, &[0.5; 4]), 0);
+}
+
+/// Flies `scenario` with the reactive pilot through the env (rotor actions at 100 Hz);
+/// (reached, contact, replans).
+fn fly(scenario: Scenario) -> (bool, bool, usize, f64) {
+    let cfg = EnvConfig { action_type: ActionType::Rotor, control_hz: 100, ..EnvConfig::default() };
+    let mut env = Env::new(cfg.clone(), ScenarioSource::fixed(scenario)).unwrap();
+    let obs = env.reset(Some(0)).unwrap().to_vec();
+    let ctl = ControllerConfig::default();
+    let tf_max = ctl.params.tf_max();
+    let rc = ReactiveConfig { cruise_altitude_m: obs[2] as f64 + obs[5] as f64, ..ReactiveConfig::default() };
+    let mut pilot = ReactivePilot::new(&obs, Gains::default(), ctl, rc, false).unwrap();
+    let mut obs = obs;
+    loop {
+        let out = pilot.act(&obs).unwrap();
+        let a: Vec<f32> = out.tf.iter().map(|t| ((2.0 * t / tf_max - 1.0) as f32).clamp(-1.0, 1.0)).collect();
+        let o = env.step(&a).unwrap();
+        obs = env.observation().to_vec();
+        if o.terminated || o.truncated {
+            let max_cpu = pilot.replans().iter().map(|r| r.cpu_s).fold(0.0, f64::max);
+            return (o.is_success, o.collision.is_some(), pilot.replans().len(), max_cpu);
+        }
+    }
+}
+
+#[test]
+fn reactive_pilot_reaches_case1_without_contact() {
+    let (reached, contact, replans, max_cpu) = fly(Scenario::builtin("case1").unwrap());
+    assert!(!contact);
+    assert!(reached, "replans: {replans}");
+    assert!(replans >= 2, "it must have replanned around what it saw");
+    assert!(replans < 200, "{replans} replans: thrashing");
+    assert!(max_cpu < 0.1, "a replan took {max_cpu} s of CPU");
+}
