@@ -50,12 +50,13 @@ def main(argv=None):
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--cases", default="case1,case2")
     ap.add_argument("--out", default="docs/sensed.md")
+    ap.add_argument("--algorithm", default="hybrid")
     a = ap.parse_args(argv)
     rows = []
     scen = [(c, c) for c in a.cases.split(",") if c]
     scen += [(f"city{k}", drone_buildings.Scenario.random(seed=k)) for k in range(a.first, a.first + a.cities)]
     for label, sc in scen:
-        r = fly(sc)
+        r = fly(sc, algorithm=a.algorithm)
         r["label"] = label
         rows.append(r)
         print(f"{label:8s} ok={r['ok']} reached={r['reached']} contact={r['contact']} flown={r['flown']:.1f} "
@@ -63,8 +64,9 @@ def main(argv=None):
               f"cpu_med={1e3 * statistics.median(r['cpu']) if r['cpu'] else 0:.2f}ms "
               f"cpu_max={1e3 * max(r['cpu'], default=0):.2f}ms wall={r['wall']:.1f}s", flush=True)
     lines = ["# Sensed-knowledge baseline: figures", "",
-             "`python docs/sensed_bench.py --cities %d` (hybrid planner, 16 lidar rays, 30 m range, "
-             "Table 5 budget; optimum = `scenario.optimal_length(2.0)`; CPU per replan excludes the first plan)." % a.cities,
+             "`python docs/sensed_bench.py --cities %d --algorithm %s` (16 lidar rays, 30 m range, Table 5 budget; "
+             "optimum = `scenario.optimal_length(2.0)`; CPU per replan = thread CPU time of each plan after the "
+             "first)." % (a.cities, a.algorithm),
              "", "| flight | success | contact | flown m | optimum m | ratio | replans | failed | CPU/replan median ms | max ms |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:

@@ -15,7 +15,17 @@
 //!   point to the target, and the new [`Trajectory`] (which starts at rest with zero
 //!   acceleration) takes over. If the planner finds no collision-free path at `clearance_m`, it
 //!   tries smaller clearances (down to the trajectory's own margin), then the exact planner, and
-//!   otherwise holds the stop point and retries every second.
+//!   otherwise holds the stop point and retries every second. Once a replan has spent half of
+//!   [`REPLAN_BUDGET_S`] of CPU, only the exact planner is tried.
+//! - Escape: a stop point closer than the clearance to a seen obstacle (a face seen late, e.g.
+//!   round a building's corner) first steps straight out to the clearance: away from the nearest
+//!   obstacle, or else along the clear direction closest to the target, never getting closer on
+//!   the way; if the stop point is inside the trajectory's own margin, the new trajectory is
+//!   built with the margin it has. On that leg a newly seen hit conflicts only within
+//!   `ESCAPE_FLOOR_M` (otherwise the hits of the wall being left, growing at every scan, would
+//!   restart the plan at every step).
+//! - CPU time is the thread's (`CLOCK_THREAD_CPUTIME_ID` on Linux), so background load does
+//!   not count; wall time is recorded too.
 //! - Everything reads only the observation (state, target offset, lidar) and the mission's
 //!   known flight volume and cruise altitude; nothing reads the scenario being flown.
 
@@ -272,6 +282,8 @@ pub struct ReactivePilot {
 }
 
 const CHUNK: usize = 32;
+/// CPU budget of one replan, s (the 10 ms target).
+pub const REPLAN_BUDGET_S: f64 = 0.010;
 /// On an escape leg, a newly seen hit conflicts only closer than this, m (the ball's radius
 /// plus 0.15).
 const ESCAPE_FLOOR_M: f64 = crate::world::DRONE_RADIUS_M + 0.15;
@@ -410,6 +422,11 @@ impl ReactivePilot {
             ladder.insert(0, (self.cfg.algorithm, c_first));
         }
         for (li, (alg, c)) in ladder.into_iter().enumerate() {
+            // A replan keeps to its CPU budget: once half of it is spent, only the (fast) exact
+            // planner is tried.
+            if li > 0 && alg != Algorithm::Visibility && thread_cpu_s() - cpu0 > 0.5 * REPLAN_BUDGET_S {
+                continue;
+            }
             let o = PlanOptions { clearance_m: c, seed, reference: false, ..self.cfg.plan };
             let (scp, pre) = match (&escape, li) {
                 (Some((se, e)), 0) => (se, Some(*e)),
