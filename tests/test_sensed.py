@@ -149,3 +149,14 @@ def test_sensed_rejects_tuning_and_unknown_knowledge():
         PlannerPidPolicy(knowledge="psychic")
     with pytest.raises(ConfigError):
         PlannerPidPolicy(knowledge="sensed", tune=True)
+
+
+@pytest.mark.parametrize("k", [6, 15, 29, 34, 63])  # cities that used to get stuck or thrash
+def test_sensed_reaches_procedural_cities(k):
+    scenario = drone_buildings.Scenario.random(seed=k)
+    policy, out = _fly(scenario)
+    assert out["info"]["collision"] is None
+    assert out["metrics"]["reached_target"], out["metrics"]
+    reps = policy.replans()
+    assert len(reps) < 200, f"{len(reps)} replans: thrashing"
+    assert all(r["cpu_s"] >= 0 and r["wall_s"] >= 0 for r in reps)

@@ -182,8 +182,8 @@ class PlannerPidPolicy:
 
     def replans(self) -> list[dict[str, Any]]:
         """Every plan of a ``knowledge="sensed"`` flight so far (the first included): ``t``,
-        ``cpu_s``, ``plan_s``, ``clearance``, ``obstacles``, ``waypoints``, ``ok``; empty for
-        ``knowledge="full"``."""
+        ``cpu_s`` (thread CPU time), ``wall_s``, ``plan_s``, ``clearance``, ``obstacles``,
+        ``waypoints``, ``ok``; empty for ``knowledge="full"``."""
         return list(self.pilot.replans()) if isinstance(self.pilot, SensedPilot) else []
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
