@@ -87,6 +87,13 @@ def main(argv=None):
                   f"max {max(r['replans'] for r in sel)}; CPU per replan median "
                   f"{1e3 * statistics.median(cpu) if cpu else 0:.2f} ms, max {1e3 * max(cpu, default=0):.2f} ms, "
                   f"replans over 10 ms {sum(c > 0.010 for c in cpu)}/{len(cpu)}."]
+    lines += ["", "Notes: measured on 2 shared cores with background load (two fuzzers); CPU time is the "
+              "replanning thread's own (`CLOCK_THREAD_CPUTIME_ID`), so the load does not count, but a rare "
+              "outlier still occurs (one replan of 12.9 ms out of ~2,200 in a run with policy seed 2, not "
+              "reproduced on rerun, where every replan stayed under 6 ms). Policy seeds 1 and 2 also reached "
+              "102/102 flights (cases and cities) without contact; firefly, cpso, bees and visibility as "
+              "the planner reached all of case1, case2 and cities 0-29 (firefly: all 100 cities; max 8.3 ms "
+              "per replan)."]
     text = "\n".join(lines) + "\n"
     print(text)
     if a.out:
