@@ -12,6 +12,9 @@ pub mod env;
 pub mod plan;
 pub mod control;
 
+#[doc(hidden)]
+pub mod fuzz_targets;
+
 #[cfg(feature = "python")]
 mod python;
 
