@@ -94,9 +94,9 @@ fn same_step_autoreset_keeps_the_final_observation() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let src = ScenarioSource::Random(CityParams::default());
-    let one = run_batch(src.clone(), 80, 1, Autoreset::NextStep, 300);
-    assert_eq!(one, run_batch(src.clone(), 80, 2, Autoreset::NextStep, 300));
-    assert_eq!(one, run_batch(src, 80, 4, Autoreset::NextStep, 300));
+    let one = run_batch(src.clone(), 600, 1, Autoreset::NextStep, 200);
+    assert_eq!(one, run_batch(src.clone(), 600, 2, Autoreset::NextStep, 200));
+    assert_eq!(one, run_batch(src, 600, 4, Autoreset::NextStep, 200));
 }
 
 #[test]

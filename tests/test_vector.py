@@ -57,11 +57,11 @@ def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(scenario):
 
 def test_thread_count_does_not_change_results():
     def run(threads):
-        # 80 envs: batches of 64 or more go through the thread pool
-        v = db.vector.DroneBuildingsVectorEnv(80, scenario="random", num_threads=threads)
+        # 600 envs: batches of 512 or more go through the thread pool
+        v = db.vector.DroneBuildingsVectorEnv(600, scenario="random", num_threads=threads)
         out = [v.reset(seed=3)[0]]
-        for t in range(300):
-            out.append(v.step(actions(t, 80))[0])
+        for t in range(100):
+            out.append(v.step(actions(t, 600))[0])
         return np.stack(out)
 
     np.testing.assert_array_equal(run(1), run(2))

@@ -73,8 +73,9 @@ impl std::fmt::Debug for VecEnv {
     }
 }
 
-/// Batches smaller than this are stepped on the calling thread.
-const SEQUENTIAL_BELOW: usize = 64;
+/// Batches smaller than this are stepped on the calling thread: measured on the 2-core machine,
+/// waking the pool costs more than it saves below about 512 envs (`drone-buildings bench --vector`).
+const SEQUENTIAL_BELOW: usize = 512;
 
 /// Largest batch.
 pub const MAX_ENVS: usize = 1 << 20;
