@@ -65,6 +65,8 @@ class DroneBuildingsVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._mask.setflags(write=False)  # shared by every info key of every step
+        self._no_collision = np.full(self.num_envs, None, dtype=object)
+        self._no_collision.setflags(write=False)  # shared by the steps where nothing was hit
 
     @property
     def core(self) -> CoreVecEnv:
@@ -91,7 +93,8 @@ class DroneBuildingsVectorEnv(VectorEnv):
         for key in ("distance", "is_success", "path_length", "energy", "time"):
             out[key] = raw[key]
             out["_" + key] = mask
-        out["collision"] = collision_names(raw["collision_kind"], raw["collision_building"])
+        kind = raw["collision_kind"]
+        out["collision"] = collision_names(kind, raw["collision_building"]) if kind.any() else self._no_collision
         out["_collision"] = mask
         return out
 
