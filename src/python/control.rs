@@ -26,7 +26,7 @@ pub struct PyTrajectory {
     scenario: PyScenario,
 }
 
-fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
     Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 3])?)
 }
@@ -165,7 +165,7 @@ impl PyTrajectory {
     }
 }
 
-fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
+pub(crate) fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
     let Some(g) = g.filter(|g| !g.is_none()) else { return Ok(Gains::hand_set()) };
     let d: std::collections::HashMap<String, f64> =
         g.extract().map_err(|_| Error::Config("gains must be a mapping of the 18 gain names to numbers".into()))?;
@@ -189,7 +189,7 @@ fn gains_dict<'py>(py: Python<'py>, g: &Gains) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("max_tracking_error", m.max_tracking_error_m)?;
     d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
@@ -213,7 +213,7 @@ fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, 
     Ok(d)
 }
 
-fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_slice(py, &log.t_s))?;
     d.set_item("pos_des", points(py, &log.pos_des)?)?;

@@ -5,9 +5,10 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use super::control::{gains_from, log_dict, metrics_dict};
 use super::scenario::PyScenario;
 use crate::control::reactive::{ReactiveConfig, ReactivePilot};
-use crate::control::{ControllerConfig, FlightLog, FlightMetrics, Gains, TrajectoryConfig};
+use crate::control::{ControllerConfig, TrajectoryConfig};
 use crate::error::Error;
 use crate::model::Params;
 use crate::plan::{Algorithm, PlanOptions};
@@ -31,11 +32,6 @@ fn rects_array<'py>(py: Python<'py>, rects: &[Rect]) -> PyResult<Bound<'py, PyAr
 fn points2<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
     Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 2])?)
-}
-
-fn points3<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let flat: Vec<f64> = v.iter().flatten().copied().collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 3])?)
 }
 
 /// The occupancy grid of what a horizontal lidar has seen over ``bounds``: each hit marks its
@@ -128,62 +124,6 @@ impl PySeenMap {
     fn hits(&self) -> u64 {
         self.inner.hits()
     }
-}
-
-fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
-    let Some(g) = g.filter(|g| !g.is_none()) else { return Ok(Gains::hand_set()) };
-    let d: std::collections::HashMap<String, f64> =
-        g.extract().map_err(|_| Error::Config("gains must be a mapping of the 18 gain names to numbers".into()))?;
-    let mut a = Gains::hand_set().to_array();
-    for (k, v) in &d {
-        let i = Gains::NAMES.iter().position(|n| n == k).ok_or_else(|| {
-            Error::Config(format!("unknown gain {k:?}; allowed: {}", Gains::NAMES.join(", ")))
-        })?;
-        a[i] = *v;
-    }
-    let gains = Gains::from_array(&a);
-    gains.validate()?;
-    Ok(gains)
-}
-
-fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("max_tracking_error", m.max_tracking_error_m)?;
-    d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
-    d.set_item("altitude_overshoot", m.altitude_overshoot_m)?;
-    d.set_item("steady_state_attitude_error", m.steady_state_attitude_error_rad)?;
-    d.set_item("roll_oscillation", m.roll_oscillation_rad)?;
-    d.set_item("max_abs_roll", m.max_abs_roll_rad)?;
-    d.set_item("saturated_steps", m.saturated_steps)?;
-    d.set_item("max_rotor_step_change", m.max_rotor_step_change)?;
-    d.set_item("max_rotor_step_change_frac_hover", m.max_rotor_step_change_frac_hover)?;
-    d.set_item("energy", m.energy_j)?;
-    d.set_item("flown_length", m.flown_length_m)?;
-    d.set_item("final_distance", m.final_distance_m)?;
-    d.set_item("reached_target", m.reached_target)?;
-    d.set_item("contact", m.contact)?;
-    d.set_item("flight_time", m.flight_time_s)?;
-    d.set_item("steps", m.steps)?;
-    d.set_item("cpu_s", m.cpu_s)?;
-    d.set_item("tuning_cpu_s", m.tuning_cpu_s)?;
-    d.set_item("retunes", m.retunes)?;
-    Ok(d)
-}
-
-fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_slice(py, &log.t_s))?;
-    d.set_item("pos_des", points3(py, &log.pos_des)?)?;
-    d.set_item("pos", points3(py, &log.pos)?)?;
-    d.set_item("vel_des", points3(py, &log.vel_des)?)?;
-    d.set_item("vel", points3(py, &log.vel)?)?;
-    d.set_item("euler_des", points3(py, &log.euler_des)?)?;
-    d.set_item("euler", points3(py, &log.euler)?)?;
-    let flat: Vec<f64> = log.tf.iter().flatten().copied().collect();
-    d.set_item("rotor", PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?)?;
-    d.set_item("speed", PyArray1::from_slice(py, &log.speed_mps))?;
-    d.set_item("saturated", PyArray1::from_iter(py, log.saturated.iter().copied()))?;
-    Ok(d)
 }
 
 /// The planner + six-PID baseline that knows only what its lidar has seen, flying from the
