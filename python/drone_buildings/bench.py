@@ -90,11 +90,11 @@ class VectorRate:
 
 
 def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 1024), lidar_rays: int = 16,
-                 env_steps: int = 1_000_000, sync_env_steps: int = 50_000, num_threads: int = 0,
+                 env_steps: int = 500_000, num_threads: int = 0,
                  seed: int = 0) -> list[VectorRate]:
     """Env-steps per second of the Rust batch (raw, GIL released), of ``make_vec``'s VectorEnv
     stepped from Python (infos included), and of Gymnasium's ``SyncVectorEnv`` over N single
-    envs, in the same run, with the same pre-drawn actions."""
+    envs, in the same run, with the same pre-drawn actions for the same number of steps."""
     from drone_buildings.vector import DroneBuildingsVectorEnv
 
     out = []
@@ -109,14 +109,15 @@ def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 
         for a in actions:
             v.step(a)
         vec = t_steps * n / (time.perf_counter() - t0)
-        s_steps = max(sync_env_steps // n, 10)
+        # the same actions for the same number of steps: both see the same mix of take-off,
+        # flight, crashes and autoresets
         sync = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="sync",
                             scenario=scenario, lidar_rays=lidar_rays)
         sync.reset(seed=seed)
         t0 = time.perf_counter()
-        for a in actions[:s_steps]:
+        for a in actions:
             sync.step(a)
-        syn = min(s_steps, t_steps) * n / (time.perf_counter() - t0)
+        syn = t_steps * n / (time.perf_counter() - t0)
         sync.close()
         out.append(VectorRate(n, raw, vec, syn, v.core.bytes_per_env))
     return out
