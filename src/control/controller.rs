@@ -42,7 +42,7 @@ pub const ATTITUDE_SCALE: [f64; 3] = [200.0, 50.0, 20.0];
 pub const POSITION_SCALE: [f64; 3] = [1.0, 1.0, 1.0];
 
 /// The 18 gains, one [`LoopGains`] (kp, ki, kd) per loop. Units: see the module docs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gains {
     pub x: LoopGains,
     pub y: LoopGains,
@@ -124,7 +124,7 @@ impl Gains {
 }
 
 /// Controller settings. Every field says its unit and default.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerConfig {
     /// Model parameters (the drone being flown). Default `Params::paper()`.
     pub params: Params,
@@ -217,7 +217,7 @@ pub fn mix_limited(p: &Params, thrust_n: f64, tau: [f64; 3]) -> ([f64; 4], bool)
 }
 
 /// The roll, pitch, yaw loops and the mixer: the inner stage every interface shares.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AttitudeLoops {
     pid: [Pid; 3],
     prev_des: Option<Vector3<f64>>,
@@ -356,7 +356,7 @@ impl Controller {
 /// Inner loops driven by collective thrust, roll and pitch set-points and a yaw-rate
 /// set-point (the env's `action_type="attitude"`). The yaw set-point integrates the yaw rate
 /// from the yaw at the first step after `reset()`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AttitudeController {
     pub config: ControllerConfig,
     pub gains: Gains,
@@ -393,7 +393,7 @@ impl AttitudeController {
 /// `a = kd (v_sp - v) + kp clamp(integral of (v_sp - v), +-1 m)`, i.e. the position loop's
 /// gains acting on velocity and on the integrated velocity error (clamped, so a blocked drone
 /// does not wind up); then Eqs. 28-29 and the inner loops.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VelocityController {
     pub config: ControllerConfig,
     pub gains: Gains,

@@ -12,7 +12,7 @@
 //!   far worse (measured in `tests/control.rs`); it is kept for comparison.
 
 /// Which discrete law a loop runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum PidForm {
     /// Positional PID with derivative on the measured rate and conditional-integration
     /// anti-windup (default: it tracks best).
@@ -23,7 +23,7 @@ pub enum PidForm {
 }
 
 /// Gains of one loop. Units depend on the loop: see [`super::controller::Gains`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LoopGains {
     pub kp: f64,
     pub ki: f64,
@@ -37,7 +37,7 @@ impl LoopGains {
 }
 
 /// The state of one loop. `Copy`, no allocation.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Pid {
     /// Trapezoidal integral of the error.
     pub integral: f64,

@@ -11,21 +11,24 @@
 //! - [`Autoreset::SameStep`] (stable-baselines3): an env whose episode ends is reset in the same
 //!   step; the final observation is kept in [`VecEnv::final_observations`].
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
-use super::single::{Collision, Env, ScenarioSource};
+use super::single::{Collision, Env, EpisodeSnapshot, ScenarioSource, SourceSnapshot, decode, encode};
 use crate::error::{Error, Result};
 
 /// When an env whose episode ended is reset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Autoreset {
     NextStep,
     SameStep,
 }
 
 /// Per-env outputs of one batched step, one row per env.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     pub reward: f64,
     pub terminated: bool,
@@ -231,6 +234,65 @@ impl VecEnv {
                 .with_min_len(min_len)
                 .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode))
         })
+    }
+}
+
+/// First bytes of every batch snapshot; the last byte is the layout's version.
+pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x01";
+
+/// A batch as stored: the shared configuration and source once, then each env's episode and
+/// the buffers of the last step.
+#[derive(Serialize, Deserialize)]
+struct VecSnapshot<'a> {
+    cfg: Cow<'a, EnvConfig>,
+    source: SourceSnapshot<'a>,
+    mode: Autoreset,
+    num_threads: usize,
+    envs: Vec<EpisodeSnapshot<'a>>,
+    obs: Cow<'a, [f32]>,
+    final_obs: Cow<'a, [f32]>,
+    rows: Cow<'a, [Row]>,
+}
+
+impl VecEnv {
+    /// The batch as bytes (every env mid-episode, the last step's outputs): [`VecEnv::from_snapshot`]
+    /// gives it back, sharing one world again for a fixed scenario.
+    pub fn snapshot(&self) -> Vec<u8> {
+        let first = &self.envs[0];
+        let snap = VecSnapshot {
+            cfg: Cow::Borrowed(first.config()),
+            source: SourceSnapshot::of(first.source()),
+            mode: self.mode,
+            num_threads: self.num_threads,
+            envs: self.envs.iter().map(|e| e.episode_snapshot()).collect(),
+            obs: Cow::Borrowed(&self.obs),
+            final_obs: Cow::Borrowed(&self.final_obs),
+            rows: Cow::Borrowed(&self.rows),
+        };
+        encode(&snap, VEC_SNAPSHOT_TAG)
+    }
+
+    /// A batch from [`VecEnv::snapshot`]'s bytes, stepped by `num_threads` threads (`None`: as
+    /// many as the snapshot's batch had; the results do not depend on it).
+    pub fn from_snapshot(bytes: &[u8], num_threads: Option<usize>) -> Result<VecEnv> {
+        let snap: VecSnapshot<'_> = decode(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
+        let bad = |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
+        let n = snap.envs.len();
+        let cfg = snap.cfg.into_owned();
+        let source = snap.source.into_source()?;
+        let mut v = VecEnv::new(cfg, source, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
+            .map_err(|e| bad(e.to_string()))?;
+        let rows_ok = snap.rows.len() == n;
+        if snap.obs.len() != v.obs.len() || snap.final_obs.len() != v.final_obs.len() || !rows_ok {
+            return Err(bad(format!("buffers of the wrong size for {n} envs")));
+        }
+        for (env, ep) in v.envs.iter_mut().zip(snap.envs) {
+            env.restore_episode(ep)?;
+        }
+        v.obs.copy_from_slice(&snap.obs);
+        v.final_obs.copy_from_slice(&snap.final_obs);
+        v.rows.copy_from_slice(&snap.rows);
+        Ok(v)
     }
 }
 

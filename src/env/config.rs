@@ -11,7 +11,7 @@ pub const MAX_YAW_RATE_RPS: f64 = 1.0;
 pub const MAX_VELOCITY_MPS: [f64; 3] = [5.0, 5.0, 2.0];
 
 /// How actions drive the drone. Every action is a `Box(-1, 1, (4,))`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ActionType {
     /// Four rotor commands: `TF_i = TF_max (a_i + 1) / 2` (zeros hover at TWR 2).
     Rotor,
@@ -63,7 +63,7 @@ pub const OBS_LIMITS: [f32; 5] = [1.0e6, 2.0e6, 1.0e3, std::f32::consts::PI, 1.0
 pub const MAX_LIDAR_RAYS: usize = 360;
 
 /// Everything that shapes an environment besides its scenario.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnvConfig {
     /// How actions drive the drone (default `Rotor`).
     pub action_type: ActionType,

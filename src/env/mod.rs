@@ -6,7 +6,7 @@ pub mod config;
 pub mod realism;
 pub mod single;
 
-pub use batch::{Autoreset, Row, VecEnv};
+pub use batch::{Autoreset, Row, VEC_SNAPSHOT_TAG, VecEnv};
 pub use config::{ActionType, EnvConfig};
 pub use realism::Realism;
-pub use single::{Collision, Env, ScenarioSource, StepOutcome};
+pub use single::{Collision, Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};

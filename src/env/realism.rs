@@ -15,7 +15,7 @@ use crate::model::{Disturbance, Params};
 pub const DEFAULT_DRAG_LINEAR: f64 = 0.25;
 
 /// The realism options; every field's zero means off.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Realism {
     /// Steady wind, world frame, m/s.
     pub wind_mps: [f64; 3],
@@ -106,7 +106,7 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 
 /// The per-episode state of the options: the drawn parameters, the gusts, the rotors' actual
 /// commands, and the noise stream.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RealismState {
     pub cfg: Realism,
     rng: ChaCha8Rng,

@@ -15,12 +15,17 @@ use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
 use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
 
+mod snapshot;
+
+pub(crate) use snapshot::{EpisodeSnapshot, SourceSnapshot, decode, encode};
+pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
+
 /// Height above the ground after which the drone counts as airborne: touching the ground
 /// after that ends the episode, m.
 pub const TAKEOFF_HEIGHT_M: f64 = 0.2;
 
 /// What ended an episode badly.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Collision {
     /// Contact with the building of this index.
     Building(usize),
@@ -42,7 +47,7 @@ impl Collision {
 }
 
 /// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 enum InnerLoops {
     Attitude(AttitudeController),
     Velocity(VelocityController),
@@ -84,7 +89,7 @@ impl ScenarioSource {
 }
 
 /// What a step returns besides the observation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepOutcome {
     pub reward: f64,
     pub terminated: bool,
@@ -186,6 +191,11 @@ impl Env {
 
     pub fn config(&self) -> &EnvConfig {
         &self.cfg
+    }
+
+    /// Where the env's scenarios come from.
+    pub fn source(&self) -> &ScenarioSource {
+        &self.source
     }
 
     /// The scenario of the current episode.

@@ -21,7 +21,7 @@ use super::params::Params;
 
 /// The 12 states: position (world, z up, m), velocity (m/s), Euler angles roll, pitch, yaw
 /// (rad) and their rates (rad/s).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct State {
     pub pos_world: Vector3<f64>,
     pub vel_world: Vector3<f64>,
@@ -155,7 +155,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// The ground holds the drone: while it rests on the ground and the vertical component of
 /// thrust does not exceed its weight, nothing moves. A step that ends below z = 0 is put back
 /// on the ground at rest, and [`Quadrotor::step`] reports the touch.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Quadrotor {
     pub params: Params,
     pub state: State,

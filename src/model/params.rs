@@ -3,7 +3,7 @@
 use crate::error::{Result, config_err};
 
 /// Quadrotor parameters. Defaults are the paper's Table 1; `twr` is ours (DESIGN.md section 2).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
     /// Mass M, kg (0.65).
     pub mass_kg: f64,

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::plan::visibility::scenario_shortest_path;
 
 /// Parameters of a procedural city. Every length is in metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CityParams {
     /// Extent of the city along x, m (360).
     pub size_x_m: f64,

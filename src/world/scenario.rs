@@ -16,7 +16,7 @@ pub const MAX_TOML_BYTES: usize = 16 << 20;
 pub const MAX_COORD_M: f64 = 1.0e6;
 
 /// A box building standing on the ground: footprint `[x0, x1] x [y0, y1]` and height, m.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Building {
     pub x0: f64,
     pub y0: f64,
@@ -45,7 +45,7 @@ impl Building {
 }
 
 /// The flight volume, m: leaving it ends an episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bounds {
     pub min: [f64; 3],
     pub max: [f64; 3],
@@ -60,7 +60,7 @@ impl Bounds {
 }
 
 /// A map plus a start and a target.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scenario {
     pub name: String,
     pub bounds: Bounds,

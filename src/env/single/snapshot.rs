@@ -1,0 +1,243 @@
+//! Snapshots: an [`Env`] mid-episode as bytes and back, bit for bit (what `pickle` needs, so
+//! that an env survives `SubprocVecEnv`, multiprocessing or a checkpoint with its episode).
+//!
+//! The format is a tag ([`SNAPSHOT_TAG`], carrying the layout's version) followed by postcard's
+//! serde encoding, which stores every `f64` and `f32` as its bits. The collision world is not
+//! stored: it is rebuilt from the scenario. Everything read back is checked before it is used;
+//! bytes that are not a snapshot of this layout give an [`Error::Config`] that says so, never a
+//! panic and never a half-restored env.
+
+use std::borrow::Cow;
+use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::{Env, InnerLoops, ScenarioSource, StepOutcome};
+use crate::env::config::{ActionType, EnvConfig};
+use crate::env::realism::RealismState;
+use crate::error::{Error, Result};
+use crate::model::Quadrotor;
+use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
+
+/// First bytes of every env snapshot; the last byte is the layout's version.
+pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x01";
+
+/// Largest snapshot read back (the scenario limits keep real ones far below it).
+pub const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
+
+fn bad(msg: impl std::fmt::Display) -> Error {
+    Error::Config(format!("not a valid drone-buildings snapshot (layout {}): {msg}", SNAPSHOT_TAG[7]))
+}
+
+/// Where the scenario comes from, as stored.
+#[derive(Serialize, Deserialize)]
+pub(crate) enum SourceSnapshot<'a> {
+    Fixed(Cow<'a, Scenario>),
+    Random(CityParams),
+}
+
+impl<'a> SourceSnapshot<'a> {
+    pub(crate) fn of(source: &'a ScenarioSource) -> Self {
+        match source {
+            ScenarioSource::Fixed(s, _) => SourceSnapshot::Fixed(Cow::Borrowed(s.as_ref())),
+            ScenarioSource::Random(p) => SourceSnapshot::Random(*p),
+        }
+    }
+
+    /// The source back, its world rebuilt (after the scenario's checks).
+    pub(crate) fn into_source(self) -> Result<ScenarioSource> {
+        Ok(match self {
+            SourceSnapshot::Fixed(s) => {
+                let s = s.into_owned();
+                s.validate().map_err(bad)?;
+                ScenarioSource::fixed(s)
+            }
+            SourceSnapshot::Random(p) => {
+                p.validate().map_err(bad)?;
+                ScenarioSource::Random(p)
+            }
+        })
+    }
+}
+
+/// One env's episode: everything [`Env`] holds that is not its configuration, its source or
+/// something derived from them (lidar directions, observation limits, the world).
+#[derive(Serialize, Deserialize)]
+pub(crate) struct EpisodeSnapshot<'a> {
+    /// The current city, for a random source (a fixed source's scenario is the source's).
+    scenario: Option<Cow<'a, Scenario>>,
+    rng: Cow<'a, ChaCha8Rng>,
+    drone: Cow<'a, Quadrotor>,
+    rotor_cmd: [f64; 4],
+    action: [f64; 4],
+    inner: Option<Cow<'a, InnerLoops>>,
+    realism: Option<Cow<'a, RealismState>>,
+    obs: Cow<'a, [f32]>,
+    steps: u64,
+    max_steps: u64,
+    took_off: bool,
+    prev_distance_m: f64,
+    path_length_m: f64,
+    energy_j: f64,
+    saturated_steps: u64,
+    last: Option<StepOutcome>,
+    needs_reset: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+struct EnvSnapshot<'a> {
+    cfg: Cow<'a, EnvConfig>,
+    source: SourceSnapshot<'a>,
+    episode: EpisodeSnapshot<'a>,
+}
+
+/// The tagged encoding of `value`.
+pub(crate) fn encode<T: Serialize>(value: &T, tag: &[u8; 8]) -> Vec<u8> {
+    let mut out = tag.to_vec();
+    // postcard only fails on types it cannot encode (none here) or a full buffer (a Vec grows)
+    out.extend(postcard::to_stdvec(value).expect("postcard encodes every snapshot type"));
+    out
+}
+
+/// `bytes` decoded after checking the tag and that nothing follows the value.
+pub(crate) fn decode<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<T> {
+    if bytes.len() > MAX_SNAPSHOT_BYTES {
+        return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
+    }
+    let Some(body) = bytes.strip_prefix(tag.as_slice()) else {
+        return Err(match bytes.get(..8) {
+            Some(head) if head[..7] == tag[..7] => bad(format!(
+                "{what} of layout {} (this version reads layout {})",
+                head[7], tag[7]
+            )),
+            _ => bad(format!("the bytes do not start with the {what} tag")),
+        });
+    };
+    let (value, rest) = postcard::take_from_bytes(body).map_err(|e| bad(format!("{what}: {e}")))?;
+    if !rest.is_empty() {
+        return Err(bad(format!("{} bytes left over after the {what}", rest.len())));
+    }
+    Ok(value)
+}
+
+impl Env {
+    /// The env as bytes, mid-episode or not: [`Env::from_snapshot`] gives it back, and it then
+    /// steps exactly as this env would.
+    pub fn snapshot(&self) -> Vec<u8> {
+        let snap = EnvSnapshot {
+            cfg: Cow::Borrowed(&self.cfg),
+            source: SourceSnapshot::of(&self.source),
+            episode: self.episode_snapshot(),
+        };
+        encode(&snap, SNAPSHOT_TAG)
+    }
+
+    /// An env from [`Env::snapshot`]'s bytes. Bytes that are not such a snapshot, or hold values
+    /// an env cannot have, give [`Error::Config`].
+    pub fn from_snapshot(bytes: &[u8]) -> Result<Env> {
+        let snap: EnvSnapshot<'_> = decode(bytes, SNAPSHOT_TAG, "env snapshot")?;
+        let cfg = snap.cfg.into_owned();
+        let source = snap.source.into_source()?;
+        let mut env = Env::new(cfg, source).map_err(bad)?;
+        env.restore_episode(snap.episode)?;
+        Ok(env)
+    }
+
+    pub(crate) fn episode_snapshot(&self) -> EpisodeSnapshot<'_> {
+        EpisodeSnapshot {
+            scenario: match self.source {
+                ScenarioSource::Fixed(..) => None,
+                ScenarioSource::Random(_) => Some(Cow::Borrowed(self.scenario.as_ref())),
+            },
+            rng: Cow::Borrowed(&self.rng),
+            drone: Cow::Borrowed(&self.drone),
+            rotor_cmd: self.rotor_cmd,
+            action: self.action,
+            inner: self.inner.as_deref().map(Cow::Borrowed),
+            realism: self.realism.as_deref().map(Cow::Borrowed),
+            obs: Cow::Borrowed(&self.obs),
+            steps: self.steps,
+            max_steps: self.max_steps,
+            took_off: self.took_off,
+            prev_distance_m: self.prev_distance_m,
+            path_length_m: self.path_length_m,
+            energy_j: self.energy_j,
+            saturated_steps: self.saturated_steps,
+            last: self.last,
+            needs_reset: self.needs_reset,
+        }
+    }
+
+    /// Puts `ep` into this env (made from the same configuration and source), after checking
+    /// that it fits them; on an error the env is left as it was.
+    pub(crate) fn restore_episode(&mut self, ep: EpisodeSnapshot<'_>) -> Result<()> {
+        let cfg = &self.cfg;
+        let (scenario, world) = match (&self.source, ep.scenario) {
+            (ScenarioSource::Fixed(s, w), None) => (s.clone(), w.clone()),
+            (ScenarioSource::Random(_), Some(s)) => {
+                let s = s.into_owned();
+                s.validate().map_err(bad)?;
+                let w = Arc::new(World::new(&s, DRONE_RADIUS_M));
+                (Arc::new(s), w)
+            }
+            (ScenarioSource::Fixed(..), Some(_)) => return Err(bad("a fixed scenario with a city of its own")),
+            (ScenarioSource::Random(_), None) => return Err(bad("a random-city env without its city")),
+        };
+        if ep.obs.len() != cfg.observation_len() {
+            return Err(bad(format!(
+                "an observation of {} values for an env with {}",
+                ep.obs.len(),
+                cfg.observation_len()
+            )));
+        }
+        let inner_fits = matches!(
+            (cfg.action_type, ep.inner.as_deref()),
+            (ActionType::Rotor, None)
+                | (ActionType::Attitude, Some(InnerLoops::Attitude(_)))
+                | (ActionType::Velocity, Some(InnerLoops::Velocity(_)))
+        );
+        if !inner_fits {
+            return Err(bad(format!("controller loops that do not match action_type {:?}", cfg.action_type.name())));
+        }
+        match ep.realism.as_deref() {
+            None if !cfg.realism.active() => {}
+            Some(r) if r.cfg == cfg.realism => {}
+            _ => return Err(bad("realism state that does not match the configuration's options")),
+        }
+        let drone = ep.drone.into_owned();
+        drone.params.validate().map_err(bad)?;
+        if !drone.state.is_finite() {
+            return Err(bad("a drone state with non-finite values"));
+        }
+        let finite = ep.rotor_cmd.iter().chain(ep.action.iter()).all(|v| v.is_finite())
+            && [ep.prev_distance_m, ep.path_length_m, ep.energy_j].iter().all(|v| v.is_finite())
+            && ep.obs.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err(bad("non-finite values in the episode's state"));
+        }
+        if ep.max_steps == 0 {
+            return Err(bad("a time limit of 0 steps"));
+        }
+        // every check passed: nothing below can fail
+        self.scenario = scenario;
+        self.world = world;
+        self.rng = ep.rng.into_owned();
+        self.drone = drone;
+        self.rotor_cmd = ep.rotor_cmd;
+        self.action = ep.action;
+        self.inner = ep.inner.map(|c| Box::new(c.into_owned()));
+        self.realism = ep.realism.map(|r| Box::new(r.into_owned()));
+        self.obs.copy_from_slice(&ep.obs);
+        self.steps = ep.steps;
+        self.max_steps = ep.max_steps;
+        self.took_off = ep.took_off;
+        self.prev_distance_m = ep.prev_distance_m;
+        self.path_length_m = ep.path_length_m;
+        self.energy_j = ep.energy_j;
+        self.saturated_steps = ep.saturated_steps;
+        self.last = ep.last;
+        self.needs_reset = ep.needs_reset;
+        Ok(())
+    }
+}
