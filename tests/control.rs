@@ -350,3 +350,26 @@ fn print_tuning_report() {
         report(case, 1.0, &g0, &FlyOptions { online: Some(OnlineTuning::default()), ..Default::default() });
     }
 }
+
+/// Velocity set-points lift a drone off the ground even when it is heavier and weaker than the
+/// nominal one the controller assumes (randomize=0.1 draws such drones): on the ground the
+/// drone cannot tilt, the roll and pitch loops saturate, and the vertical integrator must
+/// still build the missing thrust (it froze with them once, and the drone never left the
+/// ground).
+#[test]
+fn velocity_set_points_lift_a_heavier_weaker_drone_off_the_ground() {
+    for (mass, thrust) in [(1.0, 1.0), (1.1, 0.9), (1.15, 0.85)] {
+        let mut p = Params::paper();
+        p.mass_kg *= mass;
+        p.thrust_coeff *= thrust;
+        let mut q = Quadrotor::new(p, Vector3::new(0.0, 0.0, 0.0));
+        let mut c = VelocityController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
+        for _ in 0..400 {
+            let out = c.step(&q.state, [3.5, 3.5, 0.6], 0.0);
+            q.step(&out.tf, DT_S);
+        }
+        let s = &q.state;
+        assert!(s.pos_world.z > 0.5 && s.vel_world.z > 0.2, "mass x{mass}, thrust x{thrust}: {:?} {:?}", s.pos_world, s.vel_world);
+        assert!(s.vel_world.x > 1.0 && s.vel_world.y > 1.0, "mass x{mass}, thrust x{thrust}: {:?}", s.vel_world);
+    }
+}

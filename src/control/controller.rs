@@ -223,6 +223,8 @@ pub struct AttitudeLoops {
     prev_des: Option<Vector3<f64>>,
     last_tf: [f64; 4],
     saturated: bool,
+    /// The last collective thrust asked for more than four rotors give (or less than none).
+    thrust_limited: bool,
 }
 
 impl AttitudeLoops {
@@ -233,6 +235,12 @@ impl AttitudeLoops {
     /// Whether the last step saturated.
     pub fn saturated(&self) -> bool {
         self.saturated
+    }
+
+    /// Whether the last step's collective thrust was out of the rotors' reach (the mixer keeps
+    /// the collective and gives up moments first, so the moments can saturate while it is not).
+    pub fn thrust_limited(&self) -> bool {
+        self.thrust_limited
     }
 
     /// One step: desired angles `des` (rad), desired rates `rate_des` (rad/s; `None` =
@@ -278,6 +286,8 @@ impl AttitudeLoops {
             p.izz * alpha[2] - (p.ixx - p.iyy) * dphi * dth,
         ];
         let (tf, sat) = mix_limited(p, thrust_n, tau);
+        let per_rotor = thrust_n / (4.0 * p.thrust_coeff);
+        self.thrust_limited = !(0.0..=p.tf_max()).contains(&per_rotor);
         self.saturated = sat;
         self.last_tf = tf;
         ControlOutput { tf, saturated: sat, euler_des: des, thrust_n }
@@ -339,12 +349,13 @@ impl Controller {
     pub fn step(&mut self, s: &State, r: &Reference) -> ControlOutput {
         let cfg = &self.config;
         let g = [&self.gains.x, &self.gains.y, &self.gains.z];
-        let freeze = self.att.saturated();
+        // anti-windup per axis, as in VelocityController: z freezes only with the collective
+        let freeze = [self.att.saturated(), self.att.saturated(), self.att.thrust_limited()];
         let mut a = if cfg.feedforward { r.acc_world } else { Vector3::zeros() };
         for k in 0..3 {
             let e = r.pos_world[k] - s.pos_world[k];
             let ed = r.vel_world[k] - s.vel_world[k];
-            a[k] += self.pos[k].step(cfg.form, g[k], POSITION_SCALE, e, ed, cfg.dt_s, freeze, 3.0);
+            a[k] += self.pos[k].step(cfg.form, g[k], POSITION_SCALE, e, ed, cfg.dt_s, freeze[k], 3.0);
         }
         let psi_d = cfg.yaw_ref_rad;
         let (phi_d, theta_d, thrust) = attitude_from_accel(cfg, s, a, s.euler.z);
@@ -421,9 +432,15 @@ impl VelocityController {
         let cfg = self.config;
         let g = [&self.gains.x, &self.gains.y, &self.gains.z];
         let mut a = Vector3::zeros();
+        // anti-windup per axis: x and y stop integrating while the moments saturate (the tilt
+        // that would act on them is not delivered), z only while the collective thrust is out
+        // of reach (the mixer keeps the collective). Freezing z with the moments kept a drone
+        // that is heavier than the nominal one on the ground for good: resting there it cannot
+        // tilt, so the moments saturate from the first step.
+        let frozen = [self.att.saturated(), self.att.saturated(), self.att.thrust_limited()];
         for k in 0..3 {
             let ev = vel_sp[k] - s.vel_world[k];
-            if !self.att.saturated() {
+            if !frozen[k] {
                 self.vel_int[k] = (self.vel_int[k] + ev * cfg.dt_s).clamp(-1.0, 1.0);
             }
             a[k] = g[k].kd * ev + g[k].kp * self.vel_int[k];
