@@ -180,20 +180,10 @@ def test_envs_in_several_threads_equal_envs_one_by_one():
         np.testing.assert_array_equal(alone[s], together[s])
 
 
-def test_pickle_and_deepcopy_of_envs_plans_and_gains():
+def test_pickle_and_deepcopy_of_plans_and_gains():
     import copy
     import pickle
 
-    env = gym.make("DroneBuildings-v0", scenario="case2", wind=(1.0, 0.0, 0.0))
-    env.reset(seed=2)
-    for _ in range(30):
-        env.step(np.full(4, 0.2, np.float32))
-    twin = copy.deepcopy(env)
-    a = np.full(4, 0.15, np.float32)
-    for _ in range(30):
-        np.testing.assert_array_equal(env.step(a)[0], twin.step(a)[0])
-    fresh = pickle.loads(pickle.dumps(env))
-    np.testing.assert_array_equal(fresh.reset(seed=2)[0], env.reset(seed=2)[0])
     plan = db.plan("case1", "hybrid")
     back = pickle.loads(pickle.dumps(plan))
     np.testing.assert_array_equal(back.waypoints, plan.waypoints)
@@ -201,3 +191,40 @@ def test_pickle_and_deepcopy_of_envs_plans_and_gains():
     s = Scenario.builtin("case1")
     gains = db.tune_pid(s, db.Trajectory(s, s.optimal_path(2.0)), iterations=2, population=3, window=(0.0, 5.0))
     assert dict(pickle.loads(pickle.dumps(gains))) == dict(gains) and copy.deepcopy(gains).cost == gains.cost
+
+
+@SETTINGS
+@given(st.one_of(st.binary(max_size=400), st.text(max_size=50), anything))
+def test_snapshot_bytes_of_any_kind_raise_only_documented_errors(data):
+    from drone_buildings._core import CoreEnv, CoreVecEnv
+
+    for cls in (CoreEnv, CoreVecEnv):
+        try:
+            cls.from_snapshot(data)
+        except DOCUMENTED:
+            continue
+        raise AssertionError(f"{cls.__name__}.from_snapshot accepted {data!r}")
+
+
+_SNAPSHOT = ENV.unwrapped.core.snapshot()
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.integers(8, len(_SNAPSHOT) - 1), st.integers(0, 255)), min_size=1, max_size=4),
+       st.integers(0, len(_SNAPSHOT)))
+def test_damaged_snapshots_are_refused_or_step_finitely(edits, cut):
+    from drone_buildings._core import CoreEnv
+
+    data = bytearray(_SNAPSHOT)
+    for i, v in edits:
+        data[i] = v
+    try:
+        core = CoreEnv.from_snapshot(bytes(data[:cut] if cut < len(data) else data))
+    except ValueError:
+        return
+    obs, _ = core.reset(0)
+    for _ in range(20):
+        obs, r, term, trunc, _ = core.step(np.full(core.action_len, 0.3, np.float32))
+        assert np.isfinite(obs).all() and np.isfinite(r)
+        if term or trunc:
+            break

@@ -327,16 +327,20 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer.close()
             self._renderer = None
 
-    # Copies. ``copy.deepcopy`` gives an exact copy, the same point of the same episode.
-    # ``pickle`` (what multiprocessing and SubprocVecEnv need) keeps the configuration: the
-    # Rust state does not cross processes, so an unpickled env starts fresh and needs reset();
-    # with reset(seed=s) it then replays exactly what the original did from reset(seed=s).
+    # Copies. ``copy.deepcopy`` and ``pickle`` both give an exact copy: the same configuration
+    # and the same point of the same episode, so the copy steps bit for bit as the original
+    # would (what SubprocVecEnv, multiprocessing and checkpoints need). pickle carries the Rust
+    # env as its snapshot bytes (``CoreEnv.snapshot``, versioned and checked when read back);
+    # deepcopy clones it and shares the collision world. The window of render_mode="human" is
+    # not copied: a copy opens its own when it first renders.
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"init_kwargs": self._init_kwargs}
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(**state["init_kwargs"])  # type: ignore[misc]
+        self.__dict__.update(state)
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
         import copy

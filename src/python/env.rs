@@ -3,7 +3,7 @@
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use super::scenario::{PyScenario, seed_from};
 use crate::env::{ActionType, Env, EnvConfig, Realism, ScenarioSource, StepOutcome};
@@ -241,6 +241,35 @@ impl PyCoreEnv {
     /// collision world is shared, not copied).
     fn clone(&self) -> Self {
         PyCoreEnv { env: self.env.clone() }
+    }
+
+    /// The env as bytes, mid-episode or not (``CoreEnv.from_snapshot`` gives it back, and it
+    /// then steps bit for bit as this one would). ``pickle`` uses it.
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let bytes = py.detach(|| self.env.snapshot());
+        PyBytes::new(py, &bytes)
+    }
+
+    /// An env from ``snapshot()``'s bytes; bytes that are not such a snapshot raise
+    /// ``ConfigError`` (a ``ValueError``).
+    #[staticmethod]
+    fn from_snapshot(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))? })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let ctor = py.get_type::<PyCoreEnv>().getattr(intern!(py, "from_snapshot"))?;
+        let args = PyTuple::new(py, [slf.borrow().snapshot(py)])?;
+        Ok((ctor, args))
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
     }
 
     /// The scenario of the current episode.

@@ -4,7 +4,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use super::env::{env_config, scenario_source};
 use super::scenario::{PyScenario, seed_from};
@@ -155,6 +155,39 @@ impl PyCoreVecEnv {
             PyErr::from(Error::Config(format!("index {index} out of range for {} envs", self.inner.num_envs())))
         })?;
         Ok(PyScenario { inner: e.scenario().clone() })
+    }
+
+    /// The batch as bytes: every env mid-episode and the last step's outputs
+    /// (``CoreVecEnv.from_snapshot`` gives it back). ``pickle`` and ``copy.deepcopy`` use it.
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let bytes = py.detach(|| self.inner.snapshot());
+        PyBytes::new(py, &bytes)
+    }
+
+    /// A batch from ``snapshot()``'s bytes, with ``num_threads`` threads (``None``: as many as
+    /// the snapshot's batch had; results do not depend on it). Bytes that are not such a
+    /// snapshot raise ``ConfigError`` (a ``ValueError``).
+    #[staticmethod]
+    #[pyo3(signature = (data, num_threads = None))]
+    fn from_snapshot(py: Python<'_>, data: &[u8], num_threads: Option<i64>) -> PyResult<Self> {
+        let threads = match num_threads {
+            None => None,
+            Some(t) if (0..=1024).contains(&t) => Some(t as usize),
+            Some(t) => return Err(Error::Config(format!("num_threads = {t} must be between 0 (one per core) and 1024")).into()),
+        };
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))? })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let ctor = py.get_type::<PyCoreVecEnv>().getattr(intern!(py, "from_snapshot"))?;
+        let args = PyTuple::new(py, [slf.borrow().snapshot(py)])?;
+        Ok((ctor, args))
+    }
+
+    fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let bytes = py.detach(|| self.inner.snapshot());
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))? })
     }
 
     #[getter]
