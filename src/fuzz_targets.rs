@@ -83,3 +83,27 @@ pub fn env_step(data: &[u8]) {
         }
     }
 }
+
+/// Reads the bytes as an env snapshot (what unpickling does with them). Bytes that are not a
+/// valid snapshot must be refused with an error; a snapshot that restores must snapshot again
+/// to bytes that restore to the same env, and step with finite rewards and observations inside
+/// their bounds.
+pub fn env_snapshot(data: &[u8]) {
+    let Ok(mut env) = Env::from_snapshot(data) else { return };
+    let again = env.snapshot();
+    let twin = Env::from_snapshot(&again).expect("a restored env's snapshot restores");
+    assert_eq!(twin.snapshot(), again, "snapshot round trip");
+    let (lo, hi) = env.config().observation_bounds();
+    let n = env.config().action_type.action_len();
+    for t in 0..50 {
+        if env.needs_reset() {
+            env.reset(None).expect("reset of a restored env");
+        }
+        let action = [0.1 + 0.01 * t as f32; 4];
+        let out = env.step(&action[..n]).expect("a valid action on a restored env");
+        assert!(out.reward.is_finite(), "reward {}", out.reward);
+        for (k, v) in env.observation().iter().enumerate() {
+            assert!(v.is_finite() && *v >= lo[k] && *v <= hi[k], "obs[{k}] = {v}");
+        }
+    }
+}

@@ -26,3 +26,8 @@ fn scenario_toml_corpus() {
 fn env_step_corpus() {
     replay("env_step", drone_buildings::fuzz_targets::env_step);
 }
+
+#[test]
+fn env_snapshot_corpus() {
+    replay("env_snapshot", drone_buildings::fuzz_targets::env_snapshot);
+}

@@ -216,6 +216,11 @@ pub fn mix_limited(p: &Params, thrust_n: f64, tau: [f64; 3]) -> ([f64; 4], bool)
     (tf, true)
 }
 
+/// The largest `|v|`, NaN-propagating (NaN if any value is NaN).
+fn magnitude(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) })
+}
+
 /// The roll, pitch, yaw loops and the mixer: the inner stage every interface shares.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AttitudeLoops {
@@ -235,6 +240,14 @@ impl AttitudeLoops {
     /// Whether the last step saturated.
     pub fn saturated(&self) -> bool {
         self.saturated
+    }
+
+    /// The largest magnitude among the loops' state values (infinite or NaN if one is not
+    /// finite): a restored snapshot's check.
+    pub fn state_magnitude(&self) -> f64 {
+        let pid = self.pid.iter().flat_map(|p| [p.integral, p.prev_error, p.incremental_out]);
+        let des = self.prev_des.iter().flat_map(|d| d.iter().copied());
+        magnitude(pid.chain(des).chain(self.last_tf))
     }
 
     /// Whether the last step's collective thrust was out of the rotors' reach (the mixer keeps
@@ -382,6 +395,11 @@ impl AttitudeController {
         Ok(AttitudeController { config, gains, att: AttitudeLoops::default(), yaw_sp: None })
     }
 
+    /// The largest magnitude among the loops' state values (see [`AttitudeLoops::state_magnitude`]).
+    pub fn state_magnitude(&self) -> f64 {
+        magnitude([self.att.state_magnitude()].into_iter().chain(self.yaw_sp))
+    }
+
     pub fn reset(&mut self) {
         self.att.reset();
         self.yaw_sp = None;
@@ -418,6 +436,11 @@ impl VelocityController {
         gains.validate()?;
         config.validate()?;
         Ok(VelocityController { config, gains, att: AttitudeLoops::default(), vel_int: [0.0; 3], yaw_sp: None })
+    }
+
+    /// The largest magnitude among the loops' state values (see [`AttitudeLoops::state_magnitude`]).
+    pub fn state_magnitude(&self) -> f64 {
+        magnitude([self.att.state_magnitude()].into_iter().chain(self.vel_int).chain(self.yaw_sp))
     }
 
     pub fn reset(&mut self) {

@@ -116,6 +116,12 @@ pub struct RealismState {
 }
 
 impl RealismState {
+    /// The largest magnitude among the gusts and the delivered rotor commands (NaN if one is
+    /// NaN): a restored snapshot's check.
+    pub fn state_magnitude(&self) -> f64 {
+        self.gust.iter().chain(self.rotor_actual.iter()).fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) })
+    }
+
     pub fn new(cfg: Realism) -> Self {
         RealismState { cfg, rng: ChaCha8Rng::seed_from_u64(0), gust: Vector3::zeros(), rotor_actual: [0.0; 4] }
     }

@@ -26,6 +26,32 @@ pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x01";
 /// Largest snapshot read back (the scenario limits keep real ones far below it).
 pub const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
 
+/// Largest speed (m/s) and angular rate (rad/s) a restored drone may have.
+const MAX_SPEED: f64 = 1.0e4;
+/// Largest magnitude of a controller loop's or the realism options' state value.
+const MAX_LOOP_STATE: f64 = 1.0e9;
+/// Largest (unwrapped) Euler angle a restored drone may have, rad.
+const MAX_ANGLE: f64 = 1.0e9;
+
+/// Whether `p` is what [`RealismState::reset`] can draw from the configuration's nominal
+/// parameters: each randomised one within its relative spread, the others equal.
+fn params_fit(p: &crate::model::Params, cfg: &EnvConfig) -> bool {
+    let (n, r) = (&cfg.params, &cfg.realism);
+    let near = |v: f64, nominal: f64, spread: f64| {
+        if spread > 0.0 { (v - nominal).abs() <= spread * nominal * (1.0 + 1e-12) } else { v == nominal }
+    };
+    near(p.mass_kg, n.mass_kg, r.spread_mass)
+        && near(p.ixx, n.ixx, r.spread_inertia)
+        && near(p.iyy, n.iyy, r.spread_inertia)
+        && near(p.izz, n.izz, r.spread_inertia)
+        && near(p.thrust_coeff, n.thrust_coeff, r.spread_thrust)
+        && near(p.drag_coeff, n.drag_coeff, r.spread_drag)
+        && near(p.arm_m, n.arm_m, r.spread_arm)
+        && p.rotor_inertia == n.rotor_inertia
+        && p.gravity == n.gravity
+        && p.twr == n.twr
+}
+
 fn bad(msg: impl std::fmt::Display) -> Error {
     Error::Config(format!("not a valid drone-buildings snapshot (layout {}): {msg}", SNAPSHOT_TAG[7]))
 }
@@ -200,15 +226,52 @@ impl Env {
         if !inner_fits {
             return Err(bad(format!("controller loops that do not match action_type {:?}", cfg.action_type.name())));
         }
+        // the loops' settings are the env's own (made from its configuration), their state bounded
+        let fresh = InnerLoops::new(cfg)?;
+        let loops_ok = match (ep.inner.as_deref(), fresh.as_deref()) {
+            (None, None) => true,
+            (Some(InnerLoops::Attitude(c)), Some(InnerLoops::Attitude(f))) => {
+                c.config == f.config && c.gains == f.gains && c.state_magnitude() <= MAX_LOOP_STATE
+            }
+            (Some(InnerLoops::Velocity(c)), Some(InnerLoops::Velocity(f))) => {
+                c.config == f.config && c.gains == f.gains && c.state_magnitude() <= MAX_LOOP_STATE
+            }
+            _ => false,
+        };
+        if !loops_ok {
+            return Err(bad(format!(
+                "controller loops whose settings are not the env's or whose state exceeds {MAX_LOOP_STATE:e}"
+            )));
+        }
+        let tf_max = cfg.params.tf_max();
         match ep.realism.as_deref() {
             None if !cfg.realism.active() => {}
-            Some(r) if r.cfg == cfg.realism => {}
-            _ => return Err(bad("realism state that does not match the configuration's options")),
+            Some(r) if r.cfg == cfg.realism && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
+            _ => return Err(bad("realism state that does not match the configuration's options or is out of range")),
+        }
+        if !(ep.rotor_cmd.iter().all(|t| (0.0..=tf_max).contains(t)) && ep.action.iter().all(|a| (-1.0..=1.0).contains(a))) {
+            return Err(bad(format!("rotor commands outside [0, {tf_max}] or actions outside [-1, 1]")));
         }
         let drone = ep.drone.into_owned();
         drone.params.validate().map_err(bad)?;
+        if !params_fit(&drone.params, cfg) {
+            return Err(bad("drone parameters outside the configuration's randomisation of the nominal ones"));
+        }
         if !drone.state.is_finite() {
             return Err(bad("a drone state with non-finite values"));
+        }
+        let s = &drone.state;
+        let within = |v: &nalgebra::Vector3<f64>, m: f64| v.iter().all(|x| x.abs() <= m);
+        if !(within(&s.vel_world, MAX_SPEED) && within(&s.euler, MAX_ANGLE) && within(&s.euler_rates, MAX_SPEED)) {
+            return Err(bad(format!(
+                "a drone state beyond what a flight reaches (|velocity|, |rates| <= {MAX_SPEED:e}, |angles| <= {MAX_ANGLE:e})"
+            )));
+        }
+        if !ep.needs_reset && !scenario.bounds.contains(s.pos_world.into()) {
+            return Err(bad("a running episode with the drone outside the scenario's bounds"));
+        }
+        if !(ep.path_length_m >= 0.0 && ep.energy_j >= 0.0 && ep.prev_distance_m >= 0.0) {
+            return Err(bad("a negative path length, energy or distance"));
         }
         let finite = ep.rotor_cmd.iter().chain(ep.action.iter()).all(|v| v.is_finite())
             && [ep.prev_distance_m, ep.path_length_m, ep.energy_j].iter().all(|v| v.is_finite())
