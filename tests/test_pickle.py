@@ -91,6 +91,8 @@ def test_pickled_vector_env_goes_on_bit_for_bit():
     twin = pickle.loads(pickle.dumps(v))
     deep = copy.deepcopy(v)
     assert isinstance(twin, DroneBuildingsVectorEnv)
+    assert not twin.step(v.action_space.sample())[4]["_distance"].flags.writeable  # the shared mask
+    twin = pickle.loads(pickle.dumps(v))
     resets = 0
     for a in actions(400 * 6, 4, 5).reshape(400, 6, 4):
         ref = v.step(a)

@@ -98,5 +98,12 @@ class DroneBuildingsVectorEnv(VectorEnv):
         out["_collision"] = mask
         return out
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # pickle carries the batch as its snapshot bytes (CoreVecEnv.snapshot); numpy does not
+        # keep the shared masks read-only across it
+        self.__dict__.update(state)
+        self._mask.setflags(write=False)
+        self._no_collision.setflags(write=False)
+
     def close_extras(self, **kwargs: Any) -> None:
         pass
