@@ -47,6 +47,33 @@ def test_observations_stay_finite_and_in_space(action, seed, steps):
             break
 
 
+small_or_any = st.one_of(st.floats(1e-300, 1e-3), st.floats(0, 100), any_float, anything)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.fixed_dictionaries({}, optional={
+    "lidar_rays": st.one_of(st.integers(-2, 400), anything), "lidar_range": small_or_any,
+    "control_hz": st.one_of(st.sampled_from([1, 3, 7, 20, 100, 101]), anything), "twr": small_or_any,
+    "success_radius": small_or_any, "max_episode_s": small_or_any, "effort_weight": small_or_any,
+    "action_type": st.sampled_from(["rotor", "attitude", "velocity", "x"]),
+    "scenario": st.sampled_from(["case1", "case2", "random", "nope"])}), st.integers(0, 2**32))
+def test_env_constructor_any_arguments(kwargs, seed):
+    """Any constructor arguments: a documented error, or an env whose observations stay
+    finite and inside its space."""
+    try:
+        env = gym.make("DroneBuildings-v0", **kwargs).unwrapped
+    except DOCUMENTED:
+        return
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        assert np.isfinite(obs).all() and obs in env.observation_space, obs
+        obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        assert np.isfinite(r)
+        if term or trunc:
+            obs, _ = env.reset()
+
+
 @SETTINGS
 @given(st.one_of(st.integers(-(2**70), 2**70), st.none(), st.text(max_size=4), any_float))
 def test_reset_with_any_seed(seed):

@@ -180,7 +180,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``scenario``: ``"case1"`` (default), ``"case2"``, ``"random"``, a path to a ``.toml`` file, or a
       ``Scenario``.
     - ``action_type``: ``"rotor"`` (default), ``"attitude"`` or ``"velocity"``.
-    - ``lidar_rays``: 0 to 360 (default 16); ``lidar_range``: m (default 30).
+    - ``lidar_rays``: 0 to 360 (default 16); ``lidar_range``: 0.1 to 1e4 m (default 30).
     - ``control_hz``: the agent's rate, must divide 100 (default 100).
     - ``max_episode_s``: time limit, s (default: see Episode End).
     - ``twr``: thrust-to-weight ratio (default 2).

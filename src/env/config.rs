@@ -59,6 +59,11 @@ pub const PHYSICS_HZ: u32 = 100;
 /// are at most 1e6 m).
 pub const OBS_LIMITS: [f32; 5] = [1.0e6, 2.0e6, 1.0e3, std::f32::consts::PI, 1.0e3];
 
+/// Shortest lidar range, m (the drone's own size is 0.23 m).
+pub const MIN_LIDAR_RANGE_M: f64 = 0.1;
+/// Longest lidar range, m.
+pub const MAX_LIDAR_RANGE_M: f64 = 1.0e4;
+
 /// Largest number of lidar rays.
 pub const MAX_LIDAR_RAYS: usize = 360;
 
@@ -118,9 +123,11 @@ impl EnvConfig {
                 self.lidar_rays
             )));
         }
-        if !(self.lidar_range_m.is_finite() && self.lidar_range_m > 0.0 && self.lidar_range_m <= 1.0e4) {
+        // a floor, not just > 0: ranges are divided by it in f32, and 1e-60 m rounds to 0 there
+        // (the snapshot fuzzer found NaN ranges that way)
+        if !(self.lidar_range_m.is_finite() && (MIN_LIDAR_RANGE_M..=MAX_LIDAR_RANGE_M).contains(&self.lidar_range_m)) {
             return Err(config_err(format!(
-                "lidar_range = {} must be finite, > 0 and at most 1e4 m",
+                "lidar_range = {:?} must be finite, between {MIN_LIDAR_RANGE_M} and {MAX_LIDAR_RANGE_M:e} m",
                 self.lidar_range_m
             )));
         }
