@@ -55,6 +55,7 @@ small_or_any = st.one_of(st.floats(1e-300, 1e-3), st.floats(0, 100), any_float, 
     "lidar_rays": st.one_of(st.integers(-2, 400), anything), "lidar_range": small_or_any,
     "control_hz": st.one_of(st.sampled_from([1, 3, 7, 20, 100, 101]), anything), "twr": small_or_any,
     "success_radius": small_or_any, "max_episode_s": small_or_any, "effort_weight": small_or_any,
+    "crash_penalty": small_or_any, "success_reward": small_or_any,
     "action_type": st.sampled_from(["rotor", "attitude", "velocity", "x"]),
     "scenario": st.sampled_from(["case1", "case2", "random", "nope"])}), st.integers(0, 2**32))
 def test_env_constructor_any_arguments(kwargs, seed):

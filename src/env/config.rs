@@ -59,6 +59,9 @@ pub const PHYSICS_HZ: u32 = 100;
 /// are at most 1e6 m).
 pub const OBS_LIMITS: [f32; 5] = [1.0e6, 2.0e6, 1.0e3, std::f32::consts::PI, 1.0e3];
 
+/// Largest success radius, effort weight, success reward and crash penalty.
+pub const MAX_REWARD_TERM: f64 = 1.0e9;
+
 /// Shortest lidar range, m (the drone's own size is 0.23 m).
 pub const MIN_LIDAR_RANGE_M: f64 = 0.1;
 /// Longest lidar range, m.
@@ -149,8 +152,9 @@ impl EnvConfig {
             ("success_reward", self.success_reward),
             ("crash_penalty", self.crash_penalty),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(config_err(format!("{name} = {v} must be finite and >= 0")));
+            // bounded so that their sum in one step's reward stays finite
+            if !(v.is_finite() && (0.0..=MAX_REWARD_TERM).contains(&v)) {
+                return Err(config_err(format!("{name} = {v:?} must be finite, >= 0 and at most {MAX_REWARD_TERM:e}")));
             }
         }
         self.realism.validated()?;
