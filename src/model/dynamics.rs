@@ -146,7 +146,9 @@ pub fn rotor_power_w(p: &Params, tf: &[f64; 4]) -> f64 {
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
-    let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    let s = a + std::f64::consts::PI;
+    // rem_euclid returns an s already in [0, 2 pi) unchanged: skip its fmod (the common case)
+    let w = if (0.0..two_pi).contains(&s) { s } else { s.rem_euclid(two_pi) } - std::f64::consts::PI;
     if w.is_finite() { w } else { 0.0 }
 }
 
