@@ -1,7 +1,9 @@
 //! Scenarios, TOML and the rapier collision world (issue 2, items 3 and 4).
 
 use drone_buildings::Error;
-use drone_buildings::world::{Bounds, Building, DRONE_RADIUS_M, Scenario, World};
+use drone_buildings::world::{Bounds, Building, CityParams, DRONE_RADIUS_M, Nearby, Scenario, World};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 fn scenario_with(buildings: Vec<Building>, start: [f64; 3], target: [f64; 3]) -> drone_buildings::Result<Scenario> {
     Scenario::new("t", Bounds { min: [0.0; 3], max: [200.0, 200.0, 12.0] }, start, target, 5.0, buildings)
@@ -82,20 +84,172 @@ fn swept_ball_never_tunnels_up_to_20_m_per_s() {
     // A thin wall 0.1 m thick; steps of 0.01 s at 5 to 20 m/s from every offset.
     let s = scenario_with(vec![Building::new(100.0, 0.0, 100.1, 200.0, 30.0)], [10.0, 50.0, 0.0], [150.0, 150.0, 5.0]).unwrap();
     let w = World::new(&s, DRONE_RADIUS_M);
-    for speed in [5.0, 10.0, 15.0, 20.0] {
-        let step = speed * 0.01;
-        for k in 0..50 {
-            let mut x = 98.0 + k as f64 * step / 50.0;
-            let mut hit = None;
-            while x < 103.0 && hit.is_none() {
-                hit = w.sweep_ball([x, 50.0, 5.0], [x + step, 50.0, 5.0]);
-                if let Some(h) = hit {
-                    let contact_x = x + h.fraction * step;
-                    assert!((contact_x - (100.0 - DRONE_RADIUS_M)).abs() < 1e-3, "{contact_x}");
+    // rapier's shape cast, and the env's path with its nearby-buildings cache
+    let mut nearby = Nearby::default();
+    for cached in [false, true] {
+        for speed in [5.0, 10.0, 15.0, 20.0] {
+            let step = speed * 0.01;
+            for k in 0..50 {
+                let mut x = 98.0 + k as f64 * step / 50.0;
+                let mut hit = None;
+                while x < 103.0 && hit.is_none() {
+                    let (from, to) = ([x, 50.0, 5.0], [x + step, 50.0, 5.0]);
+                    hit = if cached { w.sweep_ball_near(from, to, &mut nearby) } else { w.sweep_ball(from, to) };
+                    if let Some(h) = hit {
+                        let contact_x = x + h.fraction * step;
+                        assert!((contact_x - (100.0 - DRONE_RADIUS_M)).abs() < 1e-3, "{contact_x}");
+                    }
+                    x += step;
                 }
-                x += step;
+                assert!(hit.is_some(), "tunnelled at {speed} m/s (cached: {cached})");
             }
-            assert!(hit.is_some(), "tunnelled at {speed} m/s");
         }
+    }
+}
+
+/// Worlds to check the env's fast paths on: the paper's two cases and a few procedural cities.
+fn test_worlds() -> Vec<(Scenario, World)> {
+    let mut out: Vec<Scenario> = vec![Scenario::builtin("case1").unwrap(), Scenario::builtin("case2").unwrap()];
+    for seed in 0..4 {
+        out.push(Scenario::random(seed, &CityParams::default()).unwrap());
+    }
+    out.into_iter().map(|s| { let w = World::new(&s, DRONE_RADIUS_M); (s, w) }).collect()
+}
+
+/// A point in (or a little beyond) the scenario's bounds; now and then exactly at a roof's
+/// height, on the ground, or right next to a building.
+fn random_point(rng: &mut ChaCha8Rng, s: &Scenario) -> [f64; 3] {
+    let (lo, hi) = (s.bounds.min, s.bounds.max);
+    let mut p = [0.0; 3];
+    for i in 0..3 {
+        p[i] = rng.random_range(lo[i] - 5.0..hi[i] + 5.0);
+    }
+    p[2] = p[2].max(0.0);
+    match rng.random_range(0..8) {
+        0 => p[2] = s.buildings[rng.random_range(0..s.buildings.len())].height_m,
+        1 => p[2] = 0.0,
+        2 | 3 => {
+            let b = s.buildings[rng.random_range(0..s.buildings.len())];
+            let m = 1.5;
+            p = [
+                rng.random_range(b.x0 - m..b.x1 + m),
+                rng.random_range(b.y0 - m..b.y1 + m),
+                rng.random_range(0.0..b.height_m + m),
+            ];
+        }
+        _ => {}
+    }
+    p
+}
+
+#[test]
+fn lidar_scan_matches_rapier_ray_casts() {
+    // The scan's f64 slab test against the cached nearby boxes, ray by ray against rapier's own
+    // ray cast through its BVH (an independent reference), and against the scan as it was
+    // (rapier's broad phase, then parry's f32 box ray cast), along random walks and jumps.
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut nearby = Nearby::default();
+    let (mut checked, mut glancing) = (0usize, 0usize);
+    const D: f64 = 1e-4;
+    const PERTURB: [[f64; 2]; 8] = [[D, 0.0], [-D, 0.0], [0.0, D], [0.0, -D], [D, D], [D, -D], [-D, D], [-D, -D]];
+    for (s, w) in test_worlds() {
+        for (rays, range) in [(16usize, 30.0), (7, 30.0), (64, 80.0)] {
+            let dirs: Vec<(f64, f64)> = (0..rays)
+                .map(|k| std::f64::consts::TAU * k as f64 / rays as f64)
+                .map(|a| (a.cos(), a.sin()))
+                .collect();
+            let mut out = vec![0f32; rays];
+            let mut old = vec![0f32; rays];
+            let mut scratch = Vec::new();
+            let mut p = random_point(&mut rng, &s);
+            for step in 0..1500 {
+                if step % 100 == 0 {
+                    p = random_point(&mut rng, &s);
+                } else {
+                    for v in p.iter_mut().take(2) {
+                        *v += rng.random_range(-0.5..0.5);
+                    }
+                    p[2] = (p[2] + rng.random_range(-0.2..0.2)).max(0.0);
+                }
+                let yaw = if step % 7 == 0 { 0.0 } else { rng.random_range(-10.0..10.0) };
+                w.lidar_scan(p, yaw, &dirs, range, &mut out, &mut nearby);
+                w.lidar_scan_rapier(p, yaw, &dirs, range, &mut old, &mut scratch);
+                // a ray exactly in a roof's plane grazes it: the scan's boxes are closed (as
+                // parry's box ray cast has them), rapier's cuboid ray cast may miss the roof
+                let on_roof = s.buildings.iter().any(|b| b.height_m == p[2]);
+                let (sy, cy) = f64::sin_cos(yaw);
+                for (k, &(c, sn)) in dirs.iter().enumerate() {
+                    let got = out[k] as f64 * range;
+                    let dir = [cy * c - sy * sn, sy * c + cy * sn, 0.0];
+                    let mut ok = (got - old[k] as f64 * range).abs() < 1e-3;
+                    if !on_roof {
+                        ok &= (got - w.ray_distance(p, dir, range)).abs() < 1e-3;
+                    }
+                    if !ok {
+                        // rapier works in f32: its answer is that of an origin up to ~1e-4 m
+                        // away, and a ray meeting a wall at a glancing angle magnifies that
+                        let (lo, hi) = PERTURB.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), e| {
+                            let d = w.ray_distance([p[0] + e[0], p[1] + e[1], p[2]], dir, range);
+                            (lo.min(d), hi.max(d))
+                        });
+                        let near = lo - 1e-3 <= got && got <= hi + 1e-3;
+                        assert!(near, "{}: {p:?} yaw {yaw} ray {k}: scan {got}, old scan {}, rapier {}", s.name,
+                            old[k] as f64 * range, w.ray_distance(p, dir, range));
+                        glancing += 1;
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    // glancing rays are rare
+    assert!(glancing * 1000 < checked, "{glancing} of {checked}");
+    assert!(checked > 500_000);
+}
+
+#[test]
+fn swept_ball_fast_path_matches_rapier_shape_cast() {
+    // Every sweep, near buildings or not, short or long: the cached path gives exactly rapier's
+    // answer (it asks rapier whenever the grown ball comes near a box).
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut nearby = Nearby::default();
+    let (mut hits, mut total) = (0usize, 0usize);
+    for (s, w) in test_worlds() {
+        let mut p = random_point(&mut rng, &s);
+        for step in 0..20_000 {
+            if step % 50 == 0 {
+                p = random_point(&mut rng, &s);
+            }
+            let len = if step % 13 == 0 { rng.random_range(0.0..5.0) } else { rng.random_range(0.0..0.25) };
+            let d: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+            let to = [p[0] + d[0] / n * len, p[1] + d[1] / n * len, p[2] + d[2] / n * len];
+            let want = w.sweep_ball(p, to);
+            let got = w.sweep_ball_near(p, to, &mut nearby);
+            assert_eq!(got, want, "{}: {p:?} -> {to:?}", s.name);
+            hits += want.is_some() as usize;
+            total += 1;
+            p = if want.is_some() { random_point(&mut rng, &s) } else { to };
+        }
+    }
+    // the walks must meet buildings often enough for the comparison to mean something
+    assert!(hits > total / 100, "{hits} hits of {total}");
+}
+
+#[test]
+fn nearby_cache_follows_the_world() {
+    // One cache used on two worlds in turn never answers for the other.
+    let a = World::new(&scenario_with(vec![Building::new(20.0, 40.0, 30.0, 60.0, 30.0)], [10.0, 50.0, 0.0], [150.0, 150.0, 5.0]).unwrap(), DRONE_RADIUS_M);
+    let b = World::new(&scenario_with(vec![Building::new(150.0, 0.0, 160.0, 10.0, 30.0)], [10.0, 50.0, 0.0], [100.0, 150.0, 5.0]).unwrap(), DRONE_RADIUS_M);
+    let dirs = [(1.0, 0.0), (-1.0, 0.0)];
+    let mut out = [0f32; 2];
+    let mut nearby = Nearby::default();
+    for _ in 0..3 {
+        a.lidar_scan([10.0, 50.0, 5.0], 0.0, &dirs, 30.0, &mut out, &mut nearby);
+        assert!((out[0] as f64 * 30.0 - 10.0).abs() < 1e-6 && out[1] == 1.0, "{out:?}");
+        assert!(a.sweep_ball_near([19.0, 50.0, 5.0], [19.8, 50.0, 5.0], &mut nearby).is_some());
+        b.lidar_scan([10.0, 50.0, 5.0], 0.0, &dirs, 30.0, &mut out, &mut nearby);
+        assert_eq!(out, [1.0, 1.0]);
+        assert!(b.sweep_ball_near([19.0, 50.0, 5.0], [19.8, 50.0, 5.0], &mut nearby).is_none());
     }
 }

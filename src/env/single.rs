@@ -13,7 +13,7 @@ use super::realism::RealismState;
 use crate::control::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
-use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
+use crate::world::{CityParams, DRONE_RADIUS_M, Nearby, Scenario, World};
 
 /// Height above the ground after which the drone counts as airborne: touching the ground
 /// after that ends the episode, m.
@@ -112,7 +112,8 @@ pub struct Env {
     lidar_dirs: Vec<(f64, f64)>,
     obs: Vec<f32>,
     obs_limit: [f32; 15],
-    lidar_scratch: Vec<u32>,
+    /// The buildings near the drone, for the range scan and the swept ball (a cache).
+    nearby: Nearby,
     steps: u64,
     max_steps: u64,
     took_off: bool,
@@ -169,7 +170,7 @@ impl Env {
             lidar_dirs,
             obs,
             obs_limit,
-            lidar_scratch: Vec::with_capacity(8),
+            nearby: Nearby::default(),
             steps: 0,
             max_steps: 0,
             took_off: false,
@@ -253,14 +254,14 @@ impl Env {
     }
 
     /// Bytes this env holds beyond the shared scenario and world: the struct and its own heap
-    /// buffers (observation, lidar directions, scan scratch).
+    /// buffers (observation, lidar directions, the nearby-buildings cache).
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
             + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
-            + self.lidar_scratch.capacity() * std::mem::size_of::<u32>()
+            + self.nearby.memory_bytes()
     }
 
     /// Whether the episode has ended (or never started) and `reset` is due.
@@ -427,8 +428,8 @@ impl Env {
     /// Termination by contact: a building met by the swept ball, the ground after take-off,
     /// or leaving the bounds.
     #[inline]
-    fn contact(&self, before: Vector3<f64>, after: Vector3<f64>, touched_ground: bool) -> Option<Collision> {
-        if let Some(hit) = self.world.sweep_ball(before.into(), after.into()) {
+    fn contact(&mut self, before: Vector3<f64>, after: Vector3<f64>, touched_ground: bool) -> Option<Collision> {
+        if let Some(hit) = self.world.sweep_ball_near(before.into(), after.into(), &mut self.nearby) {
             return Some(Collision::Building(hit.building));
         }
         if touched_ground && self.took_off {
@@ -486,7 +487,7 @@ impl Env {
                 &self.lidar_dirs,
                 self.cfg.lidar_range_m,
                 &mut o[15..],
-                &mut self.lidar_scratch,
+                &mut self.nearby,
             );
         }
         if let Some(r) = self.realism.as_mut() {

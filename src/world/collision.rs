@@ -4,13 +4,141 @@
 //!
 //! rapier3d 0.36 works in f32 with glam-style types; the conversion from the core's f64
 //! stays in this file. f32 resolves 3e-5 m at 300 m, well inside the 1 mm the sensor promises.
+//!
+//! The env's hot path goes through a [`Nearby`] cache: the buildings around the drone, found
+//! by one broad-phase query and reused while the drone stays within [`NEARBY_MARGIN_M`] of
+//! where it was made. With it the range scan is an exact f64 slab test against the few boxes
+//! in range, and the swept ball is first tested conservatively against the boxes' AABBs: only a
+//! step that comes within [`SWEEP_SLACK_M`] of a box asks rapier's shape cast, so every hit is
+//! still rapier's.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use rapier3d::parry::query::{DefaultQueryDispatcher, RayCast, ShapeCastOptions};
 use rapier3d::prelude::*;
 
 use super::scenario::Scenario;
 
+/// How far the drone may move from where its [`Nearby`] cache was made before it is made
+/// again, m (each axis).
+pub const NEARBY_MARGIN_M: f64 = 2.0;
 
+/// The conservative swept-ball test grows the ball by this much (plus 1e-6 of the largest
+/// coordinate) before it decides that rapier need not be asked, m: far more than rapier's f32
+/// rounding.
+pub const SWEEP_SLACK_M: f64 = 0.01;
+
+/// A building's box in f64, world frame, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Box3 {
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl Box3 {
+    /// Whether the closed boxes overlap.
+    #[inline]
+    fn overlaps(&self, lo: &[f64; 3], hi: &[f64; 3]) -> bool {
+        self.lo[0] <= hi[0]
+            && self.hi[0] >= lo[0]
+            && self.lo[1] <= hi[1]
+            && self.hi[1] >= lo[1]
+            && self.lo[2] <= hi[2]
+            && self.hi[2] >= lo[2]
+    }
+}
+
+/// Each [`World`] gets its own id, so a [`Nearby`] made for one world is never used on another.
+static NEXT_WORLD_ID: AtomicU64 = AtomicU64::new(1);
+
+/// The buildings near a point, per env: every building whose box overlaps `region`, reused
+/// until a query needs more than `region` holds. A cache only (its default is empty and
+/// belongs to no world); nothing is allocated once its lists have grown.
+#[derive(Debug, Clone, Default)]
+pub struct Nearby {
+    /// Id of the world the lists belong to (0: none).
+    world_id: u64,
+    /// The box of space, m, for which `candidates` holds every overlapping building.
+    region_lo: [f64; 3],
+    region_hi: [f64; 3],
+    /// The largest reach asked so far, m: a rebuilt region reaches this plus the margin.
+    reach_m: f64,
+    candidates: Vec<u32>,
+    /// Scan scratch: the boxes in range of one scan, relative to its origin (x0, x1, y0, y1).
+    active: Vec<[f64; 4]>,
+}
+
+impl Nearby {
+    /// Heap bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.candidates.capacity() * std::mem::size_of::<u32>() + self.active.capacity() * std::mem::size_of::<[f64; 4]>()
+    }
+
+    /// Forgets the lists (the next query makes them again).
+    pub fn clear(&mut self) {
+        self.world_id = 0;
+        self.candidates.clear();
+    }
+
+    #[inline]
+    fn covers(&self, world: &World, lo: &[f64; 3], hi: &[f64; 3]) -> bool {
+        self.world_id == world.id
+            && lo[0] >= self.region_lo[0]
+            && lo[1] >= self.region_lo[1]
+            && lo[2] >= self.region_lo[2]
+            && hi[0] <= self.region_hi[0]
+            && hi[1] <= self.region_hi[1]
+            && hi[2] <= self.region_hi[2]
+    }
+
+    /// Makes sure the lists hold every building overlapping `[lo, hi]` (finite, within
+    /// `reach_m` of `centre` on each axis): rebuilt around `centre` when they do not. Returns
+    /// false when even the rebuilt lists do not cover it (a move longer than the margin).
+    #[inline]
+    fn ensure(&mut self, world: &World, centre: [f64; 3], reach_m: f64, lo: &[f64; 3], hi: &[f64; 3]) -> bool {
+        if self.covers(world, lo, hi) {
+            return true;
+        }
+        self.rebuild(world, centre, reach_m);
+        self.covers(world, lo, hi)
+    }
+
+    #[cold]
+    fn rebuild(&mut self, world: &World, centre: [f64; 3], reach_m: f64) {
+        if self.world_id != world.id {
+            self.reach_m = 0.0;
+        }
+        self.reach_m = self.reach_m.max(reach_m);
+        let half = self.reach_m + NEARBY_MARGIN_M;
+        self.region_lo = centre.map(|c| c - half);
+        self.region_hi = centre.map(|c| c + half);
+        self.world_id = world.id;
+        // the broad phase works in f32: ask for a slightly larger box, then keep exactly the
+        // boxes that overlap the region in f64
+        let grow = |c: f64| 0.01 + 1e-5 * c.abs();
+        let q_lo = Vector::new(
+            (self.region_lo[0] - grow(self.region_lo[0])) as Real,
+            (self.region_lo[1] - grow(self.region_lo[1])) as Real,
+            (self.region_lo[2] - grow(self.region_lo[2])) as Real,
+        );
+        let q_hi = Vector::new(
+            (self.region_hi[0] + grow(self.region_hi[0])) as Real,
+            (self.region_hi[1] + grow(self.region_hi[1])) as Real,
+            (self.region_hi[2] + grow(self.region_hi[2])) as Real,
+        );
+        self.candidates.clear();
+        let (lo, hi) = (self.region_lo, self.region_hi);
+        self.candidates.extend(
+            world
+                .query()
+                .intersect_aabb_conservative(Aabb::new(q_lo, q_hi))
+                .map(|(_, co)| co.user_data as u32)
+                .filter(|&k| world.boxes64[k as usize].overlaps(&lo, &hi)),
+        );
+        // in building order, whatever order the tree gives
+        self.candidates.sort_unstable();
+    }
+}
 
 /// What the drone's ball met during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +158,10 @@ pub struct World {
     radius_m: f64,
     /// World-space box of each building, by building index, for the range scan.
     boxes: Vec<Aabb>,
+    /// The same boxes in f64, from the scenario's numbers.
+    boxes64: Vec<Box3>,
+    /// This world's id (see [`Nearby`]).
+    id: u64,
 }
 
 impl std::fmt::Debug for World {
@@ -51,7 +183,9 @@ impl World {
         let mut broad_phase = BroadPhaseBvh::new();
         let params = IntegrationParameters::default();
         let mut boxes = Vec::with_capacity(scenario.buildings.len());
+        let mut boxes64 = Vec::with_capacity(scenario.buildings.len());
         for (k, b) in scenario.buildings.iter().enumerate() {
+            boxes64.push(Box3 { lo: [b.x0, b.y0, 0.0], hi: [b.x1, b.y1, b.height_m] });
             let half = [(b.x1 - b.x0) / 2.0, (b.y1 - b.y0) / 2.0, b.height_m / 2.0];
             let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.height_m / 2.0];
             let co = ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
@@ -63,7 +197,8 @@ impl World {
             let h = colliders.insert(co);
             broad_phase.set_aabb(&params, h, aabb);
         }
-        World { bodies, colliders, broad_phase, ball: Ball::new(radius_m as Real), radius_m, boxes }
+        let id = NEXT_WORLD_ID.fetch_add(1, Ordering::Relaxed);
+        World { bodies, colliders, broad_phase, ball: Ball::new(radius_m as Real), radius_m, boxes, boxes64, id }
     }
 
     /// Number of buildings.
@@ -110,13 +245,92 @@ impl World {
             .map(|(h, hit)| Hit { building: self.building_of(h), fraction: hit.time_of_impact as f64 })
     }
 
+    /// [`World::sweep_ball`] with the buildings near the drone cached in `nearby`: the same
+    /// answer, but a step whose ball (grown by [`SWEEP_SLACK_M`]) is clear of every nearby box's
+    /// AABB returns `None` without asking rapier.
+    #[inline]
+    pub fn sweep_ball_near(&self, from: [f64; 3], to: [f64; 3], nearby: &mut Nearby) -> Option<Hit> {
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        let mut finite = true;
+        let mut big = 0.0_f64;
+        for i in 0..3 {
+            finite &= from[i].is_finite() && to[i].is_finite();
+            lo[i] = from[i].min(to[i]);
+            hi[i] = from[i].max(to[i]);
+            big = big.max(lo[i].abs()).max(hi[i].abs());
+        }
+        if !finite {
+            return self.sweep_ball(from, to);
+        }
+        let grow = self.radius_m + SWEEP_SLACK_M + 1e-6 * big;
+        for i in 0..3 {
+            lo[i] -= grow;
+            hi[i] += grow;
+        }
+        if !nearby.ensure(self, from, grow, &lo, &hi) {
+            return self.sweep_ball(from, to); // a move longer than the cache's margin
+        }
+        let boxes = &self.boxes64;
+        if nearby.candidates.iter().any(|&k| boxes[k as usize].overlaps(&lo, &hi)) {
+            return self.sweep_ball(from, to);
+        }
+        None
+    }
+
     /// A horizontal range scan at `origin`: ray k points at `yaw + angle_k`, given as
     /// `(cos angle_k, sin angle_k)` in `dirs`; `out[k]` gets the range over `range_m`, in [0, 1].
     ///
-    /// One broad-phase query gathers the buildings within range (into `scratch`, reused, so
-    /// nothing is allocated once it has grown), then each ray is cast against those buildings'
-    /// boxes only (parry's box ray cast, the one its cuboids use), without a BVH walk per ray.
+    /// The buildings within range come from `nearby` (made again only when the drone has moved
+    /// [`NEARBY_MARGIN_M`]; nothing is allocated once its lists have grown); each ray is then
+    /// cast against the boxes that reach the ray's height and come within range, with the slab
+    /// test of parry's box ray cast done in f64.
     pub fn lidar_scan(
+        &self,
+        origin: [f64; 3],
+        yaw: f64,
+        dirs: &[(f64, f64)],
+        range_m: f64,
+        out: &mut [f32],
+        nearby: &mut Nearby,
+    ) {
+        let r = range_m;
+        let lo = [origin[0] - r, origin[1] - r, origin[2]];
+        let hi = [origin[0] + r, origin[1] + r, origin[2]];
+        if !(origin.iter().all(|v| v.is_finite()) && yaw.is_finite()) || !nearby.ensure(self, origin, r, &lo, &hi) {
+            return self.lidar_scan_rapier(origin, yaw, dirs, range_m, out, &mut Vec::new());
+        }
+        // the boxes at the ray's height within range, relative to the origin
+        let Nearby { candidates, active, .. } = nearby;
+        active.clear();
+        let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
+        for &k in candidates.iter() {
+            let b = &self.boxes64[k as usize];
+            if oz < b.lo[2] || oz > b.hi[2] {
+                continue;
+            }
+            let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
+            let dx = x0.max(-x1).max(0.0);
+            let dy = y0.max(-y1).max(0.0);
+            if dx * dx + dy * dy <= r * r {
+                active.push([x0, x1, y0, y1]);
+            }
+        }
+        let (sy, cy) = yaw.sin_cos();
+        for (k, &(c, s)) in dirs.iter().enumerate() {
+            let best = if active.is_empty() {
+                r
+            } else {
+                ray_boxes_2d(active, cy * c - sy * s, sy * c + cy * s, r)
+            };
+            out[k] = ((best / r) as f32).clamp(0.0, 1.0);
+        }
+    }
+
+    /// The scan as it was before [`Nearby`]: one rapier broad-phase query, then parry's f32 ray
+    /// cast per box. Used for a non-finite origin and as a reference in tests.
+    #[doc(hidden)]
+    pub fn lidar_scan_rapier(
         &self,
         origin: [f64; 3],
         yaw: f64,
@@ -162,6 +376,51 @@ impl World {
     }
 }
 
+/// Distance to the first of the boxes `(x0, x1, y0, y1)` (relative to the ray's origin) hit
+/// by the horizontal ray along `(dx, dy)` (unit), or `max_m`: parry's slab test of
+/// `Aabb::cast_local_ray` (closed boxes, solid: 0 from inside), in f64 and in 2-D.
+#[inline]
+fn ray_boxes_2d(boxes: &[[f64; 4]], dx: f64, dy: f64, max_m: f64) -> f64 {
+    let (ix, iy) = (1.0 / dx, 1.0 / dy);
+    let mut best = max_m;
+    for b in boxes {
+        let mut tmin = 0.0_f64;
+        let mut tmax = best;
+        if dx == 0.0 {
+            if 0.0 < b[0] || 0.0 > b[1] {
+                continue;
+            }
+        } else {
+            let (mut a, mut z) = (b[0] * ix, b[1] * ix);
+            if a > z {
+                std::mem::swap(&mut a, &mut z);
+            }
+            tmin = tmin.max(a);
+            tmax = tmax.min(z);
+            if tmin > tmax {
+                continue;
+            }
+        }
+        if dy == 0.0 {
+            if 0.0 < b[2] || 0.0 > b[3] {
+                continue;
+            }
+        } else {
+            let (mut a, mut z) = (b[2] * iy, b[3] * iy);
+            if a > z {
+                std::mem::swap(&mut a, &mut z);
+            }
+            tmin = tmin.max(a);
+            tmax = tmax.min(z);
+            if tmin > tmax {
+                continue;
+            }
+        }
+        best = best.min(tmin);
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,9 +456,9 @@ mod tests {
             .map(|(s, c)| (c, s))
             .collect();
         let mut out = vec![0f32; n];
-        let mut scratch = Vec::new();
+        let mut nearby = Nearby::default();
         for (origin, yaw) in [([10.0, 50.0, 5.0], 0.3), ([30.0, 30.0, 0.0], -2.0), ([50.0, 20.0, 29.0], 1.0)] {
-            w.lidar_scan(origin, yaw, &dirs, 30.0, &mut out, &mut scratch);
+            w.lidar_scan(origin, yaw, &dirs, 30.0, &mut out, &mut nearby);
             for (k, &(c, s)) in dirs.iter().enumerate() {
                 let (sy, cy) = f64::sin_cos(yaw);
                 let d = w.ray_distance(origin, [cy * c - sy * s, sy * c + cy * s, 0.0], 30.0);

@@ -9,5 +9,5 @@ pub mod scenario;
 pub mod seen;
 
 pub use city::CityParams;
-pub use collision::{Hit, World};
+pub use collision::{Hit, Nearby, World};
 pub use scenario::{BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, Scenario};
