@@ -83,20 +83,13 @@ class DroneBuildingsVectorEnv(VectorEnv):
         return obs, self._infos(reset=True)
 
     def step(self, actions: Any):
-        obs, rewards, terminated, truncated = self._core.step(actions)
-        return obs, rewards, terminated, truncated, self._infos()
+        # one call: the step and its infos (those of _infos), built in Rust
+        return self._core.step_vector(actions, self._mask, self._no_collision)
 
     def _infos(self, reset: bool = False) -> dict[str, Any]:
-        raw = self._core.infos()
-        mask = self._mask
-        out: dict[str, Any] = {}
-        for key in ("distance", "is_success", "path_length", "energy", "time"):
-            out[key] = raw[key]
-            out["_" + key] = mask
-        kind = raw["collision_kind"]
-        out["collision"] = collision_names(kind, raw["collision_building"]) if kind.any() else self._no_collision
-        out["_collision"] = mask
-        return out
+        """``distance``, ``is_success``, ``path_length``, ``energy``, ``time`` and ``collision``
+        (``None`` or what was hit, as ``collision_names``), each with the all-true ``_key`` mask."""
+        return self._core.vector_infos(self._mask, self._no_collision)
 
     def close_extras(self, **kwargs: Any) -> None:
         pass

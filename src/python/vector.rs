@@ -1,14 +1,14 @@
 //! `CoreVecEnv`: the Rust batch behind `drone_buildings.vector` and `drone_buildings.sb3`.
 //! Every batched call releases the GIL.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 use super::env::{env_config, scenario_source};
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{Autoreset, VecEnv};
+use crate::env::{Autoreset, Row, VecEnv};
 use crate::error::Error;
 
 /// N environments stepped in one call, in Rust, without the GIL.
@@ -17,8 +17,73 @@ pub struct PyCoreVecEnv {
     inner: VecEnv,
 }
 
+/// A new (rows, cols) array holding a copy of `data` (numpy owns the memory).
 fn array2<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    Ok(PyArray1::from_slice(py, data).reshape([rows, cols])?)
+    assert_eq!(data.len(), rows * cols);
+    // SAFETY: the array is new, C-contiguous and uninitialised, and `data` fills all of it
+    // before it is handed out.
+    unsafe {
+        let a = PyArray2::<f32>::new(py, [rows, cols], false);
+        std::ptr::copy_nonoverlapping(data.as_ptr(), a.data(), data.len());
+        Ok(a)
+    }
+}
+
+/// A new 1-D array of `f(row)` for each row, written straight into numpy's memory (no Vec and
+/// no base object, unlike `PyArray1::from_iter`).
+fn column<'py, T: Element + Copy>(py: Python<'py>, rows: &[Row], f: impl Fn(&Row) -> T) -> Bound<'py, PyArray1<T>> {
+    // SAFETY: the array is new, contiguous and uninitialised; every element is written before
+    // it is handed out.
+    unsafe {
+        let a = PyArray1::<T>::new(py, rows.len(), false);
+        let p = a.data();
+        for (i, r) in rows.iter().enumerate() {
+            p.add(i).write(f(r));
+        }
+        a
+    }
+}
+
+type StepArrays<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
+
+impl PyCoreVecEnv {
+    /// Checks and steps the batch (GIL released); nothing is stepped on an error.
+    fn step_batch<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<()> {
+        let (n, a) = (self.inner.num_envs(), self.inner.action_len());
+        let arr: PyReadonlyArray2<'py, f32> = match actions.extract::<PyReadonlyArray2<'py, f32>>() {
+            Ok(x) if x.is_c_contiguous() => x,
+            _ => {
+                let np = py.import(intern!(py, "numpy"))?;
+                let conv = np
+                    .getattr(intern!(py, "ascontiguousarray"))?
+                    .call1((actions, np.getattr(intern!(py, "float32"))?))
+                    .map_err(|e| Error::Action(format!("cannot convert the actions to a float32 array: {e}")))?;
+                let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
+                if shape != [n, a] {
+                    return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into());
+                }
+                conv.extract()?
+            }
+        };
+        if arr.shape() != [n, a] {
+            return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {:?}; nothing was stepped", arr.shape())).into());
+        }
+        let slice = arr.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(slice))?;
+        Ok(())
+    }
+
+    /// ``(obs, rewards, terminated, truncated)`` of the last step, new arrays.
+    fn step_arrays<'py>(&self, py: Python<'py>) -> PyResult<StepArrays<'py>> {
+        let rows = self.inner.rows();
+        Ok((
+            array2(py, self.inner.observations(), self.inner.num_envs(), self.inner.observation_len())?,
+            column(py, rows, |r| r.reward),
+            column(py, rows, |r| r.terminated),
+            column(py, rows, |r| r.truncated),
+        ))
+    }
 }
 
 #[pymethods]
@@ -80,44 +145,59 @@ impl PyCoreVecEnv {
 
     /// Steps every env with its row of the (N, action_len) actions; returns
     /// ``(obs, rewards, terminated, truncated)``. Per-env details: ``infos()``.
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepArrays<'py>> {
+        self.step_batch(py, actions)?;
+        self.step_arrays(py)
+    }
+
+    /// ``step`` and ``vector_infos`` in one call: ``(obs, rewards, terminated, truncated, infos)``.
     #[allow(clippy::type_complexity)]
-    fn step<'py>(
+    fn step_vector<'py>(
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
-        let (n, a) = (self.inner.num_envs(), self.inner.action_len());
-        let arr: PyReadonlyArray2<'py, f32> = match actions.extract::<PyReadonlyArray2<'py, f32>>() {
-            Ok(x) if x.is_c_contiguous() => x,
-            _ => {
-                let np = py.import(intern!(py, "numpy"))?;
-                let conv = np
-                    .getattr(intern!(py, "ascontiguousarray"))?
-                    .call1((actions, np.getattr(intern!(py, "float32"))?))
-                    .map_err(|e| Error::Action(format!("cannot convert the actions to a float32 array: {e}")))?;
-                let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
-                if shape != [n, a] {
-                    return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into());
-                }
-                conv.extract()?
-            }
-        };
-        if arr.shape() != [n, a] {
-            return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {:?}; nothing was stepped", arr.shape())).into());
-        }
-        let slice = arr.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
-        let inner = &mut self.inner;
-        py.detach(|| inner.step(slice))?;
+        mask: &Bound<'py, PyAny>,
+        no_collision: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyDict>)> {
+        self.step_batch(py, actions)?;
+        let (obs, rewards, terminated, truncated) = self.step_arrays(py)?;
+        Ok((obs, rewards, terminated, truncated, self.vector_infos(py, mask, no_collision)?))
+    }
+
+    /// The infos of the last step as ``gymnasium.vector`` has them (``DroneBuildingsVectorEnv``'s):
+    /// ``distance``, ``is_success``, ``path_length``, ``energy``, ``time`` and ``collision`` (an
+    /// object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"``, or
+    /// ``no_collision`` itself when nothing was hit), each with ``mask`` as its ``_key``.
+    fn vector_infos<'py>(&self, py: Python<'py>, mask: &Bound<'py, PyAny>, no_collision: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let rows = self.inner.rows();
-        let rewards: Vec<f64> = rows.iter().map(|r| r.reward).collect();
-        let term: Vec<bool> = rows.iter().map(|r| r.terminated).collect();
-        let trunc: Vec<bool> = rows.iter().map(|r| r.truncated).collect();
-        Ok((
-            array2(py, self.inner.observations(), n, self.inner.observation_len())?,
-            PyArray1::from_vec(py, rewards),
-            PyArray1::from_vec(py, term),
-            PyArray1::from_vec(py, trunc),
-        ))
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "distance"), column(py, rows, |r| r.distance_m))?;
+        d.set_item(intern!(py, "_distance"), mask)?;
+        d.set_item(intern!(py, "is_success"), column(py, rows, |r| r.is_success))?;
+        d.set_item(intern!(py, "_is_success"), mask)?;
+        d.set_item(intern!(py, "path_length"), column(py, rows, |r| r.path_length_m))?;
+        d.set_item(intern!(py, "_path_length"), mask)?;
+        d.set_item(intern!(py, "energy"), column(py, rows, |r| r.energy_j))?;
+        d.set_item(intern!(py, "_energy"), mask)?;
+        d.set_item(intern!(py, "time"), column(py, rows, |r| r.time_s))?;
+        d.set_item(intern!(py, "_time"), mask)?;
+        if rows.iter().any(|r| r.collision_kind != 0) {
+            let none = py.None();
+            let names: Vec<Py<PyAny>> = rows
+                .iter()
+                .map(|r| match r.collision_kind {
+                    0 => none.clone_ref(py),
+                    1 => PyString::new(py, &format!("building {}", r.collision_building)).into_any().unbind(),
+                    2 => intern!(py, "ground").clone().into_any().unbind(),
+                    _ => intern!(py, "out_of_bounds").clone().into_any().unbind(),
+                })
+                .collect();
+            d.set_item(intern!(py, "collision"), PyArray1::from_vec(py, names))?;
+        } else {
+            d.set_item(intern!(py, "collision"), no_collision)?;
+        }
+        d.set_item(intern!(py, "_collision"), mask)?;
+        Ok(d)
     }
 
     /// Per-env details of the last step as arrays: ``distance``, ``is_success``,
@@ -126,15 +206,14 @@ impl PyCoreVecEnv {
     fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let rows = self.inner.rows();
         let d = PyDict::new(py);
-        let f = |g: fn(&crate::env::Row) -> f64| PyArray1::from_iter(py, rows.iter().map(g));
-        d.set_item(intern!(py, "distance"), f(|r| r.distance_m))?;
-        d.set_item(intern!(py, "path_length"), f(|r| r.path_length_m))?;
-        d.set_item(intern!(py, "energy"), f(|r| r.energy_j))?;
-        d.set_item(intern!(py, "time"), f(|r| r.time_s))?;
-        d.set_item(intern!(py, "is_success"), PyArray1::from_iter(py, rows.iter().map(|r| r.is_success)))?;
-        d.set_item(intern!(py, "was_reset"), PyArray1::from_iter(py, rows.iter().map(|r| r.was_reset)))?;
-        d.set_item(intern!(py, "collision_kind"), PyArray1::from_iter(py, rows.iter().map(|r| r.collision_kind)))?;
-        d.set_item(intern!(py, "collision_building"), PyArray1::from_iter(py, rows.iter().map(|r| r.collision_building)))?;
+        d.set_item(intern!(py, "distance"), column(py, rows, |r| r.distance_m))?;
+        d.set_item(intern!(py, "path_length"), column(py, rows, |r| r.path_length_m))?;
+        d.set_item(intern!(py, "energy"), column(py, rows, |r| r.energy_j))?;
+        d.set_item(intern!(py, "time"), column(py, rows, |r| r.time_s))?;
+        d.set_item(intern!(py, "is_success"), column(py, rows, |r| r.is_success))?;
+        d.set_item(intern!(py, "was_reset"), column(py, rows, |r| r.was_reset))?;
+        d.set_item(intern!(py, "collision_kind"), column(py, rows, |r| r.collision_kind))?;
+        d.set_item(intern!(py, "collision_building"), column(py, rows, |r| r.collision_building))?;
         Ok(d)
     }
 
