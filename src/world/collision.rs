@@ -297,7 +297,8 @@ impl World {
         let r = range_m;
         let lo = [origin[0] - r, origin[1] - r, origin[2]];
         let hi = [origin[0] + r, origin[1] + r, origin[2]];
-        if !(origin.iter().all(|v| v.is_finite()) && yaw.is_finite()) || !nearby.ensure(self, origin, r, &lo, &hi) {
+        let finite = origin.iter().all(|v| v.is_finite()) && yaw.is_finite();
+        if !(finite && nearby.ensure(self, origin, r, &lo, &hi)) {
             return self.lidar_scan_rapier(origin, yaw, dirs, range_m, out, &mut Vec::new());
         }
         // the boxes at the ray's height within range, relative to the origin
