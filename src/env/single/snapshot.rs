@@ -285,6 +285,7 @@ impl Env {
         // every check passed: nothing below can fail
         self.scenario = scenario;
         self.world = world;
+        self.nearby.clear(); // a cache only: not stored, refilled by the next step
         self.rng = ep.rng.into_owned();
         self.drone = drone;
         self.rotor_cmd = ep.rotor_cmd;
