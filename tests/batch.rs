@@ -118,9 +118,39 @@ fn bad_batches_step_nothing() {
 
 #[test]
 fn at_most_2_kib_per_env_beyond_the_shared_world() {
+    // the largest env: 16 rays, velocity loops, every realism option, in cities and on case1,
+    // after thousands of steps (the nearby-buildings cache grows with the buildings in reach)
+    let realism = drone_buildings::env::Realism {
+        wind_mps: [2.0, 0.0, 0.0],
+        gust_sigma_mps: 1.0,
+        spread_mass: 0.1,
+        motor_tau_s: 0.03,
+        noise_position: 0.01,
+        lidar_dropout: 0.1,
+        ..Default::default()
+    };
+    let cfg = EnvConfig { action_type: drone_buildings::env::ActionType::Velocity, realism, ..Default::default() };
+    for src in [ScenarioSource::Random(CityParams::default()), ScenarioSource::fixed(Scenario::builtin("case1").unwrap())] {
+        let n = 32;
+        let mut v = VecEnv::new(cfg.clone(), src, n, 1, Autoreset::NextStep).unwrap();
+        v.reset(Some(0)).unwrap();
+        let mut most = v.bytes_per_env();
+        for t in 0..3000 {
+            // velocity set-points that lean in different directions per env: flights across the map
+            let a: Vec<f32> = (0..n)
+                .flat_map(|i| {
+                    let ang = i as f32 * 0.7 + t as f32 * 1e-3;
+                    [0.8 * ang.cos(), 0.8 * ang.sin(), 0.3, 0.0]
+                })
+                .collect();
+            v.step(&a).unwrap();
+            most = most.max(v.bytes_per_env());
+        }
+        eprintln!("largest env: {most} bytes");
+        assert!(most <= 2048, "{most} bytes per env");
+    }
     let src = ScenarioSource::fixed(Scenario::builtin("case1").unwrap());
     let v = VecEnv::new(EnvConfig::default(), src, 64, 1, Autoreset::NextStep).unwrap();
-    assert!(v.bytes_per_env() <= 2048, "{} bytes per env", v.bytes_per_env());
     // every env shares one world
     let w0 = std::sync::Arc::as_ptr(v.envs()[0].world());
     assert!(v.envs().iter().all(|e| std::sync::Arc::as_ptr(e.world()) == w0));

@@ -155,9 +155,10 @@ impl VecEnv {
         &self.rows
     }
 
-    /// Bytes each env holds beyond the shared world (its struct and its own heap buffers).
+    /// Bytes the largest env holds beyond what the batch shares (the world, the configuration):
+    /// its struct, its own heap buffers and its rows of the batch's buffers.
     pub fn bytes_per_env(&self) -> usize {
-        self.envs.first().map_or(0, |e| e.memory_bytes()) + self.obs_len * 4 * 2 + std::mem::size_of::<Row>()
+        self.envs.iter().map(|e| e.memory_bytes()).max().unwrap_or(0) + self.obs_len * 4 * 2 + std::mem::size_of::<Row>()
     }
 
     /// Resets every env: env `i` with seed `seed + i` (or each going on from its own state with
@@ -238,7 +239,7 @@ impl VecEnv {
 }
 
 /// First bytes of every batch snapshot; the last byte is the layout's version.
-pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x01";
+pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x02";
 
 /// A batch as stored: the shared configuration and source once, then each env's episode and
 /// the buffers of the last step.

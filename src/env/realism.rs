@@ -108,7 +108,8 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// commands, and the noise stream.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RealismState {
-    pub cfg: Realism,
+    /// The options (shared by the clones of an env: per-env memory, issue 5).
+    pub cfg: std::sync::Arc<Realism>,
     rng: ChaCha8Rng,
     gust: Vector3<f64>,
     /// Rotor commands the rotors actually deliver under the lag, rad^2/s^2.
@@ -123,14 +124,14 @@ impl RealismState {
     }
 
     pub fn new(cfg: Realism) -> Self {
-        RealismState { cfg, rng: ChaCha8Rng::seed_from_u64(0), gust: Vector3::zeros(), rotor_actual: [0.0; 4] }
+        RealismState { cfg: std::sync::Arc::new(cfg), rng: ChaCha8Rng::seed_from_u64(0), gust: Vector3::zeros(), rotor_actual: [0.0; 4] }
     }
 
     /// Starts an episode from `seed`: draws the parameters of this episode's drone from the
     /// nominal ones, and the gusts' initial value from their stationary distribution.
     pub fn reset(&mut self, seed: u64, nominal: &Params) -> Params {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        let c = self.cfg;
+        let c = *self.cfg;
         let mut p = *nominal;
         let mut f = |spread: f64| if spread > 0.0 { 1.0 + spread * (2.0 * self.rng.random::<f64>() - 1.0) } else { 1.0 };
         p.mass_kg *= f(c.spread_mass);
@@ -170,7 +171,7 @@ impl RealismState {
     /// neither wind nor drag is on.
     #[inline]
     pub fn disturbance(&mut self, dt_s: f64) -> Option<Disturbance> {
-        let c = self.cfg;
+        let c = *self.cfg;
         if c.drag_linear == 0.0 && c.drag_angular == 0.0 {
             return None;
         }
@@ -195,7 +196,7 @@ impl RealismState {
     /// Adds the observation noise in place (`obs` as the env writes it: 15 state values, then
     /// the lidar ranges over the range).
     pub fn noise(&mut self, obs: &mut [f32]) {
-        let c = self.cfg;
+        let c = *self.cfg;
         if c.noise_position > 0.0 {
             // one position error per axis; target minus position carries the same error
             for i in 0..3 {

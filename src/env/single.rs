@@ -98,14 +98,40 @@ pub struct StepOutcome {
     pub collision: Option<Collision>,
 }
 
+/// The env's own generator, ChaCha8 seeded by `reset(seed)`, kept as its seed and position:
+/// it is drawn from only at reset, so 48 bytes stand for ChaCha8Rng's 300-odd (per-env memory,
+/// issue 5) and the stream is the same, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ResetRng {
+    seed: [u8; 32],
+    word_pos: u128,
+}
+
+impl ResetRng {
+    fn seed_from_u64(s: u64) -> Self {
+        ResetRng { seed: ChaCha8Rng::seed_from_u64(s).get_seed(), word_pos: 0 }
+    }
+
+    /// The next `u64` of the stream, as `ChaCha8Rng::random::<u64>()` gives it.
+    fn next_u64(&mut self) -> u64 {
+        let mut r = ChaCha8Rng::from_seed(self.seed);
+        r.set_word_pos(self.word_pos);
+        let v = r.random::<u64>();
+        self.word_pos = r.get_word_pos();
+        v
+    }
+}
+
 /// One DroneBuildings environment.
 #[derive(Debug, Clone)]
 pub struct Env {
-    cfg: EnvConfig,
-    source: ScenarioSource,
+    /// Shared by the envs of a batch, as are the lidar directions (per-env memory, issue 5).
+    cfg: Arc<EnvConfig>,
+    /// Shared by the envs of a batch (a random source holds the city parameters).
+    source: Arc<ScenarioSource>,
     scenario: Arc<Scenario>,
     world: Arc<World>,
-    rng: ChaCha8Rng,
+    rng: ResetRng,
     drone: Quadrotor,
     /// Rotor commands held during the last step, rad^2/s^2.
     rotor_cmd: [f64; 4],
@@ -114,9 +140,8 @@ pub struct Env {
     inner: Option<Box<InnerLoops>>,
     /// Realism options' state (boxed: envs with every option off carry none).
     realism: Option<Box<RealismState>>,
-    lidar_dirs: Vec<(f64, f64)>,
+    lidar_dirs: Arc<[(f64, f64)]>,
     obs: Vec<f32>,
-    obs_limit: [f32; 15],
     /// The buildings near the drone, for the range scan and the swept ball (a cache).
     nearby: Nearby,
     steps: u64,
@@ -154,19 +179,12 @@ impl Env {
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
-        let obs_limit = {
-            let mut l = [0f32; 15];
-            for (g, limit) in OBS_LIMITS.iter().enumerate() {
-                l[3 * g..3 * g + 3].fill(*limit);
-            }
-            l
-        };
         let mut env = Env {
-            cfg,
-            source,
+            cfg: Arc::new(cfg),
+            source: Arc::new(source),
             scenario,
             world,
-            rng: ChaCha8Rng::seed_from_u64(0),
+            rng: ResetRng::seed_from_u64(0),
             drone,
             rotor_cmd: [0.0; 4],
             action: [0.0; 4],
@@ -174,7 +192,6 @@ impl Env {
             realism,
             lidar_dirs,
             obs,
-            obs_limit,
             nearby: Nearby::default(),
             steps: 0,
             max_steps: 0,
@@ -263,14 +280,14 @@ impl Env {
         self.last
     }
 
-    /// Bytes this env holds beyond the shared scenario and world: the struct and its own heap
-    /// buffers (observation, lidar directions, the nearby-buildings cache).
+    /// Bytes this env holds beyond what it shares with its clones (the scenario, the world, the
+    /// configuration and the lidar directions): the struct and its own heap buffers (the
+    /// observation, the controller and realism state, the nearby-buildings cache).
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
             + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
-            + self.lidar_dirs.capacity() * std::mem::size_of::<(f64, f64)>()
             + self.nearby.memory_bytes()
     }
 
@@ -290,12 +307,12 @@ impl Env {
     /// actions; with `None` the env's generator goes on from its last seed.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32]> {
         if let Some(s) = seed {
-            self.rng = ChaCha8Rng::seed_from_u64(s);
+            self.rng = ResetRng::seed_from_u64(s);
         }
-        if let ScenarioSource::Random(p) = &self.source {
+        if let ScenarioSource::Random(p) = self.source.as_ref() {
             let city_seed = match seed {
                 Some(s) => s,
-                None => self.rng.random::<u64>(),
+                None => self.rng.next_u64(),
             };
             let s = Scenario::random(city_seed, p)?;
             self.world = Arc::new(World::new(&s, DRONE_RADIUS_M));
@@ -304,7 +321,7 @@ impl Env {
         }
         let params = match self.realism.as_mut() {
             Some(r) => {
-                let s = self.rng.random::<u64>();
+                let s = self.rng.next_u64();
                 r.reset(s, &self.cfg.params)
             }
             None => self.cfg.params,
@@ -503,9 +520,27 @@ impl Env {
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
         }
-        for (v, l) in o[..15].iter_mut().zip(self.obs_limit) {
+        for (k, v) in o[..15].iter_mut().enumerate() {
+            let l = OBS_LIMITS[k / 3];
             // NaN cannot occur from a finite state; map it to 0 rather than leave the space
             *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reset_rng_is_chacha8_bit_for_bit() {
+        for seed in [0, 1, 42, u64::MAX] {
+            let mut full = ChaCha8Rng::seed_from_u64(seed);
+            let mut compact = ResetRng::seed_from_u64(seed);
+            // past several 64-word blocks, so across the block boundaries
+            for k in 0..200 {
+                assert_eq!(compact.next_u64(), full.random::<u64>(), "seed {seed}, draw {k}");
+            }
         }
     }
 }

@@ -64,14 +64,19 @@ pub struct Nearby {
     /// The largest reach asked so far, m: a rebuilt region reaches this plus the margin.
     reach_m: f64,
     candidates: Vec<u32>,
+}
+
+thread_local! {
     /// Scan scratch: the boxes in range of one scan, relative to its origin (x0, x1, y0, y1).
-    active: Vec<[f64; 4]>,
+    /// One per thread, not per env (it lives only during a scan): the envs' memory stays within
+    /// issue 5's 2 KiB in dense cities, and nothing is allocated once it has grown.
+    static ACTIVE: std::cell::RefCell<Vec<[f64; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Nearby {
     /// Heap bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.candidates.capacity() * std::mem::size_of::<u32>() + self.active.capacity() * std::mem::size_of::<[f64; 4]>()
+        self.candidates.capacity() * std::mem::size_of::<u32>()
     }
 
     /// Forgets the lists (the next query makes them again).
@@ -302,30 +307,31 @@ impl World {
             return self.lidar_scan_rapier(origin, yaw, dirs, range_m, out, &mut Vec::new());
         }
         // the boxes at the ray's height within range, relative to the origin
-        let Nearby { candidates, active, .. } = nearby;
-        active.clear();
-        let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
-        for &k in candidates.iter() {
-            let b = &self.boxes64[k as usize];
-            if oz < b.lo[2] || oz > b.hi[2] {
-                continue;
+        ACTIVE.with_borrow_mut(|active| {
+            active.clear();
+            let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
+            for &k in nearby.candidates.iter() {
+                let b = &self.boxes64[k as usize];
+                if oz < b.lo[2] || oz > b.hi[2] {
+                    continue;
+                }
+                let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
+                let dx = x0.max(-x1).max(0.0);
+                let dy = y0.max(-y1).max(0.0);
+                if dx * dx + dy * dy <= r * r {
+                    active.push([x0, x1, y0, y1]);
+                }
             }
-            let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
-            let dx = x0.max(-x1).max(0.0);
-            let dy = y0.max(-y1).max(0.0);
-            if dx * dx + dy * dy <= r * r {
-                active.push([x0, x1, y0, y1]);
+            let (sy, cy) = yaw.sin_cos();
+            for (k, &(c, s)) in dirs.iter().enumerate() {
+                let best = if active.is_empty() {
+                    r
+                } else {
+                    ray_boxes_2d(active, cy * c - sy * s, sy * c + cy * s, r)
+                };
+                out[k] = ((best / r) as f32).clamp(0.0, 1.0);
             }
-        }
-        let (sy, cy) = yaw.sin_cos();
-        for (k, &(c, s)) in dirs.iter().enumerate() {
-            let best = if active.is_empty() {
-                r
-            } else {
-                ray_boxes_2d(active, cy * c - sy * s, sy * c + cy * s, r)
-            };
-            out[k] = ((best / r) as f32).clamp(0.0, 1.0);
-        }
+        });
     }
 
     /// The scan as it was before [`Nearby`]: one rapier broad-phase query, then parry's f32 ray

@@ -10,10 +10,9 @@
 use std::borrow::Cow;
 use std::sync::Arc;
 
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{Env, InnerLoops, ScenarioSource, StepOutcome};
+use super::{Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
 use crate::env::config::{ActionType, EnvConfig};
 use crate::env::realism::RealismState;
 use crate::error::{Error, Result};
@@ -21,7 +20,7 @@ use crate::model::Quadrotor;
 use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
 
 /// First bytes of every env snapshot; the last byte is the layout's version.
-pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x01";
+pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x02";
 
 /// Largest snapshot read back (the scenario limits keep real ones far below it).
 pub const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
@@ -93,7 +92,7 @@ impl<'a> SourceSnapshot<'a> {
 pub(crate) struct EpisodeSnapshot<'a> {
     /// The current city, for a random source (a fixed source's scenario is the source's).
     scenario: Option<Cow<'a, Scenario>>,
-    rng: Cow<'a, ChaCha8Rng>,
+    rng: ResetRng,
     drone: Cow<'a, Quadrotor>,
     rotor_cmd: [f64; 4],
     action: [f64; 4],
@@ -153,7 +152,7 @@ impl Env {
     pub fn snapshot(&self) -> Vec<u8> {
         let snap = EnvSnapshot {
             cfg: Cow::Borrowed(&self.cfg),
-            source: SourceSnapshot::of(&self.source),
+            source: SourceSnapshot::of(self.source.as_ref()),
             episode: self.episode_snapshot(),
         };
         encode(&snap, SNAPSHOT_TAG)
@@ -172,11 +171,11 @@ impl Env {
 
     pub(crate) fn episode_snapshot(&self) -> EpisodeSnapshot<'_> {
         EpisodeSnapshot {
-            scenario: match self.source {
+            scenario: match self.source.as_ref() {
                 ScenarioSource::Fixed(..) => None,
                 ScenarioSource::Random(_) => Some(Cow::Borrowed(self.scenario.as_ref())),
             },
-            rng: Cow::Borrowed(&self.rng),
+            rng: self.rng,
             drone: Cow::Borrowed(&self.drone),
             rotor_cmd: self.rotor_cmd,
             action: self.action,
@@ -199,7 +198,7 @@ impl Env {
     /// that it fits them; on an error the env is left as it was.
     pub(crate) fn restore_episode(&mut self, ep: EpisodeSnapshot<'_>) -> Result<()> {
         let cfg = &self.cfg;
-        let (scenario, world) = match (&self.source, ep.scenario) {
+        let (scenario, world) = match (self.source.as_ref(), ep.scenario) {
             (ScenarioSource::Fixed(s, w), None) => (s.clone(), w.clone()),
             (ScenarioSource::Random(_), Some(s)) => {
                 let s = s.into_owned();
@@ -246,7 +245,7 @@ impl Env {
         let tf_max = cfg.params.tf_max();
         match ep.realism.as_deref() {
             None if !cfg.realism.active() => {}
-            Some(r) if r.cfg == cfg.realism && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
+            Some(r) if *r.cfg == cfg.realism && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
             _ => return Err(bad("realism state that does not match the configuration's options or is out of range")),
         }
         if !(ep.rotor_cmd.iter().all(|t| (0.0..=tf_max).contains(t)) && ep.action.iter().all(|a| (-1.0..=1.0).contains(a))) {
@@ -286,7 +285,7 @@ impl Env {
         self.scenario = scenario;
         self.world = world;
         self.nearby.clear(); // a cache only: not stored, refilled by the next step
-        self.rng = ep.rng.into_owned();
+        self.rng = ep.rng;
         self.drone = drone;
         self.rotor_cmd = ep.rotor_cmd;
         self.action = ep.action;
