@@ -11,6 +11,11 @@
 //! in range, and the swept ball is first tested conservatively against the boxes' AABBs: only a
 //! step that comes within [`SWEEP_SLACK_M`] of a box asks rapier's shape cast, so every hit is
 //! still rapier's.
+//!
+//! Departure from DESIGN.md section 3 (the range sensor by rapier ray casts): the env's rays are
+//! cast by that f64 slab test against the candidates rapier's broad phase gives, for speed
+//! (issue 5's step rate); [`World::lidar_scan_rapier`] keeps the rapier scan, used as the
+//! fallback and as the reference the tests compare against (tests/world.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
