@@ -12,6 +12,10 @@ use super::scenario::{Bounds, Building, Scenario};
 use crate::error::{Error, Result};
 use crate::plan::visibility::scenario_shortest_path;
 
+/// Most blocks a procedural city may have (64 x 64): each may hold a building, and the
+/// exact planner checks every city for a path.
+pub const MAX_CITY_BLOCKS: usize = 4096;
+
 /// Parameters of a procedural city. Every length is in metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CityParams {
@@ -100,7 +104,23 @@ impl CityParams {
         {
             return bad("size_x and size_y must hold at least two blocks and streets".into());
         }
+        // refused before anything is built: the blocks the smallest block and street allow (a
+        // 1e5 m city of 1 mm blocks once made 3e8 buildings, and the exact planner's check
+        // grows faster than the square of the buildings: about 4 s at 2,000)
+        let blocks = self.max_blocks();
+        if blocks > MAX_CITY_BLOCKS as f64 {
+            return bad(format!(
+                "these sizes allow up to {blocks:.0} blocks; at most {MAX_CITY_BLOCKS} are allowed (a larger \
+                 block_min or street_min, or a smaller size_x / size_y)"
+            ));
+        }
         Ok(())
+    }
+
+    /// The most blocks the sizes allow: per axis, the size over the smallest block plus street.
+    pub fn max_blocks(&self) -> f64 {
+        let per_axis = |size: f64| (size / (self.block_min_m + self.street_min_m)).floor() + 1.0;
+        per_axis(self.size_x_m) * per_axis(self.size_y_m)
     }
 }
 
@@ -196,5 +216,18 @@ mod tests {
             assert!(sp.length_m >= a.straight_line_m() - 1e-9);
         }
         assert_ne!(random_city(1, &p).unwrap(), random_city(2, &p).unwrap());
+    }
+
+    #[test]
+    fn too_many_blocks_are_refused_before_anything_is_built() {
+        let tiny = CityParams { size_x_m: 1e5, size_y_m: 1e5, block_min_m: 1e-3, block_max_m: 1e-3, ..CityParams::default() };
+        // validate() is random_city's first step: nothing is cut or allocated before it
+        let err = tiny.validate().unwrap_err().to_string();
+        assert!(err.contains("at most 4096"), "{err}");
+        assert_eq!(random_city(0, &tiny).unwrap_err().to_string(), err);
+        // the largest square city of default blocks and streets that fits is accepted
+        let side = 63.0 * 28.0;
+        let big = CityParams { size_x_m: side, size_y_m: side, ..CityParams::default() };
+        assert!(big.max_blocks() <= MAX_CITY_BLOCKS as f64 && big.validate().is_ok());
     }
 }
