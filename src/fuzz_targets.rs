@@ -95,9 +95,14 @@ pub fn env_snapshot(data: &[u8]) {
     assert_eq!(twin.snapshot(), again, "snapshot round trip");
     let (lo, hi) = env.config().observation_bounds();
     let n = env.config().action_type.action_len();
+    if env.needs_reset() {
+        env.reset(None).expect("reset of a restored env");
+    }
+    // up to the episode's end: a reset of a random-city env makes a city, up to a second for the
+    // largest allowed, which the scenario targets already cover
     for t in 0..50 {
         if env.needs_reset() {
-            env.reset(None).expect("reset of a restored env");
+            break;
         }
         let action = [0.1 + 0.01 * t as f32; 4];
         let out = env.step(&action[..n]).expect("a valid action on a restored env");
