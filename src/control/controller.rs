@@ -216,8 +216,8 @@ pub fn mix_limited(p: &Params, thrust_n: f64, tau: [f64; 3]) -> ([f64; 4], bool)
     (tf, true)
 }
 
-/// The largest `|v|`, NaN-propagating (NaN if any value is NaN).
-fn magnitude(values: impl Iterator<Item = f64>) -> f64 {
+/// The largest `|v|`, NaN-propagating (NaN if any value is NaN): the snapshots' bound check.
+pub(crate) fn magnitude(values: impl Iterator<Item = f64>) -> f64 {
     values.fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) })
 }
 

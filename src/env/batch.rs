@@ -47,12 +47,22 @@ pub struct Row {
 }
 
 impl Row {
-    fn collision(c: Option<Collision>) -> (u8, u32) {
+    fn collision_code(c: Option<Collision>) -> (u8, u32) {
         match c {
             None => (0, 0),
             Some(Collision::Building(k)) => (1, k as u32),
             Some(Collision::Ground) => (2, 0),
             Some(Collision::OutOfBounds) => (3, 0),
+        }
+    }
+
+    /// What the step hit, back from `collision_kind` and `collision_building`.
+    pub fn collision(&self) -> Option<Collision> {
+        match self.collision_kind {
+            0 => None,
+            1 => Some(Collision::Building(self.collision_building as usize)),
+            2 => Some(Collision::Ground),
+            _ => Some(Collision::OutOfBounds),
         }
     }
 }
@@ -305,7 +315,7 @@ fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], row: &mut 
         return Ok(());
     }
     let out = env.step(act)?;
-    let (kind, building) = Row::collision(out.collision);
+    let (kind, building) = Row::collision_code(out.collision);
     *row = Row {
         reward: out.reward,
         terminated: out.terminated,

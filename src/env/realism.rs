@@ -120,7 +120,7 @@ impl RealismState {
     /// The largest magnitude among the gusts and the delivered rotor commands (NaN if one is
     /// NaN): a restored snapshot's check.
     pub fn state_magnitude(&self) -> f64 {
-        self.gust.iter().chain(self.rotor_actual.iter()).fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) })
+        crate::control::controller::magnitude(self.gust.iter().chain(self.rotor_actual.iter()).copied())
     }
 
     pub fn new(cfg: Realism) -> Self {

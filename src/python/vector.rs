@@ -44,6 +44,14 @@ fn column<'py, T: Element + Copy>(py: Python<'py>, rows: &[Row], f: impl Fn(&Row
     }
 }
 
+/// A thread count from Python: 0 (one per core) to 1024.
+fn threads_from(t: i64) -> PyResult<usize> {
+    if !(0..=1024).contains(&t) {
+        return Err(Error::Config(format!("num_threads = {t} must be between 0 (one per core) and 1024")).into());
+    }
+    Ok(t as usize)
+}
+
 type StepArrays<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
 
 impl PyCoreVecEnv {
@@ -121,13 +129,11 @@ impl PyCoreVecEnv {
         if !(1..=crate::env::batch::MAX_ENVS as i64).contains(&num_envs) {
             return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
         }
-        if !(0..=1024).contains(&num_threads) {
-            return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")).into());
-        }
+        let num_threads = threads_from(num_threads)?;
         let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
             effort_weight, success_reward, crash_penalty, realism.as_ref())?;
         let source = scenario_source(scenario, random_city)?;
-        let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads as usize, mode))?;
+        let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads, mode))?;
         Ok(PyCoreVecEnv { inner })
     }
 
@@ -185,11 +191,9 @@ impl PyCoreVecEnv {
             let none = py.None();
             let names: Vec<Py<PyAny>> = rows
                 .iter()
-                .map(|r| match r.collision_kind {
-                    0 => none.clone_ref(py),
-                    1 => PyString::new(py, &format!("building {}", r.collision_building)).into_any().unbind(),
-                    2 => intern!(py, "ground").clone().into_any().unbind(),
-                    _ => intern!(py, "out_of_bounds").clone().into_any().unbind(),
+                .map(|r| match r.collision() {
+                    None => none.clone_ref(py),
+                    Some(c) => PyString::new(py, &c.describe()).into_any().unbind(),
                 })
                 .collect();
             d.set_item(intern!(py, "collision"), PyArray1::from_vec(py, names))?;
@@ -249,11 +253,7 @@ impl PyCoreVecEnv {
     #[staticmethod]
     #[pyo3(signature = (data, num_threads = None))]
     fn from_snapshot(py: Python<'_>, data: &[u8], num_threads: Option<i64>) -> PyResult<Self> {
-        let threads = match num_threads {
-            None => None,
-            Some(t) if (0..=1024).contains(&t) => Some(t as usize),
-            Some(t) => return Err(Error::Config(format!("num_threads = {t} must be between 0 (one per core) and 1024")).into()),
-        };
+        let threads = num_threads.map(threads_from).transpose()?;
         Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))? })
     }
 

@@ -388,6 +388,23 @@ impl World {
     }
 }
 
+/// Narrows the ray's interval `[tmin, tmax]` to one axis' slab `[lo, hi]` (relative to the
+/// ray's origin), for a direction component `d` with inverse `inv`; false when the ray misses
+/// the slab (a ray parallel to it misses unless its origin lies between `lo` and `hi`).
+#[inline(always)]
+fn clip_slab(lo: f64, hi: f64, d: f64, inv: f64, tmin: &mut f64, tmax: &mut f64) -> bool {
+    if d == 0.0 {
+        return lo <= 0.0 && 0.0 <= hi;
+    }
+    let (mut a, mut z) = (lo * inv, hi * inv);
+    if a > z {
+        std::mem::swap(&mut a, &mut z);
+    }
+    *tmin = tmin.max(a);
+    *tmax = tmax.min(z);
+    *tmin <= *tmax
+}
+
 /// Distance to the first of the boxes `(x0, x1, y0, y1)` (relative to the ray's origin) hit
 /// by the horizontal ray along `(dx, dy)` (unit), or `max_m`: parry's slab test of
 /// `Aabb::cast_local_ray` (closed boxes, solid: 0 from inside), in f64 and in 2-D.
@@ -396,37 +413,9 @@ fn ray_boxes_2d(boxes: &[[f64; 4]], dx: f64, dy: f64, max_m: f64) -> f64 {
     let (ix, iy) = (1.0 / dx, 1.0 / dy);
     let mut best = max_m;
     for b in boxes {
-        let mut tmin = 0.0_f64;
-        let mut tmax = best;
-        if dx == 0.0 {
-            if 0.0 < b[0] || 0.0 > b[1] {
-                continue;
-            }
-        } else {
-            let (mut a, mut z) = (b[0] * ix, b[1] * ix);
-            if a > z {
-                std::mem::swap(&mut a, &mut z);
-            }
-            tmin = tmin.max(a);
-            tmax = tmax.min(z);
-            if tmin > tmax {
-                continue;
-            }
-        }
-        if dy == 0.0 {
-            if 0.0 < b[2] || 0.0 > b[3] {
-                continue;
-            }
-        } else {
-            let (mut a, mut z) = (b[2] * iy, b[3] * iy);
-            if a > z {
-                std::mem::swap(&mut a, &mut z);
-            }
-            tmin = tmin.max(a);
-            tmax = tmax.min(z);
-            if tmin > tmax {
-                continue;
-            }
+        let (mut tmin, mut tmax) = (0.0_f64, best);
+        if !clip_slab(b[0], b[1], dx, ix, &mut tmin, &mut tmax) || !clip_slab(b[2], b[3], dy, iy, &mut tmin, &mut tmax) {
+            continue;
         }
         best = best.min(tmin);
     }
