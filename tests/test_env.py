@@ -71,7 +71,8 @@ def test_spaces():
 @pytest.mark.parametrize("kwargs", [dict(lidar_rays=-1), dict(lidar_rays=361), dict(control_hz=30),
                                     dict(control_hz=0), dict(action_type="joystick"), dict(twr=0.5),
                                     dict(scenario="case7"), dict(lidar_range=float("nan")),
-                                    dict(lidar_range=1e-60), dict(lidar_range=0.0), dict(lidar_range=2e4)])
+                                    dict(lidar_range=1e-60), dict(lidar_range=0.0), dict(lidar_range=2e4),
+                                    dict(lidar_rays=2**63), dict(control_hz=-(2**70))])
 def test_bad_configuration_is_a_value_error(kwargs):
     with pytest.raises(ValueError):
         gym.make("DroneBuildings-v0", **kwargs)

@@ -235,21 +235,24 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             drag=drag, randomize=randomize, motor_tau=motor_tau, obs_noise=obs_noise, render_mode=render_mode,
         )
         fixed = resolve_scenario(scenario)
-        self._core = CoreEnv(
-            fixed,
-            random_city=fixed is None,
-            action_type=action_type,
-            lidar_rays=lidar_rays,
-            lidar_range=lidar_range,
-            control_hz=control_hz,
-            max_episode_s=max_episode_s,
-            twr=twr,
-            success_radius=success_radius,
-            effort_weight=effort_weight,
-            success_reward=success_reward,
-            crash_penalty=crash_penalty,
-            realism=realism_options(wind, drag, randomize, motor_tau, obs_noise),
-        )
+        try:
+            self._core = CoreEnv(
+                fixed,
+                random_city=fixed is None,
+                action_type=action_type,
+                lidar_rays=lidar_rays,
+                lidar_range=lidar_range,
+                control_hz=control_hz,
+                max_episode_s=max_episode_s,
+                twr=twr,
+                success_radius=success_radius,
+                effort_weight=effort_weight,
+                success_reward=success_reward,
+                crash_penalty=crash_penalty,
+                realism=realism_options(wind, drag, randomize, motor_tau, obs_noise),
+            )
+        except OverflowError as e:  # an int beyond 64 bits: out of range like any other
+            raise ConfigError("; ".join([str(e), *getattr(e, "__notes__", []), "see the allowed ranges in help(DroneBuildingsEnv)"])) from None
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()

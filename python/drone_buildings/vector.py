@@ -32,8 +32,11 @@ def make_core(num_envs: int, scenario: Any = "case1", autoreset: str = "next_ste
         raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
     fixed = resolve_scenario(scenario)
     realism = realism_options(**{k: env_kwargs.pop(k) for k in REALISM_KEYS if k in env_kwargs})
-    return CoreVecEnv(int(num_envs), fixed, random_city=fixed is None, autoreset=autoreset,
-                      num_threads=num_threads, realism=realism, **env_kwargs)
+    try:
+        return CoreVecEnv(int(num_envs), fixed, random_city=fixed is None, autoreset=autoreset,
+                          num_threads=num_threads, realism=realism, **env_kwargs)
+    except OverflowError as e:  # an int beyond 64 bits: out of range like any other
+        raise ConfigError("; ".join([str(e), *getattr(e, "__notes__", []), "see the allowed ranges in help(DroneBuildingsEnv)"])) from None
 
 
 def collision_names(kind: np.ndarray, building: np.ndarray) -> np.ndarray:
