@@ -1,16 +1,26 @@
 //! drone_buildings: a quadrotor flying between buildings.
 //!
-//! The Rust core of the `DroneBuildings-v0` Gymnasium environment: the corrected quadrotor
-//! model of the paper (`model`), the building world and scenarios (`world`), the environment
-//! (`env`), the path planners (`plan`) and the PID controller (`control`). The Python
-//! bindings live in `python`, behind the `python` feature.
+//! The Rust core of the `DroneBuildings-v0` Gymnasium environment, in four layers, each using
+//! only those before it (docs/architecture.md):
+//!
+//! 1. [`model`]: the quadrotor (parameters, dynamics, RK4, mixer), the source paper's Eqs. 1-11
+//!    corrected (docs/model.md).
+//! 2. [`world`]: scenarios, procedural cities, geometry, the exact shortest path, the collision
+//!    world and the range sensor.
+//! 3. [`env`]: the environment: configuration, observation, action, onboard loops, the
+//!    termination rule, single and batched envs, realism, snapshots.
+//! 4. [`baseline`]: the paper's method as policies: planners, flight path, six-PID tracking,
+//!    gain tuning, the full- and sensed-knowledge pilots.
+//!
+//! The Python bindings live in a private `python` module behind the `python` feature. The
+//! [`prelude`] holds what most users of the crate need.
 
-pub mod error;
+mod error;
+
+pub mod baseline;
+pub mod env;
 pub mod model;
 pub mod world;
-pub mod env;
-pub mod plan;
-pub mod control;
 
 #[doc(hidden)]
 pub mod fuzz_targets;
@@ -19,3 +29,13 @@ pub mod fuzz_targets;
 mod python;
 
 pub use error::{Error, Result};
+
+/// The names most programs need: a scenario, an env (single or batched), its configuration,
+/// and the planner.
+pub mod prelude {
+    pub use crate::baseline::plan::{Algorithm, PlanOptions, PlanResult, plan};
+    pub use crate::env::{ActionType, Autoreset, Env, EnvConfig, Realism, ScenarioSource, StepOutcome, VecEnv};
+    pub use crate::model::{DT_S, Params, Quadrotor, State};
+    pub use crate::world::{Bounds, Building, CityParams, Scenario, World};
+    pub use crate::{Error, Result};
+}

@@ -1,8 +1,9 @@
 //! The flight path, the six-PID controller and its tuning against independent results.
 
-use drone_buildings::control::*;
+use drone_buildings::baseline::*;
+use drone_buildings::env::{AttitudeController, ControllerConfig, Gains, PidForm, VelocityController};
 use drone_buildings::model::{DT_S, Params, Quadrotor};
-use drone_buildings::plan::scenario_shortest_path;
+use drone_buildings::world::scenario_shortest_path;
 use drone_buildings::world::{DRONE_RADIUS_M, Scenario};
 use nalgebra::Vector3;
 

@@ -2,9 +2,8 @@
 //! optimum on the paper's cases, rejected inputs, and the optimizers on a known function.
 
 use drone_buildings::Error;
-use drone_buildings::plan::{
-    Algorithm, Bees, Budget, Cpso, Firefly, Hybrid, Obstacles, Optimizer, PlanOptions, Sphere, plan,
-};
+use drone_buildings::baseline::plan::{Algorithm, Bees, Budget, Cpso, Firefly, Hybrid, Optimizer, PlanOptions, Sphere, plan};
+use drone_buildings::world::Obstacles;
 use drone_buildings::world::Scenario;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -1,7 +1,7 @@
 //! Realism options against analytic results (issue 7): wind drift under drag, rotor lag's
 //! time constant, randomisation and noise statistics, the gusts' Ornstein-Uhlenbeck law.
 
-use drone_buildings::env::realism::RealismState;
+use drone_buildings::env::RealismState;
 use drone_buildings::env::{Env, EnvConfig, Realism, ScenarioSource};
 use drone_buildings::model::Params;
 use drone_buildings::world::{Bounds, Scenario};
@@ -40,7 +40,7 @@ fn steady_wind_drifts_the_hovering_drone_at_the_drag_time_constant() {
 #[test]
 fn wind_without_drag_gets_the_default_drag() {
     let r = Realism { wind_mps: [1.0, 0.0, 0.0], ..Default::default() }.validated().unwrap();
-    assert_eq!(r.drag_linear, drone_buildings::env::realism::DEFAULT_DRAG_LINEAR);
+    assert_eq!(r.drag_linear, drone_buildings::env::DEFAULT_DRAG_LINEAR);
 }
 
 #[test]

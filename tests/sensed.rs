@@ -2,11 +2,11 @@
 //! memory is bounded by the area, and the reactive pilot flies case1 (the case that used to
 //! get stuck by a building corner) to the target without contact, reading only observations.
 
-use drone_buildings::control::reactive::{ReactiveConfig, ReactivePilot};
-use drone_buildings::control::{ControllerConfig, Gains};
+use drone_buildings::baseline::{ReactiveConfig, ReactivePilot};
+use drone_buildings::env::{ControllerConfig, Gains};
 use drone_buildings::env::{ActionType, Env, EnvConfig, ScenarioSource};
-use drone_buildings::world::geometry::Rect;
-use drone_buildings::world::seen::{MAX_CELLS, SeenMap};
+use drone_buildings::world::Rect;
+use drone_buildings::world::{MAX_CELLS, SeenMap};
 use drone_buildings::world::{Bounds, Scenario};
 
 /// Exact horizontal ray ranges (over `range`) from `p` to the box, `rays` rays at 2 pi k / n.

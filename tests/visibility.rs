@@ -1,6 +1,6 @@
 //! The exact planner reproduces DESIGN.md section 3's table of optimal path lengths.
 
-use drone_buildings::plan::scenario_shortest_path;
+use drone_buildings::world::scenario_shortest_path;
 use drone_buildings::world::Scenario;
 
 #[test]

@@ -17,7 +17,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
-use super::single::{Collision, Env, EpisodeSnapshot, ScenarioSource, SourceSnapshot, decode, encode};
+use super::single::{Env, EpisodeSnapshot, ScenarioSource, SourceSnapshot, decode, encode};
+use super::termination::Collision;
 use crate::error::{Error, Result};
 
 /// When an env whose episode ended is reset.

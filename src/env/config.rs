@@ -1,64 +1,12 @@
 //! Environment configuration: plain data with units and defaults, validated when built.
 
+use super::action::ActionType;
+use super::observation::ObservationLayout;
 use crate::error::{Result, config_err};
 use crate::model::Params;
 
-/// Largest roll / pitch set-point of `attitude` actions, rad (a = +-1).
-pub const MAX_TILT_RAD: f64 = 0.5;
-/// Largest yaw-rate set-point of `attitude` and `velocity` actions, rad/s (a = +-1).
-pub const MAX_YAW_RATE_RPS: f64 = 1.0;
-/// Largest velocity set-points of `velocity` actions, m/s (x, y, z; a = +-1).
-pub const MAX_VELOCITY_MPS: [f64; 3] = [5.0, 5.0, 2.0];
-
-/// How actions drive the drone. Every action is a `Box(-1, 1, (4,))`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum ActionType {
-    /// Four rotor commands: `TF_i = TF_max (a_i + 1) / 2` (zeros hover at TWR 2).
-    Rotor,
-    /// Collective thrust `TF_max * 4 b (a_0 + 1) / 2` N (zero: hover at TWR 2), roll and pitch
-    /// set-points `a_1, a_2 * MAX_TILT_RAD`, yaw rate `a_3 * MAX_YAW_RATE_RPS`; flown by the
-    /// baseline controller's attitude loops at 100 Hz.
-    Attitude,
-    /// Velocity set-points (world) `a_0..a_2 * MAX_VELOCITY_MPS` and yaw rate
-    /// `a_3 * MAX_YAW_RATE_RPS`; flown by the controller's velocity and attitude loops.
-    Velocity,
-}
-
-impl ActionType {
-    /// Parses `"rotor"`, `"attitude"` or `"velocity"`; the error lists what is allowed.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "rotor" => Ok(ActionType::Rotor),
-            "attitude" => Ok(ActionType::Attitude),
-            "velocity" => Ok(ActionType::Velocity),
-            _ => Err(config_err(format!(
-                "unknown action_type {s:?}; allowed: \"rotor\", \"attitude\", \"velocity\""
-            ))),
-        }
-    }
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            ActionType::Rotor => "rotor",
-            ActionType::Attitude => "attitude",
-            ActionType::Velocity => "velocity",
-        }
-    }
-
-    /// Length of an action vector.
-    pub fn action_len(&self) -> usize {
-        4
-    }
-}
-
 /// Physics rate, Hz (the paper's 0.01 s sampling time).
 pub const PHYSICS_HZ: u32 = 100;
-/// Observation limits per group of three: position (m), target minus position (m), velocity
-/// (m/s), Euler angles (rad, wrapped), Euler rates (rad/s). Finite so that checkers accept the
-/// space; values are clipped into them (positions and distances never reach them: coordinates
-/// are at most 1e6 m).
-pub const OBS_LIMITS: [f32; 5] = [1.0e6, 2.0e6, 1.0e3, std::f32::consts::PI, 1.0e3];
-
 /// Largest success radius, effort weight, success reward and crash penalty.
 pub const MAX_REWARD_TERM: f64 = 1.0e9;
 
@@ -108,7 +56,7 @@ impl Default for EnvConfig {
             control_hz: 100,
             params: Params::paper(),
             max_episode_s: None,
-            success_radius_m: 1.0,
+            success_radius_m: super::termination::DEFAULT_SUCCESS_RADIUS_M,
             effort_weight: 0.01,
             success_reward: 100.0,
             crash_penalty: 100.0,
@@ -169,22 +117,19 @@ impl EnvConfig {
         PHYSICS_HZ / self.control_hz
     }
 
-    /// Length of the observation vector: 15 state values plus the lidar rays.
-    pub fn observation_len(&self) -> usize {
-        15 + self.lidar_rays
+    /// The layout of the observation vector (its slices, length and bounds).
+    pub fn observation_layout(&self) -> ObservationLayout {
+        ObservationLayout::new(self.lidar_rays)
     }
 
-    /// Bounds of the observation, one value each (see [`OBS_LIMITS`]); observations are clipped
-    /// into them so that they always lie in the observation space.
+    /// Length of the observation vector.
+    pub fn observation_len(&self) -> usize {
+        self.observation_layout().len()
+    }
+
+    /// Bounds of the observation ([`ObservationLayout::bounds`]).
     pub fn observation_bounds(&self) -> (Vec<f32>, Vec<f32>) {
-        let mut high = Vec::with_capacity(self.observation_len());
-        for limit in OBS_LIMITS {
-            high.extend([limit; 3]);
-        }
-        high.extend(std::iter::repeat_n(1.0, self.lidar_rays));
-        let mut low: Vec<f32> = high.iter().map(|h| -h).collect();
-        low[15..].fill(0.0);
-        (low, high)
+        self.observation_layout().bounds()
     }
 }
 

@@ -1,12 +1,29 @@
-//! The environment (DESIGN.md section 4): configuration ([`config`]) and the single
-//! environment's reset / step ([`single`]) and the batched environment ([`batch`]).
+//! Layer 3, the environment (uses `model` and `world`; used by `baseline` and the bindings):
+//! the configuration, declared once ([`EnvConfig`]); the observation's layout and the
+//! action's mapping, each in one place; the onboard loops that `attitude` and `velocity`
+//! actions run; the one termination rule; the single env's reset / step and the batch; the
+//! realism options; snapshots for pickle. See docs/architecture.md.
 
-pub mod batch;
-pub mod config;
-pub mod realism;
-pub mod single;
+pub mod action;
+pub(crate) mod batch;
+pub(crate) mod config;
+pub mod observation;
+pub(crate) mod onboard;
+pub(crate) mod realism;
+pub(crate) mod single;
+pub(crate) mod termination;
 
-pub use batch::{Autoreset, Row, VEC_SNAPSHOT_TAG, VecEnv};
-pub use config::{ActionType, EnvConfig};
-pub use realism::Realism;
-pub use single::{Collision, Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
+pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
+pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
+pub use config::{EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
+pub use observation::{ObservationLayout, STATE_LEN, Slice, SliceInfo};
+pub use onboard::{
+    ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains, LoopGains,
+    POSITION_SCALE, Pid, PidForm, VelocityController, attitude_from_accel, mix_limited,
+};
+pub use realism::{DEFAULT_DRAG_LINEAR, Realism, RealismState};
+pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
+pub use termination::{
+    Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne, time_limit_steps, truncated,
+};
+

@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::observation::{ObservationLayout, STATE_LEN};
 use crate::error::{Result, config_err};
 use crate::model::{Disturbance, Params};
 
@@ -108,7 +109,7 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// commands, and the noise stream.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RealismState {
-    /// The options (shared by the clones of an env: per-env memory, issue 5).
+    /// The options (shared by the clones of an env: per-env memory of the batch).
     pub cfg: std::sync::Arc<Realism>,
     rng: ChaCha8Rng,
     gust: Vector3<f64>,
@@ -120,7 +121,7 @@ impl RealismState {
     /// The largest magnitude among the gusts and the delivered rotor commands (NaN if one is
     /// NaN): a restored snapshot's check.
     pub fn state_magnitude(&self) -> f64 {
-        crate::control::controller::magnitude(self.gust.iter().chain(self.rotor_actual.iter()).copied())
+        super::onboard::magnitude(self.gust.iter().chain(self.rotor_actual.iter()).copied())
     }
 
     pub fn new(cfg: Realism) -> Self {
@@ -193,27 +194,31 @@ impl RealismState {
         Vector3::from(self.cfg.wind_mps) + self.gust
     }
 
-    /// Adds the observation noise in place (`obs` as the env writes it: 15 state values, then
-    /// the lidar ranges over the range).
+    /// Adds the observation noise in place (`obs` as the env writes it: the slices of
+    /// [`ObservationLayout`], the lidar ranges last).
     pub fn noise(&mut self, obs: &mut [f32]) {
         let c = *self.cfg;
         if c.noise_position > 0.0 {
             // one position error per axis; target minus position carries the same error
             for i in 0..3 {
                 let e = (c.noise_position * gauss(&mut self.rng)) as f32;
-                obs[i] += e;
-                obs[3 + i] -= e;
+                obs[ObservationLayout::POSITION.start + i] += e;
+                obs[ObservationLayout::TARGET_OFFSET.start + i] -= e;
             }
         }
-        for (g, sigma) in [(2, c.noise_velocity), (3, c.noise_attitude), (4, c.noise_rates)] {
+        for (g, sigma) in [
+            (ObservationLayout::VELOCITY, c.noise_velocity),
+            (ObservationLayout::ATTITUDE, c.noise_attitude),
+            (ObservationLayout::RATES, c.noise_rates),
+        ] {
             if sigma > 0.0 {
-                for v in &mut obs[3 * g..3 * g + 3] {
+                for v in &mut obs[g] {
                     *v += (sigma * gauss(&mut self.rng)) as f32;
                 }
             }
         }
         if c.noise_lidar > 0.0 || c.lidar_dropout > 0.0 {
-            for v in &mut obs[15..] {
+            for v in &mut obs[STATE_LEN..] {
                 if c.lidar_dropout > 0.0 && self.rng.random::<f64>() < c.lidar_dropout {
                     *v = 1.0;
                 } else if c.noise_lidar > 0.0 {

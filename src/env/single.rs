@@ -1,6 +1,7 @@
 //! One environment: `reset` and `step` as a transition, with dynamics, reward, termination
-//! and truncation each their own function (STYLE.md habit 6). Nothing is allocated per step:
-//! the observation buffer and the lidar directions are made once.
+//! and truncation each their own function (termination and truncation from the one rule in
+//! [`super::termination`]). Nothing is allocated per step: the observation buffer and the lidar
+//! directions are made once.
 
 use std::sync::Arc;
 
@@ -8,43 +9,20 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ActionType, EnvConfig, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS, OBS_LIMITS};
+use super::action::{self, ActionType};
+use super::config::EnvConfig;
+use super::observation::ObservationLayout;
+use super::onboard::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use super::realism::RealismState;
-use crate::control::{AttitudeController, ControllerConfig, Gains, VelocityController};
+use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
-use crate::model::{DT_S, Quadrotor, rotor_power_w, wrap_angle};
+use crate::model::{DT_S, Quadrotor, rotor_power_w};
 use crate::world::{CityParams, DRONE_RADIUS_M, Nearby, Scenario, World};
 
 mod snapshot;
 
 pub(crate) use snapshot::{EpisodeSnapshot, SourceSnapshot, decode, encode};
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
-
-/// Height above the ground after which the drone counts as airborne: touching the ground
-/// after that ends the episode, m.
-pub const TAKEOFF_HEIGHT_M: f64 = 0.2;
-
-/// What ended an episode badly.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Collision {
-    /// Contact with the building of this index.
-    Building(usize),
-    /// Touched the ground after take-off.
-    Ground,
-    /// Left the bounds.
-    OutOfBounds,
-}
-
-impl Collision {
-    /// The name given in `info["collision"]`: `"building 3"`, `"ground"`, `"out_of_bounds"`.
-    pub fn describe(&self) -> String {
-        match self {
-            Collision::Building(k) => format!("building {k}"),
-            Collision::Ground => "ground".to_string(),
-            Collision::OutOfBounds => "out_of_bounds".to_string(),
-        }
-    }
-}
 
 /// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -99,8 +77,8 @@ pub struct StepOutcome {
 }
 
 /// The env's own generator, ChaCha8 seeded by `reset(seed)`, kept as its seed and position:
-/// it is drawn from only at reset, so 48 bytes stand for ChaCha8Rng's 300-odd (per-env memory,
-/// issue 5) and the stream is the same, bit for bit.
+/// it is drawn from only at reset, so 48 bytes stand for ChaCha8Rng's 300-odd (per-env memory
+/// of the batch) and the stream is the same, bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct ResetRng {
     seed: [u8; 32],
@@ -125,7 +103,7 @@ impl ResetRng {
 /// One DroneBuildings environment.
 #[derive(Debug, Clone)]
 pub struct Env {
-    /// Shared by the envs of a batch, as are the lidar directions (per-env memory, issue 5).
+    /// Shared by the envs of a batch, as are the lidar directions (per-env memory).
     cfg: Arc<EnvConfig>,
     /// Shared by the envs of a batch (a random source holds the city parameters).
     source: Arc<ScenarioSource>,
@@ -297,10 +275,7 @@ impl Env {
     }
 
     fn time_limit_steps(&self) -> u64 {
-        let secs = self.cfg.max_episode_s.unwrap_or_else(|| {
-            1.5 * self.scenario.straight_line_m() + self.scenario.cruise_altitude_m / 0.5 + 60.0
-        });
-        ((secs * self.cfg.control_hz as f64).ceil() as u64).max(1)
+        termination::time_limit_steps(&self.scenario, self.cfg.max_episode_s, self.cfg.control_hz)
     }
 
     /// Starts an episode. With `Some(seed)` the episode is a pure function of the seed and the
@@ -333,7 +308,7 @@ impl Env {
             c.reset();
         }
         self.steps = 0;
-        self.took_off = self.drone.state.pos_world.z > TAKEOFF_HEIGHT_M;
+        self.took_off = termination::airborne(self.drone.state.pos_world.z);
         self.prev_distance_m = self.distance_m();
         self.path_length_m = 0.0;
         self.energy_j = 0.0;
@@ -346,20 +321,7 @@ impl Env {
 
     /// Checks an action without touching the state: its length and that it is finite.
     pub fn check_action(&self, action: &[f32]) -> Result<()> {
-        let n = self.cfg.action_type.action_len();
-        if action.len() != n {
-            return Err(Error::Action(format!(
-                "expected {n} values for action_type {:?}, got {}",
-                self.cfg.action_type.name(),
-                action.len()
-            )));
-        }
-        if let Some((i, v)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::Action(format!(
-                "action[{i}] = {v} is not finite; actions must be finite numbers in [-1, 1] (out-of-range values are clipped)"
-            )));
-        }
-        Ok(())
+        action::check(self.cfg.action_type, action)
     }
 
     /// One agent step: `substeps` physics steps with the action held. A bad action or a step
@@ -371,9 +333,7 @@ impl Env {
             ));
         }
         self.check_action(action)?;
-        for i in 0..4 {
-            self.action[i] = (action[i] as f64).clamp(-1.0, 1.0);
-        }
+        self.action = action::clipped(action);
         let collision_or_success = self.advance();
         self.steps += 1;
         let (terminated, is_success, collision) = collision_or_success;
@@ -390,20 +350,19 @@ impl Env {
     /// the controller's loops from the current state for `attitude` and `velocity`.
     #[inline]
     fn command(&mut self) -> ([f64; 4], bool) {
-        let a = self.action;
+        let a = &self.action;
         let p = &self.cfg.params;
-        let tf_max = p.tf_max();
         let s = &self.drone.state;
         match self.inner.as_deref_mut() {
-            None => (a.map(|v| tf_max * (v + 1.0) / 2.0), false),
+            None => (action::rotor_commands(a, p.tf_max()), false),
             Some(InnerLoops::Attitude(c)) => {
-                let thrust_n = tf_max * 4.0 * p.thrust_coeff * (a[0] + 1.0) / 2.0;
-                let out = c.step(s, thrust_n, a[1] * MAX_TILT_RAD, a[2] * MAX_TILT_RAD, a[3] * MAX_YAW_RATE_RPS);
+                let (thrust_n, roll, pitch, yaw_rate) = action::attitude_setpoints(a, p);
+                let out = c.step(s, thrust_n, roll, pitch, yaw_rate);
                 (out.tf, out.saturated)
             }
             Some(InnerLoops::Velocity(c)) => {
-                let v = [a[0] * MAX_VELOCITY_MPS[0], a[1] * MAX_VELOCITY_MPS[1], a[2] * MAX_VELOCITY_MPS[2]];
-                let out = c.step(s, v, a[3] * MAX_YAW_RATE_RPS);
+                let (v, yaw_rate) = action::velocity_setpoints(a);
+                let out = c.step(s, v, yaw_rate);
                 (out.tf, out.saturated)
             }
         }
@@ -412,7 +371,6 @@ impl Env {
     /// The dynamics: physics steps until the agent step is over or the episode ends.
     /// Returns (terminated, success, collision).
     fn advance(&mut self) -> (bool, bool, Option<Collision>) {
-        let target = Vector3::from(self.scenario.target);
         for _ in 0..self.cfg.substeps() {
             let (mut tf, limited) = self.command();
             // the rotors' limits are the nominal drone's, whatever the episode's parameters
@@ -439,39 +397,23 @@ impl Env {
             let after = self.drone.state.pos_world;
             self.energy_j += rotor_power_w(&self.drone.params, &tf) * DT_S;
             self.path_length_m += (after - before).norm();
-            if after.z > TAKEOFF_HEIGHT_M {
+            if termination::airborne(after.z) {
                 self.took_off = true;
             }
-            if let Some(c) = self.contact(before, after, touched_ground) {
-                return (true, false, Some(c));
-            }
-            if (after - target).norm() <= self.cfg.success_radius_m {
-                return (true, true, None);
+            let rule = Termination::new(&self.world, &self.scenario, self.cfg.success_radius_m);
+            match rule.check(before, after, touched_ground, self.took_off, &mut self.nearby) {
+                Some(Ending::Collision(c)) => return (true, false, Some(c)),
+                Some(Ending::Success) => return (true, true, None),
+                None => {}
             }
         }
         (false, false, None)
     }
 
-    /// Termination by contact: a building met by the swept ball, the ground after take-off,
-    /// or leaving the bounds.
-    #[inline]
-    fn contact(&mut self, before: Vector3<f64>, after: Vector3<f64>, touched_ground: bool) -> Option<Collision> {
-        if let Some(hit) = self.world.sweep_ball_near(before.into(), after.into(), &mut self.nearby) {
-            return Some(Collision::Building(hit.building));
-        }
-        if touched_ground && self.took_off {
-            return Some(Collision::Ground);
-        }
-        if !self.scenario.bounds.contains(after.into()) {
-            return Some(Collision::OutOfBounds);
-        }
-        None
-    }
-
     /// Truncation: the episode time limit.
     #[inline]
     fn truncated(&self) -> bool {
-        self.steps >= self.max_steps
+        termination::truncated(self.steps, self.max_steps)
     }
 
     /// Reward: metres closer to the target this step, minus `effort_weight` times the mean
@@ -494,37 +436,28 @@ impl Env {
         r
     }
 
-    /// Observation: position, target minus position, velocity, Euler angles (wrapped to
-    /// [-pi, pi)), Euler rates, then the lidar ranges over the sensor range.
+    /// Observation: the slices of [`ObservationLayout`] (position, target minus position,
+    /// velocity, Euler angles wrapped to [-pi, pi), Euler rates, then the lidar ranges over the
+    /// sensor range).
     fn write_observation(&mut self) {
         let s = &self.drone.state;
-        let t = self.scenario.target;
         let o = &mut self.obs;
-        for i in 0..3 {
-            o[i] = s.pos_world[i] as f32;
-            o[3 + i] = (t[i] - s.pos_world[i]) as f32;
-            o[6 + i] = s.vel_world[i] as f32;
-            o[9 + i] = wrap_angle(s.euler[i]) as f32;
-            o[12 + i] = s.euler_rates[i] as f32;
-        }
+        ObservationLayout::write_state(o, s, &self.scenario.target);
         if !self.lidar_dirs.is_empty() {
+            let ranges = self.cfg.observation_layout().ranges();
             self.world.lidar_scan(
                 s.pos_world.into(),
                 s.euler.z,
                 &self.lidar_dirs,
                 self.cfg.lidar_range_m,
-                &mut o[15..],
+                &mut o[ranges],
                 &mut self.nearby,
             );
         }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
         }
-        for (k, v) in o[..15].iter_mut().enumerate() {
-            let l = OBS_LIMITS[k / 3];
-            // NaN cannot occur from a finite state; map it to 0 rather than leave the space
-            *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
-        }
+        ObservationLayout::clip_state(o);
     }
 }
 

@@ -1,4 +1,5 @@
-//! The quadrotor model: the paper's Eqs. 1-11 as corrected in DESIGN.md section 2.
+//! Layer 1, the quadrotor model (uses nothing else of the crate but `error`): the paper's
+//! Eqs. 1-11 with their typos corrected, as docs/model.md states them.
 //!
 //! - [`params`]: Table 1 of the paper and the rotor limits.
 //! - [`dynamics`]: the equations of motion (Eqs. 1-8, with Eqs. 9-11 replaced by the plus-frame
@@ -6,9 +7,9 @@
 //! - [`mixer`]: the inverse of the moment equations, from total thrust and moments to the four
 //!   rotor commands.
 
-pub mod dynamics;
-pub mod mixer;
-pub mod params;
+pub(crate) mod dynamics;
+pub(crate) mod mixer;
+pub(crate) mod params;
 
 pub use dynamics::{Disturbance, Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
 pub use mixer::{mix, moments};

@@ -1,18 +1,17 @@
 //! `Trajectory`, `PidPilot`, `tune_pid`, `simulate_flight`: thin wrappers over
-//! [`crate::control`].
+//! [`crate::baseline`].
 
 use std::sync::Arc;
 
-use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::scenario::{PyScenario, seed_from};
-use crate::control::{
-    ControllerConfig, FlightLog, FlightMetrics, FlyOptions, Gains, OnlineTuning, Pilot, Trajectory, TrajectoryConfig,
-    TuneOptions, fly, tune_pid,
+use crate::baseline::{
+    FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, Trajectory, TrajectoryConfig, TuneOptions, fly, tune_pid,
 };
+use crate::env::{ControllerConfig, Gains, ObservationLayout, action};
 use crate::error::Error;
 use crate::model::{Params, State};
 
@@ -250,11 +249,7 @@ pub struct PyPidPilot {
 
 fn state_from_obs(obs: &PyReadonlyArray1<'_, f32>) -> PyResult<State> {
     let o = obs.as_slice().map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?;
-    if o.len() < 15 {
-        return Err(Error::Action(format!("obs has {} values; a DroneBuildings observation has at least 15", o.len())).into());
-    }
-    let v = |i: usize| Vector3::new(o[i] as f64, o[i + 1] as f64, o[i + 2] as f64);
-    Ok(State { pos_world: v(0), vel_world: v(6), euler: v(9), euler_rates: v(12) })
+    Ok(ObservationLayout::new(0).read(o)?.0)
 }
 
 #[pymethods]
@@ -288,7 +283,7 @@ impl PyPidPilot {
     fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let s = state_from_obs(&obs)?;
         let out = self.inner.act(&s);
-        let a = out.tf.map(|t| ((2.0 * t / self.tf_max - 1.0) as f32).clamp(-1.0, 1.0));
+        let a = action::rotor_action(&out.tf, self.tf_max);
         Ok(PyArray1::from_slice(py, &a))
     }
 
@@ -400,6 +395,7 @@ fn simulate_flight<'py>(
         settle_s: settle,
         online: online_from(online, 5.0, 2.0, seed),
         record: true,
+        ..FlyOptions::default()
     };
     let g = gains_from(gains)?;
     let traj = trajectory.inner.clone();

@@ -7,7 +7,8 @@ use pyo3::types::{PyDict, PyString};
 
 use super::scenario::PyScenario;
 use crate::error::Error;
-use crate::plan::{Algorithm, Obstacles, PathProblem, PlanOptions, PlanResult, Problem, bench, plan};
+use crate::baseline::plan::{Algorithm, PathProblem, PlanOptions, PlanResult, Problem, bench, plan};
+use crate::world::{Obstacles, polyline_length};
 use crate::world::Scenario;
 
 /// A scenario from Python: a `Scenario` or a built-in name such as `"case1"`.
@@ -225,13 +226,13 @@ impl PyPathCost {
     fn finish<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, polish: bool) -> PyResult<Bound<'py, PyDict>> {
         let v = self.vector(x)?;
         let mut pts = self.problem.decode(&v);
-        let raw_length = crate::world::geometry::polyline_length(&pts);
+        let raw_length = polyline_length(&pts);
         let raw_free = self.problem.obstacles.path_free(&pts);
-        let evals = if polish { crate::plan::polish::polish(&self.problem, &mut pts, &Default::default()) } else { 0 };
+        let evals = if polish { crate::baseline::plan::polish(&self.problem, &mut pts, &Default::default()) } else { 0 };
         let d = PyDict::new(py);
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
         d.set_item("waypoints", PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?)?;
-        d.set_item("length", crate::world::geometry::polyline_length(&pts))?;
+        d.set_item("length", polyline_length(&pts))?;
         d.set_item("raw_length", raw_length)?;
         d.set_item("collision_free", self.problem.obstacles.path_free(&pts))?;
         d.set_item("raw_collision_free", raw_free)?;

@@ -1,5 +1,5 @@
-//! `SeenMap` and `SensedPilot`: thin wrappers over [`crate::world::seen`] and
-//! [`crate::control::reactive`] (issue 10, the baseline that knows only what its lidar saw).
+//! `SeenMap` and `SensedPilot`: thin wrappers over [`crate::world::SeenMap`] and
+//! [`crate::baseline::ReactivePilot`] (the baseline that knows only what its lidar saw).
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -7,14 +7,12 @@ use pyo3::types::{PyDict, PyList};
 
 use super::control::{gains_from, log_dict, metrics_dict};
 use super::scenario::PyScenario;
-use crate::control::reactive::{ReactiveConfig, ReactivePilot};
-use crate::control::{ControllerConfig, TrajectoryConfig};
+use crate::baseline::plan::{Algorithm, PlanOptions};
+use crate::baseline::{ReactiveConfig, ReactivePilot, TrajectoryConfig};
+use crate::env::{ControllerConfig, ObservationLayout, action};
 use crate::error::Error;
 use crate::model::Params;
-use crate::plan::{Algorithm, PlanOptions};
-use crate::world::geometry::Rect;
-use crate::world::seen::SeenMap;
-use crate::world::Bounds;
+use crate::world::{Bounds, Rect, SeenMap};
 
 fn bounds_from(lo: [f64; 3], hi: [f64; 3]) -> Bounds {
     Bounds { min: lo, max: hi }
@@ -60,11 +58,9 @@ impl PySeenMap {
     /// Adds the scan of a DroneBuildings observation (position, yaw, lidar from ``obs``).
     fn observe_obs(&mut self, obs: PyReadonlyArray1<'_, f32>) -> PyResult<usize> {
         let o = slice(&obs, "obs")?;
-        if o.len() < 15 {
-            return Err(Error::Action(format!("obs has {} values; expected at least 15", o.len())).into());
-        }
-        let pos = [o[0] as f64, o[1] as f64, o[2] as f64];
-        Ok(self.inner.observe(pos, o[11] as f64, &o[15..]))
+        let (s, _, _) = ObservationLayout::new(0).read(o)?;
+        let ranges = &o[ObservationLayout::new(o.len() - crate::env::STATE_LEN).ranges()];
+        Ok(self.inner.observe(s.pos_world.into(), s.euler.z, ranges))
     }
 
     /// The (ix, iy) cell holding point ``p``, or None outside the grid.
@@ -197,7 +193,7 @@ impl PySensedPilot {
     /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
     fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let out = self.inner.act(slice(&obs, "obs")?)?;
-        let a = out.tf.map(|t| ((2.0 * t / self.tf_max - 1.0) as f32).clamp(-1.0, 1.0));
+        let a = action::rotor_action(&out.tf, self.tf_max);
         Ok(PyArray1::from_slice(py, &a))
     }
 

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
 use crate::error::Error;
-use crate::plan::scenario_shortest_path;
+use crate::world::scenario_shortest_path;
 use crate::world::{Bounds, Building, CityParams, Scenario};
 
 /// A map of box buildings with bounds, a start and a target (DESIGN.md section 3).

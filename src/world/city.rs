@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario};
 use crate::error::{Error, Result};
-use crate::plan::visibility::scenario_shortest_path;
+use super::shortest_path::scenario_shortest_path;
 
 /// Most blocks a procedural city may have (64 x 64): each may hold a building, and the
 /// exact planner checks every city for a path.

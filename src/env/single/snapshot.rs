@@ -13,7 +13,8 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
-use crate::env::config::{ActionType, EnvConfig};
+use crate::env::action::ActionType;
+use crate::env::config::EnvConfig;
 use crate::env::realism::RealismState;
 use crate::error::{Error, Result};
 use crate::model::Quadrotor;

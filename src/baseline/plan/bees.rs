@@ -124,7 +124,7 @@ impl Optimizer for Bees {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::optimizer::Sphere;
+    use super::super::optimizer::Sphere;
     use rand::SeedableRng;
 
     #[test]

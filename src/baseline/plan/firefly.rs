@@ -107,7 +107,7 @@ impl Optimizer for Firefly {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::optimizer::Sphere;
+    use super::super::optimizer::Sphere;
     use rand::SeedableRng;
 
     #[test]

@@ -1,15 +1,15 @@
-//! The six-PID flight controller (the paper's section 3.2, Fig. 4): x, y, z position loops,
-//! roll, pitch, yaw attitude loops (Eq. 25), the desired roll and pitch from the x and y loops
-//! (Eqs. 28-29), collective thrust from the z loop with tilt compensation, and the plus-frame
-//! mixer of DESIGN.md section 2, with rotor limits, saturation counting and anti-windup.
+//! The onboard loops: the inner stage of the paper's six-PID controller (section 3.2, Fig. 4),
+//! which the env's `attitude` and `velocity` action types run at the physics rate and the
+//! baseline's tracking controller ([`crate::baseline::Controller`]) builds on: roll, pitch, yaw
+//! attitude loops (Eq. 25), the desired roll and pitch from a wanted acceleration (Eqs. 28-29),
+//! collective thrust with tilt compensation, and the plus-frame mixer (docs/model.md), with
+//! rotor limits, saturation counting and anti-windup.
 //!
-//! Three entry points share the inner (attitude) loops:
-//! - [`Controller`]: tracks a [`Reference`] (position, velocity, acceleration) from a
-//!   [`super::Trajectory`]; the full six-loop controller.
+//! Two interfaces share the attitude loops:
 //! - [`AttitudeController`]: collective thrust + roll, pitch set-points + yaw-rate set-point.
 //! - [`VelocityController`]: vx, vy, vz + yaw-rate set-points.
 //!
-//! All are `Clone`, allocation-free per call, deterministic, and have `reset()`.
+//! Both are `Clone`, allocation-free per call, deterministic, and have `reset()`.
 //!
 //! # Units of the 18 gains
 //!
@@ -32,7 +32,6 @@
 use nalgebra::Vector3;
 
 use super::pid::{LoopGains, Pid, PidForm};
-use super::trajectory::Reference;
 use crate::error::{Result, config_err};
 use crate::model::{DT_S, Params, State, mix, wrap_angle};
 
@@ -288,7 +287,7 @@ impl AttitudeLoops {
         for k in 0..3 {
             alpha[k] = self.pid[k].step(cfg.form, g[k], ATTITUDE_SCALE, e[k], ed[k], dt, freeze, 50.0);
         }
-        // Cancel the model's coupling terms (DESIGN.md section 2, Euler-rate equations).
+        // Cancel the model's coupling terms (docs/model.md, the rotational equations).
         let w = self.last_tf.map(|t| t.max(0.0).sqrt());
         let omega_r = -w[0] + w[1] - w[2] + w[3];
         let (dphi, dth, dpsi) = (s.euler_rates.x, s.euler_rates.y, s.euler_rates.z);
@@ -328,53 +327,6 @@ pub fn attitude_from_accel(cfg: &ControllerConfig, s: &State, a: Vector3<f64>, p
     let theta_d = (ax * cp + ay * sp).atan2(az);
     let c = (s.euler.x.cos() * s.euler.y.cos()).max(0.3);
     (phi_d, theta_d, p.mass_kg * az / c)
-}
-
-/// The full six-loop tracking controller.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Controller {
-    pub config: ControllerConfig,
-    pub gains: Gains,
-    pos: [Pid; 3],
-    att: AttitudeLoops,
-}
-
-impl Controller {
-    pub fn new(gains: Gains, config: ControllerConfig) -> Result<Self> {
-        gains.validate()?;
-        config.validate()?;
-        Ok(Controller { config, gains, pos: [Pid::default(); 3], att: AttitudeLoops::default() })
-    }
-
-    /// Forgets all loop history.
-    pub fn reset(&mut self) {
-        self.pos = [Pid::default(); 3];
-        self.att.reset();
-    }
-
-    /// Replaces the gains, keeping the loops' state (for online tuning).
-    pub fn set_gains(&mut self, gains: Gains) {
-        self.gains = gains;
-    }
-
-    /// One control step toward `r`: the rotor commands.
-    #[inline]
-    pub fn step(&mut self, s: &State, r: &Reference) -> ControlOutput {
-        let cfg = &self.config;
-        let g = [&self.gains.x, &self.gains.y, &self.gains.z];
-        // anti-windup per axis, as in VelocityController: z freezes only with the collective
-        let freeze = [self.att.saturated(), self.att.saturated(), self.att.thrust_limited()];
-        let mut a = if cfg.feedforward { r.acc_world } else { Vector3::zeros() };
-        for k in 0..3 {
-            let e = r.pos_world[k] - s.pos_world[k];
-            let ed = r.vel_world[k] - s.vel_world[k];
-            a[k] += self.pos[k].step(cfg.form, g[k], POSITION_SCALE, e, ed, cfg.dt_s, freeze[k], 3.0);
-        }
-        let psi_d = cfg.yaw_ref_rad;
-        let (phi_d, theta_d, thrust) = attitude_from_accel(cfg, s, a, s.euler.z);
-        let cfg = self.config;
-        self.att.step(&cfg, &self.gains, s, thrust, Vector3::new(phi_d, theta_d, psi_d), None)
-    }
 }
 
 /// Inner loops driven by collective thrust, roll and pitch set-points and a yaw-rate

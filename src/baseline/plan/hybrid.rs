@@ -202,7 +202,7 @@ impl Optimizer for Hybrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::optimizer::Sphere;
+    use super::super::optimizer::Sphere;
     use rand::SeedableRng;
 
     #[test]

@@ -22,7 +22,7 @@ pub enum PidForm {
     PaperIncremental,
 }
 
-/// Gains of one loop. Units depend on the loop: see [`super::controller::Gains`].
+/// Gains of one loop. Units depend on the loop: see [`super::Gains`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LoopGains {
     pub kp: f64,

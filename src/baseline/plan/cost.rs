@@ -33,7 +33,7 @@
 //! bounding boxes overlap.
 
 use super::optimizer::Problem;
-use super::visibility::Obstacles;
+use crate::world::Obstacles;
 use crate::error::{Error, Result};
 use crate::world::geometry::{Rect, dist2};
 

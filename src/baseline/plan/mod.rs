@@ -1,7 +1,7 @@
-//! Path planning in the plane of flight (the paper's section 3.1).
+//! Path planning in the plane of flight (the paper's section 3.1). The exact shortest path
+//! under a clearance, the reference every planner is measured against, is
+//! [`crate::world::shortest_path`].
 //!
-//! - [`visibility`]: the exact shortest path under a clearance, the reference every planner
-//!   is measured against.
 //! - [`optimizer`]: the object-safe [`Optimizer`] / [`Problem`] interface.
 //! - [`cpso`] (Eqs. 13-17), [`firefly`] (Eqs. 18-20), [`bees`] (Eq. 21, Table 4) and
 //!   [`hybrid`] (B-CPSO-FF, Eqs. 22-24): the paper's four metaheuristics, Table 5 defaults.
@@ -10,14 +10,13 @@
 //!   applied equally to every metaheuristic and counted in its evaluations.
 //! - [`plan`]: one call from a scenario to a checked [`PlanResult`]; [`bench`] runs many.
 
-pub mod bees;
-pub mod cost;
-pub mod cpso;
-pub mod firefly;
-pub mod hybrid;
-pub mod optimizer;
-pub mod polish;
-pub mod visibility;
+mod bees;
+mod cost;
+mod cpso;
+mod firefly;
+mod hybrid;
+mod optimizer;
+mod polish;
 
 use std::time::Instant;
 
@@ -30,12 +29,12 @@ pub use cpso::Cpso;
 pub use firefly::Firefly;
 pub use hybrid::Hybrid;
 pub use optimizer::{Budget, OptResult, Optimizer, Problem, Sphere};
-pub use polish::PolishParams;
-pub use visibility::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};
+pub use polish::{PolishParams, polish};
+use crate::world::{Obstacles, scenario_shortest_path, shortest_path};
 
 use crate::error::{Error, Result};
 use crate::world::Scenario;
-use crate::world::geometry::polyline_length;
+use crate::world::polyline_length;
 
 /// A planner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

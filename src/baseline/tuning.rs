@@ -20,11 +20,12 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::controller::{Controller, ControllerConfig, Gains};
+use super::tracking::Controller;
+use crate::env::{ControllerConfig, Gains};
 use super::trajectory::Trajectory;
 use crate::error::{Result, config_err};
 use crate::model::{DT_S, Quadrotor, State};
-use crate::plan::{Budget, Cpso, Optimizer, Problem};
+use super::plan::{Budget, Cpso, Optimizer, Problem};
 use crate::world::Scenario;
 
 /// Offline tuning settings. Every field says its unit and default.

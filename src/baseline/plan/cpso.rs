@@ -104,7 +104,7 @@ impl Optimizer for Cpso {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::optimizer::Sphere;
+    use super::super::optimizer::Sphere;
     use rand::SeedableRng;
 
     #[test]

@@ -1,4 +1,4 @@
-//! Reactive flight (issue 10): the planner + six-PID baseline that knows only what its range
+//! Reactive flight: the planner + six-PID baseline that knows only what its range
 //! sensor has seen. It starts knowing no building, plans toward the target treating unseen space
 //! as free, and replans with its metaheuristic whenever the current trajectory meets newly seen
 //! obstacles within a look-ahead.
@@ -34,15 +34,14 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::controller::{ControlOutput, Controller, ControllerConfig, Gains};
 use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
+use super::plan::{Algorithm, PlanOptions, plan};
+use super::tracking::Controller;
 use super::trajectory::{Reference, Trajectory, TrajectoryConfig};
+use crate::env::{ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, ObservationLayout};
 use crate::error::{Error, Result};
 use crate::model::State;
-use crate::plan::{Algorithm, PlanOptions, plan};
-use crate::world::geometry::Rect;
-use crate::world::seen::SeenMap;
-use crate::world::{Bounds, Scenario};
+use crate::world::{Bounds, Rect, Scenario, SeenMap};
 
 /// Settings of the reactive pilot. Every field says its unit and default.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -290,7 +289,7 @@ const ESCAPE_FLOOR_M: f64 = crate::world::DRONE_RADIUS_M + 0.15;
 
 impl ReactivePilot {
     /// A pilot for the mission seen in the first observation: the state and target from
-    /// `obs[0..15]`, the lidar from `obs[15..]`. Plans the first trajectory from what that scan
+    /// the observation's state slices, the lidar from its ranges. Plans the first trajectory from what that scan
     /// shows.
     pub fn new(obs: &[f32], gains: Gains, ctl_cfg: ControllerConfig, cfg: ReactiveConfig, record: bool) -> Result<Self> {
         cfg.validate()?;
@@ -636,7 +635,7 @@ impl ReactivePilot {
     /// The metrics so far (`retunes` counts the replans after the first plan, `tuning_cpu_s`
     /// their CPU time).
     pub fn metrics(&self, contact: bool) -> FlightMetrics {
-        let mut m = self.rec.metrics(&self.last_pos, &Vector3::from(self.target), contact, self.ctl_cfg.dt_s);
+        let mut m = self.rec.metrics(&self.last_pos, &Vector3::from(self.target), contact, self.ctl_cfg.dt_s, DEFAULT_SUCCESS_RADIUS_M);
         m.retunes = self.replans.len().saturating_sub(1);
         m.tuning_cpu_s = self.replans.iter().skip(1).map(|r| r.cpu_s).sum();
         m
@@ -708,14 +707,5 @@ fn rect_gap(a: &Rect, b: &Rect) -> f64 {
 
 /// (state, target, lidar ranges) of an observation.
 fn parse_obs(obs: &[f32], rays: usize) -> Result<(State, [f64; 3], &[f32])> {
-    if obs.len() < 15 + rays {
-        return Err(Error::Action(format!(
-            "obs has {} values; expected at least 15 + {rays} (the lidar rays)",
-            obs.len()
-        )));
-    }
-    let v = |i: usize| Vector3::new(obs[i] as f64, obs[i + 1] as f64, obs[i + 2] as f64);
-    let s = State { pos_world: v(0), vel_world: v(6), euler: v(9), euler_rates: v(12) };
-    let tg = v(0) + v(3);
-    Ok((s, [tg.x, tg.y, tg.z], &obs[15..15 + rays]))
+    ObservationLayout::new(rays).read(obs)
 }

@@ -1,6 +1,9 @@
 //! Closed-loop flight of a [`Trajectory`] with the six-PID [`Controller`] on the model at
-//! 100 Hz (the paper's section 4: RK4 at 0.01 s), the drone's ball swept against the
-//! [`World`] each step, and the flight metrics (Figs. 8-13 and Table 7 of the paper).
+//! 100 Hz (the paper's section 4: RK4 at 0.01 s), judged each step by the env's termination
+//! rule ([`Termination`]: the drone's ball swept against the [`World`], the ground after
+//! take-off, the bounds), and the flight metrics (Figs. 8-13 and Table 7 of the paper). The
+//! flight runs the whole trajectory plus a settle period, so it asks the rule for success at
+//! its end rather than stopping when the target is first within reach.
 //!
 //! Metrics, all over the recorded flight:
 //! - tracking error: the 3-D distance `|p_ref - p|`; max and RMS after take-off (from the end
@@ -14,18 +17,19 @@
 //! - saturated steps, the largest per-step change of a rotor command (rad^2/s^2, also as a
 //!   fraction of `TF_hover`), energy (the model's rotor power `P = d sum TF_i^1.5`, i.e. drag
 //!   torque times rotor speed, integrated), flown length, and whether the target was reached
-//!   (within 1 m at the end) without contact.
+//!   (within the success radius at the end, [`Termination::reached`]) without contact.
 
 use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::controller::{ControlOutput, Controller, ControllerConfig, Gains};
+use super::tracking::Controller;
 use super::trajectory::{Reference, Trajectory};
 use super::tuning::OnlineTuning;
+use crate::env::{Collision, ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, Termination, airborne};
 use crate::error::Result;
 use crate::model::{DT_S, Quadrotor, State, rotor_power_w};
-use crate::world::{DRONE_RADIUS_M, Scenario, World};
+use crate::world::{DRONE_RADIUS_M, Nearby, Scenario, World};
 
 /// How to fly. Every field says its unit and default.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,11 +41,19 @@ pub struct FlyOptions {
     pub online: Option<OnlineTuning>,
     /// Record per-step logs (false keeps only the metrics). Default true.
     pub record: bool,
+    /// The target is reached within this distance at the end, m. Default 1 (the env's).
+    pub success_radius_m: f64,
 }
 
 impl Default for FlyOptions {
     fn default() -> Self {
-        FlyOptions { controller: ControllerConfig::default(), settle_s: 3.0, online: None, record: true }
+        FlyOptions {
+            controller: ControllerConfig::default(),
+            settle_s: 3.0,
+            online: None,
+            record: true,
+            success_radius_m: DEFAULT_SUCCESS_RADIUS_M,
+        }
     }
 }
 
@@ -161,7 +173,7 @@ impl FlightRecorder {
             m.max_tracking_error_m = m.max_tracking_error_m.max(err);
             self.sq_sum += err * err;
             self.n_after += 1;
-            let (phi_ref, _, _) = super::controller::attitude_from_accel(&self.cfg, s, rn.acc_world, s.euler.z);
+            let (phi_ref, _, _) = crate::env::onboard::attitude_from_accel(&self.cfg, s, rn.acc_world, s.euler.z);
             m.roll_oscillation_rad = m.roll_oscillation_rad.max((s.euler.x - phi_ref).abs());
             m.max_abs_roll_rad = m.max_abs_roll_rad.max(s.euler.x.abs());
         }
@@ -197,8 +209,16 @@ impl FlightRecorder {
         }
     }
 
-    /// The metrics so far, finished for a drone at `pos` with target `target` (steps of `dt_s`).
-    pub fn metrics(&self, pos: &Vector3<f64>, target: &Vector3<f64>, contact: bool, dt_s: f64) -> FlightMetrics {
+    /// The metrics so far, finished for a drone at `pos` with target `target` (steps of `dt_s`),
+    /// the target counting as reached within `success_radius_m`.
+    pub fn metrics(
+        &self,
+        pos: &Vector3<f64>,
+        target: &Vector3<f64>,
+        contact: bool,
+        dt_s: f64,
+        success_radius_m: f64,
+    ) -> FlightMetrics {
         let mut m = self.log.metrics;
         m.flight_time_s = m.steps as f64 * dt_s;
         m.rms_tracking_error_m = if self.n_after > 0 { (self.sq_sum / self.n_after as f64).sqrt() } else { 0.0 };
@@ -206,7 +226,7 @@ impl FlightRecorder {
         m.max_rotor_step_change_frac_hover = m.max_rotor_step_change / self.cfg.params.tf_hover();
         m.final_distance_m = (pos - target).norm();
         m.contact = contact;
-        m.reached_target = !contact && m.final_distance_m <= 1.0;
+        m.reached_target = !contact && m.final_distance_m <= success_radius_m;
         m
     }
 }
@@ -224,7 +244,9 @@ pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &F
     let n = (t_end / dt).round() as usize;
     let mut rec = FlightRecorder::new(trajectory, opts.controller, opts.record, n);
     rec.log.gains.push((0.0, *gains));
-    let mut airborne = false;
+    let rule = Termination::new(&world, scenario, opts.success_radius_m);
+    let mut nearby = Nearby::default();
+    let mut took_off = airborne(quad.state.pos_world.z);
     let mut tuner = opts.online.map(|o| (o, 0.0f64));
     let mut contact = None;
     let (mut tuning_cpu_s, mut retunes) = (0.0, 0);
@@ -246,26 +268,28 @@ pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &F
         let out = ctl.step(&quad.state, &r);
         let from = quad.state.pos_world;
         let touched = quad.step(&out.tf, dt);
-        if !quad.on_ground {
-            airborne = true;
+        if airborne(quad.state.pos_world.z) {
+            took_off = true;
         }
         let tn = t + dt;
         rec.record(tn, &from, &quad.state, &trajectory.sample(tn), &out);
         let s = &quad.state;
+        // a non-finite state is the flight's own failure (the env's bounded commands cannot
+        // make one); everything else is the env's rule
         if !s.is_finite() {
             contact = Some(Contact::Diverged { t_s: tn });
-        } else if let Some(hit) = world.sweep_ball(a3(&from), a3(&s.pos_world)) {
-            contact = Some(Contact::Building { building: hit.building, t_s: tn });
-        } else if !scenario.bounds.contains(a3(&s.pos_world)) {
-            contact = Some(Contact::OutOfBounds { t_s: tn });
-        } else if touched && airborne {
-            contact = Some(Contact::Ground { t_s: tn });
+        } else {
+            contact = rule.contact(from, s.pos_world, touched, took_off, &mut nearby).map(|c| match c {
+                Collision::Building(building) => Contact::Building { building, t_s: tn },
+                Collision::Ground => Contact::Ground { t_s: tn },
+                Collision::OutOfBounds => Contact::OutOfBounds { t_s: tn },
+            });
         }
         if contact.is_some() {
             break;
         }
     }
-    let mut m = rec.metrics(&quad.state.pos_world, &Vector3::from(scenario.target), contact.is_some(), dt);
+    let mut m = rec.metrics(&quad.state.pos_world, &rule.target, contact.is_some(), dt, rule.success_radius_m);
     m.tuning_cpu_s = tuning_cpu_s;
     m.retunes = retunes;
     m.cpu_s = cpu0.elapsed().as_secs_f64();

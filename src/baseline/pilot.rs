@@ -7,10 +7,11 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-use super::controller::{ControlOutput, Controller, ControllerConfig, Gains};
 use super::flight::{FlightMetrics, FlightRecorder};
+use super::tracking::Controller;
 use super::trajectory::Trajectory;
 use super::tuning::{OnlineTuning, retune};
+use crate::env::{ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains};
 use crate::error::Result;
 use crate::model::{Quadrotor, State};
 
@@ -94,7 +95,7 @@ impl Pilot {
     /// The metrics so far.
     pub fn metrics(&self, contact: bool) -> FlightMetrics {
         let target = self.traj.end();
-        let mut m = self.rec.metrics(&self.last_pos, &target, contact, self.cfg.dt_s);
+        let mut m = self.rec.metrics(&self.last_pos, &target, contact, self.cfg.dt_s, DEFAULT_SUCCESS_RADIUS_M);
         m.tuning_cpu_s = self.tuning_cpu_s;
         m.retunes = self.retunes;
         m
