@@ -26,16 +26,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from drone_buildings._core import ConfigError, Scenario
-from drone_buildings.evaluate import (
-    RESULTS_JSONL,
-    SCENARIO_DIR,
-    SUMMARY_MD,
-    _safe,
-    read_records,
-    summarize,
-    summary_markdown,
-    write_csv,
-)
+from drone_buildings.evaluate.records import RESULTS_JSONL, SCENARIO_DIR, SUMMARY_MD, read_records, safe_name, write_csv
+from drone_buildings.evaluate.stats import summarize, summary_markdown
 
 
 def _plt():
@@ -264,7 +256,7 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
         trajs = _trajectories(records, res, name)
         if not trajs:
             continue
-        stem = f"trajectories_{_safe(name)}"
+        stem = f"trajectories_{safe_name(name)}"
         plot_trajectories_2d(sc, trajs, colors, f"{name}: flown trajectories (top view)", dst / f"{stem}_2d.png")
         plot_trajectories_3d(sc, trajs, colors, f"{name}: flown trajectories", dst / f"{stem}_3d.png")
         figures += [(f"{stem}_2d.png", f"{name}, top view"), (f"{stem}_3d.png", f"{name}, 3-D")]

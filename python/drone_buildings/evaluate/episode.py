@@ -1,0 +1,131 @@
+"""One episode, as a worker flies it: a ``Task`` (policy, scenario, seed, env kwargs, trajectory
+file) in, the trajectory file written and the record returned as a dict.
+
+Everything here travels to worker processes (``spawn``) and Ray tasks by pickle, so it lives at
+an importable module path: ``Task`` (with its ``PolicySpec`` and ``ScenarioItem``),
+``run_episode`` and ``worker_init``. Each process keeps the policies built from spec strings
+and the scenarios' optimal lengths, so a worker builds them once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drone_buildings._core import DroneBuildingsError
+from drone_buildings.evaluate.policies import PolicySpec, build_policy
+from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
+from drone_buildings.evaluate.scenarios import ScenarioItem
+
+@dataclasses.dataclass
+class Task:
+    """One episode to fly: ``policy`` on ``item`` reset with ``seed``, its trajectory file written
+    under the results folder ``out``."""
+
+    policy: PolicySpec
+    item: ScenarioItem
+    seed: int
+    env_kwargs: dict[str, Any]
+    trajectory: str  # path relative to the results folder
+    out: str
+
+
+_WORKER_POLICIES: dict[str, Any] = {}
+_WORKER_OPTIMA: dict[str, float | None] = {}
+
+
+def worker_init() -> None:
+    """Run once in each worker process: one torch thread per process (the processes are the
+    parallelism)."""
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+
+
+def _policy_for(task: Task) -> Any:
+    p = task.policy
+    if p.obj is not None:
+        return p.obj
+    assert p.spec is not None
+    if p.spec.startswith(("planner-pid:", "planner-pid-sensed:")):
+        return build_policy(p.spec, seed=task.seed)  # a fresh planner per episode, seeded by it
+    if p.spec not in _WORKER_POLICIES:
+        _WORKER_POLICIES[p.spec] = build_policy(p.spec)
+    return _WORKER_POLICIES[p.spec]
+
+
+def _optimal_length(item: ScenarioItem) -> float | None:
+    if item.name not in _WORKER_OPTIMA:
+        try:
+            _WORKER_OPTIMA[item.name] = float(item.scenario.optimal_length(OPTIMAL_CLEARANCE_M))
+        except DroneBuildingsError:
+            _WORKER_OPTIMA[item.name] = None
+    return _WORKER_OPTIMA[item.name]
+
+
+def run_episode(task: Task) -> dict[str, Any]:
+    """Flies one episode and writes its trajectory file; returns the record as a dict."""
+    import gymnasium as gym
+
+    import drone_buildings  # noqa: F401  (registers the env in a spawned worker)
+
+    t0 = time.perf_counter()
+    policy = _policy_for(task)
+    env = gym.make("DroneBuildings-v0", scenario=task.item.scenario, **task.env_kwargs)
+    try:
+        obs, info = env.reset(seed=task.seed)
+        if callable(getattr(policy, "reset", None)):
+            policy.reset(env)
+        every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
+        traj = [np.asarray(obs[:3], np.float32)]
+        state, start = None, np.ones((1,), bool)
+        total, steps, info_err = 0.0, 0, None
+        while True:
+            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+            start = np.zeros((1,), bool)
+            obs, reward, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(env.action_space.shape))
+            total += float(reward)
+            steps += 1
+            if info.get("tracking_error") is not None:
+                info_err = max(info_err or 0.0, float(info["tracking_error"]))
+            if steps % every == 0:
+                traj.append(np.asarray(obs[:3], np.float32))
+            if terminated or truncated:
+                break
+        if steps % every:
+            traj.append(np.asarray(obs[:3], np.float32))
+    finally:
+        env.close()
+    track = getattr(policy, "tracking_error", None)
+    err = float(track()) if callable(track) else info_err
+    if err is not None and not math.isfinite(err):
+        err = None
+    optimal = _optimal_length(task.item)
+    success = bool(info["is_success"])
+    flown = float(info["path_length"])
+    out_path = Path(task.out) / task.trajectory
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(out_path, "wb") as f:
+        np.savez_compressed(f, xyz=np.stack(traj), dt=np.float32(every * env.unwrapped.dt))
+    rec = EpisodeRecord(
+        policy=task.policy.name, scenario=task.item.name, family=task.item.family, seed=task.seed,
+        success=success, collision=info["collision"],
+        time_to_target_s=float(info["time"]) if success else None,
+        flown_length_m=flown, optimal_length_m=optimal,
+        length_ratio=flown / optimal if success and optimal else None,
+        energy_j=float(info["energy"]), episode_return=total, steps=steps,
+        episode_time_s=float(info["time"]), final_distance_m=float(info["distance"]),
+        truncated=bool(truncated and not terminated), max_tracking_error_m=err,
+        env_kwargs=json.dumps(task.env_kwargs, sort_keys=True), trajectory=task.trajectory,
+        wall_s=time.perf_counter() - t0,
+    )
+    return rec.to_dict()
