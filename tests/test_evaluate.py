@@ -276,6 +276,23 @@ def test_parse_scenarios():
     assert items[1].scenario == drone_buildings.Scenario.random(seed=3)
 
 
+def test_evaluate_is_the_package_and_its_function_is_evaluate_evaluate():
+    """``drone_buildings.evaluate`` is the package (not rebound to the function), so the documented
+    ``drone_buildings.evaluate.evaluate(...)`` and ``from drone_buildings.evaluate import evaluate``
+    both reach the function, and the package's modules import on their own (as spawned workers do)."""
+    import importlib
+    import types
+
+    import drone_buildings.evaluate as ev
+
+    assert isinstance(drone_buildings.evaluate, types.ModuleType) and drone_buildings.evaluate is ev
+    assert drone_buildings.evaluate.evaluate is evaluate and callable(evaluate)
+    for name in ("records", "stats", "scenarios", "policies", "episode", "runners", "harness", "cli"):
+        mod = importlib.import_module(f"drone_buildings.evaluate.{name}")
+        assert mod.__doc__
+    assert set(ev.__all__) <= set(dir(ev))
+
+
 # --- the report ---------------------------------------------------------------------------------
 
 
