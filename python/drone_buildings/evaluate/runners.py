@@ -32,6 +32,7 @@ _RAY_WORKER_READY = False
 
 
 def import_ray() -> Any:
+    """The ``ray`` module; ``ConfigError`` naming the extra to install if it is missing."""
     try:
         import ray
     except ImportError as e:
