@@ -53,8 +53,10 @@ def evaluate(
     """Flies every policy on every scenario and returns all records in ``out`` (old and new).
 
     Args:
-        policies: spec strings or objects with ``predict`` (a list, or a dict name -> policy).
-        scenarios: scenario specs (``"case1,case2,random:100"``) or ``Scenario`` objects.
+        policies: spec strings or objects with ``predict`` (a list, or a dict name -> policy);
+            see ``drone_buildings.evaluate.policies``.
+        scenarios: scenario specs (``"case1,case2,random:100"``) or ``Scenario`` objects; see
+            ``drone_buildings.evaluate.scenarios``.
         episodes: episodes per fixed scenario (reset seeds ``seed .. seed + episodes - 1``);
             each procedural city gets one (seed ``seed``).
         seed: the first reset seed (also the planner's seed for ``planner-pid``).
