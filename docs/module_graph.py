@@ -196,8 +196,10 @@ def _root_reexports(src: Path) -> dict[str, str]:
     names: dict[str, str] = {}
     for m in re.finditer(r"\bpub\s+use\s+([A-Za-z_]\w*)\s*::", code):
         for path in _parse_tree(code, m.end(), [m.group(1)])[0]:
+            if path and path[0] == "crate":  # e.g. the prelude's `pub use crate::env::Env`
+                path = path[1:]
             if len(path) > 1 and path[-1] != "*":
-                names[path[-1]] = path[0]
+                names.setdefault(path[-1], path[0])
     return names
 
 

@@ -1,4 +1,4 @@
-"""Figures of the sensed-knowledge baseline (issue 10): case1, case2 and procedural cities
+"""Figures of the sensed-knowledge baseline (docs/sensed.md): case1, case2 and procedural cities
 (16 lidar rays, 30 m range). Writes a markdown table (``--out``, default docs/sensed.md).
 
     python docs/sensed_bench.py --cities 100

@@ -1,5 +1,5 @@
 """The PID baseline on case1 at 1 and 3 m/s without wind, in a 3 m/s wind, and in a 6 m/s wind
-with 1.5 m/s gusts (issue 7): success rate and tracking error over five seeds.
+with 1.5 m/s gusts: success rate and tracking error over five seeds.
 ``python docs/wind_study.py``."""
 import numpy as np, gymnasium as gym, drone_buildings
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode

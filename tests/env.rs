@@ -1,4 +1,4 @@
-//! The environment's rules (issue 2, item 5): termination reasons, determinism, bad actions.
+//! The environment's rules: termination reasons, determinism, bad actions.
 
 use drone_buildings::Error;
 use drone_buildings::env::{Collision, Env, EnvConfig, ScenarioSource};

@@ -1,4 +1,4 @@
-//! The quadrotor model against independent results (issue 2, item 2): analytic motion under
+//! The quadrotor model against independent results: analytic motion under
 //! constant thrust, hover, free fall, the frame's signs, and moment steps.
 
 use drone_buildings::model::{DT_S, Params, Quadrotor, State, derivative, mix, moments};

@@ -1,4 +1,4 @@
-//! Realism options against analytic results (issue 7): wind drift under drag, rotor lag's
+//! Realism options against analytic results: wind drift under drag, rotor lag's
 //! time constant, randomisation and noise statistics, the gusts' Ornstein-Uhlenbeck law.
 
 use drone_buildings::env::RealismState;

@@ -1,4 +1,4 @@
-//! The sensed-knowledge baseline (issue 10): the seen map is exact and deterministic, its
+//! The sensed-knowledge baseline: the seen map is exact and deterministic, its
 //! memory is bounded by the area, and the reactive pilot flies case1 (the case that used to
 //! get stuck by a building corner) to the target without contact, reading only observations.
 

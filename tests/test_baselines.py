@@ -1,4 +1,4 @@
-"""The planner + six-PID baseline through DroneBuildings-v0 (issue 4): the paper's targets on
+"""The planner + six-PID baseline through DroneBuildings-v0: the paper's targets on
 both cases, tuned gains against hand-set ones, online tuning's CPU cost, and the policy API."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""DroneBuildings-v0 through Gymnasium (issue 2, items 5 and 6)."""
+"""DroneBuildings-v0 through Gymnasium."""
 
 from __future__ import annotations
 

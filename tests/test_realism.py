@@ -1,4 +1,4 @@
-"""Realism options from Python (issue 7): off by default and then bit-identical, checked by
+"""Realism options from Python: off by default and then bit-identical, checked by
 Gymnasium's and SB3's checkers when on, in the batch too, and accepted by the baseline and the
 evaluation harness."""
 

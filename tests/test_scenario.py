@@ -1,4 +1,4 @@
-"""Scenarios from Python (issue 2, item 4)."""
+"""Scenarios from Python."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The sensed-knowledge baseline (issue 10): the seen map, replan continuity, flying without
+"""The sensed-knowledge baseline: the seen map, replan continuity, flying without
 access to the scenario, and success on both paper cases."""
 
 from __future__ import annotations

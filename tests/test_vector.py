@@ -1,4 +1,4 @@
-"""The Rust batch through Gymnasium's and stable-baselines3's vector APIs (issue 5)."""
+"""The Rust batch through Gymnasium's and stable-baselines3's vector APIs."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-//! The exact planner reproduces DESIGN.md section 3's table of optimal path lengths.
+//! The exact planner reproduces docs/scenarios.md's table of optimal path lengths.
 
 use drone_buildings::world::scenario_shortest_path;
 use drone_buildings::world::Scenario;
@@ -15,7 +15,7 @@ fn paper_city_optima_match_design_table() {
             let got = scenario_shortest_path(&s, c).unwrap();
             assert!(
                 (got.length_m - want).abs() <= 0.005,
-                "{case} clearance {c}: got {:.4} m, DESIGN.md says {want}",
+                "{case} clearance {c}: got {:.4} m, docs/scenarios.md says {want}",
                 got.length_m
             );
             assert!(got.length_m >= s.straight_line_m());

@@ -1,4 +1,4 @@
-//! Scenarios, TOML and the rapier collision world (issue 2, items 3 and 4).
+//! Scenarios, TOML and the rapier collision world.
 
 use drone_buildings::Error;
 use drone_buildings::world::{Bounds, Building, CityParams, DRONE_RADIUS_M, Nearby, Scenario, World};

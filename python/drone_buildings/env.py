@@ -110,8 +110,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Description
 
-    The quadrotor is the model of the paper in ``shared/paper.md`` (its Eqs. 1-11, corrected as
-    DESIGN.md section 2 says: a plus frame, Table 1 parameters, RK4 at 0.01 s). It starts
+    The quadrotor is the model of the source paper (its Eqs. 1-11, corrected as
+    docs/model.md says: a plus frame, Table 1 parameters, RK4 at 0.01 s). It starts
     resting on the ground at the scenario's start and must fly to the target, at the cruise
     altitude, between box buildings, under a ceiling (12 m in the paper city), without
     touching a building, the ground after take-off, or the bounds. Physics runs at 100 Hz in

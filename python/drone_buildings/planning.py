@@ -295,7 +295,7 @@ def bench_planners(
     repair: bool = True,
     polish: bool = True,
 ) -> list[dict[str, Any]]:
-    """The planner benchmark of issue 3: every algorithm on ``case1`` and ``case2`` over
+    """The planner benchmark: every algorithm on ``case1`` and ``case2`` over
     ``seeds`` seeds and on ``cities`` procedural cities (``Scenario.random(seed=i)``, planner
     seed 0), at the Table 5 budget; and, when ``mealpy`` is installed, mealpy's ``OriginalPSO``
     on the same cost function, budget and post-processing (``mealpy_seeds`` runs per paper

@@ -1,4 +1,4 @@
-//! Equations of motion (the paper's Eqs. 1-8, corrected as in DESIGN.md section 2), classic
+//! Equations of motion (the paper's Eqs. 1-8, corrected as docs/model.md says), classic
 //! RK4, and the ground.
 //!
 //! ```text

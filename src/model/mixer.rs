@@ -1,4 +1,4 @@
-//! The plus-frame moment equations (DESIGN.md section 2, replacing the paper's Eqs. 9-11) and
+//! The plus-frame moment equations (docs/model.md, replacing the paper's Eqs. 9-11) and
 //! their inverse, the mixer.
 //!
 //! Rotor 1 at +x, 2 at -y, 3 at -x, 4 at +y; rotors 1 and 3 spin anticlockwise seen from

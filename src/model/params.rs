@@ -2,7 +2,7 @@
 
 use crate::error::{Result, config_err};
 
-/// Quadrotor parameters. Defaults are the paper's Table 1; `twr` is ours (DESIGN.md section 2).
+/// Quadrotor parameters. Defaults are the paper's Table 1; `twr` is ours (docs/model.md).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
     /// Mass M, kg (0.65).
@@ -97,7 +97,7 @@ mod tests {
     #[test]
     fn hover_command_matches_design() {
         let p = Params::paper();
-        // DESIGN.md: TF_hover = M g / 4b = 50 930 rad^2/s^2, w = 225.7 rad/s.
+        // docs/model.md: TF_hover = M g / 4b = 50 930 rad^2/s^2, w = 225.7 rad/s.
         assert!((p.tf_hover() - 50_930.0).abs() < 1.0, "{}", p.tf_hover());
         assert!((p.tf_hover().sqrt() - 225.7).abs() < 0.05);
         assert!((p.tf_max() - 2.0 * p.tf_hover()).abs() < 1e-9);

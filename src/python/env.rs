@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{ActionType, Env, EnvConfig, Realism, ScenarioSource, StepOutcome};
+use crate::env::{ActionType, Env, EnvConfig, ObservationLayout, Realism, ScenarioSource, StepOutcome};
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
 use crate::world::CityParams;
@@ -136,6 +136,22 @@ pub(crate) fn scenario_source(scenario: Option<PyRef<'_, PyScenario>>, random_ci
         (None, true) => Ok(ScenarioSource::Random(CityParams::default())),
         _ => Err(Error::Config("give either a Scenario or random_city=True".into()).into()),
     }
+}
+
+/// The observation layout as the dict Python reads (see `CoreEnv.observation_layout`).
+pub(crate) fn layout_dict<'py>(py: Python<'py>, layout: &ObservationLayout) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for s in layout.slices() {
+        let e = PyDict::new(py);
+        e.set_item("start", s.range.start)?;
+        e.set_item("stop", s.range.end)?;
+        e.set_item("unit", s.unit)?;
+        e.set_item("low", s.low)?;
+        e.set_item("high", s.high)?;
+        e.set_item("doc", s.doc)?;
+        d.set_item(s.name, e)?;
+    }
+    Ok(d)
 }
 
 impl PyCoreEnv {
@@ -281,6 +297,13 @@ impl PyCoreEnv {
     #[getter]
     fn observation_len(&self) -> usize {
         self.env.config().observation_len()
+    }
+
+    /// The observation's named slices: ``{name: {"start", "stop", "unit", "low", "high", "doc"}}``
+    /// in order (``position``, ``target_offset``, ``velocity``, ``attitude``, ``rates``,
+    /// ``ranges``); ``obs[l["position"]["start"]:l["position"]["stop"]]`` is the position.
+    fn observation_layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        layout_dict(py, &self.env.config().observation_layout())
     }
 
     /// ``(low, high)`` float32 arrays of the observation space.

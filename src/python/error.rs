@@ -1,4 +1,4 @@
-//! The one mapping from the core's [`Error`] into Python exceptions (STYLE.md habit 3):
+//! The one mapping from the core's [`Error`] into Python exceptions:
 //!
 //! ```text
 //! DroneBuildingsError(Exception)

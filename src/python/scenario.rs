@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::world::scenario_shortest_path;
 use crate::world::{Bounds, Building, CityParams, Scenario};
 
-/// A map of box buildings with bounds, a start and a target (DESIGN.md section 3).
+/// A map of box buildings with bounds, a start and a target (docs/scenarios.md).
 ///
 /// Build one with ``Scenario(buildings=[(x0, y0, x1, y1, height), ...], start=(x, y, z),
 /// target=(x, y, z), bounds=(x0, y0, z0, x1, y1, z1), cruise_altitude=5.0, name="custom")``,

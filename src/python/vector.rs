@@ -226,6 +226,11 @@ impl PyCoreVecEnv {
         array2(py, self.inner.final_observations(), self.inner.num_envs(), self.inner.observation_len())
     }
 
+    /// One env's observation slices (see ``CoreEnv.observation_layout``).
+    fn observation_layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        super::env::layout_dict(py, &self.inner.envs()[0].config().observation_layout())
+    }
+
     /// ``(low, high)`` of one env's observation.
     fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
         let (lo, hi) = self.inner.envs()[0].config().observation_bounds();

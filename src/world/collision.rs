@@ -12,9 +12,9 @@
 //! step that comes within [`SWEEP_SLACK_M`] of a box asks rapier's shape cast, so every hit is
 //! still rapier's.
 //!
-//! Departure from DESIGN.md section 3 (the range sensor by rapier ray casts): the env's rays are
+//! Departure from a plain rapier ray cast per ray (docs/scenarios.md): the env's rays are
 //! cast by that f64 slab test against the candidates rapier's broad phase gives, for speed
-//! (issue 5's step rate); [`World::lidar_scan_rapier`] keeps the rapier scan, used as the
+//! (the batch's step rate); [`World::lidar_scan_rapier`] keeps the rapier scan, used as the
 //! fallback and as the reference the tests compare against (tests/world.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -74,7 +74,7 @@ pub struct Nearby {
 thread_local! {
     /// Scan scratch: the boxes in range of one scan, relative to its origin (x0, x1, y0, y1).
     /// One per thread, not per env (it lives only during a scan): the envs' memory stays within
-    /// issue 5's 2 KiB in dense cities, and nothing is allocated once it has grown.
+    /// the batch's 2 KiB per env in dense cities, and nothing is allocated once it has grown.
     static ACTIVE: std::cell::RefCell<Vec<[f64; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 

@@ -16,7 +16,7 @@ impl Rect {
         Rect { x0, y0, x1, y1 }
     }
 
-    /// The rectangle grown by `c` on each side (DESIGN.md section 3: `x0-c .. x1+c`).
+    /// The rectangle grown by `c` on each side (docs/scenarios.md: `x0-c .. x1+c`).
     #[inline]
     pub fn grown(&self, c: f64) -> Rect {
         Rect::new(self.x0 - c, self.y0 - c, self.x1 + c, self.y1 + c)

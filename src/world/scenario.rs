@@ -1,4 +1,4 @@
-//! Scenarios: a map of box buildings, bounds, a start and a target (DESIGN.md section 3),
+//! Scenarios: a map of box buildings, bounds, a start and a target (docs/scenarios.md),
 //! validated when built, read from and written to TOML, and the built-in paper city.
 
 use serde::{Deserialize, Serialize};
@@ -73,7 +73,7 @@ pub struct Scenario {
     pub buildings: Vec<Building>,
 }
 
-/// The paper-city map (DESIGN.md section 3): (x0, y0, x1, y1, height).
+/// The paper-city map (docs/scenarios.md): (x0, y0, x1, y1, height).
 pub const PAPER_CITY: [(f64, f64, f64, f64, f64); 12] = [
     (50.0, 20.0, 90.0, 80.0, 40.0),
     (120.0, 55.0, 170.0, 118.0, 60.0),
@@ -221,13 +221,13 @@ impl Scenario {
         self.buildings.iter().map(|b| b.footprint())
     }
 
-    /// Straight-line distance from start to target in the plane of flight, m (DESIGN.md's
+    /// Straight-line distance from start to target in the plane of flight, m (docs/scenarios.md's
     /// "straight line" column: 275.36 m for case1).
     pub fn straight_line_m(&self) -> f64 {
         (self.target[0] - self.start[0]).hypot(self.target[1] - self.start[1])
     }
 
-    /// Parses a scenario from TOML text (DESIGN.md section 3's format) and validates it.
+    /// Parses a scenario from TOML text (docs/scenarios.md's format) and validates it.
     pub fn from_toml(text: &str) -> Result<Self> {
         if text.len() > MAX_TOML_BYTES {
             return Err(Error::Toml(format!(

@@ -1,6 +1,6 @@
 //! What the range sensor has seen: a deterministic occupancy grid over the flight area, filled
 //! from the horizontal lidar ranges and the drone's own state, and the planning obstacles it
-//! implies (issue 10, the "sensed" knowledge of the baseline).
+//! implies (docs/sensed.md, the "sensed" knowledge of the baseline).
 //!
 //! - Grid: square cells of `cell_m` over the bounds' footprint, with the origin shifted by half
 //!   a cell (faces on whole metres fall mid-cell). Memory is one `u32` per cell plus one box per

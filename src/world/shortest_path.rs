@@ -1,5 +1,5 @@
 //! The exact shortest path in the plane of flight under a clearance: a visibility graph over
-//! the corners of the footprints grown by the clearance (DESIGN.md section 3), searched with A*.
+//! the corners of the footprints grown by the clearance (docs/scenarios.md), searched with A*.
 //!
 //! A shortest path among disjoint or overlapping axis-aligned boxes bends only at box corners,
 //! so the graph over start, target and every grown corner that lies outside all other grown

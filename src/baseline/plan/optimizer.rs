@@ -1,4 +1,4 @@
-//! The one optimizer interface of the planners (STYLE.md: object safe, explicit RNG).
+//! The one optimizer interface of the planners (object safe, with an explicit RNG).
 //!
 //! A [`Problem`] is a box-bounded minimisation problem; an [`Optimizer`] minimises it with a
 //! [`Budget`] (iterations x agents, the paper's Table 5: 50 x 50) and a caller-owned
