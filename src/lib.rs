@@ -7,7 +7,7 @@
 //!    corrected (docs/model.md).
 //! 2. [`world`]: scenarios, procedural cities, geometry, the exact shortest path, the collision
 //!    world and the range sensor.
-//! 3. [`env`]: the environment: configuration, observation, action, onboard loops, the
+//! 3. [`env`](mod@env): the environment: configuration, observation, action, onboard loops, the
 //!    termination rule, single and batched envs, realism, snapshots.
 //! 4. [`baseline`]: the paper's method as policies: planners, flight path, six-PID tracking,
 //!    gain tuning, the full- and sensed-knowledge pilots.

@@ -1,10 +1,10 @@
 //! Layer 1, the quadrotor model (uses nothing else of the crate but `error`): the paper's
 //! Eqs. 1-11 with their typos corrected, as docs/model.md states them.
 //!
-//! - [`params`]: Table 1 of the paper and the rotor limits.
-//! - [`dynamics`]: the equations of motion (Eqs. 1-8, with Eqs. 9-11 replaced by the plus-frame
+//! - [`Params`]: Table 1 of the paper and the rotor limits.
+//! - [`Quadrotor`] and [`derivative`]: the equations of motion (Eqs. 1-8, with Eqs. 9-11 replaced by the plus-frame
 //!   moments), classic RK4 at the paper's sampling time, and the ground that holds the drone.
-//! - [`mixer`]: the inverse of the moment equations, from total thrust and moments to the four
+//! - [`mix`]: the inverse of the moment equations, from total thrust and moments to the four
 //!   rotor commands.
 
 pub(crate) mod dynamics;

@@ -2,13 +2,13 @@
 //! under a clearance, the reference every planner is measured against, is
 //! [`crate::world::shortest_path`].
 //!
-//! - [`optimizer`]: the object-safe [`Optimizer`] / [`Problem`] interface.
-//! - [`cpso`] (Eqs. 13-17), [`firefly`] (Eqs. 18-20), [`bees`] (Eq. 21, Table 4) and
-//!   [`hybrid`] (B-CPSO-FF, Eqs. 22-24): the paper's four metaheuristics, Table 5 defaults.
-//! - [`cost`]: the path problem (Eq. 12 plus a penalty inside grown footprints).
-//! - [`polish`]: a documented post-processing (shortcut + pattern search), not in the paper,
+//! - [`Optimizer`] / [`Problem`]: the object-safe optimizer interface.
+//! - [`Cpso`] (Eqs. 13-17), [`Firefly`] (Eqs. 18-20), [`Bees`] (Eq. 21, Table 4) and
+//!   [`Hybrid`] (B-CPSO-FF, Eqs. 22-24): the paper's four metaheuristics, Table 5 defaults.
+//! - [`PathProblem`]: the path problem (Eq. 12 plus a penalty inside grown footprints).
+//! - [`polish()`]: a documented post-processing (shortcut + pattern search), not in the paper,
 //!   applied equally to every metaheuristic and counted in its evaluations.
-//! - [`plan`]: one call from a scenario to a checked [`PlanResult`]; [`bench`] runs many.
+//! - [`plan()`]: one call from a scenario to a checked [`PlanResult`]; [`bench`](mod@bench) runs many.
 
 mod bees;
 mod cost;
@@ -107,12 +107,12 @@ pub struct PlanOptions {
     pub population: usize,
     /// Clearance around the footprints, m (2.0). >= 0.
     pub clearance_m: f64,
-    /// Guide waypoints K (3, i.e. 6 weights; see [`cost`]). 1..=64.
+    /// Guide waypoints K (3, i.e. 6 weights; see [`PathProblem`]). 1..=64.
     pub waypoints: usize,
     /// Largest perpendicular offset of a waypoint from the start-target line, as a fraction of
     /// the line's length (0.3). > 0.
     pub spread: f64,
-    /// Decode with the repair of [`cost`] (waypoints pushed out of footprints, legs detoured
+    /// Decode with the repair of [`PathProblem`] (waypoints pushed out of footprints, legs detoured
     /// around the first footprint they cross) (true). `false` is the plain penalty method.
     pub repair: bool,
     /// Penalty per metre inside a grown footprint or outside the area (100). > 1.
