@@ -55,6 +55,10 @@ const STATE_SLICES: [(Slice, &str, &str, f32, &str); 5] = [
 /// Values in the state part (before the lidar ranges).
 pub const STATE_LEN: usize = 3 * STATE_SLICES.len();
 
+/// The limit of each state slice, as a plain array for the per-step clip.
+const STATE_LIMITS: [f32; 5] =
+    [STATE_SLICES[0].3, STATE_SLICES[1].3, STATE_SLICES[2].3, STATE_SLICES[3].3, STATE_SLICES[4].3];
+
 /// The layout of an env's observation vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ObservationLayout {
@@ -135,7 +139,7 @@ impl ObservationLayout {
     }
 
     /// Writes the state part of `obs` from the drone's state and the target.
-    #[inline]
+    #[inline(always)]
     pub fn write_state(obs: &mut [f32], s: &State, target: &[f64; 3]) {
         for i in 0..3 {
             obs[i] = s.pos_world[i] as f32;
@@ -148,10 +152,10 @@ impl ObservationLayout {
 
     /// Clips the state part into its bounds (NaN, which a finite state cannot give, maps to 0
     /// rather than leave the space).
-    #[inline]
+    #[inline(always)]
     pub fn clip_state(obs: &mut [f32]) {
         for (k, v) in obs[..STATE_LEN].iter_mut().enumerate() {
-            let l = STATE_SLICES[k / 3].3;
+            let l = STATE_LIMITS[k / 3];
             *v = if v.is_nan() { 0.0 } else { v.clamp(-l, l) };
         }
     }

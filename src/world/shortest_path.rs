@@ -53,9 +53,17 @@ impl Obstacles {
     }
 
     /// Whether the segment stays out of every grown obstacle's interior.
-    #[inline]
+    // a plain loop, always inlined: the visibility search calls it in its inner loop, and LLVM
+    // left `iter().any` out of line once this file moved to its own codegen unit (12% more
+    // instructions per city reset under callgrind)
+    #[inline(always)]
     pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        !self.rects.iter().any(|r| r.segment_crosses(a, b))
+        for r in &self.rects {
+            if r.segment_crosses(a, b) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Total length of the path's parts inside grown obstacles, m.
