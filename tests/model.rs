@@ -142,3 +142,32 @@ fn moment_steps_give_tau_over_inertia() {
         assert!((q.state.euler_rates[axis] - want * DT_S).abs() < 1e-6 * (want * DT_S).abs());
     }
 }
+
+#[test]
+fn a_tilted_drone_lands_level_and_lifts_off_straight() {
+    // the ground rights the drone: a fall that ends in contact leaves it at rest, roll and pitch
+    // zero, yaw kept; it then lifts off vertically instead of flying off along its old tilt
+    let p = Params::paper();
+    let mut q = Quadrotor::new(p, Vector3::new(3.0, 4.0, 0.6));
+    q.on_ground = false;
+    q.state.euler = Vector3::new(-0.88, 0.3, 1.2);
+    let mut touched = false;
+    for _ in 0..200 {
+        if q.step(&[0.0; 4], DT_S) {
+            touched = true;
+            break;
+        }
+    }
+    assert!(touched && q.on_ground);
+    let s = q.state;
+    assert_eq!((s.euler.x, s.euler.y), (0.0, 0.0), "{s:?}");
+    assert!((s.euler.z - 1.2).abs() < 1e-12, "yaw kept: {}", s.euler.z);
+    assert_eq!((s.vel_world.norm(), s.euler_rates.norm(), s.pos_world.z), (0.0, 0.0, 0.0));
+    let (x, y) = (s.pos_world.x, s.pos_world.y);
+    let up = hover(&p).map(|t| 1.1 * t);
+    for _ in 0..100 {
+        q.step(&up, DT_S);
+    }
+    assert!(q.state.pos_world.z > 0.04, "lifted off: z = {}", q.state.pos_world.z);
+    assert!((q.state.pos_world.x - x).abs() < 1e-12 && (q.state.pos_world.y - y).abs() < 1e-12);
+}

@@ -182,3 +182,36 @@ fn invalid_values_are_refused() {
         assert!(Env::new(cfg, field(0.0)).is_err(), "{bad:?}");
     }
 }
+
+#[test]
+fn onboard_loops_fly_on_the_sensed_state() {
+    // with attitude noise, the velocity loops see a noisy attitude at every physics step: the
+    // rotor commands jitter where the noise-free loops command the same values, yet the loops
+    // still hold the commanded climb on the true state
+    use drone_buildings::env::ActionType;
+    let mk = |noise: f64| {
+        let realism = Realism { noise_attitude: noise, noise_rates: noise, ..Default::default() };
+        let cfg = EnvConfig { realism, lidar_rays: 0, action_type: ActionType::Velocity, ..Default::default() };
+        let mut e = Env::new(cfg, field(5.0)).unwrap();
+        e.reset(Some(3)).unwrap();
+        e
+    };
+    let (mut clean, mut noisy) = (mk(0.0), mk(0.02));
+    let climb = [0.0, 0.0, 0.25, 0.0]; // 0.5 m/s up
+    let mut differ = 0;
+    let (mut vz_noisy, mut vz_clean) = (0.0, 0.0);
+    for k in 0..400 {
+        clean.step(&climb).unwrap();
+        noisy.step(&climb).unwrap();
+        if clean.rotor_commands() != noisy.rotor_commands() {
+            differ += 1;
+        }
+        if k >= 200 {
+            vz_noisy += noisy.drone().state.vel_world.z / 200.0;
+            vz_clean += clean.drone().state.vel_world.z / 200.0;
+        }
+    }
+    assert!(differ >= 399, "rotor commands differed on {differ} of 400 steps");
+    assert!((vz_clean - 0.5).abs() < 0.1, "noise-free climb {vz_clean} m/s, commanded 0.5");
+    assert!((vz_noisy - vz_clean).abs() < 0.05, "mean climb under noise {vz_noisy} m/s, without {vz_clean}");
+}

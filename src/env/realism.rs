@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::observation::{ObservationLayout, STATE_LEN};
 use crate::error::{Result, config_err};
-use crate::model::{Disturbance, Params};
+use crate::model::{Disturbance, Params, State};
 
 /// Default translational drag when wind is given without a drag coefficient, N s/m: a 0.65 kg
 /// quadrotor then drifts with the wind with a time constant of M / k = 2.6 s.
@@ -187,6 +187,35 @@ impl RealismState {
             drag_linear: c.drag_linear,
             drag_angular: c.drag_angular,
         })
+    }
+
+    /// Whether the state the drone senses differs from the true one (noise on position,
+    /// velocity, attitude or rates).
+    pub fn senses_noise(&self) -> bool {
+        let c = &*self.cfg;
+        c.noise_position > 0.0 || c.noise_velocity > 0.0 || c.noise_attitude > 0.0 || c.noise_rates > 0.0
+    }
+
+    /// The state as the drone's own sensors give it to its onboard loops at one physics step:
+    /// the true state plus fresh Gaussian errors of the `obs_noise` deviations (position m,
+    /// velocity m/s, attitude rad, rates rad/s), as an IMU sample carries its own noise. Drawn
+    /// from the same stream as the observation's noise.
+    pub fn sense(&mut self, s: &State) -> State {
+        let c = *self.cfg;
+        let mut out = *s;
+        for (v, sigma) in [
+            (&mut out.pos_world, c.noise_position),
+            (&mut out.vel_world, c.noise_velocity),
+            (&mut out.euler, c.noise_attitude),
+            (&mut out.euler_rates, c.noise_rates),
+        ] {
+            if sigma > 0.0 {
+                for k in 0..3 {
+                    v[k] += sigma * gauss(&mut self.rng);
+                }
+            }
+        }
+        out
     }
 
     /// The current wind (steady plus gust), m/s.

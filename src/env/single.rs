@@ -347,12 +347,22 @@ impl Env {
     }
 
     /// Rotor commands for this physics step from the held action: directly for `rotor`, through
-    /// the controller's loops from the current state for `attitude` and `velocity`.
+    /// the onboard loops for `attitude` and `velocity`. The loops run on the state the drone
+    /// senses: the true state, or under `obs_noise` the true state with a fresh sensor error per
+    /// physics step ([`RealismState::sense`]), as a flight controller on an IMU would. They use
+    /// the nominal parameters whatever `randomize` drew, and know nothing of the rotor lag.
     #[inline]
     fn command(&mut self) -> ([f64; 4], bool) {
         let a = &self.action;
         let p = &self.cfg.params;
-        let s = &self.drone.state;
+        let sensed;
+        let s = match self.realism.as_mut() {
+            Some(r) if self.inner.is_some() && r.senses_noise() => {
+                sensed = r.sense(&self.drone.state);
+                &sensed
+            }
+            _ => &self.drone.state,
+        };
         match self.inner.as_deref_mut() {
             None => (action::rotor_commands(a, p.tf_max()), false),
             Some(InnerLoops::Attitude(c)) => {

@@ -156,7 +156,8 @@ pub fn wrap_angle(a: f64) -> f64 {
 ///
 /// The ground holds the drone: while it rests on the ground and the vertical component of
 /// thrust does not exceed its weight, nothing moves. A step that ends below z = 0 is put back
-/// on the ground at rest, and [`Quadrotor::step`] reports the touch.
+/// on the ground at rest and level (roll and pitch 0, its yaw kept: the legs stand on the flat
+/// ground, so the contact rights the drone), and [`Quadrotor::step`] reports the touch.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Quadrotor {
     pub params: Params,
@@ -212,7 +213,8 @@ impl Quadrotor {
         if next.pos_world.z < 0.0 {
             let mut pos = next.pos_world;
             pos.z = 0.0;
-            self.state = State { pos_world: pos, euler: next.euler, ..Default::default() };
+            let euler = Vector3::new(0.0, 0.0, next.euler.z);
+            self.state = State { pos_world: pos, euler, ..Default::default() };
             self.on_ground = true;
             return true;
         }

@@ -344,8 +344,10 @@ def case_snapshot_pickle() -> Case:
     env = gym.make(ENV_ID, scenario="random", action_type="velocity", control_hz=20, **REALISM)
     rng = np.random.default_rng(11)
     obs, _ = env.reset(seed=1100)
-    for _ in range(150):
-        env.step(_toward_target(obs, rng).astype(np.float32))
+    for k in range(150):
+        obs, _, te, tr, _ = env.step(_toward_target(obs, rng).astype(np.float32))
+        if te or tr:  # a snapshot mid-episode: start the next one if this one ended
+            obs, _ = env.reset(seed=1101 + k)
     c.add("snapshot", env.unwrapped.core.snapshot())
     copy = pickle.loads(pickle.dumps(env))
     same = True
