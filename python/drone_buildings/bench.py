@@ -1,5 +1,5 @@
-"""``drone-buildings bench``: env-steps per second, the raw Rust step beside one env through
-``gymnasium.make`` with its default wrappers, actions drawn beforehand, resets included.
+"""Env-steps per second: the raw Rust step beside one env through ``gymnasium.make`` with its
+default wrappers, actions drawn beforehand, resets included (``drone-buildings bench``).
 
 The actions are rotor commands around 1.1 times hover (``a = 0.1 + 0.1 N(0, 1)`` per rotor,
 clipped): the drone lifts off, tumbles and ends on the ground, a building or the ceiling,
@@ -16,12 +16,21 @@ import json
 import platform
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import drone_buildings  # noqa: F401  (registers the env)
+from drone_buildings._console import add_output_arguments, progress
 from drone_buildings.env import resolve_scenario
+
+#: Env-steps per measurement when ``--steps`` is not given: one env, and ``--vector``.
+DEFAULT_STEPS = 200_000
+DEFAULT_VECTOR_STEPS = 500_000
+#: Lidar ray counts when ``--rays`` is not given: one env, and ``--vector``.
+DEFAULT_RAYS = "0,16"
+DEFAULT_VECTOR_RAYS = "16"
 
 
 @dataclass
@@ -66,13 +75,22 @@ def bench_actions(steps: int, seed: int = 0) -> np.ndarray:
     return np.clip(0.1 + 0.1 * rng.standard_normal((steps, 4)), -1.0, 1.0).astype(np.float32)
 
 
-def run(scenario: str = "random", steps: int = 200_000, rays: tuple[int, ...] = (0, 16), seed: int = 0) -> list[StepRate]:
+def run(scenario: str = "random", steps: int = DEFAULT_STEPS, rays: tuple[int, ...] = (0, 16), seed: int = 0,
+        progress: Any = None) -> list[StepRate]:
+    """Both paths for each ray count; ``progress`` (a tqdm bar) counts the env-steps measured."""
     resolve_scenario(scenario)  # fail early on a bad name
     actions = bench_actions(steps, seed)
+    if progress is not None:
+        progress.total = 2 * len(rays) * steps
+        progress.refresh()
     out = []
     for r in rays:
-        out.append(bench_raw(scenario, r, actions, seed))
-        out.append(bench_gym(scenario, r, list(actions), seed))
+        for f, a in ((bench_raw, actions), (bench_gym, list(actions))):
+            if progress is not None:
+                progress.set_postfix_str(f"{r} rays, {'raw' if f is bench_raw else 'gymnasium.make'}")
+            out.append(f(scenario, r, a, seed))
+            if progress is not None:
+                progress.update(steps)
     return out
 
 
@@ -83,43 +101,68 @@ class VectorRate:
     vector_env: float
     sync_vector_env: float
     bytes_per_env: int
+    #: env-steps measured on each path (``vector_steps(num_envs, env_steps)``) and lidar rays
+    env_steps: int = 0
+    lidar_rays: int = 16
 
     @property
     def speedup(self) -> float:
         return self.vector_env / self.sync_vector_env
 
 
+def vector_steps(n: int, env_steps: int) -> int:
+    """Env-steps ``bench_vector`` measures per path for a batch of ``n``: ``env_steps``
+    rounded down to whole batch steps, at least 20 batch steps."""
+    return max(env_steps // n, 20) * n
+
+
 def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 1024), lidar_rays: int = 16,
-                 env_steps: int = 500_000, num_threads: int = 0,
-                 seed: int = 0) -> list[VectorRate]:
+                 env_steps: int = DEFAULT_VECTOR_STEPS, num_threads: int = 0,
+                 seed: int = 0, progress: Any = None) -> list[VectorRate]:
     """Env-steps per second of the Rust batch (raw, GIL released), of ``make_vec``'s VectorEnv
     stepped from Python (infos included), and of Gymnasium's ``SyncVectorEnv`` over N single
-    envs, in the same run, with the same pre-drawn actions for the same number of steps."""
+    envs, in the same run, with the same pre-drawn actions for the same number of steps
+    (``vector_steps(n, env_steps)``). ``progress`` (a tqdm bar whose total the caller sets) is
+    advanced between the timed loops, never inside them."""
     from drone_buildings.vector import DroneBuildingsVectorEnv
+
+    def start(n: int, path: str) -> None:
+        if progress is not None:
+            progress.set_postfix_str(f"N={n} {path}")
+
+    def done(steps: int) -> None:
+        if progress is not None:
+            progress.update(steps)
 
     out = []
     for n in sizes:
-        t_steps = max(env_steps // n, 20)
+        t_steps = vector_steps(n, env_steps) // n
         actions = bench_actions(t_steps * n, seed).reshape(t_steps, n, 4)
         v = DroneBuildingsVectorEnv(n, scenario=scenario, lidar_rays=lidar_rays, num_threads=num_threads)
         v.reset(seed=seed)
+        start(n, "Rust batch")
         raw = t_steps * n / v.core.run_actions(actions)
+        done(t_steps * n)
         v.reset(seed=seed)
+        start(n, "make_vec")
         t0 = time.perf_counter()
         for a in actions:
             v.step(a)
         vec = t_steps * n / (time.perf_counter() - t0)
+        done(t_steps * n)
         # the same actions for the same number of steps: both see the same mix of take-off,
         # flight, crashes and autoresets
         sync = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="sync",
                             scenario=scenario, lidar_rays=lidar_rays)
         sync.reset(seed=seed)
+        start(n, "SyncVectorEnv")
         t0 = time.perf_counter()
         for a in actions:
             sync.step(a)
         syn = t_steps * n / (time.perf_counter() - t0)
         sync.close()
-        out.append(VectorRate(n, raw, vec, syn, v.core.bytes_per_env))
+        done(t_steps * n)
+        out.append(VectorRate(n, raw, vec, syn, v.core.bytes_per_env, t_steps * n, lidar_rays))
     return out
 
 
@@ -145,34 +188,64 @@ def format_table(rates: list[StepRate]) -> str:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="random", help="built-in name, 'random' (default: a procedural city per reset, buildings within sensor range) or a .toml path")
-    p.add_argument("--steps", type=int, default=200_000, help="env steps per measurement (default 200000)")
-    p.add_argument("--rays", default="0,16", help="comma-separated lidar ray counts (default 0,16)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenario", default="random", help="built-in name, 'random' (default: a procedural city per reset, "
+                   "buildings within sensor range; case1 for --vector) or a .toml path")
+    p.add_argument("--steps", type=int, default=None,
+                   help=f"env-steps per measurement (default {DEFAULT_STEPS}; {DEFAULT_VECTOR_STEPS} per path and "
+                   "batch size for --vector)")
+    p.add_argument("--rays", default=None,
+                   help=f"comma-separated lidar ray counts (default {DEFAULT_RAYS}; {DEFAULT_VECTOR_RAYS} for --vector, "
+                   "one table per count)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pre-drawn actions and of the resets (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--vector", action="store_true",
                    help="the batched env: N = 1, 16, 256, 1024 (16 rays) beside SyncVectorEnv")
-    p.add_argument("--sizes", default="1,16,256,1024", help="batch sizes for --vector")
+    p.add_argument("--sizes", default="1,16,256,1024", help="comma-separated batch sizes for --vector (default 1,16,256,1024)")
     p.add_argument("--threads", type=int, default=0, help="threads of the batch for --vector (0: one per core)")
 
 
+def _ints(text: str, option: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(x) for x in str(text).split(",") if x.strip())
+    except ValueError:
+        raise SystemExit(f"{option} takes comma-separated integers; got {text!r}") from None
+    if not values or min(values) < 0:
+        raise SystemExit(f"{option} takes comma-separated integers >= 0; got {text!r}")
+    return values
+
+
 def main_from_args(args: argparse.Namespace) -> int:
-    if args.steps <= 0:
+    if args.steps is not None and args.steps <= 0:
         raise SystemExit("--steps must be a positive integer")
     if args.vector:
-        sizes = tuple(int(n) for n in str(args.sizes).split(",") if n.strip())
-        vrates = bench_vector(args.scenario if args.scenario != "random" else "case1", sizes,
-                              num_threads=args.threads, seed=args.seed)
+        steps = DEFAULT_VECTOR_STEPS if args.steps is None else args.steps
+        sizes = _ints(args.sizes, "--sizes")
+        if min(sizes) < 1:
+            raise SystemExit("--sizes must be positive")
+        rays = _ints(DEFAULT_VECTOR_RAYS if args.rays is None else args.rays, "--rays")
+        scenario = args.scenario if args.scenario != "random" else "case1"
+        tables: list[tuple[int, list[VectorRate]]] = []
+        with progress(args, total=3 * len(rays) * sum(vector_steps(n, steps) for n in sizes),
+                      desc="bench --vector", unit="env-step", unit_scale=True) as bar:
+            for r in rays:
+                tables.append((r, bench_vector(scenario, sizes, lidar_rays=r, env_steps=steps,
+                                               num_threads=args.threads, seed=args.seed, progress=bar)))
         if args.json:
-            print(json.dumps([dict(asdict(r), speedup=r.speedup) for r in vrates]))
+            print(json.dumps([dict(asdict(v), speedup=v.speedup) for _, vr in tables for v in vr]))
         else:
-            print("env-steps per second, 16 lidar rays, rotor actions 0.1 + 0.1 N(0, 1), autoresets included")
-            print("Rust batch: raw, GIL released; make_vec: the VectorEnv stepped from Python with infos;")
-            print("ratio: make_vec over Gymnasium's SyncVectorEnv of N single envs, in this run")
-            print(format_vector_table(vrates))
+            for i, (r, vrates) in enumerate(tables):
+                if i:
+                    print()
+                print(f"env-steps per second on {scenario}, {r} lidar rays, rotor actions 0.1 + 0.1 N(0, 1), "
+                      "autoresets included")
+                print("Rust batch: raw, GIL released; make_vec: the VectorEnv stepped from Python with infos;")
+                print("ratio: make_vec over Gymnasium's SyncVectorEnv of N single envs, in this run")
+                print(format_vector_table(vrates))
         return 0
-    rays = tuple(int(r) for r in str(args.rays).split(",") if r.strip())
-    rates = run(args.scenario, args.steps, rays, args.seed)
+    steps = DEFAULT_STEPS if args.steps is None else args.steps
+    rays = _ints(DEFAULT_RAYS if args.rays is None else args.rays, "--rays")
+    with progress(args, desc="bench", unit="env-step", unit_scale=True) as bar:
+        rates = run(args.scenario, steps, rays, args.seed, progress=bar)
     if args.json:
         print(json.dumps({"machine": platform.processor() or platform.machine(),
                           "results": [dict(asdict(r), steps_per_s=r.steps_per_s) for r in rates]}))
@@ -183,8 +256,10 @@ def main_from_args(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m drone_buildings.bench", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m drone_buildings.bench",
+                                description=__doc__.split("\n\n")[0].replace("``", "'"))
     add_arguments(p)
+    add_output_arguments(p, top_level=True)
     return main_from_args(p.parse_args(argv))
 
 
