@@ -231,6 +231,17 @@ def _summary(name: str, suite: str, d: dict[str, np.ndarray]) -> dict[str, Any]:
     }
 
 
+#: What the planner bench says when mealpy is missing (its rows and the ``x hybrid`` column stay empty).
+MEALPY_MISSING = "mealpy not installed: no mealpy-pso rows to compare with; pip install 'drone-buildings[bench]'"
+
+
+def mealpy_available() -> bool:
+    """Whether mealpy (the ``[bench]`` extra) can be imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("mealpy") is not None
+
+
 def _mealpy_pso(
     scs: list[Scenario], seeds: Iterable[int], iterations: int, population: int, clearance: float, repair: bool, polish: bool
 ) -> dict[str, np.ndarray] | None:
@@ -294,6 +305,7 @@ def bench_planners(
     mealpy_seeds: int | None = None,
     repair: bool = True,
     polish: bool = True,
+    progress: Any = None,
 ) -> list[dict[str, Any]]:
     """The planner benchmark: every algorithm on ``case1`` and ``case2`` over
     ``seeds`` seeds and on ``cities`` procedural cities (``Scenario.random(seed=i)``, planner
@@ -309,6 +321,8 @@ def bench_planners(
     per plan), ... ``repair`` / ``polish`` switch the decoder repair and the post-processing
     off for every algorithm alike (the plain penalty method of the paper).
     Format it with :func:`format_bench_table`. The loops over runs are in Rust, GIL released.
+    ``progress``, a tqdm bar (or anything with ``total``, ``refresh()`` and ``update(n)``), counts
+    the plans as they finish, one suite and algorithm at a time.
     """
     for name, v in (("seeds", seeds), ("cities", cities)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
@@ -318,6 +332,15 @@ def bench_planners(
         suites += [("case1", [Scenario.builtin("case1")], list(range(seeds))), ("case2", [Scenario.builtin("case2")], list(range(seeds)))]
     if cities > 0:
         suites.append((f"{cities} cities", [Scenario.random(seed=i) for i in range(cities)], [0]))
+    use_mealpy = mealpy and mealpy_available()
+
+    def mealpy_seeds_of(scs: list[Scenario], sd: list[int]) -> list[int]:
+        return sd if mealpy_seeds is None or len(scs) > 1 else list(range(mealpy_seeds))
+
+    if progress is not None:
+        progress.total = sum(len(scs) * (len(sd) * len(algorithms) + (len(mealpy_seeds_of(scs, sd)) if use_mealpy else 0))
+                             for _, scs, sd in suites)
+        progress.refresh()
     rows: list[dict[str, Any]] = []
     for suite, scs, sd in suites:
         hybrid_ms = None
@@ -329,14 +352,18 @@ def bench_planners(
             if alg == "hybrid":
                 hybrid_ms = row["ms_median"]
             rows.append(row)
-        if mealpy:
-            ms = sd if mealpy_seeds is None or len(scs) > 1 else list(range(mealpy_seeds))
+            if progress is not None:
+                progress.update(len(scs) * len(sd))
+        if use_mealpy:
+            ms = mealpy_seeds_of(scs, sd)
             d = _mealpy_pso(scs, ms, iterations, population, clearance, repair, polish)
             if d is not None:
                 row = _summary("mealpy-pso", suite, d)
                 if hybrid_ms:
                     row["time_ratio_vs_hybrid"] = row["ms_median"] / hybrid_ms
                 rows.append(row)
+            if progress is not None:
+                progress.update(len(scs) * len(ms))
     return rows
 
 
@@ -355,6 +382,9 @@ def format_bench_table(rows: list[dict[str, Any]]) -> str:
             f"{100 * r['reach_1pct_of_optimum']:>5.0f}% {r['evals_to_1pct_of_optimum_median']:>9.0f} "
             f"{r['evaluations_median']:>6.0f} {r['ms_median']:>8.2f} {('' if ratio is None else f'{ratio:.1f}'):>8}"
         )
+    lines.append("x hybrid: mealpy-pso's time per plan over hybrid's, in the same suite")
+    if not any(r["algorithm"] == "mealpy-pso" for r in rows):
+        lines.append(MEALPY_MISSING if not mealpy_available() else "mealpy-pso was not run (mealpy=False)")
     return "\n".join(lines)
 
 
