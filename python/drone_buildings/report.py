@@ -19,12 +19,12 @@ import html
 import json
 import math
 import os
-import sys
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from drone_buildings import _console
 from drone_buildings._core import ConfigError, Scenario
 from drone_buildings.evaluate.records import RESULTS_JSONL, SCENARIO_DIR, SUMMARY_MD, read_records, safe_name, write_csv
 from drone_buildings.evaluate.stats import summarize, summary_markdown
@@ -216,10 +216,10 @@ def _md_table_to_html(md: str) -> str:
     return "\n".join(out)
 
 
-def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "report") -> list[Path]:
+def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "report", progress: Any = None) -> list[Path]:
     """Writes the summary, the pictures and ``index.html`` for a results folder into ``out``;
     returns the files written. ``ConfigError`` if ``results`` holds no records or ``out`` is
-    not writable."""
+    not writable. ``progress`` (a tqdm bar) counts the pictures drawn."""
     res, dst = Path(results), Path(out)
     if not (res / RESULTS_JSONL).is_file():
         raise ConfigError(f"{str(res)!r} is not a results folder (no {RESULTS_JSONL}); run drone-buildings evaluate first")
@@ -239,26 +239,37 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
     write_csv(records, dst / "results.csv")
     written += [dst / SUMMARY_MD, dst / "results.csv"]
     figures: list[tuple[str, str]] = []
-    plot_success(records, dst / "success_rate.png")
-    figures.append(("success_rate.png", "Success rate per policy and scenario family"))
-    plot_length_ratio(records, dst / "length_ratio.png")
-    figures.append(("length_ratio.png", "Distribution of flown / optimal length"))
-
     known = load_scenarios(res)
     colors = _colors(sorted({r["policy"] for r in records}))
     names = list(dict.fromkeys(r["scenario"] for r in records))
     fixed = [n for n in names if not n.startswith("random/")]
     randoms = sorted((n for n in names if n.startswith("random/")), key=lambda n: int(n[7:]) if n[7:].isdigit() else 0)
-    for name in fixed + randoms[:1]:
+    mapped = fixed + randoms[:1]
+
+    def drawn(n: int = 1) -> None:
+        if progress is not None:
+            progress.update(n)
+
+    if progress is not None:
+        progress.total = 2 + 2 * len(mapped)
+        progress.refresh()
+    plot_success(records, dst / "success_rate.png")
+    figures.append(("success_rate.png", "Success rate per policy and scenario family"))
+    drawn()
+    plot_length_ratio(records, dst / "length_ratio.png")
+    figures.append(("length_ratio.png", "Distribution of flown / optimal length"))
+    drawn()
+    for name in mapped:
         sc = _scenario_for(name, known)
-        if sc is None:
-            continue
-        trajs = _trajectories(records, res, name)
-        if not trajs:
+        trajs = _trajectories(records, res, name) if sc is not None else []
+        if sc is None or not trajs:
+            drawn(2)
             continue
         stem = f"trajectories_{safe_name(name)}"
         plot_trajectories_2d(sc, trajs, colors, f"{name}: flown trajectories (top view)", dst / f"{stem}_2d.png")
+        drawn()
         plot_trajectories_3d(sc, trajs, colors, f"{name}: flown trajectories", dst / f"{stem}_3d.png")
+        drawn()
         figures += [(f"{stem}_2d.png", f"{name}, top view"), (f"{stem}_3d.png", f"{name}, 3-D")]
     written += [dst / f for f, _ in figures]
 
@@ -282,14 +293,17 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
 
 def add_report_arguments(p: argparse.ArgumentParser) -> None:
     """The ``drone-buildings report`` options."""
-    p.add_argument("results", help="a results folder written by drone-buildings evaluate")
+    p.add_argument("results", help="a results folder written by drone-buildings evaluate (e.g. results/)")
     p.add_argument("--out", default="report", help="where to write the report (default report/)")
 
 
 def report_main(args: argparse.Namespace) -> int:
-    files = report(args.results, args.out)
+    """``drone-buildings report``: writes the report and prints its summary table."""
+    with _console.progress(args, desc="report", unit="picture") as bar:
+        files = report(args.results, args.out, progress=bar)
     print(Path(args.out, SUMMARY_MD).read_text(), end="")
-    print(f"wrote {len(files)} files; open {Path(args.out) / 'index.html'}", file=sys.stderr)
+    _console.wrote(args, f"{_console.plural(len(files), 'file')} to {_console.folder(args.out)} "
+                   f"(open {Path(args.out) / 'index.html'})", files)
     return 0
 
 

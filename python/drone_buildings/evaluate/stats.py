@@ -8,8 +8,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from drone_buildings._console import plural
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M
-
 
 _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
          2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
@@ -114,7 +114,7 @@ def summary_markdown(records: Sequence[Mapping[str, Any]]) -> str:
     lines = [
         "# Evaluation summary",
         "",
-        f"{len(records)} episodes. Values are mean ± half-width of the 95% confidence interval "
+        f"{plural(len(records), 'episode')}. Values are mean ± half-width of the 95% confidence interval "
         "(Student t; success rate: Wilson score interval). Flown / optimal and time to target "
         f"are over successful episodes; optimal = exact shortest path with {OPTIMAL_CLEARANCE_M:g} m "
         "clearance (visibility graph).",
