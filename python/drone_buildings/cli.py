@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -24,8 +25,9 @@ import numpy as np
 
 import drone_buildings
 from drone_buildings import DroneBuildingsError, bench
+from drone_buildings._console import add_output_arguments, folder, note, plural, progress, verbosity, wrote
 from drone_buildings.env import resolve_scenario
-from drone_buildings.evaluate import add_evaluate_arguments, evaluate_main
+from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
 from drone_buildings.report import add_report_arguments, report_main
 
 POLICIES = ("planner-pid", "random", "hover")
@@ -62,15 +64,23 @@ def cmd_fly(args: argparse.Namespace) -> int:
             env.unwrapped.set_planned_path(scenario.optimal_path(2.0))
         except DroneBuildingsError:
             pass
+    if args.plots and baseline is None:
+        note(args, f"--plots needs --policy planner-pid: no flight figures for --policy {args.policy}")
+    # simulated seconds; the planner-PID flight lasts about as long as its trajectory
+    duration = None if baseline is None or baseline.trajectory is None else math.ceil(baseline.trajectory.duration)
+    bar = progress(args, total=duration, desc=f"fly {scenario.name}", unit="sim s")
     total, steps = 0.0, 0
     t0 = time.process_time()
     while True:
         obs, reward, terminated, truncated, info = env.step(act(obs))
         total += float(reward)
         steps += 1
+        if steps % 100 == 0 and int(info["time"]) > bar.n:
+            bar.update(int(info["time"]) - bar.n)
         if terminated or truncated:
             break
     cpu = time.process_time() - t0
+    bar.close()
     result: dict = {
         "scenario": scenario.name,
         "policy": args.policy if baseline is None else baseline.name,
@@ -103,9 +113,12 @@ def cmd_fly(args: argparse.Namespace) -> int:
     else:
         for k, v in result.items():
             if k == "metrics":
+                # the flight's metrics, less those the episode's lines above already give
+                # (energy, steps; and cpu_s, which the pilot does not measure inside the env)
                 for mk, mv in v.items():
-                    print(f"{mk:>34}: {mv:.6g}" if isinstance(mv, float) else f"{mk:>34}: {mv}")
-            elif k != "plots":
+                    if mk not in result:
+                        print(f"{mk:>34}: {mv:.6g}" if isinstance(mv, float) else f"{mk:>34}: {mv}")
+            elif k not in ("plots", "picture"):
                 print(f"{k:>34}: {v:.6g}" if isinstance(v, float) else f"{k:>34}: {v}")
         if baseline is not None:
             tuning = ("On-line MSE (CPSO)" if args.online else "Off-line MSE (CPSO)" if args.tune
@@ -115,6 +128,17 @@ def cmd_fly(args: argparse.Namespace) -> int:
             print()
             print(plots.table7([row]))
     env.close()
+    written = [Path(p) for p in result.get("plots", [])]
+    parts = []
+    if written:
+        parts.append(f"{plural(len(written), 'plot')} to {folder(args.plots)}")
+    if args.out:
+        parts.append(f"the episode's picture to {args.out}")
+        written.append(Path(args.out))
+    if parts:
+        wrote(args, " and ".join(parts), written)
+    else:
+        note(args, "no files written: --plots DIR writes Figs. 8-13, --out FILE.png the episode's picture")
     return 0 if (baseline is None or info["is_success"]) else 1
 
 
@@ -151,14 +175,19 @@ def cmd_plan(args: argparse.Namespace) -> int:
         opt = "n/a" if r.optimal_length is None else f"{r.optimal_length:.2f} m"
         print(f"{scenario.name} {r.algorithm} seed {args.seed}: length {r.length:.2f} m, optimum {opt}, gap {gap}, "
               f"collision-free {r.collision_free}, {r.evaluations} evaluations, {1000 * r.seconds:.2f} ms")
+    if args.plot:
+        wrote(args, f"the map with the path and the cost per iteration to {args.plot}", [args.plot])
     return 0 if r.collision_free else 1
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.planners:
-        from drone_buildings.planning import bench_planners, format_bench_table
+        from drone_buildings.planning import MEALPY_MISSING, bench_planners, format_bench_table, mealpy_available
 
-        rows = bench_planners(seeds=args.plan_seeds, cities=args.cities)
+        if args.json and not mealpy_available():  # the table says it in its last line
+            note(args, MEALPY_MISSING)
+        with progress(args, desc="bench planners", unit="run") as bar:
+            rows = bench_planners(seeds=args.plan_seeds, cities=args.cities, progress=bar)
         print(json.dumps(rows) if args.json else format_bench_table(rows))
         return 0
     return bench.main_from_args(args)
@@ -179,8 +208,10 @@ def cmd_paper(args: argparse.Namespace) -> int:
     out = Path(args.out)
     rows = []
     lines = []
+    bar = progress(args, total=2 * len(PAPER_PLANNERS), desc="paper: flights", unit="flight")
     for case in ("case1", "case2"):
         for alg in PAPER_PLANNERS:
+            bar.set_postfix_str(f"{case} {alg}")
             env = gym.make("DroneBuildings-v0", scenario=case)
             policy = PlannerPidPolicy(alg, speed=args.speed, online_tuning=args.online, seed=args.seed)
             r = fly_episode(env, policy, seed=args.seed)
@@ -191,17 +222,21 @@ def cmd_paper(args: argparse.Namespace) -> int:
             lines.append(f"{case:6} {alg:8} plan {policy.plan.length:7.2f} m (optimum {policy.plan.optimal_length:.2f}, "
                          f"paper's hybrid {'310' if case == 'case1' else '337'}), flown {info['path_length']:7.2f} m in "
                          f"{info['time']:6.1f} s, success {info['is_success']}, contact {info['collision']}")
+            bar.update()
+    bar.close()
     print("Planned and flown paths:")
     print("\n".join(lines))
     print()
     print("Table 7 of the paper, with our flights below its rows:")
     print(plots.table7(rows))
     policies = [f"planner-pid:{a}" for a in PAPER_PLANNERS]
-    evaluate(policies, ["case1", "case2"], episodes=args.episodes, seed=args.seed, workers=args.workers,
-             out=str(out / "results"), progress=False)
-    written = report(str(out / "results"), str(out / "report"))
-    print()
-    print(f"evaluation records: {out / 'results'}; report: {out / 'report' / 'index.html'} ({len(written)} files)")
+    records = evaluate(policies, ["case1", "case2"], episodes=args.episodes, seed=args.seed, workers=args.workers,
+                       out=str(out / "results"), progress=verbosity(args) >= 0)
+    with progress(args, desc="paper: report", unit="picture") as bar:
+        written = report(str(out / "results"), str(out / "report"), progress=bar)
+    wrote(args, f"{plural(len(records), 'record')} to {out / 'results' / RESULTS_JSONL} and "
+          f"{plural(len(written), 'file')} to {folder(out / 'report')} (open {out / 'report' / 'index.html'})",
+          [out / "results" / RESULTS_JSONL, *written])
     return 0
 
 
@@ -216,36 +251,60 @@ def cmd_scenario(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="drone-buildings", description="DroneBuildings-v0: a quadrotor flying between buildings.")
+    p = argparse.ArgumentParser(
+        prog="drone-buildings",
+        description="DroneBuildings-v0: a quadrotor flying between buildings. Fly the paper's planner-PID "
+        "baseline, plan paths, run the paper's comparison, evaluate policies and report on them, "
+        "measure the env's speed, or print a scenario.",
+        epilog="Run 'drone-buildings COMMAND --help' for a command's options. -q / -v work before or after "
+        "the command.")
     p.add_argument("--version", action="version", version=drone_buildings.__version__)
-    sub = p.add_subparsers(dest="command", required=True)
+    add_output_arguments(p, top_level=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    fly = sub.add_parser("fly", help="fly one episode (default: the planner-PID baseline) and report it")
-    fly.add_argument("scenario", nargs="?", default="case1", help="case1, case2, random or a .toml path")
-    fly.add_argument("--policy", default="planner-pid", choices=POLICIES)
-    fly.add_argument("--algorithm", default="hybrid", help="planner: cpso, firefly, bees, hybrid, visibility")
+    def command(name: str, help: str, description: str) -> argparse.ArgumentParser:
+        c = sub.add_parser(name, help=help, description=description)
+        add_output_arguments(c)
+        return c
+
+    fly = command("fly", "fly one episode (default: the planner-PID baseline) and report it",
+                  "Fly one episode through the env, by default with the paper's baseline (a planned path "
+                  "tracked by six PID loops): print the episode's metrics and a row of the paper's Table 7; "
+                  "--plots writes Figs. 8-13, --out the episode's top-down picture. Exit code 1 if the "
+                  "baseline does not reach the target.")
+    fly.add_argument("scenario", nargs="?", default="case1", help="case1 (default), case2, random or a .toml path")
+    fly.add_argument("--policy", default="planner-pid", choices=POLICIES,
+                     help="who flies: planner-pid (default), random (uniform actions) or hover (zero actions)")
+    fly.add_argument("--algorithm", default="hybrid", help="planner: cpso, firefly, bees, hybrid (default) or visibility")
     fly.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1)")
     fly.add_argument("--online", action="store_true", help="re-tune the PID gains online during flight")
     fly.add_argument("--tune", action="store_true", help="tune the PID gains offline with chaotic PSO first")
-    fly.add_argument("--plots", default=None, metavar="DIR", help="write Figs. 8-13 as PNG files here")
-    fly.add_argument("--seed", type=int, default=0)
-    fly.add_argument("--lidar-rays", type=int, default=16)
-    fly.add_argument("--out", default=None, help="write the episode's picture here (PNG)")
-    fly.add_argument("--json", action="store_true", help="print one JSON object")
+    fly.add_argument("--plots", default=None, metavar="DIR", help="write Figs. 8-13 as PNG files into this folder")
+    fly.add_argument("--seed", type=int, default=0, help="reset seed, also the planner's (default 0)")
+    fly.add_argument("--lidar-rays", type=int, default=16, help="horizontal range-sensor rays (default 16)")
+    fly.add_argument("--out", default=None, metavar="FILE", help="write the episode's top-down picture here (PNG)")
+    fly.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     fly.set_defaults(func=cmd_fly)
 
-    pl = sub.add_parser("plan", help="plan a path and compare it with the exact optimum")
-    pl.add_argument("scenario", nargs="?", default="case1", help="case1, case2, random or a .toml path")
-    pl.add_argument("--algorithm", default="hybrid", help="cpso, firefly, bees, hybrid or visibility")
-    pl.add_argument("--seed", type=int, default=0)
-    pl.add_argument("--iterations", type=int, default=50)
-    pl.add_argument("--population", type=int, default=50)
-    pl.add_argument("--clearance", type=float, default=2.0, help="m (default 2)")
-    pl.add_argument("--plot", default=None, help="write the map with the path and the cost per iteration (PNG)")
-    pl.add_argument("--json", action="store_true", help="print one JSON object")
+    pl = command("plan", "plan a path and compare it with the exact optimum",
+                 "Plan one path with a metaheuristic (or the exact visibility-graph planner) and print its "
+                 "length beside the exact optimum, the gap, the evaluations spent and the time. Exit code 1 "
+                 "if the path touches a building's footprint grown by the clearance.")
+    pl.add_argument("scenario", nargs="?", default="case1", help="case1 (default), case2, random or a .toml path")
+    pl.add_argument("--algorithm", default="hybrid", help="cpso, firefly, bees, hybrid (default) or visibility")
+    pl.add_argument("--seed", type=int, default=0, help="the planner's seed, also the city's for 'random' (default 0)")
+    pl.add_argument("--iterations", type=int, default=50, help="iterations (default 50, the paper's Table 5)")
+    pl.add_argument("--population", type=int, default=50, help="agents per iteration (default 50, the paper's Table 5)")
+    pl.add_argument("--clearance", type=float, default=2.0, help="distance kept from the buildings, m (default 2)")
+    pl.add_argument("--plot", default=None, metavar="FILE",
+                    help="write the map with the path and the cost per iteration here (PNG)")
+    pl.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     pl.set_defaults(func=cmd_plan)
 
-    b = sub.add_parser("bench", help="env-steps per second (--vector: batched; --planners: planners)")
+    b = command("bench", "env-steps per second (--vector: batched; --planners: planners)",
+                "Measure env-steps per second: the raw Rust step beside one env through gymnasium.make "
+                "(default), the batched env beside Gymnasium's SyncVectorEnv (--vector), or the planners "
+                "against the exact optimum, beside mealpy's PSO if installed (--planners).")
     bench.add_arguments(b)
     b.add_argument("--planners", action="store_true",
                    help="the four planners on case1/case2 over seeds and on procedural cities, beside mealpy's PSO")
@@ -253,27 +312,37 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--cities", type=int, default=100, help="procedural cities for --planners (default 100)")
     b.set_defaults(func=cmd_bench)
 
-    pp = sub.add_parser("paper", help="the main job: the four planners with the PID on case1 and case2, "
-                        "Table 7 and the report")
+    pp = command("paper", "the main job: the four planners with the PID on case1 and case2, Table 7 and the report",
+                 "The main job: each of the four planners with the PID controller, flown through the env on "
+                 "the paper's two cases; prints the paths and the comparison in the form of the paper's "
+                 "Table 7, then writes the evaluation records (OUT/results/) and the report (OUT/report/).")
     pp.add_argument("--out", default="paper", help="folder for the results and the report (default paper/)")
     pp.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1, as the paper)")
     pp.add_argument("--online", action="store_true", help="tune the gains online")
-    pp.add_argument("--seed", type=int, default=0)
+    pp.add_argument("--seed", type=int, default=0, help="reset and planner seed of the flights (default 0)")
     pp.add_argument("--episodes", type=int, default=3, help="evaluation episodes per planner and case (default 3)")
     pp.add_argument("--workers", type=int, default=1, help="worker processes for the evaluation (default 1)")
     pp.set_defaults(func=cmd_paper)
 
-    ev = sub.add_parser("evaluate", help="every policy on every scenario, one record per episode (resumable)")
+    ev = command("evaluate", "every policy on every scenario, one record per episode (resumable)",
+                 "Fly every policy on every scenario, one record per episode in OUT/results.jsonl (with "
+                 "results.csv, summary.md, the scenarios and the trajectories), in worker processes or on "
+                 "Ray; print the summary. A rerun into the same folder flies only the missing episodes.")
     add_evaluate_arguments(ev)
     ev.set_defaults(func=evaluate_main)
 
-    rp = sub.add_parser("report", help="summary, pictures and an HTML page from an evaluate results folder")
+    rp = command("report", "summary, pictures and an HTML page from an evaluate results folder",
+                 "Write the summary table, the success-rate and length-ratio pictures, the flown "
+                 "trajectories over each fixed scenario and an index.html page from a results folder "
+                 "of 'drone-buildings evaluate'.")
     add_report_arguments(rp)
     rp.set_defaults(func=report_main)
 
-    sc = sub.add_parser("scenario", help="print a scenario as TOML with its optimal lengths")
+    sc = command("scenario", "print a scenario as TOML with its optimal lengths",
+                 "Print a scenario as TOML (the format Scenario.from_toml and every command read), with "
+                 "its straight-line length and the exact optimum at 0, 1, 2 and 3 m clearance.")
     sc.add_argument("name", help="case1, case2, random or a .toml path")
-    sc.add_argument("--seed", type=int, default=0, help="seed for 'random'")
+    sc.add_argument("--seed", type=int, default=0, help="the city's seed for 'random' (default 0)")
     sc.set_defaults(func=cmd_scenario)
     return p
 
