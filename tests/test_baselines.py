@@ -125,8 +125,11 @@ def test_fly_command_writes_the_figures(tmp_path):
 def test_paper_command_prints_table7_and_writes_the_report(tmp_path, capsys):
     from drone_buildings.cli import main
 
-    assert main(["paper", "--out", str(tmp_path), "--speed", "5", "--episodes", "1"]) == 0
-    out = capsys.readouterr().out
+    assert main(["paper", "--out", str(tmp_path), "--speed", "5", "--episodes", "1", "-q"]) == 0
+    out, err = capsys.readouterr()
+    n = len(list((tmp_path / "report").iterdir()))
+    assert err.strip() == (f"wrote 8 records to {tmp_path / 'results' / 'results.jsonl'} and {n} files to "
+                           f"{tmp_path / 'report'}/ (open {tmp_path / 'report' / 'index.html'})")
     assert "paper: PID, CPSO tuning" in out and out.count("ours: case") == 8
     assert (tmp_path / "report" / "index.html").exists()
     assert (tmp_path / "results" / "results.jsonl").read_text().count("\n") == 8
