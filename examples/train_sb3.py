@@ -52,6 +52,8 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--checkpoint-every", type=int, default=100_000, help="timesteps between checkpoints")
     p.add_argument("--out", default="runs/sb3")
+    p.add_argument("--torch-threads", type=int, default=1,
+                   help="torch's intra-op threads (default 1: see below)")
     p.add_argument("--smoke", action="store_true", help="a tiny budget (seconds), for the tests")
     args = p.parse_args()
     if args.smoke:
@@ -59,8 +61,13 @@ def main() -> int:
         args.checkpoint_every = 256
 
     import stable_baselines3 as sb3
+    import torch
     from stable_baselines3.common.callbacks import CheckpointCallback
     from stable_baselines3.common.vec_env import VecMonitor
+
+    # These policies are small MLPs: torch's threads cost more in synchronisation than they give
+    # (PPO learn(20000) here: 107 s with torch's default two threads on 2 cores, 14 s with one).
+    torch.set_num_threads(args.torch_threads)
 
     from drone_buildings.sb3 import make_vec_env
 
@@ -87,8 +94,9 @@ def main() -> int:
                         tensorboard_log=tb, device="cpu", verbose=0)
     ckpt = CheckpointCallback(save_freq=max(1, args.checkpoint_every // args.n_envs),
                               save_path=str(out / "checkpoints"), name_prefix=args.algo)
+    threads = torch.get_num_threads()
     print(f"training {args.algo.upper()} for {args.timesteps} steps on {args.scenario} "
-          f"({args.n_envs} envs, {kw})")
+          f"({args.n_envs} envs, {kw}, {threads} torch thread{'' if threads == 1 else 's'})")
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, callback=ckpt, tb_log_name=args.algo)
     dt = time.perf_counter() - t0

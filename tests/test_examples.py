@@ -21,6 +21,8 @@ def test_example_runs(path, tmp_path):
                          text=True, cwd=tmp_path, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.strip()
+    if path.name == "train_sb3.py":  # torch on one thread (test_training_uses_one_torch_thread)
+        assert "1 torch thread)" in out.stdout, out.stdout
 
 
 def test_random_agent_shows_episodes_ending(tmp_path):
@@ -33,3 +35,18 @@ def test_random_agent_shows_episodes_ending(tmp_path):
     reasons = ("reached the target", "hit ", "time limit")
     assert all(any(r in line for r in reasons) for line in ended), out.stdout
     assert "max_episode_s" in path.read_text()  # a short time limit, explained beside it
+
+
+def _readme_python_blocks() -> list[str]:
+    text = (Path(__file__).parent.parent / "README.md").read_text()
+    return [b.split("\n", 1)[1] for b in text.split("```python")[1:]]
+
+
+def test_training_uses_one_torch_thread():
+    """The README's training snippet and examples/train_sb3.py run torch on one thread (several
+    times faster for these small policies on few cores) and say why; test_example_runs checks
+    that train_sb3.py reports one thread."""
+    training = [b.split("```")[0] for b in _readme_python_blocks() if "PPO(" in b]
+    assert training and all("torch.set_num_threads(1)  #" in b for b in training)
+    script = (Path(__file__).parent.parent / "examples" / "train_sb3.py").read_text()
+    assert "torch.set_num_threads(args.torch_threads)" in script and 'default=1' in script
