@@ -157,9 +157,14 @@ def test_backend_errors_are_config_errors(tmp_path, monkeypatch):
 
 
 def test_rllib_example_smoke(tmp_path):
-    """docs/rllib_train.py: one PPO iteration on DroneBuildings-v0 (skipped without RLlib, which is
-    not in the test install: RLlib 2.61 pins gymnasium==1.2.2)."""
-    pytest.importorskip("ray.rllib.algorithms.ppo", exc_type=ImportError)
+    """docs/rllib_train.py: one PPO iteration on DroneBuildings-v0. The [ray] extra brings RLlib
+    and what it imports (ray[rllib], which pins gymnasium==1.2.2); skipped only without it."""
+    pytest.importorskip("ray")
+    try:
+        import ray.rllib.algorithms.ppo  # noqa: F401
+    except ImportError as e:
+        pytest.skip(f"RLlib does not import ({e}): install the [ray] extra, pip install -e '.[ray]' "
+                    "(it carries ray[rllib], which pins gymnasium==1.2.2)")
     import subprocess
 
     script = HERE.parent / "docs" / "rllib_train.py"
@@ -168,3 +173,11 @@ def test_rllib_example_smoke(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "iteration 1: 400" in proc.stdout and "mean episode return" in proc.stdout
     assert (tmp_path / "ckpt").is_dir()
+
+
+def test_the_ray_extra_carries_rllib():
+    """README's test install (`.[test,sb3,ray]`) gets what the RLlib smoke test needs."""
+    import tomllib
+
+    extras = tomllib.loads((HERE.parent / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert any(r.startswith("ray[") and "rllib" in r.split("]")[0] for r in extras["ray"]), extras["ray"]
