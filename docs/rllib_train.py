@@ -1,14 +1,15 @@
 """Train RLlib's PPO on DroneBuildings-v0, registered through ``ray.tune.register_env``.
 
-Needs RLlib: ``pip install 'ray[rllib]'`` (RLlib 2.61 pins gymnasium==1.2.2, which drone-buildings
-accepts; install it in its own environment if the rest of your setup wants a newer gymnasium).
+Needs RLlib, which the ``[ray]`` extra brings: ``pip install 'drone-buildings[ray]'`` (it carries
+``ray[rllib]``, whose pin moves gymnasium to 1.2.2, which drone-buildings accepts; install it in
+an environment of its own if the rest of your setup wants a newer gymnasium).
 
     python docs/rllib_train.py                         # a smoke run: 1 iteration, 400 steps, 2 s episodes
     python docs/rllib_train.py --iterations 200 --batch 4000 --runners 2 --max-episode-s 120 \
         --scenario random --out /tmp/rllib-ppo
 
 It prints one line per iteration (env steps, mean episode return) and saves a checkpoint at the end
-if ``--out`` is given. Not in ``examples/`` because RLlib is not part of the test install.
+if ``--out`` is given. ``tests/test_ray.py`` runs it as a smoke test (one iteration, a checkpoint).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         from ray.rllib.algorithms.ppo import PPOConfig
         from ray.tune.registry import register_env
     except ImportError as e:
-        print(f"RLlib is not installed ({e}); pip install 'ray[rllib]'", file=sys.stderr)
+        print(f"RLlib is not installed ({e}); pip install 'drone-buildings[ray]'", file=sys.stderr)
         return 2
 
     import gymnasium
