@@ -153,7 +153,7 @@ def test_bench_planners_says_why_mealpy_is_missing(tmp_path):
     from drone_buildings.planning import mealpy_available
 
     p = run("bench", "--planners", "--plan-seeds", "1", "--cities", "1", cwd=tmp_path)
-    assert p.stdout.count("hybrid") >= 3
+    assert p.stdout.count("hybrid") >= 3 and "1 city " in p.stdout
     if mealpy_available():
         assert "mealpy-pso" in p.stdout
     else:

@@ -331,7 +331,7 @@ def bench_planners(
     if seeds > 0:
         suites += [("case1", [Scenario.builtin("case1")], list(range(seeds))), ("case2", [Scenario.builtin("case2")], list(range(seeds)))]
     if cities > 0:
-        suites.append((f"{cities} cities", [Scenario.random(seed=i) for i in range(cities)], [0]))
+        suites.append((f"{cities} {'city' if cities == 1 else 'cities'}", [Scenario.random(seed=i) for i in range(cities)], [0]))
     use_mealpy = mealpy and mealpy_available()
 
     def mealpy_seeds_of(scs: list[Scenario], sd: list[int]) -> list[int]:
