@@ -22,6 +22,9 @@ import pytest
 
 from drone_buildings.cli import build_parser
 
+#: about 20 s on 2 cores, most of it in the subprocesses
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -65,6 +66,16 @@ def progress(args: argparse.Namespace | None, total: float | None = None, desc: 
     kw.setdefault("leave", False)
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=v < 0,
                 delay=0.0 if v > 0 else PROGRESS_DELAY_S, dynamic_ncols=True, **kw)
+
+
+def status(bar: Any, text: str) -> None:
+    """Sets the bar's postfix to what runs now; redraws it only once the bar is due to show
+    (tqdm's own ``set_postfix_str`` would draw it before its delay, and then never clear it)."""
+    if getattr(bar, "disable", True):  # off, or not a tqdm bar
+        return
+    bar.set_postfix_str(text, refresh=False)
+    if time.time() - bar.start_t >= bar.delay:
+        bar.refresh()
 
 
 def note(args: argparse.Namespace | None, text: str) -> None:

@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 import drone_buildings  # noqa: F401  (registers the env)
-from drone_buildings._console import add_output_arguments, progress
+from drone_buildings._console import add_output_arguments, progress, status
 from drone_buildings.env import resolve_scenario
 
 #: Env-steps per measurement when ``--steps`` is not given: one env, and ``--vector``.
@@ -82,12 +82,11 @@ def run(scenario: str = "random", steps: int = DEFAULT_STEPS, rays: tuple[int, .
     actions = bench_actions(steps, seed)
     if progress is not None:
         progress.total = 2 * len(rays) * steps
-        progress.refresh()
     out = []
     for r in rays:
         for f, a in ((bench_raw, actions), (bench_gym, list(actions))):
             if progress is not None:
-                progress.set_postfix_str(f"{r} rays, {'raw' if f is bench_raw else 'gymnasium.make'}")
+                status(progress, f"{r} rays, {'raw' if f is bench_raw else 'gymnasium.make'}")
             out.append(f(scenario, r, a, seed))
             if progress is not None:
                 progress.update(steps)
@@ -128,7 +127,7 @@ def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 
 
     def start(n: int, path: str) -> None:
         if progress is not None:
-            progress.set_postfix_str(f"N={n} {path}")
+            status(progress, f"N={n} {path}")
 
     def done(steps: int) -> None:
         if progress is not None:

@@ -25,7 +25,7 @@ import numpy as np
 
 import drone_buildings
 from drone_buildings import DroneBuildingsError, bench
-from drone_buildings._console import add_output_arguments, folder, note, plural, progress, verbosity, wrote
+from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
 from drone_buildings.report import add_report_arguments, report_main
@@ -211,7 +211,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     bar = progress(args, total=2 * len(PAPER_PLANNERS), desc="paper: flights", unit="flight")
     for case in ("case1", "case2"):
         for alg in PAPER_PLANNERS:
-            bar.set_postfix_str(f"{case} {alg}")
+            status(bar, f"{case} {alg}")
             env = gym.make("DroneBuildings-v0", scenario=case)
             policy = PlannerPidPolicy(alg, speed=args.speed, online_tuning=args.online, seed=args.seed)
             r = fly_episode(env, policy, seed=args.seed)

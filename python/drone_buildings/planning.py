@@ -321,7 +321,7 @@ def bench_planners(
     per plan), ... ``repair`` / ``polish`` switch the decoder repair and the post-processing
     off for every algorithm alike (the plain penalty method of the paper).
     Format it with :func:`format_bench_table`. The loops over runs are in Rust, GIL released.
-    ``progress``, a tqdm bar (or anything with ``total``, ``refresh()`` and ``update(n)``), counts
+    ``progress``, a tqdm bar (or anything with ``total`` and ``update(n)``), counts
     the plans as they finish, one suite and algorithm at a time.
     """
     for name, v in (("seeds", seeds), ("cities", cities)):
@@ -340,7 +340,6 @@ def bench_planners(
     if progress is not None:
         progress.total = sum(len(scs) * (len(sd) * len(algorithms) + (len(mealpy_seeds_of(scs, sd)) if use_mealpy else 0))
                              for _, scs, sd in suites)
-        progress.refresh()
     rows: list[dict[str, Any]] = []
     for suite, scs, sd in suites:
         hybrid_ms = None

@@ -252,7 +252,6 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
 
     if progress is not None:
         progress.total = 2 + 2 * len(mapped)
-        progress.refresh()
     plot_success(records, dst / "success_rate.png")
     figures.append(("success_rate.png", "Success rate per policy and scenario family"))
     drawn()

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from drone_buildings._console import add_output_arguments, progress
+from drone_buildings._console import add_output_arguments, progress, status
 from drone_buildings.vector import DroneBuildingsVectorEnv
 
 
@@ -43,7 +43,6 @@ def soak(steps: int = 10_000_000, num_envs: int = 256, scenario: str = "random",
     memory, episodes, bad = [], 0, 0
     if progress is not None:
         progress.total = batches * num_envs
-        progress.refresh()
     t0 = time.perf_counter()
     # a pool of pre-drawn actions (uniform, and around hover so that drones fly), reused
     pool = np.concatenate([rng.uniform(-1, 1, (64, num_envs, 4)),
@@ -56,7 +55,7 @@ def soak(steps: int = 10_000_000, num_envs: int = 256, scenario: str = "random",
         if k % every == 0:
             memory.append(round(rss_mib(), 1))
             if progress is not None:
-                progress.set_postfix_str(f"{memory[-1]:.0f} MiB resident, episodes {episodes}, bad steps {bad}")
+                status(progress, f"{memory[-1]:.0f} MiB resident, episodes {episodes}, bad steps {bad}")
         if progress is not None and (k + 1) % 64 == 0:
             progress.update(64 * num_envs)
     if progress is not None:
