@@ -198,3 +198,21 @@ def test_what_the_commands_write_is_ignored_by_git():
                  "report/index.html", "plots/fig13_speed.png", "runs/sb3/model.zip", "plan.png"):
         proc = subprocess.run(["git", "check-ignore", "-q", "--no-index", path], cwd=ROOT)
         assert proc.returncode == 0, f"{path} is not in .gitignore"
+
+
+def test_a_bar_shows_only_after_its_delay_and_never_with_quiet(capsys):
+    from drone_buildings._console import progress, status, wrote
+
+    for args in (None, argparse.Namespace(quiet=True, verbose=False)):
+        bar = progress(args, desc="work")
+        bar.total = 10  # as the benches set it, without drawing
+        status(bar, "stage 1")
+        bar.update(10)
+        bar.close()
+        wrote(args, "nothing to nowhere")
+        assert capsys.readouterr().err == "wrote nothing to nowhere\n"
+    bar = progress(argparse.Namespace(quiet=False, verbose=True), total=2, desc="work")
+    status(bar, "stage 1")
+    bar.update(2)
+    bar.close()
+    assert "work" in capsys.readouterr().err
