@@ -6,7 +6,8 @@
 #      of the package, _core.pyi, py.typed), its manylinux policy (auditwheel) and the sdist's
 #      contents;
 #   3. installs the wheel into a fresh virtual environment with no cargo or rustc on the PATH
-#      (binary packages only) and runs scripts/smoke_wheel.py there, from outside the source tree.
+#      (binary packages only) and runs scripts/smoke_wheel.py there, from outside the source
+#      tree (scripts/smoke_wheel.sh).
 # Exits non-zero on any failure. .ci/run runs it after README.md's test command.
 #
 # Environment:
@@ -46,7 +47,7 @@ build_path="$bvenv/bin:$PATH"
 step "maturin build: abi3 wheel, manylinux2014, zig as the linker"
 # The features (the bindings, abi3) come from pyproject.toml's [tool.maturin]: no -F here,
 # which would replace that list and build a wheel without the bindings.
-(cd "$repo" && PATH="$build_path" maturin build --release --locked --zig --compatibility manylinux2014 --out "$dist")
+(cd "$repo" && PATH="$build_path" maturin build --release --locked --zig --compatibility manylinux2014 pypi --out "$dist")
 
 step "maturin sdist"
 (cd "$repo" && PATH="$build_path" maturin sdist --out "$dist")
@@ -110,35 +111,8 @@ audit=$("$bvenv/bin/auditwheel" show "$wheel")
 echo "$audit"
 grep -q '"manylinux_2_17_x86_64"' <<<"$audit" || fail "auditwheel does not find the wheel consistent with manylinux_2_17_x86_64"
 
-# A PATH without cargo, rustc or rustup: every directory holding one of them is left out.
-norust_path=""
-IFS=: read -ra dirs <<<"$PATH"
-for d in "${dirs[@]}"; do
-    [[ -n $d ]] || continue
-    [[ -e $d/cargo || -e $d/rustc || -e $d/rustup ]] && continue
-    norust_path+="${norust_path:+:}$d"
-done
-
-mkdir -p "$work/outside"
-cp "$repo/scripts/smoke_wheel.py" "$work/outside/"
-n=0
-for py in ${CHECK_WHEEL_PYTHONS:-python3}; do
-    n=$((n + 1))
-    venv="$work/venv-$n"
-    step "fresh venv ($py), wheel installed without Rust, smoke test"
-    "$py" -m venv "$venv"
-    # Everything from here on sees no Rust toolchain; pip takes binary packages only.
-    (
-        cd "$work/outside"
-        export PATH="$venv/bin:$norust_path"
-        unset CARGO_HOME RUSTUP_HOME RUSTUP_TOOLCHAIN CARGO_TARGET_DIR PYTHONPATH VIRTUAL_ENV
-        if command -v cargo || command -v rustc; then
-            fail "cargo or rustc is still on the PATH"
-        fi
-        echo "no cargo, no rustc on the PATH ($(command -v python))"
-        python -m pip install -q --disable-pip-version-check --only-binary=:all: "$wheel"
-        python -I smoke_wheel.py
-    )
-done
+step "fresh venv, wheel installed without Rust, smoke test"
+# shellcheck disable=SC2086  # the interpreters are a word list
+"$repo/scripts/smoke_wheel.sh" "$wheel" ${CHECK_WHEEL_PYTHONS:-python3}
 
 step "passed: $(basename "$wheel") and $(basename "$sdist")"

@@ -1,7 +1,7 @@
 """Smoke test of an installed drone-buildings wheel: the env through gym.make, a plan, and one
 baseline flight to the end of an episode. Run it with an interpreter that has the wheel
 installed, from outside the source tree (``python -I``), so that the installed package is the
-one imported; scripts/check_wheel.sh does so. Exits non-zero on any failure."""
+one imported; scripts/smoke_wheel.sh does so. Exits non-zero on any failure."""
 
 from __future__ import annotations
 
@@ -21,9 +21,10 @@ def main() -> int:
     t0 = time.perf_counter()
     # The installed package, with the compiled bindings of the wheel, not a source tree.
     pkg = os.path.dirname(os.path.abspath(drone_buildings.__file__))
-    assert os.path.basename(_core.__file__) == "_core.abi3.so", _core.__file__
+    ext = "_core.pyd" if sys.platform == "win32" else "_core.abi3.so"
+    assert os.path.basename(_core.__file__) == ext, _core.__file__
     assert os.path.dirname(os.path.abspath(_core.__file__)) == pkg, (_core.__file__, pkg)
-    assert "site-packages" in pkg.split(os.sep), pkg
+    assert "site-packages" in pkg.replace("\\", "/").split("/"), pkg
     print(f"drone_buildings {_core.__version__} from {pkg} on Python {sys.version.split()[0]}")
 
     env = gym.make("DroneBuildings-v0")
