@@ -12,7 +12,7 @@ import pytest
 
 import drone_buildings as db
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode
-from drone_buildings.env import realism_options
+from drone_buildings.config import DEFAULTS
 
 OPTIONS = {
     "wind": dict(wind={"velocity": (3.0, -1.0, 0.0), "gust": 1.0}),
@@ -37,7 +37,7 @@ def trace(seed=3, steps=300, **kw):
 
 
 def test_all_off_is_bit_identical_to_the_default_env():
-    assert realism_options() is None
+    assert all(DEFAULTS[k] is None for k in OPTIONS)  # every realism option is off by default
     base = trace()
     np.testing.assert_array_equal(base, trace(wind=None, drag=None, randomize=None, motor_tau=None, obs_noise=None))
 

@@ -1,7 +1,9 @@
 """Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest)."""
 
 import os
-from typing import Any, final
+from typing import Any, Literal, Sequence, TypedDict, final
+
+from typing_extensions import Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -24,6 +26,8 @@ __all__ = [
     "Trajectory",
     "__version__",
     "bench_plans",
+    "env_arguments",
+    "resolve_scenario",
     "gain_bounds",
     "hand_set_gains",
     "plan_path",
@@ -98,25 +102,56 @@ class Scenario:
     def __copy__(self) -> Scenario: ...
     def __deepcopy__(self, memo: Any, /) -> Scenario: ...
 
+class _EnvArguments(TypedDict, total=False):
+    """The keyword arguments of ``DroneBuildings-v0``: the core's one table
+    (``env_arguments()``, ``src/env/config.rs``); ``tests/test_config.py`` checks these against it."""
+
+    # env-arguments:begin
+    scenario: str | Scenario
+    action_type: Literal["rotor", "attitude", "velocity"]
+    lidar_rays: int
+    lidar_range: float
+    control_hz: int
+    max_episode_s: float | None
+    max_episode_steps: int | None
+    twr: float
+    success_radius: float
+    effort_weight: float
+    success_reward: float
+    crash_penalty: float
+    wind: Sequence[float] | dict[str, Any] | None
+    drag: float | dict[str, float] | None
+    randomize: float | dict[str, float] | None
+    motor_tau: float | None
+    obs_noise: dict[str, float] | None
+    render_mode: Literal["human", "rgb_array"] | None
+    # env-arguments:end
+
+class _Slice(TypedDict):
+    """One named slice of the observation: ``obs[start:stop]``."""
+
+    start: int
+    stop: int
+    unit: str
+    low: float
+    high: float
+    doc: str
+
+def env_arguments() -> list[dict[str, Any]]:
+    """Every keyword argument of the env, in signature order, from the one table: ``name``,
+    ``type``, ``default``, ``allowed``, ``unit``, ``help``, ``choices``, ``keys``."""
+
+def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
+    """A ``Scenario`` from a built-in name, a ``.toml`` path or a ``Scenario``; ``None`` for
+    ``"random"``."""
+
 @final
 class CoreEnv:
-    def __new__(
-        cls,
-        scenario: Scenario | None = None,
-        *,
-        random_city: bool = False,
-        action_type: str = "rotor",
-        lidar_rays: int = 16,
-        lidar_range: float = 30.0,
-        control_hz: int = 100,
-        max_episode_s: float | None = None,
-        twr: float = 2.0,
-        success_radius: float = 1.0,
-        effort_weight: float = 0.01,
-        success_reward: float = 100.0,
-        crash_penalty: float = 100.0,
-        realism: dict[str, Any] | None = None,
-    ) -> CoreEnv: ...
+    """The Rust environment. Use it through ``gymnasium.make("DroneBuildings-v0")``."""
+
+    def __new__(cls, **kwargs: Unpack[_EnvArguments]) -> CoreEnv:
+        """An env from the keyword arguments of ``DroneBuildings-v0``; an unknown or invalid
+        one raises ``ConfigError``."""
     def reset(self, seed: int | None = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
         self, action: Any
@@ -130,6 +165,9 @@ class CoreEnv:
     def __copy__(self) -> CoreEnv: ...
     def __deepcopy__(self, memo: Any, /) -> CoreEnv: ...
     def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def observation_layout(self) -> dict[str, _Slice]:
+        """The observation's named slices in order (``position``, ``target_offset``,
+        ``velocity``, ``attitude``, ``rates``, ``ranges``)."""
     def state(self) -> npt.NDArray[np.float64]: ...
     def rotor_commands(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -151,6 +189,11 @@ class CoreEnv:
     @property
     def max_steps(self) -> int: ...
     @property
+    def max_episode_steps(self) -> int:
+        """The time limit in agent steps at the control rate (for random cities the largest)."""
+    @property
+    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
+    @property
     def steps(self) -> int: ...
     @property
     def needs_reset(self) -> bool: ...
@@ -163,26 +206,17 @@ class CoreEnv:
 
 @final
 class CoreVecEnv:
+    """N environments stepped in one call, in Rust, without the GIL."""
+
     def __new__(
         cls,
         num_envs: int,
-        scenario: Scenario | None = None,
         *,
-        random_city: bool = False,
-        autoreset: str = "next_step",
+        autoreset: Literal["next_step", "same_step"] = "next_step",
         num_threads: int = 0,
-        action_type: str = "rotor",
-        lidar_rays: int = 16,
-        lidar_range: float = 30.0,
-        control_hz: int = 100,
-        max_episode_s: float | None = None,
-        twr: float = 2.0,
-        success_radius: float = 1.0,
-        effort_weight: float = 0.01,
-        success_reward: float = 100.0,
-        crash_penalty: float = 100.0,
-        realism: dict[str, Any] | None = None,
-    ) -> CoreVecEnv: ...
+        **kwargs: Unpack[_EnvArguments],
+    ) -> CoreVecEnv:
+        """``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``."""
     def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(
         self, actions: Any
@@ -204,6 +238,10 @@ class CoreVecEnv:
     ) -> dict[str, npt.NDArray[Any]]: ...
     def final_observations(self) -> npt.NDArray[np.float32]: ...
     def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def observation_layout(self) -> dict[str, _Slice]:
+        """One env's observation slices (see ``CoreEnv.observation_layout``)."""
+    def state(self, index: int) -> npt.NDArray[np.float64]:
+        """Env ``index``'s 12 states, as ``CoreEnv.state``."""
     def scenario(self, index: int) -> Scenario: ...
     def run_actions(self, actions: npt.NDArray[np.float32]) -> float: ...
     def snapshot(self) -> bytes: ...
@@ -221,6 +259,10 @@ class CoreVecEnv:
     def action_len(self) -> int: ...
     @property
     def control_hz(self) -> int: ...
+    @property
+    def max_episode_steps(self) -> int: ...
+    @property
+    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
     @property
     def bytes_per_env(self) -> int: ...
 

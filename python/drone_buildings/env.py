@@ -4,105 +4,36 @@ from __future__ import annotations
 
 from typing import Any, SupportsFloat
 
+import copy
+import inspect
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
-from drone_buildings._core import ConfigError, CoreEnv, Scenario
-
+from drone_buildings import config
+from drone_buildings._core import CoreEnv, Scenario
+from drone_buildings._core import resolve_scenario as _resolve_scenario
 
 
 def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
     """A ``Scenario`` from a built-in name, a path to a ``.toml`` file or a ``Scenario``;
-    ``None`` for ``"random"`` (a new procedural city per reset)."""
-    if isinstance(scenario, Scenario):
-        return scenario
-    if isinstance(scenario, str):
-        if scenario == "random":
-            return None
-        if scenario.endswith(".toml"):
-            return Scenario.from_toml(scenario)
-        return Scenario.builtin(scenario)
-    raise ConfigError(
-        f"scenario must be a built-in name ({', '.join(Scenario.builtin_names())}), "
-        f"'random', a path to a .toml file or a Scenario; got {scenario!r}"
-    )
+    ``None`` for ``"random"`` (a new procedural city per reset). The core resolves it, as it
+    does the env's ``scenario`` argument."""
+    return _resolve_scenario(scenario)
 
 
-def _vec3(name: str, v: Any) -> list[float]:
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
-    if a.shape == (2,):
-        a = np.append(a, 0.0)
-    if a.shape != (3,):
-        raise ConfigError(f"{name} must be a vector (x, y) or (x, y, z) in m/s, got {v!r}")
-    return [float(x) for x in a]
-
-
-def _number(name: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ConfigError(f"{name} must be a number, got {v!r}")
-    return float(v)
-
-
-def _options(name: str, v: Any, keys: dict[str, str], scalar: tuple[str, ...]) -> dict[str, float]:
-    """``v`` as a dict of canonical keys: a number sets every key in ``scalar``; a dict maps its
-    keys through ``keys`` (unknown keys are refused, naming the allowed ones)."""
-    if v is None:
-        return {}
-    if isinstance(v, dict):
-        out = {}
-        for k, x in v.items():
-            if k not in keys:
-                raise ConfigError(f"unknown {name} key {k!r}; allowed: {', '.join(keys)}")
-            out[keys[k]] = _number(f"{name}[{k!r}]", x)
-        return out
-    x = _number(name, v)
-    return {k: x for k in scalar}
-
-
-REALISM_KEYS = ("wind", "drag", "randomize", "motor_tau", "obs_noise")
-
-
-def realism_options(wind: Any = None, drag: Any = None, randomize: Any = None, motor_tau: Any = None,
-                    obs_noise: Any = None) -> dict[str, Any] | None:
-    """The realism keyword arguments of the env as the core's option dict (``None``: all off).
-
-    - ``wind``: a steady wind vector ``(wx, wy[, wz])`` m/s, or a dict ``{"velocity": (wx, wy, wz),
-      "gust": sigma m/s, "gust_tau": s}`` (gusts: an Ornstein-Uhlenbeck process with standard
-      deviation sigma on x and y, sigma / 2 on z, correlation time ``gust_tau``, default 2 s).
-      Wind acts through the drag: without ``drag`` it uses 0.25 N s/m.
-    - ``drag``: a translational coefficient (N s/m, force ``-k (v - wind)``), or a dict
-      ``{"linear": N s/m, "angular": N m s/rad}``.
-    - ``randomize``: a relative spread for every parameter (uniform in ``1 +- spread`` per
-      episode), or a dict of ``mass``, ``inertia``, ``thrust``, ``drag``, ``arm``.
-    - ``motor_tau``: first-order rotor lag time constant, s.
-    - ``obs_noise``: a dict of Gaussian standard deviations ``position`` (m), ``velocity`` (m/s),
-      ``attitude`` (rad), ``rates`` (rad/s), ``lidar`` (fraction of the range) and the
-      ``lidar_dropout`` probability.
-    """
-    out: dict[str, Any] = {}
-    if wind is not None:
-        if isinstance(wind, dict):
-            unknown = set(wind) - {"velocity", "gust", "gust_tau"}
-            if unknown:
-                raise ConfigError(f"unknown wind key(s) {sorted(unknown)}; allowed: velocity, gust, gust_tau")
-            if "velocity" in wind:
-                out["wind"] = _vec3("wind['velocity']", wind["velocity"])
-            for k in ("gust", "gust_tau"):
-                if k in wind:
-                    out[k] = _number(f"wind[{k!r}]", wind[k])
-        else:
-            out["wind"] = _vec3("wind", wind)
-    out |= _options("drag", drag, {"linear": "drag_linear", "angular": "drag_angular"}, ("drag_linear",))
-    out |= _options("randomize", randomize, {k: f"randomize_{k}" for k in ("mass", "inertia", "thrust", "drag", "arm")},
-                    tuple(f"randomize_{k}" for k in ("mass", "inertia", "thrust", "drag", "arm")))
-    if motor_tau is not None:
-        out["motor_tau"] = _number("motor_tau", motor_tau)
-    if obs_noise is not None and not isinstance(obs_noise, dict):
-        raise ConfigError("obs_noise must be a dict of position, velocity, attitude, rates, lidar, lidar_dropout")
-    out |= _options("obs_noise", obs_noise, {k: f"noise_{k}" for k in ("position", "velocity", "attitude", "rates", "lidar")}
-                    | {"lidar_dropout": "lidar_dropout"}, ())
-    return out or None
+def observation_table(layout: dict[str, dict[str, Any]]) -> str:
+    """The Observation Space table of the docstring, from ``CoreEnv.observation_layout()``."""
+    rows = ["| index | observation | unit | bounds |", "|-------|-------------|------|--------|"]
+    for name, s in layout.items():
+        stop = "" if name == "ranges" else str(s["stop"] - 1)
+        index = f"{s['start']}-{stop}" if s["stop"] - s["start"] != 1 or not stop else str(s["start"])
+        lo, hi = s["low"], s["high"]
+        bounds = f"+-{hi:g}" if lo == -hi else f"[{lo:g}, {hi:g}]"
+        rows.append(f"| {index} | ``{name}``: {s['doc']} | {s['unit'] or '-'} | {bounds} |")
+    return "\n".join(rows)
 
 
 class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -137,14 +68,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``Box(float32)`` of shape ``(15 + lidar_rays,)``:
 
-    | index | observation                                               | unit  | bounds      |
-    |-------|-----------------------------------------------------------|-------|-------------|
-    | 0-2   | position x, y, z (world, z up)                            | m     | +-1e6       |
-    | 3-5   | target minus position                                     | m     | +-2e6       |
-    | 6-8   | velocity                                                  | m/s   | +-1e3       |
-    | 9-11  | roll, pitch, yaw, wrapped to [-pi, pi)                    | rad   | +-pi        |
-    | 12-14 | roll, pitch, yaw rates                                    | rad/s | +-1e3       |
-    | 15-   | range of ray k (at yaw + 2 pi k / n) / ``lidar_range``    | -     | [0, 1]      |
+    {observation_table}
 
     Values are clipped into the bounds (only the rates and velocity can reach them, in a
     tumbling fall).
@@ -177,22 +101,13 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
 
-    - ``scenario``: ``"case1"`` (default), ``"case2"``, ``"random"``, a path to a ``.toml`` file, or a
-      ``Scenario``.
-    - ``action_type``: ``"rotor"`` (default), ``"attitude"`` or ``"velocity"``.
-    - ``lidar_rays``: 0 to 360 (default 16); ``lidar_range``: 0.1 to 1e4 m (default 30).
-    - ``control_hz``: the agent's rate, must divide 100 (default 100).
-    - ``max_episode_s``: time limit, s (default: see Episode End).
-    - ``twr``: thrust-to-weight ratio (default 2).
-    - ``success_radius`` (1 m), ``effort_weight`` (0.01), ``success_reward`` (100),
-      ``crash_penalty`` (100).
-    - Realism, each off by default (the default env is the paper's model exactly; see
-      ``realism_options``): ``wind`` (steady vector, or ``{"velocity", "gust", "gust_tau"}``, acting
-      through air drag), ``drag`` (N s/m, or ``{"linear", "angular"}``), ``randomize`` (relative
-      spread of mass, inertia, thrust and drag coefficients, arm length, per episode),
-      ``motor_tau`` (rotor lag, s), ``obs_noise`` (``{"position", "velocity", "attitude", "rates",
-      "lidar", "lidar_dropout"}``). All random draws come from the reset seed.
-    - ``render_mode``: ``"rgb_array"`` (a top-down picture) or ``"human"`` (the same in a window).
+    Every argument, its default and what it allows come from the core's one table
+    (``drone_buildings.config.ARGUMENTS``, ``src/env/config.rs``); an unknown or invalid one
+    raises ``ConfigError`` (a ``ValueError``) naming it, its value and what is allowed. The
+    realism options are each off by default (the default env is the paper's model exactly);
+    all their random draws come from the reset seed.
+
+    {arguments}
 
     Seeding: ``reset(seed=s)`` makes the episode a pure function of ``s`` and the actions, bit for
     bit, in any process.
@@ -202,65 +117,40 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     - v0: initial version (realism options added, off by default).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": list(config.BY_NAME["render_mode"]["choices"]),
+                "render_fps": config.DEFAULTS["control_hz"]}
 
-    def __init__(
-        self,
-        scenario: str | Scenario = "case1",
-        action_type: str = "rotor",
-        lidar_rays: int = 16,
-        lidar_range: float = 30.0,
-        control_hz: int = 100,
-        max_episode_s: float | None = None,
-        twr: float = 2.0,
-        success_radius: float = 1.0,
-        effort_weight: float = 0.01,
-        success_reward: float = 100.0,
-        crash_penalty: float = 100.0,
-        wind: Any = None,
-        drag: Any = None,
-        randomize: Any = None,
-        motor_tau: float | None = None,
-        obs_noise: dict[str, float] | None = None,
-        render_mode: str | None = None,
-    ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(
-                f"render_mode must be None, 'rgb_array' or 'human'; got {render_mode!r}"
-            )
-        self._init_kwargs = dict(
-            scenario=scenario, action_type=action_type, lidar_rays=lidar_rays, lidar_range=lidar_range,
-            control_hz=control_hz, max_episode_s=max_episode_s, twr=twr, success_radius=success_radius,
-            effort_weight=effort_weight, success_reward=success_reward, crash_penalty=crash_penalty, wind=wind,
-            drag=drag, randomize=randomize, motor_tau=motor_tau, obs_noise=obs_noise, render_mode=render_mode,
-        )
-        fixed = resolve_scenario(scenario)
-        try:
-            self._core = CoreEnv(
-                fixed,
-                random_city=fixed is None,
-                action_type=action_type,
-                lidar_rays=lidar_rays,
-                lidar_range=lidar_range,
-                control_hz=control_hz,
-                max_episode_s=max_episode_s,
-                twr=twr,
-                success_radius=success_radius,
-                effort_weight=effort_weight,
-                success_reward=success_reward,
-                crash_penalty=crash_penalty,
-                realism=realism_options(wind, drag, randomize, motor_tau, obs_noise),
-            )
-        except OverflowError as e:  # an int beyond 64 bits: out of range like any other
-            raise ConfigError("; ".join([str(e), *getattr(e, "__notes__", []), "see the allowed ranges in help(DroneBuildingsEnv)"])) from None
-        self.render_mode = render_mode
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        # the signature is the table's (__signature__ below); the core converts and checks
+        # every argument, and refuses an unknown one
+        kwargs = config.bind(args, kwargs)
+        self._core = CoreEnv(**kwargs)
+        self._init_kwargs = kwargs
+        self.render_mode = self._core.render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.metadata = {**self.metadata, "render_fps": min(25, self._core.control_hz)}
-        self._trail: list[np.ndarray] | None = [] if render_mode is not None else None
+        self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
+        layout = self._core.observation_layout()["position"]
+        self._position = slice(layout["start"], layout["stop"])
+        self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The env's spec (``gym.make`` sets it). Its ``max_episode_steps`` is the time limit
+        in agent steps at the control rate (``CoreEnv.max_episode_steps``), so that wrappers
+        such as ``TimeAwareObservation`` accept the env; a ``TimeLimit`` made from it ends an
+        episode at the step the env itself does."""
+        return self.__dict__.get("_spec")
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = copy.copy(value)
+            value.max_episode_steps = int(self._core.max_episode_steps)
+        self.__dict__["_spec"] = value
 
     @property
     def core(self) -> CoreEnv:
@@ -283,7 +173,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         obs, info = self._core.reset(seed)  # validates the seed first: ConfigError, a ValueError
         super().reset(seed=seed)
         if self._trail is not None:
-            self._trail = [obs[:3].astype(np.float64)]
+            self._trail = [obs[self._position].astype(np.float64)]
         self._planned_path = None
         if self.render_mode == "human":
             self.render()
@@ -294,7 +184,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         out = self._core.step(action)
         if self._trail is not None:
-            self._trail.append(out[0][:3].astype(np.float64))
+            self._trail.append(out[0][self._position].astype(np.float64))
             if self.render_mode == "human":
                 self.render()
         return out
@@ -346,8 +236,6 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self.__dict__.update(state)
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
-        import copy
-
         new = self.__class__.__new__(self.__class__)
         memo[id(self)] = new
         for k, v in self.__dict__.items():
@@ -359,3 +247,10 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
                 new.__dict__[k] = copy.deepcopy(v, memo)
         return new
 
+
+
+DroneBuildingsEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]
+    inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD))
+DroneBuildingsEnv.__doc__ = (DroneBuildingsEnv.__doc__ or "").replace(
+    "{arguments}", config.arguments_doc().replace("\n", "\n    ")).replace(
+    "{observation_table}", observation_table(CoreEnv(lidar_rays=1).observation_layout()).replace("\n", "\n    "))

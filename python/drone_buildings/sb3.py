@@ -4,6 +4,11 @@ N single ``DroneBuildings-v0`` envs: same-step reset, ``info["terminal_observati
 ``info["TimeLimit.truncated"]`` on the step an episode ends, ``seed(s)`` seeding env ``i``
 with ``s + i`` at the next reset.
 
+Keyword arguments are those of ``DroneBuildings-v0`` (the core's one table,
+``drone_buildings.config``), ``max_episode_steps`` included; an unknown one raises
+``ConfigError``. It does not render (stable-baselines3 tiles every env's picture): a
+``render_mode`` other than ``None`` raises ``ConfigError``.
+
 Needs the ``[sb3]`` extra (``pip install "drone-buildings[sb3]"``).
 """
 
@@ -24,6 +29,9 @@ except ImportError as e:  # pragma: no cover - exercised without the extra
 import gymnasium as gym
 from gymnasium import spaces
 
+import inspect
+
+from drone_buildings import config
 from drone_buildings._core import ConfigError
 from drone_buildings.vector import collision_names, make_core
 
@@ -31,15 +39,19 @@ from drone_buildings.vector import collision_names, make_core
 class DroneBuildingsVecEnv(VecEnv):
     """N DroneBuildings envs in one Rust batch, as a stable-baselines3 ``VecEnv``."""
 
-    def __init__(self, n_envs: int, scenario: Any = "case1", num_threads: int = 0, **env_kwargs: Any):
-        self._core = make_core(n_envs, scenario, "same_step", num_threads, **env_kwargs)
+    def __init__(self, n_envs: int, *args: Any, num_threads: int = 0, **env_kwargs: Any):
+        env_kwargs = config.bind(args, env_kwargs)
+        self._core = make_core(n_envs, "same_step", num_threads, **env_kwargs)
+        if self._core.render_mode is not None:
+            raise ConfigError(f"render_mode = {self._core.render_mode!r}: the stable-baselines3 VecEnv does not "
+                              "render; use gymnasium.make or make_vec for a picture")
         low, high = self._core.observation_bounds()
         obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         super().__init__(self._core.num_envs, obs_space, act_space)
         self._actions: np.ndarray | None = None
         self._seed: int | None = None
-        self._env_kwargs = dict(scenario=scenario, **env_kwargs)
+        self._env_kwargs = env_kwargs
 
     @property
     def core(self):
@@ -105,6 +117,17 @@ class DroneBuildingsVecEnv(VecEnv):
         return [None for _ in range(self.num_envs)]
 
 
-def make_vec_env(n_envs: int = 1, scenario: Any = "case1", num_threads: int = 0, **env_kwargs: Any) -> DroneBuildingsVecEnv:
-    """A stable-baselines3 ``VecEnv`` of ``n_envs`` DroneBuildings envs batched in Rust."""
-    return DroneBuildingsVecEnv(n_envs, scenario=scenario, num_threads=num_threads, **env_kwargs)
+def make_vec_env(n_envs: int = 1, *args: Any, num_threads: int = 0, **env_kwargs: Any) -> DroneBuildingsVecEnv:
+    """A stable-baselines3 ``VecEnv`` of ``n_envs`` DroneBuildings envs batched in Rust; the
+    keyword arguments are ``DroneBuildings-v0``'s (see the module's docstring)."""
+    return DroneBuildingsVecEnv(n_envs, *args, num_threads=num_threads, **env_kwargs)
+
+
+_SELF = inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)
+_THREADS = inspect.Parameter("num_threads", inspect.Parameter.KEYWORD_ONLY, default=0, annotation="int")
+DroneBuildingsVecEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]
+    _SELF, inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="int"), _THREADS,
+    kind=inspect.Parameter.KEYWORD_ONLY)
+make_vec_env.__signature__ = config.signature(  # type: ignore[attr-defined]
+    inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=1, annotation="int"), _THREADS,
+    kind=inspect.Parameter.KEYWORD_ONLY)

@@ -2,6 +2,11 @@
 ``CoreVecEnv``. ``gymnasium.make_vec("DroneBuildings-v0", num_envs=N,
 vectorization_mode="vector_entry_point", **env_kwargs)`` returns it.
 
+Keyword arguments are those of ``DroneBuildings-v0`` (the core's one table,
+``drone_buildings.config``), ``max_episode_steps`` (the time limit in agent steps; ``None``: the
+env's own) and ``render_mode`` included: the batch renders env 0 (``render()`` returns env 0's
+top-down picture, as a single env's); an unknown argument raises ``ConfigError``.
+
 Environment ``i`` reset with seed ``s`` is bit-identical, step for step, to a single
 ``DroneBuildings-v0`` reset with seed ``s + i``, across autoresets (next-step autoreset, as
 Gymnasium's own vector envs do: the step after an episode ends resets that env, ignores its
@@ -10,6 +15,7 @@ action, and reports reward 0, not terminated, not truncated).
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -17,26 +23,57 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from drone_buildings import config
 from drone_buildings._core import ConfigError, CoreVecEnv
-from drone_buildings.env import REALISM_KEYS, realism_options, resolve_scenario
 
 _COLLISION = np.array([None, "building", "ground", "out_of_bounds"], dtype=object)
 
 
-def make_core(num_envs: int, scenario: Any = "case1", autoreset: str = "next_step", num_threads: int = 0,
-              render_mode: str | None = None, **env_kwargs: Any) -> CoreVecEnv:
-    """A ``CoreVecEnv`` from the same keyword arguments as ``DroneBuildings-v0``."""
-    if render_mode is not None:
-        raise ConfigError("the batched env does not render; use gymnasium.make for render_mode")
+def make_core(num_envs: int, autoreset: str = "next_step", num_threads: int = 0, **env_kwargs: Any) -> CoreVecEnv:
+    """A ``CoreVecEnv`` from the keyword arguments of ``DroneBuildings-v0``; the core checks
+    every one."""
     if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
         raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
-    fixed = resolve_scenario(scenario)
-    realism = realism_options(**{k: env_kwargs.pop(k) for k in REALISM_KEYS if k in env_kwargs})
-    try:
-        return CoreVecEnv(int(num_envs), fixed, random_city=fixed is None, autoreset=autoreset,
-                          num_threads=num_threads, realism=realism, **env_kwargs)
-    except OverflowError as e:  # an int beyond 64 bits: out of range like any other
-        raise ConfigError("; ".join([str(e), *getattr(e, "__notes__", []), "see the allowed ranges in help(DroneBuildingsEnv)"])) from None
+    if "autoreset" in env_kwargs:
+        raise ConfigError(f"autoreset is fixed by the wrapper ({autoreset!r}); got autoreset={env_kwargs['autoreset']!r}")
+    return CoreVecEnv(int(num_envs), autoreset=autoreset, num_threads=num_threads, **env_kwargs)
+
+
+class Env0Picture:
+    """The top-down picture of env 0 of a batch, with its trail (``render_mode`` of the
+    batched envs)."""
+
+    def __init__(self, core: CoreVecEnv, mode: str) -> None:
+        self._mode = mode
+        layout = core.observation_layout()["position"]
+        self._core = core
+        self._position = slice(layout["start"], layout["stop"])
+        self._trail: list[np.ndarray] = []
+        self._renderer: Any = None
+
+    def record(self, obs: np.ndarray, restarted: bool) -> None:
+        """Adds env 0's position from a batch of observations (a new trail if it restarted)."""
+        p = obs[0, self._position].astype(np.float64)
+        self._trail = [p] if restarted else [*self._trail, p]
+
+    def render(self) -> np.ndarray | None:
+        from drone_buildings.render import TopDownRenderer
+
+        scenario = self._core.scenario(0)
+        if self._renderer is None or self._renderer.scenario != scenario:
+            self._renderer = TopDownRenderer(scenario)
+        state = self._core.state(0)
+        frame = self._renderer.draw(position=state[:3], yaw=float(state[8]),
+                                    trail=np.array(self._trail) if self._trail else None, planned=None)
+        if self._mode == "human":
+            self._renderer.show(frame, 1.0 / self._core.control_hz)
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
 
 def collision_names(kind: np.ndarray, building: np.ndarray) -> np.ndarray:
@@ -54,22 +91,24 @@ class DroneBuildingsVectorEnv(VectorEnv):
     ``DroneBuildings-v0``. ``infos`` holds, per env, ``distance``, ``is_success``, ``collision``,
     ``path_length``, ``energy`` and ``time``, each with its ``_key`` mask."""
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP,
+                "render_modes": list(config.BY_NAME["render_mode"]["choices"])}
 
-    def __init__(self, num_envs: int, scenario: Any = "case1", num_threads: int = 0, **env_kwargs: Any):
-        self._core = make_core(num_envs, scenario, "next_step", num_threads, **env_kwargs)
+    def __init__(self, num_envs: int, *args: Any, num_threads: int = 0, **env_kwargs: Any):
+        self._core = make_core(num_envs, "next_step", num_threads, **config.bind(args, env_kwargs))
         self.num_envs = self._core.num_envs
         low, high = self._core.observation_bounds()
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.render_mode = None
+        self.render_mode = self._core.render_mode
         self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._mask.setflags(write=False)  # shared by every info key of every step
         self._no_collision = np.full(self.num_envs, None, dtype=object)
         self._no_collision.setflags(write=False)  # shared by the steps where nothing was hit
+        self._picture = Env0Picture(self._core, self.render_mode) if self.render_mode is not None else None
 
     @property
     def core(self) -> CoreVecEnv:
@@ -83,11 +122,27 @@ class DroneBuildingsVectorEnv(VectorEnv):
         if seed is not None:
             self._np_random_seed = seed
         obs = self._core.reset(seed)
+        if self._picture is not None:
+            self._picture.record(obs, restarted=True)
+            if self.render_mode == "human":
+                self.render()
         return obs, self._infos(reset=True)
 
     def step(self, actions: Any):
         # one call: the step and its infos (those of _infos), built in Rust
-        return self._core.step_vector(actions, self._mask, self._no_collision)
+        out = self._core.step_vector(actions, self._mask, self._no_collision)
+        if self._picture is not None:
+            self._picture.record(out[0], restarted=bool(self._core.infos()["was_reset"][0]))
+            if self.render_mode == "human":
+                self.render()
+        return out
+
+    def render(self) -> np.ndarray | None:
+        """Env 0's top-down picture (``render_mode="rgb_array"``), or shown in a window
+        (``"human"``); ``None`` without a ``render_mode``."""
+        if self._picture is None:
+            return None
+        return self._picture.render()
 
     def _infos(self, reset: bool = False) -> dict[str, Any]:
         """``distance``, ``is_success``, ``path_length``, ``energy``, ``time`` and ``collision``
@@ -102,4 +157,12 @@ class DroneBuildingsVectorEnv(VectorEnv):
         self._no_collision.setflags(write=False)
 
     def close_extras(self, **kwargs: Any) -> None:
-        pass
+        if self._picture is not None:
+            self._picture.close()
+
+
+DroneBuildingsVectorEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]
+    inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+    inspect.Parameter("num_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="int"),
+    inspect.Parameter("num_threads", inspect.Parameter.KEYWORD_ONLY, default=0, annotation="int"),
+    kind=inspect.Parameter.KEYWORD_ONLY)

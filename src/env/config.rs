@@ -1,9 +1,20 @@
 //! Environment configuration: plain data with units and defaults, validated when built.
+//!
+//! Every keyword argument of the env is declared once, in [`ARGUMENTS`]: its name, default,
+//! what it allows, unit and help. The bindings turn Python values into [`Value`]s and
+//! [`EnvArguments::parse`] turns those into an [`EnvConfig`] through the table;
+//! [`EnvConfig::validate`] checks every range against it. The Python package reads the table
+//! (`_core.env_arguments()`) for its signatures, docstrings, README table and command-line
+//! help (docs/architecture.md, "A new sensor").
+
+use std::sync::Arc;
 
 use super::action::ActionType;
 use super::observation::ObservationLayout;
-use crate::error::{Result, config_err};
-use crate::model::Params;
+use super::realism::Realism;
+use crate::error::{Error, Result, config_err};
+use crate::model::{MAX_TWR, MIN_TWR, Params};
+use crate::world::{BUILTIN_NAMES, Scenario};
 
 /// Physics rate, Hz (the paper's 0.01 s sampling time).
 pub const PHYSICS_HZ: u32 = 100;
@@ -17,6 +28,303 @@ pub const MAX_LIDAR_RANGE_M: f64 = 1.0e4;
 
 /// Largest number of lidar rays.
 pub const MAX_LIDAR_RAYS: usize = 360;
+
+/// Longest episode time limit, s.
+pub const MAX_EPISODE_S: f64 = 1.0e6;
+
+/// What an argument accepts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    /// A built-in scenario name, `"random"` (a new procedural city per reset), a path to a
+    /// `.toml` file, or a `Scenario`.
+    Scenario,
+    /// One of these names.
+    Choice(&'static [&'static str]),
+    /// An integer in `[min, max]`.
+    Int { min: i64, max: i64 },
+    /// An integer rate that divides the physics rate [`PHYSICS_HZ`].
+    Rate,
+    /// A finite number in `[min, max]`, or `(min, max]` when `above_min`.
+    Number { min: f64, max: f64, above_min: bool },
+    /// A group of realism options: a dict of `keys`, or a scalar as `scalar` says.
+    Options { keys: &'static [Key], scalar: Scalar },
+}
+
+/// What a scalar (not a dict) means for a [`Kind::Options`] argument.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scalar {
+    /// Refused: only a dict.
+    Refused,
+    /// A number sets these keys.
+    Sets(&'static [&'static str]),
+    /// A number sets every key.
+    SetsAll,
+    /// A vector `(x, y)` or `(x, y, z)` sets this key.
+    Vector(&'static str),
+}
+
+/// One key of a [`Kind::Options`] argument: a finite number in `[min, max]` (a vector of
+/// three, each in it, when `vector`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Key {
+    pub name: &'static str,
+    pub min: f64,
+    pub max: f64,
+    pub vector: bool,
+    pub unit: &'static str,
+    pub help: &'static str,
+}
+
+/// A default value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DefaultValue {
+    None,
+    Int(i64),
+    Number(f64),
+    Str(&'static str),
+}
+
+/// One keyword argument of the env.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Argument {
+    pub name: &'static str,
+    pub kind: Kind,
+    /// Whether `None` is allowed (it then means the default, or off).
+    pub optional: bool,
+    pub default: DefaultValue,
+    pub unit: &'static str,
+    pub help: &'static str,
+}
+
+const fn key(name: &'static str, max: f64, unit: &'static str, help: &'static str) -> Key {
+    Key { name, min: 0.0, max, vector: false, unit, help }
+}
+
+const WIND_KEYS: &[Key] = &[
+    Key { name: "velocity", min: -100.0, max: 100.0, vector: true, unit: "m/s", help: "steady wind (wx, wy, wz), world frame" },
+    key("gust", 50.0, "m/s", "gust intensity: standard deviation of an Ornstein-Uhlenbeck process on x and y (half on z)"),
+    key("gust_tau", 1.0e4, "s", "gust correlation time (2 s when gusts are on and this is 0)"),
+];
+const DRAG_KEYS: &[Key] = &[
+    key("linear", 100.0, "N s/m", "translational drag, force -k (v - wind)"),
+    key("angular", 10.0, "N m s/rad", "rotational drag, moment -k * rate"),
+];
+const RANDOMIZE_KEYS: &[Key] = &[
+    key("mass", 0.9, "", "relative spread of the mass"),
+    key("inertia", 0.9, "", "of the moments of inertia"),
+    key("thrust", 0.9, "", "of the thrust coefficient"),
+    key("drag", 0.9, "", "of the rotor drag coefficient"),
+    key("arm", 0.9, "", "of the arm length"),
+];
+const OBS_NOISE_KEYS: &[Key] = &[
+    key("position", 1.0e3, "m", "position noise, standard deviation"),
+    key("velocity", 1.0e3, "m/s", "velocity noise"),
+    key("attitude", 10.0, "rad", "Euler angle noise"),
+    key("rates", 1.0e3, "rad/s", "Euler rate noise"),
+    key("lidar", 10.0, "", "range noise, fraction of the lidar range"),
+    key("lidar_dropout", 1.0, "", "probability that a ray returns nothing (reads 1)"),
+];
+
+const fn number(min: f64, max: f64) -> Kind {
+    Kind::Number { min, max, above_min: false }
+}
+
+/// Every keyword argument of the env, in the order of its signature.
+pub const ARGUMENTS: &[Argument] = &[
+    Argument { name: "scenario", kind: Kind::Scenario, optional: false, default: DefaultValue::Str("case1"), unit: "",
+        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md) or a Scenario" },
+    Argument { name: "action_type", kind: Kind::Choice(&ActionType::NAMES), optional: false, default: DefaultValue::Str("rotor"), unit: "",
+        help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points" },
+    Argument { name: "lidar_rays", kind: Kind::Int { min: 0, max: MAX_LIDAR_RAYS as i64 }, optional: false, default: DefaultValue::Int(16), unit: "",
+        help: "number of horizontal range-sensor rays" },
+    Argument { name: "lidar_range", kind: number(MIN_LIDAR_RANGE_M, MAX_LIDAR_RANGE_M), optional: false, default: DefaultValue::Number(30.0), unit: "m",
+        help: "range of the sensor; observed ranges are divided by it" },
+    Argument { name: "control_hz", kind: Kind::Rate, optional: false, default: DefaultValue::Int(100), unit: "Hz",
+        help: "rate at which the agent acts" },
+    Argument { name: "max_episode_s", kind: Kind::Number { min: 0.0, max: MAX_EPISODE_S, above_min: true }, optional: true, default: DefaultValue::None, unit: "s",
+        help: "time limit; None: 1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s) + 60 s" },
+    Argument { name: "max_episode_steps", kind: Kind::Int { min: 1, max: (MAX_EPISODE_S * PHYSICS_HZ as f64) as i64 }, optional: true, default: DefaultValue::None, unit: "steps",
+        help: "time limit in agent steps (at most 1e6 s at control_hz), instead of max_episode_s; gym.make hands it to gymnasium's TimeLimit" },
+    Argument { name: "twr", kind: Kind::Number { min: MIN_TWR, max: MAX_TWR, above_min: true }, optional: false, default: DefaultValue::Number(2.0), unit: "",
+        help: "thrust-to-weight ratio: TF_max = twr * TF_hover" },
+    Argument { name: "success_radius", kind: Kind::Number { min: 0.0, max: MAX_REWARD_TERM, above_min: true }, optional: false, default: DefaultValue::Number(1.0), unit: "m",
+        help: "the target is reached within this distance" },
+    Argument { name: "effort_weight", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.01), unit: "",
+        help: "weight of the control-effort cost per agent step" },
+    Argument { name: "success_reward", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(100.0), unit: "",
+        help: "reward on reaching the target" },
+    Argument { name: "crash_penalty", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(100.0), unit: "",
+        help: "penalty on a crash (building, ground after take-off, out of bounds)" },
+    Argument { name: "wind", kind: Kind::Options { keys: WIND_KEYS, scalar: Scalar::Vector("velocity") }, optional: true, default: DefaultValue::None, unit: "m/s",
+        help: "steady wind (wx, wy[, wz]) or a dict of its keys, acting through air drag (0.25 N s/m without drag)" },
+    Argument { name: "drag", kind: Kind::Options { keys: DRAG_KEYS, scalar: Scalar::Sets(&["linear"]) }, optional: true, default: DefaultValue::None, unit: "N s/m",
+        help: "air drag: a translational coefficient, or a dict of its keys" },
+    Argument { name: "randomize", kind: Kind::Options { keys: RANDOMIZE_KEYS, scalar: Scalar::SetsAll }, optional: true, default: DefaultValue::None, unit: "",
+        help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys" },
+    Argument { name: "motor_tau", kind: number(0.0, 10.0), optional: true, default: DefaultValue::None, unit: "s",
+        help: "first-order rotor lag time constant" },
+    Argument { name: "obs_noise", kind: Kind::Options { keys: OBS_NOISE_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
+        help: "Gaussian observation noise, a dict of its keys" },
+    Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
+        help: "\"rgb_array\": a top-down picture; \"human\": the same in a window" },
+];
+
+/// The row of [`ARGUMENTS`] named `name`.
+pub fn argument(name: &str) -> Option<&'static Argument> {
+    ARGUMENTS.iter().find(|a| a.name == name)
+}
+
+/// A value from Python (or any caller), before it is checked against its argument.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    None,
+    Bool(bool),
+    Int(i128),
+    Float(f64),
+    Str(String),
+    /// A sequence of numbers.
+    Vector(Vec<f64>),
+    Dict(Vec<(String, Value)>),
+    Scenario(Arc<Scenario>),
+    /// Anything else, as its Python `repr`.
+    Other(String),
+}
+
+/// A float as Python prints it.
+fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        "nan".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        format!("{v:?}")
+    }
+}
+
+impl std::fmt::Display for Value {
+    /// Roughly Python's `repr`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::None => write!(f, "None"),
+            Value::Bool(b) => write!(f, "{}", if *b { "True" } else { "False" }),
+            Value::Int(i) => write!(f, "{i}"),
+            Value::Float(v) => write!(f, "{}", py_float(*v)),
+            Value::Str(s) => write!(f, "{s:?}"),
+            Value::Vector(v) => write!(f, "({})", v.iter().map(|x| py_float(*x)).collect::<Vec<_>>().join(", ")),
+            Value::Dict(d) => {
+                write!(f, "{{")?;
+                for (i, (k, v)) in d.iter().enumerate() {
+                    write!(f, "{}{k:?}: {v}", if i > 0 { ", " } else { "" })?;
+                }
+                write!(f, "}}")
+            }
+            Value::Scenario(s) => write!(f, "<Scenario {:?}>", s.name),
+            Value::Other(r) => write!(f, "{r}"),
+        }
+    }
+}
+
+impl Value {
+    /// A number (an int or a float; not a bool).
+    fn number(&self) -> Option<f64> {
+        match self {
+            Value::Int(i) => Some(*i as f64),
+            Value::Float(v) => Some(*v),
+            _ => None,
+        }
+    }
+}
+
+/// A number as the table prints it: `30`, `0.01`, `1e4`.
+fn num(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1.0e4 || v.abs() < 1.0e-3) { format!("{v:e}") } else { format!("{v}") }
+}
+
+/// The rates that divide [`PHYSICS_HZ`]: `1, 2, 4, 5, 10, 20, 25, 50 or 100`.
+fn rate_list() -> String {
+    let d: Vec<String> = (1..=PHYSICS_HZ).filter(|d| PHYSICS_HZ % d == 0).map(|d| d.to_string()).collect();
+    let (last, rest) = d.split_last().expect("PHYSICS_HZ > 0");
+    format!("{} or {last}", rest.join(", "))
+}
+
+impl Kind {
+    /// Whether the finite-number kind admits `v`.
+    fn admits(&self, v: f64) -> bool {
+        match *self {
+            Kind::Number { min, max, above_min } => v.is_finite() && v <= max && if above_min { v > min } else { v >= min },
+            _ => false,
+        }
+    }
+}
+
+impl Argument {
+    /// What the argument allows, as text: `0 to 360`, `"rotor", "attitude" or "velocity"`, ...
+    pub fn allowed(&self) -> String {
+        let or_none = if self.optional { ", or None" } else { "" };
+        let text = match self.kind {
+            Kind::Scenario => format!(
+                "a built-in name ({}), \"random\", a path to a .toml file, or a Scenario",
+                BUILTIN_NAMES.join(", ")
+            ),
+            Kind::Choice(names) => {
+                let q: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+                match q.split_last() {
+                    Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                    _ => q.join(""),
+                }
+            }
+            Kind::Int { min, max } => format!("an integer from {min} to {}", num(max as f64)),
+            Kind::Rate => format!("an integer that divides {PHYSICS_HZ}: {}", rate_list()),
+            Kind::Number { min, max, above_min } => {
+                let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+                if above_min {
+                    format!("a finite number above {} and at most {}{unit}", num(min), num(max))
+                } else {
+                    format!("a finite number from {} to {}{unit}", num(min), num(max))
+                }
+            }
+            Kind::Options { keys, scalar } => {
+                let names: Vec<&str> = keys.iter().map(|k| k.name).collect();
+                let dict = format!("a dict of {}", names.join(", "));
+                match scalar {
+                    Scalar::Refused => dict,
+                    Scalar::Sets(k) => format!("a number (sets {}), or {dict}", k.join(", ")),
+                    Scalar::SetsAll => format!("a number (sets every key), or {dict}"),
+                    Scalar::Vector(k) => format!("a vector (x, y) or (x, y, z) (sets {k}), or {dict}"),
+                }
+            }
+        };
+        format!("{text}{or_none}")
+    }
+
+    /// The Python type annotation of the argument.
+    pub fn python_type(&self) -> String {
+        let t = match self.kind {
+            Kind::Scenario => "str | Scenario".to_string(),
+            Kind::Choice(names) => {
+                format!("Literal[{}]", names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", "))
+            }
+            Kind::Int { .. } | Kind::Rate => "int".to_string(),
+            Kind::Number { .. } => "float".to_string(),
+            Kind::Options { scalar, .. } => match scalar {
+                Scalar::Refused => "dict[str, float]".to_string(),
+                Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
+                _ => "float | dict[str, float]".to_string(),
+            },
+        };
+        if self.optional { format!("{t} | None") } else { t }
+    }
+
+    /// The error for a value the argument does not allow: the argument, the value and what is
+    /// allowed.
+    pub fn refuse(&self, v: &Value) -> Error {
+        match self.kind {
+            Kind::Rate => config_err(format!("{} = {v} must divide the physics rate {PHYSICS_HZ} Hz ({})", self.name, rate_list())),
+            Kind::Int { .. } | Kind::Number { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
+            _ => config_err(format!("{} = {v}; allowed: {}", self.name, self.allowed())),
+        }
+    }
+}
 
 /// Everything that shapes an environment besides its scenario.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -66,49 +374,74 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
-    /// Checks every field; the error names the field, the value and what is allowed.
+    /// Checks every field against its row of [`ARGUMENTS`] (and the drone's parameters); the
+    /// error names the argument, the value and what is allowed.
     pub fn validate(&self) -> Result<()> {
-        if self.lidar_rays > MAX_LIDAR_RAYS {
-            return Err(config_err(format!(
-                "lidar_rays = {} must be between 0 and {MAX_LIDAR_RAYS}",
-                self.lidar_rays
-            )));
+        for arg in ARGUMENTS {
+            match (arg.kind, self.field(arg.name)) {
+                (Kind::Int { min, max }, Some(Value::Int(v))) => {
+                    if !(min as i128..=max as i128).contains(&v) {
+                        return Err(arg.refuse(&Value::Int(v)));
+                    }
+                }
+                (Kind::Rate, Some(Value::Int(v))) => {
+                    if v <= 0 || PHYSICS_HZ as i128 % v != 0 {
+                        return Err(arg.refuse(&Value::Int(v)));
+                    }
+                }
+                // a floor, not just > 0 for the lidar range: ranges are divided by it in f32,
+                // and 1e-60 m rounds to 0 there (the snapshot fuzzer found NaN ranges that way);
+                // the reward terms are bounded so that their sum in one step stays finite
+                (Kind::Number { .. }, Some(Value::Float(v))) => {
+                    if !arg.kind.admits(v) {
+                        return Err(arg.refuse(&Value::Float(v)));
+                    }
+                }
+                _ => {}
+            }
         }
-        // a floor, not just > 0: ranges are divided by it in f32, and 1e-60 m rounds to 0 there
-        // (the snapshot fuzzer found NaN ranges that way)
-        if !(self.lidar_range_m.is_finite() && (MIN_LIDAR_RANGE_M..=MAX_LIDAR_RANGE_M).contains(&self.lidar_range_m)) {
-            return Err(config_err(format!(
-                "lidar_range = {:?} must be finite, between {MIN_LIDAR_RANGE_M} and {MAX_LIDAR_RANGE_M:e} m",
-                self.lidar_range_m
-            )));
+        self.params.validate()?;
+        self.realism.validated()?;
+        Ok(())
+    }
+
+    /// The value of the field behind argument `name` (`None` for arguments without one, such
+    /// as `scenario`, and for the realism groups), as the bindings would give it.
+    pub fn field(&self, name: &str) -> Option<Value> {
+        let f = |v: f64| Some(Value::Float(v));
+        match name {
+            "action_type" => Some(Value::Str(self.action_type.name().to_string())),
+            "lidar_rays" => Some(Value::Int(self.lidar_rays as i128)),
+            "lidar_range" => f(self.lidar_range_m),
+            "control_hz" => Some(Value::Int(self.control_hz as i128)),
+            "max_episode_s" => Some(self.max_episode_s.map_or(Value::None, Value::Float)),
+            "twr" => f(self.params.twr),
+            "success_radius" => f(self.success_radius_m),
+            "effort_weight" => f(self.effort_weight),
+            "success_reward" => f(self.success_reward),
+            "crash_penalty" => f(self.crash_penalty),
+            "motor_tau" => Some(if self.realism.motor_tau_s == 0.0 { Value::None } else { Value::Float(self.realism.motor_tau_s) }),
+            _ => None,
         }
-        if self.control_hz == 0 || PHYSICS_HZ % self.control_hz != 0 {
+    }
+
+    /// Sets the time limit to exactly `steps` agent steps at the configured control rate (as
+    /// [`time_limit_steps`](super::termination::time_limit_steps) counts them): the largest
+    /// `max_episode_s` that gives `steps`.
+    pub fn set_time_limit_steps(&mut self, steps: u64) -> Result<()> {
+        let hz = self.control_hz as f64;
+        let max = (MAX_EPISODE_S * hz) as u64;
+        if !(1..=max).contains(&steps) {
             return Err(config_err(format!(
-                "control_hz = {} must divide the physics rate {PHYSICS_HZ} Hz (1, 2, 4, 5, 10, 20, 25, 50 or 100)",
+                "max_episode_steps = {steps} must be between 1 and {max} at control_hz = {} (max_episode_s at most {MAX_EPISODE_S:e} s)",
                 self.control_hz
             )));
         }
-        self.params.validate()?;
-        if let Some(t) = self.max_episode_s {
-            if !(t.is_finite() && t > 0.0 && t <= 1.0e6) {
-                return Err(config_err(format!("max_episode_s = {t} must be finite, > 0 and at most 1e6 s")));
-            }
+        let mut s = steps as f64 / hz;
+        while ((s * hz).ceil() as u64) > steps {
+            s = f64::from_bits(s.to_bits() - 1);
         }
-        for (name, v) in [
-            ("success_radius", self.success_radius_m),
-            ("effort_weight", self.effort_weight),
-            ("success_reward", self.success_reward),
-            ("crash_penalty", self.crash_penalty),
-        ] {
-            // bounded so that their sum in one step's reward stays finite
-            if !(v.is_finite() && (0.0..=MAX_REWARD_TERM).contains(&v)) {
-                return Err(config_err(format!("{name} = {v:?} must be finite, >= 0 and at most {MAX_REWARD_TERM:e}")));
-            }
-        }
-        self.realism.validated()?;
-        if self.success_radius_m <= 0.0 {
-            return Err(config_err("success_radius must be > 0 m".to_string()));
-        }
+        self.max_episode_s = Some(s);
         Ok(())
     }
 
@@ -133,9 +466,309 @@ impl EnvConfig {
     }
 }
 
+/// Where the env's scenarios come from, as the `scenario` argument says.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioChoice {
+    Fixed(Arc<Scenario>),
+    /// A new procedural city per reset.
+    Random,
+}
+
+/// Everything the env's keyword arguments say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvArguments {
+    pub config: EnvConfig,
+    pub scenario: ScenarioChoice,
+    pub render_mode: Option<&'static str>,
+}
+
+/// The realism field behind `key` of the group argument `arg` (`motor_tau` has the key `""`).
+pub fn realism_field<'a>(r: &'a mut Realism, arg: &str, key: &str) -> Option<&'a mut f64> {
+    Some(match (arg, key) {
+        ("wind", "gust") => &mut r.gust_sigma_mps,
+        ("wind", "gust_tau") => &mut r.gust_tau_s,
+        ("drag", "linear") => &mut r.drag_linear,
+        ("drag", "angular") => &mut r.drag_angular,
+        ("randomize", "mass") => &mut r.spread_mass,
+        ("randomize", "inertia") => &mut r.spread_inertia,
+        ("randomize", "thrust") => &mut r.spread_thrust,
+        ("randomize", "drag") => &mut r.spread_drag,
+        ("randomize", "arm") => &mut r.spread_arm,
+        ("motor_tau", "") => &mut r.motor_tau_s,
+        ("obs_noise", "position") => &mut r.noise_position,
+        ("obs_noise", "velocity") => &mut r.noise_velocity,
+        ("obs_noise", "attitude") => &mut r.noise_attitude,
+        ("obs_noise", "rates") => &mut r.noise_rates,
+        ("obs_noise", "lidar") => &mut r.noise_lidar,
+        ("obs_noise", "lidar_dropout") => &mut r.lidar_dropout,
+        _ => return None,
+    })
+}
+
+/// Checks the realism options against the table: every key of every group in its range, and
+/// `motor_tau`. The error names the argument and key, the value and the range.
+pub(crate) fn check_realism(r: &Realism) -> Result<()> {
+    for arg in ARGUMENTS {
+        let mut copy = *r;
+        match arg.kind {
+            Kind::Options { keys, .. } => {
+                for k in keys {
+                    if k.vector {
+                        for (i, w) in r.wind_mps.iter().enumerate() {
+                            if !(w.is_finite() && (k.min..=k.max).contains(w)) {
+                                return Err(config_err(format!(
+                                    "{}[{:?}][{i}] = {} must be finite, within +-{} {}",
+                                    arg.name, k.name, py_float(*w), num(k.max), k.unit
+                                )));
+                            }
+                        }
+                    } else if let Some(v) = realism_field(&mut copy, arg.name, k.name) {
+                        let v = *v;
+                        if !(v.is_finite() && (k.min..=k.max).contains(&v)) {
+                            return Err(config_err(format!(
+                                "{}[{:?}] = {} must be a finite number in [{}, {}]",
+                                arg.name, k.name, py_float(v), num(k.min), num(k.max)
+                            )));
+                        }
+                    }
+                }
+            }
+            Kind::Number { .. } if arg.name == "motor_tau" => {
+                let v = r.motor_tau_s;
+                if !arg.kind.admits(v) {
+                    return Err(arg.refuse(&Value::Float(v)));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// A number for `what`, or the error saying it must be one.
+fn number_of(what: &str, v: &Value) -> Result<f64> {
+    v.number().ok_or_else(|| config_err(format!("{what} must be a number, got {v}")))
+}
+
+/// Resolves a `scenario` argument: a built-in name, `"random"`, a path to a `.toml` file or a
+/// scenario.
+pub fn resolve_scenario(v: &Value) -> Result<ScenarioChoice> {
+    match v {
+        Value::Scenario(s) => Ok(ScenarioChoice::Fixed(s.clone())),
+        Value::Str(s) if s == "random" => Ok(ScenarioChoice::Random),
+        Value::Str(s) if s.ends_with(".toml") => {
+            Ok(ScenarioChoice::Fixed(Arc::new(Scenario::from_toml(&crate::world::read_toml_file(s)?)?)))
+        }
+        Value::Str(s) => Ok(ScenarioChoice::Fixed(Arc::new(Scenario::builtin(s)?))),
+        _ => Err(config_err(format!(
+            "scenario must be a built-in name ({}), 'random', a path to a .toml file or a Scenario; got {v}",
+            BUILTIN_NAMES.join(", ")
+        ))),
+    }
+}
+
+/// Sets a realism group `arg` (wind, drag, randomize, obs_noise) from its value.
+fn set_options(r: &mut Realism, arg: &Argument, keys: &[Key], scalar: Scalar, v: &Value) -> Result<()> {
+    let names = || keys.iter().map(|k| k.name).collect::<Vec<_>>().join(", ");
+    let vector = |r: &mut Realism, what: String, v: &Value| -> Result<()> {
+        match v {
+            Value::Vector(x) if x.len() == 2 || x.len() == 3 => {
+                r.wind_mps = [x[0], x[1], x.get(2).copied().unwrap_or(0.0)];
+                Ok(())
+            }
+            _ => Err(config_err(format!("{what} must be a vector (x, y) or (x, y, z) in {}, got {v}", arg.unit))),
+        }
+    };
+    match v {
+        Value::None => Ok(()),
+        Value::Dict(d) => {
+            for (k, x) in d {
+                let Some(key) = keys.iter().find(|key| key.name == k) else {
+                    return Err(config_err(format!("unknown {} key {k:?}; allowed: {}", arg.name, names())));
+                };
+                let what = format!("{}[{k:?}]", arg.name);
+                if key.vector {
+                    vector(r, what, x)?;
+                } else {
+                    let n = number_of(&what, x)?;
+                    *realism_field(r, arg.name, k).expect("every key of the table has a field") = n;
+                }
+            }
+            Ok(())
+        }
+        _ => match scalar {
+            Scalar::Vector(_) => vector(r, arg.name.to_string(), v),
+            Scalar::Refused => Err(config_err(format!("{} must be a dict of {}; got {v}", arg.name, names()))),
+            Scalar::Sets(ks) => {
+                let n = number_of(arg.name, v)?;
+                for k in ks {
+                    *realism_field(r, arg.name, k).expect("every key of the table has a field") = n;
+                }
+                Ok(())
+            }
+            Scalar::SetsAll => {
+                let n = number_of(arg.name, v)?;
+                for k in keys {
+                    *realism_field(r, arg.name, k.name).expect("every key of the table has a field") = n;
+                }
+                Ok(())
+            }
+        },
+    }
+}
+
+impl EnvArguments {
+    /// The arguments from `(name, value)` pairs through [`ARGUMENTS`] (unnamed ones take their
+    /// defaults), validated. An unknown name is refused with the list of allowed ones (and
+    /// `also_allowed`, the caller's own arguments, in that list).
+    pub fn parse(values: &[(String, Value)], also_allowed: &[&str]) -> Result<EnvArguments> {
+        let mut cfg = EnvConfig::default();
+        let mut scenario = None;
+        let mut render_mode = None;
+        let mut steps = None;
+        for (name, v) in values {
+            let Some(arg) = argument(name) else {
+                let mut allowed: Vec<&str> = ARGUMENTS.iter().map(|a| a.name).collect();
+                allowed.extend_from_slice(also_allowed);
+                return Err(config_err(format!("unknown argument {name:?}; allowed: {}", allowed.join(", "))));
+            };
+            if matches!(v, Value::None) && arg.optional {
+                continue;
+            }
+            let int = || -> Result<i128> {
+                match v {
+                    Value::Int(i) => Ok(*i),
+                    _ => Err(arg.refuse(v)),
+                }
+            };
+            let float = || -> Result<f64> {
+                match v {
+                    Value::Int(i) => Ok(*i as f64),
+                    Value::Float(x) => Ok(*x),
+                    _ => Err(arg.refuse(v)),
+                }
+            };
+            let choice = || -> Result<&'static str> {
+                match (arg.kind, v) {
+                    (Kind::Choice(names), Value::Str(s)) => names.iter().copied().find(|n| n == s).ok_or_else(|| arg.refuse(v)),
+                    _ => Err(arg.refuse(v)),
+                }
+            };
+            // the field types hold every allowed value; a value they cannot hold is refused
+            // with the same message as one out of range
+            match name.as_str() {
+                "scenario" => scenario = Some(resolve_scenario(v)?),
+                "action_type" => {
+                    cfg.action_type = match v {
+                        Value::Str(s) => ActionType::parse(s)?,
+                        _ => return Err(arg.refuse(v)),
+                    }
+                }
+                "lidar_rays" => cfg.lidar_rays = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "lidar_range" => cfg.lidar_range_m = float()?,
+                "control_hz" => cfg.control_hz = u32::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "max_episode_s" => cfg.max_episode_s = Some(float()?),
+                "max_episode_steps" => steps = Some(u64::try_from(int()?).map_err(|_| arg.refuse(v))?),
+                "twr" => cfg.params.twr = float()?,
+                "success_radius" => cfg.success_radius_m = float()?,
+                "effort_weight" => cfg.effort_weight = float()?,
+                "success_reward" => cfg.success_reward = float()?,
+                "crash_penalty" => cfg.crash_penalty = float()?,
+                "motor_tau" => cfg.realism.motor_tau_s = number_of(name, v)?,
+                "render_mode" => render_mode = Some(choice()?),
+                _ => match arg.kind {
+                    Kind::Options { keys, scalar } => set_options(&mut cfg.realism, arg, keys, scalar, v)?,
+                    _ => unreachable!("argument {name} has no conversion"),
+                },
+            }
+        }
+        cfg.validate()?;
+        if let Some(n) = steps {
+            if cfg.max_episode_s.is_some() {
+                return Err(config_err("give max_episode_s or max_episode_steps, not both".to_string()));
+            }
+            cfg.set_time_limit_steps(n)?;
+        }
+        let scenario = match scenario {
+            Some(s) => s,
+            None => match argument("scenario").map(|a| a.default) {
+                Some(DefaultValue::Str(name)) => ScenarioChoice::Fixed(Arc::new(Scenario::builtin(name)?)),
+                _ => unreachable!("the scenario's default is a built-in name"),
+            },
+        };
+        Ok(EnvArguments { config: cfg, scenario, render_mode })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn table_defaults_are_the_default_config() {
+        let cfg = EnvConfig::default();
+        for arg in ARGUMENTS {
+            let want = match arg.default {
+                DefaultValue::None => Value::None,
+                DefaultValue::Int(i) => Value::Int(i as i128),
+                DefaultValue::Number(v) => Value::Float(v),
+                DefaultValue::Str(s) => Value::Str(s.to_string()),
+            };
+            match cfg.field(arg.name) {
+                Some(got) => assert_eq!(got, want, "{}", arg.name),
+                // the realism groups: off by default
+                None if matches!(arg.kind, Kind::Options { .. }) => assert_eq!(want, Value::None, "{}", arg.name),
+                None => assert!(["scenario", "max_episode_steps", "render_mode"].contains(&arg.name), "{}", arg.name),
+            }
+        }
+        assert_eq!(cfg.realism, Realism::default());
+        // parsing nothing, or every default, gives the default config
+        assert_eq!(EnvArguments::parse(&[], &[]).unwrap().config, cfg);
+        let all: Vec<(String, Value)> = ARGUMENTS
+            .iter()
+            .map(|a| {
+                let v = match a.default {
+                    DefaultValue::None => Value::None,
+                    DefaultValue::Int(i) => Value::Int(i as i128),
+                    DefaultValue::Number(v) => Value::Float(v),
+                    DefaultValue::Str(s) => Value::Str(s.to_string()),
+                };
+                (a.name.to_string(), v)
+            })
+            .collect();
+        let parsed = EnvArguments::parse(&all, &[]).unwrap();
+        assert_eq!(parsed.config, cfg);
+        assert_eq!(parsed.render_mode, None);
+    }
+
+    #[test]
+    fn every_realism_key_has_a_field() {
+        for arg in ARGUMENTS {
+            if let Kind::Options { keys, .. } = arg.kind {
+                for k in keys {
+                    assert!(k.vector || realism_field(&mut Realism::default(), arg.name, k.name).is_some(), "{}.{}", arg.name, k.name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn time_limit_in_steps_is_exact() {
+        let scenario = Scenario::builtin("case1").unwrap();
+        for hz in [1, 2, 4, 5, 10, 20, 25, 50, 100] {
+            for n in [1u64, 2, 3, 7, 99, 100, 101, 333, 1000, 12345, 99_999_999 / (100 / hz as u64)] {
+                let mut c = EnvConfig { control_hz: hz, ..Default::default() };
+                c.set_time_limit_steps(n).unwrap();
+                assert_eq!(super::super::termination::time_limit_steps(&scenario, c.max_episode_s, hz), n, "{n} at {hz} Hz");
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_arguments_are_named() {
+        let e = EnvArguments::parse(&[("lidar_ray".into(), Value::Int(3))], &["num_threads"]).unwrap_err().to_string();
+        assert!(e.contains("\"lidar_ray\"") && e.contains("lidar_rays") && e.contains("num_threads"), "{e}");
+    }
 
     #[test]
     fn control_rate_must_divide_physics() {

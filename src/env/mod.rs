@@ -15,7 +15,7 @@ pub(crate) mod termination;
 
 pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
-pub use config::{EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
+pub use config::{ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
 pub use observation::{ObservationLayout, STATE_LEN, Slice, SliceInfo};
 pub use onboard::{
     ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains, LoopGains,
@@ -24,6 +24,6 @@ pub use onboard::{
 pub use realism::{DEFAULT_DRAG_LINEAR, Realism, RealismState};
 pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
 pub use termination::{
-    Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne, time_limit_steps, truncated,
+    Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne, time_limit_steps, time_limit_steps_for, truncated,
 };
 

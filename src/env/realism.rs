@@ -8,7 +8,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::observation::{ObservationLayout, STATE_LEN};
-use crate::error::{Result, config_err};
+use crate::error::Result;
 use crate::model::{Disturbance, Params};
 
 /// Default translational drag when wind is given without a drag coefficient, N s/m: a 0.65 kg
@@ -58,34 +58,8 @@ impl Realism {
     /// Checks every value: finite, non-negative (the wind may point anywhere), spreads below 1,
     /// dropout a probability. Fills the gust time constant and the wind's drag defaults.
     pub fn validated(mut self) -> Result<Self> {
-        for (i, w) in self.wind_mps.iter().enumerate() {
-            if !w.is_finite() || w.abs() > 100.0 {
-                return Err(config_err(format!("wind[{i}] = {w} must be finite, within +-100 m/s")));
-            }
-        }
-        let fields = [
-            ("gust", self.gust_sigma_mps, 50.0),
-            ("gust_tau", self.gust_tau_s, 1.0e4),
-            ("drag linear", self.drag_linear, 100.0),
-            ("drag angular", self.drag_angular, 10.0),
-            ("randomize mass", self.spread_mass, 0.9),
-            ("randomize inertia", self.spread_inertia, 0.9),
-            ("randomize thrust", self.spread_thrust, 0.9),
-            ("randomize drag", self.spread_drag, 0.9),
-            ("randomize arm", self.spread_arm, 0.9),
-            ("motor_tau", self.motor_tau_s, 10.0),
-            ("obs_noise position", self.noise_position, 1.0e3),
-            ("obs_noise velocity", self.noise_velocity, 1.0e3),
-            ("obs_noise attitude", self.noise_attitude, 10.0),
-            ("obs_noise rates", self.noise_rates, 1.0e3),
-            ("obs_noise lidar", self.noise_lidar, 10.0),
-            ("obs_noise lidar_dropout", self.lidar_dropout, 1.0),
-        ];
-        for (name, v, max) in fields {
-            if !(v.is_finite() && (0.0..=max).contains(&v)) {
-                return Err(config_err(format!("{name} = {v} must be a finite number in [0, {max}]")));
-            }
-        }
+        // the ranges are the table's (src/env/config.rs)
+        super::config::check_realism(&self)?;
         if self.gust_sigma_mps > 0.0 && self.gust_tau_s == 0.0 {
             self.gust_tau_s = 2.0;
         }

@@ -223,6 +223,21 @@ impl Env {
         self.max_steps
     }
 
+    /// The most agent steps an episode of this env can last: [`Env::max_steps`] for a fixed
+    /// scenario; for procedural cities, the time limit of a straight line across the whole
+    /// city (no city's start and target are further apart).
+    pub fn time_limit_bound(&self) -> u64 {
+        match self.source.as_ref() {
+            ScenarioSource::Fixed(..) => self.max_steps,
+            ScenarioSource::Random(p) => termination::time_limit_steps_for(
+                p.size_x_m.hypot(p.size_y_m),
+                p.cruise_altitude_m,
+                self.cfg.max_episode_s,
+                self.cfg.control_hz,
+            ),
+        }
+    }
+
     /// Distance from the drone to the target, m.
     pub fn distance_m(&self) -> f64 {
         (self.drone.state.pos_world - Vector3::from(self.scenario.target)).norm()

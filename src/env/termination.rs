@@ -116,8 +116,12 @@ impl<'a> Termination<'a> {
 /// The time limit in agent steps: `max_episode_s`, or by default `1.5 * straight line /
 /// (1 m/s) + cruise altitude / (0.5 m/s) + 60 s`, long enough for the baseline at 1 m/s.
 pub fn time_limit_steps(scenario: &Scenario, max_episode_s: Option<f64>, control_hz: u32) -> u64 {
-    let secs = max_episode_s
-        .unwrap_or_else(|| 1.5 * scenario.straight_line_m() + scenario.cruise_altitude_m / 0.5 + 60.0);
+    time_limit_steps_for(scenario.straight_line_m(), scenario.cruise_altitude_m, max_episode_s, control_hz)
+}
+
+/// [`time_limit_steps`] for a straight line and a cruise altitude, m.
+pub fn time_limit_steps_for(straight_line_m: f64, cruise_altitude_m: f64, max_episode_s: Option<f64>, control_hz: u32) -> u64 {
+    let secs = max_episode_s.unwrap_or_else(|| 1.5 * straight_line_m + cruise_altitude_m / 0.5 + 60.0);
     ((secs * control_hz as f64).ceil() as u64).max(1)
 }
 

@@ -13,7 +13,7 @@ pub(crate) mod params;
 
 pub use dynamics::{Disturbance, Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
 pub use mixer::{mix, moments};
-pub use params::Params;
+pub use params::{MAX_TWR, MIN_TWR, Params};
 
 /// The paper's sampling time and our physics step, s.
 pub const DT_S: f64 = 0.01;

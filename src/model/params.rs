@@ -2,6 +2,11 @@
 
 use crate::error::{Result, config_err};
 
+/// The thrust-to-weight ratio must be above this (the drone must lift off)...
+pub const MIN_TWR: f64 = 1.0;
+/// ...and at most this.
+pub const MAX_TWR: f64 = 10.0;
+
 /// Quadrotor parameters. Defaults are the paper's Table 1; `twr` is ours (docs/model.md).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
@@ -80,9 +85,9 @@ impl Params {
                 return Err(config_err(format!("{name} must be finite and > 0, got {v}")));
             }
         }
-        if !(self.twr.is_finite() && self.twr > 1.0 && self.twr <= 10.0) {
+        if !(self.twr.is_finite() && self.twr > MIN_TWR && self.twr <= MAX_TWR) {
             return Err(config_err(format!(
-                "twr (thrust-to-weight ratio) must be in (1, 10], got {}",
+                "twr (thrust-to-weight ratio) must be in ({MIN_TWR}, {MAX_TWR}], got {}",
                 self.twr
             )));
         }

@@ -3,10 +3,10 @@
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{ActionType, Env, EnvConfig, ObservationLayout, Realism, ScenarioSource, StepOutcome};
+use crate::env::{ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, ScenarioChoice, ScenarioSource, StepOutcome, Value};
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
 use crate::world::CityParams;
@@ -15,10 +15,20 @@ use crate::world::CityParams;
 #[pyclass(name = "CoreEnv", module = "drone_buildings._core")]
 pub struct PyCoreEnv {
     env: Env,
+    render_mode: Option<&'static str>,
+}
+
+/// A float64 action value as float32: a finite value beyond float32's range saturates at its
+/// largest finite value (the core then clips it into [-1, 1], as it clips any other), so that
+/// only NaN and infinities stay non-finite; no numpy cast, so no overflow warning.
+#[inline]
+pub(crate) fn saturate_f32(x: f64) -> f32 {
+    if x.is_finite() { x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32 } else { x as f32 }
 }
 
 /// Reads an action into a stack buffer: a contiguous float32 vector fast, anything else
-/// through `numpy.asarray(action, dtype=float32)`. Errors name the shape or value.
+/// through `numpy.asarray(action, dtype=float64)` and [`saturate_f32`]. Errors name the shape
+/// or value.
 fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f32; 8]) -> PyResult<()> {
     if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>() {
         if let Ok(s) = a.as_slice() {
@@ -32,110 +42,155 @@ fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f
     let np = py.import(intern!(py, "numpy"))?;
     let arr = np
         .getattr(intern!(py, "asarray"))?
-        .call1((action, np.getattr(intern!(py, "float32"))?))
-        .map_err(|e| Error::Action(format!("cannot convert the action to a float32 array: {e}")))?;
+        .call1((action, np.getattr(intern!(py, "float64"))?))
+        .map_err(|e| Error::Action(format!("cannot convert the action to a float array: {e}")))?;
     let shape: Vec<usize> = arr.getattr(intern!(py, "shape"))?.extract()?;
     if shape != [n] {
         return Err(Error::Action(format!("expected an action of shape ({n},), got shape {shape:?}")).into());
     }
-    let a: PyReadonlyArray1<'_, f32> = arr.extract()?;
+    let a: PyReadonlyArray1<'_, f64> = arr.extract()?;
     let v = a.as_array();
     for i in 0..n {
-        buf[i] = v[i];
+        buf[i] = saturate_f32(v[i]);
     }
     Ok(())
 }
 
-/// The env configuration from the keyword arguments `CoreEnv` and `CoreVecEnv` share; the
-/// integer ranges are checked here, everything else by `EnvConfig::validate`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn env_config(
-    action_type: &str,
-    lidar_rays: i64,
-    lidar_range: f64,
-    control_hz: i64,
-    max_episode_s: Option<f64>,
-    twr: f64,
-    success_radius: f64,
-    effort_weight: f64,
-    success_reward: f64,
-    crash_penalty: f64,
-    realism: Option<&Bound<'_, PyDict>>,
-) -> PyResult<EnvConfig> {
-    if !(0..=crate::env::config::MAX_LIDAR_RAYS as i64).contains(&lidar_rays) {
-        return Err(Error::Config(format!("lidar_rays = {lidar_rays} must be between 0 and 360")).into());
+/// A Python value as the configuration table's [`Value`]: no argument is known here, each is
+/// converted by its row of `ARGUMENTS` (src/env/config.rs).
+pub(crate) fn value_from(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    let repr = || v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "<unprintable>".into());
+    if v.is_none() {
+        return Ok(Value::None);
     }
-    if !(1..=100).contains(&control_hz) {
-        return Err(Error::Config(format!(
-            "control_hz = {control_hz} must divide the physics rate 100 Hz (1, 2, 4, 5, 10, 20, 25, 50 or 100)"
-        ))
-        .into());
+    if let Ok(b) = v.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
     }
-    let mut cfg = EnvConfig {
-        action_type: ActionType::parse(action_type)?,
-        lidar_rays: lidar_rays as usize,
-        lidar_range_m: lidar_range,
-        control_hz: control_hz as u32,
-        max_episode_s,
-        success_radius_m: success_radius,
-        effort_weight,
-        success_reward,
-        crash_penalty,
-        ..Default::default()
-    };
-    cfg.params.twr = twr;
-    if let Some(d) = realism {
-        cfg.realism = realism_from(d)?;
+    if let Ok(s) = v.cast::<PyScenario>() {
+        return Ok(Value::Scenario(s.borrow().inner.clone()));
     }
-    cfg.validate()?;
-    Ok(cfg)
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(Value::Str(s.to_str()?.to_string()));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut out = Vec::with_capacity(d.len());
+        for (k, x) in d.iter() {
+            let key = match k.cast::<PyString>() {
+                Ok(s) => s.to_str()?.to_string(),
+                Err(_) => k.repr()?.to_string(),
+            };
+            out.push((key, value_from(py, &x)?));
+        }
+        return Ok(Value::Dict(out));
+    }
+    let np = py.import(intern!(py, "numpy"))?;
+    let is_array = v.is_instance(&np.getattr(intern!(py, "ndarray"))?)?;
+    if v.cast::<PyList>().is_ok() || v.cast::<PyTuple>().is_ok() || is_array {
+        if is_array && v.getattr(intern!(py, "ndim"))?.extract::<usize>()? == 0 {
+            return value_from(py, &v.call_method0(intern!(py, "item"))?);
+        }
+        let flat = np
+            .getattr(intern!(py, "asarray"))?
+            .call1((v, np.getattr(intern!(py, "float64"))?))
+            .and_then(|a| a.call_method1(intern!(py, "reshape"), (-1,)))
+            .and_then(|a| a.call_method0(intern!(py, "tolist")))
+            .and_then(|a| a.extract::<Vec<f64>>());
+        return Ok(flat.map(Value::Vector).unwrap_or_else(|_| Value::Other(repr())));
+    }
+    if v.cast::<PyInt>().is_ok() || (v.hasattr(intern!(py, "__index__"))? && !v.cast::<PyFloat>().is_ok()) {
+        if let Ok(i) = v.extract::<i128>() {
+            return Ok(Value::Int(i));
+        }
+        return Ok(v.extract::<f64>().map(Value::Float).unwrap_or_else(|_| Value::Other(repr())));
+    }
+    Ok(v.extract::<f64>().map(Value::Float).unwrap_or_else(|_| Value::Other(repr())))
 }
 
-/// The core's realism options from the dict `drone_buildings.env.realism_options` makes.
-fn realism_from(d: &Bound<'_, PyDict>) -> PyResult<Realism> {
-    let mut r = Realism::default();
-    for (k, v) in d.iter() {
-        let key: String = k.extract()?;
-        let num = || -> PyResult<f64> {
-            v.extract::<f64>().map_err(|_| Error::Config(format!("realism option {key} must be a number")).into())
-        };
-        match key.as_str() {
-            "wind" => {
-                r.wind_mps = v.extract::<[f64; 3]>().map_err(|_| Error::Config("wind must be (wx, wy, wz) in m/s".into()))?
-            }
-            "gust" => r.gust_sigma_mps = num()?,
-            "gust_tau" => r.gust_tau_s = num()?,
-            "drag_linear" => r.drag_linear = num()?,
-            "drag_angular" => r.drag_angular = num()?,
-            "randomize_mass" => r.spread_mass = num()?,
-            "randomize_inertia" => r.spread_inertia = num()?,
-            "randomize_thrust" => r.spread_thrust = num()?,
-            "randomize_drag" => r.spread_drag = num()?,
-            "randomize_arm" => r.spread_arm = num()?,
-            "motor_tau" => r.motor_tau_s = num()?,
-            "noise_position" => r.noise_position = num()?,
-            "noise_velocity" => r.noise_velocity = num()?,
-            "noise_attitude" => r.noise_attitude = num()?,
-            "noise_rates" => r.noise_rates = num()?,
-            "noise_lidar" => r.noise_lidar = num()?,
-            "lidar_dropout" => r.lidar_dropout = num()?,
-            _ => return Err(Error::Config(format!("unknown realism option {key:?}")).into()),
+/// The env arguments from Python keyword arguments, through the table; `also_allowed` are the
+/// caller's own keyword arguments (named in the error for an unknown one).
+pub(crate) fn arguments_from(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>, also_allowed: &[&str]) -> PyResult<EnvArguments> {
+    let mut values = Vec::new();
+    if let Some(d) = kwargs {
+        for (k, v) in d.iter() {
+            values.push((k.extract::<String>()?, value_from(py, &v)?));
         }
     }
-    Ok(r)
+    Ok(EnvArguments::parse(&values, also_allowed)?)
 }
 
-/// A fixed scenario (its collision world built once, shared by every env made from it) or
-/// procedural cities.
-pub(crate) fn scenario_source(scenario: Option<PyRef<'_, PyScenario>>, random_city: bool) -> PyResult<ScenarioSource> {
-    match (scenario, random_city) {
-        (Some(s), false) => Ok(ScenarioSource::Fixed(
-            s.inner.clone(),
-            std::sync::Arc::new(crate::world::World::new(&s.inner, crate::world::DRONE_RADIUS_M)),
-        )),
-        (None, true) => Ok(ScenarioSource::Random(CityParams::default())),
-        _ => Err(Error::Config("give either a Scenario or random_city=True".into()).into()),
+/// The core's scenario source: a fixed scenario (its collision world built once, shared by
+/// every env made from it) or procedural cities.
+pub(crate) fn source_of(choice: &ScenarioChoice) -> ScenarioSource {
+    match choice {
+        ScenarioChoice::Fixed(s) => {
+            ScenarioSource::Fixed(s.clone(), std::sync::Arc::new(crate::world::World::new(s, crate::world::DRONE_RADIUS_M)))
+        }
+        ScenarioChoice::Random => ScenarioSource::Random(CityParams::default()),
     }
+}
+
+/// Python's value of a table default.
+fn default_to_py<'py>(py: Python<'py>, d: DefaultValue) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match d {
+        DefaultValue::None => py.None().into_bound(py),
+        DefaultValue::Int(i) => i.into_pyobject(py)?.into_any(),
+        DefaultValue::Number(v) => v.into_pyobject(py)?.into_any(),
+        DefaultValue::Str(s) => PyString::new(py, s).into_any(),
+    })
+}
+
+/// Every keyword argument of the env, in signature order, from the one table
+/// (src/env/config.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
+/// ``unit``, ``help``, ``choices`` (the names of a choice, else ``None``) and ``keys`` (a
+/// realism group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``; else ``None``).
+#[pyfunction]
+fn env_arguments(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    ARGUMENTS
+        .iter()
+        .map(|a| {
+            let d = PyDict::new(py);
+            d.set_item("name", a.name)?;
+            d.set_item("type", a.python_type())?;
+            d.set_item("default", default_to_py(py, a.default)?)?;
+            d.set_item("allowed", a.allowed())?;
+            d.set_item("unit", a.unit)?;
+            d.set_item("help", a.help)?;
+            match a.kind {
+                Kind::Choice(names) => d.set_item("choices", names.to_vec())?,
+                _ => d.set_item("choices", py.None())?,
+            }
+            match a.kind {
+                Kind::Options { keys, .. } => {
+                    let ks = keys
+                        .iter()
+                        .map(|k| {
+                            let e = PyDict::new(py);
+                            e.set_item("name", k.name)?;
+                            e.set_item("min", k.min)?;
+                            e.set_item("max", k.max)?;
+                            e.set_item("unit", k.unit)?;
+                            e.set_item("help", k.help)?;
+                            Ok(e)
+                        })
+                        .collect::<PyResult<Vec<_>>>()?;
+                    d.set_item("keys", ks)?
+                }
+                _ => d.set_item("keys", py.None())?,
+            }
+            Ok(d)
+        })
+        .collect()
+}
+
+/// A ``Scenario`` from a built-in name, a path to a ``.toml`` file or a ``Scenario``; ``None``
+/// for ``"random"`` (a new procedural city per reset). Anything else raises ``ConfigError``
+/// (or ``ScenarioError`` for an unknown name or a bad file).
+#[pyfunction]
+fn resolve_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Option<PyScenario>> {
+    Ok(match crate::env::config::resolve_scenario(&value_from(py, scenario)?)? {
+        ScenarioChoice::Fixed(s) => Some(PyScenario { inner: s }),
+        ScenarioChoice::Random => None,
+    })
 }
 
 /// The observation layout as the dict Python reads (see `CoreEnv.observation_layout`).
@@ -152,6 +207,19 @@ pub(crate) fn layout_dict<'py>(py: Python<'py>, layout: &ObservationLayout) -> P
         d.set_item(s.name, e)?;
     }
     Ok(d)
+}
+
+/// An env's 12 states as ``CoreEnv.state`` gives them.
+pub(crate) fn state_of(env: &Env) -> [f64; 12] {
+    let s = &env.drone().state;
+    let mut v = [0.0; 12];
+    for i in 0..3 {
+        v[i] = s.pos_world[i];
+        v[3 + i] = s.vel_world[i];
+        v[6 + i] = wrap_angle(s.euler[i]);
+        v[9 + i] = s.euler_rates[i];
+    }
+    v
 }
 
 impl PyCoreEnv {
@@ -172,32 +240,15 @@ impl PyCoreEnv {
 
 #[pymethods]
 impl PyCoreEnv {
+    /// An env from the keyword arguments of ``DroneBuildings-v0`` (``env_arguments()``); an
+    /// unknown or invalid one raises ``ConfigError`` naming it, its value and what is allowed.
     #[new]
-    #[pyo3(signature = (scenario = None, *, random_city = false, action_type = "rotor", lidar_rays = 16,
-        lidar_range = 30.0, control_hz = 100, max_episode_s = None, twr = 2.0, success_radius = 1.0,
-        effort_weight = 0.01, success_reward = 100.0, crash_penalty = 100.0, realism = None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        py: Python<'_>,
-        scenario: Option<PyRef<'_, PyScenario>>,
-        random_city: bool,
-        action_type: &str,
-        lidar_rays: i64,
-        lidar_range: f64,
-        control_hz: i64,
-        max_episode_s: Option<f64>,
-        twr: f64,
-        success_radius: f64,
-        effort_weight: f64,
-        success_reward: f64,
-        crash_penalty: f64,
-        realism: Option<Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
-        let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
-            effort_weight, success_reward, crash_penalty, realism.as_ref())?;
-        let source = scenario_source(scenario, random_city)?;
-        let env = py.detach(|| Env::new(cfg, source))?;
-        Ok(PyCoreEnv { env })
+    #[pyo3(signature = (**kwargs))]
+    fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let args = arguments_from(py, kwargs, &[])?;
+        let source = source_of(&args.scenario);
+        let env = py.detach(|| Env::new(args.config, source))?;
+        Ok(PyCoreEnv { env, render_mode: args.render_mode })
     }
 
     /// Starts an episode; returns ``(observation, info)``.
@@ -256,7 +307,7 @@ impl PyCoreEnv {
     /// An exact copy: the same configuration and the same point of the same episode (the
     /// collision world is shared, not copied).
     fn clone(&self) -> Self {
-        PyCoreEnv { env: self.env.clone() }
+        PyCoreEnv { env: self.env.clone(), render_mode: self.render_mode }
     }
 
     /// The env as bytes, mid-episode or not (``CoreEnv.from_snapshot`` gives it back, and it
@@ -270,7 +321,7 @@ impl PyCoreEnv {
     /// ``ConfigError`` (a ``ValueError``).
     #[staticmethod]
     fn from_snapshot(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
-        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))? })
+        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))?, render_mode: None })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -348,6 +399,20 @@ impl PyCoreEnv {
         self.env.max_steps()
     }
 
+    /// The time limit in agent steps at the control rate, for ``env.spec.max_episode_steps``:
+    /// ``max_steps`` for a fixed scenario; for random cities the largest any city can have
+    /// (each episode still ends at its own ``max_steps``).
+    #[getter]
+    fn max_episode_steps(&self) -> u64 {
+        self.env.time_limit_bound()
+    }
+
+    /// The ``render_mode`` argument (checked here, drawn by the Python env).
+    #[getter]
+    fn render_mode(&self) -> Option<&'static str> {
+        self.render_mode
+    }
+
     #[getter]
     fn steps(&self) -> u64 {
         self.env.steps()
@@ -371,15 +436,7 @@ impl PyCoreEnv {
     /// The 12 states (x, y, z, vx, vy, vz, roll, pitch, yaw wrapped to [-pi, pi), and the three
     /// Euler rates) as float64.
     fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let s = &self.env.drone().state;
-        let mut v = [0.0; 12];
-        for i in 0..3 {
-            v[i] = s.pos_world[i];
-            v[3 + i] = s.vel_world[i];
-            v[6 + i] = wrap_angle(s.euler[i]);
-            v[9 + i] = s.euler_rates[i];
-        }
-        PyArray1::from_slice(py, &v)
+        PyArray1::from_slice(py, &state_of(&self.env))
     }
 
     /// Rotor commands held during the last step, rad^2/s^2.
@@ -395,5 +452,7 @@ impl PyCoreEnv {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyCoreEnv>()
+    m.add_class::<PyCoreEnv>()?;
+    m.add_function(wrap_pyfunction!(env_arguments, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_scenario, m)?)
 }

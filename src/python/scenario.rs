@@ -31,15 +31,9 @@ pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
     u64::try_from(s).map_err(|_| Error::Config(format!("{what} = {s} must be in [0, 2**64)")).into())
 }
 
-/// Reads a scenario file, refusing one larger than the TOML limit before reading it.
+/// Reads a scenario file (see [`crate::world::read_toml_file`]).
 fn read_file(path: &str) -> PyResult<String> {
-    let io = |e: std::io::Error| Error::Io(format!("cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"));
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    let max = crate::world::scenario::MAX_TOML_BYTES;
-    if len > max as u64 {
-        return Err(Error::Toml(format!("{path:?} has {len} bytes; a scenario file may have at most {max}")).into());
-    }
-    Ok(std::fs::read_to_string(path).map_err(io)?)
+    Ok(crate::world::read_toml_file(path)?)
 }
 
 #[pymethods]

@@ -6,7 +6,7 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString, PyTuple};
 
-use super::env::{env_config, scenario_source};
+use super::env::{arguments_from, source_of};
 use super::scenario::{PyScenario, seed_from};
 use crate::env::{Autoreset, Row, VecEnv};
 use crate::error::Error;
@@ -15,6 +15,9 @@ use crate::error::Error;
 #[pyclass(name = "CoreVecEnv", module = "drone_buildings._core")]
 pub struct PyCoreVecEnv {
     inner: VecEnv,
+    render_mode: Option<&'static str>,
+    /// The actions converted to float32 when they did not come as a C-contiguous float32 array.
+    scratch: Vec<f32>,
 }
 
 /// A new (rows, cols) array holding a copy of `data` (numpy owns the memory).
@@ -58,27 +61,36 @@ impl PyCoreVecEnv {
     /// Checks and steps the batch (GIL released); nothing is stepped on an error.
     fn step_batch<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<()> {
         let (n, a) = (self.inner.num_envs(), self.inner.action_len());
-        let arr: PyReadonlyArray2<'py, f32> = match actions.extract::<PyReadonlyArray2<'py, f32>>() {
-            Ok(x) if x.is_c_contiguous() => x,
-            _ => {
-                let np = py.import(intern!(py, "numpy"))?;
-                let conv = np
-                    .getattr(intern!(py, "ascontiguousarray"))?
-                    .call1((actions, np.getattr(intern!(py, "float32"))?))
-                    .map_err(|e| Error::Action(format!("cannot convert the actions to a float32 array: {e}")))?;
-                let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
-                if shape != [n, a] {
-                    return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into());
-                }
-                conv.extract()?
-            }
+        let shape_err = |shape: &[usize]| -> PyErr {
+            Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into()
         };
-        if arr.shape() != [n, a] {
-            return Err(Error::Action(format!("expected actions of shape ({n}, {a}), got shape {:?}; nothing was stepped", arr.shape())).into());
+        if let Ok(x) = actions.extract::<PyReadonlyArray2<'py, f32>>() {
+            if x.is_c_contiguous() {
+                if x.shape() != [n, a] {
+                    return Err(shape_err(x.shape()));
+                }
+                let slice = x.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+                let inner = &mut self.inner;
+                py.detach(|| inner.step(slice))?;
+                return Ok(());
+            }
         }
-        let slice = arr.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
-        let inner = &mut self.inner;
-        py.detach(|| inner.step(slice))?;
+        // anything else through float64, saturated into float32 as a single env's action is
+        // (super::env::saturate_f32): no numpy cast, so no overflow warning
+        let np = py.import(intern!(py, "numpy"))?;
+        let conv = np
+            .getattr(intern!(py, "asarray"))?
+            .call1((actions, np.getattr(intern!(py, "float64"))?))
+            .map_err(|e| Error::Action(format!("cannot convert the actions to a float array: {e}")))?;
+        let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
+        if shape != [n, a] {
+            return Err(shape_err(&shape));
+        }
+        let arr: PyReadonlyArray2<'py, f64> = conv.extract()?;
+        self.scratch.clear();
+        self.scratch.extend(arr.as_array().iter().map(|&x| super::env::saturate_f32(x)));
+        let (inner, scratch) = (&mut self.inner, &self.scratch);
+        py.detach(|| inner.step(scratch))?;
         Ok(())
     }
 
@@ -96,31 +108,12 @@ impl PyCoreVecEnv {
 
 #[pymethods]
 impl PyCoreVecEnv {
+    /// ``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``
+    /// (``env_arguments()``), with ``autoreset`` ``"next_step"`` or ``"same_step"`` and
+    /// ``num_threads`` (0: one per core); an unknown or invalid argument raises ``ConfigError``.
     #[new]
-    #[pyo3(signature = (num_envs, scenario = None, *, random_city = false, autoreset = "next_step",
-        num_threads = 0, action_type = "rotor", lidar_rays = 16, lidar_range = 30.0, control_hz = 100,
-        max_episode_s = None, twr = 2.0, success_radius = 1.0, effort_weight = 0.01,
-        success_reward = 100.0, crash_penalty = 100.0, realism = None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        py: Python<'_>,
-        num_envs: i64,
-        scenario: Option<PyRef<'_, PyScenario>>,
-        random_city: bool,
-        autoreset: &str,
-        num_threads: i64,
-        action_type: &str,
-        lidar_rays: i64,
-        lidar_range: f64,
-        control_hz: i64,
-        max_episode_s: Option<f64>,
-        twr: f64,
-        success_radius: f64,
-        effort_weight: f64,
-        success_reward: f64,
-        crash_penalty: f64,
-        realism: Option<Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
+    #[pyo3(signature = (num_envs, *, autoreset = "next_step", num_threads = 0, **kwargs))]
+    fn new(py: Python<'_>, num_envs: i64, autoreset: &str, num_threads: i64, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let mode = match autoreset {
             "next_step" => Autoreset::NextStep,
             "same_step" => Autoreset::SameStep,
@@ -130,11 +123,10 @@ impl PyCoreVecEnv {
             return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
         }
         let num_threads = threads_from(num_threads)?;
-        let cfg = env_config(action_type, lidar_rays, lidar_range, control_hz, max_episode_s, twr, success_radius,
-            effort_weight, success_reward, crash_penalty, realism.as_ref())?;
-        let source = scenario_source(scenario, random_city)?;
-        let inner = py.detach(|| VecEnv::new(cfg, source, num_envs as usize, num_threads, mode))?;
-        Ok(PyCoreVecEnv { inner })
+        let args = arguments_from(py, kwargs, &["num_envs", "num_threads"])?;
+        let source = source_of(&args.scenario);
+        let inner = py.detach(|| VecEnv::new(args.config, source, num_envs as usize, num_threads, mode))?;
+        Ok(PyCoreVecEnv { inner, render_mode: args.render_mode, scratch: Vec::new() })
     }
 
     /// Resets every env (env i with seed + i); returns the (N, obs_len) observations.
@@ -259,7 +251,7 @@ impl PyCoreVecEnv {
     #[pyo3(signature = (data, num_threads = None))]
     fn from_snapshot(py: Python<'_>, data: &[u8], num_threads: Option<i64>) -> PyResult<Self> {
         let threads = num_threads.map(threads_from).transpose()?;
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))? })
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))?, render_mode: None, scratch: Vec::new() })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -271,7 +263,7 @@ impl PyCoreVecEnv {
 
     fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
         let bytes = py.detach(|| self.inner.snapshot());
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))? })
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))?, render_mode: self.render_mode, scratch: Vec::new() })
     }
 
     #[getter]
@@ -297,6 +289,26 @@ impl PyCoreVecEnv {
     #[getter]
     fn control_hz(&self) -> u32 {
         self.inner.envs()[0].config().control_hz
+    }
+
+    /// The time limit in agent steps (see ``CoreEnv.max_episode_steps``).
+    #[getter]
+    fn max_episode_steps(&self) -> u64 {
+        self.inner.envs()[0].time_limit_bound()
+    }
+
+    /// The ``render_mode`` argument (the Python wrappers draw env 0).
+    #[getter]
+    fn render_mode(&self) -> Option<&'static str> {
+        self.render_mode
+    }
+
+    /// Env ``index``'s 12 states, as ``CoreEnv.state``.
+    fn state<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let e = self.inner.envs().get(index).ok_or_else(|| {
+            PyErr::from(Error::Config(format!("index {index} out of range for {} envs", self.inner.num_envs())))
+        })?;
+        Ok(PyArray1::from_slice(py, &super::env::state_of(e)))
     }
 
     /// Bytes each env holds beyond the world its scenario shares.

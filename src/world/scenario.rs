@@ -92,6 +92,16 @@ pub const PAPER_CITY: [(f64, f64, f64, f64, f64); 12] = [
 /// Names accepted by [`Scenario::builtin`].
 pub const BUILTIN_NAMES: [&str; 2] = ["case1", "case2"];
 
+/// Reads a scenario file, refusing one larger than the TOML limit before reading it.
+pub fn read_toml_file(path: &str) -> Result<String> {
+    let io = |e: std::io::Error| Error::Io(format!("cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"));
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > MAX_TOML_BYTES as u64 {
+        return Err(Error::Toml(format!("{path:?} has {len} bytes; a scenario file may have at most {MAX_TOML_BYTES}")));
+    }
+    std::fs::read_to_string(path).map_err(io)
+}
+
 fn scen_err(msg: impl Into<String>) -> Error {
     Error::Scenario(msg.into())
 }
