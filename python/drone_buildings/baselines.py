@@ -162,6 +162,7 @@ class PlannerPidPolicy:
 
     def _reset_sensed(self, core: Any) -> None:
         # The pilot is built from the first observation (in predict): nothing here reads the map.
+        self._layout = core.observation_layout()
         self._sensed_env = {"lidar_rays": int(core.lidar_rays), "lidar_range": float(core.lidar_range),
                             "twr": float(core.tf_max / core.tf_hover)}
         self.pilot = None
@@ -170,7 +171,8 @@ class PlannerPidPolicy:
         self._sensed_pending = True
 
     def _start_sensed(self, obs: np.ndarray) -> None:
-        target = obs[:3].astype(np.float64) + obs[3:6].astype(np.float64)
+        position, offset = (slice(s["start"], s["stop"]) for s in (self._layout["position"], self._layout["target_offset"]))
+        target = obs[position].astype(np.float64) + obs[offset].astype(np.float64)
         lo, hi = self.bounds if self.bounds is not None else ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0))
         e = self._sensed_env
         self.pilot = SensedPilot(obs, self.algorithm, speed=self.speed, gains=self.gains, seed=self.seed, twr=e["twr"],

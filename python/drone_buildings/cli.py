@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import drone_buildings
-from drone_buildings import DroneBuildingsError, bench
+from drone_buildings import DroneBuildingsError, bench, config
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import add_evaluate_arguments, evaluate_main
 from drone_buildings.report import add_report_arguments, report_main
@@ -229,7 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--tune", action="store_true", help="tune the PID gains offline with chaotic PSO first")
     fly.add_argument("--plots", default=None, metavar="DIR", help="write Figs. 8-13 as PNG files here")
     fly.add_argument("--seed", type=int, default=0)
-    fly.add_argument("--lidar-rays", type=int, default=16)
+    fly.add_argument("--lidar-rays", type=int, default=config.DEFAULTS["lidar_rays"],
+                     help=f"lidar rays ({config.BY_NAME['lidar_rays']['allowed']}; default {config.DEFAULTS['lidar_rays']})")
     fly.add_argument("--out", default=None, help="write the episode's picture here (PNG)")
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     fly.set_defaults(func=cmd_fly)

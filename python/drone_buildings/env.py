@@ -76,9 +76,9 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Rewards
 
     Each step: the metres the drone came closer to the target (3-D distance), minus
-    ``effort_weight`` (0.01) times the mean of ``(2 TF_i / TF_max - 1)^2`` (zero at hover with
-    ``twr=2``); plus ``success_reward`` (100) on reaching the target; minus ``crash_penalty``
-    (100) on a crash (building, ground after take-off, out of bounds).
+    ``effort_weight`` times the mean of ``(2 TF_i / TF_max - 1)^2`` (zero at hover with
+    ``twr=2``); plus ``success_reward`` on reaching the target; minus ``crash_penalty`` on a
+    crash (building, ground after take-off, out of bounds). Defaults: see Arguments.
 
     ## Starting State
 
@@ -88,12 +88,16 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    Terminated: the target is reached (within ``success_radius``, 1 m; ``info["is_success"]``),
+    Terminated: the target is reached (within ``success_radius``; ``info["is_success"]``),
     the drone's 0.35 m ball touches a building (``info["collision"] == "building K"``, K its index
     in ``scenario.buildings``), it touches the ground after rising above 0.2 m
     (``"ground"``), or it leaves the bounds (``"out_of_bounds"``). Truncated: the time limit,
-    ``max_episode_s`` or by default ``1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s)
-    + 60 s``, long enough for the paper's baseline at 1 m/s.
+    ``max_episode_s``, ``max_episode_steps`` (agent steps), or by default ``1.5 * straight line /
+    (1 m/s) + cruise altitude / (0.5 m/s) + 60 s``, long enough for the paper's baseline at 1 m/s.
+    ``env.spec.max_episode_steps`` is that limit in agent steps. Given to ``gym.make``,
+    ``max_episode_steps`` is gymnasium's own: its ``TimeLimit`` wrapper truncates at that step
+    unless the env's own limit comes first; given to ``make_vec``, the SB3 VecEnv or
+    ``DroneBuildingsEnv`` itself, it is the env's limit.
 
     ``info``: ``distance`` (m to the target), ``is_success``, ``collision`` (``None`` or what was
     hit), ``path_length`` (flown, m), ``energy`` (rotor energy, J, from the power

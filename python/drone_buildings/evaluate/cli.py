@@ -7,6 +7,7 @@ import json
 import sys
 import time
 
+from drone_buildings import config
 from drone_buildings._core import ConfigError
 from drone_buildings.evaluate.harness import evaluate
 from drone_buildings.evaluate.records import RESULTS_CSV, RESULTS_JSONL, SUMMARY_MD, read_records
@@ -25,7 +26,8 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     p.add_argument("--out", default="results", help="results folder (default results/); reruns skip finished episodes")
     p.add_argument("--env-kwargs", default="{}", metavar="JSON",
-                   help='gym.make kwargs for every policy, e.g. \'{"lidar_rays": 16, "max_episode_s": 60}\'')
+                   help='gym.make kwargs for every policy, e.g. \'{"lidar_rays": 16, "max_episode_s": 60}\'; '
+                   f"the env's arguments and defaults: {config.help_text()}")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--backend", choices=BACKENDS, default="local",
                    help="local: worker processes on this machine (default); ray: one Ray task per episode (docs/ray.md)")

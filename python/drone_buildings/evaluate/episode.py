@@ -86,7 +86,9 @@ def run_episode(task: Task) -> dict[str, Any]:
         if callable(getattr(policy, "reset", None)):
             policy.reset(env)
         every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
-        traj = [np.asarray(obs[:3], np.float32)]
+        layout = env.unwrapped.core.observation_layout()["position"]
+        position = slice(layout["start"], layout["stop"])
+        traj = [np.asarray(obs[position], np.float32)]
         state, start = None, np.ones((1,), bool)
         total, steps, info_err = 0.0, 0, None
         while True:
@@ -98,11 +100,11 @@ def run_episode(task: Task) -> dict[str, Any]:
             if info.get("tracking_error") is not None:
                 info_err = max(info_err or 0.0, float(info["tracking_error"]))
             if steps % every == 0:
-                traj.append(np.asarray(obs[:3], np.float32))
+                traj.append(np.asarray(obs[position], np.float32))
             if terminated or truncated:
                 break
         if steps % every:
-            traj.append(np.asarray(obs[:3], np.float32))
+            traj.append(np.asarray(obs[position], np.float32))
     finally:
         env.close()
     track = getattr(policy, "tracking_error", None)
