@@ -37,15 +37,30 @@ __all__ = [
 
 __version__: str
 
-class DroneBuildingsError(Exception): ...
-class ScenarioError(DroneBuildingsError, ValueError): ...
-class ConfigError(DroneBuildingsError, ValueError): ...
-class ActionError(DroneBuildingsError, ValueError): ...
-class ResetNeeded(DroneBuildingsError, RuntimeError): ...
-class PlanningError(DroneBuildingsError, RuntimeError): ...
+#: The planners' names (``PLANNER_NAMES``; ``visibility`` is the exact shortest path).
+_Algorithm = Literal["cpso", "firefly", "bees", "hybrid", "visibility"]
+#: The action types (``action_type``).
+_ActionType = Literal["rotor", "attitude", "velocity"]
+#: The built-in scenarios (``Scenario.builtin``; also ``"paper-city/case1"``, ...).
+_Builtin = Literal["case1", "case2", "paper-city/case1", "paper-city/case2"]
+
+class DroneBuildingsError(Exception):
+    """The base of every error the package raises."""
+class ScenarioError(DroneBuildingsError, ValueError):
+    """A bad scenario: its field, value and what is allowed."""
+class ConfigError(DroneBuildingsError, ValueError):
+    """A bad argument: its name, value and what is allowed."""
+class ActionError(DroneBuildingsError, ValueError):
+    """A NaN, infinite or wrongly shaped action; nothing was stepped."""
+class ResetNeeded(DroneBuildingsError, RuntimeError):
+    """A step before ``reset`` or after an episode ended."""
+class PlanningError(DroneBuildingsError, RuntimeError):
+    """No path could be planned."""
 
 @final
 class Scenario:
+    """A map of box buildings with bounds, a start and a target (docs/scenarios.md)."""
+
     def __new__(
         cls,
         *,
@@ -57,9 +72,11 @@ class Scenario:
         name: str | None = None,
     ) -> Scenario: ...
     @staticmethod
-    def builtin(name: str) -> Scenario: ...
+    def builtin(name: _Builtin) -> Scenario:
+        """A built-in scenario of the paper city (docs/scenarios.md)."""
     @staticmethod
-    def builtin_names() -> list[str]: ...
+    def builtin_names() -> list[_Builtin]:
+        """The names ``builtin`` takes."""
     @staticmethod
     def from_toml(source: str | os.PathLike[str]) -> Scenario: ...
     @staticmethod
@@ -177,7 +194,8 @@ class CoreEnv:
     @property
     def action_len(self) -> int: ...
     @property
-    def action_type(self) -> str: ...
+    def action_type(self) -> _ActionType:
+        """The action type of the env (see ``env_arguments()``)."""
     @property
     def lidar_rays(self) -> int: ...
     @property
@@ -268,6 +286,8 @@ class CoreVecEnv:
 
 @final
 class Trajectory:
+    """The flight path through planned waypoints: take-off, smooth corners, timing."""
+
     def __new__(
         cls,
         scenario: Scenario,
@@ -302,6 +322,8 @@ class Trajectory:
 
 @final
 class PidPilot:
+    """The six-PID tracking controller flying a trajectory through the env's rotor actions."""
+
     def __new__(
         cls,
         trajectory: Trajectory,
@@ -346,11 +368,11 @@ def simulate_flight(
     twr: float = 2.0,
 ) -> tuple[dict[str, Any], dict[str, npt.NDArray[Any]]]: ...
 
-PLANNER_NAMES: list[str]
+PLANNER_NAMES: list[_Algorithm]
 
 def plan_path(
     scenario: Scenario | str,
-    algorithm: str = "hybrid",
+    algorithm: _Algorithm = "hybrid",
     *,
     seed: int | None = None,
     iterations: int = 50,
@@ -364,7 +386,7 @@ def plan_path(
 ) -> dict[str, Any]: ...
 def bench_plans(
     scenarios: list[Scenario | str],
-    algorithm: str,
+    algorithm: _Algorithm,
     seeds: list[int],
     *,
     iterations: int = 50,
@@ -378,6 +400,8 @@ def bench_plans(
 ) -> dict[str, npt.NDArray[Any]]: ...
 @final
 class PathCost:
+    """The planners' path cost over waypoint vectors, with its repair decoder."""
+
     def __new__(
         cls,
         scenario: Scenario | str,
@@ -400,6 +424,8 @@ class PathCost:
 
 @final
 class SeenMap:
+    """The occupancy map of what the lidar has seen."""
+
     def __new__(
         cls,
         bounds_min: tuple[float, ...] | list[float],
@@ -429,10 +455,12 @@ class SeenMap:
 
 @final
 class SensedPilot:
+    """The pilot that knows only what its lidar has seen: it replans as it discovers buildings."""
+
     def __new__(
         cls,
         obs: npt.NDArray[np.float32],
-        algorithm: str = "hybrid",
+        algorithm: _Algorithm = "hybrid",
         *,
         speed: float = 1.0,
         gains: dict[str, float] | None = None,

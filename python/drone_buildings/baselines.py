@@ -37,6 +37,7 @@ from drone_buildings._core import (
 )
 from drone_buildings._core import tune_pid as _tune_pid
 from drone_buildings.planning import PlanResult, plan
+from drone_buildings.env import observation_slice
 
 __all__ = ["PlannerPidPolicy", "TunedGains", "Trajectory", "gain_bounds", "hand_set_gains", "tune_pid"]
 
@@ -162,7 +163,6 @@ class PlannerPidPolicy:
 
     def _reset_sensed(self, core: Any) -> None:
         # The pilot is built from the first observation (in predict): nothing here reads the map.
-        self._layout = core.observation_layout()
         self._sensed_env = {"lidar_rays": int(core.lidar_rays), "lidar_range": float(core.lidar_range),
                             "twr": float(core.tf_max / core.tf_hover)}
         self.pilot = None
@@ -171,7 +171,7 @@ class PlannerPidPolicy:
         self._sensed_pending = True
 
     def _start_sensed(self, obs: np.ndarray) -> None:
-        position, offset = (slice(s["start"], s["stop"]) for s in (self._layout["position"], self._layout["target_offset"]))
+        position, offset = observation_slice("position"), observation_slice("target_offset")
         target = obs[position].astype(np.float64) + obs[offset].astype(np.float64)
         lo, hi = self.bounds if self.bounds is not None else ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0))
         e = self._sensed_env

@@ -24,6 +24,18 @@ def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
     return _resolve_scenario(scenario)
 
 
+#: The observation's named slices (``CoreEnv.observation_layout()``) of an env without lidar
+#: rays: the state's slices are the same for every env; ``ranges`` come last.
+STATE_LAYOUT: dict[str, dict[str, Any]] = CoreEnv(lidar_rays=0).observation_layout()
+
+
+def observation_slice(name: str) -> slice:
+    """The observation's slice ``name`` (``position``, ``target_offset``, ``velocity``,
+    ``attitude``, ``rates``), from the core's layout: ``obs[observation_slice("position")]``."""
+    s = STATE_LAYOUT[name]
+    return slice(s["start"], s["stop"])
+
+
 def observation_table(layout: dict[str, dict[str, Any]]) -> str:
     """The Observation Space table of the docstring, from ``CoreEnv.observation_layout()``."""
     rows = ["| index | observation | unit | bounds |", "|-------|-------------|------|--------|"]

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from drone_buildings._core import DroneBuildingsError
+from drone_buildings.env import observation_slice
 from drone_buildings.evaluate.policies import PolicySpec, build_policy
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
@@ -86,8 +87,7 @@ def run_episode(task: Task) -> dict[str, Any]:
         if callable(getattr(policy, "reset", None)):
             policy.reset(env)
         every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
-        layout = env.unwrapped.core.observation_layout()["position"]
-        position = slice(layout["start"], layout["stop"])
+        position = observation_slice("position")
         traj = [np.asarray(obs[position], np.float32)]
         state, start = None, np.ones((1,), bool)
         total, steps, info_err = 0.0, 0, None
