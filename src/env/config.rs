@@ -378,26 +378,17 @@ impl EnvConfig {
     /// error names the argument, the value and what is allowed.
     pub fn validate(&self) -> Result<()> {
         for arg in ARGUMENTS {
-            match (arg.kind, self.field(arg.name)) {
-                (Kind::Int { min, max }, Some(Value::Int(v))) => {
-                    if !(min as i128..=max as i128).contains(&v) {
-                        return Err(arg.refuse(&Value::Int(v)));
-                    }
-                }
-                (Kind::Rate, Some(Value::Int(v))) => {
-                    if v <= 0 || PHYSICS_HZ as i128 % v != 0 {
-                        return Err(arg.refuse(&Value::Int(v)));
-                    }
-                }
-                // a floor, not just > 0 for the lidar range: ranges are divided by it in f32,
-                // and 1e-60 m rounds to 0 there (the snapshot fuzzer found NaN ranges that way);
-                // the reward terms are bounded so that their sum in one step stays finite
-                (Kind::Number { .. }, Some(Value::Float(v))) => {
-                    if !arg.kind.admits(v) {
-                        return Err(arg.refuse(&Value::Float(v)));
-                    }
-                }
-                _ => {}
+            // a floor, not just > 0 for the lidar range: ranges are divided by it in f32, and
+            // 1e-60 m rounds to 0 there (the snapshot fuzzer found NaN ranges that way); the
+            // reward terms are bounded so that their sum in one step stays finite
+            let bad = match (arg.kind, self.field(arg.name)) {
+                (Kind::Int { min, max }, Some(Value::Int(v))) if !(min as i128..=max as i128).contains(&v) => Some(Value::Int(v)),
+                (Kind::Rate, Some(Value::Int(v))) if v <= 0 || PHYSICS_HZ as i128 % v != 0 => Some(Value::Int(v)),
+                (Kind::Number { .. }, Some(Value::Float(v))) if !arg.kind.admits(v) => Some(Value::Float(v)),
+                _ => None,
+            };
+            if let Some(v) = bad {
+                return Err(arg.refuse(&v));
             }
         }
         self.params.validate()?;

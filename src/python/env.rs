@@ -97,7 +97,7 @@ pub(crate) fn value_from(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Value
             .and_then(|a| a.extract::<Vec<f64>>());
         return Ok(flat.map(Value::Vector).unwrap_or_else(|_| Value::Other(repr())));
     }
-    if v.cast::<PyInt>().is_ok() || (v.hasattr(intern!(py, "__index__"))? && !v.cast::<PyFloat>().is_ok()) {
+    if v.cast::<PyInt>().is_ok() || (v.hasattr(intern!(py, "__index__"))? && v.cast::<PyFloat>().is_err()) {
         if let Ok(i) = v.extract::<i128>() {
             return Ok(Value::Int(i));
         }
