@@ -1,7 +1,9 @@
 """Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest)."""
 
 import os
-from typing import Any, final
+from typing import Any, Literal, Sequence, TypedDict, final
+
+from typing_extensions import Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -24,6 +26,8 @@ __all__ = [
     "Trajectory",
     "__version__",
     "bench_plans",
+    "env_arguments",
+    "resolve_scenario",
     "gain_bounds",
     "hand_set_gains",
     "plan_path",
@@ -33,15 +37,30 @@ __all__ = [
 
 __version__: str
 
-class DroneBuildingsError(Exception): ...
-class ScenarioError(DroneBuildingsError, ValueError): ...
-class ConfigError(DroneBuildingsError, ValueError): ...
-class ActionError(DroneBuildingsError, ValueError): ...
-class ResetNeeded(DroneBuildingsError, RuntimeError): ...
-class PlanningError(DroneBuildingsError, RuntimeError): ...
+#: The planners' names (``PLANNER_NAMES``; ``visibility`` is the exact shortest path).
+_Algorithm = Literal["cpso", "firefly", "bees", "hybrid", "visibility"]
+#: The action types (``action_type``).
+_ActionType = Literal["rotor", "attitude", "velocity"]
+#: The built-in scenarios (``Scenario.builtin``; also ``"paper-city/case1"``, ...).
+_Builtin = Literal["case1", "case2", "paper-city/case1", "paper-city/case2"]
+
+class DroneBuildingsError(Exception):
+    """The base of every error the package raises."""
+class ScenarioError(DroneBuildingsError, ValueError):
+    """A bad scenario: its field, value and what is allowed."""
+class ConfigError(DroneBuildingsError, ValueError):
+    """A bad argument: its name, value and what is allowed."""
+class ActionError(DroneBuildingsError, ValueError):
+    """A NaN, infinite or wrongly shaped action; nothing was stepped."""
+class ResetNeeded(DroneBuildingsError, RuntimeError):
+    """A step before ``reset`` or after an episode ended."""
+class PlanningError(DroneBuildingsError, RuntimeError):
+    """No path could be planned."""
 
 @final
 class Scenario:
+    """A map of box buildings with bounds, a start and a target (docs/scenarios.md)."""
+
     def __new__(
         cls,
         *,
@@ -53,9 +72,11 @@ class Scenario:
         name: str | None = None,
     ) -> Scenario: ...
     @staticmethod
-    def builtin(name: str) -> Scenario: ...
+    def builtin(name: _Builtin) -> Scenario:
+        """A built-in scenario of the paper city (docs/scenarios.md)."""
     @staticmethod
-    def builtin_names() -> list[str]: ...
+    def builtin_names() -> list[_Builtin]:
+        """The names ``builtin`` takes."""
     @staticmethod
     def from_toml(source: str | os.PathLike[str]) -> Scenario: ...
     @staticmethod
@@ -98,25 +119,56 @@ class Scenario:
     def __copy__(self) -> Scenario: ...
     def __deepcopy__(self, memo: Any, /) -> Scenario: ...
 
+class _EnvArguments(TypedDict, total=False):
+    """The keyword arguments of ``DroneBuildings-v0``: the core's one table
+    (``env_arguments()``, ``src/env/config.rs``); ``tests/test_config.py`` checks these against it."""
+
+    # env-arguments:begin
+    scenario: str | Scenario
+    action_type: Literal["rotor", "attitude", "velocity"]
+    lidar_rays: int
+    lidar_range: float
+    control_hz: int
+    max_episode_s: float | None
+    max_episode_steps: int | None
+    twr: float
+    success_radius: float
+    effort_weight: float
+    success_reward: float
+    crash_penalty: float
+    wind: Sequence[float] | dict[str, Any] | None
+    drag: float | dict[str, float] | None
+    randomize: float | dict[str, float] | None
+    motor_tau: float | None
+    obs_noise: dict[str, float] | None
+    render_mode: Literal["human", "rgb_array"] | None
+    # env-arguments:end
+
+class _Slice(TypedDict):
+    """One named slice of the observation: ``obs[start:stop]``."""
+
+    start: int
+    stop: int
+    unit: str
+    low: float
+    high: float
+    doc: str
+
+def env_arguments() -> list[dict[str, Any]]:
+    """Every keyword argument of the env, in signature order, from the one table: ``name``,
+    ``type``, ``default``, ``allowed``, ``unit``, ``help``, ``choices``, ``keys``."""
+
+def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
+    """A ``Scenario`` from a built-in name, a ``.toml`` path or a ``Scenario``; ``None`` for
+    ``"random"``."""
+
 @final
 class CoreEnv:
-    def __new__(
-        cls,
-        scenario: Scenario | None = None,
-        *,
-        random_city: bool = False,
-        action_type: str = "rotor",
-        lidar_rays: int = 16,
-        lidar_range: float = 30.0,
-        control_hz: int = 100,
-        max_episode_s: float | None = None,
-        twr: float = 2.0,
-        success_radius: float = 1.0,
-        effort_weight: float = 0.01,
-        success_reward: float = 100.0,
-        crash_penalty: float = 100.0,
-        realism: dict[str, Any] | None = None,
-    ) -> CoreEnv: ...
+    """The Rust environment. Use it through ``gymnasium.make("DroneBuildings-v0")``."""
+
+    def __new__(cls, **kwargs: Unpack[_EnvArguments]) -> CoreEnv:
+        """An env from the keyword arguments of ``DroneBuildings-v0``; an unknown or invalid
+        one raises ``ConfigError``."""
     def reset(self, seed: int | None = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
         self, action: Any
@@ -130,6 +182,9 @@ class CoreEnv:
     def __copy__(self) -> CoreEnv: ...
     def __deepcopy__(self, memo: Any, /) -> CoreEnv: ...
     def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def observation_layout(self) -> dict[str, _Slice]:
+        """The observation's named slices in order (``position``, ``target_offset``,
+        ``velocity``, ``attitude``, ``rates``, ``ranges``)."""
     def state(self) -> npt.NDArray[np.float64]: ...
     def rotor_commands(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -139,7 +194,8 @@ class CoreEnv:
     @property
     def action_len(self) -> int: ...
     @property
-    def action_type(self) -> str: ...
+    def action_type(self) -> _ActionType:
+        """The action type of the env (see ``env_arguments()``)."""
     @property
     def lidar_rays(self) -> int: ...
     @property
@@ -150,6 +206,11 @@ class CoreEnv:
     def dt(self) -> float: ...
     @property
     def max_steps(self) -> int: ...
+    @property
+    def max_episode_steps(self) -> int:
+        """The time limit in agent steps at the control rate (for random cities the largest)."""
+    @property
+    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
     @property
     def steps(self) -> int: ...
     @property
@@ -163,26 +224,17 @@ class CoreEnv:
 
 @final
 class CoreVecEnv:
+    """N environments stepped in one call, in Rust, without the GIL."""
+
     def __new__(
         cls,
         num_envs: int,
-        scenario: Scenario | None = None,
         *,
-        random_city: bool = False,
-        autoreset: str = "next_step",
+        autoreset: Literal["next_step", "same_step"] = "next_step",
         num_threads: int = 0,
-        action_type: str = "rotor",
-        lidar_rays: int = 16,
-        lidar_range: float = 30.0,
-        control_hz: int = 100,
-        max_episode_s: float | None = None,
-        twr: float = 2.0,
-        success_radius: float = 1.0,
-        effort_weight: float = 0.01,
-        success_reward: float = 100.0,
-        crash_penalty: float = 100.0,
-        realism: dict[str, Any] | None = None,
-    ) -> CoreVecEnv: ...
+        **kwargs: Unpack[_EnvArguments],
+    ) -> CoreVecEnv:
+        """``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``."""
     def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(
         self, actions: Any
@@ -204,6 +256,10 @@ class CoreVecEnv:
     ) -> dict[str, npt.NDArray[Any]]: ...
     def final_observations(self) -> npt.NDArray[np.float32]: ...
     def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def observation_layout(self) -> dict[str, _Slice]:
+        """One env's observation slices (see ``CoreEnv.observation_layout``)."""
+    def state(self, index: int) -> npt.NDArray[np.float64]:
+        """Env ``index``'s 12 states, as ``CoreEnv.state``."""
     def scenario(self, index: int) -> Scenario: ...
     def run_actions(self, actions: npt.NDArray[np.float32]) -> float: ...
     def snapshot(self) -> bytes: ...
@@ -222,10 +278,16 @@ class CoreVecEnv:
     @property
     def control_hz(self) -> int: ...
     @property
+    def max_episode_steps(self) -> int: ...
+    @property
+    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
+    @property
     def bytes_per_env(self) -> int: ...
 
 @final
 class Trajectory:
+    """The flight path through planned waypoints: take-off, smooth corners, timing."""
+
     def __new__(
         cls,
         scenario: Scenario,
@@ -260,6 +322,8 @@ class Trajectory:
 
 @final
 class PidPilot:
+    """The six-PID tracking controller flying a trajectory through the env's rotor actions."""
+
     def __new__(
         cls,
         trajectory: Trajectory,
@@ -304,11 +368,11 @@ def simulate_flight(
     twr: float = 2.0,
 ) -> tuple[dict[str, Any], dict[str, npt.NDArray[Any]]]: ...
 
-PLANNER_NAMES: list[str]
+PLANNER_NAMES: list[_Algorithm]
 
 def plan_path(
     scenario: Scenario | str,
-    algorithm: str = "hybrid",
+    algorithm: _Algorithm = "hybrid",
     *,
     seed: int | None = None,
     iterations: int = 50,
@@ -322,7 +386,7 @@ def plan_path(
 ) -> dict[str, Any]: ...
 def bench_plans(
     scenarios: list[Scenario | str],
-    algorithm: str,
+    algorithm: _Algorithm,
     seeds: list[int],
     *,
     iterations: int = 50,
@@ -336,6 +400,8 @@ def bench_plans(
 ) -> dict[str, npt.NDArray[Any]]: ...
 @final
 class PathCost:
+    """The planners' path cost over waypoint vectors, with its repair decoder."""
+
     def __new__(
         cls,
         scenario: Scenario | str,
@@ -358,6 +424,8 @@ class PathCost:
 
 @final
 class SeenMap:
+    """The occupancy map of what the lidar has seen."""
+
     def __new__(
         cls,
         bounds_min: tuple[float, ...] | list[float],
@@ -387,10 +455,12 @@ class SeenMap:
 
 @final
 class SensedPilot:
+    """The pilot that knows only what its lidar has seen: it replans as it discovers buildings."""
+
     def __new__(
         cls,
         obs: npt.NDArray[np.float32],
-        algorithm: str = "hybrid",
+        algorithm: _Algorithm = "hybrid",
         *,
         speed: float = 1.0,
         gains: dict[str, float] | None = None,

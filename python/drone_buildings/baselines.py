@@ -37,6 +37,7 @@ from drone_buildings._core import (
 )
 from drone_buildings._core import tune_pid as _tune_pid
 from drone_buildings.planning import PlanResult, plan
+from drone_buildings.env import observation_slice
 
 __all__ = ["PlannerPidPolicy", "TunedGains", "Trajectory", "gain_bounds", "hand_set_gains", "tune_pid"]
 
@@ -170,7 +171,8 @@ class PlannerPidPolicy:
         self._sensed_pending = True
 
     def _start_sensed(self, obs: np.ndarray) -> None:
-        target = obs[:3].astype(np.float64) + obs[3:6].astype(np.float64)
+        position, offset = observation_slice("position"), observation_slice("target_offset")
+        target = obs[position].astype(np.float64) + obs[offset].astype(np.float64)
         lo, hi = self.bounds if self.bounds is not None else ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0))
         e = self._sensed_env
         self.pilot = SensedPilot(obs, self.algorithm, speed=self.speed, gains=self.gains, seed=self.seed, twr=e["twr"],

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 import drone_buildings
-from drone_buildings import DroneBuildingsError, bench
+from drone_buildings import DroneBuildingsError, bench, config
 from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
@@ -281,7 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--tune", action="store_true", help="tune the PID gains offline with chaotic PSO first")
     fly.add_argument("--plots", default=None, metavar="DIR", help="write Figs. 8-13 as PNG files into this folder")
     fly.add_argument("--seed", type=int, default=0, help="reset seed, also the planner's (default 0)")
-    fly.add_argument("--lidar-rays", type=int, default=16, help="horizontal range-sensor rays (default 16)")
+    fly.add_argument("--lidar-rays", type=int, default=config.DEFAULTS["lidar_rays"],
+                     help=f"horizontal range-sensor rays ({config.BY_NAME['lidar_rays']['allowed']}; default {config.DEFAULTS['lidar_rays']})")
     fly.add_argument("--out", default=None, metavar="FILE", help="write the episode's top-down picture here (PNG)")
     fly.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     fly.set_defaults(func=cmd_fly)
