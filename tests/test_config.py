@@ -199,8 +199,30 @@ def test_sb3_vec_env_takes_max_episode_steps_and_huge_actions():
         for t in range(3):
             _, _, dones, infos = venv.step(np.full((2, 4), 1e300))
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
-    with pytest.raises(ConfigError, match="render"):
-        sb3.make_vec_env(2, render_mode="rgb_array")
+
+
+def test_sb3_vec_env_renders_env_0_and_records_video(tmp_path):
+    # SB3's VecVideoRecorder needs render_mode "rgb_array" and pictures from get_images();
+    # the batch draws env 0, the same picture as a single env reset with the same seed
+    sb3 = pytest.importorskip("drone_buildings.sb3")
+    pytest.importorskip("moviepy")
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    venv = sb3.make_vec_env(3, render_mode="rgb_array", control_hz=20)
+    assert venv.render_mode == "rgb_array" and venv.metadata["render_fps"] == 20
+    venv.seed(5)
+    venv.reset()
+    frame = venv.render()
+    single = gym.make("DroneBuildings-v0", render_mode="rgb_array", control_hz=20)
+    single.reset(seed=5)
+    assert frame is not None and np.array_equal(frame, single.render())
+    rec = VecVideoRecorder(venv, str(tmp_path), record_video_trigger=lambda s: s == 0, video_length=10)
+    rec.reset()
+    for _ in range(12):
+        rec.step(np.zeros((3, 4), np.float32))
+    rec.close()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 0
 
 
 def test_python_reads_the_observation_layout():

@@ -6,8 +6,10 @@ with ``s + i`` at the next reset.
 
 Keyword arguments are those of ``DroneBuildings-v0`` (the core's one table,
 ``drone_buildings.config``), ``max_episode_steps`` included; an unknown one raises
-``ConfigError``. It does not render (stable-baselines3 tiles every env's picture): a
-``render_mode`` other than ``None`` raises ``ConfigError``.
+``ConfigError``. With ``render_mode="rgb_array"`` (or ``"human"``) it draws env 0's top-down
+picture, as ``make_vec``'s VectorEnv does: ``get_images()`` gives that one picture (so
+``render()`` and SB3's ``VecVideoRecorder`` show env 0), and ``metadata["render_fps"]`` is the
+control rate, so a recorded video plays in real time.
 
 Needs the ``[sb3]`` extra (``pip install "drone-buildings[sb3]"``).
 """
@@ -33,7 +35,7 @@ import inspect
 
 from drone_buildings import config
 from drone_buildings._core import ConfigError
-from drone_buildings.vector import collision_names, make_core
+from drone_buildings.vector import Env0Picture, collision_names, make_core
 
 
 class DroneBuildingsVecEnv(VecEnv):
@@ -42,13 +44,13 @@ class DroneBuildingsVecEnv(VecEnv):
     def __init__(self, n_envs: int, *args: Any, num_threads: int = 0, **env_kwargs: Any):
         env_kwargs = config.bind(args, env_kwargs)
         self._core = make_core(n_envs, "same_step", num_threads, **env_kwargs)
-        if self._core.render_mode is not None:
-            raise ConfigError(f"render_mode = {self._core.render_mode!r}: the stable-baselines3 VecEnv does not "
-                              "render; use gymnasium.make or make_vec for a picture")
+        self.render_mode = self._core.render_mode
+        self._picture = None if self.render_mode is None else Env0Picture(self._core, self.render_mode)
         low, high = self._core.observation_bounds()
         obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         super().__init__(self._core.num_envs, obs_space, act_space)
+        self.metadata = {"render_modes": ["human", "rgb_array"], "render_fps": self._core.control_hz}
         self._actions: np.ndarray | None = None
         self._seed: int | None = None
         self._env_kwargs = env_kwargs
@@ -64,6 +66,8 @@ class DroneBuildingsVecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         obs = self._core.reset(self._seed)
         self._seed = None
+        if self._picture is not None:
+            self._picture.record(obs, restarted=True)
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
@@ -76,6 +80,8 @@ class DroneBuildingsVecEnv(VecEnv):
         obs, rewards, terminated, truncated = self._core.step(self._actions)
         self._actions = None
         dones = terminated | truncated
+        if self._picture is not None:
+            self._picture.record(obs, restarted=bool(dones[0]))
         raw = self._core.infos()
         distance, success = raw["distance"], raw["is_success"]
         infos: list[dict[str, Any]] = [{"distance": float(d)} for d in distance]
@@ -94,12 +100,13 @@ class DroneBuildingsVecEnv(VecEnv):
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
-        pass
+        if self._picture is not None:
+            self._picture.close()
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         idx = self._get_indices(indices)
         if attr_name == "render_mode":
-            return [None for _ in idx]
+            return [self.render_mode for _ in idx]
         if attr_name == "scenario":
             return [self._core.scenario(i) for i in idx]
         raise AttributeError(f"DroneBuildingsVecEnv has no per-env attribute {attr_name!r}")
@@ -108,13 +115,17 @@ class DroneBuildingsVecEnv(VecEnv):
         raise AttributeError("the Rust batch has no settable per-env attributes")
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+        if method_name == "render" and self._picture is not None:  # SB3's render() in "human" mode
+            return [self._picture.render()]
         raise AttributeError(f"the Rust batch has no per-env method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]
+        """Env 0's picture (one image: SB3 tiles what it gets), or ``[None]`` without a
+        ``render_mode``."""
+        return [None if self._picture is None else self._picture.render()]
 
 
 def make_vec_env(n_envs: int = 1, *args: Any, num_threads: int = 0, **env_kwargs: Any) -> DroneBuildingsVecEnv:
