@@ -95,6 +95,16 @@ class PlannerPidPolicy:
     altitude to the target's altitude (both paper cases and the cities fly at the target's
     altitude). Offline tuning (``tune=True``) needs the whole trajectory up front and is not
     available with ``knowledge="sensed"``; neither is ``online_tuning``.
+
+    State estimation (``knowledge="full"``): ``obs_noise`` (a dict of ``position`` m,
+    ``velocity`` m/s, ``attitude`` rad, ``rates`` rad/s deviations) tunes a Kalman filter between
+    the observation and the PID loops; with ``obs_noise=None`` ``reset(env)`` reads the env's own
+    ``obs_noise`` setting. ``disturbance_observer`` adds a disturbance acceleration per axis to
+    the filter and feeds it forward into the position loops; ``None`` (the default) turns it on
+    when the env has wind, gusts or drag configured, and the filter's model then knows the env's
+    linear drag coefficient (not the wind). With no noise and no observer the observation goes
+    to the loops untouched, so noiseless, windless flights are unchanged. ``estimator`` holds
+    the settings the last ``reset`` chose.
     """
 
     env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100}
@@ -103,7 +113,8 @@ class PlannerPidPolicy:
                  *, tune: bool = False, gains: Mapping[str, float] | None = None, clearance: float = 2.0,
                  iterations: int = 50, population: int = 50, record: bool = True, knowledge: str = "full",
                  bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
-                 lookahead: float = 8.0):
+                 lookahead: float = 8.0, obs_noise: Mapping[str, float] | None = None,
+                 disturbance_observer: bool | None = None):
         if not (isinstance(speed, (int, float)) and np.isfinite(speed) and 0 < speed <= 20):
             raise ConfigError(f"speed = {speed!r} must be in (0, 20] m/s")
         self.algorithm = algorithm
@@ -123,6 +134,9 @@ class PlannerPidPolicy:
             raise ConfigError("knowledge='sensed' flies without the map up front: tune and online_tuning are not available")
         self.bounds = None if bounds is None else (tuple(map(float, bounds[0])), tuple(map(float, bounds[1])))
         self.lookahead = float(lookahead)
+        self.obs_noise = None if obs_noise is None else {k: float(v) for k, v in obs_noise.items()}
+        self.disturbance_observer = None if disturbance_observer is None else bool(disturbance_observer)
+        self.estimator: dict[str, Any] = {}
         self.plan: PlanResult | None = None
         self.trajectory: Trajectory | None = None
         self.tuned: TunedGains | None = None
@@ -156,10 +170,22 @@ class PlannerPidPolicy:
         if self.tune:
             self.tuned = tune_pid(scenario, self.trajectory, seed=self.seed, twr=twr)
             gains = dict(self.tuned.gains)
+        self.estimator = self._estimator_settings(core)
         self.pilot = PidPilot(self.trajectory, gains, online=self.online_tuning, seed=self.seed, twr=twr,
-                              record=self.record)
+                              record=self.record, **self.estimator)
         if hasattr(u, "set_planned_path"):
             u.set_planned_path(self.plan.waypoints)
+
+    def _estimator_settings(self, core: Any) -> dict[str, Any]:
+        # What the pilot's estimator is told: the noise the user gave, else the env's own
+        # obs_noise; the disturbance observer as the user said, else on when the env has wind,
+        # gusts or drag configured, its model then knowing the env's linear drag coefficient.
+        realism = core.realism
+        noise = self.obs_noise if self.obs_noise is not None else {
+            k: v for k, v in realism["obs_noise"].items() if k in ("position", "velocity", "attitude", "rates")}
+        windy = any(w != 0.0 for w in realism["wind"]) or realism["gust"] > 0.0 or realism["drag_linear"] > 0.0
+        dob = windy if self.disturbance_observer is None else self.disturbance_observer
+        return {"obs_noise": noise, "disturbance_observer": dob, "drag": realism["drag_linear"] if dob else 0.0}
 
     def _reset_sensed(self, core: Any) -> None:
         # The pilot is built from the first observation (in predict): nothing here reads the map.

@@ -18,10 +18,12 @@
 //! - [`fly`]: the offline closed-loop flight at 100 Hz with the env's termination rule and the
 //!   metrics of the paper's Figs. 8-13 and Table 7.
 //! - [`Pilot`]: the full-knowledge pilot, stepped by the env's observations.
+//! - [`Estimator`]: the pilot's Kalman filter on the observation and its disturbance observer.
 //! - [`ReactivePilot`]: the sensed-knowledge pilot, which knows only what its lidar has seen.
 
 pub mod plan;
 
+pub(crate) mod estimator;
 pub(crate) mod flight;
 pub(crate) mod pilot;
 pub(crate) mod sensed;
@@ -29,6 +31,7 @@ pub(crate) mod tracking;
 pub(crate) mod trajectory;
 pub(crate) mod tuning;
 
+pub use estimator::{AxisFilter, Estimator, EstimatorConfig, MEAS_FLOOR, SensorNoise};
 pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pilot::Pilot;
 pub use sensed::{REPLAN_BUDGET_S, ReactiveConfig, ReactivePilot, Replan, thread_cpu_s};

@@ -1,12 +1,16 @@
 //! A pilot that flies a [`Trajectory`] through the environment, as an agent does: each call
 //! gets the state the env observed and returns rotor commands, recording the flight's metrics
-//! with the same [`FlightRecorder`] as [`super::fly`].
+//! with the same [`FlightRecorder`] as [`super::fly`]. With an [`Estimator`]
+//! ([`Pilot::with_estimator`]) the loops fly on its estimate of the state rather than on the
+//! observation, and feed its disturbance estimate forward; the recorder then records the
+//! estimate (what the pilot believes), not the raw observation.
 
 use std::sync::Arc;
 use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use super::estimator::{Estimator, EstimatorConfig};
 use super::flight::{FlightMetrics, FlightRecorder};
 use super::tracking::Controller;
 use super::trajectory::Trajectory;
@@ -27,6 +31,7 @@ pub struct Pilot {
     k: u64,
     prev: Option<(Vector3<f64>, ControlOutput)>,
     last_pos: Vector3<f64>,
+    est: Option<Estimator>,
     pub tuning_cpu_s: f64,
     pub retunes: usize,
 }
@@ -40,7 +45,19 @@ impl Pilot {
         let n = ((traj.duration_s() + 5.0) / cfg.dt_s) as usize;
         let mut rec = FlightRecorder::new(&traj, cfg, record, n);
         rec.log.gains.push((0.0, gains));
-        Ok(Pilot { traj, ctl, cfg, rec, online, next_tune_s: 0.0, k: 0, prev: None, last_pos: Vector3::zeros(), tuning_cpu_s: 0.0, retunes: 0 })
+        Ok(Pilot { traj, ctl, cfg, rec, online, next_tune_s: 0.0, k: 0, prev: None, last_pos: Vector3::zeros(), est: None, tuning_cpu_s: 0.0, retunes: 0 })
+    }
+
+    /// Puts an estimator between the observation and the loops; a configuration that does
+    /// not filter ([`EstimatorConfig::filters`] false) leaves the pilot as it was.
+    pub fn with_estimator(mut self, cfg: EstimatorConfig) -> Result<Self> {
+        self.est = if cfg.filters() { Some(Estimator::new(cfg, self.cfg.params, self.cfg.dt_s)?) } else { None };
+        Ok(self)
+    }
+
+    /// The estimator, if any.
+    pub fn estimator(&self) -> Option<&Estimator> {
+        self.est.as_ref()
     }
 
     /// Time of the next action, s.
@@ -62,7 +79,9 @@ impl Pilot {
 
     /// The rotor commands for the observed state `s` at the pilot's current time; records the
     /// step that led to `s`.
-    pub fn act(&mut self, s: &State) -> ControlOutput {
+    pub fn act(&mut self, obs: &State) -> ControlOutput {
+        let est = self.est.as_mut().map(|e| e.update(obs));
+        let s = est.as_ref().unwrap_or(obs);
         self.observe(s);
         let t = self.time_s();
         if let Some(o) = self.online {
@@ -79,15 +98,20 @@ impl Pilot {
                 self.next_tune_s = t + o.period_s;
             }
         }
-        let out = self.ctl.step(s, &self.traj.sample(t));
+        let d = self.est.as_ref().and_then(|e| e.disturbance());
+        let out = self.ctl.step_with(s, &self.traj.sample(t), d);
+        if let Some(e) = self.est.as_mut() {
+            e.set_input(&out.tf);
+        }
         self.prev = Some((s.pos_world, out));
         self.k += 1;
         out
     }
 
     /// Records the final observed state (after the last action) and returns the metrics.
-    pub fn finish(&mut self, s: &State, contact: bool) -> FlightMetrics {
-        self.observe(s);
+    pub fn finish(&mut self, obs: &State, contact: bool) -> FlightMetrics {
+        let est = self.est.as_mut().map(|e| e.update(obs));
+        self.observe(est.as_ref().unwrap_or(obs));
         self.prev = None;
         self.metrics(contact)
     }

@@ -3,7 +3,8 @@
 //! [`super::Trajectory`], the desired roll and pitch from the x and y loops (Eqs. 28-29, exact
 //! form), collective thrust from the z loop with tilt compensation, then the onboard attitude
 //! loops and mixer that the env's `attitude` and `velocity` actions also run
-//! ([`crate::env::onboard`]). The units of the 18 gains are given there.
+//! ([`crate::env::onboard`]). The units of the 18 gains are given there. A disturbance
+//! acceleration (the estimator's, [`super::estimator`]) can be fed forward ([`Controller::step_with`]).
 
 use nalgebra::Vector3;
 
@@ -42,6 +43,14 @@ impl Controller {
     /// One control step toward `r`: the rotor commands.
     #[inline]
     pub fn step(&mut self, s: &State, r: &Reference) -> ControlOutput {
+        self.step_with(s, r, None)
+    }
+
+    /// One control step toward `r` with a disturbance acceleration `disturbance` (world, m/s^2,
+    /// what acts on the drone besides thrust and gravity, e.g. the estimator's) fed forward:
+    /// the position loops ask for that much less acceleration. `None` is [`Controller::step`].
+    #[inline]
+    pub fn step_with(&mut self, s: &State, r: &Reference, disturbance: Option<Vector3<f64>>) -> ControlOutput {
         let cfg = &self.config;
         let g = [&self.gains.x, &self.gains.y, &self.gains.z];
         // anti-windup per axis, as in VelocityController: z freezes only with the collective
@@ -51,6 +60,9 @@ impl Controller {
             let e = r.pos_world[k] - s.pos_world[k];
             let ed = r.vel_world[k] - s.vel_world[k];
             a[k] += self.pos[k].step(cfg.form, g[k], POSITION_SCALE, e, ed, cfg.dt_s, freeze[k], 3.0);
+        }
+        if let Some(d) = disturbance {
+            a -= d;
         }
         let psi_d = cfg.yaw_ref_rad;
         let (phi_d, theta_d, thrust) = attitude_from_accel(cfg, s, a, s.euler.z);

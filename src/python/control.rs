@@ -9,7 +9,8 @@ use pyo3::types::{PyDict, PyList};
 
 use super::scenario::{PyScenario, seed_from};
 use crate::baseline::{
-    FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, Trajectory, TrajectoryConfig, TuneOptions, fly, tune_pid,
+    EstimatorConfig, FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, SensorNoise, Trajectory, TrajectoryConfig,
+    TuneOptions, fly, tune_pid,
 };
 use crate::env::{ControllerConfig, Gains, ObservationLayout, action};
 use crate::error::Error;
@@ -241,6 +242,12 @@ fn online_from(online: bool, period: f64, horizon: f64, seed: u64) -> Option<Onl
 
 /// The six-PID controller flying a ``Trajectory`` from the env's observations: ``act(obs)``
 /// returns the rotor action in [-1, 1] for ``action_type="rotor"`` at 100 Hz.
+///
+/// ``obs_noise`` (a dict of the deviations ``position`` m, ``velocity`` m/s, ``attitude`` rad,
+/// ``rates`` rad/s) puts a Kalman filter tuned to them between the observation and the loops;
+/// ``disturbance_observer=True`` adds a disturbance acceleration per axis to it and feeds the
+/// estimate forward into the position loops, with ``drag`` (N s/m) the linear drag its model
+/// knows. With neither, the observation goes to the loops untouched.
 #[pyclass(name = "PidPilot", module = "drone_buildings")]
 pub struct PyPidPilot {
     inner: Pilot,
@@ -256,7 +263,8 @@ fn state_from_obs(obs: &PyReadonlyArray1<'_, f32>) -> PyResult<State> {
 impl PyPidPilot {
     #[new]
     #[pyo3(signature = (trajectory, gains = None, *, online = false, online_period = 5.0, online_horizon = 2.0,
-        seed = 0, twr = 2.0, record = true))]
+        seed = 0, twr = 2.0, record = true, obs_noise = None, disturbance_observer = false, drag = 0.0,
+        accel_sigma = None, disturbance_sigma = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         trajectory: PyRef<'_, PyTrajectory>,
@@ -267,15 +275,28 @@ impl PyPidPilot {
         seed: u64,
         twr: f64,
         record: bool,
+        obs_noise: Option<&Bound<'_, PyAny>>,
+        disturbance_observer: bool,
+        drag: f64,
+        accel_sigma: Option<f64>,
+        disturbance_sigma: Option<f64>,
     ) -> PyResult<Self> {
         let cfg = controller_config(twr)?;
+        let mut est = EstimatorConfig { noise: noise_from(obs_noise)?, disturbance: disturbance_observer, drag_linear: drag, ..EstimatorConfig::default() };
+        if let Some(a) = accel_sigma {
+            est.accel_sigma = a;
+        }
+        if let Some(d) = disturbance_sigma {
+            est.disturbance_sigma = d;
+        }
         let pilot = Pilot::new(
             trajectory.inner.clone(),
             gains_from(gains)?,
             cfg,
             online_from(online, online_period, online_horizon, seed),
             record,
-        )?;
+        )?
+        .with_estimator(est)?;
         Ok(PyPidPilot { inner: pilot, tf_max: cfg.params.tf_max() })
     }
 
@@ -317,6 +338,41 @@ impl PyPidPilot {
     fn time(&self) -> f64 {
         self.inner.time_s()
     }
+
+    /// Whether an estimator sits between the observation and the loops.
+    #[getter]
+    fn filtered(&self) -> bool {
+        self.inner.estimator().is_some()
+    }
+
+    /// The disturbance acceleration being fed forward (world, m/s^2, (3,)), or None without
+    /// the disturbance observer.
+    fn disturbance<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let d = self.inner.estimator()?.disturbance()?;
+        Some(PyArray1::from_slice(py, &[d.x, d.y, d.z]))
+    }
+}
+
+/// The observation noise a pilot is told: None, or a dict of ``position``, ``velocity``,
+/// ``attitude``, ``rates`` deviations (other keys of the env's ``obs_noise``, ``lidar`` and
+/// ``lidar_dropout``, are accepted and ignored: the pilot reads no lidar).
+fn noise_from(d: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
+    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(SensorNoise::default()) };
+    let m: std::collections::HashMap<String, f64> = d.extract().map_err(|_| {
+        Error::Config("obs_noise must be a dict of position, velocity, attitude, rates deviations".into())
+    })?;
+    let mut n = SensorNoise::default();
+    for (k, v) in m {
+        match k.as_str() {
+            "position" => n.position = v,
+            "velocity" => n.velocity = v,
+            "attitude" => n.attitude = v,
+            "rates" => n.rates = v,
+            "lidar" | "lidar_dropout" => {}
+            _ => return Err(Error::Config(format!("unknown obs_noise key {k:?}; allowed: position, velocity, attitude, rates")).into()),
+        }
+    }
+    Ok(n)
 }
 
 /// Chaotic PSO over the 18 gains within the paper's Table 6 box, fitness the tracking MSE of a

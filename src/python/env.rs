@@ -439,6 +439,36 @@ impl PyCoreEnv {
         PyArray1::from_slice(py, &state_of(&self.env))
     }
 
+    /// The realism options in force (validated: the gust time and the wind's default drag
+    /// filled in), a dict: ``wind`` (3,), ``gust``, ``gust_tau``, ``drag_linear``,
+    /// ``drag_angular``, ``motor_tau``, ``obs_noise`` (a dict of ``position``, ``velocity``,
+    /// ``attitude``, ``rates``, ``lidar``, ``lidar_dropout``), ``randomize`` (a dict of
+    /// ``mass``, ``inertia``, ``thrust``, ``drag``, ``arm``).
+    #[getter]
+    fn realism<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.env.config().realism;
+        let d = PyDict::new(py);
+        d.set_item("wind", r.wind_mps.to_vec())?;
+        d.set_item("gust", r.gust_sigma_mps)?;
+        d.set_item("gust_tau", r.gust_tau_s)?;
+        d.set_item("drag_linear", r.drag_linear)?;
+        d.set_item("drag_angular", r.drag_angular)?;
+        d.set_item("motor_tau", r.motor_tau_s)?;
+        let n = PyDict::new(py);
+        for (k, v) in [("position", r.noise_position), ("velocity", r.noise_velocity), ("attitude", r.noise_attitude),
+            ("rates", r.noise_rates), ("lidar", r.noise_lidar), ("lidar_dropout", r.lidar_dropout)] {
+            n.set_item(k, v)?;
+        }
+        d.set_item("obs_noise", n)?;
+        let z = PyDict::new(py);
+        for (k, v) in [("mass", r.spread_mass), ("inertia", r.spread_inertia), ("thrust", r.spread_thrust),
+            ("drag", r.spread_drag), ("arm", r.spread_arm)] {
+            z.set_item(k, v)?;
+        }
+        d.set_item("randomize", z)?;
+        Ok(d)
+    }
+
     /// Rotor commands held during the last step, rad^2/s^2.
     fn rotor_commands<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.env.rotor_commands())
