@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 
 from drone_buildings import Scenario
+from drone_buildings.env import observation_slice
 
 scenario = Scenario(
     buildings=[(30, 0, 45, 35, 25), (30, 45, 45, 80, 30), (70, 20, 90, 60, 40)],
@@ -30,4 +31,5 @@ for _ in range(300):  # climb straight up for 3 s
     if terminated or truncated:
         break
 frame = env.render()
-print(f"altitude {obs[2]:.2f} m, picture {frame.shape}")
+x, y, z = obs[observation_slice("position")]  # the observation's slices come from the core
+print(f"altitude {z:.2f} m, picture {frame.shape}")
