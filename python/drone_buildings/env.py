@@ -215,21 +215,12 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
                 "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
             )
             return None
-        from drone_buildings.render import TopDownRenderer
+        from drone_buildings.render import Picture
 
-        if self._renderer is None or self._renderer.scenario != self._core.scenario:
-            self._renderer = TopDownRenderer(self._core.scenario)
-        state = self._core.state()
-        frame = self._renderer.draw(
-            position=state[:3],
-            yaw=float(state[8]),
-            trail=np.array(self._trail) if self._trail else None,
-            planned=self._planned_path,
-        )
-        if self.render_mode == "human":
-            self._renderer.show(frame, 1.0 / self.metadata["render_fps"])
-            return None
-        return frame
+        if self._renderer is None:
+            self._renderer = Picture(self.render_mode)
+        return self._renderer.render(self._core.scenario, self._core.state(), self._trail, self._planned_path,
+                                     self.metadata["render_fps"])
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -118,3 +118,31 @@ class TopDownRenderer:
 
             plt.close(self._fig)
             self._fig = None
+
+
+class Picture:
+    """One env's picture across its episodes, for ``render_mode`` ``"rgb_array"`` or
+    ``"human"``: a :class:`TopDownRenderer` made again whenever the scenario changes (a new
+    procedural city), the drone drawn from its true state (x, y, z first, yaw at index 8)."""
+
+    def __init__(self, mode: str) -> None:
+        self.mode = mode
+        self._renderer: TopDownRenderer | None = None
+
+    def render(self, scenario: Scenario, state: np.ndarray, trail: list[np.ndarray] | None,
+               planned: np.ndarray | None, fps: float) -> np.ndarray | None:
+        """The frame (``"rgb_array"``), or ``None`` after showing it at ``fps`` (``"human"``)."""
+        if self._renderer is None or self._renderer.scenario != scenario:
+            self.close()
+            self._renderer = TopDownRenderer(scenario)
+        frame = self._renderer.draw(position=state[:3], yaw=float(state[8]),
+                                    trail=np.array(trail) if trail else None, planned=planned)
+        if self.mode == "human":
+            self._renderer.show(frame, 1.0 / fps)
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

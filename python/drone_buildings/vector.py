@@ -57,18 +57,12 @@ class Env0Picture:
         self._trail = [p] if restarted else [*self._trail, p]
 
     def render(self) -> np.ndarray | None:
-        from drone_buildings.render import TopDownRenderer
+        from drone_buildings.render import Picture
 
-        scenario = self._core.scenario(0)
-        if self._renderer is None or self._renderer.scenario != scenario:
-            self._renderer = TopDownRenderer(scenario)
-        state = self._core.state(0)
-        frame = self._renderer.draw(position=state[:3], yaw=float(state[8]),
-                                    trail=np.array(self._trail) if self._trail else None, planned=None)
-        if self._mode == "human":
-            self._renderer.show(frame, 1.0 / self._core.control_hz)
-            return None
-        return frame
+        if self._renderer is None:
+            self._renderer = Picture(self._mode)
+        return self._renderer.render(self._core.scenario(0), self._core.state(0), self._trail, None,
+                                     self._core.control_hz)
 
     def close(self) -> None:
         if self._renderer is not None:
