@@ -8,9 +8,19 @@
 //!   against the rest of the current trajectory, sampled every `check_step_m`; a sample closer
 //!   than `trigger_m` to a seen hit box is a conflict. A conflict within `lookahead_m` of path
 //!   ahead of the reference starts a replan.
-//! - Replan, continuous in position, velocity and acceleration: the reference brakes along the
-//!   current trajectory by a time warp `tau(t)` with `tau' = 1 - smoothstep5(u)` over
-//!   `T_b = 1.875 v / brake_accel` (peak deceleration `brake_accel`), stopping at rest; then the
+//! - Speed governor: the reference runs along the current trajectory on its own clock `tau`,
+//!   advanced at a rate `w` in [0, 1] (`tau' = w`, so the reference velocity is `w` times the
+//!   trajectory's and its acceleration `w^2 a + w' v`). Every step `w` is steered (time constant
+//!   [`GOVERNOR_LAG_S`], deceleration at most `brake_accel`, speed-up at most half of it) toward
+//!   the largest speed from which the reference can still stop, braking at `brake_accel`,
+//!   [`FREE_AHEAD_M`] before the first trajectory sample ahead that is not seen free
+//!   ([`SeenMap::is_free`]) and
+//!   before a conflict (less [`STOP_MARGIN_M`]), and slow enough for every sample it must pass
+//!   on the way (lateral acceleration at most `turn_accel` in turns). So the committed stopping
+//!   path never leaves space the lidar has seen free: the braking distance stays within what
+//!   the sensor covered, the speed drops near unseen space and in turns.
+//! - Replan, continuous in position, velocity and acceleration: the governor brakes the
+//!   reference along the current trajectory to rest (peak deceleration `brake_accel`); then the
 //!   planner runs on the synthetic scenario of the seen map ([`SeenMap::scenario`]) from the stop
 //!   point to the target, and the new [`Trajectory`] (which starts at rest with zero
 //!   acceleration) takes over. If the planner finds no collision-free path at `clearance_m`, it
@@ -68,8 +78,11 @@ pub struct ReactiveConfig {
     /// A trajectory sample closer than this to a newly seen hit is a conflict, m (0.85: below
     /// the 0.9 m a trajectory keeps from what was seen when it was built).
     pub trigger_m: f64,
-    /// Peak deceleration of the braking before a replan, m/s^2 (0.5).
+    /// Peak deceleration of the speed governor and of the braking before a replan, m/s^2
+    /// (2.0: a tilt of about 0.2 rad, well inside the controller's 0.5 rad limit).
     pub brake_accel_mps2: f64,
+    /// Largest lateral acceleration the governor allows in turns, m/s^2 (2.0).
+    pub turn_accel_mps2: f64,
     /// Spacing of the conflict samples along the trajectory, m (0.25).
     pub check_step_m: f64,
     /// Replan in flight through a quintic transition (true); braking to rest first is the
@@ -90,7 +103,8 @@ impl Default for ReactiveConfig {
             cell_m: 1.0,
             lookahead_m: 8.0,
             trigger_m: 0.85,
-            brake_accel_mps2: 0.5,
+            brake_accel_mps2: 2.0,
+            turn_accel_mps2: 2.0,
             check_step_m: 0.25,
             flying_replan: true,
         }
@@ -105,6 +119,7 @@ impl ReactiveConfig {
             ("lookahead_m", self.lookahead_m),
             ("trigger_m", self.trigger_m),
             ("brake_accel_mps2", self.brake_accel_mps2),
+            ("turn_accel_mps2", self.turn_accel_mps2),
             ("check_step_m", self.check_step_m),
             ("cruise_altitude_m", self.cruise_altitude_m),
         ] {
@@ -205,14 +220,13 @@ impl Quintic {
     }
 }
 
-/// The current reference: a trajectory whose local time 0 is global time `t0`, entered through
-/// an optional quintic transition, possibly braking (a time warp from `brake.0` over `brake.1`).
+/// The current trajectory: its local time 0 is segment time `t0`, entered through an optional
+/// quintic transition. Segment time is the governor's clock `tau`.
 #[derive(Debug, Clone)]
 struct Segment {
     traj: Arc<Trajectory>,
     t0: f64,
     trans: Option<Quintic>,
-    brake: Option<(f64, f64)>,
 }
 
 impl Segment {
@@ -223,32 +237,16 @@ impl Segment {
         }
     }
 
-    fn sample(&self, t: f64) -> Reference {
-        match self.brake {
-            Some((tb, dur)) if t > tb => {
-                let u = ((t - tb) / dur).clamp(0.0, 1.0);
-                let (u2, u3) = (u * u, u * u * u);
-                let s = u3 * (10.0 - 15.0 * u + 6.0 * u2);
-                let ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / dur;
-                let tau = tb + dur * (u - u3 * u * (2.5 - 3.0 * u + u2));
-                let (td, tdd) = (1.0 - s, -ds);
-                let r = self.base(tau);
-                Reference {
-                    pos_world: r.pos_world,
-                    vel_world: r.vel_world * td,
-                    acc_world: r.acc_world * (td * td) + r.vel_world * tdd,
-                }
-            }
-            _ => self.base(t),
-        }
+    /// The reference at segment time `tau` with the clock running at rate `w` (changing at
+    /// `wdot`): the trajectory's position, `w` times its velocity, `w^2 a + wdot v`.
+    fn warped(&self, tau: f64, w: f64, wdot: f64) -> Reference {
+        let r = self.base(tau);
+        Reference { pos_world: r.pos_world, vel_world: r.vel_world * w, acc_world: r.acc_world * (w * w) + r.vel_world * wdot }
     }
 
-    /// Global time at which the segment is at rest for good.
+    /// Segment time at which the trajectory ends at rest.
     fn end_s(&self) -> f64 {
-        match self.brake {
-            Some((tb, dur)) => tb + dur,
-            None => self.t0 + self.traj.duration_s(),
-        }
+        self.t0 + self.traj.duration_s()
     }
 }
 
@@ -262,8 +260,19 @@ pub struct ReactivePilot {
     ctl: Controller,
     rec: FlightRecorder,
     seg: Segment,
-    /// Conflict samples of the current segment: (global time, path length from its start, x, y).
-    samples: Vec<(f64, f64, [f64; 2])>,
+    /// The governor: segment clock, s; its rate; the rate's derivative, 1/s; whether it is
+    /// braking to rest for a replan.
+    tau: f64,
+    w: f64,
+    wdot: f64,
+    hold: bool,
+    /// Since when the governor has held the reference at rest short of unseen space, s.
+    stalled_since: Option<f64>,
+    /// The reference the last `act` tracked.
+    last_ref: Reference,
+    /// Samples of the current segment: segment time, path length from its start, (x, y), and
+    /// the speed the turn allows there (lateral acceleration `turn_accel`; infinite on straights).
+    samples: Vec<Sample>,
     /// Per chunk of `CHUNK` samples: its bounding box.
     chunks: Vec<Rect>,
     /// Earliest conflict found on the current segment: path length from its start.
@@ -280,7 +289,26 @@ pub struct ReactivePilot {
     exempt_s: (f64, f64),
 }
 
+/// One sample of the current segment (see `ReactivePilot::samples`).
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    tau: f64,
+    s: f64,
+    xy: [f64; 2],
+    v_turn: f64,
+}
+
 const CHUNK: usize = 32;
+/// Time constant of the speed governor, s; the stopping distance it keeps includes the speed
+/// times this lag.
+pub const GOVERNOR_LAG_S: f64 = 0.1;
+/// The governor stops the reference this far before a conflict, m.
+pub const STOP_MARGIN_M: f64 = 1.0;
+/// ... and this far before the first trajectory sample ahead that is not seen free: the drone's
+/// ball (0.35 m) and the trajectory's margin (0.5 m), rounded up, m.
+pub const FREE_AHEAD_M: f64 = 1.0;
+/// Held at rest this long short of unseen space, the pilot treats it as an obstacle, s.
+pub const STALL_S: f64 = 1.0;
 /// CPU budget of one replan, s (the 10 ms target).
 pub const REPLAN_BUDGET_S: f64 = 0.010;
 /// On an escape leg, a newly seen hit conflicts only closer than this, m (the ball's radius
@@ -308,7 +336,13 @@ impl ReactivePilot {
             target,
             ctl,
             rec,
-            seg: Segment { traj, t0: 0.0, trans: None, brake: None },
+            seg: Segment { traj, t0: 0.0, trans: None },
+            tau: 0.0,
+            w: 1.0,
+            wdot: 0.0,
+            hold: false,
+            stalled_since: None,
+            last_ref: Reference { pos_world: Vector3::from(start), ..Default::default() },
             samples: Vec::new(),
             chunks: Vec::new(),
             conflict_s: None,
@@ -335,9 +369,33 @@ impl ReactivePilot {
         self.k as f64 * self.ctl_cfg.dt_s
     }
 
-    /// The reference at global time `t` (of the current segment).
-    pub fn reference(&self, t: f64) -> Reference {
-        self.seg.sample(t)
+    /// The reference the next `act` will track if it does not replan: the current segment at
+    /// the governor's clock and rate.
+    pub fn reference(&self) -> Reference {
+        self.seg.warped(self.tau, self.w, self.wdot)
+    }
+
+    /// The reference the last `act` tracked.
+    pub fn last_reference(&self) -> Reference {
+        self.last_ref
+    }
+
+    /// The governor's clock rate `w` (1: the trajectory's own speed, 0: at rest).
+    pub fn rate(&self) -> f64 {
+        self.w
+    }
+
+    /// The stopping path of the current reference: the trajectory samples from the reference to
+    /// where braking at `brake_accel` from its speed ends, as (x, y) points, m. Empty at rest.
+    pub fn stopping_path(&self) -> Vec<[f64; 2]> {
+        let v = self.reference().vel_world.norm();
+        if self.samples.is_empty() || v < 1e-9 {
+            return Vec::new();
+        }
+        let d = v * v / (2.0 * self.cfg.brake_accel_mps2);
+        let i = self.i_now();
+        let s0 = self.samples[i].s;
+        self.samples[i..].iter().take_while(|x| x.s - s0 <= d).map(|x| x.xy).collect()
     }
 
     pub fn map(&self) -> &SeenMap {
@@ -355,7 +413,7 @@ impl ReactivePilot {
 
     /// Whether the reference is braking toward a replan.
     pub fn braking(&self) -> bool {
-        self.seg.brake.is_some()
+        self.hold
     }
 
     /// The target from the first observation, m.
@@ -388,8 +446,11 @@ impl ReactivePilot {
         let required = crate::world::DRONE_RADIUS_M + tc.margin_m + tc.check_step_m / 2.0;
         let c_min = required + 0.1;
         let c_first = self.cfg.plan.clearance_m.max(c_min);
-        // The start must lie outside the grown obstacles: clearances below its distance.
+        // The start must lie outside the grown obstacles: clearances below its distance. The
+        // planners grow a box by `c` on each side (square corners), so what counts is the
+        // largest per-axis gap (the L-infinity distance), not the Euclidean one, near a corner.
         let d_start = sc.buildings.iter().map(|b| b.footprint().distance([start[0], start[1]])).fold(f64::INFINITY, f64::min);
+        let d_box = sc.buildings.iter().map(|b| box_gap(&b.footprint(), [start[0], start[1]])).fold(f64::INFINITY, f64::min);
         let mut ladder: Vec<(Algorithm, f64)> = Vec::new();
         for (alg, c) in [
             (self.cfg.algorithm, c_first),
@@ -399,7 +460,7 @@ impl ReactivePilot {
             (Algorithm::Visibility, 0.5 * (c_first + c_min)),
             (Algorithm::Visibility, c_min),
         ] {
-            let c = c.min(d_start - 0.02);
+            let c = c.min(d_box - 0.02);
             if c >= required && !ladder.contains(&(alg, c)) {
                 ladder.push((alg, c));
             }
@@ -409,8 +470,8 @@ impl ReactivePilot {
         // clearance (away from the nearest obstacle if that is clear, else the clear direction
         // closest to the target), and plan from there.
         let mut escape: Option<(Scenario, [f64; 2])> = None;
-        if d_start < c_first {
-            escape = escape_point(&sc, [start[0], start[1]], [self.target[0], self.target[1]], d_start, c_first)
+        if d_box < c_first {
+            escape = escape_point(&sc, [start[0], start[1]], [self.target[0], self.target[1]], d_box, c_first)
                 .and_then(|e| {
                     let mut se = sc.clone();
                     se.start = [e[0], e[1], start[2]];
@@ -501,31 +562,47 @@ impl ReactivePilot {
 
     fn install(&mut self, traj: Arc<Trajectory>, t_start: f64, t0: f64, trans: Option<Quintic>) {
         let step = self.cfg.check_step_m;
-        self.seg = Segment { traj, t0, trans, brake: None };
+        self.seg = Segment { traj, t0, trans };
+        // The new segment starts where the old reference was (position, velocity and
+        // acceleration, or at rest): its clock starts at `t_start`, at its own speed.
+        self.tau = t_start;
+        self.w = 1.0;
+        self.wdot = 0.0;
+        self.hold = false;
         let end = self.seg.end_s().max(t_start);
         self.samples.clear();
         self.chunks.clear();
         let mut s = 0.0;
-        let mut last = self.seg.sample(t_start).pos_world;
+        let mut last = self.seg.base(t_start).pos_world;
         // Time step: the check step at the fastest of cruise and climb speed.
         let c = self.seg.traj.config();
         let vmax = c.cruise_speed_mps.max(c.climb_rate_mps);
         let dt = (step / vmax).max(1e-3);
         let n = ((end - t_start) / dt).ceil() as usize + 1;
+        let a_turn = self.cfg.turn_accel_mps2;
         for i in 0..=n {
             let tg = (t_start + i as f64 * dt).min(end);
-            let p = self.seg.sample(tg).pos_world;
+            let r = self.seg.base(tg);
+            let p = r.pos_world;
             s += (p - last).norm();
             last = p;
-            self.samples.push((tg, s, [p.x, p.y]));
+            // curvature |v x a| / |v|^3 of the path; the turn allows sqrt(a_turn / kappa)
+            let v = r.vel_world.norm();
+            let v_turn = if v > 1e-6 {
+                let kappa = r.vel_world.cross(&r.acc_world).norm() / (v * v * v);
+                if kappa > 1e-9 { (a_turn / kappa).sqrt() } else { f64::INFINITY }
+            } else {
+                f64::INFINITY
+            };
+            self.samples.push(Sample { tau: tg, s, xy: [p.x, p.y], v_turn });
         }
         for c in self.samples.chunks(CHUNK) {
             let mut r = Rect { x0: f64::INFINITY, y0: f64::INFINITY, x1: f64::NEG_INFINITY, y1: f64::NEG_INFINITY };
-            for &(_, _, p) in c {
-                r.x0 = r.x0.min(p[0]);
-                r.y0 = r.y0.min(p[1]);
-                r.x1 = r.x1.max(p[0]);
-                r.y1 = r.y1.max(p[1]);
+            for x in c {
+                r.x0 = r.x0.min(x.xy[0]);
+                r.y0 = r.y0.min(x.xy[1]);
+                r.x1 = r.x1.max(x.xy[0]);
+                r.y1 = r.y1.max(x.xy[1]);
             }
             self.chunks.push(r);
         }
@@ -535,12 +612,17 @@ impl ReactivePilot {
         // seen from now on can conflict.
     }
 
+    /// Index of the sample at (or just after) the governor's clock.
+    fn i_now(&self) -> usize {
+        self.samples.partition_point(|x| x.tau < self.tau).min(self.samples.len().saturating_sub(1))
+    }
+
     /// Checks the changed cells (or all cells) against the rest of the current segment.
-    fn check_conflicts(&mut self, t: f64, all: bool) {
-        if self.seg.brake.is_some() || self.samples.is_empty() {
+    fn check_conflicts(&mut self, all: bool) {
+        if self.hold || self.samples.is_empty() {
             return;
         }
-        let i_now = self.samples.partition_point(|x| x.0 < t).min(self.samples.len() - 1);
+        let i_now = self.i_now();
         let trig = self.cfg.trigger_m;
         let boxes: Vec<Rect> =
             if all { self.map.cells().iter().map(|c| c.hits).collect() } else { self.map.changed().map(|c| c.hits).collect() };
@@ -552,12 +634,12 @@ impl ReactivePilot {
                     let lo = (ci * CHUNK).max(i_now);
                     let hi = ((ci + 1) * CHUNK).min(self.samples.len());
                     let (ex_s, ex_d) = self.exempt_s;
-                    if let Some(&(_, s, _)) = self.samples[lo..hi].iter().find(|x| {
-                        let d = b.distance(x.2);
-                        d < trig && !(x.1 < ex_s && d >= ex_d)
+                    if let Some(x) = self.samples[lo..hi].iter().find(|x| {
+                        let d = b.distance(x.xy);
+                        d < trig && !(x.s < ex_s && d >= ex_d)
                     }) {
-                        if self.conflict_s.is_none_or(|c| s < c) {
-                            self.conflict_s = Some(s);
+                        if self.conflict_s.is_none_or(|c| x.s < c) {
+                            self.conflict_s = Some(x.s);
                         }
                         break;
                     }
@@ -567,58 +649,149 @@ impl ReactivePilot {
         }
     }
 
-    /// Starts braking along the current segment at time `t`.
-    fn brake(&mut self, t: f64) {
-        let r = self.seg.sample(t);
-        let v = r.vel_world.norm();
-        let dur = (1.875 * v / self.cfg.brake_accel_mps2).max(self.ctl_cfg.dt_s);
-        self.seg.brake = Some((t, dur));
-        self.replan_at = Some(t + dur);
+    /// Distance the governor keeps for stopping from speed `v`: braking at `brake_accel` plus
+    /// the governor's lag, m.
+    fn stop_distance_m(&self, v: f64) -> f64 {
+        v * v / (2.0 * self.cfg.brake_accel_mps2) + v * GOVERNOR_LAG_S
+    }
+
+    /// The largest speed the reference may have now (see the module's notes), m/s.
+    fn speed_cap(&self) -> f64 {
+        if self.samples.is_empty() {
+            return 0.0;
+        }
+        let a = self.cfg.brake_accel_mps2;
+        let l = GOVERNOR_LAG_S;
+        // v^2 / 2a + v lag <= d + v_there^2 / 2a
+        let allowed = |d: f64, v_there: f64| {
+            let reach = d.max(0.0) + v_there * v_there / (2.0 * a);
+            a * (-l + (l * l + 2.0 * reach / a).sqrt())
+        };
+        let vc = self.seg.traj.cruise_speed_mps().max(self.seg.traj.config().climb_rate_mps);
+        let horizon = self.stop_distance_m(vc) + FREE_AHEAD_M + 2.0;
+        let i0 = self.i_now();
+        let s0 = self.samples[i0].s;
+        // where the reference must be able to stop: short of the first sample ahead that is not
+        // seen free, and of a conflict
+        let mut stop_at = self.conflict_s.map_or(f64::INFINITY, |c| c - STOP_MARGIN_M);
+        let mut cap = f64::INFINITY;
+        for x in &self.samples[i0..] {
+            let d = x.s - s0;
+            if d > horizon || x.s >= stop_at {
+                break;
+            }
+            if !self.map.is_free(x.xy) {
+                stop_at = stop_at.min(x.s - FREE_AHEAD_M);
+                break;
+            }
+            if x.v_turn.is_finite() {
+                cap = cap.min(allowed(d, x.v_turn));
+            }
+        }
+        if stop_at.is_finite() {
+            // the turns' limits past the stop point do not matter
+            cap = cap.min(allowed(stop_at - s0, 0.0));
+        }
+        cap
+    }
+
+    /// The first sample ahead (within the governor's horizon) that is not seen free.
+    fn first_unseen(&self) -> Option<[f64; 2]> {
+        let i0 = self.i_now();
+        let s0 = self.samples.get(i0)?.s;
+        let vc = self.seg.traj.cruise_speed_mps().max(self.seg.traj.config().climb_rate_mps);
+        let horizon = self.stop_distance_m(vc) + FREE_AHEAD_M + 2.0;
+        self.samples[i0..].iter().take_while(|x| x.s - s0 <= horizon).find(|x| !self.map.is_free(x.xy)).map(|x| x.xy)
+    }
+
+    /// Advances the governor by one control period after an action.
+    fn govern(&mut self) {
+        let dt = self.ctl_cfg.dt_s;
+        let vb = self.seg.base(self.tau).vel_world.norm();
+        let target = if self.hold {
+            0.0
+        } else if vb > 1e-6 {
+            (self.speed_cap() / vb).min(1.0)
+        } else {
+            1.0
+        };
+        let vb = vb.max(0.1);
+        let up = 0.5 * self.cfg.brake_accel_mps2 / vb;
+        let down = self.cfg.brake_accel_mps2 / vb;
+        let wdot = ((target - self.w) / GOVERNOR_LAG_S).clamp(-down, up);
+        let mut w = (self.w + wdot * dt).clamp(0.0, 1.0);
+        if target == 0.0 && w * vb < 1e-3 {
+            w = 0.0; // at rest (the approach to a stop is exponential)
+        }
+        self.wdot = if self.hold && w == 0.0 { 0.0 } else { (w - self.w) / dt };
+        self.w = w;
+        self.tau += self.w * dt;
     }
 
     /// The rotor commands for the observation `obs` at the pilot's current time; records the
-    /// step that led to it, adds the scan to the map and replans if needed.
+    /// step that led to it, adds the scan to the map, replans if needed and advances the
+    /// governor.
     pub fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
         let (s, _, ranges) = parse_obs(obs, self.cfg.lidar_rays)?;
         self.observe(&s);
         let t = self.time_s();
         if self.map.observe(s.pos_world.into(), s.euler.z, ranges) > 0 {
-            self.check_conflicts(t, false);
+            self.check_conflicts(false);
         }
-        if self.replan_at.is_none() {
+        if !self.hold && self.replan_at.is_none() {
             if let Some(cs) = self.conflict_s {
-                let i_now = self.samples.partition_point(|x| x.0 < t).min(self.samples.len() - 1);
-                let s_now = self.samples[i_now].1;
-                let v = self.seg.sample(t).vel_world.norm().max(self.seg.traj.cruise_speed_mps());
-                let brake_m = 0.9375 * v * v / self.cfg.brake_accel_mps2;
-                if cs - s_now <= self.cfg.lookahead_m.max(2.0 * brake_m + 2.0) {
-                    let r = self.seg.sample(t);
+                let s_now = self.samples[self.i_now()].s;
+                let v = self.reference().vel_world.norm().max(self.seg.traj.cruise_speed_mps());
+                if cs - s_now <= self.cfg.lookahead_m.max(2.0 * self.stop_distance_m(v) + 2.0) {
+                    let r = self.reference();
                     let flying = r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01 && r.vel_world.norm() > 0.05;
                     if !(flying && self.cfg.flying_replan && self.replan(t, r, true)) {
-                        self.brake(t);
+                        // brake to rest along the current path, then replan
+                        self.hold = true;
                     }
                 }
             }
         }
+        // Stalled short of space that stays unseen (inside a building, or in a shadow the drone
+        // at rest cannot see into): after STALL_S, that space counts as an obstacle, and the
+        // pilot replans around it.
+        if !self.hold && self.w == 0.0 && self.replan_at.is_none() {
+            let since = *self.stalled_since.get_or_insert(t);
+            if t - since >= STALL_S {
+                self.stalled_since = None;
+                if let Some(q) = self.first_unseen() {
+                    self.map.block(q);
+                }
+                self.hold = true;
+            }
+        } else {
+            self.stalled_since = None;
+        }
+        if self.hold && self.replan_at.is_none() && self.w == 0.0 {
+            self.replan_at = Some(t);
+        }
         if let Some(tr) = self.replan_at {
             if t >= tr - 1e-9 {
-                let from = Reference { pos_world: self.seg.sample(t).pos_world, ..Default::default() };
+                let from = Reference { pos_world: self.reference().pos_world, ..Default::default() };
                 if !self.replan(t, from, false) {
                     // Hold the stop point; retry in a second.
                     self.replan_at = Some(t + 1.0);
                 }
             }
         }
-        let out = self.ctl.step(&s, &self.seg.sample(t));
+        let r = self.reference();
+        let out = self.ctl.step(&s, &r);
+        self.last_ref = r;
         self.prev = Some((s.pos_world, out));
         self.k += 1;
+        self.govern();
         Ok(out)
     }
 
     fn observe(&mut self, s: &State) {
         if let Some((from, out)) = self.prev {
             let t = self.time_s();
-            let r = self.seg.sample(t);
+            let r = self.reference();
             self.rec.record(t, &from, s, &r, &out);
         }
         self.last_pos = s.pos_world;
@@ -649,7 +822,8 @@ impl ReactivePilot {
         self.rec.log.metrics.max_tracking_error_m
     }
 
-    /// Global time at which the current reference comes to rest, s.
+    /// Segment time at which the current trajectory ends at rest, s (the governor's clock
+    /// reaches it at or after that flight time).
     pub fn segment_end_s(&self) -> f64 {
         self.seg.end_s()
     }
@@ -659,7 +833,7 @@ impl ReactivePilot {
 /// `d_start` from the nearest) by a straight step that never gets closer than `d_start` - 0.01:
 /// away from the nearest obstacle if possible, else the direction closest to `target`.
 fn escape_point(sc: &Scenario, p: [f64; 2], target: [f64; 2], d_start: f64, c_first: f64) -> Option<[f64; 2]> {
-    let dist = |q: [f64; 2]| sc.buildings.iter().map(|b| b.footprint().distance(q)).fold(f64::INFINITY, f64::min);
+    let dist = |q: [f64; 2]| sc.buildings.iter().map(|b| box_gap(&b.footprint(), q)).fold(f64::INFINITY, f64::min);
     let mut dirs: Vec<[f64; 2]> = Vec::with_capacity(17);
     if let Some(b) = sc.buildings.iter().min_by(|a, b| a.footprint().distance(p).total_cmp(&b.footprint().distance(p))) {
         let f = b.footprint();
@@ -697,6 +871,14 @@ fn escape_point(sc: &Scenario, p: [f64; 2], target: [f64; 2], d_start: f64, c_fi
         }
     }
     None
+}
+
+/// The L-infinity distance from `p` to the rectangle (0 inside): `p` is outside the rectangle
+/// grown by `c` on each side exactly when this exceeds `c`.
+fn box_gap(r: &Rect, p: [f64; 2]) -> f64 {
+    let dx = (r.x0 - p[0]).max(p[0] - r.x1).max(0.0);
+    let dy = (r.y0 - p[1]).max(p[1] - r.y1).max(0.0);
+    dx.max(dy)
 }
 
 fn rect_gap(a: &Rect, b: &Rect) -> f64 {

@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyList};
 use super::control::{gains_from, log_dict, metrics_dict};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
-use crate::baseline::{ReactiveConfig, ReactivePilot, TrajectoryConfig};
+use crate::baseline::{ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig};
 use crate::env::{ControllerConfig, ObservationLayout, action};
 use crate::error::Error;
 use crate::model::Params;
@@ -125,8 +125,11 @@ impl PySeenMap {
 /// The planner + six-PID baseline that knows only what its lidar has seen, flying from the
 /// env's observations: built from the first observation (state, target offset, lidar), it
 /// plans toward the target with unseen space free, and on every ``act(obs)`` adds the scan to
-/// its ``SeenMap``, brakes smoothly and replans when the trajectory ahead meets a newly seen
-/// obstacle within ``lookahead`` m. ``act`` returns the rotor action in [-1, 1]
+/// its ``SeenMap``, replans when the trajectory ahead meets a newly seen obstacle within
+/// ``lookahead`` m, and governs its speed so that it can always stop, braking at
+/// ``brake_accel``, inside space its lidar has seen free and before any conflict, with at most
+/// ``turn_accel`` sideways in turns. At ``speed`` above 1 m/s the trajectory's speed-up ramps
+/// are steeper (``0.2 * speed`` m/s^2, at most 1). ``act`` returns the rotor action in [-1, 1]
 /// (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
 /// ``cruise_altitude`` are the mission's, given up front.
 #[pyclass(name = "SensedPilot", module = "drone_buildings")]
@@ -141,7 +144,7 @@ impl PySensedPilot {
     #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
         lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
         cruise_altitude = 5.0, clearance = 2.0, iterations = 50, population = 50, lookahead = 8.0,
-        trigger = 0.85, brake_accel = 0.5, cell = 1.0, margin = 0.5, flying = true, record = true))]
+        trigger = 0.85, brake_accel = 2.0, turn_accel = 2.0, cell = 1.0, margin = 0.5, flying = true, record = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         obs: PyReadonlyArray1<'_, f32>,
@@ -161,6 +164,7 @@ impl PySensedPilot {
         lookahead: f64,
         trigger: f64,
         brake_accel: f64,
+        turn_accel: f64,
         cell: f64,
         margin: f64,
         flying: bool,
@@ -173,7 +177,12 @@ impl PySensedPilot {
         let cfg = ReactiveConfig {
             algorithm: Algorithm::parse(algorithm)?,
             plan: PlanOptions { seed, iterations, population, clearance_m: clearance, reference: false, ..PlanOptions::default() },
-            trajectory: TrajectoryConfig { cruise_speed_mps: speed, margin_m: margin, ..TrajectoryConfig::default() },
+            trajectory: TrajectoryConfig {
+                cruise_speed_mps: speed,
+                margin_m: margin,
+                max_accel_mps2: (0.2 * speed).clamp(0.2, 1.0),
+                ..TrajectoryConfig::default()
+            },
             bounds: bounds_from(bounds_min, bounds_max),
             cruise_altitude_m: cruise_altitude,
             lidar_rays,
@@ -182,6 +191,7 @@ impl PySensedPilot {
             lookahead_m: lookahead,
             trigger_m: trigger,
             brake_accel_mps2: brake_accel,
+            turn_accel_mps2: turn_accel,
             check_step_m: 0.25,
             flying_replan: flying,
         };
@@ -234,15 +244,32 @@ impl PySensedPilot {
         Ok(out)
     }
 
-    /// The reference (position, velocity, acceleration) at flight time ``t`` of the current
-    /// trajectory (with its braking, if any).
-    fn reference<'py>(&self, py: Python<'py>, t: f64) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let r = self.inner.reference(t);
-        (
-            PyArray1::from_slice(py, r.pos_world.as_slice()),
-            PyArray1::from_slice(py, r.vel_world.as_slice()),
-            PyArray1::from_slice(py, r.acc_world.as_slice()),
-        )
+    /// The reference (position, velocity, acceleration) the next ``act`` tracks unless it
+    /// replans: the current trajectory at the speed governor's clock and rate.
+    fn reference<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        reference_arrays(py, &self.inner.reference())
+    }
+
+    /// The reference (position, velocity, acceleration) the last ``act`` tracked.
+    fn last_reference<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        reference_arrays(py, &self.inner.last_reference())
+    }
+
+    /// The stopping path of the current reference, (K, 2) x, y, m: the trajectory from the
+    /// reference over its braking distance at ``brake_accel``; empty at rest.
+    fn stopping_path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        points2(py, &self.inner.stopping_path())
+    }
+
+    /// Whether the cell holding ``(x, y)`` has been seen free.
+    fn seen_free(&self, x: f64, y: f64) -> bool {
+        self.inner.map().is_free([x, y])
+    }
+
+    /// The speed governor's clock rate (1: the trajectory's own speed, 0: at rest).
+    #[getter]
+    fn rate(&self) -> f64 {
+        self.inner.rate()
     }
 
     /// The seen obstacles so far, (M, 4) ``x0, y0, x1, y1``, m.
@@ -286,6 +313,14 @@ impl PySensedPilot {
     fn time(&self) -> f64 {
         self.inner.time_s()
     }
+}
+
+fn reference_arrays<'py>(py: Python<'py>, r: &Reference) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    (
+        PyArray1::from_slice(py, r.pos_world.as_slice()),
+        PyArray1::from_slice(py, r.vel_world.as_slice()),
+        PyArray1::from_slice(py, r.acc_world.as_slice()),
+    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

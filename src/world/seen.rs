@@ -15,6 +15,17 @@
 //!   span stacked along y), each the union of its cells' hit boxes, at least `MIN_THICKNESS_M`
 //!   thick. [`SeenMap::scenario`] turns them into a synthetic [`Scenario`] (buildings taller than
 //!   the flight volume) so the planners and the trajectory builder work unchanged.
+//! - Seen free: each scan marks free the cells whose centre lies in one triangle per pair of
+//!   neighbouring rays, from the drone's position out to both hits when both rays hit, else
+//!   out to the shorter ray's length (a ray that hit nothing proves only its own line free),
+//!   pulled in toward the position by [`FREE_SHRINK_CELLS`] cells, less the disk on the
+//!   triangle's far side: a building's corner between the two rays can reach into the triangle
+//!   through that side unseen, but a right angle (or wider) no deeper than that circle. A cell
+//!   is seen free once some scan has covered it; nothing is cleared. This is what the sensed
+//!   pilot's speed governor may brake into (docs/sensed.md). A corner sharper than a right
+//!   angle can reach deeper; the lidar's later scans, closer, narrow the gap. A scan is marked
+//!   only after the drone has moved [`FREE_MOVE_M`] or turned since the last one it marked (the
+//!   same scan from the same place marks the same cells), and needs at least 3 rays.
 
 use super::geometry::Rect;
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, Scenario};
@@ -25,6 +36,15 @@ pub const MAX_CELLS: usize = 1 << 22;
 /// Smallest side of an obstacle rectangle, m (a face seen edge-on is a line of hits).
 pub const MIN_THICKNESS_M: f64 = 0.02;
 const EMPTY: u32 = u32::MAX;
+/// How far each scan polygon is pulled in toward the drone before marking cells free, in cells
+/// (a cell whose centre is inside the pulled-in polygon lies inside the scan's own polygon up
+/// to its corners).
+pub const FREE_SHRINK_CELLS: f64 = 0.75;
+/// A new scan is marked free only after the drone moved this far (or turned by
+/// [`FREE_TURN_RAD`]) since the last marked scan, m.
+pub const FREE_MOVE_M: f64 = 0.2;
+/// See [`FREE_MOVE_M`], rad.
+pub const FREE_TURN_RAD: f64 = 0.02;
 
 /// The hit box of one occupied cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +70,13 @@ pub struct SeenMap {
     /// Cells new or whose hit box grew in the last `observe`, indices into `cells`.
     changed: Vec<u32>,
     hits: u64,
+    /// Seen-free cells, one bit each (row-major like `grid`).
+    free: Vec<u64>,
+    free_count: usize,
+    /// Position and yaw of the last scan marked free.
+    last_free: Option<([f64; 2], f64)>,
+    /// Scratch: per ray of one scan, its direction, pulled-in length and 1 if it hit.
+    ends: Vec<[f64; 4]>,
 }
 
 impl SeenMap {
@@ -95,7 +122,168 @@ impl SeenMap {
             dirs,
             changed: Vec::new(),
             hits: 0,
+            free: vec![0; (nx * ny).div_ceil(64)],
+            free_count: 0,
+            last_free: None,
+            ends: Vec::with_capacity(rays),
         })
+    }
+
+    /// Whether the cell holding `p` has been seen free (false outside the grid).
+    #[inline]
+    pub fn is_free(&self, p: [f64; 2]) -> bool {
+        match self.cell_of(p) {
+            Some((ix, iy)) => self.free_cell(ix, iy),
+            None => false,
+        }
+    }
+
+    /// Whether the cell holding `p` and its eight neighbours have all been seen free: a point
+    /// at least about one cell inside the seen-free space (false near the grid's edge).
+    pub fn is_free_around(&self, p: [f64; 2]) -> bool {
+        let Some((ix, iy)) = self.cell_of(p) else { return false };
+        if ix == 0 || iy == 0 {
+            return false;
+        }
+        (iy - 1..=iy + 1).all(|y| (ix - 1..=ix + 1).all(|x| self.free_cell(x, y)))
+    }
+
+    /// Marks the cell holding `p` occupied with the whole cell as its box, as if a hit had
+    /// filled it (for space the pilot gave up waiting to see: it plans around it); false if
+    /// outside the grid or already occupied.
+    pub fn block(&mut self, p: [f64; 2]) -> bool {
+        let Some((ix, iy)) = self.cell_of(p) else { return false };
+        let g = iy * self.nx + ix;
+        if self.grid[g] != EMPTY {
+            return false;
+        }
+        let x0 = self.origin[0] + ix as f64 * self.cell_m;
+        let y0 = self.origin[1] + iy as f64 * self.cell_m;
+        self.grid[g] = self.cells.len() as u32;
+        self.changed.clear();
+        self.changed.push(self.cells.len() as u32);
+        self.cells.push(SeenCell { ix, iy, hits: Rect { x0, y0, x1: x0 + self.cell_m, y1: y0 + self.cell_m } });
+        true
+    }
+
+    /// Whether cell (ix, iy) has been seen free.
+    #[inline]
+    pub fn free_cell(&self, ix: usize, iy: usize) -> bool {
+        if ix >= self.nx || iy >= self.ny {
+            return false;
+        }
+        let g = iy * self.nx + ix;
+        self.free[g / 64] >> (g % 64) & 1 == 1
+    }
+
+    /// Number of cells seen free so far.
+    pub fn free_count(&self) -> usize {
+        self.free_count
+    }
+
+    /// Marks free the cells of one scan's polygon, pulled in by [`FREE_SHRINK_CELLS`] cells
+    /// (see the module's notes); returns the number of cells newly marked. Skipped (0) when the
+    /// drone has not moved [`FREE_MOVE_M`] or turned [`FREE_TURN_RAD`] since the last marked
+    /// scan, or with fewer than 3 rays.
+    pub fn mark_free(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
+        let n = ranges.len().min(self.dirs.len());
+        if n < 3 || !(pos.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
+            return 0;
+        }
+        let p = [pos[0], pos[1]];
+        if let Some((q, y)) = self.last_free {
+            let turned = (yaw - y).sin().abs() > FREE_TURN_RAD.sin() || (yaw - y).cos() < 0.0;
+            if (p[0] - q[0]).hypot(p[1] - q[1]) < FREE_MOVE_M && !turned {
+                return 0;
+            }
+        }
+        self.last_free = Some((p, yaw));
+        let shrink = FREE_SHRINK_CELLS * self.cell_m;
+        let (sy, cy) = yaw.sin_cos();
+        let mut ends = std::mem::take(&mut self.ends);
+        ends.clear();
+        for (&(c, s), &v) in self.dirs.iter().zip(&ranges[..n]) {
+            let v = if v.is_finite() { (v as f64).clamp(0.0, 1.0) } else { 0.0 };
+            let d = (v * self.range_m - shrink).max(0.0);
+            // the ray's direction, its pulled-in length, and whether it hit something
+            ends.push([cy * c - sy * s, sy * c + cy * s, d, if v < 1.0 { 1.0 } else { 0.0 }]);
+        }
+        let mut added = 0;
+        for k in 0..n {
+            let (u, w) = (ends[k], ends[(k + 1) % n]);
+            // Both rays hit: the triangle reaches the two hits. Otherwise only as far as the
+            // shorter ray (a corner beside a ray that hit nothing could reach anywhere past it).
+            let (du, dw) = if u[3] == 1.0 && w[3] == 1.0 { (u[2], w[2]) } else { (u[2].min(w[2]), u[2].min(w[2])) };
+            let a = [p[0] + du * u[0], p[1] + du * u[1]];
+            let b = [p[0] + dw * w[0], p[1] + dw * w[1]];
+            // A building's corner between the two rays can still reach into the triangle through
+            // its far side, but a right angle no deeper than the circle on that side (it sees
+            // the side at a right angle or more), so that disk is left out.
+            let m = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            let r = (a[0] - b[0]).hypot(a[1] - b[1]) / 2.0;
+            added += self.fill_triangle(p, a, b, Some((m, r * r)));
+        }
+        self.ends = ends;
+        added
+    }
+
+    /// Marks free every cell whose centre lies in the closed triangle `a b c` and outside the
+    /// disk `(centre, radius^2)` if any; returns the number newly marked.
+    fn fill_triangle(&mut self, a: [f64; 2], b: [f64; 2], c: [f64; 2], out: Option<([f64; 2], f64)>) -> usize {
+        let cell = self.cell_m;
+        let (ox, oy) = (self.origin[0], self.origin[1]);
+        let ylo = a[1].min(b[1]).min(c[1]);
+        let yhi = a[1].max(b[1]).max(c[1]);
+        // rows whose centre y = oy + (iy + 0.5) cell lies in [ylo, yhi]
+        let iy0 = ((ylo - oy) / cell - 0.5).ceil().max(0.0);
+        let iy1 = ((yhi - oy) / cell - 0.5).floor().min(self.ny as f64 - 1.0);
+        if !(iy0 <= iy1) {
+            return 0;
+        }
+        let mut added = 0;
+        for iy in iy0 as usize..=iy1 as usize {
+            let y = oy + (iy as f64 + 0.5) * cell;
+            let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                let (y0, y1) = (u[1].min(v[1]), u[1].max(v[1]));
+                if y < y0 || y > y1 {
+                    continue;
+                }
+                if v[1] == u[1] {
+                    xl = xl.min(u[0].min(v[0]));
+                    xr = xr.max(u[0].max(v[0]));
+                } else {
+                    let x = u[0] + (y - u[1]) * (v[0] - u[0]) / (v[1] - u[1]);
+                    xl = xl.min(x);
+                    xr = xr.max(x);
+                }
+            }
+            if !(xl <= xr) {
+                continue;
+            }
+            let ix0 = ((xl - ox) / cell - 0.5).ceil().max(0.0);
+            let ix1 = ((xr - ox) / cell - 0.5).floor().min(self.nx as f64 - 1.0);
+            if !(ix0 <= ix1) {
+                continue;
+            }
+            let base = iy * self.nx;
+            for ix in ix0 as usize..=ix1 as usize {
+                if let Some((m, r2)) = out {
+                    let x = ox + (ix as f64 + 0.5) * cell;
+                    if (x - m[0]).powi(2) + (y - m[1]).powi(2) < r2 {
+                        continue;
+                    }
+                }
+                let g = base + ix;
+                let (w, bit) = (g / 64, 1u64 << (g % 64));
+                if self.free[w] & bit == 0 {
+                    self.free[w] |= bit;
+                    added += 1;
+                }
+            }
+        }
+        self.free_count += added;
+        added
     }
 
     /// Cell side, m.
@@ -161,9 +349,16 @@ impl SeenMap {
         })
     }
 
-    /// Adds one scan from `pos` with heading `yaw`; returns the number of cells that are new or
-    /// whose hit box grew (listed by [`SeenMap::changed`]).
+    /// Adds one scan from `pos` with heading `yaw` (its hits, and its polygon to the seen-free
+    /// cells, [`SeenMap::mark_free`]); returns the number of cells that are new or whose hit
+    /// box grew (listed by [`SeenMap::changed`]).
     pub fn observe(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
+        let n = self.observe_hits(pos, yaw, ranges);
+        self.mark_free(pos, yaw, ranges);
+        n
+    }
+
+    fn observe_hits(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
         self.changed.clear();
         if !(pos.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
             return 0;
