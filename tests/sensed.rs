@@ -135,3 +135,82 @@ fn reactive_pilot_reaches_case1_without_contact() {
     assert!(replans < 200, "{replans} replans: thrashing");
     assert!(max_cpu < 0.1, "a replan took {max_cpu} s of CPU");
 }
+
+/// Seen free: a scan in the open marks the disk it covers; scans of a box from all round never
+/// mark a cell whose centre lies in the box (the triangles stop at the hits, less the corner
+/// disks); the same scans mark the same cells.
+#[test]
+fn seen_free_cells_cover_the_open_and_never_a_building() {
+    let mut m = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
+    let open = vec![1.0f32; 16];
+    m.observe([50.0, 50.0, 5.0], 0.0, &open);
+    // the polygon of 16 rays of 30 m, pulled in by 0.75 m, holds the disk of its inner radius
+    // less the corner disks on each side (radius 29.25 sin(pi/16)), far from the centre
+    let inner = 29.25 * (std::f64::consts::PI / 16.0).cos() - 29.25 * (std::f64::consts::PI / 16.0).sin();
+    let o = m.origin();
+    for iy in 0..m.shape().1 {
+        for ix in 0..m.shape().0 {
+            let c = [o[0] + (ix as f64 + 0.5), o[1] + (iy as f64 + 0.5)];
+            let r = (c[0] - 50.0).hypot(c[1] - 50.0);
+            if r < inner - 0.01 {
+                assert!(m.free_cell(ix, iy), "cell at {c:?} ({r:.2} m) not free");
+            }
+            if r > 29.25 + 0.01 {
+                assert!(!m.free_cell(ix, iy), "cell at {c:?} ({r:.2} m) free beyond the range");
+            }
+        }
+    }
+    // a box seen from a ring of places round it: no free cell inside it. (A box narrower than
+    // the gap between two rays, 0.39 m per metre of range with 16 rays, can slip between them
+    // unseen: these are wider than that gap wherever the drone is.)
+    for b in [Rect::new(60.0, 38.0, 70.0, 62.0), Rect::new(42.0, 45.0, 50.0, 80.0), Rect::new(30.0, 28.0, 70.0, 36.0)] {
+        let mut m = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
+        let mut m2 = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
+        for k in 0..400 {
+            let a = k as f64 * 0.37;
+            let r = 6.0 + (k % 23) as f64;
+            let p = [52.0 + r * a.cos(), 50.0 + r * a.sin()];
+            if b.grown(0.4).contains_strict(p) || !(1.0..99.0).contains(&p[0]) || !(1.0..99.0).contains(&p[1]) {
+                continue;
+            }
+            let yaw = 0.1 * (k % 7) as f64;
+            // ranges in the drone's frame: rotate the exact world-frame ranges by the yaw
+            let world = box_ranges_yawed(p, b, 16, 30.0, yaw);
+            m.observe([p[0], p[1], 5.0], yaw, &world);
+            m2.observe([p[0], p[1], 5.0], yaw, &world);
+        }
+        assert!(m.free_count() > 1000);
+        assert_eq!(m.free_count(), m2.free_count());
+        let o = m.origin();
+        for iy in 0..m.shape().1 {
+            for ix in 0..m.shape().0 {
+                let c = [o[0] + (ix as f64 + 0.5), o[1] + (iy as f64 + 0.5)];
+                assert!(!(m.free_cell(ix, iy) && b.contains_strict(c)), "cell centre {c:?} inside {b:?} marked free");
+                assert_eq!(m.free_cell(ix, iy), m2.free_cell(ix, iy));
+            }
+        }
+    }
+}
+
+/// `box_ranges` for a drone yawed by `yaw`: ray k points at `yaw + 2 pi k / n`.
+fn box_ranges_yawed(p: [f64; 2], b: Rect, rays: usize, range: f64, yaw: f64) -> Vec<f32> {
+    (0..rays)
+        .map(|k| {
+            let a = yaw + std::f64::consts::TAU * k as f64 / rays as f64;
+            let d = [a.cos(), a.sin()];
+            let (mut t0, mut t1) = (0.0f64, range);
+            for (i, (lo, hi)) in [(b.x0, b.x1), (b.y0, b.y1)].into_iter().enumerate() {
+                if d[i].abs() < 1e-12 {
+                    if !(lo..=hi).contains(&p[i]) {
+                        return 1.0;
+                    }
+                    continue;
+                }
+                let (u, v) = ((lo - p[i]) / d[i], (hi - p[i]) / d[i]);
+                t0 = t0.max(u.min(v));
+                t1 = t1.min(u.max(v));
+            }
+            if t0 <= t1 && t0 < range { (t0 / range) as f32 } else { 1.0 }
+        })
+        .collect()
+}

@@ -123,8 +123,9 @@ class Tracker:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return np.full(4, 0.2, np.float32), state
 
-    def tracking_error(self):
-        return 0.125
+    def reference(self):
+        # aims at the start, on the ground: the tracking error is the distance flown from it
+        return np.array([10.0, 15.0, 0.0])
 
 
 def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
@@ -133,7 +134,17 @@ def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
                     env_kwargs=SHORT, progress=False)
     mine = [r for r in recs if r["policy"] == "tracker"]
     assert pol.resets == 2 and len(mine) == 2
-    assert all(r["max_tracking_error_m"] == 0.125 for r in mine)
+    for r in mine:
+        # measured on the env's true state: the drone climbs straight up, so the largest error
+        # is the height of the last state the policy was asked about, below the final one
+        xyz = np.load(tmp_path / r["trajectory"])["xyz"]
+        assert np.allclose(xyz[0], [10.0, 15.0, 0.0])
+        assert 0.0 < r["max_tracking_error_m"] <= float(xyz[-1][2]) + 1e-4
+        assert r["max_tracking_error_m"] > float(xyz[-2][2])
+        # the clearance, against the boxes' distance computed here from the start column
+        b = drone_buildings.Scenario.builtin("case1").buildings
+        gap = np.hypot(np.maximum(np.maximum(b[:, 0] - 10.0, 10.0 - b[:, 2]), 0), np.maximum(np.maximum(b[:, 1] - 15.0, 15.0 - b[:, 3]), 0))
+        assert r["min_clearance_m"] == pytest.approx(float(gap.min()), abs=1e-6)
     assert all(r["steps"] == 60 for r in mine)  # 3 s at 20 Hz
     assert json.loads(mine[0]["env_kwargs"])["control_hz"] == 20
     assert all(r["flown_length_m"] > 1.0 for r in mine)  # it climbed

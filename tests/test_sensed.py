@@ -124,11 +124,10 @@ def test_replans_keep_the_reference_continuous():
     jumps = 0
     prev = None
     for _ in range(40000):
-        t = p.time
-        before = p.reference(t)
+        before = p.reference()  # what the next act tracks unless it replans
         n = len(p.replans())
         a = p.act(obs)
-        after = p.reference(t)
+        after = p.last_reference()  # what it tracked
         if len(p.replans()) != n:
             jumps += 1
             assert np.allclose(before[0], after[0], atol=1e-6) and np.allclose(before[1], after[1], atol=1e-6)

@@ -191,6 +191,7 @@ class PlannerPidPolicy:
         # The pilot is built from the first observation (in predict): nothing here reads the map.
         self._sensed_env = {"lidar_rays": int(core.lidar_rays), "lidar_range": float(core.lidar_range),
                             "twr": float(core.tf_max / core.tf_hover)}
+        self.estimator = self._estimator_settings(core)
         self.pilot = None
         self.plan = None
         self.trajectory = None
@@ -205,7 +206,7 @@ class PlannerPidPolicy:
                                  lidar_rays=e["lidar_rays"], lidar_range=e["lidar_range"], bounds_min=list(lo),
                                  bounds_max=list(hi), cruise_altitude=float(target[2]), clearance=self.clearance,
                                  iterations=self.iterations, population=self.population, lookahead=self.lookahead,
-                                 record=self.record)
+                                 record=self.record, **self.estimator)
         self._sensed_pending = False
 
     def replans(self) -> list[dict[str, Any]]:
@@ -227,11 +228,29 @@ class PlannerPidPolicy:
             if obs.shape[0] != 1:
                 raise ConfigError("PlannerPidPolicy flies one env; got a batch of "
                                   f"{obs.shape[0]} observations")
-            return self.pilot.act(np.ascontiguousarray(obs[0]))[None, :], state
-        return self.pilot.act(np.ascontiguousarray(obs)), state
+            return self._act(np.ascontiguousarray(obs[0]))[None, :], state
+        return self._act(np.ascontiguousarray(obs)), state
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        assert self.pilot is not None
+        if isinstance(self.pilot, SensedPilot):
+            idle = self.pilot.settling  # sitting on the ground for its filter: tracking nothing yet
+            a = self.pilot.act(obs)
+            self._reference = None if idle else self.pilot.last_reference()[0]
+            return a
+        assert self.trajectory is not None
+        self._reference = self.trajectory.sample(self.pilot.time)[0]
+        return self.pilot.act(obs)
+
+    def reference(self) -> np.ndarray | None:
+        """Where the last ``predict`` aimed the drone: the reference position (m) its
+        controller tracked at that observation's time; ``None`` before the first. The
+        evaluation harness measures the tracking error against it on the env's true state."""
+        return getattr(self, "_reference", None)
 
     def tracking_error(self) -> float | None:
-        """Largest 3-D tracking error after take-off so far, m."""
+        """Largest 3-D tracking error after take-off so far, m, as the pilot sees it (on the
+        observation or its estimate; the harness measures the true one, ``reference``)."""
         return None if self.pilot is None else self.pilot.tracking_error
 
     def finish(self, observation: np.ndarray, contact: bool) -> dict[str, Any]:

@@ -44,6 +44,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use super::estimator::{Estimator, EstimatorConfig};
 use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
 use super::plan::{Algorithm, PlanOptions, plan};
 use super::tracking::Controller;
@@ -287,6 +288,12 @@ pub struct ReactivePilot {
     /// The escape leg of the current trajectory: (path length, m; a sample on it conflicts only
     /// closer than this, m).
     exempt_s: (f64, f64),
+    /// The state estimator between the observation and everything else (map, governor, loops),
+    /// as the full-knowledge pilot's ([`ReactivePilot::with_estimator`]).
+    est: Option<Estimator>,
+    /// With a noisy position, the pilot first sits on the ground, rotors idle, for this long
+    /// while its filter settles, then plans from the estimate, s (0: no wait).
+    settle_until_s: f64,
 }
 
 /// One sample of the current segment (see `ReactivePilot::samples`).
@@ -309,6 +316,8 @@ pub const STOP_MARGIN_M: f64 = 1.0;
 pub const FREE_AHEAD_M: f64 = 1.0;
 /// Held at rest this long short of unseen space, the pilot treats it as an obstacle, s.
 pub const STALL_S: f64 = 1.0;
+/// How long the pilot sits on the ground for its filter when told of position noise, s.
+pub const SETTLE_S: f64 = 1.0;
 /// CPU budget of one replan, s (the 10 ms target).
 pub const REPLAN_BUDGET_S: f64 = 0.010;
 /// On an escape leg, a newly seen hit conflicts only closer than this, m (the ball's radius
@@ -353,6 +362,8 @@ impl ReactivePilot {
             last_pos: s.pos_world,
             plans: 0,
             exempt_s: (0.0, 0.0),
+            est: None,
+            settle_until_s: 0.0,
         };
         p.rec.log.gains.push((0.0, gains));
         p.map.observe(s.pos_world.into(), s.euler.z, ranges);
@@ -367,6 +378,30 @@ impl ReactivePilot {
     /// Time of the next action, s.
     pub fn time_s(&self) -> f64 {
         self.k as f64 * self.ctl_cfg.dt_s
+    }
+
+    /// Puts a state estimator between the observation and the pilot: the seen map is filled
+    /// from the estimated position and heading, and the loops fly on the estimate with its
+    /// disturbance fed forward (the full-knowledge pilot's filter, docs/robustness.md). A
+    /// configuration that does not filter leaves the pilot as it was. Call before the first
+    /// `act`; the first plan was made from the first observation as given.
+    pub fn with_estimator(mut self, cfg: EstimatorConfig) -> Result<Self> {
+        self.est = if cfg.filters() { Some(Estimator::new(cfg, self.ctl_cfg.params, self.ctl_cfg.dt_s)?) } else { None };
+        // The first plan started at the first observation's position, off by the noise: with a
+        // noisy position the pilot waits on the ground for its filter, then plans again.
+        self.settle_until_s = if self.est.is_some() && cfg.noise.position > 0.0 { SETTLE_S } else { 0.0 };
+        Ok(self)
+    }
+
+    /// The estimator, if any.
+    pub fn estimator(&self) -> Option<&Estimator> {
+        self.est.as_ref()
+    }
+
+    /// Whether the pilot is still sitting on the ground waiting for its filter (tracking
+    /// nothing yet).
+    pub fn settling(&self) -> bool {
+        self.time_s() < self.settle_until_s - 1e-9
     }
 
     /// The reference the next `act` will track if it does not replan: the current segment at
@@ -695,6 +730,20 @@ impl ReactivePilot {
         cap
     }
 
+    /// Plans again from `p` at rest on the ground (after the filter settled); if that fails,
+    /// the current plan is kept, moved nowhere: the pilot then holds and retries as after a
+    /// stop.
+    fn start_from(&mut self, p: Vector3<f64>) {
+        let t = self.time_s();
+        let from = Reference { pos_world: Vector3::new(p.x, p.y, p.z.max(0.0)), ..Default::default() };
+        if !self.replan(t, from, false) {
+            self.hold = true;
+            self.w = 0.0;
+            self.replan_at = Some(t + 1.0);
+        }
+        self.last_ref = self.reference();
+    }
+
     /// The first sample ahead (within the governor's horizon) that is not seen free.
     fn first_unseen(&self) -> Option<[f64; 2]> {
         let i0 = self.i_now();
@@ -732,7 +781,27 @@ impl ReactivePilot {
     /// step that led to it, adds the scan to the map, replans if needed and advances the
     /// governor.
     pub fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
-        let (s, _, ranges) = parse_obs(obs, self.cfg.lidar_rays)?;
+        let (raw, _, ranges) = parse_obs(obs, self.cfg.lidar_rays)?;
+        let s = match self.est.as_mut() {
+            Some(e) => e.update(&raw),
+            None => raw,
+        };
+        if self.settling() {
+            // rotors idle on the ground while the filter settles; no scan is mapped yet
+            let out = ControlOutput { tf: [0.0; 4], saturated: false, euler_des: Vector3::zeros(), thrust_n: 0.0 };
+            if let Some(e) = self.est.as_mut() {
+                // the ground carries the weight as hover thrust would: the filter's model must
+                // not read the ground's push as a disturbance to feed forward at lift-off
+                e.set_input(&[self.ctl_cfg.params.tf_hover(); 4]);
+            }
+            self.last_pos = s.pos_world;
+            self.k += 1;
+            if !self.settling() {
+                self.settle_until_s = 0.0;
+                self.start_from(s.pos_world);
+            }
+            return Ok(out);
+        }
         self.observe(&s);
         let t = self.time_s();
         if self.map.observe(s.pos_world.into(), s.euler.z, ranges) > 0 {
@@ -780,7 +849,11 @@ impl ReactivePilot {
             }
         }
         let r = self.reference();
-        let out = self.ctl.step(&s, &r);
+        let d = self.est.as_ref().and_then(|e| e.disturbance());
+        let out = self.ctl.step_with(&s, &r, d);
+        if let Some(e) = self.est.as_mut() {
+            e.set_input(&out.tf);
+        }
         self.last_ref = r;
         self.prev = Some((s.pos_world, out));
         self.k += 1;
@@ -799,7 +872,11 @@ impl ReactivePilot {
 
     /// Records the final observed state and returns the metrics.
     pub fn finish(&mut self, obs: &[f32], contact: bool) -> Result<FlightMetrics> {
-        let (s, _, _) = parse_obs(obs, 0)?;
+        let (raw, _, _) = parse_obs(obs, 0)?;
+        let s = match self.est.as_mut() {
+            Some(e) => e.update(&raw),
+            None => raw,
+        };
         self.observe(&s);
         self.prev = None;
         Ok(self.metrics(contact))

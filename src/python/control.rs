@@ -356,7 +356,7 @@ impl PyPidPilot {
 /// The observation noise a pilot is told: None, or a dict of ``position``, ``velocity``,
 /// ``attitude``, ``rates`` deviations (other keys of the env's ``obs_noise``, ``lidar`` and
 /// ``lidar_dropout``, are accepted and ignored: the pilot reads no lidar).
-fn noise_from(d: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
+pub(crate) fn noise_from(d: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
     let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(SensorNoise::default()) };
     let m: std::collections::HashMap<String, f64> = d.extract().map_err(|_| {
         Error::Config("obs_noise must be a dict of position, velocity, attitude, rates deviations".into())

@@ -234,6 +234,11 @@ impl PyCoreEnv {
         d.set_item(intern!(py, "path_length"), self.env.path_length_m())?;
         d.set_item(intern!(py, "energy"), self.env.energy_j())?;
         d.set_item(intern!(py, "time"), self.env.time_s())?;
+        // Ground truth, for evaluation only (docs/evaluation.md): the policy sees the
+        // observation, with its noise; metrics are computed on these.
+        let s = &self.env.drone().state;
+        d.set_item(intern!(py, "true_position"), PyArray1::from_slice(py, s.pos_world.as_slice()))?;
+        d.set_item(intern!(py, "true_velocity"), PyArray1::from_slice(py, s.vel_world.as_slice()))?;
         Ok(d)
     }
 }

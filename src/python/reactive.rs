@@ -5,10 +5,10 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::control::{gains_from, log_dict, metrics_dict};
+use super::control::{gains_from, log_dict, metrics_dict, noise_from};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
-use crate::baseline::{ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig};
+use crate::baseline::{EstimatorConfig, ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig};
 use crate::env::{ControllerConfig, ObservationLayout, action};
 use crate::error::Error;
 use crate::model::Params;
@@ -66,6 +66,18 @@ impl PySeenMap {
     /// The (ix, iy) cell holding point ``p``, or None outside the grid.
     fn cell_of(&self, p: [f64; 2]) -> Option<(usize, usize)> {
         self.inner.cell_of(p)
+    }
+
+    /// Whether the cell holding ``p`` (x, y, m) has been seen free: some scan's triangle held
+    /// its centre (see the pilot's speed governor).
+    fn is_free(&self, p: [f64; 2]) -> bool {
+        self.inner.is_free(p)
+    }
+
+    /// Number of cells seen free so far.
+    #[getter]
+    fn free_count(&self) -> usize {
+        self.inner.free_count()
     }
 
     /// Whether cell (ix, iy) is occupied.
@@ -128,7 +140,10 @@ impl PySeenMap {
 /// its ``SeenMap``, replans when the trajectory ahead meets a newly seen obstacle within
 /// ``lookahead`` m, and governs its speed so that it can always stop, braking at
 /// ``brake_accel``, inside space its lidar has seen free and before any conflict, with at most
-/// ``turn_accel`` sideways in turns. At ``speed`` above 1 m/s the trajectory's speed-up ramps
+/// ``turn_accel`` sideways in turns. ``obs_noise`` (a dict of ``position``, ``velocity``,
+/// ``attitude``, ``rates`` deviations), ``disturbance_observer`` and ``drag`` put the same state
+/// estimator as ``PidPilot``'s between the observation and the pilot (its map, governor and
+/// loops). At ``speed`` above 1 m/s the trajectory's speed-up ramps
 /// are steeper (``0.2 * speed`` m/s^2, at most 1). ``act`` returns the rotor action in [-1, 1]
 /// (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
 /// ``cruise_altitude`` are the mission's, given up front.
@@ -144,7 +159,8 @@ impl PySensedPilot {
     #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
         lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
         cruise_altitude = 5.0, clearance = 2.0, iterations = 50, population = 50, lookahead = 8.0,
-        trigger = 0.85, brake_accel = 2.0, turn_accel = 2.0, cell = 1.0, margin = 0.5, flying = true, record = true))]
+        trigger = 0.85, brake_accel = 2.0, turn_accel = 2.0, cell = 1.0, margin = 0.5, flying = true, record = true,
+        obs_noise = None, disturbance_observer = false, drag = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         obs: PyReadonlyArray1<'_, f32>,
@@ -169,6 +185,9 @@ impl PySensedPilot {
         margin: f64,
         flying: bool,
         record: bool,
+        obs_noise: Option<&Bound<'_, PyAny>>,
+        disturbance_observer: bool,
+        drag: f64,
     ) -> PyResult<Self> {
         let mut params = Params::paper();
         params.twr = twr;
@@ -196,7 +215,8 @@ impl PySensedPilot {
             flying_replan: flying,
         };
         let o = slice(&obs, "obs")?;
-        let inner = ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?;
+        let est = EstimatorConfig { noise: noise_from(obs_noise)?, disturbance: disturbance_observer, drag_linear: drag, ..EstimatorConfig::default() };
+        let inner = ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?.with_estimator(est)?;
         Ok(PySensedPilot { inner, tf_max: params.tf_max() })
     }
 
@@ -264,6 +284,13 @@ impl PySensedPilot {
     /// Whether the cell holding ``(x, y)`` has been seen free.
     fn seen_free(&self, x: f64, y: f64) -> bool {
         self.inner.map().is_free([x, y])
+    }
+
+    /// Whether the pilot still sits on the ground, rotors idle, waiting for its filter (told of
+    /// position noise, it waits a second and then plans from its estimate).
+    #[getter]
+    fn settling(&self) -> bool {
+        self.inner.settling()
     }
 
     /// The speed governor's clock rate (1: the trajectory's own speed, 0: at rest).

@@ -216,6 +216,21 @@ impl PyScenario {
         Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?)
     }
 
+    /// Distance from each point of ``points`` ((N, 3) float, m) to the nearest building's
+    /// surface, m (0 inside; infinite with no buildings): the clearance of a flown path, its
+    /// drone's ball touching a building where this falls to 0.35 m.
+    fn clearance<'py>(&self, py: Python<'py>, points: numpy::PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let a = points.as_array();
+        if a.ncols() != 3 {
+            return Err(Error::Config(format!("points must have shape (N, 3), got {:?}", a.shape())).into());
+        }
+        let b = &self.inner.buildings;
+        let out: Vec<f64> = py.detach(|| {
+            a.rows().into_iter().map(|r| b.iter().map(|k| k.distance3([r[0], r[1], r[2]])).fold(f64::INFINITY, f64::min)).collect()
+        });
+        Ok(PyArray1::from_vec(py, out))
+    }
+
     fn __len__(&self) -> usize {
         self.inner.buildings.len()
     }

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from drone_buildings._core import DroneBuildingsError
-from drone_buildings.env import observation_slice
 from drone_buildings.evaluate.policies import PolicySpec, build_policy
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
@@ -87,37 +86,47 @@ def run_episode(task: Task) -> dict[str, Any]:
         if callable(getattr(policy, "reset", None)):
             policy.reset(env)
         every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
-        position = observation_slice("position")
-        traj = [np.asarray(obs[position], np.float32)]
+        # Every metric below is on the env's true state (info["true_position"]), which the
+        # policy never sees: its observation may be noisy (docs/evaluation.md).
+        truth = [np.asarray(info["true_position"], np.float64)]
+        reference = getattr(policy, "reference", None)
         state, start = None, np.ones((1,), bool)
-        total, steps, info_err = 0.0, 0, None
+        total, steps, err = 0.0, 0, None
         while True:
             action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
             start = np.zeros((1,), bool)
+            if callable(reference):
+                ref = reference()
+                if ref is not None:  # the tracking error at this observation's time
+                    e = float(np.linalg.norm(truth[-1] - np.asarray(ref, np.float64)))
+                    err = e if err is None else max(err, e)
             obs, reward, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(env.action_space.shape))
             total += float(reward)
             steps += 1
-            if info.get("tracking_error") is not None:
-                info_err = max(info_err or 0.0, float(info["tracking_error"]))
-            if steps % every == 0:
-                traj.append(np.asarray(obs[position], np.float32))
+            truth.append(np.asarray(info["true_position"], np.float64))
             if terminated or truncated:
                 break
-        if steps % every:
-            traj.append(np.asarray(obs[position], np.float32))
+        scenario = env.unwrapped.scenario
     finally:
         env.close()
-    track = getattr(policy, "tracking_error", None)
-    err = float(track()) if callable(track) else info_err
+    path = np.stack(truth)
+    clear = scenario.clearance(path) if len(scenario) else np.full(len(path), np.inf)
+    # the clearance over the flight, from the lift-off on (at rest on the ground before it)
+    airborne = path[:, 2] > 0.05
+    min_clear = float(clear[airborne].min()) if airborne.any() else None
+    if min_clear is not None and not math.isfinite(min_clear):
+        min_clear = None
     if err is not None and not math.isfinite(err):
         err = None
     optimal = _optimal_length(task.item)
     success = bool(info["is_success"])
-    flown = float(info["path_length"])
+    flown = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    idx = np.unique(np.r_[np.arange(0, len(path), every), len(path) - 1])
+    traj = path[idx].astype(np.float32)
     out_path = Path(task.out) / task.trajectory
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with open(out_path, "wb") as f:
-        np.savez_compressed(f, xyz=np.stack(traj), dt=np.float32(every * env.unwrapped.dt))
+        np.savez_compressed(f, xyz=traj, dt=np.float32(every * env.unwrapped.dt))
     rec = EpisodeRecord(
         policy=task.policy.name, scenario=task.item.name, family=task.item.family, seed=task.seed,
         success=success, collision=info["collision"],
@@ -126,7 +135,7 @@ def run_episode(task: Task) -> dict[str, Any]:
         length_ratio=flown / optimal if success and optimal else None,
         energy_j=float(info["energy"]), episode_return=total, steps=steps,
         episode_time_s=float(info["time"]), final_distance_m=float(info["distance"]),
-        truncated=bool(truncated and not terminated), max_tracking_error_m=err,
+        truncated=bool(truncated and not terminated), max_tracking_error_m=err, min_clearance_m=min_clear,
         env_kwargs=json.dumps(task.env_kwargs, sort_keys=True), trajectory=task.trajectory,
         wall_s=time.perf_counter() - t0,
     )

@@ -51,6 +51,7 @@ class EpisodeRecord:
     final_distance_m: float
     truncated: bool
     max_tracking_error_m: float | None
+    min_clearance_m: float | None
     env_kwargs: str
     trajectory: str
     wall_s: float

@@ -59,6 +59,7 @@ SUMMARY_METRICS = (
     ("energy_j", "energy (J)", "{:.0f}"),
     ("episode_return", "return", "{:.1f}"),
     ("max_tracking_error_m", "max tracking error (m)", "{:.3f}"),
+    ("min_clearance_m", "min clearance (m)", "{:.2f}"),
 )
 
 
