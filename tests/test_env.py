@@ -108,7 +108,9 @@ def test_bad_calls_raise_and_leave_the_episode_unharmed():
     for _ in range(20):
         x, y = env.step(a), twin.step(a)
         np.testing.assert_array_equal(x[0], y[0])
-        assert x[1:4] == y[1:4] and x[4] == y[4]
+        assert x[1:4] == y[1:4] and x[4].keys() == y[4].keys()
+        for k in x[4]:
+            np.testing.assert_array_equal(x[4][k], y[4][k])
     # lists and float64 arrays are accepted too
     env.step([0.1, 0.1, 0.1, 0.1])
     env.step(np.full(4, 0.1))

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -334,3 +335,33 @@ def test_report_writes_summary_pictures_and_html(tmp_path):
     assert report_main(p.parse_args([str(res), "--out", str(tmp_path / "r2")])) == 0
     with pytest.raises(ConfigError, match="not a results folder"):
         report(tmp_path / "nothing", tmp_path / "r3")
+
+
+def test_harness_measures_the_true_tracking_error_under_noise(tmp_path):
+    from drone_buildings.baselines import PlannerPidPolicy
+
+    noise = {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05}
+    kw = {"max_episode_s": 25.0, "obs_noise": noise}
+    (r,) = evaluate(["planner-pid:hybrid"], "case1", workers=1, out=tmp_path, env_kwargs=kw, progress=False)
+    # the same episode flown here: the error on the truth, and on what the policy was told
+    env = gym.make("DroneBuildings-v0", scenario="case1", **PlannerPidPolicy.env_kwargs, **kw)
+    policy = PlannerPidPolicy("hybrid", seed=0, record=False)
+    obs, info = env.reset(seed=0)
+    policy.reset(env)
+    from drone_buildings.env import observation_slice
+
+    pos = observation_slice("position")
+    true_err, seen_err = 0.0, 0.0
+    while True:
+        true = info["true_position"]
+        seen = obs[pos].astype(np.float64)
+        action, _ = policy.predict(obs)
+        ref = policy.reference()
+        true_err = max(true_err, float(np.linalg.norm(true - ref)))
+        seen_err = max(seen_err, float(np.linalg.norm(seen - ref)))
+        obs, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            break
+    assert r["max_tracking_error_m"] == pytest.approx(true_err, rel=1e-9)
+    assert r["max_tracking_error_m"] < 0.5 < seen_err  # the noise is not the drone's error
+    assert r["flown_length_m"] == pytest.approx(info["path_length"], rel=1e-9)

@@ -109,3 +109,22 @@ def test_baseline_flies_in_wind():
     r = fly_episode(env, PlannerPidPolicy("hybrid", speed=3.0))
     assert r["info"]["is_success"], r["info"]
     assert r["metrics"]["max_tracking_error"] < 0.5
+
+
+def test_info_carries_the_true_state_the_observation_does_not():
+    from drone_buildings.env import observation_slice
+
+    env = gym.make("DroneBuildings-v0", obs_noise={"position": 0.5, "velocity": 0.2})
+    obs, info = env.reset(seed=3)
+    core = env.unwrapped.core
+    pos, vel = observation_slice("position"), observation_slice("velocity")
+    assert np.array_equal(info["true_position"], core.state()[:3])
+    gaps = []
+    for _ in range(50):
+        obs, _, term, trunc, info = env.step(np.full(4, 0.1, np.float32))
+        s = core.state()
+        assert np.array_equal(info["true_position"], s[:3]) and np.array_equal(info["true_velocity"], s[3:6])
+        assert info["true_position"].dtype == np.float64 and info["true_position"].shape == (3,)
+        gaps.append(float(np.linalg.norm(obs[pos] - s[:3])))
+        assert np.linalg.norm(obs[vel] - s[3:6]) > 0
+    assert np.mean(gaps) > 0.3  # the policy sees the noisy position; info the truth

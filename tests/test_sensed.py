@@ -79,7 +79,8 @@ def test_seen_map_matches_the_env_lidar():
 class _BlindEnv(gym.Wrapper):
     """Hides the scenario: only the sensor / action settings of the core can be read."""
 
-    ALLOWED = ("action_type", "control_hz", "lidar_rays", "lidar_range", "tf_max", "tf_hover")
+    # the sensors and the env's realism settings (noise levels, wind), not the map
+    ALLOWED = ("action_type", "control_hz", "lidar_rays", "lidar_range", "tf_max", "tf_hover", "realism")
 
     def __init__(self, env):
         super().__init__(env)
@@ -159,3 +160,61 @@ def test_sensed_reaches_procedural_cities(k):
     reps = policy.replans()
     assert len(reps) < 200, f"{len(reps)} replans: thrashing"
     assert all(r["cpu_s"] >= 0 and r["wall_s"] >= 0 for r in reps)
+
+
+def _fly_checking_stopping_path(scenario, speed, **env_kwargs):
+    """Flies the sensed pilot through the env; at every step checks that the stopping path of
+    the reference lies in cells the lidar has seen free. Returns (info, steps, worst)."""
+    env = gym.make("DroneBuildings-v0", scenario=scenario, lidar_rays=16, **PlannerPidPolicy.env_kwargs, **env_kwargs)
+    obs, _ = env.reset(seed=0)
+    p = SensedPilot(obs, "hybrid", speed=speed, record=False)
+    outside = 0
+    steps = 0
+    while True:
+        a = p.act(obs)
+        stop = p.stopping_path()
+        outside += sum(not p.seen_free(float(x), float(y)) for x, y in stop)
+        obs, _, term, trunc, info = env.step(a)
+        steps += 1
+        if term or trunc:
+            return info, steps, outside
+
+
+@pytest.mark.parametrize("case", ["case1", "case2"])
+def test_sensed_at_5_mps_keeps_its_stopping_path_in_seen_free_space(case):
+    info, steps, outside = _fly_checking_stopping_path(case, 5.0)
+    assert outside == 0, f"{outside} stopping-path points outside seen-free space"
+    assert info["collision"] is None and info["is_success"], info
+
+
+def test_sensed_time_to_target_falls_with_speed():
+    times = []
+    for speed in (1.0, 2.0, 5.0):
+        info, _, _ = _fly_checking_stopping_path("case2", speed)
+        assert info["is_success"] and info["collision"] is None
+        times.append(info["time"])
+    assert times[0] > times[1] > times[2], times
+
+
+def test_governor_stops_short_of_unseen_space():
+    # a pilot that has seen nothing past its first scan: a wall 12 m ahead, seen by its rays,
+    # and its stopping path never reaches the wall's cells
+    box = (62.0, 30.0, 70.0, 70.0)
+    scen = drone_buildings.Scenario(buildings=[(*box, 30.0)], start=(50.0, 50.0, 0.0), target=(100.0, 50.0, 5.0),
+                                    bounds=(0.0, 0.0, 0.0, 120.0, 100.0, 12.0), name="wall")
+    info, steps, outside = _fly_checking_stopping_path(scen, 5.0)
+    assert outside == 0
+    assert info["collision"] is None and info["is_success"], info
+
+
+def test_seen_map_free_cells_are_never_behind_a_hit():
+    box = (60.0, 38.0, 70.0, 62.0)
+    m = SeenMap((0.0, 0.0, 0.0), (100.0, 100.0, 12.0), 16, 30.0, 1.0)
+    assert m.free_count == 0
+    for x in np.linspace(20.0, 55.0, 36):
+        m.observe((float(x), 50.0, 5.0), 0.0, _box_ranges((float(x), 50.0), box))
+    assert m.free_count > 500
+    assert m.is_free((50.0, 50.0)) and m.is_free((30.0, 40.0))
+    for x in np.arange(60.5, 70.0, 1.0):
+        for y in np.arange(38.5, 62.0, 1.0):
+            assert not m.is_free((float(x), float(y))), (x, y)

@@ -151,8 +151,10 @@ class DroneBuildingsVectorEnv(VectorEnv):
         self._no_collision.setflags(write=False)
 
     def close_extras(self, **kwargs: Any) -> None:
-        if self._picture is not None:
-            self._picture.close()
+        # getattr: a constructor that raised (a bad argument) never set it, and close still runs
+        picture = getattr(self, "_picture", None)
+        if picture is not None:
+            picture.close()
 
 
 DroneBuildingsVectorEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]

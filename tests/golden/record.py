@@ -358,7 +358,8 @@ def case_snapshot_pickle() -> Case:
         obs = out[0]
         c.add("original", list(out))
         c.add("copy", list(out_copy))
-        same &= bool(np.array_equal(out[0], out_copy[0]) and out[1:] == out_copy[1:])
+        same &= bool(np.array_equal(out[0], out_copy[0]) and out[1:4] == out_copy[1:4] and out[4].keys() == out_copy[4].keys()
+                     and all(np.array_equal(out[4][k], out_copy[4][k]) for k in out[4]))
         if out[2] or out[3]:
             break
     c.scalar("copy_matches_original", same)
