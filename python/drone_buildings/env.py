@@ -113,7 +113,9 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``info``: ``distance`` (m to the target), ``is_success``, ``collision`` (``None`` or what was
     hit), ``path_length`` (flown, m), ``energy`` (rotor energy, J, from the power
-    ``d * sum w_i^3``), ``time`` (s).
+    ``d * sum w_i^3``), ``time`` (s); and, for evaluation only, the true state the observation
+    may hide under noise: ``true_position`` (m) and ``true_velocity`` (m/s), float64 arrays
+    (docs/evaluation.md). The vector envs' infos do not carry them.
 
     ## Arguments
 
