@@ -25,7 +25,7 @@
 //!   point to the target, and the new [`Trajectory`] (which starts at rest with zero
 //!   acceleration) takes over. If the planner finds no collision-free path at `clearance_m`, it
 //!   tries smaller clearances (down to the trajectory's own margin), then the exact planner, and
-//!   otherwise holds the stop point and retries every second. Once a replan has spent half of
+//!   otherwise holds the stop point and retries every [`RETRY_S`] with the next seed. Once a replan has spent half of
 //!   [`REPLAN_BUDGET_S`] of CPU, only the exact planner is tried.
 //! - Escape: a stop point closer than the clearance to a seen obstacle (a face seen late, e.g.
 //!   round a building's corner) first steps straight out to the clearance: away from the nearest
@@ -316,6 +316,8 @@ pub const STOP_MARGIN_M: f64 = 1.0;
 pub const FREE_AHEAD_M: f64 = 1.0;
 /// Held at rest this long short of unseen space, the pilot treats it as an obstacle, s.
 pub const STALL_S: f64 = 1.0;
+/// A replan at rest that failed is tried again after this long, with the next seed, s.
+pub const RETRY_S: f64 = 0.2;
 /// How long the pilot sits on the ground for its filter when told of position noise, s.
 pub const SETTLE_S: f64 = 1.0;
 /// CPU budget of one replan, s (the 10 ms target).
@@ -710,12 +712,12 @@ impl ReactivePilot {
         // seen free, and of a conflict
         let mut stop_at = self.conflict_s.map_or(f64::INFINITY, |c| c - STOP_MARGIN_M);
         let mut cap = f64::INFINITY;
-        for x in &self.samples[i0..] {
+        for (i, x) in self.samples.iter().enumerate().skip(i0) {
             let d = x.s - s0;
             if d > horizon || x.s >= stop_at {
                 break;
             }
-            if !self.map.is_free(x.xy) {
+            if self.unseen_at(i).is_some() {
                 stop_at = stop_at.min(x.s - FREE_AHEAD_M);
                 break;
             }
@@ -739,7 +741,7 @@ impl ReactivePilot {
         if !self.replan(t, from, false) {
             self.hold = true;
             self.w = 0.0;
-            self.replan_at = Some(t + 1.0);
+            self.replan_at = Some(t + RETRY_S);
         }
         self.last_ref = self.reference();
     }
@@ -750,7 +752,16 @@ impl ReactivePilot {
         let s0 = self.samples.get(i0)?.s;
         let vc = self.seg.traj.cruise_speed_mps().max(self.seg.traj.config().climb_rate_mps);
         let horizon = self.stop_distance_m(vc) + FREE_AHEAD_M + 2.0;
-        self.samples[i0..].iter().take_while(|x| x.s - s0 <= horizon).find(|x| !self.map.is_free(x.xy)).map(|x| x.xy)
+        (i0..self.samples.len()).take_while(|&i| self.samples[i].s - s0 <= horizon).find_map(|i| self.unseen_at(i))
+    }
+
+    /// Sample `i`'s point, if it is not seen free. (Only the path itself is checked: a
+    /// face the path runs along, hidden between two rays, is the planner's to avoid once a ray
+    /// sees it; asking the cells beside the path to be free too stalled the pilot along walls
+    /// it had seen, for fewer successes.)
+    fn unseen_at(&self, i: usize) -> Option<[f64; 2]> {
+        let x = self.samples[i].xy;
+        (!self.map.is_free(x)).then_some(x)
     }
 
     /// Advances the governor by one control period after an action.
@@ -828,8 +839,12 @@ impl ReactivePilot {
             let since = *self.stalled_since.get_or_insert(t);
             if t - since >= STALL_S {
                 self.stalled_since = None;
+                // (not within a metre of the drone: that is where it is, and its rays see it)
                 if let Some(q) = self.first_unseen() {
-                    self.map.block(q);
+                    let p = self.reference().pos_world;
+                    if (q[0] - p.x).hypot(q[1] - p.y) > FREE_AHEAD_M {
+                        self.map.block(q);
+                    }
                 }
                 self.hold = true;
             }
@@ -844,7 +859,7 @@ impl ReactivePilot {
                 let from = Reference { pos_world: self.reference().pos_world, ..Default::default() };
                 if !self.replan(t, from, false) {
                     // Hold the stop point; retry in a second.
-                    self.replan_at = Some(t + 1.0);
+                    self.replan_at = Some(t + RETRY_S);
                 }
             }
         }

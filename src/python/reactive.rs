@@ -144,7 +144,8 @@ impl PySeenMap {
 /// ``attitude``, ``rates`` deviations), ``disturbance_observer`` and ``drag`` put the same state
 /// estimator as ``PidPilot``'s between the observation and the pilot (its map, governor and
 /// loops). At ``speed`` above 1 m/s the trajectory's speed-up ramps
-/// are steeper (``0.2 * speed`` m/s^2, at most 1). ``act`` returns the rotor action in [-1, 1]
+/// are steeper (``0.2 + 0.3 (speed - 1)`` m/s^2, at most 1.4: a restart from rest after a replan
+/// regains the cruise speed in seconds). ``act`` returns the rotor action in [-1, 1]
 /// (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
 /// ``cruise_altitude`` are the mission's, given up front.
 #[pyclass(name = "SensedPilot", module = "drone_buildings")]
@@ -199,7 +200,7 @@ impl PySensedPilot {
             trajectory: TrajectoryConfig {
                 cruise_speed_mps: speed,
                 margin_m: margin,
-                max_accel_mps2: (0.2 * speed).clamp(0.2, 1.0),
+                max_accel_mps2: (0.2 + 0.3 * (speed - 1.0)).clamp(0.2, 1.4),
                 ..TrajectoryConfig::default()
             },
             bounds: bounds_from(bounds_min, bounds_max),

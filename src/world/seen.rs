@@ -20,8 +20,9 @@
 //!   out to the shorter ray's length (a ray that hit nothing proves only its own line free),
 //!   pulled in toward the position by [`FREE_SHRINK_CELLS`] cells, less the disk on the
 //!   triangle's far side: a building's corner between the two rays can reach into the triangle
-//!   through that side unseen, but a right angle (or wider) no deeper than that circle. A cell
-//!   is seen free once some scan has covered it; nothing is cleared. This is what the sensed
+//!   through that side unseen, but a right angle (or wider) no deeper than that circle. The cell
+//!   the drone is in is free too (it is there). A cell is seen free once some scan has covered
+//!   it; nothing is cleared. This is what the sensed
 //!   pilot's speed governor may brake into (docs/sensed.md). A corner sharper than a right
 //!   angle can reach deeper; the lidar's later scans, closer, narrow the gap. A scan is marked
 //!   only after the drone has moved [`FREE_MOVE_M`] or turned since the last one it marked (the
@@ -209,6 +210,16 @@ impl SeenMap {
             ends.push([cy * c - sy * s, sy * c + cy * s, d, if v < 1.0 { 1.0 } else { 0.0 }]);
         }
         let mut added = 0;
+        // the drone's own cell: it is there, without contact
+        if let Some((ix, iy)) = self.cell_of(p) {
+            let g = iy * self.nx + ix;
+            let (wd, bit) = (g / 64, 1u64 << (g % 64));
+            if self.free[wd] & bit == 0 {
+                self.free[wd] |= bit;
+                self.free_count += 1;
+                added += 1;
+            }
+        }
         for k in 0..n {
             let (u, w) = (ends[k], ends[(k + 1) % n]);
             // Both rays hit: the triangle reaches the two hits. Otherwise only as far as the
