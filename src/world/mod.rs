@@ -15,5 +15,5 @@ pub use city::{CityParams, MAX_CITY_BLOCKS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geometry::{Rect, dist2, polyline_length};
 pub use scenario::{BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_TOML_BYTES, PAPER_CITY, Scenario, read_toml_file};
-pub use seen::{MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap};
+pub use seen::{FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap};
 pub use shortest_path::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};
