@@ -11,25 +11,7 @@ use drone_buildings::world::{Bounds, Scenario};
 
 /// Exact horizontal ray ranges (over `range`) from `p` to the box, `rays` rays at 2 pi k / n.
 fn box_ranges(p: [f64; 2], b: Rect, rays: usize, range: f64) -> Vec<f32> {
-    (0..rays)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / rays as f64;
-            let d = [a.cos(), a.sin()];
-            let (mut t0, mut t1) = (0.0f64, range);
-            for (i, (lo, hi)) in [(b.x0, b.x1), (b.y0, b.y1)].into_iter().enumerate() {
-                if d[i].abs() < 1e-12 {
-                    if !(lo..=hi).contains(&p[i]) {
-                        return 1.0;
-                    }
-                    continue;
-                }
-                let (u, v) = ((lo - p[i]) / d[i], (hi - p[i]) / d[i]);
-                t0 = t0.max(u.min(v));
-                t1 = t1.min(u.max(v));
-            }
-            if t0 <= t1 && t0 < range { (t0 / range) as f32 } else { 1.0 }
-        })
-        .collect()
+    box_ranges_yawed(p, b, rays, range, 0.0)
 }
 
 fn bounds() -> Bounds {
