@@ -41,12 +41,12 @@ height = 40
 fn bad_scenarios_name_field_and_value() {
     let b = Building::new(50.0, 50.0, 80.0, 80.0, 30.0);
     let cases: Vec<(drone_buildings::Result<Scenario>, &str)> = vec![
-        (scenario_with(vec![b], [f64::NAN, 10.0, 0.0], [150.0, 150.0, 5.0]), "start[0] = NaN"),
+        (scenario_with(vec![b.clone()], [f64::NAN, 10.0, 0.0], [150.0, 150.0, 5.0]), "start[0] = NaN"),
         (scenario_with(vec![Building::new(50.0, 50.0, 40.0, 80.0, 30.0)], [10.0, 10.0, 0.0], [150.0, 150.0, 5.0]), "building[0].footprint"),
         (scenario_with(vec![Building::new(50.0, 50.0, 60.0, 80.0, -3.0)], [10.0, 10.0, 0.0], [150.0, 150.0, 5.0]), "building[0].height = -3"),
-        (scenario_with(vec![b], [60.0, 60.0, 0.0], [150.0, 150.0, 5.0]), "start = [60.0, 60.0, 0.0] is inside building[0]"),
-        (scenario_with(vec![b], [10.0, 10.0, 0.0], [80.2, 60.0, 5.0]), "target = [80.2, 60.0, 5.0] is inside building[0]"),
-        (scenario_with(vec![b], [10.0, 10.0, 0.0], [250.0, 60.0, 5.0]), "target = [250.0, 60.0, 5.0] is outside the bounds"),
+        (scenario_with(vec![b.clone()], [60.0, 60.0, 0.0], [150.0, 150.0, 5.0]), "start = [60.0, 60.0, 0.0] is inside building[0]"),
+        (scenario_with(vec![b.clone()], [10.0, 10.0, 0.0], [80.2, 60.0, 5.0]), "target = [80.2, 60.0, 5.0] is inside building[0]"),
+        (scenario_with(vec![b.clone()], [10.0, 10.0, 0.0], [250.0, 60.0, 5.0]), "target = [250.0, 60.0, 5.0] is outside the bounds"),
     ];
     for (r, want) in cases {
         let e = r.unwrap_err();
@@ -129,7 +129,7 @@ fn random_point(rng: &mut ChaCha8Rng, s: &Scenario) -> [f64; 3] {
         0 => p[2] = s.buildings[rng.random_range(0..s.buildings.len())].height_m,
         1 => p[2] = 0.0,
         2 | 3 => {
-            let b = s.buildings[rng.random_range(0..s.buildings.len())];
+            let b = &s.buildings[rng.random_range(0..s.buildings.len())];
             let m = 1.5;
             p = [
                 rng.random_range(b.x0 - m..b.x1 + m),

@@ -155,7 +155,7 @@ def plot_plan(
     if path is not None:
         matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
     sc = _scenario(scenario)
     results = [result] if isinstance(result, PlanResult) else list(result)
@@ -164,7 +164,13 @@ def plot_plan(
     buildings = np.asarray(sc.buildings)
     hmax = float(buildings[:, 4].max()) if len(buildings) else 1.0
     cmap = plt.get_cmap("Greys")
-    for x0, y0, x1, y1, h in buildings:
+    polygon = sc.is_polygon
+    footprints = sc.footprints if polygon.any() else None
+    for k, (x0, y0, x1, y1, h) in enumerate(buildings):
+        if footprints is not None and polygon[k]:
+            # a polygon footprint; its growth (docs/scenarios.md's corner rule) is not drawn
+            ax.add_patch(Polygon(footprints[k], closed=True, color=cmap(0.3 + 0.6 * h / hmax), zorder=1))
+            continue
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cmap(0.3 + 0.6 * h / hmax), zorder=1))
         if h + clearance > sc.cruise_altitude:
             c = clearance

@@ -44,13 +44,25 @@ class TopDownRenderer:
         img[:] = BACKGROUND
         bs = self.scenario.buildings
         hmax = float(bs[:, 4].max()) if len(bs) else 1.0
-        for x0, y0, x1, y1, h in bs:
+        polygon = self.scenario.is_polygon
+        footprints = self.scenario.footprints if polygon.any() else None
+        for k, (x0, y0, x1, y1, h) in enumerate(bs):
             c0, r1 = self.to_px(np.array([x0, y0]))
             c1, r0 = self.to_px(np.array([x1, y1]))
             shade = int(200 - 150 * h / hmax)  # taller is darker
             rs, re_ = int(max(np.floor(r0), 0)), int(min(np.ceil(r1), self.height))
             cs, ce = int(max(np.floor(c0), 0)), int(min(np.ceil(c1), self.width))
-            img[rs:re_, cs:ce] = (shade, shade, shade + 20 if shade < 235 else 255)
+            color = (shade, shade, shade + 20 if shade < 235 else 255)
+            if footprints is None or not polygon[k]:
+                img[rs:re_, cs:ce] = color
+            elif rs < re_ and cs < ce:
+                # a polygon footprint: the pixels of its bounding box whose centre lies inside
+                from matplotlib.path import Path as MplPath
+
+                rr, cc = np.mgrid[rs:re_, cs:ce]
+                centres = np.stack([cc.ravel() + 0.5, rr.ravel() + 0.5], axis=1)
+                inside = MplPath(self.to_px(footprints[k])).contains_points(centres).reshape(rr.shape)
+                img[rs:re_, cs:ce][inside] = color
         self._disk(img, self.scenario.start[:2], 3.0, START)
         return img
 

@@ -137,14 +137,21 @@ def _trajectories(records: Sequence[Mapping[str, Any]], results: Path, scenario:
 def plot_trajectories_2d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], colors: Mapping[str, Any],
                          title: str, path: Path) -> None:
     plt = _plt()
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
     b = sc.bounds
     fig, ax = plt.subplots(figsize=(9, 9 * (b[4] - b[1]) / max(1e-9, b[3] - b[0]) + 1.0))
     hmax = max(1.0, float(sc.buildings[:, 4].max())) if len(sc) else 1.0
+    polygon = sc.is_polygon
+    footprints = sc.footprints if polygon.any() else None
     for k, (x0, y0, x1, y1, h) in enumerate(sc.buildings):
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=plt.cm.Greys(0.25 + 0.6 * h / hmax), zorder=1))
-        ax.text((x0 + x1) / 2, (y0 + y1) / 2, str(k), ha="center", va="center", fontsize=7, color="w", zorder=2)
+        color = plt.cm.Greys(0.25 + 0.6 * h / hmax)
+        if footprints is not None and polygon[k]:
+            ax.add_patch(Polygon(footprints[k], closed=True, color=color, zorder=1))
+        else:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, zorder=1))
+        if len(sc) <= 200:
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2, str(k), ha="center", va="center", fontsize=7, color="w", zorder=2)
     try:
         opt = sc.optimal_path(2.0)
         ax.plot(opt[:, 0], opt[:, 1], "k--", lw=1, label="optimum (2 m clearance)", zorder=3)
@@ -175,10 +182,22 @@ def plot_trajectories_3d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], co
     ztop = float(b[5])
     fig = plt.figure(figsize=(10, 6.5))
     ax = fig.add_subplot(projection="3d")
-    for x0, y0, x1, y1, h in sc.buildings:
+    polygon = sc.is_polygon
+    footprints = sc.footprints if polygon.any() else None
+    bases = sc.bases
+    for k, (x0, y0, x1, y1, h) in enumerate(sc.buildings):
         # drawn up to the ceiling: everything above it is out of bounds anyway
-        ax.bar3d(x0, y0, 0, x1 - x0, y1 - y0, min(h, ztop), color="0.7", alpha=0.35, shade=True, edgecolor="0.5",
-                 linewidth=0.3)
+        z0, z1 = min(float(bases[k]), ztop), min(h, ztop)
+        if footprints is not None and polygon[k]:
+            from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+            v = footprints[k]
+            walls = [[(*v[i], z0), (*v[(i + 1) % len(v)], z0), (*v[(i + 1) % len(v)], z1), (*v[i], z1)] for i in range(len(v))]
+            top = [[(x, y, z1) for x, y in v]]
+            ax.add_collection3d(Poly3DCollection(walls + top, facecolor="0.7", alpha=0.35, edgecolor="0.5", linewidth=0.3))
+        else:
+            ax.bar3d(x0, y0, z0, x1 - x0, y1 - y0, z1 - z0, color="0.7", alpha=0.35, shade=True, edgecolor="0.5",
+                     linewidth=0.3)
     for pol, ts in trajs.items():
         for i, t in enumerate(ts):
             ax.plot(t[:, 0], t[:, 1], t[:, 2], color=colors[pol], lw=1.3, label=pol if i == 0 else None)

@@ -4,18 +4,21 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyString, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::error::Error;
 use crate::world::scenario_shortest_path;
-use crate::world::{Bounds, Building, CityParams, Scenario};
+use crate::world::{Bounds, Building, CityParams, GeoJsonOptions, Scenario, SiteOptions};
 
-/// A map of box buildings with bounds, a start and a target (docs/scenarios.md).
+/// A map of buildings (boxes and polygon prisms) with bounds, a start and a target
+/// (docs/scenarios.md).
 ///
-/// Build one with ``Scenario(buildings=[(x0, y0, x1, y1, height), ...], start=(x, y, z),
-/// target=(x, y, z), bounds=(x0, y0, z0, x1, y1, z1), cruise_altitude=5.0, name="custom")``,
-/// ``Scenario.builtin("case1")``, ``Scenario.from_toml(text_or_path)`` or
-/// ``Scenario.random(seed=0)``. All lengths are metres. Invalid values raise
+/// Build one with ``Scenario(buildings=[(x0, y0, x1, y1, height), {"footprint": [[x, y], ...],
+/// "height": h, "base": 0.0}, ...], start=(x, y, z), target=(x, y, z), bounds=(x0, y0, z0, x1,
+/// y1, z1), cruise_altitude=5.0, name="custom")``, ``Scenario.builtin("case1")``,
+/// ``Scenario.from_toml(text_or_path)``, ``Scenario.random(seed=0)``,
+/// ``Scenario.from_geojson(path_or_mapping)`` or ``Scenario.from_osm(path)``
+/// (docs/real-cities.md). All lengths are metres. Invalid values raise
 /// ``ScenarioError`` (a ``ValueError``) naming the field and the value.
 #[pyclass(name = "Scenario", module = "drone_buildings", frozen, eq)]
 #[derive(Clone, PartialEq)]
@@ -29,6 +32,30 @@ pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
         PyErr::from(Error::Config(format!("{what} must be an int in [0, 2**64), got {}", v.repr().map(|r| r.to_string()).unwrap_or_default())))
     })?;
     u64::try_from(s).map_err(|_| Error::Config(format!("{what} = {s} must be in [0, 2**64)")).into())
+}
+
+/// The GeoJSON text of a path (str naming an existing file, or os.PathLike), JSON text, or a
+/// mapping (dumped with ``json.dumps``).
+fn geojson_text(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<String> {
+    let io = |p: &str, e: std::io::Error| Error::Io(format!("cannot read GeoJSON file {p:?}: {e}"));
+    let read = |p: String| -> PyResult<String> {
+        let len = std::fs::metadata(&p).map_err(|e| io(&p, e))?.len();
+        if len > crate::world::MAX_GEOJSON_BYTES as u64 {
+            return Err(Error::Scenario(format!("{p:?} has {len} bytes; at most {} are allowed", crate::world::MAX_GEOJSON_BYTES)).into());
+        }
+        Ok(std::fs::read_to_string(&p).map_err(|e| io(&p, e))?)
+    };
+    if source.is_instance_of::<PyString>() {
+        let s: String = source.extract()?;
+        return if s.trim_start().starts_with('{') { Ok(s) } else { read(s) };
+    }
+    if source.is_instance_of::<PyDict>() || source.hasattr("keys")? {
+        return Ok(py.import("json")?.getattr("dumps")?.call1((source,))?.extract()?);
+    }
+    let path = py.import("os")?.getattr("fspath")?.call1((source,)).map_err(|_| {
+        Error::Scenario("from_geojson takes a path (str or os.PathLike), GeoJSON text or a mapping".into())
+    })?;
+    read(path.extract()?)
 }
 
 /// Reads a scenario file (see [`crate::world::read_toml_file`]).
@@ -58,11 +85,46 @@ impl PyScenario {
             ))
             .into());
         }
-        let buildings: Vec<Vec<f64>> = buildings
-            .extract()
-            .map_err(|_| Error::Scenario("buildings must be a sequence of (x0, y0, x1, y1, height) numbers".into()))?;
-        let mut bs = Vec::with_capacity(buildings.len());
-        for (k, b) in buildings.iter().enumerate() {
+        let mut bs = Vec::with_capacity(n);
+        for (k, b) in buildings.try_iter()?.enumerate() {
+            let b = b?;
+            if let Ok(d) = b.cast::<PyDict>() {
+                let get = |key: &str| d.get_item(key).ok().flatten();
+                for key in d.keys() {
+                    let key: String = key.extract().unwrap_or_default();
+                    if !["footprint", "height", "base"].contains(&key.as_str()) {
+                        return Err(Error::Scenario(format!(
+                            "buildings[{k}]: unknown key {key:?}; a polygon building is {{\"footprint\": [[x, y], ...], \"height\": h, \"base\": b (optional)}}"
+                        ))
+                        .into());
+                    }
+                }
+                let fp: Vec<[f64; 2]> = get("footprint").and_then(|f| f.extract().ok()).ok_or_else(|| {
+                    Error::Scenario(format!("buildings[{k}][\"footprint\"] must be a sequence of [x, y] numbers"))
+                })?;
+                if fp.len() > crate::world::MAX_FOOTPRINT_VERTICES + 1 {
+                    return Err(Error::Scenario(format!(
+                        "building[{k}].footprint has {} vertices; at most {} are allowed",
+                        fp.len(),
+                        crate::world::MAX_FOOTPRINT_VERTICES
+                    ))
+                    .into());
+                }
+                let h: f64 = get("height").and_then(|f| f.extract().ok()).ok_or_else(|| {
+                    Error::Scenario(format!("buildings[{k}][\"height\"] must be a number (m)"))
+                })?;
+                let base: f64 = match get("base") {
+                    None => 0.0,
+                    Some(v) => v.extract().map_err(|_| Error::Scenario(format!("buildings[{k}][\"base\"] must be a number (m)")))?,
+                };
+                bs.push(Building::prism(&fp, base, h));
+                continue;
+            }
+            let b: Vec<f64> = b.extract().map_err(|_| {
+                Error::Scenario(format!(
+                    "buildings[{k}] must be (x0, y0, x1, y1, height) numbers or {{\"footprint\": [[x, y], ...], \"height\": h}}"
+                ))
+            })?;
             if b.len() != 5 {
                 return Err(Error::Scenario(format!(
                     "buildings[{k}] has {} values; each building is (x0, y0, x1, y1, height)",
@@ -163,12 +225,94 @@ impl PyScenario {
         &self.inner.name
     }
 
-    /// Buildings as an (N, 5) float64 array of (x0, y0, x1, y1, height), m.
+    /// Buildings as an (N, 5) float64 array of (x0, y0, x1, y1, height), m: a box, or the
+    /// bounding box of a polygon footprint (``footprints`` has the polygons).
     #[getter]
     fn buildings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> =
             self.inner.buildings.iter().flat_map(|b| [b.x0, b.y0, b.x1, b.y1, b.height_m]).collect();
         Ok(PyArray1::from_vec(py, flat).reshape([self.inner.buildings.len(), 5])?)
+    }
+
+    /// Each building's footprint as an (M, 2) float64 array of vertices, anticlockwise (a box's
+    /// four corners from (x0, y0)).
+    #[getter]
+    fn footprints<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        self.inner
+            .buildings
+            .iter()
+            .map(|b| {
+                let v = b.vertices();
+                let n = v.len();
+                Ok(PyArray1::from_vec(py, v.into_iter().flatten().collect()).reshape([n, 2])?)
+            })
+            .collect()
+    }
+
+    /// Each building's base (bottom) height, m, as an (N,) float64 array.
+    #[getter]
+    fn bases<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.buildings.iter().map(|b| b.base_m).collect())
+    }
+
+    /// Whether each building is a polygon prism (else a box), as an (N,) bool array.
+    #[getter]
+    fn is_polygon<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(py, self.inner.buildings.iter().map(|b| b.polygon.is_some()).collect())
+    }
+
+    /// A scenario from a GeoJSON FeatureCollection of Polygon / MultiPolygon buildings
+    /// (docs/real-cities.md): ``source`` is a path, GeoJSON text or a mapping. Coordinates are
+    /// longitude/latitude (``lonlat=True``), projected to metres east and north of ``origin``
+    /// (lon, lat; default the buildings' centre), or metres (``lonlat=False``). Heights from
+    /// ``height_property``, else ``building:levels`` x 3 m, else ``default_height``; courtyards
+    /// are filled. Start and target (local metres) are given or picked on the ground clear of
+    /// the buildings (``seed``).
+    #[staticmethod]
+    #[pyo3(signature = (source, *, lonlat = true, origin = None, height_property = "height".to_string(),
+        default_height = 10.0, skip_invalid = false, start = None, target = None, margin = 20.0, ceiling = 12.0,
+        cruise_altitude = 5.0, seed = 0, name = "geojson".to_string()))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_geojson(
+        py: Python<'_>,
+        source: &Bound<'_, PyAny>,
+        lonlat: bool,
+        origin: Option<[f64; 2]>,
+        height_property: String,
+        default_height: f64,
+        skip_invalid: bool,
+        start: Option<[f64; 3]>,
+        target: Option<[f64; 3]>,
+        margin: f64,
+        ceiling: f64,
+        cruise_altitude: f64,
+        seed: u64,
+        name: String,
+    ) -> PyResult<Self> {
+        let text = geojson_text(py, source)?;
+        let opts = GeoJsonOptions { lonlat, origin, height_property, default_height_m: default_height, skip_invalid };
+        let site = SiteOptions { name, margin_m: margin, ceiling_m: ceiling, cruise_altitude_m: cruise_altitude, start, target, seed, ..Default::default() };
+        let s = py.detach(|| -> crate::error::Result<Scenario> {
+            let (b, _) = crate::world::buildings_from_geojson(&text, &opts)?;
+            crate::world::site_scenario(b, &site)
+        })?;
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// A scenario from an OpenStreetMap extract (``.osm.pbf`` or ``.osm``), needs the ``[osm]``
+    /// extra (pyosmium): its building ways and multipolygon relations, optionally within
+    /// ``bbox = (min_lon, min_lat, max_lon, max_lat)``, read as by ``from_geojson`` (keyword
+    /// arguments as there).
+    #[staticmethod]
+    #[pyo3(signature = (path, bbox = None, **kwargs))]
+    fn from_osm<'py>(
+        py: Python<'py>,
+        path: &Bound<'py, PyAny>,
+        bbox: Option<&Bound<'py, PyAny>>,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let maps = py.import("drone_buildings.maps")?;
+        maps.getattr("from_osm")?.call((path, bbox), kwargs)
     }
 
     /// Start (x, y, z), m, as a float64 array.

@@ -22,6 +22,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use rapier3d::parry::query::{DefaultQueryDispatcher, RayCast, ShapeCastOptions};
 use rapier3d::prelude::*;
 
+use std::sync::Arc;
+
+use super::polygon;
 use super::scenario::Scenario;
 
 /// How far the drone may move from where its [`Nearby`] cache was made before it is made
@@ -76,6 +79,9 @@ thread_local! {
     /// One per thread, not per env (it lives only during a scan): the envs' memory stays within
     /// the batch's 2 KiB per env in dense cities, and nothing is allocated once it has grown.
     static ACTIVE: std::cell::RefCell<Vec<[f64; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Scan scratch for polygon footprints in range: building index and whether the origin is
+    /// inside the footprint.
+    static ACTIVE_POLY: std::cell::RefCell<Vec<(u32, bool)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Nearby {
@@ -168,8 +174,14 @@ pub struct World {
     radius_m: f64,
     /// World-space box of each building, by building index, for the range scan.
     boxes: Vec<Aabb>,
-    /// The same boxes in f64, from the scenario's numbers.
+    /// The same boxes in f64, from the scenario's numbers (a polygon's bounding box).
     boxes64: Vec<Box3>,
+    /// The polygon footprints (anticlockwise), by building index; `None` for a box.
+    polygons: Vec<Option<Arc<[[f64; 2]]>>>,
+    /// Whether any building is a polygon (the box-only scan skips their list).
+    any_polygon: bool,
+    /// The collider of each building.
+    handles: Vec<ColliderHandle>,
     /// This world's id (see [`Nearby`]).
     id: u64,
 }
@@ -194,21 +206,49 @@ impl World {
         let params = IntegrationParameters::default();
         let mut boxes = Vec::with_capacity(scenario.buildings.len());
         let mut boxes64 = Vec::with_capacity(scenario.buildings.len());
+        let mut polygons = Vec::with_capacity(scenario.buildings.len());
+        let mut handles = Vec::with_capacity(scenario.buildings.len());
         for (k, b) in scenario.buildings.iter().enumerate() {
-            boxes64.push(Box3 { lo: [b.x0, b.y0, 0.0], hi: [b.x1, b.y1, b.height_m] });
-            let half = [(b.x1 - b.x0) / 2.0, (b.y1 - b.y0) / 2.0, b.height_m / 2.0];
-            let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.height_m / 2.0];
-            let co = ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
-                .translation(v3(centre))
-                .user_data(k as u128)
-                .build();
+            boxes64.push(Box3 { lo: [b.x0, b.y0, b.base_m], hi: [b.x1, b.y1, b.height_m] });
+            polygons.push(b.polygon.clone());
+            let co = match &b.polygon {
+                None => {
+                    let half = [(b.x1 - b.x0) / 2.0, (b.y1 - b.y0) / 2.0, (b.height_m - b.base_m) / 2.0];
+                    let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, (b.base_m + b.height_m) / 2.0];
+                    ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
+                        .translation(v3(centre))
+                        .user_data(k as u128)
+                        .build()
+                }
+                Some(v) => {
+                    let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.base_m];
+                    ColliderBuilder::new(prism_shape(v, centre, b.height_m - b.base_m))
+                        .translation(v3(centre))
+                        .user_data(k as u128)
+                        .build()
+                }
+            };
             let aabb = co.compute_aabb();
             boxes.push(aabb);
             let h = colliders.insert(co);
+            handles.push(h);
             broad_phase.set_aabb(&params, h, aabb);
         }
         let id = NEXT_WORLD_ID.fetch_add(1, Ordering::Relaxed);
-        World { bodies, colliders, broad_phase, ball: Ball::new(radius_m as Real), radius_m, boxes, boxes64, id }
+        let any_polygon = polygons.iter().any(|p| p.is_some());
+        World {
+            bodies,
+            colliders,
+            broad_phase,
+            ball: Ball::new(radius_m as Real),
+            radius_m,
+            boxes,
+            boxes64,
+            polygons,
+            any_polygon,
+            handles,
+            id,
+        }
     }
 
     /// Number of buildings.
@@ -312,6 +352,9 @@ impl World {
             return self.lidar_scan_rapier(origin, yaw, dirs, range_m, out, &mut Vec::new());
         }
         // the boxes at the ray's height within range, relative to the origin
+        if self.any_polygon {
+            return self.lidar_scan_polygons(origin, yaw, dirs, range_m, out, nearby);
+        }
         ACTIVE.with_borrow_mut(|active| {
             active.clear();
             let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
@@ -339,6 +382,59 @@ impl World {
         });
     }
 
+    /// [`World::lidar_scan`] in a world with polygon footprints: the boxes by the slab test as
+    /// before, each polygon in range by the exact ray-edge test of [`polygon::ray_distance`]
+    /// (after the slab test of its bounding box), in f64.
+    fn lidar_scan_polygons(
+        &self,
+        origin: [f64; 3],
+        yaw: f64,
+        dirs: &[(f64, f64)],
+        range_m: f64,
+        out: &mut [f32],
+        nearby: &mut Nearby,
+    ) {
+        let r = range_m;
+        ACTIVE.with_borrow_mut(|active| {
+            ACTIVE_POLY.with_borrow_mut(|polys| {
+                active.clear();
+                polys.clear();
+                let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
+                for &k in nearby.candidates.iter() {
+                    let b = &self.boxes64[k as usize];
+                    if oz < b.lo[2] || oz > b.hi[2] {
+                        continue;
+                    }
+                    let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
+                    let dx = x0.max(-x1).max(0.0);
+                    let dy = y0.max(-y1).max(0.0);
+                    if dx * dx + dy * dy > r * r {
+                        continue;
+                    }
+                    match &self.polygons[k as usize] {
+                        None => active.push([x0, x1, y0, y1]),
+                        Some(v) => polys.push((k, polygon::contains_closed(v, [ox, oy]))),
+                    }
+                }
+                let (sy, cy) = yaw.sin_cos();
+                for (j, &(c, s)) in dirs.iter().enumerate() {
+                    let (dx, dy) = (cy * c - sy * s, sy * c + cy * s);
+                    let mut best = if active.is_empty() { r } else { ray_boxes_2d(active, dx, dy, r) };
+                    for &(k, inside) in polys.iter() {
+                        let b = &self.boxes64[k as usize];
+                        let bb = [[b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy]];
+                        if ray_boxes_2d(&bb, dx, dy, best) >= best {
+                            continue; // its bounding box is not nearer than the best so far
+                        }
+                        let v = self.polygons[k as usize].as_ref().expect("a polygon building");
+                        best = best.min(polygon::ray_distance(v, [ox, oy], inside, dx, dy, best));
+                    }
+                    out[j] = ((best / r) as f32).clamp(0.0, 1.0);
+                }
+            })
+        });
+    }
+
     /// The scan as it was before [`Nearby`]: one rapier broad-phase query, then parry's f32 ray
     /// cast per box. Used for a non-finite origin and as a reference in tests.
     #[doc(hidden)]
@@ -363,7 +459,13 @@ impl World {
             let ray = Ray::new(o, dir);
             let mut best = r;
             for &k in scratch.iter() {
-                if let Some(t) = self.boxes[k as usize].cast_local_ray(&ray, best, true) {
+                let t = if self.polygons[k as usize].is_none() {
+                    self.boxes[k as usize].cast_local_ray(&ray, best, true)
+                } else {
+                    let co = &self.colliders[self.handles[k as usize]];
+                    co.shape().cast_ray(co.position(), &ray, best, true)
+                };
+                if let Some(t) = t {
                     best = best.min(t);
                 }
             }
@@ -386,6 +488,33 @@ impl World {
             None => max_m,
         }
     }
+}
+
+/// The collider shape of a prism over the anticlockwise footprint `v` of height `h`, relative
+/// to `centre` (x, y and the base): one convex polyhedron for a convex footprint, else the
+/// compound of the triangle prisms of an ear-clipping triangulation (exact: the union of the
+/// triangles is the footprint).
+fn prism_shape(v: &[[f64; 2]], centre: [f64; 3], h: f64) -> SharedShape {
+    let p = |q: [f64; 2], z: f64| Vector::new((q[0] - centre[0]) as Real, (q[1] - centre[1]) as Real, z as Real);
+    let n = v.len();
+    let convex = (0..n).all(|i| {
+        let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
+        (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]) >= 0.0
+    });
+    if convex {
+        let pts: Vec<Vector> = v.iter().flat_map(|&q| [p(q, 0.0), p(q, h)]).collect();
+        if let Some(s) = SharedShape::convex_hull(&pts) {
+            return s;
+        }
+    }
+    let parts: Vec<(Pose, SharedShape)> = polygon::triangulate(v)
+        .into_iter()
+        .filter_map(|t| {
+            let pts: Vec<Vector> = t.iter().flat_map(|&i| [p(v[i], 0.0), p(v[i], h)]).collect();
+            SharedShape::convex_hull(&pts).map(|s| (Pose::IDENTITY, s))
+        })
+        .collect();
+    SharedShape::compound(parts)
 }
 
 /// Narrows the ray's interval `[tmin, tmax]` to one axis' slab `[lo, hi]` (relative to the

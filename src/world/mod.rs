@@ -1,12 +1,15 @@
 //! Layer 2, the building world (uses only `error`; used by `env`, `baseline` and the bindings):
-//! scenarios and their TOML form, procedural cities, exact 2-D geometry, the exact shortest
+//! scenarios and their TOML form, procedural cities, exact 2-D geometry (boxes and polygon
+//! footprints), the exact shortest
 //! path in the plane of flight (a visibility graph), the rapier3d collision world with the range
 //! sensor (the only place rapier's math types appear), and the map of what a range sensor has
 //! seen. See docs/architecture.md.
 
 pub(crate) mod city;
 pub(crate) mod collision;
+pub(crate) mod geojson;
 pub(crate) mod geometry;
+pub(crate) mod polygon;
 pub(crate) mod scenario;
 pub(crate) mod seen;
 pub(crate) mod shortest_path;
@@ -14,6 +17,11 @@ pub(crate) mod shortest_path;
 pub use city::{CityParams, MAX_CITY_BLOCKS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geometry::{Rect, dist2, polyline_length};
-pub use scenario::{BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_TOML_BYTES, PAPER_CITY, Scenario, read_toml_file};
+pub use geojson::{EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions, buildings_from_geojson, pick_ground_points, site_scenario};
+pub use polygon::{ConvexPiece, GrownPolygon, normalize_footprint, ray_distance as polygon_ray_distance, triangulate};
+pub use scenario::{
+    BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_FOOTPRINT_VERTICES, MAX_TOML_BYTES,
+    MAX_TOTAL_VERTICES, PAPER_CITY, Scenario, read_toml_file,
+};
 pub use seen::{MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap};
 pub use shortest_path::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};

@@ -1,5 +1,7 @@
-//! Scenarios: a map of box buildings, bounds, a start and a target (docs/scenarios.md),
+//! Scenarios: a map of buildings (boxes and polygon prisms), bounds, a start and a target (docs/scenarios.md),
 //! validated when built, read from and written to TOML, and the built-in paper city.
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -14,32 +16,70 @@ pub const MAX_BUILDINGS: usize = 100_000;
 pub const MAX_TOML_BYTES: usize = 16 << 20;
 /// No coordinate or size may exceed this magnitude, m.
 pub const MAX_COORD_M: f64 = 1.0e6;
+/// At most this many footprint vertices in a scenario, all polygons together.
+pub const MAX_TOTAL_VERTICES: usize = 1_000_000;
+pub use super::polygon::MAX_FOOTPRINT_VERTICES;
 
-/// A box building standing on the ground: footprint `[x0, x1] x [y0, y1]` and height, m.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+/// A building: a vertical prism over its footprint from `base_m` to `height_m` (m). The
+/// footprint is a box `[x0, x1] x [y0, y1]` (`polygon` is `None`) or a simple polygon of any
+/// shape (convex or concave, any rotation; stored anticlockwise), whose bounding box
+/// `x0 .. y1` then holds (docs/scenarios.md).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Building {
     pub x0: f64,
     pub y0: f64,
     pub x1: f64,
     pub y1: f64,
+    /// The top, m above the ground.
     pub height_m: f64,
+    /// The bottom, m above the ground (0: standing on it).
+    #[serde(default)]
+    pub base_m: f64,
+    /// The polygon footprint, anticlockwise, no closing vertex; `None` for a box.
+    #[serde(default)]
+    pub polygon: Option<Arc<[[f64; 2]]>>,
 }
 
 impl Building {
+    /// A box standing on the ground.
     pub const fn new(x0: f64, y0: f64, x1: f64, y1: f64, height_m: f64) -> Self {
-        Building { x0, y0, x1, y1, height_m }
+        Building { x0, y0, x1, y1, height_m, base_m: 0.0, polygon: None }
     }
 
-    /// The footprint as a rectangle.
+    /// A prism over the polygon `vertices` (either orientation; a closing vertex equal to the
+    /// first is dropped) from `base_m` to `height_m`. [`Scenario::new`] checks and normalises
+    /// the footprint; an invalid one is refused there, naming the building.
+    pub fn prism(vertices: &[[f64; 2]], base_m: f64, height_m: f64) -> Self {
+        let bb = super::polygon::bbox(vertices);
+        Building { x0: bb.x0, y0: bb.y0, x1: bb.x1, y1: bb.y1, height_m, base_m, polygon: Some(vertices.into()) }
+    }
+
+    /// The footprint as a rectangle: the box, or a polygon's bounding box.
     #[inline]
     pub fn footprint(&self) -> Rect {
         Rect::new(self.x0, self.y0, self.x1, self.y1)
     }
 
-    /// Distance from a point to the solid box (0 inside).
+    /// The footprint's vertices, anticlockwise (a box's four corners from (x0, y0)).
+    pub fn vertices(&self) -> Vec<[f64; 2]> {
+        match &self.polygon {
+            Some(v) => v.to_vec(),
+            None => self.footprint().corners().to_vec(),
+        }
+    }
+
+    /// Distance from a point in the plane to the footprint (0 inside), m.
+    pub fn distance2(&self, p: [f64; 2]) -> f64 {
+        match &self.polygon {
+            Some(v) => super::polygon::distance(v, p),
+            None => self.footprint().distance(p),
+        }
+    }
+
+    /// Distance from a point to the solid prism (0 inside).
     pub fn distance3(&self, p: [f64; 3]) -> f64 {
-        let dxy = self.footprint().distance([p[0], p[1]]);
-        let dz = (p[2] - self.height_m).max(-p[2]).max(0.0);
+        let dxy = self.distance2([p[0], p[1]]);
+        let dz = (p[2] - self.height_m).max(self.base_m - p[2]).max(0.0);
         dxy.hypot(dz)
     }
 }
@@ -116,6 +156,24 @@ impl Scenario {
         cruise_altitude_m: f64,
         buildings: Vec<Building>,
     ) -> Result<Self> {
+        let mut buildings = buildings;
+        if buildings.len() > MAX_BUILDINGS {
+            return Err(scen_err(format!("{} buildings: at most {MAX_BUILDINGS} are allowed", buildings.len())));
+        }
+        let mut vertices = 0usize;
+        for (k, b) in buildings.iter_mut().enumerate() {
+            if let Some(v) = &b.polygon {
+                vertices += v.len();
+                if vertices > MAX_TOTAL_VERTICES {
+                    return Err(scen_err(format!(
+                        "the footprints have more than {MAX_TOTAL_VERTICES} vertices in all (at building[{k}])"
+                    )));
+                }
+                let v = super::polygon::normalize_footprint(v, MAX_COORD_M)
+                    .map_err(|e| scen_err(format!("building[{k}].footprint {e}")))?;
+                *b = Building::prism(&v, b.base_m, b.height_m);
+            }
+        }
         let s = Scenario { name: name.into(), bounds, start, target, cruise_altitude_m, buildings };
         s.validate()?;
         Ok(s)
@@ -188,10 +246,11 @@ impl Scenario {
             )));
         }
         for (k, b) in self.buildings.iter().enumerate() {
-            let v = [b.x0, b.y0, b.x1, b.y1, b.height_m];
+            let v = [b.x0, b.y0, b.x1, b.y1, b.height_m, b.base_m];
             if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD_M) {
                 return Err(scen_err(format!(
-                    "building[{k}] = {v:?}: every value must be finite with magnitude at most {MAX_COORD_M:e} m"
+                    "building[{k}] = {:?} (base {}): every value must be finite with magnitude at most {MAX_COORD_M:e} m",
+                    &v[..5], b.base_m
                 )));
             }
             if !(b.x1 > b.x0 && b.y1 > b.y0) {
@@ -202,6 +261,12 @@ impl Scenario {
             }
             if b.height_m <= 0.0 {
                 return Err(scen_err(format!("building[{k}].height = {} must be > 0 m", b.height_m)));
+            }
+            if !(b.base_m >= 0.0 && b.base_m < b.height_m) {
+                return Err(scen_err(format!(
+                    "building[{k}].base = {} must be >= 0 m and below its height {} m",
+                    b.base_m, b.height_m
+                )));
             }
         }
         for (field, p) in [("start", self.start), ("target", self.target)] {
@@ -217,8 +282,9 @@ impl Scenario {
                 .enumerate()
                 .find(|(_, b)| b.distance3(p) < DRONE_RADIUS_M)
             {
+                let what = if b.polygon.is_some() { "footprint bounding box" } else { "footprint" };
                 return Err(scen_err(format!(
-                    "{field} = {p:?} is inside building[{k}] (footprint [{}, {}, {}, {}], height {}) or closer to it than the drone radius {DRONE_RADIUS_M} m",
+                    "{field} = {p:?} is inside building[{k}] ({what} [{}, {}, {}, {}], height {}) or closer to it than the drone radius {DRONE_RADIUS_M} m",
                     b.x0, b.y0, b.x1, b.y1, b.height_m
                 )));
             }
@@ -249,7 +315,10 @@ impl Scenario {
         let buildings = raw
             .building
             .iter()
-            .map(|b| Building::new(b.footprint[0], b.footprint[1], b.footprint[2], b.footprint[3], b.height))
+            .map(|b| match &b.footprint {
+                RawFootprint::Box(f) => Building { base_m: b.base, ..Building::new(f[0], f[1], f[2], f[3], b.height) },
+                RawFootprint::Polygon(v) => Building::prism(v, b.base, b.height),
+            })
             .collect();
         Scenario::new(
             raw.name,
@@ -272,7 +341,14 @@ impl Scenario {
             building: self
                 .buildings
                 .iter()
-                .map(|b| RawBuilding { footprint: [b.x0, b.y0, b.x1, b.y1], height: b.height_m })
+                .map(|b| RawBuilding {
+                    footprint: match &b.polygon {
+                        Some(v) => RawFootprint::Polygon(v.to_vec()),
+                        None => RawFootprint::Box([b.x0, b.y0, b.x1, b.y1]),
+                    },
+                    height: b.height_m,
+                    base: b.base_m,
+                })
                 .collect(),
         };
         toml::to_string(&raw).expect("a scenario always serialises")
@@ -289,8 +365,22 @@ struct RawBounds {
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawBuilding {
-    footprint: [f64; 4],
+    footprint: RawFootprint,
     height: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    base: f64,
+}
+
+/// A box `[x0, y0, x1, y1]` or a polygon `[[x, y], ...]`.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged, expecting = "a footprint: [x0, y0, x1, y1] (a box) or [[x, y], ...] (a polygon of at least 3 vertices)")]
+enum RawFootprint {
+    Box([f64; 4]),
+    Polygon(Vec<[f64; 2]>),
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Serialize, Deserialize)]

@@ -1,9 +1,10 @@
 //! The exact shortest path in the plane of flight under a clearance: a visibility graph over
 //! the corners of the footprints grown by the clearance (docs/scenarios.md), searched with A*.
 //!
-//! A shortest path among disjoint or overlapping axis-aligned boxes bends only at box corners,
-//! so the graph over start, target and every grown corner that lies outside all other grown
-//! boxes (and inside the bounds) contains it. An edge exists when the segment does not pass
+//! A shortest path among disjoint or overlapping obstacles bends only at their convex corners,
+//! so the graph over start, target and every grown corner (a box's four, a polygon's mitre and
+//! bevel points, [`GrownPolygon`]) that lies outside all other grown footprints (and inside the
+//! bounds) contains it. An edge exists when the segment does not pass
 //! through the open interior of any grown box; running along an edge is allowed (the boundary
 //! of a grown box is at exactly the clearance).
 
@@ -12,13 +13,17 @@ use std::collections::BinaryHeap;
 
 use crate::error::{Error, Result};
 use crate::world::geometry::{Rect, dist2};
+use crate::world::polygon::GrownPolygon;
 use crate::world::Scenario;
 
 /// The obstacles of a scenario in the plane of flight: the footprints that reach the cruise
 /// altitude (height plus clearance above it), grown by the clearance, and the flight area.
 #[derive(Debug, Clone)]
 pub struct Obstacles {
+    /// The box footprints, grown.
     pub rects: Vec<Rect>,
+    /// The polygon footprints, grown (docs/scenarios.md's corner rule).
+    pub polys: Vec<GrownPolygon>,
     pub area: Rect,
     pub clearance_m: f64,
 }
@@ -32,15 +37,23 @@ impl Obstacles {
             )));
         }
         let alt = scenario.cruise_altitude_m;
+        let reaches = |b: &&crate::world::Building| b.height_m + clearance_m > alt && b.base_m - clearance_m < alt;
         let rects = scenario
             .buildings
             .iter()
-            .filter(|b| b.height_m + clearance_m > alt)
+            .filter(|b| b.polygon.is_none())
+            .filter(reaches)
             .map(|b| b.footprint().grown(clearance_m))
+            .collect();
+        let polys = scenario
+            .buildings
+            .iter()
+            .filter(reaches)
+            .filter_map(|b| b.polygon.as_ref().map(|v| GrownPolygon::new(v, clearance_m)))
             .collect();
         let bmin = scenario.bounds.min;
         let bmax = scenario.bounds.max;
-        Ok(Obstacles { rects, area: Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]), clearance_m })
+        Ok(Obstacles { rects, polys, area: Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]), clearance_m })
     }
 
     /// Whether the point is strictly inside a grown obstacle or outside the area.
@@ -50,6 +63,7 @@ impl Obstacles {
             || p[1] < self.area.y0
             || p[1] > self.area.y1
             || self.rects.iter().any(|r| r.contains_strict(p))
+            || self.polys.iter().any(|g| g.contains_strict(p))
     }
 
     /// Whether the segment stays out of every grown obstacle's interior.
@@ -63,13 +77,21 @@ impl Obstacles {
                 return false;
             }
         }
+        for g in &self.polys {
+            if g.segment_crosses(a, b) {
+                return false;
+            }
+        }
         true
     }
 
     /// Total length of the path's parts inside grown obstacles, m.
     pub fn length_inside(&self, path: &[[f64; 2]]) -> f64 {
         path.windows(2)
-            .map(|w| self.rects.iter().map(|r| r.length_inside(w[0], w[1])).sum::<f64>())
+            .map(|w| {
+                self.rects.iter().map(|r| r.length_inside(w[0], w[1])).sum::<f64>()
+                    + self.polys.iter().map(|g| g.length_inside(w[0], w[1])).sum::<f64>()
+            })
             .sum()
     }
 
@@ -120,6 +142,13 @@ pub fn shortest_path(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -
     let mut nodes = vec![start, target];
     for r in &obstacles.rects {
         for c in r.corners() {
+            if !obstacles.blocked(c) {
+                nodes.push(c);
+            }
+        }
+    }
+    for g in &obstacles.polys {
+        for &c in &g.corners {
             if !obstacles.blocked(c) {
                 nodes.push(c);
             }

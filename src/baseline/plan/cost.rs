@@ -41,6 +41,8 @@ use crate::world::geometry::{Rect, dist2};
 pub const MAX_WAYPOINTS: usize = 64;
 /// Capacity of a decoded polyline (waypoints plus detour corners).
 pub const MAX_POINTS: usize = 4 * MAX_WAYPOINTS + 2;
+/// At most this many corners in one detour around a polygon footprint's hull.
+pub const MAX_DETOUR: usize = 24;
 
 /// The path problem of a scenario (see the module docs).
 #[derive(Debug, Clone)]
@@ -139,16 +141,18 @@ impl PathProblem {
         // leg detours: an explicit stack of pending targets, corners pushed in reverse
         let mut n = 1;
         out[0] = self.start;
-        let mut stack = [[0.0_f64; 2]; 8];
+        let mut stack = [[0.0_f64; 2]; 8 + 2 * MAX_DETOUR];
         for (i, q) in p[..k].iter().copied().chain(std::iter::once(self.target)).enumerate() {
             let mut sp = 1;
             stack[0] = q;
             while sp > 0 {
                 let b = stack[sp - 1];
                 let a = out[n - 1];
-                // room for the detour corners (<= 3) and the remaining targets
-                let room = out.len() - n > sp + 4 + (k - i) && sp + 3 <= stack.len();
-                let det = if room { self.detour(a, b) } else { None };
+                // room for the detour corners (<= 3 around a box, <= MAX_DETOUR around a
+                // polygon) and the remaining targets
+                let room = out.len() - n > sp + 4 + (k - i) && sp + 3 <= 8;
+                let room_poly = out.len() - n > sp + MAX_DETOUR + 1 + (k - i) && sp + MAX_DETOUR <= stack.len();
+                let det = if room || room_poly { self.detour(a, b, room, room_poly) } else { None };
                 match det {
                     Some((c, m)) => {
                         for j in (0..m).rev() {
@@ -167,12 +171,14 @@ impl PathProblem {
         n
     }
 
-    /// The detour of leg `a b` around the first grown footprint it crosses: the corners
-    /// (1 to 3, in order) of the shorter way around its boundary that stays in the area, or
-    /// `None` when the leg is free or cannot be repaired (an end inside the footprint, both
-    /// ways leaving the area).
+    /// The detour of leg `a b` around the first grown footprint it crosses: for a box, the
+    /// corners (1 to 3, in order) of the shorter way around its boundary that stays in the area;
+    /// for a polygon, the shorter way around the convex hull of its grown corners (at most
+    /// [`MAX_DETOUR`] corners). `None` when the leg is free or cannot be repaired (an end inside
+    /// the footprint or its hull, both ways leaving the area, no room: `room` for a box,
+    /// `room_poly` for a polygon).
     #[inline]
-    fn detour(&self, a: [f64; 2], b: [f64; 2]) -> Option<([[f64; 2]; 3], usize)> {
+    fn detour(&self, a: [f64; 2], b: [f64; 2], room: bool, room_poly: bool) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
         let (xmin, xmax) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
         let (ymin, ymax) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
         let mut first: Option<(f64, f64, &Rect)> = None;
@@ -185,6 +191,26 @@ impl PathProblem {
                     first = Some((t0, t1, r));
                 }
             }
+        }
+        let mut first_poly: Option<(f64, usize)> = None;
+        for (j, g) in self.obstacles.polys.iter().enumerate() {
+            let bb = &g.bbox;
+            if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
+                continue;
+            }
+            if let Some(t) = g.entry(a, b) {
+                if first_poly.is_none_or(|f| t < f.0) {
+                    first_poly = Some((t, j));
+                }
+            }
+        }
+        if let Some((tp, j)) = first_poly {
+            if first.is_none_or(|f| tp < f.0) {
+                return if room_poly { self.hull_detour(&self.obstacles.polys[j].hull, a, b) } else { None };
+            }
+        }
+        if !room {
+            return None;
         }
         let (t0, t1, r) = first?;
         // an end on the boundary is fine (t0 = 0 or t1 = 1): the walk starts or ends there
@@ -202,10 +228,10 @@ impl PathProblem {
         let in_area = |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
         // anticlockwise: corners e_in+1 ..= e_out; clockwise: corners e_in, e_in-1, ..., e_out+1
         let n_ccw = (e_out + 4 - e_in) % 4;
-        let mut best: Option<([[f64; 2]; 3], usize, f64)> = None;
+        let mut best: Option<([[f64; 2]; MAX_DETOUR], usize, f64)> = None;
         for ccw in [true, false] {
             let m = if ccw { n_ccw } else { 4 - n_ccw };
-            let mut c = [[0.0; 2]; 3];
+            let mut c = [[0.0; 2]; MAX_DETOUR];
             let mut ok = true;
             for (j, cj) in c.iter_mut().enumerate().take(m) {
                 let idx = if ccw { (e_in + 1 + j) % 4 } else { (e_in + 4 - j) % 4 };
@@ -226,6 +252,61 @@ impl PathProblem {
         best.map(|(c, m, _)| (c, m))
     }
 
+    /// The shorter way from `a` to `b` around the anticlockwise convex `hull`, through its
+    /// corners in the area: from the tangent corner of `a` along the hull to the tangent
+    /// corner of `b`, one way round and the other. `None` when an end lies inside the hull, a
+    /// way leaves the area on both sides, or needs more than [`MAX_DETOUR`] corners.
+    fn hull_detour(&self, hull: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
+        let m = hull.len();
+        if m < 3 {
+            return None;
+        }
+        let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+        // an end strictly inside the hull cannot go round it
+        let inside = |p: [f64; 2]| (0..m).all(|i| orient(hull[i], hull[(i + 1) % m], p) > 0.0);
+        if inside(a) || inside(b) {
+            return None;
+        }
+        let area = &self.obstacles.area;
+        let in_area = |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
+        let mut best: Option<([[f64; 2]; MAX_DETOUR], usize, f64)> = None;
+        for sign in [1.0, -1.0] {
+            // the tangent corner of a: the hull lies on the left (sign 1) or right of a -> T
+            let side = |p: [f64; 2], q: [f64; 2]| hull.iter().all(|&h| sign * orient(p, q, h) >= 0.0);
+            let Some(ta) = (0..m).find(|&i| side(a, hull[i])) else { continue };
+            let mut c = [[0.0; 2]; MAX_DETOUR];
+            let mut len = 0usize;
+            let mut i = ta;
+            let mut ok = false;
+            for _ in 0..m {
+                let h = hull[i];
+                if h != a && h != b {
+                    if len == MAX_DETOUR || !in_area(h) {
+                        break;
+                    }
+                    c[len] = h;
+                    len += 1;
+                }
+                if side(h, b) {
+                    ok = true;
+                    break;
+                }
+                i = if sign > 0.0 { (i + 1) % m } else { (i + m - 1) % m };
+            }
+            if !ok || len == 0 {
+                continue;
+            }
+            let mut l = dist2(a, c[0]) + dist2(c[len - 1], b);
+            for j in 1..len {
+                l += dist2(c[j - 1], c[j]);
+            }
+            if best.is_none_or(|bb| l < bb.2) {
+                best = Some((c, len, l));
+            }
+        }
+        best.map(|(c, m, _)| (c, m))
+    }
+
     /// The repair of a waypoint: clamped into the flight area, then, while it lies strictly
     /// inside a grown footprint, moved to the nearest point of that footprint's boundary (at
     /// most 4 times, for overlapping footprints).
@@ -238,7 +319,12 @@ impl PathProblem {
         p[0] = p[0].clamp(a.x0, a.x1);
         p[1] = p[1].clamp(a.y0, a.y1);
         for _ in 0..4 {
-            let Some(r) = self.obstacles.rects.iter().find(|r| r.contains_strict(p)) else { break };
+            let Some(r) = self.obstacles.rects.iter().find(|r| r.contains_strict(p)) else {
+                // a polygon footprint: to the nearest point of its hull's boundary
+                let Some(g) = self.obstacles.polys.iter().find(|g| g.contains_strict(p)) else { break };
+                p = nearest_on_hull(&g.hull, p);
+                continue;
+            };
             let dx0 = p[0] - r.x0;
             let dx1 = r.x1 - p[0];
             let dy0 = p[1] - r.y0;
@@ -267,7 +353,12 @@ impl PathProblem {
     /// Cost of one leg: its length plus the penalty for its length inside grown footprints.
     #[inline]
     pub fn leg_cost(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
-        dist2(a, b) + self.penalty_per_m * inside_len(&self.obstacles.rects, a, b)
+        let poly: f64 = if self.obstacles.polys.is_empty() {
+            0.0
+        } else {
+            self.obstacles.polys.iter().map(|g| g.length_inside(a, b)).sum()
+        };
+        dist2(a, b) + self.penalty_per_m * (inside_len(&self.obstacles.rects, a, b) + poly)
     }
 
     /// Penalty of a waypoint outside the flight area.
@@ -304,6 +395,19 @@ fn edge_of(r: &Rect, p: [f64; 2]) -> usize {
         }
     }
     e
+}
+
+/// The nearest point of the closed polygon `hull`'s boundary to `p`.
+fn nearest_on_hull(hull: &[[f64; 2]], p: [f64; 2]) -> [f64; 2] {
+    let m = hull.len();
+    let mut best = hull[0];
+    for i in 0..m {
+        let q = crate::world::polygon::segment_closest(hull[i], hull[(i + 1) % m], p);
+        if dist2(q, p) < dist2(best, p) {
+            best = q;
+        }
+    }
+    best
 }
 
 /// Length of segment `a b` strictly inside any of `rects` (summed), with a bounding-box test

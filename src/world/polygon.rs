@@ -1,0 +1,682 @@
+//! Exact 2-D geometry of polygon footprints (docs/scenarios.md, "Polygon buildings"): checking
+//! and normalising a footprint, point and segment tests, the horizontal ray against a polygon,
+//! ear-clipping triangulation (the convex pieces of the collision world), and the footprint
+//! grown by the clearance as a union of convex pieces for the planners.
+//!
+//! Plain f64, no rapier. A footprint is stored anticlockwise, without a closing vertex.
+
+use super::geometry::{Rect, dist2};
+
+/// At most this many vertices in one footprint.
+pub const MAX_FOOTPRINT_VERTICES: usize = 4096;
+
+/// Points closer than this to a grown piece's boundary count as on it (m): the nodes of the
+/// visibility graph lie on the boundary, computed by other arithmetic than the pieces' edges.
+pub const BOUNDARY_EPS_M: f64 = 1e-7;
+
+#[inline]
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+#[inline]
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+/// Twice the signed area (positive anticlockwise).
+pub fn signed_area2(v: &[[f64; 2]]) -> f64 {
+    let n = v.len();
+    let mut s = 0.0;
+    for i in 0..n {
+        s += cross(v[i], v[(i + 1) % n]);
+    }
+    s
+}
+
+/// The bounding box of the vertices.
+pub fn bbox(v: &[[f64; 2]]) -> Rect {
+    let mut r = Rect::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for p in v {
+        r.x0 = r.x0.min(p[0]);
+        r.y0 = r.y0.min(p[1]);
+        r.x1 = r.x1.max(p[0]);
+        r.y1 = r.y1.max(p[1]);
+    }
+    r
+}
+
+/// Orientation of `c` against the line `a b`: > 0 left, < 0 right, 0 on it (exact sign of the
+/// f64 expression).
+#[inline]
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    cross(sub(b, a), sub(c, a))
+}
+
+#[inline]
+fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
+    p[0] >= a[0].min(b[0]) && p[0] <= a[0].max(b[0]) && p[1] >= a[1].min(b[1]) && p[1] <= a[1].max(b[1])
+}
+
+/// Whether the closed segments `a b` and `c d` share a point.
+fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0)) && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0)) {
+        return true;
+    }
+    (o1 == 0.0 && on_segment(a, b, c))
+        || (o2 == 0.0 && on_segment(a, b, d))
+        || (o3 == 0.0 && on_segment(c, d, a))
+        || (o4 == 0.0 && on_segment(c, d, b))
+}
+
+/// Checks a footprint and returns it anticlockwise, without a closing vertex and without
+/// repeated consecutive vertices; the error says what is wrong (fewer than 3 vertices, too
+/// many, non-finite or too large, zero area, self-intersecting).
+pub fn normalize_footprint(raw: &[[f64; 2]], max_coord_m: f64) -> std::result::Result<Vec<[f64; 2]>, String> {
+    if raw.len() > MAX_FOOTPRINT_VERTICES + 1 {
+        return Err(format!("has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed", raw.len()));
+    }
+    for (i, p) in raw.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) || p[0].abs() > max_coord_m || p[1].abs() > max_coord_m {
+            return Err(format!(
+                "vertex {i} = {p:?} must be finite with magnitude at most {max_coord_m:e} m"
+            ));
+        }
+    }
+    let mut v: Vec<[f64; 2]> = Vec::with_capacity(raw.len());
+    for p in raw {
+        if v.last() != Some(p) {
+            v.push(*p);
+        }
+    }
+    while v.len() > 1 && v.first() == v.last() {
+        v.pop();
+    }
+    if v.len() < 3 {
+        return Err(format!("has {} distinct vertices; a footprint needs at least 3", v.len()));
+    }
+    if v.len() > MAX_FOOTPRINT_VERTICES {
+        return Err(format!("has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed", v.len()));
+    }
+    let a2 = signed_area2(&v);
+    let b = bbox(&v);
+    let scale = (b.x1 - b.x0).max(b.y1 - b.y0);
+    let far = (1..v.len()).max_by(|&i, &j| dist2(v[0], v[i]).total_cmp(&dist2(v[0], v[j]))).unwrap_or(1);
+    let collinear = v.iter().all(|&p| orient(v[0], v[far], p) == 0.0);
+    let zero = collinear || !(a2.abs() > 1e-12 * scale * scale) || a2.abs() < 1e-6;
+    if collinear {
+        return Err("has zero area (its vertices are collinear or coincide)".to_string());
+    }
+    if let Some((i, j)) = self_intersection(&v) {
+        return Err(format!(
+            "is self-intersecting: edge {i} ({:?} -> {:?}) meets edge {j} ({:?} -> {:?}); a footprint must be a simple polygon",
+            v[i],
+            v[(i + 1) % v.len()],
+            v[j],
+            v[(j + 1) % v.len()]
+        ));
+    }
+    if zero {
+        return Err(format!("has zero area ({} m^2; at least 5e-7 m^2 is needed)", a2.abs() / 2.0));
+    }
+    if a2 < 0.0 {
+        v.reverse();
+    }
+    Ok(v)
+}
+
+/// The first pair of edges of the closed polygon that touch other than at their shared vertex
+/// (a sweep over the edges sorted by their smallest x), or `None` for a simple polygon.
+fn self_intersection(v: &[[f64; 2]]) -> Option<(usize, usize)> {
+    let n = v.len();
+    let mut order: Vec<(f64, f64, usize)> =
+        (0..n).map(|i| { let (a, b) = (v[i], v[(i + 1) % n]); (a[0].min(b[0]), a[0].max(b[0]), i) }).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+    for (k, &(_, xmax, i)) in order.iter().enumerate() {
+        let (a, b) = (v[i], v[(i + 1) % n]);
+        for &(xmin_j, _, j) in &order[k + 1..] {
+            if xmin_j > xmax {
+                break;
+            }
+            let (c, d) = (v[j], v[(j + 1) % n]);
+            let adjacent_next = (i + 1) % n == j;
+            let adjacent_prev = (j + 1) % n == i;
+            if adjacent_next || adjacent_prev {
+                // adjacent edges share one vertex; they may not fold back onto each other
+                let (p, q, r) = if adjacent_next { (a, b, d) } else { (c, d, b) };
+                let o = orient(p, q, r);
+                if o == 0.0 {
+                    let e = sub(q, p);
+                    let f = sub(r, q);
+                    if e[0] * f[0] + e[1] * f[1] < 0.0 {
+                        return Some((i.min(j), i.max(j)));
+                    }
+                }
+                continue;
+            }
+            if segments_touch(a, b, c, d) {
+                return Some((i.min(j), i.max(j)));
+            }
+        }
+    }
+    None
+}
+
+/// Whether `p` is inside the closed polygon (boundary included).
+pub fn contains_closed(v: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let n = v.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (v[i], v[(i + 1) % n]);
+        if orient(a, b, p) == 0.0 && on_segment(a, b, p) {
+            return true;
+        }
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// Distance from `p` to the polygon's boundary, m.
+pub fn boundary_distance(v: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let n = v.len();
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        best = best.min(segment_point_distance(v[i], v[(i + 1) % n], p));
+    }
+    best
+}
+
+/// Distance from `p` to the solid polygon (0 inside), m.
+pub fn distance(v: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    if contains_closed(v, p) { 0.0 } else { boundary_distance(v, p) }
+}
+
+/// The nearest point of segment `a b` to `p`.
+#[inline]
+pub fn segment_closest(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> [f64; 2] {
+    let e = sub(b, a);
+    let l2 = e[0] * e[0] + e[1] * e[1];
+    let t = if l2 > 0.0 { (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    [a[0] + e[0] * t, a[1] + e[1] * t]
+}
+
+#[inline]
+fn segment_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    dist2(segment_closest(a, b, p), p)
+}
+
+/// Distance along the horizontal ray from `o` along the unit direction `(dx, dy)` to the
+/// closed polygon, or `max_m` when it is farther; 0 when `o` is inside (`inside`, computed once
+/// per scan by the caller). The exact ray-segment test on every edge, in f64.
+#[inline]
+pub fn ray_distance(v: &[[f64; 2]], o: [f64; 2], inside: bool, dx: f64, dy: f64, max_m: f64) -> f64 {
+    if inside {
+        return 0.0;
+    }
+    let n = v.len();
+    let d = [dx, dy];
+    let mut best = max_m;
+    let mut a = sub(v[n - 1], o);
+    for q in v {
+        let b = sub(*q, o);
+        let e = sub(b, a);
+        let den = cross(d, e);
+        if den != 0.0 {
+            let t = cross(a, e) / den;
+            let s = cross(a, d) / den;
+            if t >= 0.0 && t < best && (0.0..=1.0).contains(&s) {
+                best = t;
+            }
+        } else if cross(a, d) == 0.0 {
+            // along the edge's line: the nearer end in front of the ray
+            for t in [a[0] * dx + a[1] * dy, b[0] * dx + b[1] * dy] {
+                if t >= 0.0 && t < best {
+                    best = t;
+                }
+            }
+        }
+        a = b;
+    }
+    best
+}
+
+/// Triangles of an ear-clipping triangulation of the anticlockwise simple polygon, as vertex
+/// indices (n - 2 of them). Every triangle is anticlockwise with positive area.
+pub fn triangulate(v: &[[f64; 2]]) -> Vec<[usize; 3]> {
+    let n = v.len();
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut tris = Vec::with_capacity(n.saturating_sub(2));
+    let mut guard = 0usize;
+    let mut i = 0usize;
+    while idx.len() > 3 {
+        let m = idx.len();
+        let (ia, ib, ic) = (idx[(i + m - 1) % m], idx[i % m], idx[(i + 1) % m]);
+        let (a, b, c) = (v[ia], v[ib], v[ic]);
+        let convex = orient(a, b, c) > 0.0;
+        let ear = convex
+            && idx.iter().all(|&k| {
+                if k == ia || k == ib || k == ic {
+                    return true;
+                }
+                let p = v[k];
+                // no other vertex inside or on the candidate ear
+                !(orient(a, b, p) >= 0.0 && orient(b, c, p) >= 0.0 && orient(c, a, p) >= 0.0)
+            });
+        if ear {
+            tris.push([ia, ib, ic]);
+            idx.remove(i % m);
+            guard = 0;
+            if i >= idx.len() {
+                i = 0;
+            }
+        } else {
+            i = (i + 1) % m;
+            guard += 1;
+            if guard > 2 * m {
+                // only collinear or rounding-degenerate ears remain: clip a collinear vertex
+                // (a zero-area sliver) and go on
+                let (ia, ib, ic) = (idx[(i + m - 1) % m], idx[i % m], idx[(i + 1) % m]);
+                if orient(v[ia], v[ib], v[ic]) > 0.0 {
+                    tris.push([ia, ib, ic]);
+                }
+                idx.remove(i % m);
+                guard = 0;
+                if i >= idx.len() {
+                    i = 0;
+                }
+            }
+        }
+    }
+    if idx.len() == 3 && orient(v[idx[0]], v[idx[1]], v[idx[2]]) > 0.0 {
+        tris.push([idx[0], idx[1], idx[2]]);
+    }
+    tris
+}
+
+/// Anticlockwise convex hull (Andrew's monotone chain), collinear points dropped.
+pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut p: Vec<[f64; 2]> = points.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for &q in it {
+            while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// A convex polygon (anticlockwise) with its bounding box: one piece of a grown footprint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexPiece {
+    pub vertices: Vec<[f64; 2]>,
+    pub bbox: Rect,
+    /// Unit outward normal and offset of each edge: inside is `n . p < off`.
+    planes: Vec<([f64; 2], f64)>,
+}
+
+impl ConvexPiece {
+    /// The piece of the anticlockwise convex vertices.
+    pub fn new(vertices: Vec<[f64; 2]>) -> Self {
+        let n = vertices.len();
+        let planes = (0..n)
+            .map(|i| {
+                let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                let e = sub(b, a);
+                let l = e[0].hypot(e[1]);
+                let nn = [e[1] / l, -e[0] / l];
+                (nn, nn[0] * a[0] + nn[1] * a[1])
+            })
+            .collect();
+        ConvexPiece { bbox: bbox(&vertices), vertices, planes }
+    }
+
+    /// Inside by more than [`BOUNDARY_EPS_M`].
+    #[inline]
+    pub fn contains_strict(&self, p: [f64; 2]) -> bool {
+        self.planes.iter().all(|(n, off)| n[0] * p[0] + n[1] * p[1] < off - BOUNDARY_EPS_M)
+    }
+
+    /// The parameter interval of segment `a + t (b - a)`, `t` in [0, 1], inside the piece shrunk
+    /// by [`BOUNDARY_EPS_M`] (Cyrus-Beck), or `None`; an interval of positive length means the
+    /// segment passes through the open interior.
+    #[inline]
+    pub fn clip_strict(&self, a: [f64; 2], b: [f64; 2]) -> Option<(f64, f64)> {
+        let d = sub(b, a);
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        for (n, off) in &self.planes {
+            // n . (a + t d) < off - eps
+            let num = off - BOUNDARY_EPS_M - (n[0] * a[0] + n[1] * a[1]);
+            let den = n[0] * d[0] + n[1] * d[1];
+            if den == 0.0 {
+                if num <= 0.0 {
+                    return None;
+                }
+            } else {
+                let t = num / den;
+                if den > 0.0 {
+                    t1 = t1.min(t);
+                } else {
+                    t0 = t0.max(t);
+                }
+                if t0 >= t1 {
+                    return None;
+                }
+            }
+        }
+        Some((t0, t1))
+    }
+
+    /// Whether the segment passes through the open interior (see [`ConvexPiece::clip_strict`]);
+    /// a segment of zero length crosses when its point is inside.
+    #[inline]
+    pub fn segment_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        if a == b {
+            return self.contains_strict(a);
+        }
+        self.clip_strict(a, b).is_some()
+    }
+}
+
+/// A footprint grown by the clearance `c`, the union of
+/// - one rectangle per edge: the points within `c` of the edge's line that project onto the
+///   edge (on both sides of it), and
+/// - one convex cap per convex corner, closing the gap between its two edges' rectangles: a
+///   mitred corner (the two offset edges meet) when the edges turn by at most 90 degrees, else
+///   a bevel tangent to the circle of radius `c` at the corner (two nodes, each `c tan(a / 4)`
+///   beyond the offset edges' ends, for a turn of `a`).
+///
+/// For a box this is exactly the box grown by `c` on each side (the paper city's clearance). A
+/// concave corner needs no cap: its two rectangles overlap, and the offset edges meet in a mitre.
+/// The footprint's interior farther than `c` from its edges is not a piece: a segment between
+/// points outside the union cannot reach it without crossing a rectangle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GrownPolygon {
+    /// The footprint, anticlockwise.
+    pub footprint: Vec<[f64; 2]>,
+    pub pieces: Vec<ConvexPiece>,
+    /// The convex corners of the grown outline (mitre points and bevel pairs), anticlockwise:
+    /// the only places a shortest path bends.
+    pub corners: Vec<[f64; 2]>,
+    /// Anticlockwise convex hull of `corners`; holds the whole grown footprint.
+    pub hull: Vec<[f64; 2]>,
+    pub bbox: Rect,
+}
+
+impl GrownPolygon {
+    /// Grows the anticlockwise footprint `v` by `c` >= 0.
+    pub fn new(v: &[[f64; 2]], c: f64) -> Self {
+        let n = v.len();
+        let mut pieces = Vec::with_capacity(2 * n);
+        let mut corners = Vec::with_capacity(n);
+        let dir = |i: usize| {
+            let e = sub(v[(i + 1) % n], v[i]);
+            let l = e[0].hypot(e[1]);
+            [e[0] / l, e[1] / l]
+        };
+        let normal = |d: [f64; 2]| [d[1], -d[0]]; // outward for an anticlockwise polygon
+        for i in 0..n {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            let d = dir(i);
+            let nn = normal(d);
+            if c > 0.0 {
+                let off = |p: [f64; 2], s: f64| [p[0] + nn[0] * c * s, p[1] + nn[1] * c * s];
+                pieces.push(ConvexPiece::new(convex_hull(&[off(a, -1.0), off(b, -1.0), off(b, 1.0), off(a, 1.0)])));
+            }
+        }
+        for i in 0..n {
+            let p = v[i];
+            let d1 = dir((i + n - 1) % n);
+            let d2 = dir(i);
+            let turn = cross(d1, d2);
+            let cosang = d1[0] * d2[0] + d1[1] * d2[1];
+            if turn <= 0.0 {
+                // a concave or straight corner: no node (a straight one when c = 0 neither)
+                continue;
+            }
+            let (n1, n2) = (normal(d1), normal(d2));
+            if c == 0.0 {
+                corners.push(p);
+                continue;
+            }
+            let at = |q: [f64; 2], m: [f64; 2], s: f64| [q[0] + m[0] * s, q[1] + m[1] * s];
+            let mut cap = vec![at(p, n1, c), at(p, n2, c), at(p, n1, -c), at(p, n2, -c)];
+            if cosang >= -1e-12 {
+                // turn <= 90 degrees: mitre, the offset edges' intersection
+                let k = c / (1.0 + n1[0] * n2[0] + n1[1] * n2[1]);
+                let m = [p[0] + (n1[0] + n2[0]) * k, p[1] + (n1[1] + n2[1]) * k];
+                corners.push(m);
+                cap.push(m);
+            } else {
+                let alpha = turn.atan2(cosang);
+                let t = c * (alpha / 4.0).tan();
+                let b1 = at(at(p, n1, c), d1, t);
+                let b2 = at(at(p, n2, c), d2, -t);
+                corners.push(b1);
+                corners.push(b2);
+                cap.push(b1);
+                cap.push(b2);
+            }
+            pieces.push(ConvexPiece::new(convex_hull(&cap)));
+        }
+        let hull = convex_hull(&corners);
+        let mut bb = bbox(v);
+        for pc in &pieces {
+            bb.x0 = bb.x0.min(pc.bbox.x0);
+            bb.y0 = bb.y0.min(pc.bbox.y0);
+            bb.x1 = bb.x1.max(pc.bbox.x1);
+            bb.y1 = bb.y1.max(pc.bbox.y1);
+        }
+        GrownPolygon { footprint: v.to_vec(), pieces, corners, hull, bbox: bb }
+    }
+
+    /// Whether `p` is strictly inside the grown footprint (inside a piece by more than
+    /// [`BOUNDARY_EPS_M`], or inside the footprint itself).
+    #[inline]
+    pub fn contains_strict(&self, p: [f64; 2]) -> bool {
+        let b = &self.bbox;
+        if p[0] <= b.x0 || p[0] >= b.x1 || p[1] <= b.y0 || p[1] >= b.y1 {
+            return false;
+        }
+        self.pieces.iter().any(|pc| pc.contains_strict(p))
+            || (contains_closed(&self.footprint, p) && boundary_distance(&self.footprint, p) > BOUNDARY_EPS_M)
+    }
+
+    /// Whether the segment passes through the grown footprint's open interior. Both ends are
+    /// expected outside it (the callers test them with [`GrownPolygon::contains_strict`]).
+    #[inline]
+    pub fn segment_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        let bb = &self.bbox;
+        if a[0].max(b[0]) <= bb.x0 || a[0].min(b[0]) >= bb.x1 || a[1].max(b[1]) <= bb.y0 || a[1].min(b[1]) >= bb.y1 {
+            return false;
+        }
+        for pc in &self.pieces {
+            let q = &pc.bbox;
+            if a[0].max(b[0]) <= q.x0 || a[0].min(b[0]) >= q.x1 || a[1].max(b[1]) <= q.y0 || a[1].min(b[1]) >= q.y1 {
+                continue;
+            }
+            if pc.segment_crosses(a, b) {
+                return true;
+            }
+        }
+        self.pieces.is_empty() && self.footprint_crosses(a, b)
+    }
+
+    /// With no clearance (no pieces): whether the segment passes through the footprint's open
+    /// interior: it crosses an edge properly, or a piece of it between boundary points lies
+    /// inside.
+    fn footprint_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        let ts = self.footprint_params(a, b);
+        ts.windows(2).any(|w| {
+            let t = 0.5 * (w[0] + w[1]);
+            let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+            w[1] > w[0] && contains_closed(&self.footprint, m) && boundary_distance(&self.footprint, m) > BOUNDARY_EPS_M
+        })
+    }
+
+    /// 0, 1 and the parameters where segment `a b` meets the footprint's edges, sorted.
+    fn footprint_params(&self, a: [f64; 2], b: [f64; 2]) -> Vec<f64> {
+        let v = &self.footprint;
+        let n = v.len();
+        let d = sub(b, a);
+        let mut ts = vec![0.0, 1.0];
+        for i in 0..n {
+            let (p, q) = (v[i], v[(i + 1) % n]);
+            let e = sub(q, p);
+            let den = cross(d, e);
+            let w = sub(p, a);
+            if den != 0.0 {
+                let t = cross(w, e) / den;
+                let s = cross(w, d) / den;
+                if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&s) {
+                    ts.push(t);
+                }
+            } else if cross(w, d) == 0.0 {
+                let l2 = d[0] * d[0] + d[1] * d[1];
+                if l2 > 0.0 {
+                    for r in [p, q] {
+                        let t = ((r[0] - a[0]) * d[0] + (r[1] - a[1]) * d[1]) / l2;
+                        if (0.0..=1.0).contains(&t) {
+                            ts.push(t);
+                        }
+                    }
+                }
+            }
+        }
+        ts.sort_by(f64::total_cmp);
+        ts
+    }
+
+    /// Length of segment `a b` inside the grown footprint, m: the union of its intervals in the
+    /// pieces and in the footprint itself.
+    pub fn length_inside(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        let bb = &self.bbox;
+        if a[0].max(b[0]) <= bb.x0 || a[0].min(b[0]) >= bb.x1 || a[1].max(b[1]) <= bb.y0 || a[1].min(b[1]) >= bb.y1 {
+            return 0.0;
+        }
+        let mut iv: Vec<(f64, f64)> = self.pieces.iter().filter_map(|pc| pc.clip_strict(a, b)).collect();
+        let ts = self.footprint_params(a, b);
+        for w in ts.windows(2) {
+            let t = 0.5 * (w[0] + w[1]);
+            let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+            if w[1] > w[0] && contains_closed(&self.footprint, m) {
+                iv.push((w[0], w[1]));
+            }
+        }
+        if iv.is_empty() {
+            return 0.0;
+        }
+        iv.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut total = 0.0;
+        let (mut s, mut e) = iv[0];
+        for &(x0, x1) in &iv[1..] {
+            if x0 > e {
+                total += e - s;
+                s = x0;
+                e = x1;
+            } else {
+                e = e.max(x1);
+            }
+        }
+        total += e - s;
+        total * dist2(a, b)
+    }
+
+    /// The first parameter `t` in [0, 1] at which segment `a b` enters the grown footprint, if it
+    /// crosses it.
+    pub fn entry(&self, a: [f64; 2], b: [f64; 2]) -> Option<f64> {
+        if !self.segment_crosses(a, b) {
+            return None;
+        }
+        let mut t = f64::INFINITY;
+        for pc in &self.pieces {
+            if let Some((t0, _)) = pc.clip_strict(a, b) {
+                t = t.min(t0);
+            }
+        }
+        Some(if t.is_finite() { t } else { 0.0 })
+    }
+
+    /// The grown corner nearest to `p`.
+    pub fn nearest_corner(&self, p: [f64; 2]) -> [f64; 2] {
+        let mut best = self.corners[0];
+        for &c in &self.corners {
+            if dist2(c, p) < dist2(best, p) {
+                best = c;
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grown_box_is_the_grown_rect() {
+        let v = [[0.0, 0.0], [10.0, 0.0], [10.0, 5.0], [0.0, 5.0]];
+        let g = GrownPolygon::new(&v, 2.0);
+        let mut c = g.corners.clone();
+        c.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        let want = [[-2.0, -2.0], [-2.0, 7.0], [12.0, -2.0], [12.0, 7.0]];
+        for (a, b) in c.iter().zip(want) {
+            assert!(dist2(*a, b) < 1e-12, "{c:?}");
+        }
+        assert!(g.contains_strict([5.0, 2.5]));
+        assert!(g.contains_strict([-1.9, 6.9]));
+        assert!(!g.contains_strict([-2.0, 3.0]));
+        assert!(!g.segment_crosses([-2.0, -2.0], [12.0, -2.0])); // along the grown edge
+        assert!(g.segment_crosses([-3.0, 3.0], [13.0, 3.0]));
+        assert!((g.length_inside([-3.0, 3.0], [13.0, 3.0]) - 14.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn normalise_and_refuse() {
+        let cw = [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+        let v = normalize_footprint(&cw, 1e6).unwrap();
+        assert_eq!(v.len(), 4);
+        assert!(signed_area2(&v) > 0.0);
+        assert!(normalize_footprint(&[[0.0, 0.0], [1.0, 1.0]], 1e6).unwrap_err().contains("at least 3"));
+        assert!(normalize_footprint(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]], 1e6).unwrap_err().contains("zero area"));
+        let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
+        assert!(normalize_footprint(&bow, 1e6).unwrap_err().contains("self-intersecting"));
+        assert!(normalize_footprint(&[[0.0, 0.0], [f64::NAN, 1.0], [2.0, 0.0]], 1e6).unwrap_err().contains("finite"));
+    }
+
+    #[test]
+    fn triangulation_covers_the_area() {
+        let l = [[0.0, 0.0], [10.0, 0.0], [10.0, 3.0], [3.0, 3.0], [3.0, 10.0], [0.0, 10.0]];
+        let t = triangulate(&l);
+        assert_eq!(t.len(), 4);
+        let area: f64 = t.iter().map(|t| signed_area2(&[l[t[0]], l[t[1]], l[t[2]]])).sum();
+        assert!((area - signed_area2(&l)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn ray_into_a_concave_polygon() {
+        let l = [[0.0, 0.0], [10.0, 0.0], [10.0, 3.0], [3.0, 3.0], [3.0, 10.0], [0.0, 10.0]];
+        // from (8, 8) towards -x: misses the arm of the L above y = 3 until x = 3
+        let d = ray_distance(&l, [8.0, 8.0], false, -1.0, 0.0, 100.0);
+        assert!((d - 5.0).abs() < 1e-12);
+        let d = ray_distance(&l, [8.0, 8.0], false, 0.0, -1.0, 100.0);
+        assert!((d - 5.0).abs() < 1e-12);
+        assert_eq!(ray_distance(&l, [8.0, 8.0], false, 1.0, 0.0, 100.0), 100.0);
+    }
+}
