@@ -9,6 +9,7 @@ Subcommands:
 - ``evaluate`` / ``report``: the evaluation harness (``drone_buildings.evaluate``).
 - ``bench``: env-steps per second (see ``drone_buildings.bench``).
 - ``scenario NAME``: print a scenario as TOML, with its straight-line and optimal lengths.
+- ``import MAP --out FILE``: a scenario from an OpenStreetMap extract or a GeoJSON map.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import json
 import math
 import sys
 import time
+from typing import Any
 from pathlib import Path
 
 import gymnasium as gym
@@ -250,6 +252,31 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_import(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    src = Path(args.map)
+    kw: dict[str, Any] = dict(seed=args.seed, margin=args.margin, ceiling=args.ceiling,
+                              default_height=args.default_height, cruise_altitude=args.cruise_altitude)
+    if args.start is not None:
+        kw["start"] = tuple(args.start)
+    if args.target is not None:
+        kw["target"] = tuple(args.target)
+    kw["skip_invalid"] = not args.strict
+    if src.suffix.lower() in (".geojson", ".json"):
+        s = drone_buildings.Scenario.from_geojson(src, lonlat=not args.metres, name=src.stem, **kw)
+    else:
+        bbox = tuple(args.bbox) if args.bbox is not None else None
+        s = drone_buildings.Scenario.from_osm(src, bbox=bbox, **kw)
+    out = Path(args.out)
+    out.write_text(s.to_toml())
+    polygons = int(s.is_polygon.sum())
+    print(f"{src}: {plural(len(s), 'building')} ({polygons} polygons), start {s.start.tolist()}, "
+          f"target {s.target.tolist()}, exact optimum (2 m clearance) {s.optimal_length(2.0):.2f} m")
+    wrote(args, f"the scenario to {out}", [out])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="drone-buildings",
@@ -345,6 +372,28 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("name", help="case1, case2, random or a .toml path")
     sc.add_argument("--seed", type=int, default=0, help="the city's seed for 'random' (default 0)")
     sc.set_defaults(func=cmd_scenario)
+
+    im = command("import", "write a scenario from an OpenStreetMap extract or a GeoJSON map",
+                 "Read the buildings of an OpenStreetMap extract (.osm.pbf or .osm; needs the [osm] extra) or "
+                 "of a GeoJSON FeatureCollection (.geojson / .json) into a scenario in a local metric frame "
+                 "(docs/real-cities.md) and write it as TOML. Start and target are given or picked on the "
+                 "ground clear of the buildings.")
+    im.add_argument("map", help="a .osm.pbf, .osm, .geojson or .json file")
+    im.add_argument("--out", required=True, metavar="FILE", help="the scenario TOML to write")
+    im.add_argument("--bbox", type=float, nargs=4, default=None, metavar=("MIN_LON", "MIN_LAT", "MAX_LON", "MAX_LAT"),
+                    help="keep the buildings inside this box (OpenStreetMap only)")
+    im.add_argument("--start", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"), help="start, m (default: picked)")
+    im.add_argument("--target", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"), help="target, m (default: picked)")
+    im.add_argument("--seed", type=int, default=0, help="seed of the start and target pick (default 0)")
+    im.add_argument("--margin", type=float, default=20.0, help="free ground around the buildings, m (default 20)")
+    im.add_argument("--ceiling", type=float, default=12.0, help="the flight ceiling, m (default 12)")
+    im.add_argument("--cruise-altitude", type=float, default=5.0, help="cruise altitude, m (default 5)")
+    im.add_argument("--default-height", type=float, default=10.0,
+                    help="height of a building with neither height nor building:levels, m (default 10)")
+    im.add_argument("--metres", action="store_true", help="GeoJSON coordinates are metres, not longitude/latitude")
+    im.add_argument("--strict", action="store_true",
+                    help="refuse the map if a footprint is invalid (default: skip such buildings)")
+    im.set_defaults(func=cmd_import)
     return p
 
 

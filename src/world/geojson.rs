@@ -164,6 +164,13 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
             }
         }
     }
+    if opts.lonlat {
+        for (r, _, _, fi) in &raw {
+            if let Some(p) = r.iter().find(|p| p[0].abs() > 180.0 || p[1].abs() > 90.0) {
+                return Err(err(format!("feature[{fi}]: position {p:?} is not a longitude/latitude (pass lonlat=False for metres)")));
+            }
+        }
+    }
     // the metric frame
     let origin = match opts.origin {
         Some(o) => o,
@@ -193,11 +200,6 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
     };
     let mut buildings = Vec::with_capacity(raw.len());
     for (r, h, base, fi) in raw {
-        if opts.lonlat {
-            if let Some(p) = r.iter().find(|p| p[0].abs() > 180.0 || p[1].abs() > 90.0) {
-                return Err(err(format!("feature[{fi}]: position {p:?} is not a longitude/latitude (pass lonlat=False for metres)")));
-            }
-        }
         let v: Vec<[f64; 2]> = r.iter().map(|p| [(p[0] - origin[0]) * kx, (p[1] - origin[1]) * ky]).collect();
         let check = super::polygon::normalize_footprint(&v, MAX_COORD_M).map_err(|e| format!("feature[{fi}].footprint {e}"));
         let check = check.and_then(|v| {
