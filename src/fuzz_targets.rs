@@ -14,6 +14,27 @@ pub fn scenario_toml(data: &[u8]) {
     }
 }
 
+/// Parses the bytes as a GeoJSON map, in longitude/latitude and in metres (docs/real-cities.md):
+/// it is read or refused with an error, never a panic; every building read has a valid
+/// anticlockwise footprint, and a scenario built around the buildings round-trips its TOML.
+pub fn geojson(data: &[u8]) {
+    use crate::world::{GeoJsonOptions, SiteOptions, buildings_from_geojson, site_scenario};
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    for lonlat in [true, false] {
+        let opts = GeoJsonOptions { lonlat, skip_invalid: data.len() % 2 == 0, ..Default::default() };
+        let Ok((buildings, _)) = buildings_from_geojson(text, &opts) else { continue };
+        for b in &buildings {
+            let v = b.vertices();
+            let again = crate::world::normalize_footprint(&v, crate::world::MAX_COORD_M).expect("a read footprint is valid");
+            assert_eq!(again, v, "a read footprint is normalised");
+        }
+        let site = SiteOptions { start: Some([-1e5, -1e5, 0.0]), target: Some([-1e5 + 1.0, -1e5, 1.0]), ..Default::default() };
+        if let Ok(s) = site_scenario(buildings, &site) {
+            assert_eq!(Scenario::from_toml(&s.to_toml()).expect("its TOML parses"), s, "TOML round trip");
+        }
+    }
+}
+
 struct Bytes<'a>(&'a [u8]);
 
 impl Bytes<'_> {

@@ -31,3 +31,8 @@ fn env_step_corpus() {
 fn env_snapshot_corpus() {
     replay("env_snapshot", drone_buildings::fuzz_targets::env_snapshot);
 }
+
+#[test]
+fn geojson_corpus() {
+    replay("geojson", drone_buildings::fuzz_targets::geojson);
+}

@@ -1,7 +1,7 @@
 """Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest)."""
 
 import os
-from typing import Any, Literal, Sequence, TypedDict, final
+from typing import Any, Literal, Mapping, Sequence, TypedDict, final
 
 from typing_extensions import Unpack
 
@@ -59,7 +59,8 @@ class PlanningError(DroneBuildingsError, RuntimeError):
 
 @final
 class Scenario:
-    """A map of box buildings with bounds, a start and a target (docs/scenarios.md)."""
+    """A map of buildings (boxes and polygon prisms) with bounds, a start and a target
+    (docs/scenarios.md, docs/real-cities.md)."""
 
     def __new__(
         cls,
@@ -79,6 +80,31 @@ class Scenario:
         """The names ``builtin`` takes."""
     @staticmethod
     def from_toml(source: str | os.PathLike[str]) -> Scenario: ...
+    @staticmethod
+    def from_geojson(
+        source: str | os.PathLike[str] | Mapping[str, Any],
+        *,
+        lonlat: bool = True,
+        origin: tuple[float, float] | list[float] | None = None,
+        height_property: str = "height",
+        default_height: float = 10.0,
+        skip_invalid: bool = False,
+        start: tuple[float, float, float] | list[float] | None = None,
+        target: tuple[float, float, float] | list[float] | None = None,
+        margin: float = 20.0,
+        ceiling: float = 12.0,
+        cruise_altitude: float = 5.0,
+        seed: int = 0,
+        name: str = "geojson",
+    ) -> Scenario:
+        """A scenario from a GeoJSON FeatureCollection of Polygon / MultiPolygon buildings."""
+    @staticmethod
+    def from_osm(
+        path: str | os.PathLike[str],
+        bbox: tuple[float, float, float, float] | None = None,
+        **kwargs: Any,
+    ) -> Scenario:
+        """A scenario from an OpenStreetMap extract (needs the ``[osm]`` extra)."""
     @staticmethod
     def random(
         seed: int | None = None,
@@ -100,6 +126,12 @@ class Scenario:
     def name(self) -> str: ...
     @property
     def buildings(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def footprints(self) -> list[npt.NDArray[np.float64]]: ...
+    @property
+    def bases(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def is_polygon(self) -> npt.NDArray[np.bool_]: ...
     @property
     def start(self) -> npt.NDArray[np.float64]: ...
     @property

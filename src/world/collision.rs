@@ -1,4 +1,5 @@
-//! The collision world in rapier3d: buildings as static cuboid colliders, the drone's ball
+//! The collision world in rapier3d: buildings as static cuboid colliders (a polygon prism as a
+//! convex polyhedron or a compound of triangle prisms, docs/scenarios.md), the drone's ball
 //! swept against them every physics step (a shape cast, so no speed tunnels through a wall),
 //! and ray casts for the range sensor.
 //!
@@ -384,7 +385,9 @@ impl World {
 
     /// [`World::lidar_scan`] in a world with polygon footprints: the boxes by the slab test as
     /// before, each polygon in range by the exact ray-edge test of [`polygon::ray_distance`]
-    /// (after the slab test of its bounding box), in f64.
+    /// (after the slab test of its bounding box), in f64. Kept out of line so that the box-only
+    /// scan compiles as before.
+    #[inline(never)]
     fn lidar_scan_polygons(
         &self,
         origin: [f64; 3],
