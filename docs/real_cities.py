@@ -54,6 +54,7 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=2.0)
     ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--out", default=str(Path(__file__).with_name("real-cities")))
+    ap.add_argument("--rates-only", action="store_true", help="sections 1 and 2 only")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -91,15 +92,18 @@ def main() -> None:
         path = str(Path(tmp) / "helsinki.toml")
         Path(path).write_text(city.to_toml())
         rates = {}
-        for name, scen in (("paper city case1", "case1"), ("Helsinki", path), ("paper city case1 (again)", "case1"), ("Helsinki (again)", path)):
-            rates[name] = bench.bench_gym(scen, 16, actions).steps_per_s
-    paper = (rates["paper city case1"] + rates["paper city case1 (again)"]) / 2
-    hel = (rates["Helsinki"] + rates["Helsinki (again)"]) / 2
+        for rep in range(3):
+            for name, scen in (("paper city case1", "case1"), ("Helsinki", path)):
+                rates.setdefault(name, []).append(bench.bench_gym(scen, 16, actions).steps_per_s)
+    paper = statistics.median(rates["paper city case1"])
+    hel = statistics.median(rates["Helsinki"])
     print("\n## Env-steps per second (gym.make, 16 rays, one run)\n")
-    print("| scenario | env-steps/s |\n|---|---|")
+    print("| scenario | env-steps/s, median of 3 (each) |\n|---|---|")
     for k, v in rates.items():
-        print(f"| {k} | {v:,.0f} |")
+        print(f"| {k} | {statistics.median(v):,.0f} ({', '.join(f'{x:,.0f}' for x in v)}) |")
     print(f"\nHelsinki / paper city: {hel / paper:.2f}")
+    if args.rates_only:
+        return
 
     # 3. planning and 4. flights
     rows = []

@@ -250,7 +250,8 @@ impl VecEnv {
 }
 
 /// First bytes of every batch snapshot; the last byte is the layout's version.
-pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x02";
+/// Layout 3: its envs' scenarios carry bases and polygon footprints (docs/scenarios.md).
+pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x03";
 
 /// A batch as stored: the shared configuration and source once, then each env's episode and
 /// the buffers of the last step.

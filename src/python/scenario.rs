@@ -269,16 +269,16 @@ impl PyScenario {
     /// are filled. Start and target (local metres) are given or picked on the ground clear of
     /// the buildings (``seed``).
     #[staticmethod]
-    #[pyo3(signature = (source, *, lonlat = true, origin = None, height_property = "height".to_string(),
+    #[pyo3(signature = (source, *, lonlat = true, origin = None, height_property = "height",
         default_height = 10.0, skip_invalid = false, start = None, target = None, margin = 20.0, ceiling = 12.0,
-        cruise_altitude = 5.0, seed = 0, name = "geojson".to_string()))]
+        cruise_altitude = 5.0, seed = 0, name = "geojson"))]
     #[allow(clippy::too_many_arguments)]
     fn from_geojson(
         py: Python<'_>,
         source: &Bound<'_, PyAny>,
         lonlat: bool,
         origin: Option<[f64; 2]>,
-        height_property: String,
+        height_property: &str,
         default_height: f64,
         skip_invalid: bool,
         start: Option<[f64; 3]>,
@@ -287,11 +287,11 @@ impl PyScenario {
         ceiling: f64,
         cruise_altitude: f64,
         seed: u64,
-        name: String,
+        name: &str,
     ) -> PyResult<Self> {
         let text = geojson_text(py, source)?;
-        let opts = GeoJsonOptions { lonlat, origin, height_property, default_height_m: default_height, skip_invalid };
-        let site = SiteOptions { name, margin_m: margin, ceiling_m: ceiling, cruise_altitude_m: cruise_altitude, start, target, seed, ..Default::default() };
+        let opts = GeoJsonOptions { lonlat, origin, height_property: height_property.to_string(), default_height_m: default_height, skip_invalid };
+        let site = SiteOptions { name: name.to_string(), margin_m: margin, ceiling_m: ceiling, cruise_altitude_m: cruise_altitude, start, target, seed, ..Default::default() };
         let s = py.detach(|| -> crate::error::Result<Scenario> {
             let (b, _) = crate::world::buildings_from_geojson(&text, &opts)?;
             crate::world::site_scenario(b, &site)

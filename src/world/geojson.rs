@@ -8,7 +8,8 @@
 //! 0.1% (`tan(lat0) dlat`). Interior rings (courtyards) are filled: only the outer ring is kept.
 //! Height: the `height` property (a number or a string starting with one, "12 m"), else
 //! `building:levels` x 3 m, else the stated default; the base from `min_height`, else
-//! `building:min_level` x 3 m, else 0.
+//! `building:min_level` x 3 m, else 0. A raised part with no height of its own whose base lies
+//! at or above the default is one storey (3 m) tall.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -137,6 +138,8 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
             (opts.default_height_m, 2)
         };
         let base = number(prop("min_height")).or_else(|| number(prop("building:min_level")).map(|l| l * LEVEL_HEIGHT_M)).unwrap_or(0.0);
+        // a raised part (an overhang, a bridge) with no height of its own: one storey
+        let height = if src == 2 && base >= height { base + LEVEL_HEIGHT_M } else { height };
         let coords = g.get("coordinates");
         let polys: Vec<&Value> = match (g.get("type").and_then(Value::as_str), coords) {
             (Some("Polygon"), Some(c)) => vec![c],

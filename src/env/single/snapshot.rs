@@ -21,7 +21,8 @@ use crate::model::Quadrotor;
 use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
 
 /// First bytes of every env snapshot; the last byte is the layout's version.
-pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x02";
+/// Layout 3: a building carries its base and its polygon footprint (docs/scenarios.md).
+pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x03";
 
 /// Largest snapshot read back (the scenario limits keep real ones far below it).
 pub const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
