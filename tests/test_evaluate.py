@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -123,8 +124,9 @@ class Tracker:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return np.full(4, 0.2, np.float32), state
 
-    def tracking_error(self):
-        return 0.125
+    def reference(self):
+        # aims at the start, on the ground: the tracking error is the distance flown from it
+        return np.array([10.0, 15.0, 0.0])
 
 
 def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
@@ -133,7 +135,17 @@ def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
                     env_kwargs=SHORT, progress=False)
     mine = [r for r in recs if r["policy"] == "tracker"]
     assert pol.resets == 2 and len(mine) == 2
-    assert all(r["max_tracking_error_m"] == 0.125 for r in mine)
+    for r in mine:
+        # measured on the env's true state: the drone climbs straight up, so the largest error
+        # is the height of the last state the policy was asked about, below the final one
+        xyz = np.load(tmp_path / r["trajectory"])["xyz"]
+        assert np.allclose(xyz[0], [10.0, 15.0, 0.0])
+        assert 0.0 < r["max_tracking_error_m"] <= float(xyz[-1][2]) + 1e-4
+        assert r["max_tracking_error_m"] > float(xyz[-2][2])
+        # the clearance, against the boxes' distance computed here from the start column
+        b = drone_buildings.Scenario.builtin("case1").buildings
+        gap = np.hypot(np.maximum(np.maximum(b[:, 0] - 10.0, 10.0 - b[:, 2]), 0), np.maximum(np.maximum(b[:, 1] - 15.0, 15.0 - b[:, 3]), 0))
+        assert r["min_clearance_m"] == pytest.approx(float(gap.min()), abs=1e-6)
     assert all(r["steps"] == 60 for r in mine)  # 3 s at 20 Hz
     assert json.loads(mine[0]["env_kwargs"])["control_hz"] == 20
     assert all(r["flown_length_m"] > 1.0 for r in mine)  # it climbed
@@ -323,3 +335,33 @@ def test_report_writes_summary_pictures_and_html(tmp_path):
     assert report_main(p.parse_args([str(res), "--out", str(tmp_path / "r2")])) == 0
     with pytest.raises(ConfigError, match="not a results folder"):
         report(tmp_path / "nothing", tmp_path / "r3")
+
+
+def test_harness_measures_the_true_tracking_error_under_noise(tmp_path):
+    from drone_buildings.baselines import PlannerPidPolicy
+
+    noise = {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05}
+    kw = {"max_episode_s": 25.0, "obs_noise": noise}
+    (r,) = evaluate(["planner-pid:hybrid"], "case1", workers=1, out=tmp_path, env_kwargs=kw, progress=False)
+    # the same episode flown here: the error on the truth, and on what the policy was told
+    env = gym.make("DroneBuildings-v0", scenario="case1", **PlannerPidPolicy.env_kwargs, **kw)
+    policy = PlannerPidPolicy("hybrid", seed=0, record=False)
+    obs, info = env.reset(seed=0)
+    policy.reset(env)
+    from drone_buildings.env import observation_slice
+
+    pos = observation_slice("position")
+    true_err, seen_err = 0.0, 0.0
+    while True:
+        true = info["true_position"]
+        seen = obs[pos].astype(np.float64)
+        action, _ = policy.predict(obs)
+        ref = policy.reference()
+        true_err = max(true_err, float(np.linalg.norm(true - ref)))
+        seen_err = max(seen_err, float(np.linalg.norm(seen - ref)))
+        obs, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            break
+    assert r["max_tracking_error_m"] == pytest.approx(true_err, rel=1e-9)
+    assert r["max_tracking_error_m"] < 0.5 < seen_err  # the noise is not the drone's error
+    assert r["flown_length_m"] == pytest.approx(info["path_length"], rel=1e-9)
