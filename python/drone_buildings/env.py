@@ -147,8 +147,6 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
-        layout = self._core.observation_layout()["position"]
-        self._position = slice(layout["start"], layout["stop"])
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
@@ -186,10 +184,11 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self._core.reset(seed)  # validates the seed first: ConfigError, a ValueError
+        # validates the seed and the options (start, target_distance) first: ConfigError
+        obs, info = self._core.reset(seed, options)
         super().reset(seed=seed)
         if self._trail is not None:
-            self._trail = [obs[self._position].astype(np.float64)]
+            self._trail = [self._core.state()[:3].copy()]
         self._planned_path = None
         if self.render_mode == "human":
             self.render()
@@ -200,10 +199,21 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         out = self._core.step(action)
         if self._trail is not None:
-            self._trail.append(out[0][self._position].astype(np.float64))
+            self._trail.append(self._core.state()[:3].copy())
             if self.render_mode == "human":
                 self.render()
         return out
+
+    def set_task(self, **task: Any) -> None:
+        """Sets ``start`` and / or ``target_distance`` for every later episode (what a
+        curriculum turns; ``reset(options=...)`` sets them for one episode). A bad value raises
+        ``ConfigError`` and changes nothing."""
+        self._core.set_task(**task)
+
+    @property
+    def task(self) -> dict[str, Any]:
+        """The ``start`` and ``target_distance`` of later episodes."""
+        return self._core.task()
 
     def set_planned_path(self, waypoints: np.ndarray | None) -> None:
         """A planned path ((M, 2) or (M, 3) array, m) to draw in the picture."""

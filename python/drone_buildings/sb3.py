@@ -95,9 +95,17 @@ class DroneBuildingsVecEnv(VecEnv):
                     is_success=bool(success[i]), collision=names[i], path_length=float(raw["path_length"][i]),
                     energy=float(raw["energy"][i]), time=float(raw["time"][i]),
                 )
+                if "stalled" in raw:
+                    info["stalled"] = bool(raw["stalled"][i])
                 info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
                 info["terminal_observation"] = final[i].copy()
         return obs, rewards.astype(np.float32), dones, infos
+
+    def set_task(self, **task: Any) -> None:
+        """Sets ``start`` and / or ``target_distance`` for every env's later episodes
+        (autoresets included; what ``drone_buildings.curriculum`` turns); a bad value raises
+        ``ConfigError`` and changes nothing."""
+        self._core.set_task(**task)
 
     def close(self) -> None:
         if self._picture is not None:
@@ -117,6 +125,9 @@ class DroneBuildingsVecEnv(VecEnv):
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
         if method_name == "render" and self._picture is not None:  # SB3's render() in "human" mode
             return [self._picture.render()]
+        if method_name == "set_task":  # one task for the whole batch
+            self.set_task(*method_args, **method_kwargs)
+            return [None for _ in self._get_indices(indices)]
         raise AttributeError(f"the Rust batch has no per-env method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:

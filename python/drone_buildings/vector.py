@@ -45,14 +45,17 @@ class Env0Picture:
 
     def __init__(self, core: CoreVecEnv, mode: str) -> None:
         self._mode = mode
-        layout = core.observation_layout()["position"]
+        layout = core.observation_layout().get("position")
         self._core = core
-        self._position = slice(layout["start"], layout["stop"])
+        # the egocentric observation has no position: no trail then
+        self._position = slice(layout["start"], layout["stop"]) if layout is not None else None
         self._trail: list[np.ndarray] = []
         self._renderer: Any = None
 
     def record(self, obs: np.ndarray, restarted: bool) -> None:
         """Adds env 0's position from a batch of observations (a new trail if it restarted)."""
+        if self._position is None:
+            return
         p = obs[0, self._position].astype(np.float64)
         self._trail = [p] if restarted else [*self._trail, p]
 
@@ -115,6 +118,9 @@ class DroneBuildingsVectorEnv(VectorEnv):
             seed = seed[0]
         if seed is not None:
             self._np_random_seed = seed
+        if options is not None:
+            # the batch's task is one for every env: options set it for this and later episodes
+            self._core.set_task(**options) if isinstance(options, dict) else self._core.set_task(options=options)
         obs = self._core.reset(seed)
         if self._picture is not None:
             self._picture.record(obs, restarted=True)
@@ -130,6 +136,11 @@ class DroneBuildingsVectorEnv(VectorEnv):
             if self.render_mode == "human":
                 self.render()
         return out
+
+    def set_task(self, **task: Any) -> None:
+        """Sets ``start`` and / or ``target_distance`` for every env's later episodes
+        (autoresets included); a bad value raises ``ConfigError`` and changes nothing."""
+        self._core.set_task(**task)
 
     def render(self) -> np.ndarray | None:
         """Env 0's top-down picture (``render_mode="rgb_array"``), or shown in a window

@@ -45,6 +45,8 @@ pub struct Row {
     pub path_length_m: f64,
     pub energy_j: f64,
     pub time_s: f64,
+    /// Ended by the stall limit (`stall_s`).
+    pub stalled: bool,
 }
 
 impl Row {
@@ -125,6 +127,23 @@ impl VecEnv {
             pool,
             num_threads,
         })
+    }
+
+    /// Sets the start and target choice of every env's later episodes ([`Env::set_task`]);
+    /// checked on every env first, so an error changes nothing.
+    pub fn set_task(&mut self, task: super::task::Task) -> Result<()> {
+        for e in &self.envs {
+            e.check_task(&task)?;
+        }
+        for e in &mut self.envs {
+            e.set_task(task)?;
+        }
+        Ok(())
+    }
+
+    /// The start and target choice of env 0's later episodes.
+    pub fn task(&self) -> super::task::Task {
+        self.envs[0].task()
     }
 
     pub fn num_envs(&self) -> usize {
@@ -250,7 +269,7 @@ impl VecEnv {
 }
 
 /// First bytes of every batch snapshot; the last byte is the layout's version.
-pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x02";
+pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x03";
 
 /// A batch as stored: the shared configuration and source once, then each env's episode and
 /// the buffers of the last step.
@@ -329,6 +348,7 @@ fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], row: &mut 
         path_length_m: env.path_length_m(),
         energy_j: env.energy_j(),
         time_s: env.time_s(),
+        stalled: out.stalled,
     };
     if mode == Autoreset::SameStep && (out.terminated || out.truncated) {
         f.copy_from_slice(env.observation());

@@ -10,11 +10,12 @@
 use std::sync::Arc;
 
 use super::action::ActionType;
-use super::observation::ObservationLayout;
+use super::observation::{ObservationKind, ObservationLayout};
 use super::realism::Realism;
+use super::task::{MAX_TARGET_DISTANCE_M, ProgressKind, StartKind, Task, VelocityFrame};
 use crate::error::{Error, Result, config_err};
 use crate::model::{MAX_TWR, MIN_TWR, Params};
-use crate::world::{BUILTIN_NAMES, Scenario};
+use crate::world::{BUILTIN_NAMES, CityParams, Scenario};
 
 /// Physics rate, Hz (the paper's 0.01 s sampling time).
 pub const PHYSICS_HZ: u32 = 100;
@@ -46,8 +47,10 @@ pub enum Kind {
     Rate,
     /// A finite number in `[min, max]`, or `(min, max]` when `above_min`.
     Number { min: f64, max: f64, above_min: bool },
-    /// A group of realism options: a dict of `keys`, or a scalar as `scalar` says.
+    /// A group of options: a dict of `keys`, or a scalar as `scalar` says.
     Options { keys: &'static [Key], scalar: Scalar },
+    /// A finite number in `(min, max]`, or a range `(low, high)` with `min < low <= high <= max`.
+    Range { min: f64, max: f64 },
 }
 
 /// What a scalar (not a dict) means for a [`Kind::Options`] argument.
@@ -116,6 +119,19 @@ const RANDOMIZE_KEYS: &[Key] = &[
     key("drag", 0.9, "", "of the rotor drag coefficient"),
     key("arm", 0.9, "", "of the arm length"),
 ];
+const CITY_KEYS: &[Key] = &[
+    key("size_x", 1.0e5, "m", "extent of the city along x (360)"),
+    key("size_y", 1.0e5, "m", "extent along y (200)"),
+    key("block_min", 1.0e5, "m", "smallest block side (20)"),
+    key("block_max", 1.0e5, "m", "largest block side (45)"),
+    key("street_min", 1.0e5, "m", "narrowest street, at least 6 (8)"),
+    key("street_max", 1.0e5, "m", "widest street (16)"),
+    key("density", 1.0, "", "probability that a block holds a building (0.7)"),
+    key("height_min", 1.0e5, "m", "lowest building (15)"),
+    key("height_max", 1.0e5, "m", "tallest building (60)"),
+    key("ceiling", 1.0e5, "m", "ceiling of the flight volume (12)"),
+    key("cruise_altitude", 1.0e5, "m", "cruise and target altitude, below the ceiling (5)"),
+];
 const OBS_NOISE_KEYS: &[Key] = &[
     key("position", 1.0e3, "m", "position noise, standard deviation"),
     key("velocity", 1.0e3, "m/s", "velocity noise"),
@@ -165,6 +181,26 @@ pub const ARGUMENTS: &[Argument] = &[
         help: "first-order rotor lag time constant" },
     Argument { name: "obs_noise", kind: Kind::Options { keys: OBS_NOISE_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
         help: "Gaussian observation noise, a dict of its keys" },
+    Argument { name: "observation", kind: Kind::Choice(&ObservationKind::NAMES), optional: false, default: DefaultValue::Str("state"), unit: "",
+        help: "the observation's layout: \"state\" (world position, offsets and velocities in m and m/s, what the baselines read) or \"egocentric\" (made for learning: no absolute x, y; target, velocity and ranges in the heading frame, scaled; docs/learning.md)" },
+    Argument { name: "seen_patch", kind: Kind::Int { min: 0, max: 31 }, optional: false, default: DefaultValue::Int(0), unit: "cells",
+        help: "with observation=\"egocentric\": side of a square patch of the seen map (what the lidar has seen, the sensed baseline's map) around the drone in its heading frame, 2 m cells, 1 = occupied; 0: none" },
+    Argument { name: "velocity_frame", kind: Kind::Choice(&VelocityFrame::NAMES), optional: false, default: DefaultValue::Str("world"), unit: "",
+        help: "frame of velocity actions: \"world\" (x, y), \"body\" (forward, left: the frame of the lidar rays) or \"yaw_hold\" (world x, y, the yaw rate held at 0)" },
+    Argument { name: "start", kind: Kind::Choice(&StartKind::NAMES), optional: false, default: DefaultValue::Str("ground"), unit: "",
+        help: "where episodes start: on the ground at the scenario's start, or in the air above it at cruise altitude, level and at rest" },
+    Argument { name: "target_distance", kind: Kind::Range { min: 0.0, max: MAX_TARGET_DISTANCE_M }, optional: true, default: DefaultValue::None, unit: "m",
+        help: "the target at this distance along the exact shortest path (2 m clearance) from the start, or at one drawn uniformly from a range (low, high); a fixed scenario refuses a distance beyond its path, a city's path shorter than the draw keeps its own target; None: the scenario's target" },
+    Argument { name: "progress", kind: Kind::Choice(&ProgressKind::NAMES), optional: false, default: DefaultValue::Str("euclidean"), unit: "",
+        help: "the reward's progress term: metres closer to the target in a straight line, or along the exact shortest path among the buildings (\"path\")" },
+    Argument { name: "time_cost", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.0), unit: "1/s",
+        help: "reward subtracted per second of flight" },
+    Argument { name: "clearance_weight", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.0), unit: "",
+        help: "weight of the clearance cost per agent step: max(0, 1 - shortest lidar range / 2 m)" },
+    Argument { name: "stall_s", kind: Kind::Number { min: 0.0, max: MAX_EPISODE_S, above_min: true }, optional: true, default: DefaultValue::None, unit: "s",
+        help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never" },
+    Argument { name: "city", kind: Kind::Options { keys: CITY_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
+        help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)" },
     Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
         help: "\"rgb_array\": a top-down picture; \"human\": the same in a window" },
 ];
@@ -283,6 +319,9 @@ impl Argument {
                     format!("a finite number from {} to {}{unit}", num(min), num(max))
                 }
             }
+            Kind::Range { min, max } => {
+                format!("a distance above {} and at most {} {u}, or a range (low, high) within it", num(min), num(max), u = self.unit)
+            }
             Kind::Options { keys, scalar } => {
                 let names: Vec<&str> = keys.iter().map(|k| k.name).collect();
                 let dict = format!("a dict of {}", names.join(", "));
@@ -306,6 +345,7 @@ impl Argument {
             }
             Kind::Int { .. } | Kind::Rate => "int".to_string(),
             Kind::Number { .. } => "float".to_string(),
+            Kind::Range { .. } => "float | tuple[float, float]".to_string(),
             Kind::Options { scalar, .. } => match scalar {
                 Scalar::Refused => "dict[str, float]".to_string(),
                 Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
@@ -320,7 +360,7 @@ impl Argument {
     pub fn refuse(&self, v: &Value) -> Error {
         match self.kind {
             Kind::Rate => config_err(format!("{} = {v} must divide the physics rate {PHYSICS_HZ} Hz ({})", self.name, rate_list())),
-            Kind::Int { .. } | Kind::Number { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
+            Kind::Int { .. } | Kind::Number { .. } | Kind::Range { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
             _ => config_err(format!("{} = {v}; allowed: {}", self.name, self.allowed())),
         }
     }
@@ -353,6 +393,22 @@ pub struct EnvConfig {
     /// Wind, drag, randomisation, rotor lag, observation noise (default: all off, the paper's
     /// model exactly).
     pub realism: super::realism::Realism,
+    /// The observation's layout (default `State`).
+    pub observation: ObservationKind,
+    /// Side of the egocentric seen-map patch, cells (default 0: none).
+    pub seen_patch: usize,
+    /// Frame of velocity actions (default `World`).
+    pub velocity_frame: VelocityFrame,
+    /// Start and target of every episode (default: the scenario's).
+    pub task: Task,
+    /// The reward's progress term (default `Euclidean`).
+    pub progress: ProgressKind,
+    /// Reward subtracted per second (default 0).
+    pub time_cost: f64,
+    /// Weight of the clearance cost per agent step (default 0).
+    pub clearance_weight: f64,
+    /// Stall limit, s (default `None`: never).
+    pub stall_s: Option<f64>,
 }
 
 impl Default for EnvConfig {
@@ -369,6 +425,14 @@ impl Default for EnvConfig {
             success_reward: 100.0,
             crash_penalty: 100.0,
             realism: super::realism::Realism::default(),
+            observation: ObservationKind::State,
+            seen_patch: 0,
+            velocity_frame: VelocityFrame::World,
+            task: Task::default(),
+            progress: ProgressKind::Euclidean,
+            time_cost: 0.0,
+            clearance_weight: 0.0,
+            stall_s: None,
         }
     }
 }
@@ -393,6 +457,22 @@ impl EnvConfig {
         }
         self.params.validate()?;
         self.realism.validated()?;
+        self.task.validate()?;
+        if self.velocity_frame != VelocityFrame::World && self.action_type != ActionType::Velocity {
+            return Err(config_err(format!(
+                "velocity_frame = {:?} needs action_type=\"velocity\" (got {:?}); allowed with other action types: \"world\"",
+                self.velocity_frame.name(),
+                self.action_type.name()
+            )));
+        }
+        if self.seen_patch > 0 && (self.observation != ObservationKind::Egocentric || self.lidar_rays == 0) {
+            return Err(config_err(format!(
+                "seen_patch = {} needs observation=\"egocentric\" and lidar_rays > 0 (got observation={:?}, lidar_rays={}); allowed otherwise: 0",
+                self.seen_patch,
+                self.observation.name(),
+                self.lidar_rays
+            )));
+        }
         Ok(())
     }
 
@@ -412,6 +492,19 @@ impl EnvConfig {
             "success_reward" => f(self.success_reward),
             "crash_penalty" => f(self.crash_penalty),
             "motor_tau" => Some(if self.realism.motor_tau_s == 0.0 { Value::None } else { Value::Float(self.realism.motor_tau_s) }),
+            "observation" => Some(Value::Str(self.observation.name().to_string())),
+            "seen_patch" => Some(Value::Int(self.seen_patch as i128)),
+            "velocity_frame" => Some(Value::Str(self.velocity_frame.name().to_string())),
+            "start" => Some(Value::Str(self.task.start.name().to_string())),
+            "target_distance" => Some(match self.task.target_distance_m {
+                None => Value::None,
+                Some((lo, hi)) if lo == hi => Value::Float(lo),
+                Some((lo, hi)) => Value::Vector(vec![lo, hi]),
+            }),
+            "progress" => Some(Value::Str(self.progress.name().to_string())),
+            "time_cost" => f(self.time_cost),
+            "clearance_weight" => f(self.clearance_weight),
+            "stall_s" => Some(self.stall_s.map_or(Value::None, Value::Float)),
             _ => None,
         }
     }
@@ -443,7 +536,7 @@ impl EnvConfig {
 
     /// The layout of the observation vector (its slices, length and bounds).
     pub fn observation_layout(&self) -> ObservationLayout {
-        ObservationLayout::new(self.lidar_rays)
+        ObservationLayout::of(self.observation, self.lidar_rays, self.seen_patch)
     }
 
     /// Length of the observation vector.
@@ -461,8 +554,8 @@ impl EnvConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub enum ScenarioChoice {
     Fixed(Arc<Scenario>),
-    /// A new procedural city per reset.
-    Random,
+    /// A new procedural city per reset, with these parameters.
+    Random(CityParams),
 }
 
 /// Everything the env's keyword arguments say.
@@ -546,7 +639,7 @@ fn number_of(what: &str, v: &Value) -> Result<f64> {
 pub fn resolve_scenario(v: &Value) -> Result<ScenarioChoice> {
     match v {
         Value::Scenario(s) => Ok(ScenarioChoice::Fixed(s.clone())),
-        Value::Str(s) if s == "random" => Ok(ScenarioChoice::Random),
+        Value::Str(s) if s == "random" => Ok(ScenarioChoice::Random(CityParams::default())),
         Value::Str(s) if s.ends_with(".toml") => {
             Ok(ScenarioChoice::Fixed(Arc::new(Scenario::from_toml(&crate::world::read_toml_file(s)?)?)))
         }
@@ -617,6 +710,7 @@ impl EnvArguments {
         let mut scenario = None;
         let mut render_mode = None;
         let mut steps = None;
+        let mut city: Option<&Value> = None;
         for (name, v) in values {
             let Some(arg) = argument(name) else {
                 let mut allowed: Vec<&str> = ARGUMENTS.iter().map(|a| a.name).collect();
@@ -667,6 +761,16 @@ impl EnvArguments {
                 "crash_penalty" => cfg.crash_penalty = float()?,
                 "motor_tau" => cfg.realism.motor_tau_s = number_of(name, v)?,
                 "render_mode" => render_mode = Some(choice()?),
+                "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
+                "seen_patch" => cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "velocity_frame" => cfg.velocity_frame = VelocityFrame::parse(choice()?)?,
+                "start" => cfg.task.start = StartKind::parse(choice()?)?,
+                "target_distance" => cfg.task.target_distance_m = Some(distance_range(arg, v)?),
+                "progress" => cfg.progress = ProgressKind::parse(choice()?)?,
+                "time_cost" => cfg.time_cost = float()?,
+                "clearance_weight" => cfg.clearance_weight = float()?,
+                "stall_s" => cfg.stall_s = Some(float()?),
+                "city" => city = Some(v),
                 _ => match arg.kind {
                     Kind::Options { keys, scalar } => set_options(&mut cfg.realism, arg, keys, scalar, v)?,
                     _ => unreachable!("argument {name} has no conversion"),
@@ -680,15 +784,107 @@ impl EnvArguments {
             }
             cfg.set_time_limit_steps(n)?;
         }
-        let scenario = match scenario {
+        let mut scenario = match scenario {
             Some(s) => s,
             None => match argument("scenario").map(|a| a.default) {
                 Some(DefaultValue::Str(name)) => ScenarioChoice::Fixed(Arc::new(Scenario::builtin(name)?)),
                 _ => unreachable!("the scenario's default is a built-in name"),
             },
         };
+        if let Some(v) = city {
+            match &mut scenario {
+                ScenarioChoice::Random(p) => *p = city_params(v)?,
+                ScenarioChoice::Fixed(s) => {
+                    return Err(config_err(format!(
+                        "city = {v} needs scenario=\"random\" (the scenario is {:?}); allowed otherwise: None",
+                        s.name
+                    )));
+                }
+            }
+        }
+        if let ScenarioChoice::Fixed(s) = &scenario {
+            check_task_on(&cfg.task, s)?;
+        }
         Ok(EnvArguments { config: cfg, scenario, render_mode })
     }
+}
+
+/// Checks a task against a fixed scenario: its target distance must lie on the scenario's
+/// exact shortest path.
+pub fn check_task_on(task: &Task, s: &Scenario) -> Result<()> {
+    if task.target_distance_m.is_some() {
+        let path = crate::world::scenario_shortest_path(s, super::task::TASK_PATH_CLEARANCE_M)?;
+        task.check_path(path.length_m, &s.name)?;
+    }
+    Ok(())
+}
+
+/// The keys a task takes (`reset(options=...)`, `set_task`).
+pub const TASK_KEYS: [&str; 2] = ["start", "target_distance"];
+
+/// `base` with the task keys of `opts` changed (`start`: "ground" or "air"; `target_distance`:
+/// a distance, a range (low, high), or None for the scenario's target). An unknown key or a
+/// bad value is refused, naming what is allowed.
+pub fn task_from_options(base: Task, opts: &[(String, Value)]) -> Result<Task> {
+    let mut t = base;
+    for (k, v) in opts {
+        let arg = argument(k).filter(|_| TASK_KEYS.contains(&k.as_str())).ok_or_else(|| {
+            config_err(format!("unknown task option {k:?}; allowed: {}", TASK_KEYS.join(", ")))
+        })?;
+        match (k.as_str(), v) {
+            ("target_distance", Value::None) => t.target_distance_m = None,
+            ("target_distance", _) => t.target_distance_m = Some(distance_range(arg, v)?),
+            ("start", Value::Str(s)) => t.start = StartKind::parse(s)?,
+            _ => return Err(arg.refuse(v)),
+        }
+    }
+    t.validate()?;
+    Ok(t)
+}
+
+/// A `target_distance` value: a number `d` (the range `(d, d)`) or a pair `(low, high)`.
+pub fn distance_range(arg: &Argument, v: &Value) -> Result<(f64, f64)> {
+    let (lo, hi) = match v {
+        Value::Int(_) | Value::Float(_) => {
+            let d = v.number().expect("a number");
+            (d, d)
+        }
+        Value::Vector(x) if x.len() == 2 => (x[0], x[1]),
+        _ => return Err(arg.refuse(v)),
+    };
+    let t = Task { target_distance_m: Some((lo, hi)), ..Task::default() };
+    t.validate().map_err(|_| arg.refuse(v))?;
+    Ok((lo, hi))
+}
+
+/// Procedural-city parameters from a `city` dict (unnamed keys keep their defaults), checked.
+pub fn city_params(v: &Value) -> Result<CityParams> {
+    let mut p = CityParams::default();
+    let names = || CITY_KEYS.iter().map(|k| k.name).collect::<Vec<_>>().join(", ");
+    let Value::Dict(d) = v else {
+        return Err(config_err(format!("city must be a dict of {}; got {v}", names())));
+    };
+    for (k, x) in d {
+        let what = format!("city[{k:?}]");
+        let n = number_of(&what, x)?;
+        let f = match k.as_str() {
+            "size_x" => &mut p.size_x_m,
+            "size_y" => &mut p.size_y_m,
+            "block_min" => &mut p.block_min_m,
+            "block_max" => &mut p.block_max_m,
+            "street_min" => &mut p.street_min_m,
+            "street_max" => &mut p.street_max_m,
+            "density" => &mut p.density,
+            "height_min" => &mut p.height_min_m,
+            "height_max" => &mut p.height_max_m,
+            "ceiling" => &mut p.ceiling_m,
+            "cruise_altitude" => &mut p.cruise_altitude_m,
+            _ => return Err(config_err(format!("unknown city key {k:?}; allowed: {}", names()))),
+        };
+        *f = n;
+    }
+    p.validate().map_err(|e| config_err(format!("city: {e}")))?;
+    Ok(p)
 }
 
 #[cfg(test)]
@@ -709,7 +905,7 @@ mod tests {
                 Some(got) => assert_eq!(got, want, "{}", arg.name),
                 // the realism groups: off by default
                 None if matches!(arg.kind, Kind::Options { .. }) => assert_eq!(want, Value::None, "{}", arg.name),
-                None => assert!(["scenario", "max_episode_steps", "render_mode"].contains(&arg.name), "{}", arg.name),
+                None => assert!(["scenario", "max_episode_steps", "render_mode", "city"].contains(&arg.name), "{}", arg.name),
             }
         }
         assert_eq!(cfg.realism, Realism::default());

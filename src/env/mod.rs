@@ -11,12 +11,14 @@ pub mod observation;
 pub(crate) mod onboard;
 pub(crate) mod realism;
 pub(crate) mod single;
+pub mod task;
 pub(crate) mod termination;
 
 pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
-pub use config::{ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
-pub use observation::{ObservationLayout, STATE_LEN, Slice, SliceInfo};
+pub use config::{check_task_on, distance_range, task_from_options, TASK_KEYS, ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
+pub use observation::{EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo};
+pub use task::{ProgressKind, StartKind, Task, VelocityFrame};
 pub use onboard::{
     ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains, LoopGains,
     POSITION_SCALE, Pid, PidForm, VelocityController, attitude_from_accel, mix_limited,

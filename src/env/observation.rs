@@ -3,11 +3,52 @@
 //! module says where each one lies, its unit and bounds, writes the state part, and is what the
 //! env, the realism noise, the pilots, the bindings and Python (`CoreEnv.observation_layout()`)
 //! read. Adding a sensor is one new [`Slice`] here and its writer in the env.
+//!
+//! Two layouts ([`ObservationKind`]): `state` (the default, what the baselines read: world
+//! position, offsets and velocities in metres and m/s) and `egocentric` (made for learning,
+//! docs/learning.md: no absolute x, y; the target, velocity and ranges in the heading frame,
+//! scaled to about unit size; optionally a patch of the seen map). The egocentric vector is a
+//! function of the state one (noise included), written by [`write_egocentric`].
 
 use std::ops::Range;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, config_err};
 use crate::model::{State, wrap_angle};
+use crate::world::SeenMap;
+
+/// Which layout an env's observation has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum ObservationKind {
+    /// World position, target offset, velocity, attitude, rates (m, m/s, rad, rad/s), ranges.
+    State,
+    /// Heading-frame, scaled (see [`EGO_SLICES`]).
+    Egocentric,
+}
+
+impl ObservationKind {
+    pub const NAMES: [&'static str; 2] = ["state", "egocentric"];
+
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "state" => Ok(ObservationKind::State),
+            "egocentric" => Ok(ObservationKind::Egocentric),
+            _ => Err(config_err(format!("observation = {s:?}; allowed: \"state\" or \"egocentric\""))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+/// Speed and angular-rate scale of the egocentric layout: values are divided by it.
+pub const EGO_SPEED_SCALE: f32 = 5.0;
+/// The egocentric target distance is `ln(1 + d / 1 m) / EGO_LOG_DISTANCE_SCALE`.
+pub const EGO_LOG_DISTANCE_SCALE: f32 = 6.0;
+/// Cell side of the seen-map patch, m.
+pub const PATCH_CELL_M: f64 = 2.0;
+/// Cell side of the seen map behind the patch, m (the sensed baseline's default).
+pub const SEEN_MAP_CELL_M: f64 = 1.0;
 
 /// One named part of the observation vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -24,7 +65,30 @@ pub enum Slice {
     Rates,
     /// Horizontal ranges of the lidar rays (ray k at yaw + 2 pi k / n) over the lidar range.
     Ranges,
+    /// Egocentric: unit vector to the target in the heading frame (forward, left, up).
+    TargetDirection,
+    /// Egocentric: `ln(1 + distance / 1 m) / 6`.
+    TargetDistance,
+    /// Egocentric: height over the ceiling (bounds' top).
+    Altitude,
+    /// Egocentric: the seen-map patch, row-major from the back-right cell, forward rows.
+    SeenPatch,
 }
+
+/// The slices of the egocentric state part, in order: (slice, name, length, unit, low, high,
+/// doc). The lidar ranges follow them, then the seen patch.
+pub const EGO_SLICES: [(Slice, &str, usize, &str, f32, f32, &str); 6] = [
+    (Slice::TargetDirection, "target_direction", 3, "1", -1.0, 1.0, "unit vector from the drone to the target in the heading frame (forward, left, up); 0 at the target"),
+    (Slice::TargetDistance, "target_distance", 1, "1", 0.0, 3.0, "ln(1 + distance to the target / 1 m) / 6"),
+    (Slice::Velocity, "velocity", 3, "5 m/s", -200.0, 200.0, "velocity in the heading frame (forward, left, up) over 5 m/s"),
+    (Slice::Attitude, "attitude", 4, "1", -1.0, 1.0, "roll / pi, pitch / pi, sin yaw, cos yaw"),
+    (Slice::Rates, "rates", 3, "5 rad/s", -200.0, 200.0, "roll, pitch, yaw rates over 5 rad/s"),
+    (Slice::Altitude, "altitude", 1, "1", -1.0, 2.0, "height over the flight volume's top (bounds max z)"),
+];
+
+/// Values in the egocentric state part (before the lidar ranges): as many as the state one.
+pub const EGO_STATE_LEN: usize = 15;
+
 
 /// What [`ObservationLayout::slices`] says of one slice.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,6 +127,9 @@ const STATE_LIMITS: [f32; 5] =
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ObservationLayout {
     pub lidar_rays: usize,
+    pub kind: ObservationKind,
+    /// Side of the seen-map patch (egocentric only), cells.
+    pub patch: usize,
 }
 
 impl ObservationLayout {
@@ -72,13 +139,36 @@ impl ObservationLayout {
     pub const ATTITUDE: Range<usize> = 9..12;
     pub const RATES: Range<usize> = 12..15;
 
+    /// The state layout (the default, what the baselines read).
     pub fn new(lidar_rays: usize) -> Self {
-        ObservationLayout { lidar_rays }
+        ObservationLayout { lidar_rays, kind: ObservationKind::State, patch: 0 }
+    }
+
+    /// The layout of `kind` with `lidar_rays` rays and a `patch` x `patch` seen patch.
+    pub fn of(kind: ObservationKind, lidar_rays: usize, patch: usize) -> Self {
+        ObservationLayout { lidar_rays, kind, patch: if kind == ObservationKind::State { 0 } else { patch } }
     }
 
     /// Length of the observation vector.
     pub fn len(&self) -> usize {
-        STATE_LEN + self.lidar_rays
+        STATE_LEN + self.lidar_rays + self.patch * self.patch
+    }
+
+    /// Indices of the seen patch (empty without one).
+    pub fn patch_range(&self) -> Range<usize> {
+        let a = STATE_LEN + self.lidar_rays;
+        a..a + self.patch * self.patch
+    }
+
+    /// An error unless this is the state layout (what a pilot reading positions needs).
+    pub fn require_state(&self, who: &str) -> Result<()> {
+        if self.kind != ObservationKind::State {
+            return Err(config_err(format!(
+                "{who} reads the \"state\" observation; this env has observation={:?} (make it with observation=\"state\")",
+                self.kind.name()
+            )));
+        }
+        Ok(())
     }
 
     /// Never empty: the state part is always there.
@@ -91,16 +181,45 @@ impl ObservationLayout {
         STATE_LEN..STATE_LEN + self.lidar_rays
     }
 
-    /// Indices of `slice`.
+    /// Indices of `slice` (the lidar ranges for a slice this layout does not have).
     pub fn range(&self, slice: Slice) -> Range<usize> {
-        match STATE_SLICES.iter().position(|s| s.0 == slice) {
-            Some(k) => 3 * k..3 * k + 3,
-            None => self.ranges(),
+        if slice == Slice::SeenPatch {
+            return self.patch_range();
         }
+        self.slices().into_iter().find(|s| s.slice == slice).map_or_else(|| self.ranges(), |s| s.range)
     }
 
     /// Every slice in order, with its indices, unit and bounds.
     pub fn slices(&self) -> Vec<SliceInfo> {
+        if self.kind == ObservationKind::Egocentric {
+            let mut v = Vec::with_capacity(EGO_SLICES.len() + 2);
+            let mut at = 0;
+            for &(slice, name, n, unit, low, high, doc) in &EGO_SLICES {
+                v.push(SliceInfo { slice, name, range: at..at + n, unit, low, high, doc });
+                at += n;
+            }
+            v.push(SliceInfo {
+                slice: Slice::Ranges,
+                name: "ranges",
+                range: self.ranges(),
+                unit: "1",
+                low: 0.0,
+                high: 1.0,
+                doc: "range of ray k (at yaw + 2 pi k / n, k = 0 straight ahead) over lidar_range",
+            });
+            if self.patch > 0 {
+                v.push(SliceInfo {
+                    slice: Slice::SeenPatch,
+                    name: "seen_patch",
+                    range: self.patch_range(),
+                    unit: "1",
+                    low: 0.0,
+                    high: 1.0,
+                    doc: "seen map around the drone, heading frame, 2 m cells: 1 where the lidar has seen a building (or outside the bounds); row r (backward to forward), column c (right to left) at r * side + c",
+                });
+            }
+            return v;
+        }
         let mut v: Vec<SliceInfo> = STATE_SLICES
             .iter()
             .enumerate()
@@ -162,8 +281,14 @@ impl ObservationLayout {
 
     /// The drone's state as an observation of this layout gives it (position, velocity,
     /// attitude, rates), the target it implies (position + target offset) and the lidar ranges;
-    /// an error names the length expected.
+    /// an error names the length expected (and a layout other than the state one).
     pub fn read<'a>(&self, obs: &'a [f32]) -> Result<(State, [f64; 3], &'a [f32])> {
+        if self.kind != ObservationKind::State {
+            return Err(Error::Action(format!(
+                "this reader needs the \"state\" observation, not {:?} (make the env with observation=\"state\")",
+                self.kind.name()
+            )));
+        }
         if obs.len() < self.len() {
             return Err(Error::Action(format!(
                 "obs has {} values; expected at least {} ({STATE_LEN} state values + {} lidar rays)",
@@ -185,6 +310,75 @@ impl ObservationLayout {
         let tg = pos + v(Self::TARGET_OFFSET);
         let s = State { pos_world: pos, vel_world: v(Self::VELOCITY), euler: v(Self::ATTITUDE), euler_rates: v(Self::RATES) };
         (s, [tg.x, tg.y, tg.z])
+    }
+}
+
+/// Writes the egocentric vector `out` (its state part, ranges and patch) from the state-layout
+/// observation `state_obs` (noise included, clipped) with `rays` ranges after its state part;
+/// `ceiling_m` is the flight volume's top; `seen` the seen map (already updated with this scan)
+/// when the layout has a patch of side `patch`.
+#[inline]
+pub fn write_egocentric(out: &mut [f32], state_obs: &[f32], rays: usize, ceiling_m: f64, seen: Option<&SeenMap>, patch: usize) {
+    let g = |i: usize| state_obs[i] as f64;
+    let (roll, pitch, yaw) = (g(9), g(10), g(11));
+    let (sy, cy) = yaw.sin_cos();
+    // world to heading frame: forward = (cos, sin), left = (-sin, cos)
+    let fwd = |x: f64, y: f64| (cy * x + sy * y, -sy * x + cy * y);
+    let (ox, oy, oz) = (g(3), g(4), g(5));
+    let d = (ox * ox + oy * oy + oz * oz).sqrt();
+    let (fx, fy) = fwd(ox, oy);
+    if d > 0.0 {
+        out[0] = (fx / d) as f32;
+        out[1] = (fy / d) as f32;
+        out[2] = (oz / d) as f32;
+    } else {
+        out[0] = 0.0;
+        out[1] = 0.0;
+        out[2] = 0.0;
+    }
+    out[3] = (d.ln_1p() as f32) / EGO_LOG_DISTANCE_SCALE;
+    let (vx, vy) = fwd(g(6), g(7));
+    out[4] = vx as f32 / EGO_SPEED_SCALE;
+    out[5] = vy as f32 / EGO_SPEED_SCALE;
+    out[6] = state_obs[8] / EGO_SPEED_SCALE;
+    out[7] = (roll / std::f64::consts::PI) as f32;
+    out[8] = (pitch / std::f64::consts::PI) as f32;
+    out[9] = sy as f32;
+    out[10] = cy as f32;
+    out[11] = state_obs[12] / EGO_SPEED_SCALE;
+    out[12] = state_obs[13] / EGO_SPEED_SCALE;
+    out[13] = state_obs[14] / EGO_SPEED_SCALE;
+    out[14] = (g(2) / ceiling_m) as f32;
+    let mut k = 0;
+    for &(_, _, n, _, low, high, _) in &EGO_SLICES {
+        for v in &mut out[k..k + n] {
+            *v = if v.is_nan() { 0.0 } else { v.clamp(low, high) };
+        }
+        k += n;
+    }
+    out[EGO_STATE_LEN..EGO_STATE_LEN + rays].copy_from_slice(&state_obs[STATE_LEN..STATE_LEN + rays]);
+    if let Some(map) = seen {
+        let base = EGO_STATE_LEN + rays;
+        let h = (patch as f64 - 1.0) / 2.0;
+        let (px, py) = (g(0), g(1));
+        // each patch cell: occupied when any of its four quarter-cell centres is
+        let q = PATCH_CELL_M / 4.0;
+        for r in 0..patch {
+            for c in 0..patch {
+                let f = (r as f64 - h) * PATCH_CELL_M;
+                let l = (c as f64 - h) * PATCH_CELL_M;
+                let mut occ = false;
+                for (df, dl) in [(-q, -q), (-q, q), (q, -q), (q, q)] {
+                    let (a, b) = (f + df, l + dl);
+                    let p = [px + cy * a - sy * b, py + sy * a + cy * b];
+                    if map.occupied_at(p) {
+                        occ = true;
+                        break;
+                    }
+                }
+                out[base + r * patch + c] = if occ { 1.0 } else { 0.0 };
+            }
+        }
     }
 }
 

@@ -11,13 +11,14 @@ use rand_chacha::ChaCha8Rng;
 
 use super::action::{self, ActionType};
 use super::config::EnvConfig;
-use super::observation::ObservationLayout;
+use super::observation::{ObservationKind, ObservationLayout, SEEN_MAP_CELL_M, STATE_LEN, write_egocentric};
+use super::task::{CLEARANCE_TERM_M, ProgressKind, STALL_PROGRESS_M, StartKind, TASK_PATH_CLEARANCE_M, Task, VelocityFrame};
 use super::onboard::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use super::realism::RealismState;
 use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w};
-use crate::world::{CityParams, DRONE_RADIUS_M, Nearby, Scenario, World};
+use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World, point_along};
 
 mod snapshot;
 
@@ -74,6 +75,8 @@ pub struct StepOutcome {
     pub truncated: bool,
     pub is_success: bool,
     pub collision: Option<Collision>,
+    /// Ended by the stall limit (`stall_s`).
+    pub stalled: bool,
 }
 
 /// The env's own generator, ChaCha8 seeded by `reset(seed)`, kept as its seed and position:
@@ -131,6 +134,25 @@ pub struct Env {
     saturated_steps: u64,
     last: Option<StepOutcome>,
     needs_reset: bool,
+    /// The start and target choice of later episodes ([`Env::set_task`]; the config's at first).
+    task: Task,
+    /// The fixed scenario's shortest-path length at the task clearance, when a task needs it.
+    fixed_path_m: Option<f64>,
+    /// The state-layout observation the egocentric one is made from (empty for `state`).
+    scratch: Vec<f32>,
+    /// What the lidar has seen this episode (for the seen patch).
+    seen: Option<Box<SeenMap>>,
+    /// The path-progress distance field of the episode's target (`progress="path"`).
+    geodesic: Option<Arc<Geodesic>>,
+    geo_scratch: Vec<f64>,
+    /// Best progress distance so far and agent steps since it last improved by 1 m (stall).
+    best_distance_m: f64,
+    stall_steps: u64,
+}
+
+/// A uniform draw in [0, 1) from a `u64`.
+fn unit(u: u64) -> f64 {
+    (u >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 impl Env {
@@ -157,6 +179,16 @@ impl Env {
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
+        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n] };
+        let task = cfg.task;
+        let fixed_path_m = match &source {
+            ScenarioSource::Fixed(s, _) if task.target_distance_m.is_some() => {
+                let l = crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m;
+                task.check_path(l, &s.name)?;
+                Some(l)
+            }
+            _ => None,
+        };
         let mut env = Env {
             cfg: Arc::new(cfg),
             source: Arc::new(source),
@@ -180,6 +212,14 @@ impl Env {
             saturated_steps: 0,
             last: None,
             needs_reset: true,
+            task,
+            fixed_path_m,
+            scratch,
+            seen: None,
+            geodesic: None,
+            geo_scratch: Vec::new(),
+            best_distance_m: 0.0,
+            stall_steps: 0,
         };
         env.max_steps = env.time_limit_steps();
         Ok(env)
@@ -282,6 +322,66 @@ impl Env {
             + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.nearby.memory_bytes()
+            + self.scratch.capacity() * std::mem::size_of::<f32>()
+            + self.seen.as_ref().map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
+            + self.geo_scratch.capacity() * std::mem::size_of::<f64>()
+    }
+
+    /// The start and target choice of later episodes.
+    pub fn task(&self) -> Task {
+        self.task
+    }
+
+    /// Sets the start and target choice of every later episode (autoresets included), after
+    /// checking it (a fixed scenario refuses a target distance beyond its shortest path); on an
+    /// error the env is left as it was.
+    pub fn set_task(&mut self, task: Task) -> Result<()> {
+        self.check_task(&task)?;
+        if task.target_distance_m.is_some() && self.fixed_path_m.is_none() {
+            if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
+                self.fixed_path_m = Some(crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m);
+            }
+        }
+        self.task = task;
+        Ok(())
+    }
+
+    /// Checks `task` against this env's source.
+    pub fn check_task(&self, task: &Task) -> Result<()> {
+        task.validate()?;
+        if task.target_distance_m.is_some() {
+            if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
+                let l = match self.fixed_path_m {
+                    Some(l) => l,
+                    None => crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m,
+                };
+                task.check_path(l, &s.name)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The distance the reward's progress term measures: straight, or along the exact
+    /// shortest path (`progress="path"`; straight where the path distance is undefined,
+    /// inside a grown building).
+    pub fn progress_distance_m(&mut self) -> f64 {
+        let euclid = self.distance_m();
+        match &self.geodesic {
+            None => euclid,
+            Some(g) => {
+                let p = self.drone.state.pos_world;
+                let dz = self.scenario.target[2] - p.z;
+                match g.distance([p.x, p.y], &mut self.geo_scratch) {
+                    Some(d) => d.hypot(dz),
+                    None => euclid,
+                }
+            }
+        }
+    }
+
+    /// The seen map of this episode (with a seen patch).
+    pub fn seen_map(&self) -> Option<&SeenMap> {
+        self.seen.as_deref()
     }
 
     /// Whether the episode has ended (or never started) and `reset` is due.
@@ -296,6 +396,19 @@ impl Env {
     /// Starts an episode. With `Some(seed)` the episode is a pure function of the seed and the
     /// actions; with `None` the env's generator goes on from its last seed.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32]> {
+        self.reset_with(seed, None)
+    }
+
+    /// [`Env::reset`] with this episode's start and target choice (`None`: [`Env::task`]); a
+    /// bad task is refused before anything changes.
+    pub fn reset_with(&mut self, seed: Option<u64>, task: Option<Task>) -> Result<&[f32]> {
+        let task = match task {
+            Some(t) => {
+                self.check_task(&t)?;
+                t
+            }
+            None => self.task,
+        };
         if let Some(s) = seed {
             self.rng = ResetRng::seed_from_u64(s);
         }
@@ -316,7 +429,39 @@ impl Env {
             }
             None => self.cfg.params,
         };
-        self.drone = Quadrotor::new(params, Vector3::from(self.scenario.start));
+        if let Some((lo, hi)) = task.target_distance_m {
+            let base = match self.source.as_ref() {
+                ScenarioSource::Fixed(s, _) => s.clone(),
+                ScenarioSource::Random(_) => self.scenario.clone(),
+            };
+            let d = if hi > lo { lo + (hi - lo) * unit(self.rng.next_u64()) } else { lo };
+            let (p, length) = point_along(&base, TASK_PATH_CLEARANCE_M, d)?;
+            self.scenario = if d < length {
+                let mut s = (*base).clone();
+                s.target = [p[0], p[1], base.target[2]];
+                Arc::new(s)
+            } else {
+                base
+            };
+            self.max_steps = self.time_limit_steps();
+        } else if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
+            if !Arc::ptr_eq(s, &self.scenario) {
+                self.scenario = s.clone();
+                self.max_steps = self.time_limit_steps();
+            }
+        }
+        let mut start = self.scenario.start;
+        if task.start == StartKind::Air {
+            start[2] = self.scenario.cruise_altitude_m;
+        }
+        self.drone = Quadrotor::new(params, Vector3::from(start));
+        if self.cfg.progress == ProgressKind::Path {
+            self.geodesic = Some(Arc::new(Geodesic::new(&self.scenario, GEODESIC_CLEARANCE_M)?));
+        }
+        if self.cfg.seen_patch > 0 {
+            let b = self.scenario.bounds;
+            self.seen = Some(Box::new(SeenMap::new(b, self.cfg.lidar_rays, self.cfg.lidar_range_m, SEEN_MAP_CELL_M)?));
+        }
         self.rotor_cmd = [0.0; 4];
         self.action = [0.0; 4];
         if let Some(c) = self.inner.as_mut() {
@@ -324,7 +469,9 @@ impl Env {
         }
         self.steps = 0;
         self.took_off = termination::airborne(self.drone.state.pos_world.z);
-        self.prev_distance_m = self.distance_m();
+        self.prev_distance_m = self.progress_distance_m();
+        self.best_distance_m = self.prev_distance_m;
+        self.stall_steps = 0;
         self.path_length_m = 0.0;
         self.energy_j = 0.0;
         self.saturated_steps = 0;
@@ -351,11 +498,30 @@ impl Env {
         self.action = action::clipped(action);
         let collision_or_success = self.advance();
         self.steps += 1;
-        let (terminated, is_success, collision) = collision_or_success;
+        let (mut terminated, is_success, collision) = collision_or_success;
+        let mut reward = self.reward(is_success, collision);
+        let mut stalled = false;
+        if let Some(limit) = self.cfg.stall_s {
+            if self.prev_distance_m < self.best_distance_m - STALL_PROGRESS_M {
+                self.best_distance_m = self.prev_distance_m;
+                self.stall_steps = 0;
+            } else {
+                self.stall_steps += 1;
+                if !terminated && self.stall_steps as f64 * self.agent_dt_s() >= limit {
+                    terminated = true;
+                    stalled = true;
+                    reward -= self.cfg.crash_penalty;
+                }
+            }
+        }
         let truncated = !terminated && self.truncated();
-        let reward = self.reward(is_success, collision);
         self.write_observation();
-        let out = StepOutcome { reward, terminated, truncated, is_success, collision };
+        if self.cfg.clearance_weight > 0.0 && self.cfg.lidar_rays > 0 {
+            let r = self.cfg.observation_layout().ranges();
+            let nearest = self.obs[r].iter().fold(1.0f32, |a, &b| a.min(b)) as f64 * self.cfg.lidar_range_m;
+            reward -= self.cfg.clearance_weight * (1.0 - nearest / CLEARANCE_TERM_M).max(0.0);
+        }
+        let out = StepOutcome { reward, terminated, truncated, is_success, collision, stalled };
         self.last = Some(out);
         self.needs_reset = terminated || truncated;
         Ok(out)
@@ -386,7 +552,17 @@ impl Env {
                 (out.tf, out.saturated)
             }
             Some(InnerLoops::Velocity(c)) => {
-                let (v, yaw_rate) = action::velocity_setpoints(a);
+                let (mut v, mut yaw_rate) = action::velocity_setpoints(a);
+                match self.cfg.velocity_frame {
+                    VelocityFrame::World => {}
+                    VelocityFrame::Body => {
+                        let (sy, cy) = s.euler.z.sin_cos();
+                        let (f, l) = (v[0], v[1]);
+                        v[0] = cy * f - sy * l;
+                        v[1] = sy * f + cy * l;
+                    }
+                    VelocityFrame::YawHold => yaw_rate = 0.0,
+                }
                 let out = c.step(s, v, yaw_rate);
                 (out.tf, out.saturated)
             }
@@ -446,7 +622,7 @@ impl Env {
     /// `success_reward` on success, minus `crash_penalty` on a crash.
     #[inline]
     fn reward(&mut self, is_success: bool, collision: Option<Collision>) -> f64 {
-        let d = self.distance_m();
+        let d = self.progress_distance_m();
         let progress = self.prev_distance_m - d;
         self.prev_distance_m = d;
         let tf_max = self.cfg.params.tf_max();
@@ -458,13 +634,25 @@ impl Env {
         if collision.is_some() {
             r -= self.cfg.crash_penalty;
         }
+        if self.cfg.time_cost > 0.0 {
+            r -= self.cfg.time_cost * self.agent_dt_s();
+        }
         r
+    }
+
+    /// One agent step, s.
+    #[inline]
+    fn agent_dt_s(&self) -> f64 {
+        self.cfg.substeps() as f64 * DT_S
     }
 
     /// Observation: the slices of [`ObservationLayout`] (position, target minus position,
     /// velocity, Euler angles wrapped to [-pi, pi), Euler rates, then the lidar ranges over the
     /// sensor range).
     fn write_observation(&mut self) {
+        if self.cfg.observation != ObservationKind::State {
+            return self.write_egocentric();
+        }
         let s = &self.drone.state;
         let o = &mut self.obs;
         ObservationLayout::write_state(o, s, &self.scenario.target);
@@ -483,6 +671,34 @@ impl Env {
             r.noise(o);
         }
         ObservationLayout::clip_state(o);
+    }
+
+    /// The egocentric observation: the state one (with its noise) into the scratch buffer, the
+    /// seen map updated from it (as the sensed baseline updates its map from its observation),
+    /// then [`write_egocentric`].
+    fn write_egocentric(&mut self) {
+        let s = &self.drone.state;
+        let o = &mut self.scratch;
+        ObservationLayout::write_state(o, s, &self.scenario.target);
+        let n = self.lidar_dirs.len();
+        if n > 0 {
+            self.world.lidar_scan(
+                s.pos_world.into(),
+                s.euler.z,
+                &self.lidar_dirs,
+                self.cfg.lidar_range_m,
+                &mut o[STATE_LEN..STATE_LEN + n],
+                &mut self.nearby,
+            );
+        }
+        if let Some(r) = self.realism.as_mut() {
+            r.noise(o);
+        }
+        ObservationLayout::clip_state(o);
+        if let Some(m) = self.seen.as_mut() {
+            m.observe([o[0] as f64, o[1] as f64, o[2] as f64], o[11] as f64, &o[STATE_LEN..STATE_LEN + n]);
+        }
+        write_egocentric(&mut self.obs, &self.scratch, n, self.scenario.bounds.max[2], self.seen.as_deref(), self.cfg.seen_patch);
     }
 }
 

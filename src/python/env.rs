@@ -6,10 +6,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, ScenarioChoice, ScenarioSource, StepOutcome, Value};
+use crate::env::{
+    ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, ScenarioChoice, ScenarioSource, StepOutcome, TASK_KEYS, Task, Value,
+    task_from_options,
+};
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
-use crate::world::CityParams;
 
 /// The Rust environment. Use it through ``gymnasium.make("DroneBuildings-v0")``.
 #[pyclass(name = "CoreEnv", module = "drone_buildings._core")]
@@ -125,7 +127,7 @@ pub(crate) fn source_of(choice: &ScenarioChoice) -> ScenarioSource {
         ScenarioChoice::Fixed(s) => {
             ScenarioSource::Fixed(s.clone(), std::sync::Arc::new(crate::world::World::new(s, crate::world::DRONE_RADIUS_M)))
         }
-        ScenarioChoice::Random => ScenarioSource::Random(CityParams::default()),
+        ScenarioChoice::Random(p) => ScenarioSource::Random(*p),
     }
 }
 
@@ -189,7 +191,7 @@ fn env_arguments(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 fn resolve_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Option<PyScenario>> {
     Ok(match crate::env::config::resolve_scenario(&value_from(py, scenario)?)? {
         ScenarioChoice::Fixed(s) => Some(PyScenario { inner: s }),
-        ScenarioChoice::Random => None,
+        ScenarioChoice::Random(_) => None,
     })
 }
 
@@ -205,6 +207,40 @@ pub(crate) fn layout_dict<'py>(py: Python<'py>, layout: &ObservationLayout) -> P
         e.set_item("high", s.high)?;
         e.set_item("doc", s.doc)?;
         d.set_item(s.name, e)?;
+    }
+    Ok(d)
+}
+
+/// A task from `base` and a dict of task options (`None`: no change). Anything but a dict, an
+/// unknown key or a bad value raises ``ConfigError`` naming what is allowed.
+pub(crate) fn task_of(py: Python<'_>, base: Task, options: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Task>> {
+    let Some(o) = options.filter(|o| !o.is_none()) else { return Ok(None) };
+    let Ok(d) = o.cast::<PyDict>() else {
+        return Err(Error::Config(format!(
+            "reset options must be a dict of {} (or None), got {}",
+            TASK_KEYS.join(", "),
+            o.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+        .into());
+    };
+    let mut values = Vec::with_capacity(d.len());
+    for (k, v) in d.iter() {
+        let key = match k.cast::<PyString>() {
+            Ok(s) => s.to_str()?.to_string(),
+            Err(_) => k.repr()?.to_string(),
+        };
+        values.push((key, value_from(py, &v)?));
+    }
+    Ok(Some(task_from_options(base, &values)?))
+}
+
+/// A task as the dict Python reads.
+pub(crate) fn task_dict<'py>(py: Python<'py>, t: &Task) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("start", t.start.name())?;
+    match t.target_distance_m {
+        None => d.set_item("target_distance", py.None())?,
+        Some(r) => d.set_item("target_distance", r)?,
     }
     Ok(d)
 }
@@ -234,6 +270,9 @@ impl PyCoreEnv {
         d.set_item(intern!(py, "path_length"), self.env.path_length_m())?;
         d.set_item(intern!(py, "energy"), self.env.energy_j())?;
         d.set_item(intern!(py, "time"), self.env.time_s())?;
+        if self.env.config().stall_s.is_some() {
+            d.set_item(intern!(py, "stalled"), out.is_some_and(|o| o.stalled))?;
+        }
         Ok(d)
     }
 }
@@ -251,14 +290,21 @@ impl PyCoreEnv {
         Ok(PyCoreEnv { env, render_mode: args.render_mode })
     }
 
-    /// Starts an episode; returns ``(observation, info)``.
-    #[pyo3(signature = (seed = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
+    /// Starts an episode; returns ``(observation, info)``. ``options``: this episode's
+    /// ``start`` and ``target_distance`` (as the env arguments take them), or ``None``.
+    #[pyo3(signature = (seed = None, options = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        options: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
         let seed = match seed {
             Some(s) if !s.is_none() => Some(seed_from(s, "seed")?),
             _ => None,
         };
-        self.env.reset(seed)?;
+        let task = task_of(py, self.env.task(), options)?;
+        self.env.reset_with(seed, task)?;
         let obs = PyArray1::from_slice(py, self.env.observation());
         Ok((obs, self.info(py, None)?))
     }
@@ -302,6 +348,21 @@ impl PyCoreEnv {
             Ok(((a.len() / n) as u64, episodes, t0.elapsed().as_secs_f64()))
         })
         .map_err(PyErr::from)
+    }
+
+    /// Sets ``start`` and / or ``target_distance`` for every later episode (a curriculum's
+    /// knob); a bad value raises ``ConfigError`` and changes nothing.
+    #[pyo3(signature = (**kwargs))]
+    fn set_task(&mut self, py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        if let Some(t) = task_of(py, self.env.task(), kwargs.map(|d| d.as_any()))? {
+            self.env.set_task(t)?;
+        }
+        Ok(())
+    }
+
+    /// The task of later episodes: ``{"start": ..., "target_distance": None | (low, high)}``.
+    fn task<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        task_dict(py, &self.env.task())
     }
 
     /// An exact copy: the same configuration and the same point of the same episode (the

@@ -179,6 +179,10 @@ impl PyCoreVecEnv {
         d.set_item(intern!(py, "_energy"), mask)?;
         d.set_item(intern!(py, "time"), column(py, rows, |r| r.time_s))?;
         d.set_item(intern!(py, "_time"), mask)?;
+        if self.inner.envs()[0].config().stall_s.is_some() {
+            d.set_item(intern!(py, "stalled"), column(py, rows, |r| r.stalled))?;
+            d.set_item(intern!(py, "_stalled"), mask)?;
+        }
         if rows.iter().any(|r| r.collision_kind != 0) {
             let none = py.None();
             let names: Vec<Py<PyAny>> = rows
@@ -210,12 +214,30 @@ impl PyCoreVecEnv {
         d.set_item(intern!(py, "was_reset"), column(py, rows, |r| r.was_reset))?;
         d.set_item(intern!(py, "collision_kind"), column(py, rows, |r| r.collision_kind))?;
         d.set_item(intern!(py, "collision_building"), column(py, rows, |r| r.collision_building))?;
+        if self.inner.envs()[0].config().stall_s.is_some() {
+            d.set_item(intern!(py, "stalled"), column(py, rows, |r| r.stalled))?;
+        }
         Ok(d)
     }
 
     /// Same-step mode: the (N, obs_len) last observations of the episodes that just ended.
     fn final_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
         array2(py, self.inner.final_observations(), self.inner.num_envs(), self.inner.observation_len())
+    }
+
+    /// Sets ``start`` and / or ``target_distance`` for every env's later episodes, autoresets
+    /// included (a curriculum's knob); a bad value raises ``ConfigError`` and changes nothing.
+    #[pyo3(signature = (**kwargs))]
+    fn set_task(&mut self, py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        if let Some(t) = super::env::task_of(py, self.inner.task(), kwargs.map(|d| d.as_any()))? {
+            self.inner.set_task(t)?;
+        }
+        Ok(())
+    }
+
+    /// The task of later episodes (env 0's; ``set_task`` sets every env's).
+    fn task<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        super::env::task_dict(py, &self.inner.task())
     }
 
     /// One env's observation slices (see ``CoreEnv.observation_layout``).

@@ -3,7 +3,7 @@
 //! scenario checks share it.
 
 /// An axis-aligned rectangle `[x0, x1] x [y0, y1]`, m.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rect {
     pub x0: f64,
     pub y0: f64,

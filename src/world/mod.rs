@@ -6,6 +6,7 @@
 
 pub(crate) mod city;
 pub(crate) mod collision;
+pub(crate) mod geodesic;
 pub(crate) mod geometry;
 pub(crate) mod scenario;
 pub(crate) mod seen;
@@ -13,6 +14,7 @@ pub(crate) mod shortest_path;
 
 pub use city::{CityParams, MAX_CITY_BLOCKS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
+pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
 pub use geometry::{Rect, dist2, polyline_length};
 pub use scenario::{BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_TOML_BYTES, PAPER_CITY, Scenario, read_toml_file};
 pub use seen::{MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap};

@@ -27,7 +27,7 @@ pub const MIN_THICKNESS_M: f64 = 0.02;
 const EMPTY: u32 = u32::MAX;
 
 /// The hit box of one occupied cell.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SeenCell {
     pub ix: usize,
     pub iy: usize,
@@ -36,7 +36,7 @@ pub struct SeenCell {
 }
 
 /// The occupancy grid of what the lidar has seen.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SeenMap {
     bounds: Bounds,
     origin: [f64; 2],
@@ -137,6 +137,38 @@ impl SeenMap {
         ix < self.nx && iy < self.ny && self.grid[iy * self.nx + ix] != EMPTY
     }
 
+    /// Whether `p` lies in an occupied cell; a point outside the grid counts as occupied (the
+    /// bounds are walls).
+    pub fn occupied_at(&self, p: [f64; 2]) -> bool {
+        match self.cell_of(p) {
+            Some((ix, iy)) => self.grid[iy * self.nx + ix] != EMPTY,
+            None => true,
+        }
+    }
+
+    /// Whether the map's parts agree with each other (grid size, cell indices, directions): what
+    /// a map read back from bytes must satisfy before it is used.
+    pub fn consistent(&self) -> bool {
+        self.grid.len() == self.nx * self.ny
+            && self.cell_m.is_finite()
+            && self.cell_m > 0.0
+            && self.range_m.is_finite()
+            && self.range_m > 0.0
+            && self.grid.iter().all(|&g| g == EMPTY || (g as usize) < self.cells.len())
+            && self.cells.iter().enumerate().all(|(i, c)| {
+                c.ix < self.nx && c.iy < self.ny && self.grid[c.iy * self.nx + c.ix] == i as u32
+            })
+            && self.changed.iter().all(|&c| (c as usize) < self.cells.len())
+    }
+
+    /// Bytes held on the heap (grid, cells, directions).
+    pub fn memory_bytes(&self) -> usize {
+        self.grid.capacity() * 4
+            + self.cells.capacity() * std::mem::size_of::<SeenCell>()
+            + self.dirs.capacity() * 16
+            + self.changed.capacity() * 4
+    }
+
     /// The occupied cells, in the order they were first seen.
     pub fn cells(&self) -> &[SeenCell] {
         &self.cells
@@ -169,8 +201,16 @@ impl SeenMap {
             return 0;
         }
         let n = ranges.len().min(self.dirs.len());
-        let pts: Vec<[f64; 2]> = self.hit_points(pos, yaw, &ranges[..n]).collect();
-        for p in pts {
+        let (sy, cy) = yaw.sin_cos();
+        // the points of `hit_points`, computed in place (no allocation per scan)
+        for k in 0..n {
+            let v = ranges[k];
+            if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+                continue;
+            }
+            let (c, s) = self.dirs[k];
+            let d = v as f64 * self.range_m;
+            let p = [pos[0] + d * (cy * c - sy * s), pos[1] + d * (sy * c + cy * s)];
             self.hits += 1;
             let Some((ix, iy)) = self.cell_of(p) else { continue };
             let g = iy * self.nx + ix;

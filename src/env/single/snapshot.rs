@@ -16,12 +16,13 @@ use super::{Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
 use crate::env::action::ActionType;
 use crate::env::config::EnvConfig;
 use crate::env::realism::RealismState;
+use crate::env::task::{ProgressKind, Task};
 use crate::error::{Error, Result};
 use crate::model::Quadrotor;
-use crate::world::{CityParams, DRONE_RADIUS_M, Scenario, World};
+use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Scenario, SeenMap, World};
 
 /// First bytes of every env snapshot; the last byte is the layout's version.
-pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x02";
+pub const SNAPSHOT_TAG: &[u8; 8] = b"DBENVS\x00\x03";
 
 /// Largest snapshot read back (the scenario limits keep real ones far below it).
 pub const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
@@ -109,6 +110,10 @@ pub(crate) struct EpisodeSnapshot<'a> {
     saturated_steps: u64,
     last: Option<StepOutcome>,
     needs_reset: bool,
+    task: Task,
+    seen: Option<Cow<'a, SeenMap>>,
+    best_distance_m: f64,
+    stall_steps: u64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -173,8 +178,8 @@ impl Env {
     pub(crate) fn episode_snapshot(&self) -> EpisodeSnapshot<'_> {
         EpisodeSnapshot {
             scenario: match self.source.as_ref() {
-                ScenarioSource::Fixed(..) => None,
-                ScenarioSource::Random(_) => Some(Cow::Borrowed(self.scenario.as_ref())),
+                ScenarioSource::Fixed(s, _) if Arc::ptr_eq(s, &self.scenario) => None,
+                _ => Some(Cow::Borrowed(self.scenario.as_ref())),
             },
             rng: self.rng,
             drone: Cow::Borrowed(&self.drone),
@@ -192,6 +197,10 @@ impl Env {
             saturated_steps: self.saturated_steps,
             last: self.last,
             needs_reset: self.needs_reset,
+            task: self.task,
+            seen: self.seen.as_deref().map(Cow::Borrowed),
+            best_distance_m: self.best_distance_m,
+            stall_steps: self.stall_steps,
         }
     }
 
@@ -207,7 +216,15 @@ impl Env {
                 let w = Arc::new(World::new(&s, DRONE_RADIUS_M));
                 (Arc::new(s), w)
             }
-            (ScenarioSource::Fixed(..), Some(_)) => return Err(bad("a fixed scenario with a city of its own")),
+            // a task's target on the fixed map: the same buildings and bounds, its own target
+            (ScenarioSource::Fixed(f, w), Some(s)) => {
+                let s = s.into_owned();
+                if s.buildings != f.buildings || s.bounds != f.bounds {
+                    return Err(bad("a fixed scenario with a city of its own"));
+                }
+                s.validate().map_err(bad)?;
+                (Arc::new(s), w.clone())
+            }
             (ScenarioSource::Random(_), None) => return Err(bad("a random-city env without its city")),
         };
         if ep.obs.len() != cfg.observation_len() {
@@ -282,6 +299,20 @@ impl Env {
         if ep.max_steps == 0 {
             return Err(bad("a time limit of 0 steps"));
         }
+        self.check_task(&ep.task).map_err(bad)?;
+        if !(ep.best_distance_m.is_finite() && ep.best_distance_m >= 0.0) {
+            return Err(bad("a negative or non-finite best distance"));
+        }
+        let seen = match ep.seen {
+            None if cfg.seen_patch == 0 || ep.needs_reset => None,
+            Some(m) if cfg.seen_patch > 0 && m.consistent() && m.bounds() == &scenario.bounds => Some(Box::new(m.into_owned())),
+            _ => return Err(bad("a seen map that does not fit the configuration or the scenario")),
+        };
+        let geodesic = if cfg.progress == ProgressKind::Path && !ep.needs_reset {
+            Some(Arc::new(Geodesic::new(&scenario, GEODESIC_CLEARANCE_M).map_err(bad)?))
+        } else {
+            None
+        };
         // every check passed: nothing below can fail
         self.scenario = scenario;
         self.world = world;
@@ -302,6 +333,11 @@ impl Env {
         self.saturated_steps = ep.saturated_steps;
         self.last = ep.last;
         self.needs_reset = ep.needs_reset;
+        self.task = ep.task;
+        self.seen = seen;
+        self.geodesic = geodesic;
+        self.best_distance_m = ep.best_distance_m;
+        self.stall_steps = ep.stall_steps;
         Ok(())
     }
 }
