@@ -107,7 +107,7 @@ class PlannerPidPolicy:
     the settings the last ``reset`` chose.
     """
 
-    env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100}
+    env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100, "observation": "state"}
 
     def __init__(self, algorithm: str = "hybrid", speed: float = 1.0, online_tuning: bool = False, seed: int = 0,
                  *, tune: bool = False, gains: Mapping[str, float] | None = None, clearance: float = 2.0,

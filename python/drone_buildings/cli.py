@@ -194,6 +194,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 PAPER_PLANNERS = ("cpso", "firefly", "bees", "hybrid")
+PAPER_CASES = ("case1", "case2")
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -205,11 +206,24 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from drone_buildings.evaluate import evaluate
     from drone_buildings.report import report
 
+    from drone_buildings.planning import compare_planners, format_compare_table
+
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with progress(args, total=2 * len(PAPER_PLANNERS) * args.plan_seeds, desc="paper: plans", unit="plan") as bar:
+        compared = compare_planners(PAPER_CASES, PAPER_PLANNERS, seeds=args.plan_seeds, progress=bar)
+    table = format_compare_table(compared)
+    print(f"The planners as the paper compares them, {args.plan_seeds} seeds each: each one's own result "
+          "(its best path before the polish step), then after the polish step (shortcut + pattern search, "
+          "not in the paper), mean +- standard deviation over the seeds:")
+    print(table)
+    print()
+    (out / "planners.md").write_text(table + "\n")
+    (out / "planners.json").write_text(json.dumps(compared, indent=1))
     rows = []
     lines = []
     bar = progress(args, total=2 * len(PAPER_PLANNERS), desc="paper: flights", unit="flight")
-    for case in ("case1", "case2"):
+    for case in PAPER_CASES:
         for alg in PAPER_PLANNERS:
             status(bar, f"{case} {alg}")
             env = gym.make("DroneBuildings-v0", scenario=case)
@@ -224,7 +238,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
                          f"{info['time']:6.1f} s, success {info['is_success']}, contact {info['collision']}")
             bar.update()
     bar.close()
-    print("Planned and flown paths:")
+    print(f"Planned (polished, seed {args.seed}) and flown paths:")
     print("\n".join(lines))
     print()
     print("Table 7 of the paper, with our flights below its rows:")
@@ -234,9 +248,10 @@ def cmd_paper(args: argparse.Namespace) -> int:
                        out=str(out / "results"), progress=verbosity(args) >= 0)
     with progress(args, desc="paper: report", unit="picture") as bar:
         written = report(str(out / "results"), str(out / "report"), progress=bar)
-    wrote(args, f"{plural(len(records), 'record')} to {out / 'results' / RESULTS_JSONL} and "
+    wrote(args, f"the planner table to {out / 'planners.md'} (and .json), "
+          f"{plural(len(records), 'record')} to {out / 'results' / RESULTS_JSONL} and "
           f"{plural(len(written), 'file')} to {folder(out / 'report')} (open {out / 'report' / 'index.html'})",
-          [out / "results" / RESULTS_JSONL, *written])
+          [out / "planners.md", out / "planners.json", out / "results" / RESULTS_JSONL, *written])
     return 0
 
 
@@ -314,11 +329,15 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_bench)
 
     pp = command("paper", "the main job: the four planners with the PID on case1 and case2, Table 7 and the report",
-                 "The main job: each of the four planners with the PID controller, flown through the env on "
-                 "the paper's two cases; prints the paths and the comparison in the form of the paper's "
-                 "Table 7, then writes the evaluation records (OUT/results/) and the report (OUT/report/).")
+                 "The main job: first the four planners as the paper compares them, each one's own result "
+                 "before the polish step beside the polished one, over --plan-seeds seeds (OUT/planners.md); "
+                 "then each with the PID controller, flown through the env on the paper's two cases; prints the "
+                 "paths and the comparison in the form of the paper's Table 7, then writes the evaluation "
+                 "records (OUT/results/) and the report (OUT/report/).")
     pp.add_argument("--out", default="paper", help="folder for the results and the report (default paper/)")
     pp.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1, as the paper)")
+    pp.add_argument("--plan-seeds", type=int, default=10,
+                    help="seeds per case and planner in the planner table (default 10)")
     pp.add_argument("--online", action="store_true", help="tune the gains online")
     pp.add_argument("--seed", type=int, default=0, help="reset and planner seed of the flights (default 0)")
     pp.add_argument("--episodes", type=int, default=3, help="evaluation episodes per planner and case (default 3)")

@@ -388,3 +388,60 @@ def format_bench_table(rows: list[dict[str, Any]]) -> str:
 
 
 __all__ = ["ALGORITHMS", "METAHEURISTICS", "PlanResult", "bench_planners", "format_bench_table", "plan", "plot_plan"]
+
+
+def compare_planners(cases: Sequence[str] = ("case1", "case2"), algorithms: Sequence[str] = METAHEURISTICS,
+                     seeds: int = 10, iterations: int = 50, population: int = 50,
+                     clearance: float = 2.0, progress: Any = None) -> list[dict[str, Any]]:
+    """Each planner as the paper compares them, over ``seeds`` seeds per case: its own result
+    before the polish step (the metaheuristic's best path, ``plan(..., polish=False)``: length,
+    gap to the exact optimum, collision-free rate, evaluations until its best cost was within
+    1% of its final best, planning time) beside the polished result (the same run followed by
+    the polish step, shortcut + pattern search, docs/architecture.md). One dict per (case,
+    algorithm) with each quantity's mean and standard deviation over the seeds."""
+    if not isinstance(seeds, int) or seeds < 1:
+        raise _core.ConfigError(f"seeds must be an integer >= 1, got {seeds!r}")
+    rows = []
+    for case in cases:
+        sc = _scenario(case)
+        for alg in algorithms:
+            raw: dict[str, list[float]] = {k: [] for k in ("length", "gap", "free", "evals_1pct", "ms")}
+            pol: dict[str, list[float]] = {k: [] for k in ("length", "gap", "free", "ms", "polish_evals")}
+            for seed in range(seeds):
+                r = plan(sc, alg, seed=seed, iterations=iterations, population=population, clearance=clearance,
+                         polish=False)
+                p = plan(sc, alg, seed=seed, iterations=iterations, population=population, clearance=clearance)
+                opt = p.optimal_length if p.optimal_length else float("nan")
+                raw["length"].append(r.length)
+                raw["gap"].append(r.length / opt - 1)
+                raw["free"].append(float(r.collision_free))
+                raw["evals_1pct"].append(r.evaluations_to_1pct)
+                raw["ms"].append(1e3 * r.seconds)
+                pol["length"].append(p.length)
+                pol["gap"].append(p.length / opt - 1)
+                pol["free"].append(float(p.collision_free))
+                pol["ms"].append(1e3 * p.seconds)
+                pol["polish_evals"].append(p.polish_evaluations)
+                if progress is not None:
+                    progress.update()
+            stat = lambda v: (float(np.mean(v)), float(np.std(v)))  # noqa: E731
+            rows.append({"case": case, "algorithm": alg, "seeds": seeds, "optimal": opt,
+                         "raw": {k: stat(v) for k, v in raw.items()},
+                         "polished": {k: stat(v) for k, v in pol.items()}})
+    return rows
+
+
+def format_compare_table(rows: list[dict[str, Any]]) -> str:
+    """The table of ``compare_planners`` (Markdown): per case and planner, its own result before
+    the polish step, then after it, mean +- standard deviation over the seeds."""
+    pm = lambda s, f: f"{s[0]:{f}} +- {s[1]:{f}}"  # noqa: E731
+    head = ("| case | planner | seeds | own length (m) | own gap (%) | own collision-free | own evals to 1% "
+            "| own time (ms) | + polish: length (m) | + polish: gap (%) | + polish: time (ms) |")
+    out = [head, "|" + "---|" * 11]
+    for r in rows:
+        a, b = r["raw"], r["polished"]
+        out.append(f"| {r['case']} | {r['algorithm']} | {r['seeds']} | {pm(a['length'], '.2f')} | "
+                   f"{pm((100 * a['gap'][0], 100 * a['gap'][1]), '.2f')} | {100 * a['free'][0]:.0f}% | "
+                   f"{pm(a['evals_1pct'], '.0f')} | {pm(a['ms'], '.2f')} | {pm(b['length'], '.2f')} | "
+                   f"{pm((100 * b['gap'][0], 100 * b['gap'][1]), '.3f')} | {pm(b['ms'], '.2f')} |")
+    return "\n".join(out)
