@@ -94,6 +94,8 @@ class Scenario:
         height_max: float = 60.0,
         ceiling: float = 12.0,
         cruise_altitude: float = 5.0,
+        setback: float = 3.0,
+        walls: float = 0.0,
     ) -> Scenario: ...
     def to_toml(self) -> str: ...
     @property
@@ -141,6 +143,16 @@ class _EnvArguments(TypedDict, total=False):
     randomize: float | dict[str, float] | None
     motor_tau: float | None
     obs_noise: dict[str, float] | None
+    observation: Literal["state", "egocentric"]
+    seen_patch: int
+    velocity_frame: Literal["world", "body", "yaw_hold"]
+    start: Literal["ground", "air"]
+    target_distance: float | tuple[float, float] | None
+    progress: Literal["euclidean", "path"]
+    time_cost: float
+    clearance_weight: float
+    stall_s: float | None
+    city: dict[str, float] | None
     render_mode: Literal["human", "rgb_array"] | None
     # env-arguments:end
 
@@ -169,7 +181,12 @@ class CoreEnv:
     def __new__(cls, **kwargs: Unpack[_EnvArguments]) -> CoreEnv:
         """An env from the keyword arguments of ``DroneBuildings-v0``; an unknown or invalid
         one raises ``ConfigError``."""
-    def reset(self, seed: int | None = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
+    def set_task(self, **kwargs: Any) -> None: ...
+    def task(self) -> dict[str, Any]: ...
+    def progress_distance(self) -> float: ...
     def step(
         self, action: Any
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]: ...
@@ -238,6 +255,8 @@ class CoreVecEnv:
     ) -> CoreVecEnv:
         """``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``."""
     def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def set_task(self, **kwargs: Any) -> None: ...
+    def task(self) -> dict[str, Any]: ...
     def step(
         self, actions: Any
     ) -> tuple[

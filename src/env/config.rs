@@ -131,6 +131,8 @@ const CITY_KEYS: &[Key] = &[
     key("height_max", 1.0e5, "m", "tallest building (60)"),
     key("ceiling", 1.0e5, "m", "ceiling of the flight volume (12)"),
     key("cruise_altitude", 1.0e5, "m", "cruise and target altitude, below the ceiling (5)"),
+    key("setback", 1.0e5, "m", "largest setback of a building from each side of its block, below half of block_min (3)"),
+    key("walls", 1.0, "", "probability that the east-west street beside a block is closed by a wall square to the target line (0)"),
 ];
 const OBS_NOISE_KEYS: &[Key] = &[
     key("position", 1.0e3, "m", "position noise, standard deviation"),
@@ -879,6 +881,8 @@ pub fn city_params(v: &Value) -> Result<CityParams> {
             "height_max" => &mut p.height_max_m,
             "ceiling" => &mut p.ceiling_m,
             "cruise_altitude" => &mut p.cruise_altitude_m,
+            "setback" => &mut p.setback_max_m,
+            "walls" => &mut p.walls,
             _ => return Err(config_err(format!("unknown city key {k:?}; allowed: {}", names()))),
         };
         *f = n;

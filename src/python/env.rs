@@ -360,6 +360,12 @@ impl PyCoreEnv {
         Ok(())
     }
 
+    /// The distance the reward's progress term measures now, m: straight to the target, or with
+    /// ``progress="path"`` along the exact shortest path (``sqrt(path^2 + dz^2)``).
+    fn progress_distance(&mut self) -> f64 {
+        self.env.progress_distance_m()
+    }
+
     /// The task of later episodes: ``{"start": ..., "target_distance": None | (low, high)}``.
     fn task<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         task_dict(py, &self.env.task())

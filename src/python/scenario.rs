@@ -115,7 +115,7 @@ impl PyScenario {
     #[staticmethod]
     #[pyo3(signature = (seed = None, *, size_x = 360.0, size_y = 200.0, density = 0.7, block_min = 20.0,
         block_max = 45.0, street_min = 8.0, street_max = 16.0, height_min = 15.0, height_max = 60.0,
-        ceiling = 12.0, cruise_altitude = 5.0))]
+        ceiling = 12.0, cruise_altitude = 5.0, setback = 3.0, walls = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn random(
         py: Python<'_>,
@@ -131,6 +131,8 @@ impl PyScenario {
         height_max: f64,
         ceiling: f64,
         cruise_altitude: f64,
+        setback: f64,
+        walls: f64,
     ) -> PyResult<Self> {
         let seed = match seed {
             Some(s) if !s.is_none() => seed_from(s, "seed")?,
@@ -148,6 +150,8 @@ impl PyScenario {
             height_max_m: height_max,
             ceiling_m: ceiling,
             cruise_altitude_m: cruise_altitude,
+            setback_max_m: setback,
+            walls,
         };
         let s = py.detach(|| Scenario::random(seed, &p))?;
         Ok(PyScenario { inner: Arc::new(s) })

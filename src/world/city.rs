@@ -38,6 +38,14 @@ pub struct CityParams {
     pub ceiling_m: f64,
     /// Cruise altitude and target altitude, m (5).
     pub cruise_altitude_m: f64,
+    /// Largest setback of a building from each side of its block, drawn uniformly in
+    /// [0, setback], m (3): large setbacks leave irregular open space between smaller buildings,
+    /// as in the paper city.
+    pub setback_max_m: f64,
+    /// Probability that the east-west street beside a block is closed by a wall across it (a
+    /// face square to the west-east target line), making dead ends (0: none). Cities whose
+    /// target the walls cut off are redrawn.
+    pub walls: f64,
 }
 
 impl Default for CityParams {
@@ -54,6 +62,8 @@ impl Default for CityParams {
             height_max_m: 60.0,
             ceiling_m: 12.0,
             cruise_altitude_m: 5.0,
+            setback_max_m: 3.0,
+            walls: 0.0,
         }
     }
 }
@@ -88,6 +98,15 @@ impl CityParams {
             return bad(format!(
                 "street_min = {} must be at least 6 m (a 2 m clearance on each side plus the drone)",
                 self.street_min_m
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.walls) {
+            return bad(format!("walls = {} must be a probability in [0, 1]", self.walls));
+        }
+        if !(self.setback_max_m.is_finite() && self.setback_max_m >= 0.0 && 2.0 * self.setback_max_m < self.block_min_m) {
+            return bad(format!(
+                "setback = {} must be >= 0 m and less than half of block_min ({} m)",
+                self.setback_max_m, self.block_min_m
             ));
         }
         if !(0.0..=1.0).contains(&self.density) {
@@ -162,9 +181,22 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
         for &(x0, x1) in &bx {
             for &(y0, y1) in &by {
                 if rng.random_bool(p.density) {
-                    let s = [0, 1, 2, 3].map(|_| rng.random_range(0.0..=3.0));
+                    let s = [0, 1, 2, 3].map(|_| rng.random_range(0.0..=p.setback_max_m));
                     let h = rng.random_range(p.height_min_m..=p.height_max_m);
                     buildings.push(Building::new(x0 + s[0], y0 + s[1], x1 - s[2], y1 - s[3], h));
+                }
+            }
+        }
+        // walls across the east-west streets, at a block's middle (drawn only when asked, so
+        // that cities without walls stay what they were)
+        if p.walls > 0.0 {
+            for &(x0, x1) in &bx {
+                for w in by.windows(2) {
+                    if rng.random_bool(p.walls) {
+                        let xm = 0.5 * (x0 + x1);
+                        let h = rng.random_range(p.height_min_m..=p.height_max_m);
+                        buildings.push(Building::new(xm - 1.5, w[0].1, xm + 1.5, w[1].0, h));
+                    }
                 }
             }
         }

@@ -125,3 +125,52 @@ pub fn point_along(scenario: &Scenario, clearance_m: f64, distance_m: f64) -> Re
     let last = *path.waypoints.last().expect("a path holds its start and target");
     Ok((last, path.length_m))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{CityParams, shortest_path};
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn distance_is_the_exact_shortest_path_from_anywhere() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut scratch = Vec::new();
+        let cases = [Scenario::builtin("case1").unwrap(), Scenario::builtin("case2").unwrap(), Scenario::random(3, &CityParams::default()).unwrap()];
+        for s in &cases {
+            for clearance in [GEODESIC_CLEARANCE_M, 2.0] {
+                let g = Geodesic::new(s, clearance).unwrap();
+                let obs = Obstacles::new(s, clearance).unwrap();
+                let target = [s.target[0], s.target[1]];
+                let mut checked = 0;
+                while checked < 40 {
+                    let p = [rng.random_range(s.bounds.min[0]..s.bounds.max[0]), rng.random_range(s.bounds.min[1]..s.bounds.max[1])];
+                    let want = shortest_path(&obs, p, target).ok().map(|r| r.length_m);
+                    let got = g.distance(p, &mut scratch);
+                    match (want, got) {
+                        (Some(w), Some(d)) => assert!((w - d).abs() < 1e-6 * w.max(1.0), "{} at {p:?}: {d} vs {w}", s.name),
+                        (None, None) => {}
+                        (w, d) => panic!("{} at {p:?}: {d:?} vs {w:?}", s.name),
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn point_along_lies_at_its_path_distance() {
+        let s = Scenario::builtin("case1").unwrap();
+        let full = scenario_shortest_path(&s, 2.0).unwrap().length_m;
+        for d in [1.0, 25.0, 100.0, 250.0, full - 1.0] {
+            let (p, l) = point_along(&s, 2.0, d).unwrap();
+            assert!((l - full).abs() < 1e-9);
+            let mut t = s.clone();
+            t.target = [p[0], p[1], s.target[2]];
+            let sub = scenario_shortest_path(&t, 2.0).unwrap().length_m;
+            assert!((sub - d).abs() < 1e-6, "{d}: {sub}");
+        }
+        let (p, _) = point_along(&s, 2.0, full + 10.0).unwrap();
+        assert_eq!(p, [s.target[0], s.target[1]]);
+    }
+}
