@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     model, kw, recurrent = load(args.model)
-    kw = {k: v for k, v in kw.items() if k not in ("target_distance", "max_episode_s")}
+    kw = {k: v for k, v in kw.items() if k not in ("target_distance", "max_episode_s", "city")}
     t0 = time.perf_counter()
     res = {}
     if args.cities:

@@ -156,7 +156,9 @@ def main(argv: list[str] | None = None) -> int:
     dt = time.perf_counter() - t0
     model.save(out / "model.zip")
     # every gym.make argument the agent needs (the evaluation harness reads them)
-    (out / "model.env.json").write_text(json.dumps(kw, indent=1, sort_keys=True))
+    # (not the training cities' parameters: like the scenario, they are the task, not the agent)
+    sidecar = {k: v for k, v in kw.items() if k != "city"}
+    (out / "model.env.json").write_text(json.dumps(sidecar, indent=1, sort_keys=True))
     ok = [ep for ep in model.ep_info_buffer] if model.ep_info_buffer else []
     success = list(model.ep_success_buffer) if model.ep_success_buffer else []
     summary = dict(argv=sys.argv[1:] if argv is None else argv, algo=args.algo, steps=int(model.num_timesteps),

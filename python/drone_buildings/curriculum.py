@@ -83,13 +83,23 @@ class Curriculum:
         return False
 
     def apply(self, env: Any) -> None:
-        """Sets the current level on ``env`` (its ``set_task``, or the unwrapped env's)."""
+        """Sets the current level on ``env``: its ``set_task``, the unwrapped env's, or through
+        ``env_method("set_task", ...)`` on any stable-baselines3 VecEnv (``DummyVecEnv`` and
+        ``SubprocVecEnv`` of single envs, as rl-zoo3 makes them, or the Rust batch)."""
         target = getattr(env, "set_task", None) or getattr(getattr(env, "unwrapped", None), "set_task", None)
-        if target is None and hasattr(env, "venv"):  # an SB3 VecEnvWrapper (VecMonitor, ...)
-            return self.apply(env.venv)
+        if target is None and hasattr(env, "env_method"):
+            env.env_method("set_task", target_distance=self.target_distance)
+            return
         if target is None:
             raise ConfigError(f"{type(env).__name__} has no set_task(target_distance=...)")
         target(target_distance=self.target_distance)
+
+
+def curriculum_callback(levels: Sequence[Any], promote_at: float = 0.8, window: int = 200, verbose: int = 0) -> Any:
+    """``CurriculumCallback(Curriculum(levels, promote_at, window))``: the form rl-zoo3's
+    ``callback:`` entry of a hyperparameter file calls (``drone_buildings.curriculum.curriculum_callback``
+    with these keyword arguments)."""
+    return CurriculumCallback(Curriculum(levels, promote_at=promote_at, window=window), verbose=verbose)
 
 
 def CurriculumCallback(curriculum: Curriculum, verbose: int = 0) -> Any:

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from drone_buildings._core import DroneBuildingsError
-from drone_buildings.env import observation_slice
 from drone_buildings.evaluate.policies import PolicySpec, build_policy
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
@@ -87,8 +86,10 @@ def run_episode(task: Task) -> dict[str, Any]:
         if callable(getattr(policy, "reset", None)):
             policy.reset(env)
         every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
-        position = observation_slice("position")
-        traj = [np.asarray(obs[position], np.float32)]
+        # the drone's position from the env's state: an observation need not hold it
+        # (observation="egocentric"), and under obs_noise it holds a noisy one
+        core = env.unwrapped.core
+        traj = [np.asarray(core.state()[:3], np.float32)]
         state, start = None, np.ones((1,), bool)
         total, steps, info_err = 0.0, 0, None
         while True:
@@ -100,11 +101,11 @@ def run_episode(task: Task) -> dict[str, Any]:
             if info.get("tracking_error") is not None:
                 info_err = max(info_err or 0.0, float(info["tracking_error"]))
             if steps % every == 0:
-                traj.append(np.asarray(obs[position], np.float32))
+                traj.append(np.asarray(core.state()[:3], np.float32))
             if terminated or truncated:
                 break
         if steps % every:
-            traj.append(np.asarray(obs[position], np.float32))
+            traj.append(np.asarray(core.state()[:3], np.float32))
     finally:
         env.close()
     track = getattr(policy, "tracking_error", None)

@@ -2,7 +2,8 @@
 
 - ``random``: uniform actions, drawn from the env's seeded ``np_random``.
 - ``hover``: zero actions (hover thrust for ``rotor`` actions, zero velocity for ``velocity``).
-- ``sb3:<algo>:<path.zip>``: a stable-baselines3 model (``ppo``, ``sac``, ``td3``, ``a2c``),
+- ``sb3:<algo>:<path.zip>``: a stable-baselines3 model (``ppo``, ``sac``, ``td3``, ``a2c``, or
+  sb3-contrib's ``recurrentppo``),
   acting deterministically. A sidecar ``<path>.env.json`` (written by ``examples/train_sb3.py``)
   gives the env kwargs the model was trained with.
 - ``planner-pid:<algorithm>[:key=value,...]``: ``drone_buildings.baselines.PlannerPidPolicy``
@@ -30,7 +31,7 @@ import numpy as np
 
 from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario
 
-SB3_ALGOS = ("ppo", "sac", "td3", "a2c")
+SB3_ALGOS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 SIMPLE_POLICIES = ("random", "hover")
 
 
@@ -80,7 +81,13 @@ class SB3Policy:
                 import stable_baselines3 as sb3
             except ImportError as e:
                 raise ConfigError("sb3 policies need stable-baselines3: pip install 'drone-buildings[sb3]'") from e
-            cls = getattr(sb3, self.algo.upper())
+            if self.algo == "recurrentppo":  # an LSTM policy, from sb3-contrib
+                try:
+                    from sb3_contrib import RecurrentPPO as cls
+                except ImportError as e:
+                    raise ConfigError("sb3:recurrentppo policies need sb3-contrib: pip install 'drone-buildings[sb3]'") from e
+            else:
+                cls = getattr(sb3, self.algo.upper())
             self._model = cls.load(self.path, device="cpu")
         return self._model
 
