@@ -69,7 +69,8 @@ def env_kwargs_for(args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "recurrentppo", "sac"), default="ppo")
-    p.add_argument("--scenario", default="random", help="random (a new city per episode, default), case1, case2 or a .toml path")
+    p.add_argument("--scenario", default="random",
+                   help="random (a new city per episode, default), case1, case2, a .toml path, or a comma-separated list of them")
     p.add_argument("--timesteps", type=int, default=2_000_000)
     p.add_argument("--n-envs", type=int, default=16)
     p.add_argument("--action-type", default="velocity", help="velocity (default), attitude or rotor")
@@ -120,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kw = env_kwargs_for(args)
-    venv = VecMonitor(make_vec_env(n_envs=args.n_envs, scenario=args.scenario, **kw))
+    # a comma-separated list: env i trains on scenario i % len (the batch takes a list)
+    scenario = args.scenario.split(",") if "," in args.scenario else args.scenario
+    venv = VecMonitor(make_vec_env(n_envs=args.n_envs, scenario=scenario, **kw))
     venv.seed(TRAIN_SEED_BASE + 1000 * args.seed)
     net = [int(v) for v in args.net.split(",") if v]
     if args.algo in ("ppo", "recurrentppo"):

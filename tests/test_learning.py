@@ -319,3 +319,30 @@ def test_curriculum_rises_with_success_and_refuses_bad_levels():
         Curriculum([10], promote_at=1.5)
     with pytest.raises(ConfigError, match="window"):
         Curriculum([10], window=0)
+
+
+def test_a_batch_takes_a_list_of_scenarios():
+    v = gym.make_vec("DroneBuildings-v0", num_envs=5, vectorization_mode="vector_entry_point",
+                     scenario=["case1", "random", "case2"], city={"walls": 0.3}, **EGO)
+    obs, _ = v.reset(seed=20)
+    core = v.unwrapped.core
+    names = [core.scenario(i).name for i in range(5)]
+    assert names[0] == names[3] == "paper-city/case1" and names[2] == "paper-city/case2"
+    assert core.scenario(1) == Scenario.random(seed=21, walls=0.3) and core.scenario(4) == Scenario.random(seed=24, walls=0.3)
+    # env 2 is a single case2 env reset with seed 22, step for step
+    single = gym.make("DroneBuildings-v0", scenario="case2", **EGO)
+    o, _ = single.reset(seed=22)
+    assert np.array_equal(obs[2], o)
+    acts = np.random.default_rng(3).uniform(-1, 1, (15, 5, 4)).astype(np.float32)
+    for t in range(15):
+        obs, rew, *_ = v.step(acts[t])
+        o, r, *_ = single.step(acts[t, 2])
+        assert np.array_equal(obs[2], o) and rew[2] == r
+    copy_ = pickle.loads(pickle.dumps(v.unwrapped))
+    assert [copy_.core.scenario(i).name for i in range(5)] == [core.scenario(i).name for i in range(5)]
+    for bad in ([], ["case1"] * 6):
+        with pytest.raises(ConfigError, match="scenario"):
+            gym.make_vec("DroneBuildings-v0", num_envs=5, vectorization_mode="vector_entry_point", scenario=bad)
+    with pytest.raises(ConfigError, match="city"):  # the city argument still needs a random entry... for each fixed one
+        gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                     scenario=["case1", "case2"], city={"walls": 0.3})

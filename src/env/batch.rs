@@ -81,6 +81,8 @@ pub struct VecEnv {
     mode: Autoreset,
     pool: rayon::ThreadPool,
     num_threads: usize,
+    /// Env `i` was made from source `i % num_sources`.
+    num_sources: usize,
 }
 
 impl std::fmt::Debug for VecEnv {
@@ -100,16 +102,29 @@ impl VecEnv {
     /// `num_envs` envs sharing `source` (a fixed scenario's world is shared, not copied), stepped
     /// by `num_threads` threads (0 means one per core).
     pub fn new(cfg: EnvConfig, source: ScenarioSource, num_envs: usize, num_threads: usize, mode: Autoreset) -> Result<Self> {
+        Self::with_sources(cfg, vec![source], num_envs, num_threads, mode)
+    }
+
+    /// A batch over several scenario sources: env `i` takes `sources[i % sources.len()]` (a list
+    /// of scenarios, cities among them, trained on at once); one source is [`VecEnv::new`].
+    pub fn with_sources(cfg: EnvConfig, sources: Vec<ScenarioSource>, num_envs: usize, num_threads: usize, mode: Autoreset) -> Result<Self> {
+        if sources.is_empty() || sources.len() > num_envs.max(1) {
+            return Err(Error::Config(format!(
+                "a batch takes between 1 and num_envs = {num_envs} scenarios, got {}",
+                sources.len()
+            )));
+        }
         if num_envs == 0 || num_envs > MAX_ENVS {
             return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {MAX_ENVS}")));
         }
         if num_threads > 1024 {
             return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")));
         }
-        let first = Env::new(cfg.clone(), source)?;
+        let firsts = sources.into_iter().map(|s| Env::new(cfg.clone(), s)).collect::<Result<Vec<_>>>()?;
         let obs_len = cfg.observation_len();
         let act_len = cfg.action_type.action_len();
-        let envs = vec![first; num_envs];
+        let num_sources = firsts.len();
+        let envs = (0..num_envs).map(|i| firsts[i % num_sources].clone()).collect();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(num_threads)
             .thread_name(|i| format!("drone-buildings-{i}"))
@@ -126,6 +141,7 @@ impl VecEnv {
             mode,
             pool,
             num_threads,
+            num_sources,
         })
     }
 
@@ -276,7 +292,8 @@ pub const VEC_SNAPSHOT_TAG: &[u8; 8] = b"DBVECS\x00\x03";
 #[derive(Serialize, Deserialize)]
 struct VecSnapshot<'a> {
     cfg: Cow<'a, EnvConfig>,
-    source: SourceSnapshot<'a>,
+    /// Env `i`'s source is `sources[i % sources.len()]`.
+    sources: Vec<SourceSnapshot<'a>>,
     mode: Autoreset,
     num_threads: usize,
     envs: Vec<EpisodeSnapshot<'a>>,
@@ -292,7 +309,7 @@ impl VecEnv {
         let first = &self.envs[0];
         let snap = VecSnapshot {
             cfg: Cow::Borrowed(first.config()),
-            source: SourceSnapshot::of(first.source()),
+            sources: self.envs[..self.num_sources].iter().map(|e| SourceSnapshot::of(e.source())).collect(),
             mode: self.mode,
             num_threads: self.num_threads,
             envs: self.envs.iter().map(|e| e.episode_snapshot()).collect(),
@@ -310,8 +327,8 @@ impl VecEnv {
         let bad = |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
         let n = snap.envs.len();
         let cfg = snap.cfg.into_owned();
-        let source = snap.source.into_source()?;
-        let mut v = VecEnv::new(cfg, source, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
+        let sources = snap.sources.into_iter().map(|s| s.into_source()).collect::<Result<Vec<_>>>()?;
+        let mut v = VecEnv::with_sources(cfg, sources, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
             .map_err(|e| bad(e.to_string()))?;
         let rows_ok = snap.rows.len() == n;
         if snap.obs.len() != v.obs.len() || snap.final_obs.len() != v.final_obs.len() || !rows_ok {

@@ -4,7 +4,7 @@
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyString, PyTuple};
+use pyo3::types::{PyBytes, PyDict, PyList, PyString, PyTuple};
 
 use super::env::{arguments_from, source_of};
 use super::scenario::{PyScenario, seed_from};
@@ -123,9 +123,48 @@ impl PyCoreVecEnv {
             return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
         }
         let num_threads = threads_from(num_threads)?;
-        let args = arguments_from(py, kwargs, &["num_envs", "num_threads"])?;
-        let source = source_of(&args.scenario);
-        let inner = py.detach(|| VecEnv::new(args.config, source, num_envs as usize, num_threads, mode))?;
+        // a list of scenarios: env i takes scenario i % len (each parsed with the same arguments)
+        let list = match kwargs.map(|d| d.get_item("scenario")).transpose()?.flatten() {
+            Some(v) if v.cast::<PyList>().is_ok() || v.cast::<PyTuple>().is_ok() => Some(v.try_iter()?.collect::<PyResult<Vec<_>>>()?),
+            _ => None,
+        };
+        let (args, sources) = match list {
+            None => {
+                let args = arguments_from(py, kwargs, &["num_envs", "num_threads"])?;
+                let source = source_of(&args.scenario);
+                (args, vec![source])
+            }
+            Some(items) => {
+                if items.is_empty() || items.len() > num_envs as usize {
+                    return Err(Error::Config(format!(
+                        "scenario: a list of 1 to num_envs = {num_envs} scenarios, got {}",
+                        items.len()
+                    ))
+                    .into());
+                }
+                let kw = kwargs.expect("a scenario list came from the kwargs");
+                let city = kw.get_item("city")?.filter(|c| !c.is_none());
+                let is_random = |v: &Bound<'_, PyAny>| v.extract::<String>().is_ok_and(|s| s == "random");
+                if city.is_some() && !items.iter().any(is_random) {
+                    return Err(Error::Config("city needs a \"random\" entry in the scenario list; allowed otherwise: None".into()).into());
+                }
+                let mut first = None;
+                let mut sources = Vec::with_capacity(items.len());
+                for item in items {
+                    // the city parameters are the random entries'
+                    let d = kw.copy()?;
+                    if city.is_some() && !is_random(&item) {
+                        d.del_item("city")?;
+                    }
+                    d.set_item("scenario", item)?;
+                    let a = arguments_from(py, Some(&d), &["num_envs", "num_threads"])?;
+                    sources.push(source_of(&a.scenario));
+                    first.get_or_insert(a);
+                }
+                (first.expect("at least one scenario"), sources)
+            }
+        };
+        let inner = py.detach(|| VecEnv::with_sources(args.config, sources, num_envs as usize, num_threads, mode))?;
         Ok(PyCoreVecEnv { inner, render_mode: args.render_mode, scratch: Vec::new() })
     }
 
