@@ -346,3 +346,21 @@ def test_a_batch_takes_a_list_of_scenarios():
     with pytest.raises(ConfigError, match="city"):  # the city argument still needs a random entry... for each fixed one
         gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point",
                      scenario=["case1", "case2"], city={"walls": 0.3})
+
+
+def test_report_draws_learning_curves(tmp_path):
+    from drone_buildings.evaluate import evaluate
+    from drone_buildings.report import read_training_log, report
+
+    evaluate(["hover"], "case1", episodes=1, workers=1, out=str(tmp_path / "res"), progress=False,
+             env_kwargs={"max_episode_s": 2.0})
+    log = tmp_path / "progress.csv"
+    log.write_text("time/total_timesteps,rollout/success_rate,rollout/ep_rew_mean,curriculum/level\n"
+                   "4096,0.0,-100,0\n8192,0.5,20,1\n12288,0.9,150,3\n")
+    assert read_training_log(log)["success"] == [0.0, 0.5, 0.9]
+    files = report(str(tmp_path / "res"), str(tmp_path / "rep"), training={"seed 0": log})
+    assert tmp_path / "rep" / "learning_curves.png" in files
+    assert "learning_curves.png" in (tmp_path / "rep" / "index.html").read_text()
+    (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(ConfigError):
+        report(str(tmp_path / "res"), str(tmp_path / "rep2"), training={"x": tmp_path / "missing.csv"})

@@ -216,10 +216,52 @@ def _md_table_to_html(md: str) -> str:
     return "\n".join(out)
 
 
-def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "report", progress: Any = None) -> list[Path]:
+def read_training_log(path: str | os.PathLike[str]) -> dict[str, list[float]]:
+    """Steps, success rate, mean return and curriculum level of a stable-baselines3 CSV log
+    (``progress.csv``, as examples/train_sb3.py writes it: ``rollout/success_rate`` and
+    ``rollout/ep_rew_mean`` over the last 100 training episodes)."""
+    import csv
+
+    cols: dict[str, list[float]] = {"steps": [], "success": [], "return": [], "level": []}
+    try:
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                if not row.get("rollout/success_rate"):
+                    continue
+                cols["steps"].append(float(row["time/total_timesteps"]))
+                cols["success"].append(float(row["rollout/success_rate"]))
+                cols["return"].append(float(row.get("rollout/ep_rew_mean") or "nan"))
+                cols["level"].append(float(row.get("curriculum/level") or 0))
+    except (OSError, KeyError, ValueError) as e:
+        raise ConfigError(f"{str(path)!r} is not a training log with rollout/success_rate and time/total_timesteps: {e}") from e
+    return cols
+
+
+def plot_learning_curves(runs: Mapping[str, str | os.PathLike[str]], path: Path) -> None:
+    """Success and mean return of the training episodes against steps, one line per run."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for label, log in runs.items():
+        c = read_training_log(log)
+        ax[0].plot(c["steps"], c["success"], label=label, lw=1)
+        ax[1].plot(c["steps"], c["return"], label=label, lw=1)
+    ax[0].set(xlabel="training steps", ylabel="success, last 100 training episodes", ylim=(0, 1))
+    ax[1].set(xlabel="training steps", ylabel="mean return, last 100 training episodes")
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[0].legend(fontsize=7)
+    fig.suptitle("learning curves (the curriculum moves the target further, so success dips at each level)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "report", progress: Any = None,
+           training: Mapping[str, str | os.PathLike[str]] | None = None) -> list[Path]:
     """Writes the summary, the pictures and ``index.html`` for a results folder into ``out``;
     returns the files written. ``ConfigError`` if ``results`` holds no records or ``out`` is
-    not writable. ``progress`` (a tqdm bar) counts the pictures drawn."""
+    not writable. ``progress`` (a tqdm bar) counts the pictures drawn. ``training``: label ->
+    training log (``progress.csv``) of the learned agents, drawn as learning curves."""
     res, dst = Path(results), Path(out)
     if not (res / RESULTS_JSONL).is_file():
         raise ConfigError(f"{str(res)!r} is not a results folder (no {RESULTS_JSONL}); run drone-buildings evaluate first")
@@ -258,6 +300,10 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
     plot_length_ratio(records, dst / "length_ratio.png")
     figures.append(("length_ratio.png", "Distribution of flown / optimal length"))
     drawn()
+    if training:
+        plot_learning_curves(training, dst / "learning_curves.png")
+        figures.append(("learning_curves.png", "Learning curves of the trained agents: success and return of the "
+                        "training episodes against steps"))
     for name in mapped:
         sc = _scenario_for(name, known)
         trajs = _trajectories(records, res, name) if sc is not None else []
@@ -294,17 +340,26 @@ def add_report_arguments(p: argparse.ArgumentParser) -> None:
     """The ``drone-buildings report`` options."""
     p.add_argument("results", help="a results folder written by drone-buildings evaluate (e.g. results/)")
     p.add_argument("--out", default="report", help="where to write the report (default report/)")
+    p.add_argument("--training", action="append", default=[], metavar="LABEL=PROGRESS_CSV",
+                   help="a trained agent's training log (examples/train_sb3.py's progress.csv) to draw as "
+                        "learning curves; repeatable")
 
 
 def report_main(args: argparse.Namespace) -> int:
     """``drone-buildings report``: writes the report and prints its summary table."""
     with _console.progress(args, desc="report", unit="picture") as bar:
-        files = report(args.results, args.out, progress=bar)
+        training = {}
+        for spec in args.training:
+            label, sep, log = spec.partition("=")
+            if not sep or not label or not log:
+                raise ConfigError(f"--training {spec!r}: expected LABEL=path/to/progress.csv")
+            training[label] = log
+        files = report(args.results, args.out, progress=bar, training=training or None)
     print(Path(args.out, SUMMARY_MD).read_text(), end="")
     _console.wrote(args, f"{_console.plural(len(files), 'file')} to {_console.folder(args.out)} "
                    f"(open {Path(args.out) / 'index.html'})", files)
     return 0
 
 
-__all__ = ["add_report_arguments", "load_scenarios", "plot_length_ratio", "plot_success", "plot_trajectories_2d",
+__all__ = ["add_report_arguments", "load_scenarios", "plot_learning_curves", "read_training_log", "plot_length_ratio", "plot_success", "plot_trajectories_2d",
            "plot_trajectories_3d", "report", "report_main"]
