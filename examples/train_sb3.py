@@ -95,6 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ent-coef", type=float, default=0.0)
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--net", default="64,64", help="hidden layer sizes of the policy and value MLPs")
+    p.add_argument("--lstm", type=int, default=64, help="LSTM size of --algo recurrentppo (default 64)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--checkpoint-every", type=int, default=250_000, help="timesteps between checkpoints")
     p.add_argument("--out", default="runs/sb3")
@@ -138,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
             except ImportError:
                 print("--algo recurrentppo needs sb3-contrib: pip install 'drone-buildings[sb3]'", file=sys.stderr)
                 return 2
+            common["policy_kwargs"]["lstm_hidden_size"] = args.lstm
             model = sb3_contrib.RecurrentPPO("MlpLstmPolicy", venv, **common)
     else:
         model = sb3.SAC("MlpPolicy", venv, learning_starts=100 if args.smoke else 10_000,

@@ -83,8 +83,9 @@ def plot_success(records: Sequence[Mapping[str, Any]], path: Path) -> None:
                 continue
             xs.append(i - 0.4 + width * (j + 0.5))
             ys.append(100 * r["success_rate"])
-            lo.append(100 * (r["success_rate"] - r["success_lo"]))
-            hi.append(100 * (r["success_hi"] - r["success_rate"]))
+            # max(0, ...): the Wilson bound of a 100% rate can round a hair below it
+            lo.append(max(0.0, 100 * (r["success_rate"] - r["success_lo"])))
+            hi.append(max(0.0, 100 * (r["success_hi"] - r["success_rate"])))
         ax.bar(xs, ys, width * 0.92, yerr=[lo, hi], capsize=3, color=colors[pol], label=pol)
     ax.set_xticks(range(len(families)), families)
     ax.set_ylim(0, 105)
