@@ -128,8 +128,13 @@ def test_paper_command_prints_table7_and_writes_the_report(tmp_path, capsys):
     assert main(["paper", "--out", str(tmp_path), "--speed", "5", "--episodes", "1", "-q"]) == 0
     out, err = capsys.readouterr()
     n = len(list((tmp_path / "report").iterdir()))
-    assert err.strip() == (f"wrote 8 records to {tmp_path / 'results' / 'results.jsonl'} and {n} files to "
+    assert err.strip() == (f"wrote the planner table to {tmp_path / 'planners.md'} (and .json), "
+                           f"8 records to {tmp_path / 'results' / 'results.jsonl'} and {n} files to "
                            f"{tmp_path / 'report'}/ (open {tmp_path / 'report' / 'index.html'})")
     assert "paper: PID, CPSO tuning" in out and out.count("ours: case") == 8
+    # the planners as the paper compares them: each one's own result before the polish step, over seeds
+    table = (tmp_path / "planners.md").read_text()
+    assert "own gap (%)" in table and "+ polish: gap (%)" in table and table.count("| case") == 9
+    assert "before the polish step" in out
     assert (tmp_path / "report" / "index.html").exists()
     assert (tmp_path / "results" / "results.jsonl").read_text().count("\n") == 8

@@ -936,6 +936,15 @@ mod tests {
     fn every_realism_key_has_a_field() {
         for arg in ARGUMENTS {
             if let Kind::Options { keys, .. } = arg.kind {
+                if arg.name == "city" {
+                    // not a realism group: city_params maps its keys
+                    for k in keys {
+                        let v = Value::Dict(vec![(k.name.to_string(), Value::Float(if k.name == "walls" { 0.5 } else { 1.0 }))]);
+                        let e = city_params(&v).err().map(|e| e.to_string()).unwrap_or_default();
+                        assert!(!e.contains("unknown city key"), "city.{}: {e}", k.name);
+                    }
+                    continue;
+                }
                 for k in keys {
                     assert!(k.vector || realism_field(&mut Realism::default(), arg.name, k.name).is_some(), "{}.{}", arg.name, k.name);
                 }

@@ -100,15 +100,6 @@ impl CityParams {
                 self.street_min_m
             ));
         }
-        if !(0.0..=1.0).contains(&self.walls) {
-            return bad(format!("walls = {} must be a probability in [0, 1]", self.walls));
-        }
-        if !(self.setback_max_m.is_finite() && self.setback_max_m >= 0.0 && 2.0 * self.setback_max_m < self.block_min_m) {
-            return bad(format!(
-                "setback = {} must be >= 0 m and less than half of block_min ({} m)",
-                self.setback_max_m, self.block_min_m
-            ));
-        }
         if !(0.0..=1.0).contains(&self.density) {
             return bad(format!("density = {} must be in [0, 1]", self.density));
         }
@@ -131,6 +122,15 @@ impl CityParams {
             return bad(format!(
                 "these sizes allow up to {blocks:.0} blocks; at most {MAX_CITY_BLOCKS} are allowed (a larger \
                  block_min or street_min, or a smaller size_x / size_y)"
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.walls) {
+            return bad(format!("walls = {} must be a probability in [0, 1]", self.walls));
+        }
+        if !(self.setback_max_m.is_finite() && self.setback_max_m >= 0.0 && 2.0 * self.setback_max_m < self.block_min_m) {
+            return bad(format!(
+                "setback = {} must be >= 0 m and less than half of block_min ({} m)",
+                self.setback_max_m, self.block_min_m
             ));
         }
         Ok(())
