@@ -8,6 +8,7 @@
 pub(crate) mod city;
 pub(crate) mod collision;
 pub(crate) mod geojson;
+pub(crate) mod geodesic;
 pub(crate) mod geometry;
 pub(crate) mod polygon;
 pub(crate) mod scenario;
@@ -16,6 +17,7 @@ pub(crate) mod shortest_path;
 
 pub use city::{CityParams, MAX_CITY_BLOCKS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
+pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
 pub use geometry::{Rect, dist2, polyline_length};
 pub use geojson::{EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions, buildings_from_geojson, pick_ground_points, site_scenario};
 pub use polygon::{ConvexPiece, GrownPolygon, normalize_footprint, ray_distance as polygon_ray_distance, triangulate};

@@ -48,7 +48,7 @@ pub const FREE_MOVE_M: f64 = 0.2;
 pub const FREE_TURN_RAD: f64 = 0.02;
 
 /// The hit box of one occupied cell.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SeenCell {
     pub ix: usize,
     pub iy: usize,
@@ -57,7 +57,7 @@ pub struct SeenCell {
 }
 
 /// The occupancy grid of what the lidar has seen.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SeenMap {
     bounds: Bounds,
     origin: [f64; 2],
@@ -71,12 +71,14 @@ pub struct SeenMap {
     /// Cells new or whose hit box grew in the last `observe`, indices into `cells`.
     changed: Vec<u32>,
     hits: u64,
-    /// Seen-free cells, one bit each (row-major like `grid`).
+    /// Seen-free cells, one bit each (row-major like `grid`); empty until the first scan is
+    /// marked free ([`SeenMap::observe_hits`] alone never allocates it).
     free: Vec<u64>,
     free_count: usize,
     /// Position and yaw of the last scan marked free.
     last_free: Option<([f64; 2], f64)>,
     /// Scratch: per ray of one scan, its direction, pulled-in length and 1 if it hit.
+    #[serde(skip)]
     ends: Vec<[f64; 4]>,
 }
 
@@ -123,7 +125,7 @@ impl SeenMap {
             dirs,
             changed: Vec::new(),
             hits: 0,
-            free: vec![0; (nx * ny).div_ceil(64)],
+            free: Vec::new(),
             free_count: 0,
             last_free: None,
             ends: Vec::with_capacity(rays),
@@ -174,7 +176,7 @@ impl SeenMap {
             return false;
         }
         let g = iy * self.nx + ix;
-        self.free[g / 64] >> (g % 64) & 1 == 1
+        self.free.get(g / 64).is_some_and(|w| w >> (g % 64) & 1 == 1)
     }
 
     /// Number of cells seen free so far.
@@ -199,6 +201,9 @@ impl SeenMap {
             }
         }
         self.last_free = Some((p, yaw));
+        if self.free.is_empty() {
+            self.free = vec![0; (self.nx * self.ny).div_ceil(64)];
+        }
         let shrink = FREE_SHRINK_CELLS * self.cell_m;
         let (sy, cy) = yaw.sin_cos();
         let mut ends = std::mem::take(&mut self.ends);
@@ -336,6 +341,42 @@ impl SeenMap {
         ix < self.nx && iy < self.ny && self.grid[iy * self.nx + ix] != EMPTY
     }
 
+    /// Whether `p` lies in an occupied cell; a point outside the grid counts as occupied (the
+    /// bounds are walls).
+    pub fn occupied_at(&self, p: [f64; 2]) -> bool {
+        match self.cell_of(p) {
+            Some((ix, iy)) => self.grid[iy * self.nx + ix] != EMPTY,
+            None => true,
+        }
+    }
+
+    /// Whether the map's parts agree with each other (grid size, cell indices, directions): what
+    /// a map read back from bytes must satisfy before it is used.
+    pub fn consistent(&self) -> bool {
+        self.grid.len() == self.nx * self.ny
+            && self.cell_m.is_finite()
+            && self.cell_m > 0.0
+            && self.range_m.is_finite()
+            && self.range_m > 0.0
+            && self.grid.iter().all(|&g| g == EMPTY || (g as usize) < self.cells.len())
+            && self.cells.iter().enumerate().all(|(i, c)| {
+                c.ix < self.nx && c.iy < self.ny && self.grid[c.iy * self.nx + c.ix] == i as u32
+            })
+            && self.changed.iter().all(|&c| (c as usize) < self.cells.len())
+            && (self.free.is_empty() || self.free.len() == (self.nx * self.ny).div_ceil(64))
+            && self.free_count <= self.nx * self.ny
+    }
+
+    /// Bytes held on the heap (grid, cells, directions).
+    pub fn memory_bytes(&self) -> usize {
+        self.grid.capacity() * 4
+            + self.cells.capacity() * std::mem::size_of::<SeenCell>()
+            + self.dirs.capacity() * 16
+            + self.changed.capacity() * 4
+            + self.free.capacity() * 8
+            + self.ends.capacity() * 32
+    }
+
     /// The occupied cells, in the order they were first seen.
     pub fn cells(&self) -> &[SeenCell] {
         &self.cells
@@ -369,14 +410,24 @@ impl SeenMap {
         n
     }
 
-    fn observe_hits(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
+    /// The hits of one scan only (what [`SeenMap::observe`] adds but the seen-free cells);
+    /// returns as `observe` does.
+    pub fn observe_hits(&mut self, pos: [f64; 3], yaw: f64, ranges: &[f32]) -> usize {
         self.changed.clear();
         if !(pos.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
             return 0;
         }
         let n = ranges.len().min(self.dirs.len());
-        let pts: Vec<[f64; 2]> = self.hit_points(pos, yaw, &ranges[..n]).collect();
-        for p in pts {
+        let (sy, cy) = yaw.sin_cos();
+        // the points of `hit_points`, computed in place (no allocation per scan)
+        for k in 0..n {
+            let v = ranges[k];
+            if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+                continue;
+            }
+            let (c, s) = self.dirs[k];
+            let d = v as f64 * self.range_m;
+            let p = [pos[0] + d * (cy * c - sy * s), pos[1] + d * (sy * c + cy * s)];
             self.hits += 1;
             let Some((ix, iy)) = self.cell_of(p) else { continue };
             let g = iy * self.nx + ix;
