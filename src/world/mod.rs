@@ -20,7 +20,7 @@ pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
 pub use geometry::{Rect, dist2, polyline_length};
 pub use geojson::{EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions, buildings_from_geojson, pick_ground_points, site_scenario};
-pub use polygon::{ConvexPiece, GrownPolygon, normalize_footprint, ray_distance as polygon_ray_distance, triangulate};
+pub use polygon::{BOUNDARY_EPS_M, ConvexPiece, GrownPolygon, normalize_footprint, ray_distance as polygon_ray_distance, triangulate};
 pub use scenario::{
     BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_FOOTPRINT_VERTICES, MAX_TOML_BYTES,
     MAX_TOTAL_VERTICES, PAPER_CITY, Scenario, read_toml_file,
