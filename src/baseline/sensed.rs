@@ -913,12 +913,6 @@ impl ReactivePilot {
     pub fn max_tracking_error_m(&self) -> f64 {
         self.rec.log.metrics.max_tracking_error_m
     }
-
-    /// Segment time at which the current trajectory ends at rest, s (the governor's clock
-    /// reaches it at or after that flight time).
-    pub fn segment_end_s(&self) -> f64 {
-        self.seg.end_s()
-    }
 }
 
 /// A point at clearance `c_first` + 0.1 from every obstacle of `sc`, reached from `p` (at

@@ -191,48 +191,31 @@ impl ObservationLayout {
 
     /// Every slice in order, with its indices, unit and bounds.
     pub fn slices(&self) -> Vec<SliceInfo> {
-        if self.kind == ObservationKind::Egocentric {
-            let mut v = Vec::with_capacity(EGO_SLICES.len() + 2);
+        let ego = self.kind == ObservationKind::Egocentric;
+        let mut v: Vec<SliceInfo> = if ego {
             let mut at = 0;
-            for &(slice, name, n, unit, low, high, doc) in &EGO_SLICES {
-                v.push(SliceInfo { slice, name, range: at..at + n, unit, low, high, doc });
-                at += n;
-            }
-            v.push(SliceInfo {
-                slice: Slice::Ranges,
-                name: "ranges",
-                range: self.ranges(),
-                unit: "1",
-                low: 0.0,
-                high: 1.0,
-                doc: "range of ray k (at yaw + 2 pi k / n, k = 0 straight ahead) over lidar_range",
-            });
-            if self.patch > 0 {
-                v.push(SliceInfo {
-                    slice: Slice::SeenPatch,
-                    name: "seen_patch",
-                    range: self.patch_range(),
-                    unit: "1",
-                    low: 0.0,
-                    high: 1.0,
-                    doc: "seen map around the drone, heading frame, 2 m cells: 1 where the lidar has seen a building (or outside the bounds); row r (backward to forward), column c (right to left) at r * side + c",
-                });
-            }
-            return v;
-        }
-        let mut v: Vec<SliceInfo> = STATE_SLICES
-            .iter()
-            .enumerate()
-            .map(|(k, &(slice, name, unit, limit, doc))| SliceInfo {
-                slice,
-                name,
-                range: 3 * k..3 * k + 3,
-                unit,
-                low: -limit,
-                high: limit,
-                doc,
-            })
-            .collect();
+            EGO_SLICES
+                .iter()
+                .map(|&(slice, name, n, unit, low, high, doc)| {
+                    at += n;
+                    SliceInfo { slice, name, range: at - n..at, unit, low, high, doc }
+                })
+                .collect()
+        } else {
+            STATE_SLICES
+                .iter()
+                .enumerate()
+                .map(|(k, &(slice, name, unit, limit, doc))| SliceInfo {
+                    slice,
+                    name,
+                    range: 3 * k..3 * k + 3,
+                    unit,
+                    low: -limit,
+                    high: limit,
+                    doc,
+                })
+                .collect()
+        };
         v.push(SliceInfo {
             slice: Slice::Ranges,
             name: "ranges",
@@ -240,8 +223,23 @@ impl ObservationLayout {
             unit: "1",
             low: 0.0,
             high: 1.0,
-            doc: "range of ray k (at yaw + 2 pi k / n) over lidar_range",
+            doc: if ego {
+                "range of ray k (at yaw + 2 pi k / n, k = 0 straight ahead) over lidar_range"
+            } else {
+                "range of ray k (at yaw + 2 pi k / n) over lidar_range"
+            },
         });
+        if ego && self.patch > 0 {
+            v.push(SliceInfo {
+                slice: Slice::SeenPatch,
+                name: "seen_patch",
+                range: self.patch_range(),
+                unit: "1",
+                low: 0.0,
+                high: 1.0,
+                doc: "seen map around the drone, heading frame, 2 m cells: 1 where the lidar has seen a building (or outside the bounds); row r (backward to forward), column c (right to left) at r * side + c",
+            });
+        }
         v
     }
 

@@ -360,15 +360,8 @@ impl World {
             active.clear();
             let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
             for &k in nearby.candidates.iter() {
-                let b = &self.boxes64[k as usize];
-                if oz < b.lo[2] || oz > b.hi[2] {
-                    continue;
-                }
-                let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
-                let dx = x0.max(-x1).max(0.0);
-                let dy = y0.max(-y1).max(0.0);
-                if dx * dx + dy * dy <= r * r {
-                    active.push([x0, x1, y0, y1]);
+                if let Some(b) = box_in_reach(&self.boxes64[k as usize], ox, oy, oz, r) {
+                    active.push(b);
                 }
             }
             let (sy, cy) = yaw.sin_cos();
@@ -404,18 +397,9 @@ impl World {
                 polys.clear();
                 let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
                 for &k in nearby.candidates.iter() {
-                    let b = &self.boxes64[k as usize];
-                    if oz < b.lo[2] || oz > b.hi[2] {
-                        continue;
-                    }
-                    let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
-                    let dx = x0.max(-x1).max(0.0);
-                    let dy = y0.max(-y1).max(0.0);
-                    if dx * dx + dy * dy > r * r {
-                        continue;
-                    }
+                    let Some(b) = box_in_reach(&self.boxes64[k as usize], ox, oy, oz, r) else { continue };
                     match &self.polygons[k as usize] {
-                        None => active.push([x0, x1, y0, y1]),
+                        None => active.push(b),
                         Some(v) => polys.push((k, polygon::contains_closed(v, [ox, oy]))),
                     }
                 }
@@ -535,6 +519,19 @@ fn clip_slab(lo: f64, hi: f64, d: f64, inv: f64, tmin: &mut f64, tmax: &mut f64)
     *tmin = tmin.max(a);
     *tmax = tmax.min(z);
     *tmin <= *tmax
+}
+
+/// The box `b` relative to `(ox, oy)` as `[x0, x1, y0, y1]`, if its height span holds `oz` and
+/// its footprint comes within `r` of the origin: a horizontal lidar ray from there may hit it.
+#[inline(always)]
+fn box_in_reach(b: &Box3, ox: f64, oy: f64, oz: f64, r: f64) -> Option<[f64; 4]> {
+    if oz < b.lo[2] || oz > b.hi[2] {
+        return None;
+    }
+    let (x0, x1, y0, y1) = (b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy);
+    let dx = x0.max(-x1).max(0.0);
+    let dy = y0.max(-y1).max(0.0);
+    (dx * dx + dy * dy <= r * r).then_some([x0, x1, y0, y1])
 }
 
 /// Distance to the first of the boxes `(x0, x1, y0, y1)` (relative to the ray's origin) hit

@@ -141,16 +141,6 @@ impl SeenMap {
         }
     }
 
-    /// Whether the cell holding `p` and its eight neighbours have all been seen free: a point
-    /// at least about one cell inside the seen-free space (false near the grid's edge).
-    pub fn is_free_around(&self, p: [f64; 2]) -> bool {
-        let Some((ix, iy)) = self.cell_of(p) else { return false };
-        if ix == 0 || iy == 0 {
-            return false;
-        }
-        (iy - 1..=iy + 1).all(|y| (ix - 1..=ix + 1).all(|x| self.free_cell(x, y)))
-    }
-
     /// Marks the cell holding `p` occupied with the whole cell as its box, as if a hit had
     /// filled it (for space the pilot gave up waiting to see: it plans around it); false if
     /// outside the grid or already occupied.
