@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
-use super::single::{Env, EpisodeSnapshot, ScenarioSource, SourceSnapshot, decode, encode};
+use super::single::{Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot, decode_with_sensors, encode, with_sensors};
 use super::termination::Collision;
 use crate::error::{Error, Result};
 
@@ -75,6 +75,14 @@ pub struct VecEnv {
     envs: Vec<Env>,
     obs: Vec<f32>,
     final_obs: Vec<f32>,
+    /// The depth images (`num_envs * pixels`; one unused byte per env without a camera, so
+    /// that the per-env chunks line up), and SameStep's final ones.
+    depth: Vec<u8>,
+    final_depth: Vec<u8>,
+    /// Pixels of one env's depth image (0 without a camera).
+    pixels: usize,
+    /// Batches smaller than this step on the calling thread (see [`sequential_below`]).
+    sequential_below: usize,
     rows: Vec<Row>,
     obs_len: usize,
     act_len: usize,
@@ -92,8 +100,21 @@ impl std::fmt::Debug for VecEnv {
 }
 
 /// Batches smaller than this are stepped on the calling thread: measured on the 2-core machine,
-/// waking the pool costs more than it saves below about 512 envs (`drone-buildings bench --vector`).
+/// waking the pool costs more than it saves below about 512 envs of the default config
+/// (`drone-buildings bench --vector`). Sensor-heavy configs lower it ([`sequential_below`]).
 const SEQUENTIAL_BELOW: usize = 512;
+
+/// Rays cast per env-step that cost about as much as the rest of a step (physics, the
+/// default 16 rays, the copies): measured with `drone-buildings bench --sensors`.
+const RAYS_PER_STEP_COST: usize = 64;
+
+/// The batch size from which the pool takes a batch of `cfg`: [`SEQUENTIAL_BELOW`] over the
+/// work of one env-step in units of a default one (docs/sensors.md, the threading finding).
+pub fn sequential_below(cfg: &EnvConfig) -> usize {
+    let pixels = cfg.depth_camera.map_or(0, |c| c.pixels() as u64 / c.steps_per_frame(cfg.control_hz));
+    let rays = pixels as usize + cfg.lidar_rings.as_ref().map_or(0, |r| r.len());
+    (SEQUENTIAL_BELOW / (1 + rays / RAYS_PER_STEP_COST)).max(2)
+}
 
 /// Largest batch.
 pub const MAX_ENVS: usize = 1 << 20;
@@ -123,6 +144,8 @@ impl VecEnv {
         let firsts = sources.into_iter().map(|s| Env::new(cfg.clone(), s)).collect::<Result<Vec<_>>>()?;
         let obs_len = cfg.observation_len();
         let act_len = cfg.action_type.action_len();
+        let pixels = cfg.depth_camera.map_or(0, |c| c.pixels());
+        let sequential_below = sequential_below(&cfg);
         let num_sources = firsts.len();
         let envs = (0..num_envs).map(|i| firsts[i % num_sources].clone()).collect();
         let pool = rayon::ThreadPoolBuilder::new()
@@ -135,6 +158,10 @@ impl VecEnv {
             envs,
             obs: vec![0.0; num_envs * obs_len],
             final_obs: vec![0.0; num_envs * obs_len],
+            depth: vec![0; num_envs * pixels.max(1)],
+            final_depth: vec![0; num_envs * pixels.max(1)],
+            pixels,
+            sequential_below,
             rows: vec![Row::default(); num_envs],
             obs_len,
             act_len,
@@ -201,27 +228,55 @@ impl VecEnv {
         &self.rows
     }
 
+    /// Pixels of one env's depth image (0 without a camera).
+    pub fn pixels(&self) -> usize {
+        self.pixels
+    }
+
+    /// The depth images, `num_envs * pixels`, row-major (empty without a camera).
+    pub fn depth_images(&self) -> &[u8] {
+        if self.pixels == 0 { &[] } else { &self.depth }
+    }
+
+    /// SameStep mode: the depth images of the episodes that ended in the last step (as
+    /// [`VecEnv::final_observations`]).
+    pub fn final_depth_images(&self) -> &[u8] {
+        if self.pixels == 0 { &[] } else { &self.final_depth }
+    }
+
+    /// The batch size from which the pool steps this batch.
+    pub fn parallel_from(&self) -> usize {
+        self.sequential_below
+    }
+
     /// Bytes the largest env holds beyond what the batch shares (the world, the configuration):
     /// its struct, its own heap buffers and its rows of the batch's buffers.
     pub fn bytes_per_env(&self) -> usize {
-        self.envs.iter().map(|e| e.memory_bytes()).max().unwrap_or(0) + self.obs_len * 4 * 2 + std::mem::size_of::<Row>()
+        self.envs.iter().map(|e| e.memory_bytes()).max().unwrap_or(0)
+            + self.obs_len * 4 * 2
+            + self.pixels * 2
+            + std::mem::size_of::<Row>()
     }
 
     /// Resets every env: env `i` with seed `seed + i` (or each going on from its own state with
     /// `None`).
     pub fn reset(&mut self, seed: Option<u64>) -> Result<()> {
         let n = self.obs_len;
+        let (px, stride) = (self.pixels, self.pixels.max(1));
         let rows = &mut self.rows;
         let obs = &mut self.obs;
+        let depth = &mut self.depth;
         let envs = &mut self.envs;
         self.pool.install(|| {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(n))
+                .zip(depth.par_chunks_mut(stride))
                 .zip(rows.par_iter_mut())
                 .enumerate()
-                .try_for_each(|(i, ((env, o), row))| -> Result<()> {
+                .try_for_each(|(i, (((env, o), d), row))| -> Result<()> {
                     env.reset(seed.map(|s| s.wrapping_add(i as u64)))?;
                     o.copy_from_slice(env.observation());
+                    d[..px].copy_from_slice(env.depth_image());
                     *row = Row { distance_m: env.distance_m(), ..Row::default() };
                     Ok(())
                 })
@@ -255,31 +310,45 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[f32]) -> Result<()> {
         self.check_actions(actions)?;
         let (n, a, mode) = (self.obs_len, self.act_len, self.mode);
+        let (px, stride) = (self.pixels, self.pixels.max(1));
         let envs = &mut self.envs;
         let obs = &mut self.obs;
         let fin = &mut self.final_obs;
+        let depth = &mut self.depth;
+        let fin_depth = &mut self.final_depth;
         let rows = &mut self.rows;
-        if envs.len() < SEQUENTIAL_BELOW || self.num_threads == 1 {
+        if envs.len() < self.sequential_below || self.num_threads == 1 {
             // too few envs to pay for waking the pool: the same per-env work, in order
             return envs
                 .iter_mut()
                 .zip(obs.chunks_mut(n))
                 .zip(fin.chunks_mut(n))
+                .zip(depth.chunks_mut(stride).zip(fin_depth.chunks_mut(stride)))
                 .zip(rows.iter_mut())
                 .zip(actions.chunks(a))
-                .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode));
+                .try_for_each(|(((((env, o), f), (d, fd)), row), act)| {
+                    step_one(env, act, o, f, (&mut d[..px], &mut fd[..px]), row, mode)
+                });
         }
         // a few large contiguous pieces per thread: rayon's default splitting down to single
-        // envs costs more than a step of a few envs
-        let min_len = (envs.len() / (4 * self.num_threads)).max(16);
+        // envs costs more than a step of a few envs (with sensors, one env per piece is
+        // enough work)
+        let min_len = if px > 0 || self.sequential_below < SEQUENTIAL_BELOW {
+            (envs.len() / (4 * self.num_threads)).max(1)
+        } else {
+            (envs.len() / (4 * self.num_threads)).max(16)
+        };
         self.pool.install(|| {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(n))
                 .zip(fin.par_chunks_mut(n))
+                .zip(depth.par_chunks_mut(stride).zip(fin_depth.par_chunks_mut(stride)))
                 .zip(rows.par_iter_mut())
                 .zip(actions.par_chunks(a))
                 .with_min_len(min_len)
-                .try_for_each(|((((env, o), f), row), act)| step_one(env, act, o, f, row, mode))
+                .try_for_each(|(((((env, o), f), (d, fd)), row), act)| {
+                    step_one(env, act, o, f, (&mut d[..px], &mut fd[..px]), row, mode)
+                })
         })
     }
 }
@@ -319,16 +388,19 @@ impl VecEnv {
             final_obs: Cow::Borrowed(&self.final_obs),
             rows: Cow::Borrowed(&self.rows),
         };
-        encode(&snap, VEC_SNAPSHOT_TAG)
+        with_sensors(encode(&snap, VEC_SNAPSHOT_TAG), SensorSection::of(first.config(), self.envs.iter()))
     }
 
     /// A batch from [`VecEnv::snapshot`]'s bytes, stepped by `num_threads` threads (`None`: as
     /// many as the snapshot's batch had; the results do not depend on it).
     pub fn from_snapshot(bytes: &[u8], num_threads: Option<usize>) -> Result<VecEnv> {
-        let snap: VecSnapshot<'_> = decode(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
+        let (snap, sensors): (VecSnapshot<'_>, _) = decode_with_sensors(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
         let bad = |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
         let n = snap.envs.len();
-        let cfg = snap.cfg.into_owned();
+        let mut cfg = snap.cfg.into_owned();
+        if let Some(s) = &sensors {
+            s.configure(&mut cfg);
+        }
         let sources = snap.sources.into_iter().map(|s| s.into_source()).collect::<Result<Vec<_>>>()?;
         let mut v = VecEnv::with_sources(cfg, sources, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
             .map_err(|e| bad(e.to_string()))?;
@@ -336,8 +408,19 @@ impl VecEnv {
         if snap.obs.len() != v.obs.len() || snap.final_obs.len() != v.final_obs.len() || !rows_ok {
             return Err(bad(format!("buffers of the wrong size for {n} envs")));
         }
-        for (env, ep) in v.envs.iter_mut().zip(snap.envs) {
+        for (i, (env, ep)) in v.envs.iter_mut().zip(snap.envs).enumerate() {
             env.restore_episode(ep)?;
+            if let Some(s) = &sensors {
+                s.restore_frame(i, env)?;
+            }
+        }
+        // the batch's image buffers from the envs' frames (final images: as the last step left them)
+        let px = v.pixels;
+        if px > 0 {
+            for (env, d) in v.envs.iter().zip(v.depth.chunks_mut(px)) {
+                d.copy_from_slice(env.depth_image());
+            }
+            v.final_depth.copy_from_slice(&v.depth);
         }
         v.obs.copy_from_slice(&snap.obs);
         v.final_obs.copy_from_slice(&snap.final_obs);
@@ -346,10 +429,12 @@ impl VecEnv {
     }
 }
 
-fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], row: &mut Row, mode: Autoreset) -> Result<()> {
+fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], depth: (&mut [u8], &mut [u8]), row: &mut Row, mode: Autoreset) -> Result<()> {
+    let (d, fd) = depth;
     if mode == Autoreset::NextStep && env.needs_reset() {
         env.reset(None)?;
         o.copy_from_slice(env.observation());
+        d.copy_from_slice(env.depth_image());
         *row = Row { distance_m: env.distance_m(), was_reset: true, ..Row::default() };
         return Ok(());
     }
@@ -371,9 +456,11 @@ fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], row: &mut 
     };
     if mode == Autoreset::SameStep && (out.terminated || out.truncated) {
         f.copy_from_slice(env.observation());
+        fd.copy_from_slice(env.depth_image());
         env.reset(None)?;
         row.was_reset = true;
     }
     o.copy_from_slice(env.observation());
+    d.copy_from_slice(env.depth_image());
     Ok(())
 }

@@ -12,10 +12,11 @@ use std::sync::Arc;
 use super::action::ActionType;
 use super::observation::{ObservationKind, ObservationLayout};
 use super::realism::Realism;
+use super::sensors::{DepthCamera, LidarRings, camera_from, rings_allowed, rings_from};
 use super::task::{MAX_TARGET_DISTANCE_M, ProgressKind, StartKind, Task, VelocityFrame};
 use crate::error::{Error, Result, config_err};
 use crate::model::{MAX_TWR, MIN_TWR, Params};
-use crate::world::{BUILTIN_NAMES, CityParams, Scenario};
+use crate::world::{BUILTIN_NAMES, CityParams, MAX_FOV_DEG, MAX_IMAGE_SIDE, Scenario};
 
 /// Physics rate, Hz (the paper's 0.01 s sampling time).
 pub const PHYSICS_HZ: u32 = 100;
@@ -51,6 +52,9 @@ pub enum Kind {
     Options { keys: &'static [Key], scalar: Scalar },
     /// A finite number in `(min, max]`, or a range `(low, high)` with `min < low <= high <= max`.
     Range { min: f64, max: f64 },
+    /// Lidar rings: a sequence of elevations, or a dict of elevations, rays and frame
+    /// (super::sensors).
+    Rings,
 }
 
 /// What a scalar (not a dict) means for a [`Kind::Options`] argument.
@@ -143,6 +147,14 @@ const OBS_NOISE_KEYS: &[Key] = &[
     key("lidar_dropout", 1.0, "", "probability that a ray returns nothing (reads 1)"),
 ];
 
+const CAMERA_KEYS: &[Key] = &[
+    Key { name: "width", min: 1.0, max: MAX_IMAGE_SIDE as f64, vector: false, unit: "pixels", help: "image width (64)" },
+    Key { name: "height", min: 1.0, max: MAX_IMAGE_SIDE as f64, vector: false, unit: "pixels", help: "image height (48)" },
+    Key { name: "fov_deg", min: 0.0, max: MAX_FOV_DEG, vector: false, unit: "deg", help: "horizontal field of view, in (0, 170) (90); square pixels" },
+    Key { name: "pitch_deg", min: -90.0, max: 90.0, vector: false, unit: "deg", help: "optical axis above the body's forward axis, negative looks down (0)" },
+    Key { name: "hz", min: 0.0, max: PHYSICS_HZ as f64, vector: false, unit: "Hz", help: "frame rate, dividing control_hz, the frame held between frames; 0: every agent step (0)" },
+];
+
 const fn number(min: f64, max: f64) -> Kind {
     Kind::Number { min, max, above_min: false }
 }
@@ -203,6 +215,10 @@ pub const ARGUMENTS: &[Argument] = &[
         help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never" },
     Argument { name: "city", kind: Kind::Options { keys: CITY_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
         help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)" },
+    Argument { name: "lidar_rings", kind: Kind::Rings, optional: true, default: DefaultValue::None, unit: "deg",
+        help: "rings of range rays at these elevations (degrees above the horizontal; body-fixed with frame=\"body\"), each of rays rays at azimuth 2 pi k / rays from straight ahead, ground and buildings seen, ranges over lidar_range after the horizontal ones (docs/sensors.md); None: none" },
+    Argument { name: "depth_camera", kind: Kind::Options { keys: CAMERA_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
+        help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none" },
     Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
         help: "\"rgb_array\": a top-down picture; \"human\": the same in a window" },
 ];
@@ -321,6 +337,7 @@ impl Argument {
                     format!("a finite number from {} to {}{unit}", num(min), num(max))
                 }
             }
+            Kind::Rings => rings_allowed().trim_end_matches(", or None").to_string(),
             Kind::Range { min, max } => {
                 format!("a distance above {} and at most {} {u}, or a range (low, high) within it", num(min), num(max), u = self.unit)
             }
@@ -348,6 +365,7 @@ impl Argument {
             Kind::Int { .. } | Kind::Rate => "int".to_string(),
             Kind::Number { .. } => "float".to_string(),
             Kind::Range { .. } => "float | tuple[float, float]".to_string(),
+            Kind::Rings => "Sequence[float] | dict[str, Any]".to_string(),
             Kind::Options { scalar, .. } => match scalar {
                 Scalar::Refused => "dict[str, float]".to_string(),
                 Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
@@ -411,6 +429,13 @@ pub struct EnvConfig {
     pub clearance_weight: f64,
     /// Stall limit, s (default `None`: never).
     pub stall_s: Option<f64>,
+    /// Rings of range rays (default `None`). Not in the serde form: snapshots carry the sensors
+    /// in a section of their own, after the rest, only when there are any (single::snapshot).
+    #[serde(skip)]
+    pub lidar_rings: Option<LidarRings>,
+    /// The depth camera (default `None`); not in the serde form, as `lidar_rings`.
+    #[serde(skip)]
+    pub depth_camera: Option<DepthCamera>,
 }
 
 impl Default for EnvConfig {
@@ -435,6 +460,8 @@ impl Default for EnvConfig {
             time_cost: 0.0,
             clearance_weight: 0.0,
             stall_s: None,
+            lidar_rings: None,
+            depth_camera: None,
         }
     }
 }
@@ -466,6 +493,12 @@ impl EnvConfig {
                 self.velocity_frame.name(),
                 self.action_type.name()
             )));
+        }
+        if let Some(r) = &self.lidar_rings {
+            r.validate()?;
+        }
+        if let Some(c) = &self.depth_camera {
+            c.validate(self.control_hz)?;
         }
         if self.seen_patch > 0 && (self.observation != ObservationKind::Egocentric || self.lidar_rays == 0) {
             return Err(config_err(format!(
@@ -507,6 +540,24 @@ impl EnvConfig {
             "time_cost" => f(self.time_cost),
             "clearance_weight" => f(self.clearance_weight),
             "stall_s" => Some(self.stall_s.map_or(Value::None, Value::Float)),
+            "lidar_rings" => Some(match &self.lidar_rings {
+                None => Value::None,
+                Some(r) => Value::Dict(vec![
+                    ("elevations".into(), Value::Vector(r.elevations_deg.clone())),
+                    ("rays".into(), Value::Int(r.rays as i128)),
+                    ("frame".into(), Value::Str(r.frame.name().into())),
+                ]),
+            }),
+            "depth_camera" => Some(match &self.depth_camera {
+                None => Value::None,
+                Some(c) => Value::Dict(vec![
+                    ("width".into(), Value::Int(c.width as i128)),
+                    ("height".into(), Value::Int(c.height as i128)),
+                    ("fov_deg".into(), Value::Float(c.fov_deg)),
+                    ("pitch_deg".into(), Value::Float(c.pitch_deg)),
+                    ("hz".into(), Value::Int(c.hz as i128)),
+                ]),
+            }),
             _ => None,
         }
     }
@@ -539,6 +590,7 @@ impl EnvConfig {
     /// The layout of the observation vector (its slices, length and bounds).
     pub fn observation_layout(&self) -> ObservationLayout {
         ObservationLayout::of(self.observation, self.lidar_rays, self.seen_patch)
+            .with_rings(self.lidar_rings.as_ref().map_or(0, |r| r.len()))
     }
 
     /// Length of the observation vector.
@@ -773,6 +825,8 @@ impl EnvArguments {
                 "clearance_weight" => cfg.clearance_weight = float()?,
                 "stall_s" => cfg.stall_s = Some(float()?),
                 "city" => city = Some(v),
+                "lidar_rings" => cfg.lidar_rings = Some(rings_from(v)?),
+                "depth_camera" => cfg.depth_camera = Some(camera_from(v)?),
                 _ => match arg.kind {
                     Kind::Options { keys, scalar } => set_options(&mut cfg.realism, arg, keys, scalar, v)?,
                     _ => unreachable!("argument {name} has no conversion"),
@@ -936,6 +990,9 @@ mod tests {
     fn every_realism_key_has_a_field() {
         for arg in ARGUMENTS {
             if let Kind::Options { keys, .. } = arg.kind {
+                if arg.name == "depth_camera" {
+                    continue; // not a realism group: super::sensors::camera_from maps its keys
+                }
                 if arg.name == "city" {
                     // not a realism group: city_params maps its keys
                     for k in keys {

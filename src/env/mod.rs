@@ -10,6 +10,7 @@ pub(crate) mod config;
 pub mod observation;
 pub(crate) mod onboard;
 pub(crate) mod realism;
+pub(crate) mod sensors;
 pub(crate) mod single;
 pub mod task;
 pub(crate) mod termination;
@@ -24,6 +25,7 @@ pub use onboard::{
     POSITION_SCALE, Pid, PidForm, VelocityController, attitude_from_accel, mix_limited,
 };
 pub use realism::{DEFAULT_DRAG_LINEAR, Realism, RealismState};
+pub use sensors::{DEFAULT_RING_RAYS, DepthCamera, LidarRings, MAX_RINGS, MAX_RING_RAYS, RingFrame};
 pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
 pub use termination::{
     Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne, time_limit_steps, time_limit_steps_for, truncated,

@@ -73,6 +73,8 @@ pub enum Slice {
     Altitude,
     /// Egocentric: the seen-map patch, row-major from the back-right cell, forward rows.
     SeenPatch,
+    /// The lidar rings' ranges over the lidar range, ring by ring (docs/sensors.md).
+    Rings,
 }
 
 /// The slices of the egocentric state part, in order: (slice, name, length, unit, low, high,
@@ -130,6 +132,8 @@ pub struct ObservationLayout {
     pub kind: ObservationKind,
     /// Side of the seen-map patch (egocentric only), cells.
     pub patch: usize,
+    /// Values of the lidar rings (rings times rays; after the ranges, before the patch).
+    pub ring_rays: usize,
 }
 
 impl ObservationLayout {
@@ -141,22 +145,33 @@ impl ObservationLayout {
 
     /// The state layout (the default, what the baselines read).
     pub fn new(lidar_rays: usize) -> Self {
-        ObservationLayout { lidar_rays, kind: ObservationKind::State, patch: 0 }
+        ObservationLayout { lidar_rays, kind: ObservationKind::State, patch: 0, ring_rays: 0 }
     }
 
     /// The layout of `kind` with `lidar_rays` rays and a `patch` x `patch` seen patch.
     pub fn of(kind: ObservationKind, lidar_rays: usize, patch: usize) -> Self {
-        ObservationLayout { lidar_rays, kind, patch: if kind == ObservationKind::State { 0 } else { patch } }
+        ObservationLayout { lidar_rays, kind, patch: if kind == ObservationKind::State { 0 } else { patch }, ring_rays: 0 }
+    }
+
+    /// This layout with `n` ring values after the ranges.
+    pub fn with_rings(self, n: usize) -> Self {
+        ObservationLayout { ring_rays: n, ..self }
+    }
+
+    /// Indices of the ring values (empty without rings).
+    pub fn rings_range(&self) -> Range<usize> {
+        let a = STATE_LEN + self.lidar_rays;
+        a..a + self.ring_rays
     }
 
     /// Length of the observation vector.
     pub fn len(&self) -> usize {
-        STATE_LEN + self.lidar_rays + self.patch * self.patch
+        STATE_LEN + self.lidar_rays + self.ring_rays + self.patch * self.patch
     }
 
     /// Indices of the seen patch (empty without one).
     pub fn patch_range(&self) -> Range<usize> {
-        let a = STATE_LEN + self.lidar_rays;
+        let a = STATE_LEN + self.lidar_rays + self.ring_rays;
         a..a + self.patch * self.patch
     }
 
@@ -185,6 +200,9 @@ impl ObservationLayout {
     pub fn range(&self, slice: Slice) -> Range<usize> {
         if slice == Slice::SeenPatch {
             return self.patch_range();
+        }
+        if slice == Slice::Rings {
+            return self.rings_range();
         }
         self.slices().into_iter().find(|s| s.slice == slice).map_or_else(|| self.ranges(), |s| s.range)
     }
@@ -229,6 +247,17 @@ impl ObservationLayout {
                 "range of ray k (at yaw + 2 pi k / n) over lidar_range"
             },
         });
+        if self.ring_rays > 0 {
+            v.push(SliceInfo {
+                slice: Slice::Rings,
+                name: "rings",
+                range: self.rings_range(),
+                unit: "1",
+                low: 0.0,
+                high: 1.0,
+                doc: "range of ring j's ray k (elevation j of lidar_rings, azimuth 2 pi k / rays from straight ahead) at j * rays + k, over lidar_range; ground and buildings",
+            });
+        }
         if ego && self.patch > 0 {
             v.push(SliceInfo {
                 slice: Slice::SeenPatch,

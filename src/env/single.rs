@@ -18,11 +18,13 @@ use super::realism::RealismState;
 use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w};
+use super::sensors::RingFrame;
+use crate::world::{CameraModel, body_rotation, yaw_rotation};
 use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World, point_along};
 
 mod snapshot;
 
-pub(crate) use snapshot::{EpisodeSnapshot, SourceSnapshot, decode, encode};
+pub(crate) use snapshot::{EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sensors, encode, with_sensors};
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
 
 /// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
@@ -122,6 +124,13 @@ pub struct Env {
     /// Realism options' state (boxed: envs with every option off carry none).
     realism: Option<Box<RealismState>>,
     lidar_dirs: Arc<[(f64, f64)]>,
+    /// The lidar rings' directions in their frame (empty without rings), shared.
+    ring_dirs: Arc<[[f64; 3]]>,
+    /// The depth camera's geometry (shared) and its latest frame: distances, m, and the
+    /// observed image (255 * distance / range, rounded).
+    camera: Option<Arc<CameraModel>>,
+    depth_m: Vec<f32>,
+    depth: Vec<u8>,
     obs: Vec<f32>,
     /// The buildings near the drone, for the range scan and the swept ball (a cache).
     nearby: Nearby,
@@ -176,10 +185,13 @@ impl Env {
                 (a.cos(), a.sin())
             })
             .collect();
+        let ring_dirs: Arc<[[f64; 3]]> = cfg.lidar_rings.as_ref().map_or_else(Vec::new, |r| r.directions()).into();
+        let camera = cfg.depth_camera.map(|c| Arc::new(CameraModel::new(c.width, c.height, c.fov_deg, c.pitch_deg)));
+        let pixels = cfg.depth_camera.map_or(0, |c| c.pixels());
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
-        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n] };
+        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n + ring_dirs.len()] };
         let task = cfg.task;
         let fixed_path_m = match &source {
             ScenarioSource::Fixed(s, _) if task.target_distance_m.is_some() => {
@@ -201,6 +213,10 @@ impl Env {
             inner,
             realism,
             lidar_dirs,
+            ring_dirs,
+            camera,
+            depth_m: vec![0.0; pixels],
+            depth: vec![0; pixels],
             obs,
             nearby: Nearby::default(),
             steps: 0,
@@ -251,6 +267,18 @@ impl Env {
     /// The latest observation.
     pub fn observation(&self) -> &[f32] {
         &self.obs
+    }
+
+    /// The depth camera's latest image (row-major, height x width, 255 * distance / range
+    /// rounded); empty without a camera.
+    pub fn depth_image(&self) -> &[u8] {
+        &self.depth
+    }
+
+    /// The depth camera's latest frame as distances along the pixels' rays, m (at most the
+    /// lidar range); empty without a camera.
+    pub fn depth_metres(&self) -> &[f32] {
+        &self.depth_m
     }
 
     /// Agent steps since reset.
@@ -325,6 +353,8 @@ impl Env {
             + self.scratch.capacity() * std::mem::size_of::<f32>()
             + self.seen.as_ref().map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
             + self.geo_scratch.capacity() * std::mem::size_of::<f64>()
+            + self.depth_m.capacity() * std::mem::size_of::<f32>()
+            + self.depth.capacity()
     }
 
     /// The start and target choice of later episodes.
@@ -667,10 +697,49 @@ impl Env {
                 &mut self.nearby,
             );
         }
+        if !self.ring_dirs.is_empty() {
+            let r = self.cfg.observation_layout().rings_range();
+            Self::scan_rings(&self.world, &self.cfg, s, &self.ring_dirs, &mut o[r], &mut self.nearby);
+        }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
         }
         ObservationLayout::clip_state(o);
+        self.write_depth();
+    }
+
+    /// The rings' ranges into `out`, turned with the heading or the whole attitude.
+    #[inline]
+    fn scan_rings(world: &World, cfg: &EnvConfig, s: &crate::model::State, dirs: &[[f64; 3]], out: &mut [f32], nearby: &mut Nearby) {
+        let frame = cfg.lidar_rings.as_ref().map_or(RingFrame::Heading, |r| r.frame);
+        let m = match frame {
+            RingFrame::Heading => yaw_rotation(s.euler.z),
+            RingFrame::Body => body_rotation(s.euler.x, s.euler.y, s.euler.z),
+        };
+        world.ring_scan(s.pos_world.into(), &m, dirs, cfg.lidar_range_m, out, nearby);
+    }
+
+    /// A new depth frame when one is due (at reset and every `control_hz / hz` agent steps;
+    /// held in between), from the true pose.
+    fn write_depth(&mut self) {
+        let Some(cam) = self.camera.as_ref() else { return };
+        let every = self.cfg.depth_camera.map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
+        if self.steps % every != 0 {
+            return;
+        }
+        let s = &self.drone.state;
+        let m = cam.to_world(s.euler.x, s.euler.y, s.euler.z);
+        let r = self.cfg.lidar_range_m;
+        self.world.depth_image(s.pos_world.into(), &m, cam, r, &mut self.depth_m, &mut self.nearby);
+        self.quantize_depth();
+    }
+
+    /// The observed image from the frame's distances: 255 * distance / range, rounded.
+    fn quantize_depth(&mut self) {
+        let k = (255.0 / self.cfg.lidar_range_m) as f32;
+        for (q, &d) in self.depth.iter_mut().zip(self.depth_m.iter()) {
+            *q = (d * k).round().clamp(0.0, 255.0) as u8;
+        }
     }
 
     /// The egocentric observation: the state one (with its noise) into the scratch buffer, the
@@ -691,6 +760,10 @@ impl Env {
                 &mut self.nearby,
             );
         }
+        let nr = self.ring_dirs.len();
+        if nr > 0 {
+            Self::scan_rings(&self.world, &self.cfg, s, &self.ring_dirs, &mut o[STATE_LEN + n..STATE_LEN + n + nr], &mut self.nearby);
+        }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
         }
@@ -698,7 +771,8 @@ impl Env {
         if let Some(m) = self.seen.as_mut() {
             m.observe_hits([o[0] as f64, o[1] as f64, o[2] as f64], o[11] as f64, &o[STATE_LEN..STATE_LEN + n]);
         }
-        write_egocentric(&mut self.obs, &self.scratch, n, self.scenario.bounds.max[2], self.seen.as_deref(), self.cfg.seen_patch);
+        write_egocentric(&mut self.obs, &self.scratch, n + nr, self.scenario.bounds.max[2], self.seen.as_deref(), self.cfg.seen_patch);
+        self.write_depth();
     }
 }
 

@@ -460,6 +460,33 @@ impl World {
         }
     }
 
+    /// The buildings whose boxes may overlap `[lo, hi]` (within `reach_m` of `centre`), from
+    /// the cache (made again when it does not cover them); `None` when even a rebuilt cache
+    /// does not. For the 3-D sensors (super::sensor).
+    pub(crate) fn nearby_candidates<'a>(
+        &self,
+        centre: [f64; 3],
+        reach_m: f64,
+        lo: &[f64; 3],
+        hi: &[f64; 3],
+        nearby: &'a mut Nearby,
+    ) -> Option<&'a [u32]> {
+        nearby.ensure(self, centre, reach_m, lo, hi).then_some(nearby.candidates.as_slice())
+    }
+
+    /// Building `k`'s box (a polygon's bounding box), world, m: (low corner, high corner).
+    #[inline(always)]
+    pub(crate) fn building_box(&self, k: usize) -> ([f64; 3], [f64; 3]) {
+        let b = &self.boxes64[k];
+        (b.lo, b.hi)
+    }
+
+    /// Building `k`'s polygon footprint (anticlockwise), `None` for a box.
+    #[inline(always)]
+    pub(crate) fn building_polygon(&self, k: usize) -> Option<&[[f64; 2]]> {
+        self.polygons[k].as_deref()
+    }
+
     /// Distance (m) along the ray from `origin` in direction `dir` (need not be unit) to the first
     /// building, or `max_m` when none is nearer.
     #[inline]

@@ -16,6 +16,7 @@ use super::{Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
 use crate::env::action::ActionType;
 use crate::env::config::EnvConfig;
 use crate::env::realism::RealismState;
+use crate::env::sensors::{DepthCamera, LidarRings};
 use crate::env::task::{ProgressKind, Task};
 use crate::error::{Error, Result};
 use crate::model::Quadrotor;
@@ -133,6 +134,70 @@ pub(crate) fn encode<T: Serialize>(value: &T, tag: &[u8; 8]) -> Vec<u8> {
     out
 }
 
+/// The sensors' section of a snapshot: after its body, and only when the env has sensors, so
+/// that a snapshot of an env without them is byte for byte what it was before they existed.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct SensorSection<'a> {
+    lidar_rings: Option<Cow<'a, LidarRings>>,
+    depth_camera: Option<DepthCamera>,
+    /// Each env's latest depth frame, m (empty without a camera).
+    frames: Vec<Cow<'a, [f32]>>,
+}
+
+impl<'a> SensorSection<'a> {
+    /// The section of `envs` (one configuration), or `None` when they have no sensors.
+    pub(crate) fn of(cfg: &'a EnvConfig, envs: impl Iterator<Item = &'a Env>) -> Option<Self> {
+        if cfg.lidar_rings.is_none() && cfg.depth_camera.is_none() {
+            return None;
+        }
+        let frames = if cfg.depth_camera.is_some() { envs.map(|e| Cow::Borrowed(e.depth_metres())).collect() } else { Vec::new() };
+        Some(SensorSection { lidar_rings: cfg.lidar_rings.as_ref().map(Cow::Borrowed), depth_camera: cfg.depth_camera, frames })
+    }
+
+    /// Puts the sensor settings into `cfg` (validated later, with the rest of it).
+    pub(crate) fn configure(&self, cfg: &mut EnvConfig) {
+        cfg.lidar_rings = self.lidar_rings.as_ref().map(|r| r.clone().into_owned());
+        cfg.depth_camera = self.depth_camera;
+    }
+
+    /// Env `i`'s frame into `env` (checked: its size and every distance within range).
+    pub(crate) fn restore_frame(&self, i: usize, env: &mut Env) -> Result<()> {
+        if self.depth_camera.is_none() {
+            return Ok(());
+        }
+        let f = self.frames.get(i).ok_or_else(|| bad("a depth frame missing".to_string()))?;
+        env.restore_depth(f)
+    }
+}
+
+/// `bytes` appended with the sensors' section, if any.
+pub(crate) fn with_sensors(mut bytes: Vec<u8>, section: Option<SensorSection<'_>>) -> Vec<u8> {
+    if let Some(s) = section {
+        bytes.extend(postcard::to_stdvec(&s).expect("postcard encodes every snapshot type"));
+    }
+    bytes
+}
+
+/// `bytes` decoded after checking the tag, with the sensors' section that may follow the value
+/// (nothing else may).
+pub(crate) fn decode_with_sensors<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<(T, Option<SensorSection<'de>>)> {
+    if bytes.len() > MAX_SNAPSHOT_BYTES {
+        return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
+    }
+    let Some(body) = bytes.strip_prefix(tag.as_slice()) else {
+        return decode::<T>(bytes, tag, what).map(|v| (v, None));
+    };
+    let (value, rest) = postcard::take_from_bytes(body).map_err(|e| bad(format!("{what}: {e}")))?;
+    if rest.is_empty() {
+        return Ok((value, None));
+    }
+    let (section, rest): (SensorSection<'de>, _) = postcard::take_from_bytes(rest).map_err(|e| bad(format!("{what}'s sensors: {e}")))?;
+    if !rest.is_empty() {
+        return Err(bad(format!("{} bytes left over after the {what}", rest.len())));
+    }
+    Ok((value, Some(section)))
+}
+
 /// `bytes` decoded after checking the tag and that nothing follows the value.
 pub(crate) fn decode<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<T> {
     if bytes.len() > MAX_SNAPSHOT_BYTES {
@@ -163,17 +228,34 @@ impl Env {
             source: SourceSnapshot::of(self.source.as_ref()),
             episode: self.episode_snapshot(),
         };
-        encode(&snap, SNAPSHOT_TAG)
+        with_sensors(encode(&snap, SNAPSHOT_TAG), SensorSection::of(&self.cfg, std::iter::once(self)))
+    }
+
+    /// Puts a snapshot's depth frame (distances, m) back, with the image made from it.
+    pub(crate) fn restore_depth(&mut self, frame: &[f32]) -> Result<()> {
+        let r = self.cfg.lidar_range_m as f32;
+        if frame.len() != self.depth_m.len() || !frame.iter().all(|d| (0.0..=r).contains(d)) {
+            return Err(bad(format!("a depth frame of {} values, not {} distances in [0, {r}] m", frame.len(), self.depth_m.len())));
+        }
+        self.depth_m.copy_from_slice(frame);
+        self.quantize_depth();
+        Ok(())
     }
 
     /// An env from [`Env::snapshot`]'s bytes. Bytes that are not such a snapshot, or hold values
     /// an env cannot have, give [`Error::Config`].
     pub fn from_snapshot(bytes: &[u8]) -> Result<Env> {
-        let snap: EnvSnapshot<'_> = decode(bytes, SNAPSHOT_TAG, "env snapshot")?;
-        let cfg = snap.cfg.into_owned();
+        let (snap, sensors): (EnvSnapshot<'_>, _) = decode_with_sensors(bytes, SNAPSHOT_TAG, "env snapshot")?;
+        let mut cfg = snap.cfg.into_owned();
+        if let Some(s) = &sensors {
+            s.configure(&mut cfg);
+        }
         let source = snap.source.into_source()?;
         let mut env = Env::new(cfg, source).map_err(bad)?;
         env.restore_episode(snap.episode)?;
+        if let Some(s) = &sensors {
+            s.restore_frame(0, &mut env)?;
+        }
         Ok(env)
     }
 
