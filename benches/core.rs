@@ -1,4 +1,6 @@
-//! Criterion benchmarks of the core: one physics step, one env step with 0 and 16 rays.
+//! Criterion benchmarks of the core: one physics step, one env step with 0 and 16 rays, and
+//! the 3-D sensors (docs/sensors.md): one 64 x 48 depth frame and three 32-ray rings at poses
+//! along the paper city's street.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use drone_buildings::env::{EnvConfig, Env, ScenarioSource};
@@ -31,5 +33,44 @@ fn bench_env(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_model, bench_env);
+fn bench_sensors(c: &mut Criterion) {
+    use drone_buildings::env::LidarRings;
+    use drone_buildings::world::{CameraModel, DRONE_RADIUS_M, Nearby, World, yaw_rotation};
+    let s = Scenario::builtin("case1").unwrap();
+    let w = World::new(&s, DRONE_RADIUS_M);
+    let cam = CameraModel::new(64, 48, 90.0, 0.0);
+    // poses along the line from the start to the target at cruise altitude, turning
+    let poses: Vec<([f64; 3], f64)> = (0..64)
+        .map(|k| {
+            let f = k as f64 / 64.0;
+            let p = [s.start[0] + f * (s.target[0] - s.start[0]), s.start[1] + f * (s.target[1] - s.start[1]), s.cruise_altitude_m];
+            (p, 0.4 * k as f64)
+        })
+        .collect();
+    let mut out = vec![0f32; 64 * 48];
+    let mut nearby = Nearby::default();
+    let mut k = 0;
+    c.bench_function("sensor/depth_64x48", |b| {
+        b.iter(|| {
+            let (p, yaw) = poses[k % poses.len()];
+            k += 1;
+            let m = cam.to_world(0.05, -0.05, yaw);
+            w.depth_image(p, &m, &cam, 30.0, &mut out, &mut nearby);
+            black_box(&out);
+        })
+    });
+    let rings = LidarRings { elevations_deg: vec![-15.0, 0.0, 15.0], rays: 32, frame: drone_buildings::env::RingFrame::Heading };
+    let dirs = rings.directions();
+    let mut out = vec![0f32; dirs.len()];
+    c.bench_function("sensor/rings_3x32", |b| {
+        b.iter(|| {
+            let (p, yaw) = poses[k % poses.len()];
+            k += 1;
+            w.ring_scan(p, &yaw_rotation(yaw), &dirs, 30.0, &mut out, &mut nearby);
+            black_box(&out);
+        })
+    });
+}
+
+criterion_group!(benches, bench_model, bench_env, bench_sensors);
 criterion_main!(benches);

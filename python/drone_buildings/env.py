@@ -48,7 +48,17 @@ def observation_table(layout: dict[str, dict[str, Any]]) -> str:
     return "\n".join(rows)
 
 
-class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
+def observation_space(state: spaces.Box, depth_shape: tuple[int, int, int] | None) -> spaces.Space[Any]:
+    """The observation space: the state vector's ``Box``, or with a depth camera
+    (``depth_shape`` = (1, height, width)) a ``Dict`` of it as ``"state"`` and the image as
+    ``"depth"``, a uint8 ``Box(0, 255)`` channel first (what stable-baselines3's
+    ``MultiInputPolicy`` sends through its CNN; docs/sensors.md)."""
+    if depth_shape is None:
+        return state
+    return spaces.Dict({"state": state, "depth": spaces.Box(0, 255, depth_shape, np.uint8)})
+
+
+class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     """A quadrotor takes off among buildings and must reach a target without touching them.
 
     ## Description
@@ -147,7 +157,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_mode = self._core.render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = observation_space(spaces.Box(low, high, dtype=np.float32), self._core.depth_shape)
+        self._depth = self._core.depth_shape is not None
         self.metadata = {**self.metadata, "render_fps": self._core.control_hz}
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
@@ -185,9 +196,11 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+    ) -> tuple[Any, dict[str, Any]]:
         # validates the seed and the options (start, target_distance) first: ConfigError
         obs, info = self._core.reset(seed, options)
+        if self._depth:
+            obs = {"state": obs, "depth": self._core.depth()}
         super().reset(seed=seed)
         if self._trail is not None:
             self._trail = [self._core.state()[:3].copy()]
@@ -198,8 +211,10 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def step(
         self, action: np.ndarray
-    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+    ) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         out = self._core.step(action)
+        if self._depth:
+            out = ({"state": out[0], "depth": self._core.depth()}, *out[1:])
         if self._trail is not None:
             self._trail.append(self._core.state()[:3].copy())
             if self.render_mode == "human":

@@ -35,6 +35,7 @@ import inspect
 
 from drone_buildings import config
 from drone_buildings._core import ConfigError
+from drone_buildings.env import observation_space
 from drone_buildings.vector import Env0Picture, collision_names, make_core
 
 
@@ -47,7 +48,8 @@ class DroneBuildingsVecEnv(VecEnv):
         self.render_mode = self._core.render_mode
         self._picture = None if self.render_mode is None else Env0Picture(self._core, self.render_mode)
         low, high = self._core.observation_bounds()
-        obs_space = spaces.Box(low, high, dtype=np.float32)
+        obs_space = observation_space(spaces.Box(low, high, dtype=np.float32), self._core.depth_shape)
+        self._depth = self._core.depth_shape is not None
         act_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         super().__init__(self._core.num_envs, obs_space, act_space)
         self.metadata = {"render_modes": ["human", "rgb_array"], "render_fps": self._core.control_hz}
@@ -69,6 +71,8 @@ class DroneBuildingsVecEnv(VecEnv):
         if self._picture is not None:
             self._picture.record(obs, restarted=True)
         self.reset_infos = [{} for _ in range(self.num_envs)]
+        if self._depth:
+            return {"state": obs, "depth": self._core.depth_images()}
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -88,6 +92,7 @@ class DroneBuildingsVecEnv(VecEnv):
         ended = np.flatnonzero(dones)
         if len(ended):
             final = self._core.final_observations()
+            final_depth = self._core.final_depth_images() if self._depth else None
             names = collision_names(raw["collision_kind"], raw["collision_building"])
             for i in ended:
                 info = infos[i]
@@ -98,7 +103,10 @@ class DroneBuildingsVecEnv(VecEnv):
                 if "stalled" in raw:
                     info["stalled"] = bool(raw["stalled"][i])
                 info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-                info["terminal_observation"] = final[i].copy()
+                info["terminal_observation"] = (final[i].copy() if final_depth is None
+                                                else {"state": final[i].copy(), "depth": final_depth[i].copy()})
+        if self._depth:
+            return {"state": obs, "depth": self._core.depth_images()}, rewards.astype(np.float32), dones, infos
         return obs, rewards.astype(np.float32), dones, infos
 
     def set_task(self, **task: Any) -> None:

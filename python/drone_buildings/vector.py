@@ -25,6 +25,7 @@ from gymnasium.vector.utils import batch_space
 
 from drone_buildings import config
 from drone_buildings._core import ConfigError, CoreVecEnv
+from drone_buildings.env import observation_space
 
 _COLLISION = np.array([None, "building", "ground", "out_of_bounds"], dtype=object)
 
@@ -95,7 +96,8 @@ class DroneBuildingsVectorEnv(VectorEnv):
         self._core = make_core(num_envs, "next_step", num_threads, **config.bind(args, env_kwargs))
         self.num_envs = self._core.num_envs
         low, high = self._core.observation_bounds()
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_observation_space = observation_space(spaces.Box(low, high, dtype=np.float32), self._core.depth_shape)
+        self._depth = self._core.depth_shape is not None
         self.single_action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -124,6 +126,8 @@ class DroneBuildingsVectorEnv(VectorEnv):
         obs = self._core.reset(seed)
         if self._picture is not None:
             self._picture.record(obs, restarted=True)
+        if self._depth:
+            obs = {"state": obs, "depth": self._core.depth_images()}
             if self.render_mode == "human":
                 self.render()
         return obs, self._infos(reset=True)
@@ -135,6 +139,8 @@ class DroneBuildingsVectorEnv(VectorEnv):
             self._picture.record(out[0], restarted=bool(self._core.infos()["was_reset"][0]))
             if self.render_mode == "human":
                 self.render()
+        if self._depth:
+            out = ({"state": out[0], "depth": self._core.depth_images()}, *out[1:])
         return out
 
     def set_task(self, **task: Any) -> None:

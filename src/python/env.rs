@@ -1,6 +1,6 @@
 //! `CoreEnv`: the Rust environment behind `drone_buildings.env.DroneBuildingsEnv`.
 
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -433,6 +433,28 @@ impl PyCoreEnv {
     fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
         let (lo, hi) = self.env.config().observation_bounds();
         (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
+    }
+
+    /// ``(1, height, width)`` of the depth camera's image, or ``None`` without a camera.
+    #[getter]
+    fn depth_shape(&self) -> Option<(usize, usize, usize)> {
+        self.env.config().depth_camera.map(|c| (1, c.height, c.width))
+    }
+
+    /// The depth camera's latest image, a new ``(1, height, width)`` uint8 array (255 *
+    /// distance / lidar_range, rounded; docs/sensors.md); ``None`` without a camera.
+    fn depth<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray3<u8>>>> {
+        let Some(c) = self.env.config().depth_camera else { return Ok(None) };
+        let a = PyArray1::from_slice(py, self.env.depth_image());
+        Ok(Some(a.reshape([1, c.height, c.width])?))
+    }
+
+    /// The depth camera's latest frame as exact distances along the pixels' rays, m, a new
+    /// ``(height, width)`` float32 array; ``None`` without a camera.
+    fn depth_metres<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f32>>>> {
+        let Some(c) = self.env.config().depth_camera else { return Ok(None) };
+        let a = PyArray1::from_slice(py, self.env.depth_metres());
+        Ok(Some(a.reshape([c.height, c.width])?))
     }
 
     #[getter]

@@ -94,6 +94,20 @@ impl PyCoreVecEnv {
         Ok(())
     }
 
+    /// `data` (the batch's images) as a new (N, 1, H, W) array.
+    fn images<'py>(&self, py: Python<'py>, data: &[u8]) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+        let Some(c) = self.inner.envs()[0].config().depth_camera else { return Ok(None) };
+        let n = self.inner.num_envs();
+        assert_eq!(data.len(), n * c.height * c.width);
+        // SAFETY: the array is new, C-contiguous and uninitialised, and `data` fills all of it
+        // before it is handed out.
+        unsafe {
+            let a = numpy::PyArray4::<u8>::new(py, [n, 1, c.height, c.width], false);
+            std::ptr::copy_nonoverlapping(data.as_ptr(), a.data(), data.len());
+            Ok(Some(a))
+        }
+    }
+
     /// ``(obs, rewards, terminated, truncated)`` of the last step, new arrays.
     fn step_arrays<'py>(&self, py: Python<'py>) -> PyResult<StepArrays<'py>> {
         let rows = self.inner.rows();
@@ -257,6 +271,31 @@ impl PyCoreVecEnv {
             d.set_item(intern!(py, "stalled"), column(py, rows, |r| r.stalled))?;
         }
         Ok(d)
+    }
+
+    /// ``(1, height, width)`` of each env's depth image, or ``None`` without a camera.
+    #[getter]
+    fn depth_shape(&self) -> Option<(usize, usize, usize)> {
+        self.inner.envs()[0].config().depth_camera.map(|c| (1, c.height, c.width))
+    }
+
+    /// The depth images of the last step or reset, a new ``(N, 1, height, width)`` uint8 array
+    /// copied from the batch's buffer; ``None`` without a camera.
+    fn depth_images<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+        self.images(py, self.inner.depth_images())
+    }
+
+    /// Same-step mode: the depth images of the episodes that just ended (as
+    /// ``final_observations``); ``None`` without a camera.
+    fn final_depth_images<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+        self.images(py, self.inner.final_depth_images())
+    }
+
+    /// The batch size from which the pool steps this batch (smaller batches step on the
+    /// calling thread; docs/sensors.md).
+    #[getter]
+    fn parallel_from(&self) -> usize {
+        self.inner.parallel_from()
     }
 
     /// Same-step mode: the (N, obs_len) last observations of the episodes that just ended.

@@ -132,11 +132,13 @@ struct Target {
 #[derive(Default)]
 struct Scratch {
     targets: Vec<Target>,
-    /// Per pixel: world direction and its inverse.
-    dir: Vec<[f64; 3]>,
-    inv: Vec<[f64; 3]>,
+    /// Per pixel: the inverse of the world direction's components, in f32 (relative error
+    /// 1e-7: micrometres at the range; docs/sensors.md).
+    ix: Vec<f32>,
+    iy: Vec<f32>,
+    iz: Vec<f32>,
     /// Per pixel: the nearest distance so far, m (the z-buffer).
-    zbuf: Vec<f64>,
+    zbuf: Vec<f32>,
 }
 
 thread_local! {
@@ -147,21 +149,51 @@ thread_local! {
 /// the ray's origin) if nearer than `best`, else `best`. 0 from inside.
 #[inline(always)]
 fn hit_box(lo: &[f64; 3], hi: &[f64; 3], d: &[f64; 3], inv: &[f64; 3], best: f64) -> f64 {
+    // plain comparisons, not f64::min / max (their NaN rules cost a blend each; no value
+    // here is NaN: an axis the ray is parallel to is decided by the origin's side)
     let (mut tmin, mut tmax) = (0.0_f64, best);
-    for a in 0..3 {
-        if d[a] == 0.0 {
-            if lo[a] > 0.0 || hi[a] < 0.0 {
-                return best;
+    macro_rules! axis {
+        ($a:expr) => {
+            if d[$a] == 0.0 {
+                if lo[$a] > 0.0 || hi[$a] < 0.0 {
+                    return best;
+                }
+            } else {
+                let (t0, t1) = (lo[$a] * inv[$a], hi[$a] * inv[$a]);
+                let (n, f) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+                tmin = if n > tmin { n } else { tmin };
+                tmax = if f < tmax { f } else { tmax };
             }
-            continue;
-        }
-        let (mut t0, mut t1) = (lo[a] * inv[a], hi[a] * inv[a]);
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
-        tmin = tmin.max(t0);
-        tmax = tmax.min(t1);
+        };
     }
+    axis!(0);
+    axis!(1);
+    axis!(2);
+    if tmin <= tmax && tmin < best { tmin } else { best }
+}
+
+/// [`hit_box`] in f32 from the inverse direction alone (an infinite component: a ray parallel
+/// to that axis).
+#[inline(always)]
+fn hit_box_f32(lo: &[f32; 3], hi: &[f32; 3], inv: [f32; 3], best: f32) -> f32 {
+    let (mut tmin, mut tmax) = (0.0_f32, best);
+    macro_rules! axis {
+        ($a:expr) => {
+            if inv[$a].is_infinite() {
+                if lo[$a] > 0.0 || hi[$a] < 0.0 {
+                    return best;
+                }
+            } else {
+                let (t0, t1) = (lo[$a] * inv[$a], hi[$a] * inv[$a]);
+                let (n, f) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+                tmin = if n > tmin { n } else { tmin };
+                tmax = if f < tmax { f } else { tmax };
+            }
+        };
+    }
+    axis!(0);
+    axis!(1);
+    axis!(2);
     if tmin <= tmax && tmin < best { tmin } else { best }
 }
 
@@ -308,21 +340,38 @@ impl World {
         let n = cam.width * cam.height;
         let r = range_m;
         SCRATCH.with_borrow_mut(|s| {
-            let Scratch { targets, dir, inv, zbuf } = s;
+            let Scratch { targets, ix, iy, iz, zbuf } = s;
             let ok = self.targets_in_range(origin, r, nearby, targets) && m.iter().flatten().all(|v| v.is_finite());
             if !ok {
                 out[..n].fill(r as f32);
                 return;
             }
-            dir.clear();
-            inv.clear();
-            zbuf.clear();
-            let oz = origin[2];
-            for p in 0..n {
-                let d = apply(m, cam.dirs[p]);
-                dir.push(d);
-                inv.push(d.map(|c| 1.0 / c));
-                zbuf.push(hit_ground(oz, &d, r));
+            for v in [&mut *ix, &mut *iy, &mut *iz, &mut *zbuf] {
+                v.resize(n, 0.0);
+            }
+            let (ix, iy, iz, zbuf) = (&mut ix[..n], &mut iy[..n], &mut iz[..n], &mut zbuf[..n]);
+            // the directions (in the inverse buffers), then their inverses and the ground, in
+            // loops simple enough to be vectorised
+            for (p, c) in cam.dirs.iter().enumerate() {
+                let d = apply(m, *c);
+                ix[p] = d[0] as f32;
+                iy[p] = d[1] as f32;
+                iz[p] = d[2] as f32;
+            }
+            for v in [&mut *ix, &mut *iy, &mut *iz] {
+                for x in v.iter_mut() {
+                    *x = 1.0 / *x;
+                }
+            }
+            let height = (origin[2] - GROUND_Z_M) as f32;
+            let rf = r as f32;
+            if height < 0.0 {
+                zbuf.fill(0.0); // below the ground
+            } else {
+                for (z, &i) in zbuf.iter_mut().zip(iz.iter()) {
+                    let t = -height * i;
+                    *z = if i < 0.0 && t < rf { t } else { rf };
+                }
             }
             let (w, h) = (cam.width, cam.height);
             let f = cam.focal_px;
@@ -377,16 +426,19 @@ impl World {
                         }
                     }
                 }
+                let near = t.near as f32;
                 match t.polygon {
                     None => {
+                        let lo = t.lo.map(|v| v as f32);
+                        let hi = t.hi.map(|v| v as f32);
                         for i in r0..=r1 {
                             let row = i * w;
                             for p in row + c0..=row + c1 {
                                 let best = zbuf[p];
-                                if t.near >= best {
+                                if near >= best {
                                     continue;
                                 }
-                                zbuf[p] = hit_box(&t.lo, &t.hi, &dir[p], &inv[p], best);
+                                zbuf[p] = hit_box_f32(&lo, &hi, [ix[p], iy[p], iz[p]], best);
                             }
                         }
                     }
@@ -395,17 +447,18 @@ impl World {
                             let row = i * w;
                             for p in row + c0..=row + c1 {
                                 let best = zbuf[p];
-                                if t.near >= best {
+                                if near >= best {
                                     continue;
                                 }
-                                zbuf[p] = self.prism_hit(k as usize, &origin, &dir[p], best, t);
+                                let d = apply(m, cam.dirs[p]);
+                                zbuf[p] = self.prism_hit(k as usize, &origin, &d, best as f64, t) as f32;
                             }
                         }
                     }
                 }
             }
             for (o, z) in out[..n].iter_mut().zip(zbuf.iter()) {
-                *o = (*z as f32).clamp(0.0, r as f32);
+                *o = z.clamp(0.0, rf);
             }
         })
     }
