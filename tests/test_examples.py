@@ -10,19 +10,23 @@ import pytest
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 # Training scripts take a budget argument; everything else runs as it is.
-ARGS = {"train_sb3.py": ["--smoke"]}
+ARGS = {"train_sb3.py": ["--smoke"], "train_depth.py": ["--smoke"]}
+#: Scripts that need stable-baselines3 (skipped without it).
+NEEDS_SB3 = ("train_sb3.py", "train_depth.py")
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
-    if path.name == "train_sb3.py":
+    if path.name in NEEDS_SB3:
         pytest.importorskip("stable_baselines3")
     out = subprocess.run([sys.executable, str(path), *ARGS.get(path.name, [])], capture_output=True,
                          text=True, cwd=tmp_path, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.strip()
-    if path.name == "train_sb3.py":  # torch on one thread (test_training_uses_one_torch_thread)
+    if path.name in NEEDS_SB3:  # torch on one thread (test_training_uses_one_torch_thread)
         assert "1 torch thread)" in out.stdout, out.stdout
+    if path.name == "train_depth.py":  # the image goes through SB3's CNN
+        assert "NatureCNN" in out.stdout and "uint8" in out.stdout, out.stdout
 
 
 def test_random_agent_shows_episodes_ending(tmp_path):
