@@ -348,3 +348,32 @@ fn bad_sensor_settings_are_refused_by_name() {
     let e = rings(LidarRings { elevations_deg: vec![95.0], rays: 8, frame: RingFrame::Heading }).validate().unwrap_err().to_string();
     assert!(e.contains("lidar_rings") && e.contains("[-90, 90]"), "{e}");
 }
+
+#[test]
+fn batch_images_do_not_depend_on_threads_and_sensors_start_the_pool_early() {
+    use drone_buildings::env::{Autoreset, VecEnv};
+    let cfg = sensor_config();
+    let src = || ScenarioSource::fixed(Scenario::builtin("case1").unwrap());
+    let n = 32;
+    let mut one = VecEnv::new(cfg.clone(), src(), n, 1, Autoreset::SameStep).unwrap();
+    let mut two = VecEnv::new(cfg.clone(), src(), n, 2, Autoreset::SameStep).unwrap();
+    // the pool takes sensor batches far below the default config's 512: 192 pixels a step
+    // (a 32 x 24 frame every 4 steps) and 96 ring rays are 19 default steps' work
+    assert_eq!(two.parallel_from(), 512 / 19);
+    let plain = VecEnv::new(EnvConfig::default(), src(), 2, 2, Autoreset::SameStep).unwrap();
+    assert_eq!(plain.parallel_from(), 512);
+    one.reset(Some(9)).unwrap();
+    two.reset(Some(9)).unwrap();
+    let mut single = Env::new(cfg, src()).unwrap();
+    single.reset(Some(9 + 5)).unwrap();
+    assert_eq!(&one.depth_images()[5 * 768..6 * 768], single.depth_image());
+    let acts: Vec<f32> = (0..4 * n).map(|i| 0.1 + 0.03 * (i % 5) as f32).collect();
+    for _ in 0..80 {
+        one.step(&acts).unwrap();
+        two.step(&acts).unwrap();
+        assert_eq!(one.observations(), two.observations());
+        assert_eq!(one.depth_images(), two.depth_images());
+        assert_eq!(one.depth_images().len(), n * 32 * 24);
+    }
+    assert!(one.rows().iter().any(|r| r.was_reset) || one.rows().iter().all(|r| !r.terminated));
+}

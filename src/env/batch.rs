@@ -104,9 +104,10 @@ impl std::fmt::Debug for VecEnv {
 /// (`drone-buildings bench --vector`). Sensor-heavy configs lower it ([`sequential_below`]).
 const SEQUENTIAL_BELOW: usize = 512;
 
-/// Rays cast per env-step that cost about as much as the rest of a step (physics, the
-/// default 16 rays, the copies): measured with `drone-buildings bench --sensors`.
-const RAYS_PER_STEP_COST: usize = 64;
+/// Sensor rays that cost about as much CPU as a whole default env-step: 0.22 us a step (physics,
+/// 16 rays, copies) against 12 ns a ring ray and 5 ns a depth pixel (`perf stat` and the
+/// criterion benches, docs/sensors.md).
+const RAYS_PER_STEP_COST: usize = 16;
 
 /// The batch size from which the pool takes a batch of `cfg`: [`SEQUENTIAL_BELOW`] over the
 /// work of one env-step in units of a default one (docs/sensors.md, the threading finding).
