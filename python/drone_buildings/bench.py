@@ -165,6 +165,75 @@ def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 
     return out
 
 
+#: The rows of ``--sensors``: (name, rays cast per env-step, env arguments). Every row keeps the
+#: default 16 horizontal rays; the first is today's figure.
+SENSOR_ROWS: tuple[tuple[str, int, dict[str, Any]], ...] = (
+    ("16 rays (default)", 16, {}),
+    ("3 rings x 32 rays", 16 + 96, {"lidar_rings": {"elevations": (-15, 0, 15), "rays": 32}}),
+    ("64 x 48 depth camera", 16 + 3072, {"depth_camera": {"width": 64, "height": 48}}),
+)
+DEFAULT_SENSOR_STEPS = 2_000_000
+DEFAULT_CAMERA_STEPS = 200_000
+
+
+@dataclass
+class SensorRate:
+    sensor: str
+    rays_per_step: int
+    num_envs: int
+    one_thread: float
+    two_threads: float
+    #: the batch size from which the pool steps this batch (smaller ones: the calling thread)
+    parallel_from: int
+    env_steps: int = 0
+
+    @property
+    def ratio(self) -> float:
+        return self.two_threads / self.one_thread
+
+    @property
+    def rays_per_s(self) -> float:
+        return self.two_threads * self.rays_per_step
+
+
+def bench_sensors(scenario: str = "case1", num_envs: int = 256, steps: int = DEFAULT_SENSOR_STEPS,
+                  camera_steps: int = DEFAULT_CAMERA_STEPS, seed: int = 0, progress: Any = None) -> list[SensorRate]:
+    """Env-steps per second of the Rust batch (raw, GIL released) of ``num_envs`` envs with each
+    sensor row of ``SENSOR_ROWS``, stepped by one thread and by two, the same pre-drawn actions
+    for the same steps (the camera renders a frame at every step)."""
+    from drone_buildings._core import CoreVecEnv
+
+    out = []
+    for name, rays, kw in SENSOR_ROWS:
+        n_steps = camera_steps if "depth_camera" in kw else steps
+        t_steps = max(n_steps // num_envs, 20)
+        actions = bench_actions(t_steps * num_envs, seed).reshape(t_steps, num_envs, 4)
+        rates = []
+        parallel_from = 0
+        for threads in (1, 2):
+            if progress is not None:
+                status(progress, f"{name}, {threads} thread{'s' if threads > 1 else ''}")
+            v = CoreVecEnv(num_envs, num_threads=threads, scenario=scenario, **kw)
+            v.reset(seed)
+            rates.append(t_steps * num_envs / v.run_actions(actions))
+            parallel_from = v.parallel_from
+            if progress is not None:
+                progress.update(t_steps * num_envs)
+        out.append(SensorRate(name, rays, num_envs, rates[0], rates[1], parallel_from, t_steps * num_envs))
+    return out
+
+
+def format_sensor_table(rates: list[SensorRate]) -> str:
+    lines = [
+        f"{'sensor':<22} {'rays/step':>9} {'1 thread':>11} {'2 threads':>11} {'ratio':>6} {'rays/s (2)':>12} {'pool from':>9}",
+        "-" * 86,
+    ]
+    for r in rates:
+        lines.append(f"{r.sensor:<22} {r.rays_per_step:>9} {r.one_thread:>11,.0f} {r.two_threads:>11,.0f} "
+                     f"{r.ratio:>5.2f}x {r.rays_per_s:>12.3g} {r.parallel_from:>9}")
+    return "\n".join(lines)
+
+
 def format_vector_table(rates: list[VectorRate]) -> str:
     lines = [
         f"{'N':>5} {'Rust batch':>12} {'make_vec':>12} {'SyncVectorEnv':>14} {'ratio':>6} {'bytes/env':>9}",
@@ -201,6 +270,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the batched env: N = 1, 16, 256, 1024 (16 rays) beside SyncVectorEnv")
     p.add_argument("--sizes", default="1,16,256,1024", help="comma-separated batch sizes for --vector (default 1,16,256,1024)")
     p.add_argument("--threads", type=int, default=0, help="threads of the batch for --vector (0: one per core)")
+    p.add_argument("--sensors", action="store_true",
+                   help="the 3-D sensors (docs/sensors.md): 16 rays, three 32-ray rings and a 64 x 48 depth camera at "
+                   "every step, a batch of 256 envs (--sizes: its first size) on one thread and on two")
 
 
 def _ints(text: str, option: str) -> tuple[int, ...]:
@@ -216,6 +288,25 @@ def _ints(text: str, option: str) -> tuple[int, ...]:
 def main_from_args(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps <= 0:
         raise SystemExit("--steps must be a positive integer")
+    if getattr(args, "sensors", False):
+        n = _ints(args.sizes, "--sizes")[0] if args.sizes != "1,16,256,1024" else 256
+        if n < 1:
+            raise SystemExit("--sizes must be positive")
+        steps = DEFAULT_SENSOR_STEPS if args.steps is None else args.steps
+        camera = DEFAULT_CAMERA_STEPS if args.steps is None else max(args.steps // 10, n)
+        scenario = args.scenario if args.scenario != "random" else "case1"
+        total = 2 * sum(max((camera if "depth_camera" in kw else steps) // n, 20) * n for _, _, kw in SENSOR_ROWS)
+        with progress(args, total=total, desc="bench --sensors", unit="env-step", unit_scale=True) as bar:
+            srates = bench_sensors(scenario, n, steps, camera, args.seed, progress=bar)
+        if args.json:
+            print(json.dumps([dict(asdict(r), ratio=r.ratio, rays_per_s=r.rays_per_s) for r in srates]))
+        else:
+            print(f"env-steps per second of the Rust batch (raw, GIL released) on {scenario}, N={n}, "
+                  "rotor actions 0.1 + 0.1 N(0, 1), autoresets included;")
+            print("each sensor beside the 16 horizontal rays, the camera rendering at every step;")
+            print("pool from: the batch size from which the pool steps the batch (below it: the calling thread)")
+            print(format_sensor_table(srates))
+        return 0
     if args.vector:
         steps = DEFAULT_VECTOR_STEPS if args.steps is None else args.steps
         sizes = _ints(args.sizes, "--sizes")

@@ -87,24 +87,32 @@ pub struct CameraModel {
     pub dirs: Vec<[f64; 3]>,
     /// Camera (forward, left, up) to body.
     pub mount: Rot,
+    /// Pixel (i, j)'s ray is along (1, left[j], up[i]) in the camera frame, of length
+    /// `length[i * width + j]` (f32: what the frame's inner loops read).
+    left: Vec<f32>,
+    up: Vec<f32>,
+    length: Vec<f32>,
 }
 
 impl CameraModel {
     pub fn new(width: usize, height: usize, fov_deg: f64, pitch_deg: f64) -> Self {
         let focal_px = width as f64 / 2.0 / (fov_deg.to_radians() / 2.0).tan();
         let mut dirs = Vec::with_capacity(width * height);
-        for i in 0..height {
-            for j in 0..width {
-                let l = -(j as f64 + 0.5 - width as f64 / 2.0) / focal_px;
-                let u = -(i as f64 + 0.5 - height as f64 / 2.0) / focal_px;
+        let mut length = Vec::with_capacity(width * height);
+        let left: Vec<f64> = (0..width).map(|j| -(j as f64 + 0.5 - width as f64 / 2.0) / focal_px).collect();
+        let up: Vec<f64> = (0..height).map(|i| -(i as f64 + 0.5 - height as f64 / 2.0) / focal_px).collect();
+        for &u in &up {
+            for &l in &left {
                 let n = (1.0 + l * l + u * u).sqrt();
                 dirs.push([1.0 / n, l / n, u / n]);
+                length.push(n as f32);
             }
         }
+        let (left, up) = (left.iter().map(|&v| v as f32).collect(), up.iter().map(|&v| v as f32).collect());
         let (sp, cp) = pitch_deg.to_radians().sin_cos();
         // columns: forward (cos p, 0, sin p), left (0, 1, 0), up (-sin p, 0, cos p)
         let mount = [[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]];
-        CameraModel { width, height, fov_deg, pitch_deg, focal_px, dirs, mount }
+        CameraModel { width, height, fov_deg, pitch_deg, focal_px, dirs, mount, left, up, length }
     }
 
     /// Camera to world for a drone at attitude (roll, pitch, yaw).
@@ -172,29 +180,32 @@ fn hit_box(lo: &[f64; 3], hi: &[f64; 3], d: &[f64; 3], inv: &[f64; 3], best: f64
     if tmin <= tmax && tmin < best { tmin } else { best }
 }
 
-/// [`hit_box`] in f32 from the inverse direction alone (an infinite component: a ray parallel
-/// to that axis).
+/// The slab test of the box `[lo, hi]` (relative to the origin) on a row of pixels, from their
+/// inverse directions (finite: see `depth_image`), keeping the nearer of each pixel's entry
+/// distance and its z-buffer value. Branch-free, so that it is vectorised.
 #[inline(always)]
-fn hit_box_f32(lo: &[f32; 3], hi: &[f32; 3], inv: [f32; 3], best: f32) -> f32 {
-    let (mut tmin, mut tmax) = (0.0_f32, best);
-    macro_rules! axis {
-        ($a:expr) => {
-            if inv[$a].is_infinite() {
-                if lo[$a] > 0.0 || hi[$a] < 0.0 {
-                    return best;
-                }
-            } else {
-                let (t0, t1) = (lo[$a] * inv[$a], hi[$a] * inv[$a]);
-                let (n, f) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
-                tmin = if n > tmin { n } else { tmin };
-                tmax = if f < tmax { f } else { tmax };
-            }
-        };
+fn slab_row(lo: &[f32; 3], hi: &[f32; 3], ix: &[f32], iy: &[f32], iz: &[f32], z: &mut [f32]) {
+    let n = z.len();
+    let (ix, iy, iz) = (&ix[..n], &iy[..n], &iz[..n]);
+    for j in 0..n {
+        let best = z[j];
+        let (ax, bx) = (lo[0] * ix[j], hi[0] * ix[j]);
+        let (ay, by) = (lo[1] * iy[j], hi[1] * iy[j]);
+        let (az, bz) = (lo[2] * iz[j], hi[2] * iz[j]);
+        let nx = if ax < bx { ax } else { bx };
+        let fx = if ax < bx { bx } else { ax };
+        let ny = if ay < by { ay } else { by };
+        let fy = if ay < by { by } else { ay };
+        let nz = if az < bz { az } else { bz };
+        let fz = if az < bz { bz } else { az };
+        let mut tmin = if nx > 0.0 { nx } else { 0.0 };
+        tmin = if ny > tmin { ny } else { tmin };
+        tmin = if nz > tmin { nz } else { tmin };
+        let mut tmax = if fx < best { fx } else { best };
+        tmax = if fy < tmax { fy } else { tmax };
+        tmax = if fz < tmax { fz } else { tmax };
+        z[j] = if tmin <= tmax && tmin < best { tmin } else { best };
     }
-    axis!(0);
-    axis!(1);
-    axis!(2);
-    if tmin <= tmax && tmin < best { tmin } else { best }
 }
 
 /// Entry distance of the ray `d` from `o` (world) into the prism over the anticlockwise
@@ -350,17 +361,25 @@ impl World {
                 v.resize(n, 0.0);
             }
             let (ix, iy, iz, zbuf) = (&mut ix[..n], &mut iy[..n], &mut iz[..n], &mut zbuf[..n]);
-            // the directions (in the inverse buffers), then their inverses and the ground, in
-            // loops simple enough to be vectorised
-            for (p, c) in cam.dirs.iter().enumerate() {
-                let d = apply(m, *c);
-                ix[p] = d[0] as f32;
-                iy[p] = d[1] as f32;
-                iz[p] = d[2] as f32;
-            }
-            for v in [&mut *ix, &mut *iy, &mut *iz] {
-                for x in v.iter_mut() {
-                    *x = 1.0 / *x;
+            // the inverse directions, row by row: pixel (i, j)'s unnormalised world direction
+            // is m (1, left j, up i) = a + left j b + up i c, its length that of (1, left j,
+            // up i); in f32, in loops simple enough to be vectorised. A component below 1e-30
+            // (0 included) is taken as 1e-30: its inverse stays finite (the slab test needs no
+            // branch for a parallel ray), and the ray moves 3e-29 m off its line over 30 m.
+            let col = |k: usize| [m[0][k] as f32, m[1][k] as f32, m[2][k] as f32];
+            let (a, b, c) = (col(0), col(1), col(2));
+            let w = cam.width;
+            for (i, &u) in cam.up.iter().enumerate() {
+                let row = i * w..(i + 1) * w;
+                let len = &cam.length[row.clone()];
+                for (axis, out) in [&mut ix[row.clone()], &mut iy[row.clone()], &mut iz[row.clone()]].into_iter().enumerate() {
+                    let base = a[axis] + u * c[axis];
+                    let ba = b[axis];
+                    for ((o, &l), &n) in out.iter_mut().zip(cam.left.iter()).zip(len.iter()) {
+                        let d = base + l * ba;
+                        let d = if d.abs() < 1e-30 { if d < 0.0 { -1e-30 } else { 1e-30 } } else { d };
+                        *o = n / d;
+                    }
                 }
             }
             let height = (origin[2] - GROUND_Z_M) as f32;
@@ -431,15 +450,10 @@ impl World {
                     None => {
                         let lo = t.lo.map(|v| v as f32);
                         let hi = t.hi.map(|v| v as f32);
+                        let _ = near;
                         for i in r0..=r1 {
-                            let row = i * w;
-                            for p in row + c0..=row + c1 {
-                                let best = zbuf[p];
-                                if near >= best {
-                                    continue;
-                                }
-                                zbuf[p] = hit_box_f32(&lo, &hi, [ix[p], iy[p], iz[p]], best);
-                            }
+                            let (a, b) = (i * w + c0, i * w + c1 + 1);
+                            slab_row(&lo, &hi, &ix[a..b], &iy[a..b], &iz[a..b], &mut zbuf[a..b]);
                         }
                     }
                     Some(k) => {
