@@ -186,3 +186,15 @@ def test_bad_sensor_settings_are_config_errors_naming_them(kwargs, names):
     # another env is unharmed
     after, _ = good.reset(seed=4)
     np.testing.assert_array_equal(before["depth"], after["depth"])
+
+
+def test_bench_sensors_rows(capsys):
+    from drone_buildings import bench
+
+    assert bench.main(["--sensors", "--sizes", "16", "--steps", "400", "--json", "-q"]) == 0
+    import json
+
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["sensor"] for r in rows] == [name for name, _, _ in bench.SENSOR_ROWS]
+    assert all(r["num_envs"] == 16 and r["one_thread"] > 0 and r["two_threads"] > 0 for r in rows)
+    assert [r["parallel_from"] for r in rows] == [512, 73, 2]

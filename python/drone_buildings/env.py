@@ -95,6 +95,12 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     Values are clipped into the bounds (only the rates and velocity can reach them, in a
     tumbling fall).
 
+    With ``lidar_rings`` the rings' ranges follow the ``ranges`` (slice ``rings``). With a
+    ``depth_camera`` the observation is a ``Dict``: ``"state"``, the vector above, and
+    ``"depth"``, a uint8 ``(1, height, width)`` image (255 * distance along the pixel's ray /
+    ``lidar_range``), what stable-baselines3's ``MultiInputPolicy`` sends through its CNN
+    (docs/sensors.md).
+
     ## Rewards
 
     Each step: the metres the drone came closer to the target (3-D distance), minus
