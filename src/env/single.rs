@@ -123,14 +123,10 @@ pub struct Env {
     inner: Option<Box<InnerLoops>>,
     /// Realism options' state (boxed: envs with every option off carry none).
     realism: Option<Box<RealismState>>,
-    lidar_dirs: Arc<[(f64, f64)]>,
-    /// The lidar rings' directions in their frame (empty without rings), shared.
-    ring_dirs: Arc<[[f64; 3]]>,
-    /// The depth camera's geometry (shared) and its latest frame: distances, m, and the
-    /// observed image (255 * distance / range, rounded).
-    camera: Option<Arc<CameraModel>>,
-    depth_m: Vec<f32>,
-    depth: Vec<u8>,
+    /// The sensors' directions and the camera's geometry, shared (per-env memory).
+    rays: Arc<Rays>,
+    /// The depth camera's latest frame (boxed: envs without a camera carry none).
+    frame: Option<Box<DepthFrame>>,
     obs: Vec<f32>,
     /// The buildings near the drone, for the range scan and the swept ball (a cache).
     nearby: Nearby,
@@ -159,6 +155,23 @@ pub struct Env {
     stall_steps: u64,
 }
 
+/// The sensors' rays, made once per configuration: the horizontal lidar's `(cos, sin)` per ray,
+/// the lidar rings' directions in their frame (empty without rings), the camera's geometry.
+#[derive(Debug)]
+struct Rays {
+    lidar: Vec<(f64, f64)>,
+    rings: Vec<[f64; 3]>,
+    camera: Option<CameraModel>,
+}
+
+/// The depth camera's latest frame: distances along the pixels' rays, m, and the observed
+/// image (255 * distance / range, rounded).
+#[derive(Debug, Clone)]
+struct DepthFrame {
+    metres: Vec<f32>,
+    image: Vec<u8>,
+}
+
 /// A uniform draw in [0, 1) from a `u64`.
 fn unit(u: u64) -> f64 {
     (u >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
@@ -185,13 +198,13 @@ impl Env {
                 (a.cos(), a.sin())
             })
             .collect();
-        let ring_dirs: Arc<[[f64; 3]]> = cfg.lidar_rings.as_ref().map_or_else(Vec::new, |r| r.directions()).into();
-        let camera = cfg.depth_camera.map(|c| Arc::new(CameraModel::new(c.width, c.height, c.fov_deg, c.pitch_deg)));
-        let pixels = cfg.depth_camera.map_or(0, |c| c.pixels());
+        let rings = cfg.lidar_rings.as_ref().map_or_else(Vec::new, |r| r.directions());
+        let camera = cfg.depth_camera.map(|c| CameraModel::new(c.width, c.height, c.fov_deg, c.pitch_deg));
+        let frame = cfg.depth_camera.map(|c| Box::new(DepthFrame { metres: vec![0.0; c.pixels()], image: vec![0; c.pixels()] }));
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
-        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n + ring_dirs.len()] };
+        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n + rings.len()] };
         let task = cfg.task;
         let fixed_path_m = match &source {
             ScenarioSource::Fixed(s, _) if task.target_distance_m.is_some() => {
@@ -212,11 +225,8 @@ impl Env {
             action: [0.0; 4],
             inner,
             realism,
-            lidar_dirs,
-            ring_dirs,
-            camera,
-            depth_m: vec![0.0; pixels],
-            depth: vec![0; pixels],
+            rays: Arc::new(Rays { lidar: lidar_dirs, rings, camera }),
+            frame,
             obs,
             nearby: Nearby::default(),
             steps: 0,
@@ -272,13 +282,13 @@ impl Env {
     /// The depth camera's latest image (row-major, height x width, 255 * distance / range
     /// rounded); empty without a camera.
     pub fn depth_image(&self) -> &[u8] {
-        &self.depth
+        self.frame.as_ref().map_or(&[], |f| &f.image)
     }
 
     /// The depth camera's latest frame as distances along the pixels' rays, m (at most the
     /// lidar range); empty without a camera.
     pub fn depth_metres(&self) -> &[f32] {
-        &self.depth_m
+        self.frame.as_ref().map_or(&[], |f| &f.metres)
     }
 
     /// Agent steps since reset.
@@ -342,8 +352,9 @@ impl Env {
     }
 
     /// Bytes this env holds beyond what it shares with its clones (the scenario, the world, the
-    /// configuration and the lidar directions): the struct and its own heap buffers (the
-    /// observation, the controller and realism state, the nearby-buildings cache).
+    /// configuration and the sensors' directions): the struct and its own heap buffers (the
+    /// observation, the controller and realism state, the nearby-buildings cache, the depth
+    /// frame).
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
@@ -353,8 +364,9 @@ impl Env {
             + self.scratch.capacity() * std::mem::size_of::<f32>()
             + self.seen.as_ref().map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
             + self.geo_scratch.capacity() * std::mem::size_of::<f64>()
-            + self.depth_m.capacity() * std::mem::size_of::<f32>()
-            + self.depth.capacity()
+            + self.frame.as_ref().map_or(0, |f| {
+                std::mem::size_of::<DepthFrame>() + f.metres.capacity() * std::mem::size_of::<f32>() + f.image.capacity()
+            })
     }
 
     /// The start and target choice of later episodes.
@@ -686,20 +698,20 @@ impl Env {
         let s = &self.drone.state;
         let o = &mut self.obs;
         ObservationLayout::write_state(o, s, &self.scenario.target);
-        if !self.lidar_dirs.is_empty() {
+        if !self.rays.lidar.is_empty() {
             let ranges = self.cfg.observation_layout().ranges();
             self.world.lidar_scan(
                 s.pos_world.into(),
                 s.euler.z,
-                &self.lidar_dirs,
+                &self.rays.lidar,
                 self.cfg.lidar_range_m,
                 &mut o[ranges],
                 &mut self.nearby,
             );
         }
-        if !self.ring_dirs.is_empty() {
+        if !self.rays.rings.is_empty() {
             let r = self.cfg.observation_layout().rings_range();
-            Self::scan_rings(&self.world, &self.cfg, s, &self.ring_dirs, &mut o[r], &mut self.nearby);
+            Self::scan_rings(&self.world, &self.cfg, s, &self.rays.rings, &mut o[r], &mut self.nearby);
         }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
@@ -722,7 +734,7 @@ impl Env {
     /// A new depth frame when one is due (at reset and every `control_hz / hz` agent steps;
     /// held in between), from the true pose.
     fn write_depth(&mut self) {
-        let Some(cam) = self.camera.as_ref() else { return };
+        let (Some(cam), Some(frame)) = (self.rays.camera.as_ref(), self.frame.as_deref_mut()) else { return };
         let every = self.cfg.depth_camera.map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
         if self.steps % every != 0 {
             return;
@@ -730,14 +742,15 @@ impl Env {
         let s = &self.drone.state;
         let m = cam.to_world(s.euler.x, s.euler.y, s.euler.z);
         let r = self.cfg.lidar_range_m;
-        self.world.depth_image(s.pos_world.into(), &m, cam, r, &mut self.depth_m, &mut self.nearby);
+        self.world.depth_image(s.pos_world.into(), &m, cam, r, &mut frame.metres, &mut self.nearby);
         self.quantize_depth();
     }
 
     /// The observed image from the frame's distances: 255 * distance / range, rounded.
     fn quantize_depth(&mut self) {
         let k = (255.0 / self.cfg.lidar_range_m) as f32;
-        for (q, &d) in self.depth.iter_mut().zip(self.depth_m.iter()) {
+        let Some(f) = self.frame.as_deref_mut() else { return };
+        for (q, &d) in f.image.iter_mut().zip(f.metres.iter()) {
             *q = (d * k).round().clamp(0.0, 255.0) as u8;
         }
     }
@@ -749,20 +762,20 @@ impl Env {
         let s = &self.drone.state;
         let o = &mut self.scratch;
         ObservationLayout::write_state(o, s, &self.scenario.target);
-        let n = self.lidar_dirs.len();
+        let n = self.rays.lidar.len();
         if n > 0 {
             self.world.lidar_scan(
                 s.pos_world.into(),
                 s.euler.z,
-                &self.lidar_dirs,
+                &self.rays.lidar,
                 self.cfg.lidar_range_m,
                 &mut o[STATE_LEN..STATE_LEN + n],
                 &mut self.nearby,
             );
         }
-        let nr = self.ring_dirs.len();
+        let nr = self.rays.rings.len();
         if nr > 0 {
-            Self::scan_rings(&self.world, &self.cfg, s, &self.ring_dirs, &mut o[STATE_LEN + n..STATE_LEN + n + nr], &mut self.nearby);
+            Self::scan_rings(&self.world, &self.cfg, s, &self.rays.rings, &mut o[STATE_LEN + n..STATE_LEN + n + nr], &mut self.nearby);
         }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);

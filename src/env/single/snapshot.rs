@@ -234,10 +234,13 @@ impl Env {
     /// Puts a snapshot's depth frame (distances, m) back, with the image made from it.
     pub(crate) fn restore_depth(&mut self, frame: &[f32]) -> Result<()> {
         let r = self.cfg.lidar_range_m as f32;
-        if frame.len() != self.depth_m.len() || !frame.iter().all(|d| (0.0..=r).contains(d)) {
-            return Err(bad(format!("a depth frame of {} values, not {} distances in [0, {r}] m", frame.len(), self.depth_m.len())));
+        let Some(f) = self.frame.as_deref_mut() else {
+            return Err(bad("a depth frame for an env without a camera".to_string()));
+        };
+        if frame.len() != f.metres.len() || !frame.iter().all(|d| (0.0..=r).contains(d)) {
+            return Err(bad(format!("a depth frame of {} values, not {} distances in [0, {r}] m", frame.len(), f.metres.len())));
         }
-        self.depth_m.copy_from_slice(frame);
+        f.metres.copy_from_slice(frame);
         self.quantize_depth();
         Ok(())
     }
