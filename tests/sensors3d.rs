@@ -317,6 +317,15 @@ fn snapshots_carry_the_sensors() {
         assert_eq!(env.observation(), back.observation());
         assert_eq!(env.depth_image(), back.depth_image());
     }
+    // every truncation of a sensor env's snapshot is refused, and so is a byte more
+    let bytes = env.snapshot();
+    for cut in 0..bytes.len() {
+        let e = Env::from_snapshot(&bytes[..cut]).unwrap_err().to_string();
+        assert!(e.contains("snapshot"), "cut at {cut}: {e}");
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert!(Env::from_snapshot(&longer).unwrap_err().to_string().contains("left over"));
     // a default env's snapshot has no sensor section
     let mut plain = Env::new(EnvConfig::default(), ScenarioSource::fixed(Scenario::builtin("case1").unwrap())).unwrap();
     plain.reset(Some(1)).unwrap();

@@ -170,31 +170,37 @@ impl<'a> SensorSection<'a> {
     }
 }
 
-/// `bytes` appended with the sensors' section, if any.
+/// `bytes` (a tagged snapshot) with the sensors' section appended, if any; its tag then says
+/// so (byte 6 set to 1), so that a snapshot cut before its section is refused rather than read
+/// as one without sensors.
 pub(crate) fn with_sensors(mut bytes: Vec<u8>, section: Option<SensorSection<'_>>) -> Vec<u8> {
     if let Some(s) = section {
+        bytes[6] = 1;
         bytes.extend(postcard::to_stdvec(&s).expect("postcard encodes every snapshot type"));
     }
     bytes
 }
 
-/// `bytes` decoded after checking the tag, with the sensors' section that may follow the value
-/// (nothing else may).
+/// `bytes` decoded after checking the tag, with the sensors' section a tag with byte 6 set to 1
+/// says follows the value (nothing else may follow).
 pub(crate) fn decode_with_sensors<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<(T, Option<SensorSection<'de>>)> {
+    let mut sensor_tag = *tag;
+    sensor_tag[6] = 1;
+    let Some(body) = bytes.strip_prefix(sensor_tag.as_slice()) else {
+        return decode::<T>(bytes, tag, what).map(|v| (v, None));
+    };
     if bytes.len() > MAX_SNAPSHOT_BYTES {
         return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
     }
-    let Some(body) = bytes.strip_prefix(tag.as_slice()) else {
-        return decode::<T>(bytes, tag, what).map(|v| (v, None));
-    };
     let (value, rest) = postcard::take_from_bytes(body).map_err(|e| bad(format!("{what}: {e}")))?;
-    if rest.is_empty() {
-        return Ok((value, None));
-    }
-    let (section, rest): (SensorSection<'de>, _) = postcard::take_from_bytes(rest).map_err(|e| bad(format!("{what}'s sensors: {e}")))?;
-    if !rest.is_empty() {
-        return Err(bad(format!("{} bytes left over after the {what}", rest.len())));
-    }
+    let left = rest.len();
+    let section = match postcard::take_from_bytes::<SensorSection<'de>>(rest) {
+        Ok((sec, [])) if sec.lidar_rings.is_some() || sec.depth_camera.is_some() => sec,
+        Ok((_, extra)) if !extra.is_empty() => {
+            return Err(bad(format!("{} bytes left over after the {what}'s sensors", extra.len())));
+        }
+        _ => return Err(bad(format!("the {what}'s sensors' section ({left} bytes) cannot be read"))),
+    };
     Ok((value, Some(section)))
 }
 
