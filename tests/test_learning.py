@@ -33,8 +33,26 @@ def _rollout(env, seed, steps, rng_seed=0, options=None):
     return out
 
 
-def _ego_from_state(s: np.ndarray, rays: int, ceiling: float) -> np.ndarray:
-    """The egocentric state part computed here from a state-layout observation."""
+def _side_distance(p, d, sides) -> float:
+    """Distance from p along the unit direction d to the rectangle's side, by sampling the
+    exits of the four side lines (independent of the Rust slab form)."""
+    x0, y0, x1, y1 = sides
+    if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):
+        return 0.0
+    ts = []
+    for axis, lo, hi in ((0, x0, x1), (1, y0, y1)):
+        for wall in (lo, hi):
+            if abs(d[axis]) > 1e-12:
+                t = (wall - p[axis]) / d[axis]
+                q = p + t * d
+                other = 1 - axis
+                if t >= 0 and sides[other] - 1e-9 <= q[other] <= sides[other + 2] + 1e-9:
+                    ts.append(t)
+    return min(ts)
+
+
+def _ego_from_state(s: np.ndarray, rays: int, ceiling: float, sides=None, range_m: float = 20.0) -> np.ndarray:
+    """The egocentric vector computed here from a state-layout observation."""
     pos, off, vel, att, rates = s[0:3], s[3:6], s[6:9], s[9:12], s[12:15]
     c, n = math.cos(att[2]), math.sin(att[2])
     rot = lambda v: np.array([c * v[0] + n * v[1], -n * v[0] + c * v[1]])  # noqa: E731
@@ -43,7 +61,12 @@ def _ego_from_state(s: np.ndarray, rays: int, ceiling: float) -> np.ndarray:
     vx, vy = rot(vel.astype(np.float64))
     e = [fx / d, fy / d, off[2] / d, math.log1p(d) / 6, vx / 5, vy / 5, vel[2] / 5, att[0] / math.pi,
          att[1] / math.pi, n, c, rates[0] / 5, rates[1] / 5, rates[2] / 5, pos[2] / ceiling]
-    return np.concatenate([np.array(e), s[15:15 + rays]])
+    out = [np.array(e), s[15:15 + rays]]
+    if sides is not None:
+        p = pos[:2].astype(np.float64)
+        dirs = [(c, n), (-n, c), (-c, -n), (n, -c)]  # forward, left, back, right
+        out.append(np.array([min(1.0, _side_distance(p, np.array(d), sides) / range_m) for d in dirs]))
+    return np.concatenate(out)
 
 
 @pytest.mark.parametrize("scenario", ["case1", "random"])
@@ -54,14 +77,17 @@ def test_egocentric_is_the_state_observation_in_the_heading_frame(scenario):
     ra, rb = _rollout(a, 5, 200), _rollout(b, 5, 200)
     assert len(ra) == len(rb) > 20
     ceiling = a.unwrapped.scenario.bounds[5] if hasattr(a.unwrapped.scenario, "bounds") else None
-    ceiling = float(np.asarray(a.unwrapped.scenario.bounds)[5])
+    bounds = np.asarray(a.unwrapped.scenario.bounds, dtype=np.float64)
+    ceiling, sides = float(bounds[5]), (bounds[0], bounds[1], bounds[3], bounds[4])
+    range_m = a.unwrapped.core.lidar_range
     for (oa, r1, *_), (ob, r2, *_) in zip(ra, rb):
         assert r1 == r2  # same episode, only the observation differs
         assert a.observation_space.contains(oa)
-        np.testing.assert_allclose(oa, _ego_from_state(ob, 16, ceiling), rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(oa, _ego_from_state(ob, 16, ceiling, sides, range_m), rtol=1e-5, atol=1e-5)
         assert abs(np.linalg.norm(oa[0:3]) - 1) < 1e-5  # a unit vector to the target
     layout = a.unwrapped.core.observation_layout()
-    assert list(layout) == ["target_direction", "target_distance", "velocity", "attitude", "rates", "altitude", "ranges"]
+    assert list(layout) == ["target_direction", "target_distance", "velocity", "attitude", "rates", "altitude", "ranges",
+                            "bounds"]
     assert "position" not in layout
     low, high = a.unwrapped.core.observation_bounds()
     assert np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(np.abs(high) <= 200)
@@ -79,7 +105,7 @@ def test_seen_patch_marks_only_seen_buildings():
     obs, _ = env.reset(seed=0)
     layout = env.unwrapped.core.observation_layout()
     sl = layout["seen_patch"]
-    assert sl["stop"] - sl["start"] == 121 and sl["stop"] == env.observation_space.shape[0]
+    assert sl["stop"] - sl["start"] == 121 and sl["stop"] + 4 == env.observation_space.shape[0]  # then the bounds
     seen_any = False
     for _ in range(120):
         obs, _, te, tr, _ = env.step(np.array([0.6, 0.4, 0.3, 0.0], np.float32))
@@ -364,3 +390,114 @@ def test_report_draws_learning_curves(tmp_path):
     (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
     with pytest.raises(ConfigError):
         report(str(tmp_path / "res"), str(tmp_path / "rep2"), training={"x": tmp_path / "missing.csv"})
+
+
+def test_bounds_slice_is_the_distance_to_the_sides():
+    """The egocentric bounds slice at the start of case1 (yaw 0: forward is +x, left +y) is the
+    distance to each side of the flight volume over the lidar range, clipped to 1; the state
+    layout has none."""
+    env = gym.make("DroneBuildings-v0", scenario="case1", **EGO)
+    obs, info = env.reset(seed=0)
+    b = np.asarray(env.unwrapped.scenario.bounds, dtype=np.float64)
+    x, y = info["true_position"][:2]
+    rng = env.unwrapped.core.lidar_range
+    sl = env.unwrapped.core.observation_layout()["bounds"]
+    assert sl["stop"] == env.observation_space.shape[0] and sl["stop"] - sl["start"] == 4
+    want = np.minimum(1.0, np.array([b[3] - x, b[4] - y, x - b[0], y - b[1]]) / rng)
+    np.testing.assert_allclose(obs[sl["start"]:sl["stop"]], want, atol=1e-6)
+    assert "bounds" not in gym.make("DroneBuildings-v0").unwrapped.core.observation_layout()
+
+
+def test_a_scenario_list_flies_one_entry_per_reset_drawn_from_the_seed():
+    """gym.make takes a list of scenarios (what rl-zoo3's env_kwargs can give): each reset flies
+    one entry, drawn from the reset seed, so the same seed gives the same episode; set_task
+    reaches every entry or none; copies keep the entry; bad lists raise ConfigError."""
+    scen = ["random", "case1", "case2"]
+    env = gym.make("DroneBuildings-v0", scenario=scen, **EGO)
+    names = []
+    for seed in range(30):
+        env.reset(seed=seed)
+        names.append(env.unwrapped.scenario.name)
+    assert {n.split("_")[0] for n in names} >= {"paper-city/case1", "paper-city/case2"}
+    assert sum(n.startswith("random") for n in names) >= 3
+    # the same seed, the same entry and episode, in a fresh env too
+    other = gym.make("DroneBuildings-v0", scenario=scen, **EGO)
+    for seed in (3, 11, 3):
+        a, _ = env.reset(seed=seed)
+        b, _ = other.reset(seed=seed)
+        assert env.unwrapped.scenario.name == other.unwrapped.scenario.name == names[seed]
+        np.testing.assert_array_equal(a, b)
+    # copies step as the original does
+    env.reset(seed=7)
+    twins = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    act = np.array([0.3, -0.2, 0.5, 0.0], dtype=np.float32)
+    for _ in range(5):
+        ref = env.step(act)[0]
+        for t in twins:
+            np.testing.assert_array_equal(t.step(act)[0], ref)
+    # set_task: every entry, or none when one refuses (case1's path is 309.8 m long)
+    env.unwrapped.set_task(target_distance=40.0)
+    assert all(c.task()["target_distance"] == (40.0, 40.0) for c in env.unwrapped._cores)
+    with pytest.raises(ConfigError, match="beyond the shortest path"):
+        env.unwrapped.set_task(target_distance=400.0)
+    assert all(c.task()["target_distance"] == (40.0, 40.0) for c in env.unwrapped._cores)
+    with pytest.raises(ConfigError, match="empty list"):
+        gym.make("DroneBuildings-v0", scenario=[])
+    with pytest.raises(ConfigError, match="city needs a \"random\" entry"):
+        gym.make("DroneBuildings-v0", scenario=["case1", "case2"], city={"walls": 0.1})
+
+
+class _StraightAtTarget:
+    """A policy with the predict() of stable-baselines3 that flies straight at the target
+    (egocentric observation, yaw held at 0, so the heading frame is the world frame)."""
+
+    def predict(self, obs, deterministic=True, **_):
+        obs = np.asarray(obs, dtype=np.float32)
+        act = np.zeros(obs.shape[:-1] + (4,), dtype=np.float32)
+        act[..., 0:3] = obs[..., 0:3]
+        return act, None
+
+
+def test_validation_families_match_single_env_episodes():
+    """drone_buildings.validation flies each family in one batch; each record equals the
+    episode of a single env reset with the same seed and flown by the same policy."""
+    from drone_buildings.validation import run_family, summary
+
+    kw = dict(EGO, velocity_frame="yaw_hold", max_episode_s=60.0)
+    pol = _StraightAtTarget()
+    rows = run_family(pol, 6, "random", kw, seed=40)
+    assert [r["seed"] for r in rows] == list(range(40, 46))
+    for r in rows:
+        env = gym.make("DroneBuildings-v0", scenario="random", **kw)
+        obs, _ = env.reset(seed=r["seed"])
+        while True:
+            obs, _, term, trunc, info = env.step(pol.predict(obs)[0])
+            if term or trunc:
+                break
+        assert r["success"] == info["is_success"] and r["collision"] == info["collision"]
+        assert r["path_length"] == pytest.approx(info["path_length"], rel=1e-12)
+        assert r["optimal"] == pytest.approx(env.unwrapped.scenario.optimal_length(2.0), rel=1e-12)
+    s = summary(rows)
+    assert s["episodes"] == 6 and s["success"] == sum(r["success"] for r in rows) / 6
+    assert s["crashes"] == sum(r["collision"] is not None for r in rows)
+
+
+def test_wall_clock_and_validation_callbacks(tmp_path):
+    """WallClockCallback ends learn() once its budget is spent; ValidationCallback evaluates at
+    the end of training and saves the policy it scored best."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.callbacks import CallbackList
+
+    from drone_buildings.sb3 import make_vec_env
+    from drone_buildings.validation import ValidationCallback, WallClockCallback
+
+    kw = dict(EGO, velocity_frame="yaw_hold", max_episode_s=5.0)
+    venv = make_vec_env(2, scenario="random", **kw)
+    model = sb3.PPO("MlpPolicy", venv, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    clock = WallClockCallback(minutes=0.0)
+    val = ValidationCallback(kw, tmp_path / "best.zip", every=10**9, cities=3, case_seeds=1)
+    model.learn(total_timesteps=10_000, callback=CallbackList([clock, val]))
+    assert clock.stopped_at is not None and model.num_timesteps < 10_000
+    assert len(val.history) == 1 and val.best_steps == model.num_timesteps
+    assert set(val.history[0]) >= {"random_success", "case1_success", "case2_success", "score"}
+    assert (tmp_path / "best.zip").is_file()

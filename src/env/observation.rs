@@ -73,7 +73,15 @@ pub enum Slice {
     Altitude,
     /// Egocentric: the seen-map patch, row-major from the back-right cell, forward rows.
     SeenPatch,
+    /// Egocentric: distance to the flight volume's sides along the heading frame's forward,
+    /// left, back and right over the lidar range (1 beyond it).
+    Bounds,
 }
+
+/// Values of the egocentric [`Slice::Bounds`] (forward, left, back, right), after the ranges
+/// and the patch. Without absolute x, y the sides of the flight volume, which end an episode,
+/// would be invisible: this is the geofence a flight controller knows.
+pub const EGO_BOUNDS_LEN: usize = 4;
 
 /// The slices of the egocentric state part, in order: (slice, name, length, unit, low, high,
 /// doc). The lidar ranges follow them, then the seen patch.
@@ -151,7 +159,14 @@ impl ObservationLayout {
 
     /// Length of the observation vector.
     pub fn len(&self) -> usize {
-        STATE_LEN + self.lidar_rays + self.patch * self.patch
+        let bounds = if self.kind == ObservationKind::Egocentric { EGO_BOUNDS_LEN } else { 0 };
+        STATE_LEN + self.lidar_rays + self.patch * self.patch + bounds
+    }
+
+    /// Indices of the egocentric bounds slice (empty in the state layout).
+    pub fn bounds_range(&self) -> Range<usize> {
+        let a = self.patch_range().end;
+        if self.kind == ObservationKind::Egocentric { a..a + EGO_BOUNDS_LEN } else { a..a }
     }
 
     /// Indices of the seen patch (empty without one).
@@ -185,6 +200,9 @@ impl ObservationLayout {
     pub fn range(&self, slice: Slice) -> Range<usize> {
         if slice == Slice::SeenPatch {
             return self.patch_range();
+        }
+        if slice == Slice::Bounds {
+            return self.bounds_range();
         }
         self.slices().into_iter().find(|s| s.slice == slice).map_or_else(|| self.ranges(), |s| s.range)
     }
@@ -238,6 +256,17 @@ impl ObservationLayout {
                 low: 0.0,
                 high: 1.0,
                 doc: "seen map around the drone, heading frame, 2 m cells: 1 where the lidar has seen a building (or outside the bounds); row r (backward to forward), column c (right to left) at r * side + c",
+            });
+        }
+        if ego {
+            v.push(SliceInfo {
+                slice: Slice::Bounds,
+                name: "bounds",
+                range: self.bounds_range(),
+                unit: "lidar_range",
+                low: 0.0,
+                high: 1.0,
+                doc: "distance to the flight volume's sides (bounds x, y) along the heading frame's forward, left, back and right over lidar_range, 1 beyond it, 0 outside",
             });
         }
         v
@@ -314,9 +343,20 @@ impl ObservationLayout {
 /// Writes the egocentric vector `out` (its state part, ranges and patch) from the state-layout
 /// observation `state_obs` (noise included, clipped) with `rays` ranges after its state part;
 /// `ceiling_m` is the flight volume's top; `seen` the seen map (already updated with this scan)
-/// when the layout has a patch of side `patch`.
+/// when the layout has a patch of side `patch`; `sides` the flight volume's x, y extent
+/// `[x_min, y_min, x_max, y_max]` and `range_m` the lidar range, for the bounds slice.
 #[inline]
-pub fn write_egocentric(out: &mut [f32], state_obs: &[f32], rays: usize, ceiling_m: f64, seen: Option<&SeenMap>, patch: usize) {
+#[allow(clippy::too_many_arguments)]
+pub fn write_egocentric(
+    out: &mut [f32],
+    state_obs: &[f32],
+    rays: usize,
+    ceiling_m: f64,
+    seen: Option<&SeenMap>,
+    patch: usize,
+    sides: [f64; 4],
+    range_m: f64,
+) {
     let g = |i: usize| state_obs[i] as f64;
     let (roll, pitch, yaw) = (g(9), g(10), g(11));
     let (sy, cy) = yaw.sin_cos();
@@ -378,6 +418,32 @@ pub fn write_egocentric(out: &mut [f32], state_obs: &[f32], rays: usize, ceiling
             }
         }
     }
+    let base = EGO_STATE_LEN + rays + patch * patch;
+    let (px, py) = (g(0), g(1));
+    for (k, (dx, dy)) in [(cy, sy), (-sy, cy), (-cy, -sy), (sy, -cy)].into_iter().enumerate() {
+        out[base + k] = (side_distance(px, py, dx, dy, sides) / range_m).clamp(0.0, 1.0) as f32;
+    }
+}
+
+/// Distance from (px, py) along the unit direction (dx, dy) to the side of the rectangle
+/// `[x_min, y_min, x_max, y_max]`; 0 outside it.
+#[inline]
+pub fn side_distance(px: f64, py: f64, dx: f64, dy: f64, r: [f64; 4]) -> f64 {
+    if !(px >= r[0] && px <= r[2] && py >= r[1] && py <= r[3]) {
+        return 0.0;
+    }
+    let mut t = f64::INFINITY;
+    if dx > 0.0 {
+        t = t.min((r[2] - px) / dx);
+    } else if dx < 0.0 {
+        t = t.min((r[0] - px) / dx);
+    }
+    if dy > 0.0 {
+        t = t.min((r[3] - py) / dy);
+    } else if dy < 0.0 {
+        t = t.min((r[1] - py) / dy);
+    }
+    t
 }
 
 #[cfg(test)]

@@ -698,7 +698,18 @@ impl Env {
         if let Some(m) = self.seen.as_mut() {
             m.observe_hits([o[0] as f64, o[1] as f64, o[2] as f64], o[11] as f64, &o[STATE_LEN..STATE_LEN + n]);
         }
-        write_egocentric(&mut self.obs, &self.scratch, n, self.scenario.bounds.max[2], self.seen.as_deref(), self.cfg.seen_patch);
+        let b = &self.scenario.bounds;
+        let sides = [b.min[0], b.min[1], b.max[0], b.max[1]];
+        write_egocentric(
+            &mut self.obs,
+            &self.scratch,
+            n,
+            b.max[2],
+            self.seen.as_deref(),
+            self.cfg.seen_patch,
+            sides,
+            self.cfg.lidar_range_m,
+        );
     }
 }
 
