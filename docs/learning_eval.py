@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+from drone_buildings.validation import evaluate_families
 
 
 def load(path: str):
@@ -27,53 +27,15 @@ def load(path: str):
     import stable_baselines3 as sb3
 
     side = Path(path).with_suffix(".env.json")
+    if not side.is_file():  # train_sb3.py's final.zip and model.zip share model.env.json
+        side = Path(path).with_name("model.env.json")
     kw = json.loads(side.read_text()) if side.is_file() else {}
     try:
-        return sb3.PPO.load(path, device="cpu"), kw, False
+        return sb3.PPO.load(path, device="cpu"), kw
     except Exception:  # noqa: BLE001 - a recurrent policy's zip
         import sb3_contrib
 
-        return sb3_contrib.RecurrentPPO.load(path, device="cpu"), kw, True
-
-
-def run_family(model, recurrent: bool, n: int, scenario: str, kw: dict, extra: dict) -> list[dict]:
-    """One episode for each of the `n` envs of a batch reset with seed 0 (env i: seed i)."""
-    from drone_buildings.sb3 import make_vec_env
-
-    venv = make_vec_env(n, scenario=scenario, **{**kw, **extra})
-    venv.seed(0)
-    obs = venv.reset()
-    scen = [venv.core.scenario(i) for i in range(n)]
-    optimal = [s.optimal_length(2.0) for s in scen]
-    out: list[dict | None] = [None] * n
-    state, starts = None, np.ones(n, dtype=bool)
-    while any(o is None for o in out):
-        if recurrent:
-            act, state = model.predict(obs, state=state, episode_start=starts, deterministic=True)
-        else:
-            act, _ = model.predict(obs, deterministic=True)
-        obs, _, dones, infos = venv.step(act)
-        starts = dones
-        for i in np.flatnonzero(dones):
-            if out[i] is None:
-                inf = infos[i]
-                out[i] = dict(seed=int(i), success=bool(inf["is_success"]), collision=inf["collision"],
-                              stalled=bool(inf.get("stalled", False)),
-                              timeout=bool(inf["TimeLimit.truncated"]), path_length=inf["path_length"],
-                              optimal=optimal[i], time=inf["time"])
-    venv.close()
-    return out  # type: ignore[return-value]
-
-
-def summary(rows: list[dict]) -> dict:
-    ok = [r for r in rows if r["success"]]
-    ratio = [r["path_length"] / r["optimal"] for r in ok]
-    return dict(episodes=len(rows), success=len(ok) / len(rows),
-                crashes=sum(r["collision"] is not None for r in rows), stalls=sum(r["stalled"] for r in rows),
-                timeouts=sum(r["timeout"] for r in rows),
-                flown_over_optimal=float(np.mean(ratio)) if ratio else None,
-                flown_over_optimal_max=float(np.max(ratio)) if ratio else None,
-                time_to_target=float(np.mean([r["time"] for r in ok])) if ok else None)
+        return sb3_contrib.RecurrentPPO.load(path, device="cpu"), kw
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,15 +49,12 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
-    model, kw, recurrent = load(args.model)
-    kw = {k: v for k, v in kw.items() if k not in ("target_distance", "max_episode_s", "city")}
+    model, kw = load(args.model)
+    kw = {k: v for k, v in kw.items() if k != "max_episode_s"}
     t0 = time.perf_counter()
-    res = {}
-    if args.cities:
-        res["random"] = summary(run_family(model, recurrent, args.cities, "random", kw, {}))
-    for case in ("case1", "case2"):
-        if args.case_seeds:
-            res[case] = summary(run_family(model, recurrent, args.case_seeds, case, kw, {"randomize": args.randomize}))
+    # the held-out test: cities 0..N-1 and case seeds 0..9 (validation uses others)
+    res = evaluate_families(model, kw, args.cities, args.case_seeds, city_seed=0, case_seed=0,
+                            randomize=args.randomize)
     res["wall_s"] = round(time.perf_counter() - t0, 1)
     if args.json:
         print(json.dumps(res))

@@ -3,12 +3,15 @@ batched env, with the recipe of docs/learning.md: procedural cities, the egocent
 velocity actions at 10 Hz with the yaw held, progress along the exact shortest path, a time
 cost, a stall limit and a curriculum of target distances.
 
-    python examples/train_sb3.py --timesteps 2000000 --out runs/ppo            # the recipe
+    python examples/train_sb3.py --out runs/ppo                               # the recipe (29 minutes)
     python examples/train_sb3.py --algo recurrentppo --out runs/rppo          # LSTM policy (sb3-contrib)
     python examples/train_sb3.py --seen-patch 11 --out runs/ppo-patch         # with the seen-map patch
     python examples/train_sb3.py --smoke                                      # a tiny budget
 
-Writes ``<out>/model.zip``, ``<out>/model.env.json`` (every ``gym.make`` argument the agent
+The recipe trains for at most 29 minutes of wall-clock time (``--minutes``) or 20 M steps, and
+evaluates the policy every 0.5 M steps on validation episodes (200 cities from reset seed
+5,000,000 and case1 / case2 over reset seeds 100..109 with ``randomize=0.05``): ``model.zip`` is
+the best of those policies, ``final.zip`` the last. Writes ``<out>/model.zip``, ``<out>/model.env.json`` (every ``gym.make`` argument the agent
 needs: ``gym.make("DroneBuildings-v0", scenario=..., **sidecar)`` is its env), checkpoints under
 ``<out>/checkpoints/``, ``<out>/progress.csv`` (return, success and curriculum level against
 steps: the learning curves) and ``<out>/train.json`` (the command's arguments, steps, wall time).
@@ -31,6 +34,9 @@ import drone_buildings  # noqa: F401  (registers DroneBuildings-v0)
 
 #: Reset seeds of the training cities start here (the evaluation's held-out cities are 0..99).
 TRAIN_SEED_BASE = 1_000_000
+#: The recipe's training list: env i on entry i % 5, so 10 of 16 envs fly procedural cities and 3
+#: each fly case1 and case2 (with the target moved along their shortest path by the curriculum).
+RECIPE_SCENARIOS = ("random", "random", "random", "case1", "case2")
 
 
 def parse_levels(text: str) -> list:
@@ -69,9 +75,15 @@ def env_kwargs_for(args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "recurrentppo", "sac"), default="ppo")
-    p.add_argument("--scenario", default="random",
-                   help="random (a new city per episode, default), case1, case2, a .toml path, or a comma-separated list of them")
-    p.add_argument("--timesteps", type=int, default=2_000_000)
+    p.add_argument("--scenario", default=",".join(RECIPE_SCENARIOS),
+                   help="random (a new city per episode), case1, case2, a .toml path, or a comma-separated list of "
+                        "them: env i trains on entry i %% len (default: %(default)s)")
+    p.add_argument("--timesteps", type=int, default=20_000_000, help="at most this many steps (default 20 M)")
+    p.add_argument("--minutes", type=float, default=29.0,
+                   help="wall-clock budget of the learn call, minutes (default 29; 0: none)")
+    p.add_argument("--eval-every", type=int, default=500_000,
+                   help="steps between validation evaluations; model.zip is the best of them (0: the last policy)")
+    p.add_argument("--eval-cities", type=int, default=200, help="validation cities (default 200)")
     p.add_argument("--n-envs", type=int, default=16)
     p.add_argument("--action-type", default="velocity", help="velocity (default), attitude or rotor")
     p.add_argument("--velocity-frame", default="yaw_hold", help="world, body or yaw_hold (default)")
@@ -103,8 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--smoke", action="store_true", help="a tiny budget (seconds), for the tests")
     args = p.parse_args(argv)
     if args.smoke:
-        args.timesteps, args.n_envs, args.max_episode_s = 512, 4, 10.0
-        args.checkpoint_every, args.n_steps, args.batch_size = 256, 64, 64
+        args.timesteps, args.n_envs, args.max_episode_s = 640, 5, 10.0
+        args.checkpoint_every, args.n_steps, args.batch_size = 320, 64, 64
+        args.eval_every = 256
 
     import stable_baselines3 as sb3
     import torch
@@ -118,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from drone_buildings.curriculum import Curriculum, CurriculumCallback
     from drone_buildings.sb3 import make_vec_env
+    from drone_buildings.validation import ValidationCallback, WallClockCallback
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -152,6 +166,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.curriculum:
         curriculum = Curriculum(parse_levels(args.curriculum), promote_at=args.promote_at, window=200)
         callbacks.append(CurriculumCallback(curriculum, verbose=1))
+    # model.zip is the policy that did best on validation episodes (cities and paper-case seeds
+    # that neither training nor the held-out test uses), evaluated every --eval-every steps
+    validation = None
+    if args.eval_every:
+        sizes = dict(cities=8, case_seeds=2) if args.smoke else dict(cities=args.eval_cities, case_seeds=10)
+        validation = ValidationCallback(kw, out / "model.zip", every=args.eval_every, verbose=1, **sizes)
+        callbacks.append(validation)
+    clock = None
+    if args.minutes:
+        clock = WallClockCallback(args.minutes, verbose=1)
+        callbacks.append(clock)
     threads = torch.get_num_threads()
     print(f"training {args.algo} for {args.timesteps} steps on {args.scenario} "
           f"({args.n_envs} envs, {kw}, curriculum {args.curriculum or 'none'}, "
@@ -159,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, callback=CallbackList(callbacks))
     dt = time.perf_counter() - t0
-    model.save(out / "model.zip")
+    model.save(out / ("final.zip" if validation is not None else "model.zip"))
     # every gym.make argument the agent needs (the evaluation harness reads them)
     # (not the training cities' parameters: like the scenario, they are the task, not the agent)
     sidecar = {k: v for k, v in kw.items() if k != "city"}
@@ -172,7 +197,10 @@ def main(argv: list[str] | None = None) -> int:
                    last_success=float(sum(success) / len(success)) if success else None,
                    curriculum=None if curriculum is None else dict(level=curriculum.level, levels=curriculum.levels,
                                                                  history=curriculum.history),
-                   env_kwargs=kw)
+                   env_kwargs=kw, stopped_by_clock=None if clock is None else clock.stopped_at is not None,
+                   validation=None if validation is None else dict(best_steps=validation.best_steps,
+                                                                   best_score=validation.best_score,
+                                                                   history=validation.history))
     (out / "train.json").write_text(json.dumps(summary, indent=1))
     print(f"done: {model.num_timesteps} steps in {dt:.1f} s ({model.num_timesteps / dt:.0f} steps/s); "
           f"training success {summary['last_success']}, curriculum level "

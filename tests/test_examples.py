@@ -50,3 +50,18 @@ def test_training_uses_one_torch_thread():
     assert training and all("torch.set_num_threads(1)  #" in b for b in training)
     script = (Path(__file__).parent.parent / "examples" / "train_sb3.py").read_text()
     assert "torch.set_num_threads(args.torch_threads)" in script and 'default=1' in script
+
+
+def test_rl_zoo3_trains_with_the_recipe_file(tmp_path):
+    """examples/zoo/ppo.yml runs under rl-zoo3 (a tiny budget, 2 envs) and its validation
+    callback leaves the best policy where the file says."""
+    pytest.importorskip("rl_zoo3")
+    conf = Path(__file__).parent.parent / "examples" / "zoo" / "ppo.yml"
+    out = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "DroneBuildings-v0", "--gym-packages",
+         "drone_buildings", "-conf", str(conf), "--num-threads", "1", "--eval-freq", "-1", "--seed", "0",
+         "-f", "logs/", "-n", "256", "-params", "n_envs:2", "n_steps:64", "batch_size:64"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert (tmp_path / "logs" / "validation_best.zip").is_file()
+    assert list((tmp_path / "logs" / "ppo").glob("DroneBuildings-v0_*/DroneBuildings-v0.zip"))

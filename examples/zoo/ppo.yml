@@ -6,10 +6,16 @@
 #
 # rl-zoo3 steps 16 single envs in a DummyVecEnv (Python), slower than examples/train_sb3.py's
 # Rust batch; the trained agent is the same kind. The env kwargs below are every gym.make
-# argument the agent needs; the curriculum moves the target along the exact shortest path.
+# argument the agent needs, with the training list of scenarios (each reset flies one entry,
+# drawn from its seed: 3 in 5 a procedural city, 1 in 5 each paper case); the curriculum moves
+# the target along the exact shortest path; training stops after 29 minutes of wall-clock time
+# or n_timesteps. The validation callback evaluates the policy every 1 M steps on validation
+# episodes (drone_buildings.validation) and keeps the best in logs/validation_best.zip (rl-zoo3's
+# own evaluation is off: it would make its eval env without the env_kwargs below unless they are
+# also given on the command line).
 DroneBuildings-v0:
   n_envs: 16
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 2e7
   policy: 'MlpPolicy'
   n_steps: 256
   batch_size: 512
@@ -18,8 +24,8 @@ DroneBuildings-v0:
   gamma: 0.99
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64])"
-  env_kwargs:
-    scenario: random
+  env_kwargs: &env
+    scenario: [random, random, random, case1, case2]
     action_type: velocity
     control_hz: 10
     lidar_rays: 16
@@ -33,3 +39,9 @@ DroneBuildings-v0:
         levels: [30, 60, 120, null]
         promote_at: 0.8
         window: 200
+    - drone_buildings.validation.WallClockCallback:
+        minutes: 29
+    - drone_buildings.validation.ValidationCallback:
+        env_kwargs: *env
+        best_path: logs/validation_best.zip
+        every: 1000000

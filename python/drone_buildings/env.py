@@ -13,7 +13,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from drone_buildings import config
-from drone_buildings._core import CoreEnv, Scenario
+from drone_buildings._core import ConfigError, CoreEnv, Scenario
 from drone_buildings._core import resolve_scenario as _resolve_scenario
 
 
@@ -142,7 +142,15 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         # the signature is the table's (__signature__ below); the core converts and checks
         # every argument, and refuses an unknown one
         kwargs = config.bind(args, kwargs)
-        self._core = CoreEnv(**kwargs)
+        scen = kwargs.get("scenario")
+        if isinstance(scen, (list, tuple)):
+            # a list of scenarios: each reset flies one entry, drawn from the reset seed (the
+            # batch's list puts env i on entry i % len instead); one core per entry
+            self._cores = _cores_for(list(scen), kwargs)
+        else:
+            self._cores = [CoreEnv(**kwargs)]
+        self._core = self._cores[0]
+        self._mix_rng = np.random.default_rng(0)
         self._init_kwargs = kwargs
         self.render_mode = self._core.render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
@@ -165,7 +173,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def spec(self, value: EnvSpec | None) -> None:
         if value is not None and value.max_episode_steps is None:
             value = copy.copy(value)
-            value.max_episode_steps = int(self._core.max_episode_steps)
+            value.max_episode_steps = max(int(c.max_episode_steps) for c in self._cores)
         self.__dict__["_spec"] = value
 
     @property
@@ -187,7 +195,16 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         # validates the seed and the options (start, target_distance) first: ConfigError
-        obs, info = self._core.reset(seed, options)
+        if len(self._cores) > 1:
+            if seed is not None:
+                if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+                    raise ConfigError(f"seed = {seed!r}; allowed: None or an integer >= 0")
+                self._mix_rng = np.random.default_rng([int(seed), 0x5CE7])
+            core = self._cores[int(self._mix_rng.integers(len(self._cores)))]
+            obs, info = core.reset(seed, options)
+            self._core = core
+        else:
+            obs, info = self._core.reset(seed, options)
         super().reset(seed=seed)
         if self._trail is not None:
             self._trail = [self._core.state()[:3].copy()]
@@ -210,7 +227,14 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         """Sets ``start`` and / or ``target_distance`` for every later episode (what a
         curriculum turns; ``reset(options=...)`` sets them for one episode). A bad value raises
         ``ConfigError`` and changes nothing."""
-        self._core.set_task(**task)
+        before = [c.task() for c in self._cores]
+        try:
+            for c in self._cores:
+                c.set_task(**task)
+        except Exception:
+            for c, t in zip(self._cores, before):
+                c.set_task(**t)
+            raise
 
     @property
     def task(self) -> dict[str, Any]:
@@ -249,17 +273,24 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_core_index"] = next(i for i, c in enumerate(self._cores) if c is self._core)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        # pickle gives each core back as its own object: the current one is one of the list
+        if "_cores" in state and all(c is not self._core for c in self._cores):
+            self._cores[state.get("_core_index", 0)] = self._core
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
         new = self.__class__.__new__(self.__class__)
         memo[id(self)] = new
         for k, v in self.__dict__.items():
-            if k == "_core":
-                new._core = v.clone()
+            if k == "_cores":
+                new._cores = [c.clone() for c in v]
+                new._core = new._cores[self._cores.index(self._core)]
+            elif k == "_core":
+                continue
             elif k == "_renderer":
                 new._renderer = None
             else:
@@ -273,3 +304,20 @@ DroneBuildingsEnv.__init__.__signature__ = config.signature(  # type: ignore[att
 DroneBuildingsEnv.__doc__ = (DroneBuildingsEnv.__doc__ or "").replace(
     "{arguments}", config.arguments_doc().replace("\n", "\n    ")).replace(
     "{observation_table}", observation_table(CoreEnv(lidar_rays=1).observation_layout()).replace("\n", "\n    "))
+
+
+def _cores_for(scenarios: list[Any], kwargs: dict[str, Any]) -> list[CoreEnv]:
+    """One core per entry of a scenario list, each with the same other arguments (the ``city``
+    parameters go to the ``"random"`` entries); the entries must give the same spaces."""
+    if not scenarios:
+        raise ConfigError("scenario: an empty list; allowed: a scenario or a list of 1 or more scenarios")
+    is_random = [isinstance(v, str) and v == "random" for v in scenarios]
+    if kwargs.get("city") is not None and not any(is_random):
+        raise ConfigError("city needs a \"random\" entry in the scenario list; allowed otherwise: None")
+    cores = []
+    for item, rnd in zip(scenarios, is_random):
+        kw = {**kwargs, "scenario": item}
+        if not rnd:
+            kw.pop("city", None)
+        cores.append(CoreEnv(**kw))
+    return cores

@@ -150,7 +150,7 @@ const fn number(min: f64, max: f64) -> Kind {
 /// Every keyword argument of the env, in the order of its signature.
 pub const ARGUMENTS: &[Argument] = &[
     Argument { name: "scenario", kind: Kind::Scenario, optional: false, default: DefaultValue::Str("case1"), unit: "",
-        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md) or a Scenario" },
+        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)" },
     Argument { name: "action_type", kind: Kind::Choice(&ActionType::NAMES), optional: false, default: DefaultValue::Str("rotor"), unit: "",
         help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points" },
     Argument { name: "lidar_rays", kind: Kind::Int { min: 0, max: MAX_LIDAR_RAYS as i64 }, optional: false, default: DefaultValue::Int(16), unit: "",
