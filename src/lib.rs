@@ -12,6 +12,9 @@
 //! 4. [`baseline`]: the paper's method as policies: planners, flight path, six-PID tracking,
 //!    gain tuning, the full- and sensed-knowledge pilots.
 //!
+//! Beside them, [`render`] draws the 3-D views of a flight (a small software rasterizer,
+//! docs/rendering.md).
+//!
 //! The Python bindings live in a private `python` module behind the `python` feature. The
 //! [`prelude`] holds what most users of the crate need.
 
@@ -20,6 +23,7 @@ mod error;
 pub mod baseline;
 pub mod env;
 pub mod model;
+pub mod render;
 pub mod world;
 
 #[doc(hidden)]

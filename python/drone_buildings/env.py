@@ -145,6 +145,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self._core = CoreEnv(**kwargs)
         self._init_kwargs = kwargs
         self.render_mode = self._core.render_mode
+        self.render_view = self._core.render_view
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -152,6 +153,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
+        # the last observation, for the picture's lidar rays
+        self._last_obs: np.ndarray | None = None
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -191,6 +194,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         if self._trail is not None:
             self._trail = [self._core.state()[:3].copy()]
+            self._last_obs = obs
         self._planned_path = None
         if self.render_mode == "human":
             self.render()
@@ -202,6 +206,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         out = self._core.step(action)
         if self._trail is not None:
             self._trail.append(self._core.state()[:3].copy())
+            self._last_obs = out[0]
             if self.render_mode == "human":
                 self.render()
         return out
@@ -230,9 +235,22 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         from drone_buildings.render import Picture
 
         if self._renderer is None:
-            self._renderer = Picture(self.render_mode)
-        return self._renderer.render(self._core.scenario, self._core.state(), self._trail, self._planned_path,
-                                     self.metadata["render_fps"])
+            self._renderer = Picture(self.render_mode, self.render_view)
+        state = self._core.state()
+        return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
+                                     self.metadata["render_fps"], rays=self._rays(state),
+                                     time=self._core.steps * self._core.dt)
+
+    def _rays(self, state: np.ndarray) -> np.ndarray | None:
+        """The lidar rays' end points from the last observation's ranges (as observed: with
+        their noise, if any), or ``None`` without rays."""
+        from drone_buildings.render import ray_ends
+
+        ranges = self._core.observation_layout().get("ranges")
+        if self._last_obs is None or ranges is None or ranges["stop"] <= ranges["start"]:
+            return None
+        return ray_ends(state[:3], float(state[8]), self._last_obs[ranges["start"]:ranges["stop"]],
+                        self._core.lidar_range)
 
     def close(self) -> None:
         if self._renderer is not None:

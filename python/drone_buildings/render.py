@@ -1,5 +1,13 @@
-"""Top-down pictures of a scenario: buildings shaded by height, the drone and its heading, its
-trail, the target and a planned path, drawn with numpy into an (H, W, 3) uint8 array."""
+"""Pictures of a flight, drawn into (H, W, 3) uint8 arrays (docs/rendering.md).
+
+- :class:`TopDownRenderer` (``render_view="top"``, the default): the map from above with numpy:
+  buildings shaded by height, the drone and its heading, its trail, the target, a planned path,
+  the lidar rays, a scale bar and a line of text (time, altitude, speed); antialiased lines.
+- :class:`View3D` (``render_view="chase"`` or ``"orbit"``): a perspective picture drawn by the
+  core's rasterizer (``_core.SceneRenderer``): shaded buildings, the ground grid, the drone
+  turned by its attitude, its trail, the target and the lidar rays, with the same text line.
+- :class:`Picture`: what the envs' ``render()`` use, one of the two per scenario.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from drone_buildings._core import Scenario
+from drone_buildings._core import Scenario, SceneRenderer
 
 BACKGROUND = np.array([236, 236, 228], dtype=np.uint8)
 TARGET = np.array([214, 40, 40], dtype=np.uint8)
@@ -15,6 +23,131 @@ START = np.array([40, 160, 60], dtype=np.uint8)
 DRONE = np.array([20, 60, 200], dtype=np.uint8)
 TRAIL = np.array([60, 110, 230], dtype=np.uint8)
 PLAN = np.array([250, 160, 20], dtype=np.uint8)
+RAY = np.array([250, 150, 20], dtype=np.uint8)
+TEXT = np.array([20, 20, 20], dtype=np.uint8)
+TEXT_BOX = np.array([250, 250, 245], dtype=np.uint8)
+
+#: The views of ``render_view``; ``"top"`` is the default.
+VIEWS = ("top", "chase", "orbit")
+#: The size of the 3-D views' pictures, px (width, height).
+VIEW_SIZE = (640, 480)
+
+# A 3 x 5 bitmap font: each glyph is five rows of three bits, the top row first.
+_GLYPHS = {
+    "0": "111101101101111", "1": "010110010010111", "2": "111001111100111", "3": "111001111001111",
+    "4": "101101111001001", "5": "111100111001111", "6": "111100111101111", "7": "111001010010010",
+    "8": "111101111101111", "9": "111101111001111", ".": "000000000000010", "-": "000000111000000",
+    ":": "000010000010000", "/": "001001010100100", " ": "000000000000000", "=": "000111000111000",
+    "A": "010101111101101", "B": "110101110101110", "C": "011100100100011", "D": "110101101101110",
+    "E": "111100110100111", "F": "111100110100100", "G": "011100101101011", "H": "101101111101101",
+    "I": "111010010010111", "J": "001001001101010", "K": "101101110101101", "L": "100100100100111",
+    "M": "101111111101101", "N": "110101101101101", "O": "010101101101010", "P": "110101110100100",
+    "Q": "010101101110011", "R": "110101110101101", "S": "011100010001110", "T": "111010010010010",
+    "U": "101101101101111", "V": "101101101101010", "W": "101101111111101", "X": "101101010101101",
+    "Y": "101101010010010", "Z": "111001010100111",
+}
+_FONT = {c: np.array([int(b) for b in bits], dtype=bool).reshape(5, 3) for c, bits in _GLYPHS.items()}
+
+
+def draw_text(img: np.ndarray, text: str, col: int, row: int, scale: int = 2,
+              color: np.ndarray = TEXT, box: np.ndarray | None = TEXT_BOX) -> None:
+    """Writes ``text`` (upper-cased; digits, A-Z and ``.-:/=``) into ``img`` with its top-left
+    corner at pixel (``col``, ``row``), each font dot ``scale`` px, on a light box."""
+    text = text.upper()
+    h, w = img.shape[:2]
+    cw = 4 * scale  # 3 dots and a gap
+    if box is not None:
+        r0, r1 = max(row - scale, 0), min(row + 6 * scale, h)
+        c0, c1 = max(col - scale, 0), min(col + cw * len(text) + scale, w)
+        if r0 < r1 and c0 < c1:
+            img[r0:r1, c0:c1] = (img[r0:r1, c0:c1].astype(np.uint16) + 3 * box.astype(np.uint16)) // 4
+    for k, ch in enumerate(text):
+        glyph = _FONT.get(ch)
+        if glyph is None:
+            continue
+        dots = np.kron(glyph, np.ones((scale, scale), dtype=bool))
+        r0, c0 = row, col + k * cw
+        r1, c1 = min(r0 + dots.shape[0], h), min(c0 + dots.shape[1], w)
+        if r0 >= h or c0 >= w or r0 < 0 or c0 < 0:
+            continue
+        img[r0:r1, c0:c1][dots[: r1 - r0, : c1 - c0]] = color
+
+
+def status_text(time_s: float | None, position: np.ndarray, velocity: np.ndarray | None) -> str:
+    """The text line of both views: time (s), altitude (m), speed (m/s)."""
+    parts = []
+    if time_s is not None:
+        parts.append(f"T {time_s:5.1f} S")
+    parts.append(f"ALT {float(position[2]):5.1f} M")
+    if velocity is not None:
+        parts.append(f"SPEED {float(np.linalg.norm(velocity[:3])):4.1f} M/S")
+    return "  ".join(parts)
+
+
+def aa_polyline(img: np.ndarray, px: np.ndarray, color: np.ndarray, alpha: float = 1.0) -> None:
+    """An antialiased polyline through the pixel points ``px`` ((N, 2) col, row; pixel (i, j)
+    is the square [i, i + 1) x [j, j + 1)): Xiaolin Wu's lines, each step along the major axis
+    covering the two pixels nearest the line with weights that sum to one, blended into ``img``
+    (the largest cover wins where segments meet)."""
+    px = np.asarray(px, dtype=np.float64) - 0.5  # pixel centres at integers
+    if len(px) < 2:
+        return
+    h, w = img.shape[:2]
+    rows, cols, cover = [], [], []
+    for a, b in zip(px[:-1], px[1:]):
+        d = b - a
+        if not np.isfinite(d).all():
+            continue
+        steep = abs(d[1]) > abs(d[0])
+        major, minor = (1, 0) if steep else (0, 1)
+        n = int(np.ceil(abs(d[major]))) + 1
+        t = np.linspace(0.0, 1.0, n)
+        p = a[None, :] + t[:, None] * d[None, :]
+        m0 = np.round(p[:, major])
+        q = p[:, minor] + (m0 - p[:, major]) * (d[minor] / d[major] if d[major] != 0 else 0.0)
+        lo = np.floor(q)
+        f = q - lo
+        for off, wgt in ((0.0, 1.0 - f), (1.0, f)):
+            mi = lo + off
+            r, c = (m0, mi) if steep else (mi, m0)
+            rows.append(r)
+            cols.append(c)
+            cover.append(wgt)
+    if not rows:
+        return
+    r = np.concatenate(rows).astype(np.int64)
+    c = np.concatenate(cols).astype(np.int64)
+    k = np.concatenate(cover) * alpha
+    ok = (r >= 0) & (r < h) & (c >= 0) & (c < w) & (k > 0)
+    r, c, k = r[ok], c[ok], k[ok]
+    if len(r) == 0:
+        return
+    r0, r1, c0, c1 = r.min(), r.max() + 1, c.min(), c.max() + 1
+    cov = np.zeros((r1 - r0, c1 - c0), dtype=np.float32)
+    np.maximum.at(cov, (r - r0, c - c0), k.astype(np.float32))
+    region = img[r0:r1, c0:c1].astype(np.float32)
+    region += (color.astype(np.float32) - region) * cov[..., None]
+    img[r0:r1, c0:c1] = np.round(region).astype(np.uint8)
+
+
+def nice_length(max_m: float) -> float:
+    """The longest of 1, 2, 5 x 10^k m at most ``max_m``."""
+    if max_m <= 0:
+        return 0.0
+    k = 10.0 ** np.floor(np.log10(max_m))
+    return float(max(m * k for m in (1.0, 2.0, 5.0) if m * k <= max_m))
+
+
+def ray_ends(position: np.ndarray, yaw: float, ranges: np.ndarray | None, lidar_range: float) -> np.ndarray | None:
+    """The end points ((n, 3), m) of the n horizontal lidar rays (ray k at yaw + 2 pi k / n)
+    from the observed ``ranges`` (over ``lidar_range``, in [0, 1]; 1: nothing within range)."""
+    if ranges is None or len(ranges) == 0:
+        return None
+    n = len(ranges)
+    a = yaw + 2.0 * np.pi * np.arange(n) / n
+    d = np.clip(np.asarray(ranges, dtype=np.float64), 0.0, 1.0) * lidar_range
+    p = np.asarray(position, dtype=np.float64)
+    return np.stack([p[0] + d * np.cos(a), p[1] + d * np.sin(a), np.full(n, p[2])], axis=1)
 
 
 class TopDownRenderer:
@@ -77,18 +210,23 @@ class TopDownRenderer:
         mask = (rr - r) ** 2 + (cc - c) ** 2 <= rad**2
         img[r0:r1, c0:c1][mask] = color
 
-    def _polyline(self, img: np.ndarray, pts: np.ndarray, color: np.ndarray) -> None:
-        px = self.to_px(np.asarray(pts, dtype=np.float64)[:, :2])
-        if len(px) == 1:
-            px = np.vstack([px, px])
-        seg = np.diff(px, axis=0)
-        n = np.maximum(np.ceil(np.abs(seg).max(axis=1)) * 2, 1).astype(int)
-        samples = np.concatenate(
-            [px[i] + np.linspace(0.0, 1.0, n[i])[:, None] * seg[i] for i in range(len(seg))]
-        )
-        cols = np.clip(np.round(samples[:, 0]).astype(int), 0, self.width - 1)
-        rows = np.clip(np.round(samples[:, 1]).astype(int), 0, self.height - 1)
-        img[rows, cols] = color
+    def _polyline(self, img: np.ndarray, pts: np.ndarray, color: np.ndarray, alpha: float = 1.0) -> None:
+        aa_polyline(img, self.to_px(np.asarray(pts, dtype=np.float64)[:, :2]), color, alpha)
+
+    def _scale_bar(self, img: np.ndarray) -> None:
+        """A bar of a round length (about a fifth of the width) at the bottom left, with its
+        length in metres."""
+        length = nice_length(0.2 * self.width / self.ppm)
+        if length <= 0:
+            return
+        n = int(round(length * self.ppm))
+        r, c = self.height - 8, 8
+        if r - 14 < 0 or c + n >= self.width:
+            return
+        img[r : r + 2, c : c + n] = TEXT
+        img[r - 4 : r + 2, c : c + 2] = TEXT
+        img[r - 4 : r + 2, c + n - 2 : c + n] = TEXT
+        draw_text(img, f"{length:g} M", c + n + 6, r - 8)
 
     def draw(
         self,
@@ -96,17 +234,30 @@ class TopDownRenderer:
         yaw: float,
         trail: np.ndarray | None = None,
         planned: np.ndarray | None = None,
+        rays: np.ndarray | None = None,
+        time: float | None = None,
+        velocity: np.ndarray | None = None,
+        target: np.ndarray | None = None,
     ) -> np.ndarray:
+        """A frame: the map, the planned path, the target (``target`` or the scenario's), the
+        trail, the lidar rays (their (n, 3) end points), the drone and its heading, the scale
+        bar and the text line (time, altitude, speed)."""
         img = self._base.copy()
         if planned is not None and len(planned) > 1:
             self._polyline(img, planned, PLAN)
-        self._disk(img, self.scenario.target[:2], max(1.0 * self.ppm, 3.0), TARGET)
+        tg = self.scenario.target if target is None else np.asarray(target, dtype=np.float64)
+        self._disk(img, tg[:2], max(1.0 * self.ppm, 3.0), TARGET)
         if trail is not None and len(trail) > 1:
             self._polyline(img, trail, TRAIL)
         pos = np.asarray(position, dtype=np.float64)
+        if rays is not None:
+            for end in np.asarray(rays, dtype=np.float64):
+                self._polyline(img, np.stack([pos[:2], end[:2]]), RAY, 0.7)
         self._disk(img, pos[:2], max(0.35 * self.ppm, 3.0), DRONE)
         heading = pos[:2] + 3.0 * np.array([np.cos(yaw), np.sin(yaw)]) * max(1.0, 4.0 / self.ppm)
         self._polyline(img, np.stack([pos[:2], heading]), DRONE)
+        self._scale_bar(img)
+        draw_text(img, status_text(time, pos, velocity), 8, 8)
         return img
 
     def show(self, frame: np.ndarray, pause_s: float) -> None:
@@ -132,23 +283,64 @@ class TopDownRenderer:
             self._fig = None
 
 
+class View3D:
+    """The 3-D views (``"chase"``, ``"orbit"``) of one scenario, ``width x height`` px: the core's
+    rasterizer draws into a preallocated array; each frame is returned as a new array."""
+
+    def __init__(self, scenario: Scenario, width: int = VIEW_SIZE[0], height: int = VIEW_SIZE[1]):
+        self.scenario = scenario
+        self.core = SceneRenderer(scenario, width, height)
+        self._out = np.zeros((height, width, 3), dtype=np.uint8)
+        self._fig: Any = None
+        self._im: Any = None
+
+    def draw(self, view: str, state: np.ndarray, time: float = 0.0, trail: np.ndarray | None = None,
+             rays: np.ndarray | None = None, target: np.ndarray | None = None, arm: float = 0.23) -> np.ndarray:
+        """The frame of ``view`` for the drone's state (x, y, z, velocity, then roll, pitch,
+        yaw at 6-8) at episode time ``time`` (s)."""
+        state = np.asarray(state, dtype=np.float64)
+        pos, euler = state[:3].copy(), state[6:9].copy()
+        eye, look_at, fov = self.core.camera(view, pos, float(euler[2]), float(time))
+        tg = self.scenario.target if target is None else np.asarray(target, dtype=np.float64)
+        tr = None if trail is None or len(trail) < 2 else np.ascontiguousarray(trail, dtype=np.float64)[:, :3]
+        ry = None if rays is None else np.ascontiguousarray(rays, dtype=np.float64)
+        self.core.draw(self._out, eye, look_at, fov, pos, euler, np.asarray(tg, dtype=np.float64), tr, ry, arm)
+        frame = self._out.copy()
+        draw_text(frame, status_text(time, pos, state[3:6]), 8, 8)
+        return frame
+
+    show = TopDownRenderer.show
+    close = TopDownRenderer.close
+
+
 class Picture:
     """One env's picture across its episodes, for ``render_mode`` ``"rgb_array"`` or
-    ``"human"``: a :class:`TopDownRenderer` made again whenever the scenario changes (a new
-    procedural city), the drone drawn from its true state (x, y, z first, yaw at index 8)."""
+    ``"human"`` and ``render_view`` (``"top"``: a :class:`TopDownRenderer`; ``"chase"``,
+    ``"orbit"``: a :class:`View3D`), made again whenever the scenario changes (a new procedural
+    city), the drone drawn from its true state (x, y, z first, velocity, Euler angles at 6-8)."""
 
-    def __init__(self, mode: str) -> None:
+    def __init__(self, mode: str, view: str = "top") -> None:
+        if view not in VIEWS:
+            from drone_buildings._core import ConfigError
+
+            raise ConfigError(f"render_view = {view!r}; allowed: " + ", ".join(repr(v) for v in VIEWS))
         self.mode = mode
-        self._renderer: TopDownRenderer | None = None
+        self.view = view
+        self._renderer: TopDownRenderer | View3D | None = None
 
     def render(self, scenario: Scenario, state: np.ndarray, trail: list[np.ndarray] | None,
-               planned: np.ndarray | None, fps: float) -> np.ndarray | None:
+               planned: np.ndarray | None, fps: float, *, rays: np.ndarray | None = None,
+               time: float | None = None, target: np.ndarray | None = None) -> np.ndarray | None:
         """The frame (``"rgb_array"``), or ``None`` after showing it at ``fps`` (``"human"``)."""
         if self._renderer is None or self._renderer.scenario != scenario:
             self.close()
-            self._renderer = TopDownRenderer(scenario)
-        frame = self._renderer.draw(position=state[:3], yaw=float(state[8]),
-                                    trail=np.array(trail) if trail else None, planned=planned)
+            self._renderer = TopDownRenderer(scenario) if self.view == "top" else View3D(scenario)
+        tr = np.array(trail) if trail else None
+        if isinstance(self._renderer, TopDownRenderer):
+            frame = self._renderer.draw(position=state[:3], yaw=float(state[8]), trail=tr, planned=planned,
+                                        rays=rays, time=time, velocity=state[3:6], target=target)
+        else:
+            frame = self._renderer.draw(self.view, state, 0.0 if time is None else time, tr, rays, target)
         if self.mode == "human":
             self._renderer.show(frame, 1.0 / fps)
             return None

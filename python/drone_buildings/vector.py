@@ -51,9 +51,16 @@ class Env0Picture:
         self._position = slice(layout["start"], layout["stop"]) if layout is not None else None
         self._trail: list[np.ndarray] = []
         self._renderer: Any = None
+        self._steps = 0
+        ranges = core.observation_layout().get("ranges")
+        self._ranges = slice(ranges["start"], ranges["stop"]) if ranges is not None else None
+        self._ranges_obs: np.ndarray | None = None
 
     def record(self, obs: np.ndarray, restarted: bool) -> None:
         """Adds env 0's position from a batch of observations (a new trail if it restarted)."""
+        self._steps = 0 if restarted else self._steps + 1
+        if self._ranges is not None:
+            self._ranges_obs = obs[0, self._ranges].copy()
         if self._position is None:
             return
         p = obs[0, self._position].astype(np.float64)
@@ -62,10 +69,14 @@ class Env0Picture:
     def render(self) -> np.ndarray | None:
         from drone_buildings.render import Picture
 
+        from drone_buildings.render import ray_ends
+
         if self._renderer is None:
-            self._renderer = Picture(self._mode)
-        return self._renderer.render(self._core.scenario(0), self._core.state(0), self._trail, None,
-                                     self._core.control_hz)
+            self._renderer = Picture(self._mode, self._core.render_view)
+        state = self._core.state(0)
+        rays = ray_ends(state[:3], float(state[8]), self._ranges_obs, self._core.lidar_range)
+        return self._renderer.render(self._core.scenario(0), state, self._trail, None,
+                                     self._core.control_hz, rays=rays, time=self._steps / self._core.control_hz)
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -204,8 +204,13 @@ pub const ARGUMENTS: &[Argument] = &[
     Argument { name: "city", kind: Kind::Options { keys: CITY_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
         help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)" },
     Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
-        help: "\"rgb_array\": a top-down picture; \"human\": the same in a window" },
+        help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window" },
+    Argument { name: "render_view", kind: Kind::Choice(&RENDER_VIEWS), optional: false, default: DefaultValue::Str("top"), unit: "",
+        help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md" },
 ];
+
+/// The views of `render_mode`'s picture (the `render_view` argument), the default first.
+pub const RENDER_VIEWS: [&str; 3] = ["top", "chase", "orbit"];
 
 /// The row of [`ARGUMENTS`] named `name`.
 pub fn argument(name: &str) -> Option<&'static Argument> {
@@ -566,6 +571,8 @@ pub struct EnvArguments {
     pub config: EnvConfig,
     pub scenario: ScenarioChoice,
     pub render_mode: Option<&'static str>,
+    /// One of [`RENDER_VIEWS`].
+    pub render_view: &'static str,
 }
 
 /// The realism field behind `key` of the group argument `arg` (`motor_tau` has the key `""`).
@@ -711,6 +718,7 @@ impl EnvArguments {
         let mut cfg = EnvConfig::default();
         let mut scenario = None;
         let mut render_mode = None;
+        let mut render_view = RENDER_VIEWS[0];
         let mut steps = None;
         let mut city: Option<&Value> = None;
         for (name, v) in values {
@@ -763,6 +771,7 @@ impl EnvArguments {
                 "crash_penalty" => cfg.crash_penalty = float()?,
                 "motor_tau" => cfg.realism.motor_tau_s = number_of(name, v)?,
                 "render_mode" => render_mode = Some(choice()?),
+                "render_view" => render_view = choice()?,
                 "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
                 "seen_patch" => cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
                 "velocity_frame" => cfg.velocity_frame = VelocityFrame::parse(choice()?)?,
@@ -807,7 +816,7 @@ impl EnvArguments {
         if let ScenarioChoice::Fixed(s) = &scenario {
             check_task_on(&cfg.task, s)?;
         }
-        Ok(EnvArguments { config: cfg, scenario, render_mode })
+        Ok(EnvArguments { config: cfg, scenario, render_mode, render_view })
     }
 }
 
@@ -909,7 +918,7 @@ mod tests {
                 Some(got) => assert_eq!(got, want, "{}", arg.name),
                 // the realism groups: off by default
                 None if matches!(arg.kind, Kind::Options { .. }) => assert_eq!(want, Value::None, "{}", arg.name),
-                None => assert!(["scenario", "max_episode_steps", "render_mode", "city"].contains(&arg.name), "{}", arg.name),
+                None => assert!(["scenario", "max_episode_steps", "render_mode", "render_view", "city"].contains(&arg.name), "{}", arg.name),
             }
         }
         assert_eq!(cfg.realism, Realism::default());
@@ -930,6 +939,15 @@ mod tests {
         let parsed = EnvArguments::parse(&all, &[]).unwrap();
         assert_eq!(parsed.config, cfg);
         assert_eq!(parsed.render_mode, None);
+        assert_eq!(parsed.render_view, "top");
+    }
+
+    #[test]
+    fn an_unknown_view_is_named() {
+        let e = EnvArguments::parse(&[("render_view".into(), Value::Str("side".into()))], &[]).unwrap_err().to_string();
+        assert!(e.contains("render_view") && e.contains("\"side\"") && e.contains("\"top\", \"chase\" or \"orbit\""), "{e}");
+        let ok = EnvArguments::parse(&[("render_view".into(), Value::Str("orbit".into()))], &[]).unwrap();
+        assert_eq!(ok.render_view, "orbit");
     }
 
     #[test]

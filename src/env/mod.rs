@@ -16,7 +16,7 @@ pub(crate) mod termination;
 
 pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
-pub use config::{check_task_on, distance_range, task_from_options, TASK_KEYS, ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ};
+pub use config::{check_task_on, distance_range, task_from_options, TASK_KEYS, ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ, RENDER_VIEWS};
 pub use observation::{EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo};
 pub use task::{ProgressKind, StartKind, Task, VelocityFrame};
 pub use onboard::{

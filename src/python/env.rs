@@ -18,6 +18,7 @@ use crate::model::{DT_S, wrap_angle};
 pub struct PyCoreEnv {
     env: Env,
     render_mode: Option<&'static str>,
+    render_view: &'static str,
 }
 
 /// A float64 action value as float32: a finite value beyond float32's range saturates at its
@@ -292,7 +293,7 @@ impl PyCoreEnv {
         let args = arguments_from(py, kwargs, &[])?;
         let source = source_of(&args.scenario);
         let env = py.detach(|| Env::new(args.config, source))?;
-        Ok(PyCoreEnv { env, render_mode: args.render_mode })
+        Ok(PyCoreEnv { env, render_mode: args.render_mode, render_view: args.render_view })
     }
 
     /// Starts an episode; returns ``(observation, info)``. ``options``: this episode's
@@ -379,7 +380,7 @@ impl PyCoreEnv {
     /// An exact copy: the same configuration and the same point of the same episode (the
     /// collision world is shared, not copied).
     fn clone(&self) -> Self {
-        PyCoreEnv { env: self.env.clone(), render_mode: self.render_mode }
+        PyCoreEnv { env: self.env.clone(), render_mode: self.render_mode, render_view: self.render_view }
     }
 
     /// The env as bytes, mid-episode or not (``CoreEnv.from_snapshot`` gives it back, and it
@@ -393,7 +394,7 @@ impl PyCoreEnv {
     /// ``ConfigError`` (a ``ValueError``).
     #[staticmethod]
     fn from_snapshot(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
-        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))?, render_mode: None })
+        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))?, render_mode: None, render_view: crate::env::RENDER_VIEWS[0] })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -483,6 +484,13 @@ impl PyCoreEnv {
     #[getter]
     fn render_mode(&self) -> Option<&'static str> {
         self.render_mode
+    }
+
+    /// The ``render_view`` argument: ``"top"``, ``"chase"`` or ``"orbit"`` (checked here, drawn
+    /// by the Python env).
+    #[getter]
+    fn render_view(&self) -> &'static str {
+        self.render_view
     }
 
     #[getter]

@@ -8,6 +8,7 @@ mod env;
 mod error;
 mod plan;
 mod reactive;
+mod render;
 mod scenario;
 mod vector;
 
@@ -21,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     control::register(m)?;
     plan::register(m)?;
     reactive::register(m)?;
+    render::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -16,6 +16,7 @@ use crate::error::Error;
 pub struct PyCoreVecEnv {
     inner: VecEnv,
     render_mode: Option<&'static str>,
+    render_view: &'static str,
     /// The actions converted to float32 when they did not come as a C-contiguous float32 array.
     scratch: Vec<f32>,
 }
@@ -165,7 +166,7 @@ impl PyCoreVecEnv {
             }
         };
         let inner = py.detach(|| VecEnv::with_sources(args.config, sources, num_envs as usize, num_threads, mode))?;
-        Ok(PyCoreVecEnv { inner, render_mode: args.render_mode, scratch: Vec::new() })
+        Ok(PyCoreVecEnv { inner, render_mode: args.render_mode, render_view: args.render_view, scratch: Vec::new() })
     }
 
     /// Resets every env (env i with seed + i); returns the (N, obs_len) observations.
@@ -312,7 +313,7 @@ impl PyCoreVecEnv {
     #[pyo3(signature = (data, num_threads = None))]
     fn from_snapshot(py: Python<'_>, data: &[u8], num_threads: Option<i64>) -> PyResult<Self> {
         let threads = num_threads.map(threads_from).transpose()?;
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))?, render_mode: None, scratch: Vec::new() })
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))?, render_mode: None, render_view: crate::env::RENDER_VIEWS[0], scratch: Vec::new() })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -324,7 +325,7 @@ impl PyCoreVecEnv {
 
     fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
         let bytes = py.detach(|| self.inner.snapshot());
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))?, render_mode: self.render_mode, scratch: Vec::new() })
+        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))?, render_mode: self.render_mode, render_view: self.render_view, scratch: Vec::new() })
     }
 
     #[getter]
@@ -352,6 +353,12 @@ impl PyCoreVecEnv {
         self.inner.envs()[0].config().control_hz
     }
 
+    /// Range of the lidar, m (the observed ranges are divided by it).
+    #[getter]
+    fn lidar_range(&self) -> f64 {
+        self.inner.envs()[0].config().lidar_range_m
+    }
+
     /// The time limit in agent steps (see ``CoreEnv.max_episode_steps``).
     #[getter]
     fn max_episode_steps(&self) -> u64 {
@@ -362,6 +369,13 @@ impl PyCoreVecEnv {
     #[getter]
     fn render_mode(&self) -> Option<&'static str> {
         self.render_mode
+    }
+
+    /// The ``render_view`` argument: ``"top"``, ``"chase"`` or ``"orbit"`` (checked here, drawn
+    /// by the Python env).
+    #[getter]
+    fn render_view(&self) -> &'static str {
+        self.render_view
     }
 
     /// Env ``index``'s 12 states, as ``CoreEnv.state``.
