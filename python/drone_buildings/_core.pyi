@@ -21,6 +21,7 @@ __all__ = [
     "ResetNeeded",
     "Scenario",
     "ScenarioError",
+    "SceneRenderer",
     "SeenMap",
     "SensedPilot",
     "Trajectory",
@@ -187,6 +188,7 @@ class _EnvArguments(TypedDict, total=False):
     stall_s: float | None
     city: dict[str, float] | None
     render_mode: Literal["human", "rgb_array"] | None
+    render_view: Literal["top", "chase", "orbit"]
     # env-arguments:end
 
 class _Slice(TypedDict):
@@ -262,6 +264,8 @@ class CoreEnv:
     @property
     def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
     @property
+    def render_view(self) -> Literal["top", "chase", "orbit"]: ...
+    @property
     def steps(self) -> int: ...
     @property
     def needs_reset(self) -> bool: ...
@@ -332,9 +336,13 @@ class CoreVecEnv:
     @property
     def control_hz(self) -> int: ...
     @property
+    def lidar_range(self) -> float: ...
+    @property
     def max_episode_steps(self) -> int: ...
     @property
     def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
+    @property
+    def render_view(self) -> Literal["top", "chase", "orbit"]: ...
     @property
     def bytes_per_env(self) -> int: ...
 
@@ -483,6 +491,35 @@ class PathCost:
     def __call__(self, x: Any) -> float: ...
     def decode(self, x: Any) -> npt.NDArray[np.float64]: ...
     def finish(self, x: Any, polish: bool = True) -> dict[str, Any]: ...
+
+@final
+class SceneRenderer:
+    """The 3-D picture of one scenario (docs/rendering.md): buildings, ground and grid built
+    once, frames drawn into a preallocated ``(height, width, 3)`` uint8 array."""
+
+    def __new__(cls, scenario: Scenario, width: int = 640, height: int = 480) -> SceneRenderer: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def triangles(self) -> int: ...
+    def camera(
+        self, view: Literal["chase", "orbit"], position: npt.NDArray[np.float64], yaw: float, time: float = 0.0
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]: ...
+    def draw(
+        self,
+        out: npt.NDArray[np.uint8],
+        eye: npt.NDArray[np.float64],
+        look_at: npt.NDArray[np.float64],
+        fov_y_deg: float,
+        position: npt.NDArray[np.float64],
+        euler: npt.NDArray[np.float64],
+        target: npt.NDArray[np.float64],
+        trail: npt.NDArray[np.float64] | None = None,
+        rays: npt.NDArray[np.float64] | None = None,
+        arm: float = 0.23,
+    ) -> None: ...
 
 @final
 class SeenMap:

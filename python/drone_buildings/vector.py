@@ -76,7 +76,7 @@ class Env0Picture:
         state = self._core.state(0)
         rays = ray_ends(state[:3], float(state[8]), self._ranges_obs, self._core.lidar_range)
         return self._renderer.render(self._core.scenario(0), state, self._trail, None,
-                                     self._core.control_hz, rays=rays, time=self._steps / self._core.control_hz)
+                                     self._core.control_hz, rays=rays, time=self._steps * (1.0 / self._core.control_hz))
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -58,7 +58,7 @@ pub const RAY: [u8; 3] = [250, 150, 20];
 pub const START: [u8; 3] = [40, 160, 60];
 
 /// The direction the sun shines from (unit).
-const SUN: V3 = [0.35, 0.25, 0.9];
+const SUN: V3 = [-0.35, -0.6, 0.72];
 const AMBIENT: f64 = 0.55;
 
 fn shade(c: [u8; 3], normal: V3) -> [u8; 3] {
@@ -204,7 +204,8 @@ impl Scene {
         let e = 50.0 * span;
         let (gx0, gy0, gx1, gy1) = (b.min[0] - e, b.min[1] - e, b.max[0] + e, b.max[1] + e);
         let up = [0.0, 0.0, 1.0];
-        let g = shade(GROUND, up);
+        // the ground keeps its own colour
+        let g = GROUND;
         tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy0, 0.0], [gx1, gy1, 0.0]], normal: up, color: g, cull: true });
         tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy1, 0.0], [gx0, gy1, 0.0]], normal: up, color: g, cull: true });
         let mut lines = Vec::new();
@@ -287,9 +288,9 @@ impl Rasterizer {
         }
         // the start: a small green post
         self.line(&view, [scene.start[0], scene.start[1], 0.0], [scene.start[0], scene.start[1], 1.0], START, out, 1e-4);
-        // the drone, drawn larger when far so that it stays visible (at least ~14 px across)
+        // the drone, drawn larger when far so that it stays visible (at least ~20 px across)
         let dist = dot(sub(frame.position, view.eye), view.fwd).max(NEAR_M);
-        let k = (dist * 14.0 / view.f / (2.0 * frame.arm_m.max(0.05))).max(1.0);
+        let k = (dist * 20.0 / view.f / (2.0 * frame.arm_m.max(0.05))).max(1.0);
         self.build_drone(frame, k);
         let dynamic = std::mem::take(&mut self.dynamic);
         for t in &dynamic {
@@ -557,8 +558,7 @@ mod tests {
         assert_eq!(px(w / 2, h / 2), wall);
         // the top row is sky, the bottom row ground (or grid)
         assert_eq!(px(0, 0)[2], SKY_TOP[2]);
-        let g = shade(GROUND, [0.0, 0.0, 1.0]);
-        assert!(px(1, h - 1) == g || px(1, h - 1) == GRID);
+        assert!(px(1, h - 1) == GROUND || px(1, h - 1) == GRID);
     }
 
     #[test]
