@@ -135,6 +135,26 @@ def test_fly(tmp_path):
     assert q.stderr.strip() == "wrote the episode's picture to map.png"
 
 
+def test_fly_video(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio_ffmpeg
+
+    p = run("fly", "case1", "--speed", "3", "--video", "out/flight.mp4", "--view", "orbit", "--video-speed", "20",
+            "--json", "-q", cwd=tmp_path)
+    result = json.loads(p.stdout)
+    assert result["is_success"] and result["video"] == "out/flight.mp4"
+    assert p.stderr.strip() == f"wrote the orbit view's video ({result['video_frames']} frames) to out/flight.mp4"
+    # playable: ffmpeg reads back every frame, 640 x 480, at 25 frames/s, the flight 20 times faster
+    reader = imageio_ffmpeg.read_frames(str(tmp_path / "out" / "flight.mp4"))
+    meta = reader.__next__()
+    assert tuple(meta["size"]) == (640, 480) and meta["fps"] == pytest.approx(25, abs=0.01)
+    frames = sum(1 for _ in reader)
+    assert frames == result["video_frames"]
+    assert frames / 25 == pytest.approx(result["time"] / 20, abs=0.2)
+    with pytest.raises(AssertionError, match="invalid choice"):
+        run("fly", "case1", "--view", "side", "--video", "x.mp4", cwd=tmp_path)
+
+
 def test_bench_one_env(tmp_path):
     p = run("bench", "--steps", "3000", "--rays", "8", "--json", cwd=tmp_path)
     rows = json.loads(p.stdout)["results"]

@@ -33,6 +33,7 @@ from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, eval
 from drone_buildings.report import add_report_arguments, report_main
 
 POLICIES = ("planner-pid", "random", "hover")
+VIEWS = ("chase", "orbit", "top")
 
 
 def _simple_policy(name: str, env: gym.Env, seed: int):
@@ -71,12 +72,25 @@ def cmd_fly(args: argparse.Namespace) -> int:
     # simulated seconds; the planner-PID flight lasts about as long as its trajectory
     duration = None if baseline is None or baseline.trajectory is None else math.ceil(baseline.trajectory.duration)
     bar = progress(args, total=duration, desc=f"fly {scenario.name}", unit="sim s")
+    video, stride = None, 1
+    if args.video:
+        from drone_buildings.render import VideoWriter
+
+        # one frame every `stride` agent steps: args.video_fps frames per second of video,
+        # args.video_speed seconds of flight per second of video
+        hz = env.unwrapped.core.control_hz
+        stride = max(int(round(hz * args.video_speed / args.video_fps)), 1)
+        Path(args.video).parent.mkdir(parents=True, exist_ok=True)
+        video = VideoWriter(args.video, fps=hz * args.video_speed / stride)
+        video.add(env.unwrapped.render_frame(args.view))
     total, steps = 0.0, 0
     t0 = time.process_time()
     while True:
         obs, reward, terminated, truncated, info = env.step(act(obs))
         total += float(reward)
         steps += 1
+        if video is not None and (steps % stride == 0 or terminated or truncated):
+            video.add(env.unwrapped.render_frame(args.view))
         if steps % 100 == 0 and int(info["time"]) > bar.n:
             bar.update(int(info["time"]) - bar.n)
         if terminated or truncated:
@@ -110,6 +124,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if args.out:
         _save_png(env.render(), Path(args.out))
         result["picture"] = str(args.out)
+    if video is not None:
+        video.close()
+        result["video"] = str(args.video)
+        result["video_frames"] = video.frames
     if args.json:
         print(json.dumps(result))
     else:
@@ -120,7 +138,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
                 for mk, mv in v.items():
                     if mk not in result:
                         print(f"{mk:>34}: {mv:.6g}" if isinstance(mv, float) else f"{mk:>34}: {mv}")
-            elif k not in ("plots", "picture"):
+            elif k not in ("plots", "picture", "video", "video_frames"):
                 print(f"{k:>34}: {v:.6g}" if isinstance(v, float) else f"{k:>34}: {v}")
         if baseline is not None:
             tuning = ("On-line MSE (CPSO)" if args.online else "Off-line MSE (CPSO)" if args.tune
@@ -137,11 +155,22 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if args.out:
         parts.append(f"the episode's picture to {args.out}")
         written.append(Path(args.out))
+    if video is not None:
+        parts.append(f"the {args.view} view's video ({plural(video.frames, 'frame')}) to {args.video}")
+        written.append(Path(args.video))
     if parts:
         wrote(args, " and ".join(parts), written)
     else:
-        note(args, "no files written: --plots DIR writes Figs. 8-13, --out FILE.png the episode's picture")
+        note(args, "no files written: --plots DIR writes Figs. 8-13, --out FILE.png the episode's picture, "
+                   "--video FILE.mp4 a video of the flight")
     return 0 if (baseline is None or info["is_success"]) else 1
+
+
+def _positive(text: str) -> float:
+    v = float(text)
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number above 0, got {text}")
+    return v
 
 
 def _save_png(frame: np.ndarray, path: Path) -> None:
@@ -326,6 +355,14 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--lidar-rays", type=int, default=config.DEFAULTS["lidar_rays"],
                      help=f"horizontal range-sensor rays ({config.BY_NAME['lidar_rays']['allowed']}; default {config.DEFAULTS['lidar_rays']})")
     fly.add_argument("--out", default=None, metavar="FILE", help="write the episode's top-down picture here (PNG)")
+    fly.add_argument("--video", default=None, metavar="FILE",
+                     help="write a video of the flight here (.mp4; needs the [video] extra), seen as --view says")
+    fly.add_argument("--view", default="chase", choices=VIEWS,
+                     help="the video's view: chase (default; behind the drone), orbit (round the scene) or top")
+    fly.add_argument("--video-fps", type=_positive, default=25.0, metavar="FPS",
+                     help="frames per second of the video (default 25)")
+    fly.add_argument("--video-speed", type=_positive, default=1.0, metavar="X",
+                     help="seconds of flight per second of video (default 1: real time)")
     fly.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     fly.set_defaults(func=cmd_fly)
 

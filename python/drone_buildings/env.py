@@ -153,6 +153,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
+        self._pictures: dict[str, Any] | None = None
         # the last observation, for the picture's lidar rays
         self._last_obs: np.ndarray | None = None
 
@@ -234,6 +235,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from drone_buildings.render import Picture
 
+        if self.render_mode == "rgb_array":
+            return self.render_frame()
         if self._renderer is None:
             self._renderer = Picture(self.render_mode, self.render_view)
         state = self._core.state()
@@ -241,21 +244,44 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
                                      self.metadata["render_fps"], rays=self._rays(state),
                                      time=self._core.steps * self._core.dt)
 
+    def render_frame(self, view: str | None = None) -> np.ndarray:
+        """The current picture in ``view`` (``"top"``, ``"chase"`` or ``"orbit"``; default: the
+        env's ``render_view``) as an (H, W, 3) uint8 array, whatever the ``render_mode`` (the
+        trail is kept only with a ``render_mode``): what ``render()`` returns for
+        ``"rgb_array"``, and how ``drone-buildings fly --video`` draws another view. An unknown
+        view raises ``ConfigError``."""
+        from drone_buildings.render import Picture
+
+        view = self.render_view if view is None else view
+        if self.__dict__.get("_pictures") is None:  # None, or an env pickled before it existed
+            self._pictures = {}
+        assert self._pictures is not None
+        if view not in self._pictures:
+            self._pictures[view] = Picture("rgb_array", view)
+        state = self._core.state()
+        frame = self._pictures[view].render(self._core.scenario, state, self._trail, self._planned_path,
+                                            self.metadata["render_fps"], rays=self._rays(state),
+                                            time=self._core.steps * self._core.dt)
+        assert frame is not None
+        return frame
+
     def _rays(self, state: np.ndarray) -> np.ndarray | None:
         """The lidar rays' end points from the last observation's ranges (as observed: with
         their noise, if any), or ``None`` without rays."""
         from drone_buildings.render import ray_ends
 
         ranges = self._core.observation_layout().get("ranges")
-        if self._last_obs is None or ranges is None or ranges["stop"] <= ranges["start"]:
+        last = self.__dict__.get("_last_obs")
+        if last is None or ranges is None or ranges["stop"] <= ranges["start"]:
             return None
-        return ray_ends(state[:3], float(state[8]), self._last_obs[ranges["start"]:ranges["stop"]],
+        return ray_ends(state[:3], float(state[8]), last[ranges["start"]:ranges["stop"]],
                         self._core.lidar_range)
 
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        self._pictures = None
 
     # Copies. ``copy.deepcopy`` and ``pickle`` both give an exact copy: the same configuration
     # and the same point of the same episode, so the copy steps bit for bit as the original
@@ -267,6 +293,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_pictures"] = None
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -278,8 +305,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         for k, v in self.__dict__.items():
             if k == "_core":
                 new._core = v.clone()
-            elif k == "_renderer":
-                new._renderer = None
+            elif k in ("_renderer", "_pictures"):
+                new.__dict__[k] = None
             else:
                 new.__dict__[k] = copy.deepcopy(v, memo)
         return new

@@ -300,7 +300,7 @@ class View3D:
         yaw at 6-8) at episode time ``time`` (s)."""
         state = np.asarray(state, dtype=np.float64)
         pos, euler = state[:3].copy(), state[6:9].copy()
-        eye, look_at, fov = self.core.camera(view, pos, float(euler[2]), float(time))
+        eye, look_at, fov = self.core.camera(view, pos, chase_heading(float(euler[2]), state[3:5]), float(time))
         tg = self.scenario.target if target is None else np.asarray(target, dtype=np.float64)
         tr = None if trail is None or len(trail) < 2 else np.ascontiguousarray(trail, dtype=np.float64)[:, :3]
         ry = None if rays is None else np.ascontiguousarray(rays, dtype=np.float64)
@@ -350,3 +350,53 @@ class Picture:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def chase_heading(yaw: float, velocity_xy: np.ndarray) -> float:
+    """The direction the chase camera looks along: the drone's heading blended with its
+    horizontal velocity, ``atan2`` of ``(cos yaw, sin yaw) / 2 + v_xy`` (m/s): the heading when
+    hovering, nearly the direction of travel above 1 m/s (a planner-PID flight keeps yaw 0)."""
+    d = 0.5 * np.array([np.cos(yaw), np.sin(yaw)]) + np.asarray(velocity_xy, dtype=np.float64)[:2]
+    if not np.isfinite(d).all() or np.hypot(*d) < 1e-9:
+        return yaw
+    return float(np.arctan2(d[1], d[0]))
+
+
+def video_encoder_available() -> bool:
+    """Whether :class:`VideoWriter` can encode (the ``[video]`` extra: imageio-ffmpeg)."""
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class VideoWriter:
+    """Frames into an H.264 ``.mp4`` file as they come (nothing kept in memory), through
+    imageio-ffmpeg's ffmpeg (the ``[video]`` extra)."""
+
+    def __init__(self, path: str, fps: float) -> None:
+        try:
+            import imageio_ffmpeg
+        except ImportError as e:  # pragma: no cover - the extra is installed in CI
+            raise ImportError("writing a video needs imageio-ffmpeg: pip install 'drone-buildings[video]'") from e
+        self._ffmpeg = imageio_ffmpeg
+        self.path = path
+        self.fps = float(fps)
+        self.frames = 0
+        self._gen: Any = None
+
+    def add(self, frame: np.ndarray) -> None:
+        if self._gen is None:
+            h, w = frame.shape[:2]
+            self._gen = self._ffmpeg.write_frames(self.path, (w, h), fps=self.fps, codec="libx264",
+                                                  pix_fmt_out="yuv420p", macro_block_size=2,
+                                                  ffmpeg_log_level="error")
+            self._gen.send(None)
+        self._gen.send(np.ascontiguousarray(frame))
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._gen is not None:
+            self._gen.close()
+            self._gen = None
