@@ -323,8 +323,14 @@ def test_report_writes_summary_pictures_and_html(tmp_path):
     for n in ("summary.md", "results.csv", "index.html", "success_rate.png", "length_ratio.png"):
         assert n in names
     pngs = [f for f in files if f.suffix == ".png"]
-    assert sum("case1" in f.name for f in pngs) == 2 and sum("case2" in f.name for f in pngs) == 2
-    assert sum("random_0" in f.name for f in pngs) == 2
+    # per scenario: the top and 3-D trajectory plots and the chase and orbit stills
+    assert sum("case1" in f.name for f in pngs) == 4 and sum("case2" in f.name for f in pngs) == 4
+    assert sum("random_0" in f.name for f in pngs) == 4
+    import matplotlib.image
+
+    stills = sorted(f for f in pngs if f.name.startswith("view_"))
+    assert len(stills) == 6 and sum(f.name.endswith("_orbit.png") for f in stills) == 3
+    assert matplotlib.image.imread(stills[0]).shape[:2] == (480, 640)
     for f in pngs:
         assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = (tmp_path / "report" / "index.html").read_text()

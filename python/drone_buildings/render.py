@@ -295,9 +295,10 @@ class View3D:
         self._im: Any = None
 
     def draw(self, view: str, state: np.ndarray, time: float = 0.0, trail: np.ndarray | None = None,
-             rays: np.ndarray | None = None, target: np.ndarray | None = None, arm: float = 0.23) -> np.ndarray:
+             rays: np.ndarray | None = None, target: np.ndarray | None = None, arm: float = 0.23,
+             text: bool = True) -> np.ndarray:
         """The frame of ``view`` for the drone's state (x, y, z, velocity, then roll, pitch,
-        yaw at 6-8) at episode time ``time`` (s)."""
+        yaw at 6-8) at episode time ``time`` (s), with the text line unless ``text`` is false."""
         state = np.asarray(state, dtype=np.float64)
         pos, euler = state[:3].copy(), state[6:9].copy()
         eye, look_at, fov = self.core.camera(view, pos, chase_heading(float(euler[2]), state[3:5]), float(time))
@@ -306,7 +307,8 @@ class View3D:
         ry = None if rays is None else np.ascontiguousarray(rays, dtype=np.float64)
         self.core.draw(self._out, eye, look_at, fov, pos, euler, np.asarray(tg, dtype=np.float64), tr, ry, arm)
         frame = self._out.copy()
-        draw_text(frame, status_text(time, pos, state[3:6]), 8, 8)
+        if text:
+            draw_text(frame, status_text(time, pos, state[3:6]), 8, 8)
         return frame
 
     show = TopDownRenderer.show

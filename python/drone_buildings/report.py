@@ -7,6 +7,8 @@ Reads a results folder written by ``drone_buildings.evaluate`` and writes into `
 - ``length_ratio.png``: the distribution of flown / optimal length (successful episodes);
 - ``trajectories_<scenario>_2d.png`` and ``_3d.png``: every policy's flown trajectories over the
   map of each fixed scenario (``case1``, ``case2``, ``.toml`` files) and of the first procedural city;
+- ``view_<scenario>_chase.png`` and ``_orbit.png``: the baseline's first flight there in the 3-D
+  views of ``render_view`` (docs/rendering.md);
 - ``index.html``: one page with the table and the pictures.
 
 Pictures are drawn with matplotlib's Agg backend (no display needed).
@@ -219,6 +221,39 @@ def plot_trajectories_3d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], co
     plt.close(fig)
 
 
+def baseline_policy(policies: Sequence[str]) -> str:
+    """The policy the 3-D stills show: the first planner-PID baseline, else the first."""
+    ordered = sorted(policies)
+    return next((p for p in ordered if p.startswith("planner-pid")), ordered[0])
+
+
+def draw_views_3d(sc: Scenario, xyz: np.ndarray, dst: Path, stem: str) -> list[tuple[str, str]]:
+    """Two stills of a flown trajectory in the 3-D views (docs/rendering.md): ``chase`` at
+    the flight's middle and ``orbit`` at its end with the whole trail, as ``<stem>_chase.png``
+    and ``<stem>_orbit.png``. The recorded trajectory has no attitude: the drone is drawn
+    level, the chase camera along the direction of travel. Returns (file, view) pairs."""
+    from drone_buildings.render import View3D
+
+    plt = _plt()
+    xyz = np.asarray(xyz, dtype=np.float64)
+    view = View3D(sc)
+    out = []
+    for name, k in (("chase", len(xyz) // 2), ("orbit", len(xyz) - 1)):
+        state = np.zeros(12)
+        state[:3] = xyz[k]
+        if len(xyz) > 1:
+            j = min(max(k, 1), len(xyz) - 1)
+            step = xyz[j] - xyz[j - 1]
+            n = np.linalg.norm(step[:2])
+            state[3:5] = 2.0 * step[:2] / n if n > 0 else 0.0  # the direction of travel, for the camera
+        # no text line (the samples carry no time or speed); the orbit camera at its time-0 angle
+        frame = view.draw(name, state, time=0.0, trail=xyz[: k + 1], text=False)
+        f = f"{stem}_{name}.png"
+        plt.imsave(dst / f, frame)
+        out.append((f, name))
+    return out
+
+
 def _md_table_to_html(md: str) -> str:
     out, rows = [], [ln for ln in md.splitlines() if ln.startswith("|")]
     for ln in md.splitlines():
@@ -313,7 +348,7 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
             progress.update(n)
 
     if progress is not None:
-        progress.total = 2 + 2 * len(mapped)
+        progress.total = 2 + 3 * len(mapped)
     plot_success(records, dst / "success_rate.png")
     figures.append(("success_rate.png", "Success rate per policy and scenario family"))
     drawn()
@@ -328,7 +363,7 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
         sc = _scenario_for(name, known)
         trajs = _trajectories(records, res, name) if sc is not None else []
         if sc is None or not trajs:
-            drawn(2)
+            drawn(3)
             continue
         stem = f"trajectories_{safe_name(name)}"
         plot_trajectories_2d(sc, trajs, colors, f"{name}: flown trajectories (top view)", dst / f"{stem}_2d.png")
@@ -336,6 +371,11 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
         plot_trajectories_3d(sc, trajs, colors, f"{name}: flown trajectories", dst / f"{stem}_3d.png")
         drawn()
         figures += [(f"{stem}_2d.png", f"{name}, top view"), (f"{stem}_3d.png", f"{name}, 3-D")]
+        policy = baseline_policy(list(trajs))
+        for f, view in draw_views_3d(sc, trajs[policy][0], dst, f"view_{safe_name(name)}"):
+            where = "mid-flight, behind the drone" if view == "chase" else "at the end, the whole trail"
+            figures.append((f, f"{name}: {policy}'s first episode in the {view} view ({where})"))
+        drawn()
     written += [dst / f for f, _ in figures]
 
     body = [
