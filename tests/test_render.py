@@ -260,3 +260,22 @@ def test_text_and_scale_bar():
     run = int(np.argmin(dark[8:]))  # the bar's run of dark pixels from column 8
     length = nice_length(0.2 * tr.width / tr.ppm)
     assert run == round(length * tr.ppm)
+
+
+def test_human_mode_shows_the_3d_view_without_a_display(monkeypatch):
+    """``render_mode="human"`` shows the same frames in a matplotlib figure; under the Agg
+    backend (headless) no window opens."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    shown = []
+    from drone_buildings import render as render_module
+
+    monkeypatch.setattr(render_module.TopDownRenderer, "show", lambda self, frame, pause_s: shown.append((frame.shape, pause_s)))
+    monkeypatch.setattr(render_module.View3D, "show", lambda self, frame, pause_s: shown.append((frame.shape, pause_s)))
+    env = gym.make("DroneBuildings-v0", render_mode="human", render_view="orbit", control_hz=20)
+    env.reset(seed=0)
+    env.step(np.zeros(4, np.float32))
+    assert env.render() is None
+    assert shown and all(s == ((480, 640, 3), 1 / 20) for s in shown)
+    env.close()

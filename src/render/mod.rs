@@ -13,8 +13,24 @@
 
 use crate::world::{Scenario, triangulate};
 
-/// Grid spacing of the ground, m.
+/// Finest grid spacing of the ground, m.
 pub const GRID_M: f64 = 10.0;
+/// Most grid lines across the scene's larger side.
+pub const MAX_GRID_LINES: f64 = 40.0;
+
+/// The ground grid's spacing for a scene `span_m` across: the finest of 10, 20, 50, 100, 200,
+/// ... m that draws at most [`MAX_GRID_LINES`] lines across it.
+pub fn grid_spacing(span_m: f64) -> f64 {
+    let mut k = GRID_M;
+    loop {
+        for m in [1.0, 2.0, 5.0] {
+            if span_m / (k * m) <= MAX_GRID_LINES || !(k * m).is_finite() {
+                return k * m;
+            }
+        }
+        k *= 10.0;
+    }
+}
 /// The chase camera: this far behind the drone along its heading and this high above it, m.
 pub const CHASE_BACK_M: f64 = 4.5;
 pub const CHASE_UP_M: f64 = 1.8;
@@ -209,17 +225,17 @@ impl Scene {
         tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy0, 0.0], [gx1, gy1, 0.0]], normal: up, color: g, cull: true });
         tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy1, 0.0], [gx0, gy1, 0.0]], normal: up, color: g, cull: true });
         let mut lines = Vec::new();
-        let (x0, x1) = ((b.min[0] / GRID_M).floor() * GRID_M, (b.max[0] / GRID_M).ceil() * GRID_M);
-        let (y0, y1) = ((b.min[1] / GRID_M).floor() * GRID_M, (b.max[1] / GRID_M).ceil() * GRID_M);
-        let mut x = x0;
-        while x <= x1 + 1e-9 {
+        let g = grid_spacing(span);
+        let (x0, x1) = ((b.min[0] / g).floor() * g, (b.max[0] / g).ceil() * g);
+        let (y0, y1) = ((b.min[1] / g).floor() * g, (b.max[1] / g).ceil() * g);
+        let (nx, ny) = (((x1 - x0) / g).round() as usize, ((y1 - y0) / g).round() as usize);
+        for i in 0..=nx {
+            let x = x0 + i as f64 * g;
             lines.push(([x, y0, 0.0], [x, y1, 0.0], GRID));
-            x += GRID_M;
         }
-        let mut y = y0;
-        while y <= y1 + 1e-9 {
+        for j in 0..=ny {
+            let y = y0 + j as f64 * g;
             lines.push(([x0, y, 0.0], [x1, y, 0.0], GRID));
-            y += GRID_M;
         }
         Scene { tris, lines, start: s.start }
     }
@@ -559,6 +575,15 @@ mod tests {
         // the top row is sky, the bottom row ground (or grid)
         assert_eq!(px(0, 0)[2], SKY_TOP[2]);
         assert!(px(1, h - 1) == GROUND || px(1, h - 1) == GRID);
+    }
+
+    #[test]
+    fn grid_spacing_is_round_and_bounded() {
+        assert_eq!(grid_spacing(40.0), 10.0);
+        assert_eq!(grid_spacing(360.0), 10.0);
+        assert_eq!(grid_spacing(500.0), 20.0);
+        assert_eq!(grid_spacing(1692.0), 50.0);
+        assert_eq!(grid_spacing(1.0e5), 5000.0);
     }
 
     #[test]
