@@ -341,7 +341,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly = command("fly", "fly one episode (default: the planner-PID baseline) and report it",
                   "Fly one episode through the env, by default with the paper's baseline (a planned path "
                   "tracked by six PID loops): print the episode's metrics and a row of the paper's Table 7; "
-                  "--plots writes Figs. 8-13, --out the episode's top-down picture. Exit code 1 if the "
+                  "--plots writes Figs. 8-13, --out the episode's top-down picture, --video a video of the flight "
+                  "(docs/rendering.md). Exit code 1 if the "
                   "baseline does not reach the target.")
     fly.add_argument("scenario", nargs="?", default="case1", help="case1 (default), case2, random or a .toml path")
     fly.add_argument("--policy", default="planner-pid", choices=POLICIES,

@@ -6,8 +6,8 @@ with ``s + i`` at the next reset.
 
 Keyword arguments are those of ``DroneBuildings-v0`` (the core's one table,
 ``drone_buildings.config``), ``max_episode_steps`` included; an unknown one raises
-``ConfigError``. With ``render_mode="rgb_array"`` (or ``"human"``) it draws env 0's top-down
-picture, as ``make_vec``'s VectorEnv does: ``get_images()`` gives that one picture (so
+``ConfigError``. With ``render_mode="rgb_array"`` (or ``"human"``) it draws env 0's picture
+(in its ``render_view``), as ``make_vec``'s VectorEnv does: ``get_images()`` gives that one picture (so
 ``render()`` and SB3's ``VecVideoRecorder`` show env 0), and ``metadata["render_fps"]`` is the
 control rate, so a recorded video plays in real time.
 

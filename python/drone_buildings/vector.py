@@ -5,7 +5,7 @@ vectorization_mode="vector_entry_point", **env_kwargs)`` returns it.
 Keyword arguments are those of ``DroneBuildings-v0`` (the core's one table,
 ``drone_buildings.config``), ``max_episode_steps`` (the time limit in agent steps; ``None``: the
 env's own) and ``render_mode`` included: the batch renders env 0 (``render()`` returns env 0's
-top-down picture, as a single env's); an unknown argument raises ``ConfigError``.
+picture in its ``render_view``, as a single env's); an unknown argument raises ``ConfigError``.
 
 Environment ``i`` reset with seed ``s`` is bit-identical, step for step, to a single
 ``DroneBuildings-v0`` reset with seed ``s + i``, across autoresets (next-step autoreset, as
