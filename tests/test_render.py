@@ -14,6 +14,7 @@ from drone_buildings import ConfigError
 from drone_buildings._core import SceneRenderer, Scenario
 from drone_buildings.render import (
     RAY,
+    TARGET,
     VIEW_SIZE,
     TopDownRenderer,
     aa_polyline,
@@ -279,3 +280,26 @@ def test_human_mode_shows_the_3d_view_without_a_display(monkeypatch):
     assert env.render() is None
     assert shown and all(s == ((480, 640, 3), 1 / 20) for s in shown)
     env.close()
+
+
+def test_top_view_map_is_drawn_as_before():
+    """The top view's map (background, buildings shaded by height, start) is the one drawn
+    before the 3-D views came: each building's centre pixel has the colour
+    ``200 - 150 h / h_max`` (bluer), away from the frame's overlays."""
+    sc = Scenario.builtin("case1")
+    env = gym.make("DroneBuildings-v0", scenario=sc, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    tr = TopDownRenderer(sc)
+    b = sc.buildings
+    hmax = b[:, 4].max()
+    for x0, y0, x1, y1, h in b:
+        c, r = tr.to_px(np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+        shade = int(200 - 150 * h / hmax)
+        want = (shade, shade, shade + 20 if shade < 235 else 255)
+        assert tuple(int(v) for v in frame[int(r), int(c)]) == want
+    # outside the text line, the scale bar and the drone's corner, the frame is the map but
+    # for the target's disk
+    f, base = frame[40:, 200:], tr._base[40:, 200:]
+    changed = (f != base).any(axis=2)
+    assert changed.any() and (f[changed] == TARGET).all()
