@@ -303,3 +303,19 @@ def test_top_view_map_is_drawn_as_before():
     f, base = frame[40:, 200:], tr._base[40:, 200:]
     changed = (f != base).any(axis=2)
     assert changed.any() and (f[changed] == TARGET).all()
+
+
+def test_segments_are_drawn():
+    r = SceneRenderer(one_box(), W, H)
+    eye, look_at, fov = [20.0, -5.0, 3.0], [20.0, 20.0, 3.0], 60.0
+    base = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0])
+    out = np.zeros_like(base)
+    seg = np.array([[18.0, 5.0, 3.0, 22.0, 5.0, 3.0]])
+    r.draw(out, np.array(eye), np.array(look_at), fov, np.array([20.0, -50.0, 3.0]), np.zeros(3),
+           np.array([38.0, 38.0, 5.0]), None, None, 0.23, seg)
+    changed = (out != base).any(axis=2)
+    rows, cols = np.nonzero(changed)
+    a, b = project(seg[0, :3], eye, look_at, fov), project(seg[0, 3:], eye, look_at, fov)
+    assert changed.sum() >= abs(b[0] - a[0]) - 1 and abs(rows.mean() + 0.5 - a[1]) < 1.5
+    with pytest.raises(ConfigError, match="segments"):
+        r.draw(out, np.array(eye), np.array(look_at), fov, np.zeros(3), np.zeros(3), np.zeros(3), segments=np.zeros((1, 5)))

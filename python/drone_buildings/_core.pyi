@@ -519,6 +519,7 @@ class SceneRenderer:
         trail: npt.NDArray[np.float64] | None = None,
         rays: npt.NDArray[np.float64] | None = None,
         arm: float = 0.23,
+        segments: npt.NDArray[np.float64] | None = None,
     ) -> None: ...
 
 @final

@@ -93,31 +93,34 @@ def aa_polyline(img: np.ndarray, px: np.ndarray, color: np.ndarray, alpha: float
     if len(px) < 2:
         return
     h, w = img.shape[:2]
-    rows, cols, cover = [], [], []
-    for a, b in zip(px[:-1], px[1:]):
-        d = b - a
-        if not np.isfinite(d).all():
-            continue
-        steep = abs(d[1]) > abs(d[0])
-        major, minor = (1, 0) if steep else (0, 1)
-        n = int(np.ceil(abs(d[major]))) + 1
-        t = np.linspace(0.0, 1.0, n)
-        p = a[None, :] + t[:, None] * d[None, :]
-        m0 = np.round(p[:, major])
-        q = p[:, minor] + (m0 - p[:, major]) * (d[minor] / d[major] if d[major] != 0 else 0.0)
-        lo = np.floor(q)
-        f = q - lo
-        for off, wgt in ((0.0, 1.0 - f), (1.0, f)):
-            mi = lo + off
-            r, c = (m0, mi) if steep else (mi, m0)
-            rows.append(r)
-            cols.append(c)
-            cover.append(wgt)
-    if not rows:
+    a, d = px[:-1], np.diff(px, axis=0)
+    keep = np.isfinite(a).all(axis=1) & np.isfinite(d).all(axis=1)
+    a, d = a[keep], d[keep]
+    if len(a) == 0:
         return
-    r = np.concatenate(rows).astype(np.int64)
-    c = np.concatenate(cols).astype(np.int64)
-    k = np.concatenate(cover) * alpha
+    # every segment at once: sample k of segment i at t = k / (n_i - 1) along it
+    steep = np.abs(d[:, 1]) > np.abs(d[:, 0])
+    major = np.where(steep, d[:, 1], d[:, 0])
+    minor = np.where(steep, d[:, 0], d[:, 1])
+    a_major = np.where(steep, a[:, 1], a[:, 0])
+    a_minor = np.where(steep, a[:, 0], a[:, 1])
+    # (a segment far longer than the picture is sampled no finer than 4 (w + h) steps)
+    n = np.minimum(np.ceil(np.abs(major)), 4 * (w + h)).astype(np.int64) + 1
+    seg = np.repeat(np.arange(len(a)), n)
+    k = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)
+    t = k / np.maximum(n[seg] - 1, 1)
+    m0 = np.round(a_major[seg] + t * major[seg])
+    slope = np.divide(minor, major, out=np.zeros_like(minor), where=major != 0)
+    q = a_minor[seg] + (m0 - a_major[seg]) * slope[seg]
+    lo = np.floor(q)
+    f = q - lo
+    st = steep[seg]
+    mi = np.concatenate([lo, lo + 1.0])
+    mm = np.concatenate([m0, m0])
+    s2 = np.concatenate([st, st])
+    r = np.where(s2, mm, mi).astype(np.int64)
+    c = np.where(s2, mi, mm).astype(np.int64)
+    k = np.concatenate([1.0 - f, f]) * alpha
     ok = (r >= 0) & (r < h) & (c >= 0) & (c < w) & (k > 0)
     r, c, k = r[ok], c[ok], k[ok]
     if len(r) == 0:
@@ -296,16 +299,18 @@ class View3D:
 
     def draw(self, view: str, state: np.ndarray, time: float = 0.0, trail: np.ndarray | None = None,
              rays: np.ndarray | None = None, target: np.ndarray | None = None, arm: float = 0.23,
-             text: bool = True) -> np.ndarray:
+             text: bool = True, segments: np.ndarray | None = None) -> np.ndarray:
         """The frame of ``view`` for the drone's state (x, y, z, velocity, then roll, pitch,
-        yaw at 6-8) at episode time ``time`` (s), with the text line unless ``text`` is false."""
+        yaw at 6-8) at episode time ``time`` (s), with the text line unless ``text`` is false;
+        ``segments`` ((K, 6), m): other lines to draw, such as a camera sensor's frustum."""
         state = np.asarray(state, dtype=np.float64)
         pos, euler = state[:3].copy(), state[6:9].copy()
         eye, look_at, fov = self.core.camera(view, pos, chase_heading(float(euler[2]), state[3:5]), float(time))
         tg = self.scenario.target if target is None else np.asarray(target, dtype=np.float64)
         tr = None if trail is None or len(trail) < 2 else np.ascontiguousarray(trail, dtype=np.float64)[:, :3]
         ry = None if rays is None else np.ascontiguousarray(rays, dtype=np.float64)
-        self.core.draw(self._out, eye, look_at, fov, pos, euler, np.asarray(tg, dtype=np.float64), tr, ry, arm)
+        sg = None if segments is None else np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 6)
+        self.core.draw(self._out, eye, look_at, fov, pos, euler, np.asarray(tg, dtype=np.float64), tr, ry, arm, sg)
         frame = self._out.copy()
         if text:
             draw_text(frame, status_text(time, pos, state[3:6]), 8, 8)

@@ -43,6 +43,7 @@ pub struct PySceneRenderer {
     raster: Rasterizer,
     trail: Vec<[f64; 3]>,
     rays: Vec<[f64; 3]>,
+    segments: Vec<([f64; 3], [f64; 3])>,
 }
 
 #[pymethods]
@@ -57,7 +58,7 @@ impl PySceneRenderer {
         }
         let s = scenario.inner.clone();
         let scene = py.detach(|| Scene::new(&s));
-        Ok(PySceneRenderer { scenario: s, scene, raster: Rasterizer::new(width, height), trail: Vec::new(), rays: Vec::new() })
+        Ok(PySceneRenderer { scenario: s, scene, raster: Rasterizer::new(width, height), trail: Vec::new(), rays: Vec::new(), segments: Vec::new() })
     }
 
     #[getter]
@@ -97,8 +98,9 @@ impl PySceneRenderer {
     /// Draws a frame into ``out`` (a C-contiguous ``(height, width, 3)`` uint8 array) seen from
     /// the camera ``eye`` -> ``look_at`` with vertical field of view ``fov_y_deg``: the drone at
     /// ``position`` turned by ``euler`` (roll, pitch, yaw, rad), ``arm`` m long arms, its
-    /// ``trail`` ((N, 3) m), the ``target`` and the lidar ``rays`` ((M, 3) end points, m).
-    #[pyo3(signature = (out, eye, look_at, fov_y_deg, position, euler, target, trail = None, rays = None, arm = 0.23))]
+    /// ``trail`` ((N, 3) m), the ``target``, the lidar ``rays`` ((M, 3) end points, m) and
+    /// other ``segments`` ((K, 6): x0, y0, z0, x1, y1, z1 in m; a camera sensor's frustum, say).
+    #[pyo3(signature = (out, eye, look_at, fov_y_deg, position, euler, target, trail = None, rays = None, arm = 0.23, segments = None))]
     #[allow(clippy::too_many_arguments)]
     fn draw(
         &mut self,
@@ -113,6 +115,7 @@ impl PySceneRenderer {
         trail: Option<PyReadonlyArray2<'_, f64>>,
         rays: Option<PyReadonlyArray2<'_, f64>>,
         arm: f64,
+        segments: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<()> {
         let (w, h) = self.raster.size();
         if out.shape() != [h, w, 3] {
@@ -132,10 +135,18 @@ impl PySceneRenderer {
         }
         points(&trail, "trail", &mut self.trail)?;
         points(&rays, "rays", &mut self.rays)?;
+        self.segments.clear();
+        if let Some(sg) = &segments {
+            let v = sg.as_array();
+            if v.ncols() != 6 {
+                return Err(Error::Config(format!("segments must be a (K, 6) array of x0, y0, z0, x1, y1, z1 in m; got shape {:?}", v.shape())).into());
+            }
+            self.segments.extend(v.rows().into_iter().map(|r| ([r[0], r[1], r[2]], [r[3], r[4], r[5]])));
+        }
         let buf = out.as_slice_mut().map_err(|_| Error::Config("out must be C-contiguous".into()))?;
-        let (scene, raster, trail, rays) = (&self.scene, &mut self.raster, &self.trail, &self.rays);
+        let (scene, raster, trail, rays, segments) = (&self.scene, &mut self.raster, &self.trail, &self.rays, &self.segments);
         py.detach(|| {
-            let f = FrameInput { position, euler, arm_m: arm, trail, target, rays };
+            let f = FrameInput { position, euler, arm_m: arm, trail, target, rays, segments };
             raster.draw(scene, &camera, &f, buf);
         });
         Ok(())

@@ -5,8 +5,8 @@
 //! written into an RGB `u8` buffer of `height x width x 3` (row-major, the top row first). The
 //! static scene (the buildings' walls and roofs, boxes and polygon prisms alike, the ground and
 //! its grid) is built once per scenario in [`Scene::new`]; each frame adds the drone (a body,
-//! two arms and four rotors, turned by its attitude), its trail, the target and the lidar rays
-//! ([`FrameInput`]). Nothing is allocated per frame once the buffers have grown.
+//! two arms and four rotors, turned by its attitude), its trail, the target, the lidar rays and
+//! any other segments, such as a camera sensor's frustum ([`FrameInput`]). Nothing is allocated per frame once the buffers have grown.
 //!
 //! Outside the layer order (docs/architecture.md): it reads the world's scenarios and is used
 //! by the bindings only.
@@ -72,6 +72,7 @@ pub const TRAIL: [u8; 3] = [60, 110, 230];
 pub const TARGET: [u8; 3] = [214, 40, 40];
 pub const RAY: [u8; 3] = [250, 150, 20];
 pub const START: [u8; 3] = [40, 160, 60];
+pub const SEGMENT: [u8; 3] = [170, 40, 170];
 
 /// The direction the sun shines from (unit).
 const SUN: V3 = [-0.35, -0.6, 0.72];
@@ -256,6 +257,8 @@ pub struct FrameInput<'a> {
     pub trail: &'a [V3],
     pub target: V3,
     pub rays: &'a [V3],
+    /// Other lines to draw, `(from, to)` (a camera sensor's frustum, say).
+    pub segments: &'a [(V3, V3)],
 }
 
 /// The body-to-world rotation of Euler angles (roll, pitch, yaw), Z-Y-X as the model's.
@@ -322,6 +325,9 @@ impl Rasterizer {
         }
         for &r in frame.rays {
             self.line(&view, frame.position, r, RAY, out, 1e-4);
+        }
+        for &(a, b) in frame.segments {
+            self.line(&view, a, b, SEGMENT, out, 1e-4);
         }
         // the target: a vertical post and a cross, sized like the drone
         let tg = frame.target;
@@ -566,7 +572,7 @@ mod tests {
         let mut r = Rasterizer::new(w, h);
         let mut out = vec![0u8; w * h * 3];
         let cam = Camera { eye: [20.0, -20.0, 5.0], target: [20.0, 20.0, 5.0], fov_y_deg: 60.0 };
-        let f = FrameInput { position: [2.0, 2.0, 1.0], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: s.target, rays: &[] };
+        let f = FrameInput { position: [2.0, 2.0, 1.0], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: s.target, rays: &[], segments: &[] };
         r.draw(&scene, &cam, &f, &mut out);
         let px = |x: usize, y: usize| [out[3 * (y * w + x)], out[3 * (y * w + x) + 1], out[3 * (y * w + x) + 2]];
         // the box's front wall faces -y, straight at the camera: in the middle of the picture
@@ -594,7 +600,7 @@ mod tests {
         let mut out = vec![0u8; 64 * 48 * 3];
         // above the ground, looking up: only sky
         let cam = Camera { eye: [20.0, 20.0, 50.0], target: [20.0, 21.0, 80.0], fov_y_deg: 40.0 };
-        let f = FrameInput { position: [20.0, 20.0, 0.5], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: [20.0, 20.0, 1.0], rays: &[] };
+        let f = FrameInput { position: [20.0, 20.0, 0.5], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: [20.0, 20.0, 1.0], rays: &[], segments: &[] };
         r.draw(&scene, &cam, &f, &mut out);
         assert!(out.chunks(3).all(|p| p[2] >= SKY_TOP[2] && p[2] <= SKY_HORIZON[2]));
     }
