@@ -1,12 +1,15 @@
 //! `SceneRenderer`: a thin wrapper over [`crate::render`], the rasterizer of the 3-D views.
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray3, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray3, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use super::scenario::PyScenario;
 use crate::error::Error;
 use crate::render::{Camera, FrameInput, Rasterizer, Scene, view_camera};
 use crate::world::Scenario;
+
+/// `(eye, target, fov_y_deg)` as Python gets it.
+type CameraTuple<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64);
 
 /// The 3-D views of ``view_camera`` (``"top"`` is the top-down picture, drawn in Python).
 const VIEWS_3D: [&str; 2] = ["chase", "orbit"];
@@ -87,7 +90,7 @@ impl PySceneRenderer {
         position: PyReadonlyArray1<'_, f64>,
         yaw: f64,
         time: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
+    ) -> PyResult<CameraTuple<'py>> {
         let p = vec3(&position, "position")?;
         let c = view_camera(view, &self.scenario, p, yaw, time).ok_or_else(|| {
             Error::Config(format!("view = {view:?}; allowed: {}", VIEWS_3D.map(|v| format!("{v:?}")).join(" or ")))

@@ -131,7 +131,7 @@ impl View {
     }
 
     /// Camera coordinates (right, up, depth).
-    fn to_cam(&self, p: V3) -> V3 {
+    fn camera_coords(&self, p: V3) -> V3 {
         let d = sub(p, self.eye);
         [dot(d, self.right), dot(d, self.up), dot(d, self.fwd)]
     }
@@ -425,7 +425,7 @@ impl Rasterizer {
         if t.cull && dot(t.normal, sub(view.eye, t.v[0])) <= 0.0 {
             return;
         }
-        let q = t.v.map(|p| view.to_cam(p));
+        let q = t.v.map(|p| view.camera_coords(p));
         // clip the polygon at depth NEAR_M (Sutherland-Hodgman on one plane)
         let mut poly = [[0.0; 3]; 4];
         let mut n = 0;
@@ -502,7 +502,7 @@ impl Rasterizer {
     /// A depth-tested line, clipped at the near plane; `bias` lets it win against a surface it
     /// lies on (a relative margin of the 1 / depth test).
     fn line(&mut self, view: &View, a: V3, b: V3, color: [u8; 3], out: &mut [u8], bias: f64) {
-        let (mut qa, mut qb) = (view.to_cam(a), view.to_cam(b));
+        let (mut qa, mut qb) = (view.camera_coords(a), view.camera_coords(b));
         if qa[2] < NEAR_M && qb[2] < NEAR_M {
             return;
         }
