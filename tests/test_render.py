@@ -319,3 +319,25 @@ def test_segments_are_drawn():
     assert changed.sum() >= abs(b[0] - a[0]) - 1 and abs(rows.mean() + 0.5 - a[1]) < 1.5
     with pytest.raises(ConfigError, match="segments"):
         r.draw(out, np.array(eye), np.array(look_at), fov, np.zeros(3), np.zeros(3), np.zeros(3), segments=np.zeros((1, 5)))
+
+
+def test_batches_and_copies_draw_the_same_3d_frame():
+    """make_vec's batch draws env 0 in its view, as the single env does; pickle and deepcopy
+    copies (whose core comes back from a snapshot) draw the same frame again."""
+    import copy
+    import pickle
+
+    kw = dict(render_mode="rgb_array", render_view="orbit", control_hz=20, lidar_rays=8)
+    v = gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", **kw)
+    single = gym.make("DroneBuildings-v0", **kw)
+    v.reset(seed=3)
+    single.reset(seed=3)
+    for _ in range(5):
+        v.step(np.full((2, 4), 0.2, np.float32))
+        single.step(np.full(4, 0.2, np.float32))
+    frame = v.render()
+    assert frame.shape == (VIEW_SIZE[1], VIEW_SIZE[0], 3)
+    np.testing.assert_array_equal(frame, single.render())
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(v)).render(), frame)
+    np.testing.assert_array_equal(copy.deepcopy(v).render(), frame)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(single.unwrapped)).render(), frame)

@@ -358,6 +358,11 @@ class Picture:
             self._renderer.close()
             self._renderer = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        # a copy (pickle, deepcopy) draws again from scratch: the renderers hold a window or
+        # the core's rasterizer
+        return {**self.__dict__, "_renderer": None}
+
 
 def chase_heading(yaw: float, velocity_xy: np.ndarray) -> float:
     """The direction the chase camera looks along: the drone's heading blended with its

@@ -45,6 +45,7 @@ class Env0Picture:
 
     def __init__(self, core: CoreVecEnv, mode: str) -> None:
         self._mode = mode
+        self._view = core.render_view  # kept here: a batch read back from a snapshot has "top"
         layout = core.observation_layout().get("position")
         self._core = core
         # the egocentric observation has no position: no trail then
@@ -72,7 +73,7 @@ class Env0Picture:
         from drone_buildings.render import ray_ends
 
         if self._renderer is None:
-            self._renderer = Picture(self._mode, self._core.render_view)
+            self._renderer = Picture(self._mode, self._view)
         state = self._core.state(0)
         rays = ray_ends(state[:3], float(state[8]), self._ranges_obs, self._core.lidar_range)
         return self._renderer.render(self._core.scenario(0), state, self._trail, None,
