@@ -117,6 +117,15 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     may hide under noise: ``true_position`` (m) and ``true_velocity`` (m/s), float64 arrays
     (docs/evaluation.md). The vector envs' infos do not carry them.
 
+    ## Rendering
+
+    ``render_mode="rgb_array"``: ``render()`` returns an (H, W, 3) uint8 picture in
+    ``render_view``: ``"top"`` (default: the map from above, 800 px wide, with the trail, the
+    lidar rays, a scale bar, time, altitude and speed), ``"chase"`` or ``"orbit"`` (3-D views,
+    640 x 480, drawn by the core's rasterizer); ``"human"`` shows the same in a matplotlib
+    window. ``render_frame(view)`` draws any view. ``metadata["render_fps"]`` is ``control_hz``,
+    so one frame per step plays in real time (docs/rendering.md).
+
     ## Arguments
 
     Every argument, its default and what it allows come from the core's one table
