@@ -341,3 +341,18 @@ def test_batches_and_copies_draw_the_same_3d_frame():
     np.testing.assert_array_equal(pickle.loads(pickle.dumps(v)).render(), frame)
     np.testing.assert_array_equal(copy.deepcopy(v).render(), frame)
     np.testing.assert_array_equal(pickle.loads(pickle.dumps(single.unwrapped)).render(), frame)
+
+
+def test_render_frame_draws_any_view_and_refuses_an_unknown_one():
+    env = gym.make("DroneBuildings-v0", render_mode="rgb_array", observation="egocentric", lidar_rays=8)
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    assert u.render_frame("orbit").shape == (480, 640, 3) and u.render_frame("top").shape[1] == 800
+    # the egocentric layout's ranges give the rays as the state one does
+    lay = u.core.observation_layout()["ranges"]
+    state = u.core.state()
+    d = np.linalg.norm(u._rays(state)[:, :2] - state[:2], axis=1)
+    np.testing.assert_allclose(d, obs[lay["start"]:lay["stop"]] * u.core.lidar_range, rtol=1e-6)
+    with pytest.raises(ConfigError, match='render_view = "side"; allowed: "top", "chase" or "orbit"'):
+        u.render_frame("side")
+    assert u.render().shape[1] == 800

@@ -247,7 +247,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode == "rgb_array":
             return self.render_frame()
         if self._renderer is None:
-            self._renderer = Picture(self.render_mode, self.render_view)
+            self._renderer = Picture(self.render_mode, self.__dict__.get("render_view", "top"))
         state = self._core.state()
         return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
                                      self.metadata["render_fps"], rays=self._rays(state),
@@ -261,8 +261,9 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         view raises ``ConfigError``."""
         from drone_buildings.render import Picture
 
-        view = self.render_view if view is None else view
-        if self.__dict__.get("_pictures") is None:  # None, or an env pickled before it existed
+        # (an env pickled before render_view existed has neither it nor _pictures)
+        view = self.__dict__.get("render_view", "top") if view is None else view
+        if self.__dict__.get("_pictures") is None:
             self._pictures = {}
         assert self._pictures is not None
         if view not in self._pictures:

@@ -330,7 +330,10 @@ class Picture:
         if view not in VIEWS:
             from drone_buildings._core import ConfigError
 
-            raise ConfigError(f"render_view = {view!r}; allowed: " + ", ".join(repr(v) for v in VIEWS))
+            # worded as the core words it for the env argument
+            shown = f'"{view}"' if isinstance(view, str) else repr(view)
+            allowed = ", ".join(f'"{v}"' for v in VIEWS[:-1]) + f' or "{VIEWS[-1]}"'
+            raise ConfigError(f"render_view = {shown}; allowed: {allowed}")
         self.mode = mode
         self.view = view
         self._renderer: TopDownRenderer | View3D | None = None
