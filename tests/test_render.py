@@ -25,7 +25,13 @@ from drone_buildings.render import (
 
 W, H = 320, 240
 SKY_TOP = np.array([150, 185, 225])
-GROUND_GRID = {(196, 200, 186), (150, 156, 142)}  # the ground lit from above is its own colour
+GROUND, GRID = np.array([196, 200, 186]), np.array([150, 156, 142])  # the ground keeps its colour
+
+
+def is_ground(pixels: np.ndarray) -> bool:
+    """Whether every pixel is the ground, a grid line or an antialiased blend of the two."""
+    p = np.asarray(pixels, dtype=int).reshape(-1, 3)
+    return bool(((p >= np.minimum(GROUND, GRID)) & (p <= np.maximum(GROUND, GRID))).all())
 
 
 def one_box() -> Scenario:
@@ -73,22 +79,21 @@ def test_a_box_lands_where_the_projection_says():
     wall = np.unique(img[inside], axis=0)
     assert len(wall) == 1, wall
     # not sky, not ground
-    assert tuple(wall[0]) not in GROUND_GRID and wall[0][2] < 200
+    assert not is_ground(wall[0]) and wall[0][2] < 200
     # just outside the projected silhouette, left of the wall at its mid height: sky or ground
     mid_left = project([14.0, 15.0, 5.0], eye, look_at, fov)
     left = img[int(mid_left[1]), int(mid_left[0]) - 3]
     assert not np.array_equal(left, wall[0])
     # the top row is sky (its gradient starts at SKY_TOP), the bottom row ground or grid
     np.testing.assert_array_equal(img[0, 0], SKY_TOP)
-    assert {tuple(int(v) for v in p) for p in img[-1]} <= GROUND_GRID
+    assert is_ground(img[-1])
 
 
 def test_the_horizon_divides_sky_and_ground():
     r = SceneRenderer(one_box(), W, H)
     # level camera looking away from the box: the horizon is the middle row
     img = draw(r, [20.0, 10.0, 2.0], [20.0, -10.0, 2.0], 60.0, position=[2.0, 2.0, -50.0])
-    below = {tuple(int(v) for v in p) for p in img[H // 2 + 3 :].reshape(-1, 3)}
-    assert below <= GROUND_GRID
+    assert is_ground(img[H // 2 + 3 :])
     above = img[: H // 2 - 3].reshape(-1, 3)
     assert (above[:, 2] >= 225).all()  # sky blue
 

@@ -536,19 +536,36 @@ impl Rasterizer {
         if t0 > t1 {
             return;
         }
-        let steps = ((dx.abs().max(dy.abs())) * (t1 - t0)).ceil().max(1.0) as usize;
+        // Xiaolin Wu's line between the clipped ends, pixel centres at integers: each step along
+        // the major axis covers the two pixels nearest the line, with covers summing to one,
+        // each blended in where the line is nearer than the z-buffer
+        let e0 = [pa[0] + dx * t0 - 0.5, pa[1] + dy * t0 - 0.5, pa[2] + (pb[2] - pa[2]) * t0];
+        let e1 = [pa[0] + dx * t1 - 0.5, pa[1] + dy * t1 - 0.5, pa[2] + (pb[2] - pa[2]) * t1];
+        let steep = dy.abs() > dx.abs();
+        let (maj, min) = if steep { (1, 0) } else { (0, 1) };
+        let (s0, s1) = if e0[maj] <= e1[maj] { (e0, e1) } else { (e1, e0) };
+        let span = s1[maj] - s0[maj];
         let k = (1.0 + bias) as f32;
-        for s in 0..=steps {
-            let t = t0 + (t1 - t0) * s as f64 / steps as f64;
-            let x = (pa[0] + dx * t) as usize;
-            let y = (pa[1] + dy * t) as usize;
-            if x >= self.width || y >= self.height {
-                continue;
-            }
-            let iz = (pa[2] + (pb[2] - pa[2]) * t) as f32;
-            let i = y * self.width + x;
-            if iz * k >= self.zbuf[i] {
-                out[3 * i..3 * i + 3].copy_from_slice(&color);
+        let (m0, m1) = (s0[maj].round() as i64, s1[maj].round() as i64);
+        for m in m0..=m1 {
+            let t = if span > 0.0 { ((m as f64 - s0[maj]) / span).clamp(0.0, 1.0) } else { 0.0 };
+            let q = s0[min] + (s1[min] - s0[min]) * t;
+            let iz = (s0[2] + (s1[2] - s0[2]) * t) as f32;
+            let lo = q.floor();
+            let f = q - lo;
+            for (n, cover) in [(lo as i64, 1.0 - f), (lo as i64 + 1, f)] {
+                let (x, y) = if steep { (n, m) } else { (m, n) };
+                if cover <= 0.0 || x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+                    continue;
+                }
+                let i = y as usize * self.width + x as usize;
+                if iz * k >= self.zbuf[i] {
+                    let px = &mut out[3 * i..3 * i + 3];
+                    for c in 0..3 {
+                        let v = px[c] as f64 + (color[c] as f64 - px[c] as f64) * cover;
+                        px[c] = v.round().clamp(0.0, 255.0) as u8;
+                    }
+                }
             }
         }
     }
@@ -580,7 +597,9 @@ mod tests {
         assert_eq!(px(w / 2, h / 2), wall);
         // the top row is sky, the bottom row ground (or grid)
         assert_eq!(px(0, 0)[2], SKY_TOP[2]);
-        assert!(px(1, h - 1) == GROUND || px(1, h - 1) == GRID);
+        // (or an antialiased grid line: a blend of the two)
+        let p = px(1, h - 1);
+        assert!((0..3).all(|i| p[i] >= GRID[i].min(GROUND[i]) && p[i] <= GRID[i].max(GROUND[i])), "{p:?}");
     }
 
     #[test]
