@@ -117,6 +117,15 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     may hide under noise: ``true_position`` (m) and ``true_velocity`` (m/s), float64 arrays
     (docs/evaluation.md). The vector envs' infos do not carry them.
 
+    ## Rendering
+
+    ``render_mode="rgb_array"``: ``render()`` returns an (H, W, 3) uint8 picture in
+    ``render_view``: ``"top"`` (default: the map from above, 800 px wide, with the trail, the
+    lidar rays, a scale bar, time, altitude and speed), ``"chase"`` or ``"orbit"`` (3-D views,
+    640 x 480, drawn by the core's rasterizer); ``"human"`` shows the same in a matplotlib
+    window. ``render_frame(view)`` draws any view. ``metadata["render_fps"]`` is ``control_hz``,
+    so one frame per step plays in real time (docs/rendering.md).
+
     ## Arguments
 
     Every argument, its default and what it allows come from the core's one table
@@ -153,6 +162,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self._mix_rng = np.random.default_rng(0)
         self._init_kwargs = kwargs
         self.render_mode = self._core.render_mode
+        self.render_view = self._core.render_view
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -160,6 +170,9 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
+        self._pictures: dict[str, Any] | None = None
+        # the last observation, for the picture's lidar rays
+        self._last_obs: np.ndarray | None = None
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -208,6 +221,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         if self._trail is not None:
             self._trail = [self._core.state()[:3].copy()]
+            self._last_obs = obs
         self._planned_path = None
         if self.render_mode == "human":
             self.render()
@@ -219,6 +233,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
         out = self._core.step(action)
         if self._trail is not None:
             self._trail.append(self._core.state()[:3].copy())
+            self._last_obs = out[0]
             if self.render_mode == "human":
                 self.render()
         return out
@@ -253,15 +268,54 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from drone_buildings.render import Picture
 
+        if self.render_mode == "rgb_array":
+            return self.render_frame()
         if self._renderer is None:
-            self._renderer = Picture(self.render_mode)
-        return self._renderer.render(self._core.scenario, self._core.state(), self._trail, self._planned_path,
-                                     self.metadata["render_fps"])
+            self._renderer = Picture(self.render_mode, self.__dict__.get("render_view", "top"))
+        state = self._core.state()
+        return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
+                                     self.metadata["render_fps"], rays=self._rays(state),
+                                     time=self._core.steps * self._core.dt)
+
+    def render_frame(self, view: str | None = None) -> np.ndarray:
+        """The current picture in ``view`` (``"top"``, ``"chase"`` or ``"orbit"``; default: the
+        env's ``render_view``) as an (H, W, 3) uint8 array, whatever the ``render_mode`` (the
+        trail is kept only with a ``render_mode``): what ``render()`` returns for
+        ``"rgb_array"``, and how ``drone-buildings fly --video`` draws another view. An unknown
+        view raises ``ConfigError``."""
+        from drone_buildings.render import Picture
+
+        # (an env pickled before render_view existed has neither it nor _pictures)
+        view = self.__dict__.get("render_view", "top") if view is None else view
+        if self.__dict__.get("_pictures") is None:
+            self._pictures = {}
+        assert self._pictures is not None
+        if view not in self._pictures:
+            self._pictures[view] = Picture("rgb_array", view)
+        state = self._core.state()
+        frame = self._pictures[view].render(self._core.scenario, state, self._trail, self._planned_path,
+                                            self.metadata["render_fps"], rays=self._rays(state),
+                                            time=self._core.steps * self._core.dt)
+        assert frame is not None
+        return frame
+
+    def _rays(self, state: np.ndarray) -> np.ndarray | None:
+        """The lidar rays' end points from the last observation's ranges (as observed: with
+        their noise, if any), or ``None`` without rays."""
+        from drone_buildings.render import ray_ends
+
+        ranges = self._core.observation_layout().get("ranges")
+        last = self.__dict__.get("_last_obs")
+        if last is None or ranges is None or ranges["stop"] <= ranges["start"]:
+            return None
+        return ray_ends(state[:3], float(state[8]), last[ranges["start"]:ranges["stop"]],
+                        self._core.lidar_range)
 
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        self._pictures = None
 
     # Copies. ``copy.deepcopy`` and ``pickle`` both give an exact copy: the same configuration
     # and the same point of the same episode, so the copy steps bit for bit as the original
@@ -273,6 +327,7 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_pictures"] = None
         state["_core_index"] = next(i for i, c in enumerate(self._cores) if c is self._core)
         return state
 
@@ -291,8 +346,8 @@ class DroneBuildingsEnv(gym.Env[np.ndarray, np.ndarray]):
                 new._core = new._cores[self._cores.index(self._core)]
             elif k == "_core":
                 continue
-            elif k == "_renderer":
-                new._renderer = None
+            elif k in ("_renderer", "_pictures"):
+                new.__dict__[k] = None
             else:
                 new.__dict__[k] = copy.deepcopy(v, memo)
         return new
