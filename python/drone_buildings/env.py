@@ -13,7 +13,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from drone_buildings import config
-from drone_buildings._core import CoreEnv, Scenario
+from drone_buildings._core import ConfigError, CoreEnv, Scenario
 from drone_buildings._core import resolve_scenario as _resolve_scenario
 
 
@@ -133,6 +133,15 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     may hide under noise: ``true_position`` (m) and ``true_velocity`` (m/s), float64 arrays
     (docs/evaluation.md). The vector envs' infos do not carry them.
 
+    ## Rendering
+
+    ``render_mode="rgb_array"``: ``render()`` returns an (H, W, 3) uint8 picture in
+    ``render_view``: ``"top"`` (default: the map from above, 800 px wide, with the trail, the
+    lidar rays, a scale bar, time, altitude and speed), ``"chase"`` or ``"orbit"`` (3-D views,
+    640 x 480, drawn by the core's rasterizer); ``"human"`` shows the same in a matplotlib
+    window. ``render_frame(view)`` draws any view. ``metadata["render_fps"]`` is ``control_hz``,
+    so one frame per step plays in real time (docs/rendering.md).
+
     ## Arguments
 
     Every argument, its default and what it allows come from the core's one table
@@ -158,9 +167,18 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         # the signature is the table's (__signature__ below); the core converts and checks
         # every argument, and refuses an unknown one
         kwargs = config.bind(args, kwargs)
-        self._core = CoreEnv(**kwargs)
+        scen = kwargs.get("scenario")
+        if isinstance(scen, (list, tuple)):
+            # a list of scenarios: each reset flies one entry, drawn from the reset seed (the
+            # batch's list puts env i on entry i % len instead); one core per entry
+            self._cores = _cores_for(list(scen), kwargs)
+        else:
+            self._cores = [CoreEnv(**kwargs)]
+        self._core = self._cores[0]
+        self._mix_rng = np.random.default_rng(0)
         self._init_kwargs = kwargs
         self.render_mode = self._core.render_mode
+        self.render_view = self._core.render_view
         self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         low, high = self._core.observation_bounds()
         self.observation_space = observation_space(spaces.Box(low, high, dtype=np.float32), self._core.depth_shape)
@@ -169,6 +187,9 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         self._trail: list[np.ndarray] | None = [] if self.render_mode is not None else None
         self._planned_path: np.ndarray | None = None
         self._renderer: Any = None
+        self._pictures: dict[str, Any] | None = None
+        # the last observation, for the picture's lidar rays
+        self._last_obs: np.ndarray | None = None
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -182,7 +203,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     def spec(self, value: EnvSpec | None) -> None:
         if value is not None and value.max_episode_steps is None:
             value = copy.copy(value)
-            value.max_episode_steps = int(self._core.max_episode_steps)
+            value.max_episode_steps = max(int(c.max_episode_steps) for c in self._cores)
         self.__dict__["_spec"] = value
 
     @property
@@ -204,12 +225,22 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         # validates the seed and the options (start, target_distance) first: ConfigError
-        obs, info = self._core.reset(seed, options)
+        if len(self._cores) > 1:
+            if seed is not None:
+                if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+                    raise ConfigError(f"seed = {seed!r}; allowed: None or an integer >= 0")
+                self._mix_rng = np.random.default_rng([int(seed), 0x5CE7])
+            core = self._cores[int(self._mix_rng.integers(len(self._cores)))]
+            obs, info = core.reset(seed, options)
+            self._core = core
+        else:
+            obs, info = self._core.reset(seed, options)
         if self._depth:
             obs = {"state": obs, "depth": self._core.depth()}
         super().reset(seed=seed)
         if self._trail is not None:
             self._trail = [self._core.state()[:3].copy()]
+            self._last_obs = obs["state"] if self._depth else obs  # the vector (its ranges)
         self._planned_path = None
         if self.render_mode == "human":
             self.render()
@@ -223,6 +254,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
             out = ({"state": out[0], "depth": self._core.depth()}, *out[1:])
         if self._trail is not None:
             self._trail.append(self._core.state()[:3].copy())
+            self._last_obs = out[0]["state"] if self._depth else out[0]
             if self.render_mode == "human":
                 self.render()
         return out
@@ -231,7 +263,14 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         """Sets ``start`` and / or ``target_distance`` for every later episode (what a
         curriculum turns; ``reset(options=...)`` sets them for one episode). A bad value raises
         ``ConfigError`` and changes nothing."""
-        self._core.set_task(**task)
+        before = [c.task() for c in self._cores]
+        try:
+            for c in self._cores:
+                c.set_task(**task)
+        except Exception:
+            for c, t in zip(self._cores, before):
+                c.set_task(**t)
+            raise
 
     @property
     def task(self) -> dict[str, Any]:
@@ -250,15 +289,54 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
             return None
         from drone_buildings.render import Picture
 
+        if self.render_mode == "rgb_array":
+            return self.render_frame()
         if self._renderer is None:
-            self._renderer = Picture(self.render_mode)
-        return self._renderer.render(self._core.scenario, self._core.state(), self._trail, self._planned_path,
-                                     self.metadata["render_fps"])
+            self._renderer = Picture(self.render_mode, self.__dict__.get("render_view", "top"))
+        state = self._core.state()
+        return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
+                                     self.metadata["render_fps"], rays=self._rays(state),
+                                     time=self._core.steps * self._core.dt)
+
+    def render_frame(self, view: str | None = None) -> np.ndarray:
+        """The current picture in ``view`` (``"top"``, ``"chase"`` or ``"orbit"``; default: the
+        env's ``render_view``) as an (H, W, 3) uint8 array, whatever the ``render_mode`` (the
+        trail is kept only with a ``render_mode``): what ``render()`` returns for
+        ``"rgb_array"``, and how ``drone-buildings fly --video`` draws another view. An unknown
+        view raises ``ConfigError``."""
+        from drone_buildings.render import Picture
+
+        # (an env pickled before render_view existed has neither it nor _pictures)
+        view = self.__dict__.get("render_view", "top") if view is None else view
+        if self.__dict__.get("_pictures") is None:
+            self._pictures = {}
+        assert self._pictures is not None
+        if view not in self._pictures:
+            self._pictures[view] = Picture("rgb_array", view)
+        state = self._core.state()
+        frame = self._pictures[view].render(self._core.scenario, state, self._trail, self._planned_path,
+                                            self.metadata["render_fps"], rays=self._rays(state),
+                                            time=self._core.steps * self._core.dt)
+        assert frame is not None
+        return frame
+
+    def _rays(self, state: np.ndarray) -> np.ndarray | None:
+        """The lidar rays' end points from the last observation's ranges (as observed: with
+        their noise, if any), or ``None`` without rays."""
+        from drone_buildings.render import ray_ends
+
+        ranges = self._core.observation_layout().get("ranges")
+        last = self.__dict__.get("_last_obs")
+        if last is None or ranges is None or ranges["stop"] <= ranges["start"]:
+            return None
+        return ray_ends(state[:3], float(state[8]), last[ranges["start"]:ranges["stop"]],
+                        self._core.lidar_range)
 
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        self._pictures = None
 
     # Copies. ``copy.deepcopy`` and ``pickle`` both give an exact copy: the same configuration
     # and the same point of the same episode, so the copy steps bit for bit as the original
@@ -270,19 +348,27 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_pictures"] = None
+        state["_core_index"] = next(i for i, c in enumerate(self._cores) if c is self._core)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        # pickle gives each core back as its own object: the current one is one of the list
+        if "_cores" in state and all(c is not self._core for c in self._cores):
+            self._cores[state.get("_core_index", 0)] = self._core
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
         new = self.__class__.__new__(self.__class__)
         memo[id(self)] = new
         for k, v in self.__dict__.items():
-            if k == "_core":
-                new._core = v.clone()
-            elif k == "_renderer":
-                new._renderer = None
+            if k == "_cores":
+                new._cores = [c.clone() for c in v]
+                new._core = new._cores[self._cores.index(self._core)]
+            elif k == "_core":
+                continue
+            elif k in ("_renderer", "_pictures"):
+                new.__dict__[k] = None
             else:
                 new.__dict__[k] = copy.deepcopy(v, memo)
         return new
@@ -294,3 +380,20 @@ DroneBuildingsEnv.__init__.__signature__ = config.signature(  # type: ignore[att
 DroneBuildingsEnv.__doc__ = (DroneBuildingsEnv.__doc__ or "").replace(
     "{arguments}", config.arguments_doc().replace("\n", "\n    ")).replace(
     "{observation_table}", observation_table(CoreEnv(lidar_rays=1).observation_layout()).replace("\n", "\n    "))
+
+
+def _cores_for(scenarios: list[Any], kwargs: dict[str, Any]) -> list[CoreEnv]:
+    """One core per entry of a scenario list, each with the same other arguments (the ``city``
+    parameters go to the ``"random"`` entries); the entries must give the same spaces."""
+    if not scenarios:
+        raise ConfigError("scenario: an empty list; allowed: a scenario or a list of 1 or more scenarios")
+    is_random = [isinstance(v, str) and v == "random" for v in scenarios]
+    if kwargs.get("city") is not None and not any(is_random):
+        raise ConfigError("city needs a \"random\" entry in the scenario list; allowed otherwise: None")
+    cores = []
+    for item, rnd in zip(scenarios, is_random):
+        kw = {**kwargs, "scenario": item}
+        if not rnd:
+            kw.pop("city", None)
+        cores.append(CoreEnv(**kw))
+    return cores

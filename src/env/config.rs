@@ -162,7 +162,7 @@ const fn number(min: f64, max: f64) -> Kind {
 /// Every keyword argument of the env, in the order of its signature.
 pub const ARGUMENTS: &[Argument] = &[
     Argument { name: "scenario", kind: Kind::Scenario, optional: false, default: DefaultValue::Str("case1"), unit: "",
-        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md) or a Scenario" },
+        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)" },
     Argument { name: "action_type", kind: Kind::Choice(&ActionType::NAMES), optional: false, default: DefaultValue::Str("rotor"), unit: "",
         help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points" },
     Argument { name: "lidar_rays", kind: Kind::Int { min: 0, max: MAX_LIDAR_RAYS as i64 }, optional: false, default: DefaultValue::Int(16), unit: "",
@@ -220,8 +220,13 @@ pub const ARGUMENTS: &[Argument] = &[
     Argument { name: "depth_camera", kind: Kind::Options { keys: CAMERA_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
         help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none" },
     Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
-        help: "\"rgb_array\": a top-down picture; \"human\": the same in a window" },
+        help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window" },
+    Argument { name: "render_view", kind: Kind::Choice(&RENDER_VIEWS), optional: false, default: DefaultValue::Str("top"), unit: "",
+        help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md" },
 ];
+
+/// The views of `render_mode`'s picture (the `render_view` argument), the default first.
+pub const RENDER_VIEWS: [&str; 3] = ["top", "chase", "orbit"];
 
 /// The row of [`ARGUMENTS`] named `name`.
 pub fn argument(name: &str) -> Option<&'static Argument> {
@@ -618,6 +623,8 @@ pub struct EnvArguments {
     pub config: EnvConfig,
     pub scenario: ScenarioChoice,
     pub render_mode: Option<&'static str>,
+    /// One of [`RENDER_VIEWS`].
+    pub render_view: &'static str,
 }
 
 /// The realism field behind `key` of the group argument `arg` (`motor_tau` has the key `""`).
@@ -763,6 +770,7 @@ impl EnvArguments {
         let mut cfg = EnvConfig::default();
         let mut scenario = None;
         let mut render_mode = None;
+        let mut render_view = RENDER_VIEWS[0];
         let mut steps = None;
         let mut city: Option<&Value> = None;
         for (name, v) in values {
@@ -815,6 +823,7 @@ impl EnvArguments {
                 "crash_penalty" => cfg.crash_penalty = float()?,
                 "motor_tau" => cfg.realism.motor_tau_s = number_of(name, v)?,
                 "render_mode" => render_mode = Some(choice()?),
+                "render_view" => render_view = choice()?,
                 "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
                 "seen_patch" => cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
                 "velocity_frame" => cfg.velocity_frame = VelocityFrame::parse(choice()?)?,
@@ -861,7 +870,7 @@ impl EnvArguments {
         if let ScenarioChoice::Fixed(s) = &scenario {
             check_task_on(&cfg.task, s)?;
         }
-        Ok(EnvArguments { config: cfg, scenario, render_mode })
+        Ok(EnvArguments { config: cfg, scenario, render_mode, render_view })
     }
 }
 
@@ -963,7 +972,7 @@ mod tests {
                 Some(got) => assert_eq!(got, want, "{}", arg.name),
                 // the realism groups: off by default
                 None if matches!(arg.kind, Kind::Options { .. }) => assert_eq!(want, Value::None, "{}", arg.name),
-                None => assert!(["scenario", "max_episode_steps", "render_mode", "city"].contains(&arg.name), "{}", arg.name),
+                None => assert!(["scenario", "max_episode_steps", "render_mode", "render_view", "city"].contains(&arg.name), "{}", arg.name),
             }
         }
         assert_eq!(cfg.realism, Realism::default());
@@ -984,6 +993,15 @@ mod tests {
         let parsed = EnvArguments::parse(&all, &[]).unwrap();
         assert_eq!(parsed.config, cfg);
         assert_eq!(parsed.render_mode, None);
+        assert_eq!(parsed.render_view, "top");
+    }
+
+    #[test]
+    fn an_unknown_view_is_named() {
+        let e = EnvArguments::parse(&[("render_view".into(), Value::Str("side".into()))], &[]).unwrap_err().to_string();
+        assert!(e.contains("render_view") && e.contains("\"side\"") && e.contains("\"top\", \"chase\" or \"orbit\""), "{e}");
+        let ok = EnvArguments::parse(&[("render_view".into(), Value::Str("orbit".into()))], &[]).unwrap();
+        assert_eq!(ok.render_view, "orbit");
     }
 
     #[test]
