@@ -361,3 +361,33 @@ def test_render_frame_draws_any_view_and_refuses_an_unknown_one():
     with pytest.raises(ConfigError, match='render_view = "side"; allowed: "top", "chase" or "orbit"'):
         u.render_frame("side")
     assert u.render().shape[1] == 800
+
+
+def test_depth_camera_frustum_is_drawn_where_the_camera_looks():
+    """The 3-D views draw a depth camera's frustum: its corner rays are the image's edges
+    (level drone: forward, +-tan(fov/2) left, +-tan(fov/2) h/w up, turned by the camera's pitch
+    and the drone's yaw), and a chase frame with a camera differs from one without."""
+    from drone_buildings.render import FRUSTUM_DRAW_M, camera_frustum
+
+    cam = {"width": 64, "height": 32, "fov_deg": 90, "pitch_deg": 0}
+    state = np.zeros(12)
+    state[:3] = (10.0, 20.0, 5.0)
+    seg = camera_frustum(state, cam, 30.0)
+    assert seg.shape == (8, 6)
+    d = np.array([1.0, 1.0, 0.5])  # forward, tan(45 deg) left, tan(45 deg) * 32 / 64 up
+    np.testing.assert_allclose(seg[0, 3:], state[:3] + FRUSTUM_DRAW_M * d / np.linalg.norm(d), atol=1e-12)
+    np.testing.assert_allclose(seg[:4, :3], np.tile(state[:3], (4, 1)))
+    # yawed by 90 degrees and the camera pitched 90 degrees down: every corner below the drone,
+    # at the reach (here the range, 2 m, is shorter)
+    state[8] = np.pi / 2
+    down = camera_frustum(state, {**cam, "pitch_deg": -90}, 2.0)
+    ends = down[:4, 3:] - state[:3]
+    np.testing.assert_allclose(np.linalg.norm(ends, axis=1), 2.0, atol=1e-12)
+    assert np.all(ends[:, 2] < -0.5 * 2.0)
+    # drawn: the same moment with and without a camera
+    kw = dict(scenario="case1", render_mode="rgb_array", render_view="chase")
+    a = gym.make("DroneBuildings-v0", **kw)
+    b = gym.make("DroneBuildings-v0", depth_camera={"width": 32, "height": 24}, **kw)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    assert not np.array_equal(a.render(), b.render())

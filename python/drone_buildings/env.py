@@ -296,7 +296,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         state = self._core.state()
         return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
                                      self.metadata["render_fps"], rays=self._rays(state),
-                                     time=self._core.steps * self._core.dt)
+                                     time=self._core.steps * self._core.dt, segments=self._frustum(state))
 
     def render_frame(self, view: str | None = None) -> np.ndarray:
         """The current picture in ``view`` (``"top"``, ``"chase"`` or ``"orbit"``; default: the
@@ -316,9 +316,19 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         state = self._core.state()
         frame = self._pictures[view].render(self._core.scenario, state, self._trail, self._planned_path,
                                             self.metadata["render_fps"], rays=self._rays(state),
-                                            time=self._core.steps * self._core.dt)
+                                            time=self._core.steps * self._core.dt,
+                                            segments=self._frustum(state))
         assert frame is not None
         return frame
+
+    def _frustum(self, state: np.ndarray) -> np.ndarray | None:
+        """The depth camera's frustum as segments for the 3-D views, or ``None`` without one."""
+        from drone_buildings.render import camera_frustum
+
+        cam = self.__dict__.get("_init_kwargs", {}).get("depth_camera")
+        if not cam:
+            return None
+        return camera_frustum(state, dict(cam), self._core.lidar_range)
 
     def _rays(self, state: np.ndarray) -> np.ndarray | None:
         """The lidar rays' end points from the last observation's ranges (as observed: with
