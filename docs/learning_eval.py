@@ -44,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cities", type=int, default=100)
     p.add_argument("--case-seeds", type=int, default=10)
     p.add_argument("--randomize", type=float, default=0.05, help="spread of the paper cases' episodes (0.05)")
+    p.add_argument("--env-kwargs", default=None, metavar="JSON",
+                   help="gym.make arguments over the sidecar's for every family, e.g. '{\"wind\": [2, 0]}'")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     import torch
@@ -51,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     model, kw = load(args.model)
     kw = {k: v for k, v in kw.items() if k != "max_episode_s"}
+    if args.env_kwargs:
+        kw.update(json.loads(args.env_kwargs))
     t0 = time.perf_counter()
     # the held-out test: cities 0..N-1 and case seeds 0..9 (validation uses others)
     res = evaluate_families(model, kw, args.cities, args.case_seeds, city_seed=0, case_seed=0,
