@@ -430,6 +430,8 @@ def test_a_scenario_list_flies_one_entry_per_reset_drawn_from_the_seed():
     # copies step as the original does
     env.reset(seed=7)
     twins = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    for t in twins:  # the current core is one of the list (pickle keeps the identity)
+        assert any(c is t.unwrapped._core for c in t.unwrapped._cores)
     act = np.array([0.3, -0.2, 0.5, 0.0], dtype=np.float32)
     for _ in range(5):
         ref = env.step(act)[0]

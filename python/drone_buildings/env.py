@@ -359,14 +359,13 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         state = self.__dict__.copy()
         state["_renderer"] = None
         state["_pictures"] = None
-        state["_core_index"] = next(i for i, c in enumerate(self._cores) if c is self._core)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        # pickle gives each core back as its own object: the current one is one of the list
-        if "_cores" in state and all(c is not self._core for c in self._cores):
-            self._cores[state.get("_core_index", 0)] = self._core
+        # (an env pickled before scenario lists existed has one core and no draw)
+        self.__dict__.setdefault("_cores", [self._core])
+        self.__dict__.setdefault("_mix_rng", np.random.default_rng(0))
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DroneBuildingsEnv:
         new = self.__class__.__new__(self.__class__)
