@@ -1,7 +1,7 @@
 """Frames per second of the pictures (docs/rendering.md), on one core.
 
 For each view (``top``, ``chase``, ``orbit``) and scenario (the paper's ``case1``: 12 boxes;
-``docs/real-cities/helsinki.toml``: 446 polygon prisms), flies the env 3 s (hover thrust a
+``python/drone_buildings/data/helsinki.toml``: 446 polygon prisms), flies the env 3 s (hover thrust a
 little up, 16 lidar rays), then times ``env.render()`` (``render_mode="rgb_array"``: the whole
 path, the copy and the text line included) over ``--frames`` frames, and for the 3-D views the
 core's ``SceneRenderer.draw`` alone into its preallocated array. Prints a Markdown table.
@@ -56,7 +56,7 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=200, help="frames timed per row (default 200)")
     args = p.parse_args()
     scenarios = [("case1", "case1"),
-                 ("helsinki (446 polygons)", Scenario.from_toml(HERE / "real-cities" / "helsinki.toml"))]
+                 ("helsinki (446 polygons)", Scenario.from_toml(HERE.parent / "python" / "drone_buildings" / "data" / "helsinki.toml"))]
     print("| scenario | view | size | env.render() frames/s | SceneRenderer.draw frames/s |")
     print("|---|---|---|---|---|")
     for label, sc in scenarios:

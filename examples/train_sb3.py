@@ -37,6 +37,9 @@ TRAIN_SEED_BASE = 1_000_000
 #: The recipe's training list: env i on entry i % 5, so 10 of 16 envs fly procedural cities and 3
 #: each fly case1 and case2 (with the target moved along their shortest path by the curriculum).
 RECIPE_SCENARIOS = ("random", "random", "random", "case1", "case2")
+#: The realism arguments: drawn per episode in training, set by the benchmark's splits in testing,
+#: never in the agent's sidecar.
+REALISM_KEYS = ("wind", "drag", "randomize", "motor_tau", "obs_noise")
 
 
 def parse_levels(text: str) -> list:
@@ -75,12 +78,17 @@ def env_kwargs_for(args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "recurrentppo", "sac"), default="ppo")
+    p.add_argument("--benchmark", default="v1",
+                   help="train on this benchmark version's train split (docs/benchmark.md): its procedural cities "
+                        "and tiles, the realism drawn per episode, validation on its validation split (default v1); "
+                        "'none': --scenario and no realism, validation on cities and the paper cases (the old recipe)")
+    p.add_argument("--no-realism", action="store_true", help="with --benchmark: without the realism draws")
     p.add_argument("--scenario", default=",".join(RECIPE_SCENARIOS),
                    help="random (a new city per episode), case1, case2, a .toml path, or a comma-separated list of "
                         "them: env i trains on entry i %% len (default: %(default)s)")
     p.add_argument("--timesteps", type=int, default=20_000_000, help="at most this many steps (default 20 M)")
-    p.add_argument("--minutes", type=float, default=29.0,
-                   help="wall-clock budget of the learn call, minutes (default 29; 0: none)")
+    p.add_argument("--minutes", type=float, default=60.0,
+                   help="wall-clock budget of the learn call, minutes (default 60; 0: none)")
     p.add_argument("--eval-every", type=int, default=500_000,
                    help="steps between validation evaluations; model.zip is the best of them (0: the last policy)")
     p.add_argument("--eval-cities", type=int, default=200, help="validation cities (default 200)")
@@ -136,8 +144,23 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kw = env_kwargs_for(args)
-    # a comma-separated list: env i trains on scenario i % len (the batch takes a list)
-    scenario = args.scenario.split(",") if "," in args.scenario else args.scenario
+    bench = None if args.benchmark.lower() == "none" else args.benchmark
+    if bench is not None:
+        from drone_buildings import benchmark
+
+        # the train split: a list of n_envs entries (cities and tiles), its city generator and
+        # its rules; the realism ranges drawn per episode unless --no-realism
+        train = benchmark.train_env_kwargs(args.n_envs, version=bench)
+        world = {k: v for k, v in train.items() if k not in ("scenario",)}
+        if args.no_realism:
+            world = {k: (None if k in REALISM_KEYS else v) for k, v in world.items()}
+        world.pop("stall_s", None)  # the recipe's own stall limit (kw) ends stuck training episodes
+        world.pop("max_episode_s", None)
+        scenario = train["scenario"]
+        kw = {**kw, **world}
+    else:
+        # a comma-separated list: env i trains on scenario i % len (the batch takes a list)
+        scenario = args.scenario.split(",") if "," in args.scenario else args.scenario
     venv = VecMonitor(make_vec_env(n_envs=args.n_envs, scenario=scenario, **kw))
     venv.seed(TRAIN_SEED_BASE + 1000 * args.seed)
     net = [int(v) for v in args.net.split(",") if v]
@@ -171,7 +194,10 @@ def main(argv: list[str] | None = None) -> int:
     validation = None
     if args.eval_every:
         sizes = dict(cities=8, case_seeds=2) if args.smoke else dict(cities=args.eval_cities, case_seeds=10)
-        validation = ValidationCallback(kw, out / "model.zip", every=args.eval_every, verbose=1, **sizes)
+        if bench is not None:
+            sizes = dict(cities=8, realism_cities=4) if args.smoke else dict(cities=args.eval_cities, realism_cities=100)
+        validation = ValidationCallback(kw, out / "model.zip", every=args.eval_every, verbose=1,
+                                        split=None if bench is None else "validation", version=bench, **sizes)
         callbacks.append(validation)
     clock = None
     if args.minutes:
@@ -187,7 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     model.save(out / ("final.zip" if validation is not None else "model.zip"))
     # every gym.make argument the agent needs (the evaluation harness reads them)
     # (not the training cities' parameters: like the scenario, they are the task, not the agent)
-    sidecar = {k: v for k, v in kw.items() if k != "city"}
+    # (nor the realism drawn in training, nor the benchmark's rules: the benchmark sets them)
+    sidecar = {k: v for k, v in kw.items() if k != "city" and k not in REALISM_KEYS}
     (out / "model.env.json").write_text(json.dumps(sidecar, indent=1, sort_keys=True))
     ok = [ep for ep in model.ep_info_buffer] if model.ep_info_buffer else []
     success = list(model.ep_success_buffer) if model.ep_success_buffer else []

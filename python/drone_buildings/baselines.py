@@ -90,8 +90,9 @@ class PlannerPidPolicy:
     ``algorithm`` whenever the trajectory ahead (``lookahead`` m) meets a newly seen obstacle,
     through a transition continuous in position, velocity and acceleration (or, if that is not
     clear, by braking to rest along the current path first). The flight volume ``bounds`` and
-    the cruise altitude are mission knowledge given up front: ``bounds`` defaults to the paper
-    city's (``(0, 0, 0)`` .. ``(360, 200, 12)``, also every procedural city's) and the cruise
+    the cruise altitude are mission knowledge given up front: ``bounds`` defaults to the env's
+    flight volume (what the egocentric observation's bounds slice gives an agent; before
+    ``reset`` the paper city's ``(0, 0, 0)`` .. ``(360, 200, 12)``) and the cruise
     altitude to the target's altitude (both paper cases and the cities fly at the target's
     altitude). Offline tuning (``tune=True``) needs the whole trajectory up front and is not
     available with ``knowledge="sensed"``; neither is ``online_tuning``.
@@ -158,6 +159,10 @@ class PlannerPidPolicy:
             )
         if self.knowledge == "sensed":
             self._reset_sensed(core)
+            # the flight volume is mission knowledge, as the egocentric observation's bounds
+            # slice gives it to an agent: the env's own unless given (not the buildings)
+            b = np.asarray(u.scenario.bounds, np.float64)
+            self._sensed_env["bounds"] = (tuple(b[:3]), tuple(b[3:]))
             return
         scenario = u.scenario
         self.plan = plan(scenario, self.algorithm, seed=self.seed, iterations=self.iterations,
@@ -200,8 +205,8 @@ class PlannerPidPolicy:
     def _start_sensed(self, obs: np.ndarray) -> None:
         position, offset = observation_slice("position"), observation_slice("target_offset")
         target = obs[position].astype(np.float64) + obs[offset].astype(np.float64)
-        lo, hi = self.bounds if self.bounds is not None else ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0))
         e = self._sensed_env
+        lo, hi = self.bounds if self.bounds is not None else e.get("bounds", ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0)))
         self.pilot = SensedPilot(obs, self.algorithm, speed=self.speed, gains=self.gains, seed=self.seed, twr=e["twr"],
                                  lidar_rays=e["lidar_rays"], lidar_range=e["lidar_range"], bounds_min=list(lo),
                                  bounds_max=list(hi), cruise_altitude=float(target[2]), clearance=self.clearance,

@@ -30,6 +30,7 @@ from drone_buildings import DroneBuildingsError, bench, config
 from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
+from drone_buildings.benchmark.cli import add_benchmark_arguments, benchmark_main
 from drone_buildings.report import add_report_arguments, report_main
 
 POLICIES = ("planner-pid", "random", "hover")
@@ -415,6 +416,14 @@ def build_parser() -> argparse.ArgumentParser:
                  "Ray; print the summary. A rerun into the same folder flies only the missing episodes.")
     add_evaluate_arguments(ev)
     ev.set_defaults(func=evaluate_main)
+
+    bm = command("benchmark", "score policies on the benchmark's held-out splits (docs/benchmark.md)",
+                 "Fly every policy on the benchmark's test splits (unseen seeds, turned cities, polygon "
+                 "footprints, real-map tiles, the paper cases both ways, realism), one record per episode "
+                 "under OUT/<version>/<split>/ (resumable, as evaluate), and print per split: success with its "
+                 "Wilson interval, SPL, contacts, time to target and flown / optimum.")
+    add_benchmark_arguments(bm)
+    bm.set_defaults(func=benchmark_main)
 
     rp = command("report", "summary, pictures and an HTML page from an evaluate results folder",
                  "Write the summary table, the success-rate and length-ratio pictures, the flown "

@@ -33,8 +33,9 @@ def _is_recurrent(model: Any) -> bool:
     return type(model).__name__ == "RecurrentPPO"
 
 
-def run_family(model: Any, n: int, scenario: str, env_kwargs: dict, seed: int = 0) -> list[dict]:
-    """One deterministic episode in each of the ``n`` envs of a batch (env ``i``: seed ``seed + i``)."""
+def run_family(model: Any, n: int, scenario: Any, env_kwargs: dict, seed: int = 0) -> list[dict]:
+    """One deterministic episode in each of the ``n`` envs of a batch (env ``i``: seed ``seed + i``;
+    ``scenario`` a list of ``n`` puts env ``i`` on entry ``i``)."""
     from drone_buildings.sb3 import make_vec_env
 
     venv = make_vec_env(n, scenario=scenario, **env_kwargs)
@@ -90,6 +91,33 @@ def evaluate_families(model: Any, env_kwargs: dict, cities: int, case_seeds: int
     return res
 
 
+def evaluate_split(model: Any, env_kwargs: dict, split: str = "validation", cities: int | None = None,
+                   realism_cities: int = 100, version: str | None = None) -> dict:
+    """The benchmark's ``split`` (docs/benchmark.md) in batches: ``"cities"`` (its procedural
+    cities, the first ``cities`` of them, default all), ``"tiles"`` (its real-map tiles and
+    missions) and, with ``realism_cities``, ``"cities-realism"`` (that many of its cities under
+    the realism the train split draws per episode); each family's ``summary``. The split's rules
+    (``benchmark.RULES``) go over the agent's ``env_kwargs``."""
+    from drone_buildings import benchmark
+
+    sp = benchmark.get_split(split, version or benchmark.VERSION)
+    kw = {k: v for k, v in env_kwargs.items() if k not in ("scenario", "target_distance", "city")}
+    kw.update(sp.env_kwargs)
+    res: dict = {}
+    n = len(sp.city_seeds) if cities is None else min(cities, len(sp.city_seeds))
+    if n:
+        res["cities"] = summary(run_family(model, n, "random", {**kw, "city": dict(sp.city or {})},
+                                           seed=sp.city_seeds.start))
+    tiles = [benchmark.tile(r, c, p) for (r, c) in sp.tiles for p in sp.pairs]
+    if tiles:
+        res["tiles"] = summary(run_family(model, len(tiles), tiles, kw, seed=sp.pairs.start if sp.pairs else 0))
+    m = min(realism_cities, len(sp.city_seeds))
+    if m:
+        res["cities-realism"] = summary(run_family(
+            model, m, "random", {**kw, **benchmark.train_realism(), "city": dict(sp.city or {})}, seed=sp.city_seeds.start))
+    return res
+
+
 def score(families: dict) -> float:
     """The validation score: the sum of the families' success rates (each family weighs the same),
     less a hundredth of the mean flown-over-optimal excess (a tie-break toward shorter flights)."""
@@ -129,15 +157,19 @@ class WallClockCallback(_callback_base()):  # type: ignore[misc]
 
 class ValidationCallback(_callback_base()):  # type: ignore[misc]
     """Every ``every`` steps, evaluates the policy on the validation episodes
-    (``evaluate_families`` with ``VALIDATION_CITY_SEED`` and ``VALIDATION_CASE_SEED``) and saves
+    (``evaluate_families`` with ``VALIDATION_CITY_SEED`` and ``VALIDATION_CASE_SEED``, or with
+    ``split`` the benchmark's split through ``evaluate_split``) and saves
     it to ``best_path`` when its ``score`` is the best so far; ``history`` holds every evaluation."""
 
     def __init__(self, env_kwargs: dict, best_path: str | Path, every: int = 1_000_000, cities: int = 100,
-                 case_seeds: int = 10, verbose: int = 0) -> None:
+                 case_seeds: int = 10, verbose: int = 0, split: str | None = None, version: str | None = None,
+                 realism_cities: int = 100) -> None:
         super().__init__(verbose)
         self.env_kwargs = dict(env_kwargs)
         self.best_path = Path(best_path)
         self.every, self.cities, self.case_seeds = int(every), int(cities), int(case_seeds)
+        # with split: the benchmark's split (evaluate_split) instead of cities and paper cases
+        self.split, self.version, self.realism_cities = split, version, int(realism_cities)
         self.best_score = -np.inf
         self.best_steps: int | None = None
         self.history: list[dict] = []
@@ -145,8 +177,12 @@ class ValidationCallback(_callback_base()):  # type: ignore[misc]
 
     def evaluate(self) -> dict:
         t0 = time.perf_counter()
-        fam = evaluate_families(self.model, self.env_kwargs, self.cities, self.case_seeds,
-                                VALIDATION_CITY_SEED, VALIDATION_CASE_SEED)
+        if self.split is not None:
+            fam = evaluate_split(self.model, self.env_kwargs, self.split, cities=self.cities,
+                                 realism_cities=self.realism_cities, version=self.version)
+        else:
+            fam = evaluate_families(self.model, self.env_kwargs, self.cities, self.case_seeds,
+                                    VALIDATION_CITY_SEED, VALIDATION_CASE_SEED)
         sc = score(fam)
         row = dict(steps=int(self.num_timesteps), score=sc, wall_s=round(time.perf_counter() - t0, 2),
                    **{f"{k}_success": v["success"] for k, v in fam.items()})

@@ -37,7 +37,7 @@ class Task:
 
 
 _WORKER_POLICIES: dict[str, Any] = {}
-_WORKER_OPTIMA: dict[str, float | None] = {}
+_WORKER_OPTIMA: dict[tuple[str, int], float | None] = {}
 
 
 def worker_init() -> None:
@@ -64,12 +64,15 @@ def _policy_for(task: Task) -> Any:
 
 
 def _optimal_length(item: ScenarioItem) -> float | None:
-    if item.name not in _WORKER_OPTIMA:
+    # keyed by the map too: two runs in one process may fly other maps under one name (the
+    # benchmark's "random/5" of two city generators)
+    key = (item.name, hash(item.scenario))
+    if key not in _WORKER_OPTIMA:
         try:
-            _WORKER_OPTIMA[item.name] = float(item.scenario.optimal_length(OPTIMAL_CLEARANCE_M))
+            _WORKER_OPTIMA[key] = float(item.scenario.optimal_length(OPTIMAL_CLEARANCE_M))
         except DroneBuildingsError:
-            _WORKER_OPTIMA[item.name] = None
-    return _WORKER_OPTIMA[item.name]
+            _WORKER_OPTIMA[key] = None
+    return _WORKER_OPTIMA[key]
 
 
 def run_episode(task: Task) -> dict[str, Any]:

@@ -49,6 +49,7 @@ def evaluate(
     progress: bool = True,
     backend: str = "local",
     address: str | None = None,
+    rules: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Flies every policy on every scenario and returns all records in ``out`` (old and new).
 
@@ -88,11 +89,12 @@ def evaluate(
     specs = parse_policies(policies)
     items = parse_scenarios(scenarios, episodes)
     base = dict(env_kwargs or {})
-    if "scenario" in base or "render_mode" in base:
-        raise ConfigError("env_kwargs must not set scenario or render_mode")
+    over = dict(rules or {})
+    if any(k in d for d in (base, over) for k in ("scenario", "render_mode")):
+        raise ConfigError("env_kwargs and rules must not set scenario or render_mode")
     out_dir = Path(out)
     _check_writable(out_dir)
-    kwargs_of = {p.name: {**base, **p.env_kwargs} for p in specs}
+    kwargs_of = {p.name: {**base, **p.env_kwargs, **over} for p in specs}
     for p in specs:
         check_compatible(p, kwargs_of[p.name], items[0].scenario)
 
@@ -102,7 +104,8 @@ def evaluate(
     for p in specs:
         kw_json = json.dumps(kwargs_of[p.name], sort_keys=True)
         for it in items:
-            for s in range(seed, seed + it.episodes):
+            first = seed if it.seed is None else it.seed
+            for s in range(first, first + it.episodes):
                 key = episode_key(p.name, it.name, s)
                 if key in done:
                     if done[key].get("env_kwargs") != kw_json:

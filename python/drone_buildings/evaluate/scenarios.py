@@ -1,6 +1,6 @@
 """Scenario specs: ``case1``, ``case2`` (any built-in name), ``random:N`` (the procedural cities of
 seeds 0..N-1, named ``random/<k>``, one episode each), ``random:A-B`` (seeds A..B-1), a path to a
-``.toml`` file; or ``Scenario`` objects."""
+``.toml`` file; or ``Scenario`` objects, or ``ScenarioItem`` s as they are."""
 
 from __future__ import annotations
 
@@ -14,25 +14,29 @@ from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario
 
 @dataclasses.dataclass(frozen=True)
 class ScenarioItem:
-    """One scenario to fly: its record name, its family and how many episodes (reset seeds)."""
+    """One scenario to fly: its record name, its family and how many episodes (reset seeds);
+    ``seed``, when given, is its first reset seed instead of the run's (the benchmark's splits
+    fix each scenario's seeds)."""
 
     name: str
     family: str
     scenario: Scenario
     episodes: int
+    seed: int | None = None
 
 
 _RANDOM_RE = re.compile(r"^random:(\d+)(?:-(\d+))?$")
 
 
-def parse_scenarios(specs: str | Scenario | Sequence[str | Scenario], episodes: int = 1) -> list[ScenarioItem]:
+def parse_scenarios(specs: str | Scenario | ScenarioItem | Sequence[str | Scenario | ScenarioItem],
+                    episodes: int = 1) -> list[ScenarioItem]:
     """Scenario specs (see this module's docstring) to items; ``ConfigError`` on a bad spec.
 
     A comma-separated string is split. Fixed scenarios get ``episodes`` episodes each; every
     procedural city of ``random:N`` gets one."""
-    if isinstance(specs, (str, Scenario)):
+    if isinstance(specs, (str, Scenario, ScenarioItem)):
         specs = [specs]
-    flat: list[str | Scenario] = []
+    flat: list[str | Scenario | ScenarioItem] = []
     for s in specs:
         if isinstance(s, str):
             flat.extend(p.strip() for p in s.split(",") if p.strip())
@@ -45,7 +49,9 @@ def parse_scenarios(specs: str | Scenario | Sequence[str | Scenario], episodes: 
     builtins = Scenario.builtin_names()
     items: list[ScenarioItem] = []
     for s in flat:
-        if isinstance(s, Scenario):
+        if isinstance(s, ScenarioItem):  # as given (the benchmark's splits make them)
+            items.append(s)
+        elif isinstance(s, Scenario):
             items.append(ScenarioItem(s.name, s.name, s, episodes))
         elif not isinstance(s, str):
             raise ConfigError(f"a scenario must be a spec string or a Scenario; got {s!r}")
