@@ -17,25 +17,15 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
 
 from drone_buildings.validation import evaluate_families
 
 
 def load(path: str):
-    """The model (PPO, or RecurrentPPO when the zip says so) and its env kwargs."""
-    import stable_baselines3 as sb3
+    """The model (PPO, or RecurrentPPO when the zip says so) and its env kwargs (its sidecar)."""
+    from drone_buildings.checkpoints import load_sb3, read_sidecar
 
-    side = Path(path).with_suffix(".env.json")
-    if not side.is_file():  # train_sb3.py's final.zip and model.zip share model.env.json
-        side = Path(path).with_name("model.env.json")
-    kw = json.loads(side.read_text()) if side.is_file() else {}
-    try:
-        return sb3.PPO.load(path, device="cpu"), kw
-    except Exception:  # noqa: BLE001 - a recurrent policy's zip
-        import sb3_contrib
-
-        return sb3_contrib.RecurrentPPO.load(path, device="cpu"), kw
+    return load_sb3(path), read_sidecar(path)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -64,31 +64,24 @@ class HoverPolicy:
 
 
 class SB3Policy:
-    """A stable-baselines3 model from a ``.zip`` file, loaded lazily (once per process)."""
+    """A stable-baselines3 model from a ``.zip`` file, loaded lazily (once per process) by
+    ``drone_buildings.checkpoints.load_sb3``: the spaces from the env its sidecar makes, nothing
+    unpickled (so a checkpoint saved under numpy 2 loads under numpy 1.x)."""
 
     def __init__(self, algo: str, path: str) -> None:
+        from drone_buildings.checkpoints import read_sidecar
+
         self.algo = algo.lower()
         self.path = path
-        self.env_kwargs: dict[str, Any] = {}
-        side = Path(path).with_suffix(".env.json")
-        if side.is_file():
-            self.env_kwargs = json.loads(side.read_text())
+        self.env_kwargs: dict[str, Any] = read_sidecar(path)
         self._model: Any = None
 
-    def load(self) -> Any:
+    def load(self, env: Any = None) -> Any:
+        """The model (``env``: one whose spaces to use; by default the sidecar's env)."""
         if self._model is None:
-            try:
-                import stable_baselines3 as sb3
-            except ImportError as e:
-                raise ConfigError("sb3 policies need stable-baselines3: pip install 'drone-buildings[sb3]'") from e
-            if self.algo == "recurrentppo":  # an LSTM policy, from sb3-contrib
-                try:
-                    from sb3_contrib import RecurrentPPO as cls
-                except ImportError as e:
-                    raise ConfigError("sb3:recurrentppo policies need sb3-contrib: pip install 'drone-buildings[sb3]'") from e
-            else:
-                cls = getattr(sb3, self.algo.upper())
-            self._model = cls.load(self.path, device="cpu")
+            from drone_buildings.checkpoints import load_sb3
+
+            self._model = load_sb3(self.path, algo=self.algo, env_kwargs=self.env_kwargs, env=env)
         return self._model
 
     def __getstate__(self) -> dict[str, Any]:
@@ -217,19 +210,6 @@ def parse_policies(policies: Any) -> list[PolicySpec]:
     return out
 
 
-def _space_mismatch(model_space: Any, env_space: Any) -> str | None:
-    from gymnasium import spaces
-
-    if type(model_space).__name__ != type(env_space).__name__:
-        return f"{model_space} vs the env's {env_space}"
-    if isinstance(env_space, spaces.Box):
-        if model_space.shape != env_space.shape:
-            return f"shape {model_space.shape} vs the env's {env_space.shape}"
-        if not (np.allclose(model_space.low, env_space.low) and np.allclose(model_space.high, env_space.high)):
-            return f"bounds differ from the env's ({model_space} vs {env_space})"
-    return None
-
-
 def check_compatible(p: PolicySpec, env_kwargs: dict[str, Any], scenario: Scenario) -> None:
     """Builds the env for policy ``p`` once; loads an SB3 model and compares its spaces."""
     import gymnasium as gym
@@ -240,20 +220,14 @@ def check_compatible(p: PolicySpec, env_kwargs: dict[str, Any], scenario: Scenar
         raise ConfigError(f"policy {p.name!r}: the env rejects env kwargs {env_kwargs}: {e}") from e
     try:
         if p.spec and p.spec.startswith("sb3:"):
+            from drone_buildings.checkpoints import CheckpointMismatch
+
             _, algo, path = p.spec.split(":", 2)
-            try:
-                model = SB3Policy(algo, path).load()
-            except ConfigError:
-                raise
-            except Exception as e:
+            try:  # the spaces the zip records and the weights' sizes against this env's
+                SB3Policy(algo, path).load(env=env)
+            except CheckpointMismatch as e:
+                raise ConfigError(f"policy {p.name!r}: {e} (env kwargs {env_kwargs})") from e
+            except Exception as e:  # not a checkpoint, a missing package, ...
                 raise ConfigError(f"policy {p.name!r}: cannot load {path!r} as {algo.upper()}: {e}") from e
-            for what, ms, es in (("observation", model.observation_space, env.observation_space),
-                                 ("action", model.action_space, env.action_space)):
-                why = _space_mismatch(ms, es)
-                if why:
-                    raise ConfigError(
-                        f"policy {p.name!r}: the model's {what} space does not match the env "
-                        f"(env kwargs {env_kwargs}): {why}"
-                    )
     finally:
         env.close()
