@@ -198,3 +198,23 @@ def test_learning_eval_loads_with_the_loader(models):
     d, _ = models
     model, kw = learning_eval.load(str(d / "bad.zip"))
     assert kw == KW and type(model) is sb3.PPO
+
+
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3"])
+def test_other_algorithms_and_policy_kwargs_with_classes(algo, tmp_path):
+    """policy_kwargs holding classes (an activation; A2C's RMSprop) are rebuilt from the JSON by name."""
+    import torch
+
+    env = gym.make("DroneBuildings-v0", **KW)
+    cls = getattr(sb3, algo.upper())
+    extra = dict(buffer_size=100) if algo in ("sac", "td3") else {}
+    model = cls("MlpPolicy", env, device="cpu", seed=0, policy_kwargs=dict(net_arch=[8], activation_fn=torch.nn.ReLU),
+                **extra)
+    model.save(tmp_path / "m.zip")
+    keys = corrupt(tmp_path / "m.zip", tmp_path / "bad.zip")
+    assert "policy_kwargs" in keys
+    loaded = load_sb3(tmp_path / "bad.zip", env_kwargs=KW)
+    assert type(loaded) is cls and loaded.policy_kwargs["activation_fn"] is torch.nn.ReLU
+    obs = _observations(KW, 16)
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    env.close()

@@ -25,7 +25,8 @@ schedules (``lr_schedule``,    SB3's constant schedule of the value the JSON rec
 ``ep_info_buffer``,            empty deques of the recorded window
 ``ep_success_buffer``
 ``train_freq``                 one step (it only paces training)
-``policy_kwargs``              unpickled (it shapes the network; an error if it cannot be)
+``policy_kwargs``              rebuilt from the JSON (classes imported by their recorded name);
+                               unpickled only if a value is neither plain nor a class
 anything else                  ``None`` (``_last_obs``, ``_last_episode_starts``,
                                ``rollout_buffer_class``, ``action_noise``, ...: SB3 rebuilds
                                or resets them before training)
@@ -186,6 +187,46 @@ def _is_schedule(key: str, entry: dict[str, Any]) -> bool:
         "Schedule" in kind or "function" in kind
 
 
+def _named_class(text: Any) -> Any:
+    """The class a JSON string ``"<class 'torch.nn.modules.activation.ReLU'>"`` names, imported by
+    name (not unpickled); ``None`` if the string names none that imports."""
+    import importlib
+
+    m = re.fullmatch(r"<class '([\w.]+)\.(\w+)'>", str(text))
+    if not m:
+        return None
+    try:
+        return getattr(importlib.import_module(m.group(1)), m.group(2))
+    except (ImportError, AttributeError):
+        return None
+
+
+def _policy_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
+    """A serialized ``policy_kwargs`` (it holds a class: A2C's RMSprop, an activation function)
+    from the JSON's first-level record: plain values as they are, classes imported by name; the
+    pickle only if some value is neither (a ``ConfigError`` if that fails too)."""
+    out: dict[str, Any] = {}
+    for k, v in entry.items():
+        if k.startswith(":"):
+            continue
+        if isinstance(v, str) and v.startswith("<"):
+            cls = _named_class(v)
+            if cls is None:
+                break
+            out[k] = cls
+        else:
+            out[k] = v
+    else:
+        return out
+    try:
+        import cloudpickle
+
+        return cloudpickle.loads(base64.b64decode(entry[":serialized:"]))
+    except Exception as e:  # noqa: BLE001 - any unpickling failure
+        raise ConfigError(f"the checkpoint's policy_kwargs hold {k}={v}, which neither imports nor unpickles "
+                          f"here ({e})") from e
+
+
 def custom_objects(data: dict[str, Any], algo_cls: type, env: Any) -> dict[str, Any]:
     """A replacement for every serialized entry of ``data`` (see the module's table)."""
     out: dict[str, Any] = {}
@@ -198,14 +239,8 @@ def custom_objects(data: dict[str, Any], algo_cls: type, env: Any) -> dict[str, 
             out[key] = env.action_space
         elif key == "policy_class":
             out[key] = _policy_class(algo_cls, entry, env.observation_space)
-        elif key == "policy_kwargs":  # shapes the network: nothing else can stand in for it
-            try:
-                import cloudpickle
-
-                out[key] = cloudpickle.loads(base64.b64decode(entry[":serialized:"]))
-            except Exception as e:  # noqa: BLE001 - any unpickling failure
-                raise ConfigError(f"the checkpoint's policy_kwargs cannot be unpickled here ({e}); "
-                                  "save the model with JSON-only policy_kwargs (net_arch lists, numbers)") from e
+        elif key == "policy_kwargs":  # shapes the network: rebuilt from the JSON's plain record
+            out[key] = _policy_kwargs(entry)
         elif key in ("ep_info_buffer", "ep_success_buffer"):
             out[key] = deque(maxlen=int(data.get("_stats_window_size", 100) or 100))
         elif key == "train_freq":
