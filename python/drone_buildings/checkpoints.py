@@ -7,10 +7,11 @@ checkpoint saved under numpy 2 names ``numpy._core``, so under numpy 1.x ``PPO.l
 with ``ModuleNotFoundError: numpy._core``. None of them is needed to act: the weights are
 ``torch`` state dicts, and the spaces follow from the env arguments the sidecar records.
 
-``load_sb3`` therefore unpickles nothing (but a ``policy_kwargs`` its JSON cannot rebuild). It reads the zip's JSON itself, makes the env from the
-sidecar (``gym.make("DroneBuildings-v0", **sidecar)``; spaces do not depend on the map), checks
-the spaces the JSON records in plain text against the env's, and passes SB3 ``custom_objects``
-for every serialized key it finds, whatever the SB3 version:
+``load_sb3`` therefore unpickles nothing (but a ``policy_kwargs`` its JSON cannot rebuild). It
+reads the zip's JSON itself, makes the env from the sidecar (``gym.make("DroneBuildings-v0",
+**sidecar)``; spaces do not depend on the map), checks the spaces the JSON records in plain text
+against the env's, and passes SB3 ``custom_objects`` for every serialized key it finds, whatever
+the SB3 version:
 
 =============================  ==========================================================
 key                            replaced by
