@@ -7,6 +7,8 @@ converts and validates every argument and raises ``ConfigError`` naming it.
 
 from __future__ import annotations
 
+import re
+
 import inspect
 from typing import Any, Mapping
 
@@ -43,7 +45,26 @@ def bind(args: tuple[Any, ...], kwargs: Mapping[str, Any]) -> dict[str, Any]:
         if k in out:
             raise ConfigError(f"argument {k!r} given twice (by position and by name)")
         out[k] = v
+    if "scenario" in out:
+        out["scenario"] = named_tiles(out["scenario"])
     return out
+
+
+_TILE_RE = re.compile(r"^(?P<town>[a-z]+)/r(?P<row>\d+)c(?P<col>\d+)(?:/(?P<pair>\d+))?$")
+
+
+def named_tiles(scenario: Any) -> Any:
+    """``scenario`` with every real-map tile name (``"helsinki/r1c3/0"``: town, row, column and
+    mission, docs/benchmark.md; the mission 0 when left out) replaced by its ``Scenario``, in a
+    list too; anything else as it is (the core resolves it)."""
+    if isinstance(scenario, (list, tuple)):
+        return type(scenario)(named_tiles(s) for s in scenario)
+    if isinstance(scenario, str) and (m := _TILE_RE.match(scenario)):
+        from drone_buildings.benchmark import tiles
+
+        if m["town"] in tiles.TOWNS:
+            return tiles.tile(int(m["row"]), int(m["col"]), int(m["pair"] or 0), name=m["town"])
+    return scenario
 
 
 def _default_text(a: dict[str, Any]) -> str:

@@ -18,10 +18,12 @@ from drone_buildings._core import resolve_scenario as _resolve_scenario
 
 
 def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
-    """A ``Scenario`` from a built-in name, a path to a ``.toml`` file or a ``Scenario``;
-    ``None`` for ``"random"`` (a new procedural city per reset). The core resolves it, as it
-    does the env's ``scenario`` argument."""
-    return _resolve_scenario(scenario)
+    """A ``Scenario`` from a built-in name, a real-map tile's name (``"helsinki/r1c3/0"``,
+    docs/benchmark.md), a path to a ``.toml`` file or a ``Scenario``; ``None`` for ``"random"``
+    (a new procedural city per reset). The core resolves it, as it does the env's ``scenario``
+    argument."""
+    tile = config.named_tiles(scenario)
+    return tile if isinstance(tile, Scenario) else _resolve_scenario(scenario)
 
 
 #: The observation's named slices (``CoreEnv.observation_layout()``) of an env without lidar

@@ -219,5 +219,5 @@ def train_env_kwargs(n_envs: int, version: str = VERSION) -> dict[str, Any]:
     scen: list[Any] = ["random"] * cities
     for j in range(n_envs - cities):
         r, c = s.tiles[j % len(s.tiles)]
-        scen.append(_tiles.tile(r, c, s.pairs.start + j))
+        scen.append(f"helsinki/r{r}c{c}/{s.pairs.start + j}")  # a tile's name (gym.make resolves it)
     return dict(scenario=scen, city=dict(s.city or {}), **_plain(s.env_kwargs))
