@@ -253,3 +253,97 @@ fn nearby_cache_follows_the_world() {
         assert!(b.sweep_ball_near([19.0, 50.0, 5.0], [19.8, 50.0, 5.0], &mut nearby).is_none());
     }
 }
+
+/// The scenario with every coordinate on a grid of 2^-10 m: each coordinate less the centre is
+/// then exact in f64, so quarter turns are exact.
+fn on_grid(s: &Scenario) -> Scenario {
+    let g = |v: f64| (v * 1024.0).round() / 1024.0;
+    let g3 = |p: [f64; 3]| p.map(g);
+    let buildings = s
+        .buildings
+        .iter()
+        .map(|b| match &b.polygon {
+            Some(v) => Building::prism(&v.iter().map(|q| q.map(g)).collect::<Vec<_>>(), g(b.base_m), g(b.height_m)),
+            None => Building::new(g(b.x0), g(b.y0), g(b.x1), g(b.y1), g(b.height_m)),
+        })
+        .collect();
+    Scenario::new(s.name.clone(), Bounds { min: g3(s.bounds.min), max: g3(s.bounds.max) }, g3(s.start), g3(s.target), s.cruise_altitude_m, buildings).unwrap()
+}
+
+fn length(s: &Scenario) -> f64 {
+    drone_buildings::world::scenario_shortest_path(s, 2.0).unwrap().length_m
+}
+
+#[test]
+fn four_quarter_turns_give_the_scenario_back_bit_for_bit() {
+    let shaped = CityParams { shapes: 1.0, ..CityParams::default() };
+    for s in [Scenario::builtin("case1").unwrap(), on_grid(&Scenario::random(4, &shaped).unwrap())] {
+        for step in [90.0, -90.0, 450.0, -270.0] {
+            let mut t = s.clone();
+            for _ in 0..4 {
+                t = t.turned(step).unwrap();
+                assert_eq!(t.buildings.iter().filter(|b| b.polygon.is_none()).count(), s.buildings.iter().filter(|b| b.polygon.is_none()).count());
+            }
+            assert_eq!(t, s, "{step}");
+            assert_eq!(t.to_toml(), s.to_toml(), "{step}"); // the bits, signs of zero included
+        }
+        assert_eq!(s.turned(0.0).unwrap(), s);
+        assert_eq!(s.turned(-720.0).unwrap(), s);
+    }
+    // a quarter turn by hand: case1's 360 x 200 bounds about (180, 100) become [80, 280] x [-80, 280]
+    let t = Scenario::builtin("case1").unwrap().turned(90.0).unwrap();
+    assert_eq!(t.name, "paper-city/case1@turn90");
+    assert_eq!((t.bounds.min, t.bounds.max), ([80.0, -80.0, 0.0], [280.0, 280.0, 12.0]));
+    assert_eq!(t.start, [180.0 - (15.0 - 100.0), 100.0 + (10.0 - 180.0), 0.0]);
+    assert_eq!((t.buildings[0].x0, t.buildings[0].y0, t.buildings[0].x1, t.buildings[0].y1), (200.0, -30.0, 260.0, 10.0));
+    assert_eq!(t.turned(90.0).unwrap().name, "paper-city/case1@turn180");
+    assert_eq!(t.turned(-90.0).unwrap().name, "paper-city/case1");
+    // off the grid the subtraction of the centre rounds: the round trip is within an ulp or two
+    let r = Scenario::random(4, &shaped).unwrap();
+    let back = (0..4).fold(r.clone(), |t, _| t.turned(90.0).unwrap());
+    let worst = r.buildings.iter().zip(&back.buildings).flat_map(|(a, b)| a.vertices().into_iter().zip(b.vertices()))
+        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs())).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "{worst}");
+}
+
+#[test]
+fn turns_keep_the_exact_shortest_length() {
+    let shaped = CityParams { shapes: 0.5, ..CityParams::default() };
+    let cases = [Scenario::builtin("case1").unwrap(), Scenario::builtin("case2").unwrap(), Scenario::random(2, &CityParams::default()).unwrap(), Scenario::random(5, &shaped).unwrap()];
+    for s in &cases {
+        let l = length(s);
+        for q in [90.0, 180.0, 270.0, -90.0] {
+            let t = s.turned(q).unwrap();
+            assert!((length(&t) - l).abs() < 1e-9, "{} {q}: {} vs {l}", s.name, length(&t));
+        }
+        for deg in [17.0, -33.3, 123.4, 200.0] {
+            let t = s.turned(deg).unwrap();
+            assert!(t.buildings.iter().all(|b| b.polygon.is_some()));
+            // the turned coordinates round at 1e-13 m; the path's corners follow them
+            assert!((length(&t) - l).abs() < 1e-6 * l, "{} {deg}: {} vs {l}", s.name, length(&t));
+            // the start-to-target line turned by deg
+            let bearing = |s: &Scenario| (s.target[1] - s.start[1]).atan2(s.target[0] - s.start[0]);
+            let d = (bearing(&t) - bearing(s) - deg.to_radians()).rem_euclid(std::f64::consts::TAU);
+            assert!(d < 1e-9 || std::f64::consts::TAU - d < 1e-9, "{deg}: {d}");
+        }
+    }
+}
+
+#[test]
+fn reversed_swaps_start_and_target_and_keeps_the_length() {
+    for s in [Scenario::builtin("case1").unwrap(), Scenario::builtin("case2").unwrap(), Scenario::random(9, &CityParams { shapes: 1.0, ..CityParams::default() }).unwrap()] {
+        let r = s.reversed().unwrap();
+        assert_eq!(r.name, format!("{}@reversed", s.name));
+        assert_eq!(r.start, [s.target[0], s.target[1], 0.0]);
+        assert_eq!(r.target, [s.start[0], s.start[1], s.cruise_altitude_m]);
+        assert_eq!(r.reversed().unwrap(), s);
+        assert!((length(&r) - length(&s)).abs() < 1e-9, "{}: {} vs {}", s.name, length(&r), length(&s));
+    }
+    // an airborne start: the new start is the old target itself
+    let air = scenario_with(vec![], [10.0, 10.0, 3.0], [150.0, 150.0, 5.0]).unwrap();
+    assert_eq!(air.reversed().unwrap().start, [150.0, 150.0, 5.0]);
+    // a target above a low building: starting on its roof's footprint is refused
+    let roof = scenario_with(vec![Building::new(140.0, 140.0, 160.0, 160.0, 3.0)], [10.0, 10.0, 0.0], [150.0, 150.0, 5.0]).unwrap();
+    let e = roof.reversed().unwrap_err();
+    assert!(matches!(e, Error::Scenario(_)) && e.to_string().contains("t@reversed: start"), "{e}");
+}

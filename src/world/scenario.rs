@@ -355,6 +355,158 @@ impl Scenario {
     }
 }
 
+/// A turn of the plane anticlockwise by an angle about a centre (the math of
+/// [`Scenario::turned`] and of the cities' `turn`). A multiple of 90 degrees is a quarter turn
+/// with the exact (cos, sin) in {0, +-1}: each coordinate is then `centre +- (q - centre')`,
+/// with no product, so boxes stay boxes and no rounding enters beyond the two subtractions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Turn {
+    centre: [f64; 2],
+    /// Quarter turns anticlockwise (0..4) when the angle is a multiple of 90 degrees.
+    quarter: Option<u8>,
+    cos: f64,
+    sin: f64,
+}
+
+impl Turn {
+    /// A turn by `degrees` (finite) about `centre`.
+    pub(crate) fn new(degrees: f64, centre: [f64; 2]) -> Self {
+        let q = degrees / 90.0;
+        if q == q.trunc() {
+            let k = q.rem_euclid(4.0) as u8;
+            let (cos, sin) = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][k as usize];
+            Turn { centre, quarter: Some(k), cos, sin }
+        } else {
+            let r = degrees.to_radians();
+            Turn { centre, quarter: None, cos: r.cos(), sin: r.sin() }
+        }
+    }
+
+    /// The quarter turns (0..4) of a multiple of 90 degrees, `None` for any other angle.
+    pub(crate) fn quarter(&self) -> Option<u8> {
+        self.quarter
+    }
+
+    /// The point turned.
+    pub(crate) fn point(&self, p: [f64; 2]) -> [f64; 2] {
+        let [cx, cy] = self.centre;
+        let (dx, dy) = (p[0] - cx, p[1] - cy);
+        match self.quarter {
+            Some(0) => p,
+            Some(1) => [cx - dy, cy + dx],
+            Some(2) => [cx - dx, cy - dy],
+            Some(3) => [cx + dy, cy - dx],
+            _ => [cx + (self.cos * dx - self.sin * dy), cy + (self.sin * dx + self.cos * dy)],
+        }
+    }
+
+    /// The building turned: a box stays a box under a quarter turn; otherwise its footprint
+    /// becomes the polygon of its turned vertices (still anticlockwise, in the same order).
+    pub(crate) fn building(&self, b: &Building) -> Building {
+        match (&b.polygon, self.quarter) {
+            (None, Some(_)) => {
+                let (a, c) = (self.point([b.x0, b.y0]), self.point([b.x1, b.y1]));
+                Building { x0: a[0].min(c[0]), y0: a[1].min(c[1]), x1: a[0].max(c[0]), y1: a[1].max(c[1]), ..b.clone() }
+            }
+            _ => {
+                let v: Vec<[f64; 2]> = b.vertices().into_iter().map(|p| self.point(p)).collect();
+                Building::prism(&v, b.base_m, b.height_m)
+            }
+        }
+    }
+
+    /// The axis-aligned bounding box of the turned bounds rectangle (z unchanged).
+    pub(crate) fn bounds(&self, b: &Bounds) -> Bounds {
+        let corners = [[b.min[0], b.min[1]], [b.max[0], b.min[1]], [b.max[0], b.max[1]], [b.min[0], b.max[1]]];
+        let mut out = *b;
+        for (i, c) in corners.into_iter().map(|c| self.point(c)).enumerate() {
+            for k in 0..2 {
+                out.min[k] = if i == 0 { c[k] } else { out.min[k].min(c[k]) };
+                out.max[k] = if i == 0 { c[k] } else { out.max[k].max(c[k]) };
+            }
+        }
+        out
+    }
+
+    /// The scenario turned, named `name` (validated again by [`Scenario::new`]).
+    pub(crate) fn scenario(&self, s: &Scenario, name: String) -> Result<Scenario> {
+        let p3 = |p: [f64; 3]| {
+            let q = self.point([p[0], p[1]]);
+            [q[0], q[1], p[2]]
+        };
+        let buildings = s.buildings.iter().map(|b| self.building(b)).collect();
+        Scenario::new(name, self.bounds(&s.bounds), p3(s.start), p3(s.target), s.cruise_altitude_m, buildings)
+    }
+}
+
+/// The name of a scenario turned by `degrees`: a quarter turn folds into a trailing quarter
+/// suffix (`x@turn90` turned by 90 is `x@turn180`, by 270 `x`); any other angle appends
+/// `@turn<degrees>`.
+fn turned_name(name: &str, quarter: Option<u8>, degrees: f64) -> String {
+    let Some(k) = quarter else { return format!("{name}@turn{degrees}") };
+    let (base, before) = match name.rsplit_once("@turn") {
+        Some((b, "90")) => (b, 1),
+        Some((b, "180")) => (b, 2),
+        Some((b, "270")) => (b, 3),
+        _ => (name, 0),
+    };
+    match (before + k) % 4 {
+        0 => base.to_string(),
+        k => format!("{base}@turn{}", 90 * u32::from(k)),
+    }
+}
+
+impl Scenario {
+    /// The centre of the bounds' x-y rectangle, m.
+    pub fn centre(&self) -> [f64; 2] {
+        [0.5 * (self.bounds.min[0] + self.bounds.max[0]), 0.5 * (self.bounds.min[1] + self.bounds.max[1])]
+    }
+
+    /// The whole scenario (buildings, start, target) turned anticlockwise by `degrees` about
+    /// [`Scenario::centre`]; the new bounds are the axis-aligned bounding box of the turned
+    /// bounds rectangle (z unchanged). A multiple of 90 degrees (negative or beyond 360 too) is
+    /// a quarter turn with exact (cos, sin): boxes stay boxes, polygons keep their vertex order.
+    /// Any other angle turns boxes into polygon prisms. The name gets `@turn<degrees>`; quarter
+    /// turns fold into one suffix of 90, 180 or 270 and a whole turn (0, 360, ...) returns the
+    /// scenario unchanged, name included (docs/scenarios.md, "Turned and reversed scenarios").
+    ///
+    /// Four quarter turns give back the scenario bit for bit whenever every coordinate less the
+    /// centre is exact in f64 (coordinates on a grid of 2^-k m, as the paper city's integers);
+    /// otherwise the subtraction rounds (a turn is not one-to-one on all f64s) and the round
+    /// trip is within a few ulps of the bounds' size.
+    pub fn turned(&self, degrees: f64) -> Result<Scenario> {
+        if !degrees.is_finite() {
+            return Err(Error::Config(format!("turned: degrees = {degrees} must be finite")));
+        }
+        let turn = Turn::new(degrees, self.centre());
+        if turn.quarter() == Some(0) {
+            return Ok(self.clone());
+        }
+        turn.scenario(self, turned_name(&self.name, turn.quarter(), degrees))
+    }
+
+    /// The flight the other way: the new start is on the ground under the old target if the
+    /// old start was on the ground (else at the old target), the new target at the old start's
+    /// x-y at the cruise altitude. The name gets `@reversed` (or loses it), so that
+    /// `s.reversed()?.reversed()? == s` for a ground start and a target at cruise altitude. A
+    /// new start inside a building or outside the bounds is an [`Error::Scenario`].
+    pub fn reversed(&self) -> Result<Scenario> {
+        let [sx, sy, sz] = self.start;
+        let [tx, ty, _] = self.target;
+        let start = if sz == 0.0 { [tx, ty, 0.0] } else { self.target };
+        let target = [sx, sy, self.cruise_altitude_m];
+        let name = match self.name.strip_suffix("@reversed") {
+            Some(base) => base.to_string(),
+            None => format!("{}@reversed", self.name),
+        };
+        Scenario::new(name.clone(), self.bounds, start, target, self.cruise_altitude_m, self.buildings.clone())
+            .map_err(|e| match e {
+                Error::Scenario(m) => scen_err(format!("{name}: {m}")),
+                e => e,
+            })
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawBounds {
