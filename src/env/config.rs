@@ -137,6 +137,8 @@ const CITY_KEYS: &[Key] = &[
     key("cruise_altitude", 1.0e5, "m", "cruise and target altitude, below the ceiling (5)"),
     key("setback", 1.0e5, "m", "largest setback of a building from each side of its block, below half of block_min (3)"),
     key("walls", 1.0, "", "probability that the east-west street beside a block is closed by a wall square to the target line (0)"),
+    key("turn", 180.0, "deg", "the whole city turned about its centre by an angle drawn in [-turn, turn]; 180: any start-to-target bearing (0)"),
+    key("shapes", 1.0, "", "probability that a block's building is a rotated rectangle, an L, T or U, a courtyard or a row of houses rather than a box (0)"),
 ];
 const OBS_NOISE_KEYS: &[Key] = &[
     key("position", 1.0e3, "m", "position noise, standard deviation"),
@@ -946,6 +948,8 @@ pub fn city_params(v: &Value) -> Result<CityParams> {
             "cruise_altitude" => &mut p.cruise_altitude_m,
             "setback" => &mut p.setback_max_m,
             "walls" => &mut p.walls,
+            "turn" => &mut p.turn_deg,
+            "shapes" => &mut p.shapes,
             _ => return Err(config_err(format!("unknown city key {k:?}; allowed: {}", names()))),
         };
         *f = n;

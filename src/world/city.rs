@@ -2,13 +2,27 @@
 //! a start on the ground in a street on the west side and a target at cruise altitude on the
 //! east side, reachable under a 2 m clearance (checked with the exact planner).
 //!
+//! Two options break the "fly east between boxes" pattern (docs/scenarios.md, "Procedural
+//! cities"), each drawing its random numbers only when it is on, so that the defaults give the
+//! cities they always gave, bit for bit:
+//!
+//! - `shapes` (a probability): a block's building gets one of [`SHAPE_KINDS`] instead of the
+//!   box: the lot's rectangle rotated by up to +-35 degrees and shrunk to fit, an L (a corner of
+//!   35-65 % cut away), a T, a U, a courtyard (a ring of 2.5-4 m wings open by a 4-8 m gap: a
+//!   dead-end pocket under the 2 m clearance) or a row of 2-5 houses along the long side with
+//!   1.5-4 m gaps (too narrow for the clearance). Every footprint lies in the block after the
+//!   setback, so the streets are as open as without it; lots under 8 m keep the box.
+//! - `turn` (degrees): the city, generated in its local frame as before, turned about its
+//!   centre by an angle drawn in [-turn, turn] (the math of [`Scenario::turned`]); the bounds
+//!   are the bounding box of the turned city rectangle.
+//!
 //! Random numbers come from ChaCha8 seeded with the seed alone, so a seed gives the same city
 //! on every machine and with every rand version.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::scenario::{Bounds, Building, Scenario};
+use super::scenario::{Bounds, Building, Scenario, Turn};
 use crate::error::{Error, Result};
 use super::shortest_path::scenario_shortest_path;
 
@@ -46,6 +60,15 @@ pub struct CityParams {
     /// face square to the west-east target line), making dead ends (0: none). Cities whose
     /// target the walls cut off are redrawn.
     pub walls: f64,
+    /// Largest turn of the whole city about its centre, degrees in [0, 180]: the angle is drawn
+    /// uniformly in [-turn, turn] (180: any direction of the start-to-target line); the bounds
+    /// are the bounding box of the turned city rectangle (0: not turned).
+    #[serde(default)]
+    pub turn_deg: f64,
+    /// Probability that a block's building has a footprint other than a box (0: none): a
+    /// rectangle rotated by up to 35 degrees, an L, T or U, a courtyard or a row of houses.
+    #[serde(default)]
+    pub shapes: f64,
 }
 
 impl Default for CityParams {
@@ -64,6 +87,8 @@ impl Default for CityParams {
             cruise_altitude_m: 5.0,
             setback_max_m: 3.0,
             walls: 0.0,
+            turn_deg: 0.0,
+            shapes: 0.0,
         }
     }
 }
@@ -127,6 +152,12 @@ impl CityParams {
         if !(0.0..=1.0).contains(&self.walls) {
             return bad(format!("walls = {} must be a probability in [0, 1]", self.walls));
         }
+        if !(0.0..=180.0).contains(&self.turn_deg) {
+            return bad(format!("turn = {} must be in [0, 180] degrees", self.turn_deg));
+        }
+        if !(0.0..=1.0).contains(&self.shapes) {
+            return bad(format!("shapes = {} must be a probability in [0, 1]", self.shapes));
+        }
         if !(self.setback_max_m.is_finite() && self.setback_max_m >= 0.0 && 2.0 * self.setback_max_m < self.block_min_m) {
             return bad(format!(
                 "setback = {} must be >= 0 m and less than half of block_min ({} m)",
@@ -169,6 +200,118 @@ fn cut(rng: &mut ChaCha8Rng, size: f64, p: &CityParams) -> (Vec<(f64, f64)>, Vec
     (blocks, streets)
 }
 
+/// The footprint kinds of [`CityParams::shapes`], in the order they are drawn.
+pub const SHAPE_KINDS: [&str; 6] = ["rotated", "L", "T", "U", "courtyard", "row"];
+
+/// Below this lot side (m) a shaped building falls back to the box: the shapes' arms and walls
+/// would be thinner than a few metres.
+const MIN_SHAPED_LOT_M: f64 = 8.0;
+
+/// The building(s) of a shaped lot `[x0, y0, x1, y1]` (inside the block after the setback), of
+/// height `h`: one of [`SHAPE_KINDS`] drawn uniformly, every footprint inside the lot,
+/// anticlockwise and simple.
+fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) {
+    let [ax, ay, bx, by] = lot;
+    let (w, d) = (bx - ax, by - ay);
+    if w.min(d) < MIN_SHAPED_LOT_M {
+        out.push(Building::new(ax, ay, bx, by, h));
+        return;
+    }
+    let kind = rng.random_range(0..SHAPE_KINDS.len());
+    // L, T, U and courtyard: drawn in a local frame [0, lw] x [0, lh], then turned by k quarter
+    // turns into the lot, so that the cut corner, the bar or the opening faces any side
+    let k = rng.random_range(0..4u8);
+    let (lw, lh) = if k % 2 == 0 { (w, d) } else { (d, w) };
+    let place = |q: [f64; 2]| -> [f64; 2] {
+        let p = match k {
+            0 => [ax + q[0], ay + q[1]],
+            1 => [bx - q[1], ay + q[0]],
+            2 => [bx - q[0], by - q[1]],
+            _ => [ax + q[1], by - q[0]],
+        };
+        // bx - (bx - ax) may miss ax by an ulp
+        [p[0].clamp(ax, bx), p[1].clamp(ay, by)]
+    };
+    let prism = |v: &[[f64; 2]]| Building::prism(&v.iter().map(|&q| place(q)).collect::<Vec<_>>(), 0.0, h);
+    let mut u = |lo: f64, hi: f64| rng.random_range(lo..=hi);
+    match SHAPE_KINDS[kind] {
+        "rotated" => {
+            // the lot's rectangle turned by up to +-35 degrees about the lot's centre and shrunk
+            // until its bounding box fits the lot
+            let t = u(-35.0f64, 35.0).to_radians();
+            let (c, s) = (t.cos(), t.sin());
+            let fit = (w / (w * c + d * s.abs())).min(d / (w * s.abs() + d * c)) * 0.999;
+            let (hw, hd) = (0.5 * fit * w, 0.5 * fit * d);
+            let (mx, my) = (0.5 * (ax + bx), 0.5 * (ay + by));
+            let v: Vec<[f64; 2]> = [[-hw, -hd], [hw, -hd], [hw, hd], [-hw, hd]]
+                .iter()
+                .map(|q| [mx + (c * q[0] - s * q[1]), my + (s * q[0] + c * q[1])])
+                .collect();
+            out.push(Building::prism(&v, 0.0, h));
+        }
+        "L" => {
+            let (cx, cy) = (lw * u(0.35, 0.65), lh * u(0.35, 0.65));
+            out.push(prism(&[[0.0, 0.0], [lw, 0.0], [lw, cy], [cx, cy], [cx, lh], [0.0, lh]]));
+        }
+        "T" => {
+            let bar = lh * u(0.45, 0.7);
+            let stem = lw * u(0.3, 0.5);
+            let (a0, a1) = (0.5 * (lw - stem), 0.5 * (lw + stem));
+            out.push(prism(&[[a0, 0.0], [a1, 0.0], [a1, bar], [lw, bar], [lw, lh], [0.0, lh], [0.0, bar], [a0, bar]]));
+        }
+        "U" => {
+            let base = lh * u(0.3, 0.6);
+            let gap = lw * u(0.3, 0.5);
+            let (a0, a1) = (0.5 * (lw - gap), 0.5 * (lw + gap));
+            out.push(prism(&[[0.0, 0.0], [lw, 0.0], [lw, lh], [a1, lh], [a1, base], [a0, base], [a0, lh], [0.0, lh]]));
+        }
+        "courtyard" => {
+            // a ring of wings of thickness t round a yard, open by a narrow gap g (4-8 m: a
+            // dead-end pocket under the 2 m clearance); too small a lot gets the box
+            let (t, g) = (u(2.5, 4.0), u(4.0, 8.0));
+            if lw - 2.0 * t < g + 2.0 || lh - 2.0 * t < 4.0 {
+                out.push(Building::new(ax, ay, bx, by, h));
+                return;
+            }
+            let (g0, g1) = (0.5 * (lw - g), 0.5 * (lw + g));
+            out.push(prism(&[
+                [0.0, 0.0], [lw, 0.0], [lw, lh], [g1, lh], [g1, lh - t], [lw - t, lh - t],
+                [lw - t, t], [t, t], [t, lh - t], [g0, lh - t], [g0, lh], [0.0, lh],
+            ]));
+        }
+        _ => {
+            // a row of 2-5 houses along the lot's long side, gaps of 1.5-4 m between them (too
+            // narrow for the 2 m clearance), each house at least 4 m long
+            let along_x = w >= d;
+            let (long, short) = if along_x { (w, d) } else { (d, w) };
+            let mut n = rng.random_range(2..=5usize);
+            let gaps: Vec<f64> = (0..4).map(|_| rng.random_range(1.5..=4.0)).collect();
+            let depth = short * rng.random_range(0.5..=1.0);
+            let far = rng.random_bool(0.5);
+            let house = |n: usize| (long - gaps[..n - 1].iter().sum::<f64>()) / n as f64;
+            while n > 2 && house(n) < 4.0 {
+                n -= 1;
+            }
+            if house(n) < 4.0 {
+                out.push(Building::new(ax, ay, bx, by, h));
+                return;
+            }
+            let len = house(n);
+            let mut at = 0.0;
+            for i in 0..n {
+                let (s0, s1) = (at, if i + 1 == n { long } else { at + len });
+                let (c0, c1) = if far { (short - depth, short) } else { (0.0, depth) };
+                out.push(if along_x {
+                    Building::new(ax + s0, ay + c0, (ax + s1).min(bx), (ay + c1).min(by), h)
+                } else {
+                    Building::new(ax + c0, ay + s0, (ax + c1).min(bx), (ay + s1).min(by), h)
+                });
+                at = s1 + gaps.get(i).copied().unwrap_or(0.0);
+            }
+        }
+    }
+}
+
 /// A seeded procedural city (see the module docs). The same seed and parameters give the same
 /// scenario on every machine.
 pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
@@ -183,7 +326,13 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
                 if rng.random_bool(p.density) {
                     let s = [0, 1, 2, 3].map(|_| rng.random_range(0.0..=p.setback_max_m));
                     let h = rng.random_range(p.height_min_m..=p.height_max_m);
-                    buildings.push(Building::new(x0 + s[0], y0 + s[1], x1 - s[2], y1 - s[3], h));
+                    let lot = [x0 + s[0], y0 + s[1], x1 - s[2], y1 - s[3]];
+                    // drawn only when asked, so that cities of boxes stay what they were
+                    if p.shapes > 0.0 && rng.random_bool(p.shapes) {
+                        shaped(&mut rng, lot, h, &mut buildings);
+                    } else {
+                        buildings.push(Building::new(lot[0], lot[1], lot[2], lot[3], h));
+                    }
                 }
             }
         }
@@ -217,7 +366,14 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
             p.cruise_altitude_m,
             buildings,
         );
-        let Ok(scenario) = scenario else { continue };
+        let Ok(mut scenario) = scenario else { continue };
+        // the whole city turned about its centre (drawn only when asked)
+        if p.turn_deg > 0.0 {
+            let deg = rng.random_range(-p.turn_deg..=p.turn_deg);
+            let turn = Turn::new(deg, scenario.centre());
+            let Ok(turned) = turn.scenario(&scenario, scenario.name.clone()) else { continue };
+            scenario = turned;
+        }
         if scenario_shortest_path(&scenario, 2.0).is_ok() {
             return Ok(scenario);
         }
@@ -250,6 +406,88 @@ mod tests {
         assert_ne!(random_city(1, &p).unwrap(), random_city(2, &p).unwrap());
     }
 
+    /// FNV-1a (64 bits) of the text: a hash that never changes with the Rust version.
+    fn fnv1a(text: &str) -> u64 {
+        text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    }
+
+    #[test]
+    fn default_cities_are_the_ones_before_turn_and_shapes() {
+        // FNV-1a of to_toml() of the cities of seeds 0..=20, recorded with the generator before
+        // `turn` and `shapes` existed (main at fa7487e, through the Python build)
+        let p = CityParams::default();
+        for (seed, want) in BEFORE.iter().enumerate() {
+            assert_eq!(fnv1a(&random_city(seed as u64, &p).unwrap().to_toml()), *want, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn shaped_lots_hold_every_kind_inside_the_lot_as_valid_polygons() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut seen = [0usize; 6]; // rotated, L, T, U (8 vertices), courtyard, row
+        for _ in 0..600 {
+            let (x0, y0) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            let lot = [x0, y0, x0 + rng.random_range(14.0..45.0), y0 + rng.random_range(14.0..45.0)];
+            let mut out = Vec::new();
+            shaped(&mut rng, lot, 20.0, &mut out);
+            for b in &out {
+                for q in b.vertices() {
+                    assert!(q[0] >= lot[0] && q[0] <= lot[2] && q[1] >= lot[1] && q[1] <= lot[3], "{q:?} outside {lot:?}");
+                }
+                if let Some(v) = &b.polygon {
+                    // valid, already anticlockwise, no repeated vertex: normalising changes nothing
+                    assert_eq!(super::super::polygon::normalize_footprint(v, 1e6).unwrap(), v.to_vec());
+                    assert!(super::super::polygon::signed_area2(v) > 0.0);
+                }
+            }
+            match (out.len(), out[0].polygon.as_ref().map(|v| v.len())) {
+                (1, Some(4)) => seen[0] += 1,
+                (1, Some(6)) => seen[1] += 1,
+                (1, Some(8)) => seen[2] += 1, // T or U
+                (1, Some(12)) => seen[4] += 1,
+                (n, None) if n >= 2 => {
+                    seen[5] += 1;
+                    // the gaps between neighbouring houses are 1.5-4 m
+                    for w in out.windows(2) {
+                        let gap = (w[1].x0 - w[0].x1).max(w[1].y0 - w[0].y1);
+                        assert!((1.5 - 1e-9..=4.0 + 1e-9).contains(&gap), "gap {gap}");
+                    }
+                }
+                _ => {}
+            }
+        }
+        assert!(seen.iter().enumerate().all(|(i, &n)| i == 3 || n > 20), "{seen:?}");
+    }
+
+    #[test]
+    fn turned_and_shaped_cities_are_seeded_reachable_and_inside_their_bounds() {
+        let p = CityParams { turn_deg: 180.0, shapes: 1.0, ..CityParams::default() };
+        for seed in 0..6 {
+            let a = random_city(seed, &p).unwrap();
+            assert_eq!(a, random_city(seed, &p).unwrap());
+            assert!(scenario_shortest_path(&a, 2.0).is_ok());
+            assert!(a.buildings.iter().any(|b| b.polygon.is_some()));
+            for q in a.buildings.iter().flat_map(|b| b.vertices()) {
+                assert!(a.bounds.contains([q[0], q[1], 0.0]), "seed {seed}: {q:?}");
+            }
+        }
+        assert_ne!(random_city(3, &p).unwrap(), random_city(3, &CityParams { turn_deg: 90.0, ..p }).unwrap());
+    }
+
+    #[test]
+    fn bad_turn_and_shapes_are_refused_with_their_range() {
+        for (p, want) in [
+            (CityParams { turn_deg: -1.0, ..CityParams::default() }, "turn = -1 must be in [0, 180]"),
+            (CityParams { turn_deg: 181.0, ..CityParams::default() }, "turn = 181 must be in [0, 180]"),
+            (CityParams { turn_deg: f64::NAN, ..CityParams::default() }, "turn = NaN must be in [0, 180]"),
+            (CityParams { shapes: 1.5, ..CityParams::default() }, "shapes = 1.5 must be a probability in [0, 1]"),
+            (CityParams { shapes: f64::NAN, ..CityParams::default() }, "shapes = NaN must be a probability in [0, 1]"),
+        ] {
+            let e = p.validate().unwrap_err().to_string();
+            assert!(e.contains(want), "{e}");
+        }
+    }
+
     #[test]
     fn too_many_blocks_are_refused_before_anything_is_built() {
         let tiny = CityParams { size_x_m: 1e5, size_y_m: 1e5, block_min_m: 1e-3, block_max_m: 1e-3, ..CityParams::default() };
@@ -262,4 +500,28 @@ mod tests {
         let big = CityParams { size_x_m: side, size_y_m: side, ..CityParams::default() };
         assert!(big.max_blocks() <= MAX_CITY_BLOCKS as f64 && big.validate().is_ok());
     }
+
+    const BEFORE: [u64; 21] = [
+        0xbb31b467117818df,
+        0xec7fd034b8f704cd,
+        0xaab6777bbaf88729,
+        0x8c2009b819b24cea,
+        0x5a2b91f14f494c11,
+        0xc44942469a17fb26,
+        0xb16d12d0a9c2452d,
+        0xbe0fbf3e43ff4b6a,
+        0x40f35420f00cd5a4,
+        0xe6fea59546dfa32c,
+        0xb5ee96758a2d5246,
+        0x25c6a06c6c011cd6,
+        0x469535d38ee512c0,
+        0xeb539fe1fa139917,
+        0xa1644a4b4d092d04,
+        0x1a3b45e0f922986c,
+        0x036a47ac91375acf,
+        0x6824d9db8befd63e,
+        0xc57bf0eb2b9ddbf4,
+        0xd5c9fdc7dc41cff3,
+        0x9897a49a6618c9d6,
+    ];
 }

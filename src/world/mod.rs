@@ -16,7 +16,7 @@ pub(crate) mod seen;
 pub(crate) mod sensor;
 pub(crate) mod shortest_path;
 
-pub use city::{CityParams, MAX_CITY_BLOCKS, random_city};
+pub use city::{CityParams, MAX_CITY_BLOCKS, SHAPE_KINDS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
 pub use geometry::{Rect, dist2, polyline_length};
