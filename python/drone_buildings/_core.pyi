@@ -123,7 +123,16 @@ class Scenario:
         cruise_altitude: float = 5.0,
         setback: float = 3.0,
         walls: float = 0.0,
+        turn: float = 0.0,
+        shapes: float = 0.0,
     ) -> Scenario: ...
+    def turned(self, degrees: float) -> Scenario:
+        """The whole scenario turned anticlockwise by ``degrees`` about the centre of its bounds
+        (bounds: the bounding box of the turned rectangle); multiples of 90 are exact, boxes
+        stay boxes; the name gets ``@turn<degrees>``."""
+    def reversed(self) -> Scenario:
+        """Start and target swapped (start on the ground under the old target for a ground
+        start, target at the cruise altitude); the name gets ``@reversed``."""
     def to_toml(self) -> str: ...
     @property
     def name(self) -> str: ...

@@ -177,7 +177,7 @@ impl PyScenario {
     #[staticmethod]
     #[pyo3(signature = (seed = None, *, size_x = 360.0, size_y = 200.0, density = 0.7, block_min = 20.0,
         block_max = 45.0, street_min = 8.0, street_max = 16.0, height_min = 15.0, height_max = 60.0,
-        ceiling = 12.0, cruise_altitude = 5.0, setback = 3.0, walls = 0.0))]
+        ceiling = 12.0, cruise_altitude = 5.0, setback = 3.0, walls = 0.0, turn = 0.0, shapes = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn random(
         py: Python<'_>,
@@ -195,6 +195,8 @@ impl PyScenario {
         cruise_altitude: f64,
         setback: f64,
         walls: f64,
+        turn: f64,
+        shapes: f64,
     ) -> PyResult<Self> {
         let seed = match seed {
             Some(s) if !s.is_none() => seed_from(s, "seed")?,
@@ -214,9 +216,27 @@ impl PyScenario {
             cruise_altitude_m: cruise_altitude,
             setback_max_m: setback,
             walls,
+            turn_deg: turn,
+            shapes,
         };
         let s = py.detach(|| Scenario::random(seed, &p))?;
         Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// The whole scenario turned anticlockwise by ``degrees`` about the centre of its bounds;
+    /// the bounds become the bounding box of the turned bounds rectangle. A multiple of 90 is
+    /// exact (boxes stay boxes); other angles make boxes polygon prisms. The name gets
+    /// ``@turn<degrees>`` (docs/scenarios.md).
+    fn turned(&self, py: Python<'_>, degrees: f64) -> PyResult<Self> {
+        let s = py.detach(|| self.inner.turned(degrees))?;
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// The flight the other way: start under (or at) the old target, target above the old
+    /// start at the cruise altitude; the name gets ``@reversed``. Raises ``ScenarioError`` when
+    /// the new start is inside a building or outside the bounds.
+    fn reversed(&self) -> PyResult<Self> {
+        Ok(PyScenario { inner: Arc::new(self.inner.reversed()?) })
     }
 
     /// The scenario as TOML text; ``Scenario.from_toml(s.to_toml()) == s``.
