@@ -212,3 +212,16 @@ def test_env_city_keys_reach_the_generator():
     env.reset(seed=3)
     want = Scenario.random(seed=3, turn=90.0, shapes=0.5)
     assert env.unwrapped.scenario == want and want.is_polygon.any()
+
+
+def test_turned_shaped_city_envs_survive_pickle():
+    import pickle
+
+    env = gym.make("DroneBuildings-v0", scenario="random", city={"turn": 45.0, "shapes": 0.7})
+    env.reset(seed=11)
+    back = pickle.loads(pickle.dumps(env))
+    assert back.unwrapped.scenario == env.unwrapped.scenario
+    # the parameters came back too: the next city is the same
+    env.reset(seed=12)
+    back.reset(seed=12)
+    assert back.unwrapped.scenario == env.unwrapped.scenario == Scenario.random(seed=12, turn=45.0, shapes=0.7)

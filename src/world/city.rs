@@ -62,12 +62,14 @@ pub struct CityParams {
     pub walls: f64,
     /// Largest turn of the whole city about its centre, degrees in [0, 180]: the angle is drawn
     /// uniformly in [-turn, turn] (180: any direction of the start-to-target line); the bounds
-    /// are the bounding box of the turned city rectangle (0: not turned).
-    #[serde(default)]
+    /// are the bounding box of the turned city rectangle (0: not turned). This and `shapes` are
+    /// left out of the serde form, so that the env snapshots of cities without them keep their
+    /// bytes; a snapshot stores them beside it (`SourceSnapshot::RandomVaried`).
+    #[serde(skip)]
     pub turn_deg: f64,
     /// Probability that a block's building has a footprint other than a box (0: none): a
     /// rectangle rotated by up to 35 degrees, an L, T or U, a courtyard or a row of houses.
-    #[serde(default)]
+    #[serde(skip)]
     pub shapes: f64,
 }
 

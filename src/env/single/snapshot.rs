@@ -64,14 +64,19 @@ fn bad(msg: impl std::fmt::Display) -> Error {
 #[derive(Serialize, Deserialize)]
 pub(crate) enum SourceSnapshot<'a> {
     Fixed(Cow<'a, Scenario>),
+    /// Cities without `turn` and `shapes` (left out of `CityParams`'s serde form, so that these
+    /// keep the bytes they had before the two existed).
     Random(CityParams),
+    /// Cities with them: the parameters, then (turn_deg, shapes).
+    RandomVaried(CityParams, [f64; 2]),
 }
 
 impl<'a> SourceSnapshot<'a> {
     pub(crate) fn of(source: &'a ScenarioSource) -> Self {
         match source {
             ScenarioSource::Fixed(s, _) => SourceSnapshot::Fixed(Cow::Borrowed(s.as_ref())),
-            ScenarioSource::Random(p) => SourceSnapshot::Random(*p),
+            ScenarioSource::Random(p) if p.turn_deg == 0.0 && p.shapes == 0.0 => SourceSnapshot::Random(*p),
+            ScenarioSource::Random(p) => SourceSnapshot::RandomVaried(*p, [p.turn_deg, p.shapes]),
         }
     }
 
@@ -84,6 +89,11 @@ impl<'a> SourceSnapshot<'a> {
                 ScenarioSource::fixed(s)
             }
             SourceSnapshot::Random(p) => {
+                p.validate().map_err(bad)?;
+                ScenarioSource::Random(p)
+            }
+            SourceSnapshot::RandomVaried(p, [turn_deg, shapes]) => {
+                let p = CityParams { turn_deg, shapes, ..p };
                 p.validate().map_err(bad)?;
                 ScenarioSource::Random(p)
             }
