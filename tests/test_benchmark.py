@@ -16,6 +16,7 @@ from drone_buildings import ConfigError, Scenario, benchmark
 from drone_buildings.benchmark import protocol as sp
 from drone_buildings.benchmark import tiles
 from drone_buildings.cli import main as cli_main
+from drone_buildings.config import named_tiles
 from drone_buildings.evaluate.records import RESULTS_JSONL
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -72,11 +73,14 @@ def test_no_test_tile_or_map_appears_in_training_or_validation():
     assert x_test > x_train
     # the paper city is in no training entry (it is a test split)
     paper = _keys(Scenario.builtin("case1"))
-    for entry in benchmark.train_env_kwargs(16)["scenario"]:
-        if isinstance(entry, Scenario):
-            assert not _keys(entry) & paper and not _keys(entry) & {k for t in test_tiles for k in _keys(benchmark.tile(*t))}
-        else:
-            assert entry == "random"
+    test_keys = {k for t in test_tiles for k in _keys(benchmark.tile(*t))}
+    entries = benchmark.train_env_kwargs(16)["scenario"]
+    assert entries.count("random") == 12
+    for entry in entries:
+        if entry != "random":  # a training tile, by name
+            s = named_tiles(entry)
+            assert isinstance(s, Scenario) and not _keys(s) & paper and not _keys(s) & test_keys
+            assert tuple(int(x) for x in entry.split("/")[1][1:].split("c")) in train.tiles
 
 
 def test_tiles_are_cut_as_documented():
