@@ -173,10 +173,10 @@ class _EnvArguments(TypedDict, total=False):
     success_reward: float
     crash_penalty: float
     wind: Sequence[float] | dict[str, Any] | None
-    drag: float | dict[str, float] | None
-    randomize: float | dict[str, float] | None
-    motor_tau: float | None
-    obs_noise: dict[str, float] | None
+    drag: float | tuple[float, float] | dict[str, float | tuple[float, float]] | None
+    randomize: float | tuple[float, float] | dict[str, float | tuple[float, float]] | None
+    motor_tau: float | tuple[float, float] | None
+    obs_noise: dict[str, float | tuple[float, float]] | None
     observation: Literal["state", "egocentric"]
     seen_patch: int
     velocity_frame: Literal["world", "body", "yaw_hold"]
@@ -283,6 +283,8 @@ class CoreEnv:
     def saturated_steps(self) -> int: ...
     @property
     def realism(self) -> dict[str, Any]: ...
+    @property
+    def draws_realism(self) -> bool: ...
 
 @final
 class CoreVecEnv:
@@ -315,6 +317,9 @@ class CoreVecEnv:
         dict[str, npt.NDArray[Any]],
     ]: ...
     def infos(self) -> dict[str, npt.NDArray[Any]]: ...
+    def realism(self) -> list[dict[str, Any]]: ...
+    @property
+    def draws_realism(self) -> bool: ...
     def vector_infos(
         self, mask: npt.NDArray[np.bool_], no_collision: npt.NDArray[np.object_]
     ) -> dict[str, npt.NDArray[Any]]: ...

@@ -71,6 +71,9 @@ class DroneBuildingsVecEnv(VecEnv):
         if self._picture is not None:
             self._picture.record(obs, restarted=True)
         self.reset_infos = [{} for _ in range(self.num_envs)]
+        if self._core.draws_realism:
+            # each env's realism drawn for this episode, as a single env's reset info has it
+            self.reset_infos = [{"realism": r} for r in self._core.realism()]
         if self._depth:
             return {"state": obs, "depth": self._core.depth_images()}
         return obs

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
-use super::single::{Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot, decode_with_sensors, encode, with_sensors};
+use super::single::{DrawSection, Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot, decode_with_sections, encode, with_sections};
 use super::termination::Collision;
 use crate::error::{Error, Result};
 
@@ -389,18 +389,22 @@ impl VecEnv {
             final_obs: Cow::Borrowed(&self.final_obs),
             rows: Cow::Borrowed(&self.rows),
         };
-        with_sensors(encode(&snap, VEC_SNAPSHOT_TAG), SensorSection::of(first.config(), self.envs.iter()))
+        let (sensors, draws) = (SensorSection::of(first.config(), self.envs.iter()), DrawSection::of(first.config(), self.envs.iter()));
+        with_sections(encode(&snap, VEC_SNAPSHOT_TAG), sensors, draws)
     }
 
     /// A batch from [`VecEnv::snapshot`]'s bytes, stepped by `num_threads` threads (`None`: as
     /// many as the snapshot's batch had; the results do not depend on it).
     pub fn from_snapshot(bytes: &[u8], num_threads: Option<usize>) -> Result<VecEnv> {
-        let (snap, sensors): (VecSnapshot<'_>, _) = decode_with_sensors(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
+        let (snap, sensors, draws): (VecSnapshot<'_>, _, _) = decode_with_sections(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
         let bad = |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
         let n = snap.envs.len();
         let mut cfg = snap.cfg.into_owned();
         if let Some(s) = &sensors {
             s.configure(&mut cfg);
+        }
+        if let Some(d) = &draws {
+            d.configure(&mut cfg);
         }
         let sources = snap.sources.into_iter().map(|s| s.into_source()).collect::<Result<Vec<_>>>()?;
         let mut v = VecEnv::with_sources(cfg, sources, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
@@ -410,7 +414,7 @@ impl VecEnv {
             return Err(bad(format!("buffers of the wrong size for {n} envs")));
         }
         for (i, (env, ep)) in v.envs.iter_mut().zip(snap.envs).enumerate() {
-            env.restore_episode(ep)?;
+            env.restore_episode(ep, draws.as_ref().map(|d| d.state(i)).transpose()?)?;
             if let Some(s) = &sensors {
                 s.restore_frame(i, env)?;
             }

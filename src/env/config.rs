@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use super::action::ActionType;
 use super::observation::{ObservationKind, ObservationLayout};
-use super::realism::Realism;
+use super::realism::{Drawn, Realism, RealismDraws};
 use super::sensors::{DepthCamera, LidarRings, camera_from, rings_allowed, rings_from};
 use super::task::{MAX_TARGET_DISTANCE_M, ProgressKind, StartKind, Task, VelocityFrame};
 use crate::error::{Error, Result, config_err};
@@ -52,6 +52,8 @@ pub enum Kind {
     Options { keys: &'static [Key], scalar: Scalar },
     /// A finite number in `(min, max]`, or a range `(low, high)` with `min < low <= high <= max`.
     Range { min: f64, max: f64 },
+    /// A finite number in `[min, max]`, or a range `(low, high)` within it drawn per episode.
+    Drawn { min: f64, max: f64 },
     /// Lidar rings: a sequence of elevations, or a dict of elevations, rays and frame
     /// (super::sensors).
     Rings,
@@ -111,6 +113,7 @@ const WIND_KEYS: &[Key] = &[
     Key { name: "velocity", min: -100.0, max: 100.0, vector: true, unit: "m/s", help: "steady wind (wx, wy, wz), world frame" },
     key("gust", 50.0, "m/s", "gust intensity: standard deviation of an Ornstein-Uhlenbeck process on x and y (half on z)"),
     key("gust_tau", 1.0e4, "s", "gust correlation time (2 s when gusts are on and this is 0)"),
+    key("speed", WIND_SPEED_MAX, "m/s", "a horizontal steady wind of this speed, its direction drawn uniformly per episode; not with velocity"),
 ];
 const DRAG_KEYS: &[Key] = &[
     key("linear", 100.0, "N s/m", "translational drag, force -k (v - wind)"),
@@ -191,7 +194,7 @@ pub const ARGUMENTS: &[Argument] = &[
         help: "air drag: a translational coefficient, or a dict of its keys" },
     Argument { name: "randomize", kind: Kind::Options { keys: RANDOMIZE_KEYS, scalar: Scalar::SetsAll }, optional: true, default: DefaultValue::None, unit: "",
         help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys" },
-    Argument { name: "motor_tau", kind: number(0.0, 10.0), optional: true, default: DefaultValue::None, unit: "s",
+    Argument { name: "motor_tau", kind: Kind::Drawn { min: 0.0, max: 10.0 }, optional: true, default: DefaultValue::None, unit: "s",
         help: "first-order rotor lag time constant" },
     Argument { name: "obs_noise", kind: Kind::Options { keys: OBS_NOISE_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
         help: "Gaussian observation noise, a dict of its keys" },
@@ -224,6 +227,13 @@ pub const ARGUMENTS: &[Argument] = &[
     Argument { name: "render_view", kind: Kind::Choice(&RENDER_VIEWS), optional: false, default: DefaultValue::Str("top"), unit: "",
         help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md" },
 ];
+
+/// The realism arguments, whose numbers may each be a range `(low, high)` drawn per episode
+/// (the vector `wind["velocity"]` excepted).
+pub const DRAWN_ARGUMENTS: [&str; 5] = ["wind", "drag", "randomize", "motor_tau", "obs_noise"];
+
+/// What a range of a realism number allows, for the texts and errors.
+const RANGE_TEXT: &str = "a range (low, high) within it drawn uniformly per episode";
 
 /// The views of `render_mode`'s picture (the `render_view` argument), the default first.
 pub const RENDER_VIEWS: [&str; 3] = ["top", "chase", "orbit"];
@@ -311,6 +321,7 @@ impl Kind {
     fn admits(&self, v: f64) -> bool {
         match *self {
             Kind::Number { min, max, above_min } => v.is_finite() && v <= max && if above_min { v > min } else { v >= min },
+            Kind::Drawn { min, max } => v.is_finite() && (min..=max).contains(&v),
             _ => false,
         }
     }
@@ -342,17 +353,24 @@ impl Argument {
                     format!("a finite number from {} to {}{unit}", num(min), num(max))
                 }
             }
+            Kind::Drawn { min, max } => {
+                let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+                format!("a finite number from {} to {}{unit}, or {RANGE_TEXT}", num(min), num(max))
+            }
             Kind::Rings => rings_allowed().trim_end_matches(", or None").to_string(),
             Kind::Range { min, max } => {
                 format!("a distance above {} and at most {} {u}, or a range (low, high) within it", num(min), num(max), u = self.unit)
             }
             Kind::Options { keys, scalar } => {
                 let names: Vec<&str> = keys.iter().map(|k| k.name).collect();
-                let dict = format!("a dict of {}", names.join(", "));
+                let mut dict = format!("a dict of {}", names.join(", "));
+                if DRAWN_ARGUMENTS.contains(&self.name) {
+                    dict += &format!(" (each number, or {RANGE_TEXT})");
+                }
                 match scalar {
                     Scalar::Refused => dict,
-                    Scalar::Sets(k) => format!("a number (sets {}), or {dict}", k.join(", ")),
-                    Scalar::SetsAll => format!("a number (sets every key), or {dict}"),
+                    Scalar::Sets(k) => format!("a number or a range (sets {}), or {dict}", k.join(", ")),
+                    Scalar::SetsAll => format!("a number or a range (sets every key), or {dict}"),
                     Scalar::Vector(k) => format!("a vector (x, y) or (x, y, z) (sets {k}), or {dict}"),
                 }
             }
@@ -369,8 +387,13 @@ impl Argument {
             }
             Kind::Int { .. } | Kind::Rate => "int".to_string(),
             Kind::Number { .. } => "float".to_string(),
-            Kind::Range { .. } => "float | tuple[float, float]".to_string(),
+            Kind::Range { .. } | Kind::Drawn { .. } => "float | tuple[float, float]".to_string(),
             Kind::Rings => "Sequence[float] | dict[str, Any]".to_string(),
+            Kind::Options { scalar, .. } if DRAWN_ARGUMENTS.contains(&self.name) => match scalar {
+                Scalar::Refused => "dict[str, float | tuple[float, float]]".to_string(),
+                Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
+                _ => "float | tuple[float, float] | dict[str, float | tuple[float, float]]".to_string(),
+            },
             Kind::Options { scalar, .. } => match scalar {
                 Scalar::Refused => "dict[str, float]".to_string(),
                 Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
@@ -385,7 +408,7 @@ impl Argument {
     pub fn refuse(&self, v: &Value) -> Error {
         match self.kind {
             Kind::Rate => config_err(format!("{} = {v} must divide the physics rate {PHYSICS_HZ} Hz ({})", self.name, rate_list())),
-            Kind::Int { .. } | Kind::Number { .. } | Kind::Range { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
+            Kind::Int { .. } | Kind::Number { .. } | Kind::Range { .. } | Kind::Drawn { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
             _ => config_err(format!("{} = {v}; allowed: {}", self.name, self.allowed())),
         }
     }
@@ -441,6 +464,11 @@ pub struct EnvConfig {
     /// The depth camera (default `None`); not in the serde form, as `lidar_rings`.
     #[serde(skip)]
     pub depth_camera: Option<DepthCamera>,
+    /// The realism numbers drawn per episode (default `None`: every one fixed, `realism`'s);
+    /// `realism` then holds each drawn field at its low bound. Not in the serde form: snapshots
+    /// carry it in a section of its own, only when there is one (single::snapshot).
+    #[serde(skip)]
+    pub realism_draws: Option<RealismDraws>,
 }
 
 impl Default for EnvConfig {
@@ -467,6 +495,7 @@ impl Default for EnvConfig {
             stall_s: None,
             lidar_rings: None,
             depth_camera: None,
+            realism_draws: None,
         }
     }
 }
@@ -482,7 +511,7 @@ impl EnvConfig {
             let bad = match (arg.kind, self.field(arg.name)) {
                 (Kind::Int { min, max }, Some(Value::Int(v))) if !(min as i128..=max as i128).contains(&v) => Some(Value::Int(v)),
                 (Kind::Rate, Some(Value::Int(v))) if v <= 0 || PHYSICS_HZ as i128 % v != 0 => Some(Value::Int(v)),
-                (Kind::Number { .. }, Some(Value::Float(v))) if !arg.kind.admits(v) => Some(Value::Float(v)),
+                (Kind::Number { .. } | Kind::Drawn { .. }, Some(Value::Float(v))) if !arg.kind.admits(v) => Some(Value::Float(v)),
                 _ => None,
             };
             if let Some(v) = bad {
@@ -491,6 +520,9 @@ impl EnvConfig {
         }
         self.params.validate()?;
         self.realism.validated()?;
+        if let Some(d) = &self.realism_draws {
+            check_draws(d, &self.realism)?;
+        }
         self.task.validate()?;
         if self.velocity_frame != VelocityFrame::World && self.action_type != ActionType::Velocity {
             return Err(config_err(format!(
@@ -678,7 +710,7 @@ pub(crate) fn check_realism(r: &Realism) -> Result<()> {
                     }
                 }
             }
-            Kind::Number { .. } if arg.name == "motor_tau" => {
+            Kind::Drawn { .. } if arg.name == "motor_tau" => {
                 let v = r.motor_tau_s;
                 if !arg.kind.admits(v) {
                     return Err(arg.refuse(&Value::Float(v)));
@@ -689,6 +721,108 @@ pub(crate) fn check_realism(r: &Realism) -> Result<()> {
     }
     Ok(())
 }
+
+/// The range a realism number allows and its unit: `key` of the group `arg`, or `motor_tau`
+/// (the key `""`); `None` for anything else, the vector `wind["velocity"]` and the wind's
+/// `speed` (which has no field) included.
+fn drawn_bounds(arg: &str, key: &str) -> Option<(f64, f64, &'static str)> {
+    let a = argument(arg).filter(|a| DRAWN_ARGUMENTS.contains(&a.name))?;
+    match a.kind {
+        Kind::Drawn { min, max } if key.is_empty() => Some((min, max, a.unit)),
+        Kind::Options { keys, .. } => keys
+            .iter()
+            .find(|k| k.name == key && !k.vector && realism_field(&mut Realism::default(), arg, key).is_some())
+            .map(|k| (k.min, k.max, k.unit)),
+        _ => None,
+    }
+}
+
+/// The position of `arg[key]` in the table (the order ranges are drawn in).
+fn table_order(arg: &str, key: &str) -> usize {
+    let mut i = 0;
+    for a in ARGUMENTS {
+        match a.kind {
+            Kind::Options { keys, .. } => {
+                for k in keys {
+                    if a.name == arg && k.name == key {
+                        return i;
+                    }
+                    i += 1;
+                }
+            }
+            _ => {
+                if a.name == arg {
+                    return i;
+                }
+                i += 1;
+            }
+        }
+    }
+    i
+}
+
+/// A range `(low, high)` for `what`, within `[min, max]`; the error names `what`, the value
+/// and what is allowed.
+fn range_of(what: &str, v: &Value, min: f64, max: f64, unit: &str) -> Result<(f64, f64)> {
+    match v {
+        Value::Vector(x) if x.len() == 2 && x.iter().all(|b| b.is_finite() && (min..=max).contains(b)) && x[0] <= x[1] => Ok((x[0], x[1])),
+        _ => {
+            let u = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+            Err(config_err(format!(
+                "{what} = {v} must be a finite number from {} to {}{u}, or a range (low, high) with {} <= low <= high <= {}, drawn uniformly per episode",
+                num(min), num(max), num(min), num(max)
+            )))
+        }
+    }
+}
+
+/// Sets the realism number `arg[key]` (`what` in errors) from `v`: a number (checked with the
+/// rest, `check_realism`), or a range `(low, high)` (checked here) drawn per episode, its field
+/// at `low`.
+fn set_drawn(r: &mut Realism, draws: &mut RealismDraws, arg: &str, key: &str, what: &str, v: &Value) -> Result<()> {
+    let (min, max, unit) = drawn_bounds(arg, key).expect("a realism number of the table");
+    let field = realism_field(r, arg, key).expect("every key of the table has a field");
+    match v {
+        Value::Int(_) | Value::Float(_) => *field = v.number().expect("a number"),
+        _ => {
+            let (low, high) = range_of(what, v, min, max, unit)?;
+            *field = low;
+            draws.ranges.retain(|d| !(d.arg == arg && d.key == key));
+            draws.ranges.push(Drawn { arg: arg.to_string(), key: key.to_string(), low, high });
+        }
+    }
+    Ok(())
+}
+
+/// Checks the ranges drawn per episode against the table and the configuration's options
+/// (each drawn field at its range's low bound; the wind's speed not with a fixed wind). The
+/// error names the argument and key, the range and what is allowed.
+pub(crate) fn check_draws(d: &RealismDraws, base: &Realism) -> Result<()> {
+    for x in &d.ranges {
+        let what = if x.key.is_empty() { x.arg.clone() } else { format!("{}[{:?}]", x.arg, x.key) };
+        let Some((min, max, unit)) = drawn_bounds(&x.arg, &x.key) else {
+            return Err(config_err(format!("{what} cannot be drawn per episode; allowed: the numbers of {}", DRAWN_ARGUMENTS.join(", "))));
+        };
+        range_of(&what, &Value::Vector(vec![x.low, x.high]), min, max, unit)?;
+        if realism_field(&mut base.clone(), &x.arg, &x.key).map(|f| *f) != Some(x.low) {
+            return Err(config_err(format!("{what}: the configuration's value is not its range's low bound {}", py_float(x.low))));
+        }
+    }
+    if let Some((lo, hi)) = d.wind_speed_mps {
+        range_of("wind[\"speed\"]", &Value::Vector(vec![lo, hi]), 0.0, WIND_SPEED_MAX, "m/s")?;
+        if base.wind_mps.iter().any(|w| *w != 0.0) {
+            return Err(config_err(format!("{SPEED_WITH_VELOCITY}; got velocity {:?}", base.wind_mps)));
+        }
+    }
+    Ok(())
+}
+
+/// Largest wind `speed`, m/s (the `speed` row of the wind's keys).
+const WIND_SPEED_MAX: f64 = 100.0;
+
+/// The error's text for a wind given both a `speed` and a `velocity`.
+const SPEED_WITH_VELOCITY: &str =
+    "wind: give speed (a horizontal wind, its direction drawn per episode) or velocity (a fixed wind), not both";
 
 /// A number for `what`, or the error saying it must be one.
 fn number_of(what: &str, v: &Value) -> Result<f64> {
@@ -712,8 +846,9 @@ pub fn resolve_scenario(v: &Value) -> Result<ScenarioChoice> {
     }
 }
 
-/// Sets a realism group `arg` (wind, drag, randomize, obs_noise) from its value.
-fn set_options(r: &mut Realism, arg: &Argument, keys: &[Key], scalar: Scalar, v: &Value) -> Result<()> {
+/// Sets a realism group `arg` (wind, drag, randomize, obs_noise) from its value; a number given
+/// as a range goes into `draws`.
+fn set_options(r: &mut Realism, draws: &mut RealismDraws, arg: &Argument, keys: &[Key], scalar: Scalar, v: &Value) -> Result<()> {
     let names = || keys.iter().map(|k| k.name).collect::<Vec<_>>().join(", ");
     let vector = |r: &mut Realism, what: String, v: &Value| -> Result<()> {
         match v {
@@ -734,10 +869,20 @@ fn set_options(r: &mut Realism, arg: &Argument, keys: &[Key], scalar: Scalar, v:
                 let what = format!("{}[{k:?}]", arg.name);
                 if key.vector {
                     vector(r, what, x)?;
+                } else if arg.name == "wind" && k == "speed" {
+                    let (lo, hi) = match x.number() {
+                        Some(n) => range_of(&what, &Value::Vector(vec![n, n]), key.min, key.max, key.unit).map_err(|_| {
+                            config_err(format!("{what} = {x} must be a finite number from 0 to {} m/s, or a range (low, high) within it", num(key.max)))
+                        })?,
+                        None => range_of(&what, x, key.min, key.max, key.unit)?,
+                    };
+                    draws.wind_speed_mps = Some((lo, hi));
                 } else {
-                    let n = number_of(&what, x)?;
-                    *realism_field(r, arg.name, k).expect("every key of the table has a field") = n;
+                    set_drawn(r, draws, arg.name, k, &what, x)?;
                 }
+            }
+            if d.iter().any(|(k, _)| k == "speed") && d.iter().any(|(k, _)| k == "velocity") {
+                return Err(config_err(format!("{} = {v}: {SPEED_WITH_VELOCITY}", arg.name)));
             }
             Ok(())
         }
@@ -745,16 +890,14 @@ fn set_options(r: &mut Realism, arg: &Argument, keys: &[Key], scalar: Scalar, v:
             Scalar::Vector(_) => vector(r, arg.name.to_string(), v),
             Scalar::Refused => Err(config_err(format!("{} must be a dict of {}; got {v}", arg.name, names()))),
             Scalar::Sets(ks) => {
-                let n = number_of(arg.name, v)?;
                 for k in ks {
-                    *realism_field(r, arg.name, k).expect("every key of the table has a field") = n;
+                    set_drawn(r, draws, arg.name, k, arg.name, v)?;
                 }
                 Ok(())
             }
             Scalar::SetsAll => {
-                let n = number_of(arg.name, v)?;
                 for k in keys {
-                    *realism_field(r, arg.name, k.name).expect("every key of the table has a field") = n;
+                    set_drawn(r, draws, arg.name, k.name, arg.name, v)?;
                 }
                 Ok(())
             }
@@ -773,6 +916,7 @@ impl EnvArguments {
         let mut render_view = RENDER_VIEWS[0];
         let mut steps = None;
         let mut city: Option<&Value> = None;
+        let mut draws = RealismDraws::default();
         for (name, v) in values {
             let Some(arg) = argument(name) else {
                 let mut allowed: Vec<&str> = ARGUMENTS.iter().map(|a| a.name).collect();
@@ -821,7 +965,7 @@ impl EnvArguments {
                 "effort_weight" => cfg.effort_weight = float()?,
                 "success_reward" => cfg.success_reward = float()?,
                 "crash_penalty" => cfg.crash_penalty = float()?,
-                "motor_tau" => cfg.realism.motor_tau_s = number_of(name, v)?,
+                "motor_tau" => set_drawn(&mut cfg.realism, &mut draws, name, "", name, v)?,
                 "render_mode" => render_mode = Some(choice()?),
                 "render_view" => render_view = choice()?,
                 "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
@@ -837,11 +981,13 @@ impl EnvArguments {
                 "lidar_rings" => cfg.lidar_rings = Some(rings_from(v)?),
                 "depth_camera" => cfg.depth_camera = Some(camera_from(v)?),
                 _ => match arg.kind {
-                    Kind::Options { keys, scalar } => set_options(&mut cfg.realism, arg, keys, scalar, v)?,
+                    Kind::Options { keys, scalar } => set_options(&mut cfg.realism, &mut draws, arg, keys, scalar, v)?,
                     _ => unreachable!("argument {name} has no conversion"),
                 },
             }
         }
+        draws.ranges.sort_by_key(|d| table_order(&d.arg, &d.key));
+        cfg.realism_draws = (!draws.is_empty()).then_some(draws);
         cfg.validate()?;
         if let Some(n) = steps {
             if cfg.max_episode_s.is_some() {
@@ -1021,7 +1167,12 @@ mod tests {
                     continue;
                 }
                 for k in keys {
-                    assert!(k.vector || realism_field(&mut Realism::default(), arg.name, k.name).is_some(), "{}.{}", arg.name, k.name);
+                    // the wind's speed has no field: it is drawn into the wind's velocity
+                    let speed = arg.name == "wind" && k.name == "speed";
+                    assert!(k.vector || speed || realism_field(&mut Realism::default(), arg.name, k.name).is_some(), "{}.{}", arg.name, k.name);
+                    if !(k.vector || speed) {
+                        assert_eq!(drawn_bounds(arg.name, k.name), Some((k.min, k.max, k.unit)), "{}.{}", arg.name, k.name);
+                    }
                 }
             }
         }

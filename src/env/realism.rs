@@ -2,6 +2,11 @@
 //! wind with gusts acting through air drag, parameter randomisation per episode, first-order
 //! rotor lag, and observation noise with lidar dropout. Every random draw comes from the
 //! episode's own ChaCha8 stream, so an episode stays a pure function of its seed and actions.
+//!
+//! Any of the numbers may instead be a range drawn per episode ([`RealismDraws`], domain
+//! randomisation, docs/robustness.md): the episode then runs on its own [`Realism`], drawn at
+//! reset from a stream of its own ([`DRAW_STREAM`]), so that an env without ranges draws
+//! nothing new and stays bit for bit what it was.
 
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
@@ -68,6 +73,84 @@ impl Realism {
             self.drag_linear = DEFAULT_DRAG_LINEAR;
         }
         Ok(self)
+    }
+}
+
+/// Xored into the reset seed to seed the stream the per-episode realism is drawn from: a stream
+/// apart from the env's own and the realism state's, which then draw exactly what they draw
+/// with fixed values ("REALISM1" in ASCII).
+pub const DRAW_STREAM: u64 = 0x5245_414c_4953_4d31;
+
+/// A realism number drawn per episode, uniformly in `[low, high]`: the field behind `key` of
+/// the group `arg` (`super::config::realism_field`; `motor_tau` has the key `""`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Drawn {
+    pub arg: String,
+    pub key: String,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// The realism numbers drawn per episode: the ranges, in the table's order (src/env/config.rs)
+/// whatever order they were given in, and the wind's `speed` (a horizontal wind whose
+/// direction is drawn too). The configuration's [`Realism`] holds each drawn field at its low
+/// bound.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct RealismDraws {
+    pub ranges: Vec<Drawn>,
+    /// The wind's speed, m/s, `(low, high)` (a number `s` is `(s, s)`); its direction uniform
+    /// in `[0, 2 pi)` from the x axis.
+    pub wind_speed_mps: Option<(f64, f64)>,
+}
+
+impl RealismDraws {
+    pub fn is_empty(&self) -> bool {
+        self.ranges.is_empty() && self.wind_speed_mps.is_none()
+    }
+
+    /// One episode's options before the defaults are filled: `base` with every range drawn,
+    /// `low + (high - low) * u` for `u` uniform in [0, 1) from `unit` (one `u` per range in
+    /// order, then the wind's speed and direction), so that a range `(x, x)` gives `x` exactly.
+    pub fn draw(&self, base: &Realism, mut unit: impl FnMut() -> f64) -> Realism {
+        let mut r = *base;
+        for d in &self.ranges {
+            let u = unit();
+            if let Some(f) = super::config::realism_field(&mut r, &d.arg, &d.key) {
+                *f = d.low + (d.high - d.low) * u;
+            }
+        }
+        if let Some((lo, hi)) = self.wind_speed_mps {
+            let speed = lo + (hi - lo) * unit();
+            let (sin, cos) = (std::f64::consts::TAU * unit()).sin_cos();
+            r.wind_mps = [speed * cos, speed * sin, 0.0];
+        }
+        r
+    }
+
+    /// Whether `raw` is what [`RealismDraws::draw`] can give from `base`: each drawn field within
+    /// its range, the wind of its speed range and horizontal, every other field `base`'s (a
+    /// restored snapshot's check).
+    pub fn admits(&self, base: &Realism, raw: &Realism) -> bool {
+        let mut want = *base;
+        let mut copy = *raw;
+        for d in &self.ranges {
+            let Some(v) = super::config::realism_field(&mut copy, &d.arg, &d.key).map(|v| *v) else { return false };
+            if !(d.low..=d.high).contains(&v) {
+                return false;
+            }
+            if let Some(f) = super::config::realism_field(&mut want, &d.arg, &d.key) {
+                *f = v;
+            }
+        }
+        if let Some((lo, hi)) = self.wind_speed_mps {
+            let w = raw.wind_mps;
+            let speed = w[0].hypot(w[1]);
+            if !(w[2] == 0.0 && speed >= lo * (1.0 - 1e-12) && speed <= hi * (1.0 + 1e-12)) {
+                return false;
+            }
+            want.wind_mps = w;
+        }
+        want == *raw
     }
 }
 

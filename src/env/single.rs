@@ -14,7 +14,7 @@ use super::config::EnvConfig;
 use super::observation::{ObservationKind, ObservationLayout, SEEN_MAP_CELL_M, STATE_LEN, write_egocentric};
 use super::task::{CLEARANCE_TERM_M, ProgressKind, STALL_PROGRESS_M, StartKind, TASK_PATH_CLEARANCE_M, Task, VelocityFrame};
 use super::onboard::{AttitudeController, ControllerConfig, Gains, VelocityController};
-use super::realism::RealismState;
+use super::realism::{DRAW_STREAM, Realism, RealismState};
 use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w};
@@ -24,7 +24,7 @@ use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, N
 
 mod snapshot;
 
-pub(crate) use snapshot::{EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sensors, encode, with_sensors};
+pub(crate) use snapshot::{DrawSection, EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sections, encode, with_sections};
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
 
 /// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
@@ -105,6 +105,15 @@ impl ResetRng {
     }
 }
 
+/// The per-episode draw of the realism options (an env whose configuration has ranges): the
+/// draws' own stream, seeded from the reset seed xor [`DRAW_STREAM`] and kept as
+/// [`ResetRng`] is, and this episode's draw before the defaults are filled.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct DrawState {
+    rng: ResetRng,
+    raw: Realism,
+}
+
 /// One DroneBuildings environment.
 #[derive(Debug, Clone)]
 pub struct Env {
@@ -121,8 +130,11 @@ pub struct Env {
     /// The held action, clipped to [-1, 1] (set-points for attitude / velocity actions).
     action: [f64; 4],
     inner: Option<Box<InnerLoops>>,
-    /// Realism options' state (boxed: envs with every option off carry none).
+    /// Realism options' state (boxed: envs with every option off carry none; with ranges, none
+    /// in an episode whose draw has every option off).
     realism: Option<Box<RealismState>>,
+    /// The per-episode draw of the realism options (boxed: envs without ranges carry none).
+    draws: Option<Box<DrawState>>,
     /// The sensors' directions and the camera's geometry, shared (per-env memory).
     rays: Arc<Rays>,
     /// The depth camera's latest frame (boxed: envs without a camera carry none).
@@ -182,7 +194,17 @@ impl Env {
     pub fn new(mut cfg: EnvConfig, source: ScenarioSource) -> Result<Self> {
         cfg.validate()?;
         cfg.realism = cfg.realism.validated()?;
+        if let Some(d) = cfg.realism_draws.clone() {
+            // the defaults are filled per episode, into the draws: each drawn field stays at
+            // its low bound
+            for x in &d.ranges {
+                if let Some(f) = super::config::realism_field(&mut cfg.realism, &x.arg, &x.key) {
+                    *f = x.low;
+                }
+            }
+        }
         let realism = cfg.realism.active().then(|| Box::new(RealismState::new(cfg.realism)));
+        let draws = cfg.realism_draws.as_ref().map(|_| Box::new(DrawState { rng: ResetRng::seed_from_u64(DRAW_STREAM), raw: cfg.realism }));
         let (scenario, world) = match &source {
             ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
             ScenarioSource::Random(p) => {
@@ -225,6 +247,7 @@ impl Env {
             action: [0.0; 4],
             inner,
             realism,
+            draws,
             rays: Arc::new(Rays { lidar: lidar_dirs, rings, camera }),
             frame,
             obs,
@@ -359,6 +382,7 @@ impl Env {
         std::mem::size_of::<Self>()
             + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
             + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
+            + self.draws.as_ref().map_or(0, |_| std::mem::size_of::<DrawState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.nearby.memory_bytes()
             + self.scratch.capacity() * std::mem::size_of::<f32>()
@@ -367,6 +391,16 @@ impl Env {
             + self.frame.as_ref().map_or(0, |f| {
                 std::mem::size_of::<DepthFrame>() + f.metres.capacity() * std::mem::size_of::<f32>() + f.image.capacity()
             })
+    }
+
+    /// The realism options of the current episode: the configuration's, or with ranges
+    /// ([`EnvConfig::realism_draws`]) the ones drawn at the last reset, defaults filled (before
+    /// the first reset: each drawn one at its low bound).
+    pub fn realism(&self) -> Realism {
+        match self.draws.as_deref() {
+            Some(d) => d.raw.validated().unwrap_or(d.raw),
+            None => self.cfg.realism,
+        }
     }
 
     /// The start and target choice of later episodes.
@@ -463,6 +497,24 @@ impl Env {
             self.world = Arc::new(World::new(&s, DRONE_RADIUS_M));
             self.scenario = Arc::new(s);
             self.max_steps = self.time_limit_steps();
+        }
+        if let (Some(d), Some(draws)) = (self.draws.as_deref_mut(), self.cfg.realism_draws.as_ref()) {
+            // this episode's options, from the draws' own stream: the streams below draw
+            // exactly what they draw for an env with these values fixed
+            if let Some(s) = seed {
+                d.rng = ResetRng::seed_from_u64(s ^ DRAW_STREAM);
+            }
+            let rng = &mut d.rng;
+            d.raw = draws.draw(&self.cfg.realism, || unit(rng.next_u64()));
+            let episode = d.raw.validated()?;
+            self.realism = match (episode.active(), self.realism.take()) {
+                (false, _) => None,
+                (true, Some(mut r)) => {
+                    r.cfg = Arc::new(episode);
+                    Some(r)
+                }
+                (true, None) => Some(Box::new(RealismState::new(episode))),
+            };
         }
         let params = match self.realism.as_mut() {
             Some(r) => {

@@ -10,6 +10,7 @@ use crate::env::{
     ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, ScenarioChoice, ScenarioSource, StepOutcome, TASK_KEYS, Task, Value,
     task_from_options,
 };
+use crate::env::Realism;
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
 
@@ -259,6 +260,30 @@ pub(crate) fn state_of(env: &Env) -> [f64; 12] {
     v
 }
 
+/// Realism options as the dict Python reads (``CoreEnv.realism``, ``info["realism"]``).
+pub(crate) fn realism_dict<'py>(py: Python<'py>, r: &Realism) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("wind", r.wind_mps.to_vec())?;
+    d.set_item("gust", r.gust_sigma_mps)?;
+    d.set_item("gust_tau", r.gust_tau_s)?;
+    d.set_item("drag_linear", r.drag_linear)?;
+    d.set_item("drag_angular", r.drag_angular)?;
+    d.set_item("motor_tau", r.motor_tau_s)?;
+    let n = PyDict::new(py);
+    for (k, v) in [("position", r.noise_position), ("velocity", r.noise_velocity), ("attitude", r.noise_attitude),
+        ("rates", r.noise_rates), ("lidar", r.noise_lidar), ("lidar_dropout", r.lidar_dropout)] {
+        n.set_item(k, v)?;
+    }
+    d.set_item("obs_noise", n)?;
+    let z = PyDict::new(py);
+    for (k, v) in [("mass", r.spread_mass), ("inertia", r.spread_inertia), ("thrust", r.spread_thrust),
+        ("drag", r.spread_drag), ("arm", r.spread_arm)] {
+        z.set_item(k, v)?;
+    }
+    d.set_item("randomize", z)?;
+    Ok(d)
+}
+
 impl PyCoreEnv {
     fn info<'py>(&self, py: Python<'py>, out: Option<&StepOutcome>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -312,7 +337,12 @@ impl PyCoreEnv {
         let task = task_of(py, self.env.task(), options)?;
         self.env.reset_with(seed, task)?;
         let obs = PyArray1::from_slice(py, self.env.observation());
-        Ok((obs, self.info(py, None)?))
+        let info = self.info(py, None)?;
+        if self.env.config().realism_draws.is_some() {
+            // this episode's draw (domain randomisation, docs/robustness.md)
+            info.set_item(intern!(py, "realism"), realism_dict(py, &self.env.realism())?)?;
+        }
+        Ok((obs, info))
     }
 
     /// One step; returns ``(observation, reward, terminated, truncated, info)``.
@@ -541,34 +571,22 @@ impl PyCoreEnv {
         PyArray1::from_slice(py, &state_of(&self.env))
     }
 
-    /// The realism options in force (validated: the gust time and the wind's default drag
-    /// filled in), a dict: ``wind`` (3,), ``gust``, ``gust_tau``, ``drag_linear``,
-    /// ``drag_angular``, ``motor_tau``, ``obs_noise`` (a dict of ``position``, ``velocity``,
-    /// ``attitude``, ``rates``, ``lidar``, ``lidar_dropout``), ``randomize`` (a dict of
-    /// ``mass``, ``inertia``, ``thrust``, ``drag``, ``arm``).
+    /// The realism options in force this episode (validated: the gust time and the wind's
+    /// default drag filled in; with ranges, the values drawn at the last reset), a dict:
+    /// ``wind`` (3,), ``gust``, ``gust_tau``, ``drag_linear``, ``drag_angular``, ``motor_tau``,
+    /// ``obs_noise`` (a dict of ``position``, ``velocity``, ``attitude``, ``rates``, ``lidar``,
+    /// ``lidar_dropout``), ``randomize`` (a dict of ``mass``, ``inertia``, ``thrust``, ``drag``,
+    /// ``arm``).
     #[getter]
     fn realism<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = &self.env.config().realism;
-        let d = PyDict::new(py);
-        d.set_item("wind", r.wind_mps.to_vec())?;
-        d.set_item("gust", r.gust_sigma_mps)?;
-        d.set_item("gust_tau", r.gust_tau_s)?;
-        d.set_item("drag_linear", r.drag_linear)?;
-        d.set_item("drag_angular", r.drag_angular)?;
-        d.set_item("motor_tau", r.motor_tau_s)?;
-        let n = PyDict::new(py);
-        for (k, v) in [("position", r.noise_position), ("velocity", r.noise_velocity), ("attitude", r.noise_attitude),
-            ("rates", r.noise_rates), ("lidar", r.noise_lidar), ("lidar_dropout", r.lidar_dropout)] {
-            n.set_item(k, v)?;
-        }
-        d.set_item("obs_noise", n)?;
-        let z = PyDict::new(py);
-        for (k, v) in [("mass", r.spread_mass), ("inertia", r.spread_inertia), ("thrust", r.spread_thrust),
-            ("drag", r.spread_drag), ("arm", r.spread_arm)] {
-            z.set_item(k, v)?;
-        }
-        d.set_item("randomize", z)?;
-        Ok(d)
+        realism_dict(py, &self.env.realism())
+    }
+
+    /// Whether the realism options are drawn per episode (some given as a range, or the wind's
+    /// ``speed``): ``reset``'s info then carries ``realism``, this episode's values.
+    #[getter]
+    fn draws_realism(&self) -> bool {
+        self.env.config().realism_draws.is_some()
     }
 
     /// Rotor commands held during the last step, rad^2/s^2.

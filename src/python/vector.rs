@@ -274,6 +274,19 @@ impl PyCoreVecEnv {
         Ok(d)
     }
 
+    /// Whether the realism options are drawn per episode (some given as a range, or the wind's
+    /// ``speed``).
+    #[getter]
+    fn draws_realism(&self) -> bool {
+        self.inner.envs()[0].config().realism_draws.is_some()
+    }
+
+    /// The realism options in force in each env's current episode, a list of
+    /// ``CoreEnv.realism``'s dicts (with ranges: each env's own draw at its last reset).
+    fn realism<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner.envs().iter().map(|e| super::env::realism_dict(py, &e.realism())).collect()
+    }
+
     /// ``(1, height, width)`` of each env's depth image, or ``None`` without a camera.
     #[getter]
     fn depth_shape(&self) -> Option<(usize, usize, usize)> {

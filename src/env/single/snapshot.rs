@@ -12,10 +12,10 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
+use super::{DrawState, Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
 use crate::env::action::ActionType;
 use crate::env::config::EnvConfig;
-use crate::env::realism::RealismState;
+use crate::env::realism::{Realism, RealismDraws, RealismState};
 use crate::env::sensors::{DepthCamera, LidarRings};
 use crate::env::task::{ProgressKind, Task};
 use crate::error::{Error, Result};
@@ -38,9 +38,10 @@ const MAX_LOOP_STATE: f64 = 1.0e9;
 const MAX_ANGLE: f64 = 1.0e9;
 
 /// Whether `p` is what [`RealismState::reset`] can draw from the configuration's nominal
-/// parameters: each randomised one within its relative spread, the others equal.
-fn params_fit(p: &crate::model::Params, cfg: &EnvConfig) -> bool {
-    let (n, r) = (&cfg.params, &cfg.realism);
+/// parameters under the episode's options `r`: each randomised one within its relative spread,
+/// the others equal.
+fn params_fit(p: &crate::model::Params, cfg: &EnvConfig, r: &Realism) -> bool {
+    let n = &cfg.params;
     let near = |v: f64, nominal: f64, spread: f64| {
         if spread > 0.0 { (v - nominal).abs() <= spread * nominal * (1.0 + 1e-12) } else { v == nominal }
     };
@@ -170,38 +171,95 @@ impl<'a> SensorSection<'a> {
     }
 }
 
-/// `bytes` (a tagged snapshot) with the sensors' section appended, if any; its tag then says
-/// so (byte 6 set to 1), so that a snapshot cut before its section is refused rather than read
-/// as one without sensors.
-pub(crate) fn with_sensors(mut bytes: Vec<u8>, section: Option<SensorSection<'_>>) -> Vec<u8> {
-    if let Some(s) = section {
-        bytes[6] = 1;
+/// The realism draws' section of a snapshot: after the body and the sensors' section, and only
+/// when the env draws its realism per episode, so that a snapshot of an env without ranges is
+/// byte for byte what it was before they existed.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct DrawSection<'a> {
+    draws: Cow<'a, RealismDraws>,
+    /// Each env's draw stream and its episode's draw.
+    envs: Vec<DrawState>,
+}
+
+impl<'a> DrawSection<'a> {
+    /// The section of `envs` (one configuration), or `None` when it draws nothing.
+    pub(crate) fn of(cfg: &'a EnvConfig, envs: impl Iterator<Item = &'a Env>) -> Option<Self> {
+        let draws = cfg.realism_draws.as_ref()?;
+        Some(DrawSection { draws: Cow::Borrowed(draws), envs: envs.filter_map(|e| e.draws.as_deref().copied()).collect() })
+    }
+
+    /// Puts the ranges into `cfg` (validated later, with the rest of it).
+    pub(crate) fn configure(&self, cfg: &mut EnvConfig) {
+        cfg.realism_draws = Some(self.draws.clone().into_owned());
+    }
+
+    /// Env `i`'s draw state (checked by [`Env::restore_episode`]).
+    pub(crate) fn state(&self, i: usize) -> Result<DrawState> {
+        self.envs.get(i).copied().ok_or_else(|| bad("a realism draw missing".to_string()))
+    }
+}
+
+/// The tag's byte 6: the sections that follow the body.
+const SENSORS_FOLLOW: u8 = 1;
+const DRAWS_FOLLOW: u8 = 2;
+
+/// `bytes` (a tagged snapshot) with the sensors' and the realism draws' sections appended, if
+/// any; its tag then says which (byte 6: 1 sensors, 2 draws, 3 both), so that a snapshot cut
+/// before a section is refused rather than read as one without it.
+pub(crate) fn with_sections(mut bytes: Vec<u8>, sensors: Option<SensorSection<'_>>, draws: Option<DrawSection<'_>>) -> Vec<u8> {
+    if let Some(s) = sensors {
+        bytes[6] |= SENSORS_FOLLOW;
         bytes.extend(postcard::to_stdvec(&s).expect("postcard encodes every snapshot type"));
+    }
+    if let Some(d) = draws {
+        bytes[6] |= DRAWS_FOLLOW;
+        bytes.extend(postcard::to_stdvec(&d).expect("postcard encodes every snapshot type"));
     }
     bytes
 }
 
-/// `bytes` decoded after checking the tag, with the sensors' section a tag with byte 6 set to 1
-/// says follows the value (nothing else may follow).
-pub(crate) fn decode_with_sensors<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<(T, Option<SensorSection<'de>>)> {
-    let mut sensor_tag = *tag;
-    sensor_tag[6] = 1;
-    let Some(body) = bytes.strip_prefix(sensor_tag.as_slice()) else {
-        return decode::<T>(bytes, tag, what).map(|v| (v, None));
+/// `bytes` decoded after checking the tag, with the sections its byte 6 says follow the value
+/// (the sensors', then the draws'; nothing else may follow).
+#[allow(clippy::type_complexity)]
+pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
+    bytes: &'de [u8],
+    tag: &[u8; 8],
+    what: &str,
+) -> Result<(T, Option<SensorSection<'de>>, Option<DrawSection<'de>>)> {
+    let flags = match bytes.get(..8) {
+        Some(h) if h[..6] == tag[..6] && h[7] == tag[7] && (1..=SENSORS_FOLLOW | DRAWS_FOLLOW).contains(&h[6]) => h[6],
+        _ => return decode::<T>(bytes, tag, what).map(|v| (v, None, None)),
     };
     if bytes.len() > MAX_SNAPSHOT_BYTES {
         return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
     }
-    let (value, rest) = postcard::take_from_bytes(body).map_err(|e| bad(format!("{what}: {e}")))?;
-    let left = rest.len();
-    let section = match postcard::take_from_bytes::<SensorSection<'de>>(rest) {
-        Ok((sec, [])) if sec.lidar_rings.is_some() || sec.depth_camera.is_some() => sec,
-        Ok((_, extra)) if !extra.is_empty() => {
-            return Err(bad(format!("{} bytes left over after the {what}'s sensors", extra.len())));
+    let (value, mut rest) = postcard::take_from_bytes(&bytes[8..]).map_err(|e| bad(format!("{what}: {e}")))?;
+    let mut sensors = None;
+    if flags & SENSORS_FOLLOW != 0 {
+        let left = rest.len();
+        match postcard::take_from_bytes::<SensorSection<'de>>(rest) {
+            Ok((sec, r)) if sec.lidar_rings.is_some() || sec.depth_camera.is_some() => {
+                sensors = Some(sec);
+                rest = r;
+            }
+            _ => return Err(bad(format!("the {what}'s sensors' section ({left} bytes) cannot be read"))),
         }
-        _ => return Err(bad(format!("the {what}'s sensors' section ({left} bytes) cannot be read"))),
-    };
-    Ok((value, Some(section)))
+    }
+    let mut draws = None;
+    if flags & DRAWS_FOLLOW != 0 {
+        let left = rest.len();
+        match postcard::take_from_bytes::<DrawSection<'de>>(rest) {
+            Ok((sec, r)) => {
+                draws = Some(sec);
+                rest = r;
+            }
+            _ => return Err(bad(format!("the {what}'s realism draws' section ({left} bytes) cannot be read"))),
+        }
+    }
+    if !rest.is_empty() {
+        return Err(bad(format!("{} bytes left over after the {what}'s sections", rest.len())));
+    }
+    Ok((value, sensors, draws))
 }
 
 /// `bytes` decoded after checking the tag and that nothing follows the value.
@@ -234,7 +292,8 @@ impl Env {
             source: SourceSnapshot::of(self.source.as_ref()),
             episode: self.episode_snapshot(),
         };
-        with_sensors(encode(&snap, SNAPSHOT_TAG), SensorSection::of(&self.cfg, std::iter::once(self)))
+        let one = std::iter::once(self);
+        with_sections(encode(&snap, SNAPSHOT_TAG), SensorSection::of(&self.cfg, one.clone()), DrawSection::of(&self.cfg, one))
     }
 
     /// Puts a snapshot's depth frame (distances, m) back, with the image made from it.
@@ -254,14 +313,17 @@ impl Env {
     /// An env from [`Env::snapshot`]'s bytes. Bytes that are not such a snapshot, or hold values
     /// an env cannot have, give [`Error::Config`].
     pub fn from_snapshot(bytes: &[u8]) -> Result<Env> {
-        let (snap, sensors): (EnvSnapshot<'_>, _) = decode_with_sensors(bytes, SNAPSHOT_TAG, "env snapshot")?;
+        let (snap, sensors, draws): (EnvSnapshot<'_>, _, _) = decode_with_sections(bytes, SNAPSHOT_TAG, "env snapshot")?;
         let mut cfg = snap.cfg.into_owned();
         if let Some(s) = &sensors {
             s.configure(&mut cfg);
         }
+        if let Some(d) = &draws {
+            d.configure(&mut cfg);
+        }
         let source = snap.source.into_source()?;
         let mut env = Env::new(cfg, source).map_err(bad)?;
-        env.restore_episode(snap.episode)?;
+        env.restore_episode(snap.episode, draws.as_ref().map(|d| d.state(0)).transpose()?)?;
         if let Some(s) = &sensors {
             s.restore_frame(0, &mut env)?;
         }
@@ -297,9 +359,9 @@ impl Env {
         }
     }
 
-    /// Puts `ep` into this env (made from the same configuration and source), after checking
-    /// that it fits them; on an error the env is left as it was.
-    pub(crate) fn restore_episode(&mut self, ep: EpisodeSnapshot<'_>) -> Result<()> {
+    /// Puts `ep` and its realism draw `draw` into this env (made from the same configuration and
+    /// source), after checking that they fit them; on an error the env is left as it was.
+    pub(crate) fn restore_episode(&mut self, ep: EpisodeSnapshot<'_>, draw: Option<DrawState>) -> Result<()> {
         let cfg = &self.cfg;
         let (scenario, world) = match (self.source.as_ref(), ep.scenario) {
             (ScenarioSource::Fixed(s, w), None) => (s.clone(), w.clone()),
@@ -354,9 +416,15 @@ impl Env {
             )));
         }
         let tf_max = cfg.params.tf_max();
+        // the episode's options: the configuration's, or a draw its ranges can give
+        let episode = match (cfg.realism_draws.as_ref(), draw) {
+            (None, None) => cfg.realism,
+            (Some(d), Some(s)) if d.admits(&cfg.realism, &s.raw) => s.raw.validated().map_err(bad)?,
+            _ => return Err(bad("a realism draw that the configuration's ranges cannot give")),
+        };
         match ep.realism.as_deref() {
-            None if !cfg.realism.active() => {}
-            Some(r) if *r.cfg == cfg.realism && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
+            None if !episode.active() => {}
+            Some(r) if *r.cfg == episode && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
             _ => return Err(bad("realism state that does not match the configuration's options or is out of range")),
         }
         if !(ep.rotor_cmd.iter().all(|t| (0.0..=tf_max).contains(t)) && ep.action.iter().all(|a| (-1.0..=1.0).contains(a))) {
@@ -364,7 +432,7 @@ impl Env {
         }
         let drone = ep.drone.into_owned();
         drone.params.validate().map_err(bad)?;
-        if !params_fit(&drone.params, cfg) {
+        if !params_fit(&drone.params, cfg, &episode) {
             return Err(bad("drone parameters outside the configuration's randomisation of the nominal ones"));
         }
         if !drone.state.is_finite() {
@@ -416,6 +484,7 @@ impl Env {
         self.action = ep.action;
         self.inner = ep.inner.map(|c| Box::new(c.into_owned()));
         self.realism = ep.realism.map(|r| Box::new(r.into_owned()));
+        self.draws = draw.map(Box::new);
         self.obs.copy_from_slice(&ep.obs);
         self.steps = ep.steps;
         self.max_steps = ep.max_steps;
