@@ -7,10 +7,9 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 
 use super::scenario::{PyScenario, seed_from};
 use crate::env::{
-    ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, ScenarioChoice, ScenarioSource, StepOutcome, TASK_KEYS, Task, Value,
+    ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, Realism, ScenarioChoice, ScenarioSource, StepOutcome, TASK_KEYS, Task, Value,
     task_from_options,
 };
-use crate::env::Realism;
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
 
