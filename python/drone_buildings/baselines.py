@@ -160,9 +160,12 @@ class PlannerPidPolicy:
         if self.knowledge == "sensed":
             self._reset_sensed(core)
             # the flight volume is mission knowledge, as the egocentric observation's bounds
-            # slice gives it to an agent: the env's own unless given (not the buildings)
-            b = np.asarray(u.scenario.bounds, np.float64)
-            self._sensed_env["bounds"] = (tuple(b[:3]), tuple(b[3:]))
+            # slice gives it to an agent: the env's own unless given (its bounds only, never the
+            # buildings; an env that hides its scenario leaves the paper city's)
+            scen = getattr(u, "scenario", None)
+            if scen is not None:
+                b = np.asarray(scen.bounds, np.float64)
+                self._sensed_env["bounds"] = (tuple(b[:3]), tuple(b[3:]))
             return
         scenario = u.scenario
         self.plan = plan(scenario, self.algorithm, seed=self.seed, iterations=self.iterations,
