@@ -3,7 +3,7 @@
 //! along the paper city's street.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use drone_buildings::env::{EnvConfig, Env, ScenarioSource};
+use drone_buildings::env::{Env, EnvConfig, ScenarioSource};
 use drone_buildings::model::{DT_S, Params, Quadrotor};
 use drone_buildings::world::Scenario;
 use std::hint::black_box;
@@ -12,12 +12,17 @@ fn bench_model(c: &mut Criterion) {
     let p = Params::paper();
     let mut q = Quadrotor::new(p, [0.0, 0.0, 5.0].into());
     let tf = [p.tf_hover(); 4];
-    c.bench_function("model/rk4_step", |b| b.iter(|| q.step(black_box(&tf), DT_S)));
+    c.bench_function("model/rk4_step", |b| {
+        b.iter(|| q.step(black_box(&tf), DT_S))
+    });
 }
 
 fn bench_env(c: &mut Criterion) {
     for rays in [0usize, 16] {
-        let cfg = EnvConfig { lidar_rays: rays, ..Default::default() };
+        let cfg = EnvConfig {
+            lidar_rays: rays,
+            ..Default::default()
+        };
         let src = ScenarioSource::fixed(Scenario::builtin("case1").unwrap());
         let mut env = Env::new(cfg, src).unwrap();
         env.reset(Some(0)).unwrap();
@@ -43,7 +48,11 @@ fn bench_sensors(c: &mut Criterion) {
     let poses: Vec<([f64; 3], f64)> = (0..64)
         .map(|k| {
             let f = k as f64 / 64.0;
-            let p = [s.start[0] + f * (s.target[0] - s.start[0]), s.start[1] + f * (s.target[1] - s.start[1]), s.cruise_altitude_m];
+            let p = [
+                s.start[0] + f * (s.target[0] - s.start[0]),
+                s.start[1] + f * (s.target[1] - s.start[1]),
+                s.cruise_altitude_m,
+            ];
             (p, 0.4 * k as f64)
         })
         .collect();
@@ -59,7 +68,11 @@ fn bench_sensors(c: &mut Criterion) {
             black_box(&out);
         })
     });
-    let rings = LidarRings { elevations_deg: vec![-15.0, 0.0, 15.0], rays: 32, frame: drone_buildings::env::RingFrame::Heading };
+    let rings = LidarRings {
+        elevations_deg: vec![-15.0, 0.0, 15.0],
+        rays: 32,
+        frame: drone_buildings::env::RingFrame::Heading,
+    };
     let dirs = rings.directions();
     let mut out = vec![0f32; dirs.len()];
     c.bench_function("sensor/rings_3x32", |b| {

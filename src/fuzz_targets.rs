@@ -7,7 +7,9 @@ use crate::world::{CityParams, Scenario};
 
 /// Parses the bytes as scenario TOML; a scenario that parses must round-trip exactly.
 pub fn scenario_toml(data: &[u8]) {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     if let Ok(s) = Scenario::from_toml(text) {
         let back = Scenario::from_toml(&s.to_toml()).expect("a valid scenario's TOML parses");
         assert_eq!(back, s, "TOML round trip");
@@ -19,18 +21,35 @@ pub fn scenario_toml(data: &[u8]) {
 /// anticlockwise footprint, and a scenario built around the buildings round-trips its TOML.
 pub fn geojson(data: &[u8]) {
     use crate::world::{GeoJsonOptions, SiteOptions, buildings_from_geojson, site_scenario};
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     for lonlat in [true, false] {
-        let opts = GeoJsonOptions { lonlat, skip_invalid: data.len() % 2 == 0, ..Default::default() };
-        let Ok((buildings, _)) = buildings_from_geojson(text, &opts) else { continue };
+        let opts = GeoJsonOptions {
+            lonlat,
+            skip_invalid: data.len() % 2 == 0,
+            ..Default::default()
+        };
+        let Ok((buildings, _)) = buildings_from_geojson(text, &opts) else {
+            continue;
+        };
         for b in &buildings {
             let v = b.vertices();
-            let again = crate::world::normalize_footprint(&v, crate::world::MAX_COORD_M).expect("a read footprint is valid");
+            let again = crate::world::normalize_footprint(&v, crate::world::MAX_COORD_M)
+                .expect("a read footprint is valid");
             assert_eq!(again, v, "a read footprint is normalised");
         }
-        let site = SiteOptions { start: Some([-1e5, -1e5, 0.0]), target: Some([-1e5 + 1.0, -1e5, 1.0]), ..Default::default() };
+        let site = SiteOptions {
+            start: Some([-1e5, -1e5, 0.0]),
+            target: Some([-1e5 + 1.0, -1e5, 1.0]),
+            ..Default::default()
+        };
         if let Ok(s) = site_scenario(buildings, &site) {
-            assert_eq!(Scenario::from_toml(&s.to_toml()).expect("its TOML parses"), s, "TOML round trip");
+            assert_eq!(
+                Scenario::from_toml(&s.to_toml()).expect("its TOML parses"),
+                s,
+                "TOML round trip"
+            );
         }
     }
 }
@@ -63,7 +82,11 @@ pub fn env_step(data: &[u8]) {
         1 => ScenarioSource::fixed(Scenario::builtin("case2").expect("builtin")),
         _ => ScenarioSource::Random(CityParams::default()),
     };
-    let action_type = [ActionType::Rotor, ActionType::Attitude, ActionType::Velocity][(b.u8() % 3) as usize];
+    let action_type = [
+        ActionType::Rotor,
+        ActionType::Attitude,
+        ActionType::Velocity,
+    ][(b.u8() % 3) as usize];
     let mut cfg = EnvConfig {
         action_type,
         lidar_rays: b.u8() as usize * 2,
@@ -82,7 +105,9 @@ pub fn env_step(data: &[u8]) {
         };
     }
     let seed = b.u8() as u64;
-    let Ok(mut env) = Env::new(cfg, scenario) else { return };
+    let Ok(mut env) = Env::new(cfg, scenario) else {
+        return;
+    };
     env.reset(Some(seed)).expect("reset of a valid env");
     let (lo, hi) = env.config().observation_bounds();
     let mut action = [0f32; 4];
@@ -93,14 +118,20 @@ pub fn env_step(data: &[u8]) {
         match env.step(&action) {
             Ok(out) => {
                 for (k, v) in env.observation().iter().enumerate() {
-                    assert!(v.is_finite() && *v >= lo[k] && *v <= hi[k], "obs[{k}] = {v}");
+                    assert!(
+                        v.is_finite() && *v >= lo[k] && *v <= hi[k],
+                        "obs[{k}] = {v}"
+                    );
                 }
                 assert!(out.reward.is_finite());
                 if out.terminated || out.truncated {
                     env.reset(None).expect("reset");
                 }
             }
-            Err(e) => assert!(action.iter().any(|a| !a.is_finite()), "valid action refused: {e}"),
+            Err(e) => assert!(
+                action.iter().any(|a| !a.is_finite()),
+                "valid action refused: {e}"
+            ),
         }
     }
 }
@@ -110,7 +141,9 @@ pub fn env_step(data: &[u8]) {
 /// to bytes that restore to the same env, and step with finite rewards and observations inside
 /// their bounds.
 pub fn env_snapshot(data: &[u8]) {
-    let Ok(mut env) = Env::from_snapshot(data) else { return };
+    let Ok(mut env) = Env::from_snapshot(data) else {
+        return;
+    };
     let again = env.snapshot();
     let twin = Env::from_snapshot(&again).expect("a restored env's snapshot restores");
     assert_eq!(twin.snapshot(), again, "snapshot round trip");
@@ -126,10 +159,15 @@ pub fn env_snapshot(data: &[u8]) {
             break;
         }
         let action = [0.1 + 0.01 * t as f32; 4];
-        let out = env.step(&action[..n]).expect("a valid action on a restored env");
+        let out = env
+            .step(&action[..n])
+            .expect("a valid action on a restored env");
         assert!(out.reward.is_finite(), "reward {}", out.reward);
         for (k, v) in env.observation().iter().enumerate() {
-            assert!(v.is_finite() && *v >= lo[k] && *v <= hi[k], "obs[{k}] = {v}");
+            assert!(
+                v.is_finite() && *v >= lo[k] && *v <= hi[k],
+                "obs[{k}] = {v}"
+            );
         }
     }
 }

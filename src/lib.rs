@@ -38,7 +38,9 @@ pub use error::{Error, Result};
 /// and the planner.
 pub mod prelude {
     pub use crate::baseline::plan::{Algorithm, PlanOptions, PlanResult, plan};
-    pub use crate::env::{ActionType, Autoreset, Env, EnvConfig, Realism, ScenarioSource, StepOutcome, VecEnv};
+    pub use crate::env::{
+        ActionType, Autoreset, Env, EnvConfig, Realism, ScenarioSource, StepOutcome, VecEnv,
+    };
     pub use crate::model::{DT_S, Params, Quadrotor, State};
     pub use crate::world::{Bounds, Building, CityParams, Scenario, World};
     pub use crate::{Error, Result};

@@ -1,7 +1,9 @@
 //! The flight path, the six-PID controller and its tuning against independent results.
 
 use drone_buildings::baseline::*;
-use drone_buildings::env::{AttitudeController, ControllerConfig, Gains, PidForm, VelocityController};
+use drone_buildings::env::{
+    AttitudeController, ControllerConfig, Gains, PidForm, VelocityController,
+};
 use drone_buildings::model::{DT_S, Params, Quadrotor};
 use drone_buildings::world::scenario_shortest_path;
 use drone_buildings::world::{DRONE_RADIUS_M, Scenario};
@@ -20,14 +22,27 @@ fn report(case: &str, speed: f64, g: &Gains, opts: &FlyOptions) -> FlightMetrics
     let m = log.metrics;
     println!(
         "{case} {speed} m/s: reached {} contact {:?} max_err {:.5} rms {:.6} overshoot {:.4} ss_att {:.5} roll_osc {:.4} max_roll {:.4} sat {} dTF {:.0} ({:.3} hover) E {:.0} J len {:.2} (curve {:.2}) T {:.1}s cpu {:.3}s tune {:.3}s retunes {}",
-        m.reached_target, log.contact, m.max_tracking_error_m, m.rms_tracking_error_m, m.altitude_overshoot_m,
-        m.steady_state_attitude_error_rad, m.roll_oscillation_rad, m.max_abs_roll_rad, m.saturated_steps,
-        m.max_rotor_step_change, m.max_rotor_step_change_frac_hover, m.energy_j, m.flown_length_m,
-        t.curve_length_m(), m.flight_time_s, m.cpu_s, m.tuning_cpu_s, m.retunes
+        m.reached_target,
+        log.contact,
+        m.max_tracking_error_m,
+        m.rms_tracking_error_m,
+        m.altitude_overshoot_m,
+        m.steady_state_attitude_error_rad,
+        m.roll_oscillation_rad,
+        m.max_abs_roll_rad,
+        m.saturated_steps,
+        m.max_rotor_step_change,
+        m.max_rotor_step_change_frac_hover,
+        m.energy_j,
+        m.flown_length_m,
+        t.curve_length_m(),
+        m.flight_time_s,
+        m.cpu_s,
+        m.tuning_cpu_s,
+        m.retunes
     );
     m
 }
-
 
 // ---- allocation counter (per thread, so parallel tests do not interfere) ----
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -57,7 +72,10 @@ fn airborne(pos: [f64; 3]) -> Quadrotor {
 }
 
 fn hold(pos: [f64; 3]) -> Reference {
-    Reference { pos_world: Vector3::from(pos), ..Default::default() }
+    Reference {
+        pos_world: Vector3::from(pos),
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -70,11 +88,19 @@ fn hover_holds_under_the_controller() {
         assert!(!out.saturated);
         q.step(&out.tf, DT_S);
     }
-    assert!((q.state.pos_world - r.pos_world).norm() < 1e-6, "{:?}", q.state.pos_world);
+    assert!(
+        (q.state.pos_world - r.pos_world).norm() < 1e-6,
+        "{:?}",
+        q.state.pos_world
+    );
     let p = Params::paper();
     let out = c.step(&q.state, &r);
     for tf in out.tf {
-        assert!((tf - p.tf_hover()).abs() < 1e-3 * p.tf_hover(), "{tf} vs hover {}", p.tf_hover());
+        assert!(
+            (tf - p.tf_hover()).abs() < 1e-3 * p.tf_hover(),
+            "{tf} vs hover {}",
+            p.tf_hover()
+        );
     }
 }
 
@@ -89,14 +115,21 @@ fn position_step_response_settles() {
         q.step(&out.tf, DT_S);
         peak = peak.max(q.state.pos_world.x);
     }
-    assert!((q.state.pos_world - r.pos_world).norm() < 0.01, "{:?}", q.state.pos_world);
+    assert!(
+        (q.state.pos_world - r.pos_world).norm() < 0.01,
+        "{:?}",
+        q.state.pos_world
+    );
     assert!(peak < 1.25, "x overshoot {peak}");
 }
 
 #[test]
 fn paper_literal_form_tracks_worse() {
     let mut q = airborne([0.0, 0.0, 5.0]);
-    let cfg = ControllerConfig { form: PidForm::PaperIncremental, ..Default::default() };
+    let cfg = ControllerConfig {
+        form: PidForm::PaperIncremental,
+        ..Default::default()
+    };
     let mut c = Controller::new(Gains::hand_set(), cfg).unwrap();
     let r = hold([0.5, 0.0, 5.0]);
     let mut err: f64 = 0.0;
@@ -109,7 +142,10 @@ fn paper_literal_form_tracks_worse() {
         }
     }
     // The default form settles this step within 0.5 m at once; Eq. 25 literal runs away.
-    assert!(!(err < 1.0), "literal Eq. 25 unexpectedly stable: max error {err}");
+    assert!(
+        !(err < 1.0),
+        "literal Eq. 25 unexpectedly stable: max error {err}"
+    );
 }
 
 #[test]
@@ -166,20 +202,29 @@ fn sampling_and_control_do_not_allocate() {
 fn takeoff_is_z_equals_climb_rate_times_t() {
     let s = Scenario::builtin("case1").unwrap();
     let plan = scenario_shortest_path(&s, 2.0).unwrap();
-    let cfg = TrajectoryConfig { takeoff_blend_s: 0.0, ..Default::default() };
+    let cfg = TrajectoryConfig {
+        takeoff_blend_s: 0.0,
+        ..Default::default()
+    };
     let t = Trajectory::new(&s, &plan.waypoints, cfg).unwrap();
     assert!((t.takeoff_duration_s() - 10.0).abs() < 1e-12);
     for k in 0..=100 {
         let tt = k as f64 * 0.1;
         let r = t.sample(tt);
-        assert!((r.pos_world.z - 0.5 * tt).abs() < 1e-12, "z({tt}) = {}", r.pos_world.z);
+        assert!(
+            (r.pos_world.z - 0.5 * tt).abs() < 1e-12,
+            "z({tt}) = {}",
+            r.pos_world.z
+        );
         assert_eq!((r.pos_world.x, r.pos_world.y), (10.0, 15.0));
     }
     // With the default blends: the slope is 0.5 m/s between them and the climb ends at rest.
     let (_, t) = setup("case1", 1.0);
     for tt in [1.5, 4.0, 9.5] {
         let r = t.sample(tt);
-        assert!((r.vel_world.z - 0.5).abs() < 1e-12 && (r.pos_world.z - 0.5 * (tt - 0.5)).abs() < 1e-12);
+        assert!(
+            (r.vel_world.z - 0.5).abs() < 1e-12 && (r.pos_world.z - 0.5 * (tt - 0.5)).abs() < 1e-12
+        );
     }
     let top = t.sample(t.takeoff_duration_s());
     assert!((top.pos_world.z - 5.0).abs() < 1e-12 && top.vel_world.norm() < 1e-12);
@@ -197,9 +242,20 @@ fn trajectory_is_c2_at_joins_and_consistent() {
         let h = 1e-6;
         for &tj in &joins {
             let (a, b) = (t.sample(tj - h), t.sample(tj + h));
-            assert!((a.pos_world - b.pos_world).norm() < 1e-4, "{case} position jump at {tj}");
-            assert!((a.vel_world - b.vel_world).norm() < 1e-4, "{case} velocity jump at {tj}");
-            assert!((a.acc_world - b.acc_world).norm() < 1e-3, "{case} acceleration jump at {tj}: {:?} {:?}", a.acc_world, b.acc_world);
+            assert!(
+                (a.pos_world - b.pos_world).norm() < 1e-4,
+                "{case} position jump at {tj}"
+            );
+            assert!(
+                (a.vel_world - b.vel_world).norm() < 1e-4,
+                "{case} velocity jump at {tj}"
+            );
+            assert!(
+                (a.acc_world - b.acc_world).norm() < 1e-3,
+                "{case} acceleration jump at {tj}: {:?} {:?}",
+                a.acc_world,
+                b.acc_world
+            );
         }
         // Velocity and acceleration are the derivatives of position and velocity.
         let hd = 1e-4;
@@ -208,16 +264,30 @@ fn trajectory_is_c2_at_joins_and_consistent() {
             let (a, m, b) = (t.sample(tt - hd), t.sample(tt), t.sample(tt + hd));
             let vn = (b.pos_world - a.pos_world) / (2.0 * hd);
             let an = (b.vel_world - a.vel_world) / (2.0 * hd);
-            assert!((vn - m.vel_world).norm() < 1e-5, "{case} t={tt}: {vn:?} vs {:?}", m.vel_world);
-            assert!((an - m.acc_world).norm() < 1e-3, "{case} t={tt}: {an:?} vs {:?}", m.acc_world);
+            assert!(
+                (vn - m.vel_world).norm() < 1e-5,
+                "{case} t={tt}: {vn:?} vs {:?}",
+                m.vel_world
+            );
+            assert!(
+                (an - m.acc_world).norm() < 1e-3,
+                "{case} t={tt}: {an:?} vs {:?}",
+                m.acc_world
+            );
             assert!(m.vel_world.norm() <= v + 1e-9);
         }
         // Ends at the target at rest.
         let e = t.sample(t.duration_s());
-        assert!((e.pos_world - Vector3::from(s.target)).norm() < 1e-9 && e.vel_world.norm() < 1e-12);
+        assert!(
+            (e.pos_world - Vector3::from(s.target)).norm() < 1e-9 && e.vel_world.norm() < 1e-12
+        );
         let eqs = t.equations();
         assert_eq!(eqs.len(), t.waypoints().len());
-        assert!(eqs[1..].iter().all(|r| r.coeffs.len() == 4 && r.text.contains("Z_d = 5")));
+        assert!(
+            eqs[1..]
+                .iter()
+                .all(|r| r.coeffs.len() == 4 && r.text.contains("Z_d = 5"))
+        );
     }
 }
 
@@ -232,7 +302,12 @@ fn corridor_clears_every_building_by_the_margin() {
         let mut prev = t.sample(0.0).pos_world;
         for k in 1..=n {
             let p = t.sample(t.duration_s() * k as f64 / n as f64).pos_world;
-            assert!(world.sweep_ball([prev.x, prev.y, prev.z], [p.x, p.y, p.z]).is_none(), "{case}: corridor hit at {p:?}");
+            assert!(
+                world
+                    .sweep_ball([prev.x, prev.y, prev.z], [p.x, p.y, p.z])
+                    .is_none(),
+                "{case}: corridor hit at {p:?}"
+            );
             for b in &s.buildings {
                 assert!(b.distance3([p.x, p.y, p.z]) >= DRONE_RADIUS_M + margin);
             }
@@ -246,21 +321,40 @@ fn corridor_clears_every_building_by_the_margin() {
 fn long_corner_blends_are_repaired_and_unsafe_plans_refused() {
     let s = Scenario::builtin("case1").unwrap();
     let plan = scenario_shortest_path(&s, 1.0).unwrap();
-    let cfg = TrajectoryConfig { corner_length_m: 40.0, margin_m: 0.6, ..Default::default() };
+    let cfg = TrajectoryConfig {
+        corner_length_m: 40.0,
+        margin_m: 0.6,
+        ..Default::default()
+    };
     let t = Trajectory::new(&s, &plan.waypoints, cfg).unwrap();
-    assert!(t.corner_lengths_m().iter().any(|&l| l < 40.0 * 0.71), "{:?}", t.corner_lengths_m());
+    assert!(
+        t.corner_lengths_m().iter().any(|&l| l < 40.0 * 0.71),
+        "{:?}",
+        t.corner_lengths_m()
+    );
     assert!(t.min_clearance_m() >= DRONE_RADIUS_M + 0.6);
     // A straight line from start to target crosses buildings: refused.
     let straight = [[s.start[0], s.start[1]], [s.target[0], s.target[1]]];
     assert!(Trajectory::new(&s, &straight, TrajectoryConfig::default()).is_err());
     // Waypoints that do not start at the start: refused.
-    assert!(Trajectory::new(&s, &[[0.0, 0.0], [s.target[0], s.target[1]]], TrajectoryConfig::default()).is_err());
+    assert!(
+        Trajectory::new(
+            &s,
+            &[[0.0, 0.0], [s.target[0], s.target[1]]],
+            TrajectoryConfig::default()
+        )
+        .is_err()
+    );
 }
 
 fn check_targets(case: &str, speed: f64, max_err: f64) -> FlightMetrics {
     let m = report(case, speed, &Gains::hand_set(), &FlyOptions::default());
     assert!(m.reached_target && !m.contact, "{case} {speed} m/s: {m:?}");
-    assert!(m.max_tracking_error_m <= max_err, "{case} {speed} m/s: max error {}", m.max_tracking_error_m);
+    assert!(
+        m.max_tracking_error_m <= max_err,
+        "{case} {speed} m/s: max error {}",
+        m.max_tracking_error_m
+    );
     m
 }
 
@@ -269,7 +363,10 @@ fn targets_at_1_mps_case1_and_case2() {
     for case in ["case1", "case2"] {
         let m = check_targets(case, 1.0, 0.02);
         assert!(m.altitude_overshoot_m <= 0.02, "{m:?}");
-        assert!(m.roll_oscillation_rad <= 0.025 && m.max_abs_roll_rad <= 0.025, "{m:?}");
+        assert!(
+            m.roll_oscillation_rad <= 0.025 && m.max_abs_roll_rad <= 0.025,
+            "{m:?}"
+        );
         assert_eq!(m.saturated_steps, 0);
         assert!(m.energy_j > 0.0 && m.flown_length_m > 305.0);
     }
@@ -286,7 +383,10 @@ fn targets_at_3_and_5_mps() {
 #[test]
 fn tuning_is_deterministic_and_beats_hand_set() {
     let (s, t) = setup("case2", 3.0);
-    let opts = TuneOptions { window_s: Some((0.0, 30.0)), ..Default::default() };
+    let opts = TuneOptions {
+        window_s: Some((0.0, 30.0)),
+        ..Default::default()
+    };
     // 8 iterations x 10 particles; with seeds 0, 1, 2 it beats the hand-set gains, with seed 3
     // it does not at this budget (the hand-set gains are already close to the optimum).
     let a = tune_pid(&s, &t, 1, 8, 10, &opts).unwrap();
@@ -297,18 +397,35 @@ fn tuning_is_deterministic_and_beats_hand_set() {
         let g = a.gains.to_array()[i];
         assert!(*lo <= g && g <= *hi, "{} = {g}", Gains::NAMES[i]);
     }
-    println!("tuned cost {:.4e} vs hand-set {:.4e}", a.cost, a.hand_set_cost);
-    assert!(a.cost < a.hand_set_cost, "tuned {} vs hand-set {}", a.cost, a.hand_set_cost);
+    println!(
+        "tuned cost {:.4e} vs hand-set {:.4e}",
+        a.cost, a.hand_set_cost
+    );
+    assert!(
+        a.cost < a.hand_set_cost,
+        "tuned {} vs hand-set {}",
+        a.cost,
+        a.hand_set_cost
+    );
 }
 
 #[test]
 fn online_tuning_costs_less_cpu_than_flight_time() {
     let (s, t) = setup("case2", 5.0);
-    let opts = FlyOptions { online: Some(OnlineTuning::default()), record: false, ..Default::default() };
+    let opts = FlyOptions {
+        online: Some(OnlineTuning::default()),
+        record: false,
+        ..Default::default()
+    };
     let log = fly(&s, &t, &Gains::hand_set(), &opts).unwrap();
     let m = log.metrics;
     assert!(m.reached_target && m.retunes > 10, "{m:?}");
-    assert!(m.cpu_s < m.flight_time_s, "cpu {} s for {} s of flight", m.cpu_s, m.flight_time_s);
+    assert!(
+        m.cpu_s < m.flight_time_s,
+        "cpu {} s for {} s of flight",
+        m.cpu_s,
+        m.flight_time_s
+    );
     assert!(m.max_tracking_error_m <= 0.20);
 }
 
@@ -318,9 +435,16 @@ fn print_report() {
     let g = Gains::hand_set();
     for case in ["case1", "case2"] {
         let (_, t) = setup(case, 1.0);
-        println!("{case}: corners {:?} min clearance {:.3}", t.corner_lengths_m(), t.min_clearance_m());
+        println!(
+            "{case}: corners {:?} min clearance {:.3}",
+            t.corner_lengths_m(),
+            t.min_clearance_m()
+        );
         for e in t.equations() {
-            println!("  {} [{:.1}, {:.1}] s: {} (fit err {:.3} m)", e.name, e.t_start_s, e.t_end_s, e.text, e.max_fit_error_m);
+            println!(
+                "  {} [{:.1}, {:.1}] s: {} (fit err {:.3} m)",
+                e.name, e.t_start_s, e.t_end_s, e.text, e.max_fit_error_m
+            );
         }
         for v in [1.0, 3.0, 5.0] {
             report(case, v, &g, &FlyOptions::default());
@@ -333,7 +457,10 @@ fn print_report() {
 fn print_tuning_report() {
     let g0 = Gains::hand_set();
     let paper = FlyOptions {
-        controller: ControllerConfig { form: PidForm::PaperIncremental, ..Default::default() },
+        controller: ControllerConfig {
+            form: PidForm::PaperIncremental,
+            ..Default::default()
+        },
         ..Default::default()
     };
     report("case1", 1.0, &g0, &paper);
@@ -341,14 +468,29 @@ fn print_tuning_report() {
         let (s, t) = setup(case, 1.0);
         let c0 = std::time::Instant::now();
         let r = tune_pid(&s, &t, 0, 10, 12, &TuneOptions::default()).unwrap();
-        println!("{case} tune 10x12: cost {:.3e} vs hand-set {:.3e}, {} evals, {:.2} s; history {:?}", r.cost, r.hand_set_cost, r.evaluations, c0.elapsed().as_secs_f64(), r.history);
+        println!(
+            "{case} tune 10x12: cost {:.3e} vs hand-set {:.3e}, {} evals, {:.2} s; history {:?}",
+            r.cost,
+            r.hand_set_cost,
+            r.evaluations,
+            c0.elapsed().as_secs_f64(),
+            r.history
+        );
         println!("  gains {:?}", r.gains.named());
         for v in [1.0, 3.0, 5.0] {
             println!(" tuned:");
             report(case, v, &r.gains, &FlyOptions::default());
         }
         println!(" online:");
-        report(case, 1.0, &g0, &FlyOptions { online: Some(OnlineTuning::default()), ..Default::default() });
+        report(
+            case,
+            1.0,
+            &g0,
+            &FlyOptions {
+                online: Some(OnlineTuning::default()),
+                ..Default::default()
+            },
+        );
     }
 }
 
@@ -364,13 +506,23 @@ fn velocity_set_points_lift_a_heavier_weaker_drone_off_the_ground() {
         p.mass_kg *= mass;
         p.thrust_coeff *= thrust;
         let mut q = Quadrotor::new(p, Vector3::new(0.0, 0.0, 0.0));
-        let mut c = VelocityController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
+        let mut c =
+            VelocityController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
         for _ in 0..400 {
             let out = c.step(&q.state, [3.5, 3.5, 0.6], 0.0);
             q.step(&out.tf, DT_S);
         }
         let s = &q.state;
-        assert!(s.pos_world.z > 0.5 && s.vel_world.z > 0.2, "mass x{mass}, thrust x{thrust}: {:?} {:?}", s.pos_world, s.vel_world);
-        assert!(s.vel_world.x > 1.0 && s.vel_world.y > 1.0, "mass x{mass}, thrust x{thrust}: {:?}", s.vel_world);
+        assert!(
+            s.pos_world.z > 0.5 && s.vel_world.z > 0.2,
+            "mass x{mass}, thrust x{thrust}: {:?} {:?}",
+            s.pos_world,
+            s.vel_world
+        );
+        assert!(
+            s.vel_world.x > 1.0 && s.vel_world.y > 1.0,
+            "mass x{mass}, thrust x{thrust}: {:?}",
+            s.vel_world
+        );
     }
 }

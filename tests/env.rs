@@ -11,7 +11,18 @@ fn env_for(s: Scenario, cfg: EnvConfig) -> Env {
 }
 
 fn open_field(target: [f64; 3], buildings: Vec<Building>) -> Scenario {
-    Scenario::new("t", Bounds { min: [0.0; 3], max: [100.0, 100.0, 12.0] }, [50.0, 50.0, 0.0], target, 5.0, buildings).unwrap()
+    Scenario::new(
+        "t",
+        Bounds {
+            min: [0.0; 3],
+            max: [100.0, 100.0, 12.0],
+        },
+        [50.0, 50.0, 0.0],
+        target,
+        5.0,
+        buildings,
+    )
+    .unwrap()
 }
 
 /// Action for rotor commands `k * TF_hover` with TWR 2: a = 2 TF / TF_max - 1 = k - 1.
@@ -40,7 +51,10 @@ fn climbing_reaches_a_target_overhead() {
 
 #[test]
 fn flying_into_a_building_names_it() {
-    let b = vec![Building::new(10.0, 10.0, 20.0, 20.0, 30.0), Building::new(53.0, 40.0, 60.0, 60.0, 30.0)];
+    let b = vec![
+        Building::new(10.0, 10.0, 20.0, 20.0, 30.0),
+        Building::new(53.0, 40.0, 60.0, 60.0, 30.0),
+    ];
     let mut e = env_for(open_field([90.0, 90.0, 5.0], b), EnvConfig::default());
     // Climb, then rotor 3 (-x) faster than rotor 1 pitches the nose down towards +x.
     for _ in 0..100 {
@@ -52,7 +66,10 @@ fn flying_into_a_building_names_it() {
             assert_eq!(o.collision, Some(Collision::Building(1)));
             assert_eq!(o.collision.unwrap().describe(), "building 1");
             assert!(o.reward < -90.0);
-            assert!(e.step(&[0.0; 4]).is_err(), "stepping after the end needs a reset");
+            assert!(
+                e.step(&[0.0; 4]).is_err(),
+                "stepping after the end needs a reset"
+            );
             return;
         }
     }
@@ -90,7 +107,11 @@ fn leaving_the_ceiling_and_falling_to_the_ground_terminate() {
 
 #[test]
 fn time_limit_truncates() {
-    let cfg = EnvConfig { max_episode_s: Some(1.0), control_hz: 20, ..Default::default() };
+    let cfg = EnvConfig {
+        max_episode_s: Some(1.0),
+        control_hz: 20,
+        ..Default::default()
+    };
     let mut e = env_for(open_field([90.0, 90.0, 5.0], vec![]), cfg);
     assert_eq!(e.max_steps(), 20);
     for k in 1..=20 {
@@ -100,7 +121,10 @@ fn time_limit_truncates() {
     }
     // The default limit for case1: 1.5 * 275.36 + 5 / 0.5 + 60 s at 100 Hz.
     let e = env_for(Scenario::builtin("case1").unwrap(), EnvConfig::default());
-    assert_eq!(e.max_steps(), ((1.5 * 275.36238 + 10.0 + 60.0) * 100.0_f64).ceil() as u64);
+    assert_eq!(
+        e.max_steps(),
+        ((1.5 * 275.36238 + 10.0 + 60.0) * 100.0_f64).ceil() as u64
+    );
 }
 
 #[test]
@@ -112,7 +136,12 @@ fn bad_actions_leave_the_episode_unharmed() {
         a.step(&act).unwrap();
         b.step(&act).unwrap();
     }
-    for bad in [vec![f32::NAN, 0.0, 0.0, 0.0], vec![0.0, f32::INFINITY, 0.0, 0.0], vec![0.0; 3], vec![0.0; 5]] {
+    for bad in [
+        vec![f32::NAN, 0.0, 0.0, 0.0],
+        vec![0.0, f32::INFINITY, 0.0, 0.0],
+        vec![0.0; 3],
+        vec![0.0; 5],
+    ] {
         let e = a.step(&bad).unwrap_err();
         assert!(matches!(e, Error::Action(_)), "{e}");
     }
@@ -122,20 +151,34 @@ fn bad_actions_leave_the_episode_unharmed() {
         assert_eq!(x, y);
         assert_eq!(a.observation(), b.observation());
     }
-    let mut fresh = Env::new(EnvConfig::default(), ScenarioSource::fixed(Scenario::builtin("case1").unwrap())).unwrap();
+    let mut fresh = Env::new(
+        EnvConfig::default(),
+        ScenarioSource::fixed(Scenario::builtin("case1").unwrap()),
+    )
+    .unwrap();
     assert!(matches!(fresh.step(&act).unwrap_err(), Error::State(_)));
 }
 
 #[test]
 fn same_seed_same_episode_bit_for_bit() {
     let run = |seed: u64| {
-        let mut e = Env::new(EnvConfig::default(), ScenarioSource::Random(Default::default())).unwrap();
+        let mut e = Env::new(
+            EnvConfig::default(),
+            ScenarioSource::Random(Default::default()),
+        )
+        .unwrap();
         e.reset(Some(seed)).unwrap();
         let mut trace = Vec::new();
         for k in 0..300 {
             let t = k as f32 * 0.01;
             let o = e.step(&[0.3 * t.sin(), 0.25, 0.3 * t.cos(), 0.2]).unwrap();
-            trace.push((o.reward.to_bits(), e.observation().iter().map(|v| v.to_bits()).collect::<Vec<_>>()));
+            trace.push((
+                o.reward.to_bits(),
+                e.observation()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>(),
+            ));
             if o.terminated || o.truncated {
                 break;
             }
@@ -149,7 +192,10 @@ fn same_seed_same_episode_bit_for_bit() {
 #[test]
 fn lidar_sees_a_wall_at_the_right_range() {
     let b = vec![Building::new(60.0, 0.0, 70.0, 100.0, 30.0)];
-    let cfg = EnvConfig { lidar_rays: 4, ..Default::default() };
+    let cfg = EnvConfig {
+        lidar_rays: 4,
+        ..Default::default()
+    };
     let e = env_for(open_field([20.0, 90.0, 5.0], b), cfg);
     let o = e.observation();
     // Ray 0 points along +x (yaw 0): the wall is 10 m away, range 30 m.
@@ -160,7 +206,10 @@ fn lidar_sees_a_wall_at_the_right_range() {
 #[test]
 fn velocity_actions_climb_and_move_at_the_set_speed() {
     use drone_buildings::env::ActionType;
-    let cfg = EnvConfig { action_type: ActionType::Velocity, ..Default::default() };
+    let cfg = EnvConfig {
+        action_type: ActionType::Velocity,
+        ..Default::default()
+    };
     let mut e = env_for(open_field([90.0, 90.0, 5.0], vec![]), cfg);
     // climb at 0.5 m/s (a_z = 0.5 / 2 m/s) for 6 s, then +x at 1 m/s (a_x = 1 / 5 m/s) for 8 s
     for _ in 0..600 {
@@ -168,19 +217,30 @@ fn velocity_actions_climb_and_move_at_the_set_speed() {
     }
     let s = e.drone().state;
     assert!((s.vel_world.z - 0.5).abs() < 0.05, "{:?}", s.vel_world);
-    assert!(s.pos_world.z > 2.0 && s.pos_world.z < 3.0, "{:?}", s.pos_world);
+    assert!(
+        s.pos_world.z > 2.0 && s.pos_world.z < 3.0,
+        "{:?}",
+        s.pos_world
+    );
     for _ in 0..800 {
         assert!(!e.step(&[0.2, 0.0, 0.0, 0.0]).unwrap().terminated);
     }
     let s = e.drone().state;
-    assert!((s.vel_world.x - 1.0).abs() < 0.05 && s.vel_world.z.abs() < 0.05, "{:?}", s.vel_world);
+    assert!(
+        (s.vel_world.x - 1.0).abs() < 0.05 && s.vel_world.z.abs() < 0.05,
+        "{:?}",
+        s.vel_world
+    );
     assert!(s.vel_world.y.abs() < 0.05);
 }
 
 #[test]
 fn attitude_actions_hold_the_set_angles() {
     use drone_buildings::env::ActionType;
-    let cfg = EnvConfig { action_type: ActionType::Attitude, ..Default::default() };
+    let cfg = EnvConfig {
+        action_type: ActionType::Attitude,
+        ..Default::default()
+    };
     let mut e = env_for(open_field([90.0, 90.0, 5.0], vec![]), cfg);
     // 1.1 x hover thrust, level: the climb z = 0.4905 t^2 of the rotor test, nearly
     for _ in 0..100 {

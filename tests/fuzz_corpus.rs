@@ -5,7 +5,9 @@
 use std::path::Path;
 
 fn replay(target: &str, f: fn(&[u8])) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus").join(target);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/corpus")
+        .join(target);
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
         let path = entry.unwrap().path();
@@ -19,7 +21,10 @@ fn replay(target: &str, f: fn(&[u8])) {
 
 #[test]
 fn scenario_toml_corpus() {
-    replay("scenario_toml", drone_buildings::fuzz_targets::scenario_toml);
+    replay(
+        "scenario_toml",
+        drone_buildings::fuzz_targets::scenario_toml,
+    );
 }
 
 #[test]

@@ -25,7 +25,11 @@ fn climb_at_1_1_hover_follows_half_a_t_squared() {
     for k in 1..=100 {
         q.step(&tf, DT_S);
         let t = k as f64 * DT_S;
-        assert!((q.state.pos_world.z - 0.4905 * t * t).abs() < 1e-6, "t = {t}: z = {}", q.state.pos_world.z);
+        assert!(
+            (q.state.pos_world.z - 0.4905 * t * t).abs() < 1e-6,
+            "t = {t}: z = {}",
+            q.state.pos_world.z
+        );
     }
     assert!((q.state.pos_world.z - 0.4905).abs() < 1e-6);
     assert_eq!(q.state.pos_world.x, 10.0);
@@ -37,7 +41,11 @@ fn hover_holds_altitude_for_ten_seconds() {
     let p = Params::paper();
     let mut q = Quadrotor::new(p, Vector3::new(0.0, 0.0, 5.0));
     fly(&mut q, hover(&p), 10.0);
-    assert!((q.state.pos_world.z - 5.0).abs() < 1e-3, "drift {}", q.state.pos_world.z - 5.0);
+    assert!(
+        (q.state.pos_world.z - 5.0).abs() < 1e-3,
+        "drift {}",
+        q.state.pos_world.z - 5.0
+    );
     assert!(q.state.pos_world.xy().norm() < 1e-9);
 }
 
@@ -61,7 +69,10 @@ fn free_fall_from_ten_metres() {
         k += 1;
         let t = k as f64 * DT_S;
         if touched {
-            assert!(t >= t_impact && t < t_impact + DT_S, "impact at {t}, expected {t_impact}");
+            assert!(
+                t >= t_impact && t < t_impact + DT_S,
+                "impact at {t}, expected {t_impact}"
+            );
             assert_eq!(q.state.pos_world.z, 0.0);
             assert!(q.on_ground);
             break;
@@ -87,16 +98,28 @@ fn each_rotor_tilts_and_moves_as_the_plus_frame_says() {
     // Rotor 1 (+x) up: pitch moment l b (TF3 - TF1) < 0, theta < 0, x'' ~ stheta U1 < 0.
     // The other tilt stays two orders smaller (only the gyroscopic term couples them).
     let s = perturb(0);
-    assert!(s.euler.y < 0.0 && s.vel_world.x < 0.0 && s.euler.x.abs() < 1e-2 * s.euler.y.abs(), "{s:?}");
+    assert!(
+        s.euler.y < 0.0 && s.vel_world.x < 0.0 && s.euler.x.abs() < 1e-2 * s.euler.y.abs(),
+        "{s:?}"
+    );
     // Rotor 3 (-x) up: theta > 0, moves +x.
     let s = perturb(2);
-    assert!(s.euler.y > 0.0 && s.vel_world.x > 0.0 && s.euler.x.abs() < 1e-2 * s.euler.y.abs(), "{s:?}");
+    assert!(
+        s.euler.y > 0.0 && s.vel_world.x > 0.0 && s.euler.x.abs() < 1e-2 * s.euler.y.abs(),
+        "{s:?}"
+    );
     // Rotor 4 (+y) up: roll moment l b (TF4 - TF2) > 0, phi > 0, y'' ~ -sphi U1 < 0.
     let s = perturb(3);
-    assert!(s.euler.x > 0.0 && s.vel_world.y < 0.0 && s.euler.y.abs() < 1e-2 * s.euler.x.abs(), "{s:?}");
+    assert!(
+        s.euler.x > 0.0 && s.vel_world.y < 0.0 && s.euler.y.abs() < 1e-2 * s.euler.x.abs(),
+        "{s:?}"
+    );
     // Rotor 2 (-y) up: phi < 0, moves +y.
     let s = perturb(1);
-    assert!(s.euler.x < 0.0 && s.vel_world.y > 0.0 && s.euler.y.abs() < 1e-2 * s.euler.x.abs(), "{s:?}");
+    assert!(
+        s.euler.x < 0.0 && s.vel_world.y > 0.0 && s.euler.y.abs() < 1e-2 * s.euler.x.abs(),
+        "{s:?}"
+    );
     // A single rotor also yaws: 1 and 3 (anticlockwise) make a negative yaw moment.
     assert!(perturb(0).euler.z < 0.0 && perturb(3).euler.z > 0.0);
 }
@@ -131,7 +154,10 @@ fn moment_steps_give_tau_over_inertia() {
         assert!((f - weight).abs() < 1e-9 && (back[axis] - tau).abs() < 1e-12);
         let d = derivative(&p, &s, &tf);
         let want = tau / inertia;
-        assert!((d.euler_rates[axis] - want).abs() < 1e-9 * want.abs(), "axis {axis}");
+        assert!(
+            (d.euler_rates[axis] - want).abs() < 1e-9 * want.abs(),
+            "axis {axis}"
+        );
         for other in (0..3).filter(|&o| o != axis) {
             assert_eq!(d.euler_rates[other], 0.0);
         }
@@ -162,12 +188,19 @@ fn a_tilted_drone_lands_level_and_lifts_off_straight() {
     let s = q.state;
     assert_eq!((s.euler.x, s.euler.y), (0.0, 0.0), "{s:?}");
     assert!((s.euler.z - 1.2).abs() < 1e-12, "yaw kept: {}", s.euler.z);
-    assert_eq!((s.vel_world.norm(), s.euler_rates.norm(), s.pos_world.z), (0.0, 0.0, 0.0));
+    assert_eq!(
+        (s.vel_world.norm(), s.euler_rates.norm(), s.pos_world.z),
+        (0.0, 0.0, 0.0)
+    );
     let (x, y) = (s.pos_world.x, s.pos_world.y);
     let up = hover(&p).map(|t| 1.1 * t);
     for _ in 0..100 {
         q.step(&up, DT_S);
     }
-    assert!(q.state.pos_world.z > 0.04, "lifted off: z = {}", q.state.pos_world.z);
+    assert!(
+        q.state.pos_world.z > 0.04,
+        "lifted off: z = {}",
+        q.state.pos_world.z
+    );
     assert!((q.state.pos_world.x - x).abs() < 1e-12 && (q.state.pos_world.y - y).abs() < 1e-12);
 }

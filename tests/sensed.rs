@@ -3,11 +3,11 @@
 //! get stuck by a building corner) to the target without contact, reading only observations.
 
 use drone_buildings::baseline::{ReactiveConfig, ReactivePilot};
-use drone_buildings::env::{ControllerConfig, Gains};
 use drone_buildings::env::{ActionType, Env, EnvConfig, ScenarioSource};
+use drone_buildings::env::{ControllerConfig, Gains};
 use drone_buildings::world::Rect;
-use drone_buildings::world::{MAX_CELLS, SeenMap};
 use drone_buildings::world::{Bounds, Scenario};
+use drone_buildings::world::{MAX_CELLS, SeenMap};
 
 /// Exact horizontal ray ranges (over `range`) from `p` to the box, `rays` rays at 2 pi k / n.
 fn box_ranges(p: [f64; 2], b: Rect, rays: usize, range: f64) -> Vec<f32> {
@@ -15,16 +15,30 @@ fn box_ranges(p: [f64; 2], b: Rect, rays: usize, range: f64) -> Vec<f32> {
 }
 
 fn bounds() -> Bounds {
-    Bounds { min: [0.0; 3], max: [100.0, 100.0, 12.0] }
+    Bounds {
+        min: [0.0; 3],
+        max: [100.0, 100.0, 12.0],
+    }
 }
 
 #[test]
 fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
-    let b = Rect { x0: 60.0, y0: 38.0, x1: 70.0, y1: 62.0 };
+    let b = Rect {
+        x0: 60.0,
+        y0: 38.0,
+        x1: 70.0,
+        y1: 62.0,
+    };
     let pos = [50.0, 50.0, 5.0];
     let ranges = box_ranges([pos[0], pos[1]], b, 16, 30.0);
-    assert_eq!(ranges.iter().filter(|&&r| r < 1.0).count(), 5, "rays at 0, +-22.5, +-45 degrees hit x = 60");
-    let mut maps: Vec<SeenMap> = (0..2).map(|_| SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap()).collect();
+    assert_eq!(
+        ranges.iter().filter(|&&r| r < 1.0).count(),
+        5,
+        "rays at 0, +-22.5, +-45 degrees hit x = 60"
+    );
+    let mut maps: Vec<SeenMap> = (0..2)
+        .map(|_| SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap())
+        .collect();
     for m in &mut maps {
         assert_eq!(m.observe(pos, 0.0, &ranges), 5);
     }
@@ -36,7 +50,10 @@ fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
         .hit_points(pos, 0.0, &ranges)
         .map(|p| {
             assert!((p[0] - 60.0).abs() < 1e-4, "a hit off the face: {p:?}");
-            (((p[0] + 0.5) / 1.0).floor() as usize, ((p[1] + 0.5) / 1.0).floor() as usize)
+            (
+                ((p[0] + 0.5) / 1.0).floor() as usize,
+                ((p[1] + 0.5) / 1.0).floor() as usize,
+            )
         })
         .collect();
     want.sort();
@@ -52,7 +69,10 @@ fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
     assert_eq!(maps[0].cells(), maps[1].cells());
     assert_eq!(maps[0].rects(), maps[1].rects());
     for r in maps[0].rects() {
-        assert!((r.x0 - 60.0).abs() < 0.02 && (r.x1 - 60.0).abs() < 0.02, "{r:?}");
+        assert!(
+            (r.x0 - 60.0).abs() < 0.02 && (r.x1 - 60.0).abs() < 0.02,
+            "{r:?}"
+        );
         assert!(r.y0 >= 38.0 - 1e-6 && r.y1 <= 62.0 + 1e-6, "{r:?}");
     }
     // Nothing seen: nothing changes; rotating the heading rotates the rays.
@@ -66,13 +86,18 @@ fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
     got_rot.sort();
     assert_eq!(got_rot, want);
     // The synthetic scenario holds the seen rectangles as buildings.
-    let sc = maps[0].scenario("seen", [50.0, 50.0, 0.0], [90.0, 50.0, 5.0], 5.0).unwrap();
+    let sc = maps[0]
+        .scenario("seen", [50.0, 50.0, 0.0], [90.0, 50.0, 5.0], 5.0)
+        .unwrap();
     assert_eq!(sc.buildings.len(), maps[0].rects().len());
 }
 
 #[test]
 fn seen_map_memory_is_bounded_by_the_area() {
-    let huge = Bounds { min: [0.0; 3], max: [1.0e5, 1.0e5, 12.0] };
+    let huge = Bounds {
+        min: [0.0; 3],
+        max: [1.0e5, 1.0e5, 12.0],
+    };
     let m = SeenMap::new(huge, 16, 30.0, 1.0).unwrap();
     let (nx, ny) = m.shape();
     assert!(nx * ny <= MAX_CELLS, "{nx} x {ny}");
@@ -81,29 +106,52 @@ fn seen_map_memory_is_bounded_by_the_area() {
     assert!(SeenMap::new(bounds(), 16, f64::NAN, 1.0).is_err());
     // Bad readings are ignored.
     let mut m = SeenMap::new(bounds(), 4, 30.0, 1.0).unwrap();
-    assert_eq!(m.observe([50.0, 50.0, 5.0], 0.0, &[f32::NAN, -1.0, 1.0, f32::INFINITY]), 0);
+    assert_eq!(
+        m.observe(
+            [50.0, 50.0, 5.0],
+            0.0,
+            &[f32::NAN, -1.0, 1.0, f32::INFINITY]
+        ),
+        0
+    );
     assert_eq!(m.observe([f64::NAN, 50.0, 5.0], 0.0, &[0.5; 4]), 0);
 }
 
 /// Flies `scenario` with the reactive pilot through the env (rotor actions at 100 Hz);
 /// (reached, contact, replans).
 fn fly(scenario: Scenario) -> (bool, bool, usize, f64) {
-    let cfg = EnvConfig { action_type: ActionType::Rotor, control_hz: 100, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        action_type: ActionType::Rotor,
+        control_hz: 100,
+        ..EnvConfig::default()
+    };
     let mut env = Env::new(cfg.clone(), ScenarioSource::fixed(scenario)).unwrap();
     let obs = env.reset(Some(0)).unwrap().to_vec();
     let ctl = ControllerConfig::default();
     let tf_max = ctl.params.tf_max();
-    let rc = ReactiveConfig { cruise_altitude_m: obs[2] as f64 + obs[5] as f64, ..ReactiveConfig::default() };
+    let rc = ReactiveConfig {
+        cruise_altitude_m: obs[2] as f64 + obs[5] as f64,
+        ..ReactiveConfig::default()
+    };
     let mut pilot = ReactivePilot::new(&obs, Gains::default(), ctl, rc, false).unwrap();
     let mut obs = obs;
     loop {
         let out = pilot.act(&obs).unwrap();
-        let a: Vec<f32> = out.tf.iter().map(|t| ((2.0 * t / tf_max - 1.0) as f32).clamp(-1.0, 1.0)).collect();
+        let a: Vec<f32> = out
+            .tf
+            .iter()
+            .map(|t| ((2.0 * t / tf_max - 1.0) as f32).clamp(-1.0, 1.0))
+            .collect();
         let o = env.step(&a).unwrap();
         obs = env.observation().to_vec();
         if o.terminated || o.truncated {
             let max_cpu = pilot.replans().iter().map(|r| r.cpu_s).fold(0.0, f64::max);
-            return (o.is_success, o.collision.is_some(), pilot.replans().len(), max_cpu);
+            return (
+                o.is_success,
+                o.collision.is_some(),
+                pilot.replans().len(),
+                max_cpu,
+            );
         }
     }
 }
@@ -128,7 +176,8 @@ fn seen_free_cells_cover_the_open_and_never_a_building() {
     m.observe([50.0, 50.0, 5.0], 0.0, &open);
     // the polygon of 16 rays of 30 m, pulled in by 0.75 m, holds the disk of its inner radius
     // less the corner disks on each side (radius 29.25 sin(pi/16)), far from the centre
-    let inner = 29.25 * (std::f64::consts::PI / 16.0).cos() - 29.25 * (std::f64::consts::PI / 16.0).sin();
+    let inner =
+        29.25 * (std::f64::consts::PI / 16.0).cos() - 29.25 * (std::f64::consts::PI / 16.0).sin();
     let o = m.origin();
     for iy in 0..m.shape().1 {
         for ix in 0..m.shape().0 {
@@ -138,21 +187,31 @@ fn seen_free_cells_cover_the_open_and_never_a_building() {
                 assert!(m.free_cell(ix, iy), "cell at {c:?} ({r:.2} m) not free");
             }
             if r > 29.25 + 0.01 {
-                assert!(!m.free_cell(ix, iy), "cell at {c:?} ({r:.2} m) free beyond the range");
+                assert!(
+                    !m.free_cell(ix, iy),
+                    "cell at {c:?} ({r:.2} m) free beyond the range"
+                );
             }
         }
     }
     // a box seen from a ring of places round it: no free cell inside it. (A box narrower than
     // the gap between two rays, 0.39 m per metre of range with 16 rays, can slip between them
     // unseen: these are wider than that gap wherever the drone is.)
-    for b in [Rect::new(60.0, 38.0, 70.0, 62.0), Rect::new(42.0, 45.0, 50.0, 80.0), Rect::new(30.0, 28.0, 70.0, 36.0)] {
+    for b in [
+        Rect::new(60.0, 38.0, 70.0, 62.0),
+        Rect::new(42.0, 45.0, 50.0, 80.0),
+        Rect::new(30.0, 28.0, 70.0, 36.0),
+    ] {
         let mut m = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
         let mut m2 = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
         for k in 0..400 {
             let a = k as f64 * 0.37;
             let r = 6.0 + (k % 23) as f64;
             let p = [52.0 + r * a.cos(), 50.0 + r * a.sin()];
-            if b.grown(0.4).contains_strict(p) || !(1.0..99.0).contains(&p[0]) || !(1.0..99.0).contains(&p[1]) {
+            if b.grown(0.4).contains_strict(p)
+                || !(1.0..99.0).contains(&p[0])
+                || !(1.0..99.0).contains(&p[1])
+            {
                 continue;
             }
             let yaw = 0.1 * (k % 7) as f64;
@@ -167,7 +226,10 @@ fn seen_free_cells_cover_the_open_and_never_a_building() {
         for iy in 0..m.shape().1 {
             for ix in 0..m.shape().0 {
                 let c = [o[0] + (ix as f64 + 0.5), o[1] + (iy as f64 + 0.5)];
-                assert!(!(m.free_cell(ix, iy) && b.contains_strict(c)), "cell centre {c:?} inside {b:?} marked free");
+                assert!(
+                    !(m.free_cell(ix, iy) && b.contains_strict(c)),
+                    "cell centre {c:?} inside {b:?} marked free"
+                );
                 assert_eq!(m.free_cell(ix, iy), m2.free_cell(ix, iy));
             }
         }
@@ -192,7 +254,11 @@ fn box_ranges_yawed(p: [f64; 2], b: Rect, rays: usize, range: f64, yaw: f64) -> 
                 t0 = t0.max(u.min(v));
                 t1 = t1.min(u.max(v));
             }
-            if t0 <= t1 && t0 < range { (t0 / range) as f32 } else { 1.0 }
+            if t0 <= t1 && t0 < range {
+                (t0 / range) as f32
+            } else {
+                1.0
+            }
         })
         .collect()
 }

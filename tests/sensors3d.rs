@@ -7,7 +7,8 @@
 
 use drone_buildings::env::{DepthCamera, Env, EnvConfig, LidarRings, RingFrame, ScenarioSource};
 use drone_buildings::world::{
-    Bounds, Building, CameraModel, DRONE_RADIUS_M, Nearby, Scenario, World, body_rotation, yaw_rotation,
+    Bounds, Building, CameraModel, DRONE_RADIUS_M, Nearby, Scenario, World, body_rotation,
+    yaw_rotation,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,9 +20,16 @@ fn mixed_city(seed: u64, polygons: bool) -> Scenario {
     let mut b = Vec::new();
     for i in 0..4 {
         for j in 0..4 {
-            let c = [15.0 + 30.0 * i as f64 + rng.random_range(-3.0..3.0), 15.0 + 30.0 * j as f64 + rng.random_range(-3.0..3.0)];
+            let c = [
+                15.0 + 30.0 * i as f64 + rng.random_range(-3.0..3.0),
+                15.0 + 30.0 * j as f64 + rng.random_range(-3.0..3.0),
+            ];
             let h = rng.random_range(6.0..30.0);
-            let base = if rng.random_range(0..4) == 0 { rng.random_range(2.0..5.0) } else { 0.0 };
+            let base = if rng.random_range(0..4) == 0 {
+                rng.random_range(2.0..5.0)
+            } else {
+                0.0
+            };
             let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let kind = if polygons { rng.random_range(0..3) } else { 0 };
             match kind {
@@ -34,7 +42,9 @@ fn mixed_city(seed: u64, polygons: bool) -> Scenario {
                     let (s, co) = a.sin_cos();
                     let v: Vec<[f64; 2]> = [[-8.0, -4.0], [8.0, -4.0], [8.0, 4.0], [-8.0, 4.0]]
                         .iter()
-                        .map(|p: &[f64; 2]| [c[0] + co * p[0] - s * p[1], c[1] + s * p[0] + co * p[1]])
+                        .map(|p: &[f64; 2]| {
+                            [c[0] + co * p[0] - s * p[1], c[1] + s * p[0] + co * p[1]]
+                        })
                         .collect();
                     b.push(Building::prism(&v, base, h));
                 }
@@ -42,7 +52,8 @@ fn mixed_city(seed: u64, polygons: bool) -> Scenario {
                     let n = rng.random_range(5..10);
                     let v: Vec<[f64; 2]> = (0..n)
                         .map(|k| {
-                            let t = std::f64::consts::TAU * (k as f64 + rng.random_range(0.0..0.6)) / n as f64;
+                            let t = std::f64::consts::TAU * (k as f64 + rng.random_range(0.0..0.6))
+                                / n as f64;
                             let r = 9.0 * rng.random_range(0.35..1.0);
                             [c[0] + r * t.cos(), c[1] + r * t.sin()]
                         })
@@ -52,8 +63,18 @@ fn mixed_city(seed: u64, polygons: bool) -> Scenario {
             }
         }
     }
-    Scenario::new("mixed", Bounds { min: [-10.0, -10.0, 0.0], max: [130.0, 130.0, 40.0] }, [0.0, 0.0, 0.0], [120.0, 120.0, 5.0], 5.0, b)
-        .expect("a valid city")
+    Scenario::new(
+        "mixed",
+        Bounds {
+            min: [-10.0, -10.0, 0.0],
+            max: [130.0, 130.0, 40.0],
+        },
+        [0.0, 0.0, 0.0],
+        [120.0, 120.0, 5.0],
+        5.0,
+        b,
+    )
+    .expect("a valid city")
 }
 
 /// Whether `p` is inside the polygon `v` or on its boundary (crossing number, with the edges
@@ -68,7 +89,9 @@ fn in_polygon(v: &[[f64; 2]], p: [f64; 2]) -> bool {
         if cross.abs() < 1e-12 && dot <= 0.0 {
             return true;
         }
-        if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+        {
             inside = !inside;
         }
     }
@@ -142,11 +165,28 @@ fn boxes_only(s: &Scenario) -> World {
 fn poses(w: &World, s: &Scenario, rng: &mut ChaCha8Rng, n: usize) -> Vec<([f64; 3], [f64; 3])> {
     let mut out = Vec::new();
     while out.len() < n {
-        let o = [rng.random_range(0.0..120.0), rng.random_range(0.0..120.0), rng.random_range(0.5..20.0)];
-        if w.sweep_ball(o, o).is_some() || s.buildings.iter().any(|b| o[0] >= b.x0 && o[0] <= b.x1 && o[1] >= b.y0 && o[1] <= b.y1 && o[2] >= b.base_m && o[2] <= b.height_m) {
+        let o = [
+            rng.random_range(0.0..120.0),
+            rng.random_range(0.0..120.0),
+            rng.random_range(0.5..20.0),
+        ];
+        if w.sweep_ball(o, o).is_some()
+            || s.buildings.iter().any(|b| {
+                o[0] >= b.x0
+                    && o[0] <= b.x1
+                    && o[1] >= b.y0
+                    && o[1] <= b.y1
+                    && o[2] >= b.base_m
+                    && o[2] <= b.height_m
+            })
+        {
             continue;
         }
-        let att = [rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6), rng.random_range(-3.1..3.1)];
+        let att = [
+            rng.random_range(-0.6..0.6),
+            rng.random_range(-0.6..0.6),
+            rng.random_range(-3.1..3.1),
+        ];
         out.push((o, att));
     }
     out
@@ -163,7 +203,12 @@ fn depth_pixels_equal_independent_rays() {
         let mut nearby = Nearby::default();
         let mut seen = 0;
         for (k, (o, att)) in poses(&w, &s, &mut rng, 12).into_iter().enumerate() {
-            let cam = CameraModel::new(48, 36, [60.0, 90.0, 140.0][k % 3], [-30.0, 0.0, 20.0][k % 3]);
+            let cam = CameraModel::new(
+                48,
+                36,
+                [60.0, 90.0, 140.0][k % 3],
+                [-30.0, 0.0, 20.0][k % 3],
+            );
             let m = cam.to_world(att[0], att[1], att[2]);
             let mut out = vec![0f32; 48 * 36];
             w.depth_image(o, &m, &cam, r, &mut out, &mut nearby);
@@ -174,7 +219,10 @@ fn depth_pixels_equal_independent_rays() {
                 if want < r && (o[2] + d[2] * want as f64) > 1e-6 {
                     seen_building += 1;
                 }
-                assert!((got as f64 - want).abs() < 1e-3, "seed {seed} pose {k} {o:?} {att:?} pixel {p}: {got} vs {want}");
+                assert!(
+                    (got as f64 - want).abs() < 1e-3,
+                    "seed {seed} pose {k} {o:?} {att:?} pixel {p}: {got} vs {want}"
+                );
             }
             seen += seen_building;
         }
@@ -187,7 +235,10 @@ fn depth_camera_sees_buildings_and_ground() {
     // looking down at 45 degrees from 10 m with a box ahead: both in the picture
     let s = Scenario::new(
         "one",
-        Bounds { min: [0.0, 0.0, 0.0], max: [100.0, 100.0, 40.0] },
+        Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [100.0, 100.0, 40.0],
+        },
         [10.0, 50.0, 0.0],
         [90.0, 90.0, 5.0],
         5.0,
@@ -198,7 +249,14 @@ fn depth_camera_sees_buildings_and_ground() {
     let cam = CameraModel::new(64, 48, 90.0, -20.0);
     let m = cam.to_world(0.0, 0.0, 0.0);
     let mut out = vec![0f32; 64 * 48];
-    w.depth_image([10.0, 50.0, 10.0], &m, &cam, 30.0, &mut out, &mut Nearby::default());
+    w.depth_image(
+        [10.0, 50.0, 10.0],
+        &m,
+        &cam,
+        30.0,
+        &mut out,
+        &mut Nearby::default(),
+    );
     // centre column, top row: the wall at x = 20 (10 m ahead, up the ray)
     let top = out[32];
     assert!(top < 15.0 && top > 10.0, "{top}");
@@ -210,7 +268,14 @@ fn depth_camera_sees_buildings_and_ground() {
     let cam = CameraModel::new(8, 8, 40.0, 80.0);
     let m = cam.to_world(0.0, 0.0, 0.0);
     let mut out = vec![0f32; 64];
-    w.depth_image([60.0, 50.0, 10.0], &m, &cam, 30.0, &mut out, &mut Nearby::default());
+    w.depth_image(
+        [60.0, 50.0, 10.0],
+        &m,
+        &cam,
+        30.0,
+        &mut out,
+        &mut Nearby::default(),
+    );
     assert!(out.iter().all(|&v| v == 30.0));
 }
 
@@ -223,7 +288,11 @@ fn ring_ranges_equal_independent_rays() {
         let refw = (boxes_only(&s), s.clone());
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut nearby = Nearby::default();
-        let rings = LidarRings { elevations_deg: vec![-15.0, 0.0, 15.0, -60.0], rays: 32, frame: RingFrame::Body };
+        let rings = LidarRings {
+            elevations_deg: vec![-15.0, 0.0, 15.0, -60.0],
+            rays: 32,
+            frame: RingFrame::Body,
+        };
         let dirs = rings.directions();
         for (o, att) in poses(&w, &s, &mut rng, 40) {
             for m in [body_rotation(att[0], att[1], att[2]), yaw_rotation(att[2])] {
@@ -236,7 +305,11 @@ fn ring_ranges_equal_independent_rays() {
                         m[2][0] * l[0] + m[2][1] * l[1] + m[2][2] * l[2],
                     ];
                     let want = reference(&refw, o, d, r);
-                    assert!((out[k] as f64 * r - want).abs() < 1e-3, "seed {seed} {o:?} {att:?} ray {k}: {} vs {want}", out[k] as f64 * r);
+                    assert!(
+                        (out[k] as f64 * r - want).abs() < 1e-3,
+                        "seed {seed} {o:?} {att:?} ray {k}: {} vs {want}",
+                        out[k] as f64 * r
+                    );
                 }
             }
         }
@@ -245,8 +318,18 @@ fn ring_ranges_equal_independent_rays() {
 
 fn sensor_config() -> EnvConfig {
     EnvConfig {
-        lidar_rings: Some(LidarRings { elevations_deg: vec![-15.0, 0.0, 15.0], rays: 32, frame: RingFrame::Heading }),
-        depth_camera: Some(DepthCamera { width: 32, height: 24, fov_deg: 90.0, pitch_deg: -10.0, hz: 25 }),
+        lidar_rings: Some(LidarRings {
+            elevations_deg: vec![-15.0, 0.0, 15.0],
+            rays: 32,
+            frame: RingFrame::Heading,
+        }),
+        depth_camera: Some(DepthCamera {
+            width: 32,
+            height: 24,
+            fov_deg: 90.0,
+            pitch_deg: -10.0,
+            hz: 25,
+        }),
         ..EnvConfig::default()
     }
 }
@@ -274,20 +357,39 @@ fn env_observes_the_world_casts_and_holds_frames() {
         let o: [f64; 3] = st.pos_world.into();
         // the heading ring at 0 degrees is the horizontal lidar's ring bit for bit (16 of 32 rays)
         let mut rings = vec![0f32; dirs.len()];
-        env.world().ring_scan(o, &yaw_rotation(st.euler.z), &dirs, 30.0, &mut rings, &mut Nearby::default());
-        assert_eq!(&env.observation()[layout.rings_range()], &rings[..], "step {t}");
+        env.world().ring_scan(
+            o,
+            &yaw_rotation(st.euler.z),
+            &dirs,
+            30.0,
+            &mut rings,
+            &mut Nearby::default(),
+        );
+        assert_eq!(
+            &env.observation()[layout.rings_range()],
+            &rings[..],
+            "step {t}"
+        );
         let ranges = &env.observation()[layout.ranges()];
         for k in 0..16 {
-            assert!((ranges[k] - rings[32 + 2 * k]).abs() < 1e-6, "step {t} ray {k}");
+            assert!(
+                (ranges[k] - rings[32 + 2 * k]).abs() < 1e-6,
+                "step {t} ray {k}"
+            );
         }
         if t % 4 == 0 {
             let mut want = vec![0f32; 32 * 24];
             let m = cam.to_world(st.euler.x, st.euler.y, st.euler.z);
-            env.world().depth_image(o, &m, &cam, 30.0, &mut want, &mut Nearby::default());
+            env.world()
+                .depth_image(o, &m, &cam, 30.0, &mut want, &mut Nearby::default());
             assert_eq!(env.depth_metres(), &want[..], "step {t}");
             frame = want;
         } else {
-            assert_eq!(env.depth_metres(), &frame[..], "step {t}: the frame is held between frames");
+            assert_eq!(
+                env.depth_metres(),
+                &frame[..],
+                "step {t}: the frame is held between frames"
+            );
             held += 1;
         }
         for (q, d) in env.depth_image().iter().zip(env.depth_metres()) {
@@ -325,9 +427,18 @@ fn snapshots_carry_the_sensors() {
     }
     let mut longer = bytes.clone();
     longer.push(0);
-    assert!(Env::from_snapshot(&longer).unwrap_err().to_string().contains("left over"));
+    assert!(
+        Env::from_snapshot(&longer)
+            .unwrap_err()
+            .to_string()
+            .contains("left over")
+    );
     // a default env's snapshot has no sensor section
-    let mut plain = Env::new(EnvConfig::default(), ScenarioSource::fixed(Scenario::builtin("case1").unwrap())).unwrap();
+    let mut plain = Env::new(
+        EnvConfig::default(),
+        ScenarioSource::fixed(Scenario::builtin("case1").unwrap()),
+    )
+    .unwrap();
     plain.reset(Some(1)).unwrap();
     let bytes = plain.snapshot();
     let back = Env::from_snapshot(&bytes).unwrap();
@@ -338,23 +449,58 @@ fn snapshots_carry_the_sensors() {
 #[test]
 fn bad_sensor_settings_are_refused_by_name() {
     let base = EnvConfig::default();
-    let cam = |c: DepthCamera| EnvConfig { depth_camera: Some(c), ..base.clone() };
+    let cam = |c: DepthCamera| EnvConfig {
+        depth_camera: Some(c),
+        ..base.clone()
+    };
     let d = DepthCamera::default();
     for (c, want) in [
         (DepthCamera { width: 0, ..d }, "width"),
         (DepthCamera { height: 1025, ..d }, "height"),
         (DepthCamera { fov_deg: 0.0, ..d }, "fov_deg"),
-        (DepthCamera { fov_deg: 170.0, ..d }, "fov_deg"),
+        (
+            DepthCamera {
+                fov_deg: 170.0,
+                ..d
+            },
+            "fov_deg",
+        ),
         (DepthCamera { hz: 30, ..d }, "hz"),
-        (DepthCamera { pitch_deg: 91.0, ..d }, "pitch_deg"),
+        (
+            DepthCamera {
+                pitch_deg: 91.0,
+                ..d
+            },
+            "pitch_deg",
+        ),
     ] {
         let e = cam(c).validate().unwrap_err().to_string();
-        assert!(e.contains("depth_camera") && e.contains(want) && e.contains("allowed"), "{e}");
+        assert!(
+            e.contains("depth_camera") && e.contains(want) && e.contains("allowed"),
+            "{e}"
+        );
     }
-    let rings = |r: LidarRings| EnvConfig { lidar_rings: Some(r), ..base.clone() };
-    let e = rings(LidarRings { elevations_deg: vec![], rays: 8, frame: RingFrame::Heading }).validate().unwrap_err().to_string();
+    let rings = |r: LidarRings| EnvConfig {
+        lidar_rings: Some(r),
+        ..base.clone()
+    };
+    let e = rings(LidarRings {
+        elevations_deg: vec![],
+        rays: 8,
+        frame: RingFrame::Heading,
+    })
+    .validate()
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("lidar_rings") && e.contains("allowed"), "{e}");
-    let e = rings(LidarRings { elevations_deg: vec![95.0], rays: 8, frame: RingFrame::Heading }).validate().unwrap_err().to_string();
+    let e = rings(LidarRings {
+        elevations_deg: vec![95.0],
+        rays: 8,
+        frame: RingFrame::Heading,
+    })
+    .validate()
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("lidar_rings") && e.contains("[-90, 90]"), "{e}");
 }
 

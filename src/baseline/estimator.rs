@@ -113,7 +113,9 @@ impl EstimatorConfig {
             ("disturbance_sigma", self.disturbance_sigma),
         ] {
             if !(v.is_finite() && (0.0..=1.0e3).contains(&v)) {
-                return Err(config_err(format!("estimator {name} = {v} must be finite, in [0, 1000]")));
+                return Err(config_err(format!(
+                    "estimator {name} = {v} must be finite, in [0, 1000]"
+                )));
             }
         }
         Ok(())
@@ -238,7 +240,16 @@ impl Estimator {
             drag_linear: cfg.drag_linear,
             drag_angular: 0.0,
         });
-        Ok(Estimator { cfg, dt_s, model: Quadrotor::new(params, Vector3::zeros()), drag, trans, rot, input: None, started: false })
+        Ok(Estimator {
+            cfg,
+            dt_s,
+            model: Quadrotor::new(params, Vector3::zeros()),
+            drag,
+            trans,
+            rot,
+            input: None,
+            started: false,
+        })
     }
 
     pub fn config(&self) -> &EstimatorConfig {
@@ -253,7 +264,12 @@ impl Estimator {
     fn state(&self) -> State {
         let t = |k: usize| Vector3::new(self.trans[0].x[k], self.trans[1].x[k], self.trans[2].x[k]);
         let r = |k: usize| Vector3::new(self.rot[0].x[k], self.rot[1].x[k], self.rot[2].x[k]);
-        State { pos_world: t(0), vel_world: t(1), euler: r(0), euler_rates: r(1) }
+        State {
+            pos_world: t(0),
+            vel_world: t(1),
+            euler: r(0),
+            euler_rates: r(1),
+        }
     }
 
     /// The estimated state after the measurement `m` (the state as the observation gives it).
@@ -278,7 +294,10 @@ impl Estimator {
             let b = self.bias();
             // with a known drag the disturbance is the wind's push `k wind / M`, integrated
             // with the drag as the env does; without, a constant acceleration over the step
-            let ext = self.drag.map(|d| Disturbance { wind_world: b * (self.model.params.mass_kg / d.drag_linear), ..d });
+            let ext = self.drag.map(|d| Disturbance {
+                wind_world: b * (self.model.params.mass_kg / d.drag_linear),
+                ..d
+            });
             self.model.step_disturbed(&tf, self.dt_s, ext.as_ref());
             let s = self.model.state;
             for k in 0..3 {
@@ -301,9 +320,15 @@ impl Estimator {
         // correct with the measurement; the disturbance learns nothing while the ground holds
         for k in 0..3 {
             let f = &mut self.trans[k];
-            f.correct(Vector2::new(m.pos_world[k] - f.x[0], m.vel_world[k] - f.x[1]), !held);
+            f.correct(
+                Vector2::new(m.pos_world[k] - f.x[0], m.vel_world[k] - f.x[1]),
+                !held,
+            );
             let g = &mut self.rot[k];
-            g.correct(Vector2::new(wrap_angle(m.euler[k] - g.x[0]), m.euler_rates[k] - g.x[1]), true);
+            g.correct(
+                Vector2::new(wrap_angle(m.euler[k] - g.x[0]), m.euler_rates[k] - g.x[1]),
+                true,
+            );
             g.x[0] = wrap_angle(g.x[0]);
         }
         if self.model.on_ground {
@@ -345,7 +370,12 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    const NOISE: SensorNoise = SensorNoise { position: 0.5, velocity: 0.2, attitude: 0.02, rates: 0.05 };
+    const NOISE: SensorNoise = SensorNoise {
+        position: 0.5,
+        velocity: 0.2,
+        attitude: 0.02,
+        rates: 0.05,
+    };
 
     fn noisy(s: &State, n: &SensorNoise, rng: &mut ChaCha8Rng) -> State {
         let mut m = *s;
@@ -366,7 +396,11 @@ mod tests {
         let mut e = Estimator::new(cfg, Params::paper(), DT_S).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for _ in 0..100 {
-            let s = noisy(&State::at_rest(Vector3::new(3.0, -2.0, 7.0)), &NOISE, &mut rng);
+            let s = noisy(
+                &State::at_rest(Vector3::new(3.0, -2.0, 7.0)),
+                &NOISE,
+                &mut rng,
+            );
             e.set_input(&[1.0e4 * (1.0 + gauss(&mut rng).abs()); 4]);
             let out = e.update(&s);
             assert_eq!(format!("{out:?}"), format!("{s:?}"));
@@ -392,7 +426,10 @@ mod tests {
             q += qd * DT_S + 0.5 * w * DT_S * DT_S;
             qd += w * DT_S;
             f.predict(0.0, DT_S);
-            let nu = Vector2::new(q + sq * gauss(&mut rng) - f.x[0], qd + sqd * gauss(&mut rng) - f.x[1]);
+            let nu = Vector2::new(
+                q + sq * gauss(&mut rng) - f.x[0],
+                qd + sqd * gauss(&mut rng) - f.x[1],
+            );
             f.correct(nu, true);
             if k > 2_000 {
                 s00 += (f.x[0] - q).powi(2);
@@ -401,10 +438,23 @@ mod tests {
             }
         }
         let (v0, v1) = (s00 / n, s11 / n);
-        assert!((v0 / p_ss[(0, 0)] - 1.0).abs() < 0.1, "position error variance {v0} vs steady state {}", p_ss[(0, 0)]);
-        assert!((v1 / p_ss[(1, 1)] - 1.0).abs() < 0.1, "velocity error variance {v1} vs steady state {}", p_ss[(1, 1)]);
+        assert!(
+            (v0 / p_ss[(0, 0)] - 1.0).abs() < 0.1,
+            "position error variance {v0} vs steady state {}",
+            p_ss[(0, 0)]
+        );
+        assert!(
+            (v1 / p_ss[(1, 1)] - 1.0).abs() < 0.1,
+            "velocity error variance {v1} vs steady state {}",
+            p_ss[(1, 1)]
+        );
         // and the live covariance has converged to it
-        assert!((f.p - p_ss).abs().max() < 1e-9 * p_ss.abs().max().max(1.0) + 1e-12, "{:?} vs {:?}", f.p, p_ss);
+        assert!(
+            (f.p - p_ss).abs().max() < 1e-9 * p_ss.abs().max().max(1.0) + 1e-12,
+            "{:?} vs {:?}",
+            f.p,
+            p_ss
+        );
         // far below what one measurement gives
         assert!(v0.sqrt() < 0.1 * sq && v1.sqrt() < 0.2 * sqd);
     }
@@ -415,7 +465,10 @@ mod tests {
     #[test]
     fn hovering_drone_estimate_converges() {
         let p = Params::paper();
-        let cfg = EstimatorConfig { noise: NOISE, ..EstimatorConfig::default() };
+        let cfg = EstimatorConfig {
+            noise: NOISE,
+            ..EstimatorConfig::default()
+        };
         let mut e = Estimator::new(cfg, p, DT_S).unwrap();
         let mut q = Quadrotor::new(p, Vector3::new(10.0, 20.0, 5.0));
         q.on_ground = false;
@@ -423,7 +476,8 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let p_t = e.trans[0].steady_state(DT_S);
         let p_r = e.rot[0].steady_state(DT_S);
-        let (mut sp, mut sv, mut sa, mut sr, mut mean, mut n) = (0.0, 0.0, 0.0, 0.0, Vector3::zeros(), 0.0);
+        let (mut sp, mut sv, mut sa, mut sr, mut mean, mut n) =
+            (0.0, 0.0, 0.0, 0.0, Vector3::zeros(), 0.0);
         for k in 0..30_000 {
             let est = e.update(&noisy(&q.state, &NOISE, &mut rng));
             e.set_input(&tf);
@@ -440,11 +494,35 @@ mod tests {
         }
         mean /= n;
         assert!(mean.norm() < 0.02, "position bias {mean:?}");
-        assert!(sp / n <= 1.1 * p_t[(0, 0)], "position {} vs {}", sp / n, p_t[(0, 0)]);
-        assert!(sv / n <= 1.1 * p_t[(1, 1)], "velocity {} vs {}", sv / n, p_t[(1, 1)]);
-        assert!(sa / n <= 1.1 * p_r[(0, 0)], "attitude {} vs {}", sa / n, p_r[(0, 0)]);
-        assert!(sr / n <= 1.1 * p_r[(1, 1)], "rates {} vs {}", sr / n, p_r[(1, 1)]);
-        assert!((sp / n).sqrt() < 0.1 * NOISE.position, "position error {} m", (sp / n).sqrt());
+        assert!(
+            sp / n <= 1.1 * p_t[(0, 0)],
+            "position {} vs {}",
+            sp / n,
+            p_t[(0, 0)]
+        );
+        assert!(
+            sv / n <= 1.1 * p_t[(1, 1)],
+            "velocity {} vs {}",
+            sv / n,
+            p_t[(1, 1)]
+        );
+        assert!(
+            sa / n <= 1.1 * p_r[(0, 0)],
+            "attitude {} vs {}",
+            sa / n,
+            p_r[(0, 0)]
+        );
+        assert!(
+            sr / n <= 1.1 * p_r[(1, 1)],
+            "rates {} vs {}",
+            sr / n,
+            p_r[(1, 1)]
+        );
+        assert!(
+            (sp / n).sqrt() < 0.1 * NOISE.position,
+            "position error {} m",
+            (sp / n).sqrt()
+        );
     }
 
     /// A drone held at a point by the controller in a steady wind (a constant force): the
@@ -455,20 +533,39 @@ mod tests {
         let p = Params::paper();
         let wind = Vector3::new(4.0, -2.0, 0.5);
         let k = 0.25;
-        let dist = Disturbance { wind_world: wind, drag_linear: k, drag_angular: 0.0 };
+        let dist = Disturbance {
+            wind_world: wind,
+            drag_linear: k,
+            drag_angular: 0.0,
+        };
         for (noise, tol, hold) in [(SensorNoise::default(), 5e-3, 1e-3), (NOISE, 0.05, 0.25)] {
             for drag_known in [k, 0.0] {
-                let cfg = EstimatorConfig { noise, disturbance: true, drag_linear: drag_known, ..EstimatorConfig::default() };
+                let cfg = EstimatorConfig {
+                    noise,
+                    disturbance: true,
+                    drag_linear: drag_known,
+                    ..EstimatorConfig::default()
+                };
                 let mut e = Estimator::new(cfg, p, DT_S).unwrap();
-                let mut ctl = Controller::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
+                let mut ctl =
+                    Controller::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
                 let home = Vector3::new(0.0, 0.0, 5.0);
                 let mut q = Quadrotor::new(p, home);
                 q.on_ground = false;
-                let r = Reference { pos_world: home, vel_world: Vector3::zeros(), acc_world: Vector3::zeros() };
+                let r = Reference {
+                    pos_world: home,
+                    vel_world: Vector3::zeros(),
+                    acc_world: Vector3::zeros(),
+                };
                 let mut rng = ChaCha8Rng::seed_from_u64(5);
-                let (mut worst, mut sum, mut sum_b, mut n) = (0.0f64, Vector3::zeros(), Vector3::zeros(), 0.0);
+                let (mut worst, mut sum, mut sum_b, mut n) =
+                    (0.0f64, Vector3::zeros(), Vector3::zeros(), 0.0);
                 for step in 0..6_000 {
-                    let m = if noise.any() { noisy(&q.state, &noise, &mut rng) } else { q.state };
+                    let m = if noise.any() {
+                        noisy(&q.state, &noise, &mut rng)
+                    } else {
+                        q.state
+                    };
                     let est = e.update(&m);
                     let out = ctl.step_with(&est, &r, e.disturbance());
                     e.set_input(&out.tf);
@@ -483,13 +580,19 @@ mod tests {
                     }
                 }
                 let bias = sum / n;
-                assert!(bias.norm() < tol, "noise {noise:?}, drag known {drag_known}: disturbance off by {bias:?}");
+                assert!(
+                    bias.norm() < tol,
+                    "noise {noise:?}, drag known {drag_known}: disturbance off by {bias:?}"
+                );
                 if drag_known > 0.0 {
                     let want = wind * (k / p.mass_kg);
                     let b = sum_b / n;
                     assert!((b - want).norm() < tol, "bias {b:?} vs {want:?}");
                 }
-                assert!(worst < hold, "noise {noise:?}: drifted {worst} m from the point held");
+                assert!(
+                    worst < hold,
+                    "noise {noise:?}: drifted {worst} m from the point held"
+                );
             }
         }
     }

@@ -26,7 +26,10 @@ use nalgebra::Vector3;
 use super::tracking::Controller;
 use super::trajectory::{Reference, Trajectory};
 use super::tuning::OnlineTuning;
-use crate::env::{Collision, ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, Termination, airborne};
+use crate::env::{
+    Collision, ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, Termination,
+    airborne,
+};
 use crate::error::Result;
 use crate::model::{DT_S, Quadrotor, State, rotor_power_w};
 use crate::world::{DRONE_RADIUS_M, Nearby, Scenario, World};
@@ -138,12 +141,24 @@ pub struct FlightRecorder {
 
 impl FlightRecorder {
     /// A recorder for `trajectory` flown with controller settings `cfg`.
-    pub fn new(trajectory: &Trajectory, cfg: ControllerConfig, record: bool, capacity: usize) -> Self {
+    pub fn new(
+        trajectory: &Trajectory,
+        cfg: ControllerConfig,
+        record: bool,
+        capacity: usize,
+    ) -> Self {
         let mut log = FlightLog::default();
         // a first reservation only (a day of flight at most): the logs grow past it if need be
         let capacity = capacity.min(10_000_000);
         if record {
-            for v in [&mut log.pos_des, &mut log.pos, &mut log.vel_des, &mut log.vel, &mut log.euler_des, &mut log.euler] {
+            for v in [
+                &mut log.pos_des,
+                &mut log.pos,
+                &mut log.vel_des,
+                &mut log.vel,
+                &mut log.euler_des,
+                &mut log.euler,
+            ] {
                 v.reserve(capacity);
             }
             log.t_s.reserve(capacity);
@@ -166,14 +181,22 @@ impl FlightRecorder {
 
     /// Records one step: the state `s` reached at time `tn` from position `from`, the reference
     /// `rn` at `tn`, and the controller's output that drove the step.
-    pub fn record(&mut self, tn: f64, from: &Vector3<f64>, s: &State, rn: &Reference, out: &ControlOutput) {
+    pub fn record(
+        &mut self,
+        tn: f64,
+        from: &Vector3<f64>,
+        s: &State,
+        rn: &Reference,
+        out: &ControlOutput,
+    ) {
         let m = &mut self.log.metrics;
         let err = (rn.pos_world - s.pos_world).norm();
         if tn >= self.t_takeoff {
             m.max_tracking_error_m = m.max_tracking_error_m.max(err);
             self.sq_sum += err * err;
             self.n_after += 1;
-            let (phi_ref, _, _) = crate::env::onboard::attitude_from_accel(&self.cfg, s, rn.acc_world, s.euler.z);
+            let (phi_ref, _, _) =
+                crate::env::onboard::attitude_from_accel(&self.cfg, s, rn.acc_world, s.euler.z);
             m.roll_oscillation_rad = m.roll_oscillation_rad.max((s.euler.x - phi_ref).abs());
             m.max_abs_roll_rad = m.max_abs_roll_rad.max(s.euler.x.abs());
         }
@@ -221,7 +244,11 @@ impl FlightRecorder {
     ) -> FlightMetrics {
         let mut m = self.log.metrics;
         m.flight_time_s = m.steps as f64 * dt_s;
-        m.rms_tracking_error_m = if self.n_after > 0 { (self.sq_sum / self.n_after as f64).sqrt() } else { 0.0 };
+        m.rms_tracking_error_m = if self.n_after > 0 {
+            (self.sq_sum / self.n_after as f64).sqrt()
+        } else {
+            0.0
+        };
         m.altitude_overshoot_m = m.altitude_overshoot_m.max(0.0);
         m.max_rotor_step_change_frac_hover = m.max_rotor_step_change / self.cfg.params.tf_hover();
         m.final_distance_m = (pos - target).norm();
@@ -233,7 +260,12 @@ impl FlightRecorder {
 
 /// Flies `trajectory` in `scenario` with `gains`: steps the model at 100 Hz under the
 /// controller until the trajectory's end plus `settle_s`, or until contact.
-pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &FlyOptions) -> Result<FlightLog> {
+pub fn fly(
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    gains: &Gains,
+    opts: &FlyOptions,
+) -> Result<FlightLog> {
     let cpu0 = Instant::now();
     let world = World::new(scenario, DRONE_RADIUS_M);
     let p = opts.controller.params;
@@ -279,17 +311,25 @@ pub fn fly(scenario: &Scenario, trajectory: &Trajectory, gains: &Gains, opts: &F
         if !s.is_finite() {
             contact = Some(Contact::Diverged { t_s: tn });
         } else {
-            contact = rule.contact(from, s.pos_world, touched, took_off, &mut nearby).map(|c| match c {
-                Collision::Building(building) => Contact::Building { building, t_s: tn },
-                Collision::Ground => Contact::Ground { t_s: tn },
-                Collision::OutOfBounds => Contact::OutOfBounds { t_s: tn },
-            });
+            contact = rule
+                .contact(from, s.pos_world, touched, took_off, &mut nearby)
+                .map(|c| match c {
+                    Collision::Building(building) => Contact::Building { building, t_s: tn },
+                    Collision::Ground => Contact::Ground { t_s: tn },
+                    Collision::OutOfBounds => Contact::OutOfBounds { t_s: tn },
+                });
         }
         if contact.is_some() {
             break;
         }
     }
-    let mut m = rec.metrics(&quad.state.pos_world, &rule.target, contact.is_some(), dt, rule.success_radius_m);
+    let mut m = rec.metrics(
+        &quad.state.pos_world,
+        &rule.target,
+        contact.is_some(),
+        dt,
+        rule.success_radius_m,
+    );
     m.tuning_cpu_s = tuning_cpu_s;
     m.retunes = retunes;
     m.cpu_s = cpu0.elapsed().as_secs_f64();

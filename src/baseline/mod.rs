@@ -34,7 +34,10 @@ pub(crate) mod tuning;
 pub use estimator::{AxisFilter, Estimator, EstimatorConfig, MEAS_FLOOR, SensorNoise};
 pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pilot::Pilot;
-pub use sensed::{FREE_AHEAD_M, GOVERNOR_LAG_S, REPLAN_BUDGET_S, RETRY_S, ReactiveConfig, ReactivePilot, Replan, SETTLE_S, STALL_S, STOP_MARGIN_M, thread_cpu_s};
+pub use sensed::{
+    FREE_AHEAD_M, GOVERNOR_LAG_S, REPLAN_BUDGET_S, RETRY_S, ReactiveConfig, ReactivePilot, Replan,
+    SETTLE_S, STALL_S, STOP_MARGIN_M, thread_cpu_s,
+};
 pub use tracking::Controller;
 pub use trajectory::{Reference, RegionEquation, Trajectory, TrajectoryConfig};
 pub use tuning::{OnlineTuning, TuneOptions, TuneResult, tune_pid};

@@ -37,7 +37,13 @@ pub struct Pilot {
 }
 
 impl Pilot {
-    pub fn new(traj: Arc<Trajectory>, gains: Gains, cfg: ControllerConfig, online: Option<OnlineTuning>, record: bool) -> Result<Self> {
+    pub fn new(
+        traj: Arc<Trajectory>,
+        gains: Gains,
+        cfg: ControllerConfig,
+        online: Option<OnlineTuning>,
+        record: bool,
+    ) -> Result<Self> {
         if let Some(o) = &online {
             o.validate()?;
         }
@@ -45,13 +51,30 @@ impl Pilot {
         let n = ((traj.duration_s() + 5.0) / cfg.dt_s) as usize;
         let mut rec = FlightRecorder::new(&traj, cfg, record, n);
         rec.log.gains.push((0.0, gains));
-        Ok(Pilot { traj, ctl, cfg, rec, online, next_tune_s: 0.0, k: 0, prev: None, last_pos: Vector3::zeros(), est: None, tuning_cpu_s: 0.0, retunes: 0 })
+        Ok(Pilot {
+            traj,
+            ctl,
+            cfg,
+            rec,
+            online,
+            next_tune_s: 0.0,
+            k: 0,
+            prev: None,
+            last_pos: Vector3::zeros(),
+            est: None,
+            tuning_cpu_s: 0.0,
+            retunes: 0,
+        })
     }
 
     /// Puts an estimator between the observation and the loops; a configuration that does
     /// not filter ([`EstimatorConfig::filters`] false) leaves the pilot as it was.
     pub fn with_estimator(mut self, cfg: EstimatorConfig) -> Result<Self> {
-        self.est = if cfg.filters() { Some(Estimator::new(cfg, self.cfg.params, self.cfg.dt_s)?) } else { None };
+        self.est = if cfg.filters() {
+            Some(Estimator::new(cfg, self.cfg.params, self.cfg.dt_s)?)
+        } else {
+            None
+        };
         Ok(self)
     }
 
@@ -119,7 +142,13 @@ impl Pilot {
     /// The metrics so far.
     pub fn metrics(&self, contact: bool) -> FlightMetrics {
         let target = self.traj.end();
-        let mut m = self.rec.metrics(&self.last_pos, &target, contact, self.cfg.dt_s, DEFAULT_SUCCESS_RADIUS_M);
+        let mut m = self.rec.metrics(
+            &self.last_pos,
+            &target,
+            contact,
+            self.cfg.dt_s,
+            DEFAULT_SUCCESS_RADIUS_M,
+        );
         m.tuning_cpu_s = self.tuning_cpu_s;
         m.retunes = self.retunes;
         m

@@ -49,7 +49,9 @@ use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
 use super::plan::{Algorithm, PlanOptions, plan};
 use super::tracking::Controller;
 use super::trajectory::{Reference, Trajectory, TrajectoryConfig};
-use crate::env::{ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, ObservationLayout};
+use crate::env::{
+    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, ObservationLayout,
+};
 use crate::error::{Error, Result};
 use crate::model::State;
 use crate::world::{Bounds, Rect, Scenario, SeenMap};
@@ -95,9 +97,15 @@ impl Default for ReactiveConfig {
     fn default() -> Self {
         ReactiveConfig {
             algorithm: Algorithm::Hybrid,
-            plan: PlanOptions { reference: false, ..PlanOptions::default() },
+            plan: PlanOptions {
+                reference: false,
+                ..PlanOptions::default()
+            },
             trajectory: TrajectoryConfig::default(),
-            bounds: Bounds { min: [0.0, 0.0, 0.0], max: [360.0, 200.0, 12.0] },
+            bounds: Bounds {
+                min: [0.0, 0.0, 0.0],
+                max: [360.0, 200.0, 12.0],
+            },
             cruise_altitude_m: 5.0,
             lidar_rays: 16,
             lidar_range_m: 30.0,
@@ -125,7 +133,9 @@ impl ReactiveConfig {
             ("cruise_altitude_m", self.cruise_altitude_m),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 1.0e4) {
-                return Err(Error::Config(format!("{name} must be in (0, 1e4], got {v}")));
+                return Err(Error::Config(format!(
+                    "{name} must be in (0, 1e4], got {v}"
+                )));
             }
         }
         Ok(())
@@ -145,7 +155,10 @@ pub fn thread_cpu_s() -> f64 {
         unsafe extern "C" {
             fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
         }
-        let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+        let mut ts = Timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
         // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux).
         if unsafe { clock_gettime(3, &mut ts) } == 0 {
             return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
@@ -214,7 +227,8 @@ impl Quintic {
         for k in 0..3 {
             let c = &self.c[k];
             r.pos_world[k] = c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
-            r.vel_world[k] = c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
+            r.vel_world[k] =
+                c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
             r.acc_world[k] = 2.0 * c[2] + u * (6.0 * c[3] + u * (12.0 * c[4] + u * 20.0 * c[5]));
         }
         r
@@ -242,7 +256,11 @@ impl Segment {
     /// `wdot`): the trajectory's position, `w` times its velocity, `w^2 a + wdot v`.
     fn warped(&self, tau: f64, w: f64, wdot: f64) -> Reference {
         let r = self.base(tau);
-        Reference { pos_world: r.pos_world, vel_world: r.vel_world * w, acc_world: r.acc_world * (w * w) + r.vel_world * wdot }
+        Reference {
+            pos_world: r.pos_world,
+            vel_world: r.vel_world * w,
+            acc_world: r.acc_world * (w * w) + r.vel_world * wdot,
+        }
     }
 
     /// Segment time at which the trajectory ends at rest.
@@ -330,15 +348,36 @@ impl ReactivePilot {
     /// A pilot for the mission seen in the first observation: the state and target from
     /// the observation's state slices, the lidar from its ranges. Plans the first trajectory from what that scan
     /// shows.
-    pub fn new(obs: &[f32], gains: Gains, ctl_cfg: ControllerConfig, cfg: ReactiveConfig, record: bool) -> Result<Self> {
+    pub fn new(
+        obs: &[f32],
+        gains: Gains,
+        ctl_cfg: ControllerConfig,
+        cfg: ReactiveConfig,
+        record: bool,
+    ) -> Result<Self> {
         cfg.validate()?;
         let (s, target, ranges) = parse_obs(obs, cfg.lidar_rays)?;
         let map = SeenMap::new(cfg.bounds, cfg.lidar_rays, cfg.lidar_range_m, cfg.cell_m)?;
         let ctl = Controller::new(gains, ctl_cfg)?;
-        let start = [s.pos_world.x, s.pos_world.y, s.pos_world.z.clamp(0.0, cfg.cruise_altitude_m)];
+        let start = [
+            s.pos_world.x,
+            s.pos_world.y,
+            s.pos_world.z.clamp(0.0, cfg.cruise_altitude_m),
+        ];
         // A placeholder until the first plan (replaced below).
-        let sc = Scenario::new("sensed", cfg.bounds, start, target, cfg.cruise_altitude_m, Vec::new())?;
-        let traj = Arc::new(Trajectory::new(&sc, &[[start[0], start[1]], [target[0], target[1]]], cfg.trajectory)?);
+        let sc = Scenario::new(
+            "sensed",
+            cfg.bounds,
+            start,
+            target,
+            cfg.cruise_altitude_m,
+            Vec::new(),
+        )?;
+        let traj = Arc::new(Trajectory::new(
+            &sc,
+            &[[start[0], start[1]], [target[0], target[1]]],
+            cfg.trajectory,
+        )?);
         let rec = FlightRecorder::new(&traj, ctl_cfg, record, 0);
         let mut p = ReactivePilot {
             cfg,
@@ -347,13 +386,20 @@ impl ReactivePilot {
             target,
             ctl,
             rec,
-            seg: Segment { traj, t0: 0.0, trans: None },
+            seg: Segment {
+                traj,
+                t0: 0.0,
+                trans: None,
+            },
             tau: 0.0,
             w: 1.0,
             wdot: 0.0,
             hold: false,
             stalled_since: None,
-            last_ref: Reference { pos_world: Vector3::from(start), ..Default::default() },
+            last_ref: Reference {
+                pos_world: Vector3::from(start),
+                ..Default::default()
+            },
             samples: Vec::new(),
             chunks: Vec::new(),
             conflict_s: None,
@@ -369,10 +415,22 @@ impl ReactivePilot {
         };
         p.rec.log.gains.push((0.0, gains));
         p.map.observe(s.pos_world.into(), s.euler.z, ranges);
-        if !p.replan(0.0, Reference { pos_world: Vector3::from(start), ..Default::default() }, false) {
+        if !p.replan(
+            0.0,
+            Reference {
+                pos_world: Vector3::from(start),
+                ..Default::default()
+            },
+            false,
+        ) {
             return Err(Error::Plan("the first plan failed".into()));
         }
-        p.rec = FlightRecorder::new(&p.seg.traj, ctl_cfg, record, ((p.seg.traj.duration_s() + 5.0) / ctl_cfg.dt_s) as usize);
+        p.rec = FlightRecorder::new(
+            &p.seg.traj,
+            ctl_cfg,
+            record,
+            ((p.seg.traj.duration_s() + 5.0) / ctl_cfg.dt_s) as usize,
+        );
         p.rec.log.gains.push((0.0, gains));
         Ok(p)
     }
@@ -388,10 +446,18 @@ impl ReactivePilot {
     /// configuration that does not filter leaves the pilot as it was. Call before the first
     /// `act`; the first plan was made from the first observation as given.
     pub fn with_estimator(mut self, cfg: EstimatorConfig) -> Result<Self> {
-        self.est = if cfg.filters() { Some(Estimator::new(cfg, self.ctl_cfg.params, self.ctl_cfg.dt_s)?) } else { None };
+        self.est = if cfg.filters() {
+            Some(Estimator::new(cfg, self.ctl_cfg.params, self.ctl_cfg.dt_s)?)
+        } else {
+            None
+        };
         // The first plan started at the first observation's position, off by the noise: with a
         // noisy position the pilot waits on the ground for its filter, then plans again.
-        self.settle_until_s = if self.est.is_some() && cfg.noise.position > 0.0 { SETTLE_S } else { 0.0 };
+        self.settle_until_s = if self.est.is_some() && cfg.noise.position > 0.0 {
+            SETTLE_S
+        } else {
+            0.0
+        };
         Ok(self)
     }
 
@@ -432,7 +498,11 @@ impl ReactivePilot {
         let d = v * v / (2.0 * self.cfg.brake_accel_mps2);
         let i = self.i_now();
         let s0 = self.samples[i].s;
-        self.samples[i..].iter().take_while(|x| x.s - s0 <= d).map(|x| x.xy).collect()
+        self.samples[i..]
+            .iter()
+            .take_while(|x| x.s - s0 <= d)
+            .map(|x| x.xy)
+            .collect()
     }
 
     pub fn map(&self) -> &SeenMap {
@@ -468,8 +538,20 @@ impl ReactivePilot {
         let p = from.pos_world;
         let start = [p.x, p.y, p.z.min(self.cfg.cruise_altitude_m).max(0.0)];
         let cpu0 = thread_cpu_s();
-        let mut rec = Replan { t_s: t, cpu_s: 0.0, wall_s: 0.0, plan_s: 0.0, clearance_m: f64::NAN, obstacles: 0, waypoints: Vec::new(), ok: false };
-        let sc = match self.map.scenario("sensed", start, self.target, self.cfg.cruise_altitude_m) {
+        let mut rec = Replan {
+            t_s: t,
+            cpu_s: 0.0,
+            wall_s: 0.0,
+            plan_s: 0.0,
+            clearance_m: f64::NAN,
+            obstacles: 0,
+            waypoints: Vec::new(),
+            ok: false,
+        };
+        let sc = match self
+            .map
+            .scenario("sensed", start, self.target, self.cfg.cruise_altitude_m)
+        {
             Ok(sc) => sc,
             Err(_) => {
                 rec.wall_s = c0.elapsed().as_secs_f64();
@@ -486,8 +568,16 @@ impl ReactivePilot {
         // The start must lie outside the grown obstacles: clearances below its distance. The
         // planners grow a box by `c` on each side (square corners), so what counts is the
         // largest per-axis gap (the L-infinity distance), not the Euclidean one, near a corner.
-        let d_start = sc.buildings.iter().map(|b| b.footprint().distance([start[0], start[1]])).fold(f64::INFINITY, f64::min);
-        let d_box = sc.buildings.iter().map(|b| box_gap(&b.footprint(), [start[0], start[1]])).fold(f64::INFINITY, f64::min);
+        let d_start = sc
+            .buildings
+            .iter()
+            .map(|b| b.footprint().distance([start[0], start[1]]))
+            .fold(f64::INFINITY, f64::min);
+        let d_box = sc
+            .buildings
+            .iter()
+            .map(|b| box_gap(&b.footprint(), [start[0], start[1]]))
+            .fold(f64::INFINITY, f64::min);
         let mut ladder: Vec<(Algorithm, f64)> = Vec::new();
         for (alg, c) in [
             (self.cfg.algorithm, c_first),
@@ -508,12 +598,18 @@ impl ReactivePilot {
         // closest to the target), and plan from there.
         let mut escape: Option<(Scenario, [f64; 2])> = None;
         if d_box < c_first {
-            escape = escape_point(&sc, [start[0], start[1]], [self.target[0], self.target[1]], d_box, c_first)
-                .and_then(|e| {
-                    let mut se = sc.clone();
-                    se.start = [e[0], e[1], start[2]];
-                    se.validate().ok().map(|_| (se, e))
-                });
+            escape = escape_point(
+                &sc,
+                [start[0], start[1]],
+                [self.target[0], self.target[1]],
+                d_box,
+                c_first,
+            )
+            .and_then(|e| {
+                let mut se = sc.clone();
+                se.start = [e[0], e[1], start[2]];
+                se.validate().ok().map(|_| (se, e))
+            });
         }
         if escape.is_some() {
             ladder.insert(0, (self.cfg.algorithm, c_first));
@@ -521,15 +617,25 @@ impl ReactivePilot {
         for (li, (alg, c)) in ladder.into_iter().enumerate() {
             // A replan keeps to its CPU budget: once half of it is spent, only the (fast) exact
             // planner is tried.
-            if li > 0 && alg != Algorithm::Visibility && thread_cpu_s() - cpu0 > 0.5 * REPLAN_BUDGET_S {
+            if li > 0
+                && alg != Algorithm::Visibility
+                && thread_cpu_s() - cpu0 > 0.5 * REPLAN_BUDGET_S
+            {
                 continue;
             }
-            let o = PlanOptions { clearance_m: c, seed, reference: false, ..self.cfg.plan };
+            let o = PlanOptions {
+                clearance_m: c,
+                seed,
+                reference: false,
+                ..self.cfg.plan
+            };
             let (scp, pre) = match (&escape, li) {
                 (Some((se, e)), 0) => (se, Some(*e)),
                 _ => (&sc, None),
             };
-            let Ok(mut r) = plan(scp, alg, &o) else { continue };
+            let Ok(mut r) = plan(scp, alg, &o) else {
+                continue;
+            };
             rec.plan_s += r.seconds;
             if !r.collision_free {
                 continue;
@@ -540,9 +646,13 @@ impl ReactivePilot {
             let mut tcfg = self.cfg.trajectory;
             if d_start < required + 0.01 {
                 // Already closer than the margin (seen late): fly out with the margin it has.
-                tcfg.margin_m = (d_start - crate::world::DRONE_RADIUS_M - tcfg.check_step_m / 2.0 - 0.02).max(0.0);
+                tcfg.margin_m =
+                    (d_start - crate::world::DRONE_RADIUS_M - tcfg.check_step_m / 2.0 - 0.02)
+                        .max(0.0);
             }
-            let Ok(traj) = Trajectory::new(&sc, &r.waypoints, tcfg) else { continue };
+            let Ok(traj) = Trajectory::new(&sc, &r.waypoints, tcfg) else {
+                continue;
+            };
             let traj = Arc::new(traj);
             let trans = if flying {
                 match self.transition(t, &from, &traj, &sc, required) {
@@ -554,7 +664,10 @@ impl ReactivePilot {
             };
             rec.clearance_m = c;
             self.exempt_s = match pre {
-                Some(e) => ((e[0] - start[0]).hypot(e[1] - start[1]) + 0.3, ESCAPE_FLOOR_M),
+                Some(e) => (
+                    (e[0] - start[0]).hypot(e[1] - start[1]) + 0.3,
+                    ESCAPE_FLOOR_M,
+                ),
                 None => (0.0, 0.0),
             };
             rec.waypoints = r.waypoints;
@@ -574,10 +687,18 @@ impl ReactivePilot {
     /// A quintic from `from` (at `t`) onto `traj` at the end of its speed-up; (transition, the
     /// global time of the trajectory's local 0), if clear of the seen obstacles by `required`
     /// and within 1.5 m/s^2.
-    fn transition(&self, t: f64, from: &Reference, traj: &Trajectory, sc: &Scenario, required: f64) -> Option<(Quintic, f64)> {
+    fn transition(
+        &self,
+        t: f64,
+        from: &Reference,
+        traj: &Trajectory,
+        sc: &Scenario,
+        required: f64,
+    ) -> Option<(Quintic, f64)> {
         let v1 = traj.cruise_speed_mps();
         let ramp = 1.875 * v1 / traj.config().max_accel_mps2;
-        let tau1 = traj.takeoff_duration_s() + ramp.min(0.5 * (traj.duration_s() - traj.takeoff_duration_s()));
+        let tau1 = traj.takeoff_duration_s()
+            + ramp.min(0.5 * (traj.duration_s() - traj.takeoff_duration_s()));
         let to = traj.sample(tau1);
         let d = (to.pos_world - from.pos_world).norm();
         let v0 = from.vel_world.norm();
@@ -627,14 +748,28 @@ impl ReactivePilot {
             let v = r.vel_world.norm();
             let v_turn = if v > 1e-6 {
                 let kappa = r.vel_world.cross(&r.acc_world).norm() / (v * v * v);
-                if kappa > 1e-9 { (a_turn / kappa).sqrt() } else { f64::INFINITY }
+                if kappa > 1e-9 {
+                    (a_turn / kappa).sqrt()
+                } else {
+                    f64::INFINITY
+                }
             } else {
                 f64::INFINITY
             };
-            self.samples.push(Sample { tau: tg, s, xy: [p.x, p.y], v_turn });
+            self.samples.push(Sample {
+                tau: tg,
+                s,
+                xy: [p.x, p.y],
+                v_turn,
+            });
         }
         for c in self.samples.chunks(CHUNK) {
-            let mut r = Rect { x0: f64::INFINITY, y0: f64::INFINITY, x1: f64::NEG_INFINITY, y1: f64::NEG_INFINITY };
+            let mut r = Rect {
+                x0: f64::INFINITY,
+                y0: f64::INFINITY,
+                x1: f64::NEG_INFINITY,
+                y1: f64::NEG_INFINITY,
+            };
             for x in c {
                 r.x0 = r.x0.min(x.xy[0]);
                 r.y0 = r.y0.min(x.xy[1]);
@@ -651,7 +786,9 @@ impl ReactivePilot {
 
     /// Index of the sample at (or just after) the governor's clock.
     fn i_now(&self) -> usize {
-        self.samples.partition_point(|x| x.tau < self.tau).min(self.samples.len().saturating_sub(1))
+        self.samples
+            .partition_point(|x| x.tau < self.tau)
+            .min(self.samples.len().saturating_sub(1))
     }
 
     /// Checks the changed cells (or all cells) against the rest of the current segment.
@@ -661,8 +798,11 @@ impl ReactivePilot {
         }
         let i_now = self.i_now();
         let trig = self.cfg.trigger_m;
-        let boxes: Vec<Rect> =
-            if all { self.map.cells().iter().map(|c| c.hits).collect() } else { self.map.changed().map(|c| c.hits).collect() };
+        let boxes: Vec<Rect> = if all {
+            self.map.cells().iter().map(|c| c.hits).collect()
+        } else {
+            self.map.changed().map(|c| c.hits).collect()
+        };
         for b in boxes {
             let mut ci = i_now / CHUNK;
             while ci < self.chunks.len() {
@@ -704,7 +844,11 @@ impl ReactivePilot {
             let reach = d.max(0.0) + v_there * v_there / (2.0 * a);
             a * (-l + (l * l + 2.0 * reach / a).sqrt())
         };
-        let vc = self.seg.traj.cruise_speed_mps().max(self.seg.traj.config().climb_rate_mps);
+        let vc = self
+            .seg
+            .traj
+            .cruise_speed_mps()
+            .max(self.seg.traj.config().climb_rate_mps);
         let horizon = self.stop_distance_m(vc) + FREE_AHEAD_M + 2.0;
         let i0 = self.i_now();
         let s0 = self.samples[i0].s;
@@ -737,7 +881,10 @@ impl ReactivePilot {
     /// stop.
     fn start_from(&mut self, p: Vector3<f64>) {
         let t = self.time_s();
-        let from = Reference { pos_world: Vector3::new(p.x, p.y, p.z.max(0.0)), ..Default::default() };
+        let from = Reference {
+            pos_world: Vector3::new(p.x, p.y, p.z.max(0.0)),
+            ..Default::default()
+        };
         if !self.replan(t, from, false) {
             self.hold = true;
             self.w = 0.0;
@@ -750,9 +897,15 @@ impl ReactivePilot {
     fn first_unseen(&self) -> Option<[f64; 2]> {
         let i0 = self.i_now();
         let s0 = self.samples.get(i0)?.s;
-        let vc = self.seg.traj.cruise_speed_mps().max(self.seg.traj.config().climb_rate_mps);
+        let vc = self
+            .seg
+            .traj
+            .cruise_speed_mps()
+            .max(self.seg.traj.config().climb_rate_mps);
         let horizon = self.stop_distance_m(vc) + FREE_AHEAD_M + 2.0;
-        (i0..self.samples.len()).take_while(|&i| self.samples[i].s - s0 <= horizon).find_map(|i| self.unseen_at(i))
+        (i0..self.samples.len())
+            .take_while(|&i| self.samples[i].s - s0 <= horizon)
+            .find_map(|i| self.unseen_at(i))
     }
 
     /// Sample `i`'s point, if it is not seen free. (Only the path itself is checked: a
@@ -783,7 +936,11 @@ impl ReactivePilot {
         if target == 0.0 && w * vb < 1e-3 {
             w = 0.0; // at rest (the approach to a stop is exponential)
         }
-        self.wdot = if self.hold && w == 0.0 { 0.0 } else { (w - self.w) / dt };
+        self.wdot = if self.hold && w == 0.0 {
+            0.0
+        } else {
+            (w - self.w) / dt
+        };
         self.w = w;
         self.tau += self.w * dt;
     }
@@ -799,7 +956,12 @@ impl ReactivePilot {
         };
         if self.settling() {
             // rotors idle on the ground while the filter settles; no scan is mapped yet
-            let out = ControlOutput { tf: [0.0; 4], saturated: false, euler_des: Vector3::zeros(), thrust_n: 0.0 };
+            let out = ControlOutput {
+                tf: [0.0; 4],
+                saturated: false,
+                euler_des: Vector3::zeros(),
+                thrust_n: 0.0,
+            };
             if let Some(e) = self.est.as_mut() {
                 // the ground carries the weight as hover thrust would: the filter's model must
                 // not read the ground's push as a disturbance to feed forward at lift-off
@@ -821,10 +983,20 @@ impl ReactivePilot {
         if !self.hold && self.replan_at.is_none() {
             if let Some(cs) = self.conflict_s {
                 let s_now = self.samples[self.i_now()].s;
-                let v = self.reference().vel_world.norm().max(self.seg.traj.cruise_speed_mps());
-                if cs - s_now <= self.cfg.lookahead_m.max(2.0 * self.stop_distance_m(v) + 2.0) {
+                let v = self
+                    .reference()
+                    .vel_world
+                    .norm()
+                    .max(self.seg.traj.cruise_speed_mps());
+                if cs - s_now
+                    <= self
+                        .cfg
+                        .lookahead_m
+                        .max(2.0 * self.stop_distance_m(v) + 2.0)
+                {
                     let r = self.reference();
-                    let flying = r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01 && r.vel_world.norm() > 0.05;
+                    let flying = r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01
+                        && r.vel_world.norm() > 0.05;
                     if !(flying && self.cfg.flying_replan && self.replan(t, r, true)) {
                         // brake to rest along the current path, then replan
                         self.hold = true;
@@ -856,7 +1028,10 @@ impl ReactivePilot {
         }
         if let Some(tr) = self.replan_at {
             if t >= tr - 1e-9 {
-                let from = Reference { pos_world: self.reference().pos_world, ..Default::default() };
+                let from = Reference {
+                    pos_world: self.reference().pos_world,
+                    ..Default::default()
+                };
                 if !self.replan(t, from, false) {
                     // Hold the stop point; retry in a second.
                     self.replan_at = Some(t + RETRY_S);
@@ -900,7 +1075,13 @@ impl ReactivePilot {
     /// The metrics so far (`retunes` counts the replans after the first plan, `tuning_cpu_s`
     /// their CPU time).
     pub fn metrics(&self, contact: bool) -> FlightMetrics {
-        let mut m = self.rec.metrics(&self.last_pos, &Vector3::from(self.target), contact, self.ctl_cfg.dt_s, DEFAULT_SUCCESS_RADIUS_M);
+        let mut m = self.rec.metrics(
+            &self.last_pos,
+            &Vector3::from(self.target),
+            contact,
+            self.ctl_cfg.dt_s,
+            DEFAULT_SUCCESS_RADIUS_M,
+        );
         m.retunes = self.replans.len().saturating_sub(1);
         m.tuning_cpu_s = self.replans.iter().skip(1).map(|r| r.cpu_s).sum();
         m
@@ -918,10 +1099,25 @@ impl ReactivePilot {
 /// A point at clearance `c_first` + 0.1 from every obstacle of `sc`, reached from `p` (at
 /// `d_start` from the nearest) by a straight step that never gets closer than `d_start` - 0.01:
 /// away from the nearest obstacle if possible, else the direction closest to `target`.
-fn escape_point(sc: &Scenario, p: [f64; 2], target: [f64; 2], d_start: f64, c_first: f64) -> Option<[f64; 2]> {
-    let dist = |q: [f64; 2]| sc.buildings.iter().map(|b| box_gap(&b.footprint(), q)).fold(f64::INFINITY, f64::min);
+fn escape_point(
+    sc: &Scenario,
+    p: [f64; 2],
+    target: [f64; 2],
+    d_start: f64,
+    c_first: f64,
+) -> Option<[f64; 2]> {
+    let dist = |q: [f64; 2]| {
+        sc.buildings
+            .iter()
+            .map(|b| box_gap(&b.footprint(), q))
+            .fold(f64::INFINITY, f64::min)
+    };
     let mut dirs: Vec<[f64; 2]> = Vec::with_capacity(17);
-    if let Some(b) = sc.buildings.iter().min_by(|a, b| a.footprint().distance(p).total_cmp(&b.footprint().distance(p))) {
+    if let Some(b) = sc.buildings.iter().min_by(|a, b| {
+        a.footprint()
+            .distance(p)
+            .total_cmp(&b.footprint().distance(p))
+    }) {
         let f = b.footprint();
         let q = [p[0].clamp(f.x0, f.x1), p[1].clamp(f.y0, f.y1)];
         let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
@@ -942,7 +1138,11 @@ fn escape_point(sc: &Scenario, p: [f64; 2], target: [f64; 2], d_start: f64, c_fi
     let _ = tn;
     dirs.extend(ring);
     for d in dirs {
-        for go in [c_first + 0.1 - d_start, c_first + 0.6 - d_start, c_first + 1.5 - d_start] {
+        for go in [
+            c_first + 0.1 - d_start,
+            c_first + 0.6 - d_start,
+            c_first + 1.5 - d_start,
+        ] {
             let e = [p[0] + d[0] * go, p[1] + d[1] * go];
             if dist(e) < c_first || !sc.bounds.contains([e[0], e[1], sc.cruise_altitude_m]) {
                 continue;

@@ -9,7 +9,9 @@
 use nalgebra::Vector3;
 
 use super::trajectory::Reference;
-use crate::env::{AttitudeLoops, ControlOutput, ControllerConfig, Gains, POSITION_SCALE, Pid, attitude_from_accel};
+use crate::env::{
+    AttitudeLoops, ControlOutput, ControllerConfig, Gains, POSITION_SCALE, Pid, attitude_from_accel,
+};
 use crate::error::Result;
 use crate::model::State;
 
@@ -26,7 +28,12 @@ impl Controller {
     pub fn new(gains: Gains, config: ControllerConfig) -> Result<Self> {
         gains.validate()?;
         config.validate()?;
-        Ok(Controller { config, gains, pos: [Pid::default(); 3], att: AttitudeLoops::default() })
+        Ok(Controller {
+            config,
+            gains,
+            pos: [Pid::default(); 3],
+            att: AttitudeLoops::default(),
+        })
     }
 
     /// Forgets all loop history.
@@ -50,16 +57,38 @@ impl Controller {
     /// what acts on the drone besides thrust and gravity, e.g. the estimator's) fed forward:
     /// the position loops ask for that much less acceleration. `None` is [`Controller::step`].
     #[inline]
-    pub fn step_with(&mut self, s: &State, r: &Reference, disturbance: Option<Vector3<f64>>) -> ControlOutput {
+    pub fn step_with(
+        &mut self,
+        s: &State,
+        r: &Reference,
+        disturbance: Option<Vector3<f64>>,
+    ) -> ControlOutput {
         let cfg = &self.config;
         let g = [&self.gains.x, &self.gains.y, &self.gains.z];
         // anti-windup per axis, as in VelocityController: z freezes only with the collective
-        let freeze = [self.att.saturated(), self.att.saturated(), self.att.thrust_limited()];
-        let mut a = if cfg.feedforward { r.acc_world } else { Vector3::zeros() };
+        let freeze = [
+            self.att.saturated(),
+            self.att.saturated(),
+            self.att.thrust_limited(),
+        ];
+        let mut a = if cfg.feedforward {
+            r.acc_world
+        } else {
+            Vector3::zeros()
+        };
         for k in 0..3 {
             let e = r.pos_world[k] - s.pos_world[k];
             let ed = r.vel_world[k] - s.vel_world[k];
-            a[k] += self.pos[k].step(cfg.form, g[k], POSITION_SCALE, e, ed, cfg.dt_s, freeze[k], 3.0);
+            a[k] += self.pos[k].step(
+                cfg.form,
+                g[k],
+                POSITION_SCALE,
+                e,
+                ed,
+                cfg.dt_s,
+                freeze[k],
+                3.0,
+            );
         }
         if let Some(d) = disturbance {
             a -= d;
@@ -67,6 +96,13 @@ impl Controller {
         let psi_d = cfg.yaw_ref_rad;
         let (phi_d, theta_d, thrust) = attitude_from_accel(cfg, s, a, s.euler.z);
         let cfg = self.config;
-        self.att.step(&cfg, &self.gains, s, thrust, Vector3::new(phi_d, theta_d, psi_d), None)
+        self.att.step(
+            &cfg,
+            &self.gains,
+            s,
+            thrust,
+            Vector3::new(phi_d, theta_d, psi_d),
+            None,
+        )
     }
 }

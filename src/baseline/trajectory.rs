@@ -62,7 +62,10 @@ impl Default for TrajectoryConfig {
 impl TrajectoryConfig {
     /// Default configuration at `cruise_speed_mps`.
     pub fn with_speed(cruise_speed_mps: f64) -> Self {
-        TrajectoryConfig { cruise_speed_mps, ..Default::default() }
+        TrajectoryConfig {
+            cruise_speed_mps,
+            ..Default::default()
+        }
     }
 
     /// Checks every field's range. Speeds and rates have floors (0.01 m/s, 0.001 m/s^2) so that
@@ -74,7 +77,9 @@ impl TrajectoryConfig {
             ("climb_rate_mps", self.climb_rate_mps, 0.01),
         ] {
             if v.is_finite() && v < min {
-                return Err(config_err(format!("{name} must be at least {min}, got {v}")));
+                return Err(config_err(format!(
+                    "{name} must be at least {min}, got {v}"
+                )));
             }
         }
         let pos = [
@@ -89,7 +94,10 @@ impl TrajectoryConfig {
                 return Err(config_err(format!("{name} must be in (0, {max}], got {v}")));
             }
         }
-        for (name, v) in [("takeoff_blend_s", self.takeoff_blend_s), ("margin_m", self.margin_m)] {
+        for (name, v) in [
+            ("takeoff_blend_s", self.takeoff_blend_s),
+            ("margin_m", self.margin_m),
+        ] {
             if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
                 return Err(config_err(format!("{name} must be in [0, 100], got {v}")));
             }
@@ -174,7 +182,10 @@ impl Blend {
                 6.0 * dp - 3.0 * v0[k] - 3.0 * v1[k],
             ];
         }
-        let mut b = Blend { c, s_tab: [0.0; ARC_N + 1] };
+        let mut b = Blend {
+            c,
+            s_tab: [0.0; ARC_N + 1],
+        };
         for i in 0..ARC_N {
             let (u0, u1) = (i as f64 / ARC_N as f64, (i + 1) as f64 / ARC_N as f64);
             b.s_tab[i + 1] = b.s_tab[i] + b.arc(u0, u1);
@@ -226,7 +237,11 @@ impl Blend {
         };
         let u0 = i as f64 / ARC_N as f64;
         let span = self.s_tab[i + 1] - self.s_tab[i];
-        let mut u = if span > 0.0 { u0 + (s - self.s_tab[i]) / span / ARC_N as f64 } else { u0 };
+        let mut u = if span > 0.0 {
+            u0 + (s - self.s_tab[i]) / span / ARC_N as f64
+        } else {
+            u0
+        };
         for _ in 0..4 {
             let f = self.s_tab[i] + self.arc(u0, u) - s;
             let sp = self.speed(u);
@@ -249,7 +264,10 @@ impl Blend {
         let sp = d1[0].hypot(d1[1]).max(1e-12);
         let t = [d1[0] / sp, d1[1] / sp];
         let td2 = t[0] * d2[0] + t[1] * d2[1];
-        let k = [(d2[0] - td2 * t[0]) / (sp * sp), (d2[1] - td2 * t[1]) / (sp * sp)];
+        let k = [
+            (d2[0] - td2 * t[0]) / (sp * sp),
+            (d2[1] - td2 * t[1]) / (sp * sp),
+        ];
         (p, t, k)
     }
 }
@@ -271,8 +289,17 @@ impl SpeedProfile {
             v = (length_m * a_max / 1.875).sqrt();
             ta = 1.875 * v / a_max;
         }
-        let duration_s = if length_m > 0.0 { length_m / v + ta } else { 0.0 };
-        SpeedProfile { length_m, speed_mps: v, ramp_s: ta, duration_s }
+        let duration_s = if length_m > 0.0 {
+            length_m / v + ta
+        } else {
+            0.0
+        };
+        SpeedProfile {
+            length_m,
+            speed_mps: v,
+            ramp_s: ta,
+            duration_s,
+        }
     }
 
     /// (s, s', s'') of the ramp from rest at time `t` in [0, ramp].
@@ -305,7 +332,11 @@ impl SpeedProfile {
             let (s, v, a) = self.ramp(tr);
             return (self.length_m - s, v, -a);
         }
-        (self.ramp_s * self.speed_mps / 2.0 + (t - self.ramp_s) * self.speed_mps, self.speed_mps, 0.0)
+        (
+            self.ramp_s * self.speed_mps / 2.0 + (t - self.ramp_s) * self.speed_mps,
+            self.speed_mps,
+            0.0,
+        )
     }
 }
 
@@ -324,8 +355,18 @@ impl Climb {
         let height = height.max(0.0);
         // The blends cover `rate * blend / 2` each; shorten them on a short climb.
         let blend = blend.min(height / rate);
-        let duration_s = if height > 0.0 { height / rate + blend } else { 0.0 };
-        Climb { z0, height, rate, blend, duration_s }
+        let duration_s = if height > 0.0 {
+            height / rate + blend
+        } else {
+            0.0
+        };
+        Climb {
+            z0,
+            height,
+            rate,
+            blend,
+            duration_s,
+        }
     }
 
     /// (z, z', z'').
@@ -393,12 +434,21 @@ impl Trajectory {
     /// planner's path): take-off from the scenario's start to its cruise altitude, then the
     /// smoothed plan. Errors if the config is out of range, the waypoints do not begin and end
     /// at the scenario's start and target, or the corridor cannot be made safe.
-    pub fn new(scenario: &Scenario, waypoints: &[[f64; 2]], config: TrajectoryConfig) -> Result<Self> {
+    pub fn new(
+        scenario: &Scenario,
+        waypoints: &[[f64; 2]],
+        config: TrajectoryConfig,
+    ) -> Result<Self> {
         config.validate()?;
         if waypoints.len() < 2 {
-            return Err(config_err("a trajectory needs at least two waypoints (start and target)"));
+            return Err(config_err(
+                "a trajectory needs at least two waypoints (start and target)",
+            ));
         }
-        if waypoints.iter().any(|w| !(w[0].is_finite() && w[1].is_finite())) {
+        if waypoints
+            .iter()
+            .any(|w| !(w[0].is_finite() && w[1].is_finite()))
+        {
             return Err(config_err("waypoints must be finite"));
         }
         let st = [scenario.start[0], scenario.start[1]];
@@ -421,7 +471,12 @@ impl Trajectory {
             wps.push(wps[0]);
         }
         let zc = scenario.cruise_altitude_m;
-        let climb = Climb::new(scenario.start[2], zc - scenario.start[2], config.climb_rate_mps, config.takeoff_blend_s);
+        let climb = Climb::new(
+            scenario.start[2],
+            zc - scenario.start[2],
+            config.climb_rate_mps,
+            config.takeoff_blend_s,
+        );
         let n_corner = wps.len().saturating_sub(2);
         let seg: Vec<f64> = wps.windows(2).map(|w| norm(sub(w[1], w[0]))).collect();
         let mut lens = vec![0.0; n_corner];
@@ -432,8 +487,17 @@ impl Trajectory {
             if cosang > 1.0 - 1e-9 {
                 continue; // collinear: no blend
             }
-            let share = |i: usize| if i == 0 || i == seg.len() - 1 { 0.9 } else { 0.5 };
-            lens[k] = config.corner_length_m.min(share(k) * seg[k]).min(share(k + 1) * seg[k + 1]);
+            let share = |i: usize| {
+                if i == 0 || i == seg.len() - 1 {
+                    0.9
+                } else {
+                    0.5
+                }
+            };
+            lens[k] = config
+                .corner_length_m
+                .min(share(k) * seg[k])
+                .min(share(k + 1) * seg[k + 1]);
         }
         let required = DRONE_RADIUS_M + config.margin_m + config.check_step_m / 2.0;
         let mut traj = Trajectory {
@@ -486,7 +550,9 @@ impl Trajectory {
                 }
             }
         }
-        Err(Error::Plan("could not repair the corner blends to clear the buildings".into()))
+        Err(Error::Plan(
+            "could not repair the corner blends to clear the buildings".into(),
+        ))
     }
 
     fn build_pieces(&mut self) {
@@ -501,7 +567,11 @@ impl Trajectory {
             let len = norm(d);
             let dir = [d[0] / len, d[1] / len];
             // End of the straight part: before the blend at corner k (waypoint k + 1).
-            let lb = if k + 1 < w.len() - 1 { self.corner_lengths_m[k] } else { 0.0 };
+            let lb = if k + 1 < w.len() - 1 {
+                self.corner_lengths_m[k]
+            } else {
+                0.0
+            };
             let end = [b[0] - lb * dir[0], b[1] - lb * dir[1]];
             let l = norm(sub(end, cursor));
             if l > 1e-9 {
@@ -515,7 +585,12 @@ impl Trajectory {
                 let dir1 = [d1[0] / norm(d1), d1[1] / norm(d1)];
                 let p1 = [b[0] + lb * dir1[0], b[1] + lb * dir1[1]];
                 let lam = 2.0 * lb;
-                let bl = Blend::new(end, [lam * dir[0], lam * dir[1]], p1, [lam * dir1[0], lam * dir1[1]]);
+                let bl = Blend::new(
+                    end,
+                    [lam * dir[0], lam * dir[1]],
+                    p1,
+                    [lam * dir1[0], lam * dir1[1]],
+                );
                 let l = bl.length();
                 self.pieces.push(Piece::Blend(bl));
                 self.s_start.push(s);
@@ -546,9 +621,13 @@ impl Trajectory {
             Some((piece, _)) => match self.pieces[piece] {
                 Piece::Blend(_) => {
                     // Which corner: count blends before this piece.
-                    let corner_ids: Vec<usize> =
-                        (0..self.corner_lengths_m.len()).filter(|&c| self.corner_lengths_m[c] > 0.0).collect();
-                    let nb = self.pieces[..piece].iter().filter(|p| matches!(p, Piece::Blend(_))).count();
+                    let corner_ids: Vec<usize> = (0..self.corner_lengths_m.len())
+                        .filter(|&c| self.corner_lengths_m[c] > 0.0)
+                        .collect();
+                    let nb = self.pieces[..piece]
+                        .iter()
+                        .filter(|p| matches!(p, Piece::Blend(_)))
+                        .count();
                     Err(corner_ids.get(nb).copied())
                 }
                 Piece::Line { .. } => Err(None),
@@ -572,7 +651,12 @@ impl Trajectory {
         .min(np - 1);
         let ls = s - self.s_start[i];
         match &self.pieces[i] {
-            Piece::Line { a, dir } => ([a[0] + ls * dir[0], a[1] + ls * dir[1]], *dir, [0.0, 0.0], i),
+            Piece::Line { a, dir } => (
+                [a[0] + ls * dir[0], a[1] + ls * dir[1]],
+                *dir,
+                [0.0, 0.0],
+                i,
+            ),
             Piece::Blend(b) => {
                 let (p, t, k) = b.at_s(ls);
                 (p, t, k, i)
@@ -598,7 +682,11 @@ impl Trajectory {
         Reference {
             pos_world: Vector3::new(p[0], p[1], self.cruise_altitude_m),
             vel_world: Vector3::new(tan[0] * sd, tan[1] * sd, 0.0),
-            acc_world: Vector3::new(tan[0] * sdd + k[0] * sd * sd, tan[1] * sdd + k[1] * sd * sd, 0.0),
+            acc_world: Vector3::new(
+                tan[0] * sdd + k[0] * sd * sd,
+                tan[1] * sdd + k[1] * sd * sd,
+                0.0,
+            ),
         }
     }
 
@@ -682,8 +770,18 @@ impl Trajectory {
     /// blend), each a least-squares cubic of the dependent horizontal coordinate in the
     /// independent one (the axis the region spans most), at `Z_d` = the cruise altitude.
     pub fn equations(&self) -> Vec<RegionEquation> {
-        const ROMAN: [&str; 12] = ["I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X", "XI", "XII"];
-        let name = |i: usize| format!("Region {}", ROMAN.get(i).map(|s| s.to_string()).unwrap_or(format!("{}", i + 1)));
+        const ROMAN: [&str; 12] = [
+            "I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X", "XI", "XII",
+        ];
+        let name = |i: usize| {
+            format!(
+                "Region {}",
+                ROMAN
+                    .get(i)
+                    .map(|s| s.to_string())
+                    .unwrap_or(format!("{}", i + 1))
+            )
+        };
         let (x0, y0, z0) = (self.start[0], self.start[1], self.start[2]);
         let c = self.climb;
         let mut out = vec![RegionEquation {
@@ -718,8 +816,9 @@ impl Trajectory {
         for r in 0..bounds.len() - 1 {
             let (sa, sb) = (bounds[r], bounds[r + 1]);
             const NS: usize = 64;
-            let pts: Vec<[f64; 2]> =
-                (0..=NS).map(|i| self.curve_at(sa + (sb - sa) * i as f64 / NS as f64).0).collect();
+            let pts: Vec<[f64; 2]> = (0..=NS)
+                .map(|i| self.curve_at(sa + (sb - sa) * i as f64 / NS as f64).0)
+                .collect();
             let (xr, yr) = range2(&pts);
             let ind = if xr >= yr { 0 } else { 1 };
             let (u, v): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (p[ind], p[1 - ind])).unzip();
@@ -729,7 +828,11 @@ impl Trajectory {
                 .zip(&v)
                 .map(|(&a, &b)| (poly(&coeffs, a) - b).abs())
                 .fold(0.0, f64::max);
-            let (iv, dv) = if ind == 0 { ("X_d", "Y_d") } else { ("Y_d", "X_d") };
+            let (iv, dv) = if ind == 0 {
+                ("X_d", "Y_d")
+            } else {
+                ("Y_d", "X_d")
+            };
             let mut text = format!("{dv} = ");
             for (p, &cf) in coeffs.iter().enumerate().rev() {
                 let term = match p {
@@ -759,12 +862,20 @@ impl Trajectory {
 }
 
 fn min_distance(scenario: &Scenario, p: [f64; 3]) -> f64 {
-    scenario.buildings.iter().map(|b| b.distance3(p)).fold(f64::INFINITY, f64::min)
+    scenario
+        .buildings
+        .iter()
+        .map(|b| b.distance3(p))
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn range2(p: &[[f64; 2]]) -> (f64, f64) {
     let f = |k: usize| {
-        let (lo, hi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| (l.min(q[k]), h.max(q[k])));
+        let (lo, hi) = p
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| {
+                (l.min(q[k]), h.max(q[k]))
+            });
         hi - lo
     };
     (f(0), f(1))
@@ -779,7 +890,11 @@ fn poly(c: &[f64; 4], x: f64) -> f64 {
 fn fit_cubic(u: &[f64], v: &[f64]) -> [f64; 4] {
     let n = u.len() as f64;
     let m = u.iter().sum::<f64>() / n;
-    let h = u.iter().map(|x| (x - m).abs()).fold(0.0, f64::max).max(1e-9);
+    let h = u
+        .iter()
+        .map(|x| (x - m).abs())
+        .fold(0.0, f64::max)
+        .max(1e-9);
     let mut a = [[0.0; 5]; 4];
     for (&x, &y) in u.iter().zip(v) {
         let xi = (x - m) / h;
@@ -796,7 +911,9 @@ fn fit_cubic(u: &[f64], v: &[f64]) -> [f64; 4] {
         row[r] += 1e-12;
     }
     for col in 0..4 {
-        let piv = (col..4).max_by(|&i, &j| a[i][col].abs().partial_cmp(&a[j][col].abs()).unwrap()).unwrap();
+        let piv = (col..4)
+            .max_by(|&i, &j| a[i][col].abs().partial_cmp(&a[j][col].abs()).unwrap())
+            .unwrap();
         a.swap(col, piv);
         for r in 0..4 {
             if r != col {
@@ -810,7 +927,12 @@ fn fit_cubic(u: &[f64], v: &[f64]) -> [f64; 4] {
     let q: [f64; 4] = std::array::from_fn(|i| a[i][4] / a[i][i]);
     // v = sum q_k ((u - m)/h)^k  ->  raw coefficients.
     let mut out = [0.0; 4];
-    let binom = [[1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0], [1.0, 2.0, 1.0, 0.0], [1.0, 3.0, 3.0, 1.0]];
+    let binom = [
+        [1.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0],
+    ];
     for k in 0..4 {
         let scale = q[k] / h.powi(k as i32);
         for j in 0..=k {
@@ -852,7 +974,9 @@ mod tests {
         for s in [0.0, 0.3, 1.7, 3.3, b.length()] {
             let u = b.u_at(s);
             // Independent: a fine composite quadrature from 0 to u.
-            let back: f64 = (0..200).map(|i| b.arc(u * i as f64 / 200.0, u * (i + 1) as f64 / 200.0)).sum();
+            let back: f64 = (0..200)
+                .map(|i| b.arc(u * i as f64 / 200.0, u * (i + 1) as f64 / 200.0))
+                .sum();
             assert!((back - s).abs() < 1e-6, "{s} -> {u} -> {back}");
         }
     }

@@ -20,12 +20,12 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::plan::{Budget, Cpso, Optimizer, Problem};
 use super::tracking::Controller;
-use crate::env::{ControllerConfig, Gains};
 use super::trajectory::Trajectory;
+use crate::env::{ControllerConfig, Gains};
 use crate::error::{Result, config_err};
 use crate::model::{DT_S, Quadrotor, State};
-use super::plan::{Budget, Cpso, Optimizer, Problem};
 use crate::world::Scenario;
 
 /// Offline tuning settings. Every field says its unit and default.
@@ -40,7 +40,10 @@ pub struct TuneOptions {
 
 impl Default for TuneOptions {
     fn default() -> Self {
-        TuneOptions { controller: ControllerConfig::default(), window_s: None }
+        TuneOptions {
+            controller: ControllerConfig::default(),
+            window_s: None,
+        }
     }
 }
 
@@ -74,17 +77,29 @@ pub struct OnlineTuning {
 
 impl Default for OnlineTuning {
     fn default() -> Self {
-        OnlineTuning { period_s: 5.0, horizon_s: 2.0, iterations: 4, population: 6, seed: 0 }
+        OnlineTuning {
+            period_s: 5.0,
+            horizon_s: 2.0,
+            iterations: 4,
+            population: 6,
+            seed: 0,
+        }
     }
 }
 
 impl OnlineTuning {
     pub fn validate(&self) -> Result<()> {
         if !(self.period_s >= DT_S && self.period_s.is_finite()) {
-            return Err(config_err(format!("period_s must be >= {DT_S}, got {}", self.period_s)));
+            return Err(config_err(format!(
+                "period_s must be >= {DT_S}, got {}",
+                self.period_s
+            )));
         }
         if !(self.horizon_s >= DT_S && self.horizon_s <= 60.0) {
-            return Err(config_err(format!("horizon_s must be in [{DT_S}, 60], got {}", self.horizon_s)));
+            return Err(config_err(format!(
+                "horizon_s must be in [{DT_S}, 60], got {}",
+                self.horizon_s
+            )));
         }
         if self.iterations == 0 || self.population == 0 {
             return Err(config_err("iterations and population must be >= 1"));
@@ -147,13 +162,28 @@ impl Problem for GainProblem<'_> {
 
 fn bounds() -> ([f64; 18], [f64; 18]) {
     let b = Gains::table6_bounds();
-    (std::array::from_fn(|i| b[i].0), std::array::from_fn(|i| b[i].1))
+    (
+        std::array::from_fn(|i| b[i].0),
+        std::array::from_fn(|i| b[i].1),
+    )
 }
 
-fn run_cpso(problem: &GainProblem, seed: u64, iterations: usize, population: usize) -> (Gains, f64, Vec<f64>, usize) {
+fn run_cpso(
+    problem: &GainProblem,
+    seed: u64,
+    iterations: usize,
+    population: usize,
+) -> (Gains, f64, Vec<f64>, usize) {
     let opt: Box<dyn Optimizer> = Box::new(Cpso::default());
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let r = opt.minimize(problem, &mut rng, Budget { iterations, population });
+    let r = opt.minimize(
+        problem,
+        &mut rng,
+        Budget {
+            iterations,
+            population,
+        },
+    );
     let a: [f64; 18] = std::array::from_fn(|i| r.best_x[i]);
     (Gains::from_array(&a), r.best_cost, r.history, r.evaluations)
 }
@@ -174,13 +204,22 @@ pub fn tune_pid(
     opts.controller.validate()?;
     let (t0, t1) = opts.window_s.unwrap_or((0.0, trajectory.duration_s()));
     if !(t0 >= 0.0 && t1 > t0 && t1.is_finite()) {
-        return Err(config_err(format!("window_s must satisfy 0 <= t0 < t1, got ({t0}, {t1})")));
+        return Err(config_err(format!(
+            "window_s must satisfy 0 <= t0 < t1, got ({t0}, {t1})"
+        )));
     }
-    let mut quad = Quadrotor::new(opts.controller.params, nalgebra::Vector3::from(scenario.start));
+    let mut quad = Quadrotor::new(
+        opts.controller.params,
+        nalgebra::Vector3::from(scenario.start),
+    );
     if t0 > 0.0 {
         // Start airborne on the reference: its position and velocity at t0, level.
         let r = trajectory.sample(t0);
-        quad.state = State { pos_world: r.pos_world, vel_world: r.vel_world, ..Default::default() };
+        quad.state = State {
+            pos_world: r.pos_world,
+            vel_world: r.vel_world,
+            ..Default::default()
+        };
         quad.on_ground = false;
     }
     let (lower, upper) = bounds();
@@ -195,12 +234,25 @@ pub fn tune_pid(
     };
     let (gains, cost, history, evaluations) = run_cpso(&problem, seed, iterations, population);
     let hand_set_cost = problem.simulate(&Gains::hand_set());
-    Ok(TuneResult { gains, cost, hand_set_cost, history, evaluations })
+    Ok(TuneResult {
+        gains,
+        cost,
+        hand_set_cost,
+        history,
+        evaluations,
+    })
 }
 
 /// One online re-tune at time `t` from the current controller and drone: the better of the
 /// current gains and the CPSO's best over the receding horizon.
-pub(crate) fn retune(ctl: &Controller, quad: &Quadrotor, traj: &Trajectory, t: f64, o: &OnlineTuning, salt: u64) -> Gains {
+pub(crate) fn retune(
+    ctl: &Controller,
+    quad: &Quadrotor,
+    traj: &Trajectory,
+    t: f64,
+    o: &OnlineTuning,
+    salt: u64,
+) -> Gains {
     let (lower, upper) = bounds();
     let problem = GainProblem {
         traj,
@@ -213,5 +265,9 @@ pub(crate) fn retune(ctl: &Controller, quad: &Quadrotor, traj: &Trajectory, t: f
     };
     let seed = o.seed ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     let (g, c, _, _) = run_cpso(&problem, seed, o.iterations, o.population);
-    if c < problem.simulate(&ctl.gains) { g } else { ctl.gains }
+    if c < problem.simulate(&ctl.gains) {
+        g
+    } else {
+        ctl.gains
+    }
 }

@@ -31,7 +31,11 @@ pub enum ActionType {
 
 impl ActionType {
     /// Every action type, in the order of [`ActionType::NAMES`].
-    pub const ALL: [ActionType; 3] = [ActionType::Rotor, ActionType::Attitude, ActionType::Velocity];
+    pub const ALL: [ActionType; 3] = [
+        ActionType::Rotor,
+        ActionType::Attitude,
+        ActionType::Velocity,
+    ];
     /// The allowed names.
     pub const NAMES: [&'static str; 3] = ["rotor", "attitude", "velocity"];
 
@@ -100,13 +104,22 @@ pub fn rotor_action(tf: &[f64; 4], tf_max: f64) -> [f32; ACTION_LEN] {
 #[inline]
 pub fn attitude_setpoints(a: &[f64; ACTION_LEN], p: &Params) -> (f64, f64, f64, f64) {
     let thrust_n = p.tf_max() * 4.0 * p.thrust_coeff * (a[0] + 1.0) / 2.0;
-    (thrust_n, a[1] * MAX_TILT_RAD, a[2] * MAX_TILT_RAD, a[3] * MAX_YAW_RATE_RPS)
+    (
+        thrust_n,
+        a[1] * MAX_TILT_RAD,
+        a[2] * MAX_TILT_RAD,
+        a[3] * MAX_YAW_RATE_RPS,
+    )
 }
 
 /// `velocity` actions: (world velocity m/s, yaw rate rad/s).
 #[inline]
 pub fn velocity_setpoints(a: &[f64; ACTION_LEN]) -> ([f64; 3], f64) {
-    let v = [a[0] * MAX_VELOCITY_MPS[0], a[1] * MAX_VELOCITY_MPS[1], a[2] * MAX_VELOCITY_MPS[2]];
+    let v = [
+        a[0] * MAX_VELOCITY_MPS[0],
+        a[1] * MAX_VELOCITY_MPS[1],
+        a[2] * MAX_VELOCITY_MPS[2],
+    ];
     (v, a[3] * MAX_YAW_RATE_RPS)
 }
 
@@ -133,6 +146,11 @@ mod tests {
         for t in ActionType::ALL {
             assert_eq!(ActionType::parse(t.name()).unwrap(), t);
         }
-        assert!(ActionType::parse("rotors").unwrap_err().to_string().contains("allowed"));
+        assert!(
+            ActionType::parse("rotors")
+                .unwrap_err()
+                .to_string()
+                .contains("allowed")
+        );
     }
 }

@@ -17,7 +17,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
-use super::single::{DrawSection, Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot, decode_with_sections, encode, with_sections};
+use super::single::{
+    DrawSection, Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot,
+    decode_with_sections, encode, with_sections,
+};
 use super::termination::Collision;
 use crate::error::{Error, Result};
 
@@ -95,7 +98,10 @@ pub struct VecEnv {
 
 impl std::fmt::Debug for VecEnv {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("VecEnv").field("num_envs", &self.envs.len()).field("mode", &self.mode).finish()
+        f.debug_struct("VecEnv")
+            .field("num_envs", &self.envs.len())
+            .field("mode", &self.mode)
+            .finish()
     }
 }
 
@@ -112,7 +118,9 @@ const RAYS_PER_STEP_COST: usize = 16;
 /// The batch size from which the pool takes a batch of `cfg`: [`SEQUENTIAL_BELOW`] over the
 /// work of one env-step in units of a default one (docs/sensors.md, the threading finding).
 pub fn sequential_below(cfg: &EnvConfig) -> usize {
-    let pixels = cfg.depth_camera.map_or(0, |c| c.pixels() as u64 / c.steps_per_frame(cfg.control_hz));
+    let pixels = cfg
+        .depth_camera
+        .map_or(0, |c| c.pixels() as u64 / c.steps_per_frame(cfg.control_hz));
     let rays = pixels as usize + cfg.lidar_rings.as_ref().map_or(0, |r| r.len());
     (SEQUENTIAL_BELOW / (1 + rays / RAYS_PER_STEP_COST)).max(2)
 }
@@ -123,13 +131,25 @@ pub const MAX_ENVS: usize = 1 << 20;
 impl VecEnv {
     /// `num_envs` envs sharing `source` (a fixed scenario's world is shared, not copied), stepped
     /// by `num_threads` threads (0 means one per core).
-    pub fn new(cfg: EnvConfig, source: ScenarioSource, num_envs: usize, num_threads: usize, mode: Autoreset) -> Result<Self> {
+    pub fn new(
+        cfg: EnvConfig,
+        source: ScenarioSource,
+        num_envs: usize,
+        num_threads: usize,
+        mode: Autoreset,
+    ) -> Result<Self> {
         Self::with_sources(cfg, vec![source], num_envs, num_threads, mode)
     }
 
     /// A batch over several scenario sources: env `i` takes `sources[i % sources.len()]` (a list
     /// of scenarios, cities among them, trained on at once); one source is [`VecEnv::new`].
-    pub fn with_sources(cfg: EnvConfig, sources: Vec<ScenarioSource>, num_envs: usize, num_threads: usize, mode: Autoreset) -> Result<Self> {
+    pub fn with_sources(
+        cfg: EnvConfig,
+        sources: Vec<ScenarioSource>,
+        num_envs: usize,
+        num_threads: usize,
+        mode: Autoreset,
+    ) -> Result<Self> {
         if sources.is_empty() || sources.len() > num_envs.max(1) {
             return Err(Error::Config(format!(
                 "a batch takes between 1 and num_envs = {num_envs} scenarios, got {}",
@@ -137,18 +157,27 @@ impl VecEnv {
             )));
         }
         if num_envs == 0 || num_envs > MAX_ENVS {
-            return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {MAX_ENVS}")));
+            return Err(Error::Config(format!(
+                "num_envs = {num_envs} must be between 1 and {MAX_ENVS}"
+            )));
         }
         if num_threads > 1024 {
-            return Err(Error::Config(format!("num_threads = {num_threads} must be between 0 (one per core) and 1024")));
+            return Err(Error::Config(format!(
+                "num_threads = {num_threads} must be between 0 (one per core) and 1024"
+            )));
         }
-        let firsts = sources.into_iter().map(|s| Env::new(cfg.clone(), s)).collect::<Result<Vec<_>>>()?;
+        let firsts = sources
+            .into_iter()
+            .map(|s| Env::new(cfg.clone(), s))
+            .collect::<Result<Vec<_>>>()?;
         let obs_len = cfg.observation_len();
         let act_len = cfg.action_type.action_len();
         let pixels = cfg.depth_camera.map_or(0, |c| c.pixels());
         let sequential_below = sequential_below(&cfg);
         let num_sources = firsts.len();
-        let envs = (0..num_envs).map(|i| firsts[i % num_sources].clone()).collect();
+        let envs = (0..num_envs)
+            .map(|i| firsts[i % num_sources].clone())
+            .collect();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(num_threads)
             .thread_name(|i| format!("drone-buildings-{i}"))
@@ -242,7 +271,11 @@ impl VecEnv {
     /// SameStep mode: the depth images of the episodes that ended in the last step (as
     /// [`VecEnv::final_observations`]).
     pub fn final_depth_images(&self) -> &[u8] {
-        if self.pixels == 0 { &[] } else { &self.final_depth }
+        if self.pixels == 0 {
+            &[]
+        } else {
+            &self.final_depth
+        }
     }
 
     /// The batch size from which the pool steps this batch.
@@ -253,7 +286,11 @@ impl VecEnv {
     /// Bytes the largest env holds beyond what the batch shares (the world, the configuration):
     /// its struct, its own heap buffers and its rows of the batch's buffers.
     pub fn bytes_per_env(&self) -> usize {
-        self.envs.iter().map(|e| e.memory_bytes()).max().unwrap_or(0)
+        self.envs
+            .iter()
+            .map(|e| e.memory_bytes())
+            .max()
+            .unwrap_or(0)
             + self.obs_len * 4 * 2
             + self.pixels * 2
             + std::mem::size_of::<Row>()
@@ -278,7 +315,10 @@ impl VecEnv {
                     env.reset(seed.map(|s| s.wrapping_add(i as u64)))?;
                     o.copy_from_slice(env.observation());
                     d[..px].copy_from_slice(env.depth_image());
-                    *row = Row { distance_m: env.distance_m(), ..Row::default() };
+                    *row = Row {
+                        distance_m: env.distance_m(),
+                        ..Row::default()
+                    };
                     Ok(())
                 })
         })
@@ -343,7 +383,11 @@ impl VecEnv {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(n))
                 .zip(fin.par_chunks_mut(n))
-                .zip(depth.par_chunks_mut(stride).zip(fin_depth.par_chunks_mut(stride)))
+                .zip(
+                    depth
+                        .par_chunks_mut(stride)
+                        .zip(fin_depth.par_chunks_mut(stride)),
+                )
                 .zip(rows.par_iter_mut())
                 .zip(actions.par_chunks(a))
                 .with_min_len(min_len)
@@ -381,7 +425,10 @@ impl VecEnv {
         let first = &self.envs[0];
         let snap = VecSnapshot {
             cfg: Cow::Borrowed(first.config()),
-            sources: self.envs[..self.num_sources].iter().map(|e| SourceSnapshot::of(e.source())).collect(),
+            sources: self.envs[..self.num_sources]
+                .iter()
+                .map(|e| SourceSnapshot::of(e.source()))
+                .collect(),
             mode: self.mode,
             num_threads: self.num_threads,
             envs: self.envs.iter().map(|e| e.episode_snapshot()).collect(),
@@ -389,15 +436,20 @@ impl VecEnv {
             final_obs: Cow::Borrowed(&self.final_obs),
             rows: Cow::Borrowed(&self.rows),
         };
-        let (sensors, draws) = (SensorSection::of(first.config(), self.envs.iter()), DrawSection::of(first.config(), self.envs.iter()));
+        let (sensors, draws) = (
+            SensorSection::of(first.config(), self.envs.iter()),
+            DrawSection::of(first.config(), self.envs.iter()),
+        );
         with_sections(encode(&snap, VEC_SNAPSHOT_TAG), sensors, draws)
     }
 
     /// A batch from [`VecEnv::snapshot`]'s bytes, stepped by `num_threads` threads (`None`: as
     /// many as the snapshot's batch had; the results do not depend on it).
     pub fn from_snapshot(bytes: &[u8], num_threads: Option<usize>) -> Result<VecEnv> {
-        let (snap, sensors, draws): (VecSnapshot<'_>, _, _) = decode_with_sections(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
-        let bad = |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
+        let (snap, sensors, draws): (VecSnapshot<'_>, _, _) =
+            decode_with_sections(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
+        let bad =
+            |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
         let n = snap.envs.len();
         let mut cfg = snap.cfg.into_owned();
         if let Some(s) = &sensors {
@@ -406,9 +458,19 @@ impl VecEnv {
         if let Some(d) = &draws {
             d.configure(&mut cfg);
         }
-        let sources = snap.sources.into_iter().map(|s| s.into_source()).collect::<Result<Vec<_>>>()?;
-        let mut v = VecEnv::with_sources(cfg, sources, n, num_threads.unwrap_or(snap.num_threads), snap.mode)
-            .map_err(|e| bad(e.to_string()))?;
+        let sources = snap
+            .sources
+            .into_iter()
+            .map(|s| s.into_source())
+            .collect::<Result<Vec<_>>>()?;
+        let mut v = VecEnv::with_sources(
+            cfg,
+            sources,
+            n,
+            num_threads.unwrap_or(snap.num_threads),
+            snap.mode,
+        )
+        .map_err(|e| bad(e.to_string()))?;
         let rows_ok = snap.rows.len() == n;
         if snap.obs.len() != v.obs.len() || snap.final_obs.len() != v.final_obs.len() || !rows_ok {
             return Err(bad(format!("buffers of the wrong size for {n} envs")));
@@ -434,13 +496,25 @@ impl VecEnv {
     }
 }
 
-fn step_one(env: &mut Env, act: &[f32], o: &mut [f32], f: &mut [f32], depth: (&mut [u8], &mut [u8]), row: &mut Row, mode: Autoreset) -> Result<()> {
+fn step_one(
+    env: &mut Env,
+    act: &[f32],
+    o: &mut [f32],
+    f: &mut [f32],
+    depth: (&mut [u8], &mut [u8]),
+    row: &mut Row,
+    mode: Autoreset,
+) -> Result<()> {
     let (d, fd) = depth;
     if mode == Autoreset::NextStep && env.needs_reset() {
         env.reset(None)?;
         o.copy_from_slice(env.observation());
         d.copy_from_slice(env.depth_image());
-        *row = Row { distance_m: env.distance_m(), was_reset: true, ..Row::default() };
+        *row = Row {
+            distance_m: env.distance_m(),
+            was_reset: true,
+            ..Row::default()
+        };
         return Ok(());
     }
     let out = env.step(act)?;

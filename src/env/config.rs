@@ -49,7 +49,10 @@ pub enum Kind {
     /// A finite number in `[min, max]`, or `(min, max]` when `above_min`.
     Number { min: f64, max: f64, above_min: bool },
     /// A group of options: a dict of `keys`, or a scalar as `scalar` says.
-    Options { keys: &'static [Key], scalar: Scalar },
+    Options {
+        keys: &'static [Key],
+        scalar: Scalar,
+    },
     /// A finite number in `(min, max]`, or a range `(low, high)` with `min < low <= high <= max`.
     Range { min: f64, max: f64 },
     /// A finite number in `[min, max]`, or a range `(low, high)` within it drawn per episode.
@@ -106,18 +109,57 @@ pub struct Argument {
 }
 
 const fn key(name: &'static str, max: f64, unit: &'static str, help: &'static str) -> Key {
-    Key { name, min: 0.0, max, vector: false, unit, help }
+    Key {
+        name,
+        min: 0.0,
+        max,
+        vector: false,
+        unit,
+        help,
+    }
 }
 
 const WIND_KEYS: &[Key] = &[
-    Key { name: "velocity", min: -100.0, max: 100.0, vector: true, unit: "m/s", help: "steady wind (wx, wy, wz), world frame" },
-    key("gust", 50.0, "m/s", "gust intensity: standard deviation of an Ornstein-Uhlenbeck process on x and y (half on z)"),
-    key("gust_tau", 1.0e4, "s", "gust correlation time (2 s when gusts are on and this is 0)"),
-    key("speed", WIND_SPEED_MAX, "m/s", "a horizontal steady wind of this speed, its direction drawn uniformly per episode; not with velocity"),
+    Key {
+        name: "velocity",
+        min: -100.0,
+        max: 100.0,
+        vector: true,
+        unit: "m/s",
+        help: "steady wind (wx, wy, wz), world frame",
+    },
+    key(
+        "gust",
+        50.0,
+        "m/s",
+        "gust intensity: standard deviation of an Ornstein-Uhlenbeck process on x and y (half on z)",
+    ),
+    key(
+        "gust_tau",
+        1.0e4,
+        "s",
+        "gust correlation time (2 s when gusts are on and this is 0)",
+    ),
+    key(
+        "speed",
+        WIND_SPEED_MAX,
+        "m/s",
+        "a horizontal steady wind of this speed, its direction drawn uniformly per episode; not with velocity",
+    ),
 ];
 const DRAG_KEYS: &[Key] = &[
-    key("linear", 100.0, "N s/m", "translational drag, force -k (v - wind)"),
-    key("angular", 10.0, "N m s/rad", "rotational drag, moment -k * rate"),
+    key(
+        "linear",
+        100.0,
+        "N s/m",
+        "translational drag, force -k (v - wind)",
+    ),
+    key(
+        "angular",
+        10.0,
+        "N m s/rad",
+        "rotational drag, moment -k * rate",
+    ),
 ];
 const RANDOMIZE_KEYS: &[Key] = &[
     key("mass", 0.9, "", "relative spread of the mass"),
@@ -133,101 +175,412 @@ const CITY_KEYS: &[Key] = &[
     key("block_max", 1.0e5, "m", "largest block side (45)"),
     key("street_min", 1.0e5, "m", "narrowest street, at least 6 (8)"),
     key("street_max", 1.0e5, "m", "widest street (16)"),
-    key("density", 1.0, "", "probability that a block holds a building (0.7)"),
+    key(
+        "density",
+        1.0,
+        "",
+        "probability that a block holds a building (0.7)",
+    ),
     key("height_min", 1.0e5, "m", "lowest building (15)"),
     key("height_max", 1.0e5, "m", "tallest building (60)"),
     key("ceiling", 1.0e5, "m", "ceiling of the flight volume (12)"),
-    key("cruise_altitude", 1.0e5, "m", "cruise and target altitude, below the ceiling (5)"),
-    key("setback", 1.0e5, "m", "largest setback of a building from each side of its block, below half of block_min (3)"),
-    key("walls", 1.0, "", "probability that the east-west street beside a block is closed by a wall square to the target line (0)"),
-    key("turn", 180.0, "deg", "the whole city turned about its centre by an angle drawn in [-turn, turn]; 180: any start-to-target bearing (0)"),
-    key("shapes", 1.0, "", "probability that a block's building is a rotated rectangle, an L, T or U, a courtyard or a row of houses rather than a box (0)"),
+    key(
+        "cruise_altitude",
+        1.0e5,
+        "m",
+        "cruise and target altitude, below the ceiling (5)",
+    ),
+    key(
+        "setback",
+        1.0e5,
+        "m",
+        "largest setback of a building from each side of its block, below half of block_min (3)",
+    ),
+    key(
+        "walls",
+        1.0,
+        "",
+        "probability that the east-west street beside a block is closed by a wall square to the target line (0)",
+    ),
+    key(
+        "turn",
+        180.0,
+        "deg",
+        "the whole city turned about its centre by an angle drawn in [-turn, turn]; 180: any start-to-target bearing (0)",
+    ),
+    key(
+        "shapes",
+        1.0,
+        "",
+        "probability that a block's building is a rotated rectangle, an L, T or U, a courtyard or a row of houses rather than a box (0)",
+    ),
 ];
 const OBS_NOISE_KEYS: &[Key] = &[
     key("position", 1.0e3, "m", "position noise, standard deviation"),
     key("velocity", 1.0e3, "m/s", "velocity noise"),
     key("attitude", 10.0, "rad", "Euler angle noise"),
     key("rates", 1.0e3, "rad/s", "Euler rate noise"),
-    key("lidar", 10.0, "", "range noise, fraction of the lidar range"),
-    key("lidar_dropout", 1.0, "", "probability that a ray returns nothing (reads 1)"),
+    key(
+        "lidar",
+        10.0,
+        "",
+        "range noise, fraction of the lidar range",
+    ),
+    key(
+        "lidar_dropout",
+        1.0,
+        "",
+        "probability that a ray returns nothing (reads 1)",
+    ),
 ];
 
 const CAMERA_KEYS: &[Key] = &[
-    Key { name: "width", min: 1.0, max: MAX_IMAGE_SIDE as f64, vector: false, unit: "pixels", help: "image width (64)" },
-    Key { name: "height", min: 1.0, max: MAX_IMAGE_SIDE as f64, vector: false, unit: "pixels", help: "image height (48)" },
-    Key { name: "fov_deg", min: 0.0, max: MAX_FOV_DEG, vector: false, unit: "deg", help: "horizontal field of view, in (0, 170) (90); square pixels" },
-    Key { name: "pitch_deg", min: -90.0, max: 90.0, vector: false, unit: "deg", help: "optical axis above the body's forward axis, negative looks down (0)" },
-    Key { name: "hz", min: 0.0, max: PHYSICS_HZ as f64, vector: false, unit: "Hz", help: "frame rate, dividing control_hz, the frame held between frames; 0: every agent step (0)" },
+    Key {
+        name: "width",
+        min: 1.0,
+        max: MAX_IMAGE_SIDE as f64,
+        vector: false,
+        unit: "pixels",
+        help: "image width (64)",
+    },
+    Key {
+        name: "height",
+        min: 1.0,
+        max: MAX_IMAGE_SIDE as f64,
+        vector: false,
+        unit: "pixels",
+        help: "image height (48)",
+    },
+    Key {
+        name: "fov_deg",
+        min: 0.0,
+        max: MAX_FOV_DEG,
+        vector: false,
+        unit: "deg",
+        help: "horizontal field of view, in (0, 170) (90); square pixels",
+    },
+    Key {
+        name: "pitch_deg",
+        min: -90.0,
+        max: 90.0,
+        vector: false,
+        unit: "deg",
+        help: "optical axis above the body's forward axis, negative looks down (0)",
+    },
+    Key {
+        name: "hz",
+        min: 0.0,
+        max: PHYSICS_HZ as f64,
+        vector: false,
+        unit: "Hz",
+        help: "frame rate, dividing control_hz, the frame held between frames; 0: every agent step (0)",
+    },
 ];
 
 const fn number(min: f64, max: f64) -> Kind {
-    Kind::Number { min, max, above_min: false }
+    Kind::Number {
+        min,
+        max,
+        above_min: false,
+    }
 }
 
 /// Every keyword argument of the env, in the order of its signature.
 pub const ARGUMENTS: &[Argument] = &[
-    Argument { name: "scenario", kind: Kind::Scenario, optional: false, default: DefaultValue::Str("case1"), unit: "",
-        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)" },
-    Argument { name: "action_type", kind: Kind::Choice(&ActionType::NAMES), optional: false, default: DefaultValue::Str("rotor"), unit: "",
-        help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points" },
-    Argument { name: "lidar_rays", kind: Kind::Int { min: 0, max: MAX_LIDAR_RAYS as i64 }, optional: false, default: DefaultValue::Int(16), unit: "",
-        help: "number of horizontal range-sensor rays" },
-    Argument { name: "lidar_range", kind: number(MIN_LIDAR_RANGE_M, MAX_LIDAR_RANGE_M), optional: false, default: DefaultValue::Number(30.0), unit: "m",
-        help: "range of the sensor; observed ranges are divided by it" },
-    Argument { name: "control_hz", kind: Kind::Rate, optional: false, default: DefaultValue::Int(100), unit: "Hz",
-        help: "rate at which the agent acts" },
-    Argument { name: "max_episode_s", kind: Kind::Number { min: 0.0, max: MAX_EPISODE_S, above_min: true }, optional: true, default: DefaultValue::None, unit: "s",
-        help: "time limit; None: 1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s) + 60 s" },
-    Argument { name: "max_episode_steps", kind: Kind::Int { min: 1, max: (MAX_EPISODE_S * PHYSICS_HZ as f64) as i64 }, optional: true, default: DefaultValue::None, unit: "steps",
-        help: "time limit in agent steps (at most 1e6 s at control_hz), instead of max_episode_s; gym.make hands it to gymnasium's TimeLimit" },
-    Argument { name: "twr", kind: Kind::Number { min: MIN_TWR, max: MAX_TWR, above_min: true }, optional: false, default: DefaultValue::Number(2.0), unit: "",
-        help: "thrust-to-weight ratio: TF_max = twr * TF_hover" },
-    Argument { name: "success_radius", kind: Kind::Number { min: 0.0, max: MAX_REWARD_TERM, above_min: true }, optional: false, default: DefaultValue::Number(1.0), unit: "m",
-        help: "the target is reached within this distance" },
-    Argument { name: "effort_weight", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.01), unit: "",
-        help: "weight of the control-effort cost per agent step" },
-    Argument { name: "success_reward", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(100.0), unit: "",
-        help: "reward on reaching the target" },
-    Argument { name: "crash_penalty", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(100.0), unit: "",
-        help: "penalty on a crash (building, ground after take-off, out of bounds)" },
-    Argument { name: "wind", kind: Kind::Options { keys: WIND_KEYS, scalar: Scalar::Vector("velocity") }, optional: true, default: DefaultValue::None, unit: "m/s",
-        help: "steady wind (wx, wy[, wz]) or a dict of its keys, acting through air drag (0.25 N s/m without drag)" },
-    Argument { name: "drag", kind: Kind::Options { keys: DRAG_KEYS, scalar: Scalar::Sets(&["linear"]) }, optional: true, default: DefaultValue::None, unit: "N s/m",
-        help: "air drag: a translational coefficient, or a dict of its keys" },
-    Argument { name: "randomize", kind: Kind::Options { keys: RANDOMIZE_KEYS, scalar: Scalar::SetsAll }, optional: true, default: DefaultValue::None, unit: "",
-        help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys" },
-    Argument { name: "motor_tau", kind: Kind::Drawn { min: 0.0, max: 10.0 }, optional: true, default: DefaultValue::None, unit: "s",
-        help: "first-order rotor lag time constant" },
-    Argument { name: "obs_noise", kind: Kind::Options { keys: OBS_NOISE_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
-        help: "Gaussian observation noise, a dict of its keys" },
-    Argument { name: "observation", kind: Kind::Choice(&ObservationKind::NAMES), optional: false, default: DefaultValue::Str("state"), unit: "",
-        help: "the observation's layout: \"state\" (world position, offsets and velocities in m and m/s, what the baselines read) or \"egocentric\" (made for learning: no absolute x, y; target, velocity and ranges in the heading frame, scaled; docs/learning.md)" },
-    Argument { name: "seen_patch", kind: Kind::Int { min: 0, max: 31 }, optional: false, default: DefaultValue::Int(0), unit: "cells",
-        help: "with observation=\"egocentric\": side of a square patch of the seen map (what the lidar has seen, the sensed baseline's map) around the drone in its heading frame, 2 m cells, 1 = occupied; 0: none" },
-    Argument { name: "velocity_frame", kind: Kind::Choice(&VelocityFrame::NAMES), optional: false, default: DefaultValue::Str("world"), unit: "",
-        help: "frame of velocity actions: \"world\" (x, y), \"body\" (forward, left: the frame of the lidar rays) or \"yaw_hold\" (world x, y, the yaw rate held at 0)" },
-    Argument { name: "start", kind: Kind::Choice(&StartKind::NAMES), optional: false, default: DefaultValue::Str("ground"), unit: "",
-        help: "where episodes start: on the ground at the scenario's start, or in the air above it at cruise altitude, level and at rest" },
-    Argument { name: "target_distance", kind: Kind::Range { min: 0.0, max: MAX_TARGET_DISTANCE_M }, optional: true, default: DefaultValue::None, unit: "m",
-        help: "the target at this distance along the exact shortest path (2 m clearance) from the start, or at one drawn uniformly from a range (low, high); a fixed scenario refuses a distance beyond its path, a city's path shorter than the draw keeps its own target; None: the scenario's target" },
-    Argument { name: "progress", kind: Kind::Choice(&ProgressKind::NAMES), optional: false, default: DefaultValue::Str("euclidean"), unit: "",
-        help: "the reward's progress term: metres closer to the target in a straight line, or along the exact shortest path among the buildings (\"path\")" },
-    Argument { name: "time_cost", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.0), unit: "1/s",
-        help: "reward subtracted per second of flight" },
-    Argument { name: "clearance_weight", kind: number(0.0, MAX_REWARD_TERM), optional: false, default: DefaultValue::Number(0.0), unit: "",
-        help: "weight of the clearance cost per agent step: max(0, 1 - shortest lidar range / 2 m)" },
-    Argument { name: "stall_s", kind: Kind::Number { min: 0.0, max: MAX_EPISODE_S, above_min: true }, optional: true, default: DefaultValue::None, unit: "s",
-        help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never" },
-    Argument { name: "city", kind: Kind::Options { keys: CITY_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
-        help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)" },
-    Argument { name: "lidar_rings", kind: Kind::Rings, optional: true, default: DefaultValue::None, unit: "deg",
-        help: "rings of range rays at these elevations (degrees above the horizontal; body-fixed with frame=\"body\"), each of rays rays at azimuth 2 pi k / rays from straight ahead, ground and buildings seen, ranges over lidar_range after the horizontal ones (docs/sensors.md); None: none" },
-    Argument { name: "depth_camera", kind: Kind::Options { keys: CAMERA_KEYS, scalar: Scalar::Refused }, optional: true, default: DefaultValue::None, unit: "",
-        help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none" },
-    Argument { name: "render_mode", kind: Kind::Choice(&["human", "rgb_array"]), optional: true, default: DefaultValue::None, unit: "",
-        help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window" },
-    Argument { name: "render_view", kind: Kind::Choice(&RENDER_VIEWS), optional: false, default: DefaultValue::Str("top"), unit: "",
-        help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md" },
+    Argument {
+        name: "scenario",
+        kind: Kind::Scenario,
+        optional: false,
+        default: DefaultValue::Str("case1"),
+        unit: "",
+        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)",
+    },
+    Argument {
+        name: "action_type",
+        kind: Kind::Choice(&ActionType::NAMES),
+        optional: false,
+        default: DefaultValue::Str("rotor"),
+        unit: "",
+        help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points",
+    },
+    Argument {
+        name: "lidar_rays",
+        kind: Kind::Int {
+            min: 0,
+            max: MAX_LIDAR_RAYS as i64,
+        },
+        optional: false,
+        default: DefaultValue::Int(16),
+        unit: "",
+        help: "number of horizontal range-sensor rays",
+    },
+    Argument {
+        name: "lidar_range",
+        kind: number(MIN_LIDAR_RANGE_M, MAX_LIDAR_RANGE_M),
+        optional: false,
+        default: DefaultValue::Number(30.0),
+        unit: "m",
+        help: "range of the sensor; observed ranges are divided by it",
+    },
+    Argument {
+        name: "control_hz",
+        kind: Kind::Rate,
+        optional: false,
+        default: DefaultValue::Int(100),
+        unit: "Hz",
+        help: "rate at which the agent acts",
+    },
+    Argument {
+        name: "max_episode_s",
+        kind: Kind::Number {
+            min: 0.0,
+            max: MAX_EPISODE_S,
+            above_min: true,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "s",
+        help: "time limit; None: 1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s) + 60 s",
+    },
+    Argument {
+        name: "max_episode_steps",
+        kind: Kind::Int {
+            min: 1,
+            max: (MAX_EPISODE_S * PHYSICS_HZ as f64) as i64,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "steps",
+        help: "time limit in agent steps (at most 1e6 s at control_hz), instead of max_episode_s; gym.make hands it to gymnasium's TimeLimit",
+    },
+    Argument {
+        name: "twr",
+        kind: Kind::Number {
+            min: MIN_TWR,
+            max: MAX_TWR,
+            above_min: true,
+        },
+        optional: false,
+        default: DefaultValue::Number(2.0),
+        unit: "",
+        help: "thrust-to-weight ratio: TF_max = twr * TF_hover",
+    },
+    Argument {
+        name: "success_radius",
+        kind: Kind::Number {
+            min: 0.0,
+            max: MAX_REWARD_TERM,
+            above_min: true,
+        },
+        optional: false,
+        default: DefaultValue::Number(1.0),
+        unit: "m",
+        help: "the target is reached within this distance",
+    },
+    Argument {
+        name: "effort_weight",
+        kind: number(0.0, MAX_REWARD_TERM),
+        optional: false,
+        default: DefaultValue::Number(0.01),
+        unit: "",
+        help: "weight of the control-effort cost per agent step",
+    },
+    Argument {
+        name: "success_reward",
+        kind: number(0.0, MAX_REWARD_TERM),
+        optional: false,
+        default: DefaultValue::Number(100.0),
+        unit: "",
+        help: "reward on reaching the target",
+    },
+    Argument {
+        name: "crash_penalty",
+        kind: number(0.0, MAX_REWARD_TERM),
+        optional: false,
+        default: DefaultValue::Number(100.0),
+        unit: "",
+        help: "penalty on a crash (building, ground after take-off, out of bounds)",
+    },
+    Argument {
+        name: "wind",
+        kind: Kind::Options {
+            keys: WIND_KEYS,
+            scalar: Scalar::Vector("velocity"),
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "m/s",
+        help: "steady wind (wx, wy[, wz]) or a dict of its keys, acting through air drag (0.25 N s/m without drag)",
+    },
+    Argument {
+        name: "drag",
+        kind: Kind::Options {
+            keys: DRAG_KEYS,
+            scalar: Scalar::Sets(&["linear"]),
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "N s/m",
+        help: "air drag: a translational coefficient, or a dict of its keys",
+    },
+    Argument {
+        name: "randomize",
+        kind: Kind::Options {
+            keys: RANDOMIZE_KEYS,
+            scalar: Scalar::SetsAll,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "",
+        help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys",
+    },
+    Argument {
+        name: "motor_tau",
+        kind: Kind::Drawn {
+            min: 0.0,
+            max: 10.0,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "s",
+        help: "first-order rotor lag time constant",
+    },
+    Argument {
+        name: "obs_noise",
+        kind: Kind::Options {
+            keys: OBS_NOISE_KEYS,
+            scalar: Scalar::Refused,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "",
+        help: "Gaussian observation noise, a dict of its keys",
+    },
+    Argument {
+        name: "observation",
+        kind: Kind::Choice(&ObservationKind::NAMES),
+        optional: false,
+        default: DefaultValue::Str("state"),
+        unit: "",
+        help: "the observation's layout: \"state\" (world position, offsets and velocities in m and m/s, what the baselines read) or \"egocentric\" (made for learning: no absolute x, y; target, velocity and ranges in the heading frame, scaled; docs/learning.md)",
+    },
+    Argument {
+        name: "seen_patch",
+        kind: Kind::Int { min: 0, max: 31 },
+        optional: false,
+        default: DefaultValue::Int(0),
+        unit: "cells",
+        help: "with observation=\"egocentric\": side of a square patch of the seen map (what the lidar has seen, the sensed baseline's map) around the drone in its heading frame, 2 m cells, 1 = occupied; 0: none",
+    },
+    Argument {
+        name: "velocity_frame",
+        kind: Kind::Choice(&VelocityFrame::NAMES),
+        optional: false,
+        default: DefaultValue::Str("world"),
+        unit: "",
+        help: "frame of velocity actions: \"world\" (x, y), \"body\" (forward, left: the frame of the lidar rays) or \"yaw_hold\" (world x, y, the yaw rate held at 0)",
+    },
+    Argument {
+        name: "start",
+        kind: Kind::Choice(&StartKind::NAMES),
+        optional: false,
+        default: DefaultValue::Str("ground"),
+        unit: "",
+        help: "where episodes start: on the ground at the scenario's start, or in the air above it at cruise altitude, level and at rest",
+    },
+    Argument {
+        name: "target_distance",
+        kind: Kind::Range {
+            min: 0.0,
+            max: MAX_TARGET_DISTANCE_M,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "m",
+        help: "the target at this distance along the exact shortest path (2 m clearance) from the start, or at one drawn uniformly from a range (low, high); a fixed scenario refuses a distance beyond its path, a city's path shorter than the draw keeps its own target; None: the scenario's target",
+    },
+    Argument {
+        name: "progress",
+        kind: Kind::Choice(&ProgressKind::NAMES),
+        optional: false,
+        default: DefaultValue::Str("euclidean"),
+        unit: "",
+        help: "the reward's progress term: metres closer to the target in a straight line, or along the exact shortest path among the buildings (\"path\")",
+    },
+    Argument {
+        name: "time_cost",
+        kind: number(0.0, MAX_REWARD_TERM),
+        optional: false,
+        default: DefaultValue::Number(0.0),
+        unit: "1/s",
+        help: "reward subtracted per second of flight",
+    },
+    Argument {
+        name: "clearance_weight",
+        kind: number(0.0, MAX_REWARD_TERM),
+        optional: false,
+        default: DefaultValue::Number(0.0),
+        unit: "",
+        help: "weight of the clearance cost per agent step: max(0, 1 - shortest lidar range / 2 m)",
+    },
+    Argument {
+        name: "stall_s",
+        kind: Kind::Number {
+            min: 0.0,
+            max: MAX_EPISODE_S,
+            above_min: true,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "s",
+        help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never",
+    },
+    Argument {
+        name: "city",
+        kind: Kind::Options {
+            keys: CITY_KEYS,
+            scalar: Scalar::Refused,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "",
+        help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)",
+    },
+    Argument {
+        name: "lidar_rings",
+        kind: Kind::Rings,
+        optional: true,
+        default: DefaultValue::None,
+        unit: "deg",
+        help: "rings of range rays at these elevations (degrees above the horizontal; body-fixed with frame=\"body\"), each of rays rays at azimuth 2 pi k / rays from straight ahead, ground and buildings seen, ranges over lidar_range after the horizontal ones (docs/sensors.md); None: none",
+    },
+    Argument {
+        name: "depth_camera",
+        kind: Kind::Options {
+            keys: CAMERA_KEYS,
+            scalar: Scalar::Refused,
+        },
+        optional: true,
+        default: DefaultValue::None,
+        unit: "",
+        help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none",
+    },
+    Argument {
+        name: "render_mode",
+        kind: Kind::Choice(&["human", "rgb_array"]),
+        optional: true,
+        default: DefaultValue::None,
+        unit: "",
+        help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window",
+    },
+    Argument {
+        name: "render_view",
+        kind: Kind::Choice(&RENDER_VIEWS),
+        optional: false,
+        default: DefaultValue::Str("top"),
+        unit: "",
+        help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md",
+    },
 ];
 
 /// The realism arguments, whose numbers may each be a range `(low, high)` drawn per episode
@@ -281,7 +634,14 @@ impl std::fmt::Display for Value {
             Value::Int(i) => write!(f, "{i}"),
             Value::Float(v) => write!(f, "{}", py_float(*v)),
             Value::Str(s) => write!(f, "{s:?}"),
-            Value::Vector(v) => write!(f, "({})", v.iter().map(|x| py_float(*x)).collect::<Vec<_>>().join(", ")),
+            Value::Vector(v) => write!(
+                f,
+                "({})",
+                v.iter()
+                    .map(|x| py_float(*x))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
             Value::Dict(d) => {
                 write!(f, "{{")?;
                 for (i, (k, v)) in d.iter().enumerate() {
@@ -308,12 +668,19 @@ impl Value {
 
 /// A number as the table prints it: `30`, `0.01`, `1e4`.
 fn num(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1.0e4 || v.abs() < 1.0e-3) { format!("{v:e}") } else { format!("{v}") }
+    if v != 0.0 && (v.abs() >= 1.0e4 || v.abs() < 1.0e-3) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// The rates that divide [`PHYSICS_HZ`]: `1, 2, 4, 5, 10, 20, 25, 50 or 100`.
 fn rate_list() -> String {
-    let d: Vec<String> = (1..=PHYSICS_HZ).filter(|d| PHYSICS_HZ % d == 0).map(|d| d.to_string()).collect();
+    let d: Vec<String> = (1..=PHYSICS_HZ)
+        .filter(|d| PHYSICS_HZ % d == 0)
+        .map(|d| d.to_string())
+        .collect();
     let (last, rest) = d.split_last().expect("PHYSICS_HZ > 0");
     format!("{} or {last}", rest.join(", "))
 }
@@ -322,7 +689,11 @@ impl Kind {
     /// Whether the finite-number kind admits `v`.
     fn admits(&self, v: f64) -> bool {
         match *self {
-            Kind::Number { min, max, above_min } => v.is_finite() && v <= max && if above_min { v > min } else { v >= min },
+            Kind::Number {
+                min,
+                max,
+                above_min,
+            } => v.is_finite() && v <= max && if above_min { v > min } else { v >= min },
             Kind::Drawn { min, max } => v.is_finite() && (min..=max).contains(&v),
             _ => false,
         }
@@ -341,27 +712,54 @@ impl Argument {
             Kind::Choice(names) => {
                 let q: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
                 match q.split_last() {
-                    Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                    Some((last, rest)) if !rest.is_empty() => {
+                        format!("{} or {last}", rest.join(", "))
+                    }
                     _ => q.join(""),
                 }
             }
             Kind::Int { min, max } => format!("an integer from {min} to {}", num(max as f64)),
             Kind::Rate => format!("an integer that divides {PHYSICS_HZ}: {}", rate_list()),
-            Kind::Number { min, max, above_min } => {
-                let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+            Kind::Number {
+                min,
+                max,
+                above_min,
+            } => {
+                let unit = if self.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", self.unit)
+                };
                 if above_min {
-                    format!("a finite number above {} and at most {}{unit}", num(min), num(max))
+                    format!(
+                        "a finite number above {} and at most {}{unit}",
+                        num(min),
+                        num(max)
+                    )
                 } else {
                     format!("a finite number from {} to {}{unit}", num(min), num(max))
                 }
             }
             Kind::Drawn { min, max } => {
-                let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
-                format!("a finite number from {} to {}{unit}, or {RANGE_TEXT}", num(min), num(max))
+                let unit = if self.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", self.unit)
+                };
+                format!(
+                    "a finite number from {} to {}{unit}, or {RANGE_TEXT}",
+                    num(min),
+                    num(max)
+                )
             }
             Kind::Rings => rings_allowed().trim_end_matches(", or None").to_string(),
             Kind::Range { min, max } => {
-                format!("a distance above {} and at most {} {u}, or a range (low, high) within it", num(min), num(max), u = self.unit)
+                format!(
+                    "a distance above {} and at most {} {u}, or a range (low, high) within it",
+                    num(min),
+                    num(max),
+                    u = self.unit
+                )
             }
             Kind::Options { keys, scalar } => {
                 let names: Vec<&str> = keys.iter().map(|k| k.name).collect();
@@ -371,9 +769,13 @@ impl Argument {
                 }
                 match scalar {
                     Scalar::Refused => dict,
-                    Scalar::Sets(k) => format!("a number or a range (sets {}), or {dict}", k.join(", ")),
+                    Scalar::Sets(k) => {
+                        format!("a number or a range (sets {}), or {dict}", k.join(", "))
+                    }
                     Scalar::SetsAll => format!("a number or a range (sets every key), or {dict}"),
-                    Scalar::Vector(k) => format!("a vector (x, y) or (x, y, z) (sets {k}), or {dict}"),
+                    Scalar::Vector(k) => {
+                        format!("a vector (x, y) or (x, y, z) (sets {k}), or {dict}")
+                    }
                 }
             }
         };
@@ -385,7 +787,14 @@ impl Argument {
         let t = match self.kind {
             Kind::Scenario => "str | Scenario".to_string(),
             Kind::Choice(names) => {
-                format!("Literal[{}]", names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", "))
+                format!(
+                    "Literal[{}]",
+                    names
+                        .iter()
+                        .map(|n| format!("{n:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
             }
             Kind::Int { .. } | Kind::Rate => "int".to_string(),
             Kind::Number { .. } => "float".to_string(),
@@ -394,7 +803,8 @@ impl Argument {
             Kind::Options { scalar, .. } if DRAWN_ARGUMENTS.contains(&self.name) => match scalar {
                 Scalar::Refused => "dict[str, float | tuple[float, float]]".to_string(),
                 Scalar::Vector(_) => "Sequence[float] | dict[str, Any]".to_string(),
-                _ => "float | tuple[float, float] | dict[str, float | tuple[float, float]]".to_string(),
+                _ => "float | tuple[float, float] | dict[str, float | tuple[float, float]]"
+                    .to_string(),
             },
             Kind::Options { scalar, .. } => match scalar {
                 Scalar::Refused => "dict[str, float]".to_string(),
@@ -402,15 +812,25 @@ impl Argument {
                 _ => "float | dict[str, float]".to_string(),
             },
         };
-        if self.optional { format!("{t} | None") } else { t }
+        if self.optional {
+            format!("{t} | None")
+        } else {
+            t
+        }
     }
 
     /// The error for a value the argument does not allow: the argument, the value and what is
     /// allowed.
     pub fn refuse(&self, v: &Value) -> Error {
         match self.kind {
-            Kind::Rate => config_err(format!("{} = {v} must divide the physics rate {PHYSICS_HZ} Hz ({})", self.name, rate_list())),
-            Kind::Int { .. } | Kind::Number { .. } | Kind::Range { .. } | Kind::Drawn { .. } => config_err(format!("{} = {v} must be {}", self.name, self.allowed())),
+            Kind::Rate => config_err(format!(
+                "{} = {v} must divide the physics rate {PHYSICS_HZ} Hz ({})",
+                self.name,
+                rate_list()
+            )),
+            Kind::Int { .. } | Kind::Number { .. } | Kind::Range { .. } | Kind::Drawn { .. } => {
+                config_err(format!("{} = {v} must be {}", self.name, self.allowed()))
+            }
             _ => config_err(format!("{} = {v}; allowed: {}", self.name, self.allowed())),
         }
     }
@@ -511,9 +931,19 @@ impl EnvConfig {
             // 1e-60 m rounds to 0 there (the snapshot fuzzer found NaN ranges that way); the
             // reward terms are bounded so that their sum in one step stays finite
             let bad = match (arg.kind, self.field(arg.name)) {
-                (Kind::Int { min, max }, Some(Value::Int(v))) if !(min as i128..=max as i128).contains(&v) => Some(Value::Int(v)),
-                (Kind::Rate, Some(Value::Int(v))) if v <= 0 || PHYSICS_HZ as i128 % v != 0 => Some(Value::Int(v)),
-                (Kind::Number { .. } | Kind::Drawn { .. }, Some(Value::Float(v))) if !arg.kind.admits(v) => Some(Value::Float(v)),
+                (Kind::Int { min, max }, Some(Value::Int(v)))
+                    if !(min as i128..=max as i128).contains(&v) =>
+                {
+                    Some(Value::Int(v))
+                }
+                (Kind::Rate, Some(Value::Int(v))) if v <= 0 || PHYSICS_HZ as i128 % v != 0 => {
+                    Some(Value::Int(v))
+                }
+                (Kind::Number { .. } | Kind::Drawn { .. }, Some(Value::Float(v)))
+                    if !arg.kind.admits(v) =>
+                {
+                    Some(Value::Float(v))
+                }
                 _ => None,
             };
             if let Some(v) = bad {
@@ -539,7 +969,9 @@ impl EnvConfig {
         if let Some(c) = &self.depth_camera {
             c.validate(self.control_hz)?;
         }
-        if self.seen_patch > 0 && (self.observation != ObservationKind::Egocentric || self.lidar_rays == 0) {
+        if self.seen_patch > 0
+            && (self.observation != ObservationKind::Egocentric || self.lidar_rays == 0)
+        {
             return Err(config_err(format!(
                 "seen_patch = {} needs observation=\"egocentric\" and lidar_rays > 0 (got observation={:?}, lidar_rays={}); allowed otherwise: 0",
                 self.seen_patch,
@@ -565,7 +997,11 @@ impl EnvConfig {
             "effort_weight" => f(self.effort_weight),
             "success_reward" => f(self.success_reward),
             "crash_penalty" => f(self.crash_penalty),
-            "motor_tau" => Some(if self.realism.motor_tau_s == 0.0 { Value::None } else { Value::Float(self.realism.motor_tau_s) }),
+            "motor_tau" => Some(if self.realism.motor_tau_s == 0.0 {
+                Value::None
+            } else {
+                Value::Float(self.realism.motor_tau_s)
+            }),
             "observation" => Some(Value::Str(self.observation.name().to_string())),
             "seen_patch" => Some(Value::Int(self.seen_patch as i128)),
             "velocity_frame" => Some(Value::Str(self.velocity_frame.name().to_string())),
@@ -697,7 +1133,11 @@ pub(crate) fn check_realism(r: &Realism) -> Result<()> {
                             if !(w.is_finite() && (k.min..=k.max).contains(w)) {
                                 return Err(config_err(format!(
                                     "{}[{:?}][{i}] = {} must be finite, within +-{} {}",
-                                    arg.name, k.name, py_float(*w), num(k.max), k.unit
+                                    arg.name,
+                                    k.name,
+                                    py_float(*w),
+                                    num(k.max),
+                                    k.unit
                                 )));
                             }
                         }
@@ -706,7 +1146,11 @@ pub(crate) fn check_realism(r: &Realism) -> Result<()> {
                         if !(v.is_finite() && (k.min..=k.max).contains(&v)) {
                             return Err(config_err(format!(
                                 "{}[{:?}] = {} must be a finite number in [{}, {}]",
-                                arg.name, k.name, py_float(v), num(k.min), num(k.max)
+                                arg.name,
+                                k.name,
+                                py_float(v),
+                                num(k.min),
+                                num(k.max)
                             )));
                         }
                     }
@@ -733,7 +1177,11 @@ fn drawn_bounds(arg: &str, key: &str) -> Option<(f64, f64, &'static str)> {
         Kind::Drawn { min, max } if key.is_empty() => Some((min, max, a.unit)),
         Kind::Options { keys, .. } => keys
             .iter()
-            .find(|k| k.name == key && !k.vector && realism_field(&mut Realism::default(), arg, key).is_some())
+            .find(|k| {
+                k.name == key
+                    && !k.vector
+                    && realism_field(&mut Realism::default(), arg, key).is_some()
+            })
             .map(|k| (k.min, k.max, k.unit)),
         _ => None,
     }
@@ -767,12 +1215,25 @@ fn table_order(arg: &str, key: &str) -> usize {
 /// and what is allowed.
 fn range_of(what: &str, v: &Value, min: f64, max: f64, unit: &str) -> Result<(f64, f64)> {
     match v {
-        Value::Vector(x) if x.len() == 2 && x.iter().all(|b| b.is_finite() && (min..=max).contains(b)) && x[0] <= x[1] => Ok((x[0], x[1])),
+        Value::Vector(x)
+            if x.len() == 2
+                && x.iter().all(|b| b.is_finite() && (min..=max).contains(b))
+                && x[0] <= x[1] =>
+        {
+            Ok((x[0], x[1]))
+        }
         _ => {
-            let u = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+            let u = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
             Err(config_err(format!(
                 "{what} = {v} must be a finite number from {} to {}{u}, or a range (low, high) with {} <= low <= high <= {}, drawn uniformly per episode",
-                num(min), num(max), num(min), num(max)
+                num(min),
+                num(max),
+                num(min),
+                num(max)
             )))
         }
     }
@@ -781,7 +1242,14 @@ fn range_of(what: &str, v: &Value, min: f64, max: f64, unit: &str) -> Result<(f6
 /// Sets the realism number `arg[key]` (`what` in errors) from `v`: a number (checked with the
 /// rest, `check_realism`), or a range `(low, high)` (checked here) drawn per episode, its field
 /// at `low`.
-fn set_drawn(r: &mut Realism, draws: &mut RealismDraws, arg: &str, key: &str, what: &str, v: &Value) -> Result<()> {
+fn set_drawn(
+    r: &mut Realism,
+    draws: &mut RealismDraws,
+    arg: &str,
+    key: &str,
+    what: &str,
+    v: &Value,
+) -> Result<()> {
     let (min, max, unit) = drawn_bounds(arg, key).expect("a realism number of the table");
     let field = realism_field(r, arg, key).expect("every key of the table has a field");
     match v {
@@ -790,7 +1258,12 @@ fn set_drawn(r: &mut Realism, draws: &mut RealismDraws, arg: &str, key: &str, wh
             let (low, high) = range_of(what, v, min, max, unit)?;
             *field = low;
             draws.ranges.retain(|d| !(d.arg == arg && d.key == key));
-            draws.ranges.push(Drawn { arg: arg.to_string(), key: key.to_string(), low, high });
+            draws.ranges.push(Drawn {
+                arg: arg.to_string(),
+                key: key.to_string(),
+                low,
+                high,
+            });
         }
     }
     Ok(())
@@ -801,19 +1274,38 @@ fn set_drawn(r: &mut Realism, draws: &mut RealismDraws, arg: &str, key: &str, wh
 /// error names the argument and key, the range and what is allowed.
 pub(crate) fn check_draws(d: &RealismDraws, base: &Realism) -> Result<()> {
     for x in &d.ranges {
-        let what = if x.key.is_empty() { x.arg.clone() } else { format!("{}[{:?}]", x.arg, x.key) };
+        let what = if x.key.is_empty() {
+            x.arg.clone()
+        } else {
+            format!("{}[{:?}]", x.arg, x.key)
+        };
         let Some((min, max, unit)) = drawn_bounds(&x.arg, &x.key) else {
-            return Err(config_err(format!("{what} cannot be drawn per episode; allowed: the numbers of {}", DRAWN_ARGUMENTS.join(", "))));
+            return Err(config_err(format!(
+                "{what} cannot be drawn per episode; allowed: the numbers of {}",
+                DRAWN_ARGUMENTS.join(", ")
+            )));
         };
         range_of(&what, &Value::Vector(vec![x.low, x.high]), min, max, unit)?;
         if realism_field(&mut base.clone(), &x.arg, &x.key).map(|f| *f) != Some(x.low) {
-            return Err(config_err(format!("{what}: the configuration's value is not its range's low bound {}", py_float(x.low))));
+            return Err(config_err(format!(
+                "{what}: the configuration's value is not its range's low bound {}",
+                py_float(x.low)
+            )));
         }
     }
     if let Some((lo, hi)) = d.wind_speed_mps {
-        range_of("wind[\"speed\"]", &Value::Vector(vec![lo, hi]), 0.0, WIND_SPEED_MAX, "m/s")?;
+        range_of(
+            "wind[\"speed\"]",
+            &Value::Vector(vec![lo, hi]),
+            0.0,
+            WIND_SPEED_MAX,
+            "m/s",
+        )?;
         if base.wind_mps.iter().any(|w| *w != 0.0) {
-            return Err(config_err(format!("{SPEED_WITH_VELOCITY}; got velocity {:?}", base.wind_mps)));
+            return Err(config_err(format!(
+                "{SPEED_WITH_VELOCITY}; got velocity {:?}",
+                base.wind_mps
+            )));
         }
     }
     Ok(())
@@ -823,12 +1315,12 @@ pub(crate) fn check_draws(d: &RealismDraws, base: &Realism) -> Result<()> {
 const WIND_SPEED_MAX: f64 = 100.0;
 
 /// The error's text for a wind given both a `speed` and a `velocity`.
-const SPEED_WITH_VELOCITY: &str =
-    "wind: give speed (a horizontal wind, its direction drawn per episode) or velocity (a fixed wind), not both";
+const SPEED_WITH_VELOCITY: &str = "wind: give speed (a horizontal wind, its direction drawn per episode) or velocity (a fixed wind), not both";
 
 /// A number for `what`, or the error saying it must be one.
 fn number_of(what: &str, v: &Value) -> Result<f64> {
-    v.number().ok_or_else(|| config_err(format!("{what} must be a number, got {v}")))
+    v.number()
+        .ok_or_else(|| config_err(format!("{what} must be a number, got {v}")))
 }
 
 /// Resolves a `scenario` argument: a built-in name, `"random"`, a path to a `.toml` file or a
@@ -837,9 +1329,9 @@ pub fn resolve_scenario(v: &Value) -> Result<ScenarioChoice> {
     match v {
         Value::Scenario(s) => Ok(ScenarioChoice::Fixed(s.clone())),
         Value::Str(s) if s == "random" => Ok(ScenarioChoice::Random(CityParams::default())),
-        Value::Str(s) if s.ends_with(".toml") => {
-            Ok(ScenarioChoice::Fixed(Arc::new(Scenario::from_toml(&crate::world::read_toml_file(s)?)?)))
-        }
+        Value::Str(s) if s.ends_with(".toml") => Ok(ScenarioChoice::Fixed(Arc::new(
+            Scenario::from_toml(&crate::world::read_toml_file(s)?)?,
+        ))),
         Value::Str(s) => Ok(ScenarioChoice::Fixed(Arc::new(Scenario::builtin(s)?))),
         _ => Err(config_err(format!(
             "scenario must be a built-in name ({}), 'random', a path to a .toml file or a Scenario; got {v}",
@@ -850,7 +1342,14 @@ pub fn resolve_scenario(v: &Value) -> Result<ScenarioChoice> {
 
 /// Sets a realism group `arg` (wind, drag, randomize, obs_noise) from its value; a number given
 /// as a range goes into `draws`.
-fn set_options(r: &mut Realism, draws: &mut RealismDraws, arg: &Argument, keys: &[Key], scalar: Scalar, v: &Value) -> Result<()> {
+fn set_options(
+    r: &mut Realism,
+    draws: &mut RealismDraws,
+    arg: &Argument,
+    keys: &[Key],
+    scalar: Scalar,
+    v: &Value,
+) -> Result<()> {
     let names = || keys.iter().map(|k| k.name).collect::<Vec<_>>().join(", ");
     let vector = |r: &mut Realism, what: String, v: &Value| -> Result<()> {
         match v {
@@ -858,7 +1357,10 @@ fn set_options(r: &mut Realism, draws: &mut RealismDraws, arg: &Argument, keys: 
                 r.wind_mps = [x[0], x[1], x.get(2).copied().unwrap_or(0.0)];
                 Ok(())
             }
-            _ => Err(config_err(format!("{what} must be a vector (x, y) or (x, y, z) in {}, got {v}", arg.unit))),
+            _ => Err(config_err(format!(
+                "{what} must be a vector (x, y) or (x, y, z) in {}, got {v}",
+                arg.unit
+            ))),
         }
     };
     match v {
@@ -866,7 +1368,11 @@ fn set_options(r: &mut Realism, draws: &mut RealismDraws, arg: &Argument, keys: 
         Value::Dict(d) => {
             for (k, x) in d {
                 let Some(key) = keys.iter().find(|key| key.name == k) else {
-                    return Err(config_err(format!("unknown {} key {k:?}; allowed: {}", arg.name, names())));
+                    return Err(config_err(format!(
+                        "unknown {} key {k:?}; allowed: {}",
+                        arg.name,
+                        names()
+                    )));
                 };
                 let what = format!("{}[{k:?}]", arg.name);
                 if key.vector {
@@ -884,13 +1390,20 @@ fn set_options(r: &mut Realism, draws: &mut RealismDraws, arg: &Argument, keys: 
                 }
             }
             if d.iter().any(|(k, _)| k == "speed") && d.iter().any(|(k, _)| k == "velocity") {
-                return Err(config_err(format!("{} = {v}: {SPEED_WITH_VELOCITY}", arg.name)));
+                return Err(config_err(format!(
+                    "{} = {v}: {SPEED_WITH_VELOCITY}",
+                    arg.name
+                )));
             }
             Ok(())
         }
         _ => match scalar {
             Scalar::Vector(_) => vector(r, arg.name.to_string(), v),
-            Scalar::Refused => Err(config_err(format!("{} must be a dict of {}; got {v}", arg.name, names()))),
+            Scalar::Refused => Err(config_err(format!(
+                "{} must be a dict of {}; got {v}",
+                arg.name,
+                names()
+            ))),
             Scalar::Sets(ks) => {
                 for k in ks {
                     set_drawn(r, draws, arg.name, k, arg.name, v)?;
@@ -923,7 +1436,10 @@ impl EnvArguments {
             let Some(arg) = argument(name) else {
                 let mut allowed: Vec<&str> = ARGUMENTS.iter().map(|a| a.name).collect();
                 allowed.extend_from_slice(also_allowed);
-                return Err(config_err(format!("unknown argument {name:?}; allowed: {}", allowed.join(", "))));
+                return Err(config_err(format!(
+                    "unknown argument {name:?}; allowed: {}",
+                    allowed.join(", ")
+                )));
             };
             if matches!(v, Value::None) && arg.optional {
                 continue;
@@ -943,7 +1459,11 @@ impl EnvArguments {
             };
             let choice = || -> Result<&'static str> {
                 match (arg.kind, v) {
-                    (Kind::Choice(names), Value::Str(s)) => names.iter().copied().find(|n| n == s).ok_or_else(|| arg.refuse(v)),
+                    (Kind::Choice(names), Value::Str(s)) => names
+                        .iter()
+                        .copied()
+                        .find(|n| n == s)
+                        .ok_or_else(|| arg.refuse(v)),
                     _ => Err(arg.refuse(v)),
                 }
             };
@@ -957,11 +1477,17 @@ impl EnvArguments {
                         _ => return Err(arg.refuse(v)),
                     }
                 }
-                "lidar_rays" => cfg.lidar_rays = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "lidar_rays" => {
+                    cfg.lidar_rays = usize::try_from(int()?).map_err(|_| arg.refuse(v))?
+                }
                 "lidar_range" => cfg.lidar_range_m = float()?,
-                "control_hz" => cfg.control_hz = u32::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "control_hz" => {
+                    cfg.control_hz = u32::try_from(int()?).map_err(|_| arg.refuse(v))?
+                }
                 "max_episode_s" => cfg.max_episode_s = Some(float()?),
-                "max_episode_steps" => steps = Some(u64::try_from(int()?).map_err(|_| arg.refuse(v))?),
+                "max_episode_steps" => {
+                    steps = Some(u64::try_from(int()?).map_err(|_| arg.refuse(v))?)
+                }
                 "twr" => cfg.params.twr = float()?,
                 "success_radius" => cfg.success_radius_m = float()?,
                 "effort_weight" => cfg.effort_weight = float()?,
@@ -971,7 +1497,9 @@ impl EnvArguments {
                 "render_mode" => render_mode = Some(choice()?),
                 "render_view" => render_view = choice()?,
                 "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
-                "seen_patch" => cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?,
+                "seen_patch" => {
+                    cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?
+                }
                 "velocity_frame" => cfg.velocity_frame = VelocityFrame::parse(choice()?)?,
                 "start" => cfg.task.start = StartKind::parse(choice()?)?,
                 "target_distance" => cfg.task.target_distance_m = Some(distance_range(arg, v)?),
@@ -983,7 +1511,9 @@ impl EnvArguments {
                 "lidar_rings" => cfg.lidar_rings = Some(rings_from(v)?),
                 "depth_camera" => cfg.depth_camera = Some(camera_from(v)?),
                 _ => match arg.kind {
-                    Kind::Options { keys, scalar } => set_options(&mut cfg.realism, &mut draws, arg, keys, scalar, v)?,
+                    Kind::Options { keys, scalar } => {
+                        set_options(&mut cfg.realism, &mut draws, arg, keys, scalar, v)?
+                    }
                     _ => unreachable!("argument {name} has no conversion"),
                 },
             }
@@ -993,14 +1523,18 @@ impl EnvArguments {
         cfg.validate()?;
         if let Some(n) = steps {
             if cfg.max_episode_s.is_some() {
-                return Err(config_err("give max_episode_s or max_episode_steps, not both".to_string()));
+                return Err(config_err(
+                    "give max_episode_s or max_episode_steps, not both".to_string(),
+                ));
             }
             cfg.set_time_limit_steps(n)?;
         }
         let mut scenario = match scenario {
             Some(s) => s,
             None => match argument("scenario").map(|a| a.default) {
-                Some(DefaultValue::Str(name)) => ScenarioChoice::Fixed(Arc::new(Scenario::builtin(name)?)),
+                Some(DefaultValue::Str(name)) => {
+                    ScenarioChoice::Fixed(Arc::new(Scenario::builtin(name)?))
+                }
                 _ => unreachable!("the scenario's default is a built-in name"),
             },
         };
@@ -1018,7 +1552,12 @@ impl EnvArguments {
         if let ScenarioChoice::Fixed(s) = &scenario {
             check_task_on(&cfg.task, s)?;
         }
-        Ok(EnvArguments { config: cfg, scenario, render_mode, render_view })
+        Ok(EnvArguments {
+            config: cfg,
+            scenario,
+            render_mode,
+            render_view,
+        })
     }
 }
 
@@ -1041,9 +1580,14 @@ pub const TASK_KEYS: [&str; 2] = ["start", "target_distance"];
 pub fn task_from_options(base: Task, opts: &[(String, Value)]) -> Result<Task> {
     let mut t = base;
     for (k, v) in opts {
-        let arg = argument(k).filter(|_| TASK_KEYS.contains(&k.as_str())).ok_or_else(|| {
-            config_err(format!("unknown task option {k:?}; allowed: {}", TASK_KEYS.join(", ")))
-        })?;
+        let arg = argument(k)
+            .filter(|_| TASK_KEYS.contains(&k.as_str()))
+            .ok_or_else(|| {
+                config_err(format!(
+                    "unknown task option {k:?}; allowed: {}",
+                    TASK_KEYS.join(", ")
+                ))
+            })?;
         match (k.as_str(), v) {
             ("target_distance", Value::None) => t.target_distance_m = None,
             ("target_distance", _) => t.target_distance_m = Some(distance_range(arg, v)?),
@@ -1065,7 +1609,10 @@ pub fn distance_range(arg: &Argument, v: &Value) -> Result<(f64, f64)> {
         Value::Vector(x) if x.len() == 2 => (x[0], x[1]),
         _ => return Err(arg.refuse(v)),
     };
-    let t = Task { target_distance_m: Some((lo, hi)), ..Task::default() };
+    let t = Task {
+        target_distance_m: Some((lo, hi)),
+        ..Task::default()
+    };
     t.validate().map_err(|_| arg.refuse(v))?;
     Ok((lo, hi))
 }
@@ -1073,9 +1620,18 @@ pub fn distance_range(arg: &Argument, v: &Value) -> Result<(f64, f64)> {
 /// Procedural-city parameters from a `city` dict (unnamed keys keep their defaults), checked.
 pub fn city_params(v: &Value) -> Result<CityParams> {
     let mut p = CityParams::default();
-    let names = || CITY_KEYS.iter().map(|k| k.name).collect::<Vec<_>>().join(", ");
+    let names = || {
+        CITY_KEYS
+            .iter()
+            .map(|k| k.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let Value::Dict(d) = v else {
-        return Err(config_err(format!("city must be a dict of {}; got {v}", names())));
+        return Err(config_err(format!(
+            "city must be a dict of {}; got {v}",
+            names()
+        )));
     };
     for (k, x) in d {
         let what = format!("city[{k:?}]");
@@ -1096,7 +1652,12 @@ pub fn city_params(v: &Value) -> Result<CityParams> {
             "walls" => &mut p.walls,
             "turn" => &mut p.turn_deg,
             "shapes" => &mut p.shapes,
-            _ => return Err(config_err(format!("unknown city key {k:?}; allowed: {}", names()))),
+            _ => {
+                return Err(config_err(format!(
+                    "unknown city key {k:?}; allowed: {}",
+                    names()
+                )));
+            }
         };
         *f = n;
     }
@@ -1121,8 +1682,21 @@ mod tests {
             match cfg.field(arg.name) {
                 Some(got) => assert_eq!(got, want, "{}", arg.name),
                 // the realism groups: off by default
-                None if matches!(arg.kind, Kind::Options { .. }) => assert_eq!(want, Value::None, "{}", arg.name),
-                None => assert!(["scenario", "max_episode_steps", "render_mode", "render_view", "city"].contains(&arg.name), "{}", arg.name),
+                None if matches!(arg.kind, Kind::Options { .. }) => {
+                    assert_eq!(want, Value::None, "{}", arg.name)
+                }
+                None => assert!(
+                    [
+                        "scenario",
+                        "max_episode_steps",
+                        "render_mode",
+                        "render_view",
+                        "city"
+                    ]
+                    .contains(&arg.name),
+                    "{}",
+                    arg.name
+                ),
             }
         }
         assert_eq!(cfg.realism, Realism::default());
@@ -1148,9 +1722,17 @@ mod tests {
 
     #[test]
     fn an_unknown_view_is_named() {
-        let e = EnvArguments::parse(&[("render_view".into(), Value::Str("side".into()))], &[]).unwrap_err().to_string();
-        assert!(e.contains("render_view") && e.contains("\"side\"") && e.contains("\"top\", \"chase\" or \"orbit\""), "{e}");
-        let ok = EnvArguments::parse(&[("render_view".into(), Value::Str("orbit".into()))], &[]).unwrap();
+        let e = EnvArguments::parse(&[("render_view".into(), Value::Str("side".into()))], &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("render_view")
+                && e.contains("\"side\"")
+                && e.contains("\"top\", \"chase\" or \"orbit\""),
+            "{e}"
+        );
+        let ok = EnvArguments::parse(&[("render_view".into(), Value::Str("orbit".into()))], &[])
+            .unwrap();
         assert_eq!(ok.render_view, "orbit");
     }
 
@@ -1164,8 +1746,14 @@ mod tests {
                 if arg.name == "city" {
                     // not a realism group: city_params maps its keys
                     for k in keys {
-                        let v = Value::Dict(vec![(k.name.to_string(), Value::Float(if k.name == "walls" { 0.5 } else { 1.0 }))]);
-                        let e = city_params(&v).err().map(|e| e.to_string()).unwrap_or_default();
+                        let v = Value::Dict(vec![(
+                            k.name.to_string(),
+                            Value::Float(if k.name == "walls" { 0.5 } else { 1.0 }),
+                        )]);
+                        let e = city_params(&v)
+                            .err()
+                            .map(|e| e.to_string())
+                            .unwrap_or_default();
                         assert!(!e.contains("unknown city key"), "city.{}: {e}", k.name);
                     }
                     continue;
@@ -1173,9 +1761,22 @@ mod tests {
                 for k in keys {
                     // the wind's speed has no field: it is drawn into the wind's velocity
                     let speed = arg.name == "wind" && k.name == "speed";
-                    assert!(k.vector || speed || realism_field(&mut Realism::default(), arg.name, k.name).is_some(), "{}.{}", arg.name, k.name);
+                    assert!(
+                        k.vector
+                            || speed
+                            || realism_field(&mut Realism::default(), arg.name, k.name).is_some(),
+                        "{}.{}",
+                        arg.name,
+                        k.name
+                    );
                     if !(k.vector || speed) {
-                        assert_eq!(drawn_bounds(arg.name, k.name), Some((k.min, k.max, k.unit)), "{}.{}", arg.name, k.name);
+                        assert_eq!(
+                            drawn_bounds(arg.name, k.name),
+                            Some((k.min, k.max, k.unit)),
+                            "{}.{}",
+                            arg.name,
+                            k.name
+                        );
                     }
                 }
             }
@@ -1186,18 +1787,42 @@ mod tests {
     fn time_limit_in_steps_is_exact() {
         let scenario = Scenario::builtin("case1").unwrap();
         for hz in [1, 2, 4, 5, 10, 20, 25, 50, 100] {
-            for n in [1u64, 2, 3, 7, 99, 100, 101, 333, 1000, 12345, 99_999_999 / (100 / hz as u64)] {
-                let mut c = EnvConfig { control_hz: hz, ..Default::default() };
+            for n in [
+                1u64,
+                2,
+                3,
+                7,
+                99,
+                100,
+                101,
+                333,
+                1000,
+                12345,
+                99_999_999 / (100 / hz as u64),
+            ] {
+                let mut c = EnvConfig {
+                    control_hz: hz,
+                    ..Default::default()
+                };
                 c.set_time_limit_steps(n).unwrap();
-                assert_eq!(super::super::termination::time_limit_steps(&scenario, c.max_episode_s, hz), n, "{n} at {hz} Hz");
+                assert_eq!(
+                    super::super::termination::time_limit_steps(&scenario, c.max_episode_s, hz),
+                    n,
+                    "{n} at {hz} Hz"
+                );
             }
         }
     }
 
     #[test]
     fn unknown_arguments_are_named() {
-        let e = EnvArguments::parse(&[("lidar_ray".into(), Value::Int(3))], &["num_threads"]).unwrap_err().to_string();
-        assert!(e.contains("\"lidar_ray\"") && e.contains("lidar_rays") && e.contains("num_threads"), "{e}");
+        let e = EnvArguments::parse(&[("lidar_ray".into(), Value::Int(3))], &["num_threads"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("\"lidar_ray\"") && e.contains("lidar_rays") && e.contains("num_threads"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -17,17 +17,26 @@ pub(crate) mod termination;
 
 pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
-pub use config::{check_task_on, distance_range, task_from_options, TASK_KEYS, ARGUMENTS, Argument, DefaultValue, EnvArguments, Kind, Key, MAX_EPISODE_S, Scalar, ScenarioChoice, Value, EnvConfig, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ, RENDER_VIEWS};
-pub use observation::{EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo};
-pub use task::{ProgressKind, StartKind, Task, VelocityFrame};
+pub use config::{
+    ARGUMENTS, Argument, DefaultValue, EnvArguments, EnvConfig, Key, Kind, MAX_EPISODE_S,
+    MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ,
+    RENDER_VIEWS, Scalar, ScenarioChoice, TASK_KEYS, Value, check_task_on, distance_range,
+    task_from_options,
+};
+pub use observation::{
+    EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo,
+};
 pub use onboard::{
-    ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains, LoopGains,
-    POSITION_SCALE, Pid, PidForm, VelocityController, attitude_from_accel, mix_limited,
+    ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains,
+    LoopGains, POSITION_SCALE, Pid, PidForm, VelocityController, attitude_from_accel, mix_limited,
 };
 pub use realism::{DEFAULT_DRAG_LINEAR, Realism, RealismState};
-pub use sensors::{DEFAULT_RING_RAYS, DepthCamera, LidarRings, MAX_RINGS, MAX_RING_RAYS, RingFrame};
-pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
-pub use termination::{
-    Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne, time_limit_steps, time_limit_steps_for, truncated,
+pub use sensors::{
+    DEFAULT_RING_RAYS, DepthCamera, LidarRings, MAX_RING_RAYS, MAX_RINGS, RingFrame,
 };
-
+pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
+pub use task::{ProgressKind, StartKind, Task, VelocityFrame};
+pub use termination::{
+    Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne,
+    time_limit_steps, time_limit_steps_for, truncated,
+};

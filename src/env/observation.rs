@@ -32,7 +32,9 @@ impl ObservationKind {
         match s {
             "state" => Ok(ObservationKind::State),
             "egocentric" => Ok(ObservationKind::Egocentric),
-            _ => Err(config_err(format!("observation = {s:?}; allowed: \"state\" or \"egocentric\""))),
+            _ => Err(config_err(format!(
+                "observation = {s:?}; allowed: \"state\" or \"egocentric\""
+            ))),
         }
     }
 
@@ -88,17 +90,64 @@ pub const EGO_BOUNDS_LEN: usize = 4;
 /// The slices of the egocentric state part, in order: (slice, name, length, unit, low, high,
 /// doc). The lidar ranges follow them, then the seen patch.
 pub const EGO_SLICES: [(Slice, &str, usize, &str, f32, f32, &str); 6] = [
-    (Slice::TargetDirection, "target_direction", 3, "1", -1.0, 1.0, "unit vector from the drone to the target in the heading frame (forward, left, up); 0 at the target"),
-    (Slice::TargetDistance, "target_distance", 1, "1", 0.0, 3.0, "ln(1 + distance to the target / 1 m) / 6"),
-    (Slice::Velocity, "velocity", 3, "5 m/s", -200.0, 200.0, "velocity in the heading frame (forward, left, up) over 5 m/s"),
-    (Slice::Attitude, "attitude", 4, "1", -1.0, 1.0, "roll / pi, pitch / pi, sin yaw, cos yaw"),
-    (Slice::Rates, "rates", 3, "5 rad/s", -200.0, 200.0, "roll, pitch, yaw rates over 5 rad/s"),
-    (Slice::Altitude, "altitude", 1, "1", -1.0, 2.0, "height over the flight volume's top (bounds max z)"),
+    (
+        Slice::TargetDirection,
+        "target_direction",
+        3,
+        "1",
+        -1.0,
+        1.0,
+        "unit vector from the drone to the target in the heading frame (forward, left, up); 0 at the target",
+    ),
+    (
+        Slice::TargetDistance,
+        "target_distance",
+        1,
+        "1",
+        0.0,
+        3.0,
+        "ln(1 + distance to the target / 1 m) / 6",
+    ),
+    (
+        Slice::Velocity,
+        "velocity",
+        3,
+        "5 m/s",
+        -200.0,
+        200.0,
+        "velocity in the heading frame (forward, left, up) over 5 m/s",
+    ),
+    (
+        Slice::Attitude,
+        "attitude",
+        4,
+        "1",
+        -1.0,
+        1.0,
+        "roll / pi, pitch / pi, sin yaw, cos yaw",
+    ),
+    (
+        Slice::Rates,
+        "rates",
+        3,
+        "5 rad/s",
+        -200.0,
+        200.0,
+        "roll, pitch, yaw rates over 5 rad/s",
+    ),
+    (
+        Slice::Altitude,
+        "altitude",
+        1,
+        "1",
+        -1.0,
+        2.0,
+        "height over the flight volume's top (bounds max z)",
+    ),
 ];
 
 /// Values in the egocentric state part (before the lidar ranges): as many as the state one.
 pub const EGO_STATE_LEN: usize = 15;
-
 
 /// What [`ObservationLayout::slices`] says of one slice.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,19 +168,54 @@ pub struct SliceInfo {
 /// values; bounds are `+-limit`. Finite so that checkers accept the space; values are clipped
 /// into them (positions and distances never reach them: coordinates are at most 1e6 m).
 const STATE_SLICES: [(Slice, &str, &str, f32, &str); 5] = [
-    (Slice::Position, "position", "m", 1.0e6, "position x, y, z (world, z up)"),
-    (Slice::TargetOffset, "target_offset", "m", 2.0e6, "target minus position"),
-    (Slice::Velocity, "velocity", "m/s", 1.0e3, "velocity (world)"),
-    (Slice::Attitude, "attitude", "rad", std::f32::consts::PI, "roll, pitch, yaw, wrapped to [-pi, pi)"),
-    (Slice::Rates, "rates", "rad/s", 1.0e3, "roll, pitch, yaw rates"),
+    (
+        Slice::Position,
+        "position",
+        "m",
+        1.0e6,
+        "position x, y, z (world, z up)",
+    ),
+    (
+        Slice::TargetOffset,
+        "target_offset",
+        "m",
+        2.0e6,
+        "target minus position",
+    ),
+    (
+        Slice::Velocity,
+        "velocity",
+        "m/s",
+        1.0e3,
+        "velocity (world)",
+    ),
+    (
+        Slice::Attitude,
+        "attitude",
+        "rad",
+        std::f32::consts::PI,
+        "roll, pitch, yaw, wrapped to [-pi, pi)",
+    ),
+    (
+        Slice::Rates,
+        "rates",
+        "rad/s",
+        1.0e3,
+        "roll, pitch, yaw rates",
+    ),
 ];
 
 /// Values in the state part (before the lidar ranges).
 pub const STATE_LEN: usize = 3 * STATE_SLICES.len();
 
 /// The limit of each state slice, as a plain array for the per-step clip.
-const STATE_LIMITS: [f32; 5] =
-    [STATE_SLICES[0].3, STATE_SLICES[1].3, STATE_SLICES[2].3, STATE_SLICES[3].3, STATE_SLICES[4].3];
+const STATE_LIMITS: [f32; 5] = [
+    STATE_SLICES[0].3,
+    STATE_SLICES[1].3,
+    STATE_SLICES[2].3,
+    STATE_SLICES[3].3,
+    STATE_SLICES[4].3,
+];
 
 /// The layout of an env's observation vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,17 +237,34 @@ impl ObservationLayout {
 
     /// The state layout (the default, what the baselines read).
     pub fn new(lidar_rays: usize) -> Self {
-        ObservationLayout { lidar_rays, kind: ObservationKind::State, patch: 0, ring_rays: 0 }
+        ObservationLayout {
+            lidar_rays,
+            kind: ObservationKind::State,
+            patch: 0,
+            ring_rays: 0,
+        }
     }
 
     /// The layout of `kind` with `lidar_rays` rays and a `patch` x `patch` seen patch.
     pub fn of(kind: ObservationKind, lidar_rays: usize, patch: usize) -> Self {
-        ObservationLayout { lidar_rays, kind, patch: if kind == ObservationKind::State { 0 } else { patch }, ring_rays: 0 }
+        ObservationLayout {
+            lidar_rays,
+            kind,
+            patch: if kind == ObservationKind::State {
+                0
+            } else {
+                patch
+            },
+            ring_rays: 0,
+        }
     }
 
     /// This layout with `n` ring values after the ranges.
     pub fn with_rings(self, n: usize) -> Self {
-        ObservationLayout { ring_rays: n, ..self }
+        ObservationLayout {
+            ring_rays: n,
+            ..self
+        }
     }
 
     /// Indices of the ring values (empty without rings).
@@ -174,14 +275,22 @@ impl ObservationLayout {
 
     /// Length of the observation vector.
     pub fn len(&self) -> usize {
-        let bounds = if self.kind == ObservationKind::Egocentric { EGO_BOUNDS_LEN } else { 0 };
+        let bounds = if self.kind == ObservationKind::Egocentric {
+            EGO_BOUNDS_LEN
+        } else {
+            0
+        };
         STATE_LEN + self.lidar_rays + self.ring_rays + self.patch * self.patch + bounds
     }
 
     /// Indices of the egocentric bounds slice (empty in the state layout).
     pub fn bounds_range(&self) -> Range<usize> {
         let a = self.patch_range().end;
-        if self.kind == ObservationKind::Egocentric { a..a + EGO_BOUNDS_LEN } else { a..a }
+        if self.kind == ObservationKind::Egocentric {
+            a..a + EGO_BOUNDS_LEN
+        } else {
+            a..a
+        }
     }
 
     /// Indices of the seen patch (empty without one).
@@ -222,7 +331,10 @@ impl ObservationLayout {
         if slice == Slice::Bounds {
             return self.bounds_range();
         }
-        self.slices().into_iter().find(|s| s.slice == slice).map_or_else(|| self.ranges(), |s| s.range)
+        self.slices()
+            .into_iter()
+            .find(|s| s.slice == slice)
+            .map_or_else(|| self.ranges(), |s| s.range)
     }
 
     /// Every slice in order, with its indices, unit and bounds.
@@ -234,7 +346,15 @@ impl ObservationLayout {
                 .iter()
                 .map(|&(slice, name, n, unit, low, high, doc)| {
                     at += n;
-                    SliceInfo { slice, name, range: at - n..at, unit, low, high, doc }
+                    SliceInfo {
+                        slice,
+                        name,
+                        range: at - n..at,
+                        unit,
+                        low,
+                        high,
+                        doc,
+                    }
                 })
                 .collect()
         } else {
@@ -361,10 +481,21 @@ impl ObservationLayout {
     /// the target it implies (position + target offset); `obs` holds at least [`STATE_LEN`]
     /// values.
     pub fn state_and_target(obs: &[f32]) -> (State, [f64; 3]) {
-        let v = |r: Range<usize>| nalgebra::Vector3::new(obs[r.start] as f64, obs[r.start + 1] as f64, obs[r.start + 2] as f64);
+        let v = |r: Range<usize>| {
+            nalgebra::Vector3::new(
+                obs[r.start] as f64,
+                obs[r.start + 1] as f64,
+                obs[r.start + 2] as f64,
+            )
+        };
         let pos = v(Self::POSITION);
         let tg = pos + v(Self::TARGET_OFFSET);
-        let s = State { pos_world: pos, vel_world: v(Self::VELOCITY), euler: v(Self::ATTITUDE), euler_rates: v(Self::RATES) };
+        let s = State {
+            pos_world: pos,
+            vel_world: v(Self::VELOCITY),
+            euler: v(Self::ATTITUDE),
+            euler_rates: v(Self::RATES),
+        };
         (s, [tg.x, tg.y, tg.z])
     }
 }
@@ -423,7 +554,8 @@ pub fn write_egocentric(
         }
         k += n;
     }
-    out[EGO_STATE_LEN..EGO_STATE_LEN + rays].copy_from_slice(&state_obs[STATE_LEN..STATE_LEN + rays]);
+    out[EGO_STATE_LEN..EGO_STATE_LEN + rays]
+        .copy_from_slice(&state_obs[STATE_LEN..STATE_LEN + rays]);
     if let Some(map) = seen {
         let base = EGO_STATE_LEN + rays;
         let h = (patch as f64 - 1.0) / 2.0;
@@ -449,7 +581,10 @@ pub fn write_egocentric(
     }
     let base = EGO_STATE_LEN + rays + patch * patch;
     let (px, py) = (g(0), g(1));
-    for (k, (dx, dy)) in [(cy, sy), (-sy, cy), (-cy, -sy), (sy, -cy)].into_iter().enumerate() {
+    for (k, (dx, dy)) in [(cy, sy), (-sy, cy), (-cy, -sy), (sy, -cy)]
+        .into_iter()
+        .enumerate()
+    {
         out[base + k] = (side_distance(px, py, dx, dy, sides) / range_m).clamp(0.0, 1.0) as f32;
     }
 }
@@ -493,7 +628,13 @@ mod tests {
             let (lo, hi) = l.bounds();
             assert_eq!((lo.len(), hi.len()), (l.len(), l.len()));
         }
-        assert_eq!(ObservationLayout::new(4).range(Slice::Velocity), ObservationLayout::VELOCITY);
-        assert_eq!(ObservationLayout::new(4).range(Slice::Rates), ObservationLayout::RATES);
+        assert_eq!(
+            ObservationLayout::new(4).range(Slice::Velocity),
+            ObservationLayout::VELOCITY
+        );
+        assert_eq!(
+            ObservationLayout::new(4).range(Slice::Rates),
+            ObservationLayout::RATES
+        );
     }
 }

@@ -134,7 +134,10 @@ impl RealismDraws {
         let mut want = *base;
         let mut copy = *raw;
         for d in &self.ranges {
-            let Some(v) = super::config::realism_field(&mut copy, &d.arg, &d.key).map(|v| *v) else { return false };
+            let Some(v) = super::config::realism_field(&mut copy, &d.arg, &d.key).map(|v| *v)
+            else {
+                return false;
+            };
             if !(d.low..=d.high).contains(&v) {
                 return false;
             }
@@ -182,7 +185,12 @@ impl RealismState {
     }
 
     pub fn new(cfg: Realism) -> Self {
-        RealismState { cfg: std::sync::Arc::new(cfg), rng: ChaCha8Rng::seed_from_u64(0), gust: Vector3::zeros(), rotor_actual: [0.0; 4] }
+        RealismState {
+            cfg: std::sync::Arc::new(cfg),
+            rng: ChaCha8Rng::seed_from_u64(0),
+            gust: Vector3::zeros(),
+            rotor_actual: [0.0; 4],
+        }
     }
 
     /// Starts an episode from `seed`: draws the parameters of this episode's drone from the
@@ -191,7 +199,13 @@ impl RealismState {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         let c = *self.cfg;
         let mut p = *nominal;
-        let mut f = |spread: f64| if spread > 0.0 { 1.0 + spread * (2.0 * self.rng.random::<f64>() - 1.0) } else { 1.0 };
+        let mut f = |spread: f64| {
+            if spread > 0.0 {
+                1.0 + spread * (2.0 * self.rng.random::<f64>() - 1.0)
+            } else {
+                1.0
+            }
+        };
         p.mass_kg *= f(c.spread_mass);
         let k = f(c.spread_inertia);
         p.ixx *= k;
@@ -202,7 +216,11 @@ impl RealismState {
         p.arm_m *= f(c.spread_arm);
         self.gust = if c.gust_sigma_mps > 0.0 {
             let s = c.gust_sigma_mps;
-            Vector3::new(s * gauss(&mut self.rng), s * gauss(&mut self.rng), 0.5 * s * gauss(&mut self.rng))
+            Vector3::new(
+                s * gauss(&mut self.rng),
+                s * gauss(&mut self.rng),
+                0.5 * s * gauss(&mut self.rng),
+            )
         } else {
             Vector3::zeros()
         };
@@ -236,7 +254,11 @@ impl RealismState {
         if c.gust_sigma_mps > 0.0 {
             let e = (-dt_s / c.gust_tau_s).exp();
             let q = c.gust_sigma_mps * (1.0 - e * e).sqrt();
-            let n = Vector3::new(gauss(&mut self.rng), gauss(&mut self.rng), 0.5 * gauss(&mut self.rng));
+            let n = Vector3::new(
+                gauss(&mut self.rng),
+                gauss(&mut self.rng),
+                0.5 * gauss(&mut self.rng),
+            );
             self.gust = self.gust * e + n * q;
         }
         Some(Disturbance {
@@ -250,7 +272,10 @@ impl RealismState {
     /// velocity, attitude or rates).
     pub fn senses_noise(&self) -> bool {
         let c = &*self.cfg;
-        c.noise_position > 0.0 || c.noise_velocity > 0.0 || c.noise_attitude > 0.0 || c.noise_rates > 0.0
+        c.noise_position > 0.0
+            || c.noise_velocity > 0.0
+            || c.noise_attitude > 0.0
+            || c.noise_rates > 0.0
     }
 
     /// The state as the drone's own sensors give it to its onboard loops at one physics step:

@@ -106,7 +106,13 @@ pub struct DepthCamera {
 
 impl Default for DepthCamera {
     fn default() -> Self {
-        DepthCamera { width: 64, height: 48, fov_deg: 90.0, pitch_deg: 0.0, hz: 0 }
+        DepthCamera {
+            width: 64,
+            height: 48,
+            fov_deg: 90.0,
+            pitch_deg: 0.0,
+            hz: 0,
+        }
     }
 }
 
@@ -117,7 +123,11 @@ impl DepthCamera {
 
     /// Agent steps per frame at `control_hz`.
     pub fn steps_per_frame(&self, control_hz: u32) -> u64 {
-        if self.hz == 0 { 1 } else { (control_hz / self.hz).max(1) as u64 }
+        if self.hz == 0 {
+            1
+        } else {
+            (control_hz / self.hz).max(1) as u64
+        }
     }
 
     /// The error for a setting outside what is allowed, naming it.
@@ -142,7 +152,10 @@ impl DepthCamera {
             )));
         }
         if self.hz != 0 && (self.hz > control_hz || control_hz % self.hz != 0) {
-            let d: Vec<String> = (1..=control_hz).filter(|d| control_hz % d == 0).map(|d| d.to_string()).collect();
+            let d: Vec<String> = (1..=control_hz)
+                .filter(|d| control_hz % d == 0)
+                .map(|d| d.to_string())
+                .collect();
             return Err(config_err(format!(
                 "depth_camera[\"hz\"] = {} does not divide control_hz = {control_hz}; allowed: 0 (every agent step) or {}",
                 self.hz,
@@ -161,7 +174,10 @@ fn integer(what: &str, v: &Value, allowed: &str) -> Result<usize> {
         Value::Float(x) if x.is_finite() && x.fract() == 0.0 && x.abs() < 1e12 => *x as i128,
         _ => return Err(bad()),
     };
-    usize::try_from(i).ok().filter(|&u| u <= 1 << 40).ok_or_else(bad)
+    usize::try_from(i)
+        .ok()
+        .filter(|&u| u <= 1 << 40)
+        .ok_or_else(bad)
 }
 
 fn number(what: &str, v: &Value, allowed: &str) -> Result<f64> {
@@ -181,12 +197,19 @@ pub fn rings_allowed() -> String {
 
 /// The `lidar_rings` value: a sequence of elevations, or a dict of `elevations`, `rays`, `frame`.
 pub fn rings_from(v: &Value) -> Result<LidarRings> {
-    let mut r = LidarRings { elevations_deg: Vec::new(), rays: DEFAULT_RING_RAYS, frame: RingFrame::Heading };
+    let mut r = LidarRings {
+        elevations_deg: Vec::new(),
+        rays: DEFAULT_RING_RAYS,
+        frame: RingFrame::Heading,
+    };
     let elevations = |v: &Value| -> Result<Vec<f64>> {
         match v {
             Value::Vector(x) => Ok(x.clone()),
             Value::Int(_) | Value::Float(_) => Ok(vec![number("lidar_rings", v, "")?]),
-            _ => Err(config_err(format!("lidar_rings elevations = {v}; allowed: {}", rings_allowed()))),
+            _ => Err(config_err(format!(
+                "lidar_rings elevations = {v}; allowed: {}",
+                rings_allowed()
+            ))),
         }
     };
     match v {
@@ -198,19 +221,36 @@ pub fn rings_from(v: &Value) -> Result<LidarRings> {
                         r.elevations_deg = elevations(x)?;
                         seen = true;
                     }
-                    "rays" => r.rays = integer("lidar_rings[\"rays\"]", x, &format!("an integer from 1 to {MAX_RING_RAYS}"))?,
+                    "rays" => {
+                        r.rays = integer(
+                            "lidar_rings[\"rays\"]",
+                            x,
+                            &format!("an integer from 1 to {MAX_RING_RAYS}"),
+                        )?
+                    }
                     "frame" => {
                         r.frame = match x {
                             Value::Str(s) if s == "heading" => RingFrame::Heading,
                             Value::Str(s) if s == "body" => RingFrame::Body,
-                            _ => return Err(config_err(format!("lidar_rings[\"frame\"] = {x}; allowed: \"heading\" or \"body\""))),
+                            _ => {
+                                return Err(config_err(format!(
+                                    "lidar_rings[\"frame\"] = {x}; allowed: \"heading\" or \"body\""
+                                )));
+                            }
                         }
                     }
-                    _ => return Err(config_err(format!("unknown lidar_rings key {k:?}; allowed: elevations, rays, frame"))),
+                    _ => {
+                        return Err(config_err(format!(
+                            "unknown lidar_rings key {k:?}; allowed: elevations, rays, frame"
+                        )));
+                    }
                 }
             }
             if !seen {
-                return Err(config_err(format!("lidar_rings = {v} has no \"elevations\"; allowed: {}", rings_allowed())));
+                return Err(config_err(format!(
+                    "lidar_rings = {v} has no \"elevations\"; allowed: {}",
+                    rings_allowed()
+                )));
             }
         }
         _ => r.elevations_deg = elevations(v)?,
@@ -224,7 +264,9 @@ pub fn rings_from(v: &Value) -> Result<LidarRings> {
 pub fn camera_from(v: &Value) -> Result<DepthCamera> {
     let mut c = DepthCamera::default();
     let Value::Dict(d) = v else {
-        return Err(config_err(format!("depth_camera = {v}; allowed: a dict of width, height, fov_deg, pitch_deg, hz, or None")));
+        return Err(config_err(format!(
+            "depth_camera = {v}; allowed: a dict of width, height, fov_deg, pitch_deg, hz, or None"
+        )));
     };
     let side = format!("an integer from 1 to {MAX_IMAGE_SIDE} pixels");
     for (k, x) in d {

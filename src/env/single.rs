@@ -11,20 +11,31 @@ use rand_chacha::ChaCha8Rng;
 
 use super::action::{self, ActionType};
 use super::config::EnvConfig;
-use super::observation::{ObservationKind, ObservationLayout, SEEN_MAP_CELL_M, STATE_LEN, write_egocentric};
-use super::task::{CLEARANCE_TERM_M, ProgressKind, STALL_PROGRESS_M, StartKind, TASK_PATH_CLEARANCE_M, Task, VelocityFrame};
+use super::observation::{
+    ObservationKind, ObservationLayout, SEEN_MAP_CELL_M, STATE_LEN, write_egocentric,
+};
 use super::onboard::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use super::realism::{DRAW_STREAM, Realism, RealismState};
+use super::sensors::RingFrame;
+use super::task::{
+    CLEARANCE_TERM_M, ProgressKind, STALL_PROGRESS_M, StartKind, TASK_PATH_CLEARANCE_M, Task,
+    VelocityFrame,
+};
 use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w};
-use super::sensors::RingFrame;
 use crate::world::{CameraModel, body_rotation, yaw_rotation};
-use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World, point_along};
+use crate::world::{
+    CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World,
+    point_along,
+};
 
 mod snapshot;
 
-pub(crate) use snapshot::{DrawSection, EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sections, encode, with_sections};
+pub(crate) use snapshot::{
+    DrawSection, EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sections, encode,
+    with_sections,
+};
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
 
 /// The controller loops behind `attitude` and `velocity` actions (boxed: rotor envs carry none).
@@ -36,11 +47,20 @@ enum InnerLoops {
 
 impl InnerLoops {
     fn new(cfg: &EnvConfig) -> Result<Option<Box<Self>>> {
-        let cc = ControllerConfig { params: cfg.params, ..ControllerConfig::default() };
+        let cc = ControllerConfig {
+            params: cfg.params,
+            ..ControllerConfig::default()
+        };
         Ok(match cfg.action_type {
             ActionType::Rotor => None,
-            ActionType::Attitude => Some(Box::new(InnerLoops::Attitude(AttitudeController::new(Gains::hand_set(), cc)?))),
-            ActionType::Velocity => Some(Box::new(InnerLoops::Velocity(VelocityController::new(Gains::hand_set(), cc)?))),
+            ActionType::Attitude => Some(Box::new(InnerLoops::Attitude(AttitudeController::new(
+                Gains::hand_set(),
+                cc,
+            )?))),
+            ActionType::Velocity => Some(Box::new(InnerLoops::Velocity(VelocityController::new(
+                Gains::hand_set(),
+                cc,
+            )?))),
         })
     }
 
@@ -92,7 +112,10 @@ pub(crate) struct ResetRng {
 
 impl ResetRng {
     fn seed_from_u64(s: u64) -> Self {
-        ResetRng { seed: ChaCha8Rng::seed_from_u64(s).get_seed(), word_pos: 0 }
+        ResetRng {
+            seed: ChaCha8Rng::seed_from_u64(s).get_seed(),
+            word_pos: 0,
+        }
     }
 
     /// The next `u64` of the stream, as `ChaCha8Rng::random::<u64>()` gives it.
@@ -203,8 +226,16 @@ impl Env {
                 }
             }
         }
-        let realism = cfg.realism.active().then(|| Box::new(RealismState::new(cfg.realism)));
-        let draws = cfg.realism_draws.as_ref().map(|_| Box::new(DrawState { rng: ResetRng::seed_from_u64(DRAW_STREAM), raw: cfg.realism }));
+        let realism = cfg
+            .realism
+            .active()
+            .then(|| Box::new(RealismState::new(cfg.realism)));
+        let draws = cfg.realism_draws.as_ref().map(|_| {
+            Box::new(DrawState {
+                rng: ResetRng::seed_from_u64(DRAW_STREAM),
+                raw: cfg.realism,
+            })
+        });
         let (scenario, world) = match &source {
             ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
             ScenarioSource::Random(p) => {
@@ -220,13 +251,27 @@ impl Env {
                 (a.cos(), a.sin())
             })
             .collect();
-        let rings = cfg.lidar_rings.as_ref().map_or_else(Vec::new, |r| r.directions());
-        let camera = cfg.depth_camera.map(|c| CameraModel::new(c.width, c.height, c.fov_deg, c.pitch_deg));
-        let frame = cfg.depth_camera.map(|c| Box::new(DepthFrame { metres: vec![0.0; c.pixels()], image: vec![0; c.pixels()] }));
+        let rings = cfg
+            .lidar_rings
+            .as_ref()
+            .map_or_else(Vec::new, |r| r.directions());
+        let camera = cfg
+            .depth_camera
+            .map(|c| CameraModel::new(c.width, c.height, c.fov_deg, c.pitch_deg));
+        let frame = cfg.depth_camera.map(|c| {
+            Box::new(DepthFrame {
+                metres: vec![0.0; c.pixels()],
+                image: vec![0; c.pixels()],
+            })
+        });
         let drone = Quadrotor::new(cfg.params, Vector3::from(scenario.start));
         let inner = InnerLoops::new(&cfg)?;
         let obs = vec![0.0; cfg.observation_len()];
-        let scratch = if cfg.observation == ObservationKind::State { Vec::new() } else { vec![0.0; STATE_LEN + n + rings.len()] };
+        let scratch = if cfg.observation == ObservationKind::State {
+            Vec::new()
+        } else {
+            vec![0.0; STATE_LEN + n + rings.len()]
+        };
         let task = cfg.task;
         let fixed_path_m = match &source {
             ScenarioSource::Fixed(s, _) if task.target_distance_m.is_some() => {
@@ -248,7 +293,11 @@ impl Env {
             inner,
             realism,
             draws,
-            rays: Arc::new(Rays { lidar: lidar_dirs, rings, camera }),
+            rays: Arc::new(Rays {
+                lidar: lidar_dirs,
+                rings,
+                camera,
+            }),
             frame,
             obs,
             nearby: Nearby::default(),
@@ -380,16 +429,30 @@ impl Env {
     /// frame).
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
-            + self.inner.as_ref().map_or(0, |_| std::mem::size_of::<InnerLoops>())
-            + self.realism.as_ref().map_or(0, |_| std::mem::size_of::<RealismState>())
-            + self.draws.as_ref().map_or(0, |_| std::mem::size_of::<DrawState>())
+            + self
+                .inner
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<InnerLoops>())
+            + self
+                .realism
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<RealismState>())
+            + self
+                .draws
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<DrawState>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.nearby.memory_bytes()
             + self.scratch.capacity() * std::mem::size_of::<f32>()
-            + self.seen.as_ref().map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
+            + self
+                .seen
+                .as_ref()
+                .map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
             + self.geo_scratch.capacity() * std::mem::size_of::<f64>()
             + self.frame.as_ref().map_or(0, |f| {
-                std::mem::size_of::<DepthFrame>() + f.metres.capacity() * std::mem::size_of::<f32>() + f.image.capacity()
+                std::mem::size_of::<DepthFrame>()
+                    + f.metres.capacity() * std::mem::size_of::<f32>()
+                    + f.image.capacity()
             })
     }
 
@@ -415,7 +478,8 @@ impl Env {
         self.check_task(&task)?;
         if task.target_distance_m.is_some() && self.fixed_path_m.is_none() {
             if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
-                self.fixed_path_m = Some(crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m);
+                self.fixed_path_m =
+                    Some(crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m);
             }
         }
         self.task = task;
@@ -429,7 +493,9 @@ impl Env {
             if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
                 let l = match self.fixed_path_m {
                     Some(l) => l,
-                    None => crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m,
+                    None => {
+                        crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m
+                    }
                 };
                 task.check_path(l, &s.name)?;
             }
@@ -498,7 +564,8 @@ impl Env {
             self.scenario = Arc::new(s);
             self.max_steps = self.time_limit_steps();
         }
-        if let (Some(d), Some(draws)) = (self.draws.as_deref_mut(), self.cfg.realism_draws.as_ref()) {
+        if let (Some(d), Some(draws)) = (self.draws.as_deref_mut(), self.cfg.realism_draws.as_ref())
+        {
             // this episode's options, from the draws' own stream: the streams below draw
             // exactly what they draw for an env with these values fixed
             if let Some(s) = seed {
@@ -528,7 +595,11 @@ impl Env {
                 ScenarioSource::Fixed(s, _) => s.clone(),
                 ScenarioSource::Random(_) => self.scenario.clone(),
             };
-            let d = if hi > lo { lo + (hi - lo) * unit(self.rng.next_u64()) } else { lo };
+            let d = if hi > lo {
+                lo + (hi - lo) * unit(self.rng.next_u64())
+            } else {
+                lo
+            };
             let (p, length) = point_along(&base, TASK_PATH_CLEARANCE_M, d)?;
             self.scenario = if d < length {
                 let mut s = (*base).clone();
@@ -550,11 +621,19 @@ impl Env {
         }
         self.drone = Quadrotor::new(params, Vector3::from(start));
         if self.cfg.progress == ProgressKind::Path {
-            self.geodesic = Some(Arc::new(Geodesic::new(&self.scenario, GEODESIC_CLEARANCE_M)?));
+            self.geodesic = Some(Arc::new(Geodesic::new(
+                &self.scenario,
+                GEODESIC_CLEARANCE_M,
+            )?));
         }
         if self.cfg.seen_patch > 0 {
             let b = self.scenario.bounds;
-            self.seen = Some(Box::new(SeenMap::new(b, self.cfg.lidar_rays, self.cfg.lidar_range_m, SEEN_MAP_CELL_M)?));
+            self.seen = Some(Box::new(SeenMap::new(
+                b,
+                self.cfg.lidar_rays,
+                self.cfg.lidar_range_m,
+                SEEN_MAP_CELL_M,
+            )?));
         }
         self.rotor_cmd = [0.0; 4];
         self.action = [0.0; 4];
@@ -585,7 +664,8 @@ impl Env {
     pub fn step(&mut self, action: &[f32]) -> Result<StepOutcome> {
         if self.needs_reset {
             return Err(Error::State(
-                "step() called before reset() or after the episode ended; call reset() first".into(),
+                "step() called before reset() or after the episode ended; call reset() first"
+                    .into(),
             ));
         }
         self.check_action(action)?;
@@ -612,10 +692,18 @@ impl Env {
         self.write_observation();
         if self.cfg.clearance_weight > 0.0 && self.cfg.lidar_rays > 0 {
             let r = self.cfg.observation_layout().ranges();
-            let nearest = self.obs[r].iter().fold(1.0f32, |a, &b| a.min(b)) as f64 * self.cfg.lidar_range_m;
+            let nearest =
+                self.obs[r].iter().fold(1.0f32, |a, &b| a.min(b)) as f64 * self.cfg.lidar_range_m;
             reward -= self.cfg.clearance_weight * (1.0 - nearest / CLEARANCE_TERM_M).max(0.0);
         }
-        let out = StepOutcome { reward, terminated, truncated, is_success, collision, stalled };
+        let out = StepOutcome {
+            reward,
+            terminated,
+            truncated,
+            is_success,
+            collision,
+            stalled,
+        };
         self.last = Some(out);
         self.needs_reset = terminated || truncated;
         Ok(out)
@@ -696,7 +784,13 @@ impl Env {
                 self.took_off = true;
             }
             let rule = Termination::new(&self.world, &self.scenario, self.cfg.success_radius_m);
-            match rule.check(before, after, touched_ground, self.took_off, &mut self.nearby) {
+            match rule.check(
+                before,
+                after,
+                touched_ground,
+                self.took_off,
+                &mut self.nearby,
+            ) {
                 Some(Ending::Collision(c)) => return (true, false, Some(c)),
                 Some(Ending::Success) => return (true, true, None),
                 None => {}
@@ -720,7 +814,12 @@ impl Env {
         let progress = self.prev_distance_m - d;
         self.prev_distance_m = d;
         let tf_max = self.cfg.params.tf_max();
-        let effort = self.rotor_cmd.iter().map(|t| (2.0 * t / tf_max - 1.0).powi(2)).sum::<f64>() / 4.0;
+        let effort = self
+            .rotor_cmd
+            .iter()
+            .map(|t| (2.0 * t / tf_max - 1.0).powi(2))
+            .sum::<f64>()
+            / 4.0;
         let mut r = progress - self.cfg.effort_weight * effort;
         if is_success {
             r += self.cfg.success_reward;
@@ -763,7 +862,14 @@ impl Env {
         }
         if !self.rays.rings.is_empty() {
             let r = self.cfg.observation_layout().rings_range();
-            Self::scan_rings(&self.world, &self.cfg, s, &self.rays.rings, &mut o[r], &mut self.nearby);
+            Self::scan_rings(
+                &self.world,
+                &self.cfg,
+                s,
+                &self.rays.rings,
+                &mut o[r],
+                &mut self.nearby,
+            );
         }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
@@ -774,8 +880,18 @@ impl Env {
 
     /// The rings' ranges into `out`, turned with the heading or the whole attitude.
     #[inline]
-    fn scan_rings(world: &World, cfg: &EnvConfig, s: &crate::model::State, dirs: &[[f64; 3]], out: &mut [f32], nearby: &mut Nearby) {
-        let frame = cfg.lidar_rings.as_ref().map_or(RingFrame::Heading, |r| r.frame);
+    fn scan_rings(
+        world: &World,
+        cfg: &EnvConfig,
+        s: &crate::model::State,
+        dirs: &[[f64; 3]],
+        out: &mut [f32],
+        nearby: &mut Nearby,
+    ) {
+        let frame = cfg
+            .lidar_rings
+            .as_ref()
+            .map_or(RingFrame::Heading, |r| r.frame);
         let m = match frame {
             RingFrame::Heading => yaw_rotation(s.euler.z),
             RingFrame::Body => body_rotation(s.euler.x, s.euler.y, s.euler.z),
@@ -786,22 +902,37 @@ impl Env {
     /// A new depth frame when one is due (at reset and every `control_hz / hz` agent steps;
     /// held in between), from the true pose.
     fn write_depth(&mut self) {
-        let (Some(cam), Some(frame)) = (self.rays.camera.as_ref(), self.frame.as_deref_mut()) else { return };
-        let every = self.cfg.depth_camera.map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
+        let (Some(cam), Some(frame)) = (self.rays.camera.as_ref(), self.frame.as_deref_mut())
+        else {
+            return;
+        };
+        let every = self
+            .cfg
+            .depth_camera
+            .map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
         if self.steps % every != 0 {
             return;
         }
         let s = &self.drone.state;
         let m = cam.to_world(s.euler.x, s.euler.y, s.euler.z);
         let r = self.cfg.lidar_range_m;
-        self.world.depth_image(s.pos_world.into(), &m, cam, r, &mut frame.metres, &mut self.nearby);
+        self.world.depth_image(
+            s.pos_world.into(),
+            &m,
+            cam,
+            r,
+            &mut frame.metres,
+            &mut self.nearby,
+        );
         self.quantize_depth();
     }
 
     /// The observed image from the frame's distances: 255 * distance / range, rounded.
     fn quantize_depth(&mut self) {
         let k = (255.0 / self.cfg.lidar_range_m) as f32;
-        let Some(f) = self.frame.as_deref_mut() else { return };
+        let Some(f) = self.frame.as_deref_mut() else {
+            return;
+        };
         for (q, &d) in f.image.iter_mut().zip(f.metres.iter()) {
             *q = (d * k).round().clamp(0.0, 255.0) as u8;
         }
@@ -827,14 +958,25 @@ impl Env {
         }
         let nr = self.rays.rings.len();
         if nr > 0 {
-            Self::scan_rings(&self.world, &self.cfg, s, &self.rays.rings, &mut o[STATE_LEN + n..STATE_LEN + n + nr], &mut self.nearby);
+            Self::scan_rings(
+                &self.world,
+                &self.cfg,
+                s,
+                &self.rays.rings,
+                &mut o[STATE_LEN + n..STATE_LEN + n + nr],
+                &mut self.nearby,
+            );
         }
         if let Some(r) = self.realism.as_mut() {
             r.noise(o);
         }
         ObservationLayout::clip_state(o);
         if let Some(m) = self.seen.as_mut() {
-            m.observe_hits([o[0] as f64, o[1] as f64, o[2] as f64], o[11] as f64, &o[STATE_LEN..STATE_LEN + n]);
+            m.observe_hits(
+                [o[0] as f64, o[1] as f64, o[2] as f64],
+                o[11] as f64,
+                &o[STATE_LEN..STATE_LEN + n],
+            );
         }
         let b = &self.scenario.bounds;
         let sides = [b.min[0], b.min[1], b.max[0], b.max[1]];
@@ -863,7 +1005,11 @@ mod tests {
             let mut compact = ResetRng::seed_from_u64(seed);
             // past several 64-word blocks, so across the block boundaries
             for k in 0..200 {
-                assert_eq!(compact.next_u64(), full.random::<u64>(), "seed {seed}, draw {k}");
+                assert_eq!(
+                    compact.next_u64(),
+                    full.random::<u64>(),
+                    "seed {seed}, draw {k}"
+                );
             }
         }
     }

@@ -34,7 +34,9 @@ impl StartKind {
         match s {
             "ground" => Ok(StartKind::Ground),
             "air" => Ok(StartKind::Air),
-            _ => Err(config_err(format!("start = {s:?}; allowed: \"ground\" or \"air\""))),
+            _ => Err(config_err(format!(
+                "start = {s:?}; allowed: \"ground\" or \"air\""
+            ))),
         }
     }
 
@@ -60,7 +62,9 @@ impl ProgressKind {
         match s {
             "euclidean" => Ok(ProgressKind::Euclidean),
             "path" => Ok(ProgressKind::Path),
-            _ => Err(config_err(format!("progress = {s:?}; allowed: \"euclidean\" or \"path\""))),
+            _ => Err(config_err(format!(
+                "progress = {s:?}; allowed: \"euclidean\" or \"path\""
+            ))),
         }
     }
 
@@ -88,7 +92,9 @@ impl VelocityFrame {
             "world" => Ok(VelocityFrame::World),
             "body" => Ok(VelocityFrame::Body),
             "yaw_hold" => Ok(VelocityFrame::YawHold),
-            _ => Err(config_err(format!("velocity_frame = {s:?}; allowed: \"world\", \"body\" or \"yaw_hold\""))),
+            _ => Err(config_err(format!(
+                "velocity_frame = {s:?}; allowed: \"world\", \"body\" or \"yaw_hold\""
+            ))),
         }
     }
 
@@ -108,7 +114,10 @@ pub struct Task {
 
 impl Default for Task {
     fn default() -> Self {
-        Task { start: StartKind::Ground, target_distance_m: None }
+        Task {
+            start: StartKind::Ground,
+            target_distance_m: None,
+        }
     }
 }
 
@@ -116,7 +125,12 @@ impl Task {
     /// Checks the distance range: `0 < low <= high <= 1e6` m, finite.
     pub fn validate(&self) -> Result<()> {
         if let Some((lo, hi)) = self.target_distance_m {
-            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= MAX_TARGET_DISTANCE_M) {
+            if !(lo.is_finite()
+                && hi.is_finite()
+                && lo > 0.0
+                && lo <= hi
+                && hi <= MAX_TARGET_DISTANCE_M)
+            {
                 return Err(config_err(format!(
                     "target_distance = ({lo}, {hi}) must be a distance, or a range (low, high), with 0 < low <= high <= {MAX_TARGET_DISTANCE_M:e} m"
                 )));

@@ -62,7 +62,12 @@ pub struct Termination<'a> {
 
 impl<'a> Termination<'a> {
     pub fn new(world: &'a World, scenario: &'a Scenario, success_radius_m: f64) -> Self {
-        Termination { world, bounds: &scenario.bounds, target: Vector3::from(scenario.target), success_radius_m }
+        Termination {
+            world,
+            bounds: &scenario.bounds,
+            target: Vector3::from(scenario.target),
+            success_radius_m,
+        }
     }
 
     /// A contact during the physics step from `before` to `after`, checked in this order: a
@@ -77,7 +82,10 @@ impl<'a> Termination<'a> {
         took_off: bool,
         nearby: &mut Nearby,
     ) -> Option<Collision> {
-        if let Some(hit) = self.world.sweep_ball_near(before.into(), after.into(), nearby) {
+        if let Some(hit) = self
+            .world
+            .sweep_ball_near(before.into(), after.into(), nearby)
+        {
             return Some(Collision::Building(hit.building));
         }
         if touched_ground && took_off {
@@ -116,12 +124,23 @@ impl<'a> Termination<'a> {
 /// The time limit in agent steps: `max_episode_s`, or by default `1.5 * straight line /
 /// (1 m/s) + cruise altitude / (0.5 m/s) + 60 s`, long enough for the baseline at 1 m/s.
 pub fn time_limit_steps(scenario: &Scenario, max_episode_s: Option<f64>, control_hz: u32) -> u64 {
-    time_limit_steps_for(scenario.straight_line_m(), scenario.cruise_altitude_m, max_episode_s, control_hz)
+    time_limit_steps_for(
+        scenario.straight_line_m(),
+        scenario.cruise_altitude_m,
+        max_episode_s,
+        control_hz,
+    )
 }
 
 /// [`time_limit_steps`] for a straight line and a cruise altitude, m.
-pub fn time_limit_steps_for(straight_line_m: f64, cruise_altitude_m: f64, max_episode_s: Option<f64>, control_hz: u32) -> u64 {
-    let secs = max_episode_s.unwrap_or_else(|| 1.5 * straight_line_m + cruise_altitude_m / 0.5 + 60.0);
+pub fn time_limit_steps_for(
+    straight_line_m: f64,
+    cruise_altitude_m: f64,
+    max_episode_s: Option<f64>,
+    control_hz: u32,
+) -> u64 {
+    let secs =
+        max_episode_s.unwrap_or_else(|| 1.5 * straight_line_m + cruise_altitude_m / 0.5 + 60.0);
     ((secs * control_hz as f64).ceil() as u64).max(1)
 }
 

@@ -32,7 +32,10 @@ pub struct State {
 impl State {
     /// At rest at `pos_world`, level, yaw 0.
     pub fn at_rest(pos_world: Vector3<f64>) -> Self {
-        State { pos_world, ..Default::default() }
+        State {
+            pos_world,
+            ..Default::default()
+        }
     }
 
     #[inline]
@@ -47,8 +50,12 @@ impl State {
 
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.pos_world.iter().chain(self.vel_world.iter()).chain(self.euler.iter())
-            .chain(self.euler_rates.iter()).all(|v| v.is_finite())
+        self.pos_world
+            .iter()
+            .chain(self.vel_world.iter())
+            .chain(self.euler.iter())
+            .chain(self.euler_rates.iter())
+            .all(|v| v.is_finite())
     }
 }
 
@@ -78,7 +85,12 @@ struct Inputs {
 fn inputs(p: &Params, tf: &[f64; 4]) -> Inputs {
     let (thrust_n, tau) = moments(p, tf);
     let w = [tf[0].sqrt(), tf[1].sqrt(), tf[2].sqrt(), tf[3].sqrt()];
-    Inputs { u1: thrust_n / p.mass_kg, tau, omega_r: -w[0] + w[1] - w[2] + w[3], ext: None }
+    Inputs {
+        u1: thrust_n / p.mass_kg,
+        tau,
+        omega_r: -w[0] + w[1] - w[2] + w[3],
+        ext: None,
+    }
 }
 
 #[inline]
@@ -103,7 +115,12 @@ fn deriv(p: &Params, s: &State, u: &Inputs) -> State {
         acc -= (s.vel_world - d.wind_world) * (d.drag_linear / p.mass_kg);
         ang -= Vector3::new(dphi / p.ixx, dth / p.iyy, dpsi / p.izz) * d.drag_angular;
     }
-    State { pos_world: s.vel_world, vel_world: acc, euler: s.euler_rates, euler_rates: ang }
+    State {
+        pos_world: s.vel_world,
+        vel_world: acc,
+        euler: s.euler_rates,
+        euler_rates: ang,
+    }
 }
 
 /// The time derivative of `s` under rotor commands `tf` (rad^2/s^2), free flight.
@@ -148,7 +165,11 @@ pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let s = a + std::f64::consts::PI;
     // rem_euclid returns an s already in [0, 2 pi) unchanged: skip its fmod (the common case)
-    let w = if (0.0..two_pi).contains(&s) { s } else { s.rem_euclid(two_pi) } - std::f64::consts::PI;
+    let w = if (0.0..two_pi).contains(&s) {
+        s
+    } else {
+        s.rem_euclid(two_pi)
+    } - std::f64::consts::PI;
     if w.is_finite() { w } else { 0.0 }
 }
 
@@ -173,7 +194,11 @@ impl Quadrotor {
         if on_ground {
             pos.z = 0.0;
         }
-        Quadrotor { params, state: State::at_rest(pos), on_ground }
+        Quadrotor {
+            params,
+            state: State::at_rest(pos),
+            on_ground,
+        }
     }
 
     /// Clips rotor commands into `[0, TF_max]`. Returns the number of clipped rotors.
@@ -214,7 +239,11 @@ impl Quadrotor {
             let mut pos = next.pos_world;
             pos.z = 0.0;
             let euler = Vector3::new(0.0, 0.0, next.euler.z);
-            self.state = State { pos_world: pos, euler, ..Default::default() };
+            self.state = State {
+                pos_world: pos,
+                euler,
+                ..Default::default()
+            };
             self.on_ground = true;
             return true;
         }
@@ -232,8 +261,10 @@ mod tests {
         for a in [-10.0, -3.2, -1.0, 0.0, 1.0, 3.2, 10.0, 100.0] {
             let w = wrap_angle(a);
             assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&w));
-            assert!(((a - w) / std::f64::consts::TAU).fract().abs() < 1e-9
-                || (1.0 - ((a - w) / std::f64::consts::TAU).fract().abs()) < 1e-9);
+            assert!(
+                ((a - w) / std::f64::consts::TAU).fract().abs() < 1e-9
+                    || (1.0 - ((a - w) / std::f64::consts::TAU).fract().abs()) < 1e-9
+            );
         }
     }
 

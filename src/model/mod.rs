@@ -11,7 +11,9 @@ pub(crate) mod dynamics;
 pub(crate) mod mixer;
 pub(crate) mod params;
 
-pub use dynamics::{Disturbance, Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle};
+pub use dynamics::{
+    Disturbance, Quadrotor, State, derivative, rk4_step, rotor_power_w, wrap_angle,
+};
 pub use mixer::{mix, moments};
 pub use params::{MAX_TWR, MIN_TWR, Params};
 

@@ -82,7 +82,9 @@ impl Params {
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v > 0.0) {
-                return Err(config_err(format!("{name} must be finite and > 0, got {v}")));
+                return Err(config_err(format!(
+                    "{name} must be finite and > 0, got {v}"
+                )));
             }
         }
         if !(self.twr.is_finite() && self.twr > MIN_TWR && self.twr <= MAX_TWR) {

@@ -9,8 +9,8 @@ use pyo3::types::{PyDict, PyList};
 
 use super::scenario::{PyScenario, seed_from};
 use crate::baseline::{
-    EstimatorConfig, FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, SensorNoise, Trajectory, TrajectoryConfig,
-    TuneOptions, fly, tune_pid,
+    EstimatorConfig, FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, SensorNoise,
+    Trajectory, TrajectoryConfig, TuneOptions, fly, tune_pid,
 };
 use crate::env::{ControllerConfig, Gains, ObservationLayout, action};
 use crate::error::Error;
@@ -32,13 +32,18 @@ pub(crate) fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py
 }
 
 fn waypoints_from(w: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
-    let rows: Vec<Vec<f64>> = w.extract().map_err(|_| Error::Config("waypoints must be an (M, 2) array of x, y in m".into()))?;
+    let rows: Vec<Vec<f64>> = w
+        .extract()
+        .map_err(|_| Error::Config("waypoints must be an (M, 2) array of x, y in m".into()))?;
     rows.iter()
         .map(|r| {
             if r.len() == 2 || r.len() == 3 {
                 Ok([r[0], r[1]])
             } else {
-                Err(Error::Config(format!("each waypoint is (x, y); got {} values", r.len())).into())
+                Err(
+                    Error::Config(format!("each waypoint is (x, y); got {} values", r.len()))
+                        .into(),
+                )
             }
         })
         .collect()
@@ -73,7 +78,10 @@ impl PyTrajectory {
         };
         let s = scenario.inner.clone();
         let t = py.detach(|| Trajectory::new(&s, &wp, cfg))?;
-        Ok(PyTrajectory { inner: Arc::new(t), scenario: scenario.clone() })
+        Ok(PyTrajectory {
+            inner: Arc::new(t),
+            scenario: scenario.clone(),
+        })
     }
 
     /// Total duration, take-off included, s.
@@ -119,7 +127,15 @@ impl PyTrajectory {
 
     /// Position, velocity and acceleration references at time ``t`` (s), each (3,).
     #[allow(clippy::type_complexity)]
-    fn sample<'py>(&self, py: Python<'py>, t: f64) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+    ) -> (
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    ) {
         let r = self.inner.sample(t);
         (
             PyArray1::from_slice(py, r.pos_world.as_slice()),
@@ -137,7 +153,10 @@ impl PyTrajectory {
         let n = (self.inner.duration_s() / dt).ceil() as usize + 1;
         let v: Vec<[f64; 3]> = (0..n)
             .map(|k| {
-                let p = self.inner.sample((k as f64 * dt).min(self.inner.duration_s())).pos_world;
+                let p = self
+                    .inner
+                    .sample((k as f64 * dt).min(self.inner.duration_s()))
+                    .pos_world;
                 [p.x, p.y, p.z]
             })
             .collect();
@@ -166,13 +185,19 @@ impl PyTrajectory {
 }
 
 pub(crate) fn gains_from(g: Option<&Bound<'_, PyAny>>) -> PyResult<Gains> {
-    let Some(g) = g.filter(|g| !g.is_none()) else { return Ok(Gains::hand_set()) };
-    let d: std::collections::HashMap<String, f64> =
-        g.extract().map_err(|_| Error::Config("gains must be a mapping of the 18 gain names to numbers".into()))?;
+    let Some(g) = g.filter(|g| !g.is_none()) else {
+        return Ok(Gains::hand_set());
+    };
+    let d: std::collections::HashMap<String, f64> = g.extract().map_err(|_| {
+        Error::Config("gains must be a mapping of the 18 gain names to numbers".into())
+    })?;
     let mut a = Gains::hand_set().to_array();
     for (k, v) in &d {
         let i = Gains::NAMES.iter().position(|n| n == k).ok_or_else(|| {
-            Error::Config(format!("unknown gain {k:?}; allowed: {}", Gains::NAMES.join(", ")))
+            Error::Config(format!(
+                "unknown gain {k:?}; allowed: {}",
+                Gains::NAMES.join(", ")
+            ))
         })?;
         a[i] = *v;
     }
@@ -189,17 +214,26 @@ fn gains_dict<'py>(py: Python<'py>, g: &Gains) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-pub(crate) fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn metrics_dict<'py>(
+    py: Python<'py>,
+    m: &FlightMetrics,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("max_tracking_error", m.max_tracking_error_m)?;
     d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
     d.set_item("altitude_overshoot", m.altitude_overshoot_m)?;
-    d.set_item("steady_state_attitude_error", m.steady_state_attitude_error_rad)?;
+    d.set_item(
+        "steady_state_attitude_error",
+        m.steady_state_attitude_error_rad,
+    )?;
     d.set_item("roll_oscillation", m.roll_oscillation_rad)?;
     d.set_item("max_abs_roll", m.max_abs_roll_rad)?;
     d.set_item("saturated_steps", m.saturated_steps)?;
     d.set_item("max_rotor_step_change", m.max_rotor_step_change)?;
-    d.set_item("max_rotor_step_change_frac_hover", m.max_rotor_step_change_frac_hover)?;
+    d.set_item(
+        "max_rotor_step_change_frac_hover",
+        m.max_rotor_step_change_frac_hover,
+    )?;
     d.set_item("energy", m.energy_j)?;
     d.set_item("flown_length", m.flown_length_m)?;
     d.set_item("final_distance", m.final_distance_m)?;
@@ -223,9 +257,15 @@ pub(crate) fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<
     d.set_item("euler_des", points(py, &log.euler_des)?)?;
     d.set_item("euler", points(py, &log.euler)?)?;
     let flat: Vec<f64> = log.tf.iter().flatten().copied().collect();
-    d.set_item("rotor", PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?)?;
+    d.set_item(
+        "rotor",
+        PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?,
+    )?;
     d.set_item("speed", PyArray1::from_slice(py, &log.speed_mps))?;
-    d.set_item("saturated", PyArray1::from_iter(py, log.saturated.iter().copied()))?;
+    d.set_item(
+        "saturated",
+        PyArray1::from_iter(py, log.saturated.iter().copied()),
+    )?;
     Ok(d)
 }
 
@@ -233,11 +273,19 @@ fn controller_config(twr: f64) -> PyResult<ControllerConfig> {
     let mut params = Params::paper();
     params.twr = twr;
     params.validate()?;
-    Ok(ControllerConfig { params, ..ControllerConfig::default() })
+    Ok(ControllerConfig {
+        params,
+        ..ControllerConfig::default()
+    })
 }
 
 fn online_from(online: bool, period: f64, horizon: f64, seed: u64) -> Option<OnlineTuning> {
-    online.then_some(OnlineTuning { period_s: period, horizon_s: horizon, seed, ..OnlineTuning::default() })
+    online.then_some(OnlineTuning {
+        period_s: period,
+        horizon_s: horizon,
+        seed,
+        ..OnlineTuning::default()
+    })
 }
 
 /// The six-PID controller flying a ``Trajectory`` from the env's observations: ``act(obs)``
@@ -255,7 +303,9 @@ pub struct PyPidPilot {
 }
 
 fn state_from_obs(obs: &PyReadonlyArray1<'_, f32>) -> PyResult<State> {
-    let o = obs.as_slice().map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?;
+    let o = obs
+        .as_slice()
+        .map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?;
     Ok(ObservationLayout::new(0).read(o)?.0)
 }
 
@@ -282,7 +332,12 @@ impl PyPidPilot {
         disturbance_sigma: Option<f64>,
     ) -> PyResult<Self> {
         let cfg = controller_config(twr)?;
-        let mut est = EstimatorConfig { noise: noise_from(obs_noise)?, disturbance: disturbance_observer, drag_linear: drag, ..EstimatorConfig::default() };
+        let mut est = EstimatorConfig {
+            noise: noise_from(obs_noise)?,
+            disturbance: disturbance_observer,
+            drag_linear: drag,
+            ..EstimatorConfig::default()
+        };
         if let Some(a) = accel_sigma {
             est.accel_sigma = a;
         }
@@ -297,11 +352,18 @@ impl PyPidPilot {
             record,
         )?
         .with_estimator(est)?;
-        Ok(PyPidPilot { inner: pilot, tf_max: cfg.params.tf_max() })
+        Ok(PyPidPilot {
+            inner: pilot,
+            tf_max: cfg.params.tf_max(),
+        })
     }
 
     /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
-    fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let s = state_from_obs(&obs)?;
         let out = self.inner.act(&s);
         let a = action::rotor_action(&out.tf, self.tf_max);
@@ -309,7 +371,12 @@ impl PyPidPilot {
     }
 
     /// Records the final observation and returns the flight's metrics (a dict).
-    fn finish<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn finish<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+        contact: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let s = state_from_obs(&obs)?;
         let m = self.inner.finish(&s, contact);
         metrics_dict(py, &m)
@@ -357,9 +424,13 @@ impl PyPidPilot {
 /// ``attitude``, ``rates`` deviations (other keys of the env's ``obs_noise``, ``lidar`` and
 /// ``lidar_dropout``, are accepted and ignored: the pilot reads no lidar).
 pub(crate) fn noise_from(d: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
-    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(SensorNoise::default()) };
+    let Some(d) = d.filter(|d| !d.is_none()) else {
+        return Ok(SensorNoise::default());
+    };
     let m: std::collections::HashMap<String, f64> = d.extract().map_err(|_| {
-        Error::Config("obs_noise must be a dict of position, velocity, attitude, rates deviations".into())
+        Error::Config(
+            "obs_noise must be a dict of position, velocity, attitude, rates deviations".into(),
+        )
     })?;
     let mut n = SensorNoise::default();
     for (k, v) in m {
@@ -369,7 +440,12 @@ pub(crate) fn noise_from(d: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> 
             "attitude" => n.attitude = v,
             "rates" => n.rates = v,
             "lidar" | "lidar_dropout" => {}
-            _ => return Err(Error::Config(format!("unknown obs_noise key {k:?}; allowed: position, velocity, attitude, rates")).into()),
+            _ => {
+                return Err(Error::Config(format!(
+                    "unknown obs_noise key {k:?}; allowed: position, velocity, attitude, rates"
+                ))
+                .into());
+            }
         }
     }
     Ok(n)
@@ -402,10 +478,22 @@ fn py_tune_pid<'py>(
         ))
         .into());
     }
-    let opts = TuneOptions { controller: controller_config(twr)?, window_s: window };
+    let opts = TuneOptions {
+        controller: controller_config(twr)?,
+        window_s: window,
+    };
     let traj = trajectory.inner.clone();
     let s = scenario.inner.clone();
-    let r = py.detach(|| tune_pid(&s, &traj, seed, iterations as usize, population as usize, &opts))?;
+    let r = py.detach(|| {
+        tune_pid(
+            &s,
+            &traj,
+            seed,
+            iterations as usize,
+            population as usize,
+            &opts,
+        )
+    })?;
     let d = PyDict::new(py);
     d.set_item("gains", gains_dict(py, &r.gains)?)?;
     d.set_item("cost", r.cost)?;

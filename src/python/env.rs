@@ -7,8 +7,8 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 
 use super::scenario::{PyScenario, seed_from};
 use crate::env::{
-    ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, Realism, ScenarioChoice, ScenarioSource, StepOutcome, TASK_KEYS, Task, Value,
-    task_from_options,
+    ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, Realism, ScenarioChoice,
+    ScenarioSource, StepOutcome, TASK_KEYS, Task, Value, task_from_options,
 };
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
@@ -26,17 +26,30 @@ pub struct PyCoreEnv {
 /// only NaN and infinities stay non-finite; no numpy cast, so no overflow warning.
 #[inline]
 pub(crate) fn saturate_f32(x: f64) -> f32 {
-    if x.is_finite() { x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32 } else { x as f32 }
+    if x.is_finite() {
+        x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32
+    } else {
+        x as f32
+    }
 }
 
 /// Reads an action into a stack buffer: a contiguous float32 vector fast, anything else
 /// through `numpy.asarray(action, dtype=float64)` and [`saturate_f32`]. Errors name the shape
 /// or value.
-fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f32; 8]) -> PyResult<()> {
+fn read_action(
+    py: Python<'_>,
+    action: &Bound<'_, PyAny>,
+    n: usize,
+    buf: &mut [f32; 8],
+) -> PyResult<()> {
     if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>() {
         if let Ok(s) = a.as_slice() {
             if s.len() != n {
-                return Err(Error::Action(format!("expected an action of shape ({n},), got shape ({},)", s.len())).into());
+                return Err(Error::Action(format!(
+                    "expected an action of shape ({n},), got shape ({},)",
+                    s.len()
+                ))
+                .into());
             }
             buf[..n].copy_from_slice(s);
             return Ok(());
@@ -49,7 +62,10 @@ fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f
         .map_err(|e| Error::Action(format!("cannot convert the action to a float array: {e}")))?;
     let shape: Vec<usize> = arr.getattr(intern!(py, "shape"))?.extract()?;
     if shape != [n] {
-        return Err(Error::Action(format!("expected an action of shape ({n},), got shape {shape:?}")).into());
+        return Err(Error::Action(format!(
+            "expected an action of shape ({n},), got shape {shape:?}"
+        ))
+        .into());
     }
     let a: PyReadonlyArray1<'_, f64> = arr.extract()?;
     let v = a.as_array();
@@ -62,7 +78,11 @@ fn read_action(py: Python<'_>, action: &Bound<'_, PyAny>, n: usize, buf: &mut [f
 /// A Python value as the configuration table's [`Value`]: no argument is known here, each is
 /// converted by its row of `ARGUMENTS` (src/env/config.rs).
 pub(crate) fn value_from(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Value> {
-    let repr = || v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "<unprintable>".into());
+    let repr = || {
+        v.repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "<unprintable>".into())
+    };
     if v.is_none() {
         return Ok(Value::None);
     }
@@ -98,20 +118,33 @@ pub(crate) fn value_from(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Value
             .and_then(|a| a.call_method1(intern!(py, "reshape"), (-1,)))
             .and_then(|a| a.call_method0(intern!(py, "tolist")))
             .and_then(|a| a.extract::<Vec<f64>>());
-        return Ok(flat.map(Value::Vector).unwrap_or_else(|_| Value::Other(repr())));
+        return Ok(flat
+            .map(Value::Vector)
+            .unwrap_or_else(|_| Value::Other(repr())));
     }
-    if v.cast::<PyInt>().is_ok() || (v.hasattr(intern!(py, "__index__"))? && v.cast::<PyFloat>().is_err()) {
+    if v.cast::<PyInt>().is_ok()
+        || (v.hasattr(intern!(py, "__index__"))? && v.cast::<PyFloat>().is_err())
+    {
         if let Ok(i) = v.extract::<i128>() {
             return Ok(Value::Int(i));
         }
-        return Ok(v.extract::<f64>().map(Value::Float).unwrap_or_else(|_| Value::Other(repr())));
+        return Ok(v
+            .extract::<f64>()
+            .map(Value::Float)
+            .unwrap_or_else(|_| Value::Other(repr())));
     }
-    Ok(v.extract::<f64>().map(Value::Float).unwrap_or_else(|_| Value::Other(repr())))
+    Ok(v.extract::<f64>()
+        .map(Value::Float)
+        .unwrap_or_else(|_| Value::Other(repr())))
 }
 
 /// The env arguments from Python keyword arguments, through the table; `also_allowed` are the
 /// caller's own keyword arguments (named in the error for an unknown one).
-pub(crate) fn arguments_from(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>, also_allowed: &[&str]) -> PyResult<EnvArguments> {
+pub(crate) fn arguments_from(
+    py: Python<'_>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+    also_allowed: &[&str],
+) -> PyResult<EnvArguments> {
     let mut values = Vec::new();
     if let Some(d) = kwargs {
         for (k, v) in d.iter() {
@@ -125,9 +158,10 @@ pub(crate) fn arguments_from(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>,
 /// every env made from it) or procedural cities.
 pub(crate) fn source_of(choice: &ScenarioChoice) -> ScenarioSource {
     match choice {
-        ScenarioChoice::Fixed(s) => {
-            ScenarioSource::Fixed(s.clone(), std::sync::Arc::new(crate::world::World::new(s, crate::world::DRONE_RADIUS_M)))
-        }
+        ScenarioChoice::Fixed(s) => ScenarioSource::Fixed(
+            s.clone(),
+            std::sync::Arc::new(crate::world::World::new(s, crate::world::DRONE_RADIUS_M)),
+        ),
         ScenarioChoice::Random(p) => ScenarioSource::Random(*p),
     }
 }
@@ -190,14 +224,19 @@ fn env_arguments(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 /// (or ``ScenarioError`` for an unknown name or a bad file).
 #[pyfunction]
 fn resolve_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Option<PyScenario>> {
-    Ok(match crate::env::config::resolve_scenario(&value_from(py, scenario)?)? {
-        ScenarioChoice::Fixed(s) => Some(PyScenario { inner: s }),
-        ScenarioChoice::Random(_) => None,
-    })
+    Ok(
+        match crate::env::config::resolve_scenario(&value_from(py, scenario)?)? {
+            ScenarioChoice::Fixed(s) => Some(PyScenario { inner: s }),
+            ScenarioChoice::Random(_) => None,
+        },
+    )
 }
 
 /// The observation layout as the dict Python reads (see `CoreEnv.observation_layout`).
-pub(crate) fn layout_dict<'py>(py: Python<'py>, layout: &ObservationLayout) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn layout_dict<'py>(
+    py: Python<'py>,
+    layout: &ObservationLayout,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for s in layout.slices() {
         let e = PyDict::new(py);
@@ -214,8 +253,14 @@ pub(crate) fn layout_dict<'py>(py: Python<'py>, layout: &ObservationLayout) -> P
 
 /// A task from `base` and a dict of task options (`None`: no change). Anything but a dict, an
 /// unknown key or a bad value raises ``ConfigError`` naming what is allowed.
-pub(crate) fn task_of(py: Python<'_>, base: Task, options: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Task>> {
-    let Some(o) = options.filter(|o| !o.is_none()) else { return Ok(None) };
+pub(crate) fn task_of(
+    py: Python<'_>,
+    base: Task,
+    options: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<Task>> {
+    let Some(o) = options.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
     let Ok(d) = o.cast::<PyDict>() else {
         return Err(Error::Config(format!(
             "reset options must be a dict of {} (or None), got {}",
@@ -269,14 +314,25 @@ pub(crate) fn realism_dict<'py>(py: Python<'py>, r: &Realism) -> PyResult<Bound<
     d.set_item("drag_angular", r.drag_angular)?;
     d.set_item("motor_tau", r.motor_tau_s)?;
     let n = PyDict::new(py);
-    for (k, v) in [("position", r.noise_position), ("velocity", r.noise_velocity), ("attitude", r.noise_attitude),
-        ("rates", r.noise_rates), ("lidar", r.noise_lidar), ("lidar_dropout", r.lidar_dropout)] {
+    for (k, v) in [
+        ("position", r.noise_position),
+        ("velocity", r.noise_velocity),
+        ("attitude", r.noise_attitude),
+        ("rates", r.noise_rates),
+        ("lidar", r.noise_lidar),
+        ("lidar_dropout", r.lidar_dropout),
+    ] {
         n.set_item(k, v)?;
     }
     d.set_item("obs_noise", n)?;
     let z = PyDict::new(py);
-    for (k, v) in [("mass", r.spread_mass), ("inertia", r.spread_inertia), ("thrust", r.spread_thrust),
-        ("drag", r.spread_drag), ("arm", r.spread_arm)] {
+    for (k, v) in [
+        ("mass", r.spread_mass),
+        ("inertia", r.spread_inertia),
+        ("thrust", r.spread_thrust),
+        ("drag", r.spread_drag),
+        ("arm", r.spread_arm),
+    ] {
         z.set_item(k, v)?;
     }
     d.set_item("randomize", z)?;
@@ -284,7 +340,11 @@ pub(crate) fn realism_dict<'py>(py: Python<'py>, r: &Realism) -> PyResult<Bound<
 }
 
 impl PyCoreEnv {
-    fn info<'py>(&self, py: Python<'py>, out: Option<&StepOutcome>) -> PyResult<Bound<'py, PyDict>> {
+    fn info<'py>(
+        &self,
+        py: Python<'py>,
+        out: Option<&StepOutcome>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item(intern!(py, "distance"), self.env.distance_m())?;
         d.set_item(intern!(py, "is_success"), out.is_some_and(|o| o.is_success))?;
@@ -301,8 +361,14 @@ impl PyCoreEnv {
         // Ground truth, for evaluation only (docs/evaluation.md): the policy sees the
         // observation, with its noise; metrics are computed on these.
         let s = &self.env.drone().state;
-        d.set_item(intern!(py, "true_position"), PyArray1::from_slice(py, s.pos_world.as_slice()))?;
-        d.set_item(intern!(py, "true_velocity"), PyArray1::from_slice(py, s.vel_world.as_slice()))?;
+        d.set_item(
+            intern!(py, "true_position"),
+            PyArray1::from_slice(py, s.pos_world.as_slice()),
+        )?;
+        d.set_item(
+            intern!(py, "true_velocity"),
+            PyArray1::from_slice(py, s.vel_world.as_slice()),
+        )?;
         Ok(d)
     }
 }
@@ -317,7 +383,11 @@ impl PyCoreEnv {
         let args = arguments_from(py, kwargs, &[])?;
         let source = source_of(&args.scenario);
         let env = py.detach(|| Env::new(args.config, source))?;
-        Ok(PyCoreEnv { env, render_mode: args.render_mode, render_view: args.render_view })
+        Ok(PyCoreEnv {
+            env,
+            render_mode: args.render_mode,
+            render_view: args.render_view,
+        })
     }
 
     /// Starts an episode; returns ``(observation, info)``. ``options``: this episode's
@@ -339,32 +409,62 @@ impl PyCoreEnv {
         let info = self.info(py, None)?;
         if self.env.config().realism_draws.is_some() {
             // this episode's draw (domain randomisation, docs/robustness.md)
-            info.set_item(intern!(py, "realism"), realism_dict(py, &self.env.realism())?)?;
+            info.set_item(
+                intern!(py, "realism"),
+                realism_dict(py, &self.env.realism())?,
+            )?;
         }
         Ok((obs, info))
     }
 
     /// One step; returns ``(observation, reward, terminated, truncated, info)``.
     #[allow(clippy::type_complexity)]
-    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let n = self.env.config().action_type.action_len();
         let mut buf = [0f32; 8];
         read_action(py, action, n, &mut buf)?;
         let out = self.env.step(&buf[..n])?;
         let obs = PyArray1::from_slice(py, self.env.observation());
-        Ok((obs, out.reward, out.terminated, out.truncated, self.info(py, Some(&out))?))
+        Ok((
+            obs,
+            out.reward,
+            out.terminated,
+            out.truncated,
+            self.info(py, Some(&out))?,
+        ))
     }
 
     /// Steps through a (T, action_len) float32 array of actions drawn beforehand, resetting
     /// (seed, seed + 1, ...) whenever an episode ends, with the GIL released. Returns
     /// ``(steps, episodes, seconds)``: the raw Rust step rate for the bench.
     #[pyo3(signature = (actions, seed = 0))]
-    fn run_actions(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>, seed: u64) -> PyResult<(u64, u64, f64)> {
+    fn run_actions(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        seed: u64,
+    ) -> PyResult<(u64, u64, f64)> {
         let n = self.env.config().action_type.action_len();
         if actions.shape()[1] != n {
-            return Err(Error::Action(format!("actions must have shape (T, {n}), got {:?}", actions.shape())).into());
+            return Err(Error::Action(format!(
+                "actions must have shape (T, {n}), got {:?}",
+                actions.shape()
+            ))
+            .into());
         }
-        let a = actions.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
         if let Some(v) = a.iter().find(|v| !v.is_finite()) {
             return Err(Error::Action(format!("actions contain a non-finite value {v}")).into());
         }
@@ -409,7 +509,11 @@ impl PyCoreEnv {
     /// An exact copy: the same configuration and the same point of the same episode (the
     /// collision world is shared, not copied).
     fn clone(&self) -> Self {
-        PyCoreEnv { env: self.env.clone(), render_mode: self.render_mode, render_view: self.render_view }
+        PyCoreEnv {
+            env: self.env.clone(),
+            render_mode: self.render_mode,
+            render_view: self.render_view,
+        }
     }
 
     /// The env as bytes, mid-episode or not (``CoreEnv.from_snapshot`` gives it back, and it
@@ -423,12 +527,20 @@ impl PyCoreEnv {
     /// ``ConfigError`` (a ``ValueError``).
     #[staticmethod]
     fn from_snapshot(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
-        Ok(PyCoreEnv { env: py.detach(|| Env::from_snapshot(data))?, render_mode: None, render_view: crate::env::RENDER_VIEWS[0] })
+        Ok(PyCoreEnv {
+            env: py.detach(|| Env::from_snapshot(data))?,
+            render_mode: None,
+            render_view: crate::env::RENDER_VIEWS[0],
+        })
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
-        let ctor = py.get_type::<PyCoreEnv>().getattr(intern!(py, "from_snapshot"))?;
+        let ctor = py
+            .get_type::<PyCoreEnv>()
+            .getattr(intern!(py, "from_snapshot"))?;
         let args = PyTuple::new(py, [slf.borrow().snapshot(py)])?;
         Ok((ctor, args))
     }
@@ -444,7 +556,9 @@ impl PyCoreEnv {
     /// The scenario of the current episode.
     #[getter]
     fn scenario(&self) -> PyScenario {
-        PyScenario { inner: self.env.scenario().clone() }
+        PyScenario {
+            inner: self.env.scenario().clone(),
+        }
     }
 
     #[getter]
@@ -460,7 +574,10 @@ impl PyCoreEnv {
     }
 
     /// ``(low, high)`` float32 arrays of the observation space.
-    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+    fn observation_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
         let (lo, hi) = self.env.config().observation_bounds();
         (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
     }
@@ -468,21 +585,31 @@ impl PyCoreEnv {
     /// ``(1, height, width)`` of the depth camera's image, or ``None`` without a camera.
     #[getter]
     fn depth_shape(&self) -> Option<(usize, usize, usize)> {
-        self.env.config().depth_camera.map(|c| (1, c.height, c.width))
+        self.env
+            .config()
+            .depth_camera
+            .map(|c| (1, c.height, c.width))
     }
 
     /// The depth camera's latest image, a new ``(1, height, width)`` uint8 array (255 *
     /// distance / lidar_range, rounded; docs/sensors.md); ``None`` without a camera.
     fn depth<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray3<u8>>>> {
-        let Some(c) = self.env.config().depth_camera else { return Ok(None) };
+        let Some(c) = self.env.config().depth_camera else {
+            return Ok(None);
+        };
         let a = PyArray1::from_slice(py, self.env.depth_image());
         Ok(Some(a.reshape([1, c.height, c.width])?))
     }
 
     /// The depth camera's latest frame as exact distances along the pixels' rays, m, a new
     /// ``(height, width)`` float32 array; ``None`` without a camera.
-    fn depth_metres<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f32>>>> {
-        let Some(c) = self.env.config().depth_camera else { return Ok(None) };
+    fn depth_metres<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<Bound<'py, numpy::PyArray2<f32>>>> {
+        let Some(c) = self.env.config().depth_camera else {
+            return Ok(None);
+        };
         let a = PyArray1::from_slice(py, self.env.depth_metres());
         Ok(Some(a.reshape([c.height, c.width])?))
     }

@@ -27,29 +27,67 @@ struct Classes {
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
 
-fn make<'py>(py: Python<'py>, name: &str, bases: Bound<'py, PyTuple>, doc: &str) -> PyResult<Bound<'py, PyType>> {
+fn make<'py>(
+    py: Python<'py>,
+    name: &str,
+    bases: Bound<'py, PyTuple>,
+    doc: &str,
+) -> PyResult<Bound<'py, PyType>> {
     let dict = PyDict::new(py);
     dict.set_item("__module__", "drone_buildings")?;
     dict.set_item("__doc__", doc)?;
-    let ty = py.import("builtins")?.getattr("type")?.call1((name, bases, dict))?;
+    let ty = py
+        .import("builtins")?
+        .getattr("type")?
+        .call1((name, bases, dict))?;
     Ok(ty.cast_into::<PyType>()?)
 }
 
 fn classes(py: Python<'_>) -> PyResult<&Classes> {
     CLASSES.get_or_try_init(py, || {
-        let root = make(py, "DroneBuildingsError", PyTuple::new(py, [py.get_type::<PyException>()])?,
-            "Base of every error raised by drone_buildings.")?;
+        let root = make(
+            py,
+            "DroneBuildingsError",
+            PyTuple::new(py, [py.get_type::<PyException>()])?,
+            "Base of every error raised by drone_buildings.",
+        )?;
         let value = py.get_type::<PyValueError>();
         let runtime = py.get_type::<PyRuntimeError>();
         let sub = |name: &str, base: &Bound<'_, PyType>, doc: &str| -> PyResult<Py<PyType>> {
-            Ok(make(py, name, PyTuple::new(py, [root.clone(), base.clone()])?, doc)?.unbind())
+            Ok(make(
+                py,
+                name,
+                PyTuple::new(py, [root.clone(), base.clone()])?,
+                doc,
+            )?
+            .unbind())
         };
         Ok(Classes {
-            scenario: sub("ScenarioError", &value, "A scenario with bad values, or malformed scenario TOML.")?,
-            config: sub("ConfigError", &value, "A configuration value outside its allowed range.")?,
-            action: sub("ActionError", &value, "An action of the wrong shape or with non-finite values.")?,
-            reset: sub("ResetNeeded", &runtime, "step() before reset() or after the episode ended.")?,
-            plan: sub("PlanningError", &runtime, "No collision-free path could be found.")?,
+            scenario: sub(
+                "ScenarioError",
+                &value,
+                "A scenario with bad values, or malformed scenario TOML.",
+            )?,
+            config: sub(
+                "ConfigError",
+                &value,
+                "A configuration value outside its allowed range.",
+            )?,
+            action: sub(
+                "ActionError",
+                &value,
+                "An action of the wrong shape or with non-finite values.",
+            )?,
+            reset: sub(
+                "ResetNeeded",
+                &runtime,
+                "step() before reset() or after the episode ended.",
+            )?,
+            plan: sub(
+                "PlanningError",
+                &runtime,
+                "No collision-free path could be found.",
+            )?,
             root: root.unbind(),
         })
     })

@@ -6,10 +6,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use super::scenario::PyScenario;
+use crate::baseline::plan::{
+    Algorithm, PathProblem, PlanOptions, PlanResult, Problem, bench, plan,
+};
 use crate::error::Error;
-use crate::baseline::plan::{Algorithm, PathProblem, PlanOptions, PlanResult, Problem, bench, plan};
-use crate::world::{Obstacles, polyline_length};
 use crate::world::Scenario;
+use crate::world::{Obstacles, polyline_length};
 
 /// A scenario from Python: a `Scenario` or a built-in name such as `"case1"`.
 fn scenario_from(v: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<Scenario>> {
@@ -31,7 +33,9 @@ fn scenario_from(v: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<Scenario>> {
 /// OverflowError).
 fn count_from(v: i64, what: &str) -> PyResult<usize> {
     if v < 1 {
-        return Err(Error::Config(format!("{what} must be a positive integer (>= 1), got {v}")).into());
+        return Err(
+            Error::Config(format!("{what} must be a positive integer (>= 1), got {v}")).into(),
+        );
     }
     Ok(v as usize)
 }
@@ -68,7 +72,10 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
     let d = PyDict::new(py);
     let flat: Vec<f64> = r.waypoints.iter().flatten().copied().collect();
     d.set_item("algorithm", r.algorithm.name())?;
-    d.set_item("waypoints", PyArray1::from_vec(py, flat).reshape([r.waypoints.len(), 2])?)?;
+    d.set_item(
+        "waypoints",
+        PyArray1::from_vec(py, flat).reshape([r.waypoints.len(), 2])?,
+    )?;
     d.set_item("length", r.length_m)?;
     d.set_item("cost", r.cost)?;
     d.set_item("history", PyArray1::from_slice(py, &r.history))?;
@@ -110,7 +117,9 @@ fn plan_path<'py>(
         Some(s) => super::scenario::seed_from(s, "seed")?,
         None => 0,
     };
-    let o = options(seed, iterations, population, clearance, waypoints, spread, penalty, repair, polish)?;
+    let o = options(
+        seed, iterations, population, clearance, waypoints, spread, penalty, repair, polish,
+    )?;
     let sc = scenario_from(scenario)?;
     let r = py.detach(|| plan(&sc, alg, &o))?;
     result_dict(py, &r)
@@ -137,13 +146,21 @@ fn bench_plans<'py>(
     polish: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let alg = Algorithm::parse(algorithm)?;
-    let o = options(0, iterations, population, clearance, waypoints, spread, penalty, repair, polish)?;
-    let scs: Vec<Scenario> = scenarios.iter().map(|s| scenario_from(s).map(|a| (*a).clone())).collect::<PyResult<_>>()?;
+    let o = options(
+        0, iterations, population, clearance, waypoints, spread, penalty, repair, polish,
+    )?;
+    let scs: Vec<Scenario> = scenarios
+        .iter()
+        .map(|s| scenario_from(s).map(|a| (*a).clone()))
+        .collect::<PyResult<_>>()?;
     let recs = py.detach(|| bench::run(&scs, alg, &seeds, &o))?;
     let d = PyDict::new(py);
     macro_rules! col {
         ($name:literal, $f:expr) => {
-            d.set_item($name, PyArray1::from_vec(py, recs.iter().map($f).collect::<Vec<_>>()))?;
+            d.set_item(
+                $name,
+                PyArray1::from_vec(py, recs.iter().map($f).collect::<Vec<_>>()),
+            )?;
         };
     }
     col!("scenario", |r: &bench::Record| r.scenario as i64);
@@ -153,10 +170,16 @@ fn bench_plans<'py>(
     col!("gap", |r: &bench::Record| r.gap);
     col!("raw_gap", |r: &bench::Record| r.raw_gap);
     col!("collision_free", |r: &bench::Record| r.collision_free);
-    col!("raw_collision_free", |r: &bench::Record| r.raw_collision_free);
+    col!("raw_collision_free", |r: &bench::Record| r
+        .raw_collision_free);
     col!("evaluations", |r: &bench::Record| r.evaluations as i64);
-    col!("evaluations_to_1pct", |r: &bench::Record| r.evaluations_to_1pct as i64);
-    col!("evaluations_to_1pct_of_optimum", |r: &bench::Record| r.evaluations_to_1pct_of_optimum.map_or(-1, |e| e as i64));
+    col!(
+        "evaluations_to_1pct",
+        |r: &bench::Record| r.evaluations_to_1pct as i64
+    );
+    col!("evaluations_to_1pct_of_optimum", |r: &bench::Record| r
+        .evaluations_to_1pct_of_optimum
+        .map_or(-1, |e| e as i64));
     col!("seconds", |r: &bench::Record| r.seconds);
     Ok(d)
 }
@@ -173,7 +196,14 @@ pub struct PyPathCost {
 impl PyPathCost {
     #[new]
     #[pyo3(signature = (scenario, *, clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true))]
-    fn new(scenario: &Bound<'_, PyAny>, clearance: f64, waypoints: i64, spread: f64, penalty: f64, repair: bool) -> PyResult<Self> {
+    fn new(
+        scenario: &Bound<'_, PyAny>,
+        clearance: f64,
+        waypoints: i64,
+        spread: f64,
+        penalty: f64,
+        repair: bool,
+    ) -> PyResult<Self> {
         let o = options(0, 1, 1, clearance, waypoints, spread, penalty, repair, true)?;
         let sc = scenario_from(scenario)?;
         let obs = Obstacles::new(&sc, o.clearance_m)?;
@@ -211,7 +241,11 @@ impl PyPathCost {
     }
 
     /// The polyline (start to target, an (M, 2) array) that `x` decodes to.
-    fn decode<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    fn decode<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let v = self.vector(x)?;
         let pts = self.problem.decode(&v);
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
@@ -223,15 +257,27 @@ impl PyPathCost {
     /// dict with `waypoints`, `length`, `raw_length`, `collision_free`, `raw_collision_free`,
     /// `polish_evaluations`.
     #[pyo3(signature = (x, polish = true))]
-    fn finish<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, polish: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn finish<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        polish: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let v = self.vector(x)?;
         let mut pts = self.problem.decode(&v);
         let raw_length = polyline_length(&pts);
         let raw_free = self.problem.obstacles.path_free(&pts);
-        let evals = if polish { crate::baseline::plan::polish(&self.problem, &mut pts, &Default::default()) } else { 0 };
+        let evals = if polish {
+            crate::baseline::plan::polish(&self.problem, &mut pts, &Default::default())
+        } else {
+            0
+        };
         let d = PyDict::new(py);
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-        d.set_item("waypoints", PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?)?;
+        d.set_item(
+            "waypoints",
+            PyArray1::from_vec(py, flat).reshape([pts.len(), 2])?,
+        )?;
         d.set_item("length", polyline_length(&pts))?;
         d.set_item("raw_length", raw_length)?;
         d.set_item("collision_free", self.problem.obstacles.path_free(&pts))?;

@@ -8,7 +8,9 @@ use pyo3::types::{PyDict, PyList};
 use super::control::{gains_from, log_dict, metrics_dict, noise_from};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
-use crate::baseline::{EstimatorConfig, ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig};
+use crate::baseline::{
+    EstimatorConfig, ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig,
+};
 use crate::env::{ControllerConfig, ObservationLayout, action};
 use crate::error::Error;
 use crate::model::Params;
@@ -19,11 +21,15 @@ fn bounds_from(lo: [f64; 3], hi: [f64; 3]) -> Bounds {
 }
 
 fn slice<'a>(a: &'a PyReadonlyArray1<'_, f32>, what: &str) -> PyResult<&'a [f32]> {
-    a.as_slice().map_err(|_| Error::Action(format!("{what} must be a contiguous float32 vector")).into())
+    a.as_slice()
+        .map_err(|_| Error::Action(format!("{what} must be a contiguous float32 vector")).into())
 }
 
 fn rects_array<'py>(py: Python<'py>, rects: &[Rect]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let flat: Vec<f64> = rects.iter().flat_map(|r| [r.x0, r.y0, r.x1, r.y1]).collect();
+    let flat: Vec<f64> = rects
+        .iter()
+        .flat_map(|r| [r.x0, r.y0, r.x1, r.y1])
+        .collect();
     Ok(PyArray1::from_vec(py, flat).reshape([rects.len(), 4])?)
 }
 
@@ -44,13 +50,31 @@ pub struct PySeenMap {
 impl PySeenMap {
     #[new]
     #[pyo3(signature = (bounds_min, bounds_max, lidar_rays = 16, lidar_range = 30.0, cell = 1.0))]
-    fn new(bounds_min: [f64; 3], bounds_max: [f64; 3], lidar_rays: usize, lidar_range: f64, cell: f64) -> PyResult<Self> {
-        Ok(PySeenMap { inner: SeenMap::new(bounds_from(bounds_min, bounds_max), lidar_rays, lidar_range, cell)? })
+    fn new(
+        bounds_min: [f64; 3],
+        bounds_max: [f64; 3],
+        lidar_rays: usize,
+        lidar_range: f64,
+        cell: f64,
+    ) -> PyResult<Self> {
+        Ok(PySeenMap {
+            inner: SeenMap::new(
+                bounds_from(bounds_min, bounds_max),
+                lidar_rays,
+                lidar_range,
+                cell,
+            )?,
+        })
     }
 
     /// Adds one scan (``ranges`` over the range, 1 = no hit) taken at ``pos`` with heading
     /// ``yaw``; returns the number of cells that are new or whose hit box grew.
-    fn observe(&mut self, pos: [f64; 3], yaw: f64, ranges: PyReadonlyArray1<'_, f32>) -> PyResult<usize> {
+    fn observe(
+        &mut self,
+        pos: [f64; 3],
+        yaw: f64,
+        ranges: PyReadonlyArray1<'_, f32>,
+    ) -> PyResult<usize> {
         let r = slice(&ranges, "ranges")?;
         Ok(self.inner.observe(pos, yaw, r))
     }
@@ -87,12 +111,23 @@ impl PySeenMap {
 
     /// The occupied cells, (N, 2) int64 (ix, iy), in the order first seen.
     fn occupied_cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let flat: Vec<i64> = self.inner.cells().iter().flat_map(|c| [c.ix as i64, c.iy as i64]).collect();
+        let flat: Vec<i64> = self
+            .inner
+            .cells()
+            .iter()
+            .flat_map(|c| [c.ix as i64, c.iy as i64])
+            .collect();
         Ok(PyArray1::from_vec(py, flat).reshape([self.inner.cells().len(), 2])?)
     }
 
     /// The hit points of one scan, (N, 2): what ``observe`` would mark.
-    fn hit_points<'py>(&self, py: Python<'py>, pos: [f64; 3], yaw: f64, ranges: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn hit_points<'py>(
+        &self,
+        py: Python<'py>,
+        pos: [f64; 3],
+        yaw: f64,
+        ranges: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let r = slice(&ranges, "ranges")?;
         let p: Vec<[f64; 2]> = self.inner.hit_points(pos, yaw, r).collect();
         points2(py, &p)
@@ -105,8 +140,21 @@ impl PySeenMap {
 
     /// A synthetic scenario of the seen rectangles (as buildings taller than the bounds).
     #[pyo3(signature = (start, target, cruise_altitude = 5.0, name = "sensed"))]
-    fn scenario(&self, start: [f64; 3], target: [f64; 3], cruise_altitude: f64, name: &str) -> PyResult<PyScenario> {
-        Ok(PyScenario { inner: std::sync::Arc::new(self.inner.scenario(name, start, target, cruise_altitude)?) })
+    fn scenario(
+        &self,
+        start: [f64; 3],
+        target: [f64; 3],
+        cruise_altitude: f64,
+        name: &str,
+    ) -> PyResult<PyScenario> {
+        Ok(PyScenario {
+            inner: std::sync::Arc::new(self.inner.scenario(
+                name,
+                start,
+                target,
+                cruise_altitude,
+            )?),
+        })
     }
 
     /// Cell side, m.
@@ -193,10 +241,20 @@ impl PySensedPilot {
         let mut params = Params::paper();
         params.twr = twr;
         params.validate()?;
-        let ctl = ControllerConfig { params, ..ControllerConfig::default() };
+        let ctl = ControllerConfig {
+            params,
+            ..ControllerConfig::default()
+        };
         let cfg = ReactiveConfig {
             algorithm: Algorithm::parse(algorithm)?,
-            plan: PlanOptions { seed, iterations, population, clearance_m: clearance, reference: false, ..PlanOptions::default() },
+            plan: PlanOptions {
+                seed,
+                iterations,
+                population,
+                clearance_m: clearance,
+                reference: false,
+                ..PlanOptions::default()
+            },
             trajectory: TrajectoryConfig {
                 cruise_speed_mps: speed,
                 margin_m: margin,
@@ -216,13 +274,26 @@ impl PySensedPilot {
             flying_replan: flying,
         };
         let o = slice(&obs, "obs")?;
-        let est = EstimatorConfig { noise: noise_from(obs_noise)?, disturbance: disturbance_observer, drag_linear: drag, ..EstimatorConfig::default() };
-        let inner = ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?.with_estimator(est)?;
-        Ok(PySensedPilot { inner, tf_max: params.tf_max() })
+        let est = EstimatorConfig {
+            noise: noise_from(obs_noise)?,
+            disturbance: disturbance_observer,
+            drag_linear: drag,
+            ..EstimatorConfig::default()
+        };
+        let inner =
+            ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?.with_estimator(est)?;
+        Ok(PySensedPilot {
+            inner,
+            tf_max: params.tf_max(),
+        })
     }
 
     /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
-    fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let out = self.inner.act(slice(&obs, "obs")?)?;
         let a = action::rotor_action(&out.tf, self.tf_max);
         Ok(PyArray1::from_slice(py, &a))
@@ -230,7 +301,12 @@ impl PySensedPilot {
 
     /// Records the final observation and returns the flight's metrics (a dict; ``retunes`` is
     /// the number of replans after the first plan, ``tuning_cpu_s`` their CPU time).
-    fn finish<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray1<'py, f32>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn finish<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+        contact: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let m = self.inner.finish(slice(&obs, "obs")?, contact)?;
         metrics_dict(py, &m)
     }
@@ -267,12 +343,26 @@ impl PySensedPilot {
 
     /// The reference (position, velocity, acceleration) the next ``act`` tracks unless it
     /// replans: the current trajectory at the speed governor's clock and rate.
-    fn reference<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn reference<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    ) {
         reference_arrays(py, &self.inner.reference())
     }
 
     /// The reference (position, velocity, acceleration) the last ``act`` tracked.
-    fn last_reference<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn last_reference<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    ) {
         reference_arrays(py, &self.inner.last_reference())
     }
 
@@ -343,7 +433,14 @@ impl PySensedPilot {
     }
 }
 
-fn reference_arrays<'py>(py: Python<'py>, r: &Reference) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+fn reference_arrays<'py>(
+    py: Python<'py>,
+    r: &Reference,
+) -> (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+) {
     (
         PyArray1::from_slice(py, r.pos_world.as_slice()),
         PyArray1::from_slice(py, r.vel_world.as_slice()),

@@ -1,6 +1,8 @@
 //! `SceneRenderer`: a thin wrapper over [`crate::render`], the rasterizer of the 3-D views.
 
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray3, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray3, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use super::scenario::PyScenario;
@@ -17,12 +19,20 @@ const VIEWS_3D: [&str; 2] = ["chase", "orbit"];
 const MIN_SIDE: usize = 16;
 const MAX_SIDE: usize = 8192;
 
-fn points(a: &Option<PyReadonlyArray2<'_, f64>>, what: &str, buf: &mut Vec<[f64; 3]>) -> PyResult<()> {
+fn points(
+    a: &Option<PyReadonlyArray2<'_, f64>>,
+    what: &str,
+    buf: &mut Vec<[f64; 3]>,
+) -> PyResult<()> {
     buf.clear();
     let Some(a) = a else { return Ok(()) };
     let v = a.as_array();
     if v.ncols() != 3 {
-        return Err(Error::Config(format!("{what} must be an (N, 3) array of x, y, z in m; got shape {:?}", v.shape())).into());
+        return Err(Error::Config(format!(
+            "{what} must be an (N, 3) array of x, y, z in m; got shape {:?}",
+            v.shape()
+        ))
+        .into());
     }
     buf.extend(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]));
     Ok(())
@@ -56,12 +66,22 @@ impl PySceneRenderer {
     fn new(py: Python<'_>, scenario: &PyScenario, width: usize, height: usize) -> PyResult<Self> {
         for (name, v) in [("width", width), ("height", height)] {
             if !(MIN_SIDE..=MAX_SIDE).contains(&v) {
-                return Err(Error::Config(format!("{name} = {v} must be an integer from {MIN_SIDE} to {MAX_SIDE} px")).into());
+                return Err(Error::Config(format!(
+                    "{name} = {v} must be an integer from {MIN_SIDE} to {MAX_SIDE} px"
+                ))
+                .into());
             }
         }
         let s = scenario.inner.clone();
         let scene = py.detach(|| Scene::new(&s));
-        Ok(PySceneRenderer { scenario: s, scene, raster: Rasterizer::new(width, height), trail: Vec::new(), rays: Vec::new(), segments: Vec::new() })
+        Ok(PySceneRenderer {
+            scenario: s,
+            scene,
+            raster: Rasterizer::new(width, height),
+            trail: Vec::new(),
+            rays: Vec::new(),
+            segments: Vec::new(),
+        })
     }
 
     #[getter]
@@ -93,9 +113,16 @@ impl PySceneRenderer {
     ) -> PyResult<CameraTuple<'py>> {
         let p = vec3(&position, "position")?;
         let c = view_camera(view, &self.scenario, p, yaw, time).ok_or_else(|| {
-            Error::Config(format!("view = {view:?}; allowed: {}", VIEWS_3D.map(|v| format!("{v:?}")).join(" or ")))
+            Error::Config(format!(
+                "view = {view:?}; allowed: {}",
+                VIEWS_3D.map(|v| format!("{v:?}")).join(" or ")
+            ))
         })?;
-        Ok((PyArray1::from_slice(py, &c.eye), PyArray1::from_slice(py, &c.target), c.fov_y_deg))
+        Ok((
+            PyArray1::from_slice(py, &c.eye),
+            PyArray1::from_slice(py, &c.target),
+            c.fov_y_deg,
+        ))
     }
 
     /// Draws a frame into ``out`` (a C-contiguous ``(height, width, 3)`` uint8 array) seen from
@@ -122,19 +149,44 @@ impl PySceneRenderer {
     ) -> PyResult<()> {
         let (w, h) = self.raster.size();
         if out.shape() != [h, w, 3] {
-            return Err(Error::Config(format!("out must be a ({h}, {w}, 3) uint8 array; got shape {:?}", out.shape())).into());
+            return Err(Error::Config(format!(
+                "out must be a ({h}, {w}, 3) uint8 array; got shape {:?}",
+                out.shape()
+            ))
+            .into());
         }
         if !(fov_y_deg.is_finite() && fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return Err(Error::Config(format!("fov_y_deg = {fov_y_deg} must be a number above 0 and below 180")).into());
+            return Err(Error::Config(format!(
+                "fov_y_deg = {fov_y_deg} must be a number above 0 and below 180"
+            ))
+            .into());
         }
-        let camera = Camera { eye: vec3(&eye, "eye")?, target: vec3(&look_at, "look_at")?, fov_y_deg };
+        let camera = Camera {
+            eye: vec3(&eye, "eye")?,
+            target: vec3(&look_at, "look_at")?,
+            fov_y_deg,
+        };
         if camera.eye == camera.target {
             return Err(Error::Config("eye and look_at must differ".into()).into());
         }
-        let (position, euler, target) = (vec3(&position, "position")?, vec3(&euler, "euler")?, vec3(&target, "target")?);
-        let all = camera.eye.iter().chain(&camera.target).chain(&position).chain(&euler).chain(&target).chain(std::iter::once(&arm));
+        let (position, euler, target) = (
+            vec3(&position, "position")?,
+            vec3(&euler, "euler")?,
+            vec3(&target, "target")?,
+        );
+        let all = camera
+            .eye
+            .iter()
+            .chain(&camera.target)
+            .chain(&position)
+            .chain(&euler)
+            .chain(&target)
+            .chain(std::iter::once(&arm));
         if !all.into_iter().all(|v| v.is_finite()) {
-            return Err(Error::Config("the camera, position, euler, target and arm must be finite".into()).into());
+            return Err(Error::Config(
+                "the camera, position, euler, target and arm must be finite".into(),
+            )
+            .into());
         }
         points(&trail, "trail", &mut self.trail)?;
         points(&rays, "rays", &mut self.rays)?;
@@ -144,12 +196,32 @@ impl PySceneRenderer {
             if v.ncols() != 6 {
                 return Err(Error::Config(format!("segments must be a (K, 6) array of x0, y0, z0, x1, y1, z1 in m; got shape {:?}", v.shape())).into());
             }
-            self.segments.extend(v.rows().into_iter().map(|r| ([r[0], r[1], r[2]], [r[3], r[4], r[5]])));
+            self.segments.extend(
+                v.rows()
+                    .into_iter()
+                    .map(|r| ([r[0], r[1], r[2]], [r[3], r[4], r[5]])),
+            );
         }
-        let buf = out.as_slice_mut().map_err(|_| Error::Config("out must be C-contiguous".into()))?;
-        let (scene, raster, trail, rays, segments) = (&self.scene, &mut self.raster, &self.trail, &self.rays, &self.segments);
+        let buf = out
+            .as_slice_mut()
+            .map_err(|_| Error::Config("out must be C-contiguous".into()))?;
+        let (scene, raster, trail, rays, segments) = (
+            &self.scene,
+            &mut self.raster,
+            &self.trail,
+            &self.rays,
+            &self.segments,
+        );
         py.detach(|| {
-            let f = FrameInput { position, euler, arm_m: arm, trail, target, rays, segments };
+            let f = FrameInput {
+                position,
+                euler,
+                arm_m: arm,
+                trail,
+                target,
+                rays,
+                segments,
+            };
             raster.draw(scene, &camera, &f, buf);
         });
         Ok(())

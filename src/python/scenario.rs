@@ -29,9 +29,13 @@ pub struct PyScenario {
 /// A seed from Python: a non-negative int below 2^64.
 pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
     let s: i128 = v.extract().map_err(|_| {
-        PyErr::from(Error::Config(format!("{what} must be an int in [0, 2**64), got {}", v.repr().map(|r| r.to_string()).unwrap_or_default())))
+        PyErr::from(Error::Config(format!(
+            "{what} must be an int in [0, 2**64), got {}",
+            v.repr().map(|r| r.to_string()).unwrap_or_default()
+        )))
     })?;
-    u64::try_from(s).map_err(|_| Error::Config(format!("{what} = {s} must be in [0, 2**64)")).into())
+    u64::try_from(s)
+        .map_err(|_| Error::Config(format!("{what} = {s} must be in [0, 2**64)")).into())
 }
 
 /// The GeoJSON text of a path (str naming an existing file, or os.PathLike), JSON text, or a
@@ -41,20 +45,38 @@ fn geojson_text(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<String> {
     let read = |p: String| -> PyResult<String> {
         let len = std::fs::metadata(&p).map_err(|e| io(&p, e))?.len();
         if len > crate::world::MAX_GEOJSON_BYTES as u64 {
-            return Err(Error::Scenario(format!("{p:?} has {len} bytes; at most {} are allowed", crate::world::MAX_GEOJSON_BYTES)).into());
+            return Err(Error::Scenario(format!(
+                "{p:?} has {len} bytes; at most {} are allowed",
+                crate::world::MAX_GEOJSON_BYTES
+            ))
+            .into());
         }
         Ok(std::fs::read_to_string(&p).map_err(|e| io(&p, e))?)
     };
     if source.is_instance_of::<PyString>() {
         let s: String = source.extract()?;
-        return if s.trim_start().starts_with('{') { Ok(s) } else { read(s) };
+        return if s.trim_start().starts_with('{') {
+            Ok(s)
+        } else {
+            read(s)
+        };
     }
     if source.is_instance_of::<PyDict>() || source.hasattr("keys")? {
-        return Ok(py.import("json")?.getattr("dumps")?.call1((source,))?.extract()?);
+        return Ok(py
+            .import("json")?
+            .getattr("dumps")?
+            .call1((source,))?
+            .extract()?);
     }
-    let path = py.import("os")?.getattr("fspath")?.call1((source,)).map_err(|_| {
-        Error::Scenario("from_geojson takes a path (str or os.PathLike), GeoJSON text or a mapping".into())
-    })?;
+    let path = py
+        .import("os")?
+        .getattr("fspath")?
+        .call1((source,))
+        .map_err(|_| {
+            Error::Scenario(
+                "from_geojson takes a path (str or os.PathLike), GeoJSON text or a mapping".into(),
+            )
+        })?;
     read(path.extract()?)
 }
 
@@ -77,7 +99,9 @@ impl PyScenario {
     ) -> PyResult<Self> {
         let name = name.unwrap_or_else(|| "custom".to_string());
         // refuse a huge list before converting (and allocating for) any of it
-        let n = buildings.len().map_err(|_| Error::Scenario("buildings must be a sequence of (x0, y0, x1, y1, height)".into()))?;
+        let n = buildings.len().map_err(|_| {
+            Error::Scenario("buildings must be a sequence of (x0, y0, x1, y1, height)".into())
+        })?;
         if n > crate::world::scenario::MAX_BUILDINGS {
             return Err(Error::Scenario(format!(
                 "{n} buildings: at most {} are allowed",
@@ -99,9 +123,13 @@ impl PyScenario {
                         .into());
                     }
                 }
-                let fp: Vec<[f64; 2]> = get("footprint").and_then(|f| f.extract().ok()).ok_or_else(|| {
-                    Error::Scenario(format!("buildings[{k}][\"footprint\"] must be a sequence of [x, y] numbers"))
-                })?;
+                let fp: Vec<[f64; 2]> = get("footprint")
+                    .and_then(|f| f.extract().ok())
+                    .ok_or_else(|| {
+                        Error::Scenario(format!(
+                            "buildings[{k}][\"footprint\"] must be a sequence of [x, y] numbers"
+                        ))
+                    })?;
                 if fp.len() > crate::world::MAX_FOOTPRINT_VERTICES + 1 {
                     return Err(Error::Scenario(format!(
                         "building[{k}].footprint has {} vertices; at most {} are allowed",
@@ -110,12 +138,16 @@ impl PyScenario {
                     ))
                     .into());
                 }
-                let h: f64 = get("height").and_then(|f| f.extract().ok()).ok_or_else(|| {
-                    Error::Scenario(format!("buildings[{k}][\"height\"] must be a number (m)"))
-                })?;
+                let h: f64 = get("height")
+                    .and_then(|f| f.extract().ok())
+                    .ok_or_else(|| {
+                        Error::Scenario(format!("buildings[{k}][\"height\"] must be a number (m)"))
+                    })?;
                 let base: f64 = match get("base") {
                     None => 0.0,
-                    Some(v) => v.extract().map_err(|_| Error::Scenario(format!("buildings[{k}][\"base\"] must be a number (m)")))?,
+                    Some(v) => v.extract().map_err(|_| {
+                        Error::Scenario(format!("buildings[{k}][\"base\"] must be a number (m)"))
+                    })?,
                 };
                 bs.push(Building::prism(&fp, base, h));
                 continue;
@@ -134,7 +166,10 @@ impl PyScenario {
             }
             bs.push(Building::new(b[0], b[1], b[2], b[3], b[4]));
         }
-        let bounds = Bounds { min: [bounds[0], bounds[1], bounds[2]], max: [bounds[3], bounds[4], bounds[5]] };
+        let bounds = Bounds {
+            min: [bounds[0], bounds[1], bounds[2]],
+            max: [bounds[3], bounds[4], bounds[5]],
+        };
         let s = Scenario::new(name, bounds, start, target, cruise_altitude, bs)?;
         Ok(PyScenario { inner: Arc::new(s) })
     }
@@ -142,7 +177,9 @@ impl PyScenario {
     /// A built-in scenario of the paper city: ``"case1"`` or ``"case2"``.
     #[staticmethod]
     fn builtin(name: &str) -> PyResult<Self> {
-        Ok(PyScenario { inner: Arc::new(Scenario::builtin(name)?) })
+        Ok(PyScenario {
+            inner: Arc::new(Scenario::builtin(name)?),
+        })
     }
 
     /// The names ``builtin`` accepts.
@@ -158,19 +195,23 @@ impl PyScenario {
         let text: String = if source.is_instance_of::<PyString>() {
             let s: String = source.extract()?;
             let looks_like_path = !s.contains('\n') && !s.contains('=');
-            if looks_like_path {
-                read_file(&s)?
-            } else {
-                s
-            }
+            if looks_like_path { read_file(&s)? } else { s }
         } else {
-            let path = py.import("os")?.getattr("fspath")?.call1((source,)).map_err(|_| {
-                Error::Toml("from_toml takes TOML text (str) or a path (str or os.PathLike)".into())
-            })?;
+            let path = py
+                .import("os")?
+                .getattr("fspath")?
+                .call1((source,))
+                .map_err(|_| {
+                    Error::Toml(
+                        "from_toml takes TOML text (str) or a path (str or os.PathLike)".into(),
+                    )
+                })?;
             let p: String = path.extract()?;
             read_file(&p)?
         };
-        Ok(PyScenario { inner: Arc::new(Scenario::from_toml(&text)?) })
+        Ok(PyScenario {
+            inner: Arc::new(Scenario::from_toml(&text)?),
+        })
     }
 
     /// A seeded procedural city whose target is reachable (checked with the exact planner).
@@ -236,7 +277,9 @@ impl PyScenario {
     /// start at the cruise altitude; the name gets ``@reversed``. Raises ``ScenarioError`` when
     /// the new start is inside a building or outside the bounds.
     fn reversed(&self) -> PyResult<Self> {
-        Ok(PyScenario { inner: Arc::new(self.inner.reversed()?) })
+        Ok(PyScenario {
+            inner: Arc::new(self.inner.reversed()?),
+        })
     }
 
     /// The scenario as TOML text; ``Scenario.from_toml(s.to_toml()) == s``.
@@ -253,8 +296,12 @@ impl PyScenario {
     /// bounding box of a polygon footprint (``footprints`` has the polygons).
     #[getter]
     fn buildings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> =
-            self.inner.buildings.iter().flat_map(|b| [b.x0, b.y0, b.x1, b.y1, b.height_m]).collect();
+        let flat: Vec<f64> = self
+            .inner
+            .buildings
+            .iter()
+            .flat_map(|b| [b.x0, b.y0, b.x1, b.y1, b.height_m])
+            .collect();
         Ok(PyArray1::from_vec(py, flat).reshape([self.inner.buildings.len(), 5])?)
     }
 
@@ -282,7 +329,14 @@ impl PyScenario {
     /// Whether each building is a polygon prism (else a box), as an (N,) bool array.
     #[getter]
     fn is_polygon<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_vec(py, self.inner.buildings.iter().map(|b| b.polygon.is_some()).collect())
+        PyArray1::from_vec(
+            py,
+            self.inner
+                .buildings
+                .iter()
+                .map(|b| b.polygon.is_some())
+                .collect(),
+        )
     }
 
     /// A scenario from a GeoJSON FeatureCollection of Polygon / MultiPolygon buildings
@@ -314,8 +368,23 @@ impl PyScenario {
         name: &str,
     ) -> PyResult<Self> {
         let text = geojson_text(py, source)?;
-        let opts = GeoJsonOptions { lonlat, origin, height_property: height_property.to_string(), default_height_m: default_height, skip_invalid };
-        let site = SiteOptions { name: name.to_string(), margin_m: margin, ceiling_m: ceiling, cruise_altitude_m: cruise_altitude, start, target, seed, ..Default::default() };
+        let opts = GeoJsonOptions {
+            lonlat,
+            origin,
+            height_property: height_property.to_string(),
+            default_height_m: default_height,
+            skip_invalid,
+        };
+        let site = SiteOptions {
+            name: name.to_string(),
+            margin_m: margin,
+            ceiling_m: ceiling,
+            cruise_altitude_m: cruise_altitude,
+            start,
+            target,
+            seed,
+            ..Default::default()
+        };
         let s = py.detach(|| -> crate::error::Result<Scenario> {
             let (b, _) = crate::world::buildings_from_geojson(&text, &opts)?;
             crate::world::site_scenario(b, &site)
@@ -355,7 +424,10 @@ impl PyScenario {
     #[getter]
     fn bounds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let b = &self.inner.bounds;
-        PyArray1::from_slice(py, &[b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]])
+        PyArray1::from_slice(
+            py,
+            &[b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]],
+        )
     }
 
     #[getter]
@@ -377,7 +449,11 @@ impl PyScenario {
 
     /// The exact shortest path under the clearance as an (M, 2) array from start to target.
     #[pyo3(signature = (clearance = 2.0))]
-    fn optimal_path<'py>(&self, py: Python<'py>, clearance: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn optimal_path<'py>(
+        &self,
+        py: Python<'py>,
+        clearance: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let sp = scenario_shortest_path(&self.inner, clearance)?;
         let n = sp.waypoints.len();
         let flat: Vec<f64> = sp.waypoints.into_iter().flatten().collect();
@@ -387,14 +463,29 @@ impl PyScenario {
     /// Distance from each point of ``points`` ((N, 3) float, m) to the nearest building's
     /// surface, m (0 inside; infinite with no buildings): the clearance of a flown path, its
     /// drone's ball touching a building where this falls to 0.35 m.
-    fn clearance<'py>(&self, py: Python<'py>, points: numpy::PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn clearance<'py>(
+        &self,
+        py: Python<'py>,
+        points: numpy::PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let a = points.as_array();
         if a.ncols() != 3 {
-            return Err(Error::Config(format!("points must have shape (N, 3), got {:?}", a.shape())).into());
+            return Err(Error::Config(format!(
+                "points must have shape (N, 3), got {:?}",
+                a.shape()
+            ))
+            .into());
         }
         let b = &self.inner.buildings;
         let out: Vec<f64> = py.detach(|| {
-            a.rows().into_iter().map(|r| b.iter().map(|k| k.distance3([r[0], r[1], r[2]])).fold(f64::INFINITY, f64::min)).collect()
+            a.rows()
+                .into_iter()
+                .map(|r| {
+                    b.iter()
+                        .map(|k| k.distance3([r[0], r[1], r[2]]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect()
         });
         Ok(PyArray1::from_vec(py, out))
     }
@@ -407,7 +498,12 @@ impl PyScenario {
         let s = &self.inner;
         format!(
             "Scenario(name={:?}, buildings={}, start={:?}, target={:?}, bounds=({:?}, {:?}))",
-            s.name, s.buildings.len(), s.start, s.target, s.bounds.min, s.bounds.max
+            s.name,
+            s.buildings.len(),
+            s.start,
+            s.target,
+            s.bounds.min,
+            s.bounds.max
         )
     }
 
@@ -419,7 +515,9 @@ impl PyScenario {
     }
 
     /// Pickles through the TOML text, which round-trips every float exactly.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let ctor = py.get_type::<PyScenario>().getattr("from_toml")?;
         let args = PyTuple::new(py, [slf.get().inner.to_toml()])?;

@@ -22,7 +22,12 @@ pub struct PyCoreVecEnv {
 }
 
 /// A new (rows, cols) array holding a copy of `data` (numpy owns the memory).
-fn array2<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+fn array2<'py>(
+    py: Python<'py>,
+    data: &[f32],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
     assert_eq!(data.len(), rows * cols);
     // SAFETY: the array is new, C-contiguous and uninitialised, and `data` fills all of it
     // before it is handed out.
@@ -35,7 +40,11 @@ fn array2<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyRes
 
 /// A new 1-D array of `f(row)` for each row, written straight into numpy's memory (no Vec and
 /// no base object, unlike `PyArray1::from_iter`).
-fn column<'py, T: Element + Copy>(py: Python<'py>, rows: &[Row], f: impl Fn(&Row) -> T) -> Bound<'py, PyArray1<T>> {
+fn column<'py, T: Element + Copy>(
+    py: Python<'py>,
+    rows: &[Row],
+    f: impl Fn(&Row) -> T,
+) -> Bound<'py, PyArray1<T>> {
     // SAFETY: the array is new, contiguous and uninitialised; every element is written before
     // it is handed out.
     unsafe {
@@ -51,26 +60,39 @@ fn column<'py, T: Element + Copy>(py: Python<'py>, rows: &[Row], f: impl Fn(&Row
 /// A thread count from Python: 0 (one per core) to 1024.
 fn threads_from(t: i64) -> PyResult<usize> {
     if !(0..=1024).contains(&t) {
-        return Err(Error::Config(format!("num_threads = {t} must be between 0 (one per core) and 1024")).into());
+        return Err(Error::Config(format!(
+            "num_threads = {t} must be between 0 (one per core) and 1024"
+        ))
+        .into());
     }
     Ok(t as usize)
 }
 
-type StepArrays<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
 
 impl PyCoreVecEnv {
     /// Checks and steps the batch (GIL released); nothing is stepped on an error.
     fn step_batch<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<()> {
         let (n, a) = (self.inner.num_envs(), self.inner.action_len());
         let shape_err = |shape: &[usize]| -> PyErr {
-            Error::Action(format!("expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped")).into()
+            Error::Action(format!(
+                "expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped"
+            ))
+            .into()
         };
         if let Ok(x) = actions.extract::<PyReadonlyArray2<'py, f32>>() {
             if x.is_c_contiguous() {
                 if x.shape() != [n, a] {
                     return Err(shape_err(x.shape()));
                 }
-                let slice = x.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+                let slice = x
+                    .as_slice()
+                    .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
                 let inner = &mut self.inner;
                 py.detach(|| inner.step(slice))?;
                 return Ok(());
@@ -82,22 +104,31 @@ impl PyCoreVecEnv {
         let conv = np
             .getattr(intern!(py, "asarray"))?
             .call1((actions, np.getattr(intern!(py, "float64"))?))
-            .map_err(|e| Error::Action(format!("cannot convert the actions to a float array: {e}")))?;
+            .map_err(|e| {
+                Error::Action(format!("cannot convert the actions to a float array: {e}"))
+            })?;
         let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
         if shape != [n, a] {
             return Err(shape_err(&shape));
         }
         let arr: PyReadonlyArray2<'py, f64> = conv.extract()?;
         self.scratch.clear();
-        self.scratch.extend(arr.as_array().iter().map(|&x| super::env::saturate_f32(x)));
+        self.scratch
+            .extend(arr.as_array().iter().map(|&x| super::env::saturate_f32(x)));
         let (inner, scratch) = (&mut self.inner, &self.scratch);
         py.detach(|| inner.step(scratch))?;
         Ok(())
     }
 
     /// `data` (the batch's images) as a new (N, 1, H, W) array.
-    fn images<'py>(&self, py: Python<'py>, data: &[u8]) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
-        let Some(c) = self.inner.envs()[0].config().depth_camera else { return Ok(None) };
+    fn images<'py>(
+        &self,
+        py: Python<'py>,
+        data: &[u8],
+    ) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+        let Some(c) = self.inner.envs()[0].config().depth_camera else {
+            return Ok(None);
+        };
         let n = self.inner.num_envs();
         assert_eq!(data.len(), n * c.height * c.width);
         // SAFETY: the array is new, C-contiguous and uninitialised, and `data` fills all of it
@@ -113,7 +144,12 @@ impl PyCoreVecEnv {
     fn step_arrays<'py>(&self, py: Python<'py>) -> PyResult<StepArrays<'py>> {
         let rows = self.inner.rows();
         Ok((
-            array2(py, self.inner.observations(), self.inner.num_envs(), self.inner.observation_len())?,
+            array2(
+                py,
+                self.inner.observations(),
+                self.inner.num_envs(),
+                self.inner.observation_len(),
+            )?,
             column(py, rows, |r| r.reward),
             column(py, rows, |r| r.terminated),
             column(py, rows, |r| r.truncated),
@@ -128,19 +164,40 @@ impl PyCoreVecEnv {
     /// ``num_threads`` (0: one per core); an unknown or invalid argument raises ``ConfigError``.
     #[new]
     #[pyo3(signature = (num_envs, *, autoreset = "next_step", num_threads = 0, **kwargs))]
-    fn new(py: Python<'_>, num_envs: i64, autoreset: &str, num_threads: i64, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        num_envs: i64,
+        autoreset: &str,
+        num_threads: i64,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let mode = match autoreset {
             "next_step" => Autoreset::NextStep,
             "same_step" => Autoreset::SameStep,
-            _ => return Err(Error::Config(format!("autoreset = {autoreset:?}; allowed: \"next_step\", \"same_step\"")).into()),
+            _ => {
+                return Err(Error::Config(format!(
+                    "autoreset = {autoreset:?}; allowed: \"next_step\", \"same_step\""
+                ))
+                .into());
+            }
         };
         if !(1..=crate::env::batch::MAX_ENVS as i64).contains(&num_envs) {
-            return Err(Error::Config(format!("num_envs = {num_envs} must be between 1 and {}", crate::env::batch::MAX_ENVS)).into());
+            return Err(Error::Config(format!(
+                "num_envs = {num_envs} must be between 1 and {}",
+                crate::env::batch::MAX_ENVS
+            ))
+            .into());
         }
         let num_threads = threads_from(num_threads)?;
         // a list of scenarios: env i takes scenario i % len (each parsed with the same arguments)
-        let list = match kwargs.map(|d| d.get_item("scenario")).transpose()?.flatten() {
-            Some(v) if v.cast::<PyList>().is_ok() || v.cast::<PyTuple>().is_ok() => Some(v.try_iter()?.collect::<PyResult<Vec<_>>>()?),
+        let list = match kwargs
+            .map(|d| d.get_item("scenario"))
+            .transpose()?
+            .flatten()
+        {
+            Some(v) if v.cast::<PyList>().is_ok() || v.cast::<PyTuple>().is_ok() => {
+                Some(v.try_iter()?.collect::<PyResult<Vec<_>>>()?)
+            }
             _ => None,
         };
         let (args, sources) = match list {
@@ -159,7 +216,8 @@ impl PyCoreVecEnv {
                 }
                 let kw = kwargs.expect("a scenario list came from the kwargs");
                 let city = kw.get_item("city")?.filter(|c| !c.is_none());
-                let is_random = |v: &Bound<'_, PyAny>| v.extract::<String>().is_ok_and(|s| s == "random");
+                let is_random =
+                    |v: &Bound<'_, PyAny>| v.extract::<String>().is_ok_and(|s| s == "random");
                 if city.is_some() && !items.iter().any(is_random) {
                     return Err(Error::Config("city needs a \"random\" entry in the scenario list; allowed otherwise: None".into()).into());
                 }
@@ -179,25 +237,45 @@ impl PyCoreVecEnv {
                 (first.expect("at least one scenario"), sources)
             }
         };
-        let inner = py.detach(|| VecEnv::with_sources(args.config, sources, num_envs as usize, num_threads, mode))?;
-        Ok(PyCoreVecEnv { inner, render_mode: args.render_mode, render_view: args.render_view, scratch: Vec::new() })
+        let inner = py.detach(|| {
+            VecEnv::with_sources(args.config, sources, num_envs as usize, num_threads, mode)
+        })?;
+        Ok(PyCoreVecEnv {
+            inner,
+            render_mode: args.render_mode,
+            render_view: args.render_view,
+            scratch: Vec::new(),
+        })
     }
 
     /// Resets every env (env i with seed + i); returns the (N, obs_len) observations.
     #[pyo3(signature = (seed = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let seed = match seed {
             Some(s) if !s.is_none() => Some(seed_from(s, "seed")?),
             _ => None,
         };
         let inner = &mut self.inner;
         py.detach(|| inner.reset(seed))?;
-        array2(py, self.inner.observations(), self.inner.num_envs(), self.inner.observation_len())
+        array2(
+            py,
+            self.inner.observations(),
+            self.inner.num_envs(),
+            self.inner.observation_len(),
+        )
     }
 
     /// Steps every env with its row of the (N, action_len) actions; returns
     /// ``(obs, rewards, terminated, truncated)``. Per-env details: ``infos()``.
-    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepArrays<'py>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<StepArrays<'py>> {
         self.step_batch(py, actions)?;
         self.step_arrays(py)
     }
@@ -210,24 +288,47 @@ impl PyCoreVecEnv {
         actions: &Bound<'py, PyAny>,
         mask: &Bound<'py, PyAny>,
         no_collision: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyDict>,
+    )> {
         self.step_batch(py, actions)?;
         let (obs, rewards, terminated, truncated) = self.step_arrays(py)?;
-        Ok((obs, rewards, terminated, truncated, self.vector_infos(py, mask, no_collision)?))
+        Ok((
+            obs,
+            rewards,
+            terminated,
+            truncated,
+            self.vector_infos(py, mask, no_collision)?,
+        ))
     }
 
     /// The infos of the last step as ``gymnasium.vector`` has them (``DroneBuildingsVectorEnv``'s):
     /// ``distance``, ``is_success``, ``path_length``, ``energy``, ``time`` and ``collision`` (an
     /// object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"``, or
     /// ``no_collision`` itself when nothing was hit), each with ``mask`` as its ``_key``.
-    fn vector_infos<'py>(&self, py: Python<'py>, mask: &Bound<'py, PyAny>, no_collision: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn vector_infos<'py>(
+        &self,
+        py: Python<'py>,
+        mask: &Bound<'py, PyAny>,
+        no_collision: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let rows = self.inner.rows();
         let d = PyDict::new(py);
         d.set_item(intern!(py, "distance"), column(py, rows, |r| r.distance_m))?;
         d.set_item(intern!(py, "_distance"), mask)?;
-        d.set_item(intern!(py, "is_success"), column(py, rows, |r| r.is_success))?;
+        d.set_item(
+            intern!(py, "is_success"),
+            column(py, rows, |r| r.is_success),
+        )?;
         d.set_item(intern!(py, "_is_success"), mask)?;
-        d.set_item(intern!(py, "path_length"), column(py, rows, |r| r.path_length_m))?;
+        d.set_item(
+            intern!(py, "path_length"),
+            column(py, rows, |r| r.path_length_m),
+        )?;
         d.set_item(intern!(py, "_path_length"), mask)?;
         d.set_item(intern!(py, "energy"), column(py, rows, |r| r.energy_j))?;
         d.set_item(intern!(py, "_energy"), mask)?;
@@ -261,13 +362,25 @@ impl PyCoreVecEnv {
         let rows = self.inner.rows();
         let d = PyDict::new(py);
         d.set_item(intern!(py, "distance"), column(py, rows, |r| r.distance_m))?;
-        d.set_item(intern!(py, "path_length"), column(py, rows, |r| r.path_length_m))?;
+        d.set_item(
+            intern!(py, "path_length"),
+            column(py, rows, |r| r.path_length_m),
+        )?;
         d.set_item(intern!(py, "energy"), column(py, rows, |r| r.energy_j))?;
         d.set_item(intern!(py, "time"), column(py, rows, |r| r.time_s))?;
-        d.set_item(intern!(py, "is_success"), column(py, rows, |r| r.is_success))?;
+        d.set_item(
+            intern!(py, "is_success"),
+            column(py, rows, |r| r.is_success),
+        )?;
         d.set_item(intern!(py, "was_reset"), column(py, rows, |r| r.was_reset))?;
-        d.set_item(intern!(py, "collision_kind"), column(py, rows, |r| r.collision_kind))?;
-        d.set_item(intern!(py, "collision_building"), column(py, rows, |r| r.collision_building))?;
+        d.set_item(
+            intern!(py, "collision_kind"),
+            column(py, rows, |r| r.collision_kind),
+        )?;
+        d.set_item(
+            intern!(py, "collision_building"),
+            column(py, rows, |r| r.collision_building),
+        )?;
         if self.inner.envs()[0].config().stall_s.is_some() {
             d.set_item(intern!(py, "stalled"), column(py, rows, |r| r.stalled))?;
         }
@@ -284,24 +397,37 @@ impl PyCoreVecEnv {
     /// The realism options in force in each env's current episode, a list of
     /// ``CoreEnv.realism``'s dicts (with ranges: each env's own draw at its last reset).
     fn realism<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.inner.envs().iter().map(|e| super::env::realism_dict(py, &e.realism())).collect()
+        self.inner
+            .envs()
+            .iter()
+            .map(|e| super::env::realism_dict(py, &e.realism()))
+            .collect()
     }
 
     /// ``(1, height, width)`` of each env's depth image, or ``None`` without a camera.
     #[getter]
     fn depth_shape(&self) -> Option<(usize, usize, usize)> {
-        self.inner.envs()[0].config().depth_camera.map(|c| (1, c.height, c.width))
+        self.inner.envs()[0]
+            .config()
+            .depth_camera
+            .map(|c| (1, c.height, c.width))
     }
 
     /// The depth images of the last step or reset, a new ``(N, 1, height, width)`` uint8 array
     /// copied from the batch's buffer; ``None`` without a camera.
-    fn depth_images<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+    fn depth_images<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
         self.images(py, self.inner.depth_images())
     }
 
     /// Same-step mode: the depth images of the episodes that just ended (as
     /// ``final_observations``); ``None`` without a camera.
-    fn final_depth_images<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+    fn final_depth_images<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
         self.images(py, self.inner.final_depth_images())
     }
 
@@ -314,7 +440,12 @@ impl PyCoreVecEnv {
 
     /// Same-step mode: the (N, obs_len) last observations of the episodes that just ended.
     fn final_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        array2(py, self.inner.final_observations(), self.inner.num_envs(), self.inner.observation_len())
+        array2(
+            py,
+            self.inner.final_observations(),
+            self.inner.num_envs(),
+            self.inner.observation_len(),
+        )
     }
 
     /// Sets ``start`` and / or ``target_distance`` for every env's later episodes, autoresets
@@ -338,7 +469,10 @@ impl PyCoreVecEnv {
     }
 
     /// ``(low, high)`` of one env's observation.
-    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+    fn observation_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
         let (lo, hi) = self.inner.envs()[0].config().observation_bounds();
         (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
     }
@@ -346,9 +480,14 @@ impl PyCoreVecEnv {
     /// The scenario of env ``index``'s current episode.
     fn scenario(&self, index: usize) -> PyResult<PyScenario> {
         let e = self.inner.envs().get(index).ok_or_else(|| {
-            PyErr::from(Error::Config(format!("index {index} out of range for {} envs", self.inner.num_envs())))
+            PyErr::from(Error::Config(format!(
+                "index {index} out of range for {} envs",
+                self.inner.num_envs()
+            )))
         })?;
-        Ok(PyScenario { inner: e.scenario().clone() })
+        Ok(PyScenario {
+            inner: e.scenario().clone(),
+        })
     }
 
     /// The batch as bytes: every env mid-episode and the last step's outputs
@@ -365,19 +504,33 @@ impl PyCoreVecEnv {
     #[pyo3(signature = (data, num_threads = None))]
     fn from_snapshot(py: Python<'_>, data: &[u8], num_threads: Option<i64>) -> PyResult<Self> {
         let threads = num_threads.map(threads_from).transpose()?;
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(data, threads))?, render_mode: None, render_view: crate::env::RENDER_VIEWS[0], scratch: Vec::new() })
+        Ok(PyCoreVecEnv {
+            inner: py.detach(|| VecEnv::from_snapshot(data, threads))?,
+            render_mode: None,
+            render_view: crate::env::RENDER_VIEWS[0],
+            scratch: Vec::new(),
+        })
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
-        let ctor = py.get_type::<PyCoreVecEnv>().getattr(intern!(py, "from_snapshot"))?;
+        let ctor = py
+            .get_type::<PyCoreVecEnv>()
+            .getattr(intern!(py, "from_snapshot"))?;
         let args = PyTuple::new(py, [slf.borrow().snapshot(py)])?;
         Ok((ctor, args))
     }
 
     fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
         let bytes = py.detach(|| self.inner.snapshot());
-        Ok(PyCoreVecEnv { inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))?, render_mode: self.render_mode, render_view: self.render_view, scratch: Vec::new() })
+        Ok(PyCoreVecEnv {
+            inner: py.detach(|| VecEnv::from_snapshot(&bytes, Some(self.inner.num_threads())))?,
+            render_mode: self.render_mode,
+            render_view: self.render_view,
+            scratch: Vec::new(),
+        })
     }
 
     #[getter]
@@ -433,7 +586,10 @@ impl PyCoreVecEnv {
     /// Env ``index``'s 12 states, as ``CoreEnv.state``.
     fn state<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let e = self.inner.envs().get(index).ok_or_else(|| {
-            PyErr::from(Error::Config(format!("index {index} out of range for {} envs", self.inner.num_envs())))
+            PyErr::from(Error::Config(format!(
+                "index {index} out of range for {} envs",
+                self.inner.num_envs()
+            )))
         })?;
         Ok(PyArray1::from_slice(py, &super::env::state_of(e)))
     }
@@ -446,12 +602,22 @@ impl PyCoreVecEnv {
 
     /// Steps the batch through a (T, N, action_len) float32 array drawn beforehand, GIL
     /// released; returns seconds (the bench's raw batched rate).
-    fn run_actions(&mut self, py: Python<'_>, actions: numpy::PyReadonlyArray3<'_, f32>) -> PyResult<f64> {
+    fn run_actions(
+        &mut self,
+        py: Python<'_>,
+        actions: numpy::PyReadonlyArray3<'_, f32>,
+    ) -> PyResult<f64> {
         let (n, a) = (self.inner.num_envs(), self.inner.action_len());
         if actions.shape()[1..] != [n, a] {
-            return Err(Error::Action(format!("actions must have shape (T, {n}, {a}), got {:?}", actions.shape())).into());
+            return Err(Error::Action(format!(
+                "actions must have shape (T, {n}, {a}), got {:?}",
+                actions.shape()
+            ))
+            .into());
         }
-        let s = actions.as_slice().map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let s = actions
+            .as_slice()
+            .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
         let inner = &mut self.inner;
         py.detach(|| -> crate::Result<f64> {
             let t0 = std::time::Instant::now();

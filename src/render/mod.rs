@@ -52,7 +52,11 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn norm(a: V3) -> V3 {
     let n = dot(a, a).sqrt();
@@ -81,14 +85,22 @@ const AMBIENT: f64 = 0.55;
 fn shade(c: [u8; 3], normal: V3) -> [u8; 3] {
     let l = norm(SUN);
     let k = AMBIENT + (1.0 - AMBIENT) * dot(norm(normal), l).max(0.0);
-    [(c[0] as f64 * k).round().min(255.0) as u8, (c[1] as f64 * k).round().min(255.0) as u8, (c[2] as f64 * k).round().min(255.0) as u8]
+    [
+        (c[0] as f64 * k).round().min(255.0) as u8,
+        (c[1] as f64 * k).round().min(255.0) as u8,
+        (c[2] as f64 * k).round().min(255.0) as u8,
+    ]
 }
 
 /// The colour of a building `height_m` tall among buildings up to `hmax` m, before shading:
 /// taller is darker and bluer, as in the top-down picture.
 pub fn building_color(height_m: f64, hmax: f64) -> [u8; 3] {
     let t = (height_m / hmax).clamp(0.0, 1.0);
-    [(BUILDING[0] as f64 * (1.0 - 0.3 * t)) as u8, (BUILDING[1] as f64 * (1.0 - 0.3 * t)) as u8, (BUILDING[2] as f64 * (1.0 - 0.15 * t)) as u8]
+    [
+        (BUILDING[0] as f64 * (1.0 - 0.3 * t)) as u8,
+        (BUILDING[1] as f64 * (1.0 - 0.3 * t)) as u8,
+        (BUILDING[2] as f64 * (1.0 - 0.15 * t)) as u8,
+    ]
 }
 
 /// A perspective camera: at `eye`, looking at `target`, z up, with a vertical field of view.
@@ -127,7 +139,15 @@ impl View {
         let right = norm(right);
         let up = cross(right, fwd);
         let f = (height as f64 / 2.0) / (c.fov_y_deg.to_radians() / 2.0).tan();
-        View { eye: c.eye, right, up, fwd, f, cx: width as f64 / 2.0, cy: height as f64 / 2.0 }
+        View {
+            eye: c.eye,
+            right,
+            up,
+            fwd,
+            f,
+            cx: width as f64 / 2.0,
+            cy: height as f64 / 2.0,
+        }
     }
 
     /// Camera coordinates (right, up, depth).
@@ -139,30 +159,64 @@ impl View {
     /// Screen (x, y, 1 / depth) of a point in camera coordinates in front of the near plane.
     fn project(&self, q: V3) -> [f64; 3] {
         let iz = 1.0 / q[2];
-        [self.cx + self.f * q[0] * iz, self.cy - self.f * q[1] * iz, iz]
+        [
+            self.cx + self.f * q[0] * iz,
+            self.cy - self.f * q[1] * iz,
+            iz,
+        ]
     }
 }
 
 /// The camera of a view: `"chase"` (behind and above the drone, along its heading) or
 /// `"orbit"` (round the scene's centre, one turn per 60 s of episode time). `None` for another
 /// name (`"top"` is the top-down picture drawn in Python).
-pub fn view_camera(view: &str, scenario: &Scenario, position: V3, yaw: f64, time_s: f64) -> Option<Camera> {
+pub fn view_camera(
+    view: &str,
+    scenario: &Scenario,
+    position: V3,
+    yaw: f64,
+    time_s: f64,
+) -> Option<Camera> {
     match view {
         "chase" => {
             let (s, c) = yaw.sin_cos();
             let (back, up, ahead) = (CHASE_BACK_M, CHASE_UP_M, 5.0);
-            let eye = [position[0] - back * c, position[1] - back * s, position[2] + up];
-            let target = [position[0] + ahead * c, position[1] + ahead * s, position[2]];
-            Some(Camera { eye, target, fov_y_deg: 60.0 })
+            let eye = [
+                position[0] - back * c,
+                position[1] - back * s,
+                position[2] + up,
+            ];
+            let target = [
+                position[0] + ahead * c,
+                position[1] + ahead * s,
+                position[2],
+            ];
+            Some(Camera {
+                eye,
+                target,
+                fov_y_deg: 60.0,
+            })
         }
         "orbit" => {
             let b = &scenario.bounds;
-            let centre = [(b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0, 0.0];
+            let centre = [
+                (b.min[0] + b.max[0]) / 2.0,
+                (b.min[1] + b.max[1]) / 2.0,
+                0.0,
+            ];
             let span = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]).max(10.0);
             let r = 0.75 * span;
             let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::TAU * time_s / 60.0;
-            let eye = [centre[0] + r * a.cos(), centre[1] + r * a.sin(), 0.45 * span];
-            Some(Camera { eye, target: centre, fov_y_deg: 50.0 })
+            let eye = [
+                centre[0] + r * a.cos(),
+                centre[1] + r * a.sin(),
+                0.45 * span,
+            ];
+            Some(Camera {
+                eye,
+                target: centre,
+                fov_y_deg: 50.0,
+            })
         }
         _ => None,
     }
@@ -190,7 +244,11 @@ impl Scene {
     /// The buildings (walls and roofs, a floor under a raised base), the ground and its grid.
     pub fn new(s: &Scenario) -> Scene {
         let mut tris = Vec::new();
-        let hmax = s.buildings.iter().map(|b| b.height_m).fold(1.0_f64, f64::max);
+        let hmax = s
+            .buildings
+            .iter()
+            .map(|b| b.height_m)
+            .fold(1.0_f64, f64::max);
         for b in &s.buildings {
             let v = b.vertices();
             let base = building_color(b.height_m, hmax);
@@ -201,17 +259,42 @@ impl Scene {
                 // anticlockwise footprint: the outward normal is (dy, -dx)
                 let normal = norm([c[1] - a[1], a[0] - c[0], 0.0]);
                 let col = shade(base, normal);
-                let (p0, p1, p2, p3) = ([a[0], a[1], z0], [c[0], c[1], z0], [c[0], c[1], z1], [a[0], a[1], z1]);
-                tris.push(Tri { v: [p0, p1, p2], normal, color: col, cull: true });
-                tris.push(Tri { v: [p0, p2, p3], normal, color: col, cull: true });
+                let (p0, p1, p2, p3) = (
+                    [a[0], a[1], z0],
+                    [c[0], c[1], z0],
+                    [c[0], c[1], z1],
+                    [a[0], a[1], z1],
+                );
+                tris.push(Tri {
+                    v: [p0, p1, p2],
+                    normal,
+                    color: col,
+                    cull: true,
+                });
+                tris.push(Tri {
+                    v: [p0, p2, p3],
+                    normal,
+                    color: col,
+                    cull: true,
+                });
             }
             let roof = shade(base, [0.0, 0.0, 1.0]);
             let floor = shade(base, [0.0, 0.0, -1.0]);
             for [i, j, k] in triangulate(&v) {
                 let (a, bb, c) = (v[i], v[j], v[k]);
-                tris.push(Tri { v: [[a[0], a[1], z1], [bb[0], bb[1], z1], [c[0], c[1], z1]], normal: [0.0, 0.0, 1.0], color: roof, cull: true });
+                tris.push(Tri {
+                    v: [[a[0], a[1], z1], [bb[0], bb[1], z1], [c[0], c[1], z1]],
+                    normal: [0.0, 0.0, 1.0],
+                    color: roof,
+                    cull: true,
+                });
                 if z0 > 0.0 {
-                    tris.push(Tri { v: [[a[0], a[1], z0], [c[0], c[1], z0], [bb[0], bb[1], z0]], normal: [0.0, 0.0, -1.0], color: floor, cull: true });
+                    tris.push(Tri {
+                        v: [[a[0], a[1], z0], [c[0], c[1], z0], [bb[0], bb[1], z0]],
+                        normal: [0.0, 0.0, -1.0],
+                        color: floor,
+                        cull: true,
+                    });
                 }
             }
         }
@@ -223,13 +306,26 @@ impl Scene {
         let up = [0.0, 0.0, 1.0];
         // the ground keeps its own colour
         let g = GROUND;
-        tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy0, 0.0], [gx1, gy1, 0.0]], normal: up, color: g, cull: true });
-        tris.push(Tri { v: [[gx0, gy0, 0.0], [gx1, gy1, 0.0], [gx0, gy1, 0.0]], normal: up, color: g, cull: true });
+        tris.push(Tri {
+            v: [[gx0, gy0, 0.0], [gx1, gy0, 0.0], [gx1, gy1, 0.0]],
+            normal: up,
+            color: g,
+            cull: true,
+        });
+        tris.push(Tri {
+            v: [[gx0, gy0, 0.0], [gx1, gy1, 0.0], [gx0, gy1, 0.0]],
+            normal: up,
+            color: g,
+            cull: true,
+        });
         let mut lines = Vec::new();
         let g = grid_spacing(span);
         let (x0, x1) = ((b.min[0] / g).floor() * g, (b.max[0] / g).ceil() * g);
         let (y0, y1) = ((b.min[1] / g).floor() * g, (b.max[1] / g).ceil() * g);
-        let (nx, ny) = (((x1 - x0) / g).round() as usize, ((y1 - y0) / g).round() as usize);
+        let (nx, ny) = (
+            ((x1 - x0) / g).round() as usize,
+            ((y1 - y0) / g).round() as usize,
+        );
         for i in 0..=nx {
             let x = x0 + i as f64 * g;
             lines.push(([x, y0, 0.0], [x, y1, 0.0], GRID));
@@ -238,7 +334,11 @@ impl Scene {
             let y = y0 + j as f64 * g;
             lines.push(([x0, y, 0.0], [x1, y, 0.0], GRID));
         }
-        Scene { tris, lines, start: s.start }
+        Scene {
+            tris,
+            lines,
+            start: s.start,
+        }
     }
 
     /// Number of static triangles.
@@ -286,7 +386,12 @@ pub struct Rasterizer {
 
 impl Rasterizer {
     pub fn new(width: usize, height: usize) -> Rasterizer {
-        Rasterizer { width, height, zbuf: vec![0.0; width * height], dynamic: Vec::new() }
+        Rasterizer {
+            width,
+            height,
+            zbuf: vec![0.0; width * height],
+            dynamic: Vec::new(),
+        }
     }
 
     pub fn size(&self) -> (usize, usize) {
@@ -296,7 +401,11 @@ impl Rasterizer {
     /// Draws the scene and the frame's moving parts seen by `camera` into `out`
     /// (`height * width * 3` bytes).
     pub fn draw(&mut self, scene: &Scene, camera: &Camera, frame: &FrameInput<'_>, out: &mut [u8]) {
-        assert_eq!(out.len(), self.width * self.height * 3, "the picture's buffer is height x width x 3");
+        assert_eq!(
+            out.len(),
+            self.width * self.height * 3,
+            "the picture's buffer is height x width x 3"
+        );
         let view = View::new(camera, self.width, self.height);
         self.clear(out);
         for t in &scene.tris {
@@ -306,7 +415,14 @@ impl Rasterizer {
             self.line(&view, a, b, c, out, 2e-3);
         }
         // the start: a small green post
-        self.line(&view, [scene.start[0], scene.start[1], 0.0], [scene.start[0], scene.start[1], 1.0], START, out, 1e-4);
+        self.line(
+            &view,
+            [scene.start[0], scene.start[1], 0.0],
+            [scene.start[0], scene.start[1], 1.0],
+            START,
+            out,
+            1e-4,
+        );
         // the drone, drawn larger when far so that it stays visible (at least ~20 px across)
         let dist = dot(sub(frame.position, view.eye), view.fwd).max(NEAR_M);
         let k = (dist * 20.0 / view.f / (2.0 * frame.arm_m.max(0.05))).max(1.0);
@@ -345,7 +461,9 @@ impl Rasterizer {
         let h = self.height.max(1);
         for (j, row) in out.chunks_exact_mut(self.width * 3).enumerate() {
             let t = j as f64 / h as f64;
-            let c = [0, 1, 2].map(|i| (SKY_TOP[i] as f64 + (SKY_HORIZON[i] as f64 - SKY_TOP[i] as f64) * t).round() as u8);
+            let c = [0, 1, 2].map(|i| {
+                (SKY_TOP[i] as f64 + (SKY_HORIZON[i] as f64 - SKY_TOP[i] as f64) * t).round() as u8
+            });
             for px in row.chunks_exact_mut(3) {
                 px.copy_from_slice(&c);
             }
@@ -353,7 +471,12 @@ impl Rasterizer {
     }
 
     fn octahedron(&mut self, view: &View, c: V3, r: f64, out: &mut [u8]) {
-        let p = [add(c, [r, 0.0, 0.0]), add(c, [0.0, r, 0.0]), add(c, [-r, 0.0, 0.0]), add(c, [0.0, -r, 0.0])];
+        let p = [
+            add(c, [r, 0.0, 0.0]),
+            add(c, [0.0, r, 0.0]),
+            add(c, [-r, 0.0, 0.0]),
+            add(c, [0.0, -r, 0.0]),
+        ];
         for i in 0..4 {
             for z in [r, -r] {
                 let apex = add(c, [0.0, 0.0, z]);
@@ -362,7 +485,12 @@ impl Rasterizer {
                 if dot(normal, sub(a, c)) < 0.0 {
                     normal = scale(normal, -1.0);
                 }
-                let t = Tri { v: [a, b, apex], normal, color: shade(TARGET, normal), cull: true };
+                let t = Tri {
+                    v: [a, b, apex],
+                    normal,
+                    color: shade(TARGET, normal),
+                    cull: true,
+                };
                 self.triangle(view, &t, out);
             }
         }
@@ -373,14 +501,22 @@ impl Rasterizer {
         self.dynamic.clear();
         let r = rotation(f.euler);
         let l = f.arm_m * k;
-        let to_world = |b: V3| add(f.position, add(add(scale(r[0], b[0]), scale(r[1], b[1])), scale(r[2], b[2])));
+        let to_world = |b: V3| {
+            add(
+                f.position,
+                add(add(scale(r[0], b[0]), scale(r[1], b[1])), scale(r[2], b[2])),
+            )
+        };
         let cuboid = |c: V3, h: V3, color: [u8; 3], out: &mut Vec<Tri>| {
             // the six faces of a box of half sizes h about c (body frame)
             for axis in 0..3 {
                 for sgn in [-1.0, 1.0] {
                     let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
                     let mut q = [[0.0; 3]; 4];
-                    for (n, (su, sv)) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].into_iter().enumerate() {
+                    for (n, (su, sv)) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                        .into_iter()
+                        .enumerate()
+                    {
                         let mut p = c;
                         p[axis] += sgn * h[axis];
                         p[u] += su * h[u];
@@ -389,10 +525,23 @@ impl Rasterizer {
                     }
                     let mut nb = [0.0; 3];
                     nb[axis] = sgn;
-                    let normal = add(add(scale(r[0], nb[0]), scale(r[1], nb[1])), scale(r[2], nb[2]));
+                    let normal = add(
+                        add(scale(r[0], nb[0]), scale(r[1], nb[1])),
+                        scale(r[2], nb[2]),
+                    );
                     let col = shade(color, normal);
-                    out.push(Tri { v: [q[0], q[1], q[2]], normal, color: col, cull: true });
-                    out.push(Tri { v: [q[0], q[2], q[3]], normal, color: col, cull: true });
+                    out.push(Tri {
+                        v: [q[0], q[1], q[2]],
+                        normal,
+                        color: col,
+                        cull: true,
+                    });
+                    out.push(Tri {
+                        v: [q[0], q[2], q[3]],
+                        normal,
+                        color: col,
+                        cull: true,
+                    });
                 }
             }
         };
@@ -400,8 +549,18 @@ impl Rasterizer {
         let (a, t) = (0.08 * l, 0.06 * l);
         cuboid([0.0; 3], [0.25 * l, 0.25 * l, 0.12 * l], DRONE, &mut tris);
         // the front arm (+x) red, the others blue
-        cuboid([l / 2.0, 0.0, 0.0], [l / 2.0, a / 2.0, t / 2.0], DRONE_FRONT, &mut tris);
-        cuboid([-l / 2.0, 0.0, 0.0], [l / 2.0, a / 2.0, t / 2.0], DRONE, &mut tris);
+        cuboid(
+            [l / 2.0, 0.0, 0.0],
+            [l / 2.0, a / 2.0, t / 2.0],
+            DRONE_FRONT,
+            &mut tris,
+        );
+        cuboid(
+            [-l / 2.0, 0.0, 0.0],
+            [l / 2.0, a / 2.0, t / 2.0],
+            DRONE,
+            &mut tris,
+        );
         cuboid([0.0, 0.0, 0.0], [a / 2.0, l, t / 2.0], DRONE, &mut tris);
         // rotors: flat octagons at the arm ends
         let rr = 0.45 * l;
@@ -413,7 +572,12 @@ impl Rasterizer {
                 let a1 = std::f64::consts::TAU * (i + 1) as f64 / 8.0;
                 let p0 = to_world([c[0] + rr * a0.cos(), c[1] + rr * a0.sin(), t]);
                 let p1 = to_world([c[0] + rr * a1.cos(), c[1] + rr * a1.sin(), t]);
-                tris.push(Tri { v: [centre, p0, p1], normal: up, color: shade(ROTOR, up), cull: false });
+                tris.push(Tri {
+                    v: [centre, p0, p1],
+                    normal: up,
+                    color: shade(ROTOR, up),
+                    cull: false,
+                });
             }
         }
         self.dynamic = tris;
@@ -519,7 +683,12 @@ impl Rasterizer {
         // clip the screen segment to the picture (Liang-Barsky), keeping 1 / depth linear
         let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
         let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
-        for (p, q) in [(-dx, pa[0]), (dx, w - 1e-6 - pa[0]), (-dy, pa[1]), (dy, h - 1e-6 - pa[1])] {
+        for (p, q) in [
+            (-dx, pa[0]),
+            (dx, w - 1e-6 - pa[0]),
+            (-dy, pa[1]),
+            (dy, h - 1e-6 - pa[1]),
+        ] {
             if p == 0.0 {
                 if q < 0.0 {
                     return;
@@ -539,23 +708,44 @@ impl Rasterizer {
         // Xiaolin Wu's line between the clipped ends, pixel centres at integers: each step along
         // the major axis covers the two pixels nearest the line, with covers summing to one,
         // each blended in where the line is nearer than the z-buffer
-        let e0 = [pa[0] + dx * t0 - 0.5, pa[1] + dy * t0 - 0.5, pa[2] + (pb[2] - pa[2]) * t0];
-        let e1 = [pa[0] + dx * t1 - 0.5, pa[1] + dy * t1 - 0.5, pa[2] + (pb[2] - pa[2]) * t1];
+        let e0 = [
+            pa[0] + dx * t0 - 0.5,
+            pa[1] + dy * t0 - 0.5,
+            pa[2] + (pb[2] - pa[2]) * t0,
+        ];
+        let e1 = [
+            pa[0] + dx * t1 - 0.5,
+            pa[1] + dy * t1 - 0.5,
+            pa[2] + (pb[2] - pa[2]) * t1,
+        ];
         let steep = dy.abs() > dx.abs();
         let (maj, min) = if steep { (1, 0) } else { (0, 1) };
-        let (s0, s1) = if e0[maj] <= e1[maj] { (e0, e1) } else { (e1, e0) };
+        let (s0, s1) = if e0[maj] <= e1[maj] {
+            (e0, e1)
+        } else {
+            (e1, e0)
+        };
         let span = s1[maj] - s0[maj];
         let k = (1.0 + bias) as f32;
         let (m0, m1) = (s0[maj].round() as i64, s1[maj].round() as i64);
         for m in m0..=m1 {
-            let t = if span > 0.0 { ((m as f64 - s0[maj]) / span).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if span > 0.0 {
+                ((m as f64 - s0[maj]) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let q = s0[min] + (s1[min] - s0[min]) * t;
             let iz = (s0[2] + (s1[2] - s0[2]) * t) as f32;
             let lo = q.floor();
             let f = q - lo;
             for (n, cover) in [(lo as i64, 1.0 - f), (lo as i64 + 1, f)] {
                 let (x, y) = if steep { (n, m) } else { (m, n) };
-                if cover <= 0.0 || x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+                if cover <= 0.0
+                    || x < 0
+                    || y < 0
+                    || x as usize >= self.width
+                    || y as usize >= self.height
+                {
                     continue;
                 }
                 let i = y as usize * self.width + x as usize;
@@ -577,8 +767,19 @@ mod tests {
     use crate::world::{Bounds, Building};
 
     fn one_box() -> Scenario {
-        let b = Bounds { min: [0.0, 0.0, 0.0], max: [40.0, 40.0, 20.0] };
-        Scenario::new("box", b, [2.0, 2.0, 0.0], [38.0, 38.0, 5.0], 5.0, vec![Building::new(15.0, 15.0, 25.0, 25.0, 10.0)]).unwrap()
+        let b = Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [40.0, 40.0, 20.0],
+        };
+        Scenario::new(
+            "box",
+            b,
+            [2.0, 2.0, 0.0],
+            [38.0, 38.0, 5.0],
+            5.0,
+            vec![Building::new(15.0, 15.0, 25.0, 25.0, 10.0)],
+        )
+        .unwrap()
     }
 
     #[test]
@@ -588,10 +789,28 @@ mod tests {
         let (w, h) = (160, 120);
         let mut r = Rasterizer::new(w, h);
         let mut out = vec![0u8; w * h * 3];
-        let cam = Camera { eye: [20.0, -20.0, 5.0], target: [20.0, 20.0, 5.0], fov_y_deg: 60.0 };
-        let f = FrameInput { position: [2.0, 2.0, 1.0], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: s.target, rays: &[], segments: &[] };
+        let cam = Camera {
+            eye: [20.0, -20.0, 5.0],
+            target: [20.0, 20.0, 5.0],
+            fov_y_deg: 60.0,
+        };
+        let f = FrameInput {
+            position: [2.0, 2.0, 1.0],
+            euler: [0.0; 3],
+            arm_m: 0.23,
+            trail: &[],
+            target: s.target,
+            rays: &[],
+            segments: &[],
+        };
         r.draw(&scene, &cam, &f, &mut out);
-        let px = |x: usize, y: usize| [out[3 * (y * w + x)], out[3 * (y * w + x) + 1], out[3 * (y * w + x) + 2]];
+        let px = |x: usize, y: usize| {
+            [
+                out[3 * (y * w + x)],
+                out[3 * (y * w + x) + 1],
+                out[3 * (y * w + x) + 2],
+            ]
+        };
         // the box's front wall faces -y, straight at the camera: in the middle of the picture
         let wall = shade(building_color(10.0, 10.0), [0.0, -1.0, 0.0]);
         assert_eq!(px(w / 2, h / 2), wall);
@@ -599,7 +818,10 @@ mod tests {
         assert_eq!(px(0, 0)[2], SKY_TOP[2]);
         // (or an antialiased grid line: a blend of the two)
         let p = px(1, h - 1);
-        assert!((0..3).all(|i| p[i] >= GRID[i].min(GROUND[i]) && p[i] <= GRID[i].max(GROUND[i])), "{p:?}");
+        assert!(
+            (0..3).all(|i| p[i] >= GRID[i].min(GROUND[i]) && p[i] <= GRID[i].max(GROUND[i])),
+            "{p:?}"
+        );
     }
 
     #[test]
@@ -618,9 +840,24 @@ mod tests {
         let mut r = Rasterizer::new(64, 48);
         let mut out = vec![0u8; 64 * 48 * 3];
         // above the ground, looking up: only sky
-        let cam = Camera { eye: [20.0, 20.0, 50.0], target: [20.0, 21.0, 80.0], fov_y_deg: 40.0 };
-        let f = FrameInput { position: [20.0, 20.0, 0.5], euler: [0.0; 3], arm_m: 0.23, trail: &[], target: [20.0, 20.0, 1.0], rays: &[], segments: &[] };
+        let cam = Camera {
+            eye: [20.0, 20.0, 50.0],
+            target: [20.0, 21.0, 80.0],
+            fov_y_deg: 40.0,
+        };
+        let f = FrameInput {
+            position: [20.0, 20.0, 0.5],
+            euler: [0.0; 3],
+            arm_m: 0.23,
+            trail: &[],
+            target: [20.0, 20.0, 1.0],
+            rays: &[],
+            segments: &[],
+        };
         r.draw(&scene, &cam, &f, &mut out);
-        assert!(out.chunks(3).all(|p| p[2] >= SKY_TOP[2] && p[2] <= SKY_HORIZON[2]));
+        assert!(
+            out.chunks(3)
+                .all(|p| p[2] >= SKY_TOP[2] && p[2] <= SKY_HORIZON[2])
+        );
     }
 }

@@ -23,8 +23,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario, Turn};
-use crate::error::{Error, Result};
 use super::shortest_path::scenario_shortest_path;
+use crate::error::{Error, Result};
 
 /// Most blocks a procedural city may have (64 x 64): each may hold a building, and the
 /// exact planner checks every city for a path.
@@ -112,7 +112,9 @@ impl CityParams {
             ("cruise_altitude", self.cruise_altitude_m),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 1.0e5) {
-                return bad(format!("{name} = {v} must be finite, > 0 and at most 1e5 m"));
+                return bad(format!(
+                    "{name} = {v} must be finite, > 0 and at most 1e5 m"
+                ));
             }
         }
         if self.block_min_m > self.block_max_m
@@ -152,15 +154,27 @@ impl CityParams {
             ));
         }
         if !(0.0..=1.0).contains(&self.walls) {
-            return bad(format!("walls = {} must be a probability in [0, 1]", self.walls));
+            return bad(format!(
+                "walls = {} must be a probability in [0, 1]",
+                self.walls
+            ));
         }
         if !(0.0..=180.0).contains(&self.turn_deg) {
-            return bad(format!("turn = {} must be in [0, 180] degrees", self.turn_deg));
+            return bad(format!(
+                "turn = {} must be in [0, 180] degrees",
+                self.turn_deg
+            ));
         }
         if !(0.0..=1.0).contains(&self.shapes) {
-            return bad(format!("shapes = {} must be a probability in [0, 1]", self.shapes));
+            return bad(format!(
+                "shapes = {} must be a probability in [0, 1]",
+                self.shapes
+            ));
         }
-        if !(self.setback_max_m.is_finite() && self.setback_max_m >= 0.0 && 2.0 * self.setback_max_m < self.block_min_m) {
+        if !(self.setback_max_m.is_finite()
+            && self.setback_max_m >= 0.0
+            && 2.0 * self.setback_max_m < self.block_min_m)
+        {
             return bad(format!(
                 "setback = {} must be >= 0 m and less than half of block_min ({} m)",
                 self.setback_max_m, self.block_min_m
@@ -234,7 +248,8 @@ fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) 
         // bx - (bx - ax) may miss ax by an ulp
         [p[0].clamp(ax, bx), p[1].clamp(ay, by)]
     };
-    let prism = |v: &[[f64; 2]]| Building::prism(&v.iter().map(|&q| place(q)).collect::<Vec<_>>(), 0.0, h);
+    let prism =
+        |v: &[[f64; 2]]| Building::prism(&v.iter().map(|&q| place(q)).collect::<Vec<_>>(), 0.0, h);
     let mut u = |lo: f64, hi: f64| rng.random_range(lo..=hi);
     match SHAPE_KINDS[kind] {
         "rotated" => {
@@ -253,19 +268,44 @@ fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) 
         }
         "L" => {
             let (cx, cy) = (lw * u(0.35, 0.65), lh * u(0.35, 0.65));
-            out.push(prism(&[[0.0, 0.0], [lw, 0.0], [lw, cy], [cx, cy], [cx, lh], [0.0, lh]]));
+            out.push(prism(&[
+                [0.0, 0.0],
+                [lw, 0.0],
+                [lw, cy],
+                [cx, cy],
+                [cx, lh],
+                [0.0, lh],
+            ]));
         }
         "T" => {
             let bar = lh * u(0.45, 0.7);
             let stem = lw * u(0.3, 0.5);
             let (a0, a1) = (0.5 * (lw - stem), 0.5 * (lw + stem));
-            out.push(prism(&[[a0, 0.0], [a1, 0.0], [a1, bar], [lw, bar], [lw, lh], [0.0, lh], [0.0, bar], [a0, bar]]));
+            out.push(prism(&[
+                [a0, 0.0],
+                [a1, 0.0],
+                [a1, bar],
+                [lw, bar],
+                [lw, lh],
+                [0.0, lh],
+                [0.0, bar],
+                [a0, bar],
+            ]));
         }
         "U" => {
             let base = lh * u(0.3, 0.6);
             let gap = lw * u(0.3, 0.5);
             let (a0, a1) = (0.5 * (lw - gap), 0.5 * (lw + gap));
-            out.push(prism(&[[0.0, 0.0], [lw, 0.0], [lw, lh], [a1, lh], [a1, base], [a0, base], [a0, lh], [0.0, lh]]));
+            out.push(prism(&[
+                [0.0, 0.0],
+                [lw, 0.0],
+                [lw, lh],
+                [a1, lh],
+                [a1, base],
+                [a0, base],
+                [a0, lh],
+                [0.0, lh],
+            ]));
         }
         "courtyard" => {
             // a ring of wings of thickness t round a yard, open by a narrow gap g (4-8 m: a
@@ -277,8 +317,18 @@ fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) 
             }
             let (g0, g1) = (0.5 * (lw - g), 0.5 * (lw + g));
             out.push(prism(&[
-                [0.0, 0.0], [lw, 0.0], [lw, lh], [g1, lh], [g1, lh - t], [lw - t, lh - t],
-                [lw - t, t], [t, t], [t, lh - t], [g0, lh - t], [g0, lh], [0.0, lh],
+                [0.0, 0.0],
+                [lw, 0.0],
+                [lw, lh],
+                [g1, lh],
+                [g1, lh - t],
+                [lw - t, lh - t],
+                [lw - t, t],
+                [t, t],
+                [t, lh - t],
+                [g0, lh - t],
+                [g0, lh],
+                [0.0, lh],
             ]));
         }
         _ => {
@@ -302,7 +352,11 @@ fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) 
             let mut at = 0.0;
             for i in 0..n {
                 let (s0, s1) = (at, if i + 1 == n { long } else { at + len });
-                let (c0, c1) = if far { (short - depth, short) } else { (0.0, depth) };
+                let (c0, c1) = if far {
+                    (short - depth, short)
+                } else {
+                    (0.0, depth)
+                };
                 out.push(if along_x {
                     Building::new(ax + s0, ay + c0, (ax + s1).min(bx), (ay + c1).min(by), h)
                 } else {
@@ -352,17 +406,32 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
             }
         }
         // start at a street crossing in the western third, target in the eastern third
-        let west: Vec<f64> = sx.iter().copied().filter(|&x| x < p.size_x_m / 3.0).collect();
-        let east: Vec<f64> = sx.iter().copied().filter(|&x| x > 2.0 * p.size_x_m / 3.0).collect();
+        let west: Vec<f64> = sx
+            .iter()
+            .copied()
+            .filter(|&x| x < p.size_x_m / 3.0)
+            .collect();
+        let east: Vec<f64> = sx
+            .iter()
+            .copied()
+            .filter(|&x| x > 2.0 * p.size_x_m / 3.0)
+            .collect();
         if west.is_empty() || east.is_empty() || sy.is_empty() {
             continue;
         }
         let pick = |rng: &mut ChaCha8Rng, v: &[f64]| v[rng.random_range(0..v.len())];
         let start = [pick(&mut rng, &west), pick(&mut rng, &sy), 0.0];
-        let target = [pick(&mut rng, &east), pick(&mut rng, &sy), p.cruise_altitude_m];
+        let target = [
+            pick(&mut rng, &east),
+            pick(&mut rng, &sy),
+            p.cruise_altitude_m,
+        ];
         let scenario = Scenario::new(
             format!("random/{seed}"),
-            Bounds { min: [0.0, 0.0, 0.0], max: [p.size_x_m, p.size_y_m, p.ceiling_m] },
+            Bounds {
+                min: [0.0, 0.0, 0.0],
+                max: [p.size_x_m, p.size_y_m, p.ceiling_m],
+            },
             start,
             target,
             p.cruise_altitude_m,
@@ -373,14 +442,18 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
         if p.turn_deg > 0.0 {
             let deg = rng.random_range(-p.turn_deg..=p.turn_deg);
             let turn = Turn::new(deg, scenario.centre());
-            let Ok(turned) = turn.scenario(&scenario, scenario.name.clone()) else { continue };
+            let Ok(turned) = turn.scenario(&scenario, scenario.name.clone()) else {
+                continue;
+            };
             scenario = turned;
         }
         if scenario_shortest_path(&scenario, 2.0).is_ok() {
             return Ok(scenario);
         }
     }
-    Err(Error::Scenario(format!("no reachable city found for seed {seed} with {p:?}")))
+    Err(Error::Scenario(format!(
+        "no reachable city found for seed {seed} with {p:?}"
+    )))
 }
 
 impl Scenario {
@@ -401,7 +474,11 @@ mod tests {
             let a = random_city(seed, &p).unwrap();
             let b = random_city(seed, &p).unwrap();
             assert_eq!(a, b);
-            assert!(a.buildings.len() >= 5, "seed {seed}: {} buildings", a.buildings.len());
+            assert!(
+                a.buildings.len() >= 5,
+                "seed {seed}: {} buildings",
+                a.buildings.len()
+            );
             let sp = scenario_shortest_path(&a, 2.0).unwrap();
             assert!(sp.length_m >= a.straight_line_m() - 1e-9);
         }
@@ -410,7 +487,9 @@ mod tests {
 
     /// FNV-1a (64 bits) of the text: a hash that never changes with the Rust version.
     fn fnv1a(text: &str) -> u64 {
-        text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+        text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        })
     }
 
     #[test]
@@ -419,7 +498,11 @@ mod tests {
         // `turn` and `shapes` existed (main at fa7487e, through the Python build)
         let p = CityParams::default();
         for (seed, want) in BEFORE.iter().enumerate() {
-            assert_eq!(fnv1a(&random_city(seed as u64, &p).unwrap().to_toml()), *want, "seed {seed}");
+            assert_eq!(
+                fnv1a(&random_city(seed as u64, &p).unwrap().to_toml()),
+                *want,
+                "seed {seed}"
+            );
         }
     }
 
@@ -429,16 +512,27 @@ mod tests {
         let mut seen = [0usize; 6]; // rotated, L, T, U (8 vertices), courtyard, row
         for _ in 0..600 {
             let (x0, y0) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
-            let lot = [x0, y0, x0 + rng.random_range(14.0..45.0), y0 + rng.random_range(14.0..45.0)];
+            let lot = [
+                x0,
+                y0,
+                x0 + rng.random_range(14.0..45.0),
+                y0 + rng.random_range(14.0..45.0),
+            ];
             let mut out = Vec::new();
             shaped(&mut rng, lot, 20.0, &mut out);
             for b in &out {
                 for q in b.vertices() {
-                    assert!(q[0] >= lot[0] && q[0] <= lot[2] && q[1] >= lot[1] && q[1] <= lot[3], "{q:?} outside {lot:?}");
+                    assert!(
+                        q[0] >= lot[0] && q[0] <= lot[2] && q[1] >= lot[1] && q[1] <= lot[3],
+                        "{q:?} outside {lot:?}"
+                    );
                 }
                 if let Some(v) = &b.polygon {
                     // valid, already anticlockwise, no repeated vertex: normalising changes nothing
-                    assert_eq!(super::super::polygon::normalize_footprint(v, 1e6).unwrap(), v.to_vec());
+                    assert_eq!(
+                        super::super::polygon::normalize_footprint(v, 1e6).unwrap(),
+                        v.to_vec()
+                    );
                     assert!(super::super::polygon::signed_area2(v) > 0.0);
                 }
             }
@@ -458,12 +552,19 @@ mod tests {
                 _ => {}
             }
         }
-        assert!(seen.iter().enumerate().all(|(i, &n)| i == 3 || n > 20), "{seen:?}");
+        assert!(
+            seen.iter().enumerate().all(|(i, &n)| i == 3 || n > 20),
+            "{seen:?}"
+        );
     }
 
     #[test]
     fn turned_and_shaped_cities_are_seeded_reachable_and_inside_their_bounds() {
-        let p = CityParams { turn_deg: 180.0, shapes: 1.0, ..CityParams::default() };
+        let p = CityParams {
+            turn_deg: 180.0,
+            shapes: 1.0,
+            ..CityParams::default()
+        };
         for seed in 0..6 {
             let a = random_city(seed, &p).unwrap();
             assert_eq!(a, random_city(seed, &p).unwrap());
@@ -473,17 +574,57 @@ mod tests {
                 assert!(a.bounds.contains([q[0], q[1], 0.0]), "seed {seed}: {q:?}");
             }
         }
-        assert_ne!(random_city(3, &p).unwrap(), random_city(3, &CityParams { turn_deg: 90.0, ..p }).unwrap());
+        assert_ne!(
+            random_city(3, &p).unwrap(),
+            random_city(
+                3,
+                &CityParams {
+                    turn_deg: 90.0,
+                    ..p
+                }
+            )
+            .unwrap()
+        );
     }
 
     #[test]
     fn bad_turn_and_shapes_are_refused_with_their_range() {
         for (p, want) in [
-            (CityParams { turn_deg: -1.0, ..CityParams::default() }, "turn = -1 must be in [0, 180]"),
-            (CityParams { turn_deg: 181.0, ..CityParams::default() }, "turn = 181 must be in [0, 180]"),
-            (CityParams { turn_deg: f64::NAN, ..CityParams::default() }, "turn = NaN must be in [0, 180]"),
-            (CityParams { shapes: 1.5, ..CityParams::default() }, "shapes = 1.5 must be a probability in [0, 1]"),
-            (CityParams { shapes: f64::NAN, ..CityParams::default() }, "shapes = NaN must be a probability in [0, 1]"),
+            (
+                CityParams {
+                    turn_deg: -1.0,
+                    ..CityParams::default()
+                },
+                "turn = -1 must be in [0, 180]",
+            ),
+            (
+                CityParams {
+                    turn_deg: 181.0,
+                    ..CityParams::default()
+                },
+                "turn = 181 must be in [0, 180]",
+            ),
+            (
+                CityParams {
+                    turn_deg: f64::NAN,
+                    ..CityParams::default()
+                },
+                "turn = NaN must be in [0, 180]",
+            ),
+            (
+                CityParams {
+                    shapes: 1.5,
+                    ..CityParams::default()
+                },
+                "shapes = 1.5 must be a probability in [0, 1]",
+            ),
+            (
+                CityParams {
+                    shapes: f64::NAN,
+                    ..CityParams::default()
+                },
+                "shapes = NaN must be a probability in [0, 1]",
+            ),
         ] {
             let e = p.validate().unwrap_err().to_string();
             assert!(e.contains(want), "{e}");
@@ -492,14 +633,24 @@ mod tests {
 
     #[test]
     fn too_many_blocks_are_refused_before_anything_is_built() {
-        let tiny = CityParams { size_x_m: 1e5, size_y_m: 1e5, block_min_m: 1e-3, block_max_m: 1e-3, ..CityParams::default() };
+        let tiny = CityParams {
+            size_x_m: 1e5,
+            size_y_m: 1e5,
+            block_min_m: 1e-3,
+            block_max_m: 1e-3,
+            ..CityParams::default()
+        };
         // validate() is random_city's first step: nothing is cut or allocated before it
         let err = tiny.validate().unwrap_err().to_string();
         assert!(err.contains("at most 4096"), "{err}");
         assert_eq!(random_city(0, &tiny).unwrap_err().to_string(), err);
         // the largest square city of default blocks and streets that fits is accepted
         let side = 63.0 * 28.0;
-        let big = CityParams { size_x_m: side, size_y_m: side, ..CityParams::default() };
+        let big = CityParams {
+            size_x_m: side,
+            size_y_m: side,
+            ..CityParams::default()
+        };
         assert!(big.max_blocks() <= MAX_CITY_BLOCKS as f64 && big.validate().is_ok());
     }
 

@@ -112,7 +112,14 @@ impl Nearby {
     /// `reach_m` of `centre` on each axis): rebuilt around `centre` when they do not. Returns
     /// false when even the rebuilt lists do not cover it (a move longer than the margin).
     #[inline]
-    fn ensure(&mut self, world: &World, centre: [f64; 3], reach_m: f64, lo: &[f64; 3], hi: &[f64; 3]) -> bool {
+    fn ensure(
+        &mut self,
+        world: &World,
+        centre: [f64; 3],
+        reach_m: f64,
+        lo: &[f64; 3],
+        hi: &[f64; 3],
+    ) -> bool {
         if self.covers(world, lo, hi) {
             return true;
         }
@@ -189,7 +196,9 @@ pub struct World {
 
 impl std::fmt::Debug for World {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("World").field("buildings", &self.colliders.len()).finish()
+        f.debug_struct("World")
+            .field("buildings", &self.colliders.len())
+            .finish()
     }
 }
 
@@ -210,12 +219,23 @@ impl World {
         let mut polygons = Vec::with_capacity(scenario.buildings.len());
         let mut handles = Vec::with_capacity(scenario.buildings.len());
         for (k, b) in scenario.buildings.iter().enumerate() {
-            boxes64.push(Box3 { lo: [b.x0, b.y0, b.base_m], hi: [b.x1, b.y1, b.height_m] });
+            boxes64.push(Box3 {
+                lo: [b.x0, b.y0, b.base_m],
+                hi: [b.x1, b.y1, b.height_m],
+            });
             polygons.push(b.polygon.clone());
             let co = match &b.polygon {
                 None => {
-                    let half = [(b.x1 - b.x0) / 2.0, (b.y1 - b.y0) / 2.0, (b.height_m - b.base_m) / 2.0];
-                    let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, (b.base_m + b.height_m) / 2.0];
+                    let half = [
+                        (b.x1 - b.x0) / 2.0,
+                        (b.y1 - b.y0) / 2.0,
+                        (b.height_m - b.base_m) / 2.0,
+                    ];
+                    let centre = [
+                        (b.x0 + b.x1) / 2.0,
+                        (b.y0 + b.y1) / 2.0,
+                        (b.base_m + b.height_m) / 2.0,
+                    ];
                     ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
                         .translation(v3(centre))
                         .user_data(k as u128)
@@ -277,7 +297,10 @@ impl World {
     }
 
     fn building_of(&self, h: ColliderHandle) -> usize {
-        self.colliders.get(h).map(|c| c.user_data as usize).unwrap_or(usize::MAX)
+        self.colliders
+            .get(h)
+            .map(|c| c.user_data as usize)
+            .unwrap_or(usize::MAX)
     }
 
     /// Sweeps the drone's ball from `from` to `to` (world, m): the first building it touches.
@@ -293,14 +316,22 @@ impl World {
         };
         let pose = Pose::from_translation(v3(from));
         q.cast_shape(&pose, v3(motion), &self.ball, opts)
-            .map(|(h, hit)| Hit { building: self.building_of(h), fraction: hit.time_of_impact as f64 })
+            .map(|(h, hit)| Hit {
+                building: self.building_of(h),
+                fraction: hit.time_of_impact as f64,
+            })
     }
 
     /// [`World::sweep_ball`] with the buildings near the drone cached in `nearby`: the same
     /// answer, but a step whose ball (grown by [`SWEEP_SLACK_M`]) is clear of every nearby box's
     /// AABB returns `None` without asking rapier.
     #[inline]
-    pub fn sweep_ball_near(&self, from: [f64; 3], to: [f64; 3], nearby: &mut Nearby) -> Option<Hit> {
+    pub fn sweep_ball_near(
+        &self,
+        from: [f64; 3],
+        to: [f64; 3],
+        nearby: &mut Nearby,
+    ) -> Option<Hit> {
         let mut lo = [0.0; 3];
         let mut hi = [0.0; 3];
         let mut finite = true;
@@ -323,7 +354,11 @@ impl World {
             return self.sweep_ball(from, to); // a move longer than the cache's margin
         }
         let boxes = &self.boxes64;
-        if nearby.candidates.iter().any(|&k| boxes[k as usize].overlaps(&lo, &hi)) {
+        if nearby
+            .candidates
+            .iter()
+            .any(|&k| boxes[k as usize].overlaps(&lo, &hi))
+        {
             return self.sweep_ball(from, to);
         }
         None
@@ -397,7 +432,9 @@ impl World {
                 polys.clear();
                 let (ox, oy, oz) = (origin[0], origin[1], origin[2]);
                 for &k in nearby.candidates.iter() {
-                    let Some(b) = box_in_reach(&self.boxes64[k as usize], ox, oy, oz, r) else { continue };
+                    let Some(b) = box_in_reach(&self.boxes64[k as usize], ox, oy, oz, r) else {
+                        continue;
+                    };
                     match &self.polygons[k as usize] {
                         None => active.push(b),
                         Some(v) => polys.push((k, polygon::contains_closed(v, [ox, oy]))),
@@ -406,14 +443,20 @@ impl World {
                 let (sy, cy) = yaw.sin_cos();
                 for (j, &(c, s)) in dirs.iter().enumerate() {
                     let (dx, dy) = (cy * c - sy * s, sy * c + cy * s);
-                    let mut best = if active.is_empty() { r } else { ray_boxes_2d(active, dx, dy, r) };
+                    let mut best = if active.is_empty() {
+                        r
+                    } else {
+                        ray_boxes_2d(active, dx, dy, r)
+                    };
                     for &(k, inside) in polys.iter() {
                         let b = &self.boxes64[k as usize];
                         let bb = [[b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy]];
                         if ray_boxes_2d(&bb, dx, dy, best) >= best {
                             continue; // its bounding box is not nearer than the best so far
                         }
-                        let v = self.polygons[k as usize].as_ref().expect("a polygon building");
+                        let v = self.polygons[k as usize]
+                            .as_ref()
+                            .expect("a polygon building");
                         best = best.min(polygon::ray_distance(v, [ox, oy], inside, dx, dy, best));
                     }
                     out[j] = ((best / r) as f32).clamp(0.0, 1.0);
@@ -439,7 +482,10 @@ impl World {
         let r = range_m as Real;
         let aabb = Aabb::new(o - Vector::new(r, r, 1e-3), o + Vector::new(r, r, 1e-3));
         scratch.clear();
-        scratch.extend(q.intersect_aabb_conservative(aabb).map(|(_, co)| co.user_data as u32));
+        scratch.extend(
+            q.intersect_aabb_conservative(aabb)
+                .map(|(_, co)| co.user_data as u32),
+        );
         let (sy, cy) = yaw.sin_cos();
         for (k, &(c, s)) in dirs.iter().enumerate() {
             let dir = Vector::new((cy * c - sy * s) as Real, (sy * c + cy * s) as Real, 0.0);
@@ -471,7 +517,9 @@ impl World {
         hi: &[f64; 3],
         nearby: &'a mut Nearby,
     ) -> Option<&'a [u32]> {
-        nearby.ensure(self, centre, reach_m, lo, hi).then_some(nearby.candidates.as_slice())
+        nearby
+            .ensure(self, centre, reach_m, lo, hi)
+            .then_some(nearby.candidates.as_slice())
     }
 
     /// Building `k`'s box (a polygon's bounding box), world, m: (low corner, high corner).
@@ -509,7 +557,13 @@ impl World {
 /// compound of the triangle prisms of an ear-clipping triangulation (exact: the union of the
 /// triangles is the footprint).
 fn prism_shape(v: &[[f64; 2]], centre: [f64; 3], h: f64) -> SharedShape {
-    let p = |q: [f64; 2], z: f64| Vector::new((q[0] - centre[0]) as Real, (q[1] - centre[1]) as Real, z as Real);
+    let p = |q: [f64; 2], z: f64| {
+        Vector::new(
+            (q[0] - centre[0]) as Real,
+            (q[1] - centre[1]) as Real,
+            z as Real,
+        )
+    };
     let n = v.len();
     let convex = (0..n).all(|i| {
         let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
@@ -570,7 +624,9 @@ fn ray_boxes_2d(boxes: &[[f64; 4]], dx: f64, dy: f64, max_m: f64) -> f64 {
     let mut best = max_m;
     for b in boxes {
         let (mut tmin, mut tmax) = (0.0_f64, best);
-        if !clip_slab(b[0], b[1], dx, ix, &mut tmin, &mut tmax) || !clip_slab(b[2], b[3], dy, iy, &mut tmin, &mut tmax) {
+        if !clip_slab(b[0], b[1], dx, ix, &mut tmin, &mut tmax)
+            || !clip_slab(b[2], b[3], dy, iy, &mut tmin, &mut tmax)
+        {
             continue;
         }
         best = best.min(tmin);
@@ -586,7 +642,10 @@ mod tests {
     fn one_box() -> Scenario {
         Scenario::new(
             "box",
-            Bounds { min: [0.0, 0.0, 0.0], max: [100.0, 100.0, 20.0] },
+            Bounds {
+                min: [0.0, 0.0, 0.0],
+                max: [100.0, 100.0, 20.0],
+            },
             [10.0, 50.0, 0.0],
             [90.0, 90.0, 5.0],
             5.0,
@@ -614,12 +673,20 @@ mod tests {
             .collect();
         let mut out = vec![0f32; n];
         let mut nearby = Nearby::default();
-        for (origin, yaw) in [([10.0, 50.0, 5.0], 0.3), ([30.0, 30.0, 0.0], -2.0), ([50.0, 20.0, 29.0], 1.0)] {
+        for (origin, yaw) in [
+            ([10.0, 50.0, 5.0], 0.3),
+            ([30.0, 30.0, 0.0], -2.0),
+            ([50.0, 20.0, 29.0], 1.0),
+        ] {
             w.lidar_scan(origin, yaw, &dirs, 30.0, &mut out, &mut nearby);
             for (k, &(c, s)) in dirs.iter().enumerate() {
                 let (sy, cy) = f64::sin_cos(yaw);
                 let d = w.ray_distance(origin, [cy * c - sy * s, sy * c + cy * s, 0.0], 30.0);
-                assert!((out[k] as f64 * 30.0 - d).abs() < 1e-4, "{origin:?} ray {k}: {} vs {d}", out[k] * 30.0);
+                assert!(
+                    (out[k] as f64 * 30.0 - d).abs() < 1e-4,
+                    "{origin:?} ray {k}: {} vs {d}",
+                    out[k] * 30.0
+                );
             }
         }
     }

@@ -5,9 +5,9 @@
 //! (docs/learning.md); the task options place a target at a distance along the shortest path
 //! with [`point_along`].
 
+use super::Scenario;
 use super::geometry::dist2;
 use super::shortest_path::{Obstacles, scenario_shortest_path};
-use super::Scenario;
 use crate::error::Result;
 
 /// Clearance of the path-progress distance, m: the drone's radius, so that the distance is
@@ -65,7 +65,11 @@ impl Geodesic {
                 }
             }
         }
-        Ok(Geodesic { obstacles, nodes, dist })
+        Ok(Geodesic {
+            obstacles,
+            nodes,
+            dist,
+        })
     }
 
     /// Nodes of the graph (target and usable corners).
@@ -88,7 +92,12 @@ impl Geodesic {
             return None;
         }
         scratch.clear();
-        scratch.extend(self.nodes.iter().zip(&self.dist).map(|(q, d)| dist2(p, *q) + d));
+        scratch.extend(
+            self.nodes
+                .iter()
+                .zip(&self.dist)
+                .map(|(q, d)| dist2(p, *q) + d),
+        );
         loop {
             let mut k = usize::MAX;
             let mut best = f64::INFINITY;
@@ -111,18 +120,31 @@ impl Geodesic {
 
 /// The point at `distance_m` along the exact shortest path of `scenario` under
 /// `clearance_m`, and the path's length; `distance_m` beyond the length gives the target.
-pub fn point_along(scenario: &Scenario, clearance_m: f64, distance_m: f64) -> Result<([f64; 2], f64)> {
+pub fn point_along(
+    scenario: &Scenario,
+    clearance_m: f64,
+    distance_m: f64,
+) -> Result<([f64; 2], f64)> {
     let path = scenario_shortest_path(scenario, clearance_m)?;
     let mut left = distance_m.max(0.0);
     for w in path.waypoints.windows(2) {
         let l = dist2(w[0], w[1]);
         if left <= l && l > 0.0 {
             let t = left / l;
-            return Ok(([w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])], path.length_m));
+            return Ok((
+                [
+                    w[0][0] + t * (w[1][0] - w[0][0]),
+                    w[0][1] + t * (w[1][1] - w[0][1]),
+                ],
+                path.length_m,
+            ));
         }
         left -= l;
     }
-    let last = *path.waypoints.last().expect("a path holds its start and target");
+    let last = *path
+        .waypoints
+        .last()
+        .expect("a path holds its start and target");
     Ok((last, path.length_m))
 }
 
@@ -136,7 +158,11 @@ mod tests {
     fn distance_is_the_exact_shortest_path_from_anywhere() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut scratch = Vec::new();
-        let cases = [Scenario::builtin("case1").unwrap(), Scenario::builtin("case2").unwrap(), Scenario::random(3, &CityParams::default()).unwrap()];
+        let cases = [
+            Scenario::builtin("case1").unwrap(),
+            Scenario::builtin("case2").unwrap(),
+            Scenario::random(3, &CityParams::default()).unwrap(),
+        ];
         for s in &cases {
             for clearance in [GEODESIC_CLEARANCE_M, 2.0] {
                 let g = Geodesic::new(s, clearance).unwrap();
@@ -144,11 +170,18 @@ mod tests {
                 let target = [s.target[0], s.target[1]];
                 let mut checked = 0;
                 while checked < 40 {
-                    let p = [rng.random_range(s.bounds.min[0]..s.bounds.max[0]), rng.random_range(s.bounds.min[1]..s.bounds.max[1])];
+                    let p = [
+                        rng.random_range(s.bounds.min[0]..s.bounds.max[0]),
+                        rng.random_range(s.bounds.min[1]..s.bounds.max[1]),
+                    ];
                     let want = shortest_path(&obs, p, target).ok().map(|r| r.length_m);
                     let got = g.distance(p, &mut scratch);
                     match (want, got) {
-                        (Some(w), Some(d)) => assert!((w - d).abs() < 1e-6 * w.max(1.0), "{} at {p:?}: {d} vs {w}", s.name),
+                        (Some(w), Some(d)) => assert!(
+                            (w - d).abs() < 1e-6 * w.max(1.0),
+                            "{} at {p:?}: {d} vs {w}",
+                            s.name
+                        ),
                         (None, None) => {}
                         (w, d) => panic!("{} at {p:?}: {d:?} vs {w:?}", s.name),
                     }

@@ -45,7 +45,13 @@ pub struct GeoJsonOptions {
 
 impl Default for GeoJsonOptions {
     fn default() -> Self {
-        GeoJsonOptions { lonlat: true, origin: None, height_property: "height".into(), default_height_m: 10.0, skip_invalid: false }
+        GeoJsonOptions {
+            lonlat: true,
+            origin: None,
+            height_property: "height".into(),
+            default_height_m: 10.0,
+            skip_invalid: false,
+        }
     }
 }
 
@@ -74,7 +80,11 @@ fn number(v: Option<&Value>) -> Option<f64> {
     match v? {
         Value::Number(n) => n.as_f64(),
         Value::String(s) => {
-            let t: String = s.trim().chars().take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-').collect();
+            let t: String = s
+                .trim()
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-')
+                .collect();
             t.parse::<f64>().ok()
         }
         _ => None,
@@ -83,7 +93,11 @@ fn number(v: Option<&Value>) -> Option<f64> {
 }
 
 fn ring(v: &Value, what: &str) -> Result<Vec<[f64; 2]>> {
-    let pts = v.as_array().ok_or_else(|| err(format!("{what}: a ring must be an array of [x, y] positions")))?;
+    let pts = v.as_array().ok_or_else(|| {
+        err(format!(
+            "{what}: a ring must be an array of [x, y] positions"
+        ))
+    })?;
     if pts.len() > super::polygon::MAX_FOOTPRINT_VERTICES + 1 {
         return Err(err(format!(
             "{what}: {} positions; at most {} are allowed",
@@ -106,20 +120,44 @@ fn ring(v: &Value, what: &str) -> Result<Vec<[f64; 2]>> {
 }
 
 /// Reads the buildings of a GeoJSON FeatureCollection (see the module docs).
-pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<Building>, ImportInfo)> {
+pub fn buildings_from_geojson(
+    text: &str,
+    opts: &GeoJsonOptions,
+) -> Result<(Vec<Building>, ImportInfo)> {
     if text.len() > MAX_GEOJSON_BYTES {
-        return Err(err(format!("the GeoJSON text has {} bytes; at most {MAX_GEOJSON_BYTES} are allowed", text.len())));
+        return Err(err(format!(
+            "the GeoJSON text has {} bytes; at most {MAX_GEOJSON_BYTES} are allowed",
+            text.len()
+        )));
     }
-    if !(opts.default_height_m.is_finite() && opts.default_height_m > 0.0 && opts.default_height_m <= MAX_COORD_M) {
-        return Err(Error::Config(format!("default_height = {} must be a finite number > 0 m", opts.default_height_m)));
+    if !(opts.default_height_m.is_finite()
+        && opts.default_height_m > 0.0
+        && opts.default_height_m <= MAX_COORD_M)
+    {
+        return Err(Error::Config(format!(
+            "default_height = {} must be a finite number > 0 m",
+            opts.default_height_m
+        )));
     }
-    let doc: Value = serde_json::from_str(text).map_err(|e| err(format!("not valid GeoJSON (JSON): {e}")))?;
+    let doc: Value =
+        serde_json::from_str(text).map_err(|e| err(format!("not valid GeoJSON (JSON): {e}")))?;
     let features = match doc.get("type").and_then(Value::as_str) {
-        Some("FeatureCollection") => doc.get("features").and_then(Value::as_array).ok_or_else(|| err("a FeatureCollection needs a \"features\" array"))?.clone(),
+        Some("FeatureCollection") => doc
+            .get("features")
+            .and_then(Value::as_array)
+            .ok_or_else(|| err("a FeatureCollection needs a \"features\" array"))?
+            .clone(),
         Some("Feature") => vec![doc.clone()],
-        other => return Err(err(format!("GeoJSON type {other:?}: a FeatureCollection (or one Feature) of Polygon / MultiPolygon buildings is expected"))),
+        other => {
+            return Err(err(format!(
+                "GeoJSON type {other:?}: a FeatureCollection (or one Feature) of Polygon / MultiPolygon buildings is expected"
+            )));
+        }
     };
-    let mut info = ImportInfo { features: features.len(), ..Default::default() };
+    let mut info = ImportInfo {
+        features: features.len(),
+        ..Default::default()
+    };
     // (rings in input coordinates, height, base, feature index)
     let mut raw: Vec<(Vec<[f64; 2]>, f64, f64, usize)> = Vec::new();
     for (fi, f) in features.iter().enumerate() {
@@ -137,22 +175,33 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
         } else {
             (opts.default_height_m, 2)
         };
-        let base = number(prop("min_height")).or_else(|| number(prop("building:min_level")).map(|l| l * LEVEL_HEIGHT_M)).unwrap_or(0.0);
+        let base = number(prop("min_height"))
+            .or_else(|| number(prop("building:min_level")).map(|l| l * LEVEL_HEIGHT_M))
+            .unwrap_or(0.0);
         // a raised part (an overhang, a bridge) with no height of its own: one storey
-        let height = if src == 2 && base >= height { base + LEVEL_HEIGHT_M } else { height };
+        let height = if src == 2 && base >= height {
+            base + LEVEL_HEIGHT_M
+        } else {
+            height
+        };
         let coords = g.get("coordinates");
         let polys: Vec<&Value> = match (g.get("type").and_then(Value::as_str), coords) {
             (Some("Polygon"), Some(c)) => vec![c],
             (Some("MultiPolygon"), Some(Value::Array(ps))) => ps.iter().collect(),
             (t, _) => {
-                info.skipped.push(format!("{what}: geometry {t:?} is not a Polygon or MultiPolygon"));
+                info.skipped.push(format!(
+                    "{what}: geometry {t:?} is not a Polygon or MultiPolygon"
+                ));
                 continue;
             }
         };
         for (pi, p) in polys.into_iter().enumerate() {
-            let rings = p.as_array().ok_or_else(|| err(format!("{what}: polygon {pi} must be an array of rings")))?;
+            let rings = p
+                .as_array()
+                .ok_or_else(|| err(format!("{what}: polygon {pi} must be an array of rings")))?;
             let Some(outer) = rings.first() else {
-                info.skipped.push(format!("{what}: polygon {pi} has no ring"));
+                info.skipped
+                    .push(format!("{what}: polygon {pi} has no ring"));
                 continue;
             };
             info.courtyards += rings.len() - 1;
@@ -163,14 +212,18 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
                 _ => info.from_default += 1,
             }
             if raw.len() > MAX_BUILDINGS {
-                return Err(err(format!("more than {MAX_BUILDINGS} buildings: at most {MAX_BUILDINGS} are allowed")));
+                return Err(err(format!(
+                    "more than {MAX_BUILDINGS} buildings: at most {MAX_BUILDINGS} are allowed"
+                )));
             }
         }
     }
     if opts.lonlat {
         for (r, _, _, fi) in &raw {
             if let Some(p) = r.iter().find(|p| p[0].abs() > 180.0 || p[1].abs() > 90.0) {
-                return Err(err(format!("feature[{fi}]: position {p:?} is not a longitude/latitude (pass lonlat=False for metres)")));
+                return Err(err(format!(
+                    "feature[{fi}]: position {p:?} is not a longitude/latitude (pass lonlat=False for metres)"
+                )));
             }
         }
     }
@@ -187,12 +240,20 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
                     }
                 }
             }
-            if raw.is_empty() { [0.0, 0.0] } else { [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0] }
+            if raw.is_empty() {
+                [0.0, 0.0]
+            } else {
+                [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
+            }
         }
         None => [0.0, 0.0],
     };
-    if !(origin[0].is_finite() && origin[1].is_finite()) || (opts.lonlat && (origin[0].abs() > 180.0 || origin[1].abs() >= 89.0)) {
-        return Err(Error::Config(format!("origin = {origin:?} must be finite (a longitude in [-180, 180] and a latitude within 89 degrees of the equator for lon/lat maps)")));
+    if !(origin[0].is_finite() && origin[1].is_finite())
+        || (opts.lonlat && (origin[0].abs() > 180.0 || origin[1].abs() >= 89.0))
+    {
+        return Err(Error::Config(format!(
+            "origin = {origin:?} must be finite (a longitude in [-180, 180] and a latitude within 89 degrees of the equator for lon/lat maps)"
+        )));
     }
     info.origin = origin;
     let (kx, ky) = if opts.lonlat {
@@ -203,13 +264,19 @@ pub fn buildings_from_geojson(text: &str, opts: &GeoJsonOptions) -> Result<(Vec<
     };
     let mut buildings = Vec::with_capacity(raw.len());
     for (r, h, base, fi) in raw {
-        let v: Vec<[f64; 2]> = r.iter().map(|p| [(p[0] - origin[0]) * kx, (p[1] - origin[1]) * ky]).collect();
-        let check = super::polygon::normalize_footprint(&v, MAX_COORD_M).map_err(|e| format!("feature[{fi}].footprint {e}"));
+        let v: Vec<[f64; 2]> = r
+            .iter()
+            .map(|p| [(p[0] - origin[0]) * kx, (p[1] - origin[1]) * ky])
+            .collect();
+        let check = super::polygon::normalize_footprint(&v, MAX_COORD_M)
+            .map_err(|e| format!("feature[{fi}].footprint {e}"));
         let check = check.and_then(|v| {
             if !(h.is_finite() && h > 0.0 && h <= MAX_COORD_M) {
                 Err(format!("feature[{fi}]: height {h} must be > 0 m"))
             } else if !(base >= 0.0 && base < h) {
-                Err(format!("feature[{fi}]: base {base} must be >= 0 m and below its height {h} m"))
+                Err(format!(
+                    "feature[{fi}]: base {base} must be >= 0 m and below its height {h} m"
+                ))
             } else {
                 Ok(v)
             }
@@ -263,23 +330,50 @@ pub fn site_scenario(buildings: Vec<Building>, o: &SiteOptions) -> Result<Scenar
         return Err(err("the map has no buildings"));
     }
     if !(o.margin_m.is_finite() && o.margin_m >= 0.0) {
-        return Err(Error::Config(format!("margin = {} must be a finite number >= 0 m", o.margin_m)));
+        return Err(Error::Config(format!(
+            "margin = {} must be a finite number >= 0 m",
+            o.margin_m
+        )));
     }
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for b in &buildings {
         lo = [lo[0].min(b.x0), lo[1].min(b.y0)];
         hi = [hi[0].max(b.x1), hi[1].max(b.y1)];
     }
-    let bounds = Bounds { min: [lo[0] - o.margin_m, lo[1] - o.margin_m, 0.0], max: [hi[0] + o.margin_m, hi[1] + o.margin_m, o.ceiling_m] };
+    let bounds = Bounds {
+        min: [lo[0] - o.margin_m, lo[1] - o.margin_m, 0.0],
+        max: [hi[0] + o.margin_m, hi[1] + o.margin_m, o.ceiling_m],
+    };
     let (start, target) = match (o.start, o.target) {
         (Some(s), Some(t)) => (s, t),
         _ => {
-            let probe = Scenario::new(o.name.clone(), bounds, [bounds.min[0], bounds.min[1], 0.0], [bounds.min[0], bounds.min[1], 0.0], o.cruise_altitude_m, Vec::new())?;
-            let (s, t) = pick_ground_points(&buildings, &probe, o.seed, o.pick_clearance_m, o.start, o.target)?;
+            let probe = Scenario::new(
+                o.name.clone(),
+                bounds,
+                [bounds.min[0], bounds.min[1], 0.0],
+                [bounds.min[0], bounds.min[1], 0.0],
+                o.cruise_altitude_m,
+                Vec::new(),
+            )?;
+            let (s, t) = pick_ground_points(
+                &buildings,
+                &probe,
+                o.seed,
+                o.pick_clearance_m,
+                o.start,
+                o.target,
+            )?;
             (s, t)
         }
     };
-    Scenario::new(o.name.clone(), bounds, start, target, o.cruise_altitude_m, buildings)
+    Scenario::new(
+        o.name.clone(),
+        bounds,
+        start,
+        target,
+        o.cruise_altitude_m,
+        buildings,
+    )
 }
 
 /// A start on the ground and a target at the cruise altitude, each at least `clearance_m`
@@ -298,13 +392,18 @@ pub fn pick_ground_points(
     let c = clearance_m.max(DRONE_RADIUS_M);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let diag = (b.max[0] - b.min[0]).hypot(b.max[1] - b.min[1]);
-    let clear = |p: [f64; 2]| buildings.iter().all(|bd| {
-        let r = bd.footprint();
-        (r.distance(p) >= c) || bd.distance2(p) >= c
-    });
+    let clear = |p: [f64; 2]| {
+        buildings.iter().all(|bd| {
+            let r = bd.footprint();
+            (r.distance(p) >= c) || bd.distance2(p) >= c
+        })
+    };
     let draw = |rng: &mut ChaCha8Rng| -> Option<[f64; 2]> {
         for _ in 0..2000 {
-            let p = [rng.random_range(b.min[0] + c..b.max[0] - c), rng.random_range(b.min[1] + c..b.max[1] - c)];
+            let p = [
+                rng.random_range(b.min[0] + c..b.max[0] - c),
+                rng.random_range(b.min[1] + c..b.max[1] - c),
+            ];
             if clear(p) {
                 return Some(p);
             }
@@ -314,16 +413,31 @@ pub fn pick_ground_points(
     for _ in 0..64 {
         let s = match start {
             Some(s) => s,
-            None => match draw(&mut rng) { Some(p) => [p[0], p[1], 0.0], None => break },
+            None => match draw(&mut rng) {
+                Some(p) => [p[0], p[1], 0.0],
+                None => break,
+            },
         };
         let t = match target {
             Some(t) => t,
-            None => match draw(&mut rng) { Some(p) => [p[0], p[1], frame.cruise_altitude_m], None => break },
+            None => match draw(&mut rng) {
+                Some(p) => [p[0], p[1], frame.cruise_altitude_m],
+                None => break,
+            },
         };
         if (t[0] - s[0]).hypot(t[1] - s[1]) < 0.5 * diag && (start.is_none() || target.is_none()) {
             continue;
         }
-        let Ok(sc) = Scenario::new(frame.name.clone(), b, s, t, frame.cruise_altitude_m, buildings.to_vec()) else { continue };
+        let Ok(sc) = Scenario::new(
+            frame.name.clone(),
+            b,
+            s,
+            t,
+            frame.cruise_altitude_m,
+            buildings.to_vec(),
+        ) else {
+            continue;
+        };
         if scenario_shortest_path(&sc, 2.0).is_ok() {
             return Ok((s, t));
         }

@@ -38,7 +38,12 @@ impl Rect {
 
     /// The four corners, anticlockwise from (x0, y0).
     pub fn corners(&self) -> [[f64; 2]; 4] {
-        [[self.x0, self.y0], [self.x1, self.y0], [self.x1, self.y1], [self.x0, self.y1]]
+        [
+            [self.x0, self.y0],
+            [self.x1, self.y0],
+            [self.x1, self.y1],
+            [self.x0, self.y1],
+        ]
     }
 
     /// The parameter interval `[t0, t1]` of segment `a + t (b - a)`, `t` in `[0, 1]`, that lies
@@ -82,7 +87,10 @@ impl Rect {
     pub fn length_inside(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
         match self.clip_segment(a, b) {
             Some((t0, t1)) if t1 > t0 => {
-                let mid = [a[0] + (b[0] - a[0]) * 0.5 * (t0 + t1), a[1] + (b[1] - a[1]) * 0.5 * (t0 + t1)];
+                let mid = [
+                    a[0] + (b[0] - a[0]) * 0.5 * (t0 + t1),
+                    a[1] + (b[1] - a[1]) * 0.5 * (t0 + t1),
+                ];
                 if self.contains_strict(mid) {
                     (t1 - t0) * (b[0] - a[0]).hypot(b[1] - a[1])
                 } else {

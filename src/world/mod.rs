@@ -7,8 +7,8 @@
 
 pub(crate) mod city;
 pub(crate) mod collision;
-pub(crate) mod geojson;
 pub(crate) mod geodesic;
+pub(crate) mod geojson;
 pub(crate) mod geometry;
 pub(crate) mod polygon;
 pub(crate) mod scenario;
@@ -19,13 +19,25 @@ pub(crate) mod shortest_path;
 pub use city::{CityParams, MAX_CITY_BLOCKS, SHAPE_KINDS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
-pub use geometry::{Rect, dist2, polyline_length};
-pub use geojson::{EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions, buildings_from_geojson, pick_ground_points, site_scenario};
-pub use polygon::{BOUNDARY_EPS_M, ConvexPiece, GrownPolygon, normalize_footprint, ray_distance as polygon_ray_distance, contains_closed as polygon_contains, triangulate};
-pub use scenario::{
-    BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, MAX_FOOTPRINT_VERTICES, MAX_TOML_BYTES,
-    MAX_TOTAL_VERTICES, PAPER_CITY, Scenario, read_toml_file,
+pub use geojson::{
+    EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions,
+    buildings_from_geojson, pick_ground_points, site_scenario,
 };
-pub use sensor::{CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, body_rotation, ring_direction, yaw_rotation};
-pub use seen::{FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap};
+pub use geometry::{Rect, dist2, polyline_length};
+pub use polygon::{
+    BOUNDARY_EPS_M, ConvexPiece, GrownPolygon, contains_closed as polygon_contains,
+    normalize_footprint, ray_distance as polygon_ray_distance, triangulate,
+};
+pub use scenario::{
+    BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M,
+    MAX_FOOTPRINT_VERTICES, MAX_TOML_BYTES, MAX_TOTAL_VERTICES, PAPER_CITY, Scenario,
+    read_toml_file,
+};
+pub use seen::{
+    FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap,
+};
+pub use sensor::{
+    CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, body_rotation, ring_direction,
+    yaw_rotation,
+};
 pub use shortest_path::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};

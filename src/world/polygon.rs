@@ -36,7 +36,12 @@ pub fn signed_area2(v: &[[f64; 2]]) -> f64 {
 
 /// The bounding box of the vertices.
 pub fn bbox(v: &[[f64; 2]]) -> Rect {
-    let mut r = Rect::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut r = Rect::new(
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in v {
         r.x0 = r.x0.min(p[0]);
         r.y0 = r.y0.min(p[1]);
@@ -55,13 +60,23 @@ fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
 
 #[inline]
 fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
-    p[0] >= a[0].min(b[0]) && p[0] <= a[0].max(b[0]) && p[1] >= a[1].min(b[1]) && p[1] <= a[1].max(b[1])
+    p[0] >= a[0].min(b[0])
+        && p[0] <= a[0].max(b[0])
+        && p[1] >= a[1].min(b[1])
+        && p[1] <= a[1].max(b[1])
 }
 
 /// Whether the closed segments `a b` and `c d` share a point.
 fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
-    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0)) && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0)) {
+    let (o1, o2, o3, o4) = (
+        orient(a, b, c),
+        orient(a, b, d),
+        orient(c, d, a),
+        orient(c, d, b),
+    );
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
+        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
+    {
         return true;
     }
     (o1 == 0.0 && on_segment(a, b, c))
@@ -73,12 +88,21 @@ fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
 /// Checks a footprint and returns it anticlockwise, without a closing vertex and without
 /// repeated consecutive vertices; the error says what is wrong (fewer than 3 vertices, too
 /// many, non-finite or too large, zero area, self-intersecting).
-pub fn normalize_footprint(raw: &[[f64; 2]], max_coord_m: f64) -> std::result::Result<Vec<[f64; 2]>, String> {
+pub fn normalize_footprint(
+    raw: &[[f64; 2]],
+    max_coord_m: f64,
+) -> std::result::Result<Vec<[f64; 2]>, String> {
     if raw.len() > MAX_FOOTPRINT_VERTICES + 1 {
-        return Err(format!("has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed", raw.len()));
+        return Err(format!(
+            "has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed",
+            raw.len()
+        ));
     }
     for (i, p) in raw.iter().enumerate() {
-        if !(p[0].is_finite() && p[1].is_finite()) || p[0].abs() > max_coord_m || p[1].abs() > max_coord_m {
+        if !(p[0].is_finite() && p[1].is_finite())
+            || p[0].abs() > max_coord_m
+            || p[1].abs() > max_coord_m
+        {
             return Err(format!(
                 "vertex {i} = {p:?} must be finite with magnitude at most {max_coord_m:e} m"
             ));
@@ -94,15 +118,23 @@ pub fn normalize_footprint(raw: &[[f64; 2]], max_coord_m: f64) -> std::result::R
         v.pop();
     }
     if v.len() < 3 {
-        return Err(format!("has {} distinct vertices; a footprint needs at least 3", v.len()));
+        return Err(format!(
+            "has {} distinct vertices; a footprint needs at least 3",
+            v.len()
+        ));
     }
     if v.len() > MAX_FOOTPRINT_VERTICES {
-        return Err(format!("has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed", v.len()));
+        return Err(format!(
+            "has {} vertices; at most {MAX_FOOTPRINT_VERTICES} are allowed",
+            v.len()
+        ));
     }
     let a2 = signed_area2(&v);
     let b = bbox(&v);
     let scale = (b.x1 - b.x0).max(b.y1 - b.y0);
-    let far = (1..v.len()).max_by(|&i, &j| dist2(v[0], v[i]).total_cmp(&dist2(v[0], v[j]))).unwrap_or(1);
+    let far = (1..v.len())
+        .max_by(|&i, &j| dist2(v[0], v[i]).total_cmp(&dist2(v[0], v[j])))
+        .unwrap_or(1);
     let collinear = v.iter().all(|&p| orient(v[0], v[far], p) == 0.0);
     let zero = collinear || !(a2.abs() > 1e-12 * scale * scale) || a2.abs() < 1e-6;
     if collinear {
@@ -118,7 +150,10 @@ pub fn normalize_footprint(raw: &[[f64; 2]], max_coord_m: f64) -> std::result::R
         ));
     }
     if zero {
-        return Err(format!("has zero area ({} m^2; at least 5e-7 m^2 is needed)", a2.abs() / 2.0));
+        return Err(format!(
+            "has zero area ({} m^2; at least 5e-7 m^2 is needed)",
+            a2.abs() / 2.0
+        ));
     }
     if a2 < 0.0 {
         v.reverse();
@@ -130,8 +165,12 @@ pub fn normalize_footprint(raw: &[[f64; 2]], max_coord_m: f64) -> std::result::R
 /// (a sweep over the edges sorted by their smallest x), or `None` for a simple polygon.
 fn self_intersection(v: &[[f64; 2]]) -> Option<(usize, usize)> {
     let n = v.len();
-    let mut order: Vec<(f64, f64, usize)> =
-        (0..n).map(|i| { let (a, b) = (v[i], v[(i + 1) % n]); (a[0].min(b[0]), a[0].max(b[0]), i) }).collect();
+    let mut order: Vec<(f64, f64, usize)> = (0..n)
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            (a[0].min(b[0]), a[0].max(b[0]), i)
+        })
+        .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
     for (k, &(_, xmax, i)) in order.iter().enumerate() {
         let (a, b) = (v[i], v[(i + 1) % n]);
@@ -194,7 +233,11 @@ pub fn boundary_distance(v: &[[f64; 2]], p: [f64; 2]) -> f64 {
 
 /// Distance from `p` to the solid polygon (0 inside), m.
 pub fn distance(v: &[[f64; 2]], p: [f64; 2]) -> f64 {
-    if contains_closed(v, p) { 0.0 } else { boundary_distance(v, p) }
+    if contains_closed(v, p) {
+        0.0
+    } else {
+        boundary_distance(v, p)
+    }
 }
 
 /// The nearest point of segment `a b` to `p`.
@@ -202,7 +245,11 @@ pub fn distance(v: &[[f64; 2]], p: [f64; 2]) -> f64 {
 pub fn segment_closest(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> [f64; 2] {
     let e = sub(b, a);
     let l2 = e[0] * e[0] + e[1] * e[1];
-    let t = if l2 > 0.0 { (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     [a[0] + e[0] * t, a[1] + e[1] * t]
 }
 
@@ -215,7 +262,14 @@ fn segment_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
 /// closed polygon, or `max_m` when it is farther; 0 when `o` is inside (`inside`, computed once
 /// per scan by the caller). The exact ray-segment test on every edge, in f64.
 #[inline]
-pub fn ray_distance(v: &[[f64; 2]], o: [f64; 2], inside: bool, dx: f64, dy: f64, max_m: f64) -> f64 {
+pub fn ray_distance(
+    v: &[[f64; 2]],
+    o: [f64; 2],
+    inside: bool,
+    dx: f64,
+    dy: f64,
+    max_m: f64,
+) -> f64 {
     if inside {
         return 0.0;
     }
@@ -310,7 +364,11 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = h.len();
-        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
         for &q in it {
             while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
                 h.pop();
@@ -344,13 +402,19 @@ impl ConvexPiece {
                 (nn, nn[0] * a[0] + nn[1] * a[1])
             })
             .collect();
-        ConvexPiece { bbox: bbox(&vertices), vertices, planes }
+        ConvexPiece {
+            bbox: bbox(&vertices),
+            vertices,
+            planes,
+        }
     }
 
     /// Inside by more than [`BOUNDARY_EPS_M`].
     #[inline]
     pub fn contains_strict(&self, p: [f64; 2]) -> bool {
-        self.planes.iter().all(|(n, off)| n[0] * p[0] + n[1] * p[1] < off - BOUNDARY_EPS_M)
+        self.planes
+            .iter()
+            .all(|(n, off)| n[0] * p[0] + n[1] * p[1] < off - BOUNDARY_EPS_M)
     }
 
     /// The parameter interval of segment `a + t (b - a)`, `t` in [0, 1], inside the piece shrunk
@@ -437,7 +501,12 @@ impl GrownPolygon {
             let nn = normal(d);
             if c > 0.0 {
                 let off = |p: [f64; 2], s: f64| [p[0] + nn[0] * c * s, p[1] + nn[1] * c * s];
-                pieces.push(ConvexPiece::new(convex_hull(&[off(a, -1.0), off(b, -1.0), off(b, 1.0), off(a, 1.0)])));
+                pieces.push(ConvexPiece::new(convex_hull(&[
+                    off(a, -1.0),
+                    off(b, -1.0),
+                    off(b, 1.0),
+                    off(a, 1.0),
+                ])));
             }
         }
         for i in 0..n {
@@ -483,7 +552,13 @@ impl GrownPolygon {
             bb.x1 = bb.x1.max(pc.bbox.x1);
             bb.y1 = bb.y1.max(pc.bbox.y1);
         }
-        GrownPolygon { footprint: v.to_vec(), pieces, corners, hull, bbox: bb }
+        GrownPolygon {
+            footprint: v.to_vec(),
+            pieces,
+            corners,
+            hull,
+            bbox: bb,
+        }
     }
 
     /// Whether `p` is strictly inside the grown footprint (inside a piece by more than
@@ -495,7 +570,8 @@ impl GrownPolygon {
             return false;
         }
         self.pieces.iter().any(|pc| pc.contains_strict(p))
-            || (contains_closed(&self.footprint, p) && boundary_distance(&self.footprint, p) > BOUNDARY_EPS_M)
+            || (contains_closed(&self.footprint, p)
+                && boundary_distance(&self.footprint, p) > BOUNDARY_EPS_M)
     }
 
     /// Whether the segment passes through the grown footprint's open interior. Both ends are
@@ -503,12 +579,20 @@ impl GrownPolygon {
     #[inline]
     pub fn segment_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         let bb = &self.bbox;
-        if a[0].max(b[0]) <= bb.x0 || a[0].min(b[0]) >= bb.x1 || a[1].max(b[1]) <= bb.y0 || a[1].min(b[1]) >= bb.y1 {
+        if a[0].max(b[0]) <= bb.x0
+            || a[0].min(b[0]) >= bb.x1
+            || a[1].max(b[1]) <= bb.y0
+            || a[1].min(b[1]) >= bb.y1
+        {
             return false;
         }
         for pc in &self.pieces {
             let q = &pc.bbox;
-            if a[0].max(b[0]) <= q.x0 || a[0].min(b[0]) >= q.x1 || a[1].max(b[1]) <= q.y0 || a[1].min(b[1]) >= q.y1 {
+            if a[0].max(b[0]) <= q.x0
+                || a[0].min(b[0]) >= q.x1
+                || a[1].max(b[1]) <= q.y0
+                || a[1].min(b[1]) >= q.y1
+            {
                 continue;
             }
             if pc.segment_crosses(a, b) {
@@ -526,7 +610,9 @@ impl GrownPolygon {
         ts.windows(2).any(|w| {
             let t = 0.5 * (w[0] + w[1]);
             let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
-            w[1] > w[0] && contains_closed(&self.footprint, m) && boundary_distance(&self.footprint, m) > BOUNDARY_EPS_M
+            w[1] > w[0]
+                && contains_closed(&self.footprint, m)
+                && boundary_distance(&self.footprint, m) > BOUNDARY_EPS_M
         })
     }
 
@@ -567,10 +653,18 @@ impl GrownPolygon {
     /// pieces and in the footprint itself.
     pub fn length_inside(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
         let bb = &self.bbox;
-        if a[0].max(b[0]) <= bb.x0 || a[0].min(b[0]) >= bb.x1 || a[1].max(b[1]) <= bb.y0 || a[1].min(b[1]) >= bb.y1 {
+        if a[0].max(b[0]) <= bb.x0
+            || a[0].min(b[0]) >= bb.x1
+            || a[1].max(b[1]) <= bb.y0
+            || a[1].min(b[1]) >= bb.y1
+        {
             return 0.0;
         }
-        let mut iv: Vec<(f64, f64)> = self.pieces.iter().filter_map(|pc| pc.clip_strict(a, b)).collect();
+        let mut iv: Vec<(f64, f64)> = self
+            .pieces
+            .iter()
+            .filter_map(|pc| pc.clip_strict(a, b))
+            .collect();
         let ts = self.footprint_params(a, b);
         for w in ts.windows(2) {
             let t = 0.5 * (w[0] + w[1]);
@@ -653,25 +747,58 @@ mod tests {
         let v = normalize_footprint(&cw, 1e6).unwrap();
         assert_eq!(v.len(), 4);
         assert!(signed_area2(&v) > 0.0);
-        assert!(normalize_footprint(&[[0.0, 0.0], [1.0, 1.0]], 1e6).unwrap_err().contains("at least 3"));
-        assert!(normalize_footprint(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]], 1e6).unwrap_err().contains("zero area"));
+        assert!(
+            normalize_footprint(&[[0.0, 0.0], [1.0, 1.0]], 1e6)
+                .unwrap_err()
+                .contains("at least 3")
+        );
+        assert!(
+            normalize_footprint(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]], 1e6)
+                .unwrap_err()
+                .contains("zero area")
+        );
         let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
-        assert!(normalize_footprint(&bow, 1e6).unwrap_err().contains("self-intersecting"));
-        assert!(normalize_footprint(&[[0.0, 0.0], [f64::NAN, 1.0], [2.0, 0.0]], 1e6).unwrap_err().contains("finite"));
+        assert!(
+            normalize_footprint(&bow, 1e6)
+                .unwrap_err()
+                .contains("self-intersecting")
+        );
+        assert!(
+            normalize_footprint(&[[0.0, 0.0], [f64::NAN, 1.0], [2.0, 0.0]], 1e6)
+                .unwrap_err()
+                .contains("finite")
+        );
     }
 
     #[test]
     fn triangulation_covers_the_area() {
-        let l = [[0.0, 0.0], [10.0, 0.0], [10.0, 3.0], [3.0, 3.0], [3.0, 10.0], [0.0, 10.0]];
+        let l = [
+            [0.0, 0.0],
+            [10.0, 0.0],
+            [10.0, 3.0],
+            [3.0, 3.0],
+            [3.0, 10.0],
+            [0.0, 10.0],
+        ];
         let t = triangulate(&l);
         assert_eq!(t.len(), 4);
-        let area: f64 = t.iter().map(|t| signed_area2(&[l[t[0]], l[t[1]], l[t[2]]])).sum();
+        let area: f64 = t
+            .iter()
+            .map(|t| signed_area2(&[l[t[0]], l[t[1]], l[t[2]]]))
+            .sum();
         assert!((area - signed_area2(&l)).abs() < 1e-9);
     }
 
     #[test]
     fn ray_into_a_concave_polygon() {
-        let l = [[0.0, 0.0], [10.0, 0.0], [10.0, 3.0], [3.0, 3.0], [3.0, 10.0], [0.0, 10.0]];
+        let l = [
+            [0.0, 0.0],
+            [10.0, 0.0],
+            [10.0, 3.0],
+            [3.0, 3.0],
+            [3.0, 10.0],
+            [0.0, 10.0],
+        ];
         // from (8, 8) towards -x: misses the arm of the L above y = 3 until x = 3
         let d = ray_distance(&l, [8.0, 8.0], false, -1.0, 0.0, 100.0);
         assert!((d - 5.0).abs() < 1e-12);

@@ -43,7 +43,15 @@ pub struct Building {
 impl Building {
     /// A box standing on the ground.
     pub const fn new(x0: f64, y0: f64, x1: f64, y1: f64, height_m: f64) -> Self {
-        Building { x0, y0, x1, y1, height_m, base_m: 0.0, polygon: None }
+        Building {
+            x0,
+            y0,
+            x1,
+            y1,
+            height_m,
+            base_m: 0.0,
+            polygon: None,
+        }
     }
 
     /// A prism over the polygon `vertices` (either orientation; a closing vertex equal to the
@@ -51,7 +59,15 @@ impl Building {
     /// the footprint; an invalid one is refused there, naming the building.
     pub fn prism(vertices: &[[f64; 2]], base_m: f64, height_m: f64) -> Self {
         let bb = super::polygon::bbox(vertices);
-        Building { x0: bb.x0, y0: bb.y0, x1: bb.x1, y1: bb.y1, height_m, base_m, polygon: Some(vertices.into()) }
+        Building {
+            x0: bb.x0,
+            y0: bb.y0,
+            x1: bb.x1,
+            y1: bb.y1,
+            height_m,
+            base_m,
+            polygon: Some(vertices.into()),
+        }
     }
 
     /// The footprint as a rectangle: the box, or a polygon's bounding box.
@@ -134,10 +150,16 @@ pub const BUILTIN_NAMES: [&str; 2] = ["case1", "case2"];
 
 /// Reads a scenario file, refusing one larger than the TOML limit before reading it.
 pub fn read_toml_file(path: &str) -> Result<String> {
-    let io = |e: std::io::Error| Error::Io(format!("cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"));
+    let io = |e: std::io::Error| {
+        Error::Io(format!(
+            "cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"
+        ))
+    };
     let len = std::fs::metadata(path).map_err(io)?.len();
     if len > MAX_TOML_BYTES as u64 {
-        return Err(Error::Toml(format!("{path:?} has {len} bytes; a scenario file may have at most {MAX_TOML_BYTES}")));
+        return Err(Error::Toml(format!(
+            "{path:?} has {len} bytes; a scenario file may have at most {MAX_TOML_BYTES}"
+        )));
     }
     std::fs::read_to_string(path).map_err(io)
 }
@@ -158,7 +180,10 @@ impl Scenario {
     ) -> Result<Self> {
         let mut buildings = buildings;
         if buildings.len() > MAX_BUILDINGS {
-            return Err(scen_err(format!("{} buildings: at most {MAX_BUILDINGS} are allowed", buildings.len())));
+            return Err(scen_err(format!(
+                "{} buildings: at most {MAX_BUILDINGS} are allowed",
+                buildings.len()
+            )));
         }
         let mut vertices = 0usize;
         for (k, b) in buildings.iter_mut().enumerate() {
@@ -174,7 +199,14 @@ impl Scenario {
                 *b = Building::prism(&v, b.base_m, b.height_m);
             }
         }
-        let s = Scenario { name: name.into(), bounds, start, target, cruise_altitude_m, buildings };
+        let s = Scenario {
+            name: name.into(),
+            bounds,
+            start,
+            target,
+            cruise_altitude_m,
+            buildings,
+        };
         s.validate()?;
         Ok(s)
     }
@@ -191,10 +223,16 @@ impl Scenario {
                 )));
             }
         };
-        let buildings = PAPER_CITY.iter().map(|&(a, b, c, d, h)| Building::new(a, b, c, d, h)).collect();
+        let buildings = PAPER_CITY
+            .iter()
+            .map(|&(a, b, c, d, h)| Building::new(a, b, c, d, h))
+            .collect();
         Scenario::new(
             format!("paper-city/{case}"),
-            Bounds { min: [0.0, 0.0, 0.0], max: [360.0, 200.0, 12.0] },
+            Bounds {
+                min: [0.0, 0.0, 0.0],
+                max: [360.0, 200.0, 12.0],
+            },
             start,
             target,
             5.0,
@@ -250,7 +288,8 @@ impl Scenario {
             if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD_M) {
                 return Err(scen_err(format!(
                     "building[{k}] = {:?} (base {}): every value must be finite with magnitude at most {MAX_COORD_M:e} m",
-                    &v[..5], b.base_m
+                    &v[..5],
+                    b.base_m
                 )));
             }
             if !(b.x1 > b.x0 && b.y1 > b.y0) {
@@ -260,7 +299,10 @@ impl Scenario {
                 )));
             }
             if b.height_m <= 0.0 {
-                return Err(scen_err(format!("building[{k}].height = {} must be > 0 m", b.height_m)));
+                return Err(scen_err(format!(
+                    "building[{k}].height = {} must be > 0 m",
+                    b.height_m
+                )));
             }
             if !(b.base_m >= 0.0 && b.base_m < b.height_m) {
                 return Err(scen_err(format!(
@@ -282,7 +324,11 @@ impl Scenario {
                 .enumerate()
                 .find(|(_, b)| b.distance3(p) < DRONE_RADIUS_M)
             {
-                let what = if b.polygon.is_some() { "footprint bounding box" } else { "footprint" };
+                let what = if b.polygon.is_some() {
+                    "footprint bounding box"
+                } else {
+                    "footprint"
+                };
                 return Err(scen_err(format!(
                     "{field} = {p:?} is inside building[{k}] ({what} [{}, {}, {}, {}], height {}) or closer to it than the drone radius {DRONE_RADIUS_M} m",
                     b.x0, b.y0, b.x1, b.y1, b.height_m
@@ -316,13 +362,19 @@ impl Scenario {
             .building
             .iter()
             .map(|b| match &b.footprint {
-                RawFootprint::Box(f) => Building { base_m: b.base, ..Building::new(f[0], f[1], f[2], f[3], b.height) },
+                RawFootprint::Box(f) => Building {
+                    base_m: b.base,
+                    ..Building::new(f[0], f[1], f[2], f[3], b.height)
+                },
                 RawFootprint::Polygon(v) => Building::prism(v, b.base, b.height),
             })
             .collect();
         Scenario::new(
             raw.name,
-            Bounds { min: raw.bounds.min, max: raw.bounds.max },
+            Bounds {
+                min: raw.bounds.min,
+                max: raw.bounds.max,
+            },
             raw.start,
             raw.target,
             raw.cruise_altitude,
@@ -334,7 +386,10 @@ impl Scenario {
     pub fn to_toml(&self) -> String {
         let raw = RawScenario {
             name: self.name.clone(),
-            bounds: RawBounds { min: self.bounds.min, max: self.bounds.max },
+            bounds: RawBounds {
+                min: self.bounds.min,
+                max: self.bounds.max,
+            },
             start: self.start,
             target: self.target,
             cruise_altitude: self.cruise_altitude_m,
@@ -375,10 +430,20 @@ impl Turn {
         if q == q.trunc() {
             let k = q.rem_euclid(4.0) as u8;
             let (cos, sin) = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][k as usize];
-            Turn { centre, quarter: Some(k), cos, sin }
+            Turn {
+                centre,
+                quarter: Some(k),
+                cos,
+                sin,
+            }
         } else {
             let r = degrees.to_radians();
-            Turn { centre, quarter: None, cos: r.cos(), sin: r.sin() }
+            Turn {
+                centre,
+                quarter: None,
+                cos: r.cos(),
+                sin: r.sin(),
+            }
         }
     }
 
@@ -396,7 +461,10 @@ impl Turn {
             Some(1) => [cx - dy, cy + dx],
             Some(2) => [cx - dx, cy - dy],
             Some(3) => [cx + dy, cy - dx],
-            _ => [cx + (self.cos * dx - self.sin * dy), cy + (self.sin * dx + self.cos * dy)],
+            _ => [
+                cx + (self.cos * dx - self.sin * dy),
+                cy + (self.sin * dx + self.cos * dy),
+            ],
         }
     }
 
@@ -406,7 +474,13 @@ impl Turn {
         match (&b.polygon, self.quarter) {
             (None, Some(_)) => {
                 let (a, c) = (self.point([b.x0, b.y0]), self.point([b.x1, b.y1]));
-                Building { x0: a[0].min(c[0]), y0: a[1].min(c[1]), x1: a[0].max(c[0]), y1: a[1].max(c[1]), ..b.clone() }
+                Building {
+                    x0: a[0].min(c[0]),
+                    y0: a[1].min(c[1]),
+                    x1: a[0].max(c[0]),
+                    y1: a[1].max(c[1]),
+                    ..b.clone()
+                }
             }
             _ => {
                 let v: Vec<[f64; 2]> = b.vertices().into_iter().map(|p| self.point(p)).collect();
@@ -417,7 +491,12 @@ impl Turn {
 
     /// The axis-aligned bounding box of the turned bounds rectangle (z unchanged).
     pub(crate) fn bounds(&self, b: &Bounds) -> Bounds {
-        let corners = [[b.min[0], b.min[1]], [b.max[0], b.min[1]], [b.max[0], b.max[1]], [b.min[0], b.max[1]]];
+        let corners = [
+            [b.min[0], b.min[1]],
+            [b.max[0], b.min[1]],
+            [b.max[0], b.max[1]],
+            [b.min[0], b.max[1]],
+        ];
         let mut out = *b;
         for (i, c) in corners.into_iter().map(|c| self.point(c)).enumerate() {
             for k in 0..2 {
@@ -435,7 +514,14 @@ impl Turn {
             [q[0], q[1], p[2]]
         };
         let buildings = s.buildings.iter().map(|b| self.building(b)).collect();
-        Scenario::new(name, self.bounds(&s.bounds), p3(s.start), p3(s.target), s.cruise_altitude_m, buildings)
+        Scenario::new(
+            name,
+            self.bounds(&s.bounds),
+            p3(s.start),
+            p3(s.target),
+            s.cruise_altitude_m,
+            buildings,
+        )
     }
 }
 
@@ -443,7 +529,9 @@ impl Turn {
 /// suffix (`x@turn90` turned by 90 is `x@turn180`, by 270 `x`); any other angle appends
 /// `@turn<degrees>`.
 fn turned_name(name: &str, quarter: Option<u8>, degrees: f64) -> String {
-    let Some(k) = quarter else { return format!("{name}@turn{degrees}") };
+    let Some(k) = quarter else {
+        return format!("{name}@turn{degrees}");
+    };
     let (base, before) = match name.rsplit_once("@turn") {
         Some((b, "90")) => (b, 1),
         Some((b, "180")) => (b, 2),
@@ -459,7 +547,10 @@ fn turned_name(name: &str, quarter: Option<u8>, degrees: f64) -> String {
 impl Scenario {
     /// The centre of the bounds' x-y rectangle, m.
     pub fn centre(&self) -> [f64; 2] {
-        [0.5 * (self.bounds.min[0] + self.bounds.max[0]), 0.5 * (self.bounds.min[1] + self.bounds.max[1])]
+        [
+            0.5 * (self.bounds.min[0] + self.bounds.max[0]),
+            0.5 * (self.bounds.min[1] + self.bounds.max[1]),
+        ]
     }
 
     /// The whole scenario (buildings, start, target) turned anticlockwise by `degrees` about
@@ -476,7 +567,9 @@ impl Scenario {
     /// trip is within a few ulps of the bounds' size.
     pub fn turned(&self, degrees: f64) -> Result<Scenario> {
         if !degrees.is_finite() {
-            return Err(Error::Config(format!("turned: degrees = {degrees} must be finite")));
+            return Err(Error::Config(format!(
+                "turned: degrees = {degrees} must be finite"
+            )));
         }
         let turn = Turn::new(degrees, self.centre());
         if turn.quarter() == Some(0) {
@@ -493,17 +586,28 @@ impl Scenario {
     pub fn reversed(&self) -> Result<Scenario> {
         let [sx, sy, sz] = self.start;
         let [tx, ty, _] = self.target;
-        let start = if sz == 0.0 { [tx, ty, 0.0] } else { self.target };
+        let start = if sz == 0.0 {
+            [tx, ty, 0.0]
+        } else {
+            self.target
+        };
         let target = [sx, sy, self.cruise_altitude_m];
         let name = match self.name.strip_suffix("@reversed") {
             Some(base) => base.to_string(),
             None => format!("{}@reversed", self.name),
         };
-        Scenario::new(name.clone(), self.bounds, start, target, self.cruise_altitude_m, self.buildings.clone())
-            .map_err(|e| match e {
-                Error::Scenario(m) => scen_err(format!("{name}: {m}")),
-                e => e,
-            })
+        Scenario::new(
+            name.clone(),
+            self.bounds,
+            start,
+            target,
+            self.cruise_altitude_m,
+            self.buildings.clone(),
+        )
+        .map_err(|e| match e {
+            Error::Scenario(m) => scen_err(format!("{name}: {m}")),
+            e => e,
+        })
     }
 }
 
@@ -525,7 +629,10 @@ struct RawBuilding {
 
 /// A box `[x0, y0, x1, y1]` or a polygon `[[x, y], ...]`.
 #[derive(Serialize, Deserialize)]
-#[serde(untagged, expecting = "a footprint: [x0, y0, x1, y1] (a box) or [[x, y], ...] (a polygon of at least 3 vertices)")]
+#[serde(
+    untagged,
+    expecting = "a footprint: [x0, y0, x1, y1] (a box) or [[x, y], ...] (a polygon of at least 3 vertices)"
+)]
 enum RawFootprint {
     Box([f64; 4]),
     Polygon(Vec<[f64; 2]>),
@@ -565,9 +672,22 @@ mod tests {
     fn builtin_cases() {
         let s = Scenario::builtin("case1").unwrap();
         assert_eq!(s.buildings.len(), 12);
-        assert!((s.straight_line_m() - 275.36).abs() < 0.005, "{}", s.straight_line_m());
+        assert!(
+            (s.straight_line_m() - 275.36).abs() < 0.005,
+            "{}",
+            s.straight_line_m()
+        );
         let s2 = Scenario::builtin("paper-city/case2").unwrap();
-        assert!((s2.straight_line_m() - 318.64).abs() < 0.005, "{}", s2.straight_line_m());
-        assert!(Scenario::builtin("case3").unwrap_err().to_string().contains("case1"));
+        assert!(
+            (s2.straight_line_m() - 318.64).abs() < 0.005,
+            "{}",
+            s2.straight_line_m()
+        );
+        assert!(
+            Scenario::builtin("case3")
+                .unwrap_err()
+                .to_string()
+                .contains("case1")
+        );
     }
 }

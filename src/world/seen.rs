@@ -87,17 +87,28 @@ impl SeenMap {
     /// `cell_m` (grown if the area would need more than [`MAX_CELLS`]).
     pub fn new(bounds: Bounds, rays: usize, range_m: f64, cell_m: f64) -> Result<Self> {
         if !(cell_m.is_finite() && cell_m > 0.0 && cell_m <= 100.0) {
-            return Err(Error::Config(format!("cell size must be in (0, 100] m, got {cell_m}")));
+            return Err(Error::Config(format!(
+                "cell size must be in (0, 100] m, got {cell_m}"
+            )));
         }
         if !(range_m.is_finite() && range_m > 0.0) {
-            return Err(Error::Config(format!("lidar range must be a finite number > 0 m, got {range_m}")));
+            return Err(Error::Config(format!(
+                "lidar range must be a finite number > 0 m, got {range_m}"
+            )));
         }
         if rays > 4096 {
-            return Err(Error::Config(format!("at most 4096 lidar rays, got {rays}")));
+            return Err(Error::Config(format!(
+                "at most 4096 lidar rays, got {rays}"
+            )));
         }
         for i in 0..3 {
-            if !(bounds.min[i].is_finite() && bounds.max[i].is_finite() && bounds.max[i] > bounds.min[i]) {
-                return Err(Error::Config(format!("bounds must be finite with max > min, got {bounds:?}")));
+            if !(bounds.min[i].is_finite()
+                && bounds.max[i].is_finite()
+                && bounds.max[i] > bounds.min[i])
+            {
+                return Err(Error::Config(format!(
+                    "bounds must be finite with max > min, got {bounds:?}"
+                )));
             }
         }
         let (w, h) = (bounds.max[0] - bounds.min[0], bounds.max[1] - bounds.min[1]);
@@ -145,7 +156,9 @@ impl SeenMap {
     /// filled it (for space the pilot gave up waiting to see: it plans around it); false if
     /// outside the grid or already occupied.
     pub fn block(&mut self, p: [f64; 2]) -> bool {
-        let Some((ix, iy)) = self.cell_of(p) else { return false };
+        let Some((ix, iy)) = self.cell_of(p) else {
+            return false;
+        };
         let g = iy * self.nx + ix;
         if self.grid[g] != EMPTY {
             return false;
@@ -155,7 +168,16 @@ impl SeenMap {
         self.grid[g] = self.cells.len() as u32;
         self.changed.clear();
         self.changed.push(self.cells.len() as u32);
-        self.cells.push(SeenCell { ix, iy, hits: Rect { x0, y0, x1: x0 + self.cell_m, y1: y0 + self.cell_m } });
+        self.cells.push(SeenCell {
+            ix,
+            iy,
+            hits: Rect {
+                x0,
+                y0,
+                x1: x0 + self.cell_m,
+                y1: y0 + self.cell_m,
+            },
+        });
         true
     }
 
@@ -166,7 +188,9 @@ impl SeenMap {
             return false;
         }
         let g = iy * self.nx + ix;
-        self.free.get(g / 64).is_some_and(|w| w >> (g % 64) & 1 == 1)
+        self.free
+            .get(g / 64)
+            .is_some_and(|w| w >> (g % 64) & 1 == 1)
     }
 
     /// Number of cells seen free so far.
@@ -199,10 +223,19 @@ impl SeenMap {
         let mut ends = std::mem::take(&mut self.ends);
         ends.clear();
         for (&(c, s), &v) in self.dirs.iter().zip(&ranges[..n]) {
-            let v = if v.is_finite() { (v as f64).clamp(0.0, 1.0) } else { 0.0 };
+            let v = if v.is_finite() {
+                (v as f64).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let d = (v * self.range_m - shrink).max(0.0);
             // the ray's direction, its pulled-in length, and whether it hit something
-            ends.push([cy * c - sy * s, sy * c + cy * s, d, if v < 1.0 { 1.0 } else { 0.0 }]);
+            ends.push([
+                cy * c - sy * s,
+                sy * c + cy * s,
+                d,
+                if v < 1.0 { 1.0 } else { 0.0 },
+            ]);
         }
         let mut added = 0;
         // the drone's own cell: it is there, without contact
@@ -219,7 +252,11 @@ impl SeenMap {
             let (u, w) = (ends[k], ends[(k + 1) % n]);
             // Both rays hit: the triangle reaches the two hits. Otherwise only as far as the
             // shorter ray (a corner beside a ray that hit nothing could reach anywhere past it).
-            let (du, dw) = if u[3] == 1.0 && w[3] == 1.0 { (u[2], w[2]) } else { (u[2].min(w[2]), u[2].min(w[2])) };
+            let (du, dw) = if u[3] == 1.0 && w[3] == 1.0 {
+                (u[2], w[2])
+            } else {
+                (u[2].min(w[2]), u[2].min(w[2]))
+            };
             let a = [p[0] + du * u[0], p[1] + du * u[1]];
             let b = [p[0] + dw * w[0], p[1] + dw * w[1]];
             // A building's corner between the two rays can still reach into the triangle through
@@ -235,7 +272,13 @@ impl SeenMap {
 
     /// Marks free every cell whose centre lies in the closed triangle `a b c` and outside the
     /// disk `(centre, radius^2)` if any; returns the number newly marked.
-    fn fill_triangle(&mut self, a: [f64; 2], b: [f64; 2], c: [f64; 2], out: Option<([f64; 2], f64)>) -> usize {
+    fn fill_triangle(
+        &mut self,
+        a: [f64; 2],
+        b: [f64; 2],
+        c: [f64; 2],
+        out: Option<([f64; 2], f64)>,
+    ) -> usize {
         let cell = self.cell_m;
         let (ox, oy) = (self.origin[0], self.origin[1]);
         let ylo = a[1].min(b[1]).min(c[1]);
@@ -320,7 +363,13 @@ impl SeenMap {
     pub fn cell_of(&self, p: [f64; 2]) -> Option<(usize, usize)> {
         let fx = ((p[0] - self.origin[0]) / self.cell_m).floor();
         let fy = ((p[1] - self.origin[1]) / self.cell_m).floor();
-        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f64 || fy >= self.ny as f64 || !fx.is_finite() || !fy.is_finite() {
+        if fx < 0.0
+            || fy < 0.0
+            || fx >= self.nx as f64
+            || fy >= self.ny as f64
+            || !fx.is_finite()
+            || !fy.is_finite()
+        {
             return None;
         }
         Some((fx as usize, fy as usize))
@@ -348,11 +397,17 @@ impl SeenMap {
             && self.cell_m > 0.0
             && self.range_m.is_finite()
             && self.range_m > 0.0
-            && self.grid.iter().all(|&g| g == EMPTY || (g as usize) < self.cells.len())
+            && self
+                .grid
+                .iter()
+                .all(|&g| g == EMPTY || (g as usize) < self.cells.len())
             && self.cells.iter().enumerate().all(|(i, c)| {
                 c.ix < self.nx && c.iy < self.ny && self.grid[c.iy * self.nx + c.ix] == i as u32
             })
-            && self.changed.iter().all(|&c| (c as usize) < self.cells.len())
+            && self
+                .changed
+                .iter()
+                .all(|&c| (c as usize) < self.cells.len())
             && (self.free.is_empty() || self.free.len() == (self.nx * self.ny).div_ceil(64))
             && self.free_count <= self.nx * self.ny
     }
@@ -379,16 +434,27 @@ impl SeenMap {
 
     /// The hit points of one scan: ray `k` at `yaw + 2 pi k / n` from `pos`, `ranges` over the
     /// range (1 = no hit). Ranges that are not finite are ignored.
-    pub fn hit_points<'a>(&'a self, pos: [f64; 3], yaw: f64, ranges: &'a [f32]) -> impl Iterator<Item = [f64; 2]> + 'a {
+    pub fn hit_points<'a>(
+        &'a self,
+        pos: [f64; 3],
+        yaw: f64,
+        ranges: &'a [f32],
+    ) -> impl Iterator<Item = [f64; 2]> + 'a {
         let (sy, cy) = yaw.sin_cos();
         let r = self.range_m;
-        self.dirs.iter().zip(ranges).filter_map(move |(&(c, s), &v)| {
-            if !(v.is_finite() && v >= 0.0 && v < 1.0) {
-                return None;
-            }
-            let d = v as f64 * r;
-            Some([pos[0] + d * (cy * c - sy * s), pos[1] + d * (sy * c + cy * s)])
-        })
+        self.dirs
+            .iter()
+            .zip(ranges)
+            .filter_map(move |(&(c, s), &v)| {
+                if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+                    return None;
+                }
+                let d = v as f64 * r;
+                Some([
+                    pos[0] + d * (cy * c - sy * s),
+                    pos[1] + d * (sy * c + cy * s),
+                ])
+            })
     }
 
     /// Adds one scan from `pos` with heading `yaw` (its hits, and its polygon to the seen-free
@@ -417,15 +483,29 @@ impl SeenMap {
             }
             let (c, s) = self.dirs[k];
             let d = v as f64 * self.range_m;
-            let p = [pos[0] + d * (cy * c - sy * s), pos[1] + d * (sy * c + cy * s)];
+            let p = [
+                pos[0] + d * (cy * c - sy * s),
+                pos[1] + d * (sy * c + cy * s),
+            ];
             self.hits += 1;
-            let Some((ix, iy)) = self.cell_of(p) else { continue };
+            let Some((ix, iy)) = self.cell_of(p) else {
+                continue;
+            };
             let g = iy * self.nx + ix;
             let idx = self.grid[g];
             if idx == EMPTY {
                 self.grid[g] = self.cells.len() as u32;
                 self.changed.push(self.cells.len() as u32);
-                self.cells.push(SeenCell { ix, iy, hits: Rect { x0: p[0], y0: p[1], x1: p[0], y1: p[1] } });
+                self.cells.push(SeenCell {
+                    ix,
+                    iy,
+                    hits: Rect {
+                        x0: p[0],
+                        y0: p[1],
+                        x1: p[0],
+                        y1: p[1],
+                    },
+                });
             } else {
                 let h = &mut self.cells[idx as usize].hits;
                 if p[0] < h.x0 || p[0] > h.x1 || p[1] < h.y0 || p[1] > h.y1 {
@@ -494,20 +574,41 @@ impl SeenMap {
     /// altitude of the mission, and one building per seen rectangle, taller than the volume.
     /// Rectangles closer to `start` or `target` than the drone's radius are left out (the
     /// scenario would be invalid; they can only come from hits inside that radius).
-    pub fn scenario(&self, name: &str, start: [f64; 3], target: [f64; 3], cruise_altitude_m: f64) -> Result<Scenario> {
+    pub fn scenario(
+        &self,
+        name: &str,
+        start: [f64; 3],
+        target: [f64; 3],
+        cruise_altitude_m: f64,
+    ) -> Result<Scenario> {
         let height = self.bounds.max[2] + 10.0;
         let buildings = self
             .rects()
             .into_iter()
             .map(|r| Building::new(r.x0, r.y0, r.x1, r.y1, height))
-            .filter(|b| b.distance3(start) >= DRONE_RADIUS_M * 1.01 && b.distance3(target) >= DRONE_RADIUS_M * 1.01)
+            .filter(|b| {
+                b.distance3(start) >= DRONE_RADIUS_M * 1.01
+                    && b.distance3(target) >= DRONE_RADIUS_M * 1.01
+            })
             .collect();
-        Scenario::new(name, self.bounds, start, target, cruise_altitude_m, buildings)
+        Scenario::new(
+            name,
+            self.bounds,
+            start,
+            target,
+            cruise_altitude_m,
+            buildings,
+        )
     }
 }
 
 fn union(a: Rect, b: Rect) -> Rect {
-    Rect { x0: a.x0.min(b.x0), y0: a.y0.min(b.y0), x1: a.x1.max(b.x1), y1: a.y1.max(b.y1) }
+    Rect {
+        x0: a.x0.min(b.x0),
+        y0: a.y0.min(b.y0),
+        x1: a.x1.max(b.x1),
+        y1: a.y1.max(b.y1),
+    }
 }
 
 fn thicken(mut r: Rect) -> Rect {

@@ -99,8 +99,12 @@ impl CameraModel {
         let focal_px = width as f64 / 2.0 / (fov_deg.to_radians() / 2.0).tan();
         let mut dirs = Vec::with_capacity(width * height);
         let mut length = Vec::with_capacity(width * height);
-        let left: Vec<f64> = (0..width).map(|j| -(j as f64 + 0.5 - width as f64 / 2.0) / focal_px).collect();
-        let up: Vec<f64> = (0..height).map(|i| -(i as f64 + 0.5 - height as f64 / 2.0) / focal_px).collect();
+        let left: Vec<f64> = (0..width)
+            .map(|j| -(j as f64 + 0.5 - width as f64 / 2.0) / focal_px)
+            .collect();
+        let up: Vec<f64> = (0..height)
+            .map(|i| -(i as f64 + 0.5 - height as f64 / 2.0) / focal_px)
+            .collect();
         for &u in &up {
             for &l in &left {
                 let n = (1.0 + l * l + u * u).sqrt();
@@ -108,11 +112,25 @@ impl CameraModel {
                 length.push(n as f32);
             }
         }
-        let (left, up) = (left.iter().map(|&v| v as f32).collect(), up.iter().map(|&v| v as f32).collect());
+        let (left, up) = (
+            left.iter().map(|&v| v as f32).collect(),
+            up.iter().map(|&v| v as f32).collect(),
+        );
         let (sp, cp) = pitch_deg.to_radians().sin_cos();
         // columns: forward (cos p, 0, sin p), left (0, 1, 0), up (-sin p, 0, cos p)
         let mount = [[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]];
-        CameraModel { width, height, fov_deg, pitch_deg, focal_px, dirs, mount, left, up, length }
+        CameraModel {
+            width,
+            height,
+            fov_deg,
+            pitch_deg,
+            focal_px,
+            dirs,
+            mount,
+            left,
+            up,
+            length,
+        }
     }
 
     /// Camera to world for a drone at attitude (roll, pitch, yaw).
@@ -177,7 +195,11 @@ fn hit_box(lo: &[f64; 3], hi: &[f64; 3], d: &[f64; 3], inv: &[f64; 3], best: f64
     axis!(0);
     axis!(1);
     axis!(2);
-    if tmin <= tmax && tmin < best { tmin } else { best }
+    if tmin <= tmax && tmin < best {
+        tmin
+    } else {
+        best
+    }
 }
 
 /// The slab test of the box `[lo, hi]` (relative to the origin) on a row of pixels, from their
@@ -204,7 +226,11 @@ fn slab_row(lo: &[f32; 3], hi: &[f32; 3], ix: &[f32], iy: &[f32], iz: &[f32], z:
         let mut tmax = if fx < best { fx } else { best };
         tmax = if fy < tmax { fy } else { tmax };
         tmax = if fz < tmax { fz } else { tmax };
-        z[j] = if tmin <= tmax && tmin < best { tmin } else { best };
+        z[j] = if tmin <= tmax && tmin < best {
+            tmin
+        } else {
+            best
+        };
     }
 }
 
@@ -240,7 +266,11 @@ fn hit_prism(v: &[[f64; 2]], base: f64, top: f64, o: &[f64; 3], d: &[f64; 3], be
     }
     let span = (t1 - t0) * h;
     let s = polygon::ray_distance(v, p, false, d[0] / h, d[1] / h, span);
-    if s < span { (t0 + s / h).min(best) } else { best }
+    if s < span {
+        (t0 + s / h).min(best)
+    } else {
+        best
+    }
 }
 
 /// Distance along the unit ray `d` from height `oz` to the ground, or `best`.
@@ -250,14 +280,24 @@ fn hit_ground(oz: f64, d: &[f64; 3], best: f64) -> f64 {
     if h < 0.0 {
         return 0.0; // below the ground
     }
-    if d[2] < 0.0 { (-h / d[2]).min(best) } else { best }
+    if d[2] < 0.0 {
+        (-h / d[2]).min(best)
+    } else {
+        best
+    }
 }
 
 impl World {
     /// Fills `targets` with the buildings within `range_m` of `origin` (3-D distance to the
     /// box), relative to it, nearest first. False for an origin the cache cannot serve (not
     /// finite).
-    fn targets_in_range(&self, origin: [f64; 3], range_m: f64, nearby: &mut Nearby, targets: &mut Vec<Target>) -> bool {
+    fn targets_in_range(
+        &self,
+        origin: [f64; 3],
+        range_m: f64,
+        nearby: &mut Nearby,
+        targets: &mut Vec<Target>,
+    ) -> bool {
         targets.clear();
         if !origin.iter().all(|v| v.is_finite()) {
             return false;
@@ -265,7 +305,9 @@ impl World {
         let r = range_m;
         let lo = origin.map(|c| c - r);
         let hi = origin.map(|c| c + r);
-        let Some(cands) = self.nearby_candidates(origin, r, &lo, &hi, nearby) else { return false };
+        let Some(cands) = self.nearby_candidates(origin, r, &lo, &hi, nearby) else {
+            return false;
+        };
         for &k in cands {
             let (blo, bhi) = self.building_box(k as usize);
             let l = [blo[0] - origin[0], blo[1] - origin[1], blo[2] - origin[2]];
@@ -279,14 +321,26 @@ impl World {
                 continue;
             }
             let polygon = self.building_polygon(k as usize).map(|_| k);
-            targets.push(Target { lo: l, hi: h, near: d2.sqrt(), polygon });
+            targets.push(Target {
+                lo: l,
+                hi: h,
+                near: d2.sqrt(),
+                polygon,
+            });
         }
         targets.sort_by(|a, b| a.near.total_cmp(&b.near));
         true
     }
 
     #[inline(always)]
-    fn cast_targets(&self, targets: &[Target], origin: &[f64; 3], d: &[f64; 3], inv: &[f64; 3], mut best: f64) -> f64 {
+    fn cast_targets(
+        &self,
+        targets: &[Target],
+        origin: &[f64; 3],
+        d: &[f64; 3],
+        inv: &[f64; 3],
+        mut best: f64,
+    ) -> f64 {
         for t in targets {
             if t.near >= best {
                 break; // sorted: no later one is nearer
@@ -312,7 +366,13 @@ impl World {
 
     /// One exact ray from `origin` along the unit `dir` (world): the distance to the nearest
     /// building or the ground, at most `range_m`. The reference the scans agree with.
-    pub fn sensor_ray(&self, origin: [f64; 3], dir: [f64; 3], range_m: f64, nearby: &mut Nearby) -> f64 {
+    pub fn sensor_ray(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        range_m: f64,
+        nearby: &mut Nearby,
+    ) -> f64 {
         SCRATCH.with_borrow_mut(|s| {
             if !self.targets_in_range(origin, range_m, nearby, &mut s.targets) {
                 return range_m;
@@ -326,9 +386,18 @@ impl World {
     /// A scan of rays `dirs` (unit, in a frame that `m` turns into the world's) from `origin`:
     /// `out[k]` gets ray k's distance to the nearest building or the ground over `range_m`,
     /// in [0, 1] (1: nothing within range).
-    pub fn ring_scan(&self, origin: [f64; 3], m: &Rot, dirs: &[[f64; 3]], range_m: f64, out: &mut [f32], nearby: &mut Nearby) {
+    pub fn ring_scan(
+        &self,
+        origin: [f64; 3],
+        m: &Rot,
+        dirs: &[[f64; 3]],
+        range_m: f64,
+        out: &mut [f32],
+        nearby: &mut Nearby,
+    ) {
         SCRATCH.with_borrow_mut(|s| {
-            let ok = self.targets_in_range(origin, range_m, nearby, &mut s.targets) && m.iter().flatten().all(|v| v.is_finite());
+            let ok = self.targets_in_range(origin, range_m, nearby, &mut s.targets)
+                && m.iter().flatten().all(|v| v.is_finite());
             for (k, local) in dirs.iter().enumerate() {
                 if !ok {
                     out[k] = 1.0;
@@ -347,12 +416,27 @@ impl World {
     /// gets pixel p's distance along its ray to the nearest building or the ground, m, at most
     /// `range_m`. Each building in range is tested only on the pixels of its box's screen
     /// rectangle (all of them for a box reaching behind the camera), nearest building first.
-    pub fn depth_image(&self, origin: [f64; 3], m: &Rot, cam: &CameraModel, range_m: f64, out: &mut [f32], nearby: &mut Nearby) {
+    pub fn depth_image(
+        &self,
+        origin: [f64; 3],
+        m: &Rot,
+        cam: &CameraModel,
+        range_m: f64,
+        out: &mut [f32],
+        nearby: &mut Nearby,
+    ) {
         let n = cam.width * cam.height;
         let r = range_m;
         SCRATCH.with_borrow_mut(|s| {
-            let Scratch { targets, ix, iy, iz, zbuf } = s;
-            let ok = self.targets_in_range(origin, r, nearby, targets) && m.iter().flatten().all(|v| v.is_finite());
+            let Scratch {
+                targets,
+                ix,
+                iy,
+                iz,
+                zbuf,
+            } = s;
+            let ok = self.targets_in_range(origin, r, nearby, targets)
+                && m.iter().flatten().all(|v| v.is_finite());
             if !ok {
                 out[..n].fill(r as f32);
                 return;
@@ -372,12 +456,23 @@ impl World {
             for (i, &u) in cam.up.iter().enumerate() {
                 let row = i * w..(i + 1) * w;
                 let len = &cam.length[row.clone()];
-                for (axis, out) in [&mut ix[row.clone()], &mut iy[row.clone()], &mut iz[row.clone()]].into_iter().enumerate() {
+                for (axis, out) in [
+                    &mut ix[row.clone()],
+                    &mut iy[row.clone()],
+                    &mut iz[row.clone()],
+                ]
+                .into_iter()
+                .enumerate()
+                {
                     let base = a[axis] + u * c[axis];
                     let ba = b[axis];
                     for ((o, &l), &n) in out.iter_mut().zip(cam.left.iter()).zip(len.iter()) {
                         let d = base + l * ba;
-                        let d = if d.abs() < 1e-30 { if d < 0.0 { -1e-30 } else { 1e-30 } } else { d };
+                        let d = if d.abs() < 1e-30 {
+                            if d < 0.0 { -1e-30 } else { 1e-30 }
+                        } else {
+                            d
+                        };
                         *o = n / d;
                     }
                 }
@@ -395,13 +490,22 @@ impl World {
             let (w, h) = (cam.width, cam.height);
             let f = cam.focal_px;
             // the camera's axes in the world: forward, left, up (columns of m)
-            let ax = [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]];
+            let ax = [
+                [m[0][0], m[1][0], m[2][0]],
+                [m[0][1], m[1][1], m[2][1]],
+                [m[0][2], m[1][2], m[2][2]],
+            ];
             for t in targets.iter() {
                 let inside = (0..3).all(|a| t.lo[a] <= 0.0 && 0.0 <= t.hi[a]);
                 let (mut c0, mut c1, mut r0, mut r1) = (0usize, w - 1, 0usize, h - 1);
                 if !inside {
                     let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
-                    let (mut umin, mut umax, mut vmin, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+                    let (mut umin, mut umax, mut vmin, mut vmax) = (
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    );
                     for c in 0..8 {
                         let q = [
                             if c & 1 == 0 { t.lo[0] } else { t.hi[0] },
@@ -430,12 +534,18 @@ impl World {
                         let lo_idx = |x: f64| ((x - 1.5).floor().max(0.0)) as usize;
                         let hi_idx = |x: f64, n: usize| -> Option<usize> {
                             let k = (x + 0.5).floor();
-                            if k < 0.0 { None } else { Some((k as usize).min(n - 1)) }
+                            if k < 0.0 {
+                                None
+                            } else {
+                                Some((k as usize).min(n - 1))
+                            }
                         };
                         if umin > w as f64 + 1.0 || vmin > h as f64 + 1.0 {
                             continue;
                         }
-                        let (Some(cm), Some(rm)) = (hi_idx(umax, w), hi_idx(vmax, h)) else { continue };
+                        let (Some(cm), Some(rm)) = (hi_idx(umax, w), hi_idx(vmax, h)) else {
+                            continue;
+                        };
                         c0 = lo_idx(umin);
                         r0 = lo_idx(vmin);
                         c1 = cm;
@@ -465,7 +575,8 @@ impl World {
                                     continue;
                                 }
                                 let d = apply(m, cam.dirs[p]);
-                                zbuf[p] = self.prism_hit(k as usize, &origin, &d, best as f64, t) as f32;
+                                zbuf[p] =
+                                    self.prism_hit(k as usize, &origin, &d, best as f64, t) as f32;
                             }
                         }
                     }

@@ -12,9 +12,9 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::error::{Error, Result};
+use crate::world::Scenario;
 use crate::world::geometry::{Rect, dist2};
 use crate::world::polygon::GrownPolygon;
-use crate::world::Scenario;
 
 /// The obstacles of a scenario in the plane of flight: the footprints that reach the cruise
 /// altitude (height plus clearance above it), grown by the clearance, and the flight area.
@@ -37,7 +37,9 @@ impl Obstacles {
             )));
         }
         let alt = scenario.cruise_altitude_m;
-        let reaches = |b: &&crate::world::Building| b.height_m + clearance_m > alt && b.base_m - clearance_m < alt;
+        let reaches = |b: &&crate::world::Building| {
+            b.height_m + clearance_m > alt && b.base_m - clearance_m < alt
+        };
         let rects = scenario
             .buildings
             .iter()
@@ -49,11 +51,20 @@ impl Obstacles {
             .buildings
             .iter()
             .filter(reaches)
-            .filter_map(|b| b.polygon.as_ref().map(|v| GrownPolygon::new(v, clearance_m)))
+            .filter_map(|b| {
+                b.polygon
+                    .as_ref()
+                    .map(|v| GrownPolygon::new(v, clearance_m))
+            })
             .collect();
         let bmin = scenario.bounds.min;
         let bmax = scenario.bounds.max;
-        Ok(Obstacles { rects, polys, area: Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]), clearance_m })
+        Ok(Obstacles {
+            rects,
+            polys,
+            area: Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]),
+            clearance_m,
+        })
     }
 
     /// Whether the point is strictly inside a grown obstacle or outside the area.
@@ -89,8 +100,15 @@ impl Obstacles {
     pub fn length_inside(&self, path: &[[f64; 2]]) -> f64 {
         path.windows(2)
             .map(|w| {
-                self.rects.iter().map(|r| r.length_inside(w[0], w[1])).sum::<f64>()
-                    + self.polys.iter().map(|g| g.length_inside(w[0], w[1])).sum::<f64>()
+                self.rects
+                    .iter()
+                    .map(|r| r.length_inside(w[0], w[1]))
+                    .sum::<f64>()
+                    + self
+                        .polys
+                        .iter()
+                        .map(|g| g.length_inside(w[0], w[1]))
+                        .sum::<f64>()
             })
             .sum()
     }
@@ -98,7 +116,8 @@ impl Obstacles {
     /// Whether a whole polyline is collision-free (exact segment-against-box tests) and
     /// inside the area.
     pub fn path_free(&self, path: &[[f64; 2]]) -> bool {
-        path.iter().all(|p| !self.blocked(*p)) && path.windows(2).all(|w| self.segment_free(w[0], w[1]))
+        path.iter().all(|p| !self.blocked(*p))
+            && path.windows(2).all(|w| self.segment_free(w[0], w[1]))
     }
 }
 
@@ -118,7 +137,9 @@ struct Item {
 impl Eq for Item {}
 impl Ord for Item {
     fn cmp(&self, o: &Self) -> Ordering {
-        o.f.partial_cmp(&self.f).unwrap_or(Ordering::Equal).then_with(|| o.node.cmp(&self.node))
+        o.f.partial_cmp(&self.f)
+            .unwrap_or(Ordering::Equal)
+            .then_with(|| o.node.cmp(&self.node))
     }
 }
 impl PartialOrd for Item {
@@ -130,7 +151,11 @@ impl PartialOrd for Item {
 /// The exact shortest path from `start` to `target` among `obstacles` (A* over the visibility
 /// graph, edges tested lazily). `Err(Error::Plan)` when an end is blocked or the target is
 /// unreachable.
-pub fn shortest_path(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> Result<ShortestPath> {
+pub fn shortest_path(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+) -> Result<ShortestPath> {
     for (name, p) in [("start", start), ("target", target)] {
         if obstacles.blocked(p) {
             return Err(Error::Plan(format!(
@@ -160,7 +185,10 @@ pub fn shortest_path(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -
     let mut closed = vec![false; n];
     let mut heap = BinaryHeap::new();
     g[0] = 0.0;
-    heap.push(Item { f: dist2(start, target), node: 0 });
+    heap.push(Item {
+        f: dist2(start, target),
+        node: 0,
+    });
     while let Some(Item { node: u, .. }) = heap.pop() {
         if closed[u] {
             continue;
@@ -177,7 +205,10 @@ pub fn shortest_path(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -
             if d < g[v] && obstacles.segment_free(nodes[u], nodes[v]) {
                 g[v] = d;
                 prev[v] = u;
-                heap.push(Item { f: d + dist2(nodes[v], target), node: v });
+                heap.push(Item {
+                    f: d + dist2(nodes[v], target),
+                    node: v,
+                });
             }
         }
     }
@@ -194,7 +225,10 @@ pub fn shortest_path(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -
         path.push(nodes[v]);
     }
     path.reverse();
-    Ok(ShortestPath { waypoints: path, length_m: g[1] })
+    Ok(ShortestPath {
+        waypoints: path,
+        length_m: g[1],
+    })
 }
 
 /// The exact shortest path of a scenario in the plane of flight under `clearance_m`.

@@ -42,7 +42,13 @@ pub struct Bees {
 
 impl Default for Bees {
     fn default() -> Self {
-        Bees { scouts: 20, selected: 5, fittest: 10, ngh0: 0.1, ngh_end: 0.002 }
+        Bees {
+            scouts: 20,
+            selected: 5,
+            fittest: 10,
+            ngh0: 0.1,
+            ngh_end: 0.002,
+        }
     }
 }
 
@@ -97,10 +103,12 @@ impl Optimizer for Bees {
                 }
                 patch_order.clear();
                 patch_order.extend(0..=m);
-                patch_order.sort_by(|&a, &b| patch_cost[a].total_cmp(&patch_cost[b]).then(a.cmp(&b)));
+                patch_order
+                    .sort_by(|&a, &b| patch_cost[a].total_cmp(&patch_cost[b]).then(a.cmp(&b)));
                 for &p in patch_order.iter().take(keep_per_patch) {
                     if filled < sb {
-                        next[filled * d..(filled + 1) * d].copy_from_slice(&patch[p * d..(p + 1) * d]);
+                        next[filled * d..(filled + 1) * d]
+                            .copy_from_slice(&patch[p * d..(p + 1) * d]);
                         next_cost[filled] = patch_cost[p];
                         filled += 1;
                     }
@@ -123,8 +131,8 @@ impl Optimizer for Bees {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::optimizer::Sphere;
+    use super::*;
     use rand::SeedableRng;
 
     #[test]

@@ -33,8 +33,8 @@
 //! bounding boxes overlap.
 
 use super::optimizer::Problem;
-use crate::world::Obstacles;
 use crate::error::{Error, Result};
+use crate::world::Obstacles;
 use crate::world::geometry::{Rect, dist2};
 
 /// Largest number of intermediate waypoints.
@@ -76,17 +76,26 @@ impl PathProblem {
         repair: bool,
     ) -> Result<Self> {
         if !(spread.is_finite() && spread > 0.0) {
-            return Err(Error::Config(format!("spread must be a finite number > 0, got {spread}")));
+            return Err(Error::Config(format!(
+                "spread must be a finite number > 0, got {spread}"
+            )));
         }
         if waypoints == 0 || waypoints > MAX_WAYPOINTS {
-            return Err(Error::Config(format!("waypoints must be in 1..={MAX_WAYPOINTS}, got {waypoints}")));
+            return Err(Error::Config(format!(
+                "waypoints must be in 1..={MAX_WAYPOINTS}, got {waypoints}"
+            )));
         }
         if !(penalty_per_m.is_finite() && penalty_per_m > 0.0) {
-            return Err(Error::Config(format!("penalty_per_m must be a finite number > 0, got {penalty_per_m}")));
+            return Err(Error::Config(format!(
+                "penalty_per_m must be a finite number > 0, got {penalty_per_m}"
+            )));
         }
         let line_m = dist2(start, target);
         let (dir, normal) = if line_m > 1e-9 {
-            let u = [(target[0] - start[0]) / line_m, (target[1] - start[1]) / line_m];
+            let u = [
+                (target[0] - start[0]) / line_m,
+                (target[1] - start[1]) / line_m,
+            ];
             (u, [-u[1], u[0]])
         } else {
             ([1.0, 0.0], [0.0, 1.0])
@@ -105,7 +114,19 @@ impl PathProblem {
             lower.extend([i as f64 * h, -w]);
             upper.extend([(i + 1) as f64 * h, w]);
         }
-        Ok(PathProblem { obstacles, start, target, waypoints, penalty_per_m, repair, dir, normal, line_m, lower, upper })
+        Ok(PathProblem {
+            obstacles,
+            start,
+            target,
+            waypoints,
+            penalty_per_m,
+            repair,
+            dir,
+            normal,
+            line_m,
+            lower,
+            upper,
+        })
     }
 
     /// Decodes `x` into the polyline start, waypoints sorted by `s`, target; returns the number
@@ -142,7 +163,12 @@ impl PathProblem {
         let mut n = 1;
         out[0] = self.start;
         let mut stack = [[0.0_f64; 2]; 8 + 2 * MAX_DETOUR];
-        for (i, q) in p[..k].iter().copied().chain(std::iter::once(self.target)).enumerate() {
+        for (i, q) in p[..k]
+            .iter()
+            .copied()
+            .chain(std::iter::once(self.target))
+            .enumerate()
+        {
             let mut sp = 1;
             stack[0] = q;
             while sp > 0 {
@@ -151,8 +177,13 @@ impl PathProblem {
                 // room for the detour corners (<= 3 around a box, <= MAX_DETOUR around a
                 // polygon) and the remaining targets
                 let room = out.len() - n > sp + 4 + (k - i) && sp + 3 <= 8;
-                let room_poly = out.len() - n > sp + MAX_DETOUR + 1 + (k - i) && sp + MAX_DETOUR <= stack.len();
-                let det = if room || room_poly { self.detour(a, b, room, room_poly) } else { None };
+                let room_poly =
+                    out.len() - n > sp + MAX_DETOUR + 1 + (k - i) && sp + MAX_DETOUR <= stack.len();
+                let det = if room || room_poly {
+                    self.detour(a, b, room, room_poly)
+                } else {
+                    None
+                };
                 match det {
                     Some((c, m)) => {
                         for j in (0..m).rev() {
@@ -178,9 +209,23 @@ impl PathProblem {
     /// the footprint or its hull, both ways leaving the area, no room: `room` for a box,
     /// `room_poly` for a polygon).
     #[inline]
-    fn detour(&self, a: [f64; 2], b: [f64; 2], room: bool, room_poly: bool) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
-        let (xmin, xmax) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
-        let (ymin, ymax) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+    fn detour(
+        &self,
+        a: [f64; 2],
+        b: [f64; 2],
+        room: bool,
+        room_poly: bool,
+    ) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
+        let (xmin, xmax) = if a[0] < b[0] {
+            (a[0], b[0])
+        } else {
+            (b[0], a[0])
+        };
+        let (ymin, ymax) = if a[1] < b[1] {
+            (a[1], b[1])
+        } else {
+            (b[1], a[1])
+        };
         let mut first: Option<(f64, f64, &Rect)> = None;
         for r in &self.obstacles.rects {
             if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
@@ -206,7 +251,11 @@ impl PathProblem {
         }
         if let Some((tp, j)) = first_poly {
             if first.is_none_or(|f| tp < f.0) {
-                return if room_poly { self.hull_detour(&self.obstacles.polys[j].hull, a, b) } else { None };
+                return if room_poly {
+                    self.hull_detour(&self.obstacles.polys[j].hull, a, b)
+                } else {
+                    None
+                };
             }
         }
         if !room {
@@ -225,7 +274,8 @@ impl PathProblem {
         }
         let cs = r.corners();
         let area = &self.obstacles.area;
-        let in_area = |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
+        let in_area =
+            |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
         // anticlockwise: corners e_in+1 ..= e_out; clockwise: corners e_in, e_in-1, ..., e_out+1
         let n_ccw = (e_out + 4 - e_in) % 4;
         let mut best: Option<([[f64; 2]; MAX_DETOUR], usize, f64)> = None;
@@ -234,7 +284,11 @@ impl PathProblem {
             let mut c = [[0.0; 2]; MAX_DETOUR];
             let mut ok = true;
             for (j, cj) in c.iter_mut().enumerate().take(m) {
-                let idx = if ccw { (e_in + 1 + j) % 4 } else { (e_in + 4 - j) % 4 };
+                let idx = if ccw {
+                    (e_in + 1 + j) % 4
+                } else {
+                    (e_in + 4 - j) % 4
+                };
                 *cj = cs[idx];
                 ok &= in_area(*cj);
             }
@@ -256,24 +310,35 @@ impl PathProblem {
     /// corners in the area: from the tangent corner of `a` along the hull to the tangent
     /// corner of `b`, one way round and the other. `None` when an end lies inside the hull, a
     /// way leaves the area on both sides, or needs more than [`MAX_DETOUR`] corners.
-    fn hull_detour(&self, hull: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
+    fn hull_detour(
+        &self,
+        hull: &[[f64; 2]],
+        a: [f64; 2],
+        b: [f64; 2],
+    ) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
         let m = hull.len();
         if m < 3 {
             return None;
         }
-        let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+        let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+            (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        };
         // an end strictly inside the hull cannot go round it
         let inside = |p: [f64; 2]| (0..m).all(|i| orient(hull[i], hull[(i + 1) % m], p) > 0.0);
         if inside(a) || inside(b) {
             return None;
         }
         let area = &self.obstacles.area;
-        let in_area = |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
+        let in_area =
+            |c: [f64; 2]| c[0] >= area.x0 && c[0] <= area.x1 && c[1] >= area.y0 && c[1] <= area.y1;
         let mut best: Option<([[f64; 2]; MAX_DETOUR], usize, f64)> = None;
         for sign in [1.0, -1.0] {
             // the tangent corner of a: the hull lies on the left (sign 1) or right of a -> T
-            let side = |p: [f64; 2], q: [f64; 2]| hull.iter().all(|&h| sign * orient(p, q, h) >= 0.0);
-            let Some(ta) = (0..m).find(|&i| side(a, hull[i])) else { continue };
+            let side =
+                |p: [f64; 2], q: [f64; 2]| hull.iter().all(|&h| sign * orient(p, q, h) >= 0.0);
+            let Some(ta) = (0..m).find(|&i| side(a, hull[i])) else {
+                continue;
+            };
             let mut c = [[0.0; 2]; MAX_DETOUR];
             let mut len = 0usize;
             let mut i = ta;
@@ -291,7 +356,11 @@ impl PathProblem {
                     ok = true;
                     break;
                 }
-                i = if sign > 0.0 { (i + 1) % m } else { (i + m - 1) % m };
+                i = if sign > 0.0 {
+                    (i + 1) % m
+                } else {
+                    (i + m - 1) % m
+                };
             }
             if !ok || len == 0 {
                 continue;
@@ -321,7 +390,9 @@ impl PathProblem {
         for _ in 0..4 {
             let Some(r) = self.obstacles.rects.iter().find(|r| r.contains_strict(p)) else {
                 // a polygon footprint: to the nearest point of its hull's boundary
-                let Some(g) = self.obstacles.polys.iter().find(|g| g.contains_strict(p)) else { break };
+                let Some(g) = self.obstacles.polys.iter().find(|g| g.contains_strict(p)) else {
+                    break;
+                };
                 p = nearest_on_hull(&g.hull, p);
                 continue;
             };
@@ -356,7 +427,11 @@ impl PathProblem {
         let poly: f64 = if self.obstacles.polys.is_empty() {
             0.0
         } else {
-            self.obstacles.polys.iter().map(|g| g.length_inside(a, b)).sum()
+            self.obstacles
+                .polys
+                .iter()
+                .map(|g| g.length_inside(a, b))
+                .sum()
         };
         dist2(a, b) + self.penalty_per_m * (inside_len(&self.obstacles.rects, a, b) + poly)
     }
@@ -365,7 +440,10 @@ impl PathProblem {
     #[inline]
     pub fn point_cost(&self, p: [f64; 2]) -> f64 {
         let a = &self.obstacles.area;
-        let out = (a.x0 - p[0]).max(0.0) + (p[0] - a.x1).max(0.0) + (a.y0 - p[1]).max(0.0) + (p[1] - a.y1).max(0.0);
+        let out = (a.x0 - p[0]).max(0.0)
+            + (p[0] - a.x1).max(0.0)
+            + (a.y0 - p[1]).max(0.0)
+            + (p[1] - a.y1).max(0.0);
         self.penalty_per_m * out
     }
 
@@ -387,7 +465,12 @@ impl PathProblem {
 /// i + 1 anticlockwise) that point `p` on its boundary is nearest to.
 #[inline]
 fn edge_of(r: &Rect, p: [f64; 2]) -> usize {
-    let d = [(p[1] - r.y0).abs(), (p[0] - r.x1).abs(), (p[1] - r.y1).abs(), (p[0] - r.x0).abs()];
+    let d = [
+        (p[1] - r.y0).abs(),
+        (p[0] - r.x1).abs(),
+        (p[1] - r.y1).abs(),
+        (p[0] - r.x0).abs(),
+    ];
     let mut e = 0;
     for i in 1..4 {
         if d[i] < d[e] {
@@ -414,8 +497,16 @@ fn nearest_on_hull(hull: &[[f64; 2]], p: [f64; 2]) -> [f64; 2] {
 /// first.
 #[inline]
 pub fn inside_len(rects: &[Rect], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (xmin, xmax) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
-    let (ymin, ymax) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+    let (xmin, xmax) = if a[0] < b[0] {
+        (a[0], b[0])
+    } else {
+        (b[0], a[0])
+    };
+    let (ymin, ymax) = if a[1] < b[1] {
+        (a[1], b[1])
+    } else {
+        (b[1], a[1])
+    };
     let mut sum = 0.0;
     for r in rects {
         if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
@@ -452,7 +543,16 @@ mod tests {
     fn problem() -> PathProblem {
         let s = Scenario::builtin("case1").unwrap();
         let obs = Obstacles::new(&s, 2.0).unwrap();
-        PathProblem::new(obs, [s.start[0], s.start[1]], [s.target[0], s.target[1]], 9, 1.0, 100.0, false).unwrap()
+        PathProblem::new(
+            obs,
+            [s.start[0], s.start[1]],
+            [s.target[0], s.target[1]],
+            9,
+            1.0,
+            100.0,
+            false,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -471,7 +571,8 @@ mod tests {
         for w in pts.windows(2) {
             assert!(proj(w[0]) <= proj(w[1]) + 1e-9);
         }
-        let want = crate::world::geometry::polyline_length(&pts) + 100.0 * p.obstacles.length_inside(&pts);
+        let want =
+            crate::world::geometry::polyline_length(&pts) + 100.0 * p.obstacles.length_inside(&pts);
         assert!((p.cost(&x) - want).abs() < 1e-9 * want);
         assert!(p.obstacles.length_inside(&pts) > 0.0);
     }
@@ -480,7 +581,16 @@ mod tests {
     fn repair_detours_around_a_crossed_footprint() {
         let s = Scenario::builtin("case1").unwrap();
         let obs = Obstacles::new(&s, 2.0).unwrap();
-        let p = PathProblem::new(obs, [s.start[0], s.start[1]], [s.target[0], s.target[1]], 3, 0.3, 100.0, true).unwrap();
+        let p = PathProblem::new(
+            obs,
+            [s.start[0], s.start[1]],
+            [s.target[0], s.target[1]],
+            3,
+            0.3,
+            100.0,
+            true,
+        )
+        .unwrap();
         // the straight line crosses several footprints; decoded, it goes around them
         let x = [1.0 / 6.0, 0.0, 0.5, 0.0, 5.0 / 6.0, 0.0];
         let pts = p.decode(&x);
@@ -489,7 +599,15 @@ mod tests {
         assert!((p.cost(&x) - crate::world::geometry::polyline_length(&pts)).abs() < 1e-9);
         // edges: bottom, right, top, left
         let r = Rect::new(0.0, 0.0, 10.0, 10.0);
-        assert_eq!([edge_of(&r, [5.0, 0.0]), edge_of(&r, [10.0, 5.0]), edge_of(&r, [5.0, 10.0]), edge_of(&r, [0.0, 5.0])], [0, 1, 2, 3]);
+        assert_eq!(
+            [
+                edge_of(&r, [5.0, 0.0]),
+                edge_of(&r, [10.0, 5.0]),
+                edge_of(&r, [5.0, 10.0]),
+                edge_of(&r, [0.0, 5.0])
+            ],
+            [0, 1, 2, 3]
+        );
     }
 
     #[test]

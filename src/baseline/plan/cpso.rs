@@ -17,7 +17,9 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::optimizer::{Budget, OptResult, Optimizer, Problem, Tracker, clamp_into, logistic_step, random_point};
+use super::optimizer::{
+    Budget, OptResult, Optimizer, Problem, Tracker, clamp_into, logistic_step, random_point,
+};
 
 /// Chaotic PSO (Eqs. 13-17). `Default` is the paper's Table 5.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,14 +40,26 @@ pub struct Cpso {
 
 impl Default for Cpso {
     fn default() -> Self {
-        Cpso { beta0: 0.3, mu: 4.0, w_max: 0.9, w_min: 0.3, c1: 1.125, c2: 1.125, v_max_frac: 0.2 }
+        Cpso {
+            beta0: 0.3,
+            mu: 4.0,
+            w_max: 0.9,
+            w_min: 0.3,
+            c1: 1.125,
+            c2: 1.125,
+            v_max_frac: 0.2,
+        }
     }
 }
 
 /// Inertia weight of Eq. 14 at iteration `k` of `k_max` (linear from `w_max` to `w_min`).
 #[inline]
 pub(crate) fn inertia(w_max: f64, w_min: f64, k: usize, k_max: usize) -> f64 {
-    let frac = if k_max <= 1 { 1.0 } else { k as f64 / (k_max - 1) as f64 };
+    let frac = if k_max <= 1 {
+        1.0
+    } else {
+        k as f64 / (k_max - 1) as f64
+    };
     w_max - (w_max - w_min) * frac
 }
 
@@ -58,7 +72,11 @@ impl Optimizer for Cpso {
         let n = budget.population.max(1);
         let d = problem.dim();
         let (lo, hi) = (problem.lower(), problem.upper());
-        let vmax: Vec<f64> = lo.iter().zip(hi).map(|(l, h)| self.v_max_frac * (h - l)).collect();
+        let vmax: Vec<f64> = lo
+            .iter()
+            .zip(hi)
+            .map(|(l, h)| self.v_max_frac * (h - l))
+            .collect();
         let mut tr = Tracker::new(problem, budget.iterations);
         let mut x = vec![0.0; n * d];
         let mut v = vec![0.0; n * d];
@@ -83,7 +101,9 @@ impl Optimizer for Cpso {
                 for t in 0..d {
                     let r1 = rng.random::<f64>();
                     let r2 = rng.random::<f64>();
-                    let vt = w_new * vi[t] + self.c1 * r1 * (pi[t] - xi[t]) + self.c2 * r2 * (gbest[t] - xi[t]); // Eq. 16
+                    let vt = w_new * vi[t]
+                        + self.c1 * r1 * (pi[t] - xi[t])
+                        + self.c2 * r2 * (gbest[t] - xi[t]); // Eq. 16
                     vi[t] = vt.clamp(-vmax[t], vmax[t]);
                     xi[t] += vi[t]; // Eq. 17
                 }
@@ -103,8 +123,8 @@ impl Optimizer for Cpso {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::optimizer::Sphere;
+    use super::*;
     use rand::SeedableRng;
 
     #[test]

@@ -36,7 +36,12 @@ pub struct Firefly {
 
 impl Default for Firefly {
     fn default() -> Self {
-        Firefly { beta0: 1.0, gamma: 1.0, alpha0: 0.2, alpha_end: 0.002 }
+        Firefly {
+            beta0: 1.0,
+            gamma: 1.0,
+            alpha0: 0.2,
+            alpha_end: 0.002,
+        }
     }
 }
 
@@ -59,7 +64,11 @@ impl Optimizer for Firefly {
         let n = budget.population.max(1);
         let d = problem.dim();
         let (lo, hi) = (problem.lower(), problem.upper());
-        let range: Vec<f64> = lo.iter().zip(hi).map(|(l, h)| (h - l).max(1e-300)).collect();
+        let range: Vec<f64> = lo
+            .iter()
+            .zip(hi)
+            .map(|(l, h)| (h - l).max(1e-300))
+            .collect();
         let inv_range: Vec<f64> = range.iter().map(|r| 1.0 / r).collect();
         let mut tr = Tracker::new(problem, budget.iterations);
         let mut x = vec![0.0; n * d];
@@ -106,8 +115,8 @@ impl Optimizer for Firefly {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::optimizer::Sphere;
+    use super::*;
     use rand::SeedableRng;
 
     #[test]
@@ -120,7 +129,14 @@ mod tests {
     #[test]
     fn one_evaluation_per_firefly_and_iteration() {
         let p = Sphere::new(3, 2.0);
-        let r = Firefly::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(1), Budget { iterations: 10, population: 7 });
+        let r = Firefly::default().minimize(
+            &p,
+            &mut ChaCha8Rng::seed_from_u64(1),
+            Budget {
+                iterations: 10,
+                population: 7,
+            },
+        );
         assert_eq!(r.evaluations, 70);
     }
 }

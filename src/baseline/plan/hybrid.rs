@@ -36,7 +36,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::cpso::inertia;
 use super::firefly::geometric;
-use super::optimizer::{Budget, OptResult, Optimizer, Problem, Tracker, clamp_into, logistic_step, random_point};
+use super::optimizer::{
+    Budget, OptResult, Optimizer, Problem, Tracker, clamp_into, logistic_step, random_point,
+};
 
 /// B-CPSO-FF (Eqs. 13-15, 21-24). `Default` is the paper's Table 5 plus the hand-over of the
 /// module docs.
@@ -103,7 +105,11 @@ impl Optimizer for Hybrid {
         }
         let n = pop - sites * self.recruits - scouts;
         let (lo, hi) = (problem.lower(), problem.upper());
-        let range: Vec<f64> = lo.iter().zip(hi).map(|(l, h)| (h - l).max(1e-300)).collect();
+        let range: Vec<f64> = lo
+            .iter()
+            .zip(hi)
+            .map(|(l, h)| (h - l).max(1e-300))
+            .collect();
         let inv_range: Vec<f64> = range.iter().map(|r| 1.0 / r).collect();
         let vmax: Vec<f64> = range.iter().map(|r| self.v_max_frac * r).collect();
         let mut tr = Tracker::new(problem, budget.iterations);
@@ -183,7 +189,9 @@ impl Optimizer for Hybrid {
             for _ in 0..scouts {
                 random_point(problem, rng, &mut recruit);
                 let c = tr.eval(&recruit);
-                let worst = (0..n).max_by(|&a, &b| pcost[a].total_cmp(&pcost[b]).then(b.cmp(&a))).unwrap_or(0);
+                let worst = (0..n)
+                    .max_by(|&a, &b| pcost[a].total_cmp(&pcost[b]).then(b.cmp(&a)))
+                    .unwrap_or(0);
                 if c < pcost[worst] {
                     pcost[worst] = c;
                     pbest[worst * d..(worst + 1) * d].copy_from_slice(&recruit);
@@ -198,20 +206,27 @@ impl Optimizer for Hybrid {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::optimizer::Sphere;
+    use super::*;
     use rand::SeedableRng;
 
     #[test]
     fn spends_exactly_the_table_5_budget_and_handles_tiny_populations() {
         let p = Sphere::new(4, 3.0);
-        let r = Hybrid::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget::default());
+        let r =
+            Hybrid::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget::default());
         assert_eq!(r.evaluations, 2500);
         for pop in 1..=21 {
-            let r = Hybrid::default().minimize(&p, &mut ChaCha8Rng::seed_from_u64(0), Budget { iterations: 3, population: pop });
+            let r = Hybrid::default().minimize(
+                &p,
+                &mut ChaCha8Rng::seed_from_u64(0),
+                Budget {
+                    iterations: 3,
+                    population: pop,
+                },
+            );
             assert_eq!(r.evaluations, 3 * pop, "population {pop}");
         }
     }

@@ -23,6 +23,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::world::{Obstacles, scenario_shortest_path, shortest_path};
 pub use bees::Bees;
 pub use cost::PathProblem;
 pub use cpso::Cpso;
@@ -30,7 +31,6 @@ pub use firefly::Firefly;
 pub use hybrid::Hybrid;
 pub use optimizer::{Budget, OptResult, Optimizer, Problem, Sphere};
 pub use polish::{PolishParams, polish};
-use crate::world::{Obstacles, scenario_shortest_path, shortest_path};
 
 use crate::error::{Error, Result};
 use crate::world::Scenario;
@@ -48,8 +48,13 @@ pub enum Algorithm {
 
 impl Algorithm {
     /// Every planner, in the order of the paper plus the exact reference.
-    pub const ALL: [Algorithm; 5] =
-        [Algorithm::Cpso, Algorithm::Firefly, Algorithm::Bees, Algorithm::Hybrid, Algorithm::Visibility];
+    pub const ALL: [Algorithm; 5] = [
+        Algorithm::Cpso,
+        Algorithm::Firefly,
+        Algorithm::Bees,
+        Algorithm::Hybrid,
+        Algorithm::Visibility,
+    ];
     /// The allowed names.
     pub const NAMES: [&'static str; 5] = ["cpso", "firefly", "bees", "hybrid", "visibility"];
 
@@ -154,13 +159,20 @@ impl PlanOptions {
             )));
         }
         if self.iterations == 0 {
-            return Err(Error::Config("iterations must be a positive integer (>= 1), got 0".into()));
+            return Err(Error::Config(
+                "iterations must be a positive integer (>= 1), got 0".into(),
+            ));
         }
         if self.population == 0 {
-            return Err(Error::Config("population must be a positive integer (>= 1), got 0".into()));
+            return Err(Error::Config(
+                "population must be a positive integer (>= 1), got 0".into(),
+            ));
         }
         if !(self.clearance_m.is_finite() && self.clearance_m >= 0.0) {
-            return Err(Error::Config(format!("clearance must be a finite number >= 0 m, got {}", self.clearance_m)));
+            return Err(Error::Config(format!(
+                "clearance must be a finite number >= 0 m, got {}",
+                self.clearance_m
+            )));
         }
         if self.waypoints == 0 || self.waypoints > cost::MAX_WAYPOINTS {
             return Err(Error::Config(format!(
@@ -170,7 +182,10 @@ impl PlanOptions {
             )));
         }
         if !(self.spread.is_finite() && self.spread > 0.0) {
-            return Err(Error::Config(format!("spread must be a finite number > 0, got {}", self.spread)));
+            return Err(Error::Config(format!(
+                "spread must be a finite number > 0, got {}",
+                self.spread
+            )));
         }
         if !(self.penalty_per_m.is_finite() && self.penalty_per_m > 1.0) {
             return Err(Error::Config(format!(
@@ -220,7 +235,9 @@ impl PlanResult {
     /// Evaluations until the best cost of the metaheuristic was within `rel` (0.01) of its
     /// final value, counted to the evaluation (not the iteration).
     pub fn evaluations_to_within(&self, rel: f64) -> usize {
-        let Some(&last) = self.history.last() else { return 0 };
+        let Some(&last) = self.history.last() else {
+            return 0;
+        };
         self.evaluations_to_reach(last * (1.0 + rel)).unwrap_or(0)
     }
 }
@@ -229,7 +246,10 @@ impl PlanResult {
     /// Evaluations until the metaheuristic's best cost was at most `cost` (`None`: never),
     /// counted to the evaluation.
     pub fn evaluations_to_reach(&self, cost: f64) -> Option<usize> {
-        self.improvements.iter().find(|(_, c)| *c <= cost).map(|(e, _)| *e)
+        self.improvements
+            .iter()
+            .find(|(_, c)| *c <= cost)
+            .map(|(e, _)| *e)
     }
 }
 
@@ -260,7 +280,15 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
     let optimal = reference.as_ref().map(|r| r.length_m);
     let ref_seconds = t_ref.elapsed().as_secs_f64();
     let t0 = Instant::now();
-    let problem = PathProblem::new(obstacles, start, target, opts.waypoints, opts.spread, opts.penalty_per_m, opts.repair)?;
+    let problem = PathProblem::new(
+        obstacles,
+        start,
+        target,
+        opts.waypoints,
+        opts.spread,
+        opts.penalty_per_m,
+        opts.repair,
+    )?;
     let Some(opt) = algorithm.optimizer() else {
         let sp = reference.expect("visibility computed above");
         let cost = problem.polyline_cost(&sp.waypoints);
@@ -284,11 +312,22 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
         });
     };
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let res = opt.minimize(&problem, &mut rng, Budget { iterations: opts.iterations, population: opts.population });
+    let res = opt.minimize(
+        &problem,
+        &mut rng,
+        Budget {
+            iterations: opts.iterations,
+            population: opts.population,
+        },
+    );
     let mut pts = problem.decode(&res.best_x);
     let raw_length_m = polyline_length(&pts);
     let raw_collision_free = problem.obstacles.path_free(&pts);
-    let polish_evaluations = if opts.polish { polish::polish(&problem, &mut pts, &PolishParams::default()) } else { 0 };
+    let polish_evaluations = if opts.polish {
+        polish::polish(&problem, &mut pts, &PolishParams::default())
+    } else {
+        0
+    };
     let seconds = t0.elapsed().as_secs_f64();
     let length_m = polyline_length(&pts);
     let collision_free = problem.obstacles.path_free(&pts);
@@ -336,12 +375,23 @@ pub mod bench {
 
     /// Plans every scenario with every seed; the exact optimum of each scenario is computed
     /// once. Runs sequentially (timings are per plan on one core).
-    pub fn run(scenarios: &[Scenario], algorithm: Algorithm, seeds: &[u64], opts: &PlanOptions) -> Result<Vec<Record>> {
+    pub fn run(
+        scenarios: &[Scenario],
+        algorithm: Algorithm,
+        seeds: &[u64],
+        opts: &PlanOptions,
+    ) -> Result<Vec<Record>> {
         let mut out = Vec::with_capacity(scenarios.len() * seeds.len());
         for (si, sc) in scenarios.iter().enumerate() {
-            let optimal = scenario_shortest_path(sc, opts.clearance_m).map(|s| s.length_m).unwrap_or(f64::NAN);
+            let optimal = scenario_shortest_path(sc, opts.clearance_m)
+                .map(|s| s.length_m)
+                .unwrap_or(f64::NAN);
             for &seed in seeds {
-                let o = PlanOptions { seed, reference: false, ..*opts };
+                let o = PlanOptions {
+                    seed,
+                    reference: false,
+                    ..*opts
+                };
                 let r = plan(sc, algorithm, &o)?;
                 out.push(Record {
                     scenario: si,

@@ -39,7 +39,10 @@ pub struct Budget {
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget { iterations: 50, population: 50 }
+        Budget {
+            iterations: 50,
+            population: 50,
+        }
     }
 }
 
@@ -161,12 +164,18 @@ pub(crate) fn clamp_into(problem: &dyn Problem, x: &mut [f64], v: Option<&mut [f
 #[inline]
 pub(crate) fn logistic_step(beta: f64, mu: f64, rng: &mut ChaCha8Rng) -> f64 {
     let next = mu * beta * (1.0 - beta);
-    if stuck(next) || !(0.0..=1.0).contains(&next) { 0.05 + 0.9 * rng.random::<f64>() } else { next }
+    if stuck(next) || !(0.0..=1.0).contains(&next) {
+        0.05 + 0.9 * rng.random::<f64>()
+    } else {
+        next
+    }
 }
 
 #[inline]
 pub(crate) fn stuck(b: f64) -> bool {
-    [0.0, 0.25, 0.5, 0.75, 1.0].iter().any(|&p| (b - p).abs() < 1e-9)
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+        .iter()
+        .any(|&p| (b - p).abs() < 1e-9)
 }
 
 /// Sum of squares, minimum 0 at the origin: a test function for the optimizers.
@@ -179,7 +188,10 @@ impl Sphere {
     /// The sphere in `dim` dimensions on `[-half_width, half_width]^dim`, shifted by +1 so
     /// that the optimum (the origin) is not the centre of the box.
     pub fn new(dim: usize, half_width: f64) -> Self {
-        Sphere { lower: vec![-half_width + 1.0; dim], upper: vec![half_width + 1.0; dim] }
+        Sphere {
+            lower: vec![-half_width + 1.0; dim],
+            upper: vec![half_width + 1.0; dim],
+        }
     }
 }
 
@@ -216,7 +228,11 @@ mod tests {
             }
             seen.sort_by(f64::total_cmp);
             seen.dedup();
-            assert!(seen.len() > 1000, "start {start}: only {} distinct values", seen.len());
+            assert!(
+                seen.len() > 1000,
+                "start {start}: only {} distinct values",
+                seen.len()
+            );
         }
         // Eq. 13 from beta0 = 0.3: 0.84, 0.5376, ...
         let b1 = logistic_step(0.3, 4.0, &mut rng);

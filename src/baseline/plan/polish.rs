@@ -31,7 +31,11 @@ pub struct PolishParams {
 
 impl Default for PolishParams {
     fn default() -> Self {
-        PolishParams { step0_m: 2.0, step_min_m: 0.001, max_sweeps: 20 }
+        PolishParams {
+            step0_m: 2.0,
+            step_min_m: 0.001,
+            max_sweeps: 20,
+        }
     }
 }
 
@@ -73,10 +77,22 @@ pub fn refine(problem: &PathProblem, pts: &mut [[f64; 2]], params: &PolishParams
         [-1.0, 0.0],
         [0.0, 1.0],
         [0.0, -1.0],
-        [std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
-        [-std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
-        [std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2],
-        [-std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2],
+        [
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ],
+        [
+            -std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ],
+        [
+            std::f64::consts::FRAC_1_SQRT_2,
+            -std::f64::consts::FRAC_1_SQRT_2,
+        ],
+        [
+            -std::f64::consts::FRAC_1_SQRT_2,
+            -std::f64::consts::FRAC_1_SQRT_2,
+        ],
     ];
     let local = |pts: &[[f64; 2]], v: usize, p: [f64; 2]| {
         problem.leg_cost(pts[v - 1], p) + problem.leg_cost(p, pts[v + 1]) + problem.point_cost(p)

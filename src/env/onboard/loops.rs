@@ -60,8 +60,8 @@ impl Default for Gains {
 impl Gains {
     /// Names in the order of [`Gains::to_array`].
     pub const NAMES: [&'static str; 18] = [
-        "x_kp", "x_ki", "x_kd", "y_kp", "y_ki", "y_kd", "z_kp", "z_ki", "z_kd", "roll_kp", "roll_ki",
-        "roll_kd", "pitch_kp", "pitch_ki", "pitch_kd", "yaw_kp", "yaw_ki", "yaw_kd",
+        "x_kp", "x_ki", "x_kd", "y_kp", "y_ki", "y_kd", "z_kp", "z_ki", "z_kd", "roll_kp",
+        "roll_ki", "roll_kd", "pitch_kp", "pitch_ki", "pitch_kd", "yaw_kp", "yaw_ki", "yaw_kd",
     ];
 
     /// Hand-set defaults, inside Table 6: position loops at ~2 rad/s, z at ~2.4 rad/s,
@@ -83,12 +83,24 @@ impl Gains {
     /// "[high to low]") get the lower bound 0.01.
     pub const fn table6_bounds() -> [(f64, f64); 18] {
         [
-            (0.1, 10.0), (0.01, 3.0), (0.15, 4.0),
-            (0.1, 10.0), (0.01, 3.0), (0.15, 4.0),
-            (4.5, 8.0), (1.5, 2.0), (0.33, 1.0),
-            (1.15, 2.0), (0.226, 2.0), (1.11, 2.0),
-            (1.15, 2.0), (0.226, 2.0), (1.11, 2.0),
-            (0.123, 0.145), (0.01, 0.22), (0.01, 0.23),
+            (0.1, 10.0),
+            (0.01, 3.0),
+            (0.15, 4.0),
+            (0.1, 10.0),
+            (0.01, 3.0),
+            (0.15, 4.0),
+            (4.5, 8.0),
+            (1.5, 2.0),
+            (0.33, 1.0),
+            (1.15, 2.0),
+            (0.226, 2.0),
+            (1.11, 2.0),
+            (1.15, 2.0),
+            (0.226, 2.0),
+            (1.11, 2.0),
+            (0.123, 0.145),
+            (0.01, 0.22),
+            (0.01, 0.23),
         ]
     }
 
@@ -102,7 +114,14 @@ impl Gains {
 
     pub fn from_array(a: &[f64; 18]) -> Self {
         let g = |k: usize| LoopGains::new(a[3 * k], a[3 * k + 1], a[3 * k + 2]);
-        Gains { x: g(0), y: g(1), z: g(2), roll: g(3), pitch: g(4), yaw: g(5) }
+        Gains {
+            x: g(0),
+            y: g(1),
+            z: g(2),
+            roll: g(3),
+            pitch: g(4),
+            yaw: g(5),
+        }
     }
 
     /// `(name, value)` pairs.
@@ -115,7 +134,9 @@ impl Gains {
     pub fn validate(&self) -> Result<()> {
         for (n, v) in self.named() {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(config_err(format!("gain {n} must be finite and >= 0, got {v}")));
+                return Err(config_err(format!(
+                    "gain {n} must be finite and >= 0, got {v}"
+                )));
             }
         }
         Ok(())
@@ -156,10 +177,16 @@ impl ControllerConfig {
     pub fn validate(&self) -> Result<()> {
         self.params.validate()?;
         if !(self.max_tilt_rad > 0.0 && self.max_tilt_rad < 1.4) {
-            return Err(config_err(format!("max_tilt_rad must be in (0, 1.4), got {}", self.max_tilt_rad)));
+            return Err(config_err(format!(
+                "max_tilt_rad must be in (0, 1.4), got {}",
+                self.max_tilt_rad
+            )));
         }
         if !(self.dt_s > 0.0 && self.dt_s <= 0.1) {
-            return Err(config_err(format!("dt_s must be in (0, 0.1], got {}", self.dt_s)));
+            return Err(config_err(format!(
+                "dt_s must be in (0, 0.1], got {}",
+                self.dt_s
+            )));
         }
         if !self.yaw_ref_rad.is_finite() {
             return Err(config_err("yaw_ref_rad must be finite"));
@@ -207,7 +234,11 @@ pub fn mix_limited(p: &Params, thrust_n: f64, tau: [f64; 3]) -> ([f64; 4], bool)
     let k_rp = scale_into(&base, &rp);
     let with_rp: [f64; 4] = std::array::from_fn(|i| base[i] + k_rp * rp[i]);
     let yw = mix(p, 0.0, [0.0, 0.0, tau[2]]);
-    let k_y = if k_rp < 1.0 { 0.0 } else { scale_into(&with_rp, &yw) };
+    let k_y = if k_rp < 1.0 {
+        0.0
+    } else {
+        scale_into(&with_rp, &yw)
+    };
     let mut tf: [f64; 4] = std::array::from_fn(|i| (with_rp[i] + k_y * yw[i]).clamp(0.0, max));
     for t in tf.iter_mut() {
         *t = t.clamp(0.0, max);
@@ -217,7 +248,13 @@ pub fn mix_limited(p: &Params, thrust_n: f64, tau: [f64; 3]) -> ([f64; 4], bool)
 
 /// The largest `|v|`, NaN-propagating (NaN if any value is NaN): the snapshots' bound check.
 pub(crate) fn magnitude(values: impl Iterator<Item = f64>) -> f64 {
-    values.fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) })
+    values.fold(0.0, |m: f64, v| {
+        if v.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(v.abs())
+        }
+    })
 }
 
 /// The roll, pitch, yaw loops and the mixer: the inner stage every interface shares.
@@ -244,7 +281,10 @@ impl AttitudeLoops {
     /// The largest magnitude among the loops' state values (infinite or NaN if one is not
     /// finite): a restored snapshot's check.
     pub fn state_magnitude(&self) -> f64 {
-        let pid = self.pid.iter().flat_map(|p| [p.integral, p.prev_error, p.incremental_out]);
+        let pid = self
+            .pid
+            .iter()
+            .flat_map(|p| [p.integral, p.prev_error, p.incremental_out]);
         let des = self.prev_des.iter().flat_map(|d| d.iter().copied());
         magnitude(pid.chain(des).chain(self.last_tf))
     }
@@ -279,13 +319,26 @@ impl AttitudeLoops {
             None => Vector3::zeros(),
         });
         self.prev_des = Some(des);
-        let e = Vector3::new(des.x - s.euler.x, des.y - s.euler.y, wrap_angle(des.z - s.euler.z));
+        let e = Vector3::new(
+            des.x - s.euler.x,
+            des.y - s.euler.y,
+            wrap_angle(des.z - s.euler.z),
+        );
         let ed = rate - s.euler_rates;
         let g = [&gains.roll, &gains.pitch, &gains.yaw];
         let freeze = self.saturated;
         let mut alpha = [0.0; 3];
         for k in 0..3 {
-            alpha[k] = self.pid[k].step(cfg.form, g[k], ATTITUDE_SCALE, e[k], ed[k], dt, freeze, 50.0);
+            alpha[k] = self.pid[k].step(
+                cfg.form,
+                g[k],
+                ATTITUDE_SCALE,
+                e[k],
+                ed[k],
+                dt,
+                freeze,
+                50.0,
+            );
         }
         // Cancel the model's coupling terms (docs/model.md, the rotational equations).
         let w = self.last_tf.map(|t| t.max(0.0).sqrt());
@@ -302,7 +355,12 @@ impl AttitudeLoops {
         self.thrust_limited = !(0.0..=p.tf_max()).contains(&per_rotor);
         self.saturated = sat;
         self.last_tf = tf;
-        ControlOutput { tf, saturated: sat, euler_des: des, thrust_n }
+        ControlOutput {
+            tf,
+            saturated: sat,
+            euler_des: des,
+            thrust_n,
+        }
     }
 }
 
@@ -310,7 +368,12 @@ impl AttitudeLoops {
 /// m/s^2, gravity excluded) at yaw `psi` and the measured attitude: Eqs. 28-29 in exact form
 /// plus tilt compensation. The horizontal part is limited to `max_tilt_rad`.
 #[inline]
-pub fn attitude_from_accel(cfg: &ControllerConfig, s: &State, a: Vector3<f64>, psi: f64) -> (f64, f64, f64) {
+pub fn attitude_from_accel(
+    cfg: &ControllerConfig,
+    s: &State,
+    a: Vector3<f64>,
+    psi: f64,
+) -> (f64, f64, f64) {
     let p = &cfg.params;
     let az = a.z.max(-0.8 * p.gravity) + p.gravity;
     let mut ax = a.x;
@@ -344,7 +407,12 @@ impl AttitudeController {
     pub fn new(gains: Gains, config: ControllerConfig) -> Result<Self> {
         gains.validate()?;
         config.validate()?;
-        Ok(AttitudeController { config, gains, att: AttitudeLoops::default(), yaw_sp: None })
+        Ok(AttitudeController {
+            config,
+            gains,
+            att: AttitudeLoops::default(),
+            yaw_sp: None,
+        })
     }
 
     /// The largest magnitude among the loops' state values (see [`AttitudeLoops::state_magnitude`]).
@@ -361,12 +429,26 @@ impl AttitudeController {
     /// yaw-rate set-point (rad/s): the rotor commands. Derivative on the measured rates (no
     /// set-point kick when an action jumps).
     #[inline]
-    pub fn step(&mut self, s: &State, thrust_n: f64, roll_rad: f64, pitch_rad: f64, yaw_rate_rps: f64) -> ControlOutput {
+    pub fn step(
+        &mut self,
+        s: &State,
+        thrust_n: f64,
+        roll_rad: f64,
+        pitch_rad: f64,
+        yaw_rate_rps: f64,
+    ) -> ControlOutput {
         let cfg = self.config;
         let ysp = self.yaw_sp.get_or_insert(s.euler.z);
         *ysp = wrap_angle(*ysp + yaw_rate_rps * cfg.dt_s);
         let des = Vector3::new(roll_rad, pitch_rad, *ysp);
-        self.att.step(&cfg, &self.gains, s, thrust_n, des, Some(Vector3::new(0.0, 0.0, yaw_rate_rps)))
+        self.att.step(
+            &cfg,
+            &self.gains,
+            s,
+            thrust_n,
+            des,
+            Some(Vector3::new(0.0, 0.0, yaw_rate_rps)),
+        )
     }
 }
 
@@ -387,12 +469,23 @@ impl VelocityController {
     pub fn new(gains: Gains, config: ControllerConfig) -> Result<Self> {
         gains.validate()?;
         config.validate()?;
-        Ok(VelocityController { config, gains, att: AttitudeLoops::default(), vel_int: [0.0; 3], yaw_sp: None })
+        Ok(VelocityController {
+            config,
+            gains,
+            att: AttitudeLoops::default(),
+            vel_int: [0.0; 3],
+            yaw_sp: None,
+        })
     }
 
     /// The largest magnitude among the loops' state values (see [`AttitudeLoops::state_magnitude`]).
     pub fn state_magnitude(&self) -> f64 {
-        magnitude([self.att.state_magnitude()].into_iter().chain(self.vel_int).chain(self.yaw_sp))
+        magnitude(
+            [self.att.state_magnitude()]
+                .into_iter()
+                .chain(self.vel_int)
+                .chain(self.yaw_sp),
+        )
     }
 
     pub fn reset(&mut self) {
@@ -412,7 +505,11 @@ impl VelocityController {
         // of reach (the mixer keeps the collective). Freezing z with the moments kept a drone
         // that is heavier than the nominal one on the ground for good: resting there it cannot
         // tilt, so the moments saturate from the first step.
-        let frozen = [self.att.saturated(), self.att.saturated(), self.att.thrust_limited()];
+        let frozen = [
+            self.att.saturated(),
+            self.att.saturated(),
+            self.att.thrust_limited(),
+        ];
         for k in 0..3 {
             let ev = vel_sp[k] - s.vel_world[k];
             if !frozen[k] {
@@ -424,7 +521,14 @@ impl VelocityController {
         *ysp = wrap_angle(*ysp + yaw_rate_rps * cfg.dt_s);
         let (phi_d, theta_d, thrust) = attitude_from_accel(&cfg, s, a, s.euler.z);
         let des = Vector3::new(phi_d, theta_d, *ysp);
-        self.att.step(&cfg, &self.gains, s, thrust, des, Some(Vector3::new(0.0, 0.0, yaw_rate_rps)))
+        self.att.step(
+            &cfg,
+            &self.gains,
+            s,
+            thrust,
+            des,
+            Some(Vector3::new(0.0, 0.0, yaw_rate_rps)),
+        )
     }
 }
 
@@ -439,7 +543,11 @@ mod tests {
         assert_eq!(Gains::from_array(&g.to_array()), g);
         for (i, (lo, hi)) in Gains::table6_bounds().iter().enumerate() {
             let v = g.to_array()[i];
-            assert!(*lo <= v && v <= *hi, "{} = {v} outside [{lo}, {hi}]", Gains::NAMES[i]);
+            assert!(
+                *lo <= v && v <= *hi,
+                "{} = {v} outside [{lo}, {hi}]",
+                Gains::NAMES[i]
+            );
         }
     }
 
@@ -448,7 +556,10 @@ mod tests {
         let p = Params::paper();
         let (tf, sat) = mix_limited(&p, 2.0 * p.mass_kg * p.gravity, [0.5, -0.3, 0.05]);
         assert!(sat);
-        assert!(tf.iter().all(|&t| (0.0..=p.tf_max()).contains(&t)), "{tf:?}");
+        assert!(
+            tf.iter().all(|&t| (0.0..=p.tf_max()).contains(&t)),
+            "{tf:?}"
+        );
         let (tf, sat) = mix_limited(&p, p.mass_kg * p.gravity, [0.0; 3]);
         assert!(!sat && (tf[0] - p.tf_hover()).abs() < 1e-9);
     }
@@ -458,13 +569,24 @@ mod tests {
         let p = Params::paper();
         let mut q = Quadrotor::new(p, Vector3::new(0.0, 0.0, 10.0));
         q.on_ground = false;
-        let mut c = AttitudeController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
+        let mut c =
+            AttitudeController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
         for _ in 0..300 {
-            let out = c.step(&q.state, p.mass_kg * p.gravity / (0.1f64.cos()), 0.1, 0.0, 0.2);
+            let out = c.step(
+                &q.state,
+                p.mass_kg * p.gravity / (0.1f64.cos()),
+                0.1,
+                0.0,
+                0.2,
+            );
             q.step(&out.tf, DT_S);
         }
         assert!((q.state.euler.x - 0.1).abs() < 2e-3, "{}", q.state.euler.x);
-        assert!((q.state.euler_rates.z - 0.2).abs() < 0.02, "{}", q.state.euler_rates.z);
+        assert!(
+            (q.state.euler_rates.z - 0.2).abs() < 0.02,
+            "{}",
+            q.state.euler_rates.z
+        );
     }
 
     #[test]
@@ -472,7 +594,8 @@ mod tests {
         let p = Params::paper();
         let mut q = Quadrotor::new(p, Vector3::new(0.0, 0.0, 10.0));
         q.on_ground = false;
-        let mut c = VelocityController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
+        let mut c =
+            VelocityController::new(Gains::hand_set(), ControllerConfig::default()).unwrap();
         for _ in 0..500 {
             let out = c.step(&q.state, [1.0, -0.5, 0.2], 0.0);
             q.step(&out.tf, DT_S);

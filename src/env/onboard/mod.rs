@@ -9,7 +9,7 @@ pub(crate) mod pid;
 
 pub(crate) use loops::magnitude;
 pub use loops::{
-    ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains, POSITION_SCALE,
-    VelocityController, attitude_from_accel, mix_limited,
+    ATTITUDE_SCALE, AttitudeController, AttitudeLoops, ControlOutput, ControllerConfig, Gains,
+    POSITION_SCALE, VelocityController, attitude_from_accel, mix_limited,
 };
 pub use pid::{LoopGains, Pid, PidForm};

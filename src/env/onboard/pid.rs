@@ -114,7 +114,16 @@ mod tests {
         let dt = 0.01;
         let mut peak: f64 = 0.0;
         for _ in 0..3000 {
-            let u = pid.step(PidForm::Positional, &g, [1.0; 3], 1.0 - x, -v, dt, false, 10.0);
+            let u = pid.step(
+                PidForm::Positional,
+                &g,
+                [1.0; 3],
+                1.0 - x,
+                -v,
+                dt,
+                false,
+                10.0,
+            );
             v += u * dt;
             x += v * dt;
             peak = peak.max(x);
@@ -128,10 +137,28 @@ mod tests {
         let g = LoopGains::new(1.0, 1.0, 0.0);
         let mut pid = Pid::default();
         for _ in 0..100 {
-            pid.step(PidForm::Positional, &g, [1.0; 3], 1.0, 0.0, 0.01, true, 10.0);
+            pid.step(
+                PidForm::Positional,
+                &g,
+                [1.0; 3],
+                1.0,
+                0.0,
+                0.01,
+                true,
+                10.0,
+            );
         }
         assert_eq!(pid.integral, 0.0);
-        pid.step(PidForm::Positional, &g, [1.0; 3], 1.0, 0.0, 0.01, false, 0.5);
+        pid.step(
+            PidForm::Positional,
+            &g,
+            [1.0; 3],
+            1.0,
+            0.0,
+            0.01,
+            false,
+            0.5,
+        );
         assert!(pid.integral > 0.0 && pid.integral <= 0.5);
     }
 }

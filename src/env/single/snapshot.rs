@@ -20,7 +20,9 @@ use crate::env::sensors::{DepthCamera, LidarRings};
 use crate::env::task::{ProgressKind, Task};
 use crate::error::{Error, Result};
 use crate::model::Quadrotor;
-use crate::world::{CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Scenario, SeenMap, World};
+use crate::world::{
+    CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Scenario, SeenMap, World,
+};
 
 /// First bytes of every env snapshot; the last byte is the layout's version.
 /// Layout 4: a building carries its base and its polygon footprint (docs/scenarios.md); the
@@ -43,7 +45,11 @@ const MAX_ANGLE: f64 = 1.0e9;
 fn params_fit(p: &crate::model::Params, cfg: &EnvConfig, r: &Realism) -> bool {
     let n = &cfg.params;
     let near = |v: f64, nominal: f64, spread: f64| {
-        if spread > 0.0 { (v - nominal).abs() <= spread * nominal * (1.0 + 1e-12) } else { v == nominal }
+        if spread > 0.0 {
+            (v - nominal).abs() <= spread * nominal * (1.0 + 1e-12)
+        } else {
+            v == nominal
+        }
     };
     near(p.mass_kg, n.mass_kg, r.spread_mass)
         && near(p.ixx, n.ixx, r.spread_inertia)
@@ -58,7 +64,10 @@ fn params_fit(p: &crate::model::Params, cfg: &EnvConfig, r: &Realism) -> bool {
 }
 
 fn bad(msg: impl std::fmt::Display) -> Error {
-    Error::Config(format!("not a valid drone-buildings snapshot (layout {}): {msg}", SNAPSHOT_TAG[7]))
+    Error::Config(format!(
+        "not a valid drone-buildings snapshot (layout {}): {msg}",
+        SNAPSHOT_TAG[7]
+    ))
 }
 
 /// Where the scenario comes from, as stored.
@@ -76,7 +85,9 @@ impl<'a> SourceSnapshot<'a> {
     pub(crate) fn of(source: &'a ScenarioSource) -> Self {
         match source {
             ScenarioSource::Fixed(s, _) => SourceSnapshot::Fixed(Cow::Borrowed(s.as_ref())),
-            ScenarioSource::Random(p) if p.turn_deg == 0.0 && p.shapes == 0.0 => SourceSnapshot::Random(*p),
+            ScenarioSource::Random(p) if p.turn_deg == 0.0 && p.shapes == 0.0 => {
+                SourceSnapshot::Random(*p)
+            }
             ScenarioSource::Random(p) => SourceSnapshot::RandomVaried(*p, [p.turn_deg, p.shapes]),
         }
     }
@@ -94,7 +105,11 @@ impl<'a> SourceSnapshot<'a> {
                 ScenarioSource::Random(p)
             }
             SourceSnapshot::RandomVaried(p, [turn_deg, shapes]) => {
-                let p = CityParams { turn_deg, shapes, ..p };
+                let p = CityParams {
+                    turn_deg,
+                    shapes,
+                    ..p
+                };
                 p.validate().map_err(bad)?;
                 ScenarioSource::Random(p)
             }
@@ -161,8 +176,16 @@ impl<'a> SensorSection<'a> {
         if cfg.lidar_rings.is_none() && cfg.depth_camera.is_none() {
             return None;
         }
-        let frames = if cfg.depth_camera.is_some() { envs.map(|e| Cow::Borrowed(e.depth_metres())).collect() } else { Vec::new() };
-        Some(SensorSection { lidar_rings: cfg.lidar_rings.as_ref().map(Cow::Borrowed), depth_camera: cfg.depth_camera, frames })
+        let frames = if cfg.depth_camera.is_some() {
+            envs.map(|e| Cow::Borrowed(e.depth_metres())).collect()
+        } else {
+            Vec::new()
+        };
+        Some(SensorSection {
+            lidar_rings: cfg.lidar_rings.as_ref().map(Cow::Borrowed),
+            depth_camera: cfg.depth_camera,
+            frames,
+        })
     }
 
     /// Puts the sensor settings into `cfg` (validated later, with the rest of it).
@@ -176,7 +199,10 @@ impl<'a> SensorSection<'a> {
         if self.depth_camera.is_none() {
             return Ok(());
         }
-        let f = self.frames.get(i).ok_or_else(|| bad("a depth frame missing".to_string()))?;
+        let f = self
+            .frames
+            .get(i)
+            .ok_or_else(|| bad("a depth frame missing".to_string()))?;
         env.restore_depth(f)
     }
 }
@@ -195,7 +221,10 @@ impl<'a> DrawSection<'a> {
     /// The section of `envs` (one configuration), or `None` when it draws nothing.
     pub(crate) fn of(cfg: &'a EnvConfig, envs: impl Iterator<Item = &'a Env>) -> Option<Self> {
         let draws = cfg.realism_draws.as_ref()?;
-        Some(DrawSection { draws: Cow::Borrowed(draws), envs: envs.filter_map(|e| e.draws.as_deref().copied()).collect() })
+        Some(DrawSection {
+            draws: Cow::Borrowed(draws),
+            envs: envs.filter_map(|e| e.draws.as_deref().copied()).collect(),
+        })
     }
 
     /// Puts the ranges into `cfg` (validated later, with the rest of it).
@@ -205,7 +234,10 @@ impl<'a> DrawSection<'a> {
 
     /// Env `i`'s draw state (checked by [`Env::restore_episode`]).
     pub(crate) fn state(&self, i: usize) -> Result<DrawState> {
-        self.envs.get(i).copied().ok_or_else(|| bad("a realism draw missing".to_string()))
+        self.envs
+            .get(i)
+            .copied()
+            .ok_or_else(|| bad("a realism draw missing".to_string()))
     }
 }
 
@@ -216,7 +248,11 @@ const DRAWS_FOLLOW: u8 = 2;
 /// `bytes` (a tagged snapshot) with the sensors' and the realism draws' sections appended, if
 /// any; its tag then says which (byte 6: 1 sensors, 2 draws, 3 both), so that a snapshot cut
 /// before a section is refused rather than read as one without it.
-pub(crate) fn with_sections(mut bytes: Vec<u8>, sensors: Option<SensorSection<'_>>, draws: Option<DrawSection<'_>>) -> Vec<u8> {
+pub(crate) fn with_sections(
+    mut bytes: Vec<u8>,
+    sensors: Option<SensorSection<'_>>,
+    draws: Option<DrawSection<'_>>,
+) -> Vec<u8> {
     if let Some(s) = sensors {
         bytes[6] |= SENSORS_FOLLOW;
         bytes.extend(postcard::to_stdvec(&s).expect("postcard encodes every snapshot type"));
@@ -237,13 +273,23 @@ pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
     what: &str,
 ) -> Result<(T, Option<SensorSection<'de>>, Option<DrawSection<'de>>)> {
     let flags = match bytes.get(..8) {
-        Some(h) if h[..6] == tag[..6] && h[7] == tag[7] && (1..=SENSORS_FOLLOW | DRAWS_FOLLOW).contains(&h[6]) => h[6],
+        Some(h)
+            if h[..6] == tag[..6]
+                && h[7] == tag[7]
+                && (1..=SENSORS_FOLLOW | DRAWS_FOLLOW).contains(&h[6]) =>
+        {
+            h[6]
+        }
         _ => return decode::<T>(bytes, tag, what).map(|v| (v, None, None)),
     };
     if bytes.len() > MAX_SNAPSHOT_BYTES {
-        return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
+        return Err(bad(format!(
+            "{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed",
+            bytes.len()
+        )));
     }
-    let (value, mut rest) = postcard::take_from_bytes(&bytes[8..]).map_err(|e| bad(format!("{what}: {e}")))?;
+    let (value, mut rest) =
+        postcard::take_from_bytes(&bytes[8..]).map_err(|e| bad(format!("{what}: {e}")))?;
     let mut sensors = None;
     if flags & SENSORS_FOLLOW != 0 {
         let left = rest.len();
@@ -252,7 +298,11 @@ pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
                 sensors = Some(sec);
                 rest = r;
             }
-            _ => return Err(bad(format!("the {what}'s sensors' section ({left} bytes) cannot be read"))),
+            _ => {
+                return Err(bad(format!(
+                    "the {what}'s sensors' section ({left} bytes) cannot be read"
+                )));
+            }
         }
     }
     let mut draws = None;
@@ -263,19 +313,33 @@ pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
                 draws = Some(sec);
                 rest = r;
             }
-            _ => return Err(bad(format!("the {what}'s realism draws' section ({left} bytes) cannot be read"))),
+            _ => {
+                return Err(bad(format!(
+                    "the {what}'s realism draws' section ({left} bytes) cannot be read"
+                )));
+            }
         }
     }
     if !rest.is_empty() {
-        return Err(bad(format!("{} bytes left over after the {what}'s sections", rest.len())));
+        return Err(bad(format!(
+            "{} bytes left over after the {what}'s sections",
+            rest.len()
+        )));
     }
     Ok((value, sensors, draws))
 }
 
 /// `bytes` decoded after checking the tag and that nothing follows the value.
-pub(crate) fn decode<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], what: &str) -> Result<T> {
+pub(crate) fn decode<'de, T: Deserialize<'de>>(
+    bytes: &'de [u8],
+    tag: &[u8; 8],
+    what: &str,
+) -> Result<T> {
     if bytes.len() > MAX_SNAPSHOT_BYTES {
-        return Err(bad(format!("{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed", bytes.len())));
+        return Err(bad(format!(
+            "{} bytes, more than the {MAX_SNAPSHOT_BYTES} allowed",
+            bytes.len()
+        )));
     }
     let Some(body) = bytes.strip_prefix(tag.as_slice()) else {
         return Err(match bytes.get(..8) {
@@ -288,7 +352,10 @@ pub(crate) fn decode<'de, T: Deserialize<'de>>(bytes: &'de [u8], tag: &[u8; 8], 
     };
     let (value, rest) = postcard::take_from_bytes(body).map_err(|e| bad(format!("{what}: {e}")))?;
     if !rest.is_empty() {
-        return Err(bad(format!("{} bytes left over after the {what}", rest.len())));
+        return Err(bad(format!(
+            "{} bytes left over after the {what}",
+            rest.len()
+        )));
     }
     Ok(value)
 }
@@ -303,7 +370,11 @@ impl Env {
             episode: self.episode_snapshot(),
         };
         let one = std::iter::once(self);
-        with_sections(encode(&snap, SNAPSHOT_TAG), SensorSection::of(&self.cfg, one.clone()), DrawSection::of(&self.cfg, one))
+        with_sections(
+            encode(&snap, SNAPSHOT_TAG),
+            SensorSection::of(&self.cfg, one.clone()),
+            DrawSection::of(&self.cfg, one),
+        )
     }
 
     /// Puts a snapshot's depth frame (distances, m) back, with the image made from it.
@@ -313,7 +384,11 @@ impl Env {
             return Err(bad("a depth frame for an env without a camera".to_string()));
         };
         if frame.len() != f.metres.len() || !frame.iter().all(|d| (0.0..=r).contains(d)) {
-            return Err(bad(format!("a depth frame of {} values, not {} distances in [0, {r}] m", frame.len(), f.metres.len())));
+            return Err(bad(format!(
+                "a depth frame of {} values, not {} distances in [0, {r}] m",
+                frame.len(),
+                f.metres.len()
+            )));
         }
         f.metres.copy_from_slice(frame);
         self.quantize_depth();
@@ -323,7 +398,8 @@ impl Env {
     /// An env from [`Env::snapshot`]'s bytes. Bytes that are not such a snapshot, or hold values
     /// an env cannot have, give [`Error::Config`].
     pub fn from_snapshot(bytes: &[u8]) -> Result<Env> {
-        let (snap, sensors, draws): (EnvSnapshot<'_>, _, _) = decode_with_sections(bytes, SNAPSHOT_TAG, "env snapshot")?;
+        let (snap, sensors, draws): (EnvSnapshot<'_>, _, _) =
+            decode_with_sections(bytes, SNAPSHOT_TAG, "env snapshot")?;
         let mut cfg = snap.cfg.into_owned();
         if let Some(s) = &sensors {
             s.configure(&mut cfg);
@@ -333,7 +409,10 @@ impl Env {
         }
         let source = snap.source.into_source()?;
         let mut env = Env::new(cfg, source).map_err(bad)?;
-        env.restore_episode(snap.episode, draws.as_ref().map(|d| d.state(0)).transpose()?)?;
+        env.restore_episode(
+            snap.episode,
+            draws.as_ref().map(|d| d.state(0)).transpose()?,
+        )?;
         if let Some(s) = &sensors {
             s.restore_frame(0, &mut env)?;
         }
@@ -371,7 +450,11 @@ impl Env {
 
     /// Puts `ep` and its realism draw `draw` into this env (made from the same configuration and
     /// source), after checking that they fit them; on an error the env is left as it was.
-    pub(crate) fn restore_episode(&mut self, ep: EpisodeSnapshot<'_>, draw: Option<DrawState>) -> Result<()> {
+    pub(crate) fn restore_episode(
+        &mut self,
+        ep: EpisodeSnapshot<'_>,
+        draw: Option<DrawState>,
+    ) -> Result<()> {
         let cfg = &self.cfg;
         let (scenario, world) = match (self.source.as_ref(), ep.scenario) {
             (ScenarioSource::Fixed(s, w), None) => (s.clone(), w.clone()),
@@ -390,7 +473,9 @@ impl Env {
                 s.validate().map_err(bad)?;
                 (Arc::new(s), w.clone())
             }
-            (ScenarioSource::Random(_), None) => return Err(bad("a random-city env without its city")),
+            (ScenarioSource::Random(_), None) => {
+                return Err(bad("a random-city env without its city"));
+            }
         };
         if ep.obs.len() != cfg.observation_len() {
             return Err(bad(format!(
@@ -406,7 +491,10 @@ impl Env {
                 | (ActionType::Velocity, Some(InnerLoops::Velocity(_)))
         );
         if !inner_fits {
-            return Err(bad(format!("controller loops that do not match action_type {:?}", cfg.action_type.name())));
+            return Err(bad(format!(
+                "controller loops that do not match action_type {:?}",
+                cfg.action_type.name()
+            )));
         }
         // the loops' settings are the env's own (made from its configuration), their state bounded
         let fresh = InnerLoops::new(cfg)?;
@@ -429,40 +517,67 @@ impl Env {
         // the episode's options: the configuration's, or a draw its ranges can give
         let episode = match (cfg.realism_draws.as_ref(), draw) {
             (None, None) => cfg.realism,
-            (Some(d), Some(s)) if d.admits(&cfg.realism, &s.raw) => s.raw.validated().map_err(bad)?,
-            _ => return Err(bad("a realism draw that the configuration's ranges cannot give")),
+            (Some(d), Some(s)) if d.admits(&cfg.realism, &s.raw) => {
+                s.raw.validated().map_err(bad)?
+            }
+            _ => {
+                return Err(bad(
+                    "a realism draw that the configuration's ranges cannot give",
+                ));
+            }
         };
         match ep.realism.as_deref() {
             None if !episode.active() => {}
             Some(r) if *r.cfg == episode && r.state_magnitude() <= MAX_LOOP_STATE.max(tf_max) => {}
-            _ => return Err(bad("realism state that does not match the configuration's options or is out of range")),
+            _ => {
+                return Err(bad(
+                    "realism state that does not match the configuration's options or is out of range",
+                ));
+            }
         }
-        if !(ep.rotor_cmd.iter().all(|t| (0.0..=tf_max).contains(t)) && ep.action.iter().all(|a| (-1.0..=1.0).contains(a))) {
-            return Err(bad(format!("rotor commands outside [0, {tf_max}] or actions outside [-1, 1]")));
+        if !(ep.rotor_cmd.iter().all(|t| (0.0..=tf_max).contains(t))
+            && ep.action.iter().all(|a| (-1.0..=1.0).contains(a)))
+        {
+            return Err(bad(format!(
+                "rotor commands outside [0, {tf_max}] or actions outside [-1, 1]"
+            )));
         }
         let drone = ep.drone.into_owned();
         drone.params.validate().map_err(bad)?;
         if !params_fit(&drone.params, cfg, &episode) {
-            return Err(bad("drone parameters outside the configuration's randomisation of the nominal ones"));
+            return Err(bad(
+                "drone parameters outside the configuration's randomisation of the nominal ones",
+            ));
         }
         if !drone.state.is_finite() {
             return Err(bad("a drone state with non-finite values"));
         }
         let s = &drone.state;
         let within = |v: &nalgebra::Vector3<f64>, m: f64| v.iter().all(|x| x.abs() <= m);
-        if !(within(&s.vel_world, MAX_SPEED) && within(&s.euler, MAX_ANGLE) && within(&s.euler_rates, MAX_SPEED)) {
+        if !(within(&s.vel_world, MAX_SPEED)
+            && within(&s.euler, MAX_ANGLE)
+            && within(&s.euler_rates, MAX_SPEED))
+        {
             return Err(bad(format!(
                 "a drone state beyond what a flight reaches (|velocity|, |rates| <= {MAX_SPEED:e}, |angles| <= {MAX_ANGLE:e})"
             )));
         }
         if !ep.needs_reset && !scenario.bounds.contains(s.pos_world.into()) {
-            return Err(bad("a running episode with the drone outside the scenario's bounds"));
+            return Err(bad(
+                "a running episode with the drone outside the scenario's bounds",
+            ));
         }
         if !(ep.path_length_m >= 0.0 && ep.energy_j >= 0.0 && ep.prev_distance_m >= 0.0) {
             return Err(bad("a negative path length, energy or distance"));
         }
-        let finite = ep.rotor_cmd.iter().chain(ep.action.iter()).all(|v| v.is_finite())
-            && [ep.prev_distance_m, ep.path_length_m, ep.energy_j].iter().all(|v| v.is_finite())
+        let finite = ep
+            .rotor_cmd
+            .iter()
+            .chain(ep.action.iter())
+            .all(|v| v.is_finite())
+            && [ep.prev_distance_m, ep.path_length_m, ep.energy_j]
+                .iter()
+                .all(|v| v.is_finite())
             && ep.obs.iter().all(|v| v.is_finite());
         if !finite {
             return Err(bad("non-finite values in the episode's state"));
@@ -476,11 +591,19 @@ impl Env {
         }
         let seen = match ep.seen {
             None if cfg.seen_patch == 0 || ep.needs_reset => None,
-            Some(m) if cfg.seen_patch > 0 && m.consistent() && m.bounds() == &scenario.bounds => Some(Box::new(m.into_owned())),
-            _ => return Err(bad("a seen map that does not fit the configuration or the scenario")),
+            Some(m) if cfg.seen_patch > 0 && m.consistent() && m.bounds() == &scenario.bounds => {
+                Some(Box::new(m.into_owned()))
+            }
+            _ => {
+                return Err(bad(
+                    "a seen map that does not fit the configuration or the scenario",
+                ));
+            }
         };
         let geodesic = if cfg.progress == ProgressKind::Path && !ep.needs_reset {
-            Some(Arc::new(Geodesic::new(&scenario, GEODESIC_CLEARANCE_M).map_err(bad)?))
+            Some(Arc::new(
+                Geodesic::new(&scenario, GEODESIC_CLEARANCE_M).map_err(bad)?,
+            ))
         } else {
             None
         };
