@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     for path, kind in BLOCKS.items():
         text = path.read_text(encoding="utf-8")
-        new, n = block_re(kind).subn(lambda m: m.group(1) + render(kind) + m.group(3), text)
+        new, n = block_re(kind).subn(lambda m, kind=kind: m.group(1) + render(kind) + m.group(3), text)
         if n != 1:
             print(f"{path}: no benchmark-{kind} block", file=sys.stderr)
             return 1

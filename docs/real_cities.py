@@ -26,10 +26,9 @@ import tempfile
 import time
 from pathlib import Path
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings as db
 from drone_buildings import Scenario, bench, maps
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode
 
@@ -94,7 +93,7 @@ def main() -> None:
         path = str(Path(tmp) / "helsinki.toml")
         Path(path).write_text(city.to_toml())
         rates = {}
-        for rep in range(3):
+        for _rep in range(3):
             for name, scen in (("paper city case1", "case1"), ("Helsinki", path)):
                 rates.setdefault(name, []).append(bench.bench_gym(scen, 16, actions).steps_per_s)
     paper = statistics.median(rates["paper city case1"])

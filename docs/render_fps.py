@@ -18,10 +18,9 @@ import argparse
 import time
 from pathlib import Path
 
+import drone_buildings  # noqa: F401
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings  # noqa: F401
 from drone_buildings import Scenario
 
 HERE = Path(__file__).resolve().parent

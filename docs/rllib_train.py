@@ -19,9 +19,8 @@ import sys
 
 
 def make_env(config: dict):
-    import gymnasium as gym
-
     import drone_buildings  # noqa: F401  (registers DroneBuildings-v0 in each env runner)
+    import gymnasium as gym
 
     return gym.make("DroneBuildings-v0", **dict(config))
 

@@ -14,10 +14,9 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 
+import drone_buildings  # noqa: F401  (registers the env)
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings  # noqa: F401  (registers the env)
 from drone_buildings import Scenario
 from drone_buildings.baselines import PlannerPidPolicy
 

@@ -12,10 +12,8 @@ import statistics
 import sys
 import time
 
-import gymnasium as gym
-import numpy as np
-
 import drone_buildings
+import gymnasium as gym
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode
 
 

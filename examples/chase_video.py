@@ -5,10 +5,9 @@ step's frame streams into the video, which plays in real time at the control rat
 (``metadata["render_fps"]``). Needs imageio-ffmpeg (the ``[video]`` extra).
 """
 
+import drone_buildings  # noqa: F401  (registers DroneBuildings-v0)
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings  # noqa: F401  (registers DroneBuildings-v0)
 from drone_buildings.env import observation_slice
 from drone_buildings.render import VideoWriter, video_encoder_available
 

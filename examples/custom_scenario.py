@@ -5,7 +5,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-
 from drone_buildings import Scenario
 from drone_buildings.env import observation_slice
 

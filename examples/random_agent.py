@@ -1,9 +1,8 @@
 """Fly random actions in DroneBuildings-v0 and print what ended each episode."""
 
+import drone_buildings  # noqa: F401  (registers DroneBuildings-v0)
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings  # noqa: F401  (registers DroneBuildings-v0)
 
 env = gym.make(
     "DroneBuildings-v0", scenario="random", lidar_rays=16, control_hz=20,

@@ -42,9 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     import torch
-    from stable_baselines3 import PPO
-
     from drone_buildings.sb3 import make_vec_env
+    from stable_baselines3 import PPO
 
     torch.set_num_threads(args.torch_threads)  # small CNN and MLP: one thread is faster on few cores
     envs, steps, n_steps = (4, 4096, 256) if args.smoke else (args.envs, args.timesteps, 256)

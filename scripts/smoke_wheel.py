@@ -9,12 +9,10 @@ import os
 import sys
 import time
 
+import drone_buildings
 import gymnasium as gym
 import numpy as np
-
-import drone_buildings
-from drone_buildings import PlannerPidPolicy, plan
-from drone_buildings import _core
+from drone_buildings import PlannerPidPolicy, _core, plan
 
 
 def main() -> int:

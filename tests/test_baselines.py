@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import time
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode, tune_pid
 
 

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from drone_buildings import ConfigError, Scenario, benchmark
 from drone_buildings.benchmark import protocol as sp
 from drone_buildings.benchmark import tiles

@@ -13,7 +13,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from drone_buildings import ConfigError
 from drone_buildings.evaluate import RESULTS_JSONL, evaluate
 

@@ -8,7 +8,6 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from drone_buildings import ConfigError, Scenario, ScenarioError
 
 # sha256 of Scenario.random(seed).to_toml() for seeds 0..20, recorded with the generator before

@@ -19,7 +19,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from drone_buildings.cli import build_parser
 
 #: about 20 s on 2 cores, most of it in the subprocesses

@@ -12,11 +12,10 @@ import re
 import warnings
 from pathlib import Path
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings import ActionError, ConfigError, _core, config
 from drone_buildings.vector import DroneBuildingsVectorEnv
 
@@ -120,7 +119,7 @@ def test_max_episode_steps_is_the_env_limit_in_agent_steps():
         env = db.DroneBuildingsEnv(control_hz=hz, max_episode_steps=n)
         assert env.core.max_steps == n
         env.reset(seed=0)
-        for t in range(n):
+        for _ in range(n):
             *_, te, tr, _ = env.step(np.zeros(4, np.float32))
         assert tr and not te
     with pytest.raises(ConfigError, match="not both"):
@@ -196,7 +195,7 @@ def test_sb3_vec_env_takes_max_episode_steps_and_huge_actions():
     venv.reset()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        for t in range(3):
+        for _ in range(3):
             _, _, dones, infos = venv.step(np.full((2, 4), 1e300))
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
 

@@ -27,9 +27,8 @@ import sys
 import textwrap
 from pathlib import Path
 
-import pytest
-
 import drone_buildings
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

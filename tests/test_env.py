@@ -7,11 +7,10 @@ import subprocess
 import sys
 import warnings
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings import ActionError, ResetNeeded, Scenario
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from drone_buildings.baselines import PlannerPidPolicy
 
 NOISE = {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05}

@@ -5,18 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import drone_buildings
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings
 from drone_buildings import ConfigError
 from drone_buildings.evaluate import (
     FIELDS,

@@ -10,11 +10,10 @@ import copy
 import math
 import pickle
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings import ConfigError, Scenario
 from drone_buildings.curriculum import Curriculum
 
@@ -118,8 +117,8 @@ def test_seen_patch_marks_only_seen_buildings():
                 if patch[r, k] != 1.0:
                     continue
                 seen_any = True
-                f, l = (r - 5) * 2.0, (k - 5) * 2.0
-                x, y = st[0] + c * f - n * l, st[1] + n * f + c * l
+                f, lat = (r - 5) * 2.0, (k - 5) * 2.0
+                x, y = st[0] + c * f - n * lat, st[1] + n * f + c * lat
                 # an occupied patch cell lies within a patch cell (plus a map cell) of a building or the bounds
                 near = any(b[0] - 3 <= x <= b[2] + 3 and b[1] - 3 <= y <= b[3] + 3 for b in s.buildings)
                 out = not (3 <= x <= 357 and 3 <= y <= 197)
@@ -250,7 +249,7 @@ def test_stall_ends_an_episode():
     env = gym.make("DroneBuildings-v0", scenario="case1", action_type="velocity", control_hz=10, stall_s=3.0,
                    start="air")
     env.reset(seed=0)
-    for k in range(100):
+    for k in range(100):  # noqa: B007 (read after the loop)
         _, r, te, tr, info = env.step(np.zeros(4, np.float32))  # hovering makes no progress
         if te or tr:
             break
@@ -488,10 +487,9 @@ def test_wall_clock_and_validation_callbacks(tmp_path):
     """WallClockCallback ends learn() once its budget is spent; ValidationCallback evaluates at
     the end of training and saves the policy it scored best."""
     sb3 = pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.callbacks import CallbackList
-
     from drone_buildings.sb3 import make_vec_env
     from drone_buildings.validation import ValidationCallback, WallClockCallback
+    from stable_baselines3.common.callbacks import CallbackList
 
     kw = dict(EGO, velocity_frame="yaw_hold", max_episode_s=5.0)
     venv = make_vec_env(2, scenario="random", **kw)

@@ -8,11 +8,10 @@ import copy
 import multiprocessing as mp
 import pickle
 
+import drone_buildings  # noqa: F401
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings  # noqa: F401
 from drone_buildings._core import ConfigError, CoreEnv
 from drone_buildings.vector import DroneBuildingsVectorEnv
 

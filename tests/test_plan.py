@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from drone_buildings import Scenario, _core
 from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan
 

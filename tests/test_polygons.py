@@ -9,14 +9,13 @@ import heapq
 import json
 import math
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
+from drone_buildings import Scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import drone_buildings as db
-from drone_buildings import Scenario
 
 shapely = pytest.importorskip("shapely")
 from shapely.geometry import LineString, Point, Polygon  # noqa: E402

@@ -5,14 +5,13 @@ every observation stays finite and inside its space."""
 
 from __future__ import annotations
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
+from drone_buildings import ActionError, PlanningError, Scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import drone_buildings as db
-from drone_buildings import ActionError, PlanningError, Scenario
 
 DOCUMENTED = (ValueError, TypeError, PlanningError)
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from drone_buildings import ConfigError
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate, evaluate_main, read_records
 

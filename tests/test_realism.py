@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import warnings
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode
 from drone_buildings.config import DEFAULTS
 

@@ -5,13 +5,12 @@ time)."""
 
 from __future__ import annotations
 
+import drone_buildings  # noqa: F401  (registers the env)
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings  # noqa: F401  (registers the env)
 from drone_buildings import ConfigError
-from drone_buildings._core import SceneRenderer, Scenario
+from drone_buildings._core import Scenario, SceneRenderer
 from drone_buildings.render import (
     RAY,
     TARGET,

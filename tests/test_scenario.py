@@ -5,10 +5,9 @@ from __future__ import annotations
 import copy
 import pickle
 
+import drone_buildings as db
 import numpy as np
 import pytest
-
-import drone_buildings as db
 from drone_buildings import Scenario, ScenarioError
 
 PAPER_CITY = [

@@ -6,11 +6,10 @@ from __future__ import annotations
 import math
 import types
 
+import drone_buildings  # noqa: F401
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import drone_buildings  # noqa: F401
 from drone_buildings._core import SeenMap, SensedPilot
 from drone_buildings.baselines import PlannerPidPolicy, fly_episode
 

@@ -9,13 +9,12 @@ from __future__ import annotations
 import pickle
 import warnings
 
+import drone_buildings  # noqa: F401
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium import spaces
-
-import drone_buildings  # noqa: F401
 from drone_buildings._core import ConfigError, CoreEnv
+from gymnasium import spaces
 
 CAMERA = {"width": 40, "height": 36, "fov_deg": 90, "pitch_deg": -10}
 RINGS = {"elevations": (-15, 0, 15), "rays": 8}
@@ -128,7 +127,7 @@ def test_sb3_vec_env_carries_images_and_terminal_observations():
     obs = env.reset()
     assert obs["depth"].shape == (2, 1, 36, 40) and obs["state"].shape == (2, 31)
     a = np.full((2, 4), 0.2, np.float32)
-    for t in range(5):
+    for _ in range(5):
         obs, _, dones, infos = env.step(a)
     assert dones.all()
     term = infos[0]["terminal_observation"]

@@ -6,9 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import drone_buildings
+import pytest
 
 
 def test_py_typed_and_stub_ship():

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
+import drone_buildings as db
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, VectorEnv
-
-import drone_buildings as db
 
 
 def actions(t: int, n: int) -> np.ndarray:
@@ -34,6 +33,8 @@ def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(scenario):
     singles = [gym.make("DroneBuildings-v0", scenario=scenario, control_hz=50) for _ in range(n)]
     obs, _ = v.reset(seed=seed)
     single_obs = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
+    for i, o in enumerate(single_obs):
+        np.testing.assert_array_equal(o, obs[i])
     done = [False] * n
     resets = 0
     for t in range(steps):
@@ -95,9 +96,8 @@ def test_memory_per_env_is_small():
 @pytest.mark.sb3
 def test_sb3_vec_env_equals_dummy_vec_env():
     pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
     from drone_buildings.sb3 import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     n = 3
     ours = make_vec_env(n_envs=n, scenario="case2", control_hz=50)
@@ -127,9 +127,8 @@ def test_sb3_vec_env_equals_dummy_vec_env():
 @pytest.mark.sb3
 def test_ppo_learns_on_the_rust_batch():
     pytest.importorskip("stable_baselines3")
-    from stable_baselines3 import PPO
-
     from drone_buildings.sb3 import make_vec_env
+    from stable_baselines3 import PPO
 
     venv = make_vec_env(n_envs=4, scenario="random", control_hz=20)
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")

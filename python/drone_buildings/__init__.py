@@ -41,11 +41,11 @@ def register_envs() -> None:
 
 register_envs()
 
+from drone_buildings import evaluate  # noqa: E402  (the package: drone_buildings.evaluate.evaluate(...))
+from drone_buildings._core import Trajectory  # noqa: E402
+from drone_buildings.baselines import PlannerPidPolicy, TunedGains, tune_pid  # noqa: E402
 from drone_buildings.env import DroneBuildingsEnv  # noqa: E402
 from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan  # noqa: E402
-from drone_buildings.baselines import PlannerPidPolicy, TunedGains, tune_pid  # noqa: E402
-from drone_buildings._core import Trajectory  # noqa: E402
-from drone_buildings import evaluate  # noqa: E402  (the package: drone_buildings.evaluate.evaluate(...))
 
 __all__ = [
     "ENV_ID",

@@ -16,8 +16,9 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 #: A progress bar appears once its run has lasted this long, s (at once with ``--verbose``).
 PROGRESS_DELAY_S = 2.0

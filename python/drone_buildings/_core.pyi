@@ -1,12 +1,12 @@
 """Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest)."""
 
 import os
-from typing import Any, Literal, Mapping, Sequence, TypedDict, final
-
-from typing_extensions import Unpack
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Unpack
 
 __all__ = [
     "ActionError",

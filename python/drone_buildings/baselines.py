@@ -18,8 +18,9 @@ the baseline and trained agents alike::
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -36,8 +37,8 @@ from drone_buildings._core import (
     hand_set_gains,
 )
 from drone_buildings._core import tune_pid as _tune_pid
-from drone_buildings.planning import PlanResult, plan
 from drone_buildings.env import observation_slice
+from drone_buildings.planning import PlanResult, plan
 
 __all__ = ["PlannerPidPolicy", "TunedGains", "Trajectory", "gain_bounds", "hand_set_gains", "tune_pid"]
 

@@ -19,8 +19,8 @@ import json
 import math
 import sys
 import time
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -28,9 +28,9 @@ import numpy as np
 import drone_buildings
 from drone_buildings import DroneBuildingsError, bench, config
 from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
+from drone_buildings.benchmark.cli import add_benchmark_arguments, benchmark_main
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
-from drone_buildings.benchmark.cli import add_benchmark_arguments, benchmark_main
 from drone_buildings.report import add_report_arguments, report_main
 
 POLICIES = ("planner-pid", "random", "hover")
@@ -236,9 +236,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from drone_buildings import plots
     from drone_buildings.baselines import PlannerPidPolicy, fly_episode
     from drone_buildings.evaluate import evaluate
-    from drone_buildings.report import report
-
     from drone_buildings.planning import compare_planners, format_compare_table
+    from drone_buildings.report import report
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -7,10 +7,10 @@ converts and validates every argument and raises ``ConfigError`` naming it.
 
 from __future__ import annotations
 
-import re
-
 import inspect
-from typing import Any, Mapping
+import re
+from collections.abc import Mapping
+from typing import Any
 
 from drone_buildings._core import ConfigError, env_arguments
 

@@ -18,7 +18,8 @@ outside (0, 1], a window below 1) raise ``ConfigError`` naming what is allowed.
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from drone_buildings._core import ConfigError
 

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any, SupportsFloat
-
 import copy
 import inspect
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np

@@ -14,8 +14,9 @@ where the paper is ambiguous are documented in the Rust modules ``src/plan/*.rs`
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -267,7 +268,7 @@ def _mealpy_pso(
             best = [float("inf")]
             trace: list[tuple[int, float]] = []  # (evaluations so far, new best)
 
-            def f(x: np.ndarray) -> float:
+            def f(x: np.ndarray, cost=cost, evals=evals, best=best, trace=trace) -> float:
                 c = cost(np.asarray(x, dtype=float))
                 evals[0] += 1
                 if c < best[0]:

@@ -3,8 +3,9 @@ tracking error; attitude; rotor commands; speed. Matplotlib with the Agg backend
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

@@ -16,7 +16,8 @@ Needs the ``[sb3]`` extra (``pip install "drone-buildings[sb3]"``).
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -28,10 +29,10 @@ except ImportError as e:  # pragma: no cover - exercised without the extra
         "drone_buildings.sb3 needs stable-baselines3: pip install 'drone-buildings[sb3]'"
     ) from e
 
+import inspect
+
 import gymnasium as gym
 from gymnasium import spaces
-
-import inspect
 
 from drone_buildings import config
 from drone_buildings._core import ConfigError

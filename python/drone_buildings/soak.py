@@ -12,7 +12,6 @@ import argparse
 import json
 import os
 import time
-
 from typing import Any
 
 import numpy as np

@@ -69,9 +69,7 @@ class Env0Picture:
         self._trail = [p] if restarted else [*self._trail, p]
 
     def render(self) -> np.ndarray | None:
-        from drone_buildings.render import Picture
-
-        from drone_buildings.render import ray_ends
+        from drone_buildings.render import Picture, ray_ends
 
         if self._renderer is None:
             self._renderer = Picture(self._mode, self._view)

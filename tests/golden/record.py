@@ -24,16 +24,15 @@ import hashlib
 import json
 import struct
 import sys
+from collections.abc import Callable
 from dataclasses import fields, is_dataclass
 from pathlib import Path
-from typing import Any, Callable
-
-import gymnasium as gym
-import numpy as np
+from typing import Any
 
 import drone_buildings
-from drone_buildings import PlannerPidPolicy, Scenario, Trajectory, plan, tune_pid
-from drone_buildings import _core
+import gymnasium as gym
+import numpy as np
+from drone_buildings import PlannerPidPolicy, Scenario, Trajectory, _core, plan, tune_pid
 
 FORMAT = 1
 EPISODES_JSON = Path(__file__).with_name("episodes.json")

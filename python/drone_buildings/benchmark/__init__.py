@@ -17,7 +17,6 @@ The package, one module per concern::
 
 from __future__ import annotations
 
-from drone_buildings.benchmark.run import comparison_markdown, describe, read_results, run, spl, table, table_markdown
 from drone_buildings.benchmark.protocol import (
     FULL_NOISE,
     REALISM,
@@ -33,6 +32,7 @@ from drone_buildings.benchmark.protocol import (
     train_env_kwargs,
     train_realism,
 )
+from drone_buildings.benchmark.run import comparison_markdown, describe, read_results, run, spl, table, table_markdown
 from drone_buildings.benchmark.tiles import grid, tile, tile_buildings, town, usable_tiles
 
 __all__ = [

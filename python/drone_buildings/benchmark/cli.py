@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from drone_buildings._console import plural, verbosity, wrote
-from drone_buildings.benchmark.run import describe, run, table, table_markdown
 from drone_buildings.benchmark.protocol import VERSION, VERSIONS
+from drone_buildings.benchmark.run import describe, run, table, table_markdown
 from drone_buildings.evaluate.runners import BACKENDS
 
 TABLE_MD = "benchmark.md"

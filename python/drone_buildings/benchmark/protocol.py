@@ -9,8 +9,9 @@ changes: a change to any split is a new version.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 from drone_buildings._core import ConfigError, Scenario
 from drone_buildings.benchmark import tiles as _tiles

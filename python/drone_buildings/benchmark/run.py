@@ -15,8 +15,9 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from drone_buildings._core import ConfigError
 from drone_buildings.benchmark.protocol import VERSION, get_split, test_split_names

@@ -32,7 +32,7 @@ MIN_TILE_BUILDINGS = 8
 TOWNS = ("helsinki",)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def town(name: str = "helsinki") -> Scenario:
     """The whole town as one scenario (the packaged TOML)."""
     if name not in TOWNS:
@@ -41,7 +41,7 @@ def town(name: str = "helsinki") -> Scenario:
     return Scenario.from_toml(text)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _grid(name: str) -> tuple[float, float, int, int]:
     """The grid's south-west corner (x0, y0) and its rows and columns."""
     fps = town(name).footprints
@@ -69,7 +69,7 @@ def _check_tile(name: str, row: int, col: int) -> None:
         )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def tile_buildings(name: str, row: int, col: int) -> tuple[int, ...]:
     """The indices (in ``town(name)``) of the buildings of tile ``(row, col)``: those whose every
     vertex lies in its square (half-open on the north and east sides, so that no building is in

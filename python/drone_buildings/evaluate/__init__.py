@@ -24,6 +24,19 @@ Use ``from drone_buildings.evaluate import evaluate`` or ``drone_buildings.evalu
 
 from __future__ import annotations
 
+from drone_buildings.evaluate.cli import add_evaluate_arguments, evaluate_main
+from drone_buildings.evaluate.episode import Task, run_episode
+from drone_buildings.evaluate.harness import evaluate
+from drone_buildings.evaluate.policies import (
+    SB3_ALGOS,
+    SIMPLE_POLICIES,
+    HoverPolicy,
+    PolicySpec,
+    RandomPolicy,
+    SB3Policy,
+    build_policy,
+    parse_policies,
+)
 from drone_buildings.evaluate.records import (
     FIELDS,
     OPTIMAL_CLEARANCE_M,
@@ -38,22 +51,9 @@ from drone_buildings.evaluate.records import (
     read_records,
     write_csv,
 )
-from drone_buildings.evaluate.stats import SUMMARY_METRICS, mean_ci, summarize, summary_markdown, wilson_ci
-from drone_buildings.evaluate.scenarios import ScenarioItem, parse_scenarios
-from drone_buildings.evaluate.policies import (
-    SB3_ALGOS,
-    SIMPLE_POLICIES,
-    HoverPolicy,
-    PolicySpec,
-    RandomPolicy,
-    SB3Policy,
-    build_policy,
-    parse_policies,
-)
-from drone_buildings.evaluate.episode import Task, run_episode
 from drone_buildings.evaluate.runners import BACKENDS, RAY_MAX_RETRIES, RAY_TASKS_PER_CPU
-from drone_buildings.evaluate.harness import evaluate
-from drone_buildings.evaluate.cli import add_evaluate_arguments, evaluate_main
+from drone_buildings.evaluate.scenarios import ScenarioItem, parse_scenarios
+from drone_buildings.evaluate.stats import SUMMARY_METRICS, mean_ci, summarize, summary_markdown, wilson_ci
 
 __all__ = [
     "BACKENDS", "FIELDS", "OPTIMAL_CLEARANCE_M", "RAY_MAX_RETRIES", "RAY_TASKS_PER_CPU", "RESULTS_CSV",

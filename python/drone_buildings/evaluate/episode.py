@@ -23,6 +23,7 @@ from drone_buildings.evaluate.policies import PolicySpec, build_policy
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
 
+
 @dataclasses.dataclass
 class Task:
     """One episode to fly: ``policy`` on ``item`` reset with ``seed``, its trajectory file written

@@ -24,8 +24,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import pickle
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

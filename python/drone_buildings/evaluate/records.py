@@ -16,8 +16,9 @@ import hashlib
 import json
 import os
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 RESULTS_JSONL = "results.jsonl"
 RESULTS_CSV = "results.csv"

@@ -14,8 +14,9 @@ import concurrent.futures as cf
 import dataclasses
 import multiprocessing
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from drone_buildings._core import ConfigError
 from drone_buildings.evaluate.episode import Task, run_episode, worker_init

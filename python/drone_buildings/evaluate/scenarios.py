@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario
 

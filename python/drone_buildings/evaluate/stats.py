@@ -4,7 +4,8 @@ success rates), the summary per (policy, scenario family) and its markdown table
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
