@@ -34,8 +34,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cities", type=int, default=100)
     p.add_argument("--case-seeds", type=int, default=10)
     p.add_argument("--randomize", type=float, default=0.05, help="spread of the paper cases' episodes (0.05)")
-    p.add_argument("--env-kwargs", default=None, metavar="JSON",
-                   help="gym.make arguments over the sidecar's for every family, e.g. '{\"wind\": [2, 0]}'")
+    p.add_argument(
+        "--env-kwargs",
+        default=None,
+        metavar="JSON",
+        help="gym.make arguments over the sidecar's for every family, e.g. '{\"wind\": [2, 0]}'",
+    )
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     import torch
@@ -47,8 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         kw.update(json.loads(args.env_kwargs))
     t0 = time.perf_counter()
     # the held-out test: cities 0..N-1 and case seeds 0..9 (validation uses others)
-    res = evaluate_families(model, kw, args.cities, args.case_seeds, city_seed=0, case_seed=0,
-                            randomize=args.randomize)
+    res = evaluate_families(model, kw, args.cities, args.case_seeds, city_seed=0, case_seed=0, randomize=args.randomize)
     res["wall_s"] = round(time.perf_counter() - t0, 1)
     if args.json:
         print(json.dumps(res))
@@ -56,9 +59,15 @@ def main(argv: list[str] | None = None) -> int:
         for fam, s in res.items():
             if fam == "wall_s":
                 continue
-            fo = "-" if s["flown_over_optimal"] is None else f"{s['flown_over_optimal']:.3f} (max {s['flown_over_optimal_max']:.3f})"
-            print(f"{fam:7s} success {s['success']:.0%} of {s['episodes']}  crashes {s['crashes']}  stalls {s['stalls']}  "
-                  f"timeouts {s['timeouts']}  flown/optimal {fo}")
+            fo = (
+                "-"
+                if s["flown_over_optimal"] is None
+                else f"{s['flown_over_optimal']:.3f} (max {s['flown_over_optimal_max']:.3f})"
+            )
+            print(
+                f"{fam:7s} success {s['success']:.0%} of {s['episodes']}  crashes {s['crashes']}  stalls {s['stalls']}  "
+                f"timeouts {s['timeouts']}  flown/optimal {fo}"
+            )
         print(f"({res['wall_s']} s)")
     return 0
 

@@ -255,8 +255,16 @@ def collect_references(src: Path | str = ROOT / "src", root: Path | str | None =
                     if dst and dst != me:
                         named.setdefault(dst, []).append("::".join(path))
                 for dst, shown in named.items():
-                    refs.append(Reference(me, dst, file.relative_to(root).as_posix(), line,
-                                          ", ".join("crate::" + p for p in shown), lines[line - 1].strip()))
+                    refs.append(
+                        Reference(
+                            me,
+                            dst,
+                            file.relative_to(root).as_posix(),
+                            line,
+                            ", ".join("crate::" + p for p in shown),
+                            lines[line - 1].strip(),
+                        )
+                    )
     return refs
 
 

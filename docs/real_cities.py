@@ -82,10 +82,16 @@ def main() -> None:
     print(f"| buildings in the scenario (invalid footprints skipped) | {len(city)} |")
     print(f"| concave footprints | {n_concave} |")
     print(f"| courtyards (interior rings) filled | {courtyards} |")
-    print(f"| height from `height` / from `building:levels` / default 10 m | {heights} / {levels} / {len(feats) - heights - levels} |")
-    print(f"| vertices per footprint: median / max | {int(np.median([len(v) for v in fps]))} / {max(len(v) for v in fps)} |")
+    print(
+        f"| height from `height` / from `building:levels` / default 10 m | {heights} / {levels} / {len(feats) - heights - levels} |"
+    )
+    print(
+        f"| vertices per footprint: median / max | {int(np.median([len(v) for v in fps]))} / {max(len(v) for v in fps)} |"
+    )
     print(f"| extent | {b[3] - b[0]:.0f} m x {b[4] - b[1]:.0f} m |")
-    print(f"| load time: OSM to GeoJSON (pyosmium) / GeoJSON to scenario (core, pick included) | {t_osm:.2f} s / {t_geo:.2f} s |")
+    print(
+        f"| load time: OSM to GeoJSON (pyosmium) / GeoJSON to scenario (core, pick included) | {t_osm:.2f} s / {t_geo:.2f} s |"
+    )
 
     # 2. env-steps per second
     actions = bench.bench_actions(args.steps, seed=0)
@@ -118,7 +124,11 @@ def main() -> None:
         r = db.plan(sc, algorithm="hybrid", seed=0)
         rows.append((k, sc.straight_line, opt, t_opt, r.seconds, r.gap, r.collision_free))
         for knowledge in ("full", "sensed"):
-            kw = {} if knowledge == "full" else {"knowledge": "sensed", "bounds": (tuple(sc.bounds[:3]), tuple(sc.bounds[3:]))}
+            kw = (
+                {}
+                if knowledge == "full"
+                else {"knowledge": "sensed", "bounds": (tuple(sc.bounds[:3]), tuple(sc.bounds[3:]))}
+            )
             pol = PlannerPidPolicy("hybrid", speed=args.speed, **kw)
             env = gym.make("DroneBuildings-v0", scenario=sc, **pol.env_kwargs)
             t0 = time.perf_counter()
@@ -129,17 +139,22 @@ def main() -> None:
             flights[knowledge].append((k, bool(m["reached_target"]), bool(m["contact"]), m["flown_length"] / opt, wall))
             if knowledge == "full" and shown is None and m["reached_target"]:
                 shown = (sc, ep["log"]["pos"])
-        print(f"pair {k}: optimum {opt:.1f} m, hybrid gap {100 * r.gap:.2f}%, full {flights['full'][-1][1:3]}, "
-              f"sensed {flights['sensed'][-1][1:3]}", file=sys.stderr)
+        print(
+            f"pair {k}: optimum {opt:.1f} m, hybrid gap {100 * r.gap:.2f}%, full {flights['full'][-1][1:3]}, "
+            f"sensed {flights['sensed'][-1][1:3]}",
+            file=sys.stderr,
+        )
     print(f"\n## Planning over {args.pairs} start/target pairs (2 m clearance)\n")
     print("| pair | straight line (m) | exact optimum (m) | exact time (s) | hybrid time (s) | hybrid gap | free |")
     print("|---|---|---|---|---|---|---|")
     for k, sl, opt, t_opt, t_h, gap, free in rows:
         print(f"| {k} | {sl:.1f} | {opt:.1f} | {t_opt:.2f} | {t_h:.2f} | {100 * gap:.2f}% | {free} |")
     gaps = [row[5] for row in rows]
-    print(f"\nhybrid gap: median {100 * statistics.median(gaps):.2f}%, max {100 * max(gaps):.2f}%; "
-          f"hybrid time median {statistics.median(r[4] for r in rows):.2f} s; exact optimum time median "
-          f"{statistics.median(r[3] for r in rows):.2f} s")
+    print(
+        f"\nhybrid gap: median {100 * statistics.median(gaps):.2f}%, max {100 * max(gaps):.2f}%; "
+        f"hybrid time median {statistics.median(r[4] for r in rows):.2f} s; exact optimum time median "
+        f"{statistics.median(r[3] for r in rows):.2f} s"
+    )
     print(f"\n## The baselines flown through the env ({args.speed:g} m/s)\n")
     print("| baseline | success | contacts | flown / optimum: median (max) | wall time per flight, median |")
     print("|---|---|---|---|---|")
@@ -147,14 +162,21 @@ def main() -> None:
         ok = [f for f in fl if f[1]]
         ratios = [f[3] for f in ok]
         med = f"{statistics.median(ratios):.3f} ({max(ratios):.3f})" if ratios else "-"
-        print(f"| {knowledge} | {len(ok)} / {len(fl)} | {sum(f[2] for f in fl)} | {med} | {statistics.median(f[4] for f in fl):.1f} s |")
+        print(
+            f"| {knowledge} | {len(ok)} / {len(fl)} | {sum(f[2] for f in fl)} | {med} | {statistics.median(f[4] for f in fl):.1f} s |"
+        )
 
     if shown is not None:
         from drone_buildings.report import plot_trajectories_2d
 
         sc, pos = shown
-        plot_trajectories_2d(sc, {"full baseline": [np.asarray(pos)]}, {"full baseline": "tab:blue"},
-                             f"{sc.name}: {len(sc)} buildings from OpenStreetMap, flown", out / "helsinki_flight.png")
+        plot_trajectories_2d(
+            sc,
+            {"full baseline": [np.asarray(pos)]},
+            {"full baseline": "tab:blue"},
+            f"{sc.name}: {len(sc)} buildings from OpenStreetMap, flown",
+            out / "helsinki_flight.png",
+        )
         print(f"\nwrote {out / 'helsinki_flight.png'}", file=sys.stderr)
 
 

@@ -54,8 +54,13 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--frames", type=int, default=200, help="frames timed per row (default 200)")
     args = p.parse_args()
-    scenarios = [("case1", "case1"),
-                 ("helsinki (446 polygons)", Scenario.from_toml(HERE.parent / "python" / "drone_buildings" / "data" / "helsinki.toml"))]
+    scenarios = [
+        ("case1", "case1"),
+        (
+            "helsinki (446 polygons)",
+            Scenario.from_toml(HERE.parent / "python" / "drone_buildings" / "data" / "helsinki.toml"),
+        ),
+    ]
     print("| scenario | view | size | env.render() frames/s | SceneRenderer.draw frames/s |")
     print("|---|---|---|---|---|")
     for label, sc in scenarios:

@@ -56,8 +56,9 @@ def main(argv: list[str] | None = None) -> int:
             .environment("DroneBuildings", env_config=env_config)
             .framework("torch")
             .env_runners(num_env_runners=args.runners, num_envs_per_env_runner=1)
-            .training(train_batch_size_per_learner=args.batch, minibatch_size=min(128, args.batch), num_epochs=2,
-                      lr=3e-4)
+            .training(
+                train_batch_size_per_learner=args.batch, minibatch_size=min(128, args.batch), num_epochs=2, lr=3e-4
+            )
             .debugging(seed=0)
         )
         algo = config.build_algo()

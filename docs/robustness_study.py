@@ -9,6 +9,7 @@ the policy never sees, against the trajectory's reference at the same time, afte
 runs the whole table (a few minutes on two cores); ``--quick`` a small part of it;
 ``--only noise|wind`` one half; ``--without`` the same flights on the raw observation.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,9 +59,13 @@ def fly(scenario: str | int, speed: float, wind: str, noise: str, seed: int, est
             break
     e = np.asarray(errs)
     # an episode that ends before the take-off does has no tracking error to report (NaN)
-    return {"success": bool(info["is_success"]) and info["collision"] is None, "collision": info["collision"],
-            "max": float(e.max()) if errs else float("nan"), "rms": float(np.sqrt(np.mean(e * e))) if errs else float("nan"),
-            "t": float(info["time"])}
+    return {
+        "success": bool(info["is_success"]) and info["collision"] is None,
+        "collision": info["collision"],
+        "max": float(e.max()) if errs else float("nan"),
+        "rms": float(np.sqrt(np.mean(e * e))) if errs else float("nan"),
+        "t": float(info["time"]),
+    }
 
 
 def cells(only: str | None, quick: bool) -> list[tuple]:
@@ -105,8 +110,15 @@ def main() -> None:
     for (sc, speed, wind, noise, _seed, _est), r in results:
         name = sc if isinstance(sc, str) else "cities"
         rows.setdefault((name, speed, wind, noise), []).append(r)
-    print("estimator " + ("off (raw observation)" if a.without else "on") + "; max and RMS: median over the flights, worst: the largest max")
-    print(f"{'scenario':12} {'speed':>5} {'wind':18} {'noise':6} {'success':>8} {'max err cm':>10} {'worst cm':>9} {'RMS cm':>7}")
+    print(
+        "estimator "
+        + ("off (raw observation)" if a.without else "on")
+        + "; max and RMS: median over the flights, worst: the largest max"
+    )
+    print(
+        f"{'scenario':12} {'speed':>5} {'wind':18} {'noise':6} {'success':>8} {'max err cm':>10} {'worst cm':>9} {'RMS cm':>7}"
+    )
+
     def cm(v: list[float], f) -> str:
         v = [x for x in v if np.isfinite(x)]
         return f"{f(v):.1f}" if v else "-"

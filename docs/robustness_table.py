@@ -15,6 +15,7 @@ docs/robustness.md with both side by side.
     PYTHONPATH=/path/to/old/build python docs/robustness_table.py --json old.json
     python docs/robustness_table.py --markdown old.json new.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,11 @@ import numpy as np
 from drone_buildings import Scenario
 from drone_buildings.baselines import PlannerPidPolicy
 
-NOISE = {"none": None, "tenth": {"position": 0.05, "velocity": 0.02, "attitude": 0.002, "rates": 0.005},
-         "full": {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05}}
+NOISE = {
+    "none": None,
+    "tenth": {"position": 0.05, "velocity": 0.02, "attitude": 0.002, "rates": 0.005},
+    "full": {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05},
+}
 WIND = {"none": None, "3 m/s": (3.0, 0.0, 0.0), "6 m/s + gusts 1.5": {"velocity": (6.0, 0.0, 0.0), "gust": 1.5}}
 SPEEDS = (1.0, 3.0, 5.0)
 SCENARIOS = ("case1", "case2", 0, 1, 2, 3)
@@ -71,11 +75,18 @@ def fly(cell: tuple) -> dict:
         if terminated or truncated:
             break
     ok = bool(info["is_success"]) and info["collision"] is None
-    return {"ok": ok, "err": err, "why": info["collision"] or ("time limit" if truncated else None), "t": float(info["time"])}
+    return {
+        "ok": ok,
+        "err": err,
+        "why": info["collision"] or ("time limit" if truncated else None),
+        "t": float(info["time"]),
+    }
 
 
 def cells() -> list[tuple]:
-    return [(k, v, w, n, sc) for k in ("full", "sensed") for v in SPEEDS for w in WIND for n in NOISE for sc in SCENARIOS]
+    return [
+        (k, v, w, n, sc) for k in ("full", "sensed") for v in SPEEDS for w in WIND for n in NOISE for sc in SCENARIOS
+    ]
 
 
 def rows(results: list[tuple[tuple, dict]]) -> list[dict]:
@@ -85,9 +96,19 @@ def rows(results: list[tuple[tuple, dict]]) -> list[dict]:
     out = []
     for (k, v, w, n), rs in groups.items():
         errs = [r["err"] for r in rs if r["err"] is not None]
-        out.append({"baseline": k, "speed": v, "wind": w, "noise": n, "ok": sum(r["ok"] for r in rs), "n": len(rs),
-                    "median_err": float(np.median(errs)) if errs else None, "worst_err": max(errs) if errs else None,
-                    "fails": sorted({str(r["why"]) for r in rs if not r["ok"]})})
+        out.append(
+            {
+                "baseline": k,
+                "speed": v,
+                "wind": w,
+                "noise": n,
+                "ok": sum(r["ok"] for r in rs),
+                "n": len(rs),
+                "median_err": float(np.median(errs)) if errs else None,
+                "worst_err": max(errs) if errs else None,
+                "fails": sorted({str(r["why"]) for r in rs if not r["ok"]}),
+            }
+        )
     return out
 
 
@@ -95,13 +116,17 @@ def markdown(old: list[dict], new: list[dict]) -> str:
     key = lambda r: (r["baseline"], r["speed"], r["wind"], r["noise"])  # noqa: E731
     before = {key(r): r for r in old}
     cm = lambda v: "-" if v is None else f"{100 * v:.1f}"  # noqa: E731
-    lines = ["| baseline | speed m/s | wind | noise | success | max err cm, median / worst | before: success | before: worst cm |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| baseline | speed m/s | wind | noise | success | max err cm, median / worst | before: success | before: worst cm |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in new:
         b = before.get(key(r))
-        lines.append(f"| {r['baseline']} | {r['speed']:g} | {r['wind']} | {r['noise']} | {r['ok']}/{r['n']} | "
-                     f"{cm(r['median_err'])} / {cm(r['worst_err'])} | "
-                     + (f"{b['ok']}/{b['n']} | {cm(b['worst_err'])} |" if b else "- | - |"))
+        lines.append(
+            f"| {r['baseline']} | {r['speed']:g} | {r['wind']} | {r['noise']} | {r['ok']}/{r['n']} | "
+            f"{cm(r['median_err'])} / {cm(r['worst_err'])} | "
+            + (f"{b['ok']}/{b['n']} | {cm(b['worst_err'])} |" if b else "- | - |")
+        )
     return "\n".join(lines)
 
 

@@ -56,12 +56,14 @@ def _summary(sel):
     cpu = [c for r in sel for c in r["cpu"]]
     ok = [r for r in sel if r["ok"]]
     ratios = [r["flown"] / r["opt"] for r in ok]
-    return (f"{len(ok)}/{len(sel)} | {sum(r['contact'] for r in sel)} | "
-            f"{statistics.median(ratios) if ratios else float('nan'):.3f} | "
-            f"{statistics.median([r['time'] for r in ok]) if ok else float('nan'):.1f} | "
-            f"{statistics.median([r['replans'] for r in sel]):g} | "
-            f"{1e3 * statistics.median(cpu) if cpu else 0:.2f} / {1e3 * max(cpu, default=0):.2f} | "
-            f"{sum(c > 0.010 for c in cpu)}/{len(cpu)}")
+    return (
+        f"{len(ok)}/{len(sel)} | {sum(r['contact'] for r in sel)} | "
+        f"{statistics.median(ratios) if ratios else float('nan'):.3f} | "
+        f"{statistics.median([r['time'] for r in ok]) if ok else float('nan'):.1f} | "
+        f"{statistics.median([r['replans'] for r in sel]):g} | "
+        f"{1e3 * statistics.median(cpu) if cpu else 0:.2f} / {1e3 * max(cpu, default=0):.2f} | "
+        f"{sum(c > 0.010 for c in cpu)}/{len(cpu)}"
+    )
 
 
 def main(argv=None):
@@ -81,32 +83,45 @@ def main(argv=None):
     with mp.Pool(a.workers) as pool:
         rows = pool.map(_fly, jobs, chunksize=1)
     for r in rows:
-        print(f"{r['label']:8s} {r['speed']:g} m/s ok={r['ok']} contact={r['contact']} ratio={r['flown'] / r['opt']:.3f} "
-              f"t={r['time']:.1f}s replans={r['replans']}", flush=True)
-    lines = ["# Sensed-knowledge baseline: figures", "",
-             f"`python docs/sensed_bench.py --cities {a.cities} --speeds {a.speeds} --algorithm {a.algorithm}` "
-             "(16 lidar rays, 30 m range, Table 5 budget; optimum = `scenario.optimal_length(2.0)`; time = time to "
-             "the target, of the successful flights; CPU per replan = thread CPU time of each plan after the first). "
-             "How the pilot keeps its stopping path inside seen-free space: the speed governor in "
-             "`src/baseline/sensed.rs` and the seen-free cells in `src/world/seen.rs`.", "",
-             "| speed m/s | group | success without contact | contacts | median flown / optimum | median time s | "
-             "median replans | CPU per replan median / max ms | replans over 10 ms |",
-             "|---|---|---|---|---|---|---|---|---|"]
+        print(
+            f"{r['label']:8s} {r['speed']:g} m/s ok={r['ok']} contact={r['contact']} ratio={r['flown'] / r['opt']:.3f} "
+            f"t={r['time']:.1f}s replans={r['replans']}",
+            flush=True,
+        )
+    lines = [
+        "# Sensed-knowledge baseline: figures",
+        "",
+        f"`python docs/sensed_bench.py --cities {a.cities} --speeds {a.speeds} --algorithm {a.algorithm}` "
+        "(16 lidar rays, 30 m range, Table 5 budget; optimum = `scenario.optimal_length(2.0)`; time = time to "
+        "the target, of the successful flights; CPU per replan = thread CPU time of each plan after the first). "
+        "How the pilot keeps its stopping path inside seen-free space: the speed governor in "
+        "`src/baseline/sensed.rs` and the seen-free cells in `src/world/seen.rs`.",
+        "",
+        "| speed m/s | group | success without contact | contacts | median flown / optimum | median time s | "
+        "median replans | CPU per replan median / max ms | replans over 10 ms |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for v in speeds:
         for group, pre in (("paper cases", "case"), ("cities", "city")):
             sel = [r for r in rows if r["speed"] == v and r["label"].startswith(pre)]
             if sel:
                 lines.append(f"| {v:g} | {group} | {_summary(sel)} |")
     top = max(speeds)
-    lines += ["", f"Every flight at {top:g} m/s:", "",
-              "| flight | success | contact | flown m | optimum m | ratio | time s | replans | failed | CPU/replan median ms | max ms |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        f"Every flight at {top:g} m/s:",
+        "",
+        "| flight | success | contact | flown m | optimum m | ratio | time s | replans | failed | CPU/replan median ms | max ms |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         if r["speed"] != top:
             continue
-        lines.append(f"| {r['label']} | {'yes' if r['ok'] else 'NO'} | {'yes' if r['contact'] else 'no'} | {r['flown']:.1f} | "
-                     f"{r['opt']:.1f} | {r['flown'] / r['opt']:.3f} | {r['time']:.1f} | {r['replans']} | {r['failed']} | "
-                     f"{1e3 * statistics.median(r['cpu']) if r['cpu'] else 0:.2f} | {1e3 * max(r['cpu'], default=0):.2f} |")
+        lines.append(
+            f"| {r['label']} | {'yes' if r['ok'] else 'NO'} | {'yes' if r['contact'] else 'no'} | {r['flown']:.1f} | "
+            f"{r['opt']:.1f} | {r['flown'] / r['opt']:.3f} | {r['time']:.1f} | {r['replans']} | {r['failed']} | "
+            f"{1e3 * statistics.median(r['cpu']) if r['cpu'] else 0:.2f} | {1e3 * max(r['cpu'], default=0):.2f} |"
+        )
     text = "\n".join(lines) + "\n"
     print(text)
     if a.out:

@@ -11,8 +11,16 @@ import numpy as np
 from drone_buildings.env import observation_slice
 from drone_buildings.render import VideoWriter, video_encoder_available
 
-env = gym.make("DroneBuildings-v0", scenario="case2", start="air", action_type="velocity", control_hz=25,
-               max_episode_s=10.0, render_mode="rgb_array", render_view="chase")
+env = gym.make(
+    "DroneBuildings-v0",
+    scenario="case2",
+    start="air",
+    action_type="velocity",
+    control_hz=25,
+    max_episode_s=10.0,
+    render_mode="rgb_array",
+    render_view="chase",
+)
 obs, info = env.reset(seed=0)
 if not video_encoder_available():
     print("no video encoder: pip install 'drone-buildings[video]'")
@@ -29,5 +37,7 @@ while True:
     if terminated or truncated:
         break
 video.close()
-print(f"{video.frames} frames at {video.fps:g} frames/s ({info['time']:.1f} s of flight, "
-      f"{'target reached' if info['is_success'] else info['collision'] or 'time limit'}) written to chase.mp4")
+print(
+    f"{video.frames} frames at {video.fps:g} frames/s ({info['time']:.1f} s of flight, "
+    f"{'target reached' if info['is_success'] else info['collision'] or 'time limit'}) written to chase.mp4"
+)

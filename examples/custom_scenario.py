@@ -20,8 +20,10 @@ path = Path(tempfile.mkdtemp()) / "two-gaps.toml"
 path.write_text(scenario.to_toml())
 loaded = Scenario.from_toml(path)
 assert loaded == scenario
-print(f"{loaded.name}: straight line {loaded.straight_line:.2f} m, "
-      f"exact optimum with 2 m clearance {loaded.optimal_length(2.0):.2f} m")
+print(
+    f"{loaded.name}: straight line {loaded.straight_line:.2f} m, "
+    f"exact optimum with 2 m clearance {loaded.optimal_length(2.0):.2f} m"
+)
 
 env = gym.make("DroneBuildings-v0", scenario=loaded, render_mode="rgb_array")
 obs, info = env.reset(seed=0)

@@ -5,7 +5,10 @@ import gymnasium as gym
 import numpy as np
 
 env = gym.make(
-    "DroneBuildings-v0", scenario="random", lidar_rays=16, control_hz=20,
+    "DroneBuildings-v0",
+    scenario="random",
+    lidar_rays=16,
+    control_hz=20,
     # The default time limit is sized for a pilot that flies to the target: several minutes of
     # simulated time (48,305 steps at 100 Hz on case1). A random agent never gets there, so an
     # episode that does not crash would run that long; 20 s lets every episode end quickly.
@@ -31,7 +34,9 @@ for episode in range(5):
         reason = f"hit {info['collision']}"
     else:
         reason = f"time limit ({info['time']:.0f} s)"
-    print(f"episode {episode}: {reason} after {info['time']:.1f} s ({steps} steps), "
-          f"flew {info['path_length']:.1f} m, return {total:.1f}")
+    print(
+        f"episode {episode}: {reason} after {info['time']:.1f} s ({steps} steps), "
+        f"flew {info['path_length']:.1f} m, return {total:.1f}"
+    )
     obs, info = env.reset()
 env.close()

@@ -25,9 +25,19 @@ CAMERA = {"width": 64, "height": 48, "fov_deg": 90.0, "pitch_deg": -10.0}
 
 
 def env_kwargs() -> dict:
-    return dict(scenario="random", observation="egocentric", action_type="velocity", velocity_frame="yaw_hold",
-                control_hz=10, progress="path", time_cost=0.1, stall_s=20.0, start="air", target_distance=30.0,
-                depth_camera=CAMERA)
+    return dict(
+        scenario="random",
+        observation="egocentric",
+        action_type="velocity",
+        velocity_frame="yaw_hold",
+        control_hz=10,
+        progress="path",
+        time_cost=0.1,
+        stall_s=20.0,
+        start="air",
+        target_distance=30.0,
+        depth_camera=CAMERA,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,8 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--envs", type=int, default=16, help="envs in the Rust batch (default 16)")
     p.add_argument("--out", default="runs/depth", help="output directory (default runs/depth)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--torch-threads", type=int, default=1,
-                   help="torch threads (default 1: faster for small policies on few cores)")
+    p.add_argument(
+        "--torch-threads", type=int, default=1, help="torch threads (default 1: faster for small policies on few cores)"
+    )
     p.add_argument("--smoke", action="store_true", help="a smoke test: 4096 steps on 4 envs, nothing kept")
     args = p.parse_args(argv)
 
@@ -49,16 +60,27 @@ def main(argv: list[str] | None = None) -> int:
     envs, steps, n_steps = (4, 4096, 256) if args.smoke else (args.envs, args.timesteps, 256)
     venv = make_vec_env(envs, **env_kwargs())
     venv.seed(1_000_000 + args.seed)  # training cities; cities 0..99 stay unseen (docs/learning.md)
-    model = PPO("MultiInputPolicy", venv, n_steps=n_steps, batch_size=256, n_epochs=2 if args.smoke else 10,
-                seed=args.seed, verbose=0)
+    model = PPO(
+        "MultiInputPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=256,
+        n_epochs=2 if args.smoke else 10,
+        seed=args.seed,
+        verbose=0,
+    )
     print(f"observation: {venv.observation_space}")
-    print(f"policy: {type(model.policy.features_extractor).__name__} "
-          f"({', '.join(type(e).__name__ for e in model.policy.features_extractor.extractors.values())})")
+    print(
+        f"policy: {type(model.policy.features_extractor).__name__} "
+        f"({', '.join(type(e).__name__ for e in model.policy.features_extractor.extractors.values())})"
+    )
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
     dt = time.perf_counter() - t0
-    print(f"trained {model.num_timesteps} env-steps in {dt:.1f} s ({model.num_timesteps / dt:,.0f} env-steps/s, "
-          f"{torch.get_num_threads()} torch thread)")
+    print(
+        f"trained {model.num_timesteps} env-steps in {dt:.1f} s ({model.num_timesteps / dt:,.0f} env-steps/s, "
+        f"{torch.get_num_threads()} torch thread)"
+    )
     if not args.smoke:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -58,8 +58,14 @@ def parse_levels(text: str) -> list:
 
 def env_kwargs_for(args: argparse.Namespace) -> dict:
     """The env's keyword arguments (all but the scenario and the curriculum's target)."""
-    kw = dict(action_type=args.action_type, control_hz=args.control_hz, lidar_rays=args.lidar_rays,
-              observation=args.observation, progress=args.progress, time_cost=args.time_cost)
+    kw = dict(
+        action_type=args.action_type,
+        control_hz=args.control_hz,
+        lidar_rays=args.lidar_rays,
+        observation=args.observation,
+        progress=args.progress,
+        time_cost=args.time_cost,
+    )
     if args.action_type == "velocity":
         kw["velocity_frame"] = args.velocity_frame
     if args.seen_patch:
@@ -78,19 +84,30 @@ def env_kwargs_for(args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "recurrentppo", "sac"), default="ppo")
-    p.add_argument("--benchmark", default="v1",
-                   help="train on this benchmark version's train split (docs/benchmark.md): its procedural cities "
-                        "and tiles, the realism drawn per episode, validation on its validation split (default v1); "
-                        "'none': --scenario and no realism, validation on cities and the paper cases (the old recipe)")
+    p.add_argument(
+        "--benchmark",
+        default="v1",
+        help="train on this benchmark version's train split (docs/benchmark.md): its procedural cities "
+        "and tiles, the realism drawn per episode, validation on its validation split (default v1); "
+        "'none': --scenario and no realism, validation on cities and the paper cases (the old recipe)",
+    )
     p.add_argument("--no-realism", action="store_true", help="with --benchmark: without the realism draws")
-    p.add_argument("--scenario", default=",".join(RECIPE_SCENARIOS),
-                   help="random (a new city per episode), case1, case2, a .toml path, or a comma-separated list of "
-                        "them: env i trains on entry i %% len (default: %(default)s)")
+    p.add_argument(
+        "--scenario",
+        default=",".join(RECIPE_SCENARIOS),
+        help="random (a new city per episode), case1, case2, a .toml path, or a comma-separated list of "
+        "them: env i trains on entry i %% len (default: %(default)s)",
+    )
     p.add_argument("--timesteps", type=int, default=20_000_000, help="at most this many steps (default 20 M)")
-    p.add_argument("--minutes", type=float, default=60.0,
-                   help="wall-clock budget of the learn call, minutes (default 60; 0: none)")
-    p.add_argument("--eval-every", type=int, default=500_000,
-                   help="steps between validation evaluations; model.zip is the best of them (0: the last policy)")
+    p.add_argument(
+        "--minutes", type=float, default=60.0, help="wall-clock budget of the learn call, minutes (default 60; 0: none)"
+    )
+    p.add_argument(
+        "--eval-every",
+        type=int,
+        default=500_000,
+        help="steps between validation evaluations; model.zip is the best of them (0: the last policy)",
+    )
     p.add_argument("--eval-cities", type=int, default=200, help="validation cities (default 200)")
     p.add_argument("--n-envs", type=int, default=16)
     p.add_argument("--action-type", default="velocity", help="velocity (default), attitude or rotor")
@@ -103,8 +120,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-cost", type=float, default=0.5, help="reward per second of flight subtracted (0.5)")
     p.add_argument("--stall-s", type=float, default=20.0, help="stall limit, s (0: none; default 20)")
     p.add_argument("--clearance-weight", type=float, default=0.0)
-    p.add_argument("--curriculum", default="30,60,120,none",
-                   help="target distances, comma-separated (a-b a range, none the scenario's target); '' for none")
+    p.add_argument(
+        "--curriculum",
+        default="30,60,120,none",
+        help="target distances, comma-separated (a-b a range, none the scenario's target); '' for none",
+    )
     p.add_argument("--promote-at", type=float, default=0.8, help="success rate that moves the curriculum on")
     p.add_argument("--city", default=None, help="procedural-city parameters as JSON (the env's city argument)")
     p.add_argument("--max-episode-s", type=float, default=None, help="episode time limit, s (default: the env's)")
@@ -165,9 +185,18 @@ def main(argv: list[str] | None = None) -> int:
     venv.seed(TRAIN_SEED_BASE + 1000 * args.seed)
     net = [int(v) for v in args.net.split(",") if v]
     if args.algo in ("ppo", "recurrentppo"):
-        common = dict(n_steps=args.n_steps, batch_size=min(args.batch_size, args.n_steps * args.n_envs),
-                      n_epochs=args.n_epochs, learning_rate=args.lr, ent_coef=args.ent_coef, gamma=args.gamma,
-                      seed=args.seed, device="cpu", verbose=0, policy_kwargs=dict(net_arch=net))
+        common = dict(
+            n_steps=args.n_steps,
+            batch_size=min(args.batch_size, args.n_steps * args.n_envs),
+            n_epochs=args.n_epochs,
+            learning_rate=args.lr,
+            ent_coef=args.ent_coef,
+            gamma=args.gamma,
+            seed=args.seed,
+            device="cpu",
+            verbose=0,
+            policy_kwargs=dict(net_arch=net),
+        )
         if args.algo == "ppo":
             model = sb3.PPO("MlpPolicy", venv, **common)
         else:
@@ -179,12 +208,24 @@ def main(argv: list[str] | None = None) -> int:
             common["policy_kwargs"]["lstm_hidden_size"] = args.lstm
             model = sb3_contrib.RecurrentPPO("MlpLstmPolicy", venv, **common)
     else:
-        model = sb3.SAC("MlpPolicy", venv, learning_starts=100 if args.smoke else 10_000,
-                        buffer_size=10_000 if args.smoke else 1_000_000, batch_size=64 if args.smoke else 256,
-                        seed=args.seed, device="cpu", verbose=0)
+        model = sb3.SAC(
+            "MlpPolicy",
+            venv,
+            learning_starts=100 if args.smoke else 10_000,
+            buffer_size=10_000 if args.smoke else 1_000_000,
+            batch_size=64 if args.smoke else 256,
+            seed=args.seed,
+            device="cpu",
+            verbose=0,
+        )
     model.set_logger(configure(str(out), ["csv"]))
-    callbacks = [CheckpointCallback(save_freq=max(1, args.checkpoint_every // args.n_envs),
-                                    save_path=str(out / "checkpoints"), name_prefix=args.algo)]
+    callbacks = [
+        CheckpointCallback(
+            save_freq=max(1, args.checkpoint_every // args.n_envs),
+            save_path=str(out / "checkpoints"),
+            name_prefix=args.algo,
+        )
+    ]
     curriculum = None
     if args.curriculum:
         curriculum = Curriculum(parse_levels(args.curriculum), promote_at=args.promote_at, window=200)
@@ -195,18 +236,30 @@ def main(argv: list[str] | None = None) -> int:
     if args.eval_every:
         sizes = dict(cities=8, case_seeds=2) if args.smoke else dict(cities=args.eval_cities, case_seeds=10)
         if bench is not None:
-            sizes = dict(cities=8, realism_cities=4) if args.smoke else dict(cities=args.eval_cities, realism_cities=100)
-        validation = ValidationCallback(kw, out / "model.zip", every=args.eval_every, verbose=1,
-                                        split=None if bench is None else "validation", version=bench, **sizes)
+            sizes = (
+                dict(cities=8, realism_cities=4) if args.smoke else dict(cities=args.eval_cities, realism_cities=100)
+            )
+        validation = ValidationCallback(
+            kw,
+            out / "model.zip",
+            every=args.eval_every,
+            verbose=1,
+            split=None if bench is None else "validation",
+            version=bench,
+            **sizes,
+        )
         callbacks.append(validation)
     clock = None
     if args.minutes:
         clock = WallClockCallback(args.minutes, verbose=1)
         callbacks.append(clock)
     threads = torch.get_num_threads()
-    print(f"training {args.algo} for {args.timesteps} steps on {args.scenario} "
-          f"({args.n_envs} envs, {kw}, curriculum {args.curriculum or 'none'}, "
-          f"{threads} torch thread{'' if threads == 1 else 's'})", flush=True)
+    print(
+        f"training {args.algo} for {args.timesteps} steps on {args.scenario} "
+        f"({args.n_envs} envs, {kw}, curriculum {args.curriculum or 'none'}, "
+        f"{threads} torch thread{'' if threads == 1 else 's'})",
+        flush=True,
+    )
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, callback=CallbackList(callbacks))
     dt = time.perf_counter() - t0
@@ -218,21 +271,33 @@ def main(argv: list[str] | None = None) -> int:
     (out / "model.env.json").write_text(json.dumps(sidecar, indent=1, sort_keys=True))
     ok = [ep for ep in model.ep_info_buffer] if model.ep_info_buffer else []
     success = list(model.ep_success_buffer) if model.ep_success_buffer else []
-    summary = dict(argv=sys.argv[1:] if argv is None else argv, algo=args.algo, steps=int(model.num_timesteps),
-                   wall_s=round(dt, 1), steps_per_s=round(model.num_timesteps / dt),
-                   last_returns_mean=float(sum(e["r"] for e in ok) / len(ok)) if ok else None,
-                   last_success=float(sum(success) / len(success)) if success else None,
-                   curriculum=None if curriculum is None else dict(level=curriculum.level, levels=curriculum.levels,
-                                                                 history=curriculum.history),
-                   env_kwargs=kw, stopped_by_clock=None if clock is None else clock.stopped_at is not None,
-                   validation=None if validation is None else dict(best_steps=validation.best_steps,
-                                                                   best_score=validation.best_score,
-                                                                   history=validation.history))
+    summary = dict(
+        argv=sys.argv[1:] if argv is None else argv,
+        algo=args.algo,
+        steps=int(model.num_timesteps),
+        wall_s=round(dt, 1),
+        steps_per_s=round(model.num_timesteps / dt),
+        last_returns_mean=float(sum(e["r"] for e in ok) / len(ok)) if ok else None,
+        last_success=float(sum(success) / len(success)) if success else None,
+        curriculum=None
+        if curriculum is None
+        else dict(level=curriculum.level, levels=curriculum.levels, history=curriculum.history),
+        env_kwargs=kw,
+        stopped_by_clock=None if clock is None else clock.stopped_at is not None,
+        validation=None
+        if validation is None
+        else dict(best_steps=validation.best_steps, best_score=validation.best_score, history=validation.history),
+    )
     (out / "train.json").write_text(json.dumps(summary, indent=1))
-    print(f"done: {model.num_timesteps} steps in {dt:.1f} s ({model.num_timesteps / dt:.0f} steps/s); "
-          f"training success {summary['last_success']}, curriculum level "
-          f"{None if curriculum is None else curriculum.level}", flush=True)
-    print(f"model: {out / 'model.zip'}  (evaluate: drone-buildings evaluate --policy sb3:{args.algo}:{out / 'model.zip'})")
+    print(
+        f"done: {model.num_timesteps} steps in {dt:.1f} s ({model.num_timesteps / dt:.0f} steps/s); "
+        f"training success {summary['last_success']}, curriculum level "
+        f"{None if curriculum is None else curriculum.level}",
+        flush=True,
+    )
+    print(
+        f"model: {out / 'model.zip'}  (evaluate: drone-buildings evaluate --policy sb3:{args.algo}:{out / 'model.zip'})"
+    )
     venv.close()
     return 0
 

@@ -53,8 +53,10 @@ def main() -> int:
             break
     env.close()
     assert info["is_success"] and info["collision"] is None and terminated, info
-    print(f"PlannerPidPolicy flight on case1: reached the target in {info['time']:.1f} s "
-          f"({steps} steps, {info['path_length']:.1f} m)")
+    print(
+        f"PlannerPidPolicy flight on case1: reached the target in {info['time']:.1f} s "
+        f"({steps} steps, {info['path_length']:.1f} m)"
+    )
     print(f"smoke test passed in {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -55,22 +55,29 @@ def test_layer_order() -> None:
     order = " < ".join((mg.BOTTOM,) + mg.LAYERS)
     outside = sorted({m for m in mg.top_level_modules(SRC) if m not in mg.LAYERS and m != mg.BOTTOM})
     note = f" (modules outside the order, placed just below {mg.LAYERS[-1]}: {', '.join(outside)})" if outside else ""
-    assert not bad, (
-        f"{len(bad)} reference(s) against the layer order {order}{note}:\n"
-        + "\n".join("  " + r.describe() for r in bad)
+    assert not bad, f"{len(bad)} reference(s) against the layer order {order}{note}:\n" + "\n".join(
+        "  " + r.describe() for r in bad
     )
 
 
 def test_layer_rule_itself() -> None:
     """The rule the test above applies, on made-up references (runs in every layout)."""
     R = mg.Reference
-    ok = [R("world", "model", "f", 1, "p", "t"), R("python", "baseline", "f", 2, "p", "t"),
-          R("model", "error", "f", 3, "p", "t"), R("python", "other", "f", 4, "p", "t"),
-          R("other", "env", "f", 5, "p", "t")]
+    ok = [
+        R("world", "model", "f", 1, "p", "t"),
+        R("python", "baseline", "f", 2, "p", "t"),
+        R("model", "error", "f", 3, "p", "t"),
+        R("python", "other", "f", 4, "p", "t"),
+        R("other", "env", "f", 5, "p", "t"),
+    ]
     assert mg.layer_violations(ok) == []
-    bad = [R("model", "world", "f", 1, "p", "t"), R("env", "baseline", "f", 2, "p", "t"),
-           R("baseline", "python", "f", 3, "p", "t"), R("error", "model", "f", 4, "p", "t"),
-           R("env", "other", "f", 5, "p", "t")]
+    bad = [
+        R("model", "world", "f", 1, "p", "t"),
+        R("env", "baseline", "f", 2, "p", "t"),
+        R("baseline", "python", "f", 3, "p", "t"),
+        R("error", "model", "f", 4, "p", "t"),
+        R("env", "other", "f", 5, "p", "t"),
+    ]
     assert mg.layer_violations(bad) == bad
 
 
@@ -123,8 +130,14 @@ def citation_hits() -> list[str]:
 
 def test_scan_covers_the_repository() -> None:
     files = {p.relative_to(ROOT).as_posix() for p in _scanned_files()}
-    for expected in ("README.md", "docs/model.md", "docs/architecture.md", "docs/module_graph.py",
-                     "tests/test_architecture.py", "src/lib.rs"):
+    for expected in (
+        "README.md",
+        "docs/model.md",
+        "docs/architecture.md",
+        "docs/module_graph.py",
+        "tests/test_architecture.py",
+        "src/lib.rs",
+    ):
         assert expected in files, expected
     assert not any(rx.search(Path(__file__).read_text(encoding="utf-8")) for rx in FORBIDDEN), (
         "this test file must not match its own patterns"

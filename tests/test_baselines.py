@@ -114,10 +114,19 @@ def test_flies_procedural_cities(seed):
 def test_fly_command_writes_the_figures(tmp_path):
     from drone_buildings.cli import main
 
-    assert main(["fly", "case1", "--speed", "5", "--plots", str(tmp_path / "figs"), "--out", str(tmp_path / "map.png")]) == 0
+    assert (
+        main(["fly", "case1", "--speed", "5", "--plots", str(tmp_path / "figs"), "--out", str(tmp_path / "map.png")])
+        == 0
+    )
     names = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))
-    assert names == ["fig08_09_position.png", "fig09_path_xy.png", "fig10_tracking_error.png", "fig11_attitude.png",
-                     "fig12_rotor_commands.png", "fig13_speed.png"]
+    assert names == [
+        "fig08_09_position.png",
+        "fig09_path_xy.png",
+        "fig10_tracking_error.png",
+        "fig11_attitude.png",
+        "fig12_rotor_commands.png",
+        "fig13_speed.png",
+    ]
     assert (tmp_path / "map.png").stat().st_size > 1000
 
 
@@ -127,9 +136,11 @@ def test_paper_command_prints_table7_and_writes_the_report(tmp_path, capsys):
     assert main(["paper", "--out", str(tmp_path), "--speed", "5", "--episodes", "1", "-q"]) == 0
     out, err = capsys.readouterr()
     n = len(list((tmp_path / "report").iterdir()))
-    assert err.strip() == (f"wrote the planner table to {tmp_path / 'planners.md'} (and .json), "
-                           f"8 records to {tmp_path / 'results' / 'results.jsonl'} and {n} files to "
-                           f"{tmp_path / 'report'}/ (open {tmp_path / 'report' / 'index.html'})")
+    assert err.strip() == (
+        f"wrote the planner table to {tmp_path / 'planners.md'} (and .json), "
+        f"8 records to {tmp_path / 'results' / 'results.jsonl'} and {n} files to "
+        f"{tmp_path / 'report'}/ (open {tmp_path / 'report' / 'index.html'})"
+    )
     assert "paper: PID, CPSO tuning" in out and out.count("ours: case") == 8
     # the planners as the paper compares them: each one's own result before the polish step, over seeds
     table = (tmp_path / "planners.md").read_text()

@@ -25,8 +25,14 @@ def test_versions_and_split_names():
     assert benchmark.VERSION in benchmark.VERSIONS
     names = list(benchmark.splits())
     assert names[:2] == ["train", "validation"]
-    assert benchmark.test_split_names() == ["test-seeds", "test-turned", "test-polygons", "test-tiles", "test-cases",
-                                            "test-realism"]
+    assert benchmark.test_split_names() == [
+        "test-seeds",
+        "test-turned",
+        "test-polygons",
+        "test-tiles",
+        "test-cases",
+        "test-realism",
+    ]
     for s in benchmark.splits().values():
         assert s.differs and s.role in ("train", "validation", "test")
     with pytest.raises(ConfigError, match=r"unknown benchmark version 'v0'; allowed: v1"):
@@ -62,9 +68,9 @@ def test_no_test_tile_or_map_appears_in_training_or_validation():
     assert not bld(train.tiles) & bld(val.tiles)
     # by content: no test tile's footprint is a footprint of a training or validation tile
     seen: set[bytes] = set()
-    for (r, c) in train.tiles + val.tiles:
+    for r, c in train.tiles + val.tiles:
         seen |= _keys(benchmark.tile(r, c))
-    for (r, c) in test_tiles:
+    for r, c in test_tiles:
         assert not _keys(benchmark.tile(r, c)) & seen, (r, c)
     # the test-tiles split lies east of every training and validation building (split by area)
     x_train = max(float(f[:, 0].max()) for (r, c) in train.tiles + val.tiles for f in benchmark.tile(r, c).footprints)
@@ -87,17 +93,25 @@ def test_tiles_are_cut_as_documented():
     assert g["tile_m"] == 250.0 and g["rows"] == 7 and g["cols"] == 5
     usable = benchmark.usable_tiles()
     assert len(usable) >= 15
-    all_idx = [k for (r, c) in [(r, c) for r in range(g["rows"]) for c in range(g["cols"])]
-               for k in tiles.tile_buildings("helsinki", r, c)]
+    all_idx = [
+        k
+        for (r, c) in [(r, c) for r in range(g["rows"]) for c in range(g["cols"])]
+        for k in tiles.tile_buildings("helsinki", r, c)
+    ]
     assert len(all_idx) == len(set(all_idx))  # no building in two tiles
     town = benchmark.town()
-    for (r, c) in usable[:6]:
+    for r, c in usable[:6]:
         s = benchmark.tile(r, c, 3)
         ax, ay = g["x0"] + c * 250.0, g["y0"] + r * 250.0
         assert np.allclose(s.bounds, [ax, ay, 0.0, ax + 250.0, ay + 250.0, town.bounds[5]])
         assert len(s) == len(tiles.tile_buildings("helsinki", r, c)) >= tiles.MIN_TILE_BUILDINGS
         for f in s.footprints:
-            assert (f[:, 0] >= ax).all() and (f[:, 0] < ax + 250).all() and (f[:, 1] >= ay).all() and (f[:, 1] < ay + 250).all()
+            assert (
+                (f[:, 0] >= ax).all()
+                and (f[:, 0] < ax + 250).all()
+                and (f[:, 1] >= ay).all()
+                and (f[:, 1] < ay + 250).all()
+            )
         assert s.start[2] == 0.0 and s.target[2] == s.cruise_altitude
         # the pick: at least half the buildings' box diagonal apart and connected under 2 m
         assert math.isfinite(s.optimal_length(2.0)) and s.optimal_length(2.0) >= s.straight_line - 1e-9
@@ -106,7 +120,9 @@ def test_tiles_are_cut_as_documented():
 
 
 def test_bad_tiles_are_refused():
-    with pytest.raises(ConfigError, match=r"tile \(7, 0\) is outside the helsinki extract; allowed: rows 0\.\.6, columns 0\.\.4"):
+    with pytest.raises(
+        ConfigError, match=r"tile \(7, 0\) is outside the helsinki extract; allowed: rows 0\.\.6, columns 0\.\.4"
+    ):
         benchmark.tile(7, 0)
     with pytest.raises(ConfigError, match="outside"):
         benchmark.tile(0, -1)
@@ -118,18 +134,24 @@ def test_bad_tiles_are_refused():
 
 
 def test_spl_is_anderson_et_al():
-    recs = [dict(success=True, optimal_length_m=100.0, flown_length_m=125.0),
-            dict(success=True, optimal_length_m=100.0, flown_length_m=90.0),  # shorter than l: counts as 1
-            dict(success=False, optimal_length_m=100.0, flown_length_m=50.0),
-            dict(success=True, optimal_length_m=None, flown_length_m=10.0)]
+    recs = [
+        dict(success=True, optimal_length_m=100.0, flown_length_m=125.0),
+        dict(success=True, optimal_length_m=100.0, flown_length_m=90.0),  # shorter than l: counts as 1
+        dict(success=False, optimal_length_m=100.0, flown_length_m=50.0),
+        dict(success=True, optimal_length_m=None, flown_length_m=10.0),
+    ]
     assert benchmark.spl(recs) == pytest.approx((0.8 + 1.0 + 0.0 + 0.0) / 4)
     assert math.isnan(benchmark.spl([]))
 
 
 def test_split_items_have_their_seeds():
     cases = benchmark.get_split("test-cases").items()
-    assert [it.name for it in cases] == ["paper-city/case1", "paper-city/case1@reversed", "paper-city/case2",
-                                         "paper-city/case2@reversed"]
+    assert [it.name for it in cases] == [
+        "paper-city/case1",
+        "paper-city/case1@reversed",
+        "paper-city/case2",
+        "paper-city/case2@reversed",
+    ]
     assert all(it.episodes == 10 and it.seed == 0 for it in cases)
     rev = cases[1].scenario
     assert np.allclose(rev.start[:2], Scenario.builtin("case1").target[:2]) and rev.start[2] == 0.0
@@ -198,8 +220,25 @@ def test_the_command_lists_and_flies(tmp_path, capsys):
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     assert [x["name"] for x in lines][:3] == ["train", "validation", "test-seeds"]
     out = tmp_path / "bm"
-    assert cli_main(["benchmark", "--policy", "random", "--splits", "test-cases", "--limit", "1", "--out", str(out),
-                     "--workers", "1", "--no-progress"]) == 0
+    assert (
+        cli_main(
+            [
+                "benchmark",
+                "--policy",
+                "random",
+                "--splits",
+                "test-cases",
+                "--limit",
+                "1",
+                "--out",
+                str(out),
+                "--workers",
+                "1",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "| test-cases | `random` | 20 | 0% (0-16%) | 0.000 |" in text
     assert (out / "v1" / "benchmark.md").read_text() in text

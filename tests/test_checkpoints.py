@@ -23,8 +23,13 @@ pytestmark = pytest.mark.sb3
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "docs" / "eval" / "learned" / "model.zip"
-KW = {"lidar_rays": 8, "control_hz": 10, "observation": "egocentric", "action_type": "velocity",
-      "velocity_frame": "yaw_hold"}
+KW = {
+    "lidar_rays": 8,
+    "control_hz": 10,
+    "observation": "egocentric",
+    "action_type": "velocity",
+    "velocity_frame": "yaw_hold",
+}
 SHORT = {"max_episode_s": 3.0}
 
 
@@ -63,8 +68,16 @@ def models(tmp_path_factory):
 
     d = tmp_path_factory.mktemp("ckpt")
     venv = make_vec_env(n_envs=2, scenario="case1", max_episode_s=2.0, **KW)
-    model = sb3.PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, device="cpu", seed=0,
-                    policy_kwargs=dict(net_arch=[16, 16]))
+    model = sb3.PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=32,
+        batch_size=64,
+        n_epochs=1,
+        device="cpu",
+        seed=0,
+        policy_kwargs=dict(net_arch=[16, 16]),
+    )
     model.learn(64)  # one update: the weights move away from the initial ones
     model.save(d / "ppo.zip")
     venv.close()
@@ -85,8 +98,15 @@ def _observations(env_kwargs: dict, n: int = 64) -> np.ndarray:
 
 def test_unpicklable_checkpoint_loads_and_acts_as_the_original(models):
     d, keys = models
-    assert {"observation_space", "action_space", "policy_class", "lr_schedule", "clip_range",
-            "_last_obs", "_last_episode_starts"} <= set(keys)
+    assert {
+        "observation_space",
+        "action_space",
+        "policy_class",
+        "lr_schedule",
+        "clip_range",
+        "_last_obs",
+        "_last_episode_starts",
+    } <= set(keys)
     with pytest.raises(ModuleNotFoundError, match="no_such_mod"):
         sb3.PPO.load(d / "bad.zip", device="cpu")
     original = sb3.PPO.load(d / "ppo.zip", device="cpu")
@@ -119,8 +139,15 @@ def test_detects_the_algorithm_and_reads_the_sidecar(models, tmp_path):
 def test_recurrent_checkpoint_unpicklable_loads(tmp_path):
     sb3_contrib = pytest.importorskip("sb3_contrib")
     env = gym.make("DroneBuildings-v0", **KW)
-    model = sb3_contrib.RecurrentPPO("MlpLstmPolicy", env, n_steps=8, batch_size=8, device="cpu", seed=0,
-                                     policy_kwargs=dict(lstm_hidden_size=8, net_arch=[8]))
+    model = sb3_contrib.RecurrentPPO(
+        "MlpLstmPolicy",
+        env,
+        n_steps=8,
+        batch_size=8,
+        device="cpu",
+        seed=0,
+        policy_kwargs=dict(lstm_hidden_size=8, net_arch=[8]),
+    )
     model.save(tmp_path / "rp.zip")
     corrupt(tmp_path / "rp.zip", tmp_path / "bad.zip")
     assert detect_algo(read_data(tmp_path / "bad.zip")) == "recurrentppo"
@@ -165,7 +192,9 @@ def test_observation_size_mismatch_is_a_config_error_before_any_record(models, t
     (other / "bad.zip").write_bytes((d / "bad.zip").read_bytes())
     (other / "bad.env.json").write_text(json.dumps({**KW, "lidar_rays": 16}))  # 8 more values
     out = tmp_path / "out"
-    with pytest.raises(ConfigError, match=r"observation space does not match the env: shape \(27,\) vs the env's \(35,\)"):
+    with pytest.raises(
+        ConfigError, match=r"observation space does not match the env: shape \(27,\) vs the env's \(35,\)"
+    ):
         evaluate([f"sb3:ppo:{other / 'bad.zip'}"], "case1", out=out, env_kwargs=SHORT, progress=False)
     assert not (out / RESULTS_JSONL).exists()
     with pytest.raises(CheckpointMismatch, match="observation space"):
@@ -180,8 +209,9 @@ def test_weights_that_do_not_fit_are_a_mismatch(models, tmp_path):
             raw = zin.read(item)
             if item.filename == "data":
                 data = json.loads(raw)
-                data["observation_space"] = {k: v for k, v in data["observation_space"].items()
-                                             if k in (":type:", ":serialized:")}
+                data["observation_space"] = {
+                    k: v for k, v in data["observation_space"].items() if k in (":type:", ":serialized:")
+                }
                 raw = json.dumps(data).encode()
             zout.writestr(item, raw)
     with pytest.raises(CheckpointMismatch, match="weights do not fit"):
@@ -207,8 +237,9 @@ def test_other_algorithms_and_policy_kwargs_with_classes(algo, tmp_path):
     env = gym.make("DroneBuildings-v0", **KW)
     cls = getattr(sb3, algo.upper())
     extra = dict(buffer_size=100) if algo in ("sac", "td3") else {}
-    model = cls("MlpPolicy", env, device="cpu", seed=0, policy_kwargs=dict(net_arch=[8], activation_fn=torch.nn.ReLU),
-                **extra)
+    model = cls(
+        "MlpPolicy", env, device="cpu", seed=0, policy_kwargs=dict(net_arch=[8], activation_fn=torch.nn.ReLU), **extra
+    )
     model.save(tmp_path / "m.zip")
     keys = corrupt(tmp_path / "m.zip", tmp_path / "bad.zip")
     assert "policy_kwargs" in keys

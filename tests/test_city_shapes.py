@@ -181,7 +181,9 @@ def test_turned_and_reversed_from_python():
     np.testing.assert_array_equal(r.start, [250, 150, 0])
     np.testing.assert_array_equal(r.target, [10, 15, 5])
     assert abs(r.optimal_length(2.0) - s.optimal_length(2.0)) < 1e-9
-    low = Scenario(buildings=[(140, 140, 160, 160, 3)], start=(10, 10, 0), target=(150, 150, 5), bounds=(0, 0, 0, 200, 200, 12))
+    low = Scenario(
+        buildings=[(140, 140, 160, 160, 3)], start=(10, 10, 0), target=(150, 150, 5), bounds=(0, 0, 0, 200, 200, 12)
+    )
     with pytest.raises(ScenarioError, match="custom@reversed: start"):
         low.reversed()
     with pytest.raises(ConfigError, match="finite"):

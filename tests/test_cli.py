@@ -30,8 +30,9 @@ README = (ROOT / "README.md").read_text()
 
 def run(*args: str, cwd: Path, module: str = "drone_buildings", timeout: float = 120) -> subprocess.CompletedProcess:
     env = dict(os.environ, COLUMNS="200")
-    proc = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=timeout, env=env)
+    proc = subprocess.run(
+        [sys.executable, "-m", module, *args], capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env
+    )
     assert proc.returncode == 0, f"{args}: exit {proc.returncode}\n{proc.stdout[-2000:]}\n{proc.stderr[-3000:]}"
     return proc
 
@@ -99,9 +100,13 @@ def test_module_help_is_whole(module, tmp_path):
 
 def test_quiet_and_verbose_before_or_after_the_subcommand():
     p = build_parser()
-    for argv, quiet, verbose in ((["-q", "plan"], True, False), (["plan", "-q"], True, False),
-                                 (["--verbose", "plan"], False, True), (["plan", "-v"], False, True),
-                                 (["plan"], False, False)):
+    for argv, quiet, verbose in (
+        (["-q", "plan"], True, False),
+        (["plan", "-q"], True, False),
+        (["--verbose", "plan"], False, True),
+        (["plan", "-v"], False, True),
+        (["plan"], False, False),
+    ):
         a = p.parse_args(argv)
         assert (a.quiet, a.verbose) == (quiet, verbose), argv
     with pytest.raises(SystemExit):
@@ -139,8 +144,21 @@ def test_fly_video(tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     import imageio_ffmpeg
 
-    p = run("fly", "case1", "--speed", "3", "--video", "out/flight.mp4", "--view", "orbit", "--video-speed", "20",
-            "--json", "-q", cwd=tmp_path)
+    p = run(
+        "fly",
+        "case1",
+        "--speed",
+        "3",
+        "--video",
+        "out/flight.mp4",
+        "--view",
+        "orbit",
+        "--video-speed",
+        "20",
+        "--json",
+        "-q",
+        cwd=tmp_path,
+    )
     result = json.loads(p.stdout)
     assert result["is_success"] and result["video"] == "out/flight.mp4"
     assert p.stderr.strip() == f"wrote the orbit view's video ({result['video_frames']} frames) to out/flight.mp4"
@@ -158,7 +176,10 @@ def test_fly_video(tmp_path):
 def test_bench_one_env(tmp_path):
     p = run("bench", "--steps", "3000", "--rays", "8", "--json", cwd=tmp_path)
     rows = json.loads(p.stdout)["results"]
-    assert [(r["path"], r["lidar_rays"], r["steps"]) for r in rows] == [("raw Rust step", 8, 3000), ("gymnasium.make", 8, 3000)]
+    assert [(r["path"], r["lidar_rays"], r["steps"]) for r in rows] == [
+        ("raw Rust step", 8, 3000),
+        ("gymnasium.make", 8, 3000),
+    ]
 
 
 def test_bench_vector_takes_steps_and_rays_and_shows_progress(tmp_path):
@@ -166,7 +187,10 @@ def test_bench_vector_takes_steps_and_rays_and_shows_progress(tmp_path):
 
     p = run("bench", "--vector", "--steps", "2000", "--rays", "8", "--sizes", "1,16", "--json", "-v", cwd=tmp_path)
     rows = json.loads(p.stdout)
-    assert [(r["num_envs"], r["lidar_rays"], r["env_steps"]) for r in rows] == [(1, 8, 2000), (16, 8, vector_steps(16, 2000))]
+    assert [(r["num_envs"], r["lidar_rays"], r["env_steps"]) for r in rows] == [
+        (1, 8, 2000),
+        (16, 8, vector_steps(16, 2000)),
+    ]
     assert "bench --vector" in p.stderr and "%|" in p.stderr  # the bar, at once with --verbose
     q = run("bench", "--vector", "--steps", "2000", "--sizes", "16", "-q", cwd=tmp_path)
     assert "16 lidar rays" in q.stdout and q.stderr == ""
@@ -184,13 +208,41 @@ def test_bench_planners_says_why_mealpy_is_missing(tmp_path):
 
 
 def test_evaluate_and_report(tmp_path):
-    one = run("evaluate", "--policy", "hover", "--scenarios", "case1", "--episodes", "1", "--workers", "1",
-              "--out", "results/", cwd=tmp_path)
+    one = run(
+        "evaluate",
+        "--policy",
+        "hover",
+        "--scenarios",
+        "case1",
+        "--episodes",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        "results/",
+        cwd=tmp_path,
+    )
     assert "1 episode." in one.stdout and "1 episodes" not in one.stdout
-    assert re.fullmatch(r"wrote 1 record to results/results\.jsonl \(and results\.csv, summary\.md beside it\) "
-                        r"in [\d.]+ s", last_line(one.stderr)), one.stderr
-    two = run("evaluate", "--policy", "hover", "--scenarios", "case1", "--episodes", "2", "--workers", "1",
-              "--out", "results", "-q", cwd=tmp_path)
+    assert re.fullmatch(
+        r"wrote 1 record to results/results\.jsonl \(and results\.csv, summary\.md beside it\) "
+        r"in [\d.]+ s",
+        last_line(one.stderr),
+    ), one.stderr
+    two = run(
+        "evaluate",
+        "--policy",
+        "hover",
+        "--scenarios",
+        "case1",
+        "--episodes",
+        "2",
+        "--workers",
+        "1",
+        "--out",
+        "results",
+        "-q",
+        cwd=tmp_path,
+    )
     assert "2 episodes." in two.stdout
     assert re.fullmatch(r"wrote 1 new record \(2 in all\) to results/results\.jsonl .* in [\d.]+ s", two.stderr.strip())
     assert "//" not in one.stderr + two.stderr
@@ -214,8 +266,15 @@ def test_what_the_commands_write_is_ignored_by_git():
     stay out of git status."""
     if not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
-    for path in ("paper/report/index.html", "paper/results/results.jsonl", "results/results.jsonl",
-                 "report/index.html", "plots/fig13_speed.png", "runs/sb3/model.zip", "plan.png"):
+    for path in (
+        "paper/report/index.html",
+        "paper/results/results.jsonl",
+        "results/results.jsonl",
+        "report/index.html",
+        "plots/fig13_speed.png",
+        "runs/sb3/model.zip",
+        "plan.png",
+    ):
         proc = subprocess.run(["git", "check-ignore", "-q", "--no-index", path], cwd=ROOT)
         assert proc.returncode == 0, f"{path} is not in .gitignore"
 

@@ -57,7 +57,8 @@ def test_readme_table_is_the_rendering_of_the_table():
     m = re.search(r"<!-- env-arguments:begin -->\n(.*?)\n<!-- env-arguments:end -->", text, re.S)
     assert m, "README.md has no env-arguments block"
     assert m.group(1) == config.arguments_table(), (
-        "README.md's argument table differs from the core's table; paste drone_buildings.config.arguments_table()")
+        "README.md's argument table differs from the core's table; paste drone_buildings.config.arguments_table()"
+    )
 
 
 def test_stubs_declare_every_argument_with_its_type():
@@ -82,9 +83,11 @@ def test_docstring_and_cli_help_name_every_argument():
 
 
 def test_unknown_arguments_are_config_errors_naming_the_allowed_ones():
-    for make in (lambda: gym.make("DroneBuildings-v0", lidar_ray=4),
-                 lambda: gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", lidar_ray=4),
-                 lambda: db.DroneBuildingsEnv(lidar_ray=4)):
+    for make in (
+        lambda: gym.make("DroneBuildings-v0", lidar_ray=4),
+        lambda: gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", lidar_ray=4),
+        lambda: db.DroneBuildingsEnv(lidar_ray=4),
+    ):
         with pytest.raises(ConfigError, match="lidar_ray") as e:
             make()
         assert all(n in str(e.value) for n in NAMES)

@@ -73,8 +73,15 @@ def read_blocks(path: Path) -> list[Block]:
         if j == len(lines):
             raise AssertionError(f"{path.relative_to(ROOT)}:{start + 1}: code block never closed")
         marker = SKIP_RE.match(lines[start - 1]) if start > 0 else None
-        blocks.append(Block(path, start + 1, m.group("lang").lower(), "\n".join(lines[start + 1:j]) + "\n",
-                            marker.group("reason") if marker else None))
+        blocks.append(
+            Block(
+                path,
+                start + 1,
+                m.group("lang").lower(),
+                "\n".join(lines[start + 1 : j]) + "\n",
+                marker.group("reason") if marker else None,
+            )
+        )
         i = j + 1
     return blocks
 
@@ -159,7 +166,7 @@ def _env() -> dict[str, str]:
     return env
 
 
-RUNNER = textwrap.dedent('''
+RUNNER = textwrap.dedent("""
     import json, sys, traceback
 
     def main():
@@ -178,7 +185,7 @@ RUNNER = textwrap.dedent('''
 
     if __name__ == "__main__":
         main()
-''')
+""")
 
 
 def test_markdown_files_found():
@@ -188,7 +195,8 @@ def test_markdown_files_found():
 
 def test_block_and_command_parsing(tmp_path):
     doc = tmp_path / "doc.md"
-    doc.write_text(textwrap.dedent("""\
+    doc.write_text(
+        textwrap.dedent("""\
         text
         <!-- docs-test: skip: a window -->
         ```python
@@ -203,7 +211,8 @@ def test_block_and_command_parsing(tmp_path):
         ```
         output
         ```
-    """))
+    """)
+    )
     py, con, plain = read_blocks(doc)
     assert (py.line, py.lang, py.code, py.skip) == (3, "python", "env.render()\n", "a window")
     assert (con.lang, con.skip, plain.lang, plain.code) == ("console", None, "", "output\n")
@@ -234,14 +243,22 @@ def test_python_blocks(path, tmp_path):
         if used and importlib.util.find_spec(mod) is None:
             pytest.skip(f"{', '.join(used)} need {mod}, which is not installed")
     spec = tmp_path / "blocks.json"
-    spec.write_text(json.dumps([{"file": str(b.path.relative_to(ROOT)), "line": b.line, "code": b.code}
-                                for b in blocks]), encoding="utf-8")
+    spec.write_text(
+        json.dumps([{"file": str(b.path.relative_to(ROOT)), "line": b.line, "code": b.code} for b in blocks]),
+        encoding="utf-8",
+    )
     runner = tmp_path / "run_blocks.py"
     runner.write_text(RUNNER, encoding="utf-8")
     work = tmp_path / "work"
     work.mkdir()
-    out = subprocess.run([sys.executable, str(runner), str(spec)], cwd=work, env=_env(), capture_output=True,
-                         text=True, timeout=PYTHON_TIMEOUT_S)
+    out = subprocess.run(
+        [sys.executable, str(runner), str(spec)],
+        cwd=work,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=PYTHON_TIMEOUT_S,
+    )
     assert out.returncode == 0, f"{out.stderr}\n(stdout of {path.relative_to(ROOT)}'s blocks:)\n{out.stdout}"
     assert out.stdout.count("ok: ") == len(blocks)
 
@@ -278,6 +295,7 @@ def test_shell_command(cmd, workdirs):
     if "ray" in words and importlib.util.find_spec("ray") is None:
         pytest.skip(f"{cmd.where}: needs Ray: {cmd.text}")
     argv = [sys.executable, "-m", "drone_buildings", *words[1:]]
-    out = subprocess.run(argv, cwd=workdirs(cmd.block.path), env=_env(), capture_output=True, text=True,
-                         timeout=COMMAND_TIMEOUT_S)
+    out = subprocess.run(
+        argv, cwd=workdirs(cmd.block.path), env=_env(), capture_output=True, text=True, timeout=COMMAND_TIMEOUT_S
+    )
     assert out.returncode == 0, f"{cmd.where}: {cmd.text}\nexit {out.returncode}\n{out.stdout}\n{out.stderr}"

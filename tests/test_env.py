@@ -44,8 +44,13 @@ def test_gymnasium_and_sb3_checkers_pass_with_warnings_as_errors(scenario, lidar
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make("DroneBuildings-v0", scenario=scenario, lidar_rays=lidar_rays, control_hz=control_hz,
-                       action_type=action_type)
+        env = gym.make(
+            "DroneBuildings-v0",
+            scenario=scenario,
+            lidar_rays=lidar_rays,
+            control_hz=control_hz,
+            action_type=action_type,
+        )
         check_env(env.unwrapped)
         try:
             from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -67,11 +72,24 @@ def test_spaces():
         assert e.reset(seed=0)[0].shape == (15 + rays,)
 
 
-@pytest.mark.parametrize("kwargs", [dict(lidar_rays=-1), dict(lidar_rays=361), dict(control_hz=30),
-                                    dict(control_hz=0), dict(action_type="joystick"), dict(twr=0.5),
-                                    dict(scenario="case7"), dict(lidar_range=float("nan")),
-                                    dict(lidar_range=1e-60), dict(lidar_range=0.0), dict(lidar_range=2e4),
-                                    dict(lidar_rays=2**63), dict(control_hz=-(2**70))])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(lidar_rays=-1),
+        dict(lidar_rays=361),
+        dict(control_hz=30),
+        dict(control_hz=0),
+        dict(action_type="joystick"),
+        dict(twr=0.5),
+        dict(scenario="case7"),
+        dict(lidar_range=float("nan")),
+        dict(lidar_range=1e-60),
+        dict(lidar_range=0.0),
+        dict(lidar_range=2e4),
+        dict(lidar_rays=2**63),
+        dict(control_hz=-(2**70)),
+    ],
+)
 def test_bad_configuration_is_a_value_error(kwargs):
     with pytest.raises(ValueError):
         gym.make("DroneBuildings-v0", **kwargs)
@@ -82,8 +100,13 @@ def test_same_seed_same_episode_bit_for_bit_across_processes():
     assert here == trace_digest("random", 5)
     assert here != trace_digest("random", 6)
     code = "from tests.test_env import trace_digest; print(trace_digest('random', 5))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=str(__import__("pathlib").Path(__file__).parent.parent))
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=str(__import__("pathlib").Path(__file__).parent.parent),
+    )
     assert out.stdout.strip() == here
     assert trace_digest("case1", 1) == trace_digest("case1", 1)
 
@@ -125,13 +148,15 @@ def fly(env, action_fn, max_steps=5000):
 
 
 def test_collision_success_and_bounds():
-    s = Scenario(buildings=[(53, 40, 60, 60, 30)], start=(50, 50, 0), target=(50, 50, 5),
-                 bounds=(0, 0, 0, 100, 100, 12))
+    s = Scenario(
+        buildings=[(53, 40, 60, 60, 30)], start=(50, 50, 0), target=(50, 50, 5), bounds=(0, 0, 0, 100, 100, 12)
+    )
     env = gym.make("DroneBuildings-v0", scenario=s)
     term, trunc, r, info = fly(env, lambda k, o: np.full(4, 0.1, np.float32))
     assert term and info["is_success"] and info["collision"] is None and r > 99
-    far = Scenario(buildings=[(53, 40, 60, 60, 30)], start=(50, 50, 0), target=(90, 90, 5),
-                   bounds=(0, 0, 0, 100, 100, 12))
+    far = Scenario(
+        buildings=[(53, 40, 60, 60, 30)], start=(50, 50, 0), target=(90, 90, 5), bounds=(0, 0, 0, 100, 100, 12)
+    )
     env = gym.make("DroneBuildings-v0", scenario=far)
     tilt = np.array([0.05, 0.1, 0.15, 0.1], np.float32)
     term, _, r, info = fly(env, lambda k, o: np.full(4, 0.2, np.float32) if k < 100 else tilt)

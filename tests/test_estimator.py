@@ -57,12 +57,15 @@ def test_policy_reads_the_env_noise_unless_told():
     assert p.estimator["obs_noise"] == told
 
 
-@pytest.mark.parametrize(("env_kw", "dob", "drag"), [
-    ({"wind": (3.0, 0.0, 0.0)}, True, 0.25),
-    ({"wind": {"velocity": (0.0, 0.0, 0.0), "gust": 1.0}}, True, 0.25),
-    ({"drag": 0.1}, True, 0.1),
-    ({"motor_tau": 0.02}, False, 0.0),
-])
+@pytest.mark.parametrize(
+    ("env_kw", "dob", "drag"),
+    [
+        ({"wind": (3.0, 0.0, 0.0)}, True, 0.25),
+        ({"wind": {"velocity": (0.0, 0.0, 0.0), "gust": 1.0}}, True, 0.25),
+        ({"drag": 0.1}, True, 0.1),
+        ({"motor_tau": 0.02}, False, 0.0),
+    ],
+)
 def test_disturbance_observer_on_with_wind_gusts_or_drag(env_kw, dob, drag):
     p = reset_policy(**env_kw)
     assert p.estimator["disturbance_observer"] is dob and p.estimator["drag"] == drag
@@ -72,7 +75,9 @@ def test_disturbance_observer_on_with_wind_gusts_or_drag(env_kw, dob, drag):
 
 
 def test_realism_getter_reports_validated_options():
-    env = gym.make("DroneBuildings-v0", scenario="case1", wind={"velocity": (1.0, 2.0, 0.0), "gust": 0.5}, obs_noise=NOISE)
+    env = gym.make(
+        "DroneBuildings-v0", scenario="case1", wind={"velocity": (1.0, 2.0, 0.0), "gust": 0.5}, obs_noise=NOISE
+    )
     r = env.unwrapped.core.realism
     assert r["wind"] == [1.0, 2.0, 0.0] and r["gust"] == 0.5 and r["gust_tau"] == 2.0 and r["drag_linear"] == 0.25
     assert {k: r["obs_noise"][k] for k in NOISE} == NOISE

@@ -37,8 +37,9 @@ def _lines(out: Path) -> list[str]:
 
 
 def test_records_csv_summary_and_trajectories(tmp_path):
-    recs = evaluate(["random", "hover"], "case1,random:2", episodes=2, workers=1, out=tmp_path,
-                    env_kwargs=SHORT, progress=False)
+    recs = evaluate(
+        ["random", "hover"], "case1,random:2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT, progress=False
+    )
     assert len(recs) == 2 * (2 + 2)
     assert {r["scenario"] for r in recs} == {"case1", "random/0", "random/1"}
     assert {r["family"] for r in recs} == {"case1", "random"}
@@ -67,8 +68,7 @@ def test_rerun_skips_finished_episodes(tmp_path):
     assert _lines(tmp_path) == lines
     # a lost episode and a torn last line (a kill mid-write) are flown again on the rerun
     (tmp_path / RESULTS_JSONL).write_text("\n".join(lines[:3]) + "\n" + lines[3][:20])
-    recs = evaluate(["hover"], "case1,case2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT,
-                    progress=False)
+    recs = evaluate(["hover"], "case1,case2", episodes=2, workers=1, out=tmp_path, env_kwargs=SHORT, progress=False)
     assert len(recs) == 4
     assert sorted((r["scenario"], r["seed"]) for r in recs) == [("case1", 0), ("case1", 1), ("case2", 0), ("case2", 1)]
     # the same episodes with other env kwargs are refused, not mixed
@@ -129,8 +129,15 @@ class Tracker:
 
 def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
     pol = Tracker()
-    recs = evaluate({"tracker": pol, "hover": "hover"}, "case1", episodes=2, workers=2, out=tmp_path,
-                    env_kwargs=SHORT, progress=False)
+    recs = evaluate(
+        {"tracker": pol, "hover": "hover"},
+        "case1",
+        episodes=2,
+        workers=2,
+        out=tmp_path,
+        env_kwargs=SHORT,
+        progress=False,
+    )
     mine = [r for r in recs if r["policy"] == "tracker"]
     assert pol.resets == 2 and len(mine) == 2
     for r in mine:
@@ -142,7 +149,10 @@ def test_policy_object_with_reset_env_kwargs_and_tracking_error(tmp_path):
         assert r["max_tracking_error_m"] > float(xyz[-2][2])
         # the clearance, against the boxes' distance computed here from the start column
         b = drone_buildings.Scenario.builtin("case1").buildings
-        gap = np.hypot(np.maximum(np.maximum(b[:, 0] - 10.0, 10.0 - b[:, 2]), 0), np.maximum(np.maximum(b[:, 1] - 15.0, 15.0 - b[:, 3]), 0))
+        gap = np.hypot(
+            np.maximum(np.maximum(b[:, 0] - 10.0, 10.0 - b[:, 2]), 0),
+            np.maximum(np.maximum(b[:, 1] - 15.0, 15.0 - b[:, 3]), 0),
+        )
         assert r["min_clearance_m"] == pytest.approx(float(gap.min()), abs=1e-6)
     assert all(r["steps"] == 60 for r in mine)  # 3 s at 20 Hz
     assert json.loads(mine[0]["env_kwargs"])["control_hz"] == 20
@@ -218,8 +228,9 @@ def test_sb3_model_object_through_the_harness(tmp_path, tiny_models):
     import stable_baselines3 as sb3
 
     model = sb3.PPO.load(tiny_models / "ppo.zip", device="cpu")
-    recs = evaluate({"ppo-object": model}, "case1", workers=1, out=tmp_path,
-                    env_kwargs={**SHORT, "control_hz": 10}, progress=False)
+    recs = evaluate(
+        {"ppo-object": model}, "case1", workers=1, out=tmp_path, env_kwargs={**SHORT, "control_hz": 10}, progress=False
+    )
     assert len(recs) == 1 and recs[0]["steps"] == 30
 
 
@@ -234,9 +245,23 @@ def test_incompatible_or_broken_model_file(tmp_path, tiny_models):
 def test_cli_entry_points(tmp_path, tiny_models, capsys):
     p = argparse.ArgumentParser()
     add_evaluate_arguments(p)
-    args = p.parse_args(["--policy", "hover", "--policy", f"sb3:ppo:{tiny_models / 'ppo.zip'}",
-                         "--scenarios", "case2", "--workers", "1", "--out", str(tmp_path), "--no-progress",
-                         "--env-kwargs", json.dumps(SHORT)])
+    args = p.parse_args(
+        [
+            "--policy",
+            "hover",
+            "--policy",
+            f"sb3:ppo:{tiny_models / 'ppo.zip'}",
+            "--scenarios",
+            "case2",
+            "--workers",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--env-kwargs",
+            json.dumps(SHORT),
+        ]
+    )
     assert evaluate_main(args) == 0
     assert "| case2 | `hover` | 1 |" in capsys.readouterr().out
     bad = p.parse_args(["--policy", "hover", "--out", str(tmp_path), "--env-kwargs", "{oops"])
@@ -252,8 +277,9 @@ def test_planner_pid_policy(tmp_path):
         import drone_buildings.baselines  # noqa: F401
     except ImportError as e:  # not landed yet, or the extension is older than it
         pytest.skip(f"drone_buildings.baselines: {e}")
-    recs = evaluate(["planner-pid:hybrid"], "case1", workers=1, out=tmp_path, env_kwargs={"max_episode_s": 20.0},
-                    progress=False)
+    recs = evaluate(
+        ["planner-pid:hybrid"], "case1", workers=1, out=tmp_path, env_kwargs={"max_episode_s": 20.0}, progress=False
+    )
     (r,) = recs
     assert json.loads(r["env_kwargs"])["action_type"] == "rotor"
     assert r["max_tracking_error_m"] is not None and r["max_tracking_error_m"] >= 0
@@ -272,8 +298,10 @@ def test_statistics():
     assert lo == 0.0 and 0.25 < hi < 0.35
     lo, hi = wilson_ci(10, 10)
     assert hi == 1.0 and 0.65 < lo < 0.75
-    recs = [dict(policy="p", family="case1", success=s, collision=c, truncated=False, length_ratio=x)
-            for s, c, x in [(True, None, 1.1), (True, None, 1.3), (False, "building 3", None)]]
+    recs = [
+        dict(policy="p", family="case1", success=s, collision=c, truncated=False, length_ratio=x)
+        for s, c, x in [(True, None, 1.1), (True, None, 1.3), (False, "building 3", None)]
+    ]
     md = summary_markdown(recs)
     assert "67% (21-94%)" in md and "building 1" in md and "1.200 ± " in md
 
@@ -281,7 +309,9 @@ def test_statistics():
 def test_parse_scenarios():
     items = parse_scenarios(["case1", "random:3-5"], episodes=4)
     assert [(i.name, i.family, i.episodes) for i in items] == [
-        ("case1", "case1", 4), ("random/3", "random", 1), ("random/4", "random", 1)
+        ("case1", "case1", 4),
+        ("random/3", "random", 1),
+        ("random/4", "random", 1),
     ]
     assert items[1].scenario == drone_buildings.Scenario.random(seed=3)
 

@@ -19,8 +19,9 @@ NEEDS_SB3 = ("train_sb3.py", "train_depth.py")
 def test_example_runs(path, tmp_path):
     if path.name in NEEDS_SB3:
         pytest.importorskip("stable_baselines3")
-    out = subprocess.run([sys.executable, str(path), *ARGS.get(path.name, [])], capture_output=True,
-                         text=True, cwd=tmp_path, timeout=600)
+    out = subprocess.run(
+        [sys.executable, str(path), *ARGS.get(path.name, [])], capture_output=True, text=True, cwd=tmp_path, timeout=600
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.strip()
     if path.name in NEEDS_SB3:  # torch on one thread (test_training_uses_one_torch_thread)
@@ -53,7 +54,7 @@ def test_training_uses_one_torch_thread():
     training = [b.split("```")[0] for b in _readme_python_blocks() if "PPO(" in b]
     assert training and all("torch.set_num_threads(1)  #" in b for b in training)
     script = (Path(__file__).parent.parent / "examples" / "train_sb3.py").read_text()
-    assert "torch.set_num_threads(args.torch_threads)" in script and 'default=1' in script
+    assert "torch.set_num_threads(args.torch_threads)" in script and "default=1" in script
 
 
 def test_rl_zoo3_trains_with_the_recipe_file(tmp_path):
@@ -62,10 +63,38 @@ def test_rl_zoo3_trains_with_the_recipe_file(tmp_path):
     pytest.importorskip("rl_zoo3")
     conf = Path(__file__).parent.parent / "examples" / "zoo" / "ppo.yml"
     out = subprocess.run(
-        [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "DroneBuildings-v0", "--gym-packages",
-         "drone_buildings", "-conf", str(conf), "--num-threads", "1", "--eval-freq", "-1", "--seed", "0",
-         "-f", "logs/", "-n", "256", "-params", "n_envs:2", "n_steps:64", "batch_size:64"],
-        capture_output=True, text=True, cwd=tmp_path, timeout=600)
+        [
+            sys.executable,
+            "-m",
+            "rl_zoo3.train",
+            "--algo",
+            "ppo",
+            "--env",
+            "DroneBuildings-v0",
+            "--gym-packages",
+            "drone_buildings",
+            "-conf",
+            str(conf),
+            "--num-threads",
+            "1",
+            "--eval-freq",
+            "-1",
+            "--seed",
+            "0",
+            "-f",
+            "logs/",
+            "-n",
+            "256",
+            "-params",
+            "n_envs:2",
+            "n_steps:64",
+            "batch_size:64",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert (tmp_path / "logs" / "validation_best.zip").is_file()
     assert list((tmp_path / "logs" / "ppo").glob("DroneBuildings-v0_*/DroneBuildings-v0.zip"))

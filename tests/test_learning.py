@@ -58,9 +58,24 @@ def _ego_from_state(s: np.ndarray, rays: int, ceiling: float, sides=None, range_
     d = float(np.linalg.norm(off.astype(np.float64)))
     fx, fy = rot(off.astype(np.float64))
     vx, vy = rot(vel.astype(np.float64))
-    e = [fx / d, fy / d, off[2] / d, math.log1p(d) / 6, vx / 5, vy / 5, vel[2] / 5, att[0] / math.pi,
-         att[1] / math.pi, n, c, rates[0] / 5, rates[1] / 5, rates[2] / 5, pos[2] / ceiling]
-    out = [np.array(e), s[15:15 + rays]]
+    e = [
+        fx / d,
+        fy / d,
+        off[2] / d,
+        math.log1p(d) / 6,
+        vx / 5,
+        vy / 5,
+        vel[2] / 5,
+        att[0] / math.pi,
+        att[1] / math.pi,
+        n,
+        c,
+        rates[0] / 5,
+        rates[1] / 5,
+        rates[2] / 5,
+        pos[2] / ceiling,
+    ]
+    out = [np.array(e), s[15 : 15 + rays]]
     if sides is not None:
         p = pos[:2].astype(np.float64)
         dirs = [(c, n), (-n, c), (-c, -n), (n, -c)]  # forward, left, back, right
@@ -85,8 +100,16 @@ def test_egocentric_is_the_state_observation_in_the_heading_frame(scenario):
         np.testing.assert_allclose(oa, _ego_from_state(ob, 16, ceiling, sides, range_m), rtol=1e-5, atol=1e-5)
         assert abs(np.linalg.norm(oa[0:3]) - 1) < 1e-5  # a unit vector to the target
     layout = a.unwrapped.core.observation_layout()
-    assert list(layout) == ["target_direction", "target_distance", "velocity", "attitude", "rates", "altitude", "ranges",
-                            "bounds"]
+    assert list(layout) == [
+        "target_direction",
+        "target_distance",
+        "velocity",
+        "attitude",
+        "rates",
+        "altitude",
+        "ranges",
+        "bounds",
+    ]
     assert "position" not in layout
     low, high = a.unwrapped.core.observation_bounds()
     assert np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(np.abs(high) <= 200)
@@ -109,7 +132,7 @@ def test_seen_patch_marks_only_seen_buildings():
     for _ in range(120):
         obs, _, te, tr, _ = env.step(np.array([0.6, 0.4, 0.3, 0.0], np.float32))
         st = env.unwrapped.core.state()
-        patch = obs[sl["start"]:sl["stop"]].reshape(11, 11)
+        patch = obs[sl["start"] : sl["stop"]].reshape(11, 11)
         yaw = st[8]
         c, n = math.cos(yaw), math.sin(yaw)
         for r in range(11):
@@ -205,7 +228,7 @@ def test_bad_task_settings_raise_and_leave_the_env_as_it_was():
         o2, r2, *_ = twin.step(a)
         assert r1 == r2 and np.array_equal(o1, o2)
     for kwargs, msg in [
-        (dict(observation="ego"), "allowed: \"state\" or \"egocentric\""),
+        (dict(observation="ego"), 'allowed: "state" or "egocentric"'),
         (dict(target_distance=400.0), "beyond the shortest path"),
         (dict(seen_patch=5), "egocentric"),
         (dict(city={"walls": 0.5}), "random"),
@@ -246,8 +269,9 @@ def test_path_progress_and_reward_terms():
 
 
 def test_stall_ends_an_episode():
-    env = gym.make("DroneBuildings-v0", scenario="case1", action_type="velocity", control_hz=10, stall_s=3.0,
-                   start="air")
+    env = gym.make(
+        "DroneBuildings-v0", scenario="case1", action_type="velocity", control_hz=10, stall_s=3.0, start="air"
+    )
     env.reset(seed=0)
     for k in range(100):  # noqa: B007 (read after the loop)
         _, r, te, tr, info = env.step(np.zeros(4, np.float32))  # hovering makes no progress
@@ -264,7 +288,9 @@ def test_city_parameters_reach_every_entry_point():
     env = gym.make("DroneBuildings-v0", scenario="random", city=city)
     env.reset(seed=7)
     assert env.unwrapped.scenario == want
-    v = gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", scenario="random", city=city)
+    v = gym.make_vec(
+        "DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", scenario="random", city=city
+    )
     v.reset(seed=7)
     assert v.unwrapped.core.scenario(0) == want
     pytest.importorskip("stable_baselines3")
@@ -286,8 +312,16 @@ def test_walls_are_square_to_the_target_line_and_leave_a_path():
 
 
 def test_copies_and_batch_match_the_single_env():
-    kw = dict(scenario="random", seen_patch=7, progress="path", time_cost=0.2, stall_s=10.0,
-              target_distance=(30, 90), velocity_frame="yaw_hold", **EGO)
+    kw = dict(
+        scenario="random",
+        seen_patch=7,
+        progress="path",
+        time_cost=0.2,
+        stall_s=10.0,
+        target_distance=(30, 90),
+        velocity_frame="yaw_hold",
+        **EGO,
+    )
     env = gym.make("DroneBuildings-v0", **kw)
     env.reset(seed=4)
     rng = np.random.default_rng(0)
@@ -336,8 +370,12 @@ def test_curriculum_rises_with_success_and_refuses_bad_levels():
     assert env.unwrapped.task["target_distance"] is None
     Curriculum([25.0]).apply(env)
     assert env.unwrapped.task["target_distance"] == (25.0, 25.0)
-    for bad, msg in [([], "at least one level"), ([0], "curriculum level"), (["far"], "curriculum level"),
-                     ([(50, 10)], "curriculum level")]:
+    for bad, msg in [
+        ([], "at least one level"),
+        ([0], "curriculum level"),
+        (["far"], "curriculum level"),
+        ([(50, 10)], "curriculum level"),
+    ]:
         with pytest.raises(ConfigError, match=msg):
             Curriculum(bad)
     with pytest.raises(ConfigError, match="promote_at"):
@@ -347,13 +385,21 @@ def test_curriculum_rises_with_success_and_refuses_bad_levels():
 
 
 def test_a_batch_takes_a_list_of_scenarios():
-    v = gym.make_vec("DroneBuildings-v0", num_envs=5, vectorization_mode="vector_entry_point",
-                     scenario=["case1", "random", "case2"], city={"walls": 0.3}, **EGO)
+    v = gym.make_vec(
+        "DroneBuildings-v0",
+        num_envs=5,
+        vectorization_mode="vector_entry_point",
+        scenario=["case1", "random", "case2"],
+        city={"walls": 0.3},
+        **EGO,
+    )
     obs, _ = v.reset(seed=20)
     core = v.unwrapped.core
     names = [core.scenario(i).name for i in range(5)]
     assert names[0] == names[3] == "paper-city/case1" and names[2] == "paper-city/case2"
-    assert core.scenario(1) == Scenario.random(seed=21, walls=0.3) and core.scenario(4) == Scenario.random(seed=24, walls=0.3)
+    assert core.scenario(1) == Scenario.random(seed=21, walls=0.3) and core.scenario(4) == Scenario.random(
+        seed=24, walls=0.3
+    )
     # env 2 is a single case2 env reset with seed 22, step for step
     single = gym.make("DroneBuildings-v0", scenario="case2", **EGO)
     o, _ = single.reset(seed=22)
@@ -369,19 +415,33 @@ def test_a_batch_takes_a_list_of_scenarios():
         with pytest.raises(ConfigError, match="scenario"):
             gym.make_vec("DroneBuildings-v0", num_envs=5, vectorization_mode="vector_entry_point", scenario=bad)
     with pytest.raises(ConfigError, match="city"):  # the city argument still needs a random entry... for each fixed one
-        gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                     scenario=["case1", "case2"], city={"walls": 0.3})
+        gym.make_vec(
+            "DroneBuildings-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            scenario=["case1", "case2"],
+            city={"walls": 0.3},
+        )
 
 
 def test_report_draws_learning_curves(tmp_path):
     from drone_buildings.evaluate import evaluate
     from drone_buildings.report import read_training_log, report
 
-    evaluate(["hover"], "case1", episodes=1, workers=1, out=str(tmp_path / "res"), progress=False,
-             env_kwargs={"max_episode_s": 2.0})
+    evaluate(
+        ["hover"],
+        "case1",
+        episodes=1,
+        workers=1,
+        out=str(tmp_path / "res"),
+        progress=False,
+        env_kwargs={"max_episode_s": 2.0},
+    )
     log = tmp_path / "progress.csv"
-    log.write_text("time/total_timesteps,rollout/success_rate,rollout/ep_rew_mean,curriculum/level\n"
-                   "4096,0.0,-100,0\n8192,0.5,20,1\n12288,0.9,150,3\n")
+    log.write_text(
+        "time/total_timesteps,rollout/success_rate,rollout/ep_rew_mean,curriculum/level\n"
+        "4096,0.0,-100,0\n8192,0.5,20,1\n12288,0.9,150,3\n"
+    )
     assert read_training_log(log)["success"] == [0.0, 0.5, 0.9]
     files = report(str(tmp_path / "res"), str(tmp_path / "rep"), training={"seed 0": log})
     assert tmp_path / "rep" / "learning_curves.png" in files
@@ -403,7 +463,7 @@ def test_bounds_slice_is_the_distance_to_the_sides():
     sl = env.unwrapped.core.observation_layout()["bounds"]
     assert sl["stop"] == env.observation_space.shape[0] and sl["stop"] - sl["start"] == 4
     want = np.minimum(1.0, np.array([b[3] - x, b[4] - y, x - b[0], y - b[1]]) / rng)
-    np.testing.assert_allclose(obs[sl["start"]:sl["stop"]], want, atol=1e-6)
+    np.testing.assert_allclose(obs[sl["start"] : sl["stop"]], want, atol=1e-6)
     assert "bounds" not in gym.make("DroneBuildings-v0").unwrapped.core.observation_layout()
 
 
@@ -444,7 +504,7 @@ def test_a_scenario_list_flies_one_entry_per_reset_drawn_from_the_seed():
     assert all(c.task()["target_distance"] == (40.0, 40.0) for c in env.unwrapped._cores)
     with pytest.raises(ConfigError, match="empty list"):
         gym.make("DroneBuildings-v0", scenario=[])
-    with pytest.raises(ConfigError, match="city needs a \"random\" entry"):
+    with pytest.raises(ConfigError, match='city needs a "random" entry'):
         gym.make("DroneBuildings-v0", scenario=["case1", "case2"], city={"walls": 0.1})
 
 

@@ -19,8 +19,14 @@ CONFIGS = [
     dict(scenario="case2"),
     dict(scenario="random", lidar_rays=8),
     dict(scenario="case1", action_type="attitude", control_hz=20),
-    dict(scenario="random", action_type="velocity", wind={"velocity": [2.0, 0.0, 0.0], "gust": 1.0},
-         randomize=0.1, motor_tau=0.03, obs_noise={"position": 0.05, "lidar_dropout": 0.1}),
+    dict(
+        scenario="random",
+        action_type="velocity",
+        wind={"velocity": [2.0, 0.0, 0.0], "gust": 1.0},
+        randomize=0.1,
+        motor_tau=0.03,
+        obs_noise={"position": 0.05, "lidar_dropout": 0.1},
+    ),
 ]
 
 
@@ -82,8 +88,9 @@ def test_pickled_env_goes_on_bit_for_bit_in_another_process():
 
 
 def test_pickled_vector_env_goes_on_bit_for_bit():
-    v = gym.make_vec("DroneBuildings-v0", num_envs=6, vectorization_mode="vector_entry_point", scenario="random",
-                     lidar_rays=8)
+    v = gym.make_vec(
+        "DroneBuildings-v0", num_envs=6, vectorization_mode="vector_entry_point", scenario="random", lidar_rays=8
+    )
     v.reset(seed=1)
     for a in actions(60 * 6, 4, 4).reshape(60, 6, 4):
         v.step(a)

@@ -60,27 +60,42 @@ def test_polygon_buildings_in_python():
     for f, b in zip(s.footprints, s.buildings):
         assert Polygon(f).is_valid and Polygon(f).exterior.is_ccw
         np.testing.assert_allclose(Polygon(f).bounds, b[:4])
-    mixed = Scenario(buildings=[(50, 50, 60, 60, 20), {"footprint": [[0, 30], [10, 30], [5, 40]], "height": 9, "base": 3}],
-                     start=(0, 0, 0), target=(100, 100, 5), bounds=(0, 0, 0, 120, 120, 12))
+    mixed = Scenario(
+        buildings=[(50, 50, 60, 60, 20), {"footprint": [[0, 30], [10, 30], [5, 40]], "height": 9, "base": 3}],
+        start=(0, 0, 0),
+        target=(100, 100, 5),
+        bounds=(0, 0, 0, 120, 120, 12),
+    )
     assert mixed.is_polygon.tolist() == [False, True] and mixed.bases.tolist() == [0.0, 3.0]
     np.testing.assert_array_equal(mixed.footprints[0], [[50, 50], [60, 50], [60, 60], [50, 60]])
 
 
-@pytest.mark.parametrize(("footprint", "message"), [
-    ([[0, 0], [1, 1]], "building[1].footprint has 2 distinct vertices"),
-    ([[0, 0], [1, 1], [2, 2]], "building[1].footprint has zero area"),
-    ([[0, 0], [10, 10], [10, 0], [0, 10]], "building[1].footprint is self-intersecting"),
-    ([[0, 0], [float("nan"), 1], [2, 0]], "building[1].footprint vertex 1"),
-    ([[0, 0], [2e6, 0], [0, 1]], "building[1].footprint vertex 1"),
-    ([[0, 0], [1, 0]] * 3000, "at most 4096"),
-])
+@pytest.mark.parametrize(
+    ("footprint", "message"),
+    [
+        ([[0, 0], [1, 1]], "building[1].footprint has 2 distinct vertices"),
+        ([[0, 0], [1, 1], [2, 2]], "building[1].footprint has zero area"),
+        ([[0, 0], [10, 10], [10, 0], [0, 10]], "building[1].footprint is self-intersecting"),
+        ([[0, 0], [float("nan"), 1], [2, 0]], "building[1].footprint vertex 1"),
+        ([[0, 0], [2e6, 0], [0, 1]], "building[1].footprint vertex 1"),
+        ([[0, 0], [1, 0]] * 3000, "at most 4096"),
+    ],
+)
 def test_bad_footprints_name_the_building_and_the_fault(footprint, message):
     with pytest.raises(db.ScenarioError, match=message.replace("[", r"\[").replace("]", r"\]")):
-        Scenario(buildings=[(50, 50, 60, 60, 20), {"footprint": footprint, "height": 9}],
-                 start=(0, 0, 0), target=(100, 100, 5), bounds=(0, 0, 0, 120, 120, 12))
+        Scenario(
+            buildings=[(50, 50, 60, 60, 20), {"footprint": footprint, "height": 9}],
+            start=(0, 0, 0),
+            target=(100, 100, 5),
+            bounds=(0, 0, 0, 120, 120, 12),
+        )
     with pytest.raises(db.ScenarioError, match="unknown key"):
-        Scenario(buildings=[{"footprint": [[0, 0], [1, 0], [0, 1]], "height": 9, "roof": 1}],
-                 start=(50, 50, 0), target=(100, 100, 5), bounds=(0, 0, 0, 120, 120, 12))
+        Scenario(
+            buildings=[{"footprint": [[0, 0], [1, 0], [0, 1]], "height": 9, "roof": 1}],
+            start=(50, 50, 0),
+            target=(100, 100, 5),
+            bounds=(0, 0, 0, 120, 120, 12),
+        )
 
 
 def ranges_at(s: Scenario, rays: int, rng_m: float) -> np.ndarray:
@@ -88,7 +103,7 @@ def ranges_at(s: Scenario, rays: int, rng_m: float) -> np.ndarray:
     obs, _ = env.reset(seed=0)
     lay = env.unwrapped.core.observation_layout()["ranges"]
     env.close()
-    return obs[lay["start"]:lay["stop"]].astype(np.float64) * rng_m
+    return obs[lay["start"] : lay["stop"]].astype(np.float64) * rng_m
 
 
 def test_lidar_matches_shapely_to_a_millimetre():
@@ -102,8 +117,14 @@ def test_lidar_matches_shapely_to_a_millimetre():
                 p = rng.uniform(-30, 230, 2)
                 if union.distance(Point(p)) > 0.5:
                     break
-            s = Scenario(buildings=[{"footprint": f.tolist(), "height": float(b[4])} for f, b in zip(base.footprints, base.buildings)],
-                         start=(p[0], p[1], 0.0), target=(230, 230, 5), bounds=BOUNDS)
+            s = Scenario(
+                buildings=[
+                    {"footprint": f.tolist(), "height": float(b[4])} for f, b in zip(base.footprints, base.buildings)
+                ],
+                start=(p[0], p[1], 0.0),
+                target=(230, 230, 5),
+                bounds=BOUNDS,
+            )
             rays, r = 48, 40.0
             got = ranges_at(s, rays, r)
             for k in range(rays):
@@ -183,14 +204,26 @@ def test_geojson_lonlat_metres_heights_and_courtyards():
     dlon = 20 / (k * math.cos(math.radians(lat0)))  # 20 m east
     dlat = 20 / k
     outer = [[24.94, lat0], [24.94 + dlon, lat0], [24.94 + dlon, lat0 + dlat], [24.94, lat0 + dlat], [24.94, lat0]]
-    hole = [[24.94 + dlon / 4, lat0 + dlat / 4], [24.94 + dlon / 2, lat0 + dlat / 4], [24.94 + dlon / 2, lat0 + dlat / 2], [24.94 + dlon / 4, lat0 + dlat / 4]]
+    hole = [
+        [24.94 + dlon / 4, lat0 + dlat / 4],
+        [24.94 + dlon / 2, lat0 + dlat / 4],
+        [24.94 + dlon / 2, lat0 + dlat / 2],
+        [24.94 + dlon / 4, lat0 + dlat / 4],
+    ]
     far = [[x + 4 * dlon, y + 3 * dlat] for x, y in outer]
-    fc = {"type": "FeatureCollection", "features": [
-        feature([outer, hole], height="21.5 m"),
-        feature([far], **{"building:levels": "4"}),
-        {"type": "Feature", "properties": {}, "geometry": {"type": "MultiPolygon", "coordinates": [[[[x - 3 * dlon, y] for x, y in outer]]]}},
-        {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [24.9, 60.1]}},
-    ]}
+    fc = {
+        "type": "FeatureCollection",
+        "features": [
+            feature([outer, hole], height="21.5 m"),
+            feature([far], **{"building:levels": "4"}),
+            {
+                "type": "Feature",
+                "properties": {},
+                "geometry": {"type": "MultiPolygon", "coordinates": [[[[x - 3 * dlon, y] for x, y in outer]]]},
+            },
+            {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [24.9, 60.1]}},
+        ],
+    }
     s = Scenario.from_geojson(fc, origin=(24.94, lat0), default_height=7.0, seed=3)
     assert len(s) == 3
     assert s.buildings[:, 4].tolist() == [21.5, 12.0, 7.0]
@@ -209,13 +242,22 @@ def test_geojson_lonlat_metres_heights_and_courtyards():
     assert sm.bounds.tolist() == [-20, -20, 0, 50, 30, 12]
 
 
-@pytest.mark.parametrize(("doc", "message"), [
-    ("{", "not valid GeoJSON"),
-    ({"type": "Topology"}, "FeatureCollection"),
-    ({"type": "FeatureCollection", "features": [feature([[[0, 0], [1, 1], [1, 0], [0, 1]]])]}, "feature\\[0\\].footprint is self-intersecting"),
-    ({"type": "FeatureCollection", "features": [feature([[[0, 0], [500, 0], [0, 1]]])]}, "not a longitude/latitude"),
-    ({"type": "FeatureCollection", "features": []}, "no buildings"),
-])
+@pytest.mark.parametrize(
+    ("doc", "message"),
+    [
+        ("{", "not valid GeoJSON"),
+        ({"type": "Topology"}, "FeatureCollection"),
+        (
+            {"type": "FeatureCollection", "features": [feature([[[0, 0], [1, 1], [1, 0], [0, 1]]])]},
+            "feature\\[0\\].footprint is self-intersecting",
+        ),
+        (
+            {"type": "FeatureCollection", "features": [feature([[[0, 0], [500, 0], [0, 1]]])]},
+            "not a longitude/latitude",
+        ),
+        ({"type": "FeatureCollection", "features": []}, "no buildings"),
+    ],
+)
 def test_bad_geojson_is_refused(doc, message):
     with pytest.raises(db.ScenarioError, match=message):
         Scenario.from_geojson(doc)
@@ -260,13 +302,24 @@ coord = st.floats(-50, 150) | st.floats(allow_nan=True, allow_infinity=True)
 
 
 @SETTINGS
-@given(st.lists(st.lists(st.tuples(coord, coord), max_size=12), max_size=4), st.floats(-5, 50) | st.floats(), st.floats(-5, 50))
+@given(
+    st.lists(st.lists(st.tuples(coord, coord), max_size=12), max_size=4),
+    st.floats(-5, 50) | st.floats(),
+    st.floats(-5, 50),
+)
 def test_polygon_toml_any_footprints(footprints, height, base):
-    body = "".join(
-        f"[[building]]\nfootprint = {json.dumps([list(p) for p in fp])}\nheight = {json.dumps(height)}\nbase = {json.dumps(base)}\n"
-        for fp in footprints
-    ).replace("NaN", "nan").replace("Infinity", "inf")
-    text = "bounds = { min = [-100, -100, 0], max = [300, 300, 12] }\nstart = [-90, -90, 0]\ntarget = [290, 290, 5]\n" + body
+    body = (
+        "".join(
+            f"[[building]]\nfootprint = {json.dumps([list(p) for p in fp])}\nheight = {json.dumps(height)}\nbase = {json.dumps(base)}\n"
+            for fp in footprints
+        )
+        .replace("NaN", "nan")
+        .replace("Infinity", "inf")
+    )
+    text = (
+        "bounds = { min = [-100, -100, 0], max = [300, 300, 12] }\nstart = [-90, -90, 0]\ntarget = [290, 290, 5]\n"
+        + body
+    )
     try:
         s = Scenario.from_toml(text)
     except db.ScenarioError:
@@ -278,7 +331,12 @@ def test_polygon_toml_any_footprints(footprints, height, base):
 
 json_value = st.recursive(
     st.none() | st.booleans() | st.floats() | st.integers(-1000, 1000) | st.text(max_size=5),
-    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.sampled_from(["type", "features", "geometry", "coordinates", "properties", "height"]), kids, max_size=4),
+    lambda kids: (
+        st.lists(kids, max_size=4)
+        | st.dictionaries(
+            st.sampled_from(["type", "features", "geometry", "coordinates", "properties", "height"]), kids, max_size=4
+        )
+    ),
     max_leaves=30,
 )
 
@@ -287,6 +345,8 @@ json_value = st.recursive(
 @given(json_value)
 def test_geojson_any_document(doc):
     try:
-        Scenario.from_geojson({"type": "FeatureCollection", "features": [doc]} if isinstance(doc, dict) else {"x": doc}, seed=0)
+        Scenario.from_geojson(
+            {"type": "FeatureCollection", "features": [doc]} if isinstance(doc, dict) else {"x": doc}, seed=0
+        )
     except (db.ScenarioError, db.ConfigError):
         pass

@@ -50,13 +50,25 @@ small_or_any = st.one_of(st.floats(1e-300, 1e-3), st.floats(0, 100), any_float, 
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.fixed_dictionaries({}, optional={
-    "lidar_rays": st.one_of(st.integers(-2, 400), anything), "lidar_range": small_or_any,
-    "control_hz": st.one_of(st.sampled_from([1, 3, 7, 20, 100, 101]), anything), "twr": small_or_any,
-    "success_radius": small_or_any, "max_episode_s": small_or_any, "effort_weight": small_or_any,
-    "crash_penalty": small_or_any, "success_reward": small_or_any,
-    "action_type": st.sampled_from(["rotor", "attitude", "velocity", "x"]),
-    "scenario": st.sampled_from(["case1", "case2", "random", "nope"])}), st.integers(0, 2**32))
+@given(
+    st.fixed_dictionaries(
+        {},
+        optional={
+            "lidar_rays": st.one_of(st.integers(-2, 400), anything),
+            "lidar_range": small_or_any,
+            "control_hz": st.one_of(st.sampled_from([1, 3, 7, 20, 100, 101]), anything),
+            "twr": small_or_any,
+            "success_radius": small_or_any,
+            "max_episode_s": small_or_any,
+            "effort_weight": small_or_any,
+            "crash_penalty": small_or_any,
+            "success_reward": small_or_any,
+            "action_type": st.sampled_from(["rotor", "attitude", "velocity", "x"]),
+            "scenario": st.sampled_from(["case1", "case2", "random", "nope"]),
+        },
+    ),
+    st.integers(0, 2**32),
+)
 def test_env_constructor_any_arguments(kwargs, seed):
     """Any constructor arguments: a documented error, or an env whose observations stay
     finite and inside its space."""
@@ -94,9 +106,11 @@ def test_scenario_constructor(buildings, start, target, bounds, cruise):
 
 
 @SETTINGS
-@given(st.lists(st.tuples(*[st.floats(-50, 450) for _ in range(4)], st.floats(-5, 80)), max_size=6),
-       st.tuples(st.floats(-10, 410), st.floats(-10, 210), st.floats(-1, 13)),
-       st.tuples(st.floats(-10, 410), st.floats(-10, 210), st.floats(-1, 13)))
+@given(
+    st.lists(st.tuples(*[st.floats(-50, 450) for _ in range(4)], st.floats(-5, 80)), max_size=6),
+    st.tuples(st.floats(-10, 410), st.floats(-10, 210), st.floats(-1, 13)),
+    st.tuples(st.floats(-10, 410), st.floats(-10, 210), st.floats(-1, 13)),
+)
 def test_scenario_constructor_plausible_values(buildings, start, target):
     try:
         s = Scenario(buildings=buildings, start=start, target=target, bounds=(0, 0, 0, 400, 200, 12))
@@ -128,9 +142,13 @@ def test_random_cities(seed, density, height):
 
 
 @SETTINGS
-@given(st.sampled_from(["cpso", "firefly", "bees", "hybrid", "visibility", "CPSO", "anneal", ""]),
-       st.one_of(st.integers(-5, 2**64 + 5), st.none()), st.integers(-3, 60), st.integers(-3, 60),
-       st.one_of(st.floats(-2, 8), any_float))
+@given(
+    st.sampled_from(["cpso", "firefly", "bees", "hybrid", "visibility", "CPSO", "anneal", ""]),
+    st.one_of(st.integers(-5, 2**64 + 5), st.none()),
+    st.integers(-3, 60),
+    st.integers(-3, 60),
+    st.one_of(st.floats(-2, 8), any_float),
+)
 def test_plan_any_arguments(algorithm, seed, iterations, population, clearance):
     try:
         r = db.plan("case2", algorithm, seed=seed, iterations=iterations, population=population, clearance=clearance)
@@ -237,8 +255,10 @@ _SNAPSHOT = ENV.unwrapped.core.snapshot()
 
 
 @SETTINGS
-@given(st.lists(st.tuples(st.integers(8, len(_SNAPSHOT) - 1), st.integers(0, 255)), min_size=1, max_size=4),
-       st.integers(0, len(_SNAPSHOT)))
+@given(
+    st.lists(st.tuples(st.integers(8, len(_SNAPSHOT) - 1), st.integers(0, 255)), min_size=1, max_size=4),
+    st.integers(0, len(_SNAPSHOT)),
+)
 def test_damaged_snapshots_are_refused_or_step_finitely(edits, cut):
     from drone_buildings._core import CoreEnv
 

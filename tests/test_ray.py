@@ -99,15 +99,19 @@ def test_dead_worker_costs_one_episode_which_is_retried(tmp_path, ray_2cpu):
     marks = tmp_path / "marks"
     marks.mkdir()
     pol = {"killonce": KillOnce(str(marks))}
-    recs = evaluate(pol, "case1,case2", episodes=4, backend="ray", out=tmp_path / "out", env_kwargs=SHORT,
-                    progress=False)
-    assert sorted(os.listdir(marks)) == [f"paper-city_{c}-{k}" for c in ("case1", "case2") for k in (1, 3)]  # 4 workers died
+    recs = evaluate(
+        pol, "case1,case2", episodes=4, backend="ray", out=tmp_path / "out", env_kwargs=SHORT, progress=False
+    )
+    assert sorted(os.listdir(marks)) == [
+        f"paper-city_{c}-{k}" for c in ("case1", "case2") for k in (1, 3)
+    ]  # 4 workers died
     lines = [json.loads(line) for line in (tmp_path / "out" / RESULTS_JSONL).read_text().splitlines()]
     keys = collections.Counter((r["scenario"], r["seed"]) for r in lines)
     assert keys == {(s, k): 1 for s in ("case1", "case2") for k in range(4)}  # each exactly once
     assert len(recs) == 8 and all(r["steps"] == 300 for r in recs)  # 3 s at 100 Hz, flown to the end
-    hover = evaluate(["hover"], "case1,case2", episodes=4, workers=1, out=tmp_path / "hover", env_kwargs=SHORT,
-                     progress=False)
+    hover = evaluate(
+        ["hover"], "case1,case2", episodes=4, workers=1, out=tmp_path / "hover", env_kwargs=SHORT, progress=False
+    )
     assert [{k: v for k, v in r.items() if k not in ("policy", "trajectory", "env_kwargs")} for r in _strip(recs)] == [
         {k: v for k, v in r.items() if k not in ("policy", "trajectory", "env_kwargs")} for r in _strip(hover)
     ]
@@ -127,8 +131,15 @@ class Unpicklable:
 
 def test_unpicklable_policy_flies_in_the_driver_beside_ray_tasks(tmp_path, ray_2cpu):
     pol = Unpicklable()
-    recs = evaluate({"mine": pol, "hover": "hover"}, "case1", episodes=3, backend="ray", out=tmp_path,
-                    env_kwargs=SHORT, progress=False)
+    recs = evaluate(
+        {"mine": pol, "hover": "hover"},
+        "case1",
+        episodes=3,
+        backend="ray",
+        out=tmp_path,
+        env_kwargs=SHORT,
+        progress=False,
+    )
     assert pol.resets == 3
     assert sorted((r["policy"], r["seed"]) for r in recs) == [(p, s) for p in ("hover", "mine") for s in range(3)]
 
@@ -136,8 +147,23 @@ def test_unpicklable_policy_flies_in_the_driver_beside_ray_tasks(tmp_path, ray_2
 def test_cli_backend_ray(tmp_path, ray_2cpu, capsys):
     p = argparse.ArgumentParser()
     add_evaluate_arguments(p)
-    args = p.parse_args(["--policy", "hover", "--scenarios", "case2", "--episodes", "2", "--backend", "ray",
-                         "--out", str(tmp_path), "--no-progress", "--env-kwargs", json.dumps(SHORT)])
+    args = p.parse_args(
+        [
+            "--policy",
+            "hover",
+            "--scenarios",
+            "case2",
+            "--episodes",
+            "2",
+            "--backend",
+            "ray",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--env-kwargs",
+            json.dumps(SHORT),
+        ]
+    )
     assert args.backend == "ray" and args.address is None
     assert evaluate_main(args) == 0
     assert "| case2 | `hover` | 2 |" in capsys.readouterr().out
@@ -162,13 +188,16 @@ def test_rllib_example_smoke(tmp_path):
     try:
         import ray.rllib.algorithms.ppo  # noqa: F401
     except ImportError as e:
-        pytest.skip(f"RLlib does not import ({e}): install the [ray] extra, pip install -e '.[ray]' "
-                    "(it carries ray[rllib], which pins gymnasium==1.2.2)")
+        pytest.skip(
+            f"RLlib does not import ({e}): install the [ray] extra, pip install -e '.[ray]' "
+            "(it carries ray[rllib], which pins gymnasium==1.2.2)"
+        )
     import subprocess
 
     script = HERE.parent / "docs" / "rllib_train.py"
-    proc = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "ckpt")], capture_output=True,
-                          text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(script), "--out", str(tmp_path / "ckpt")], capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "iteration 1: 400" in proc.stdout and "mean episode return" in proc.stdout
     assert (tmp_path / "ckpt").is_dir()

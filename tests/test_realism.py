@@ -18,8 +18,16 @@ OPTIONS = {
     "drag": dict(drag={"linear": 0.3, "angular": 0.001}),
     "randomize": dict(randomize=0.1),
     "motor_tau": dict(motor_tau=0.03),
-    "obs_noise": dict(obs_noise={"position": 0.05, "velocity": 0.02, "attitude": 0.01, "rates": 0.01,
-                                 "lidar": 0.02, "lidar_dropout": 0.1}),
+    "obs_noise": dict(
+        obs_noise={
+            "position": 0.05,
+            "velocity": 0.02,
+            "attitude": 0.01,
+            "rates": 0.01,
+            "lidar": 0.02,
+            "lidar_dropout": 0.1,
+        }
+    ),
 }
 
 
@@ -67,8 +75,9 @@ def test_checkers_pass_with_each_option(name):
 def test_batch_alignment_holds_with_every_option_on():
     kw = {k: v for o in OPTIONS.values() for k, v in o.items()}
     n = 3
-    v = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario="case2",
-                     control_hz=50, **kw)
+    v = gym.make_vec(
+        "DroneBuildings-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario="case2", control_hz=50, **kw
+    )
     singles = [gym.make("DroneBuildings-v0", scenario="case2", control_hz=50, **kw) for _ in range(n)]
     obs, _ = v.reset(seed=11)
     for i, e in enumerate(singles):
@@ -88,16 +97,19 @@ def test_batch_alignment_holds_with_every_option_on():
             np.testing.assert_array_equal(o, obs[i])
 
 
-@pytest.mark.parametrize(("kwargs", "needle"), [
-    (dict(wind=(1.0,)), "wind"),
-    (dict(wind={"sped": 3}), "velocity"),
-    (dict(drag=-1.0), "drag"),
-    (dict(randomize=2.0), "randomize"),
-    (dict(randomize={"colour": 0.1}), "mass"),
-    (dict(motor_tau=float("nan")), "motor_tau"),
-    (dict(obs_noise={"position": -0.1}), "position"),
-    (dict(obs_noise=0.1), "obs_noise"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "needle"),
+    [
+        (dict(wind=(1.0,)), "wind"),
+        (dict(wind={"sped": 3}), "velocity"),
+        (dict(drag=-1.0), "drag"),
+        (dict(randomize=2.0), "randomize"),
+        (dict(randomize={"colour": 0.1}), "mass"),
+        (dict(motor_tau=float("nan")), "motor_tau"),
+        (dict(obs_noise={"position": -0.1}), "position"),
+        (dict(obs_noise=0.1), "obs_noise"),
+    ],
+)
 def test_invalid_values_raise_value_errors(kwargs, needle):
     with pytest.raises(ValueError, match=needle):
         gym.make("DroneBuildings-v0", **kwargs)
@@ -131,20 +143,37 @@ def test_info_carries_the_true_state_the_observation_does_not():
 
 # ---- realism drawn per episode (docs/robustness.md, "Realism drawn per episode") ----
 
-RANGES = dict(motor_tau=(0.0, 0.05), wind={"gust": (0.0, 1.5), "speed": (0.0, 4.0)},
-              drag={"linear": (0.1, 0.4)}, obs_noise={"position": (0.0, 0.5), "lidar": (0.0, 0.03)},
-              randomize={"mass": (0.0, 0.1)})
+RANGES = dict(
+    motor_tau=(0.0, 0.05),
+    wind={"gust": (0.0, 1.5), "speed": (0.0, 4.0)},
+    drag={"linear": (0.1, 0.4)},
+    obs_noise={"position": (0.0, 0.5), "lidar": (0.0, 0.03)},
+    randomize={"mass": (0.0, 0.1)},
+)
 
 
 def drawn(info):
     r = info["realism"]
-    return dict(motor_tau=r["motor_tau"], gust=r["gust"], speed=float(np.hypot(*r["wind"][:2])),
-                drag=r["drag_linear"], position=r["obs_noise"]["position"], lidar=r["obs_noise"]["lidar"],
-                mass=r["randomize"]["mass"])
+    return dict(
+        motor_tau=r["motor_tau"],
+        gust=r["gust"],
+        speed=float(np.hypot(*r["wind"][:2])),
+        drag=r["drag_linear"],
+        position=r["obs_noise"]["position"],
+        lidar=r["obs_noise"]["lidar"],
+        mass=r["randomize"]["mass"],
+    )
 
 
-BOUNDS = dict(motor_tau=(0.0, 0.05), gust=(0.0, 1.5), speed=(0.0, 4.0), drag=(0.1, 0.4), position=(0.0, 0.5),
-              lidar=(0.0, 0.03), mass=(0.0, 0.1))
+BOUNDS = dict(
+    motor_tau=(0.0, 0.05),
+    gust=(0.0, 1.5),
+    speed=(0.0, 4.0),
+    drag=(0.1, 0.4),
+    position=(0.0, 0.5),
+    lidar=(0.0, 0.03),
+    mass=(0.0, 0.1),
+)
 
 
 def test_draws_lie_in_their_ranges_with_the_uniform_mean():
@@ -173,14 +202,22 @@ def test_no_range_no_info_key_and_the_same_seed_the_same_draws():
 
 
 @pytest.mark.parametrize("action_type", ["rotor", "attitude", "velocity"])
-@pytest.mark.parametrize(("ranged", "fixed"), [
-    (dict(motor_tau=(0.03, 0.03)), dict(motor_tau=0.03)),
-    (dict(motor_tau=(0.0, 0.0)), {}),
-    (dict(obs_noise={"position": (0.2, 0.2), "velocity": (0.1, 0.1)}), dict(obs_noise={"position": 0.2, "velocity": 0.1})),
-    (dict(wind={"velocity": (3.0, -1.0), "gust": (1.0, 1.0)}, drag={"linear": (0.3, 0.3)}),
-     dict(wind={"velocity": (3.0, -1.0), "gust": 1.0}, drag=0.3)),
-    (dict(randomize=(0.1, 0.1)), dict(randomize=0.1)),
-])
+@pytest.mark.parametrize(
+    ("ranged", "fixed"),
+    [
+        (dict(motor_tau=(0.03, 0.03)), dict(motor_tau=0.03)),
+        (dict(motor_tau=(0.0, 0.0)), {}),
+        (
+            dict(obs_noise={"position": (0.2, 0.2), "velocity": (0.1, 0.1)}),
+            dict(obs_noise={"position": 0.2, "velocity": 0.1}),
+        ),
+        (
+            dict(wind={"velocity": (3.0, -1.0), "gust": (1.0, 1.0)}, drag={"linear": (0.3, 0.3)}),
+            dict(wind={"velocity": (3.0, -1.0), "gust": 1.0}, drag=0.3),
+        ),
+        (dict(randomize=(0.1, 0.1)), dict(randomize=0.1)),
+    ],
+)
 def test_a_range_of_one_value_is_the_fixed_episode(ranged, fixed, action_type):
     np.testing.assert_array_equal(trace(action_type=action_type, **ranged), trace(action_type=action_type, **fixed))
     r, f = gym.make("DroneBuildings-v0", **ranged), gym.make("DroneBuildings-v0", **fixed)
@@ -225,16 +262,19 @@ def test_the_batch_draws_as_single_envs():
     assert len({str(w) for w in want}) == n  # each env its own draw
 
 
-@pytest.mark.parametrize(("kwargs", "needles"), [
-    (dict(motor_tau=(0.05, 0.01)), ["motor_tau = (0.05, 0.01)", "low <= high"]),
-    (dict(motor_tau=(0.0, 0.01, 0.02)), ["motor_tau", "range (low, high)"]),
-    (dict(motor_tau=(float("nan"), 0.01)), ["motor_tau = (nan, 0.01)"]),
-    (dict(obs_noise={"lidar": (0.0, 20.0)}), ['obs_noise["lidar"] = (0.0, 20.0)', "<= 10"]),
-    (dict(randomize={"mass": (0.5, 0.95)}), ['randomize["mass"]', "<= 0.9"]),
-    (dict(drag=(0.1,)), ["drag = (0.1)", "range (low, high)"]),
-    (dict(wind={"speed": (0, 200)}), ['wind["speed"] = (0.0, 200.0)', "<= 100"]),
-    (dict(wind={"speed": 2, "velocity": (1, 0)}), ["speed", "velocity", "not both"]),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "needles"),
+    [
+        (dict(motor_tau=(0.05, 0.01)), ["motor_tau = (0.05, 0.01)", "low <= high"]),
+        (dict(motor_tau=(0.0, 0.01, 0.02)), ["motor_tau", "range (low, high)"]),
+        (dict(motor_tau=(float("nan"), 0.01)), ["motor_tau = (nan, 0.01)"]),
+        (dict(obs_noise={"lidar": (0.0, 20.0)}), ['obs_noise["lidar"] = (0.0, 20.0)', "<= 10"]),
+        (dict(randomize={"mass": (0.5, 0.95)}), ['randomize["mass"]', "<= 0.9"]),
+        (dict(drag=(0.1,)), ["drag = (0.1)", "range (low, high)"]),
+        (dict(wind={"speed": (0, 200)}), ['wind["speed"] = (0.0, 200.0)', "<= 100"]),
+        (dict(wind={"speed": 2, "velocity": (1, 0)}), ["speed", "velocity", "not both"]),
+    ],
+)
 def test_bad_ranges_raise_config_errors_and_harm_no_other_env(kwargs, needles):
     other = gym.make("DroneBuildings-v0", **RANGES)
     before = other.reset(seed=2)[1]["realism"]

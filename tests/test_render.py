@@ -34,8 +34,13 @@ def is_ground(pixels: np.ndarray) -> bool:
 
 
 def one_box() -> Scenario:
-    return Scenario(buildings=[[15.0, 15.0, 25.0, 25.0, 10.0]], start=[2.0, 2.0, 0.0], target=[38.0, 38.0, 5.0],
-                    bounds=[0.0, 0.0, 0.0, 40.0, 40.0, 20.0], name="box")
+    return Scenario(
+        buildings=[[15.0, 15.0, 25.0, 25.0, 10.0]],
+        start=[2.0, 2.0, 0.0],
+        target=[38.0, 38.0, 5.0],
+        bounds=[0.0, 0.0, 0.0, 40.0, 40.0, 20.0],
+        name="box",
+    )
 
 
 def project(p, eye, look_at, fov_deg, w=W, h=H):
@@ -53,8 +58,17 @@ def project(p, eye, look_at, fov_deg, w=W, h=H):
 
 def draw(r: SceneRenderer, eye, look_at, fov, position, euler=(0.0, 0.0, 0.0), trail=None, rays=None):
     out = np.zeros((r.height, r.width, 3), np.uint8)
-    r.draw(out, np.asarray(eye, float), np.asarray(look_at, float), fov, np.asarray(position, float),
-           np.asarray(euler, float), np.array([38.0, 38.0, 5.0]), trail, rays)
+    r.draw(
+        out,
+        np.asarray(eye, float),
+        np.asarray(look_at, float),
+        fov,
+        np.asarray(position, float),
+        np.asarray(euler, float),
+        np.array([38.0, 38.0, 5.0]),
+        trail,
+        rays,
+    )
     return out
 
 
@@ -66,8 +80,7 @@ def test_a_box_lands_where_the_projection_says():
     assert img.shape == (H, W, 3) and img.dtype == np.uint8
     # the box's front wall (y = 15, facing the camera): its four corners projected here, the
     # pixels well inside their quadrilateral are the wall's, one colour
-    corners = np.array([project(c, eye, look_at, fov) for c in
-                        ([15, 15, 0], [25, 15, 0], [25, 15, 10], [15, 15, 10])])
+    corners = np.array([project(c, eye, look_at, fov) for c in ([15, 15, 0], [25, 15, 0], [25, 15, 10], [15, 15, 10])])
     centre = corners.mean(axis=0)
     inner = centre + 0.6 * (corners - centre)
     from matplotlib.path import Path as MplPath
@@ -107,7 +120,11 @@ def test_the_drone_is_drawn_where_it_is():
         assert diff.sum() > 15
         rows, cols = np.nonzero(diff)
         want = project(p, eye, look_at, fov)
-        assert abs(cols.mean() + 0.5 - want[0]) < 3 and abs(rows.mean() + 0.5 - want[1]) < 3, (cols.mean(), rows.mean(), want)
+        assert abs(cols.mean() + 0.5 - want[0]) < 3 and abs(rows.mean() + 0.5 - want[1]) < 3, (
+            cols.mean(),
+            rows.mean(),
+            want,
+        )
 
 
 def test_attitude_turns_the_drone():
@@ -123,11 +140,11 @@ def test_lines_and_trail_are_drawn_and_hidden_behind_the_box():
     eye, look_at, fov = [20.0, -5.0, 3.0], [20.0, 20.0, 3.0], 60.0
     base = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0])
     # a ray in front of the box is drawn; one behind it (y = 30) is hidden
-    front = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0],
-                 rays=np.array([[20.0, 5.0, 3.0]]))
+    front = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0], rays=np.array([[20.0, 5.0, 3.0]]))
     assert (front != base).any()
-    behind = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0],
-                  trail=np.array([[18.0, 30.0, 3.0], [22.0, 30.0, 3.0]]))
+    behind = draw(
+        r, eye, look_at, fov, position=[20.0, -50.0, 3.0], trail=np.array([[18.0, 30.0, 3.0], [22.0, 30.0, 3.0]])
+    )
     np.testing.assert_array_equal(behind, base)
 
 
@@ -216,7 +233,7 @@ def test_top_view_rays_follow_the_observation():
     ends = env.unwrapped._rays(state)
     lay = env.unwrapped.core.observation_layout()["ranges"]
     d = np.linalg.norm(ends[:, :2] - state[:2], axis=1)
-    np.testing.assert_allclose(d, obs[lay["start"]:lay["stop"]] * 30.0, rtol=1e-6)
+    np.testing.assert_allclose(d, obs[lay["start"] : lay["stop"]] * 30.0, rtol=1e-6)
     np.testing.assert_allclose(ends[:, 2], state[2])
     # ray 0 along the heading
     assert np.arctan2(*(ends[0, 1::-1] - state[1::-1])) == pytest.approx(state[8], abs=1e-6)
@@ -276,7 +293,9 @@ def test_human_mode_shows_the_3d_view_without_a_display(monkeypatch):
     shown = []
     from drone_buildings import render as render_module
 
-    monkeypatch.setattr(render_module.TopDownRenderer, "show", lambda self, frame, pause_s: shown.append((frame.shape, pause_s)))
+    monkeypatch.setattr(
+        render_module.TopDownRenderer, "show", lambda self, frame, pause_s: shown.append((frame.shape, pause_s))
+    )
     monkeypatch.setattr(render_module.View3D, "show", lambda self, frame, pause_s: shown.append((frame.shape, pause_s)))
     env = gym.make("DroneBuildings-v0", render_mode="human", render_view="orbit", control_hz=20)
     env.reset(seed=0)
@@ -315,14 +334,27 @@ def test_segments_are_drawn():
     base = draw(r, eye, look_at, fov, position=[20.0, -50.0, 3.0])
     out = np.zeros_like(base)
     seg = np.array([[18.0, 5.0, 3.0, 22.0, 5.0, 3.0]])
-    r.draw(out, np.array(eye), np.array(look_at), fov, np.array([20.0, -50.0, 3.0]), np.zeros(3),
-           np.array([38.0, 38.0, 5.0]), None, None, 0.23, seg)
+    r.draw(
+        out,
+        np.array(eye),
+        np.array(look_at),
+        fov,
+        np.array([20.0, -50.0, 3.0]),
+        np.zeros(3),
+        np.array([38.0, 38.0, 5.0]),
+        None,
+        None,
+        0.23,
+        seg,
+    )
     changed = (out != base).any(axis=2)
     rows, cols = np.nonzero(changed)
     a, b = project(seg[0, :3], eye, look_at, fov), project(seg[0, 3:], eye, look_at, fov)
     assert changed.sum() >= abs(b[0] - a[0]) - 1 and abs(rows.mean() + 0.5 - a[1]) < 1.5
     with pytest.raises(ConfigError, match="segments"):
-        r.draw(out, np.array(eye), np.array(look_at), fov, np.zeros(3), np.zeros(3), np.zeros(3), segments=np.zeros((1, 5)))
+        r.draw(
+            out, np.array(eye), np.array(look_at), fov, np.zeros(3), np.zeros(3), np.zeros(3), segments=np.zeros((1, 5))
+        )
 
 
 def test_batches_and_copies_draw_the_same_3d_frame():
@@ -356,7 +388,7 @@ def test_render_frame_draws_any_view_and_refuses_an_unknown_one():
     lay = u.core.observation_layout()["ranges"]
     state = u.core.state()
     d = np.linalg.norm(u._rays(state)[:, :2] - state[:2], axis=1)
-    np.testing.assert_allclose(d, obs[lay["start"]:lay["stop"]] * u.core.lidar_range, rtol=1e-6)
+    np.testing.assert_allclose(d, obs[lay["start"] : lay["stop"]] * u.core.lidar_range, rtol=1e-6)
     with pytest.raises(ConfigError, match='render_view = "side"; allowed: "top", "chase" or "orbit"'):
         u.render_frame("side")
     assert u.render().shape[1] == 800

@@ -199,8 +199,13 @@ def test_governor_stops_short_of_unseen_space():
     # a pilot that has seen nothing past its first scan: a wall 12 m ahead, seen by its rays,
     # and its stopping path never reaches the wall's cells
     box = (62.0, 30.0, 70.0, 70.0)
-    scen = drone_buildings.Scenario(buildings=[(*box, 30.0)], start=(50.0, 50.0, 0.0), target=(100.0, 50.0, 5.0),
-                                    bounds=(0.0, 0.0, 0.0, 120.0, 100.0, 12.0), name="wall")
+    scen = drone_buildings.Scenario(
+        buildings=[(*box, 30.0)],
+        start=(50.0, 50.0, 0.0),
+        target=(100.0, 50.0, 5.0),
+        bounds=(0.0, 0.0, 0.0, 120.0, 100.0, 12.0),
+        name="wall",
+    )
     info, steps, outside = _fly_checking_stopping_path(scen, 5.0)
     assert outside == 0
     assert info["collision"] is None and info["is_success"], info

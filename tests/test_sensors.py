@@ -65,10 +65,19 @@ def test_depth_camera_makes_a_dict_observation():
     assert space.contains(o)
 
 
-@pytest.mark.parametrize("kwargs", [{"depth_camera": {"width": 64, "height": 48}},
-                                    {"lidar_rings": RINGS},
-                                    {"depth_camera": {}, "lidar_rings": {"elevations": [-10, 10], "frame": "body"},
-                                     "observation": "egocentric", "action_type": "velocity"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"depth_camera": {"width": 64, "height": 48}},
+        {"lidar_rings": RINGS},
+        {
+            "depth_camera": {},
+            "lidar_rings": {"elevations": [-10, 10], "frame": "body"},
+            "observation": "egocentric",
+            "action_type": "velocity",
+        },
+    ],
+)
 def test_env_checkers_are_clean(kwargs):
     from gymnasium.utils.env_checker import check_env
 
@@ -153,30 +162,35 @@ def test_pickle_carries_the_sensors():
     np.testing.assert_array_equal(v.step(b)[0]["depth"], w.step(b)[0]["depth"])
 
 
-@pytest.mark.parametrize("kwargs,names", [
-    ({"depth_camera": {"width": 0}}, ["depth_camera", "width", "1 to 1024"]),
-    ({"depth_camera": {"height": 1025}}, ["depth_camera", "height", "1 to 1024"]),
-    ({"depth_camera": {"width": 2.5}}, ["depth_camera", "width", "integer"]),
-    ({"depth_camera": {"fov_deg": 0}}, ["depth_camera", "fov_deg", "(0, 170)"]),
-    ({"depth_camera": {"fov_deg": 170}}, ["depth_camera", "fov_deg", "(0, 170)"]),
-    ({"depth_camera": {"fov_deg": float("nan")}}, ["depth_camera", "fov_deg", "(0, 170)"]),
-    ({"depth_camera": {"hz": 30}}, ["depth_camera", "hz", "control_hz = 100", "50"]),
-    ({"depth_camera": {"hz": 20}, "control_hz": 50}, ["depth_camera", "hz", "control_hz = 50", "25"]),
-    ({"depth_camera": {"pitch_deg": -120}}, ["depth_camera", "pitch_deg", "[-90, 90]"]),
-    ({"depth_camera": {"zoom": 2}}, ["depth_camera", "zoom", "width, height, fov_deg, pitch_deg, hz"]),
-    ({"depth_camera": 64}, ["depth_camera", "a dict of width"]),
-    ({"lidar_rings": []}, ["lidar_rings", "1 to 16"]),
-    ({"lidar_rings": [0, 100]}, ["lidar_rings", "[-90, 90]"]),
-    ({"lidar_rings": {"elevations": [0], "rays": 0}}, ["lidar_rings", "rays", "1 to 360"]),
-    ({"lidar_rings": {"elevations": [0], "frame": "world"}}, ["lidar_rings", "frame", "\"heading\" or \"body\""]),
-    ({"lidar_rings": {"rays": 8}}, ["lidar_rings", "elevations"]),
-    ({"lidar_rings": "up"}, ["lidar_rings", "a sequence"]),
-])
+@pytest.mark.parametrize(
+    "kwargs,names",
+    [
+        ({"depth_camera": {"width": 0}}, ["depth_camera", "width", "1 to 1024"]),
+        ({"depth_camera": {"height": 1025}}, ["depth_camera", "height", "1 to 1024"]),
+        ({"depth_camera": {"width": 2.5}}, ["depth_camera", "width", "integer"]),
+        ({"depth_camera": {"fov_deg": 0}}, ["depth_camera", "fov_deg", "(0, 170)"]),
+        ({"depth_camera": {"fov_deg": 170}}, ["depth_camera", "fov_deg", "(0, 170)"]),
+        ({"depth_camera": {"fov_deg": float("nan")}}, ["depth_camera", "fov_deg", "(0, 170)"]),
+        ({"depth_camera": {"hz": 30}}, ["depth_camera", "hz", "control_hz = 100", "50"]),
+        ({"depth_camera": {"hz": 20}, "control_hz": 50}, ["depth_camera", "hz", "control_hz = 50", "25"]),
+        ({"depth_camera": {"pitch_deg": -120}}, ["depth_camera", "pitch_deg", "[-90, 90]"]),
+        ({"depth_camera": {"zoom": 2}}, ["depth_camera", "zoom", "width, height, fov_deg, pitch_deg, hz"]),
+        ({"depth_camera": 64}, ["depth_camera", "a dict of width"]),
+        ({"lidar_rings": []}, ["lidar_rings", "1 to 16"]),
+        ({"lidar_rings": [0, 100]}, ["lidar_rings", "[-90, 90]"]),
+        ({"lidar_rings": {"elevations": [0], "rays": 0}}, ["lidar_rings", "rays", "1 to 360"]),
+        ({"lidar_rings": {"elevations": [0], "frame": "world"}}, ["lidar_rings", "frame", '"heading" or "body"']),
+        ({"lidar_rings": {"rays": 8}}, ["lidar_rings", "elevations"]),
+        ({"lidar_rings": "up"}, ["lidar_rings", "a sequence"]),
+    ],
+)
 def test_bad_sensor_settings_are_config_errors_naming_them(kwargs, names):
     good = gym.make("DroneBuildings-v0", depth_camera=CAMERA)
     before, _ = good.reset(seed=4)
-    for make in (lambda: gym.make("DroneBuildings-v0", **kwargs),
-                 lambda: gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)):
+    for make in (
+        lambda: gym.make("DroneBuildings-v0", **kwargs),
+        lambda: gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs),
+    ):
         with pytest.raises(ConfigError) as e:
             make()
         for n in names:

@@ -20,6 +20,8 @@ def test_stubtest_against_built_module(tmp_path):
     pytest.importorskip("mypy")
     out = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "drone_buildings._core", "--ignore-disjoint-bases"],
-        capture_output=True, text=True, cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
     )
     assert out.returncode == 0, out.stdout + out.stderr

@@ -28,8 +28,9 @@ def test_make_vec_returns_the_rust_vector_env():
 @pytest.mark.parametrize("scenario", ["case1", "random"])
 def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(scenario):
     n, seed, steps = 4, 20, 900
-    v = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                     scenario=scenario, control_hz=50)
+    v = gym.make_vec(
+        "DroneBuildings-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario, control_hz=50
+    )
     singles = [gym.make("DroneBuildings-v0", scenario=scenario, control_hz=50) for _ in range(n)]
     obs, _ = v.reset(seed=seed)
     single_obs = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
@@ -68,8 +69,16 @@ def test_thread_count_does_not_change_results():
     np.testing.assert_array_equal(run(1), run(2))
 
 
-@pytest.mark.parametrize("bad", [np.zeros((3, 4), np.float32), np.zeros((4, 3), np.float32), np.zeros(16, np.float32),
-                                 "x", np.full((4, 4), np.nan, np.float32)])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.zeros((3, 4), np.float32),
+        np.zeros((4, 3), np.float32),
+        np.zeros(16, np.float32),
+        "x",
+        np.full((4, 4), np.nan, np.float32),
+    ],
+)
 def test_bad_batches_raise_and_step_nothing(bad):
     v = db.vector.DroneBuildingsVectorEnv(4)
     v.reset(seed=0)

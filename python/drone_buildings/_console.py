@@ -57,16 +57,25 @@ def folder(path: str | os.PathLike[str]) -> str:
     return s if s.endswith(os.sep) else s + os.sep
 
 
-def progress(args: argparse.Namespace | None, total: float | None = None, desc: str | None = None,
-             unit: str = "it", **kw: Any) -> Any:
+def progress(
+    args: argparse.Namespace | None, total: float | None = None, desc: str | None = None, unit: str = "it", **kw: Any
+) -> Any:
     """A tqdm bar on stderr, shown after ``PROGRESS_DELAY_S`` (at once with ``--verbose``),
     disabled with ``--quiet``; it disappears when closed."""
     from tqdm import tqdm
 
     v = verbosity(args)
     kw.setdefault("leave", False)
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=v < 0,
-                delay=0.0 if v > 0 else PROGRESS_DELAY_S, dynamic_ncols=True, **kw)
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        disable=v < 0,
+        delay=0.0 if v > 0 else PROGRESS_DELAY_S,
+        dynamic_ncols=True,
+        **kw,
+    )
 
 
 def status(bar: Any, text: str) -> None:

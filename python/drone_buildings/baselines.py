@@ -65,13 +65,19 @@ class TunedGains(Mapping[str, float]):
         return len(self.gains)
 
 
-def tune_pid(scenario: Scenario, trajectory: Trajectory, seed: int = 0, iterations: int = 10,
-             population: int = 12, window: tuple[float, float] | None = None, twr: float = 2.0) -> TunedGains:
+def tune_pid(
+    scenario: Scenario,
+    trajectory: Trajectory,
+    seed: int = 0,
+    iterations: int = 10,
+    population: int = 12,
+    window: tuple[float, float] | None = None,
+    twr: float = 2.0,
+) -> TunedGains:
     """Chaotic PSO over the 18 gains within the paper's Table 6 ranges; fitness is the tracking
     mean-squared error of a closed-loop simulation of ``trajectory`` (over ``window`` seconds
     if given). Deterministic for a seed."""
-    r = _tune_pid(scenario, trajectory, seed=seed, iterations=iterations, population=population,
-                  window=window, twr=twr)
+    r = _tune_pid(scenario, trajectory, seed=seed, iterations=iterations, population=population, window=window, twr=twr)
     return TunedGains(dict(r["gains"]), r["cost"], r["hand_set_cost"], tuple(r["history"]), r["evaluations"])
 
 
@@ -111,12 +117,25 @@ class PlannerPidPolicy:
 
     env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100, "observation": "state"}
 
-    def __init__(self, algorithm: str = "hybrid", speed: float = 1.0, online_tuning: bool = False, seed: int = 0,
-                 *, tune: bool = False, gains: Mapping[str, float] | None = None, clearance: float = 2.0,
-                 iterations: int = 50, population: int = 50, record: bool = True, knowledge: str = "full",
-                 bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
-                 lookahead: float = 8.0, obs_noise: Mapping[str, float] | None = None,
-                 disturbance_observer: bool | None = None):
+    def __init__(
+        self,
+        algorithm: str = "hybrid",
+        speed: float = 1.0,
+        online_tuning: bool = False,
+        seed: int = 0,
+        *,
+        tune: bool = False,
+        gains: Mapping[str, float] | None = None,
+        clearance: float = 2.0,
+        iterations: int = 50,
+        population: int = 50,
+        record: bool = True,
+        knowledge: str = "full",
+        bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
+        lookahead: float = 8.0,
+        obs_noise: Mapping[str, float] | None = None,
+        disturbance_observer: bool | None = None,
+    ):
         if not (isinstance(speed, (int, float)) and np.isfinite(speed) and 0 < speed <= 20):
             raise ConfigError(f"speed = {speed!r} must be in (0, 20] m/s")
         self.algorithm = algorithm
@@ -133,7 +152,9 @@ class PlannerPidPolicy:
             raise ConfigError(f"knowledge = {knowledge!r} must be 'full' or 'sensed'")
         self.knowledge = knowledge
         if knowledge == "sensed" and (self.tune or self.online_tuning):
-            raise ConfigError("knowledge='sensed' flies without the map up front: tune and online_tuning are not available")
+            raise ConfigError(
+                "knowledge='sensed' flies without the map up front: tune and online_tuning are not available"
+            )
         self.bounds = None if bounds is None else (tuple(map(float, bounds[0])), tuple(map(float, bounds[1])))
         self.lookahead = float(lookahead)
         self.obs_noise = None if obs_noise is None else {k: float(v) for k, v in obs_noise.items()}
@@ -169,8 +190,14 @@ class PlannerPidPolicy:
                 self._sensed_env["bounds"] = (tuple(b[:3]), tuple(b[3:]))
             return
         scenario = u.scenario
-        self.plan = plan(scenario, self.algorithm, seed=self.seed, iterations=self.iterations,
-                         population=self.population, clearance=self.clearance)
+        self.plan = plan(
+            scenario,
+            self.algorithm,
+            seed=self.seed,
+            iterations=self.iterations,
+            population=self.population,
+            clearance=self.clearance,
+        )
         if not self.plan.collision_free:
             raise PlanningError(f"{self.algorithm} found no collision-free path on {scenario.name}")
         self.trajectory = Trajectory(scenario, self.plan.waypoints, speed=self.speed)
@@ -180,8 +207,15 @@ class PlannerPidPolicy:
             self.tuned = tune_pid(scenario, self.trajectory, seed=self.seed, twr=twr)
             gains = dict(self.tuned.gains)
         self.estimator = self._estimator_settings(core)
-        self.pilot = PidPilot(self.trajectory, gains, online=self.online_tuning, seed=self.seed, twr=twr,
-                              record=self.record, **self.estimator)
+        self.pilot = PidPilot(
+            self.trajectory,
+            gains,
+            online=self.online_tuning,
+            seed=self.seed,
+            twr=twr,
+            record=self.record,
+            **self.estimator,
+        )
         if hasattr(u, "set_planned_path"):
             u.set_planned_path(self.plan.waypoints)
 
@@ -190,16 +224,22 @@ class PlannerPidPolicy:
         # obs_noise; the disturbance observer as the user said, else on when the env has wind,
         # gusts or drag configured, its model then knowing the env's linear drag coefficient.
         realism = core.realism
-        noise = self.obs_noise if self.obs_noise is not None else {
-            k: v for k, v in realism["obs_noise"].items() if k in ("position", "velocity", "attitude", "rates")}
+        noise = (
+            self.obs_noise
+            if self.obs_noise is not None
+            else {k: v for k, v in realism["obs_noise"].items() if k in ("position", "velocity", "attitude", "rates")}
+        )
         windy = any(w != 0.0 for w in realism["wind"]) or realism["gust"] > 0.0 or realism["drag_linear"] > 0.0
         dob = windy if self.disturbance_observer is None else self.disturbance_observer
         return {"obs_noise": noise, "disturbance_observer": dob, "drag": realism["drag_linear"] if dob else 0.0}
 
     def _reset_sensed(self, core: Any) -> None:
         # The pilot is built from the first observation (in predict): nothing here reads the map.
-        self._sensed_env = {"lidar_rays": int(core.lidar_rays), "lidar_range": float(core.lidar_range),
-                            "twr": float(core.tf_max / core.tf_hover)}
+        self._sensed_env = {
+            "lidar_rays": int(core.lidar_rays),
+            "lidar_range": float(core.lidar_range),
+            "twr": float(core.tf_max / core.tf_hover),
+        }
         self.estimator = self._estimator_settings(core)
         self.pilot = None
         self.plan = None
@@ -211,11 +251,25 @@ class PlannerPidPolicy:
         target = obs[position].astype(np.float64) + obs[offset].astype(np.float64)
         e = self._sensed_env
         lo, hi = self.bounds if self.bounds is not None else e.get("bounds", ((0.0, 0.0, 0.0), (360.0, 200.0, 12.0)))
-        self.pilot = SensedPilot(obs, self.algorithm, speed=self.speed, gains=self.gains, seed=self.seed, twr=e["twr"],
-                                 lidar_rays=e["lidar_rays"], lidar_range=e["lidar_range"], bounds_min=list(lo),
-                                 bounds_max=list(hi), cruise_altitude=float(target[2]), clearance=self.clearance,
-                                 iterations=self.iterations, population=self.population, lookahead=self.lookahead,
-                                 record=self.record, **self.estimator)
+        self.pilot = SensedPilot(
+            obs,
+            self.algorithm,
+            speed=self.speed,
+            gains=self.gains,
+            seed=self.seed,
+            twr=e["twr"],
+            lidar_rays=e["lidar_rays"],
+            lidar_range=e["lidar_range"],
+            bounds_min=list(lo),
+            bounds_max=list(hi),
+            cruise_altitude=float(target[2]),
+            clearance=self.clearance,
+            iterations=self.iterations,
+            population=self.population,
+            lookahead=self.lookahead,
+            record=self.record,
+            **self.estimator,
+        )
         self._sensed_pending = False
 
     def replans(self) -> list[dict[str, Any]]:
@@ -224,8 +278,9 @@ class PlannerPidPolicy:
         ``waypoints``, ``ok``; empty for ``knowledge="full"``."""
         return list(self.pilot.replans()) if isinstance(self.pilot, SensedPilot) else []
 
-    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, Any]:
         """The rotor action for ``observation``, as stable-baselines3's ``predict``."""
         if self.pilot is None and not getattr(self, "_sensed_pending", False):
             raise ResetNeeded("call policy.reset(env) after env.reset() before predict()")
@@ -235,8 +290,7 @@ class PlannerPidPolicy:
         assert self.pilot is not None
         if obs.ndim == 2:
             if obs.shape[0] != 1:
-                raise ConfigError("PlannerPidPolicy flies one env; got a batch of "
-                                  f"{obs.shape[0]} observations")
+                raise ConfigError(f"PlannerPidPolicy flies one env; got a batch of {obs.shape[0]} observations")
             return self._act(np.ascontiguousarray(obs[0]))[None, :], state
         return self._act(np.ascontiguousarray(obs)), state
 
@@ -283,5 +337,11 @@ def fly_episode(env: gym.Env, policy: PlannerPidPolicy, seed: int = 0) -> dict[s
             break
     metrics = policy.finish(obs, contact=info["collision"] is not None)
     assert policy.pilot is not None
-    return {"metrics": metrics, "info": info, "return": total, "terminated": terminated,
-            "truncated": truncated, "log": policy.pilot.log()}
+    return {
+        "metrics": metrics,
+        "info": info,
+        "return": total,
+        "terminated": terminated,
+        "truncated": truncated,
+        "log": policy.pilot.log(),
+    }

@@ -75,8 +75,13 @@ def bench_actions(steps: int, seed: int = 0) -> np.ndarray:
     return np.clip(0.1 + 0.1 * rng.standard_normal((steps, 4)), -1.0, 1.0).astype(np.float32)
 
 
-def run(scenario: str = "random", steps: int = DEFAULT_STEPS, rays: tuple[int, ...] = (0, 16), seed: int = 0,
-        progress: Any = None) -> list[StepRate]:
+def run(
+    scenario: str = "random",
+    steps: int = DEFAULT_STEPS,
+    rays: tuple[int, ...] = (0, 16),
+    seed: int = 0,
+    progress: Any = None,
+) -> list[StepRate]:
     """Both paths for each ray count; ``progress`` (a tqdm bar) counts the env-steps measured."""
     resolve_scenario(scenario)  # fail early on a bad name
     actions = bench_actions(steps, seed)
@@ -115,9 +120,15 @@ def vector_steps(n: int, env_steps: int) -> int:
     return max(env_steps // n, 20) * n
 
 
-def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 1024), lidar_rays: int = 16,
-                 env_steps: int = DEFAULT_VECTOR_STEPS, num_threads: int = 0,
-                 seed: int = 0, progress: Any = None) -> list[VectorRate]:
+def bench_vector(
+    scenario: str = "case1",
+    sizes: tuple[int, ...] = (1, 16, 256, 1024),
+    lidar_rays: int = 16,
+    env_steps: int = DEFAULT_VECTOR_STEPS,
+    num_threads: int = 0,
+    seed: int = 0,
+    progress: Any = None,
+) -> list[VectorRate]:
     """Env-steps per second of the Rust batch (raw, GIL released), of ``make_vec``'s VectorEnv
     stepped from Python (infos included), and of Gymnasium's ``SyncVectorEnv`` over N single
     envs, in the same run, with the same pre-drawn actions for the same number of steps
@@ -151,8 +162,9 @@ def bench_vector(scenario: str = "case1", sizes: tuple[int, ...] = (1, 16, 256, 
         done(t_steps * n)
         # the same actions for the same number of steps: both see the same mix of take-off,
         # flight, crashes and autoresets
-        sync = gym.make_vec("DroneBuildings-v0", num_envs=n, vectorization_mode="sync",
-                            scenario=scenario, lidar_rays=lidar_rays)
+        sync = gym.make_vec(
+            "DroneBuildings-v0", num_envs=n, vectorization_mode="sync", scenario=scenario, lidar_rays=lidar_rays
+        )
         sync.reset(seed=seed)
         start(n, "SyncVectorEnv")
         t0 = time.perf_counter()
@@ -196,8 +208,14 @@ class SensorRate:
         return self.two_threads * self.rays_per_step
 
 
-def bench_sensors(scenario: str = "case1", num_envs: int = 256, steps: int = DEFAULT_SENSOR_STEPS,
-                  camera_steps: int = DEFAULT_CAMERA_STEPS, seed: int = 0, progress: Any = None) -> list[SensorRate]:
+def bench_sensors(
+    scenario: str = "case1",
+    num_envs: int = 256,
+    steps: int = DEFAULT_SENSOR_STEPS,
+    camera_steps: int = DEFAULT_CAMERA_STEPS,
+    seed: int = 0,
+    progress: Any = None,
+) -> list[SensorRate]:
     """Env-steps per second of the Rust batch (raw, GIL released) of ``num_envs`` envs with each
     sensor row of ``SENSOR_ROWS``, stepped by one thread and by two, the same pre-drawn actions
     for the same steps (the camera renders a frame at every step)."""
@@ -229,8 +247,10 @@ def format_sensor_table(rates: list[SensorRate]) -> str:
         "-" * 86,
     ]
     for r in rates:
-        lines.append(f"{r.sensor:<22} {r.rays_per_step:>9} {r.one_thread:>11,.0f} {r.two_threads:>11,.0f} "
-                     f"{r.ratio:>5.2f}x {r.rays_per_s:>12.3g} {r.parallel_from:>9}")
+        lines.append(
+            f"{r.sensor:<22} {r.rays_per_step:>9} {r.one_thread:>11,.0f} {r.two_threads:>11,.0f} "
+            f"{r.ratio:>5.2f}x {r.rays_per_s:>12.3g} {r.parallel_from:>9}"
+        )
     return "\n".join(lines)
 
 
@@ -240,8 +260,10 @@ def format_vector_table(rates: list[VectorRate]) -> str:
         "-" * 63,
     ]
     for r in rates:
-        lines.append(f"{r.num_envs:>5} {r.rust_batch:>12,.0f} {r.vector_env:>12,.0f} {r.sync_vector_env:>14,.0f} "
-                     f"{r.speedup:>5.0f}x {r.bytes_per_env:>9}")
+        lines.append(
+            f"{r.num_envs:>5} {r.rust_batch:>12,.0f} {r.vector_env:>12,.0f} {r.sync_vector_env:>14,.0f} "
+            f"{r.speedup:>5.0f}x {r.bytes_per_env:>9}"
+        )
     return "\n".join(lines)
 
 
@@ -256,23 +278,40 @@ def format_table(rates: list[StepRate]) -> str:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="random", help="built-in name, 'random' (default: a procedural city per reset, "
-                   "buildings within sensor range; case1 for --vector) or a .toml path")
-    p.add_argument("--steps", type=int, default=None,
-                   help=f"env-steps per measurement (default {DEFAULT_STEPS}; {DEFAULT_VECTOR_STEPS} per path and "
-                   "batch size for --vector)")
-    p.add_argument("--rays", default=None,
-                   help=f"comma-separated lidar ray counts (default {DEFAULT_RAYS}; {DEFAULT_VECTOR_RAYS} for --vector, "
-                   "one table per count)")
+    p.add_argument(
+        "--scenario",
+        default="random",
+        help="built-in name, 'random' (default: a procedural city per reset, "
+        "buildings within sensor range; case1 for --vector) or a .toml path",
+    )
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help=f"env-steps per measurement (default {DEFAULT_STEPS}; {DEFAULT_VECTOR_STEPS} per path and "
+        "batch size for --vector)",
+    )
+    p.add_argument(
+        "--rays",
+        default=None,
+        help=f"comma-separated lidar ray counts (default {DEFAULT_RAYS}; {DEFAULT_VECTOR_RAYS} for --vector, "
+        "one table per count)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the pre-drawn actions and of the resets (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--vector", action="store_true",
-                   help="the batched env: N = 1, 16, 256, 1024 (16 rays) beside SyncVectorEnv")
-    p.add_argument("--sizes", default="1,16,256,1024", help="comma-separated batch sizes for --vector (default 1,16,256,1024)")
+    p.add_argument(
+        "--vector", action="store_true", help="the batched env: N = 1, 16, 256, 1024 (16 rays) beside SyncVectorEnv"
+    )
+    p.add_argument(
+        "--sizes", default="1,16,256,1024", help="comma-separated batch sizes for --vector (default 1,16,256,1024)"
+    )
     p.add_argument("--threads", type=int, default=0, help="threads of the batch for --vector (0: one per core)")
-    p.add_argument("--sensors", action="store_true",
-                   help="the 3-D sensors (docs/sensors.md): 16 rays, three 32-ray rings and a 64 x 48 depth camera at "
-                   "every step, a batch of 256 envs (--sizes: its first size) on one thread and on two")
+    p.add_argument(
+        "--sensors",
+        action="store_true",
+        help="the 3-D sensors (docs/sensors.md): 16 rays, three 32-ray rings and a 64 x 48 depth camera at "
+        "every step, a batch of 256 envs (--sizes: its first size) on one thread and on two",
+    )
 
 
 def _ints(text: str, option: str) -> tuple[int, ...]:
@@ -301,8 +340,10 @@ def main_from_args(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps([dict(asdict(r), ratio=r.ratio, rays_per_s=r.rays_per_s) for r in srates]))
         else:
-            print(f"env-steps per second of the Rust batch (raw, GIL released) on {scenario}, N={n}, "
-                  "rotor actions 0.1 + 0.1 N(0, 1), autoresets included;")
+            print(
+                f"env-steps per second of the Rust batch (raw, GIL released) on {scenario}, N={n}, "
+                "rotor actions 0.1 + 0.1 N(0, 1), autoresets included;"
+            )
             print("each sensor beside the 16 horizontal rays, the camera rendering at every step;")
             print("pool from: the batch size from which the pool steps the batch (below it: the calling thread)")
             print(format_sensor_table(srates))
@@ -315,19 +356,38 @@ def main_from_args(args: argparse.Namespace) -> int:
         rays = _ints(DEFAULT_VECTOR_RAYS if args.rays is None else args.rays, "--rays")
         scenario = args.scenario if args.scenario != "random" else "case1"
         tables: list[tuple[int, list[VectorRate]]] = []
-        with progress(args, total=3 * len(rays) * sum(vector_steps(n, steps) for n in sizes),
-                      desc="bench --vector", unit="env-step", unit_scale=True) as bar:
+        with progress(
+            args,
+            total=3 * len(rays) * sum(vector_steps(n, steps) for n in sizes),
+            desc="bench --vector",
+            unit="env-step",
+            unit_scale=True,
+        ) as bar:
             for r in rays:
-                tables.append((r, bench_vector(scenario, sizes, lidar_rays=r, env_steps=steps,
-                                               num_threads=args.threads, seed=args.seed, progress=bar)))
+                tables.append(
+                    (
+                        r,
+                        bench_vector(
+                            scenario,
+                            sizes,
+                            lidar_rays=r,
+                            env_steps=steps,
+                            num_threads=args.threads,
+                            seed=args.seed,
+                            progress=bar,
+                        ),
+                    )
+                )
         if args.json:
             print(json.dumps([dict(asdict(v), speedup=v.speedup) for _, vr in tables for v in vr]))
         else:
             for i, (r, vrates) in enumerate(tables):
                 if i:
                     print()
-                print(f"env-steps per second on {scenario}, {r} lidar rays, rotor actions 0.1 + 0.1 N(0, 1), "
-                      "autoresets included")
+                print(
+                    f"env-steps per second on {scenario}, {r} lidar rays, rotor actions 0.1 + 0.1 N(0, 1), "
+                    "autoresets included"
+                )
                 print("Rust batch: raw, GIL released; make_vec: the VectorEnv stepped from Python with infos;")
                 print("ratio: make_vec over Gymnasium's SyncVectorEnv of N single envs, in this run")
                 print(format_vector_table(vrates))
@@ -337,8 +397,14 @@ def main_from_args(args: argparse.Namespace) -> int:
     with progress(args, desc="bench", unit="env-step", unit_scale=True) as bar:
         rates = run(args.scenario, steps, rays, args.seed, progress=bar)
     if args.json:
-        print(json.dumps({"machine": platform.processor() or platform.machine(),
-                          "results": [dict(asdict(r), steps_per_s=r.steps_per_s) for r in rates]}))
+        print(
+            json.dumps(
+                {
+                    "machine": platform.processor() or platform.machine(),
+                    "results": [dict(asdict(r), steps_per_s=r.steps_per_s) for r in rates],
+                }
+            )
+        )
     else:
         print(f"env-steps per second on {args.scenario}, rotor actions 0.1 + 0.1 N(0, 1), resets included")
         print(format_table(rates))
@@ -346,8 +412,9 @@ def main_from_args(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m drone_buildings.bench",
-                                description=__doc__.split("\n\n")[0].replace("``", "'"))
+    p = argparse.ArgumentParser(
+        prog="python -m drone_buildings.bench", description=__doc__.split("\n\n")[0].replace("``", "'")
+    )
     add_arguments(p)
     add_output_arguments(p, top_level=True)
     return main_from_args(p.parse_args(argv))

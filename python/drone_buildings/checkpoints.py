@@ -53,17 +53,40 @@ import numpy as np
 
 from drone_buildings._core import ConfigError
 
-__all__ = ["CheckpointMismatch", "custom_objects", "detect_algo", "load_sb3", "read_data", "read_sidecar", "sb3_class",
-           "sidecar_path", "space_mismatch"]
+__all__ = [
+    "CheckpointMismatch",
+    "custom_objects",
+    "detect_algo",
+    "load_sb3",
+    "read_data",
+    "read_sidecar",
+    "sb3_class",
+    "sidecar_path",
+    "space_mismatch",
+]
 
 ENV_ID = "DroneBuildings-v0"
 #: sb3-contrib's algorithms, by lower-case name (the others are stable_baselines3's upper-case names)
-_CONTRIB = {"recurrentppo": "RecurrentPPO", "maskableppo": "MaskablePPO", "qrdqn": "QRDQN", "tqc": "TQC",
-            "trpo": "TRPO", "ars": "ARS", "crossq": "CrossQ"}
+_CONTRIB = {
+    "recurrentppo": "RecurrentPPO",
+    "maskableppo": "MaskablePPO",
+    "qrdqn": "QRDQN",
+    "tqc": "TQC",
+    "trpo": "TRPO",
+    "ars": "ARS",
+    "crossq": "CrossQ",
+}
 #: the policies' modules, as the JSON records them, to the algorithm that owns them
-_MODULE_ALGO = (("sb3_contrib.common.recurrent", "recurrentppo"), ("sb3_contrib.common.maskable", "maskableppo"),
-                ("sb3_contrib.qrdqn", "qrdqn"), ("sb3_contrib.tqc", "tqc"), ("sb3_contrib.crossq", "crossq"),
-                ("stable_baselines3.sac", "sac"), ("stable_baselines3.td3", "td3"), ("stable_baselines3.dqn", "dqn"))
+_MODULE_ALGO = (
+    ("sb3_contrib.common.recurrent", "recurrentppo"),
+    ("sb3_contrib.common.maskable", "maskableppo"),
+    ("sb3_contrib.qrdqn", "qrdqn"),
+    ("sb3_contrib.tqc", "tqc"),
+    ("sb3_contrib.crossq", "crossq"),
+    ("stable_baselines3.sac", "sac"),
+    ("stable_baselines3.td3", "td3"),
+    ("stable_baselines3.dqn", "dqn"),
+)
 _DEFAULT_SCHEDULE = {"lr_schedule": 3e-4, "learning_rate": 3e-4, "clip_range": 0.2}
 
 
@@ -184,8 +207,12 @@ def _schedule_value(key: str, entry: dict[str, Any], data: dict[str, Any]) -> fl
 
 def _is_schedule(key: str, entry: dict[str, Any]) -> bool:
     kind = str(entry.get(":type:", ""))
-    return key.endswith("_schedule") or key in ("clip_range", "clip_range_vf", "learning_rate") or \
-        "Schedule" in kind or "function" in kind
+    return (
+        key.endswith("_schedule")
+        or key in ("clip_range", "clip_range_vf", "learning_rate")
+        or "Schedule" in kind
+        or "function" in kind
+    )
 
 
 def _named_class(text: Any) -> Any:
@@ -224,8 +251,9 @@ def _policy_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
 
         return cloudpickle.loads(base64.b64decode(entry[":serialized:"]))
     except Exception as e:  # noqa: BLE001 - any unpickling failure
-        raise ConfigError(f"the checkpoint's policy_kwargs hold {k}={v}, which neither imports nor unpickles "
-                          f"here ({e})") from e
+        raise ConfigError(
+            f"the checkpoint's policy_kwargs hold {k}={v}, which neither imports nor unpickles here ({e})"
+        ) from e
 
 
 def custom_objects(data: dict[str, Any], algo_cls: type, env: Any) -> dict[str, Any]:
@@ -295,8 +323,13 @@ def space_mismatch(entry: Any, space: Any) -> str | None:
     return None
 
 
-def load_sb3(path: str | Path, algo: str | None = None, env_kwargs: dict[str, Any] | None = None,
-             device: str = "cpu", env: Any = None) -> Any:
+def load_sb3(
+    path: str | Path,
+    algo: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    device: str = "cpu",
+    env: Any = None,
+) -> Any:
     """A stable-baselines3 model from a checkpoint, without unpickling any of its parts.
 
     ``path``: the ``.zip``. ``algo``: ``"ppo"``, ``"sac"``, ``"td3"``, ``"a2c"``, ``"dqn"``,
@@ -337,4 +370,3 @@ def load_sb3(path: str | Path, algo: str | None = None, env_kwargs: dict[str, An
     finally:
         if made is not None:
             made.close()
-

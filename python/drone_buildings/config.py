@@ -29,8 +29,9 @@ def parameters(kind: Any = _P.POSITIONAL_OR_KEYWORD, skip: tuple[str, ...] = ())
     return [_P(a["name"], kind, default=a["default"], annotation=a["type"]) for a in ARGUMENTS if a["name"] not in skip]
 
 
-def signature(*leading: inspect.Parameter, kind: Any = _P.POSITIONAL_OR_KEYWORD,
-              skip: tuple[str, ...] = ()) -> inspect.Signature:
+def signature(
+    *leading: inspect.Parameter, kind: Any = _P.POSITIONAL_OR_KEYWORD, skip: tuple[str, ...] = ()
+) -> inspect.Signature:
     """``leading`` parameters, then the table's arguments."""
     return inspect.Signature([*leading, *parameters(kind, skip)])
 
@@ -75,8 +76,9 @@ def _default_text(a: dict[str, Any]) -> str:
 
 
 def _keys_text(a: dict[str, Any]) -> str:
-    return "; ".join(f"``{k['name']}``" + (f" ({k['unit']})" if k["unit"] else "") + f": {k['help']}"
-                     for k in a["keys"] or ())
+    return "; ".join(
+        f"``{k['name']}``" + (f" ({k['unit']})" if k["unit"] else "") + f": {k['help']}" for k in a["keys"] or ()
+    )
 
 
 def arguments_doc() -> str:

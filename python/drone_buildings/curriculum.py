@@ -31,12 +31,17 @@ def _check_level(level: Any) -> float | tuple[float, float] | None:
         return None
     if isinstance(level, (int, float)) and not isinstance(level, bool) and level > 0:
         return float(level)
-    if (isinstance(level, (tuple, list)) and len(level) == 2
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in level)
-            and 0 < level[0] <= level[1]):
+    if (
+        isinstance(level, (tuple, list))
+        and len(level) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in level)
+        and 0 < level[0] <= level[1]
+    ):
         return (float(level[0]), float(level[1]))
-    raise ConfigError(f"curriculum level {level!r}; allowed: a distance > 0 m, a range (low, high) with "
-                      "0 < low <= high, or None (the scenario's own target)")
+    raise ConfigError(
+        f"curriculum level {level!r}; allowed: a distance > 0 m, a range (low, high) with "
+        "0 < low <= high, or None (the scenario's own target)"
+    )
 
 
 class Curriculum:
@@ -44,8 +49,10 @@ class Curriculum:
 
     def __init__(self, levels: Sequence[Any], promote_at: float = 0.8, window: int = 200) -> None:
         if isinstance(levels, (str, bytes)) or not hasattr(levels, "__len__") or len(levels) == 0:
-            raise ConfigError(f"a curriculum needs at least one level, got {levels!r}; allowed: a list of "
-                              "distances (m), ranges (low, high) or None")
+            raise ConfigError(
+                f"a curriculum needs at least one level, got {levels!r}; allowed: a list of "
+                "distances (m), ranges (low, high) or None"
+            )
         if not (isinstance(promote_at, (int, float)) and 0 < promote_at <= 1):
             raise ConfigError(f"promote_at = {promote_at!r} must be a success rate in (0, 1]")
         if not (isinstance(window, int) and window >= 1):
@@ -118,8 +125,10 @@ def CurriculumCallback(curriculum: Curriculum, verbose: int = 0) -> Any:
                 if done and curriculum.record(bool(info.get("is_success", False))):
                     curriculum.apply(self.training_env)
                     if self.verbose:
-                        print(f"curriculum: level {curriculum.level} ({curriculum.target_distance!r}) "
-                              f"at {self.num_timesteps} steps")
+                        print(
+                            f"curriculum: level {curriculum.level} ({curriculum.target_distance!r}) "
+                            f"at {self.num_timesteps} steps"
+                        )
             self.logger.record("curriculum/level", curriculum.level)
             self.logger.record("curriculum/success_rate", curriculum.success_rate())
             return True

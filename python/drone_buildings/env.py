@@ -161,8 +161,10 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     - v0: initial version (realism options added, off by default).
     """
 
-    metadata = {"render_modes": list(config.BY_NAME["render_mode"]["choices"]),
-                "render_fps": config.DEFAULTS["control_hz"]}
+    metadata = {
+        "render_modes": list(config.BY_NAME["render_mode"]["choices"]),
+        "render_fps": config.DEFAULTS["control_hz"],
+    }
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         # the signature is the table's (__signature__ below); the core converts and checks
@@ -222,9 +224,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         """Agent step, s."""
         return self._core.dt
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[Any, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         # validates the seed and the options (start, target_distance) first: ConfigError
         if len(self._cores) > 1:
             if seed is not None:
@@ -247,9 +247,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
             self.render()
         return obs, info
 
-    def step(
-        self, action: np.ndarray
-    ) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         out = self._core.step(action)
         if self._depth:
             out = ({"state": out[0], "depth": self._core.depth()}, *out[1:])
@@ -284,9 +282,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
-            gym.logger.warn(
-                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
-            )
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
         from drone_buildings.render import Picture
 
@@ -295,9 +291,16 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         if self._renderer is None:
             self._renderer = Picture(self.render_mode, self.__dict__.get("render_view", "top"))
         state = self._core.state()
-        return self._renderer.render(self._core.scenario, state, self._trail, self._planned_path,
-                                     self.metadata["render_fps"], rays=self._rays(state),
-                                     time=self._core.steps * self._core.dt, segments=self._frustum(state))
+        return self._renderer.render(
+            self._core.scenario,
+            state,
+            self._trail,
+            self._planned_path,
+            self.metadata["render_fps"],
+            rays=self._rays(state),
+            time=self._core.steps * self._core.dt,
+            segments=self._frustum(state),
+        )
 
     def render_frame(self, view: str | None = None) -> np.ndarray:
         """The current picture in ``view`` (``"top"``, ``"chase"`` or ``"orbit"``; default: the
@@ -315,10 +318,16 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         if view not in self._pictures:
             self._pictures[view] = Picture("rgb_array", view)
         state = self._core.state()
-        frame = self._pictures[view].render(self._core.scenario, state, self._trail, self._planned_path,
-                                            self.metadata["render_fps"], rays=self._rays(state),
-                                            time=self._core.steps * self._core.dt,
-                                            segments=self._frustum(state))
+        frame = self._pictures[view].render(
+            self._core.scenario,
+            state,
+            self._trail,
+            self._planned_path,
+            self.metadata["render_fps"],
+            rays=self._rays(state),
+            time=self._core.steps * self._core.dt,
+            segments=self._frustum(state),
+        )
         assert frame is not None
         return frame
 
@@ -340,8 +349,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         last = self.__dict__.get("_last_obs")
         if last is None or ranges is None or ranges["stop"] <= ranges["start"]:
             return None
-        return ray_ends(state[:3], float(state[8]), last[ranges["start"]:ranges["stop"]],
-                        self._core.lidar_range)
+        return ray_ends(state[:3], float(state[8]), last[ranges["start"] : ranges["stop"]], self._core.lidar_range)
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -384,12 +392,16 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
         return new
 
 
-
 DroneBuildingsEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]
-    inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD))
-DroneBuildingsEnv.__doc__ = (DroneBuildingsEnv.__doc__ or "").replace(
-    "{arguments}", config.arguments_doc().replace("\n", "\n    ")).replace(
-    "{observation_table}", observation_table(CoreEnv(lidar_rays=1).observation_layout()).replace("\n", "\n    "))
+    inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)
+)
+DroneBuildingsEnv.__doc__ = (
+    (DroneBuildingsEnv.__doc__ or "")
+    .replace("{arguments}", config.arguments_doc().replace("\n", "\n    "))
+    .replace(
+        "{observation_table}", observation_table(CoreEnv(lidar_rays=1).observation_layout()).replace("\n", "\n    ")
+    )
+)
 
 
 def _cores_for(scenarios: list[Any], kwargs: dict[str, Any]) -> list[CoreEnv]:
@@ -399,7 +411,7 @@ def _cores_for(scenarios: list[Any], kwargs: dict[str, Any]) -> list[CoreEnv]:
         raise ConfigError("scenario: an empty list; allowed: a scenario or a list of 1 or more scenarios")
     is_random = [isinstance(v, str) and v == "random" for v in scenarios]
     if kwargs.get("city") is not None and not any(is_random):
-        raise ConfigError("city needs a \"random\" entry in the scenario list; allowed otherwise: None")
+        raise ConfigError('city needs a "random" entry in the scenario list; allowed otherwise: None')
     cores = []
     for item, rnd in zip(scenarios, is_random):
         kw = {**kwargs, "scenario": item}

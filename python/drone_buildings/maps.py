@@ -20,9 +20,7 @@ def _osmium() -> Any:
     try:
         import osmium
     except ImportError as e:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "reading OpenStreetMap files needs pyosmium: pip install 'drone-buildings[osm]'"
-        ) from e
+        raise ImportError("reading OpenStreetMap files needs pyosmium: pip install 'drone-buildings[osm]'") from e
     return osmium
 
 
@@ -56,9 +54,7 @@ def osm_geojson(
         props["osm_type"] = "way" if obj.from_way() else "relation"
         for outer in obj.outer_rings():
             ring = [[n.lon, n.lat] for n in outer]
-            if bbox is not None and not all(
-                bbox[0] <= x <= bbox[2] and bbox[1] <= y <= bbox[3] for x, y in ring
-            ):
+            if bbox is not None and not all(bbox[0] <= x <= bbox[2] and bbox[1] <= y <= bbox[3] for x, y in ring):
                 continue
             rings = [ring] + [[[n.lon, n.lat] for n in inner] for inner in obj.inner_rings(outer)]
             features.append(

@@ -176,7 +176,16 @@ def plot_plan(
         if h + clearance > sc.cruise_altitude:
             c = clearance
             ax.add_patch(
-                Rectangle((x0 - c, y0 - c), x1 - x0 + 2 * c, y1 - y0 + 2 * c, fill=False, ls="--", lw=0.7, ec="tab:red", zorder=2)
+                Rectangle(
+                    (x0 - c, y0 - c),
+                    x1 - x0 + 2 * c,
+                    y1 - y0 + 2 * c,
+                    fill=False,
+                    ls="--",
+                    lw=0.7,
+                    ec="tab:red",
+                    zorder=2,
+                )
             )
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, r in enumerate(results):
@@ -232,7 +241,9 @@ def _summary(name: str, suite: str, d: dict[str, np.ndarray]) -> dict[str, Any]:
         "evals_to_1pct_median": _q(d["evaluations_to_1pct"], 0.5),
         "evals_to_1pct_mean": float(np.mean(d["evaluations_to_1pct"])),
         "reach_1pct_of_optimum": float(np.mean(d["evaluations_to_1pct_of_optimum"] >= 0)),
-        "evals_to_1pct_of_optimum_median": _q(d["evaluations_to_1pct_of_optimum"][d["evaluations_to_1pct_of_optimum"] >= 0], 0.5),
+        "evals_to_1pct_of_optimum_median": _q(
+            d["evaluations_to_1pct_of_optimum"][d["evaluations_to_1pct_of_optimum"] >= 0], 0.5
+        ),
         "evaluations_median": _q(d["evaluations"], 0.5),
         "ms_median": 1e3 * _q(d["seconds"], 0.5),
     }
@@ -250,7 +261,13 @@ def mealpy_available() -> bool:
 
 
 def _mealpy_pso(
-    scs: list[Scenario], seeds: Iterable[int], iterations: int, population: int, clearance: float, repair: bool, polish: bool
+    scs: list[Scenario],
+    seeds: Iterable[int],
+    iterations: int,
+    population: int,
+    clearance: float,
+    repair: bool,
+    polish: bool,
 ) -> dict[str, np.ndarray] | None:
     """mealpy's OriginalPSO on the same cost (``PathCost``), budget (initial population +
     ``iterations - 1`` epochs) and post-processing; ``None`` when mealpy is missing."""
@@ -258,7 +275,15 @@ def _mealpy_pso(
         from mealpy import PSO, FloatVar  # type: ignore[import-not-found]
     except ImportError:
         return None
-    keys = ("gap", "raw_gap", "collision_free", "evaluations", "evaluations_to_1pct", "evaluations_to_1pct_of_optimum", "seconds")
+    keys = (
+        "gap",
+        "raw_gap",
+        "collision_free",
+        "evaluations",
+        "evaluations_to_1pct",
+        "evaluations_to_1pct_of_optimum",
+        "seconds",
+    )
     cols: dict[str, list[Any]] = {k: [] for k in keys}
     for sc in scs:
         cost = _core.PathCost(sc, clearance=clearance, repair=repair)
@@ -336,23 +361,37 @@ def bench_planners(
             raise _core.ConfigError(f"{name} must be an integer >= 0, got {v!r}")
     suites: list[tuple[str, list[Scenario], list[int]]] = []
     if seeds > 0:
-        suites += [("case1", [Scenario.builtin("case1")], list(range(seeds))), ("case2", [Scenario.builtin("case2")], list(range(seeds)))]
+        suites += [
+            ("case1", [Scenario.builtin("case1")], list(range(seeds))),
+            ("case2", [Scenario.builtin("case2")], list(range(seeds))),
+        ]
     if cities > 0:
-        suites.append((f"{cities} {'city' if cities == 1 else 'cities'}", [Scenario.random(seed=i) for i in range(cities)], [0]))
+        suites.append(
+            (f"{cities} {'city' if cities == 1 else 'cities'}", [Scenario.random(seed=i) for i in range(cities)], [0])
+        )
     use_mealpy = mealpy and mealpy_available()
 
     def mealpy_seeds_of(scs: list[Scenario], sd: list[int]) -> list[int]:
         return sd if mealpy_seeds is None or len(scs) > 1 else list(range(mealpy_seeds))
 
     if progress is not None:
-        progress.total = sum(len(scs) * (len(sd) * len(algorithms) + (len(mealpy_seeds_of(scs, sd)) if use_mealpy else 0))
-                             for _, scs, sd in suites)
+        progress.total = sum(
+            len(scs) * (len(sd) * len(algorithms) + (len(mealpy_seeds_of(scs, sd)) if use_mealpy else 0))
+            for _, scs, sd in suites
+        )
     rows: list[dict[str, Any]] = []
     for suite, scs, sd in suites:
         hybrid_ms = None
         for alg in algorithms:
             d = _core.bench_plans(
-                scs, alg, sd, iterations=iterations, population=population, clearance=clearance, repair=repair, polish=polish
+                scs,
+                alg,
+                sd,
+                iterations=iterations,
+                population=population,
+                clearance=clearance,
+                repair=repair,
+                polish=polish,
             )
             row = _summary(alg, suite, d)
             if alg == "hybrid":
@@ -397,9 +436,15 @@ def format_bench_table(rows: list[dict[str, Any]]) -> str:
 __all__ = ["ALGORITHMS", "METAHEURISTICS", "PlanResult", "bench_planners", "format_bench_table", "plan", "plot_plan"]
 
 
-def compare_planners(cases: Sequence[str] = ("case1", "case2"), algorithms: Sequence[str] = METAHEURISTICS,
-                     seeds: int = 10, iterations: int = 50, population: int = 50,
-                     clearance: float = 2.0, progress: Any = None) -> list[dict[str, Any]]:
+def compare_planners(
+    cases: Sequence[str] = ("case1", "case2"),
+    algorithms: Sequence[str] = METAHEURISTICS,
+    seeds: int = 10,
+    iterations: int = 50,
+    population: int = 50,
+    clearance: float = 2.0,
+    progress: Any = None,
+) -> list[dict[str, Any]]:
     """Each planner as the paper compares them, over ``seeds`` seeds per case: its own result
     before the polish step (the metaheuristic's best path, ``plan(..., polish=False)``: length,
     gap to the exact optimum, collision-free rate, evaluations until its best cost was within
@@ -415,8 +460,9 @@ def compare_planners(cases: Sequence[str] = ("case1", "case2"), algorithms: Sequ
             raw: dict[str, list[float]] = {k: [] for k in ("length", "gap", "free", "evals_1pct", "ms")}
             pol: dict[str, list[float]] = {k: [] for k in ("length", "gap", "free", "ms", "polish_evals")}
             for seed in range(seeds):
-                r = plan(sc, alg, seed=seed, iterations=iterations, population=population, clearance=clearance,
-                         polish=False)
+                r = plan(
+                    sc, alg, seed=seed, iterations=iterations, population=population, clearance=clearance, polish=False
+                )
                 p = plan(sc, alg, seed=seed, iterations=iterations, population=population, clearance=clearance)
                 opt = p.optimal_length if p.optimal_length else float("nan")
                 raw["length"].append(r.length)
@@ -432,9 +478,16 @@ def compare_planners(cases: Sequence[str] = ("case1", "case2"), algorithms: Sequ
                 if progress is not None:
                     progress.update()
             stat = lambda v: (float(np.mean(v)), float(np.std(v)))  # noqa: E731
-            rows.append({"case": case, "algorithm": alg, "seeds": seeds, "optimal": opt,
-                         "raw": {k: stat(v) for k, v in raw.items()},
-                         "polished": {k: stat(v) for k, v in pol.items()}})
+            rows.append(
+                {
+                    "case": case,
+                    "algorithm": alg,
+                    "seeds": seeds,
+                    "optimal": opt,
+                    "raw": {k: stat(v) for k, v in raw.items()},
+                    "polished": {k: stat(v) for k, v in pol.items()},
+                }
+            )
     return rows
 
 
@@ -442,13 +495,17 @@ def format_compare_table(rows: list[dict[str, Any]]) -> str:
     """The table of ``compare_planners`` (Markdown): per case and planner, its own result before
     the polish step, then after it, mean +- standard deviation over the seeds."""
     pm = lambda s, f: f"{s[0]:{f}} +- {s[1]:{f}}"  # noqa: E731
-    head = ("| case | planner | seeds | own length (m) | own gap (%) | own collision-free | own evals to 1% "
-            "| own time (ms) | + polish: length (m) | + polish: gap (%) | + polish: time (ms) |")
+    head = (
+        "| case | planner | seeds | own length (m) | own gap (%) | own collision-free | own evals to 1% "
+        "| own time (ms) | + polish: length (m) | + polish: gap (%) | + polish: time (ms) |"
+    )
     out = [head, "|" + "---|" * 11]
     for r in rows:
         a, b = r["raw"], r["polished"]
-        out.append(f"| {r['case']} | {r['algorithm']} | {r['seeds']} | {pm(a['length'], '.2f')} | "
-                   f"{pm((100 * a['gap'][0], 100 * a['gap'][1]), '.2f')} | {100 * a['free'][0]:.0f}% | "
-                   f"{pm(a['evals_1pct'], '.0f')} | {pm(a['ms'], '.2f')} | {pm(b['length'], '.2f')} | "
-                   f"{pm((100 * b['gap'][0], 100 * b['gap'][1]), '.3f')} | {pm(b['ms'], '.2f')} |")
+        out.append(
+            f"| {r['case']} | {r['algorithm']} | {r['seeds']} | {pm(a['length'], '.2f')} | "
+            f"{pm((100 * a['gap'][0], 100 * a['gap'][1]), '.2f')} | {100 * a['free'][0]:.0f}% | "
+            f"{pm(a['evals_1pct'], '.0f')} | {pm(a['ms'], '.2f')} | {pm(b['length'], '.2f')} | "
+            f"{pm((100 * b['gap'][0], 100 * b['gap'][1]), '.3f')} | {pm(b['ms'], '.2f')} |"
+        )
     return "\n".join(out)

@@ -124,5 +124,9 @@ def table7_row(name: str, metrics: Mapping[str, Any], cruise_altitude: float, tu
     the largest 3-D tracking error after take-off, then its RMS. ``tuning`` names how the
     gains were set (the performance index column)."""
     over = 100.0 * metrics["altitude_overshoot"] / cruise_altitude
-    return (name, tuning, f"{over:.2f} %",
-            f"{metrics['max_tracking_error'] * 100:.2f} cm max, {metrics['rms_tracking_error'] * 100:.3f} cm RMS")
+    return (
+        name,
+        tuning,
+        f"{over:.2f} %",
+        f"{metrics['max_tracking_error'] * 100:.2f} cm max, {metrics['rms_tracking_error'] * 100:.3f} cm RMS",
+    )

@@ -34,23 +34,61 @@ VIEW_SIZE = (640, 480)
 
 # A 3 x 5 bitmap font: each glyph is five rows of three bits, the top row first.
 _GLYPHS = {
-    "0": "111101101101111", "1": "010110010010111", "2": "111001111100111", "3": "111001111001111",
-    "4": "101101111001001", "5": "111100111001111", "6": "111100111101111", "7": "111001010010010",
-    "8": "111101111101111", "9": "111101111001111", ".": "000000000000010", "-": "000000111000000",
-    ":": "000010000010000", "/": "001001010100100", " ": "000000000000000", "=": "000111000111000",
-    "A": "010101111101101", "B": "110101110101110", "C": "011100100100011", "D": "110101101101110",
-    "E": "111100110100111", "F": "111100110100100", "G": "011100101101011", "H": "101101111101101",
-    "I": "111010010010111", "J": "001001001101010", "K": "101101110101101", "L": "100100100100111",
-    "M": "101111111101101", "N": "110101101101101", "O": "010101101101010", "P": "110101110100100",
-    "Q": "010101101110011", "R": "110101110101101", "S": "011100010001110", "T": "111010010010010",
-    "U": "101101101101111", "V": "101101101101010", "W": "101101111111101", "X": "101101010101101",
-    "Y": "101101010010010", "Z": "111001010100111",
+    "0": "111101101101111",
+    "1": "010110010010111",
+    "2": "111001111100111",
+    "3": "111001111001111",
+    "4": "101101111001001",
+    "5": "111100111001111",
+    "6": "111100111101111",
+    "7": "111001010010010",
+    "8": "111101111101111",
+    "9": "111101111001111",
+    ".": "000000000000010",
+    "-": "000000111000000",
+    ":": "000010000010000",
+    "/": "001001010100100",
+    " ": "000000000000000",
+    "=": "000111000111000",
+    "A": "010101111101101",
+    "B": "110101110101110",
+    "C": "011100100100011",
+    "D": "110101101101110",
+    "E": "111100110100111",
+    "F": "111100110100100",
+    "G": "011100101101011",
+    "H": "101101111101101",
+    "I": "111010010010111",
+    "J": "001001001101010",
+    "K": "101101110101101",
+    "L": "100100100100111",
+    "M": "101111111101101",
+    "N": "110101101101101",
+    "O": "010101101101010",
+    "P": "110101110100100",
+    "Q": "010101101110011",
+    "R": "110101110101101",
+    "S": "011100010001110",
+    "T": "111010010010010",
+    "U": "101101101101111",
+    "V": "101101101101010",
+    "W": "101101111111101",
+    "X": "101101010101101",
+    "Y": "101101010010010",
+    "Z": "111001010100111",
 }
 _FONT = {c: np.array([int(b) for b in bits], dtype=bool).reshape(5, 3) for c, bits in _GLYPHS.items()}
 
 
-def draw_text(img: np.ndarray, text: str, col: int, row: int, scale: int = 2,
-              color: np.ndarray = TEXT, box: np.ndarray | None = TEXT_BOX) -> None:
+def draw_text(
+    img: np.ndarray,
+    text: str,
+    col: int,
+    row: int,
+    scale: int = 2,
+    color: np.ndarray = TEXT,
+    box: np.ndarray | None = TEXT_BOX,
+) -> None:
     """Writes ``text`` (upper-cased; digits, A-Z and ``.-:/=``) into ``img`` with its top-left
     corner at pixel (``col``, ``row``), each font dot ``scale`` px, on a light box."""
     text = text.upper()
@@ -154,8 +192,9 @@ def body_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def camera_frustum(state: np.ndarray, camera: dict[str, Any], range_m: float,
-                   reach_m: float = FRUSTUM_DRAW_M) -> np.ndarray:
+def camera_frustum(
+    state: np.ndarray, camera: dict[str, Any], range_m: float, reach_m: float = FRUSTUM_DRAW_M
+) -> np.ndarray:
     """The frustum of a ``depth_camera`` (its ``width``, ``height``, ``fov_deg``, ``pitch_deg``;
     docs/sensors.md) on the drone in ``state`` (x, y, z, velocity, roll, pitch, yaw) as (8, 6)
     segments, m: the four edges from the camera to the corner rays' points at ``min(reach_m,
@@ -338,9 +377,18 @@ class View3D:
         self._fig: Any = None
         self._im: Any = None
 
-    def draw(self, view: str, state: np.ndarray, time: float = 0.0, trail: np.ndarray | None = None,
-             rays: np.ndarray | None = None, target: np.ndarray | None = None, arm: float = 0.23,
-             text: bool = True, segments: np.ndarray | None = None) -> np.ndarray:
+    def draw(
+        self,
+        view: str,
+        state: np.ndarray,
+        time: float = 0.0,
+        trail: np.ndarray | None = None,
+        rays: np.ndarray | None = None,
+        target: np.ndarray | None = None,
+        arm: float = 0.23,
+        text: bool = True,
+        segments: np.ndarray | None = None,
+    ) -> np.ndarray:
         """The frame of ``view`` for the drone's state (x, y, z, velocity, then roll, pitch,
         yaw at 6-8) at episode time ``time`` (s), with the text line unless ``text`` is false;
         ``segments`` ((K, 6), m): other lines to draw, such as a camera sensor's frustum."""
@@ -379,10 +427,19 @@ class Picture:
         self.view = view
         self._renderer: TopDownRenderer | View3D | None = None
 
-    def render(self, scenario: Scenario, state: np.ndarray, trail: list[np.ndarray] | None,
-               planned: np.ndarray | None, fps: float, *, rays: np.ndarray | None = None,
-               time: float | None = None, target: np.ndarray | None = None,
-               segments: np.ndarray | None = None) -> np.ndarray | None:
+    def render(
+        self,
+        scenario: Scenario,
+        state: np.ndarray,
+        trail: list[np.ndarray] | None,
+        planned: np.ndarray | None,
+        fps: float,
+        *,
+        rays: np.ndarray | None = None,
+        time: float | None = None,
+        target: np.ndarray | None = None,
+        segments: np.ndarray | None = None,
+    ) -> np.ndarray | None:
         """The frame (``"rgb_array"``), or ``None`` after showing it at ``fps`` (``"human"``);
         ``segments`` ((K, 6), m, such as a depth camera's frustum) are drawn in the 3-D views."""
         if self._renderer is None or self._renderer.scenario != scenario:
@@ -390,11 +447,20 @@ class Picture:
             self._renderer = TopDownRenderer(scenario) if self.view == "top" else View3D(scenario)
         tr = np.array(trail) if trail else None
         if isinstance(self._renderer, TopDownRenderer):
-            frame = self._renderer.draw(position=state[:3], yaw=float(state[8]), trail=tr, planned=planned,
-                                        rays=rays, time=time, velocity=state[3:6], target=target)
+            frame = self._renderer.draw(
+                position=state[:3],
+                yaw=float(state[8]),
+                trail=tr,
+                planned=planned,
+                rays=rays,
+                time=time,
+                velocity=state[3:6],
+                target=target,
+            )
         else:
-            frame = self._renderer.draw(self.view, state, 0.0 if time is None else time, tr, rays, target,
-                                        segments=segments)
+            frame = self._renderer.draw(
+                self.view, state, 0.0 if time is None else time, tr, rays, target, segments=segments
+            )
         if self.mode == "human":
             self._renderer.show(frame, 1.0 / fps)
             return None
@@ -448,9 +514,15 @@ class VideoWriter:
     def add(self, frame: np.ndarray) -> None:
         if self._gen is None:
             h, w = frame.shape[:2]
-            self._gen = self._ffmpeg.write_frames(self.path, (w, h), fps=self.fps, codec="libx264",
-                                                  pix_fmt_out="yuv420p", macro_block_size=2,
-                                                  ffmpeg_log_level="error")
+            self._gen = self._ffmpeg.write_frames(
+                self.path,
+                (w, h),
+                fps=self.fps,
+                codec="libx264",
+                pix_fmt_out="yuv420p",
+                macro_block_size=2,
+                ffmpeg_log_level="error",
+            )
             self._gen.send(None)
         self._gen.send(np.ascontiguousarray(frame))
         self.frames += 1

@@ -108,8 +108,14 @@ def plot_length_ratio(records: Sequence[Mapping[str, Any]], path: Path) -> None:
     fig, axes = plt.subplots(1, len(families), figsize=(max(5, 3.8 * len(families)), 4.2), squeeze=False)
     rng = np.random.default_rng(0)
     for ax, fam in zip(axes[0], families):
-        data = [[r["length_ratio"] for r in records if r["family"] == fam and r["policy"] == p
-                 and r["length_ratio"] is not None] for p in policies]
+        data = [
+            [
+                r["length_ratio"]
+                for r in records
+                if r["family"] == fam and r["policy"] == p and r["length_ratio"] is not None
+            ]
+            for p in policies
+        ]
         if not any(data):
             ax.text(0.5, 0.5, "no successful episodes", ha="center", va="center", transform=ax.transAxes)
         else:
@@ -138,8 +144,9 @@ def _trajectories(records: Sequence[Mapping[str, Any]], results: Path, scenario:
     return out
 
 
-def plot_trajectories_2d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], colors: Mapping[str, Any],
-                         title: str, path: Path) -> None:
+def plot_trajectories_2d(
+    sc: Scenario, trajs: Mapping[str, list[np.ndarray]], colors: Mapping[str, Any], title: str, path: Path
+) -> None:
     plt = _plt()
     from matplotlib.patches import Polygon, Rectangle
 
@@ -179,8 +186,9 @@ def plot_trajectories_2d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], co
     plt.close(fig)
 
 
-def plot_trajectories_3d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], colors: Mapping[str, Any],
-                         title: str, path: Path) -> None:
+def plot_trajectories_3d(
+    sc: Scenario, trajs: Mapping[str, list[np.ndarray]], colors: Mapping[str, Any], title: str, path: Path
+) -> None:
     plt = _plt()
     b = sc.bounds
     ztop = float(b[5])
@@ -196,12 +204,28 @@ def plot_trajectories_3d(sc: Scenario, trajs: Mapping[str, list[np.ndarray]], co
             from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
             v = footprints[k]
-            walls = [[(*v[i], z0), (*v[(i + 1) % len(v)], z0), (*v[(i + 1) % len(v)], z1), (*v[i], z1)] for i in range(len(v))]
+            walls = [
+                [(*v[i], z0), (*v[(i + 1) % len(v)], z0), (*v[(i + 1) % len(v)], z1), (*v[i], z1)]
+                for i in range(len(v))
+            ]
             top = [[(x, y, z1) for x, y in v]]
-            ax.add_collection3d(Poly3DCollection(walls + top, facecolor="0.7", alpha=0.35, edgecolor="0.5", linewidth=0.3))
+            ax.add_collection3d(
+                Poly3DCollection(walls + top, facecolor="0.7", alpha=0.35, edgecolor="0.5", linewidth=0.3)
+            )
         else:
-            ax.bar3d(x0, y0, z0, x1 - x0, y1 - y0, z1 - z0, color="0.7", alpha=0.35, shade=True, edgecolor="0.5",
-                     linewidth=0.3)
+            ax.bar3d(
+                x0,
+                y0,
+                z0,
+                x1 - x0,
+                y1 - y0,
+                z1 - z0,
+                color="0.7",
+                alpha=0.35,
+                shade=True,
+                edgecolor="0.5",
+                linewidth=0.3,
+            )
     for pol, ts in trajs.items():
         for i, t in enumerate(ts):
             ax.plot(t[:, 0], t[:, 1], t[:, 2], color=colors[pol], lw=1.3, label=pol if i == 0 else None)
@@ -289,7 +313,9 @@ def read_training_log(path: str | os.PathLike[str]) -> dict[str, list[float]]:
                 cols["return"].append(float(row.get("rollout/ep_rew_mean") or "nan"))
                 cols["level"].append(float(row.get("curriculum/level") or 0))
     except (OSError, KeyError, ValueError) as e:
-        raise ConfigError(f"{str(path)!r} is not a training log with rollout/success_rate and time/total_timesteps: {e}") from e
+        raise ConfigError(
+            f"{str(path)!r} is not a training log with rollout/success_rate and time/total_timesteps: {e}"
+        ) from e
     return cols
 
 
@@ -312,15 +338,21 @@ def plot_learning_curves(runs: Mapping[str, str | os.PathLike[str]], path: Path)
     plt.close(fig)
 
 
-def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "report", progress: Any = None,
-           training: Mapping[str, str | os.PathLike[str]] | None = None) -> list[Path]:
+def report(
+    results: str | os.PathLike[str],
+    out: str | os.PathLike[str] = "report",
+    progress: Any = None,
+    training: Mapping[str, str | os.PathLike[str]] | None = None,
+) -> list[Path]:
     """Writes the summary, the pictures and ``index.html`` for a results folder into ``out``;
     returns the files written. ``ConfigError`` if ``results`` holds no records or ``out`` is
     not writable. ``progress`` (a tqdm bar) counts the pictures drawn. ``training``: label ->
     training log (``progress.csv``) of the learned agents, drawn as learning curves."""
     res, dst = Path(results), Path(out)
     if not (res / RESULTS_JSONL).is_file():
-        raise ConfigError(f"{str(res)!r} is not a results folder (no {RESULTS_JSONL}); run drone-buildings evaluate first")
+        raise ConfigError(
+            f"{str(res)!r} is not a results folder (no {RESULTS_JSONL}); run drone-buildings evaluate first"
+        )
     records = read_records(res)
     if not records:
         raise ConfigError(f"{res / RESULTS_JSONL} holds no episodes")
@@ -358,8 +390,12 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
     drawn()
     if training:
         plot_learning_curves(training, dst / "learning_curves.png")
-        figures.append(("learning_curves.png", "Learning curves of the trained agents: success and return of the "
-                        "training episodes against steps"))
+        figures.append(
+            (
+                "learning_curves.png",
+                "Learning curves of the trained agents: success and return of the training episodes against steps",
+            )
+        )
     for name in mapped:
         sc = _scenario_for(name, known)
         trajs = _trajectories(records, res, name) if sc is not None else []
@@ -389,8 +425,10 @@ def report(results: str | os.PathLike[str], out: str | os.PathLike[str] = "repor
         _md_table_to_html(md),
     ]
     for f, caption in figures:
-        body.append(f"<figure><img src='{html.escape(f)}' alt='{html.escape(caption)}'>"
-                    f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        body.append(
+            f"<figure><img src='{html.escape(f)}' alt='{html.escape(caption)}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
     body.append("</body></html>")
     (dst / "index.html").write_text("\n".join(body), encoding="utf-8")
     written.append(dst / "index.html")
@@ -401,9 +439,14 @@ def add_report_arguments(p: argparse.ArgumentParser) -> None:
     """The ``drone-buildings report`` options."""
     p.add_argument("results", help="a results folder written by drone-buildings evaluate (e.g. results/)")
     p.add_argument("--out", default="report", help="where to write the report (default report/)")
-    p.add_argument("--training", action="append", default=[], metavar="LABEL=PROGRESS_CSV",
-                   help="a trained agent's training log (examples/train_sb3.py's progress.csv) to draw as "
-                        "learning curves; repeatable")
+    p.add_argument(
+        "--training",
+        action="append",
+        default=[],
+        metavar="LABEL=PROGRESS_CSV",
+        help="a trained agent's training log (examples/train_sb3.py's progress.csv) to draw as "
+        "learning curves; repeatable",
+    )
 
 
 def report_main(args: argparse.Namespace) -> int:
@@ -417,10 +460,23 @@ def report_main(args: argparse.Namespace) -> int:
             training[label] = log
         files = report(args.results, args.out, progress=bar, training=training or None)
     print(Path(args.out, SUMMARY_MD).read_text(), end="")
-    _console.wrote(args, f"{_console.plural(len(files), 'file')} to {_console.folder(args.out)} "
-                   f"(open {Path(args.out) / 'index.html'})", files)
+    _console.wrote(
+        args,
+        f"{_console.plural(len(files), 'file')} to {_console.folder(args.out)} (open {Path(args.out) / 'index.html'})",
+        files,
+    )
     return 0
 
 
-__all__ = ["add_report_arguments", "load_scenarios", "plot_learning_curves", "read_training_log", "plot_length_ratio", "plot_success", "plot_trajectories_2d",
-           "plot_trajectories_3d", "report", "report_main"]
+__all__ = [
+    "add_report_arguments",
+    "load_scenarios",
+    "plot_learning_curves",
+    "read_training_log",
+    "plot_length_ratio",
+    "plot_success",
+    "plot_trajectories_2d",
+    "plot_trajectories_3d",
+    "report",
+    "report_main",
+]

@@ -25,9 +25,7 @@ try:
     from stable_baselines3.common.vec_env import VecEnv
     from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 except ImportError as e:  # pragma: no cover - exercised without the extra
-    raise ImportError(
-        "drone_buildings.sb3 needs stable-baselines3: pip install 'drone-buildings[sb3]'"
-    ) from e
+    raise ImportError("drone_buildings.sb3 needs stable-baselines3: pip install 'drone-buildings[sb3]'") from e
 
 import inspect
 
@@ -101,14 +99,20 @@ class DroneBuildingsVecEnv(VecEnv):
             for i in ended:
                 info = infos[i]
                 info.update(
-                    is_success=bool(success[i]), collision=names[i], path_length=float(raw["path_length"][i]),
-                    energy=float(raw["energy"][i]), time=float(raw["time"][i]),
+                    is_success=bool(success[i]),
+                    collision=names[i],
+                    path_length=float(raw["path_length"][i]),
+                    energy=float(raw["energy"][i]),
+                    time=float(raw["time"][i]),
                 )
                 if "stalled" in raw:
                     info["stalled"] = bool(raw["stalled"][i])
                 info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-                info["terminal_observation"] = (final[i].copy() if final_depth is None
-                                                else {"state": final[i].copy(), "depth": final_depth[i].copy()})
+                info["terminal_observation"] = (
+                    final[i].copy()
+                    if final_depth is None
+                    else {"state": final[i].copy(), "depth": final_depth[i].copy()}
+                )
         if self._depth:
             return {"state": obs, "depth": self._core.depth_images()}, rewards.astype(np.float32), dones, infos
         return obs, rewards.astype(np.float32), dones, infos
@@ -134,7 +138,9 @@ class DroneBuildingsVecEnv(VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         raise AttributeError("the Rust batch has no settable per-env attributes")
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
         if method_name == "render" and self._picture is not None:  # SB3's render() in "human" mode
             return [self._picture.render()]
         if method_name == "set_task":  # one task for the whole batch
@@ -160,8 +166,13 @@ def make_vec_env(n_envs: int = 1, *args: Any, num_threads: int = 0, **env_kwargs
 _SELF = inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)
 _THREADS = inspect.Parameter("num_threads", inspect.Parameter.KEYWORD_ONLY, default=0, annotation="int")
 DroneBuildingsVecEnv.__init__.__signature__ = config.signature(  # type: ignore[attr-defined]
-    _SELF, inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="int"), _THREADS,
-    kind=inspect.Parameter.KEYWORD_ONLY)
+    _SELF,
+    inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="int"),
+    _THREADS,
+    kind=inspect.Parameter.KEYWORD_ONLY,
+)
 make_vec_env.__signature__ = config.signature(  # type: ignore[attr-defined]
-    inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=1, annotation="int"), _THREADS,
-    kind=inspect.Parameter.KEYWORD_ONLY)
+    inspect.Parameter("n_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=1, annotation="int"),
+    _THREADS,
+    kind=inspect.Parameter.KEYWORD_ONLY,
+)

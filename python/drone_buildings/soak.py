@@ -29,8 +29,15 @@ def rss_mib() -> float:
         return float("nan")
 
 
-def soak(steps: int = 10_000_000, num_envs: int = 256, scenario: str = "random", seed: int = 0,
-         samples: int = 10, progress: Any = None, **env_kwargs) -> dict:
+def soak(
+    steps: int = 10_000_000,
+    num_envs: int = 256,
+    scenario: str = "random",
+    seed: int = 0,
+    samples: int = 10,
+    progress: Any = None,
+    **env_kwargs,
+) -> dict:
     """Runs ``steps`` env-steps; returns the counts and the memory samples (MiB). ``progress``
     (a tqdm bar) counts the env-steps and shows the resident memory."""
     v = DroneBuildingsVectorEnv(num_envs, scenario=scenario, **env_kwargs)
@@ -44,8 +51,9 @@ def soak(steps: int = 10_000_000, num_envs: int = 256, scenario: str = "random",
         progress.total = batches * num_envs
     t0 = time.perf_counter()
     # a pool of pre-drawn actions (uniform, and around hover so that drones fly), reused
-    pool = np.concatenate([rng.uniform(-1, 1, (64, num_envs, 4)),
-                           np.clip(0.1 + 0.15 * rng.standard_normal((64, num_envs, 4)), -1, 1)]).astype(np.float32)
+    pool = np.concatenate(
+        [rng.uniform(-1, 1, (64, num_envs, 4)), np.clip(0.1 + 0.15 * rng.standard_normal((64, num_envs, 4)), -1, 1)]
+    ).astype(np.float32)
     for k in range(batches):
         obs, rew, term, trunc, _ = v.step(pool[k % len(pool)])
         episodes += int(term.sum() + trunc.sum())
@@ -61,28 +69,42 @@ def soak(steps: int = 10_000_000, num_envs: int = 256, scenario: str = "random",
         progress.update(batches * num_envs - progress.n)
     memory.append(round(rss_mib(), 1))
     seconds = time.perf_counter() - t0
-    return {"env_steps": batches * num_envs, "num_envs": num_envs, "episodes": episodes, "bad_steps": bad,
-            "seconds": seconds, "env_steps_per_s": batches * num_envs / seconds, "rss_mib": memory,
-            "rss_growth_after_warmup_mib": memory[-1] - memory[1] if len(memory) > 2 else 0.0}
+    return {
+        "env_steps": batches * num_envs,
+        "num_envs": num_envs,
+        "episodes": episodes,
+        "bad_steps": bad,
+        "seconds": seconds,
+        "env_steps_per_s": batches * num_envs / seconds,
+        "rss_mib": memory,
+        "rss_growth_after_warmup_mib": memory[-1] - memory[1] if len(memory) > 2 else 0.0,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m drone_buildings.soak",
-                                description=" ".join(__doc__.split("\n\n")[0].split()),
-                                epilog=" ".join(__doc__.split("\n\n")[1].split()).replace("``", "'"))
+    p = argparse.ArgumentParser(
+        prog="python -m drone_buildings.soak",
+        description=" ".join(__doc__.split("\n\n")[0].split()),
+        epilog=" ".join(__doc__.split("\n\n")[1].split()).replace("``", "'"),
+    )
     p.add_argument("--steps", type=int, default=10_000_000, help="env-steps in all (default 10000000)")
     p.add_argument("--envs", type=int, default=256, help="envs in the batch (default 256)")
-    p.add_argument("--scenario", default="random",
-                   help="case1, case2, random (default: a new procedural city per reset) or a .toml path")
+    p.add_argument(
+        "--scenario",
+        default="random",
+        help="case1, case2, random (default: a new procedural city per reset) or a .toml path",
+    )
     p.add_argument("--seed", type=int, default=0, help="reset seed and action seed (default 0)")
-    p.add_argument("--max-episode-s", type=float, default=20.0,
-                   help="episode time limit, s (default 20: many autoresets)")
+    p.add_argument(
+        "--max-episode-s", type=float, default=20.0, help="episode time limit, s (default 20: many autoresets)"
+    )
     add_output_arguments(p, top_level=True)
     args = p.parse_args(argv)
     if args.steps <= 0 or args.envs <= 0:
         raise SystemExit("--steps and --envs must be positive integers")
-    with progress(args, total=max(args.steps // args.envs, 1) * args.envs, desc="soak", unit="env-step",
-                  unit_scale=True) as bar:
+    with progress(
+        args, total=max(args.steps // args.envs, 1) * args.envs, desc="soak", unit="env-step", unit_scale=True
+    ) as bar:
         r = soak(args.steps, args.envs, args.scenario, args.seed, progress=bar, max_episode_s=args.max_episode_s)
     print(json.dumps(r))
     return 0 if r["bad_steps"] == 0 else 1

@@ -56,10 +56,16 @@ def run_family(model: Any, n: int, scenario: Any, env_kwargs: dict, seed: int = 
             for i in np.flatnonzero(dones):
                 if out[i] is None:
                     inf = infos[i]
-                    out[i] = dict(seed=int(seed + i), success=bool(inf["is_success"]), collision=inf["collision"],
-                                  stalled=bool(inf.get("stalled", False)),
-                                  timeout=bool(inf["TimeLimit.truncated"]), path_length=float(inf["path_length"]),
-                                  optimal=float(optimal[i]), time=float(inf["time"]))
+                    out[i] = dict(
+                        seed=int(seed + i),
+                        success=bool(inf["is_success"]),
+                        collision=inf["collision"],
+                        stalled=bool(inf.get("stalled", False)),
+                        timeout=bool(inf["TimeLimit.truncated"]),
+                        path_length=float(inf["path_length"]),
+                        optimal=float(optimal[i]),
+                        time=float(inf["time"]),
+                    )
         return out  # type: ignore[return-value]
     finally:
         venv.close()
@@ -69,16 +75,21 @@ def summary(rows: list[dict]) -> dict:
     """Success rate, crashes, stalls, time-outs; flown over optimal and time over the successes."""
     ok = [r for r in rows if r["success"]]
     ratio = [r["path_length"] / r["optimal"] for r in ok]
-    return dict(episodes=len(rows), success=len(ok) / len(rows) if rows else 0.0,
-                crashes=sum(r["collision"] is not None for r in rows), stalls=sum(r["stalled"] for r in rows),
-                timeouts=sum(r["timeout"] for r in rows),
-                flown_over_optimal=float(np.mean(ratio)) if ratio else None,
-                flown_over_optimal_max=float(np.max(ratio)) if ratio else None,
-                time_to_target=float(np.mean([r["time"] for r in ok])) if ok else None)
+    return dict(
+        episodes=len(rows),
+        success=len(ok) / len(rows) if rows else 0.0,
+        crashes=sum(r["collision"] is not None for r in rows),
+        stalls=sum(r["stalled"] for r in rows),
+        timeouts=sum(r["timeout"] for r in rows),
+        flown_over_optimal=float(np.mean(ratio)) if ratio else None,
+        flown_over_optimal_max=float(np.max(ratio)) if ratio else None,
+        time_to_target=float(np.mean([r["time"] for r in ok])) if ok else None,
+    )
 
 
-def evaluate_families(model: Any, env_kwargs: dict, cities: int, case_seeds: int, city_seed: int,
-                      case_seed: int, randomize: float = 0.05) -> dict:
+def evaluate_families(
+    model: Any, env_kwargs: dict, cities: int, case_seeds: int, city_seed: int, case_seed: int, randomize: float = 0.05
+) -> dict:
     """``random`` (cities ``city_seed ..``), ``case1`` and ``case2`` (reset seeds ``case_seed ..``
     with ``randomize``, so that each seed is another episode): each family's ``summary``."""
     kw = {k: v for k, v in env_kwargs.items() if k not in ("scenario", "target_distance", "city")}
@@ -91,8 +102,14 @@ def evaluate_families(model: Any, env_kwargs: dict, cities: int, case_seeds: int
     return res
 
 
-def evaluate_split(model: Any, env_kwargs: dict, split: str = "validation", cities: int | None = None,
-                   realism_cities: int = 100, version: str | None = None) -> dict:
+def evaluate_split(
+    model: Any,
+    env_kwargs: dict,
+    split: str = "validation",
+    cities: int | None = None,
+    realism_cities: int = 100,
+    version: str | None = None,
+) -> dict:
     """The benchmark's ``split`` (docs/benchmark.md) in batches: ``"cities"`` (its procedural
     cities, the first ``cities`` of them, default all), ``"tiles"`` (its real-map tiles and
     missions) and, with ``realism_cities``, ``"cities-realism"`` (that many of its cities under
@@ -106,15 +123,23 @@ def evaluate_split(model: Any, env_kwargs: dict, split: str = "validation", citi
     res: dict = {}
     n = len(sp.city_seeds) if cities is None else min(cities, len(sp.city_seeds))
     if n:
-        res["cities"] = summary(run_family(model, n, "random", {**kw, "city": dict(sp.city or {})},
-                                           seed=sp.city_seeds.start))
+        res["cities"] = summary(
+            run_family(model, n, "random", {**kw, "city": dict(sp.city or {})}, seed=sp.city_seeds.start)
+        )
     tiles = [benchmark.tile(r, c, p) for (r, c) in sp.tiles for p in sp.pairs]
     if tiles:
         res["tiles"] = summary(run_family(model, len(tiles), tiles, kw, seed=sp.pairs.start if sp.pairs else 0))
     m = min(realism_cities, len(sp.city_seeds))
     if m:
-        res["cities-realism"] = summary(run_family(
-            model, m, "random", {**kw, **benchmark.train_realism(), "city": dict(sp.city or {})}, seed=sp.city_seeds.start))
+        res["cities-realism"] = summary(
+            run_family(
+                model,
+                m,
+                "random",
+                {**kw, **benchmark.train_realism(), "city": dict(sp.city or {})},
+                seed=sp.city_seeds.start,
+            )
+        )
     return res
 
 
@@ -161,9 +186,18 @@ class ValidationCallback(_callback_base()):  # type: ignore[misc]
     ``split`` the benchmark's split through ``evaluate_split``) and saves
     it to ``best_path`` when its ``score`` is the best so far; ``history`` holds every evaluation."""
 
-    def __init__(self, env_kwargs: dict, best_path: str | Path, every: int = 1_000_000, cities: int = 100,
-                 case_seeds: int = 10, verbose: int = 0, split: str | None = None, version: str | None = None,
-                 realism_cities: int = 100) -> None:
+    def __init__(
+        self,
+        env_kwargs: dict,
+        best_path: str | Path,
+        every: int = 1_000_000,
+        cities: int = 100,
+        case_seeds: int = 10,
+        verbose: int = 0,
+        split: str | None = None,
+        version: str | None = None,
+        realism_cities: int = 100,
+    ) -> None:
         super().__init__(verbose)
         self.env_kwargs = dict(env_kwargs)
         self.best_path = Path(best_path)
@@ -178,14 +212,25 @@ class ValidationCallback(_callback_base()):  # type: ignore[misc]
     def evaluate(self) -> dict:
         t0 = time.perf_counter()
         if self.split is not None:
-            fam = evaluate_split(self.model, self.env_kwargs, self.split, cities=self.cities,
-                                 realism_cities=self.realism_cities, version=self.version)
+            fam = evaluate_split(
+                self.model,
+                self.env_kwargs,
+                self.split,
+                cities=self.cities,
+                realism_cities=self.realism_cities,
+                version=self.version,
+            )
         else:
-            fam = evaluate_families(self.model, self.env_kwargs, self.cities, self.case_seeds,
-                                    VALIDATION_CITY_SEED, VALIDATION_CASE_SEED)
+            fam = evaluate_families(
+                self.model, self.env_kwargs, self.cities, self.case_seeds, VALIDATION_CITY_SEED, VALIDATION_CASE_SEED
+            )
         sc = score(fam)
-        row = dict(steps=int(self.num_timesteps), score=sc, wall_s=round(time.perf_counter() - t0, 2),
-                   **{f"{k}_success": v["success"] for k, v in fam.items()})
+        row = dict(
+            steps=int(self.num_timesteps),
+            score=sc,
+            wall_s=round(time.perf_counter() - t0, 2),
+            **{f"{k}_success": v["success"] for k, v in fam.items()},
+        )
         self.history.append(row)
         for k, v in fam.items():
             self.logger.record(f"validation/{k}_success", v["success"])
@@ -195,8 +240,10 @@ class ValidationCallback(_callback_base()):  # type: ignore[misc]
             self.model.save(self.best_path)
         if self.verbose:
             rates = ", ".join(f"{k} {v['success']:.0%}" for k, v in fam.items())
-            print(f"validation at {self.num_timesteps} steps: {rates} (score {sc:.3f}, best at {self.best_steps})",
-                  flush=True)
+            print(
+                f"validation at {self.num_timesteps} steps: {rates} (score {sc:.3f}, best at {self.best_steps})",
+                flush=True,
+            )
         return row
 
     def _on_step(self) -> bool:

@@ -36,7 +36,9 @@ def make_core(num_envs: int, autoreset: str = "next_step", num_threads: int = 0,
     if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
         raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
     if "autoreset" in env_kwargs:
-        raise ConfigError(f"autoreset is fixed by the wrapper ({autoreset!r}); got autoreset={env_kwargs['autoreset']!r}")
+        raise ConfigError(
+            f"autoreset is fixed by the wrapper ({autoreset!r}); got autoreset={env_kwargs['autoreset']!r}"
+        )
     return CoreVecEnv(int(num_envs), autoreset=autoreset, num_threads=num_threads, **env_kwargs)
 
 
@@ -75,8 +77,15 @@ class Env0Picture:
             self._renderer = Picture(self._mode, self._view)
         state = self._core.state(0)
         rays = ray_ends(state[:3], float(state[8]), self._ranges_obs, self._core.lidar_range)
-        return self._renderer.render(self._core.scenario(0), state, self._trail, None,
-                                     self._core.control_hz, rays=rays, time=self._steps * (1.0 / self._core.control_hz))
+        return self._renderer.render(
+            self._core.scenario(0),
+            state,
+            self._trail,
+            None,
+            self._core.control_hz,
+            rays=rays,
+            time=self._steps * (1.0 / self._core.control_hz),
+        )
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -99,14 +108,18 @@ class DroneBuildingsVectorEnv(VectorEnv):
     ``DroneBuildings-v0``. ``infos`` holds, per env, ``distance``, ``is_success``, ``collision``,
     ``path_length``, ``energy`` and ``time``, each with its ``_key`` mask."""
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP,
-                "render_modes": list(config.BY_NAME["render_mode"]["choices"])}
+    metadata = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": list(config.BY_NAME["render_mode"]["choices"]),
+    }
 
     def __init__(self, num_envs: int, *args: Any, num_threads: int = 0, **env_kwargs: Any):
         self._core = make_core(num_envs, "next_step", num_threads, **config.bind(args, env_kwargs))
         self.num_envs = self._core.num_envs
         low, high = self._core.observation_bounds()
-        self.single_observation_space = observation_space(spaces.Box(low, high, dtype=np.float32), self._core.depth_shape)
+        self.single_observation_space = observation_space(
+            spaces.Box(low, high, dtype=np.float32), self._core.depth_shape
+        )
         self._depth = self._core.depth_shape is not None
         self.single_action_space = spaces.Box(-1.0, 1.0, (self._core.action_len,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -188,4 +201,5 @@ DroneBuildingsVectorEnv.__init__.__signature__ = config.signature(  # type: igno
     inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
     inspect.Parameter("num_envs", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="int"),
     inspect.Parameter("num_threads", inspect.Parameter.KEYWORD_ONLY, default=0, annotation="int"),
-    kind=inspect.Parameter.KEYWORD_ONLY)
+    kind=inspect.Parameter.KEYWORD_ONLY,
+)

@@ -50,12 +50,19 @@ REALISM = dict(
     drag={"linear": 0.3, "angular": 0.01},
     randomize=0.1,
     motor_tau=0.05,
-    obs_noise={"position": 0.05, "velocity": 0.05, "attitude": 0.01, "rates": 0.02, "lidar": 0.02,
-               "lidar_dropout": 0.1},
+    obs_noise={
+        "position": 0.05,
+        "velocity": 0.05,
+        "attitude": 0.01,
+        "rates": 0.02,
+        "lidar": 0.02,
+        "lidar_dropout": 0.1,
+    },
 )
 
 
 # --- canonical bytes ---------------------------------------------------------------------
+
 
 def _feed(h: Any, v: Any) -> None:
     """Feeds ``v`` into hash ``h`` as unambiguous, type-tagged bytes."""
@@ -140,18 +147,33 @@ class Case:
 
 # --- env episodes ------------------------------------------------------------------------
 
+
 def _u(rng: np.random.Generator, n: int = 4) -> np.ndarray:
     """``n`` uniform draws in [-1, 1)."""
     return rng.random(n) * 2.0 - 1.0
 
 
 def _spaces(c: Case, env: Any) -> None:
-    c.add("spaces", [env.observation_space.low, env.observation_space.high, env.observation_space.shape,
-                     env.action_space.low, env.action_space.high])
+    c.add(
+        "spaces",
+        [
+            env.observation_space.low,
+            env.observation_space.high,
+            env.observation_space.shape,
+            env.action_space.low,
+            env.action_space.high,
+        ],
+    )
 
 
-def _run_env(c: Case, env: gym.Env, steps: int, act: Callable[[np.ndarray, np.random.Generator], np.ndarray],
-             rng_seed: int, reset_seed: int) -> None:
+def _run_env(
+    c: Case,
+    env: gym.Env,
+    steps: int,
+    act: Callable[[np.ndarray, np.random.Generator], np.ndarray],
+    rng_seed: int,
+    reset_seed: int,
+) -> None:
     """``steps`` steps of ``env`` with ``act(obs, rng)``; on an episode's end, a reset with the
     next seed (``reset_seed``, ``reset_seed + 1``, ...)."""
     _spaces(c, env)
@@ -201,8 +223,7 @@ def _toward_target(obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Velocity action: straight at the target (so the drone meets buildings), plus noise."""
     d = obs[3:6].astype(np.float64)
     u = _u(rng)
-    return np.clip([d[0] / 20.0 + 0.3 * u[0], d[1] / 20.0 + 0.3 * u[1], d[2] / 2.0 + 0.2 * u[2], 0.3 * u[3]],
-                   -1.0, 1.0)
+    return np.clip([d[0] / 20.0 + 0.3 * u[0], d[1] / 20.0 + 0.3 * u[1], d[2] / 2.0 + 0.2 * u[2], 0.3 * u[3]], -1.0, 1.0)
 
 
 def _hover_noise_twr25(obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -256,8 +277,18 @@ def case_env_options() -> Case:
     """Non-default lidar_range, success_radius, effort_weight, twr, rewards and a short
     max_episode_s (every episode ends truncated)."""
     c = Case()
-    env = gym.make(ENV_ID, scenario="case1", lidar_rays=12, lidar_range=12.0, success_radius=3.0,
-                   effort_weight=0.05, max_episode_s=4.0, twr=2.5, success_reward=50.0, crash_penalty=20.0)
+    env = gym.make(
+        ENV_ID,
+        scenario="case1",
+        lidar_rays=12,
+        lidar_range=12.0,
+        success_radius=3.0,
+        effort_weight=0.05,
+        max_episode_s=4.0,
+        twr=2.5,
+        success_reward=50.0,
+        crash_penalty=20.0,
+    )
     _run_env(c, env, 2000, _hover_noise_twr25, rng_seed=7, reset_seed=700)
     c.add("core", [env.unwrapped.core.max_steps, env.unwrapped.core.tf_max, env.unwrapped.core.tf_hover])
     return c
@@ -265,8 +296,15 @@ def case_env_options() -> Case:
 
 # --- batched envs ------------------------------------------------------------------------
 
-def _run_vector(c: Case, venv: Any, steps: int, act: Callable[[np.ndarray, np.random.Generator], np.ndarray],
-                rng_seed: int, reset_seed: int) -> None:
+
+def _run_vector(
+    c: Case,
+    venv: Any,
+    steps: int,
+    act: Callable[[np.ndarray, np.random.Generator], np.ndarray],
+    rng_seed: int,
+    reset_seed: int,
+) -> None:
     _spaces(c, venv)
     rng = np.random.default_rng(rng_seed)
     obs, infos = venv.reset(seed=reset_seed)
@@ -290,16 +328,25 @@ def _run_vector(c: Case, venv: Any, steps: int, act: Callable[[np.ndarray, np.ra
 
 def case_make_vec_case1_rotor() -> Case:
     c = Case()
-    venv = gym.make_vec(ENV_ID, num_envs=8, vectorization_mode="vector_entry_point", scenario="case1",
-                        max_episode_s=1.0)
+    venv = gym.make_vec(
+        ENV_ID, num_envs=8, vectorization_mode="vector_entry_point", scenario="case1", max_episode_s=1.0
+    )
     _run_vector(c, venv, 300, _rotor_noise, rng_seed=8, reset_seed=800)
     return c
 
 
 def case_make_vec_random_realism() -> Case:
     c = Case()
-    venv = gym.make_vec(ENV_ID, num_envs=8, vectorization_mode="vector_entry_point", scenario="random",
-                        action_type="velocity", control_hz=10, lidar_rays=8, **REALISM)
+    venv = gym.make_vec(
+        ENV_ID,
+        num_envs=8,
+        vectorization_mode="vector_entry_point",
+        scenario="random",
+        action_type="velocity",
+        control_hz=10,
+        lidar_rays=8,
+        **REALISM,
+    )
     _run_vector(c, venv, 300, _toward_target, rng_seed=9, reset_seed=900)
     for i in range(venv.num_envs):
         c.add("scenarios", venv.core.scenario(i).to_toml())
@@ -357,16 +404,27 @@ def case_snapshot_pickle() -> Case:
         obs = out[0]
         c.add("original", list(out))
         c.add("copy", list(out_copy))
-        same &= bool(np.array_equal(out[0], out_copy[0]) and out[1:4] == out_copy[1:4] and out[4].keys() == out_copy[4].keys()
-                     and all(np.array_equal(out[4][k], out_copy[4][k]) for k in out[4]))
+        same &= bool(
+            np.array_equal(out[0], out_copy[0])
+            and out[1:4] == out_copy[1:4]
+            and out[4].keys() == out_copy[4].keys()
+            and all(np.array_equal(out[4][k], out_copy[4][k]) for k in out[4])
+        )
         if out[2] or out[3]:
             break
     c.scalar("copy_matches_original", same)
 
     # The batch's snapshot holds its thread count, whose default (0) is one per core: fixed
     # here, or the bytes would depend on the machine.
-    venv = gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="vector_entry_point", scenario="case2",
-                        max_episode_s=2.0, num_threads=2, **REALISM)
+    venv = gym.make_vec(
+        ENV_ID,
+        num_envs=4,
+        vectorization_mode="vector_entry_point",
+        scenario="case2",
+        max_episode_s=2.0,
+        num_threads=2,
+        **REALISM,
+    )
     venv.reset(seed=1200)
     for _ in range(120):
         venv.step(np.stack([_rotor_noise(None, rng) for _ in range(4)]).astype(np.float32))
@@ -380,6 +438,7 @@ def case_snapshot_pickle() -> Case:
 
 
 # --- planners ----------------------------------------------------------------------------
+
 
 def _plan_case(scenario: Scenario | str, algorithm: str) -> Case:
     c = Case()
@@ -395,14 +454,18 @@ def _plan_case(scenario: Scenario | str, algorithm: str) -> Case:
 
 def _plan_cases() -> dict[str, Callable[[], Case]]:
     out: dict[str, Callable[[], Case]] = {}
-    for label, make in (("case1", lambda: "case1"), ("case2", lambda: "case2"),
-                        ("random11", lambda: Scenario.random(seed=11))):
+    for label, make in (
+        ("case1", lambda: "case1"),
+        ("case2", lambda: "case2"),
+        ("random11", lambda: Scenario.random(seed=11)),
+    ):
         for alg in ALGORITHMS:
-            out[f"plan_{alg}_{label}"] = (lambda make=make, alg=alg: _plan_case(make(), alg))
+            out[f"plan_{alg}_{label}"] = lambda make=make, alg=alg: _plan_case(make(), alg)
     return out
 
 
 # --- the baseline policy through the env -------------------------------------------------
+
 
 def _fly(c: Case, scenario: str, seed: int, **policy_kwargs: Any) -> None:
     env = gym.make(ENV_ID, scenario=scenario, **PlannerPidPolicy.env_kwargs)
@@ -468,6 +531,7 @@ def case_policy_online_case1_speed3() -> Case:
 
 
 # --- offline flight, tuning, trajectories, scenarios ------------------------------------
+
 
 def case_trajectory_case2() -> Case:
     c = Case()

@@ -18,20 +18,45 @@ TABLE_MD = "benchmark.md"
 
 def add_benchmark_arguments(p: argparse.ArgumentParser) -> None:
     """The ``drone-buildings benchmark`` options."""
-    p.add_argument("--policy", action="append", default=None, metavar="SPEC",
-                   help="what `drone-buildings evaluate --policy` takes: random, hover, planner-pid:<algorithm>[:speed=5], "
-                   "planner-pid-sensed:<algorithm>, sb3:<algo>:<model.zip>; repeat for more")
-    p.add_argument("--splits", default=None, metavar="NAMES",
-                   help="comma-separated split names (default: every test split; --list shows them)")
-    p.add_argument("--benchmark-version", default=VERSION, choices=None, metavar="V",
-                   help=f"the benchmark version ({', '.join(VERSIONS)}; default {VERSION})")
-    p.add_argument("--out", default="benchmark", help="results folder (default benchmark/); reruns skip finished episodes")
+    p.add_argument(
+        "--policy",
+        action="append",
+        default=None,
+        metavar="SPEC",
+        help="what `drone-buildings evaluate --policy` takes: random, hover, planner-pid:<algorithm>[:speed=5], "
+        "planner-pid-sensed:<algorithm>, sb3:<algo>:<model.zip>; repeat for more",
+    )
+    p.add_argument(
+        "--splits",
+        default=None,
+        metavar="NAMES",
+        help="comma-separated split names (default: every test split; --list shows them)",
+    )
+    p.add_argument(
+        "--benchmark-version",
+        default=VERSION,
+        choices=None,
+        metavar="V",
+        help=f"the benchmark version ({', '.join(VERSIONS)}; default {VERSION})",
+    )
+    p.add_argument(
+        "--out", default="benchmark", help="results folder (default benchmark/); reruns skip finished episodes"
+    )
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    p.add_argument("--limit", type=int, default=None, metavar="N",
-                   help="at most N cities, tiles and cases of each split (a smoke run, not the benchmark's figure)")
+    p.add_argument(
+        "--limit",
+        type=int,
+        default=None,
+        metavar="N",
+        help="at most N cities, tiles and cases of each split (a smoke run, not the benchmark's figure)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars (--quiet also turns them off)")
-    p.add_argument("--backend", choices=BACKENDS, default="local",
-                   help="local: worker processes on this machine (default); ray: one Ray task per episode (docs/ray.md)")
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help="local: worker processes on this machine (default); ray: one Ray task per episode (docs/ray.md)",
+    )
     p.add_argument("--address", default=None, metavar="ADDR", help="with --backend ray: the cluster to join")
     p.add_argument("--list", action="store_true", help="print the splits (JSON lines) and exit")
     p.add_argument("--json", action="store_true", help="print the table's rows as JSON instead of markdown")
@@ -50,12 +75,22 @@ def benchmark_main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     out = Path(args.out)
     try:
-        results = run(args.policy, args.splits, version=args.benchmark_version, out=out, workers=args.workers,
-                      backend=args.backend, address=args.address, limit=args.limit,
-                      progress=not args.no_progress and verbosity(args) >= 0)
+        results = run(
+            args.policy,
+            args.splits,
+            version=args.benchmark_version,
+            out=out,
+            workers=args.workers,
+            backend=args.backend,
+            address=args.address,
+            limit=args.limit,
+            progress=not args.no_progress and verbosity(args) >= 0,
+        )
     except KeyboardInterrupt:
-        print(f"\ninterrupted: the finished episodes are kept under {out}; run the same command again to continue",
-              file=sys.stderr)
+        print(
+            f"\ninterrupted: the finished episodes are kept under {out}; run the same command again to continue",
+            file=sys.stderr,
+        )
         return 130
     rows = table(results)
     md = table_markdown(rows)
@@ -66,6 +101,10 @@ def benchmark_main(args: argparse.Namespace) -> int:
     path = out / args.benchmark_version / TABLE_MD
     path.write_text(md, encoding="utf-8")
     n = sum(len(v) for v in results.values())
-    wrote(args, f"{plural(n, 'record')} under {out / args.benchmark_version} and the table to {path} "
-          f"in {time.perf_counter() - t0:.1f} s", [path])
+    wrote(
+        args,
+        f"{plural(n, 'record')} under {out / args.benchmark_version} and the table to {path} "
+        f"in {time.perf_counter() - t0:.1f} s",
+        [path],
+    )
     return 0

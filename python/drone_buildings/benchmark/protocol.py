@@ -46,24 +46,41 @@ TEST_TILE_PAIRS = range(0, 10)
 
 #: The full sensor noise of docs/robustness.md, with the lidar's noise and dropout.
 FULL_NOISE: Mapping[str, float] = MappingProxyType(
-    {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05, "lidar": 0.03, "lidar_dropout": 0.05})
+    {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05, "lidar": 0.03, "lidar_dropout": 0.05}
+)
 #: ``test-realism``: a 3 m/s wind from a direction drawn per episode with 1.5 m/s gusts, the full
 #: sensor noise, a 50 ms rotor lag and a 10% spread of every drone parameter.
-REALISM: Mapping[str, Any] = MappingProxyType({
-    "wind": {"speed": 3.0, "gust": 1.5}, "obs_noise": dict(FULL_NOISE), "motor_tau": 0.05, "randomize": 0.1})
+REALISM: Mapping[str, Any] = MappingProxyType(
+    {"wind": {"speed": 3.0, "gust": 1.5}, "obs_noise": dict(FULL_NOISE), "motor_tau": 0.05, "randomize": 0.1}
+)
 #: The realism ``train`` draws per episode (each value uniformly in its range): what the recipe
 #: trains under, covering ``REALISM``.
-TRAIN_REALISM: Mapping[str, Any] = MappingProxyType({
-    "wind": {"speed": (0.0, 4.0), "gust": (0.0, 2.0)},
-    "obs_noise": {k: (0.0, 1.2 * v) for k, v in FULL_NOISE.items()},
-    "motor_tau": (0.0, 0.06), "randomize": 0.1})
+TRAIN_REALISM: Mapping[str, Any] = MappingProxyType(
+    {
+        "wind": {"speed": (0.0, 4.0), "gust": (0.0, 2.0)},
+        "obs_noise": {k: (0.0, 1.2 * v) for k, v in FULL_NOISE.items()},
+        "motor_tau": (0.0, 0.06),
+        "randomize": 0.1,
+    }
+)
 #: The task's rules in every split, over a policy's own env arguments: a ground start, the
 #: scenario's target, a 1 m success radius, the env's time limit, no stall limit (a trained
 #: agent's sidecar may stop its training episodes on a stall; the benchmark does not) and no
 #: realism unless the split sets it.
 RULES: Mapping[str, Any] = MappingProxyType(
-    {"start": "ground", "target_distance": None, "success_radius": 1.0, "stall_s": None, "max_episode_s": None,
-     "wind": None, "drag": None, "randomize": None, "motor_tau": None, "obs_noise": None})
+    {
+        "start": "ground",
+        "target_distance": None,
+        "success_radius": 1.0,
+        "stall_s": None,
+        "max_episode_s": None,
+        "wind": None,
+        "drag": None,
+        "randomize": None,
+        "motor_tau": None,
+        "obs_noise": None,
+    }
+)
 #: The env arguments that are the world and the task, not the agent: a split sets them, a
 #: policy's own env arguments (its sidecar) may not.
 WORLD_ARGUMENTS = tuple(RULES) + ("scenario", "city")
@@ -94,7 +111,8 @@ class Split:
         if self.role == "train":
             raise ConfigError(
                 "the train split is drawn per episode, not listed; train on it with "
-                "drone_buildings.benchmark.train_env_kwargs() (examples/train_sb3.py does)")
+                "drone_buildings.benchmark.train_env_kwargs() (examples/train_sb3.py does)"
+            )
         out: list[ScenarioItem] = []
         cap = (lambda seq: seq) if limit is None else (lambda seq: list(seq)[:limit])
         for k in cap(self.city_seeds):
@@ -102,7 +120,7 @@ class Split:
             if self.turns:
                 s = s.turned(self.turns[k % len(self.turns)])
             out.append(ScenarioItem(s.name, self.name, s, 1, seed=k))
-        for (r, c) in cap(self.tiles):
+        for r, c in cap(self.tiles):
             for p in self.pairs:
                 s = _tiles.tile(r, c, p)
                 out.append(ScenarioItem(s.name, self.name, s, 1, seed=p))
@@ -114,10 +132,19 @@ class Split:
 
     def describe(self) -> dict[str, Any]:
         """What the split holds, as plain data (``drone-buildings benchmark --list``)."""
-        return dict(name=self.name, role=self.role, differs=self.differs, city=dict(self.city or {}) or None,
-                    city_seeds=_span(self.city_seeds), turns=list(self.turns), tiles=[list(t) for t in self.tiles],
-                    pairs=_span(self.pairs), cases=list(self.cases), case_seeds=_span(self.case_seeds),
-                    env_kwargs=_plain(self.env_kwargs))
+        return dict(
+            name=self.name,
+            role=self.role,
+            differs=self.differs,
+            city=dict(self.city or {}) or None,
+            city_seeds=_span(self.city_seeds),
+            turns=list(self.turns),
+            tiles=[list(t) for t in self.tiles],
+            pairs=_span(self.pairs),
+            cases=list(self.cases),
+            case_seeds=_span(self.case_seeds),
+            env_kwargs=_plain(self.env_kwargs),
+        )
 
 
 def train_realism() -> dict[str, Any]:
@@ -149,26 +176,77 @@ def _v1() -> dict[str, Split]:
     train_tiles, val_tiles, test_tiles = _tile_sets()
     rules = dict(RULES)
     splits = [
-        Split("train", "train", "procedural cities turned any way with half their buildings polygons, Helsinki's "
-              "training tiles, the realism drawn per episode", city=TRAIN_CITY, city_seeds=TRAIN_CITY_SEEDS,
-              tiles=train_tiles, pairs=TRAIN_TILE_PAIRS, env_kwargs={**rules, **_plain(TRAIN_REALISM)}),
-        Split("validation", "validation", "unseen cities of the training generator and Helsinki's validation "
-              "tiles, for choosing a checkpoint", city=TRAIN_CITY, city_seeds=VALIDATION_CITY_SEEDS,
-              tiles=val_tiles, pairs=VALIDATION_TILE_PAIRS, env_kwargs=rules),
-        Split("test-seeds", "test", "unseen seeds of the training generator", city=TRAIN_CITY,
-              city_seeds=TEST_CITY_SEEDS, env_kwargs=rules),
-        Split("test-turned", "test", "the test-seeds cities turned by 90, 180 and 270 degrees", city=TRAIN_CITY,
-              city_seeds=TEST_CITY_SEEDS, turns=(90, 180, 270), env_kwargs=rules),
-        Split("test-polygons", "test", "every building a polygon footprint (training: half)", city=POLYGON_CITY,
-              city_seeds=TEST_CITY_SEEDS, env_kwargs=rules),
-        Split("test-tiles", "test", "a real town's tiles never trained on (Helsinki's eastern tiles)",
-              tiles=test_tiles, pairs=TEST_TILE_PAIRS, env_kwargs=rules),
-        Split("test-cases", "test", "the paper city, never trained on, in both directions (start and target "
-              "swapped)", cases=("case1", "case2"), case_seeds=range(0, 10),
-              env_kwargs={**rules, "randomize": CASE_SPREAD}),
-        Split("test-realism", "test", "the test-seeds cities in a 3 m/s wind with 1.5 m/s gusts, the full sensor "
-              "noise, a 50 ms rotor lag and a 10% parameter spread", city=TRAIN_CITY, city_seeds=TEST_CITY_SEEDS,
-              env_kwargs={**rules, **_plain(REALISM)}),
+        Split(
+            "train",
+            "train",
+            "procedural cities turned any way with half their buildings polygons, Helsinki's "
+            "training tiles, the realism drawn per episode",
+            city=TRAIN_CITY,
+            city_seeds=TRAIN_CITY_SEEDS,
+            tiles=train_tiles,
+            pairs=TRAIN_TILE_PAIRS,
+            env_kwargs={**rules, **_plain(TRAIN_REALISM)},
+        ),
+        Split(
+            "validation",
+            "validation",
+            "unseen cities of the training generator and Helsinki's validation tiles, for choosing a checkpoint",
+            city=TRAIN_CITY,
+            city_seeds=VALIDATION_CITY_SEEDS,
+            tiles=val_tiles,
+            pairs=VALIDATION_TILE_PAIRS,
+            env_kwargs=rules,
+        ),
+        Split(
+            "test-seeds",
+            "test",
+            "unseen seeds of the training generator",
+            city=TRAIN_CITY,
+            city_seeds=TEST_CITY_SEEDS,
+            env_kwargs=rules,
+        ),
+        Split(
+            "test-turned",
+            "test",
+            "the test-seeds cities turned by 90, 180 and 270 degrees",
+            city=TRAIN_CITY,
+            city_seeds=TEST_CITY_SEEDS,
+            turns=(90, 180, 270),
+            env_kwargs=rules,
+        ),
+        Split(
+            "test-polygons",
+            "test",
+            "every building a polygon footprint (training: half)",
+            city=POLYGON_CITY,
+            city_seeds=TEST_CITY_SEEDS,
+            env_kwargs=rules,
+        ),
+        Split(
+            "test-tiles",
+            "test",
+            "a real town's tiles never trained on (Helsinki's eastern tiles)",
+            tiles=test_tiles,
+            pairs=TEST_TILE_PAIRS,
+            env_kwargs=rules,
+        ),
+        Split(
+            "test-cases",
+            "test",
+            "the paper city, never trained on, in both directions (start and target swapped)",
+            cases=("case1", "case2"),
+            case_seeds=range(0, 10),
+            env_kwargs={**rules, "randomize": CASE_SPREAD},
+        ),
+        Split(
+            "test-realism",
+            "test",
+            "the test-seeds cities in a 3 m/s wind with 1.5 m/s gusts, the full sensor "
+            "noise, a 50 ms rotor lag and a 10% parameter spread",
+            city=TRAIN_CITY,
+            city_seeds=TEST_CITY_SEEDS,
+            env_kwargs={**rules, **_plain(REALISM)},
+        ),
     ]
     return {s.name: s for s in splits}
 

@@ -39,8 +39,10 @@ def _chosen(names: str | Sequence[str] | None, version: str) -> list[str]:
     for n in names:
         s = get_split(n, version)
         if s.role == "train":
-            raise ConfigError(f"the train split is not flown by the benchmark; allowed: "
-                              f"{', '.join(x for x in all_splits(version) if x != 'train')}")
+            raise ConfigError(
+                f"the train split is not flown by the benchmark; allowed: "
+                f"{', '.join(x for x in all_splits(version) if x != 'train')}"
+            )
         if n not in out:
             out.append(n)
     return out
@@ -84,8 +86,16 @@ def run(
     objs = [p.obj if p.obj is not None else p.spec for p in specs]
     named = {p.name: o for p, o in zip(specs, objs)}
     for n, s in chosen.items():
-        results[n] = evaluate(named, items[n], out=root / n, workers=workers, rules=dict(s.env_kwargs),
-                              progress=progress, backend=backend, address=address)
+        results[n] = evaluate(
+            named,
+            items[n],
+            out=root / n,
+            workers=workers,
+            rules=dict(s.env_kwargs),
+            progress=progress,
+            backend=backend,
+            address=address,
+        )
         results[n] = [r for r in results[n] if r["policy"] in named]
     return results
 
@@ -121,11 +131,22 @@ def table(results: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, 
                 if c:
                     kind = "building" if str(c).startswith("building") else str(c)
                     contacts[kind] = contacts.get(kind, 0) + 1
-            rows.append(dict(split=split, policy=policy, episodes=n, successes=k, success=k / n if n else math.nan,
-                             success_lo=lo, success_hi=hi, spl=spl(rs), contacts=contacts,
-                             timeouts=sum(bool(r["truncated"]) and not r["success"] for r in rs),
-                             time_to_target_s=mean_ci(r["time_to_target_s"] for r in rs),
-                             flown_over_optimal=mean_ci(r["length_ratio"] for r in rs)))
+            rows.append(
+                dict(
+                    split=split,
+                    policy=policy,
+                    episodes=n,
+                    successes=k,
+                    success=k / n if n else math.nan,
+                    success_lo=lo,
+                    success_hi=hi,
+                    spl=spl(rs),
+                    contacts=contacts,
+                    timeouts=sum(bool(r["truncated"]) and not r["success"] for r in rs),
+                    time_to_target_s=mean_ci(r["time_to_target_s"] for r in rs),
+                    flown_over_optimal=mean_ci(r["length_ratio"] for r in rs),
+                )
+            )
     return rows
 
 
@@ -138,16 +159,37 @@ def _ci(m: tuple[float, float, int], fmt: str) -> str:
 
 def table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """The per-split table (markdown)."""
-    head = ["split", "policy", "episodes", "success (95% CI)", "SPL", "contacts", "time-outs",
-            "time to target (s)", "flown / optimum"]
+    head = [
+        "split",
+        "policy",
+        "episodes",
+        "success (95% CI)",
+        "SPL",
+        "contacts",
+        "time-outs",
+        "time to target (s)",
+        "flown / optimum",
+    ]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for r in rows:
         contacts = ", ".join(f"{k} {v}" for k, v in sorted(r["contacts"].items())) or "0"
-        lines.append("| " + " | ".join([
-            r["split"], f"`{r['policy']}`", str(r["episodes"]),
-            f"{100 * r['success']:.0f}% ({100 * r['success_lo']:.0f}-{100 * r['success_hi']:.0f}%)",
-            f"{r['spl']:.3f}", contacts, str(r["timeouts"]), _ci(r["time_to_target_s"], "{:.1f}"),
-            _ci(r["flown_over_optimal"], "{:.3f}")]) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    r["split"],
+                    f"`{r['policy']}`",
+                    str(r["episodes"]),
+                    f"{100 * r['success']:.0f}% ({100 * r['success_lo']:.0f}-{100 * r['success_hi']:.0f}%)",
+                    f"{r['spl']:.3f}",
+                    contacts,
+                    str(r["timeouts"]),
+                    _ci(r["time_to_target_s"], "{:.1f}"),
+                    _ci(r["flown_over_optimal"], "{:.3f}"),
+                ]
+            )
+            + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -181,8 +223,9 @@ def comparison_markdown(rows: Sequence[Mapping[str, Any]], agent: str, baselines
     return "\n".join(lines) + "\n"
 
 
-def read_results(out: str | os.PathLike[str], version: str = VERSION,
-                 splits: str | Sequence[str] | None = None) -> dict[str, list[dict[str, Any]]]:
+def read_results(
+    out: str | os.PathLike[str], version: str = VERSION, splits: str | Sequence[str] | None = None
+) -> dict[str, list[dict[str, Any]]]:
     """The records a run left in ``out/<version>/<split>/`` (the splits present)."""
     from drone_buildings.evaluate.records import read_records
 

@@ -61,8 +61,12 @@ def grid(name: str = "helsinki") -> dict[str, Any]:
 
 def _check_tile(name: str, row: int, col: int) -> None:
     _, _, rows, cols = _grid(name)
-    if not (isinstance(row, (int, np.integer)) and isinstance(col, (int, np.integer))
-            and 0 <= row < rows and 0 <= col < cols):
+    if not (
+        isinstance(row, (int, np.integer))
+        and isinstance(col, (int, np.integer))
+        and 0 <= row < rows
+        and 0 <= col < cols
+    ):
         raise ConfigError(
             f"tile ({row!r}, {col!r}) is outside the {name} extract; allowed: rows 0..{rows - 1}, "
             f"columns 0..{cols - 1} ({TILE_M:g} m tiles)"
@@ -106,22 +110,37 @@ def tile(row: int, col: int, pair: int = 0, name: str = "helsinki") -> Scenario:
     t = town(name)
     fps, bases, heights = t.footprints, t.bases, t.buildings[:, 4]
     features = [
-        {"type": "Feature", "properties": {"height": float(heights[k]), "min_height": float(bases[k])},
-         "geometry": {"type": "Polygon", "coordinates": [np.vstack([fps[k], fps[k][:1]]).tolist()]}}
+        {
+            "type": "Feature",
+            "properties": {"height": float(heights[k]), "min_height": float(bases[k])},
+            "geometry": {"type": "Polygon", "coordinates": [np.vstack([fps[k], fps[k][:1]]).tolist()]},
+        }
         for k in idx
     ]
     label = f"{name}/r{row}c{col}/{pair}"
     ceiling = float(t.bounds[5])
     # the core's pick of a mission inside the buildings' box, then the tile's square as the volume
-    picked = Scenario.from_geojson({"type": "FeatureCollection", "features": features}, lonlat=False,
-                                   origin=(0.0, 0.0), margin=0.0, ceiling=ceiling,
-                                   cruise_altitude=t.cruise_altitude, seed=int(pair), name=label)
+    picked = Scenario.from_geojson(
+        {"type": "FeatureCollection", "features": features},
+        lonlat=False,
+        origin=(0.0, 0.0),
+        margin=0.0,
+        ceiling=ceiling,
+        cruise_altitude=t.cruise_altitude,
+        seed=int(pair),
+        name=label,
+    )
     x0, y0, _, _ = _grid(name)
     ax, ay = x0 + col * TILE_M, y0 + row * TILE_M
     buildings = [{"footprint": fps[k].tolist(), "height": float(heights[k]), "base": float(bases[k])} for k in idx]
     try:
-        return Scenario(buildings=buildings, start=tuple(picked.start), target=tuple(picked.target),
-                        bounds=(ax, ay, 0.0, ax + TILE_M, ay + TILE_M, ceiling),
-                        cruise_altitude=t.cruise_altitude, name=label)
+        return Scenario(
+            buildings=buildings,
+            start=tuple(picked.start),
+            target=tuple(picked.target),
+            bounds=(ax, ay, 0.0, ax + TILE_M, ay + TILE_M, ceiling),
+            cruise_altitude=t.cruise_altitude,
+            name=label,
+        )
     except DroneBuildingsError as e:  # pragma: no cover - the pick lies inside the square
         raise ConfigError(f"tile ({row}, {col}) pair {pair}: {e}") from e

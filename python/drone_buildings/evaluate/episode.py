@@ -104,7 +104,9 @@ def run_episode(task: Task) -> dict[str, Any]:
                 if ref is not None:  # the tracking error at this observation's time
                     e = float(np.linalg.norm(truth[-1] - np.asarray(ref, np.float64)))
                     err = e if err is None else max(err, e)
-            obs, reward, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(env.action_space.shape))
+            obs, reward, terminated, truncated, info = env.step(
+                np.asarray(action, np.float32).reshape(env.action_space.shape)
+            )
             total += float(reward)
             steps += 1
             truth.append(np.asarray(info["true_position"], np.float64))
@@ -132,15 +134,26 @@ def run_episode(task: Task) -> dict[str, Any]:
     with open(out_path, "wb") as f:
         np.savez_compressed(f, xyz=traj, dt=np.float32(every * env.unwrapped.dt))
     rec = EpisodeRecord(
-        policy=task.policy.name, scenario=task.item.name, family=task.item.family, seed=task.seed,
-        success=success, collision=info["collision"],
+        policy=task.policy.name,
+        scenario=task.item.name,
+        family=task.item.family,
+        seed=task.seed,
+        success=success,
+        collision=info["collision"],
         time_to_target_s=float(info["time"]) if success else None,
-        flown_length_m=flown, optimal_length_m=optimal,
+        flown_length_m=flown,
+        optimal_length_m=optimal,
         length_ratio=flown / optimal if success and optimal else None,
-        energy_j=float(info["energy"]), episode_return=total, steps=steps,
-        episode_time_s=float(info["time"]), final_distance_m=float(info["distance"]),
-        truncated=bool(truncated and not terminated), max_tracking_error_m=err, min_clearance_m=min_clear,
-        env_kwargs=json.dumps(task.env_kwargs, sort_keys=True), trajectory=task.trajectory,
+        energy_j=float(info["energy"]),
+        episode_return=total,
+        steps=steps,
+        episode_time_s=float(info["time"]),
+        final_distance_m=float(info["distance"]),
+        truncated=bool(truncated and not terminated),
+        max_tracking_error_m=err,
+        min_clearance_m=min_clear,
+        env_kwargs=json.dumps(task.env_kwargs, sort_keys=True),
+        trajectory=task.trajectory,
         wall_s=time.perf_counter() - t0,
     )
     return rec.to_dict()

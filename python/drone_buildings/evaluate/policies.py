@@ -164,7 +164,9 @@ def _check_spec(spec: str) -> dict[str, Any]:
         from drone_buildings.planning import ALGORITHMS
 
         if algorithm not in ALGORITHMS:
-            raise ConfigError(f"policy spec {spec!r}: unknown algorithm {algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
+            raise ConfigError(
+                f"policy spec {spec!r}: unknown algorithm {algorithm!r}; allowed: {', '.join(ALGORITHMS)}"
+            )
         try:
             from drone_buildings.baselines import PlannerPidPolicy
         except ImportError as e:
@@ -200,8 +202,11 @@ def parse_policies(policies: Any) -> list[PolicySpec]:
                 picklable = True
             except Exception:
                 picklable = False
-            out.append(PolicySpec(str(label), None, obj=p, env_kwargs=dict(getattr(p, "env_kwargs", {}) or {}),
-                                  picklable=picklable))
+            out.append(
+                PolicySpec(
+                    str(label), None, obj=p, env_kwargs=dict(getattr(p, "env_kwargs", {}) or {}), picklable=picklable
+                )
+            )
         else:
             raise ConfigError(f"a policy must be a spec string or an object with predict(); got {p!r}")
     names = [p.name for p in out]

@@ -58,8 +58,15 @@ def _bars(tasks: Sequence[Task], specs: Sequence[PolicySpec], progress: bool) ->
     }
 
 
-def run_tasks(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, workers: int | None,
-              progress: bool, backend: str = "local", address: str | None = None) -> None:
+def run_tasks(
+    tasks: list[Task],
+    specs: Sequence[PolicySpec],
+    out: Path,
+    workers: int | None,
+    progress: bool,
+    backend: str = "local",
+    address: str | None = None,
+) -> None:
     """Flies ``tasks`` with ``backend`` and appends their records to ``out/results.jsonl``; rewrites
     ``results.csv`` at the end, also when interrupted."""
     if not tasks:
@@ -126,8 +133,9 @@ def _ray_episode(task: Task) -> tuple[dict[str, Any], bytes]:
     return rec, data
 
 
-def _run_tasks_ray(tasks: list[Task], specs: Sequence[PolicySpec], out: Path, workers: int | None,
-                   progress: bool, address: str | None) -> None:
+def _run_tasks_ray(
+    tasks: list[Task], specs: Sequence[PolicySpec], out: Path, workers: int | None, progress: bool, address: str | None
+) -> None:
     """Episodes as Ray tasks (``num_cpus=1``, retried ``RAY_MAX_RETRIES`` times if their worker
     dies). The driver appends one record per finished episode, at most once per (policy,
     scenario, seed). Policy objects that cannot be pickled fly in this process meanwhile, as with

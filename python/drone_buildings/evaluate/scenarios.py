@@ -28,8 +28,9 @@ class ScenarioItem:
 _RANDOM_RE = re.compile(r"^random:(\d+)(?:-(\d+))?$")
 
 
-def parse_scenarios(specs: str | Scenario | ScenarioItem | Sequence[str | Scenario | ScenarioItem],
-                    episodes: int = 1) -> list[ScenarioItem]:
+def parse_scenarios(
+    specs: str | Scenario | ScenarioItem | Sequence[str | Scenario | ScenarioItem], episodes: int = 1
+) -> list[ScenarioItem]:
     """Scenario specs (see this module's docstring) to items; ``ConfigError`` on a bad spec.
 
     A comma-separated string is split. Fixed scenarios get ``episodes`` episodes each; every

@@ -12,9 +12,38 @@ import numpy as np
 from drone_buildings._console import plural
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M
 
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
-         2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
-         2.045, 2.042)
+_T975 = (
+    12.706,
+    4.303,
+    3.182,
+    2.776,
+    2.571,
+    2.447,
+    2.365,
+    2.306,
+    2.262,
+    2.228,
+    2.201,
+    2.179,
+    2.160,
+    2.145,
+    2.131,
+    2.120,
+    2.110,
+    2.101,
+    2.093,
+    2.086,
+    2.080,
+    2.074,
+    2.069,
+    2.064,
+    2.060,
+    2.056,
+    2.052,
+    2.048,
+    2.045,
+    2.042,
+)
 
 
 def _t_quantile(n: int) -> float:
@@ -27,8 +56,12 @@ def _t_quantile(n: int) -> float:
     if df <= len(_T975):
         return _T975[df - 1]
     z = 1.959963984540054
-    return (z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
-            + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * df**3))
+    return (
+        z
+        + (z**3 + z) / (4 * df)
+        + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+        + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * df**3)
+    )
 
 
 def mean_ci(values: Iterable[float | None]) -> tuple[float, float, int]:
@@ -82,8 +115,13 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                 kind = "building" if str(r["collision"]).startswith("building") else str(r["collision"])
                 collisions[kind] = collisions.get(kind, 0) + 1
         row: dict[str, Any] = {
-            "policy": policy, "family": family, "episodes": n, "successes": k,
-            "success_rate": k / n, "success_lo": lo, "success_hi": hi,
+            "policy": policy,
+            "family": family,
+            "episodes": n,
+            "successes": k,
+            "success_rate": k / n,
+            "success_lo": lo,
+            "success_hi": hi,
             "timeouts": sum(bool(r["truncated"]) and not r["success"] for r in rs),
             "collisions": collisions,
         }
@@ -127,9 +165,12 @@ def summary_markdown(records: Sequence[Mapping[str, Any]]) -> str:
     for r in rows:
         coll = ", ".join(f"{k} {v}" for k, v in sorted(r["collisions"].items())) or "0"
         cells = [
-            r["family"], f"`{r['policy']}`", str(r["episodes"]),
+            r["family"],
+            f"`{r['policy']}`",
+            str(r["episodes"]),
             f"{100 * r['success_rate']:.0f}% ({100 * r['success_lo']:.0f}-{100 * r['success_hi']:.0f}%)",
-            coll, str(r["timeouts"]),
+            coll,
+            str(r["timeouts"]),
         ] + [_fmt_ci(r[key], fmt) for key, _, fmt in SUMMARY_METRICS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
