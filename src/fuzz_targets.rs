@@ -27,7 +27,7 @@ pub fn geojson(data: &[u8]) {
     for lonlat in [true, false] {
         let opts = GeoJsonOptions {
             lonlat,
-            skip_invalid: data.len() % 2 == 0,
+            skip_invalid: data.len().is_multiple_of(2),
             ..Default::default()
         };
         let Ok((buildings, _)) = buildings_from_geojson(text, &opts) else {

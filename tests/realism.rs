@@ -6,6 +6,9 @@ use drone_buildings::env::{Env, EnvConfig, Realism, ScenarioSource};
 use drone_buildings::model::Params;
 use drone_buildings::world::{Bounds, Scenario};
 
+/// Env arguments as the tests write them: (name, value) pairs.
+type Args = Vec<(&'static str, Value)>;
+
 fn field(start_z: f64) -> ScenarioSource {
     ScenarioSource::fixed(
         Scenario::new(
@@ -530,7 +533,7 @@ fn the_same_seed_gives_the_same_draws_and_episode() {
 fn a_range_of_one_value_is_the_fixed_value_bit_for_bit() {
     let w = Value::Vector(vec![2.0, -1.0]);
     // (ranged, fixed) pairs; zero ranges included (their fixed form has no realism at all)
-    let cases: Vec<(Vec<(&str, Value)>, Vec<(&str, Value)>)> = vec![
+    let cases: Vec<(Args, Args)> = vec![
         (
             vec![("motor_tau", range(0.02, 0.02))],
             vec![("motor_tau", Value::Float(0.02))],
@@ -800,7 +803,7 @@ fn the_batch_draws_as_single_envs_whatever_the_threads() {
 
 #[test]
 fn bad_ranges_are_refused_naming_what_is_allowed() {
-    let cases: Vec<(Vec<(&str, Value)>, &[&str])> = vec![
+    let cases: Vec<(Args, &[&str])> = vec![
         (
             vec![("motor_tau", range(0.05, 0.01))],
             &[

@@ -76,7 +76,7 @@ fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
         assert!(r.y0 >= 38.0 - 1e-6 && r.y1 <= 62.0 + 1e-6, "{r:?}");
     }
     // Nothing seen: nothing changes; rotating the heading rotates the rays.
-    assert_eq!(maps[0].observe(pos, 0.0, &vec![1.0; 16]), 0);
+    assert_eq!(maps[0].observe(pos, 0.0, &[1.0; 16]), 0);
     assert_eq!(maps[0].cells().len(), want.len());
     let mut rot = SeenMap::new(bounds(), 16, 30.0, 1.0).unwrap();
     let mut shifted = ranges.clone();

@@ -216,7 +216,7 @@ fn depth_pixels_equal_independent_rays() {
             for (p, &got) in out.iter().enumerate() {
                 let d = cam.world_direction(&m, p);
                 let want = reference(&refw, o, d, r);
-                if want < r && (o[2] + d[2] * want as f64) > 1e-6 {
+                if want < r && (o[2] + d[2] * want) > 1e-6 {
                     seen_building += 1;
                 }
                 assert!(

@@ -33,7 +33,7 @@ fn toml_round_trip_is_exact() {
         assert_eq!(s, back);
     }
     let odd = scenario_with(
-        vec![Building::new(0.1, 0.2, 10.300000000000001, 7.7, 33.3)],
+        vec![Building::new(0.1, 0.2, 10.3, 7.7, 33.3)],
         [50.0, 50.0, 0.0],
         [150.0, 150.0, 5.0],
     )

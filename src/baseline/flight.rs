@@ -285,16 +285,17 @@ pub fn fly(
     for k in 0..n {
         let t = k as f64 * dt;
         // Online re-tuning over a receding horizon from the current state.
-        if let Some((o, ref mut next_t)) = tuner {
-            if t >= *next_t && t < trajectory.duration_s() {
-                let c0 = Instant::now();
-                let g = super::tuning::retune(&ctl, &quad, trajectory, t, &o, k as u64);
-                ctl.set_gains(g);
-                tuning_cpu_s += c0.elapsed().as_secs_f64();
-                retunes += 1;
-                rec.log.gains.push((t, g));
-                *next_t = t + o.period_s;
-            }
+        if let Some((o, ref mut next_t)) = tuner
+            && t >= *next_t
+            && t < trajectory.duration_s()
+        {
+            let c0 = Instant::now();
+            let g = super::tuning::retune(&ctl, &quad, trajectory, t, &o, k as u64);
+            ctl.set_gains(g);
+            tuning_cpu_s += c0.elapsed().as_secs_f64();
+            retunes += 1;
+            rec.log.gains.push((t, g));
+            *next_t = t + o.period_s;
         }
         let r = trajectory.sample(t);
         let out = ctl.step(&quad.state, &r);

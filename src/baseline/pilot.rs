@@ -107,19 +107,20 @@ impl Pilot {
         let s = est.as_ref().unwrap_or(obs);
         self.observe(s);
         let t = self.time_s();
-        if let Some(o) = self.online {
-            if t >= self.next_tune_s && t < self.traj.duration_s() {
-                let c0 = Instant::now();
-                let mut quad = Quadrotor::new(self.cfg.params, s.pos_world);
-                quad.state = *s;
-                quad.on_ground = s.pos_world.z <= 0.0;
-                let g = retune(&self.ctl, &quad, &self.traj, t, &o, self.k);
-                self.ctl.set_gains(g);
-                self.rec.log.gains.push((t, g));
-                self.tuning_cpu_s += c0.elapsed().as_secs_f64();
-                self.retunes += 1;
-                self.next_tune_s = t + o.period_s;
-            }
+        if let Some(o) = self.online
+            && t >= self.next_tune_s
+            && t < self.traj.duration_s()
+        {
+            let c0 = Instant::now();
+            let mut quad = Quadrotor::new(self.cfg.params, s.pos_world);
+            quad.state = *s;
+            quad.on_ground = s.pos_world.z <= 0.0;
+            let g = retune(&self.ctl, &quad, &self.traj, t, &o, self.k);
+            self.ctl.set_gains(g);
+            self.rec.log.gains.push((t, g));
+            self.tuning_cpu_s += c0.elapsed().as_secs_f64();
+            self.retunes += 1;
+            self.next_tune_s = t + o.period_s;
         }
         let d = self.est.as_ref().and_then(|e| e.disturbance());
         let out = self.ctl.step_with(s, &self.traj.sample(t), d);

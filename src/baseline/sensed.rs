@@ -980,27 +980,28 @@ impl ReactivePilot {
         if self.map.observe(s.pos_world.into(), s.euler.z, ranges) > 0 {
             self.check_conflicts(false);
         }
-        if !self.hold && self.replan_at.is_none() {
-            if let Some(cs) = self.conflict_s {
-                let s_now = self.samples[self.i_now()].s;
-                let v = self
-                    .reference()
-                    .vel_world
-                    .norm()
-                    .max(self.seg.traj.cruise_speed_mps());
-                if cs - s_now
-                    <= self
-                        .cfg
-                        .lookahead_m
-                        .max(2.0 * self.stop_distance_m(v) + 2.0)
-                {
-                    let r = self.reference();
-                    let flying = r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01
-                        && r.vel_world.norm() > 0.05;
-                    if !(flying && self.cfg.flying_replan && self.replan(t, r, true)) {
-                        // brake to rest along the current path, then replan
-                        self.hold = true;
-                    }
+        if !self.hold
+            && self.replan_at.is_none()
+            && let Some(cs) = self.conflict_s
+        {
+            let s_now = self.samples[self.i_now()].s;
+            let v = self
+                .reference()
+                .vel_world
+                .norm()
+                .max(self.seg.traj.cruise_speed_mps());
+            if cs - s_now
+                <= self
+                    .cfg
+                    .lookahead_m
+                    .max(2.0 * self.stop_distance_m(v) + 2.0)
+            {
+                let r = self.reference();
+                let flying =
+                    r.pos_world.z >= self.cfg.cruise_altitude_m - 0.01 && r.vel_world.norm() > 0.05;
+                if !(flying && self.cfg.flying_replan && self.replan(t, r, true)) {
+                    // brake to rest along the current path, then replan
+                    self.hold = true;
                 }
             }
         }
@@ -1026,16 +1027,16 @@ impl ReactivePilot {
         if self.hold && self.replan_at.is_none() && self.w == 0.0 {
             self.replan_at = Some(t);
         }
-        if let Some(tr) = self.replan_at {
-            if t >= tr - 1e-9 {
-                let from = Reference {
-                    pos_world: self.reference().pos_world,
-                    ..Default::default()
-                };
-                if !self.replan(t, from, false) {
-                    // Hold the stop point; retry in a second.
-                    self.replan_at = Some(t + RETRY_S);
-                }
+        if let Some(tr) = self.replan_at
+            && t >= tr - 1e-9
+        {
+            let from = Reference {
+                pos_world: self.reference().pos_world,
+                ..Default::default()
+            };
+            if !self.replan(t, from, false) {
+                // Hold the stop point; retry in a second.
+                self.replan_at = Some(t + RETRY_S);
             }
         }
         let r = self.reference();

@@ -137,6 +137,9 @@ pub struct RegionEquation {
     pub text: String,
 }
 
+// A path's pieces are built once and sampled in the control loop: boxing the blends would put a
+// pointer chase in every sample to save memory that a handful of pieces does not use.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Piece {
     Line { a: [f64; 2], dir: [f64; 2] },

@@ -29,22 +29,13 @@ use crate::model::{DT_S, Quadrotor, State};
 use crate::world::Scenario;
 
 /// Offline tuning settings. Every field says its unit and default.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TuneOptions {
     pub controller: ControllerConfig,
     /// Simulated time window `(t0, t1)` of the trajectory, s; for `t0 > 0` the drone starts
     /// airborne on the reference (its position and velocity at `t0`, level). `None` (default):
     /// the whole trajectory from rest on the ground at `t = 0`.
     pub window_s: Option<(f64, f64)>,
-}
-
-impl Default for TuneOptions {
-    fn default() -> Self {
-        TuneOptions {
-            controller: ControllerConfig::default(),
-            window_s: None,
-        }
-    }
 }
 
 /// What tuning found.

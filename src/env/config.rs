@@ -678,7 +678,7 @@ fn num(v: f64) -> String {
 /// The rates that divide [`PHYSICS_HZ`]: `1, 2, 4, 5, 10, 20, 25, 50 or 100`.
 fn rate_list() -> String {
     let d: Vec<String> = (1..=PHYSICS_HZ)
-        .filter(|d| PHYSICS_HZ % d == 0)
+        .filter(|d| PHYSICS_HZ.is_multiple_of(*d))
         .map(|d| d.to_string())
         .collect();
     let (last, rest) = d.split_last().expect("PHYSICS_HZ > 0");

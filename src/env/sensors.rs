@@ -123,11 +123,8 @@ impl DepthCamera {
 
     /// Agent steps per frame at `control_hz`.
     pub fn steps_per_frame(&self, control_hz: u32) -> u64 {
-        if self.hz == 0 {
-            1
-        } else {
-            (control_hz / self.hz).max(1) as u64
-        }
+        // hz 0 (every step) gives 1
+        control_hz.checked_div(self.hz).map_or(1, |q| q.max(1)) as u64
     }
 
     /// The error for a setting outside what is allowed, naming it.
@@ -151,9 +148,9 @@ impl DepthCamera {
                 self.pitch_deg
             )));
         }
-        if self.hz != 0 && (self.hz > control_hz || control_hz % self.hz != 0) {
+        if self.hz != 0 && (self.hz > control_hz || !control_hz.is_multiple_of(self.hz)) {
             let d: Vec<String> = (1..=control_hz)
-                .filter(|d| control_hz % d == 0)
+                .filter(|d| control_hz.is_multiple_of(*d))
                 .map(|d| d.to_string())
                 .collect();
             return Err(config_err(format!(

@@ -476,11 +476,12 @@ impl Env {
     /// error the env is left as it was.
     pub fn set_task(&mut self, task: Task) -> Result<()> {
         self.check_task(&task)?;
-        if task.target_distance_m.is_some() && self.fixed_path_m.is_none() {
-            if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
-                self.fixed_path_m =
-                    Some(crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m);
-            }
+        if task.target_distance_m.is_some()
+            && self.fixed_path_m.is_none()
+            && let ScenarioSource::Fixed(s, _) = self.source.as_ref()
+        {
+            self.fixed_path_m =
+                Some(crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m);
         }
         self.task = task;
         Ok(())
@@ -489,16 +490,14 @@ impl Env {
     /// Checks `task` against this env's source.
     pub fn check_task(&self, task: &Task) -> Result<()> {
         task.validate()?;
-        if task.target_distance_m.is_some() {
-            if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
-                let l = match self.fixed_path_m {
-                    Some(l) => l,
-                    None => {
-                        crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m
-                    }
-                };
-                task.check_path(l, &s.name)?;
-            }
+        if task.target_distance_m.is_some()
+            && let ScenarioSource::Fixed(s, _) = self.source.as_ref()
+        {
+            let l = match self.fixed_path_m {
+                Some(l) => l,
+                None => crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m,
+            };
+            task.check_path(l, &s.name)?;
         }
         Ok(())
     }
@@ -609,11 +608,11 @@ impl Env {
                 base
             };
             self.max_steps = self.time_limit_steps();
-        } else if let ScenarioSource::Fixed(s, _) = self.source.as_ref() {
-            if !Arc::ptr_eq(s, &self.scenario) {
-                self.scenario = s.clone();
-                self.max_steps = self.time_limit_steps();
-            }
+        } else if let ScenarioSource::Fixed(s, _) = self.source.as_ref()
+            && !Arc::ptr_eq(s, &self.scenario)
+        {
+            self.scenario = s.clone();
+            self.max_steps = self.time_limit_steps();
         }
         let mut start = self.scenario.start;
         if task.start == StartKind::Air {
@@ -910,7 +909,7 @@ impl Env {
             .cfg
             .depth_camera
             .map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
-        if self.steps % every != 0 {
+        if !self.steps.is_multiple_of(every) {
             return;
         }
         let s = &self.drone.state;

@@ -124,17 +124,16 @@ impl Default for Task {
 impl Task {
     /// Checks the distance range: `0 < low <= high <= 1e6` m, finite.
     pub fn validate(&self) -> Result<()> {
-        if let Some((lo, hi)) = self.target_distance_m {
-            if !(lo.is_finite()
+        if let Some((lo, hi)) = self.target_distance_m
+            && !(lo.is_finite()
                 && hi.is_finite()
                 && lo > 0.0
                 && lo <= hi
                 && hi <= MAX_TARGET_DISTANCE_M)
-            {
-                return Err(config_err(format!(
-                    "target_distance = ({lo}, {hi}) must be a distance, or a range (low, high), with 0 < low <= high <= {MAX_TARGET_DISTANCE_M:e} m"
-                )));
-            }
+        {
+            return Err(config_err(format!(
+                "target_distance = ({lo}, {hi}) must be a distance, or a range (low, high), with 0 < low <= high <= {MAX_TARGET_DISTANCE_M:e} m"
+            )));
         }
         Ok(())
     }
@@ -142,12 +141,12 @@ impl Task {
     /// Checks the distance against a fixed scenario's shortest path (`length_m`): the lowest
     /// distance must lie on it.
     pub fn check_path(&self, length_m: f64, scenario: &str) -> Result<()> {
-        if let Some((lo, _)) = self.target_distance_m {
-            if lo > length_m {
-                return Err(config_err(format!(
-                    "target_distance {lo} m is beyond the shortest path of {scenario:?} ({length_m:.2} m at {TASK_PATH_CLEARANCE_M} m clearance); allowed: up to {length_m:.2} m"
-                )));
-            }
+        if let Some((lo, _)) = self.target_distance_m
+            && lo > length_m
+        {
+            return Err(config_err(format!(
+                "target_distance {lo} m is beyond the shortest path of {scenario:?} ({length_m:.2} m at {TASK_PATH_CLEARANCE_M} m clearance); allowed: up to {length_m:.2} m"
+            )));
         }
         Ok(())
     }

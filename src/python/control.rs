@@ -28,7 +28,7 @@ pub struct PyTrajectory {
 
 pub(crate) fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 3])?)
+    PyArray1::from_vec(py, flat).reshape([v.len(), 3])
 }
 
 fn waypoints_from(w: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
@@ -122,7 +122,7 @@ impl PyTrajectory {
     fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let w = self.inner.waypoints();
         let flat: Vec<f64> = w.iter().flatten().copied().collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([w.len(), 2])?)
+        PyArray1::from_vec(py, flat).reshape([w.len(), 2])
     }
 
     /// Position, velocity and acceleration references at time ``t`` (s), each (3,).

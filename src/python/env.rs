@@ -42,18 +42,18 @@ fn read_action(
     n: usize,
     buf: &mut [f32; 8],
 ) -> PyResult<()> {
-    if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>() {
-        if let Ok(s) = a.as_slice() {
-            if s.len() != n {
-                return Err(Error::Action(format!(
-                    "expected an action of shape ({n},), got shape ({},)",
-                    s.len()
-                ))
-                .into());
-            }
-            buf[..n].copy_from_slice(s);
-            return Ok(());
+    if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>()
+        && let Ok(s) = a.as_slice()
+    {
+        if s.len() != n {
+            return Err(Error::Action(format!(
+                "expected an action of shape ({n},), got shape ({},)",
+                s.len()
+            ))
+            .into());
         }
+        buf[..n].copy_from_slice(s);
+        return Ok(());
     }
     let np = py.import(intern!(py, "numpy"))?;
     let arr = np

@@ -30,12 +30,12 @@ fn rects_array<'py>(py: Python<'py>, rects: &[Rect]) -> PyResult<Bound<'py, PyAr
         .iter()
         .flat_map(|r| [r.x0, r.y0, r.x1, r.y1])
         .collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([rects.len(), 4])?)
+    PyArray1::from_vec(py, flat).reshape([rects.len(), 4])
 }
 
 fn points2<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([v.len(), 2])?)
+    PyArray1::from_vec(py, flat).reshape([v.len(), 2])
 }
 
 /// The occupancy grid of what a horizontal lidar has seen over ``bounds``: each hit marks its
@@ -117,7 +117,7 @@ impl PySeenMap {
             .iter()
             .flat_map(|c| [c.ix as i64, c.iy as i64])
             .collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([self.inner.cells().len(), 2])?)
+        PyArray1::from_vec(py, flat).reshape([self.inner.cells().len(), 2])
     }
 
     /// The hit points of one scan, (N, 2): what ``observe`` would mark.
@@ -343,26 +343,12 @@ impl PySensedPilot {
 
     /// The reference (position, velocity, acceleration) the next ``act`` tracks unless it
     /// replans: the current trajectory at the speed governor's clock and rate.
-    fn reference<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    ) {
+    fn reference<'py>(&self, py: Python<'py>) -> ReferenceArrays<'py> {
         reference_arrays(py, &self.inner.reference())
     }
 
     /// The reference (position, velocity, acceleration) the last ``act`` tracked.
-    fn last_reference<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    ) {
+    fn last_reference<'py>(&self, py: Python<'py>) -> ReferenceArrays<'py> {
         reference_arrays(py, &self.inner.last_reference())
     }
 
@@ -399,7 +385,7 @@ impl PySensedPilot {
     fn seen_cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let c = self.inner.map().cells();
         let flat: Vec<i64> = c.iter().flat_map(|c| [c.ix as i64, c.iy as i64]).collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([c.len(), 2])?)
+        PyArray1::from_vec(py, flat).reshape([c.len(), 2])
     }
 
     /// Waypoints of the current plan, (K, 2).
@@ -433,14 +419,14 @@ impl PySensedPilot {
     }
 }
 
-fn reference_arrays<'py>(
-    py: Python<'py>,
-    r: &Reference,
-) -> (
+/// A reference as Python sees it: position, velocity and acceleration, each (3,), m, m/s, m/s^2.
+type ReferenceArrays<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
-) {
+);
+
+fn reference_arrays<'py>(py: Python<'py>, r: &Reference) -> ReferenceArrays<'py> {
     (
         PyArray1::from_slice(py, r.pos_world.as_slice()),
         PyArray1::from_slice(py, r.vel_world.as_slice()),

@@ -62,11 +62,11 @@ fn geojson_text(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<String> {
         };
     }
     if source.is_instance_of::<PyDict>() || source.hasattr("keys")? {
-        return Ok(py
+        return py
             .import("json")?
             .getattr("dumps")?
             .call1((source,))?
-            .extract()?);
+            .extract();
     }
     let path = py
         .import("os")?
@@ -302,7 +302,7 @@ impl PyScenario {
             .iter()
             .flat_map(|b| [b.x0, b.y0, b.x1, b.y1, b.height_m])
             .collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([self.inner.buildings.len(), 5])?)
+        PyArray1::from_vec(py, flat).reshape([self.inner.buildings.len(), 5])
     }
 
     /// Each building's footprint as an (M, 2) float64 array of vertices, anticlockwise (a box's
@@ -315,7 +315,7 @@ impl PyScenario {
             .map(|b| {
                 let v = b.vertices();
                 let n = v.len();
-                Ok(PyArray1::from_vec(py, v.into_iter().flatten().collect()).reshape([n, 2])?)
+                PyArray1::from_vec(py, v.into_iter().flatten().collect()).reshape([n, 2])
             })
             .collect()
     }
@@ -457,7 +457,7 @@ impl PyScenario {
         let sp = scenario_shortest_path(&self.inner, clearance)?;
         let n = sp.waypoints.len();
         let flat: Vec<f64> = sp.waypoints.into_iter().flatten().collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?)
+        PyArray1::from_vec(py, flat).reshape([n, 2])
     }
 
     /// Distance from each point of ``points`` ((N, 3) float, m) to the nearest building's

@@ -85,18 +85,18 @@ impl PyCoreVecEnv {
             ))
             .into()
         };
-        if let Ok(x) = actions.extract::<PyReadonlyArray2<'py, f32>>() {
-            if x.is_c_contiguous() {
-                if x.shape() != [n, a] {
-                    return Err(shape_err(x.shape()));
-                }
-                let slice = x
-                    .as_slice()
-                    .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
-                let inner = &mut self.inner;
-                py.detach(|| inner.step(slice))?;
-                return Ok(());
+        if let Ok(x) = actions.extract::<PyReadonlyArray2<'py, f32>>()
+            && x.is_c_contiguous()
+        {
+            if x.shape() != [n, a] {
+                return Err(shape_err(x.shape()));
             }
+            let slice = x
+                .as_slice()
+                .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+            let inner = &mut self.inner;
+            py.detach(|| inner.step(slice))?;
+            return Ok(());
         }
         // anything else through float64, saturated into float32 as a single env's action is
         // (super::env::saturate_f32): no numpy cast, so no overflow warning

@@ -203,10 +203,10 @@ fn cut(rng: &mut ChaCha8Rng, size: f64, p: &CityParams) -> (Vec<(f64, f64)>, Vec
         let b = rng.random_range(p.block_min_m..=p.block_max_m);
         if x + b + p.street_min_m > size {
             // close with one street filling what is left
-            if let Some(last) = streets.last_mut() {
-                if size - (x - w) < 2.0 * w {
-                    *last = (x - w + size) / 2.0;
-                }
+            if let Some(last) = streets.last_mut()
+                && size - (x - w) < 2.0 * w
+            {
+                *last = (x - w + size) / 2.0;
             }
             break;
         }

@@ -502,7 +502,7 @@ impl World {
                     best = best.min(t);
                 }
             }
-            out[k] = ((best / r) as f32).clamp(0.0, 1.0);
+            out[k] = (best / r).clamp(0.0, 1.0);
         }
     }
 

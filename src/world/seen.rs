@@ -446,7 +446,7 @@ impl SeenMap {
             .iter()
             .zip(ranges)
             .filter_map(move |(&(c, s), &v)| {
-                if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+                if !(v.is_finite() && (0.0..1.0).contains(&v)) {
                     return None;
                 }
                 let d = v as f64 * r;
@@ -478,7 +478,7 @@ impl SeenMap {
         // the points of `hit_points`, computed in place (no allocation per scan)
         for k in 0..n {
             let v = ranges[k];
-            if !(v.is_finite() && v >= 0.0 && v < 1.0) {
+            if !(v.is_finite() && (0.0..1.0).contains(&v)) {
                 continue;
             }
             let (c, s) = self.dirs[k];

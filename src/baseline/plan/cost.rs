@@ -231,10 +231,12 @@ impl PathProblem {
             if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
                 continue;
             }
-            if let Some((t0, t1)) = r.clip_segment(a, b) {
-                if t1 > t0 && first.is_none_or(|f| t0 < f.0) && r.segment_crosses(a, b) {
-                    first = Some((t0, t1, r));
-                }
+            if let Some((t0, t1)) = r.clip_segment(a, b)
+                && t1 > t0
+                && first.is_none_or(|f| t0 < f.0)
+                && r.segment_crosses(a, b)
+            {
+                first = Some((t0, t1, r));
             }
         }
         let mut first_poly: Option<(f64, usize)> = None;
@@ -243,20 +245,20 @@ impl PathProblem {
             if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
                 continue;
             }
-            if let Some(t) = g.entry(a, b) {
-                if first_poly.is_none_or(|f| t < f.0) {
-                    first_poly = Some((t, j));
-                }
+            if let Some(t) = g.entry(a, b)
+                && first_poly.is_none_or(|f| t < f.0)
+            {
+                first_poly = Some((t, j));
             }
         }
-        if let Some((tp, j)) = first_poly {
-            if first.is_none_or(|f| tp < f.0) {
-                return if room_poly {
-                    self.hull_detour(&self.obstacles.polys[j].hull, a, b)
-                } else {
-                    None
-                };
-            }
+        if let Some((tp, j)) = first_poly
+            && first.is_none_or(|f| tp < f.0)
+        {
+            return if room_poly {
+                self.hull_detour(&self.obstacles.polys[j].hull, a, b)
+            } else {
+                None
+            };
         }
         if !room {
             return None;
