@@ -15,6 +15,15 @@ pub enum Error {
     /// A configuration value outside its allowed range.
     #[error("invalid configuration: {0}")]
     Config(String),
+    /// An env argument (or one of its keys) set to a value it does not allow: the argument's
+    /// name, what it allows, and the message (Python: a `ConfigError` with `.argument` and
+    /// `.allowed`).
+    #[error("invalid configuration: {message}")]
+    Argument {
+        argument: String,
+        allowed: String,
+        message: String,
+    },
     /// An action of the wrong shape or with non-finite values.
     #[error("invalid action: {0}")]
     Action(String),
@@ -24,9 +33,52 @@ pub enum Error {
     /// A planner that could not produce a path (unreachable target, ...).
     #[error("planning failed: {0}")]
     Plan(String),
-    /// Reading a file failed.
-    #[error("I/O error: {0}")]
-    Io(String),
+    /// Reading a file failed: its path, the OS error number where there is one, and the
+    /// message (Python: a `FileError`, an `OSError` with `.errno` and `.filename`).
+    #[error("I/O error: {message}")]
+    Io {
+        path: String,
+        errno: Option<i32>,
+        message: String,
+    },
+}
+
+impl Error {
+    /// Whether this is a configuration error ([`Error::Config`] or [`Error::Argument`]).
+    pub fn is_config(&self) -> bool {
+        matches!(self, Error::Config(_) | Error::Argument { .. })
+    }
+
+    /// The message of a configuration error, whichever variant (`None` for other kinds).
+    pub fn config_message(&self) -> Option<&str> {
+        match self {
+            Error::Config(m) | Error::Argument { message: m, .. } => Some(m),
+            _ => None,
+        }
+    }
+
+    /// A configuration error raised while reading argument `argument` (which allows
+    /// `allowed`) becomes an [`Error::Argument`] naming it; an error that already names one, or
+    /// of another kind, is returned as it is.
+    pub fn for_argument(self, argument: &str, allowed: impl FnOnce() -> String) -> Error {
+        match self {
+            Error::Config(message) => Error::Argument {
+                argument: argument.to_string(),
+                allowed: allowed(),
+                message,
+            },
+            e => e,
+        }
+    }
+}
+
+/// An I/O error on `path`, its message `what` (what could not be done) with the OS's reason.
+pub(crate) fn io_err(path: &str, e: &std::io::Error, what: String) -> Error {
+    Error::Io {
+        path: path.to_string(),
+        errno: e.raw_os_error(),
+        message: what,
+    }
 }
 
 /// The core's result type.

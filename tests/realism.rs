@@ -875,7 +875,11 @@ fn bad_ranges_are_refused_naming_what_is_allowed() {
     ];
     for (args, want) in cases {
         let e = parsed(&args).unwrap_err();
-        assert!(matches!(e, drone_buildings::Error::Config(_)), "{e:?}");
+        // a bad value of one argument names it: Python's ConfigError.argument
+        assert!(
+            matches!(&e, drone_buildings::Error::Argument { argument, .. } if argument == args[0].0),
+            "{e:?}"
+        );
         let e = e.to_string();
         for w in want {
             assert!(e.contains(w), "{args:?}: {e:?} lacks {w:?}");

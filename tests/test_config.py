@@ -96,6 +96,36 @@ def test_unknown_arguments_are_config_errors_naming_the_allowed_ones():
         sb3.make_vec_env(2, lidar_ray=4)
 
 
+@pytest.mark.parametrize(
+    ("name", "value", "allowed"),
+    [
+        ("lidar_rays", -1, "an integer from 0 to 360"),
+        ("control_hz", 7, "divides 100"),
+        ("action_type", "jet", '"velocity"'),
+        ("success_radius", float("nan"), "above 0"),
+        ("wind", {"gusts": 1.0}, "speed"),
+        ("city", {"density": 5.0}, "a dict of"),
+        ("lidar_ray", 4, "lidar_rays"),
+    ],
+)
+def test_config_errors_name_the_argument_and_what_it_allows(name, value, allowed):
+    kw = {"scenario": "random"} if name == "city" else {}
+    with pytest.raises(ConfigError) as e:
+        gym.make("DroneBuildings-v0", **kw, **{name: value})
+    assert e.value.argument == name, str(e.value)
+    assert allowed in e.value.allowed, e.value.allowed
+    # the message is what it was: the argument, the value and what is allowed
+    assert name in str(e.value)
+
+
+def test_config_errors_about_no_one_argument_have_none_fields():
+    e = ConfigError("not about one argument")
+    assert e.argument is None and e.allowed is None
+    with pytest.raises(ConfigError) as e:
+        gym.make("DroneBuildings-v0", max_episode_s=10.0, max_episode_steps=5)
+    assert e.value.argument is None and e.value.allowed is None
+
+
 def test_every_gym_make_argument_reaches_the_batch():
     kwargs = {a["name"]: a["default"] for a in _core.env_arguments()}
     kwargs.update(lidar_rays=4, control_hz=20, max_episode_steps=7, render_mode="rgb_array")

@@ -130,3 +130,23 @@ def test_unknown_builtin_and_missing_file():
         Scenario.builtin("case9")
     with pytest.raises(ScenarioError, match="cannot read"):
         Scenario.from_toml("/no/such/file.toml")
+
+
+def test_unreadable_files_are_os_errors_with_their_errno_and_name(tmp_path):
+    import errno
+
+    from drone_buildings import FileError
+
+    for read, path in (
+        (Scenario.from_toml, "/no/such/file.toml"),
+        (Scenario.from_geojson, tmp_path / "missing.geojson"),
+    ):
+        with pytest.raises(OSError) as e:
+            read(path)
+        assert isinstance(e.value, FileError) and isinstance(e.value, ScenarioError)
+        assert e.value.errno == errno.ENOENT and e.value.filename == str(path)
+        assert "cannot read" in str(e.value)
+    # a directory is not a file: the OS's own error number
+    with pytest.raises(FileError) as e:
+        Scenario.from_toml(str(tmp_path))
+    assert e.value.errno == errno.EISDIR

@@ -14,6 +14,7 @@ __all__ = [
     "CoreEnv",
     "CoreVecEnv",
     "DroneBuildingsError",
+    "FileError",
     "PLANNER_NAMES",
     "PathCost",
     "PidPilot",
@@ -51,8 +52,16 @@ class DroneBuildingsError(Exception):
 class ScenarioError(DroneBuildingsError, ValueError):
     """A bad scenario: its field, value and what is allowed."""
 
+class FileError(ScenarioError, OSError):
+    """A file that cannot be read (``errno``, ``filename``, ``strerror``)."""
+
 class ConfigError(DroneBuildingsError, ValueError):
-    """A bad argument: its name, value and what is allowed."""
+    """A bad argument: its name, value and what is allowed. ``argument`` names the env
+    argument at fault and ``allowed`` says what it allows, when the error is about one argument
+    (else both are None)."""
+
+    argument: str | None
+    allowed: str | None
 
 class ActionError(DroneBuildingsError, ValueError):
     """A NaN, infinite or wrongly shaped action; nothing was stepped."""

@@ -20,17 +20,22 @@
 //! - [`Pilot`]: the full-knowledge pilot, stepped by the env's observations.
 //! - [`Estimator`]: the pilot's Kalman filter on the observation and its disturbance observer.
 //! - [`ReactivePilot`]: the sensed-knowledge pilot, which knows only what its lidar has seen.
+//! - [`BaselinePilot`]: the one contract both pilots implement (act on the observation,
+//!   finish, metrics, log, reference), through which the env's loop and the bindings fly them.
 
 pub mod plan;
 
+pub(crate) mod contract;
 pub(crate) mod estimator;
 pub(crate) mod flight;
 pub(crate) mod pilot;
+pub(crate) mod quintic;
 pub(crate) mod sensed;
 pub(crate) mod tracking;
 pub(crate) mod trajectory;
 pub(crate) mod tuning;
 
+pub use contract::BaselinePilot;
 pub use estimator::{AxisFilter, Estimator, EstimatorConfig, MEAS_FLOOR, SensorNoise};
 pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pilot::Pilot;

@@ -19,6 +19,7 @@
 //! - Sampling ([`Trajectory::sample`]) is exact (Newton on a Gauss-Legendre arc-length table
 //!   precomputed per blend) and allocation-free.
 
+use super::quintic::Quintic;
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result, config_err};
@@ -166,27 +167,15 @@ const GL_W: [f64; 5] = [
 /// A quintic Hermite corner blend `p(u)`, `u` in [0, 1], with its arc-length table.
 #[derive(Debug, Clone)]
 struct Blend {
-    c: [[f64; 6]; 2],
+    q: Quintic<2>,
     /// Arc length at `u = i / ARC_N`.
     s_tab: [f64; ARC_N + 1],
 }
 
 impl Blend {
     fn new(p0: [f64; 2], v0: [f64; 2], p1: [f64; 2], v1: [f64; 2]) -> Self {
-        let mut c = [[0.0; 6]; 2];
-        for k in 0..2 {
-            let dp = p1[k] - p0[k];
-            c[k] = [
-                p0[k],
-                v0[k],
-                0.0,
-                10.0 * dp - 6.0 * v0[k] - 4.0 * v1[k],
-                -15.0 * dp + 8.0 * v0[k] + 7.0 * v1[k],
-                6.0 * dp - 3.0 * v0[k] - 3.0 * v1[k],
-            ];
-        }
         let mut b = Blend {
-            c,
+            q: Quintic::hermite(p0, v0, p1, v1),
             s_tab: [0.0; ARC_N + 1],
         };
         for i in 0..ARC_N {
@@ -198,16 +187,7 @@ impl Blend {
 
     #[inline]
     fn eval(&self, u: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
-        let mut p = [0.0; 2];
-        let mut d1 = [0.0; 2];
-        let mut d2 = [0.0; 2];
-        for k in 0..2 {
-            let c = &self.c[k];
-            p[k] = c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
-            d1[k] = c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
-            d2[k] = 2.0 * c[2] + u * (6.0 * c[3] + u * (12.0 * c[4] + u * 20.0 * c[5]));
-        }
-        (p, d1, d2)
+        self.q.eval(u)
     }
 
     #[inline]

@@ -5,6 +5,7 @@
 //! realism options; snapshots for pickle. See docs/architecture.md.
 
 pub mod action;
+pub(crate) mod arguments;
 pub(crate) mod batch;
 pub(crate) mod config;
 pub mod observation;
@@ -14,13 +15,16 @@ pub(crate) mod sensors;
 pub(crate) mod single;
 pub mod task;
 pub(crate) mod termination;
+pub(crate) mod value;
 
 pub use action::{ACTION_LEN, ActionType, MAX_TILT_RAD, MAX_VELOCITY_MPS, MAX_YAW_RATE_RPS};
+pub use arguments::{
+    ARGUMENTS, Argument, DefaultValue, Key, Kind, MAX_EPISODE_S, MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS,
+    MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ, RENDER_VIEWS, Scalar,
+};
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
 pub use config::{
-    ARGUMENTS, Argument, DefaultValue, EnvArguments, EnvConfig, Key, Kind, MAX_EPISODE_S,
-    MAX_LIDAR_RANGE_M, MAX_LIDAR_RAYS, MAX_REWARD_TERM, MIN_LIDAR_RANGE_M, PHYSICS_HZ,
-    RENDER_VIEWS, Scalar, ScenarioChoice, TASK_KEYS, Value, check_task_on, distance_range,
+    EnvArguments, EnvConfig, ScenarioChoice, TASK_KEYS, check_task_on, distance_range,
     task_from_options,
 };
 pub use observation::{
@@ -40,3 +44,4 @@ pub use termination::{
     Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne,
     time_limit_steps, time_limit_steps_for, truncated,
 };
+pub use value::Value;

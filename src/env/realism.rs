@@ -12,8 +12,10 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::arguments::{ARGUMENTS, Kind};
 use super::observation::{ObservationLayout, STATE_LEN};
-use crate::error::Result;
+use super::value::{Value, num, py_float};
+use crate::error::{Result, config_err};
 use crate::model::{Disturbance, Params, State};
 
 /// Default translational drag when wind is given without a drag coefficient, N s/m: a 0.65 kg
@@ -63,8 +65,8 @@ impl Realism {
     /// Checks every value: finite, non-negative (the wind may point anywhere), spreads below 1,
     /// dropout a probability. Fills the gust time constant and the wind's drag defaults.
     pub fn validated(mut self) -> Result<Self> {
-        // the ranges are the table's (src/env/config.rs)
-        super::config::check_realism(&self)?;
+        // the ranges are the table's (src/env/arguments.rs)
+        check_realism(&self)?;
         if self.gust_sigma_mps > 0.0 && self.gust_tau_s == 0.0 {
             self.gust_tau_s = 2.0;
         }
@@ -82,7 +84,7 @@ impl Realism {
 pub const DRAW_STREAM: u64 = 0x5245_414c_4953_4d31;
 
 /// A realism number drawn per episode, uniformly in `[low, high]`: the field behind `key` of
-/// the group `arg` (`super::config::realism_field`; `motor_tau` has the key `""`).
+/// the group `arg` ([`realism_field`]; `motor_tau` has the key `""`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Drawn {
     pub arg: String,
@@ -115,7 +117,7 @@ impl RealismDraws {
         let mut r = *base;
         for d in &self.ranges {
             let u = unit();
-            if let Some(f) = super::config::realism_field(&mut r, &d.arg, &d.key) {
+            if let Some(f) = realism_field(&mut r, &d.arg, &d.key) {
                 *f = d.low + (d.high - d.low) * u;
             }
         }
@@ -134,14 +136,13 @@ impl RealismDraws {
         let mut want = *base;
         let mut copy = *raw;
         for d in &self.ranges {
-            let Some(v) = super::config::realism_field(&mut copy, &d.arg, &d.key).map(|v| *v)
-            else {
+            let Some(v) = realism_field(&mut copy, &d.arg, &d.key).map(|v| *v) else {
                 return false;
             };
             if !(d.low..=d.high).contains(&v) {
                 return false;
             }
-            if let Some(f) = super::config::realism_field(&mut want, &d.arg, &d.key) {
+            if let Some(f) = realism_field(&mut want, &d.arg, &d.key) {
                 *f = v;
             }
         }
@@ -338,4 +339,75 @@ impl RealismState {
             }
         }
     }
+}
+
+/// The realism field behind `key` of the group argument `arg` (`motor_tau` has the key `""`).
+pub fn realism_field<'a>(r: &'a mut Realism, arg: &str, key: &str) -> Option<&'a mut f64> {
+    Some(match (arg, key) {
+        ("wind", "gust") => &mut r.gust_sigma_mps,
+        ("wind", "gust_tau") => &mut r.gust_tau_s,
+        ("drag", "linear") => &mut r.drag_linear,
+        ("drag", "angular") => &mut r.drag_angular,
+        ("randomize", "mass") => &mut r.spread_mass,
+        ("randomize", "inertia") => &mut r.spread_inertia,
+        ("randomize", "thrust") => &mut r.spread_thrust,
+        ("randomize", "drag") => &mut r.spread_drag,
+        ("randomize", "arm") => &mut r.spread_arm,
+        ("motor_tau", "") => &mut r.motor_tau_s,
+        ("obs_noise", "position") => &mut r.noise_position,
+        ("obs_noise", "velocity") => &mut r.noise_velocity,
+        ("obs_noise", "attitude") => &mut r.noise_attitude,
+        ("obs_noise", "rates") => &mut r.noise_rates,
+        ("obs_noise", "lidar") => &mut r.noise_lidar,
+        ("obs_noise", "lidar_dropout") => &mut r.lidar_dropout,
+        _ => return None,
+    })
+}
+
+/// Checks the realism options against the table: every key of every group in its range, and
+/// `motor_tau`. The error names the argument and key, the value and the range.
+pub(crate) fn check_realism(r: &Realism) -> Result<()> {
+    for arg in ARGUMENTS {
+        let mut copy = *r;
+        match arg.kind {
+            Kind::Options { keys, .. } => {
+                for k in keys {
+                    if k.vector {
+                        for (i, w) in r.wind_mps.iter().enumerate() {
+                            if !(w.is_finite() && (k.min..=k.max).contains(w)) {
+                                return Err(config_err(format!(
+                                    "{}[{:?}][{i}] = {} must be finite, within +-{} {}",
+                                    arg.name,
+                                    k.name,
+                                    py_float(*w),
+                                    num(k.max),
+                                    k.unit
+                                )));
+                            }
+                        }
+                    } else if let Some(v) = realism_field(&mut copy, arg.name, k.name) {
+                        let v = *v;
+                        if !(v.is_finite() && (k.min..=k.max).contains(&v)) {
+                            return Err(config_err(format!(
+                                "{}[{:?}] = {} must be a finite number in [{}, {}]",
+                                arg.name,
+                                k.name,
+                                py_float(v),
+                                num(k.min),
+                                num(k.max)
+                            )));
+                        }
+                    }
+                }
+            }
+            Kind::Drawn { .. } if arg.name == "motor_tau" => {
+                let v = r.motor_tau_s;
+                if !arg.kind.admits(v) {
+                    return Err(arg.refuse(&Value::Float(v)));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }

@@ -3,7 +3,7 @@
 //! rate that divides `control_hz`). Both are off by default; their rows are in `ARGUMENTS`
 //! (super::config), their casts in the world (`World::ring_scan`, `World::depth_image`).
 
-use super::config::Value;
+use super::value::Value;
 use crate::error::{Result, config_err};
 use crate::world::{MAX_FOV_DEG, MAX_IMAGE_SIDE};
 

@@ -1,7 +1,8 @@
 //! One environment: `reset` and `step` as a transition, with dynamics, reward, termination
 //! and truncation each their own function (termination and truncation from the one rule in
 //! [`super::termination`]). Nothing is allocated per step: the observation buffer and the lidar
-//! directions are made once.
+//! directions are made once. The reward's terms are all in [`Env::reward`]; the observation
+//! writers are in `single/observe.rs`, the snapshots in `single/snapshot.rs`.
 
 use std::sync::Arc;
 
@@ -11,12 +12,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::action::{self, ActionType};
 use super::config::EnvConfig;
-use super::observation::{
-    ObservationKind, ObservationLayout, SEEN_MAP_CELL_M, STATE_LEN, write_egocentric,
-};
+use super::observation::{ObservationKind, SEEN_MAP_CELL_M, STATE_LEN};
 use super::onboard::{AttitudeController, ControllerConfig, Gains, VelocityController};
 use super::realism::{DRAW_STREAM, Realism, RealismState};
-use super::sensors::RingFrame;
 use super::task::{
     CLEARANCE_TERM_M, ProgressKind, STALL_PROGRESS_M, StartKind, TASK_PATH_CLEARANCE_M, Task,
     VelocityFrame,
@@ -24,12 +22,13 @@ use super::task::{
 use super::termination::{self, Collision, Ending, Termination};
 use crate::error::{Error, Result};
 use crate::model::{DT_S, Quadrotor, rotor_power_w};
-use crate::world::{CameraModel, body_rotation, yaw_rotation};
+use crate::world::CameraModel;
 use crate::world::{
     CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World,
     point_along,
 };
 
+mod observe;
 mod snapshot;
 
 pub(crate) use snapshot::{
@@ -221,7 +220,7 @@ impl Env {
             // the defaults are filled per episode, into the draws: each drawn field stays at
             // its low bound
             for x in &d.ranges {
-                if let Some(f) = super::config::realism_field(&mut cfg.realism, &x.arg, &x.key) {
+                if let Some(f) = super::realism::realism_field(&mut cfg.realism, &x.arg, &x.key) {
                     *f = x.low;
                 }
             }
@@ -672,29 +671,13 @@ impl Env {
         let collision_or_success = self.advance();
         self.steps += 1;
         let (mut terminated, is_success, collision) = collision_or_success;
-        let mut reward = self.reward(is_success, collision);
-        let mut stalled = false;
-        if let Some(limit) = self.cfg.stall_s {
-            if self.prev_distance_m < self.best_distance_m - STALL_PROGRESS_M {
-                self.best_distance_m = self.prev_distance_m;
-                self.stall_steps = 0;
-            } else {
-                self.stall_steps += 1;
-                if !terminated && self.stall_steps as f64 * self.agent_dt_s() >= limit {
-                    terminated = true;
-                    stalled = true;
-                    reward -= self.cfg.crash_penalty;
-                }
-            }
-        }
+        let progress = self.progress_step();
+        // counted on every step (as the snapshot records it), ending only an episode going on
+        let stalled = self.stall_step() && !terminated;
+        terminated |= stalled;
         let truncated = !terminated && self.truncated();
         self.write_observation();
-        if self.cfg.clearance_weight > 0.0 && self.cfg.lidar_rays > 0 {
-            let r = self.cfg.observation_layout().ranges();
-            let nearest =
-                self.obs[r].iter().fold(1.0f32, |a, &b| a.min(b)) as f64 * self.cfg.lidar_range_m;
-            reward -= self.cfg.clearance_weight * (1.0 - nearest / CLEARANCE_TERM_M).max(0.0);
-        }
+        let reward = self.reward(progress, is_success, collision, stalled);
         let out = StepOutcome {
             reward,
             terminated,
@@ -804,14 +787,48 @@ impl Env {
         termination::truncated(self.steps, self.max_steps)
     }
 
-    /// Reward: metres closer to the target this step, minus `effort_weight` times the mean
-    /// squared normalised rotor command (`2 TF / TF_max - 1`, zero at hover with TWR 2), plus
-    /// `success_reward` on success, minus `crash_penalty` on a crash.
+    /// Metres closer to the target this step (the progress distance of `progress`); moves the
+    /// previous distance on.
     #[inline]
-    fn reward(&mut self, is_success: bool, collision: Option<Collision>) -> f64 {
+    fn progress_step(&mut self) -> f64 {
         let d = self.progress_distance_m();
         let progress = self.prev_distance_m - d;
         self.prev_distance_m = d;
+        progress
+    }
+
+    /// Counts this step against the stall limit (`stall_s`): true when the progress distance
+    /// has not improved by [`STALL_PROGRESS_M`] for that long. Called after
+    /// [`Env::progress_step`].
+    #[inline]
+    fn stall_step(&mut self) -> bool {
+        let Some(limit) = self.cfg.stall_s else {
+            return false;
+        };
+        if self.prev_distance_m < self.best_distance_m - STALL_PROGRESS_M {
+            self.best_distance_m = self.prev_distance_m;
+            self.stall_steps = 0;
+            false
+        } else {
+            self.stall_steps += 1;
+            self.stall_steps as f64 * self.agent_dt_s() >= limit
+        }
+    }
+
+    /// The reward, every term in one place: `progress` (metres closer to the target this step),
+    /// minus `effort_weight` times the mean squared normalised rotor command (`2 TF / TF_max -
+    /// 1`, zero at hover with TWR 2), plus `success_reward` on success, minus `crash_penalty` on
+    /// a crash or a stall, minus `time_cost` per second, minus `clearance_weight` times how far
+    /// the nearest lidar range is inside [`CLEARANCE_TERM_M`] (0 to 1; read from the new
+    /// observation, so called after it is written). The terms are summed in this order.
+    #[inline]
+    fn reward(
+        &self,
+        progress: f64,
+        is_success: bool,
+        collision: Option<Collision>,
+        stalled: bool,
+    ) -> f64 {
         let tf_max = self.cfg.params.tf_max();
         let effort = self
             .rotor_cmd
@@ -829,6 +846,15 @@ impl Env {
         if self.cfg.time_cost > 0.0 {
             r -= self.cfg.time_cost * self.agent_dt_s();
         }
+        if stalled {
+            r -= self.cfg.crash_penalty;
+        }
+        if self.cfg.clearance_weight > 0.0 && self.cfg.lidar_rays > 0 {
+            let ranges = self.cfg.observation_layout().ranges();
+            let nearest = self.obs[ranges].iter().fold(1.0f32, |a, &b| a.min(b)) as f64
+                * self.cfg.lidar_range_m;
+            r -= self.cfg.clearance_weight * (1.0 - nearest / CLEARANCE_TERM_M).max(0.0);
+        }
         r
     }
 
@@ -836,160 +862,6 @@ impl Env {
     #[inline]
     fn agent_dt_s(&self) -> f64 {
         self.cfg.substeps() as f64 * DT_S
-    }
-
-    /// Observation: the slices of [`ObservationLayout`] (position, target minus position,
-    /// velocity, Euler angles wrapped to [-pi, pi), Euler rates, then the lidar ranges over the
-    /// sensor range).
-    fn write_observation(&mut self) {
-        if self.cfg.observation != ObservationKind::State {
-            return self.write_egocentric();
-        }
-        let s = &self.drone.state;
-        let o = &mut self.obs;
-        ObservationLayout::write_state(o, s, &self.scenario.target);
-        if !self.rays.lidar.is_empty() {
-            let ranges = self.cfg.observation_layout().ranges();
-            self.world.lidar_scan(
-                s.pos_world.into(),
-                s.euler.z,
-                &self.rays.lidar,
-                self.cfg.lidar_range_m,
-                &mut o[ranges],
-                &mut self.nearby,
-            );
-        }
-        if !self.rays.rings.is_empty() {
-            let r = self.cfg.observation_layout().rings_range();
-            Self::scan_rings(
-                &self.world,
-                &self.cfg,
-                s,
-                &self.rays.rings,
-                &mut o[r],
-                &mut self.nearby,
-            );
-        }
-        if let Some(r) = self.realism.as_mut() {
-            r.noise(o);
-        }
-        ObservationLayout::clip_state(o);
-        self.write_depth();
-    }
-
-    /// The rings' ranges into `out`, turned with the heading or the whole attitude.
-    #[inline]
-    fn scan_rings(
-        world: &World,
-        cfg: &EnvConfig,
-        s: &crate::model::State,
-        dirs: &[[f64; 3]],
-        out: &mut [f32],
-        nearby: &mut Nearby,
-    ) {
-        let frame = cfg
-            .lidar_rings
-            .as_ref()
-            .map_or(RingFrame::Heading, |r| r.frame);
-        let m = match frame {
-            RingFrame::Heading => yaw_rotation(s.euler.z),
-            RingFrame::Body => body_rotation(s.euler.x, s.euler.y, s.euler.z),
-        };
-        world.ring_scan(s.pos_world.into(), &m, dirs, cfg.lidar_range_m, out, nearby);
-    }
-
-    /// A new depth frame when one is due (at reset and every `control_hz / hz` agent steps;
-    /// held in between), from the true pose.
-    fn write_depth(&mut self) {
-        let (Some(cam), Some(frame)) = (self.rays.camera.as_ref(), self.frame.as_deref_mut())
-        else {
-            return;
-        };
-        let every = self
-            .cfg
-            .depth_camera
-            .map_or(1, |c| c.steps_per_frame(self.cfg.control_hz));
-        if !self.steps.is_multiple_of(every) {
-            return;
-        }
-        let s = &self.drone.state;
-        let m = cam.to_world(s.euler.x, s.euler.y, s.euler.z);
-        let r = self.cfg.lidar_range_m;
-        self.world.depth_image(
-            s.pos_world.into(),
-            &m,
-            cam,
-            r,
-            &mut frame.metres,
-            &mut self.nearby,
-        );
-        self.quantize_depth();
-    }
-
-    /// The observed image from the frame's distances: 255 * distance / range, rounded.
-    fn quantize_depth(&mut self) {
-        let k = (255.0 / self.cfg.lidar_range_m) as f32;
-        let Some(f) = self.frame.as_deref_mut() else {
-            return;
-        };
-        for (q, &d) in f.image.iter_mut().zip(f.metres.iter()) {
-            *q = (d * k).round().clamp(0.0, 255.0) as u8;
-        }
-    }
-
-    /// The egocentric observation: the state one (with its noise) into the scratch buffer, the
-    /// seen map updated from it (as the sensed baseline updates its map from its observation),
-    /// then [`write_egocentric`].
-    fn write_egocentric(&mut self) {
-        let s = &self.drone.state;
-        let o = &mut self.scratch;
-        ObservationLayout::write_state(o, s, &self.scenario.target);
-        let n = self.rays.lidar.len();
-        if n > 0 {
-            self.world.lidar_scan(
-                s.pos_world.into(),
-                s.euler.z,
-                &self.rays.lidar,
-                self.cfg.lidar_range_m,
-                &mut o[STATE_LEN..STATE_LEN + n],
-                &mut self.nearby,
-            );
-        }
-        let nr = self.rays.rings.len();
-        if nr > 0 {
-            Self::scan_rings(
-                &self.world,
-                &self.cfg,
-                s,
-                &self.rays.rings,
-                &mut o[STATE_LEN + n..STATE_LEN + n + nr],
-                &mut self.nearby,
-            );
-        }
-        if let Some(r) = self.realism.as_mut() {
-            r.noise(o);
-        }
-        ObservationLayout::clip_state(o);
-        if let Some(m) = self.seen.as_mut() {
-            m.observe_hits(
-                [o[0] as f64, o[1] as f64, o[2] as f64],
-                o[11] as f64,
-                &o[STATE_LEN..STATE_LEN + n],
-            );
-        }
-        let b = &self.scenario.bounds;
-        let sides = [b.min[0], b.min[1], b.max[0], b.max[1]];
-        write_egocentric(
-            &mut self.obs,
-            &self.scratch,
-            n + nr,
-            b.max[2],
-            self.seen.as_deref(),
-            self.cfg.seen_patch,
-            sides,
-            self.cfg.lidar_range_m,
-        );
-        self.write_depth();
     }
 }
 

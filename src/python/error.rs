@@ -3,13 +3,17 @@
 //! ```text
 //! DroneBuildingsError(Exception)
 //! ├── ScenarioError(DroneBuildingsError, ValueError)   bad scenario values or TOML
+//! │   └── FileError(ScenarioError, OSError)            a file that cannot be read (.errno,
+//! │                                                    .filename, .strerror)
 //! ├── ConfigError(DroneBuildingsError, ValueError)     a configuration value out of range
+//! │                                                    (.argument, .allowed: None when the
+//! │                                                    error is not about one argument)
 //! ├── ActionError(DroneBuildingsError, ValueError)     an action of the wrong shape, NaN, inf
 //! ├── ResetNeeded(DroneBuildingsError, RuntimeError)   step before reset / after the end
 //! └── PlanningError(DroneBuildingsError, RuntimeError) no path could be found
 //! ```
 
-use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyException, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
@@ -19,6 +23,7 @@ use crate::error::Error;
 struct Classes {
     root: Py<PyType>,
     scenario: Py<PyType>,
+    file: Py<PyType>,
     config: Py<PyType>,
     action: Py<PyType>,
     reset: Py<PyType>,
@@ -32,10 +37,15 @@ fn make<'py>(
     name: &str,
     bases: Bound<'py, PyTuple>,
     doc: &str,
+    none_attrs: &[&str],
 ) -> PyResult<Bound<'py, PyType>> {
     let dict = PyDict::new(py);
     dict.set_item("__module__", "drone_buildings")?;
     dict.set_item("__doc__", doc)?;
+    // class-level defaults, so that an instance raised from Python without them reads None
+    for a in none_attrs {
+        dict.set_item(*a, py.None())?;
+    }
     let ty = py
         .import("builtins")?
         .getattr("type")?
@@ -50,6 +60,7 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
             "DroneBuildingsError",
             PyTuple::new(py, [py.get_type::<PyException>()])?,
             "Base of every error raised by drone_buildings.",
+            &[],
         )?;
         let value = py.get_type::<PyValueError>();
         let runtime = py.get_type::<PyRuntimeError>();
@@ -59,20 +70,37 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
                 name,
                 PyTuple::new(py, [root.clone(), base.clone()])?,
                 doc,
+                &[],
             )?
             .unbind())
         };
+        let scenario = sub(
+            "ScenarioError",
+            &value,
+            "A scenario with bad values, or malformed scenario TOML.",
+        )?;
+        let file = make(
+            py,
+            "FileError",
+            PyTuple::new(py, [scenario.bind(py).clone(), py.get_type::<PyOSError>()])?,
+            "A file that cannot be read: an OSError (.errno, .filename, .strerror), and a \
+             ScenarioError as the files read are scenarios and maps.",
+            &[],
+        )?
+        .unbind();
         Ok(Classes {
-            scenario: sub(
-                "ScenarioError",
-                &value,
-                "A scenario with bad values, or malformed scenario TOML.",
-            )?,
-            config: sub(
+            scenario,
+            file,
+            config: make(
+                py,
                 "ConfigError",
-                &value,
-                "A configuration value outside its allowed range.",
-            )?,
+                PyTuple::new(py, [root.clone(), value.clone()])?,
+                "A configuration value outside its allowed range. .argument names the env \
+                 argument at fault and .allowed says what it allows, when the error is about one \
+                 argument (else both are None).",
+                &["argument", "allowed"],
+            )?
+            .unbind(),
             action: sub(
                 "ActionError",
                 &value,
@@ -99,6 +127,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     for (name, ty) in [
         ("DroneBuildingsError", &c.root),
         ("ScenarioError", &c.scenario),
+        ("FileError", &c.file),
         ("ConfigError", &c.config),
         ("ActionError", &c.action),
         ("ResetNeeded", &c.reset),
@@ -115,15 +144,42 @@ impl From<Error> for PyErr {
             Ok(c) => {
                 let ty = match &e {
                     Error::Scenario(_) | Error::Toml(_) => &c.scenario,
-                    Error::Config(_) => &c.config,
+                    Error::Config(_) | Error::Argument { .. } => &c.config,
                     Error::Action(_) => &c.action,
                     Error::State(_) => &c.reset,
                     Error::Plan(_) => &c.plan,
-                    Error::Io(_) => &c.scenario,
+                    Error::Io { .. } => &c.file,
                 };
-                PyErr::from_type(ty.bind(py).clone(), e.to_string())
+                let ty = ty.bind(py).clone();
+                match with_fields(&ty, &e) {
+                    Ok(err) => err,
+                    Err(err) => err,
+                }
             }
             Err(err) => err,
         })
+    }
+}
+
+/// The exception of class `ty` for `e`, with the structured fields its variant carries.
+fn with_fields(ty: &Bound<'_, PyType>, e: &Error) -> PyResult<PyErr> {
+    let msg = e.to_string();
+    match e {
+        Error::Argument {
+            argument, allowed, ..
+        } => {
+            let v = ty.call1((msg,))?;
+            v.setattr("argument", argument)?;
+            v.setattr("allowed", allowed)?;
+            Ok(PyErr::from_value(v))
+        }
+        Error::Io { path, errno, .. } => {
+            let v = ty.call1((msg.clone(),))?;
+            v.setattr("errno", *errno)?;
+            v.setattr("filename", path)?;
+            v.setattr("strerror", msg)?;
+            Ok(PyErr::from_value(v))
+        }
+        _ => Ok(PyErr::from_type(ty.clone(), msg)),
     }
 }

@@ -41,7 +41,9 @@ pub(crate) fn seed_from(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
 /// The GeoJSON text of a path (str naming an existing file, or os.PathLike), JSON text, or a
 /// mapping (dumped with ``json.dumps``).
 fn geojson_text(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<String> {
-    let io = |p: &str, e: std::io::Error| Error::Io(format!("cannot read GeoJSON file {p:?}: {e}"));
+    let io = |p: &str, e: std::io::Error| {
+        crate::error::io_err(p, &e, format!("cannot read GeoJSON file {p:?}: {e}"))
+    };
     let read = |p: String| -> PyResult<String> {
         let len = std::fs::metadata(&p).map_err(|e| io(&p, e))?.len();
         if len > crate::world::MAX_GEOJSON_BYTES as u64 {

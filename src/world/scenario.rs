@@ -151,9 +151,13 @@ pub const BUILTIN_NAMES: [&str; 2] = ["case1", "case2"];
 /// Reads a scenario file, refusing one larger than the TOML limit before reading it.
 pub fn read_toml_file(path: &str) -> Result<String> {
     let io = |e: std::io::Error| {
-        Error::Io(format!(
-            "cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"
-        ))
+        crate::error::io_err(
+            path,
+            &e,
+            format!(
+                "cannot read scenario file {path:?}: {e} (pass TOML text or a path to a .toml file)"
+            ),
+        )
     };
     let len = std::fs::metadata(path).map_err(io)?.len();
     if len > MAX_TOML_BYTES as u64 {
