@@ -45,7 +45,8 @@ from drone_buildings import evaluate  # noqa: E402  (the package: drone_building
 from drone_buildings._core import Trajectory  # noqa: E402
 from drone_buildings.baselines import PlannerPidPolicy, TunedGains, tune_pid  # noqa: E402
 from drone_buildings.env import DroneBuildingsEnv  # noqa: E402
-from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan  # noqa: E402
+from drone_buildings.planning import PlanResult, plan, plot_plan  # noqa: E402
+from drone_buildings.planning_bench import bench_planners, format_bench_table  # noqa: E402
 
 __all__ = [
     "ENV_ID",
