@@ -244,18 +244,3 @@ def test_the_command_lists_and_flies(tmp_path, capsys):
     assert (out / "v1" / "benchmark.md").read_text() in text
     assert cli_main(["benchmark", "--policy", "random", "--splits", "test-x", "--out", str(out)]) == 2
     assert "unknown split 'test-x'" in capsys.readouterr().err
-
-
-def test_the_docs_tables_are_the_committed_records():
-    """README.md, docs/evaluation.md and docs/benchmark.md show the tables that
-    docs/benchmark_tables.py renders from docs/eval/benchmark/ (python docs/benchmark_tables.py --update)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("benchmark_tables", ROOT / "docs" / "benchmark_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    assert mod.rows(), "docs/eval/benchmark holds no records"
-    for path, kind in mod.BLOCKS.items():
-        m = mod.block_re(kind).search(path.read_text(encoding="utf-8"))
-        assert m, f"{path.name} has no benchmark-{kind} block"
-        assert m.group(2) == mod.render(kind), f"{path.name}: run python docs/benchmark_tables.py --update"

@@ -1,0 +1,133 @@
+"""The tables of figures in the docs, generated from the results files committed under
+docs/eval/, so that no figure in them is copied by hand.
+
+Each table sits in its markdown file between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``;
+:data:`BLOCKS` names, for every such block, the file it is in, the function that renders it and
+the committed files that function reads:
+
+- ``benchmark-comparison`` (README.md, docs/evaluation.md) and ``benchmark-full``
+  (docs/benchmark.md): the benchmark's splits, from the records of docs/eval/benchmark/
+  (``drone-buildings benchmark ... --out docs/eval/benchmark``, the command in docs/benchmark.md).
+
+    python docs/tables.py            # prints every table
+    python docs/tables.py --update   # rewrites the blocks between the markers
+    python docs/tables.py --check    # exits 1, naming them, when blocks differ from their files
+
+``tests/test_tables.py`` fails when a block and its files disagree. A table whose figures have
+no committed file behind them is not here: its caption in the docs says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import NamedTuple
+
+from drone_buildings import benchmark
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+EVAL = HERE / "eval"
+RECORDS = EVAL / "benchmark"
+#: The shipped agent and the baselines it is compared with, as the runs name them.
+AGENT = "sb3:ppo:docs/eval/learned/model.zip"
+BASELINES = ("planner-pid:hybrid:speed=5", "planner-pid-sensed:hybrid:speed=5")
+ORDER = BASELINES + (AGENT, "random", "hover")
+
+
+# --- the benchmark's splits ---------------------------------------------------------------
+
+
+def rows() -> list[dict]:
+    res = benchmark.read_results(RECORDS)
+    out = benchmark.table(res)
+    rank = {p: i for i, p in enumerate(ORDER)}
+    names = benchmark.test_split_names()
+    return sorted(out, key=lambda r: (names.index(r["split"]), rank.get(r["policy"], len(rank)), r["policy"]))
+
+
+def benchmark_full() -> str:
+    return benchmark.table_markdown(rows())
+
+
+def benchmark_comparison() -> str:
+    return benchmark.comparison_markdown(rows(), agent=AGENT, baselines=BASELINES)
+
+
+# --- the blocks, and the marker machinery ---------------------------------------------------
+
+
+class Block(NamedTuple):
+    """One generated table: the file and marker name it sits in, and what renders it from which
+    committed files. (A named tuple rather than a dataclass, so that the file loads as a module
+    from its path, as the test loads it, without being registered in ``sys.modules``.)"""
+
+    path: Path
+    name: str
+    render: Callable[[], str]
+    sources: tuple[Path, ...]
+
+    @property
+    def where(self) -> str:
+        return f"{self.path.relative_to(ROOT)}:{self.name}"
+
+
+BLOCKS: tuple[Block, ...] = (
+    Block(ROOT / "README.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
+    Block(HERE / "evaluation.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
+    Block(HERE / "benchmark.md", "benchmark-full", benchmark_full, (RECORDS,)),
+)
+
+
+def block_re(name: str) -> re.Pattern[str]:
+    return re.compile(rf"(<!-- {re.escape(name)}:begin -->\n)(.*?)(<!-- {re.escape(name)}:end -->)", re.S)
+
+
+def in_doc(block: Block) -> str | None:
+    """What the doc holds between the block's markers, or ``None`` when it has no such block."""
+    m = block_re(block.name).search(block.path.read_text(encoding="utf-8"))
+    return None if m is None else m.group(2)
+
+
+def update(block: Block) -> bool:
+    """Rewrites the block in its file from its sources; ``False`` when the file has no (or more
+    than one) such block."""
+    text = block.path.read_text(encoding="utf-8")
+    body = block.render()
+    new, n = block_re(block.name).subn(lambda m: m.group(1) + body + m.group(3), text)
+    if n != 1:
+        return False
+    if new != text:
+        block.path.write_text(new, encoding="utf-8")
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--update", action="store_true", help="rewrite the blocks in the docs")
+    g.add_argument("--check", action="store_true", help="exit 1 when a block differs from its files")
+    args = p.parse_args(argv)
+    if args.update:
+        bad = [b.where for b in BLOCKS if not update(b)]
+        for w in bad:
+            print(f"{w}: no block (or more than one) between the markers", file=sys.stderr)
+        return 1 if bad else 0
+    if args.check:
+        stale = [b.where for b in BLOCKS if in_doc(b) != b.render()]
+        for w in stale:
+            print(f"{w}: differs from its files; run python docs/tables.py --update", file=sys.stderr)
+        return 1 if stale else 0
+    done: set[str] = set()
+    for b in BLOCKS:
+        if b.name not in done:
+            done.add(b.name)
+            print(f"<!-- {b.name} -->\n{b.render()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
