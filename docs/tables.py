@@ -7,7 +7,9 @@ the committed files that function reads:
 
 - ``benchmark-comparison`` (README.md, docs/evaluation.md) and ``benchmark-full``
   (docs/benchmark.md): the benchmark's splits, from the records of docs/eval/benchmark/
-  (``drone-buildings benchmark ... --out docs/eval/benchmark``, the command in docs/benchmark.md).
+  (``drone-buildings benchmark ... --out docs/eval/benchmark``, the command in docs/benchmark.md);
+- ``learned-evaluation`` (docs/evaluation.md): the shipped agent beside both baselines, from
+  docs/eval/learned/results/ (the ``drone-buildings evaluate`` commands in docs/evaluation.md).
 
     python docs/tables.py            # prints every table
     python docs/tables.py --update   # rewrites the blocks between the markers
@@ -20,22 +22,29 @@ no committed file behind them is not here: its caption in the docs says so.
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
 from drone_buildings import benchmark
+from drone_buildings.evaluate.records import read_records
+from drone_buildings.evaluate.stats import summarize
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 EVAL = HERE / "eval"
 RECORDS = EVAL / "benchmark"
+LEARNED_RESULTS = EVAL / "learned" / "results"
 #: The shipped agent and the baselines it is compared with, as the runs name them.
 AGENT = "sb3:ppo:docs/eval/learned/model.zip"
 BASELINES = ("planner-pid:hybrid:speed=5", "planner-pid-sensed:hybrid:speed=5")
 ORDER = BASELINES + (AGENT, "random", "hover")
+#: The learned agent's evaluation: the baselines at the paper's speed, then the agent.
+LEARNED_POLICIES = ("planner-pid:hybrid", "planner-pid-sensed:hybrid", AGENT)
+LEARNED_FAMILIES = ("random", "case1", "case2")
 
 
 # --- the benchmark's splits ---------------------------------------------------------------
@@ -55,6 +64,53 @@ def benchmark_full() -> str:
 
 def benchmark_comparison() -> str:
     return benchmark.comparison_markdown(rows(), agent=AGENT, baselines=BASELINES)
+
+
+# --- the learned agent beside both baselines ----------------------------------------------
+
+
+def _ci(m: tuple[float, float, int], fmt: str) -> str:
+    """Mean ± 95% half-width, as the harness's summary.md writes it."""
+    mean, half, n = m
+    if n == 0:
+        return "-"
+    return fmt.format(mean) if n == 1 or math.isnan(half) else f"{fmt.format(mean)} ± {fmt.format(half)}"
+
+
+def _rank(value: str, order: Sequence[str]) -> tuple[int, str]:
+    # what the order does not name comes last rather than being left out of the table
+    return (order.index(value) if value in order else len(order), value)
+
+
+def learned_evaluation() -> str:
+    """The summary of docs/eval/learned/results/ in fewer columns (the full one is that
+    folder's summary.md): success, contacts, flown / optimal, time to target, energy."""
+    rs = summarize(read_records(LEARNED_RESULTS))
+    rs.sort(key=lambda r: (_rank(r["family"], LEARNED_FAMILIES), _rank(r["policy"], LEARNED_POLICIES)))
+    head = [
+        "family",
+        "policy",
+        "episodes",
+        "success (95% CI)",
+        "collisions",
+        "flown / optimal",
+        "time to target (s)",
+        "energy (J)",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    for r in rs:
+        cells = [
+            r["family"],
+            "PPO (learned)" if r["policy"] == AGENT else f"`{r['policy']}`",
+            str(r["episodes"]),
+            f"{100 * r['success_rate']:.0f}% ({100 * r['success_lo']:.0f}-{100 * r['success_hi']:.0f}%)",
+            ", ".join(f"{k} {v}" for k, v in sorted(r["collisions"].items())) or "0",
+            _ci(r["length_ratio"], "{:.3f}"),
+            _ci(r["time_to_target_s"], "{:.1f}"),
+            _ci(r["energy_j"], "{:.0f}"),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 # --- the blocks, and the marker machinery ---------------------------------------------------
@@ -79,6 +135,7 @@ BLOCKS: tuple[Block, ...] = (
     Block(ROOT / "README.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
     Block(HERE / "evaluation.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
     Block(HERE / "benchmark.md", "benchmark-full", benchmark_full, (RECORDS,)),
+    Block(HERE / "evaluation.md", "learned-evaluation", learned_evaluation, (LEARNED_RESULTS / "results.jsonl",)),
 )
 
 
