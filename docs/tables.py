@@ -9,7 +9,10 @@ the committed files that function reads:
   (docs/benchmark.md): the benchmark's splits, from the records of docs/eval/benchmark/
   (``drone-buildings benchmark ... --out docs/eval/benchmark``, the command in docs/benchmark.md);
 - ``learned-evaluation`` (docs/evaluation.md): the shipped agent beside both baselines, from
-  docs/eval/learned/results/ (the ``drone-buildings evaluate`` commands in docs/evaluation.md).
+  docs/eval/learned/results/ (the ``drone-buildings evaluate`` commands in docs/evaluation.md);
+- ``learning-recipe`` (docs/learning.md): the recipe's three training seeds, from their
+  training records docs/eval/learned/training/seed*.train.json (``examples/train_sb3.py``
+  writes them as ``train.json``) and, for the shipped seed, docs/eval/learned/results/.
 
     python docs/tables.py            # prints every table
     python docs/tables.py --update   # rewrites the blocks between the markers
@@ -22,6 +25,7 @@ no committed file behind them is not here: its caption in the docs says so.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -38,6 +42,7 @@ ROOT = HERE.parent
 EVAL = HERE / "eval"
 RECORDS = EVAL / "benchmark"
 LEARNED_RESULTS = EVAL / "learned" / "results"
+TRAINING = EVAL / "learned" / "training"
 #: The shipped agent and the baselines it is compared with, as the runs name them.
 AGENT = "sb3:ppo:docs/eval/learned/model.zip"
 BASELINES = ("planner-pid:hybrid:speed=5", "planner-pid-sensed:hybrid:speed=5")
@@ -45,6 +50,9 @@ ORDER = BASELINES + (AGENT, "random", "hover")
 #: The learned agent's evaluation: the baselines at the paper's speed, then the agent.
 LEARNED_POLICIES = ("planner-pid:hybrid", "planner-pid-sensed:hybrid", AGENT)
 LEARNED_FAMILIES = ("random", "case1", "case2")
+#: The training run whose policy is docs/eval/learned/model.zip (the best of the three by its
+#: validation score, docs/learning.md), so its row shows that model's held-out evaluation.
+SHIPPED_RUN = "seed2"
 
 
 # --- the benchmark's splits ---------------------------------------------------------------
@@ -113,6 +121,107 @@ def learned_evaluation() -> str:
     return "\n".join(lines) + "\n"
 
 
+# --- the recipe's training seeds ------------------------------------------------------------
+
+
+def training_runs() -> dict[str, dict]:
+    """The training records of docs/eval/learned/training/, by run name (``seed0``, ...)."""
+    return {
+        p.name.removesuffix(".train.json"): json.loads(p.read_text(encoding="utf-8"))
+        for p in sorted(TRAINING.glob("*.train.json"))
+    }
+
+
+def _flags(argv: Sequence[str]) -> str:
+    """The command's flags beyond the defaults, without ``--out`` (where the run was written on
+    its machine, not part of the recipe)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--out":
+            skip = True
+        elif a.startswith("--out="):
+            continue
+        else:
+            out.append(a)
+    return f"`{' '.join(out)}`" if out else "none"
+
+
+def _millions(steps: float) -> str:
+    return f"{steps / 1e6:.1f} M"
+
+
+def _validation(v: dict | None) -> str:
+    """When the run validated, its best validation and its last, success on the validation
+    cities / case1 / case2."""
+    if not v or not v.get("history"):
+        return "none"
+    hist = v["history"]
+    best = next(h for h in hist if h["steps"] == v["best_steps"])
+    every = hist[1]["steps"] - hist[0]["steps"] if len(hist) > 1 else hist[0]["steps"]
+
+    def score(h: dict) -> str:
+        # the 200 validation cities give rates in half points: 92.5%, 95%
+        return " / ".join(f"{round(100 * h[k], 1):g}%" for k in ("random_success", "case1_success", "case2_success"))
+
+    return f"every {_millions(every)}; best at {_millions(best['steps'])}: {score(best)}; last: {score(hist[-1])}"
+
+
+def _held_out(records: Sequence[dict]) -> str:
+    """docs/learning.md's cell: success (crashes c / stalls s / time-outs t), then flown / optimal
+    over the successes. The harness records a stall as an episode ended without success,
+    contact or time-out."""
+    n = len(records)
+    if n == 0:
+        return "-"
+    ok = [r for r in records if r["success"]]
+    crashes = sum(r["collision"] is not None for r in records)
+    timeouts = sum(bool(r["truncated"]) and not r["success"] for r in records)
+    stalls = n - len(ok) - crashes - timeouts
+    tags = "/".join(f"{k}{s}" for k, s in ((crashes, "c"), (stalls, "s"), (timeouts, "t")) if k)
+    cell = f"{100 * len(ok) / n:.0f}%" + (f" ({tags})" if tags else "")
+    ratios = [r["length_ratio"] for r in ok if r.get("length_ratio") is not None]
+    return cell + (f" {sum(ratios) / len(ratios):.3f}" if ratios else "")
+
+
+def learning_recipe() -> str:
+    """The recipe's seeds: steps, wall time and rate of the ``learn`` call and the validations,
+    from each run's training record; the held-out evaluation (100 cities, case1 and case2 over 10
+    seeds) for the shipped run only, from docs/eval/learned/results/ (the other runs' policies
+    are not committed)."""
+    agent = [r for r in read_records(LEARNED_RESULTS) if r["policy"] == AGENT]
+    head = [
+        "run",
+        "flags, as recorded",
+        "steps",
+        "wall",
+        "steps/s",
+        "validation (cities / case1 / case2)",
+        "100 unseen cities",
+        "case1 (10 seeds)",
+        "case2 (10 seeds)",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    for name, t in training_runs().items():
+        # the text calls the runs s0, s1, s2; their records are seed0, seed1, seed2
+        label = "s" + name.removeprefix("seed") if name.startswith("seed") else name
+        cells = [
+            label + (" (shipped)" if name == SHIPPED_RUN else ""),
+            _flags(t["argv"]),
+            f"{t['steps']:,}",
+            f"{t['wall_s']:,.0f} s",
+            f"{t['steps_per_s']:,}",
+            _validation(t.get("validation")),
+        ]
+        if name == SHIPPED_RUN:
+            cells += [_held_out([r for r in agent if r["family"] == fam]) for fam in LEARNED_FAMILIES]
+        else:
+            cells += ["not committed"] * 3
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 # --- the blocks, and the marker machinery ---------------------------------------------------
 
 
@@ -136,6 +245,7 @@ BLOCKS: tuple[Block, ...] = (
     Block(HERE / "evaluation.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
     Block(HERE / "benchmark.md", "benchmark-full", benchmark_full, (RECORDS,)),
     Block(HERE / "evaluation.md", "learned-evaluation", learned_evaluation, (LEARNED_RESULTS / "results.jsonl",)),
+    Block(HERE / "learning.md", "learning-recipe", learning_recipe, (TRAINING, LEARNED_RESULTS / "results.jsonl")),
 )
 
 
