@@ -9,7 +9,7 @@ in :mod:`drone_buildings.planning_bench`; their names are importable from here t
 
 The cost is the path length (Eq. 12) plus 100 x the length inside the footprints grown by
 the clearance. Defaults are the paper's Table 5 (50 agents, 50 iterations). Design choices
-where the paper is ambiguous are documented in the Rust modules ``src/plan/*.rs``.
+where the paper is ambiguous are documented in the Rust modules ``src/baseline/plan/*.rs``.
 """
 
 from __future__ import annotations
