@@ -90,6 +90,7 @@ impl PyTrajectory {
         self.inner.duration_s()
     }
 
+    /// Duration of the vertical take-off (the paper's Region I), s.
     #[getter]
     fn takeoff_duration(&self) -> f64 {
         self.inner.takeoff_duration_s()
@@ -101,6 +102,8 @@ impl PyTrajectory {
         self.inner.curve_length_m()
     }
 
+    /// The cruise speed actually used, m/s: the ``speed`` asked, or less when the curve
+    /// is too short to reach it.
     #[getter]
     fn speed(&self) -> f64 {
         self.inner.cruise_speed_mps()
@@ -112,6 +115,7 @@ impl PyTrajectory {
         self.inner.min_clearance_m()
     }
 
+    /// The scenario the trajectory was built for.
     #[getter]
     fn scenario(&self) -> PyScenario {
         self.scenario.clone()

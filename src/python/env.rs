@@ -561,6 +561,7 @@ impl PyCoreEnv {
         }
     }
 
+    /// Length of the observation vector (the end of ``observation_layout()``'s last slice).
     #[getter]
     fn observation_len(&self) -> usize {
         self.env.config().observation_len()
@@ -614,26 +615,32 @@ impl PyCoreEnv {
         Ok(Some(a.reshape([c.height, c.width])?))
     }
 
+    /// Length of an action vector (4 for every ``action_type``).
     #[getter]
     fn action_len(&self) -> usize {
         self.env.config().action_type.action_len()
     }
 
+    /// The ``action_type`` argument: ``"rotor"``, ``"attitude"`` or ``"velocity"``
+    /// (see ``env_arguments()``).
     #[getter]
     fn action_type(&self) -> &'static str {
         self.env.config().action_type.name()
     }
 
+    /// Number of horizontal lidar rays (the ``lidar_rays`` argument).
     #[getter]
     fn lidar_rays(&self) -> usize {
         self.env.config().lidar_rays
     }
 
+    /// Range of the lidar, m (the observed ranges are divided by it).
     #[getter]
     fn lidar_range(&self) -> f64 {
         self.env.config().lidar_range_m
     }
 
+    /// Rate at which the agent acts, Hz (the ``control_hz`` argument; ``dt`` is its inverse).
     #[getter]
     fn control_hz(&self) -> u32 {
         self.env.config().control_hz
@@ -645,6 +652,7 @@ impl PyCoreEnv {
         self.env.config().substeps() as f64 * DT_S
     }
 
+    /// Agent steps after which the current episode is truncated (its scenario's time limit).
     #[getter]
     fn max_steps(&self) -> u64 {
         self.env.max_steps()
@@ -671,21 +679,27 @@ impl PyCoreEnv {
         self.render_view
     }
 
+    /// Agent steps taken since the last ``reset``.
     #[getter]
     fn steps(&self) -> u64 {
         self.env.steps()
     }
 
+    /// Whether the episode has ended (or never started): ``step`` then raises
+    /// ``ResetNeeded`` until ``reset`` is called.
     #[getter]
     fn needs_reset(&self) -> bool {
         self.env.needs_reset()
     }
 
+    /// Largest rotor command, rad^2/s^2: ``twr`` times ``tf_hover`` (the nominal drone's;
+    /// rotor actions are clipped to [0, ``tf_max``] whatever ``randomize`` draws).
     #[getter]
     fn tf_max(&self) -> f64 {
         self.env.config().params.tf_max()
     }
 
+    /// Rotor command that holds the nominal drone in hover, M g / 4b, rad^2/s^2.
     #[getter]
     fn tf_hover(&self) -> f64 {
         self.env.config().params.tf_hover()

@@ -93,7 +93,21 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
-/// Plans a path (the Rust `plan::plan`); returns a dict of plain values and numpy arrays.
+/// Plans a path in the plane of flight from the scenario's start to its target, at least
+/// ``clearance`` m from every building, with ``algorithm`` (one of ``PLANNER_NAMES``;
+/// ``"visibility"`` is the exact shortest path); ``scenario`` is a ``Scenario`` or a built-in
+/// name. The metaheuristics place ``waypoints`` guide waypoints (sideways up to ``spread``
+/// times the start-target distance) over ``iterations`` iterations of ``population``
+/// candidates, seeded by ``seed`` (``None``: 0), with ``penalty`` per metre inside a building
+/// grown by the clearance, the repair decoder (``repair``) and the shortcut post-processing
+/// (``polish``); the GIL is released. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
+/// float64, m, start and target included), ``length`` (m), ``cost``, ``history`` (best cost
+/// per iteration), ``history_evaluations``, ``evaluations``, ``polish_evaluations``,
+/// ``evaluations_to_1pct``, ``raw_length`` (m, before polishing), ``raw_collision_free``,
+/// ``collision_free``, ``seconds``, ``optimal_length`` (m, or ``None`` when unreachable) and
+/// ``gap`` (``length / optimal_length - 1``). Bad arguments raise ``ConfigError``, an
+/// unknown built-in name ``ScenarioError``, and a start or target inside a grown building or
+/// outside the bounds (or, for ``"visibility"``, an unreachable target) ``PlanningError``.
 #[pyfunction]
 #[pyo3(signature = (scenario, algorithm = "hybrid", *, seed = None, iterations = 50, population = 50,
     clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
@@ -125,8 +139,13 @@ fn plan_path<'py>(
     result_dict(py, &r)
 }
 
-/// Plans every scenario with every seed (the Rust `plan::bench::run`, GIL released); returns
-/// a dict of numpy arrays, one entry per run.
+/// Plans every scenario of ``scenarios`` (``Scenario``s or built-in names) with every seed of
+/// ``seeds`` as ``plan_path`` does (same keyword arguments), one after the other with the GIL
+/// released; each scenario's exact optimum is computed once. Returns a dict of numpy arrays
+/// with one entry per run: ``scenario`` (its index), ``seed``, ``length`` and
+/// ``optimal_length`` (m, NaN when unreachable), ``gap``, ``raw_gap``, ``collision_free``,
+/// ``raw_collision_free``, ``evaluations``, ``evaluations_to_1pct``,
+/// ``evaluations_to_1pct_of_optimum`` (-1: never) and ``seconds``. Raises as ``plan_path``.
 #[pyfunction]
 #[pyo3(signature = (scenarios, algorithm, seeds, *, iterations = 50, population = 50,
     clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
@@ -225,11 +244,18 @@ impl PyPathCost {
         self.problem.dim()
     }
 
+    /// Lower bounds of ``x``, a (dim,) float64 array: per waypoint i of K, its fraction of
+    /// the way from start to target (from i/K) and its sideways offset from the start-target
+    /// line, m (from -w; w is ``spread`` times the start-target distance, at most the farthest
+    /// corner of the flight area from that line, at least 1 m).
     #[getter]
     fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.problem.lower())
     }
 
+    /// Upper bounds of ``x``, a (dim,) float64 array: per waypoint i of K, its fraction of
+    /// the way from start to target (up to (i + 1)/K) and its sideways offset, m (up to w;
+    /// see ``lower``).
     #[getter]
     fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.problem.upper())

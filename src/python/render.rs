@@ -84,11 +84,13 @@ impl PySceneRenderer {
         })
     }
 
+    /// Frame width, pixels (``draw``'s ``out`` is ``(height, width, 3)``).
     #[getter]
     fn width(&self) -> usize {
         self.raster.size().0
     }
 
+    /// Frame height, pixels.
     #[getter]
     fn height(&self) -> usize {
         self.raster.size().1

@@ -287,6 +287,9 @@ impl PyScenario {
         self.inner.to_toml()
     }
 
+    /// The scenario's name: the built-in's, the TOML's or the constructor's ``name``
+    /// (``"custom"`` by default), ``random/<seed>`` for ``Scenario.random``; ``turned`` and
+    /// ``reversed`` append ``@turn<degrees>`` / ``@reversed``.
     #[getter]
     fn name(&self) -> &str {
         &self.inner.name
@@ -430,6 +433,7 @@ impl PyScenario {
         )
     }
 
+    /// Altitude of the planned flight, m: the planners plan in the plane at this height.
     #[getter]
     fn cruise_altitude(&self) -> f64 {
         self.inner.cruise_altitude_m

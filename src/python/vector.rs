@@ -533,26 +533,33 @@ impl PyCoreVecEnv {
         })
     }
 
+    /// Number of envs in the batch.
     #[getter]
     fn num_envs(&self) -> usize {
         self.inner.num_envs()
     }
 
+    /// Number of threads in the pool that steps the batch (``num_threads=0`` gives one
+    /// per core).
     #[getter]
     fn num_threads(&self) -> usize {
         self.inner.num_threads()
     }
 
+    /// Length of one env's observation (the columns of ``reset``'s and ``step``'s
+    /// observations).
     #[getter]
     fn observation_len(&self) -> usize {
         self.inner.observation_len()
     }
 
+    /// Length of one env's action (the columns of ``step``'s actions).
     #[getter]
     fn action_len(&self) -> usize {
         self.inner.action_len()
     }
 
+    /// Rate at which the agents act, Hz (the same for every env).
     #[getter]
     fn control_hz(&self) -> u32 {
         self.inner.envs()[0].config().control_hz
