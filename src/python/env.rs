@@ -652,7 +652,9 @@ impl PyCoreEnv {
         self.env.config().substeps() as f64 * DT_S
     }
 
-    /// Agent steps after which the current episode is truncated (its scenario's time limit).
+    /// Agent steps after which the current episode is truncated: ``max_episode_s`` (or
+    /// ``max_episode_steps``; by default 1.5 s per metre of the scenario's straight line plus
+    /// 2 s per metre of cruise altitude plus 60 s) at ``control_hz``.
     #[getter]
     fn max_steps(&self) -> u64 {
         self.env.max_steps()
@@ -692,8 +694,8 @@ impl PyCoreEnv {
         self.env.needs_reset()
     }
 
-    /// Largest rotor command, rad^2/s^2: ``twr`` times ``tf_hover`` (the nominal drone's;
-    /// rotor actions are clipped to [0, ``tf_max``] whatever ``randomize`` draws).
+    /// Largest rotor command, rad^2/s^2: ``twr`` times ``tf_hover`` (the nominal drone's; the
+    /// rotor commands are clipped to [0, ``tf_max``] whatever ``randomize`` draws).
     #[getter]
     fn tf_max(&self) -> f64 {
         self.env.config().params.tf_max()

@@ -93,8 +93,9 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
-/// Plans a path in the plane of flight from the scenario's start to its target, at least
-/// ``clearance`` m from every building, with ``algorithm`` (one of ``PLANNER_NAMES``;
+/// Plans a path in the plane of flight from the scenario's start to its target, keeping
+/// ``clearance`` m from every building (``collision_free`` in the result says whether the
+/// returned path does), with ``algorithm`` (one of ``PLANNER_NAMES``;
 /// ``"visibility"`` is the exact shortest path); ``scenario`` is a ``Scenario`` or a built-in
 /// name. The metaheuristics place ``waypoints`` guide waypoints (sideways up to ``spread``
 /// times the start-target distance) over ``iterations`` iterations of ``population``
