@@ -1,4 +1,8 @@
-"""Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest)."""
+"""Type stubs of the compiled core, ``drone_buildings._core`` (checked with mypy.stubtest).
+
+The docstrings are the compiled module's ``__doc__``s (the ``///`` doc comments of ``src/python/``),
+written by ``python3 scripts/stub_docs.py --update``; edit those comments, not the docstrings here.
+"""
 
 import os
 from collections.abc import Mapping, Sequence
@@ -46,27 +50,35 @@ _ActionType = Literal["rotor", "attitude", "velocity"]
 _Builtin = Literal["case1", "case2", "paper-city/case1", "paper-city/case2"]
 
 class DroneBuildingsError(Exception):
-    """The base of every error the package raises."""
+    """Base of every error raised by drone_buildings."""
 
 class ScenarioError(DroneBuildingsError, ValueError):
-    """A bad scenario: its field, value and what is allowed."""
+    """A scenario with bad values, or malformed scenario TOML."""
 
 class ConfigError(DroneBuildingsError, ValueError):
-    """A bad argument: its name, value and what is allowed."""
+    """A configuration value outside its allowed range."""
 
 class ActionError(DroneBuildingsError, ValueError):
-    """A NaN, infinite or wrongly shaped action; nothing was stepped."""
+    """An action of the wrong shape or with non-finite values."""
 
 class ResetNeeded(DroneBuildingsError, RuntimeError):
-    """A step before ``reset`` or after an episode ended."""
+    """step() before reset() or after the episode ended."""
 
 class PlanningError(DroneBuildingsError, RuntimeError):
-    """No path could be planned."""
+    """No collision-free path could be found."""
 
 @final
 class Scenario:
     """A map of buildings (boxes and polygon prisms) with bounds, a start and a target
-    (docs/scenarios.md, docs/real-cities.md)."""
+    (docs/scenarios.md).
+
+    Build one with ``Scenario(buildings=[(x0, y0, x1, y1, height), {"footprint": [[x, y], ...],
+    "height": h, "base": 0.0}, ...], start=(x, y, z), target=(x, y, z), bounds=(x0, y0, z0, x1,
+    y1, z1), cruise_altitude=5.0, name="custom")``, ``Scenario.builtin("case1")``,
+    ``Scenario.from_toml(text_or_path)``, ``Scenario.random(seed=0)``,
+    ``Scenario.from_geojson(path_or_mapping)`` or ``Scenario.from_osm(path)``
+    (docs/real-cities.md). All lengths are metres. Invalid values raise
+    ``ScenarioError`` (a ``ValueError``) naming the field and the value."""
 
     def __new__(
         cls,
@@ -80,12 +92,14 @@ class Scenario:
     ) -> Scenario: ...
     @staticmethod
     def builtin(name: _Builtin) -> Scenario:
-        """A built-in scenario of the paper city (docs/scenarios.md)."""
+        """A built-in scenario of the paper city: ``"case1"`` or ``"case2"``."""
     @staticmethod
     def builtin_names() -> list[_Builtin]:
-        """The names ``builtin`` takes."""
+        """The names ``builtin`` accepts."""
     @staticmethod
-    def from_toml(source: str | os.PathLike[str]) -> Scenario: ...
+    def from_toml(source: str | os.PathLike[str]) -> Scenario:
+        """Parses TOML text, or reads a file when given a path (``str`` naming an existing file, or
+        ``os.PathLike``)."""
     @staticmethod
     def from_geojson(
         source: str | os.PathLike[str] | Mapping[str, Any],
@@ -103,14 +117,23 @@ class Scenario:
         seed: int = 0,
         name: str = "geojson",
     ) -> Scenario:
-        """A scenario from a GeoJSON FeatureCollection of Polygon / MultiPolygon buildings."""
+        """A scenario from a GeoJSON FeatureCollection of Polygon / MultiPolygon buildings
+        (docs/real-cities.md): ``source`` is a path, GeoJSON text or a mapping. Coordinates are
+        longitude/latitude (``lonlat=True``), projected to metres east and north of ``origin``
+        (lon, lat; default the buildings' centre), or metres (``lonlat=False``). Heights from
+        ``height_property``, else ``building:levels`` x 3 m, else ``default_height``; courtyards
+        are filled. Start and target (local metres) are given or picked on the ground clear of
+        the buildings (``seed``)."""
     @staticmethod
     def from_osm(
         path: str | os.PathLike[str],
         bbox: tuple[float, float, float, float] | None = None,
         **kwargs: Any,
     ) -> Scenario:
-        """A scenario from an OpenStreetMap extract (needs the ``[osm]`` extra)."""
+        """A scenario from an OpenStreetMap extract (``.osm.pbf`` or ``.osm``), needs the ``[osm]``
+        extra (pyosmium): its building ways and multipolygon relations, optionally within
+        ``bbox = (min_lon, min_lat, max_lon, max_lat)``, read as by ``from_geojson`` (keyword
+        arguments as there)."""
     @staticmethod
     def random(
         seed: int | None = None,
@@ -130,38 +153,61 @@ class Scenario:
         walls: float = 0.0,
         turn: float = 0.0,
         shapes: float = 0.0,
-    ) -> Scenario: ...
+    ) -> Scenario:
+        """A seeded procedural city whose target is reachable (checked with the exact planner)."""
     def turned(self, degrees: float) -> Scenario:
-        """The whole scenario turned anticlockwise by ``degrees`` about the centre of its bounds
-        (bounds: the bounding box of the turned rectangle); multiples of 90 are exact, boxes
-        stay boxes; the name gets ``@turn<degrees>``."""
+        """The whole scenario turned anticlockwise by ``degrees`` about the centre of its bounds;
+        the bounds become the bounding box of the turned bounds rectangle. A multiple of 90 is
+        exact (boxes stay boxes); other angles make boxes polygon prisms. The name gets
+        ``@turn<degrees>`` (docs/scenarios.md)."""
     def reversed(self) -> Scenario:
-        """Start and target swapped (start on the ground under the old target for a ground
-        start, target at the cruise altitude); the name gets ``@reversed``."""
-    def to_toml(self) -> str: ...
+        """The flight the other way: start under (or at) the old target, target above the old
+        start at the cruise altitude; the name gets ``@reversed``. Raises ``ScenarioError`` when
+        the new start is inside a building or outside the bounds."""
+    def to_toml(self) -> str:
+        """The scenario as TOML text; ``Scenario.from_toml(s.to_toml()) == s``."""
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The scenario's name: the built-in's, the TOML's or the constructor's ``name``
+        (``"custom"`` by default), ``random/<seed>`` for ``Scenario.random``; ``turned`` and
+        ``reversed`` append ``@turn<degrees>`` / ``@reversed``."""
     @property
-    def buildings(self) -> npt.NDArray[np.float64]: ...
+    def buildings(self) -> npt.NDArray[np.float64]:
+        """Buildings as an (N, 5) float64 array of (x0, y0, x1, y1, height), m: a box, or the
+        bounding box of a polygon footprint (``footprints`` has the polygons)."""
     @property
-    def footprints(self) -> list[npt.NDArray[np.float64]]: ...
+    def footprints(self) -> list[npt.NDArray[np.float64]]:
+        """Each building's footprint as an (M, 2) float64 array of vertices, anticlockwise (a box's
+        four corners from (x0, y0))."""
     @property
-    def bases(self) -> npt.NDArray[np.float64]: ...
+    def bases(self) -> npt.NDArray[np.float64]:
+        """Each building's base (bottom) height, m, as an (N,) float64 array."""
     @property
-    def is_polygon(self) -> npt.NDArray[np.bool_]: ...
+    def is_polygon(self) -> npt.NDArray[np.bool_]:
+        """Whether each building is a polygon prism (else a box), as an (N,) bool array."""
     @property
-    def start(self) -> npt.NDArray[np.float64]: ...
+    def start(self) -> npt.NDArray[np.float64]:
+        """Start (x, y, z), m, as a float64 array."""
     @property
-    def target(self) -> npt.NDArray[np.float64]: ...
+    def target(self) -> npt.NDArray[np.float64]:
+        """Target (x, y, z), m, as a float64 array."""
     @property
-    def bounds(self) -> npt.NDArray[np.float64]: ...
+    def bounds(self) -> npt.NDArray[np.float64]:
+        """Bounds (x0, y0, z0, x1, y1, z1), m, as a float64 array."""
     @property
-    def cruise_altitude(self) -> float: ...
+    def cruise_altitude(self) -> float:
+        """Altitude of the planned flight, m: the planners plan in the plane at this height."""
     @property
-    def straight_line(self) -> float: ...
-    def optimal_length(self, clearance: float = 2.0) -> float: ...
-    def optimal_path(self, clearance: float = 2.0) -> npt.NDArray[np.float64]: ...
-    def clearance(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def straight_line(self) -> float:
+        """Straight-line distance from start to target in the plane of flight, m."""
+    def optimal_length(self, clearance: float = 2.0) -> float:
+        """Length of the exact shortest path under the clearance (visibility graph), m."""
+    def optimal_path(self, clearance: float = 2.0) -> npt.NDArray[np.float64]:
+        """The exact shortest path under the clearance as an (M, 2) array from start to target."""
+    def clearance(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """Distance from each point of ``points`` ((N, 3) float, m) to the nearest building's
+        surface, m (0 inside; infinite with no buildings): the clearance of a flown path, its
+        drone's ball touching a building where this falls to 0.35 m."""
     def __len__(self) -> int: ...
     def __hash__(self) -> int: ...
     def __eq__(self, value: object, /) -> bool: ...
@@ -218,12 +264,15 @@ class _Slice(TypedDict):
     doc: str
 
 def env_arguments() -> list[dict[str, Any]]:
-    """Every keyword argument of the env, in signature order, from the one table: ``name``,
-    ``type``, ``default``, ``allowed``, ``unit``, ``help``, ``choices``, ``keys``."""
+    """Every keyword argument of the env, in signature order, from the one table
+    (src/env/config.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
+    ``unit``, ``help``, ``choices`` (the names of a choice, else ``None``) and ``keys`` (a
+    realism group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``; else ``None``)."""
 
 def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
-    """A ``Scenario`` from a built-in name, a ``.toml`` path or a ``Scenario``; ``None`` for
-    ``"random"``."""
+    """A ``Scenario`` from a built-in name, a path to a ``.toml`` file or a ``Scenario``; ``None``
+    for ``"random"`` (a new procedural city per reset). Anything else raises ``ConfigError``
+    (or ``ScenarioError`` for an unknown name or a bad file)."""
 
 @final
 class CoreEnv:
@@ -234,69 +283,127 @@ class CoreEnv:
         one raises ``ConfigError``."""
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
-    def set_task(self, **kwargs: Any) -> None: ...
-    def task(self) -> dict[str, Any]: ...
-    def progress_distance(self) -> float: ...
-    def step(self, action: Any) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]: ...
-    def run_actions(self, actions: npt.NDArray[np.float32], seed: int = 0) -> tuple[int, int, float]: ...
-    def clone(self) -> CoreEnv: ...
-    def snapshot(self) -> bytes: ...
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        """Starts an episode; returns ``(observation, info)``. ``options``: this episode's
+        ``start`` and ``target_distance`` (as the env arguments take them), or ``None``."""
+    def set_task(self, **kwargs: Any) -> None:
+        """Sets ``start`` and / or ``target_distance`` for every later episode (a curriculum's
+        knob); a bad value raises ``ConfigError`` and changes nothing."""
+    def task(self) -> dict[str, Any]:
+        """The task of later episodes: ``{"start": ..., "target_distance": None | (low, high)}``."""
+    def progress_distance(self) -> float:
+        """The distance the reward's progress term measures now, m: straight to the target, or with
+        ``progress="path"`` along the exact shortest path (``sqrt(path^2 + dz^2)``)."""
+    def step(self, action: Any) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """One step; returns ``(observation, reward, terminated, truncated, info)``."""
+    def run_actions(self, actions: npt.NDArray[np.float32], seed: int = 0) -> tuple[int, int, float]:
+        """Steps through a (T, action_len) float32 array of actions drawn beforehand, resetting
+        (seed, seed + 1, ...) whenever an episode ends, with the GIL released. Returns
+        ``(steps, episodes, seconds)``: the raw Rust step rate for the bench."""
+    def clone(self) -> CoreEnv:
+        """An exact copy: the same configuration and the same point of the same episode (the
+        collision world is shared, not copied)."""
+    def snapshot(self) -> bytes:
+        """The env as bytes, mid-episode or not (``CoreEnv.from_snapshot`` gives it back, and it
+        then steps bit for bit as this one would). ``pickle`` uses it."""
     @staticmethod
-    def from_snapshot(data: bytes) -> CoreEnv: ...
+    def from_snapshot(data: bytes) -> CoreEnv:
+        """An env from ``snapshot()``'s bytes; bytes that are not such a snapshot raise
+        ``ConfigError`` (a ``ValueError``)."""
     def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     def __copy__(self) -> CoreEnv: ...
     def __deepcopy__(self, memo: Any, /) -> CoreEnv: ...
-    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """``(low, high)`` float32 arrays of the observation space."""
     @property
-    def depth_shape(self) -> tuple[int, int, int] | None: ...
-    def depth(self) -> npt.NDArray[np.uint8] | None: ...
-    def depth_metres(self) -> npt.NDArray[np.float32] | None: ...
+    def depth_shape(self) -> tuple[int, int, int] | None:
+        """``(1, height, width)`` of the depth camera's image, or ``None`` without a camera."""
+    def depth(self) -> npt.NDArray[np.uint8] | None:
+        """The depth camera's latest image, a new ``(1, height, width)`` uint8 array (255 *
+        distance / lidar_range, rounded; docs/sensors.md); ``None`` without a camera."""
+    def depth_metres(self) -> npt.NDArray[np.float32] | None:
+        """The depth camera's latest frame as exact distances along the pixels' rays, m, a new
+        ``(height, width)`` float32 array; ``None`` without a camera."""
     def observation_layout(self) -> dict[str, _Slice]:
-        """The observation's named slices in order (``position``, ``target_offset``,
-        ``velocity``, ``attitude``, ``rates``, ``ranges``)."""
-    def state(self) -> npt.NDArray[np.float64]: ...
-    def rotor_commands(self) -> npt.NDArray[np.float64]: ...
+        """The observation's named slices: ``{name: {"start", "stop", "unit", "low", "high", "doc"}}``
+        in order (``position``, ``target_offset``, ``velocity``, ``attitude``, ``rates``,
+        ``ranges``); ``obs[l["position"]["start"]:l["position"]["stop"]]`` is the position."""
+    def state(self) -> npt.NDArray[np.float64]:
+        """The 12 states (x, y, z, vx, vy, vz, roll, pitch, yaw wrapped to [-pi, pi), and the three
+        Euler rates) as float64."""
+    def rotor_commands(self) -> npt.NDArray[np.float64]:
+        """Rotor commands held during the last step, rad^2/s^2."""
     @property
-    def scenario(self) -> Scenario: ...
+    def scenario(self) -> Scenario:
+        """The scenario of the current episode."""
     @property
-    def observation_len(self) -> int: ...
+    def observation_len(self) -> int:
+        """Length of the observation vector (the end of ``observation_layout()``'s last slice)."""
     @property
-    def action_len(self) -> int: ...
+    def action_len(self) -> int:
+        """Length of an action vector (4 for every ``action_type``)."""
     @property
     def action_type(self) -> _ActionType:
-        """The action type of the env (see ``env_arguments()``)."""
+        """The ``action_type`` argument: ``"rotor"``, ``"attitude"`` or ``"velocity"``
+        (see ``env_arguments()``)."""
     @property
-    def lidar_rays(self) -> int: ...
+    def lidar_rays(self) -> int:
+        """Number of horizontal lidar rays (the ``lidar_rays`` argument)."""
     @property
-    def lidar_range(self) -> float: ...
+    def lidar_range(self) -> float:
+        """Range of the lidar, m (the observed ranges are divided by it)."""
     @property
-    def control_hz(self) -> int: ...
+    def control_hz(self) -> int:
+        """Rate at which the agent acts, Hz (the ``control_hz`` argument; ``dt`` is its inverse)."""
     @property
-    def dt(self) -> float: ...
+    def dt(self) -> float:
+        """Agent step length, s."""
     @property
-    def max_steps(self) -> int: ...
+    def max_steps(self) -> int:
+        """Agent steps after which the current episode is truncated: ``max_episode_s`` (or
+        ``max_episode_steps``; by default 1.5 s per metre of the scenario's straight line plus
+        2 s per metre of cruise altitude plus 60 s) at ``control_hz``."""
     @property
     def max_episode_steps(self) -> int:
-        """The time limit in agent steps at the control rate (for random cities the largest)."""
+        """The time limit in agent steps at the control rate, for ``env.spec.max_episode_steps``:
+        ``max_steps`` for a fixed scenario; for random cities the largest any city can have
+        (each episode still ends at its own ``max_steps``)."""
     @property
-    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
+    def render_mode(self) -> Literal["human", "rgb_array"] | None:
+        """The ``render_mode`` argument (checked here, drawn by the Python env)."""
     @property
-    def render_view(self) -> Literal["top", "chase", "orbit"]: ...
+    def render_view(self) -> Literal["top", "chase", "orbit"]:
+        """The ``render_view`` argument: ``"top"``, ``"chase"`` or ``"orbit"`` (checked here, drawn
+        by the Python env)."""
     @property
-    def steps(self) -> int: ...
+    def steps(self) -> int:
+        """Agent steps taken since the last ``reset``."""
     @property
-    def needs_reset(self) -> bool: ...
+    def needs_reset(self) -> bool:
+        """Whether the episode has ended (or never started): ``step`` then raises
+        ``ResetNeeded`` until ``reset`` is called."""
     @property
-    def tf_max(self) -> float: ...
+    def tf_max(self) -> float:
+        """Largest rotor command, rad^2/s^2: ``twr`` times ``tf_hover`` (the nominal drone's; the
+        rotor commands are clipped to [0, ``tf_max``] whatever ``randomize`` draws)."""
     @property
-    def tf_hover(self) -> float: ...
+    def tf_hover(self) -> float:
+        """Rotor command that holds the nominal drone in hover, M g / 4b, rad^2/s^2."""
     @property
-    def saturated_steps(self) -> int: ...
+    def saturated_steps(self) -> int:
+        """Physics steps whose rotor commands were clipped since reset."""
     @property
-    def realism(self) -> dict[str, Any]: ...
+    def realism(self) -> dict[str, Any]:
+        """The realism options in force this episode (validated: the gust time and the wind's
+        default drag filled in; with ranges, the values drawn at the last reset), a dict:
+        ``wind`` (3,), ``gust``, ``gust_tau``, ``drag_linear``, ``drag_angular``, ``motor_tau``,
+        ``obs_noise`` (a dict of ``position``, ``velocity``, ``attitude``, ``rates``, ``lidar``,
+        ``lidar_dropout``), ``randomize`` (a dict of ``mass``, ``inertia``, ``thrust``, ``drag``,
+        ``arm``)."""
     @property
-    def draws_realism(self) -> bool: ...
+    def draws_realism(self) -> bool:
+        """Whether the realism options are drawn per episode (some given as a range, or the wind's
+        ``speed``): ``reset``'s info then carries ``realism``, this episode's values."""
 
 @final
 class CoreVecEnv:
@@ -311,12 +418,18 @@ class CoreVecEnv:
         **kwargs: Unpack[_EnvArguments],
     ) -> CoreVecEnv:
         """``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``."""
-    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
-    def set_task(self, **kwargs: Any) -> None: ...
-    def task(self) -> dict[str, Any]: ...
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]:
+        """Resets every env (env i with seed + i); returns the (N, obs_len) observations."""
+    def set_task(self, **kwargs: Any) -> None:
+        """Sets ``start`` and / or ``target_distance`` for every env's later episodes, autoresets
+        included (a curriculum's knob); a bad value raises ``ConfigError`` and changes nothing."""
+    def task(self) -> dict[str, Any]:
+        """The task of later episodes (env 0's; ``set_task`` sets every env's)."""
     def step(
         self, actions: Any
-    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
+    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """Steps every env with its row of the (N, action_len) actions; returns
+        ``(obs, rewards, terminated, truncated)``. Per-env details: ``infos()``."""
     def step_vector(
         self, actions: Any, mask: npt.NDArray[np.bool_], no_collision: npt.NDArray[np.object_]
     ) -> tuple[
@@ -325,57 +438,102 @@ class CoreVecEnv:
         npt.NDArray[np.bool_],
         npt.NDArray[np.bool_],
         dict[str, npt.NDArray[Any]],
-    ]: ...
-    def infos(self) -> dict[str, npt.NDArray[Any]]: ...
-    def realism(self) -> list[dict[str, Any]]: ...
+    ]:
+        """``step`` and ``vector_infos`` in one call: ``(obs, rewards, terminated, truncated, infos)``."""
+    def infos(self) -> dict[str, npt.NDArray[Any]]:
+        """Per-env details of the last step as arrays: ``distance``, ``is_success``,
+        ``collision_kind`` (0 none, 1 building, 2 ground, 3 out of bounds),
+        ``collision_building``, ``path_length``, ``energy``, ``time``, ``was_reset``."""
+    def realism(self) -> list[dict[str, Any]]:
+        """The realism options in force in each env's current episode, a list of
+        ``CoreEnv.realism``'s dicts (with ranges: each env's own draw at its last reset)."""
     @property
-    def draws_realism(self) -> bool: ...
+    def draws_realism(self) -> bool:
+        """Whether the realism options are drawn per episode (some given as a range, or the wind's
+        ``speed``)."""
     def vector_infos(
         self, mask: npt.NDArray[np.bool_], no_collision: npt.NDArray[np.object_]
-    ) -> dict[str, npt.NDArray[Any]]: ...
+    ) -> dict[str, npt.NDArray[Any]]:
+        """The infos of the last step as ``gymnasium.vector`` has them (``DroneBuildingsVectorEnv``'s):
+        ``distance``, ``is_success``, ``path_length``, ``energy``, ``time`` and ``collision`` (an
+        object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"``, or
+        ``no_collision`` itself when nothing was hit), each with ``mask`` as its ``_key``."""
     @property
-    def depth_shape(self) -> tuple[int, int, int] | None: ...
-    def depth_images(self) -> npt.NDArray[np.uint8] | None: ...
-    def final_depth_images(self) -> npt.NDArray[np.uint8] | None: ...
+    def depth_shape(self) -> tuple[int, int, int] | None:
+        """``(1, height, width)`` of each env's depth image, or ``None`` without a camera."""
+    def depth_images(self) -> npt.NDArray[np.uint8] | None:
+        """The depth images of the last step or reset, a new ``(N, 1, height, width)`` uint8 array
+        copied from the batch's buffer; ``None`` without a camera."""
+    def final_depth_images(self) -> npt.NDArray[np.uint8] | None:
+        """Same-step mode: the depth images of the episodes that just ended (as
+        ``final_observations``); ``None`` without a camera."""
     @property
-    def parallel_from(self) -> int: ...
-    def final_observations(self) -> npt.NDArray[np.float32]: ...
-    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+    def parallel_from(self) -> int:
+        """The batch size from which the pool steps this batch (smaller batches step on the
+        calling thread; docs/sensors.md)."""
+    def final_observations(self) -> npt.NDArray[np.float32]:
+        """Same-step mode: the (N, obs_len) last observations of the episodes that just ended."""
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """``(low, high)`` of one env's observation."""
     def observation_layout(self) -> dict[str, _Slice]:
         """One env's observation slices (see ``CoreEnv.observation_layout``)."""
     def state(self, index: int) -> npt.NDArray[np.float64]:
         """Env ``index``'s 12 states, as ``CoreEnv.state``."""
-    def scenario(self, index: int) -> Scenario: ...
-    def run_actions(self, actions: npt.NDArray[np.float32]) -> float: ...
-    def snapshot(self) -> bytes: ...
+    def scenario(self, index: int) -> Scenario:
+        """The scenario of env ``index``'s current episode."""
+    def run_actions(self, actions: npt.NDArray[np.float32]) -> float:
+        """Steps the batch through a (T, N, action_len) float32 array drawn beforehand, GIL
+        released; returns seconds (the bench's raw batched rate)."""
+    def snapshot(self) -> bytes:
+        """The batch as bytes: every env mid-episode and the last step's outputs
+        (``CoreVecEnv.from_snapshot`` gives it back). ``pickle`` and ``copy.deepcopy`` use it."""
     @staticmethod
-    def from_snapshot(data: bytes, num_threads: int | None = None) -> CoreVecEnv: ...
+    def from_snapshot(data: bytes, num_threads: int | None = None) -> CoreVecEnv:
+        """A batch from ``snapshot()``'s bytes, with ``num_threads`` threads (``None``: as many as
+        the snapshot's batch had; results do not depend on it). Bytes that are not such a
+        snapshot raise ``ConfigError`` (a ``ValueError``)."""
     def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     def __deepcopy__(self, memo: Any, /) -> CoreVecEnv: ...
     @property
-    def num_envs(self) -> int: ...
+    def num_envs(self) -> int:
+        """Number of envs in the batch."""
     @property
-    def num_threads(self) -> int: ...
+    def num_threads(self) -> int:
+        """Number of threads in the pool that steps the batch (``num_threads=0`` gives one
+        per core)."""
     @property
-    def observation_len(self) -> int: ...
+    def observation_len(self) -> int:
+        """Length of one env's observation (the columns of ``reset``'s and ``step``'s
+        observations)."""
     @property
-    def action_len(self) -> int: ...
+    def action_len(self) -> int:
+        """Length of one env's action (the columns of ``step``'s actions)."""
     @property
-    def control_hz(self) -> int: ...
+    def control_hz(self) -> int:
+        """Rate at which the agents act, Hz (the same for every env)."""
     @property
-    def lidar_range(self) -> float: ...
+    def lidar_range(self) -> float:
+        """Range of the lidar, m (the observed ranges are divided by it)."""
     @property
-    def max_episode_steps(self) -> int: ...
+    def max_episode_steps(self) -> int:
+        """The time limit in agent steps (see ``CoreEnv.max_episode_steps``)."""
     @property
-    def render_mode(self) -> Literal["human", "rgb_array"] | None: ...
+    def render_mode(self) -> Literal["human", "rgb_array"] | None:
+        """The ``render_mode`` argument (the Python wrappers draw env 0)."""
     @property
-    def render_view(self) -> Literal["top", "chase", "orbit"]: ...
+    def render_view(self) -> Literal["top", "chase", "orbit"]:
+        """The ``render_view`` argument: ``"top"``, ``"chase"`` or ``"orbit"`` (checked here, drawn
+        by the Python env)."""
     @property
-    def bytes_per_env(self) -> int: ...
+    def bytes_per_env(self) -> int:
+        """Bytes each env holds beyond the world its scenario shares."""
 
 @final
 class Trajectory:
-    """The flight path through planned waypoints: take-off, smooth corners, timing."""
+    """A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
+    curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth
+    speed-up and slow-down; its corridor is checked against the buildings (ball 0.35 m plus
+    ``margin``) and repaired where a corner cuts too close."""
 
     def __new__(
         cls,
@@ -390,26 +548,46 @@ class Trajectory:
         takeoff_blend: float = 1.0,
     ) -> Trajectory: ...
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """Total duration, take-off included, s."""
     @property
-    def takeoff_duration(self) -> float: ...
+    def takeoff_duration(self) -> float:
+        """Duration of the vertical take-off (the paper's Region I), s."""
     @property
-    def length(self) -> float: ...
+    def length(self) -> float:
+        """Length of the curve at cruise altitude, m."""
     @property
-    def speed(self) -> float: ...
+    def speed(self) -> float:
+        """The cruise speed actually used, m/s: the ``speed`` asked, or less when the curve
+        is too short to reach it."""
     @property
-    def min_clearance(self) -> float: ...
+    def min_clearance(self) -> float:
+        """Smallest distance from the corridor's centre line to a building, m."""
     @property
-    def scenario(self) -> Scenario: ...
+    def scenario(self) -> Scenario:
+        """The scenario the trajectory was built for."""
     @property
-    def waypoints(self) -> npt.NDArray[np.float64]: ...
-    def sample(self, t: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
-    def points(self, dt: float = 0.1) -> npt.NDArray[np.float64]: ...
-    def equations(self) -> list[dict[str, Any]]: ...
+    def waypoints(self) -> npt.NDArray[np.float64]:
+        """The waypoints the curve passes, (M, 2)."""
+    def sample(self, t: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Position, velocity and acceleration references at time ``t`` (s), each (3,)."""
+    def points(self, dt: float = 0.1) -> npt.NDArray[np.float64]:
+        """Positions every ``dt`` s, (N, 3)."""
+    def equations(self) -> list[dict[str, Any]]:
+        """The per-region polynomial flight-path equations, in the form of the paper's Eqs. 30-34:
+        a list of dicts with ``name``, ``t_start``, ``t_end``, ``independent``, ``coeffs``
+        (ascending powers), ``z``, ``max_fit_error`` and ``text``."""
 
 @final
 class PidPilot:
-    """The six-PID tracking controller flying a trajectory through the env's rotor actions."""
+    """The six-PID controller flying a ``Trajectory`` from the env's observations: ``act(obs)``
+    returns the rotor action in [-1, 1] for ``action_type="rotor"`` at 100 Hz.
+
+    ``obs_noise`` (a dict of the deviations ``position`` m, ``velocity`` m/s, ``attitude`` rad,
+    ``rates`` rad/s) puts a Kalman filter tuned to them between the observation and the loops;
+    ``disturbance_observer=True`` adds a disturbance acceleration per axis to it and feeds the
+    estimate forward into the position loops, with ``drag`` (N s/m) the linear drag its model
+    knows. With neither, the observation goes to the loops untouched."""
 
     def __new__(
         cls,
@@ -428,17 +606,27 @@ class PidPilot:
         accel_sigma: float | None = None,
         disturbance_sigma: float | None = None,
     ) -> PidPilot: ...
-    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
-    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]: ...
-    def metrics(self, contact: bool = False) -> dict[str, Any]: ...
-    def log(self) -> dict[str, npt.NDArray[Any]]: ...
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+        """The rotor action (float32, (4,), in [-1, 1]) for this observation."""
+    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
+        """Records the final observation and returns the flight's metrics (a dict)."""
+    def metrics(self, contact: bool = False) -> dict[str, Any]:
+        """Metrics so far (a dict)."""
+    def log(self) -> dict[str, npt.NDArray[Any]]:
+        """The per-step log: ``t``, ``pos_des``, ``pos``, ``vel_des``, ``vel``, ``euler_des``,
+        ``euler``, ``rotor`` (TF, rad^2/s^2), ``speed``, ``saturated``."""
     @property
-    def tracking_error(self) -> float: ...
+    def tracking_error(self) -> float:
+        """Largest tracking error after take-off so far, m."""
     @property
-    def time(self) -> float: ...
+    def time(self) -> float:
+        """Time of the next action, s."""
     @property
-    def filtered(self) -> bool: ...
-    def disturbance(self) -> npt.NDArray[np.float64] | None: ...
+    def filtered(self) -> bool:
+        """Whether an estimator sits between the observation and the loops."""
+    def disturbance(self) -> npt.NDArray[np.float64] | None:
+        """The disturbance acceleration being fed forward (world, m/s^2, (3,)), or None without
+        the disturbance observer."""
 
 def tune_pid(
     scenario: Scenario,
@@ -449,9 +637,17 @@ def tune_pid(
     population: int = 12,
     window: tuple[float, float] | None = None,
     twr: float = 2.0,
-) -> dict[str, Any]: ...
-def hand_set_gains() -> dict[str, float]: ...
-def gain_bounds() -> dict[str, tuple[float, float]]: ...
+) -> dict[str, Any]:
+    """Chaotic PSO over the 18 gains within the paper's Table 6 box, fitness the tracking MSE of a
+    closed-loop simulation of ``trajectory``. Returns a dict: ``gains`` (the 18 named gains),
+    ``cost``, ``hand_set_cost``, ``history``, ``evaluations``."""
+
+def hand_set_gains() -> dict[str, float]:
+    """The hand-set default gains, a dict of the 18 names."""
+
+def gain_bounds() -> dict[str, tuple[float, float]]:
+    """``(lower, upper)`` of each of the 18 gains (the paper's Table 6 box), a dict."""
+
 def simulate_flight(
     scenario: Scenario,
     trajectory: Trajectory,
@@ -461,7 +657,9 @@ def simulate_flight(
     settle: float = 3.0,
     seed: int = 0,
     twr: float = 2.0,
-) -> tuple[dict[str, Any], dict[str, npt.NDArray[Any]]]: ...
+) -> tuple[dict[str, Any], dict[str, npt.NDArray[Any]]]:
+    """Flies ``trajectory`` in Rust alone (model, controller and collision sweeps at 100 Hz, no
+    env); returns ``(metrics, log)`` dicts. For tuning studies; the baseline flies through the env."""
 
 PLANNER_NAMES: list[_Algorithm]
 
@@ -478,7 +676,24 @@ def plan_path(
     penalty: float = 100.0,
     repair: bool = True,
     polish: bool = True,
-) -> dict[str, Any]: ...
+) -> dict[str, Any]:
+    """Plans a path in the plane of flight from the scenario's start to its target, keeping
+    ``clearance`` m from every building (``collision_free`` in the result says whether the
+    returned path does), with ``algorithm`` (one of ``PLANNER_NAMES``;
+    ``"visibility"`` is the exact shortest path); ``scenario`` is a ``Scenario`` or a built-in
+    name. The metaheuristics place ``waypoints`` guide waypoints (sideways up to ``spread``
+    times the start-target distance) over ``iterations`` iterations of ``population``
+    candidates, seeded by ``seed`` (``None``: 0), with ``penalty`` per metre inside a building
+    grown by the clearance, the repair decoder (``repair``) and the shortcut post-processing
+    (``polish``); the GIL is released. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
+    float64, m, start and target included), ``length`` (m), ``cost``, ``history`` (best cost
+    per iteration), ``history_evaluations``, ``evaluations``, ``polish_evaluations``,
+    ``evaluations_to_1pct``, ``raw_length`` (m, before polishing), ``raw_collision_free``,
+    ``collision_free``, ``seconds``, ``optimal_length`` (m, or ``None`` when unreachable) and
+    ``gap`` (``length / optimal_length - 1``). Bad arguments raise ``ConfigError``, an
+    unknown built-in name ``ScenarioError``, and a start or target inside a grown building or
+    outside the bounds (or, for ``"visibility"``, an unreachable target) ``PlanningError``."""
+
 def bench_plans(
     scenarios: list[Scenario | str],
     algorithm: _Algorithm,
@@ -492,11 +707,20 @@ def bench_plans(
     penalty: float = 100.0,
     repair: bool = True,
     polish: bool = True,
-) -> dict[str, npt.NDArray[Any]]: ...
+) -> dict[str, npt.NDArray[Any]]:
+    """Plans every scenario of ``scenarios`` (``Scenario``s or built-in names) with every seed of
+    ``seeds`` as ``plan_path`` does (same keyword arguments), one after the other with the GIL
+    released; each scenario's exact optimum is computed once. Returns a dict of numpy arrays
+    with one entry per run: ``scenario`` (its index), ``seed``, ``length`` and
+    ``optimal_length`` (m, NaN when unreachable), ``gap``, ``raw_gap``, ``collision_free``,
+    ``raw_collision_free``, ``evaluations``, ``evaluations_to_1pct``,
+    ``evaluations_to_1pct_of_optimum`` (-1: never) and ``seconds``. Raises as ``plan_path``."""
 
 @final
 class PathCost:
-    """The planners' path cost over waypoint vectors, with its repair decoder."""
+    """The planners' cost function as a callable, for outside optimizers (mealpy):
+    ``PathCost(scenario, clearance=2.0, waypoints=3, spread=0.3, penalty=100.0, repair=True)``;
+    ``cost(x)`` for a flat array of ``2 * waypoints`` values in ``[lower, upper]``."""
 
     def __new__(
         cls,
@@ -509,30 +733,49 @@ class PathCost:
         repair: bool = True,
     ) -> PathCost: ...
     @property
-    def dim(self) -> int: ...
+    def dim(self) -> int:
+        """Number of decision variables (2 per waypoint)."""
     @property
-    def lower(self) -> npt.NDArray[np.float64]: ...
+    def lower(self) -> npt.NDArray[np.float64]:
+        """Lower bounds of ``x``, a (dim,) float64 array: per waypoint i of K, its fraction of
+        the way from start to target (from i/K) and its sideways offset from the start-target
+        line, m (from -w; w is ``spread`` times the start-target distance, at most the farthest
+        corner of the flight area from that line, at least 1 m)."""
     @property
-    def upper(self) -> npt.NDArray[np.float64]: ...
+    def upper(self) -> npt.NDArray[np.float64]:
+        """Upper bounds of ``x``, a (dim,) float64 array: per waypoint i of K, its fraction of
+        the way from start to target (up to (i + 1)/K) and its sideways offset, m (up to w;
+        see ``lower``)."""
     def __call__(self, x: Any) -> float: ...
-    def decode(self, x: Any) -> npt.NDArray[np.float64]: ...
-    def finish(self, x: Any, polish: bool = True) -> dict[str, Any]: ...
+    def decode(self, x: Any) -> npt.NDArray[np.float64]:
+        """The polyline (start to target, an (M, 2) array) that `x` decodes to."""
+    def finish(self, x: Any, polish: bool = True) -> dict[str, Any]:
+        """What `plan` does with an optimizer's best point, for an outside optimizer's result:
+        decode, the same post-processing (if `polish`), the exact collision check. Returns a
+        dict with `waypoints`, `length`, `raw_length`, `collision_free`, `raw_collision_free`,
+        `polish_evaluations`."""
 
 @final
 class SceneRenderer:
-    """The 3-D picture of one scenario (docs/rendering.md): buildings, ground and grid built
-    once, frames drawn into a preallocated ``(height, width, 3)`` uint8 array."""
+    """The 3-D picture of one scenario (docs/rendering.md): its buildings, ground and grid built
+    once, then frames of the drone, its trail, the target and the lidar rays drawn into a
+    preallocated ``(height, width, 3)`` uint8 array with the GIL released."""
 
     def __new__(cls, scenario: Scenario, width: int = 640, height: int = 480) -> SceneRenderer: ...
     @property
-    def width(self) -> int: ...
+    def width(self) -> int:
+        """Frame width, pixels (``draw``'s ``out`` is ``(height, width, 3)``)."""
     @property
-    def height(self) -> int: ...
+    def height(self) -> int:
+        """Frame height, pixels."""
     @property
-    def triangles(self) -> int: ...
+    def triangles(self) -> int:
+        """Number of static triangles (buildings and ground)."""
     def camera(
         self, view: Literal["chase", "orbit"], position: npt.NDArray[np.float64], yaw: float, time: float = 0.0
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]: ...
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]:
+        """The camera of a 3-D view (``"chase"`` or ``"orbit"``) for the drone at ``position`` with
+        heading ``yaw`` (rad) at episode time ``time`` (s): ``(eye, target, fov_y_deg)``."""
     def draw(
         self,
         out: npt.NDArray[np.uint8],
@@ -546,11 +789,18 @@ class SceneRenderer:
         rays: npt.NDArray[np.float64] | None = None,
         arm: float = 0.23,
         segments: npt.NDArray[np.float64] | None = None,
-    ) -> None: ...
+    ) -> None:
+        """Draws a frame into ``out`` (a C-contiguous ``(height, width, 3)`` uint8 array) seen from
+        the camera ``eye`` -> ``look_at`` with vertical field of view ``fov_y_deg``: the drone at
+        ``position`` turned by ``euler`` (roll, pitch, yaw, rad), ``arm`` m long arms, its
+        ``trail`` ((N, 3) m), the ``target``, the lidar ``rays`` ((M, 3) end points, m) and
+        other ``segments`` ((K, 6): x0, y0, z0, x1, y1, z1 in m; a camera sensor's frustum, say)."""
 
 @final
 class SeenMap:
-    """The occupancy map of what the lidar has seen."""
+    """The occupancy grid of what a horizontal lidar has seen over ``bounds``: each hit marks its
+    cell (side ``cell`` m, origin ``bounds_min - cell/2``) occupied and grows the cell's box of
+    hit points; ``rects()`` merges the occupied cells into rectangles. Deterministic."""
 
     def __new__(
         cls,
@@ -560,37 +810,66 @@ class SeenMap:
         lidar_range: float = 30.0,
         cell: float = 1.0,
     ) -> SeenMap: ...
-    def observe(self, pos: tuple[float, ...] | list[float], yaw: float, ranges: npt.NDArray[np.float32]) -> int: ...
-    def observe_obs(self, obs: npt.NDArray[np.float32]) -> int: ...
-    def cell_of(self, p: tuple[float, ...] | list[float]) -> tuple[int, int] | None: ...
-    def is_free(self, p: tuple[float, ...] | list[float]) -> bool: ...
+    def observe(self, pos: tuple[float, ...] | list[float], yaw: float, ranges: npt.NDArray[np.float32]) -> int:
+        """Adds one scan (``ranges`` over the range, 1 = no hit) taken at ``pos`` with heading
+        ``yaw``; returns the number of cells that are new or whose hit box grew."""
+    def observe_obs(self, obs: npt.NDArray[np.float32]) -> int:
+        """Adds the scan of a DroneBuildings observation (position, yaw, lidar from ``obs``)."""
+    def cell_of(self, p: tuple[float, ...] | list[float]) -> tuple[int, int] | None:
+        """The (ix, iy) cell holding point ``p``, or None outside the grid."""
+    def is_free(self, p: tuple[float, ...] | list[float]) -> bool:
+        """Whether the cell holding ``p`` (x, y, m) has been seen free: some scan's triangle held
+        its centre (see the pilot's speed governor)."""
     @property
-    def free_count(self) -> int: ...
-    def occupied(self, ix: int, iy: int) -> bool: ...
-    def occupied_cells(self) -> npt.NDArray[np.int64]: ...
+    def free_count(self) -> int:
+        """Number of cells seen free so far."""
+    def occupied(self, ix: int, iy: int) -> bool:
+        """Whether cell (ix, iy) is occupied."""
+    def occupied_cells(self) -> npt.NDArray[np.int64]:
+        """The occupied cells, (N, 2) int64 (ix, iy), in the order first seen."""
     def hit_points(
         self, pos: tuple[float, ...] | list[float], yaw: float, ranges: npt.NDArray[np.float32]
-    ) -> npt.NDArray[np.float64]: ...
-    def rects(self) -> npt.NDArray[np.float64]: ...
+    ) -> npt.NDArray[np.float64]:
+        """The hit points of one scan, (N, 2): what ``observe`` would mark."""
+    def rects(self) -> npt.NDArray[np.float64]:
+        """The seen obstacles: merged rectangles, (M, 4) ``x0, y0, x1, y1``, m."""
     def scenario(
         self,
         start: tuple[float, ...] | list[float],
         target: tuple[float, ...] | list[float],
         cruise_altitude: float = 5.0,
         name: str = "sensed",
-    ) -> Scenario: ...
+    ) -> Scenario:
+        """A synthetic scenario of the seen rectangles (as buildings taller than the bounds)."""
     @property
-    def cell(self) -> float: ...
+    def cell(self) -> float:
+        """Cell side, m."""
     @property
-    def shape(self) -> tuple[int, int]: ...
+    def shape(self) -> tuple[int, int]:
+        """(cells along x, cells along y)."""
     @property
-    def origin(self) -> list[float]: ...
+    def origin(self) -> list[float]:
+        """Lower-left corner of cell (0, 0), m."""
     @property
-    def hits(self) -> int: ...
+    def hits(self) -> int:
+        """Hit points recorded so far."""
 
 @final
 class SensedPilot:
-    """The pilot that knows only what its lidar has seen: it replans as it discovers buildings."""
+    """The planner + six-PID baseline that knows only what its lidar has seen, flying from the
+    env's observations: built from the first observation (state, target offset, lidar), it
+    plans toward the target with unseen space free, and on every ``act(obs)`` adds the scan to
+    its ``SeenMap``, replans when the trajectory ahead meets a newly seen obstacle within
+    ``lookahead`` m, and governs its speed so that it can always stop, braking at
+    ``brake_accel``, inside space its lidar has seen free and before any conflict, with at most
+    ``turn_accel`` sideways in turns. ``obs_noise`` (a dict of ``position``, ``velocity``,
+    ``attitude``, ``rates`` deviations), ``disturbance_observer`` and ``drag`` put the same state
+    estimator as ``PidPilot``'s between the observation and the pilot (its map, governor and
+    loops). At ``speed`` above 1 m/s the trajectory's speed-up ramps
+    are steeper (``0.2 + 0.3 (speed - 1)`` m/s^2, at most 1.4: a restart from rest after a replan
+    regains the cruise speed in seconds). ``act`` returns the rotor action in [-1, 1]
+    (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
+    ``cruise_altitude`` are the mission's, given up front."""
 
     def __new__(
         cls,
@@ -621,28 +900,51 @@ class SensedPilot:
         disturbance_observer: bool = False,
         drag: float = 0.0,
     ) -> SensedPilot: ...
-    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
-    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]: ...
-    def metrics(self, contact: bool = False) -> dict[str, Any]: ...
-    def log(self) -> dict[str, npt.NDArray[Any]]: ...
-    def replans(self) -> list[dict[str, Any]]: ...
-    def reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
-    def last_reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
-    def stopping_path(self) -> npt.NDArray[np.float64]: ...
-    def seen_free(self, x: float, y: float) -> bool: ...
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+        """The rotor action (float32, (4,), in [-1, 1]) for this observation."""
+    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
+        """Records the final observation and returns the flight's metrics (a dict; ``retunes`` is
+        the number of replans after the first plan, ``tuning_cpu_s`` their CPU time)."""
+    def metrics(self, contact: bool = False) -> dict[str, Any]:
+        """Metrics so far (a dict)."""
+    def log(self) -> dict[str, npt.NDArray[Any]]:
+        """The per-step log, as ``PidPilot.log()``."""
+    def replans(self) -> list[dict[str, Any]]:
+        """Every plan so far (the first included): a list of dicts ``t``, ``cpu_s`` (thread CPU time), ``wall_s``, ``plan_s``,
+        ``clearance``, ``obstacles``, ``waypoints`` ((K, 2)), ``ok``."""
+    def reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The reference (position, velocity, acceleration) the next ``act`` tracks unless it
+        replans: the current trajectory at the speed governor's clock and rate."""
+    def last_reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The reference (position, velocity, acceleration) the last ``act`` tracked."""
+    def stopping_path(self) -> npt.NDArray[np.float64]:
+        """The stopping path of the current reference, (K, 2) x, y, m: the trajectory from the
+        reference over its braking distance at ``brake_accel``; empty at rest."""
+    def seen_free(self, x: float, y: float) -> bool:
+        """Whether the cell holding ``(x, y)`` has been seen free."""
     @property
-    def rate(self) -> float: ...
+    def rate(self) -> float:
+        """The speed governor's clock rate (1: the trajectory's own speed, 0: at rest)."""
     @property
-    def settling(self) -> bool: ...
-    def seen_rects(self) -> npt.NDArray[np.float64]: ...
-    def seen_cells(self) -> npt.NDArray[np.int64]: ...
+    def settling(self) -> bool:
+        """Whether the pilot still sits on the ground, rotors idle, waiting for its filter (told of
+        position noise, it waits a second and then plans from its estimate)."""
+    def seen_rects(self) -> npt.NDArray[np.float64]:
+        """The seen obstacles so far, (M, 4) ``x0, y0, x1, y1``, m."""
+    def seen_cells(self) -> npt.NDArray[np.int64]:
+        """The occupied cells so far, (N, 2) (ix, iy)."""
     @property
-    def waypoints(self) -> npt.NDArray[np.float64]: ...
+    def waypoints(self) -> npt.NDArray[np.float64]:
+        """Waypoints of the current plan, (K, 2)."""
     @property
-    def target(self) -> list[float]: ...
+    def target(self) -> list[float]:
+        """The target read from the first observation, m."""
     @property
-    def braking(self) -> bool: ...
+    def braking(self) -> bool:
+        """Whether the reference is braking toward a replan."""
     @property
-    def tracking_error(self) -> float: ...
+    def tracking_error(self) -> float:
+        """Largest tracking error after take-off so far, m."""
     @property
-    def time(self) -> float: ...
+    def time(self) -> float:
+        """Time of the next action, s."""
