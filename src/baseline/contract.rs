@@ -18,7 +18,7 @@ use crate::env::{ControlOutput, ObservationLayout};
 use crate::error::Result;
 
 /// A baseline pilot, stepped by the env's observations.
-pub trait BaselinePilot: Any + Send + std::fmt::Debug {
+pub trait BaselinePilot: Any + Send + Sync + std::fmt::Debug {
     /// The rotor commands for observation `obs` at the pilot's current time; records the step
     /// that led to it. A malformed observation is an error that changes nothing.
     fn act(&mut self, obs: &[f32]) -> Result<ControlOutput>;
