@@ -22,6 +22,7 @@ __all__ = [
     "PLANNER_NAMES",
     "PathCost",
     "PidPilot",
+    "Pilot",
     "PlanningError",
     "ResetNeeded",
     "Scenario",
@@ -587,8 +588,33 @@ class Trajectory:
         a list of dicts with ``name``, ``t_start``, ``t_end``, ``independent``, ``coeffs``
         (ascending powers), ``z``, ``max_fit_error`` and ``text``."""
 
+class Pilot:
+    """A baseline pilot (filled in by scripts/stub_docs.py)."""
+
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+        """."""
+    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
+        """."""
+    def metrics(self, contact: bool = False) -> dict[str, Any]:
+        """."""
+    def log(self) -> dict[str, npt.NDArray[Any]]:
+        """."""
+    def reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """."""
+    @property
+    def tracking_error(self) -> float:
+        """."""
+    @property
+    def time(self) -> float:
+        """."""
+    @property
+    def filtered(self) -> bool:
+        """."""
+    def disturbance(self) -> npt.NDArray[np.float64] | None:
+        """."""
+
 @final
-class PidPilot:
+class PidPilot(Pilot):
     """The six-PID controller flying a ``Trajectory`` from the env's observations: ``act(obs)``
     returns the rotor action in [-1, 1] for ``action_type="rotor"`` at 100 Hz.
 
@@ -615,27 +641,6 @@ class PidPilot:
         accel_sigma: float | None = None,
         disturbance_sigma: float | None = None,
     ) -> PidPilot: ...
-    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
-        """The rotor action (float32, (4,), in [-1, 1]) for this observation."""
-    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
-        """Records the final observation and returns the flight's metrics (a dict)."""
-    def metrics(self, contact: bool = False) -> dict[str, Any]:
-        """Metrics so far (a dict)."""
-    def log(self) -> dict[str, npt.NDArray[Any]]:
-        """The per-step log: ``t``, ``pos_des``, ``pos``, ``vel_des``, ``vel``, ``euler_des``,
-        ``euler``, ``rotor`` (TF, rad^2/s^2), ``speed``, ``saturated``."""
-    @property
-    def tracking_error(self) -> float:
-        """Largest tracking error after take-off so far, m."""
-    @property
-    def time(self) -> float:
-        """Time of the next action, s."""
-    @property
-    def filtered(self) -> bool:
-        """Whether an estimator sits between the observation and the loops."""
-    def disturbance(self) -> npt.NDArray[np.float64] | None:
-        """The disturbance acceleration being fed forward (world, m/s^2, (3,)), or None without
-        the disturbance observer."""
 
 def tune_pid(
     scenario: Scenario,
@@ -864,7 +869,7 @@ class SeenMap:
         """Hit points recorded so far."""
 
 @final
-class SensedPilot:
+class SensedPilot(Pilot):
     """The planner + six-PID baseline that knows only what its lidar has seen, flying from the
     env's observations: built from the first observation (state, target offset, lidar), it
     plans toward the target with unseen space free, and on every ``act(obs)`` adds the scan to
@@ -909,21 +914,9 @@ class SensedPilot:
         disturbance_observer: bool = False,
         drag: float = 0.0,
     ) -> SensedPilot: ...
-    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
-        """The rotor action (float32, (4,), in [-1, 1]) for this observation."""
-    def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
-        """Records the final observation and returns the flight's metrics (a dict; ``retunes`` is
-        the number of replans after the first plan, ``tuning_cpu_s`` their CPU time)."""
-    def metrics(self, contact: bool = False) -> dict[str, Any]:
-        """Metrics so far (a dict)."""
-    def log(self) -> dict[str, npt.NDArray[Any]]:
-        """The per-step log, as ``PidPilot.log()``."""
     def replans(self) -> list[dict[str, Any]]:
         """Every plan so far (the first included): a list of dicts ``t``, ``cpu_s`` (thread CPU time), ``wall_s``, ``plan_s``,
         ``clearance``, ``obstacles``, ``waypoints`` ((K, 2)), ``ok``."""
-    def reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """The reference (position, velocity, acceleration) the next ``act`` tracks unless it
-        replans: the current trajectory at the speed governor's clock and rate."""
     def last_reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The reference (position, velocity, acceleration) the last ``act`` tracked."""
     def stopping_path(self) -> npt.NDArray[np.float64]:
@@ -951,9 +944,3 @@ class SensedPilot:
     @property
     def braking(self) -> bool:
         """Whether the reference is braking toward a replan."""
-    @property
-    def tracking_error(self) -> float:
-        """Largest tracking error after take-off so far, m."""
-    @property
-    def time(self) -> float:
-        """Time of the next action, s."""

@@ -3,18 +3,19 @@
 
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use super::pilots::PyPilot;
 use super::scenario::{PyScenario, seed_from};
 use crate::baseline::{
     EstimatorConfig, FlightLog, FlightMetrics, FlyOptions, OnlineTuning, Pilot, SensorNoise,
     Trajectory, TrajectoryConfig, TuneOptions, fly, tune_pid,
 };
-use crate::env::{ControllerConfig, Gains, ObservationLayout, action};
+use crate::env::{ControllerConfig, Gains};
 use crate::error::Error;
-use crate::model::{Params, State};
+use crate::model::Params;
 
 /// A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
 /// curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth
@@ -300,18 +301,8 @@ fn online_from(online: bool, period: f64, horizon: f64, seed: u64) -> Option<Onl
 /// ``disturbance_observer=True`` adds a disturbance acceleration per axis to it and feeds the
 /// estimate forward into the position loops, with ``drag`` (N s/m) the linear drag its model
 /// knows. With neither, the observation goes to the loops untouched.
-#[pyclass(name = "PidPilot", module = "drone_buildings")]
-pub struct PyPidPilot {
-    inner: Pilot,
-    tf_max: f64,
-}
-
-fn state_from_obs(obs: &PyReadonlyArray1<'_, f32>) -> PyResult<State> {
-    let o = obs
-        .as_slice()
-        .map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?;
-    Ok(ObservationLayout::new(0).read(o)?.0)
-}
+#[pyclass(name = "PidPilot", module = "drone_buildings", extends = PyPilot)]
+pub struct PyPidPilot;
 
 #[pymethods]
 impl PyPidPilot {
@@ -334,7 +325,7 @@ impl PyPidPilot {
         drag: f64,
         accel_sigma: Option<f64>,
         disturbance_sigma: Option<f64>,
-    ) -> PyResult<Self> {
+    ) -> PyResult<PyClassInitializer<Self>> {
         let cfg = controller_config(twr)?;
         let mut est = EstimatorConfig {
             noise: noise_from(obs_noise)?,
@@ -356,71 +347,10 @@ impl PyPidPilot {
             record,
         )?
         .with_estimator(est)?;
-        Ok(PyPidPilot {
-            inner: pilot,
-            tf_max: cfg.params.tf_max(),
-        })
-    }
-
-    /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
-    fn act<'py>(
-        &mut self,
-        py: Python<'py>,
-        obs: PyReadonlyArray1<'py, f32>,
-    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let s = state_from_obs(&obs)?;
-        let out = self.inner.act(&s);
-        let a = action::rotor_action(&out.tf, self.tf_max);
-        Ok(PyArray1::from_slice(py, &a))
-    }
-
-    /// Records the final observation and returns the flight's metrics (a dict).
-    fn finish<'py>(
-        &mut self,
-        py: Python<'py>,
-        obs: PyReadonlyArray1<'py, f32>,
-        contact: bool,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let s = state_from_obs(&obs)?;
-        let m = self.inner.finish(&s, contact);
-        metrics_dict(py, &m)
-    }
-
-    /// Metrics so far (a dict).
-    #[pyo3(signature = (contact = false))]
-    fn metrics<'py>(&self, py: Python<'py>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
-        metrics_dict(py, &self.inner.metrics(contact))
-    }
-
-    /// The per-step log: ``t``, ``pos_des``, ``pos``, ``vel_des``, ``vel``, ``euler_des``,
-    /// ``euler``, ``rotor`` (TF, rad^2/s^2), ``speed``, ``saturated``.
-    fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        log_dict(py, self.inner.log())
-    }
-
-    /// Largest tracking error after take-off so far, m.
-    #[getter]
-    fn tracking_error(&self) -> f64 {
-        self.inner.max_tracking_error_m()
-    }
-
-    /// Time of the next action, s.
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.time_s()
-    }
-
-    /// Whether an estimator sits between the observation and the loops.
-    #[getter]
-    fn filtered(&self) -> bool {
-        self.inner.estimator().is_some()
-    }
-
-    /// The disturbance acceleration being fed forward (world, m/s^2, (3,)), or None without
-    /// the disturbance observer.
-    fn disturbance<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        let d = self.inner.estimator()?.disturbance()?;
-        Some(PyArray1::from_slice(py, &[d.x, d.y, d.z]))
+        Ok(
+            PyClassInitializer::from(PyPilot::new(pilot, cfg.params.tf_max()))
+                .add_subclass(PyPidPilot),
+        )
     }
 }
 

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod control;
 mod env;
 mod error;
+mod pilots;
 mod plan;
 mod reactive;
 mod render;
@@ -19,6 +20,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scenario::register(m)?;
     env::register(m)?;
     vector::register(m)?;
+    pilots::register(m)?;
     control::register(m)?;
     plan::register(m)?;
     reactive::register(m)?;

@@ -5,13 +5,12 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::control::{gains_from, log_dict, metrics_dict, noise_from};
+use super::control::{gains_from, noise_from};
+use super::pilots::{PyPilot, ReferenceArrays, reference_arrays};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
-use crate::baseline::{
-    EstimatorConfig, ReactiveConfig, ReactivePilot, Reference, TrajectoryConfig,
-};
-use crate::env::{ControllerConfig, ObservationLayout, action};
+use crate::baseline::{EstimatorConfig, ReactiveConfig, ReactivePilot, TrajectoryConfig};
+use crate::env::{ControllerConfig, ObservationLayout};
 use crate::error::Error;
 use crate::model::Params;
 use crate::world::{Bounds, Rect, SeenMap};
@@ -196,10 +195,12 @@ impl PySeenMap {
 /// regains the cruise speed in seconds). ``act`` returns the rotor action in [-1, 1]
 /// (``action_type="rotor"``, 100 Hz). The flight volume (``bounds_min``, ``bounds_max``) and
 /// ``cruise_altitude`` are the mission's, given up front.
-#[pyclass(name = "SensedPilot", module = "drone_buildings")]
-pub struct PySensedPilot {
-    inner: ReactivePilot,
-    tf_max: f64,
+#[pyclass(name = "SensedPilot", module = "drone_buildings", extends = PyPilot)]
+pub struct PySensedPilot;
+
+/// The sensed pilot inside a `SensedPilot`.
+fn sensed<'a>(slf: &'a PyRef<'_, PySensedPilot>) -> &'a ReactivePilot {
+    slf.as_super().get::<ReactivePilot>()
 }
 
 #[pymethods]
@@ -237,7 +238,7 @@ impl PySensedPilot {
         obs_noise: Option<&Bound<'_, PyAny>>,
         disturbance_observer: bool,
         drag: f64,
-    ) -> PyResult<Self> {
+    ) -> PyResult<PyClassInitializer<Self>> {
         let mut params = Params::paper();
         params.twr = twr;
         params.validate()?;
@@ -282,51 +283,17 @@ impl PySensedPilot {
         };
         let inner =
             ReactivePilot::new(o, gains_from(gains)?, ctl, cfg, record)?.with_estimator(est)?;
-        Ok(PySensedPilot {
-            inner,
-            tf_max: params.tf_max(),
-        })
-    }
-
-    /// The rotor action (float32, (4,), in [-1, 1]) for this observation.
-    fn act<'py>(
-        &mut self,
-        py: Python<'py>,
-        obs: PyReadonlyArray1<'py, f32>,
-    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let out = self.inner.act(slice(&obs, "obs")?)?;
-        let a = action::rotor_action(&out.tf, self.tf_max);
-        Ok(PyArray1::from_slice(py, &a))
-    }
-
-    /// Records the final observation and returns the flight's metrics (a dict; ``retunes`` is
-    /// the number of replans after the first plan, ``tuning_cpu_s`` their CPU time).
-    fn finish<'py>(
-        &mut self,
-        py: Python<'py>,
-        obs: PyReadonlyArray1<'py, f32>,
-        contact: bool,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let m = self.inner.finish(slice(&obs, "obs")?, contact)?;
-        metrics_dict(py, &m)
-    }
-
-    /// Metrics so far (a dict).
-    #[pyo3(signature = (contact = false))]
-    fn metrics<'py>(&self, py: Python<'py>, contact: bool) -> PyResult<Bound<'py, PyDict>> {
-        metrics_dict(py, &self.inner.metrics(contact))
-    }
-
-    /// The per-step log, as ``PidPilot.log()``.
-    fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        log_dict(py, self.inner.log())
+        Ok(
+            PyClassInitializer::from(PyPilot::new(inner, params.tf_max()))
+                .add_subclass(PySensedPilot),
+        )
     }
 
     /// Every plan so far (the first included): a list of dicts ``t``, ``cpu_s`` (thread CPU time), ``wall_s``, ``plan_s``,
     /// ``clearance``, ``obstacles``, ``waypoints`` ((K, 2)), ``ok``.
-    fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    fn replans<'py>(slf: PyRef<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let out = PyList::empty(py);
-        for r in self.inner.replans() {
+        for r in sensed(&slf).replans() {
             let d = PyDict::new(py);
             d.set_item("t", r.t_s)?;
             d.set_item("cpu_s", r.cpu_s)?;
@@ -341,97 +308,76 @@ impl PySensedPilot {
         Ok(out)
     }
 
-    /// The reference (position, velocity, acceleration) the next ``act`` tracks unless it
-    /// replans: the current trajectory at the speed governor's clock and rate.
-    fn reference<'py>(&self, py: Python<'py>) -> ReferenceArrays<'py> {
-        reference_arrays(py, &self.inner.reference())
-    }
-
     /// The reference (position, velocity, acceleration) the last ``act`` tracked.
-    fn last_reference<'py>(&self, py: Python<'py>) -> ReferenceArrays<'py> {
-        reference_arrays(py, &self.inner.last_reference())
+    fn last_reference<'py>(slf: PyRef<'py, Self>, py: Python<'py>) -> ReferenceArrays<'py> {
+        reference_arrays(py, &sensed(&slf).last_reference())
     }
 
     /// The stopping path of the current reference, (K, 2) x, y, m: the trajectory from the
     /// reference over its braking distance at ``brake_accel``; empty at rest.
-    fn stopping_path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        points2(py, &self.inner.stopping_path())
+    fn stopping_path<'py>(
+        slf: PyRef<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        points2(py, &sensed(&slf).stopping_path())
     }
 
     /// Whether the cell holding ``(x, y)`` has been seen free.
-    fn seen_free(&self, x: f64, y: f64) -> bool {
-        self.inner.map().is_free([x, y])
+    fn seen_free(slf: PyRef<'_, Self>, x: f64, y: f64) -> bool {
+        sensed(&slf).map().is_free([x, y])
     }
 
     /// Whether the pilot still sits on the ground, rotors idle, waiting for its filter (told of
     /// position noise, it waits a second and then plans from its estimate).
     #[getter]
-    fn settling(&self) -> bool {
-        self.inner.settling()
+    fn settling(slf: PyRef<'_, Self>) -> bool {
+        sensed(&slf).settling()
     }
 
     /// The speed governor's clock rate (1: the trajectory's own speed, 0: at rest).
     #[getter]
-    fn rate(&self) -> f64 {
-        self.inner.rate()
+    fn rate(slf: PyRef<'_, Self>) -> f64 {
+        sensed(&slf).rate()
     }
 
     /// The seen obstacles so far, (M, 4) ``x0, y0, x1, y1``, m.
-    fn seen_rects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rects_array(py, &self.inner.map().rects())
+    fn seen_rects<'py>(
+        slf: PyRef<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rects_array(py, &sensed(&slf).map().rects())
     }
 
     /// The occupied cells so far, (N, 2) (ix, iy).
-    fn seen_cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let c = self.inner.map().cells();
+    fn seen_cells<'py>(
+        slf: PyRef<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let c = sensed(&slf).map().cells();
         let flat: Vec<i64> = c.iter().flat_map(|c| [c.ix as i64, c.iy as i64]).collect();
         PyArray1::from_vec(py, flat).reshape([c.len(), 2])
     }
 
     /// Waypoints of the current plan, (K, 2).
     #[getter]
-    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        points2(py, self.inner.trajectory().0.waypoints())
+    fn waypoints<'py>(
+        slf: PyRef<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        points2(py, sensed(&slf).trajectory().0.waypoints())
     }
 
     /// The target read from the first observation, m.
     #[getter]
-    fn target(&self) -> [f64; 3] {
-        self.inner.target()
+    fn target(slf: PyRef<'_, Self>) -> [f64; 3] {
+        sensed(&slf).target()
     }
 
     /// Whether the reference is braking toward a replan.
     #[getter]
-    fn braking(&self) -> bool {
-        self.inner.braking()
+    fn braking(slf: PyRef<'_, Self>) -> bool {
+        sensed(&slf).braking()
     }
-
-    /// Largest tracking error after take-off so far, m.
-    #[getter]
-    fn tracking_error(&self) -> f64 {
-        self.inner.max_tracking_error_m()
-    }
-
-    /// Time of the next action, s.
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.time_s()
-    }
-}
-
-/// A reference as Python sees it: position, velocity and acceleration, each (3,), m, m/s, m/s^2.
-type ReferenceArrays<'py> = (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-);
-
-fn reference_arrays<'py>(py: Python<'py>, r: &Reference) -> ReferenceArrays<'py> {
-    (
-        PyArray1::from_slice(py, r.pos_world.as_slice()),
-        PyArray1::from_slice(py, r.vel_world.as_slice()),
-        PyArray1::from_slice(py, r.acc_world.as_slice()),
-    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
