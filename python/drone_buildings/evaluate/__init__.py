@@ -13,7 +13,8 @@ The package, one module per concern (every public name is re-exported here)::
     records    EpisodeRecord, the results folder: results.jsonl, results.csv, file names
     stats      confidence intervals (Student t, Wilson) and the summary table
     scenarios  scenario specs: case1, random:N, random:A-B, path.toml, Scenario objects
-    policies   policy specs and adapters: random, hover, sb3:<algo>:<zip>, planner-pid[-sensed]:<alg>
+    policies   the registry of policy specs (POLICY_KINDS: random, hover, sb3:<algo>:<zip>,
+               planner-pid[-sensed]:<alg>) and their adapters
     episode    one episode as a worker flies it (Task, run_episode)
     runners    local worker processes and Ray tasks (backend="local" | "ray")
     harness    evaluate() itself
@@ -28,14 +29,19 @@ from drone_buildings.evaluate.cli import add_evaluate_arguments, evaluate_main
 from drone_buildings.evaluate.episode import Task, run_episode
 from drone_buildings.evaluate.harness import evaluate
 from drone_buildings.evaluate.policies import (
+    POLICY_KINDS,
     SB3_ALGOS,
     SIMPLE_POLICIES,
     HoverPolicy,
+    ParsedSpec,
+    PolicyKind,
     PolicySpec,
     RandomPolicy,
     SB3Policy,
     build_policy,
+    check_spec,
     parse_policies,
+    parse_spec,
 )
 from drone_buildings.evaluate.records import (
     FIELDS,
@@ -59,6 +65,7 @@ __all__ = [
     "BACKENDS",
     "FIELDS",
     "OPTIMAL_CLEARANCE_M",
+    "POLICY_KINDS",
     "RAY_MAX_RETRIES",
     "RAY_TASKS_PER_CPU",
     "RESULTS_CSV",
@@ -72,6 +79,8 @@ __all__ = [
     "TRAJECTORY_DT_S",
     "EpisodeRecord",
     "HoverPolicy",
+    "ParsedSpec",
+    "PolicyKind",
     "PolicySpec",
     "RandomPolicy",
     "SB3Policy",
@@ -79,12 +88,14 @@ __all__ = [
     "Task",
     "add_evaluate_arguments",
     "build_policy",
+    "check_spec",
     "episode_key",
     "evaluate",
     "evaluate_main",
     "mean_ci",
     "parse_policies",
     "parse_scenarios",
+    "parse_spec",
     "read_records",
     "run_episode",
     "summarize",

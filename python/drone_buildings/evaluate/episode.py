@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from drone_buildings._core import DroneBuildingsError
-from drone_buildings.evaluate.policies import PolicySpec, build_policy
+from drone_buildings.evaluate.policies import ParsedSpec, PolicySpec, parse_spec
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
 
@@ -37,6 +37,7 @@ class Task:
     out: str
 
 
+_WORKER_SPECS: dict[str, ParsedSpec] = {}
 _WORKER_POLICIES: dict[str, Any] = {}
 _WORKER_OPTIMA: dict[tuple[str, int], float | None] = {}
 
@@ -57,10 +58,13 @@ def _policy_for(task: Task) -> Any:
     if p.obj is not None:
         return p.obj
     assert p.spec is not None
-    if p.spec.startswith(("planner-pid:", "planner-pid-sensed:")):
-        return build_policy(p.spec, seed=task.seed)  # a fresh planner per episode, seeded by it
+    if p.spec not in _WORKER_SPECS:
+        _WORKER_SPECS[p.spec] = parse_spec(p.spec)
+    parsed = _WORKER_SPECS[p.spec]
+    if parsed.kind.per_episode:
+        return parsed.build(seed=task.seed)  # a fresh planner per episode, seeded by it
     if p.spec not in _WORKER_POLICIES:
-        _WORKER_POLICIES[p.spec] = build_policy(p.spec)
+        _WORKER_POLICIES[p.spec] = parsed.build()
     return _WORKER_POLICIES[p.spec]
 
 

@@ -11,20 +11,24 @@
 - ``planner-pid-sensed:<algorithm>[:key=value,...]``: the same with ``knowledge="sensed"``: it
   starts knowing no building and replans on what its lidar has seen (docs/sensed.md).
 - any object with SB3's ``predict(obs, state=None, episode_start=None, deterministic=True)``;
-  ``reset(env)`` is called after each ``env.reset()`` if it exists, ``tracking_error()`` after the
-  episode, and an ``env_kwargs`` attribute is merged over the run's env kwargs.
+  ``reset(env)`` is called after each ``env.reset()`` if it exists, ``reference()`` (where the
+  last ``predict`` aimed the drone) after each ``predict`` if it exists, and an ``env_kwargs``
+  attribute is merged over the run's env kwargs.
 
-Spec strings are checked in the main process (``parse_policies``) and rebuilt in each worker
-(``build_policy``); objects are pickled to the workers, or fly in the main process if they do not
-pickle.
+Each kind of spec string is one row of ``POLICY_KINDS``: its form, the parser that reads and
+checks its arguments, and the builder. A spec is checked in the main process (``parse_policies``,
+through ``check_spec``) and rebuilt in each worker (``build_policy``), both through the same
+``parse_spec``, so the check and the build cannot read a spec differently. Objects are pickled to
+the workers, or fly in the main process if they do not pickle.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import pickle
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +37,6 @@ import numpy as np
 from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario
 
 SB3_ALGOS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
-SIMPLE_POLICIES = ("random", "hover")
 
 
 class RandomPolicy:
@@ -104,6 +107,46 @@ class PolicySpec:
     picklable: bool = True
 
 
+# --- the registry of spec strings -----------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyKind:
+    """One kind of policy spec string, one row of ``POLICY_KINDS``.
+
+    A kind without ``parse`` is its bare ``name`` (``random``); a kind with one is written
+    ``name:<arguments>``, and ``parse(spec, arguments)`` reads and checks the arguments into a
+    dict, raising ``ConfigError`` that names what is allowed. ``build(args, seed)`` makes the
+    policy object from that dict; the env kwargs the policy needs are read from the object's
+    ``env_kwargs`` attribute, as for a policy passed as an object. ``check(spec, args)`` runs in
+    the main process only, before any episode, for what a worker need not repeat (a model file
+    exists); ``compatible(args, env, name, env_kwargs)`` compares the policy with the env it will
+    fly in (an SB3 model's spaces). ``per_episode`` builds a fresh policy for every episode,
+    seeded with the episode's seed, rather than one per worker process.
+    """
+
+    name: str
+    form: str  # how the spec is written, for the messages that say what is allowed
+    build: Callable[[Mapping[str, Any], int], Any]
+    parse: Callable[[str, str], dict[str, Any]] | None = None
+    check: Callable[[str, Mapping[str, Any]], None] | None = None
+    compatible: Callable[[Mapping[str, Any], Any, str, Mapping[str, Any]], None] | None = None
+    per_episode: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
+class ParsedSpec:
+    """A spec string read by its kind's parser: what ``check_spec`` and ``build_policy`` share."""
+
+    spec: str
+    kind: PolicyKind
+    args: Mapping[str, Any]
+
+    def build(self, seed: int = 0) -> Any:
+        """A new policy object for this spec (a planner seeded with ``seed``)."""
+        return self.kind.build(self.args, seed)
+
+
 def _parse_kv(text: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for part in filter(None, text.split(",")):
@@ -117,69 +160,135 @@ def _parse_kv(text: str) -> dict[str, Any]:
     return out
 
 
-def _planner_pid_parts(spec: str) -> tuple[str, dict[str, Any]]:
-    parts = spec.split(":", 2)
-    if len(parts) < 2 or not parts[1]:
-        raise ConfigError(f"policy spec {spec!r}: expected planner-pid:<algorithm>[:key=value,...]")
-    return parts[1], _parse_kv(parts[2]) if len(parts) == 3 else {}
+def _build_random(args: Mapping[str, Any], seed: int) -> RandomPolicy:
+    return RandomPolicy()
+
+
+def _build_hover(args: Mapping[str, Any], seed: int) -> HoverPolicy:
+    return HoverPolicy()
+
+
+def _parse_sb3(spec: str, rest: str) -> dict[str, Any]:
+    algo, _, path = rest.partition(":")
+    if algo.lower() not in SB3_ALGOS or not path:
+        raise ConfigError(
+            f"policy spec {spec!r}: expected sb3:<algo>:<path.zip> with algo one of {', '.join(SB3_ALGOS)}"
+        )
+    return {"algo": algo, "path": path}
+
+
+def _check_sb3(spec: str, args: Mapping[str, Any]) -> None:
+    if not Path(args["path"]).is_file():
+        raise ConfigError(f"policy spec {spec!r}: model file {args['path']!r} does not exist")
+
+
+def _build_sb3(args: Mapping[str, Any], seed: int) -> SB3Policy:
+    return SB3Policy(args["algo"], args["path"])
+
+
+def _sb3_compatible(args: Mapping[str, Any], env: Any, name: str, env_kwargs: Mapping[str, Any]) -> None:
+    from drone_buildings.checkpoints import CheckpointMismatch
+
+    algo, path = args["algo"], args["path"]
+    try:  # the spaces the zip records and the weights' sizes against this env's
+        SB3Policy(algo, path).load(env=env)
+    except CheckpointMismatch as e:
+        raise ConfigError(f"policy {name!r}: {e} (env kwargs {dict(env_kwargs)})") from e
+    except Exception as e:  # not a checkpoint, a missing package, ...
+        raise ConfigError(f"policy {name!r}: cannot load {path!r} as {algo.upper()}: {e}") from e
+
+
+def _parse_planner_pid(spec: str, rest: str, form: str) -> dict[str, Any]:
+    algorithm, _, options = rest.partition(":")
+    if not algorithm:
+        raise ConfigError(f"policy spec {spec!r}: expected {form}")
+    kw = _parse_kv(options)
+    from drone_buildings.planning import ALGORITHMS
+
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"policy spec {spec!r}: unknown algorithm {algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
+    return {"spec": spec, "algorithm": algorithm, "options": kw}
+
+
+def _build_planner_pid(args: Mapping[str, Any], seed: int, knowledge: str | None = None) -> Any:
+    spec = args["spec"]
+    try:
+        from drone_buildings.baselines import PlannerPidPolicy
+    except ImportError as e:
+        raise ConfigError(f"policy spec {spec!r}: drone_buildings.baselines is not available ({e})") from e
+    kw = dict(args["options"])  # a copy: the parsed spec builds one policy per episode
+    kw.setdefault("seed", seed)
+    if knowledge is not None:
+        kw["knowledge"] = knowledge
+    try:
+        return PlannerPidPolicy(algorithm=args["algorithm"], **kw)
+    except TypeError as e:  # an option PlannerPidPolicy does not take
+        raise ConfigError(f"policy spec {spec!r}: {e}") from e
+
+
+_PLANNER_PID_FORM = "planner-pid:<algorithm>[:key=value,...]"
+_PLANNER_PID_SENSED_FORM = "planner-pid-sensed:<algorithm>[:key=value,...]"
+
+#: Every kind of policy spec string, in the order the messages list them. A new kind is its
+#: policy class, one row here, and its tests.
+POLICY_KINDS: tuple[PolicyKind, ...] = (
+    PolicyKind("random", "random", _build_random),
+    PolicyKind("hover", "hover", _build_hover),
+    PolicyKind(
+        "sb3",
+        f"sb3:<{'|'.join(SB3_ALGOS)}>:<path.zip>",
+        _build_sb3,
+        parse=_parse_sb3,
+        check=_check_sb3,
+        compatible=_sb3_compatible,
+    ),
+    PolicyKind(
+        "planner-pid",
+        _PLANNER_PID_FORM,
+        _build_planner_pid,
+        parse=functools.partial(_parse_planner_pid, form=_PLANNER_PID_FORM),
+        per_episode=True,
+    ),
+    PolicyKind(
+        "planner-pid-sensed",
+        _PLANNER_PID_SENSED_FORM,
+        functools.partial(_build_planner_pid, knowledge="sensed"),
+        parse=functools.partial(_parse_planner_pid, form=_PLANNER_PID_SENSED_FORM),
+        per_episode=True,
+    ),
+)
+
+#: The kinds written as a bare name, with no arguments.
+SIMPLE_POLICIES = tuple(k.name for k in POLICY_KINDS if k.parse is None)
+
+
+def parse_spec(spec: str) -> ParsedSpec:
+    """Reads a spec string with its kind's parser; ``ConfigError`` if no kind takes it."""
+    for kind in POLICY_KINDS:
+        if kind.parse is None:
+            if spec == kind.name:
+                return ParsedSpec(spec, kind, {})
+        elif spec.startswith(kind.name + ":"):
+            return ParsedSpec(spec, kind, kind.parse(spec, spec[len(kind.name) + 1 :]))
+    raise ConfigError(
+        f"unknown policy spec {spec!r}; allowed: {', '.join(k.form for k in POLICY_KINDS)}, "
+        "or an object with predict(obs, state, episode_start, deterministic)"
+    )
 
 
 def build_policy(spec: str, seed: int = 0) -> Any:
     """The policy object for a spec string (the planner is seeded with ``seed``)."""
-    if spec == "random":
-        return RandomPolicy()
-    if spec == "hover":
-        return HoverPolicy()
-    if spec.startswith("sb3:"):
-        _, algo, path = spec.split(":", 2)
-        return SB3Policy(algo, path)
-    if spec.startswith(("planner-pid:", "planner-pid-sensed:")):
-        from drone_buildings.baselines import PlannerPidPolicy
-
-        algorithm, kw = _planner_pid_parts(spec)
-        kw.setdefault("seed", seed)
-        if spec.startswith("planner-pid-sensed:"):
-            kw["knowledge"] = "sensed"
-        return PlannerPidPolicy(algorithm=algorithm, **kw)
-    raise ConfigError(f"unknown policy spec {spec!r}")
+    return parse_spec(spec).build(seed)
 
 
-def _check_spec(spec: str) -> dict[str, Any]:
-    """Validates a spec string in the main process; returns the env kwargs it needs."""
-    if spec in SIMPLE_POLICIES:
-        return {}
-    if spec.startswith("sb3:"):
-        parts = spec.split(":", 2)
-        if len(parts) != 3 or parts[1].lower() not in SB3_ALGOS or not parts[2]:
-            raise ConfigError(
-                f"policy spec {spec!r}: expected sb3:<algo>:<path.zip> with algo one of {', '.join(SB3_ALGOS)}"
-            )
-        if not Path(parts[2]).is_file():
-            raise ConfigError(f"policy spec {spec!r}: model file {parts[2]!r} does not exist")
-        return SB3Policy(parts[1], parts[2]).env_kwargs
-    if spec.startswith(("planner-pid:", "planner-pid-sensed:")):
-        algorithm, kw = _planner_pid_parts(spec)
-        if spec.startswith("planner-pid-sensed:"):
-            kw["knowledge"] = "sensed"
-        from drone_buildings.planning import ALGORITHMS
-
-        if algorithm not in ALGORITHMS:
-            raise ConfigError(
-                f"policy spec {spec!r}: unknown algorithm {algorithm!r}; allowed: {', '.join(ALGORITHMS)}"
-            )
-        try:
-            from drone_buildings.baselines import PlannerPidPolicy
-        except ImportError as e:
-            raise ConfigError(f"policy spec {spec!r}: drone_buildings.baselines is not available ({e})") from e
-        try:
-            p = PlannerPidPolicy(algorithm=algorithm, **kw)
-        except TypeError as e:
-            raise ConfigError(f"policy spec {spec!r}: {e}") from e
-        return dict(getattr(p, "env_kwargs", {}) or {})
-    raise ConfigError(
-        f"unknown policy spec {spec!r}; allowed: random, hover, sb3:<{'|'.join(SB3_ALGOS)}>:<path.zip>, "
-        "planner-pid:<algorithm>, or an object with predict(obs, state, episode_start, deterministic)"
-    )
+def check_spec(spec: str) -> dict[str, Any]:
+    """Checks a spec string in the main process, before any episode; returns the env kwargs its
+    policy needs. It builds the policy once, as a worker will, so what the policy's constructor
+    refuses (an option it does not take) is refused here."""
+    parsed = parse_spec(spec)
+    if parsed.kind.check is not None:
+        parsed.kind.check(spec, parsed.args)
+    return dict(getattr(parsed.build(), "env_kwargs", {}) or {})
 
 
 def parse_policies(policies: Any) -> list[PolicySpec]:
@@ -194,7 +303,7 @@ def parse_policies(policies: Any) -> list[PolicySpec]:
     out: list[PolicySpec] = []
     for name, p in pairs:
         if isinstance(p, str):
-            out.append(PolicySpec(name or p, p, env_kwargs=_check_spec(p)))
+            out.append(PolicySpec(name or p, p, env_kwargs=check_spec(p)))
         elif callable(getattr(p, "predict", None)):
             label = name or getattr(p, "name", None) or type(p).__name__
             try:
@@ -217,7 +326,8 @@ def parse_policies(policies: Any) -> list[PolicySpec]:
 
 
 def check_compatible(p: PolicySpec, env_kwargs: dict[str, Any], scenario: Scenario) -> None:
-    """Builds the env for policy ``p`` once; loads an SB3 model and compares its spaces."""
+    """Builds the env for policy ``p`` once and runs its kind's ``compatible`` check on it (an SB3
+    model is loaded and its spaces compared with the env's)."""
     import gymnasium as gym
 
     try:
@@ -225,15 +335,8 @@ def check_compatible(p: PolicySpec, env_kwargs: dict[str, Any], scenario: Scenar
     except (TypeError, DroneBuildingsError, ValueError) as e:
         raise ConfigError(f"policy {p.name!r}: the env rejects env kwargs {env_kwargs}: {e}") from e
     try:
-        if p.spec and p.spec.startswith("sb3:"):
-            from drone_buildings.checkpoints import CheckpointMismatch
-
-            _, algo, path = p.spec.split(":", 2)
-            try:  # the spaces the zip records and the weights' sizes against this env's
-                SB3Policy(algo, path).load(env=env)
-            except CheckpointMismatch as e:
-                raise ConfigError(f"policy {p.name!r}: {e} (env kwargs {env_kwargs})") from e
-            except Exception as e:  # not a checkpoint, a missing package, ...
-                raise ConfigError(f"policy {p.name!r}: cannot load {path!r} as {algo.upper()}: {e}") from e
+        parsed = parse_spec(p.spec) if p.spec else None
+        if parsed is not None and parsed.kind.compatible is not None:
+            parsed.kind.compatible(parsed.args, env, p.name, env_kwargs)
     finally:
         env.close()
