@@ -195,7 +195,7 @@ def test_env_rejecting_kwargs_is_a_config_error(tmp_path):
         evaluate(["hover"], "case1", out=tmp_path, env_kwargs={"no_such_kwarg": 1}, progress=False)
 
 
-# --- the policy registry -----------------------------------------------------------------------
+# --- the policy registry and the episode loop ---------------------------------------------------
 
 
 def test_every_policy_kind_is_one_registry_row():
@@ -220,6 +220,27 @@ def test_every_policy_kind_is_one_registry_row():
     for bad, match in (("planner-pid:hybrid:nokw=1", "unexpected keyword"), ("sb3:dqn:m.zip", "expected sb3:<algo>")):
         with pytest.raises(ConfigError, match=match):
             build_policy(bad)
+
+
+def test_fly_episode_is_the_one_loop():
+    """The loop the fly and paper commands, the harness and the docs' scripts share: on_step after
+    the reset and after every step; the baseline's metrics and log unless the caller (the
+    harness) asks for neither."""
+    from drone_buildings.baselines import PlannerPidPolicy
+    from drone_buildings.baselines import fly_episode as from_baselines
+    from drone_buildings.evaluate import build_policy, fly_episode
+
+    assert from_baselines is fly_episode
+    env = gym.make("DroneBuildings-v0", scenario="case1", **SHORT)
+    calls = []
+    r = fly_episode(env, build_policy("hover"), seed=0, on_step=lambda k, info, done: calls.append((k, done)))
+    assert calls == [(k, k == r["steps"]) for k in range(r["steps"] + 1)]
+    assert r["truncated"] and not r["terminated"] and "metrics" not in r and "log" not in r
+    env = gym.make("DroneBuildings-v0", scenario="case1", **{**SHORT, **PlannerPidPolicy.env_kwargs})
+    r = fly_episode(env, PlannerPidPolicy("visibility", speed=3.0), seed=0)
+    assert r["steps"] == 300 and len(r["log"]["t"]) == r["steps"] and r["metrics"]["contact"] is False
+    r = fly_episode(env, PlannerPidPolicy("visibility", speed=3.0), seed=0, finish=False)
+    assert r["steps"] == 300 and "metrics" not in r and "log" not in r
 
 
 # --- stable-baselines3 -------------------------------------------------------------------------

@@ -3,7 +3,7 @@ trajectory, and fly it with six PID loops (gains hand-set, or tuned by chaotic P
 or online), acting through ``DroneBuildings-v0`` exactly as an agent does.
 
 ``PlannerPidPolicy.predict`` has stable-baselines3's signature, so one evaluation loop runs
-the baseline and trained agents alike::
+the baseline and trained agents alike; at its simplest::
 
     env = gym.make("DroneBuildings-v0", scenario="case1")
     policy = PlannerPidPolicy(algorithm="hybrid", speed=1.0)
@@ -14,6 +14,9 @@ the baseline and trained agents alike::
         obs, reward, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
+
+``fly_episode(env, policy, seed)`` is that loop as the package flies it everywhere (the
+commands, the evaluation harness, the docs' scripts), returning the flight's metrics and log.
 """
 
 from __future__ import annotations
@@ -38,9 +41,21 @@ from drone_buildings._core import (
 )
 from drone_buildings._core import tune_pid as _tune_pid
 from drone_buildings.env import observation_slice
+
+# The package's one episode loop, which flies this policy as it flies any other; named here too
+# because the tests and the docs' scripts import it from this module.
+from drone_buildings.evaluate.episode import fly_episode
 from drone_buildings.planning import PlanResult, plan
 
-__all__ = ["PlannerPidPolicy", "TunedGains", "Trajectory", "gain_bounds", "hand_set_gains", "tune_pid"]
+__all__ = [
+    "PlannerPidPolicy",
+    "TunedGains",
+    "Trajectory",
+    "fly_episode",
+    "gain_bounds",
+    "hand_set_gains",
+    "tune_pid",
+]
 
 
 @dataclass(frozen=True)
@@ -322,26 +337,10 @@ class PlannerPidPolicy:
             raise ResetNeeded("call policy.reset(env) first")
         return dict(self.pilot.finish(np.ascontiguousarray(np.asarray(observation, np.float32)), contact))
 
-
-def fly_episode(env: gym.Env, policy: PlannerPidPolicy, seed: int = 0) -> dict[str, Any]:
-    """Flies one episode of ``policy`` through ``env``; returns the metrics, the env's final
-    info, the return and the pilot's log."""
-    obs, info = env.reset(seed=seed)
-    policy.reset(env)
-    total = 0.0
-    while True:
-        action, _ = policy.predict(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += float(reward)
-        if terminated or truncated:
-            break
-    metrics = policy.finish(obs, contact=info["collision"] is not None)
-    assert policy.pilot is not None
-    return {
-        "metrics": metrics,
-        "info": info,
-        "return": total,
-        "terminated": terminated,
-        "truncated": truncated,
-        "log": policy.pilot.log(),
-    }
+    def log(self) -> dict[str, np.ndarray]:
+        """The pilot's log of the flight so far, one row per step (time, desired and flown
+        position, velocity and attitude, rotor commands, speed, saturation; empty with
+        ``record=False``): what ``plots.flight_figures`` draws."""
+        if self.pilot is None:
+            raise ResetNeeded("call policy.reset(env) first")
+        return self.pilot.log()

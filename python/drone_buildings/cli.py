@@ -265,8 +265,9 @@ def cmd_paper(args: argparse.Namespace) -> int:
     on the paper's two cases; prints the comparison in the form of the paper's Table 7 next to
     the paper's figures, runs the evaluation harness on the same episodes and writes the report."""
     from drone_buildings import plots
-    from drone_buildings.baselines import PlannerPidPolicy, fly_episode
+    from drone_buildings.baselines import PlannerPidPolicy
     from drone_buildings.evaluate import evaluate
+    from drone_buildings.evaluate.episode import fly_episode
     from drone_buildings.planning import compare_planners, format_compare_table
     from drone_buildings.report import report
 

@@ -15,7 +15,8 @@ The package, one module per concern (every public name is re-exported here)::
     scenarios  scenario specs: case1, random:N, random:A-B, path.toml, Scenario objects
     policies   the registry of policy specs (POLICY_KINDS: random, hover, sb3:<algo>:<zip>,
                planner-pid[-sensed]:<alg>) and their adapters
-    episode    one episode as a worker flies it (Task, run_episode)
+    episode    the episode loop every caller flies (fly_episode); one episode as a worker flies
+               it (Task, run_episode)
     runners    local worker processes and Ray tasks (backend="local" | "ray")
     harness    evaluate() itself
     cli        the drone-buildings evaluate options and main
@@ -26,7 +27,7 @@ Use ``from drone_buildings.evaluate import evaluate`` or ``drone_buildings.evalu
 from __future__ import annotations
 
 from drone_buildings.evaluate.cli import add_evaluate_arguments, evaluate_main
-from drone_buildings.evaluate.episode import Task, run_episode
+from drone_buildings.evaluate.episode import Task, fly_episode, run_episode
 from drone_buildings.evaluate.harness import evaluate
 from drone_buildings.evaluate.policies import (
     POLICY_KINDS,
@@ -92,6 +93,7 @@ __all__ = [
     "episode_key",
     "evaluate",
     "evaluate_main",
+    "fly_episode",
     "mean_ci",
     "parse_policies",
     "parse_scenarios",

@@ -1,5 +1,13 @@
-"""One episode, as a worker flies it: a ``Task`` (policy, scenario, seed, env kwargs, trajectory
-file) in, the trajectory file written and the record returned as a dict.
+"""One episode: the loop every caller flies (``fly_episode``), and the harness's task around it
+(``Task`` in, the trajectory file written and the record returned as a dict: ``run_episode``).
+
+``fly_episode`` is the one episode loop of the package: the ``fly`` and ``paper`` commands, the
+harness and the docs' scripts fly through it (all but docs/robustness_table.py, which also runs
+on builds older than this loop), so a policy meets the same calls in the same order wherever it
+flies (``reset(env)`` after ``env.reset``, then ``predict`` with
+stable-baselines3's arguments, step by step). What a caller measures on the way (the harness's
+true path and tracking error, the ``fly`` command's video and progress bar) it passes in as
+``on_step``, which keeps the loop itself free of measurements nobody else wants.
 
 Everything here travels to worker processes (``spawn``) and Ray tasks by pickle, so it lives at
 an importable module path: ``Task`` (with its ``PolicySpec`` and ``ScenarioItem``),
@@ -13,6 +21,7 @@ import dataclasses
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -80,8 +89,93 @@ def _optimal_length(item: ScenarioItem) -> float | None:
     return _WORKER_OPTIMA[key]
 
 
+#: What ``fly_episode`` calls after the reset and after every step: ``(steps, info, done)``, with
+#: the steps taken so far (0 after the reset), that reset's or step's ``info``, and whether the
+#: step ended the episode.
+OnStep = Callable[[int, dict[str, Any], bool], None]
+
+
+def fly_episode(
+    env: Any, policy: Any, seed: int = 0, *, on_step: OnStep | None = None, finish: bool = True
+) -> dict[str, Any]:
+    """Flies one episode of ``policy`` through ``env``, reset with ``seed``.
+
+    ``policy`` is any object with stable-baselines3's ``predict(obs, state=None,
+    episode_start=None, deterministic=True)``: the planner-PID baseline, an SB3 model, the
+    harness's ``random`` and ``hover``. Its ``reset(env)``, if it has one, is called after
+    ``env.reset``; ``predict`` then gets the recurrent state back and ``episode_start`` true on
+    the first step only, and acts deterministically. ``on_step(steps, info, done)`` is called
+    after the reset (and the policy's reset) with ``steps`` 0, and after every step.
+
+    With ``finish`` (the default), a policy with ``finish(observation, contact)`` (the planner-PID
+    baseline) is told how the episode ended, and its answer and its ``log()`` come back as
+    ``metrics`` and ``log``; the harness passes ``finish=False``, as it measures the flight on
+    the env's true state itself and keeps no log.
+
+    Returns a dict: ``obs`` (the last observation), ``info`` (the last step's), ``return``,
+    ``steps``, ``terminated``, ``truncated``, and ``metrics`` and ``log`` as above.
+    """
+    obs, info = env.reset(seed=seed)
+    if callable(getattr(policy, "reset", None)):
+        policy.reset(env)
+    if on_step is not None:
+        on_step(0, info, False)
+    shape = env.action_space.shape
+    first, later = np.ones((1,), bool), np.zeros((1,), bool)
+    state, start = None, first
+    total, steps = 0.0, 0
+    while True:
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = later
+        obs, reward, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(shape))
+        total += float(reward)
+        steps += 1
+        done = bool(terminated or truncated)
+        if on_step is not None:
+            on_step(steps, info, done)
+        if done:
+            break
+    out: dict[str, Any] = {
+        "obs": obs,
+        "info": info,
+        "return": total,
+        "steps": steps,
+        "terminated": terminated,
+        "truncated": truncated,
+    }
+    if finish and callable(getattr(policy, "finish", None)):
+        out["metrics"] = policy.finish(obs, contact=info["collision"] is not None)
+        if callable(getattr(policy, "log", None)):
+            out["log"] = policy.log()
+    return out
+
+
+class _TruePath:
+    """The harness's measurements of a flight, taken in ``fly_episode``'s ``on_step``: the env's
+    true positions (``info["true_position"]``, which the policy never sees: its observation may
+    be noisy, docs/evaluation.md) and the largest distance between the true position at an
+    observation and the reference the policy aimed at for it (its ``reference()``, if any)."""
+
+    def __init__(self, policy: Any) -> None:
+        reference = getattr(policy, "reference", None)
+        self._reference = reference if callable(reference) else None
+        self.path: list[np.ndarray] = []
+        self.max_error: float | None = None
+
+    def __call__(self, steps: int, info: dict[str, Any], done: bool) -> None:
+        if steps and self._reference is not None:
+            # the reference of the predict that chose this step's action, against the true
+            # position at the observation it answered (the last one recorded)
+            ref = self._reference()
+            if ref is not None:
+                e = float(np.linalg.norm(self.path[-1] - np.asarray(ref, np.float64)))
+                self.max_error = e if self.max_error is None else max(self.max_error, e)
+        self.path.append(np.asarray(info["true_position"], np.float64))
+
+
 def run_episode(task: Task) -> dict[str, Any]:
-    """Flies one episode and writes its trajectory file; returns the record as a dict."""
+    """Flies one episode (``fly_episode``) and writes its trajectory file; returns the record as a
+    dict."""
     import gymnasium as gym
 
     import drone_buildings  # noqa: F401  (registers the env in a spawned worker)
@@ -90,36 +184,17 @@ def run_episode(task: Task) -> dict[str, Any]:
     policy = _policy_for(task)
     env = gym.make("DroneBuildings-v0", scenario=task.item.scenario, **task.env_kwargs)
     try:
-        obs, info = env.reset(seed=task.seed)
-        if callable(getattr(policy, "reset", None)):
-            policy.reset(env)
-        every = max(1, round(TRAJECTORY_DT_S / env.unwrapped.dt))
-        # Every metric below is on the env's true state (info["true_position"]), which the
-        # policy never sees: its observation may be noisy (docs/evaluation.md).
-        truth = [np.asarray(info["true_position"], np.float64)]
-        reference = getattr(policy, "reference", None)
-        state, start = None, np.ones((1,), bool)
-        total, steps, err = 0.0, 0, None
-        while True:
-            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.zeros((1,), bool)
-            if callable(reference):
-                ref = reference()
-                if ref is not None:  # the tracking error at this observation's time
-                    e = float(np.linalg.norm(truth[-1] - np.asarray(ref, np.float64)))
-                    err = e if err is None else max(err, e)
-            obs, reward, terminated, truncated, info = env.step(
-                np.asarray(action, np.float32).reshape(env.action_space.shape)
-            )
-            total += float(reward)
-            steps += 1
-            truth.append(np.asarray(info["true_position"], np.float64))
-            if terminated or truncated:
-                break
+        dt = env.unwrapped.dt
+        # Every metric below is on the env's true state, which the policy never sees.
+        truth = _TruePath(policy)
+        flight = fly_episode(env, policy, seed=task.seed, on_step=truth, finish=False)
         scenario = env.unwrapped.scenario
     finally:
         env.close()
-    path = np.stack(truth)
+    info, err = flight["info"], truth.max_error
+    terminated, truncated = flight["terminated"], flight["truncated"]
+    every = max(1, round(TRAJECTORY_DT_S / dt))
+    path = np.stack(truth.path)
     clear = scenario.clearance(path) if len(scenario) else np.full(len(path), np.inf)
     # the clearance over the flight, from the lift-off on (at rest on the ground before it)
     airborne = path[:, 2] > 0.05
@@ -136,7 +211,7 @@ def run_episode(task: Task) -> dict[str, Any]:
     out_path = Path(task.out) / task.trajectory
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with open(out_path, "wb") as f:
-        np.savez_compressed(f, xyz=traj, dt=np.float32(every * env.unwrapped.dt))
+        np.savez_compressed(f, xyz=traj, dt=np.float32(every * dt))
     rec = EpisodeRecord(
         policy=task.policy.name,
         scenario=task.item.name,
@@ -149,8 +224,8 @@ def run_episode(task: Task) -> dict[str, Any]:
         optimal_length_m=optimal,
         length_ratio=flown / optimal if success and optimal else None,
         energy_j=float(info["energy"]),
-        episode_return=total,
-        steps=steps,
+        episode_return=flight["return"],
+        steps=flight["steps"],
         episode_time_s=float(info["time"]),
         final_distance_m=float(info["distance"]),
         truncated=bool(truncated and not terminated),

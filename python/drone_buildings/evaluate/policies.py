@@ -13,7 +13,8 @@
 - any object with SB3's ``predict(obs, state=None, episode_start=None, deterministic=True)``;
   ``reset(env)`` is called after each ``env.reset()`` if it exists, ``reference()`` (where the
   last ``predict`` aimed the drone) after each ``predict`` if it exists, and an ``env_kwargs``
-  attribute is merged over the run's env kwargs.
+  attribute is merged over the run's env kwargs. ``drone_buildings.evaluate.episode.fly_episode``
+  is the loop that flies them.
 
 Each kind of spec string is one row of ``POLICY_KINDS``: its form, the parser that reads and
 checks its arguments, and the builder. A spec is checked in the main process (``parse_policies``,
