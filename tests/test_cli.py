@@ -140,6 +140,21 @@ def test_fly(tmp_path):
     assert q.stderr.strip() == "wrote the episode's picture to map.png"
 
 
+def test_fly_random_is_the_harness_random(tmp_path):
+    """fly --policy random flies the episode the harness's random policy flies for the same seed:
+    one loop, one random policy, its actions drawn from the env's np_random seeded by the reset."""
+    from drone_buildings.evaluate import evaluate
+
+    r = json.loads(run("fly", "case1", "--policy", "random", "--seed", "3", "--json", "-q", cwd=tmp_path).stdout)
+    (rec,) = evaluate(["random"], "case1", seed=3, workers=1, out=tmp_path / "results", progress=False)
+    assert (r["steps"], r["return"], r["energy"], r["collision"]) == (
+        rec["steps"],
+        rec["episode_return"],
+        rec["energy_j"],
+        rec["collision"],
+    )
+
+
 def test_fly_video(tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     import imageio_ffmpeg

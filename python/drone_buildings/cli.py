@@ -33,17 +33,10 @@ from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
 from drone_buildings.report import add_report_arguments, report_main
 
+#: Who flies with the fly command: the baseline with the command's own options, or one of the
+#: harness's simple policies (drone_buildings.evaluate.policies).
 POLICIES = ("planner-pid", "random", "hover")
 VIEWS = ("chase", "orbit", "top")
-
-
-def _simple_policy(name: str, env: gym.Env, seed: int):
-    if name == "random":
-        env.action_space.seed(seed)
-        return lambda obs: env.action_space.sample()
-    if name == "hover":
-        return lambda obs: np.zeros(env.action_space.shape, np.float32)
-    raise DroneBuildingsError(f"unknown policy {name!r}; allowed: {', '.join(POLICIES)}")
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
@@ -51,28 +44,22 @@ def cmd_fly(args: argparse.Namespace) -> int:
     flight metrics and a row of the paper's Table 7, and writes Figs. 8-13."""
     from drone_buildings import plots
     from drone_buildings.baselines import PlannerPidPolicy
+    from drone_buildings.evaluate.episode import fly_episode
+    from drone_buildings.evaluate.policies import build_policy
 
     env = gym.make("DroneBuildings-v0", scenario=args.scenario, render_mode="rgb_array", lidar_rays=args.lidar_rays)
-    obs, info = env.reset(seed=args.seed)
-    scenario = env.unwrapped.scenario
     baseline = None
     if args.policy == "planner-pid":
         baseline = PlannerPidPolicy(
             args.algorithm, speed=args.speed, online_tuning=args.online, seed=args.seed, tune=args.tune
         )
-        baseline.reset(env)
-        act = lambda o: baseline.predict(o)[0]  # noqa: E731
+        policy = baseline
     else:
-        act = _simple_policy(args.policy, env, args.seed)
-        try:
-            env.unwrapped.set_planned_path(scenario.optimal_path(2.0))
-        except DroneBuildingsError:
-            pass
+        # the harness's random and hover: random draws from the env's np_random, seeded by the
+        # reset seed, so this flies the episode `evaluate --policy random` flies for that seed
+        policy = build_policy(args.policy)
     if args.plots and baseline is None:
         note(args, f"--plots needs --policy planner-pid: no flight figures for --policy {args.policy}")
-    # simulated seconds; the planner-PID flight lasts about as long as its trajectory
-    duration = None if baseline is None or baseline.trajectory is None else math.ceil(baseline.trajectory.duration)
-    bar = progress(args, total=duration, desc=f"fly {scenario.name}", unit="sim s")
     video, stride = None, 1
     if args.video:
         from drone_buildings.render import VideoWriter
@@ -83,35 +70,51 @@ def cmd_fly(args: argparse.Namespace) -> int:
         stride = max(int(round(hz * args.video_speed / args.video_fps)), 1)
         Path(args.video).parent.mkdir(parents=True, exist_ok=True)
         video = VideoWriter(args.video, fps=hz * args.video_speed / stride)
-        video.add(env.unwrapped.render_frame(args.view))
-    total, steps = 0.0, 0
-    t0 = time.process_time()
-    while True:
-        obs, reward, terminated, truncated, info = env.step(act(obs))
-        total += float(reward)
-        steps += 1
-        if video is not None and (steps % stride == 0 or terminated or truncated):
+    bar: Any = None
+    t0 = cpu = 0.0
+
+    def on_step(steps: int, info: dict[str, Any], done: bool) -> None:
+        # what the command shows of the flight, called by the loop after the reset and each step
+        nonlocal bar, t0, cpu
+        if steps == 0:  # reset, and the baseline has planned: the flight starts here
+            scenario = env.unwrapped.scenario
+            if baseline is None:
+                try:  # the optimum drawn on the picture, for a policy that plans nothing
+                    env.unwrapped.set_planned_path(scenario.optimal_path(2.0))
+                except DroneBuildingsError:
+                    pass
+            # simulated seconds; the planner-PID flight lasts about as long as its trajectory
+            traj = None if baseline is None else baseline.trajectory
+            duration = None if traj is None else math.ceil(traj.duration)
+            bar = progress(args, total=duration, desc=f"fly {scenario.name}", unit="sim s")
+            if video is not None:
+                video.add(env.unwrapped.render_frame(args.view))
+            t0 = time.process_time()  # cpu_s: the steps' CPU time, the planning excluded
+            return
+        if video is not None and (steps % stride == 0 or done):
             video.add(env.unwrapped.render_frame(args.view))
         if steps % 100 == 0 and int(info["time"]) > bar.n:
             bar.update(int(info["time"]) - bar.n)
-        if terminated or truncated:
-            break
-    cpu = time.process_time() - t0
+        if done:
+            cpu = time.process_time() - t0
+
+    flight = fly_episode(env, policy, seed=args.seed, on_step=on_step)
     bar.close()
+    scenario = env.unwrapped.scenario
+    info = flight["info"]
     result: dict = {
         "scenario": scenario.name,
         "policy": args.policy if baseline is None else baseline.name,
         "seed": args.seed,
-        "steps": steps,
-        "return": total,
-        "terminated": terminated,
-        "truncated": truncated,
+        "steps": flight["steps"],
+        "return": flight["return"],
+        "terminated": flight["terminated"],
+        "truncated": flight["truncated"],
         **{k: info[k] for k in ("is_success", "collision", "distance", "path_length", "energy", "time")},
         "cpu_s": cpu,
     }
     if baseline is not None:
         assert baseline.plan is not None and baseline.trajectory is not None
-        metrics = baseline.finish(obs, contact=info["collision"] is not None)
         result.update(
             speed=args.speed,
             online=args.online,
@@ -119,14 +122,13 @@ def cmd_fly(args: argparse.Namespace) -> int:
             optimal_length=baseline.plan.optimal_length,
             plan_gap=baseline.plan.gap,
             trajectory_duration=baseline.trajectory.duration,
-            metrics=metrics,
+            metrics=flight["metrics"],
         )
         if baseline.tuned is not None:
             result["tuned_cost"] = baseline.tuned.cost
             result["hand_set_cost"] = baseline.tuned.hand_set_cost
         if args.plots:
-            assert baseline.pilot is not None
-            figs = plots.flight_figures(baseline.pilot.log(), args.plots)
+            figs = plots.flight_figures(flight["log"], args.plots)
             result["plots"] = [str(p) for p in figs]
     if args.out:
         _save_png(env.render(), Path(args.out))
