@@ -19,7 +19,7 @@ import drone_buildings  # noqa: F401  (registers the env)
 import gymnasium as gym
 import numpy as np
 from drone_buildings import Scenario
-from drone_buildings.baselines import PlannerPidPolicy
+from drone_buildings.baselines import PlannerPidPolicy, fly_episode
 
 NOISE_FULL = {"position": 0.5, "velocity": 0.2, "attitude": 0.02, "rates": 0.05}
 NOISE_TENTH = {k: v / 10 for k, v in NOISE_FULL.items()}
@@ -41,22 +41,17 @@ def fly(scenario: str | int, speed: float, wind: str, noise: str, seed: int, est
         kw["obs_noise"] = NOISE_FULL if noise == "full" else NOISE_TENTH
     env = gym.make("DroneBuildings-v0", scenario=sc, **kw)
     policy = PlannerPidPolicy("hybrid", speed=speed, record=False, **({} if estimator else OFF))
-    obs, info = env.reset(seed=seed)
-    policy.reset(env)
-    core = env.unwrapped.core
-    traj = policy.trajectory
-    t_to = traj.takeoff_duration
-    k, errs = 0, []
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        k += 1
+    errs = []
+
+    def measure(k: int, info: dict, done: bool) -> None:
+        # after step k: the true position against the trajectory's reference at that time
+        core = env.unwrapped.core
         t = k * core.dt
-        if t >= t_to:
-            p, _, _ = traj.sample(t)
+        if k and t >= policy.trajectory.takeoff_duration:
+            p, _, _ = policy.trajectory.sample(t)
             errs.append(float(np.linalg.norm(core.state()[:3] - p)))
-        if terminated or truncated:
-            break
+
+    info = fly_episode(env, policy, seed=seed, on_step=measure)["info"]
     e = np.asarray(errs)
     # an episode that ends before the take-off does has no tracking error to report (NaN)
     return {
