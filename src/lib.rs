@@ -1,7 +1,7 @@
 //! drone_buildings: a quadrotor flying between buildings.
 //!
-//! The Rust core of the `DroneBuildings-v0` Gymnasium environment, in four layers, each using
-//! only those before it (docs/architecture.md):
+//! The Rust core of the `DroneBuildings-v0` Gymnasium environment, in layers, each using only
+//! those before it (docs/architecture.md; `tests/test_architecture.py` checks the order):
 //!
 //! 1. [`model`]: the quadrotor (parameters, dynamics, RK4, mixer), the source paper's Eqs. 1-11
 //!    corrected (docs/model.md).

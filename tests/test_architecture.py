@@ -20,8 +20,6 @@ import re
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
 
@@ -38,16 +36,7 @@ def _load_module_graph():
 
 mg = _load_module_graph()
 
-OLD_LAYOUT = (SRC / "control").exists()
-before_refactor = pytest.mark.xfail(
-    OLD_LAYOUT,
-    strict=False,
-    reason="src/control still exists: the crate has not yet been re-laid-out into "
-    "model / world / env / baseline / python (docs/architecture.md, target layout)",
-)
 
-
-@before_refactor
 def test_layer_order() -> None:
     refs = mg.collect_references(SRC, ROOT)
     assert refs, "no references between top-level modules found: is src/ there?"
@@ -81,7 +70,6 @@ def test_layer_rule_itself() -> None:
     assert mg.layer_violations(bad) == bad
 
 
-@before_refactor
 def test_picture_is_current() -> None:
     doc = ROOT / "docs" / "architecture.md"
     have = mg.picture_in_doc(doc)
@@ -144,7 +132,6 @@ def test_scan_covers_the_repository() -> None:
     )
 
 
-@before_refactor
 def test_no_outside_citations() -> None:
     hits = citation_hits()
     assert not hits, (
