@@ -122,7 +122,8 @@ def test_config_errors_about_no_one_argument_have_none_fields():
     e = ConfigError("not about one argument")
     assert e.argument is None and e.allowed is None
     with pytest.raises(ConfigError) as e:
-        gym.make("DroneBuildings-v0", max_episode_s=10.0, max_episode_steps=5)
+        # two arguments that do not go together: the error is about neither alone
+        gym.make("DroneBuildings-v0", action_type="rotor", velocity_frame="body")
     assert e.value.argument is None and e.value.allowed is None
 
 

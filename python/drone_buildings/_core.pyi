@@ -58,12 +58,10 @@ class ScenarioError(DroneBuildingsError, ValueError):
     """A scenario with bad values, or malformed scenario TOML."""
 
 class FileError(ScenarioError, OSError):
-    """A file that cannot be read (``errno``, ``filename``, ``strerror``)."""
+    """A file that cannot be read: an OSError (.errno, .filename, .strerror), and a ScenarioError as the files read are scenarios and maps."""
 
 class ConfigError(DroneBuildingsError, ValueError):
-    """A bad argument: its name, value and what is allowed. ``argument`` names the env
-    argument at fault and ``allowed`` says what it allows, when the error is about one argument
-    (else both are None)."""
+    """A configuration value outside its allowed range. .argument names the env argument at fault and .allowed says what it allows, when the error is about one argument (else both are None)."""
 
     argument: str | None
     allowed: str | None
@@ -589,29 +587,38 @@ class Trajectory:
         (ascending powers), ``z``, ``max_fit_error`` and ``text``."""
 
 class Pilot:
-    """A baseline pilot (filled in by scripts/stub_docs.py)."""
+    """A baseline pilot stepped by the env's observations (the base of ``PidPilot`` and
+    ``SensedPilot``; not made directly). ``act`` returns the rotor action in [-1, 1]
+    (``action_type="rotor"``, 100 Hz) for the env's ``state`` observation (lidar ranges after
+    it, read by pilots that use them)."""
 
     def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
-        """."""
+        """The rotor action (float32, (4,), in [-1, 1]) for this observation. A malformed
+        observation raises ``ActionError`` and changes nothing."""
     def finish(self, obs: npt.NDArray[np.float32], contact: bool) -> dict[str, Any]:
-        """."""
+        """Records the final observation and returns the flight's metrics (a dict; a sensed
+        pilot's ``retunes`` counts its replans after the first plan, ``tuning_cpu_s`` their CPU
+        time)."""
     def metrics(self, contact: bool = False) -> dict[str, Any]:
-        """."""
+        """Metrics so far (a dict)."""
     def log(self) -> dict[str, npt.NDArray[Any]]:
-        """."""
+        """The per-step log: ``t``, ``pos_des``, ``pos``, ``vel_des``, ``vel``, ``euler_des``,
+        ``euler``, ``rotor`` (TF, rad^2/s^2), ``speed``, ``saturated``."""
     def reference(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """."""
+        """The reference (position, velocity, acceleration; (3,) each, m, m/s, m/s^2) the next
+        ``act`` tracks (a sensed pilot's: unless it replans)."""
     @property
     def tracking_error(self) -> float:
-        """."""
+        """Largest tracking error after take-off so far, m."""
     @property
     def time(self) -> float:
-        """."""
+        """Time of the next action, s."""
     @property
     def filtered(self) -> bool:
-        """."""
+        """Whether an estimator sits between the observation and the loops."""
     def disturbance(self) -> npt.NDArray[np.float64] | None:
-        """."""
+        """The disturbance acceleration being fed forward (world, m/s^2, (3,)), or None without
+        the disturbance observer."""
 
 @final
 class PidPilot(Pilot):
