@@ -212,7 +212,7 @@ def test_bench_vector_takes_steps_and_rays_and_shows_progress(tmp_path):
 
 
 def test_bench_planners_says_why_mealpy_is_missing(tmp_path):
-    from drone_buildings.planning import mealpy_available
+    from drone_buildings.planning_bench import mealpy_available
 
     p = run("bench", "--planners", "--plan-seeds", "1", "--cities", "1", cwd=tmp_path)
     assert p.stdout.count("hybrid") >= 3 and "1 city " in p.stdout

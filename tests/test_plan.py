@@ -7,7 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 from drone_buildings import Scenario, _core
-from drone_buildings.planning import PlanResult, bench_planners, format_bench_table, plan, plot_plan
+from drone_buildings.planning import PlanResult, plan, plot_plan
+from drone_buildings.planning_bench import bench_planners, format_bench_table
 
 OPTIMA = {"case1": 309.80, "case2": 336.47}
 

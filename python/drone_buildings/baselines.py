@@ -44,7 +44,7 @@ from drone_buildings.env import observation_slice
 
 # The package's one episode loop, which flies this policy as it flies any other; named here too
 # because the tests and the docs' scripts import it from this module.
-from drone_buildings.evaluate.episode import fly_episode
+from drone_buildings.loop import fly_episode
 from drone_buildings.planning import PlanResult, plan
 
 __all__ = [

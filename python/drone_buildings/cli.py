@@ -44,8 +44,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     flight metrics and a row of the paper's Table 7, and writes Figs. 8-13."""
     from drone_buildings import plots
     from drone_buildings.baselines import PlannerPidPolicy
-    from drone_buildings.evaluate.episode import fly_episode
     from drone_buildings.evaluate.policies import build_policy
+    from drone_buildings.loop import fly_episode
 
     env = gym.make("DroneBuildings-v0", scenario=args.scenario, render_mode="rgb_array", lidar_rays=args.lidar_rays)
     baseline = None
@@ -247,7 +247,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.planners:
-        from drone_buildings.planning import MEALPY_MISSING, bench_planners, format_bench_table, mealpy_available
+        from drone_buildings.planning_bench import MEALPY_MISSING, bench_planners, format_bench_table, mealpy_available
 
         if args.json and not mealpy_available():  # the table says it in its last line
             note(args, MEALPY_MISSING)
@@ -269,8 +269,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from drone_buildings import plots
     from drone_buildings.baselines import PlannerPidPolicy
     from drone_buildings.evaluate import evaluate
-    from drone_buildings.evaluate.episode import fly_episode
-    from drone_buildings.planning import compare_planners, format_compare_table
+    from drone_buildings.loop import fly_episode
+    from drone_buildings.planning_bench import compare_planners, format_compare_table
     from drone_buildings.report import report
 
     out = Path(args.out)

@@ -5,7 +5,8 @@
 ``visibility`` (the exact shortest path under the clearance) in Rust and returns a
 :class:`PlanResult`; ``plot_plan`` draws it like the paper's Figs. 5-7. The planners'
 benchmarks (``bench_planners``, the ``bench --planners`` table, and ``compare_planners``) are
-in :mod:`drone_buildings.planning_bench`; their names are importable from here too.
+in :mod:`drone_buildings.planning_bench` (which imports this module, not the other way round;
+``bench_planners`` is also ``drone_buildings.bench_planners``).
 
 The cost is the path length (Eq. 12) plus 100 x the length inside the footprints grown by
 the clearance. Defaults are the paper's Table 5 (50 agents, 50 iterations). Design choices
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -225,34 +226,4 @@ def plot_plan(
     return fig
 
 
-#: The benchmark names importable from here as well as from :mod:`drone_buildings.planning_bench`,
-#: where they are defined: they lived here before the benchmarks got their own module.
-_BENCH_NAMES = (
-    "MEALPY_MISSING",
-    "bench_planners",
-    "compare_planners",
-    "format_bench_table",
-    "format_compare_table",
-    "mealpy_available",
-)
-
-if TYPE_CHECKING:
-    from drone_buildings.planning_bench import MEALPY_MISSING as MEALPY_MISSING
-    from drone_buildings.planning_bench import bench_planners as bench_planners
-    from drone_buildings.planning_bench import compare_planners as compare_planners
-    from drone_buildings.planning_bench import format_bench_table as format_bench_table
-    from drone_buildings.planning_bench import format_compare_table as format_compare_table
-    from drone_buildings.planning_bench import mealpy_available as mealpy_available
-
-
-def __getattr__(name: str) -> Any:
-    # Loaded on first use rather than imported at the top: planning_bench imports plan from
-    # here, so an import at the top would be circular.
-    if name in _BENCH_NAMES:
-        from drone_buildings import planning_bench
-
-        return getattr(planning_bench, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-__all__ = ["ALGORITHMS", "METAHEURISTICS", "PlanResult", "bench_planners", "format_bench_table", "plan", "plot_plan"]
+__all__ = ["ALGORITHMS", "METAHEURISTICS", "PlanResult", "plan", "plot_plan"]

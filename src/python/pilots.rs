@@ -3,13 +3,12 @@
 //! finish, metrics, log, reference, and what the estimator shows). A subclass adds only its
 //! constructor and what its kind alone has, reached through [`PyPilot::get`].
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::control::{log_dict, metrics_dict};
-use crate::baseline::BaselinePilot;
 use crate::baseline::Reference;
+use crate::baseline::{BaselinePilot, FlightLog, FlightMetrics};
 use crate::env::action;
 use crate::error::Error;
 
@@ -61,6 +60,66 @@ pub(crate) fn reference_arrays<'py>(py: Python<'py>, r: &Reference) -> Reference
         PyArray1::from_slice(py, r.vel_world.as_slice()),
         PyArray1::from_slice(py, r.acc_world.as_slice()),
     )
+}
+
+pub(crate) fn points<'py>(py: Python<'py>, v: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    PyArray1::from_vec(py, flat).reshape([v.len(), 3])
+}
+
+pub(crate) fn metrics_dict<'py>(
+    py: Python<'py>,
+    m: &FlightMetrics,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max_tracking_error", m.max_tracking_error_m)?;
+    d.set_item("rms_tracking_error", m.rms_tracking_error_m)?;
+    d.set_item("altitude_overshoot", m.altitude_overshoot_m)?;
+    d.set_item(
+        "steady_state_attitude_error",
+        m.steady_state_attitude_error_rad,
+    )?;
+    d.set_item("roll_oscillation", m.roll_oscillation_rad)?;
+    d.set_item("max_abs_roll", m.max_abs_roll_rad)?;
+    d.set_item("saturated_steps", m.saturated_steps)?;
+    d.set_item("max_rotor_step_change", m.max_rotor_step_change)?;
+    d.set_item(
+        "max_rotor_step_change_frac_hover",
+        m.max_rotor_step_change_frac_hover,
+    )?;
+    d.set_item("energy", m.energy_j)?;
+    d.set_item("flown_length", m.flown_length_m)?;
+    d.set_item("final_distance", m.final_distance_m)?;
+    d.set_item("reached_target", m.reached_target)?;
+    d.set_item("contact", m.contact)?;
+    d.set_item("flight_time", m.flight_time_s)?;
+    d.set_item("steps", m.steps)?;
+    d.set_item("cpu_s", m.cpu_s)?;
+    d.set_item("tuning_cpu_s", m.tuning_cpu_s)?;
+    d.set_item("retunes", m.retunes)?;
+    Ok(d)
+}
+
+pub(crate) fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_slice(py, &log.t_s))?;
+    d.set_item("pos_des", points(py, &log.pos_des)?)?;
+    d.set_item("pos", points(py, &log.pos)?)?;
+    d.set_item("vel_des", points(py, &log.vel_des)?)?;
+    d.set_item("vel", points(py, &log.vel)?)?;
+    d.set_item("euler_des", points(py, &log.euler_des)?)?;
+    d.set_item("euler", points(py, &log.euler)?)?;
+    let flat: Vec<f64> = log.tf.iter().flatten().copied().collect();
+    d.set_item(
+        "rotor",
+        PyArray1::from_vec(py, flat).reshape([log.tf.len(), 4])?,
+    )?;
+    d.set_item("speed", PyArray1::from_slice(py, &log.speed_mps))?;
+    d.set_item(
+        "saturated",
+        PyArray1::from_iter(py, log.saturated.iter().copied()),
+    )?;
+    Ok(d)
 }
 
 #[pymethods]

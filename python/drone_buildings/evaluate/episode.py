@@ -1,7 +1,7 @@
-"""One episode: the loop every caller flies (``fly_episode``), and the harness's task around it
-(``Task`` in, the trajectory file written and the record returned as a dict: ``run_episode``).
+"""One episode of the harness: its task around the one loop (``Task`` in, the trajectory file
+written and the record returned as a dict: ``run_episode``).
 
-``fly_episode`` is the one episode loop of the package: the ``fly`` and ``paper`` commands, the
+``fly_episode`` (``drone_buildings.loop``, named here too) is the one episode loop of the package: the ``fly`` and ``paper`` commands, the
 harness and the docs' scripts fly through it (all but docs/robustness_table.py, which also runs
 on builds older than this loop), so a policy meets the same calls in the same order wherever it
 flies (``reset(env)`` after ``env.reset``, then ``predict`` with
@@ -21,7 +21,6 @@ import dataclasses
 import json
 import math
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ from drone_buildings._core import DroneBuildingsError
 from drone_buildings.evaluate.policies import ParsedSpec, PolicySpec, parse_spec
 from drone_buildings.evaluate.records import OPTIMAL_CLEARANCE_M, TRAJECTORY_DT_S, EpisodeRecord
 from drone_buildings.evaluate.scenarios import ScenarioItem
+from drone_buildings.loop import fly_episode
 
 
 @dataclasses.dataclass
@@ -92,64 +92,6 @@ def _optimal_length(item: ScenarioItem) -> float | None:
 #: What ``fly_episode`` calls after the reset and after every step: ``(steps, info, done)``, with
 #: the steps taken so far (0 after the reset), that reset's or step's ``info``, and whether the
 #: step ended the episode.
-OnStep = Callable[[int, dict[str, Any], bool], None]
-
-
-def fly_episode(
-    env: Any, policy: Any, seed: int = 0, *, on_step: OnStep | None = None, finish: bool = True
-) -> dict[str, Any]:
-    """Flies one episode of ``policy`` through ``env``, reset with ``seed``.
-
-    ``policy`` is any object with stable-baselines3's ``predict(obs, state=None,
-    episode_start=None, deterministic=True)``: the planner-PID baseline, an SB3 model, the
-    harness's ``random`` and ``hover``. Its ``reset(env)``, if it has one, is called after
-    ``env.reset``; ``predict`` then gets the recurrent state back and ``episode_start`` true on
-    the first step only, and acts deterministically. ``on_step(steps, info, done)`` is called
-    after the reset (and the policy's reset) with ``steps`` 0, and after every step.
-
-    With ``finish`` (the default), a policy with ``finish(observation, contact)`` (the planner-PID
-    baseline) is told how the episode ended, and its answer and its ``log()`` come back as
-    ``metrics`` and ``log``; the harness passes ``finish=False``, as it measures the flight on
-    the env's true state itself and keeps no log.
-
-    Returns a dict: ``obs`` (the last observation), ``info`` (the last step's), ``return``,
-    ``steps``, ``terminated``, ``truncated``, and ``metrics`` and ``log`` as above.
-    """
-    obs, info = env.reset(seed=seed)
-    if callable(getattr(policy, "reset", None)):
-        policy.reset(env)
-    if on_step is not None:
-        on_step(0, info, False)
-    shape = env.action_space.shape
-    first, later = np.ones((1,), bool), np.zeros((1,), bool)
-    state, start = None, first
-    total, steps = 0.0, 0
-    while True:
-        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = later
-        obs, reward, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(shape))
-        total += float(reward)
-        steps += 1
-        done = bool(terminated or truncated)
-        if on_step is not None:
-            on_step(steps, info, done)
-        if done:
-            break
-    out: dict[str, Any] = {
-        "obs": obs,
-        "info": info,
-        "return": total,
-        "steps": steps,
-        "terminated": terminated,
-        "truncated": truncated,
-    }
-    if finish and callable(getattr(policy, "finish", None)):
-        out["metrics"] = policy.finish(obs, contact=info["collision"] is not None)
-        if callable(getattr(policy, "log", None)):
-            out["log"] = policy.log()
-    return out
-
-
 class _TruePath:
     """The harness's measurements of a flight, taken in ``fly_episode``'s ``on_step``: the env's
     true positions (``info["true_position"]``, which the policy never sees: its observation may
