@@ -18,12 +18,10 @@ pub enum Error {
     /// An env argument (or one of its keys) set to a value it does not allow: the argument's
     /// name, what it allows, and the message (Python: a `ConfigError` with `.argument` and
     /// `.allowed`).
-    #[error("invalid configuration: {message}")]
-    Argument {
-        argument: String,
-        allowed: String,
-        message: String,
-    },
+    /// Boxed, as [`Error::Io`]: every `Result` of the core carries an `Error`, and the
+    /// common variants are one `String`, so the rare structured ones keep it that small.
+    #[error("invalid configuration: {}", .0.message)]
+    Argument(Box<ArgumentError>),
     /// An action of the wrong shape or with non-finite values.
     #[error("invalid action: {0}")]
     Action(String),
@@ -35,24 +33,43 @@ pub enum Error {
     Plan(String),
     /// Reading a file failed: its path, the OS error number where there is one, and the
     /// message (Python: a `FileError`, an `OSError` with `.errno` and `.filename`).
-    #[error("I/O error: {message}")]
-    Io {
-        path: String,
-        errno: Option<i32>,
-        message: String,
-    },
+    #[error("I/O error: {}", .0.message)]
+    Io(Box<IoError>),
+}
+
+/// What [`Error::Argument`] carries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArgumentError {
+    /// The env argument at fault.
+    pub argument: String,
+    /// What it allows.
+    pub allowed: String,
+    /// The message: the argument, the value and what is allowed.
+    pub message: String,
+}
+
+/// What [`Error::Io`] carries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IoError {
+    /// The file.
+    pub path: String,
+    /// The OS's error number, where there is one.
+    pub errno: Option<i32>,
+    /// What could not be done, and the OS's reason.
+    pub message: String,
 }
 
 impl Error {
     /// Whether this is a configuration error ([`Error::Config`] or [`Error::Argument`]).
     pub fn is_config(&self) -> bool {
-        matches!(self, Error::Config(_) | Error::Argument { .. })
+        matches!(self, Error::Config(_) | Error::Argument(_))
     }
 
     /// The message of a configuration error, whichever variant (`None` for other kinds).
     pub fn config_message(&self) -> Option<&str> {
         match self {
-            Error::Config(m) | Error::Argument { message: m, .. } => Some(m),
+            Error::Config(m) => Some(m),
+            Error::Argument(a) => Some(&a.message),
             _ => None,
         }
     }
@@ -62,11 +79,11 @@ impl Error {
     /// of another kind, is returned as it is.
     pub fn for_argument(self, argument: &str, allowed: impl FnOnce() -> String) -> Error {
         match self {
-            Error::Config(message) => Error::Argument {
+            Error::Config(message) => Error::Argument(Box::new(ArgumentError {
                 argument: argument.to_string(),
                 allowed: allowed(),
                 message,
-            },
+            })),
             e => e,
         }
     }
@@ -74,11 +91,11 @@ impl Error {
 
 /// An I/O error on `path`, its message `what` (what could not be done) with the OS's reason.
 pub(crate) fn io_err(path: &str, e: &std::io::Error, what: String) -> Error {
-    Error::Io {
+    Error::Io(Box::new(IoError {
         path: path.to_string(),
         errno: e.raw_os_error(),
         message: what,
-    }
+    }))
 }
 
 /// The core's result type.
@@ -87,4 +104,14 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// Shorthand for a configuration error.
 pub(crate) fn config_err(msg: impl Into<String>) -> Error {
     Error::Config(msg.into())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn errors_stay_one_string_wide() {
+        // the hot paths return Result<_, Error>: the structured variants are boxed so that an
+        // Error is no larger than a String and its tag
+        assert!(std::mem::size_of::<super::Error>() <= 32);
+    }
 }

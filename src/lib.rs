@@ -32,7 +32,7 @@ pub mod fuzz_targets;
 #[cfg(feature = "python")]
 mod python;
 
-pub use error::{Error, Result};
+pub use error::{ArgumentError, Error, IoError, Result};
 
 /// The names most programs need: a scenario, an env (single or batched), its configuration,
 /// and the planner.

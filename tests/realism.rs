@@ -877,7 +877,7 @@ fn bad_ranges_are_refused_naming_what_is_allowed() {
         let e = parsed(&args).unwrap_err();
         // a bad value of one argument names it: Python's ConfigError.argument
         assert!(
-            matches!(&e, drone_buildings::Error::Argument { argument, .. } if argument == args[0].0),
+            matches!(&e, drone_buildings::Error::Argument(a) if a.argument == args[0].0),
             "{e:?}"
         );
         let e = e.to_string();

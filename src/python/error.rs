@@ -144,11 +144,11 @@ impl From<Error> for PyErr {
             Ok(c) => {
                 let ty = match &e {
                     Error::Scenario(_) | Error::Toml(_) => &c.scenario,
-                    Error::Config(_) | Error::Argument { .. } => &c.config,
+                    Error::Config(_) | Error::Argument(_) => &c.config,
                     Error::Action(_) => &c.action,
                     Error::State(_) => &c.reset,
                     Error::Plan(_) => &c.plan,
-                    Error::Io { .. } => &c.file,
+                    Error::Io(_) => &c.file,
                 };
                 let ty = ty.bind(py).clone();
                 match with_fields(&ty, &e) {
@@ -165,18 +165,16 @@ impl From<Error> for PyErr {
 fn with_fields(ty: &Bound<'_, PyType>, e: &Error) -> PyResult<PyErr> {
     let msg = e.to_string();
     match e {
-        Error::Argument {
-            argument, allowed, ..
-        } => {
+        Error::Argument(a) => {
             let v = ty.call1((msg,))?;
-            v.setattr("argument", argument)?;
-            v.setattr("allowed", allowed)?;
+            v.setattr("argument", &a.argument)?;
+            v.setattr("allowed", &a.allowed)?;
             Ok(PyErr::from_value(v))
         }
-        Error::Io { path, errno, .. } => {
+        Error::Io(io) => {
             let v = ty.call1((msg.clone(),))?;
-            v.setattr("errno", *errno)?;
-            v.setattr("filename", path)?;
+            v.setattr("errno", io.errno)?;
+            v.setattr("filename", &io.path)?;
             v.setattr("strerror", msg)?;
             Ok(PyErr::from_value(v))
         }

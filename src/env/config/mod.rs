@@ -16,7 +16,7 @@ use crate::env::realism::RealismDraws;
 use crate::env::sensors::{DepthCamera, LidarRings, camera_from, rings_from};
 use crate::env::task::{ProgressKind, StartKind, Task, VelocityFrame};
 use crate::env::value::Value;
-use crate::error::{Error, Result, config_err};
+use crate::error::{ArgumentError, Error, Result, config_err};
 use crate::model::Params;
 use crate::world::{BUILTIN_NAMES, CityParams, Scenario};
 
@@ -343,11 +343,11 @@ impl EnvArguments {
                 let mut allowed: Vec<&str> = ARGUMENTS.iter().map(|a| a.name).collect();
                 allowed.extend_from_slice(also_allowed);
                 let allowed = allowed.join(", ");
-                return Err(Error::Argument {
+                return Err(Error::Argument(Box::new(ArgumentError {
                     argument: name.clone(),
                     message: format!("unknown argument {name:?}; allowed: {allowed}"),
                     allowed,
-                });
+                })));
             };
             if matches!(v, Value::None) && arg.optional {
                 continue;
