@@ -255,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         callbacks.append(clock)
     threads = torch.get_num_threads()
     print(
-        f"training {args.algo} for {args.timesteps} steps on {args.scenario} "
+        f"training {args.algo} for {args.timesteps} steps on {','.join(map(str, scenario)) if isinstance(scenario, list) else scenario} "
         f"({args.n_envs} envs, {kw}, curriculum {args.curriculum or 'none'}, "
         f"{threads} torch thread{'' if threads == 1 else 's'})",
         flush=True,
