@@ -20,6 +20,7 @@ __all__ = [
     "DroneBuildingsError",
     "FileError",
     "PLANNER_NAMES",
+    "PLAN_DEFAULTS",
     "PathCost",
     "PidPilot",
     "Pilot",
@@ -683,20 +684,22 @@ def simulate_flight(
     env); returns ``(metrics, log)`` dicts. For tuning studies; the baseline flies through the env."""
 
 PLANNER_NAMES: list[_Algorithm]
+#: The planner's settings' defaults by their argument names (the paper's Table 5 budget).
+PLAN_DEFAULTS: dict[str, Any]
 
 def plan_path(
     scenario: Scenario | str,
     algorithm: _Algorithm = "hybrid",
     *,
     seed: int | None = None,
-    iterations: int = 50,
-    population: int = 50,
-    clearance: float = 2.0,
-    waypoints: int = 3,
-    spread: float = 0.3,
-    penalty: float = 100.0,
-    repair: bool = True,
-    polish: bool = True,
+    iterations: int = ...,
+    population: int = ...,
+    clearance: float = ...,
+    waypoints: int = ...,
+    spread: float = ...,
+    penalty: float = ...,
+    repair: bool = ...,
+    polish: bool = ...,
 ) -> dict[str, Any]:
     """Plans a path in the plane of flight from the scenario's start to its target, keeping
     ``clearance`` m from every building (``collision_free`` in the result says whether the
@@ -720,14 +723,14 @@ def bench_plans(
     algorithm: _Algorithm,
     seeds: list[int],
     *,
-    iterations: int = 50,
-    population: int = 50,
-    clearance: float = 2.0,
-    waypoints: int = 3,
-    spread: float = 0.3,
-    penalty: float = 100.0,
-    repair: bool = True,
-    polish: bool = True,
+    iterations: int = ...,
+    population: int = ...,
+    clearance: float = ...,
+    waypoints: int = ...,
+    spread: float = ...,
+    penalty: float = ...,
+    repair: bool = ...,
+    polish: bool = ...,
 ) -> dict[str, npt.NDArray[Any]]:
     """Plans every scenario of ``scenarios`` (``Scenario``s or built-in names) with every seed of
     ``seeds`` as ``plan_path`` does (same keyword arguments), one after the other with the GIL
@@ -747,11 +750,11 @@ class PathCost:
         cls,
         scenario: Scenario | str,
         *,
-        clearance: float = 2.0,
-        waypoints: int = 3,
-        spread: float = 0.3,
-        penalty: float = 100.0,
-        repair: bool = True,
+        clearance: float = ...,
+        waypoints: int = ...,
+        spread: float = ...,
+        penalty: float = ...,
+        repair: bool = ...,
     ) -> PathCost: ...
     @property
     def dim(self) -> int:
@@ -906,9 +909,9 @@ class SensedPilot(Pilot):
         bounds_min: tuple[float, ...] | list[float] = ...,
         bounds_max: tuple[float, ...] | list[float] = ...,
         cruise_altitude: float = 5.0,
-        clearance: float = 2.0,
-        iterations: int = 50,
-        population: int = 50,
+        clearance: float = ...,
+        iterations: int = ...,
+        population: int = ...,
         lookahead: float = 8.0,
         trigger: float = 0.85,
         brake_accel: float = 2.0,

@@ -45,7 +45,7 @@ from drone_buildings.env import observation_slice
 # The package's one episode loop, which flies this policy as it flies any other; named here too
 # because the tests and the docs' scripts import it from this module.
 from drone_buildings.loop import fly_episode
-from drone_buildings.planning import PlanResult, plan
+from drone_buildings.planning import PLAN_DEFAULTS, PlanResult, plan
 
 __all__ = [
     "PlannerPidPolicy",
@@ -141,9 +141,9 @@ class PlannerPidPolicy:
         *,
         tune: bool = False,
         gains: Mapping[str, float] | None = None,
-        clearance: float = 2.0,
-        iterations: int = 50,
-        population: int = 50,
+        clearance: float = PLAN_DEFAULTS["clearance"],
+        iterations: int = PLAN_DEFAULTS["iterations"],
+        population: int = PLAN_DEFAULTS["population"],
         record: bool = True,
         knowledge: str = "full",
         bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,

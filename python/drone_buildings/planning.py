@@ -24,8 +24,11 @@ import numpy as np
 from drone_buildings import _core
 from drone_buildings._core import Scenario
 
-ALGORITHMS: tuple[str, ...] = ("cpso", "firefly", "bees", "hybrid", "visibility")
-METAHEURISTICS: tuple[str, ...] = ("cpso", "firefly", "bees", "hybrid")
+#: The planners, as the core names them (``visibility`` is the exact shortest path).
+ALGORITHMS: tuple[str, ...] = tuple(_core.PLANNER_NAMES)
+METAHEURISTICS: tuple[str, ...] = tuple(a for a in ALGORITHMS if a != "visibility")
+#: The planner's settings' defaults (the paper's Table 5 budget), declared once in the core.
+PLAN_DEFAULTS: dict[str, Any] = dict(_core.PLAN_DEFAULTS)
 
 
 @dataclass(frozen=True)
@@ -78,16 +81,16 @@ def _check_int(name: str, v: Any) -> int:
 def plan(
     scenario: Scenario | str,
     algorithm: str = "hybrid",
-    seed: int = 0,
-    iterations: int = 50,
-    population: int = 50,
-    clearance: float = 2.0,
+    seed: int = PLAN_DEFAULTS["seed"],
+    iterations: int = PLAN_DEFAULTS["iterations"],
+    population: int = PLAN_DEFAULTS["population"],
+    clearance: float = PLAN_DEFAULTS["clearance"],
     *,
-    waypoints: int = 3,
-    spread: float = 0.3,
-    penalty: float = 100.0,
-    repair: bool = True,
-    polish: bool = True,
+    waypoints: int = PLAN_DEFAULTS["waypoints"],
+    spread: float = PLAN_DEFAULTS["spread"],
+    penalty: float = PLAN_DEFAULTS["penalty"],
+    repair: bool = PLAN_DEFAULTS["repair"],
+    polish: bool = PLAN_DEFAULTS["polish"],
 ) -> PlanResult:
     """Plans a path through ``scenario`` (a ``Scenario`` or a built-in name like ``"case1"``).
 
@@ -146,7 +149,7 @@ def plot_plan(
     result: PlanResult | Sequence[PlanResult],
     path: Any = None,
     *,
-    clearance: float = 2.0,
+    clearance: float = PLAN_DEFAULTS["clearance"],
     title: str | None = None,
 ) -> Any:
     """Draws the map (buildings shaded by height, footprints grown by ``clearance`` dashed,
@@ -226,4 +229,4 @@ def plot_plan(
     return fig
 
 
-__all__ = ["ALGORITHMS", "METAHEURISTICS", "PlanResult", "plan", "plot_plan"]
+__all__ = ["ALGORITHMS", "METAHEURISTICS", "PLAN_DEFAULTS", "PlanResult", "plan", "plot_plan"]

@@ -18,7 +18,7 @@ import numpy as np
 
 from drone_buildings import _core
 from drone_buildings._core import Scenario
-from drone_buildings.planning import METAHEURISTICS, _scenario, plan
+from drone_buildings.planning import METAHEURISTICS, PLAN_DEFAULTS, _scenario, plan
 
 
 def _q(v: Sequence[float], p: float) -> float:
@@ -126,9 +126,9 @@ def bench_planners(
     cities: int = 100,
     algorithms: Sequence[str] = METAHEURISTICS,
     *,
-    iterations: int = 50,
-    population: int = 50,
-    clearance: float = 2.0,
+    iterations: int = PLAN_DEFAULTS["iterations"],
+    population: int = PLAN_DEFAULTS["population"],
+    clearance: float = PLAN_DEFAULTS["clearance"],
     mealpy: bool = True,
     mealpy_seeds: int | None = None,
     repair: bool = True,
@@ -233,9 +233,9 @@ def compare_planners(
     cases: Sequence[str] = ("case1", "case2"),
     algorithms: Sequence[str] = METAHEURISTICS,
     seeds: int = 10,
-    iterations: int = 50,
-    population: int = 50,
-    clearance: float = 2.0,
+    iterations: int = PLAN_DEFAULTS["iterations"],
+    population: int = PLAN_DEFAULTS["population"],
+    clearance: float = PLAN_DEFAULTS["clearance"],
     progress: Any = None,
 ) -> list[dict[str, Any]]:
     """Each planner as the paper compares them, over ``seeds`` seeds per case: its own result

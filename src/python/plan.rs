@@ -110,8 +110,9 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
 /// unknown built-in name ``ScenarioError``, and a start or target inside a grown building or
 /// outside the bounds (or, for ``"visibility"``, an unreachable target) ``PlanningError``.
 #[pyfunction]
-#[pyo3(signature = (scenario, algorithm = "hybrid", *, seed = None, iterations = 50, population = 50,
-    clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
+#[pyo3(signature = (scenario, algorithm = "hybrid", *, seed = None, iterations = PlanOptions::DEFAULT.iterations as i64,
+    population = PlanOptions::DEFAULT.population as i64, clearance = PlanOptions::DEFAULT.clearance_m, waypoints = PlanOptions::DEFAULT.waypoints as i64,
+    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish))]
 #[allow(clippy::too_many_arguments)]
 fn plan_path<'py>(
     py: Python<'py>,
@@ -148,8 +149,9 @@ fn plan_path<'py>(
 /// ``raw_collision_free``, ``evaluations``, ``evaluations_to_1pct``,
 /// ``evaluations_to_1pct_of_optimum`` (-1: never) and ``seconds``. Raises as ``plan_path``.
 #[pyfunction]
-#[pyo3(signature = (scenarios, algorithm, seeds, *, iterations = 50, population = 50,
-    clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true, polish = true))]
+#[pyo3(signature = (scenarios, algorithm, seeds, *, iterations = PlanOptions::DEFAULT.iterations as i64,
+    population = PlanOptions::DEFAULT.population as i64, clearance = PlanOptions::DEFAULT.clearance_m, waypoints = PlanOptions::DEFAULT.waypoints as i64,
+    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish))]
 #[allow(clippy::too_many_arguments)]
 fn bench_plans<'py>(
     py: Python<'py>,
@@ -215,7 +217,8 @@ pub struct PyPathCost {
 #[pymethods]
 impl PyPathCost {
     #[new]
-    #[pyo3(signature = (scenario, *, clearance = 2.0, waypoints = 3, spread = 0.3, penalty = 100.0, repair = true))]
+    #[pyo3(signature = (scenario, *, clearance = PlanOptions::DEFAULT.clearance_m, waypoints = PlanOptions::DEFAULT.waypoints as i64,
+        spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair))]
     fn new(
         scenario: &Bound<'_, PyAny>,
         clearance: f64,
@@ -332,11 +335,25 @@ impl PyPathCost {
     }
 }
 
-/// Adds `plan_path`, `bench_plans`, `PathCost` and `PLANNER_NAMES` to the module.
+/// Adds `plan_path`, `bench_plans`, `PathCost`, `PLANNER_NAMES` and `PLAN_DEFAULTS` (the
+/// planner's settings' defaults, by their Python names) to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_path, m)?)?;
     m.add_function(wrap_pyfunction!(bench_plans, m)?)?;
     m.add_class::<PyPathCost>()?;
     m.add("PLANNER_NAMES", Algorithm::NAMES.to_vec())?;
+    // the planner's settings as Python names them, from the one declaration
+    let d = pyo3::types::PyDict::new(m.py());
+    let o = PlanOptions::DEFAULT;
+    d.set_item("seed", o.seed)?;
+    d.set_item("iterations", o.iterations)?;
+    d.set_item("population", o.population)?;
+    d.set_item("clearance", o.clearance_m)?;
+    d.set_item("waypoints", o.waypoints)?;
+    d.set_item("spread", o.spread)?;
+    d.set_item("penalty", o.penalty_per_m)?;
+    d.set_item("repair", o.repair)?;
+    d.set_item("polish", o.polish)?;
+    m.add("PLAN_DEFAULTS", d)?;
     Ok(())
 }

@@ -208,7 +208,8 @@ impl PySensedPilot {
     #[new]
     #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
         lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
-        cruise_altitude = 5.0, clearance = 2.0, iterations = 50, population = 50, lookahead = 8.0,
+        cruise_altitude = 5.0, clearance = PlanOptions::DEFAULT.clearance_m, iterations = PlanOptions::DEFAULT.iterations,
+        population = PlanOptions::DEFAULT.population, lookahead = 8.0,
         trigger = 0.85, brake_accel = 2.0, turn_accel = 2.0, cell = 1.0, margin = 0.5, flying = true, record = true,
         obs_noise = None, disturbance_observer = false, drag = 0.0))]
     #[allow(clippy::too_many_arguments)]

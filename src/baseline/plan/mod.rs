@@ -128,20 +128,26 @@ pub struct PlanOptions {
     pub reference: bool,
 }
 
+impl PlanOptions {
+    /// The defaults, the paper's Table 5 budget: declared here once, and read by the bindings'
+    /// signatures and by Python (`_core.PLAN_DEFAULTS`).
+    pub const DEFAULT: PlanOptions = PlanOptions {
+        seed: 0,
+        iterations: 50,
+        population: 50,
+        clearance_m: 2.0,
+        waypoints: 3,
+        spread: 0.3,
+        repair: true,
+        penalty_per_m: 100.0,
+        polish: true,
+        reference: true,
+    };
+}
+
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions {
-            seed: 0,
-            iterations: 50,
-            population: 50,
-            clearance_m: 2.0,
-            waypoints: 3,
-            spread: 0.3,
-            repair: true,
-            penalty_per_m: 100.0,
-            polish: true,
-            reference: true,
-        }
+        PlanOptions::DEFAULT
     }
 }
 
