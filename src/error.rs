@@ -60,20 +60,6 @@ pub struct IoError {
 }
 
 impl Error {
-    /// Whether this is a configuration error ([`Error::Config`] or [`Error::Argument`]).
-    pub fn is_config(&self) -> bool {
-        matches!(self, Error::Config(_) | Error::Argument(_))
-    }
-
-    /// The message of a configuration error, whichever variant (`None` for other kinds).
-    pub fn config_message(&self) -> Option<&str> {
-        match self {
-            Error::Config(m) => Some(m),
-            Error::Argument(a) => Some(&a.message),
-            _ => None,
-        }
-    }
-
     /// A configuration error raised while reading argument `argument` (which allows
     /// `allowed`) becomes an [`Error::Argument`] naming it; an error that already names one, or
     /// of another kind, is returned as it is.

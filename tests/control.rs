@@ -16,34 +16,6 @@ fn setup(case: &str, speed: f64) -> (Scenario, Trajectory) {
     (s, t)
 }
 
-fn report(case: &str, speed: f64, g: &Gains, opts: &FlyOptions) -> FlightMetrics {
-    let (s, t) = setup(case, speed);
-    let log = fly(&s, &t, g, opts).unwrap();
-    let m = log.metrics;
-    println!(
-        "{case} {speed} m/s: reached {} contact {:?} max_err {:.5} rms {:.6} overshoot {:.4} ss_att {:.5} roll_osc {:.4} max_roll {:.4} sat {} dTF {:.0} ({:.3} hover) E {:.0} J len {:.2} (curve {:.2}) T {:.1}s cpu {:.3}s tune {:.3}s retunes {}",
-        m.reached_target,
-        log.contact,
-        m.max_tracking_error_m,
-        m.rms_tracking_error_m,
-        m.altitude_overshoot_m,
-        m.steady_state_attitude_error_rad,
-        m.roll_oscillation_rad,
-        m.max_abs_roll_rad,
-        m.saturated_steps,
-        m.max_rotor_step_change,
-        m.max_rotor_step_change_frac_hover,
-        m.energy_j,
-        m.flown_length_m,
-        t.curve_length_m(),
-        m.flight_time_s,
-        m.cpu_s,
-        m.tuning_cpu_s,
-        m.retunes
-    );
-    m
-}
-
 // ---- allocation counter (per thread, so parallel tests do not interfere) ----
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -348,7 +320,11 @@ fn long_corner_blends_are_repaired_and_unsafe_plans_refused() {
 }
 
 fn check_targets(case: &str, speed: f64, max_err: f64) -> FlightMetrics {
-    let m = report(case, speed, &Gains::hand_set(), &FlyOptions::default());
+    let (s, t) = setup(case, speed);
+    // (examples/control_report.rs prints these metrics as a report)
+    let m = fly(&s, &t, &Gains::hand_set(), &FlyOptions::default())
+        .unwrap()
+        .metrics;
     assert!(m.reached_target && !m.contact, "{case} {speed} m/s: {m:?}");
     assert!(
         m.max_tracking_error_m <= max_err,

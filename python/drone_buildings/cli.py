@@ -33,15 +33,6 @@ from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
 from drone_buildings.report import add_report_arguments, report_main
 
-
-def render_views() -> tuple[str, ...]:
-    """The views of ``render_view`` as the core declares them (the render package itself is
-    imported only by the commands that draw)."""
-    from drone_buildings.config import ARGUMENTS
-
-    return tuple(next(a for a in ARGUMENTS if a["name"] == "render_view")["choices"])
-
-
 #: Who flies with the fly command: the baseline with the command's own options, or one of the
 #: harness's simple policies (drone_buildings.evaluate.policies).
 POLICIES = ("planner-pid", "random", "hover")
@@ -442,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument(
         "--view",
         default="chase",
-        choices=render_views(),
+        choices=config.BY_NAME["render_view"]["choices"],
         help="the video's view: chase (default; behind the drone), orbit (round the scene) or top",
     )
     fly.add_argument(

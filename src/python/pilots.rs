@@ -41,10 +41,10 @@ impl PyPilot {
     }
 }
 
-fn slice<'a>(obs: &'a PyReadonlyArray1<'_, f32>) -> PyResult<&'a [f32]> {
-    Ok(obs
-        .as_slice()
-        .map_err(|_| Error::Action("obs must be a contiguous float32 vector".into()))?)
+/// A float32 vector as a slice; `what` names it in the error.
+pub(crate) fn slice<'a>(a: &'a PyReadonlyArray1<'_, f32>, what: &str) -> PyResult<&'a [f32]> {
+    a.as_slice()
+        .map_err(|_| Error::Action(format!("{what} must be a contiguous float32 vector")).into())
 }
 
 /// A reference as Python sees it: position, velocity and acceleration, each (3,), m, m/s, m/s^2.
@@ -131,7 +131,7 @@ impl PyPilot {
         py: Python<'py>,
         obs: PyReadonlyArray1<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let out = self.inner.act(slice(&obs)?)?;
+        let out = self.inner.act(slice(&obs, "obs")?)?;
         let a = action::rotor_action(&out.tf, self.tf_max);
         Ok(PyArray1::from_slice(py, &a))
     }
@@ -145,7 +145,7 @@ impl PyPilot {
         obs: PyReadonlyArray1<'py, f32>,
         contact: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let m = self.inner.finish(slice(&obs)?, contact)?;
+        let m = self.inner.finish(slice(&obs, "obs")?, contact)?;
         metrics_dict(py, &m)
     }
 

@@ -6,22 +6,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::control::{gains_from, noise_from};
-use super::pilots::{PyPilot, ReferenceArrays, reference_arrays};
+use super::pilots::{PyPilot, ReferenceArrays, reference_arrays, slice};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
 use crate::baseline::{EstimatorConfig, ReactiveConfig, ReactivePilot, TrajectoryConfig};
 use crate::env::{ControllerConfig, ObservationLayout};
-use crate::error::Error;
 use crate::model::Params;
 use crate::world::{Bounds, Rect, SeenMap};
 
 fn bounds_from(lo: [f64; 3], hi: [f64; 3]) -> Bounds {
     Bounds { min: lo, max: hi }
-}
-
-fn slice<'a>(a: &'a PyReadonlyArray1<'_, f32>, what: &str) -> PyResult<&'a [f32]> {
-    a.as_slice()
-        .map_err(|_| Error::Action(format!("{what} must be a contiguous float32 vector")).into())
 }
 
 fn rects_array<'py>(py: Python<'py>, rects: &[Rect]) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -7,12 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from drone_buildings._core import Scenario, env_arguments
+from drone_buildings import config
+from drone_buildings._core import Scenario
 from drone_buildings.render.top import TopDownRenderer
 from drone_buildings.render.view3d import View3D
 
 #: The views of ``render_view``, the default (``"top"``) first: the core's table declares them.
-VIEWS: tuple[str, ...] = tuple(next(a for a in env_arguments() if a["name"] == "render_view")["choices"])
+VIEWS: tuple[str, ...] = tuple(config.BY_NAME["render_view"]["choices"])
 
 
 class Picture:
