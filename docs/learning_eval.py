@@ -4,7 +4,7 @@ drew: examples/train_sb3.py trains from seed 1,000,000 up) and on the paper's ca
 over reset seeds 0..9 with ``randomize`` (each seed draws other drone parameters, so each is
 another episode). All episodes of a family run in one Rust batch, the policy deterministic.
 
-    python docs/learning_eval.py runs/ppo/model.zip [--cities 100] [--case-seeds 10] [--json]
+    python docs/learning_eval.py runs/ppo/model.zip [--cities 100] [--case-seeds 10] [--json] [--out F]
 
 Prints, per family: success rate, crashes, stalls, timeouts, and over the successes the flown
 length over the exact optimum (2 m clearance) and the time to target. The full comparison with
@@ -41,6 +41,13 @@ def main(argv: list[str] | None = None) -> int:
         help="gym.make arguments over the sidecar's for every family, e.g. '{\"wind\": [2, 0]}'",
     )
     p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="JSONL",
+        help="append one line (the model, the arguments and the result) to this file, as "
+        "docs/eval/learned/conditions.jsonl holds them for docs/learning.md's table (docs/tables.py)",
+    )
     args = p.parse_args(argv)
     import torch
 
@@ -53,6 +60,17 @@ def main(argv: list[str] | None = None) -> int:
     # the held-out test: cities 0..N-1 and case seeds 0..9 (validation uses others)
     res = evaluate_families(model, kw, args.cities, args.case_seeds, city_seed=0, case_seed=0, randomize=args.randomize)
     res["wall_s"] = round(time.perf_counter() - t0, 1)
+    if args.out:
+        line = {
+            "model": args.model,
+            "env_kwargs": json.loads(args.env_kwargs) if args.env_kwargs else {},
+            "randomize": args.randomize,
+            "cities": args.cities,
+            "case_seeds": args.case_seeds,
+            "result": res,
+        }
+        with open(args.out, "a", encoding="utf-8") as f:
+            f.write(json.dumps(line) + "\n")
     if args.json:
         print(json.dumps(res))
     else:

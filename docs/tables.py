@@ -8,11 +8,18 @@ the committed files that function reads:
 - ``benchmark-comparison`` (README.md, docs/evaluation.md) and ``benchmark-full``
   (docs/benchmark.md): the benchmark's splits, from the records of docs/eval/benchmark/
   (``drone-buildings benchmark ... --out docs/eval/benchmark``, the command in docs/benchmark.md);
+- ``train-v1`` (docs/benchmark.md): the recipe's runs on ``train``, from their benchmark records
+  under docs/eval/train-v1/;
 - ``learned-evaluation`` (docs/evaluation.md): the shipped agent beside both baselines, from
   docs/eval/learned/results/ (the ``drone-buildings evaluate`` commands in docs/evaluation.md);
 - ``learning-recipe`` (docs/learning.md): the recipe's three training seeds, from their
   training records docs/eval/learned/training/seed*.train.json (``examples/train_sb3.py``
-  writes them as ``train.json``) and, for the shipped seed, docs/eval/learned/results/.
+  writes them as ``train.json``) and, for the shipped seed, docs/eval/learned/results/;
+- ``learning-runs`` (docs/learning.md): the early training runs, from their transcription
+  docs/eval/history/runs.json (their models and logs were not kept; the file says so);
+- ``learning-conditions`` (docs/learning.md): the shipped agent outside its training
+  conditions, from docs/eval/learned/conditions.jsonl (``docs/learning_eval.py ... --out``,
+  the loop in docs/learning.md).
 
     python docs/tables.py            # prints every table
     python docs/tables.py --update   # rewrites the blocks between the markers
@@ -43,6 +50,9 @@ EVAL = HERE / "eval"
 RECORDS = EVAL / "benchmark"
 LEARNED_RESULTS = EVAL / "learned" / "results"
 TRAINING = EVAL / "learned" / "training"
+HISTORY = EVAL / "history" / "runs.json"
+CONDITIONS = EVAL / "learned" / "conditions.jsonl"
+TRAIN_V1 = EVAL / "train-v1"
 #: The shipped agent and the baselines it is compared with, as the runs name them.
 AGENT = "sb3:ppo:docs/eval/learned/model.zip"
 BASELINES = ("planner-pid:hybrid:speed=5", "planner-pid-sensed:hybrid:speed=5")
@@ -68,6 +78,24 @@ def rows() -> list[dict]:
 
 def benchmark_full() -> str:
     return benchmark.table_markdown(rows())
+
+
+def train_v1_runs() -> str:
+    """The first run of the recipe on ``train`` (docs/benchmark.md), from its records under
+    docs/eval/train-v1/<run>/<split>/ (``drone-buildings benchmark ... --out runs/<run>/bench``,
+    moved there without the version folder), its policy named by the run."""
+    from drone_buildings.evaluate.records import read_records
+
+    out, labels = [], []
+    for run in sorted(p for p in TRAIN_V1.iterdir() if p.is_dir()):
+        res = {n: read_records(run / n) for n in benchmark.test_split_names() if (run / n).is_dir()}
+        labels.append(f"recipe v1, seed {run.name.removeprefix('s')}")
+        out += [{**r, "policy": labels[-1]} for r in benchmark.table(res)]
+    text = benchmark.table_markdown(out)
+    # table_markdown quotes a policy as code; a run's label is plain text
+    for label in labels:
+        text = text.replace(f"`{label}`", label)
+    return text
 
 
 def benchmark_comparison() -> str:
@@ -222,6 +250,56 @@ def learning_recipe() -> str:
     return "\n".join(lines) + "\n"
 
 
+# --- the early runs and the shipped agent outside its training conditions --------------------
+
+
+def learning_runs() -> str:
+    """The early runs of docs/learning.md section 3, from their transcription
+    docs/eval/history/runs.json (their models and logs were not kept; the file says so)."""
+    doc = json.loads(HISTORY.read_text(encoding="utf-8"))
+    head = [
+        "run",
+        "flags beyond the defaults",
+        "steps",
+        "wall",
+        "steps/s",
+        "100 unseen cities",
+        "case1 (10 seeds)",
+        "case2 (10 seeds)",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+
+    def n(v: int | str, unit: str = "") -> str:
+        return f"{v:,}{unit}" if isinstance(v, int) else str(v)
+
+    for r in doc["runs"]:
+        cells = [r["run"], r["flags"], n(r["steps"]), n(r["wall_s"], " s"), n(r["steps_per_s"])]
+        lines.append("| " + " | ".join(cells + [r["cities"], r["case1"], r["case2"]]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _family_cell(s: dict) -> str:
+    """A family of ``docs/learning_eval.py``'s result as docs/learning.md prints it: success
+    (crashes c / stalls s / time-outs t), then flown / optimal over the successes."""
+    tags = "/".join(f"{s[k]}{t}" for k, t in (("crashes", "c"), ("stalls", "s"), ("timeouts", "t")) if s[k])
+    cell = f"{100 * s['success']:.0f}%" + (f" ({tags})" if tags else "")
+    fo = s.get("flown_over_optimal")
+    return cell + ("" if fo is None else f" {fo:.3f}")
+
+
+def learning_conditions() -> str:
+    """The shipped agent under the conditions it was not trained in: one row per line of
+    docs/eval/learned/conditions.jsonl (``docs/learning_eval.py ... --out``)."""
+    lines = ["| `--env-kwargs` | 100 cities | case1 | case2 | wall |", "|---|---|---|---|---|"]
+    for line in CONDITIONS.read_text(encoding="utf-8").splitlines():
+        c = json.loads(line)
+        res = c["result"]
+        kw = json.dumps(c["env_kwargs"])
+        cells = [f"`{kw}`"] + [_family_cell(res[f]) for f in ("random", "case1", "case2")]
+        lines.append("| " + " | ".join(cells + [f"{res['wall_s']:g} s"]) + " |")
+    return "\n".join(lines) + "\n"
+
+
 # --- the blocks, and the marker machinery ---------------------------------------------------
 
 
@@ -244,8 +322,11 @@ BLOCKS: tuple[Block, ...] = (
     Block(ROOT / "README.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
     Block(HERE / "evaluation.md", "benchmark-comparison", benchmark_comparison, (RECORDS,)),
     Block(HERE / "benchmark.md", "benchmark-full", benchmark_full, (RECORDS,)),
+    Block(HERE / "benchmark.md", "train-v1", train_v1_runs, (TRAIN_V1,)),
     Block(HERE / "evaluation.md", "learned-evaluation", learned_evaluation, (LEARNED_RESULTS / "results.jsonl",)),
     Block(HERE / "learning.md", "learning-recipe", learning_recipe, (TRAINING, LEARNED_RESULTS / "results.jsonl")),
+    Block(HERE / "learning.md", "learning-runs", learning_runs, (HISTORY,)),
+    Block(HERE / "learning.md", "learning-conditions", learning_conditions, (CONDITIONS,)),
 )
 
 

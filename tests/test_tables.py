@@ -7,6 +7,7 @@ a new run has been committed), or the hand edit of a figure is undone."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import re
 from pathlib import Path
 
@@ -62,3 +63,29 @@ def test_update_refuses_a_file_without_the_markers(tmp_path):
     doc.write_text("# no table here\n", encoding="utf-8")
     assert not tables.update(block._replace(path=doc))
     assert doc.read_text(encoding="utf-8") == "# no table here\n"
+
+
+def test_the_transcribed_runs_agree_with_themselves():
+    """The early runs were transcribed by hand into docs/eval/history/runs.json: each row's rate
+    is its steps over its wall time (both rounded when they were printed), so a slip in a
+    figure shows."""
+    doc = json.loads(tables.HISTORY.read_text(encoding="utf-8"))
+    checked = 0
+    for r in doc["runs"]:
+        if all(isinstance(r[k], int) for k in ("steps", "wall_s", "steps_per_s")):
+            assert r["steps"] / r["wall_s"] == pytest.approx(r["steps_per_s"], rel=0.005), r["run"]
+            checked += 1
+    assert checked >= 10
+
+
+def test_the_conditions_table_flies_the_shipped_agent():
+    """Every line of docs/eval/learned/conditions.jsonl is the shipped model on the held-out
+    families (100 cities, 10 seeds of each case), and its no-change row is the harness's."""
+    lines = [json.loads(x) for x in tables.CONDITIONS.read_text(encoding="utf-8").splitlines()]
+    assert lines and all(c["model"] == "docs/eval/learned/model.zip" for c in lines)
+    assert all(c["cities"] == 100 and c["case_seeds"] == 10 for c in lines)
+    base = next(c for c in lines if c["env_kwargs"] == {})
+    records = [r for r in tables.read_records(tables.LEARNED_RESULTS) if r["policy"] == tables.AGENT]
+    for fam, key in (("random", "random"), ("case1", "case1"), ("case2", "case2")):
+        ok = [r["success"] for r in records if r["family"] == fam]
+        assert base["result"][key]["success"] == pytest.approx(sum(ok) / len(ok)), fam

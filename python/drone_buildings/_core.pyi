@@ -226,7 +226,7 @@ class Scenario:
 
 class _EnvArguments(TypedDict, total=False):
     """The keyword arguments of ``DroneBuildings-v0``: the core's one table
-    (``env_arguments()``, ``src/env/config.rs``); ``tests/test_config.py`` checks these against it."""
+    (``env_arguments()``, ``src/env/arguments.rs``); ``tests/test_config.py`` checks these against it."""
 
     # env-arguments:begin
     scenario: str | Scenario
@@ -274,9 +274,10 @@ class _Slice(TypedDict):
 
 def env_arguments() -> list[dict[str, Any]]:
     """Every keyword argument of the env, in signature order, from the one table
-    (src/env/config.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
+    (``with_env_arguments`` in src/env/arguments.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
     ``unit``, ``help``, ``choices`` (the names of a choice, else ``None``) and ``keys`` (a
-    realism group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``; else ``None``)."""
+    group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``, ``default`` (the camera's and
+    the city's; ``None`` for a realism key, off unless given); else ``None``)."""
 
 def resolve_scenario(scenario: str | Scenario) -> Scenario | None:
     """A ``Scenario`` from a built-in name, a path to a ``.toml`` file or a ``Scenario``; ``None``

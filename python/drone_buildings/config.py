@@ -1,4 +1,4 @@
-"""The env's keyword arguments, read from the one table in the core (``src/env/config.rs``,
+"""The env's keyword arguments, read from the one table in the core (``src/env/arguments.rs``,
 exposed as ``drone_buildings._core.env_arguments()``): the signatures of ``gym.make``'s env,
 ``make_vec``'s and the stable-baselines3 VecEnv, the env's docstring, the README's table and
 the command line's help are all drawn from it here. Nothing here checks a value: the core
@@ -22,6 +22,12 @@ DEFAULTS: dict[str, Any] = {a["name"]: a["default"] for a in ARGUMENTS}
 BY_NAME: dict[str, dict[str, Any]] = {a["name"]: a for a in ARGUMENTS}
 
 _P = inspect.Parameter
+
+
+def key_defaults(name: str) -> dict[str, Any]:
+    """The defaults of an options argument's keys, as the core declares them (``depth_camera``:
+    ``width``, ``height``, ...; ``city``: ``size_x``, ...); empty for a realism group."""
+    return {k["name"]: k["default"] for k in BY_NAME[name]["keys"] or () if k.get("default") is not None}
 
 
 def parameters(kind: Any = _P.POSITIONAL_OR_KEYWORD, skip: tuple[str, ...] = ()) -> list[inspect.Parameter]:
@@ -77,7 +83,11 @@ def _default_text(a: dict[str, Any]) -> str:
 
 def _keys_text(a: dict[str, Any]) -> str:
     return "; ".join(
-        f"``{k['name']}``" + (f" ({k['unit']})" if k["unit"] else "") + f": {k['help']}" for k in a["keys"] or ()
+        f"``{k['name']}``"
+        + (f" ({k['unit']})" if k["unit"] else "")
+        + f": {k['help']}"
+        + ("" if k.get("default") is None else f" (default {k['default']:g})")
+        for k in a["keys"] or ()
     )
 
 

@@ -146,7 +146,7 @@ class DroneBuildingsEnv(gym.Env[Any, np.ndarray]):
     ## Arguments
 
     Every argument, its default and what it allows come from the core's one table
-    (``drone_buildings.config.ARGUMENTS``, ``src/env/config.rs``); an unknown or invalid one
+    (``drone_buildings.config.ARGUMENTS``, ``src/env/arguments.rs``); an unknown or invalid one
     raises ``ConfigError`` (a ``ValueError``) naming it, its value and what is allowed. The
     realism options are each off by default (the default env is the paper's model exactly);
     all their random draws come from the reset seed.

@@ -7,6 +7,7 @@ use crate::env::action::ActionType;
 use crate::env::observation::ObservationKind;
 use crate::env::sensors::rings_allowed;
 use crate::env::task::{MAX_TARGET_DISTANCE_M, ProgressKind, StartKind, VelocityFrame};
+use crate::env::termination::DEFAULT_SUCCESS_RADIUS_M;
 use crate::env::value::{Value, num};
 use crate::error::{Error, config_err};
 use crate::model::{MAX_TWR, MIN_TWR};
@@ -184,50 +185,50 @@ pub(crate) const RANDOMIZE_KEYS: &[Key] = &[
 ];
 
 pub(crate) const CITY_KEYS: &[Key] = &[
-    key("size_x", 1.0e5, "m", "extent of the city along x (360)"),
-    key("size_y", 1.0e5, "m", "extent along y (200)"),
-    key("block_min", 1.0e5, "m", "smallest block side (20)"),
-    key("block_max", 1.0e5, "m", "largest block side (45)"),
-    key("street_min", 1.0e5, "m", "narrowest street, at least 6 (8)"),
-    key("street_max", 1.0e5, "m", "widest street (16)"),
+    key("size_x", 1.0e5, "m", "extent of the city along x"),
+    key("size_y", 1.0e5, "m", "extent along y"),
+    key("block_min", 1.0e5, "m", "smallest block side"),
+    key("block_max", 1.0e5, "m", "largest block side"),
+    key("street_min", 1.0e5, "m", "narrowest street, at least 6"),
+    key("street_max", 1.0e5, "m", "widest street"),
     key(
         "density",
         1.0,
         "",
-        "probability that a block holds a building (0.7)",
+        "probability that a block holds a building",
     ),
-    key("height_min", 1.0e5, "m", "lowest building (15)"),
-    key("height_max", 1.0e5, "m", "tallest building (60)"),
-    key("ceiling", 1.0e5, "m", "ceiling of the flight volume (12)"),
+    key("height_min", 1.0e5, "m", "lowest building"),
+    key("height_max", 1.0e5, "m", "tallest building"),
+    key("ceiling", 1.0e5, "m", "ceiling of the flight volume"),
     key(
         "cruise_altitude",
         1.0e5,
         "m",
-        "cruise and target altitude, below the ceiling (5)",
+        "cruise and target altitude, below the ceiling",
     ),
     key(
         "setback",
         1.0e5,
         "m",
-        "largest setback of a building from each side of its block, below half of block_min (3)",
+        "largest setback of a building from each side of its block, below half of block_min",
     ),
     key(
         "walls",
         1.0,
         "",
-        "probability that the east-west street beside a block is closed by a wall square to the target line (0)",
+        "probability that the east-west street beside a block is closed by a wall square to the target line",
     ),
     key(
         "turn",
         180.0,
         "deg",
-        "the whole city turned about its centre by an angle drawn in [-turn, turn]; 180: any start-to-target bearing (0)",
+        "the whole city turned about its centre by an angle drawn in [-turn, turn]; 180: any start-to-target bearing",
     ),
     key(
         "shapes",
         1.0,
         "",
-        "probability that a block's building is a rotated rectangle, an L, T or U, a courtyard or a row of houses rather than a box (0)",
+        "probability that a block's building is a rotated rectangle, an L, T or U, a courtyard or a row of houses rather than a box",
     ),
 ];
 
@@ -257,7 +258,7 @@ pub(crate) const CAMERA_KEYS: &[Key] = &[
         max: MAX_IMAGE_SIDE as f64,
         vector: false,
         unit: "pixels",
-        help: "image width (64)",
+        help: "image width",
     },
     Key {
         name: "height",
@@ -265,7 +266,7 @@ pub(crate) const CAMERA_KEYS: &[Key] = &[
         max: MAX_IMAGE_SIDE as f64,
         vector: false,
         unit: "pixels",
-        help: "image height (48)",
+        help: "image height",
     },
     Key {
         name: "fov_deg",
@@ -273,7 +274,7 @@ pub(crate) const CAMERA_KEYS: &[Key] = &[
         max: MAX_FOV_DEG,
         vector: false,
         unit: "deg",
-        help: "horizontal field of view, in (0, 170) (90); square pixels",
+        help: "horizontal field of view, in (0, 170); square pixels",
     },
     Key {
         name: "pitch_deg",
@@ -281,7 +282,7 @@ pub(crate) const CAMERA_KEYS: &[Key] = &[
         max: 90.0,
         vector: false,
         unit: "deg",
-        help: "optical axis above the body's forward axis, negative looks down (0)",
+        help: "optical axis above the body's forward axis, negative looks down",
     },
     Key {
         name: "hz",
@@ -289,307 +290,300 @@ pub(crate) const CAMERA_KEYS: &[Key] = &[
         max: PHYSICS_HZ as f64,
         vector: false,
         unit: "Hz",
-        help: "frame rate, dividing control_hz, the frame held between frames; 0: every agent step (0)",
+        help: "frame rate, dividing control_hz, the frame held between frames; 0: every agent step",
     },
 ];
 
-/// Every keyword argument of the env, in the order of its signature.
-pub const ARGUMENTS: &[Argument] = &[
-    Argument {
-        name: "scenario",
-        kind: Kind::Scenario,
-        optional: false,
-        default: DefaultValue::Str("case1"),
-        unit: "",
-        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)",
-    },
-    Argument {
-        name: "action_type",
-        kind: Kind::Choice(&ActionType::NAMES),
-        optional: false,
-        default: DefaultValue::Str("rotor"),
-        unit: "",
-        help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points",
-    },
-    Argument {
-        name: "lidar_rays",
-        kind: Kind::Int {
-            min: 0,
-            max: MAX_LIDAR_RAYS as i64,
-        },
-        optional: false,
-        default: DefaultValue::Int(16),
-        unit: "",
-        help: "number of horizontal range-sensor rays",
-    },
-    Argument {
-        name: "lidar_range",
-        kind: number(MIN_LIDAR_RANGE_M, MAX_LIDAR_RANGE_M),
-        optional: false,
-        default: DefaultValue::Number(30.0),
-        unit: "m",
-        help: "range of the sensor; observed ranges are divided by it",
-    },
-    Argument {
-        name: "control_hz",
-        kind: Kind::Rate,
-        optional: false,
-        default: DefaultValue::Int(100),
-        unit: "Hz",
-        help: "rate at which the agent acts",
-    },
-    Argument {
-        name: "max_episode_s",
-        kind: Kind::Number {
-            min: 0.0,
-            max: MAX_EPISODE_S,
-            above_min: true,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "s",
-        help: "time limit; None: 1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s) + 60 s",
-    },
-    Argument {
-        name: "max_episode_steps",
-        kind: Kind::Int {
-            min: 1,
-            max: (MAX_EPISODE_S * PHYSICS_HZ as f64) as i64,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "steps",
-        help: "time limit in agent steps (at most 1e6 s at control_hz), instead of max_episode_s; gym.make hands it to gymnasium's TimeLimit",
-    },
-    Argument {
-        name: "twr",
-        kind: Kind::Number {
-            min: MIN_TWR,
-            max: MAX_TWR,
-            above_min: true,
-        },
-        optional: false,
-        default: DefaultValue::Number(2.0),
-        unit: "",
-        help: "thrust-to-weight ratio: TF_max = twr * TF_hover",
-    },
-    Argument {
-        name: "success_radius",
-        kind: Kind::Number {
-            min: 0.0,
-            max: MAX_REWARD_TERM,
-            above_min: true,
-        },
-        optional: false,
-        default: DefaultValue::Number(1.0),
-        unit: "m",
-        help: "the target is reached within this distance",
-    },
-    Argument {
-        name: "effort_weight",
-        kind: number(0.0, MAX_REWARD_TERM),
-        optional: false,
-        default: DefaultValue::Number(0.01),
-        unit: "",
-        help: "weight of the control-effort cost per agent step",
-    },
-    Argument {
-        name: "success_reward",
-        kind: number(0.0, MAX_REWARD_TERM),
-        optional: false,
-        default: DefaultValue::Number(100.0),
-        unit: "",
-        help: "reward on reaching the target",
-    },
-    Argument {
-        name: "crash_penalty",
-        kind: number(0.0, MAX_REWARD_TERM),
-        optional: false,
-        default: DefaultValue::Number(100.0),
-        unit: "",
-        help: "penalty on a crash (building, ground after take-off, out of bounds)",
-    },
-    Argument {
-        name: "wind",
-        kind: Kind::Options {
-            keys: WIND_KEYS,
-            scalar: Scalar::Vector("velocity"),
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "m/s",
-        help: "steady wind (wx, wy[, wz]) or a dict of its keys, acting through air drag (0.25 N s/m without drag)",
-    },
-    Argument {
-        name: "drag",
-        kind: Kind::Options {
-            keys: DRAG_KEYS,
-            scalar: Scalar::Sets(&["linear"]),
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "N s/m",
-        help: "air drag: a translational coefficient, or a dict of its keys",
-    },
-    Argument {
-        name: "randomize",
-        kind: Kind::Options {
-            keys: RANDOMIZE_KEYS,
-            scalar: Scalar::SetsAll,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "",
-        help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys",
-    },
-    Argument {
-        name: "motor_tau",
-        kind: Kind::Drawn {
-            min: 0.0,
-            max: 10.0,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "s",
-        help: "first-order rotor lag time constant",
-    },
-    Argument {
-        name: "obs_noise",
-        kind: Kind::Options {
-            keys: OBS_NOISE_KEYS,
-            scalar: Scalar::Refused,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "",
-        help: "Gaussian observation noise, a dict of its keys",
-    },
-    Argument {
-        name: "observation",
-        kind: Kind::Choice(&ObservationKind::NAMES),
-        optional: false,
-        default: DefaultValue::Str("state"),
-        unit: "",
-        help: "the observation's layout: \"state\" (world position, offsets and velocities in m and m/s, what the baselines read) or \"egocentric\" (made for learning: no absolute x, y; target, velocity and ranges in the heading frame, scaled; docs/learning.md)",
-    },
-    Argument {
-        name: "seen_patch",
-        kind: Kind::Int { min: 0, max: 31 },
-        optional: false,
-        default: DefaultValue::Int(0),
-        unit: "cells",
-        help: "with observation=\"egocentric\": side of a square patch of the seen map (what the lidar has seen, the sensed baseline's map) around the drone in its heading frame, 2 m cells, 1 = occupied; 0: none",
-    },
-    Argument {
-        name: "velocity_frame",
-        kind: Kind::Choice(&VelocityFrame::NAMES),
-        optional: false,
-        default: DefaultValue::Str("world"),
-        unit: "",
-        help: "frame of velocity actions: \"world\" (x, y), \"body\" (forward, left: the frame of the lidar rays) or \"yaw_hold\" (world x, y, the yaw rate held at 0)",
-    },
-    Argument {
-        name: "start",
-        kind: Kind::Choice(&StartKind::NAMES),
-        optional: false,
-        default: DefaultValue::Str("ground"),
-        unit: "",
-        help: "where episodes start: on the ground at the scenario's start, or in the air above it at cruise altitude, level and at rest",
-    },
-    Argument {
-        name: "target_distance",
-        kind: Kind::Range {
-            min: 0.0,
-            max: MAX_TARGET_DISTANCE_M,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "m",
-        help: "the target at this distance along the exact shortest path (2 m clearance) from the start, or at one drawn uniformly from a range (low, high); a fixed scenario refuses a distance beyond its path, a city's path shorter than the draw keeps its own target; None: the scenario's target",
-    },
-    Argument {
-        name: "progress",
-        kind: Kind::Choice(&ProgressKind::NAMES),
-        optional: false,
-        default: DefaultValue::Str("euclidean"),
-        unit: "",
-        help: "the reward's progress term: metres closer to the target in a straight line, or along the exact shortest path among the buildings (\"path\")",
-    },
-    Argument {
-        name: "time_cost",
-        kind: number(0.0, MAX_REWARD_TERM),
-        optional: false,
-        default: DefaultValue::Number(0.0),
-        unit: "1/s",
-        help: "reward subtracted per second of flight",
-    },
-    Argument {
-        name: "clearance_weight",
-        kind: number(0.0, MAX_REWARD_TERM),
-        optional: false,
-        default: DefaultValue::Number(0.0),
-        unit: "",
-        help: "weight of the clearance cost per agent step: max(0, 1 - shortest lidar range / 2 m)",
-    },
-    Argument {
-        name: "stall_s",
-        kind: Kind::Number {
-            min: 0.0,
-            max: MAX_EPISODE_S,
-            above_min: true,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "s",
-        help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never",
-    },
-    Argument {
-        name: "city",
-        kind: Kind::Options {
-            keys: CITY_KEYS,
-            scalar: Scalar::Refused,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "",
-        help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)",
-    },
-    Argument {
-        name: "lidar_rings",
-        kind: Kind::Rings,
-        optional: true,
-        default: DefaultValue::None,
-        unit: "deg",
-        help: "rings of range rays at these elevations (degrees above the horizontal; body-fixed with frame=\"body\"), each of rays rays at azimuth 2 pi k / rays from straight ahead, ground and buildings seen, ranges over lidar_range after the horizontal ones (docs/sensors.md); None: none",
-    },
-    Argument {
-        name: "depth_camera",
-        kind: Kind::Options {
-            keys: CAMERA_KEYS,
-            scalar: Scalar::Refused,
-        },
-        optional: true,
-        default: DefaultValue::None,
-        unit: "",
-        help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none",
-    },
-    Argument {
-        name: "render_mode",
-        kind: Kind::Choice(&["human", "rgb_array"]),
-        optional: true,
-        default: DefaultValue::None,
-        unit: "",
-        help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window",
-    },
-    Argument {
-        name: "render_view",
-        kind: Kind::Choice(&RENDER_VIEWS),
-        optional: false,
-        default: DefaultValue::Str("top"),
-        unit: "",
-        help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md",
-    },
-];
+/// Declares every keyword argument of the env once, in the order of its signature, and hands
+/// the declarations to `$then`, a macro that makes something of them: [`ARGUMENTS`] here, the
+/// configuration's lookup, parse and defaults in `config`. Each entry is the argument's name;
+/// where a field of `EnvConfig` holds it, `in field` (a field of the config) or
+/// `within part.field` (a field of one of its parts); then its row of the table (what it
+/// accepts, whether `None` is allowed, its default, unit and help). An argument without a
+/// field (the scenario, the realism groups, ...) is read by hand in `EnvArguments::parse`.
+macro_rules! with_env_arguments {
+    ($then:ident) => {
+        $then! {
+            scenario {
+                kind: Kind::Scenario,
+                optional: false,
+                default: DefaultValue::Str("case1"),
+                unit: "",
+                help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)",
+            }
+            action_type in action_type {
+                kind: Kind::Choice(&ActionType::NAMES),
+                optional: false,
+                default: DefaultValue::Str("rotor"),
+                unit: "",
+                help: "how actions drive the drone: rotor commands, attitude set-points or velocity set-points",
+            }
+            lidar_rays in lidar_rays {
+                kind: Kind::Int {
+                    min: 0,
+                    max: MAX_LIDAR_RAYS as i64,
+                },
+                optional: false,
+                default: DefaultValue::Int(16),
+                unit: "",
+                help: "number of horizontal range-sensor rays",
+            }
+            lidar_range in lidar_range_m {
+                kind: number(MIN_LIDAR_RANGE_M, MAX_LIDAR_RANGE_M),
+                optional: false,
+                default: DefaultValue::Number(30.0),
+                unit: "m",
+                help: "range of the sensor; observed ranges are divided by it",
+            }
+            control_hz in control_hz {
+                kind: Kind::Rate,
+                optional: false,
+                default: DefaultValue::Int(100),
+                unit: "Hz",
+                help: "rate at which the agent acts",
+            }
+            max_episode_s in max_episode_s {
+                kind: Kind::Number {
+                    min: 0.0,
+                    max: MAX_EPISODE_S,
+                    above_min: true,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "s",
+                help: "time limit; None: 1.5 * straight line / (1 m/s) + cruise altitude / (0.5 m/s) + 60 s",
+            }
+            max_episode_steps {
+                kind: Kind::Int {
+                    min: 1,
+                    max: (MAX_EPISODE_S * PHYSICS_HZ as f64) as i64,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "steps",
+                help: "time limit in agent steps (at most 1e6 s at control_hz), instead of max_episode_s; gym.make hands it to gymnasium's TimeLimit",
+            }
+            twr within params.twr {
+                kind: Kind::Number {
+                    min: MIN_TWR,
+                    max: MAX_TWR,
+                    above_min: true,
+                },
+                optional: false,
+                default: DefaultValue::Number(2.0),
+                unit: "",
+                help: "thrust-to-weight ratio: TF_max = twr * TF_hover",
+            }
+            success_radius in success_radius_m {
+                kind: Kind::Number {
+                    min: 0.0,
+                    max: MAX_REWARD_TERM,
+                    above_min: true,
+                },
+                optional: false,
+                default: DefaultValue::Number(DEFAULT_SUCCESS_RADIUS_M),
+                unit: "m",
+                help: "the target is reached within this distance",
+            }
+            effort_weight in effort_weight {
+                kind: number(0.0, MAX_REWARD_TERM),
+                optional: false,
+                default: DefaultValue::Number(0.01),
+                unit: "",
+                help: "weight of the control-effort cost per agent step",
+            }
+            success_reward in success_reward {
+                kind: number(0.0, MAX_REWARD_TERM),
+                optional: false,
+                default: DefaultValue::Number(100.0),
+                unit: "",
+                help: "reward on reaching the target",
+            }
+            crash_penalty in crash_penalty {
+                kind: number(0.0, MAX_REWARD_TERM),
+                optional: false,
+                default: DefaultValue::Number(100.0),
+                unit: "",
+                help: "penalty on a crash (building, ground after take-off, out of bounds)",
+            }
+            wind {
+                kind: Kind::Options {
+                    keys: WIND_KEYS,
+                    scalar: Scalar::Vector("velocity"),
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "m/s",
+                help: "steady wind (wx, wy[, wz]) or a dict of its keys, acting through air drag (0.25 N s/m without drag)",
+            }
+            drag {
+                kind: Kind::Options {
+                    keys: DRAG_KEYS,
+                    scalar: Scalar::Sets(&["linear"]),
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "N s/m",
+                help: "air drag: a translational coefficient, or a dict of its keys",
+            }
+            randomize {
+                kind: Kind::Options {
+                    keys: RANDOMIZE_KEYS,
+                    scalar: Scalar::SetsAll,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "",
+                help: "per-episode relative spread (uniform in 1 +- spread) of every parameter, or a dict of its keys",
+            }
+            motor_tau {
+                kind: Kind::Drawn {
+                    min: 0.0,
+                    max: 10.0,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "s",
+                help: "first-order rotor lag time constant",
+            }
+            obs_noise {
+                kind: Kind::Options {
+                    keys: OBS_NOISE_KEYS,
+                    scalar: Scalar::Refused,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "",
+                help: "Gaussian observation noise, a dict of its keys",
+            }
+            observation in observation {
+                kind: Kind::Choice(&ObservationKind::NAMES),
+                optional: false,
+                default: DefaultValue::Str("state"),
+                unit: "",
+                help: "the observation's layout: \"state\" (world position, offsets and velocities in m and m/s, what the baselines read) or \"egocentric\" (made for learning: no absolute x, y; target, velocity and ranges in the heading frame, scaled; docs/learning.md)",
+            }
+            seen_patch in seen_patch {
+                kind: Kind::Int { min: 0, max: 31 },
+                optional: false,
+                default: DefaultValue::Int(0),
+                unit: "cells",
+                help: "with observation=\"egocentric\": side of a square patch of the seen map (what the lidar has seen, the sensed baseline's map) around the drone in its heading frame, 2 m cells, 1 = occupied; 0: none",
+            }
+            velocity_frame in velocity_frame {
+                kind: Kind::Choice(&VelocityFrame::NAMES),
+                optional: false,
+                default: DefaultValue::Str("world"),
+                unit: "",
+                help: "frame of velocity actions: \"world\" (x, y), \"body\" (forward, left: the frame of the lidar rays) or \"yaw_hold\" (world x, y, the yaw rate held at 0)",
+            }
+            start within task.start {
+                kind: Kind::Choice(&StartKind::NAMES),
+                optional: false,
+                default: DefaultValue::Str("ground"),
+                unit: "",
+                help: "where episodes start: on the ground at the scenario's start, or in the air above it at cruise altitude, level and at rest",
+            }
+            target_distance within task.target_distance_m {
+                kind: Kind::Range {
+                    min: 0.0,
+                    max: MAX_TARGET_DISTANCE_M,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "m",
+                help: "the target at this distance along the exact shortest path (2 m clearance) from the start, or at one drawn uniformly from a range (low, high); a fixed scenario refuses a distance beyond its path, a city's path shorter than the draw keeps its own target; None: the scenario's target",
+            }
+            progress in progress {
+                kind: Kind::Choice(&ProgressKind::NAMES),
+                optional: false,
+                default: DefaultValue::Str("euclidean"),
+                unit: "",
+                help: "the reward's progress term: metres closer to the target in a straight line, or along the exact shortest path among the buildings (\"path\")",
+            }
+            time_cost in time_cost {
+                kind: number(0.0, MAX_REWARD_TERM),
+                optional: false,
+                default: DefaultValue::Number(0.0),
+                unit: "1/s",
+                help: "reward subtracted per second of flight",
+            }
+            clearance_weight in clearance_weight {
+                kind: number(0.0, MAX_REWARD_TERM),
+                optional: false,
+                default: DefaultValue::Number(0.0),
+                unit: "",
+                help: "weight of the clearance cost per agent step: max(0, 1 - shortest lidar range / 2 m)",
+            }
+            stall_s in stall_s {
+                kind: Kind::Number {
+                    min: 0.0,
+                    max: MAX_EPISODE_S,
+                    above_min: true,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "s",
+                help: "end the episode (terminated, info stalled, minus crash_penalty) when the progress distance has not come 1 m below its best for this long; None: never",
+            }
+            city {
+                kind: Kind::Options {
+                    keys: CITY_KEYS,
+                    scalar: Scalar::Refused,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "",
+                help: "with scenario=\"random\": the procedural cities' parameters, a dict of its keys (the others keep their defaults)",
+            }
+            lidar_rings in lidar_rings {
+                kind: Kind::Rings,
+                optional: true,
+                default: DefaultValue::None,
+                unit: "deg",
+                help: "rings of range rays at these elevations (degrees above the horizontal; body-fixed with frame=\"body\"), each of rays rays at azimuth 2 pi k / rays from straight ahead, ground and buildings seen, ranges over lidar_range after the horizontal ones (docs/sensors.md); None: none",
+            }
+            depth_camera in depth_camera {
+                kind: Kind::Options {
+                    keys: CAMERA_KEYS,
+                    scalar: Scalar::Refused,
+                },
+                optional: true,
+                default: DefaultValue::None,
+                unit: "",
+                help: "a forward pinhole depth camera on the body: the observation becomes a dict of \"state\" (the vector) and \"depth\" (uint8, (1, height, width), 255 * distance along the pixel's ray / lidar_range, 255 for nothing within range, ground and buildings seen; docs/sensors.md), a dict of its keys; None: none",
+            }
+            render_mode {
+                kind: Kind::Choice(&["human", "rgb_array"]),
+                optional: true,
+                default: DefaultValue::None,
+                unit: "",
+                help: "\"rgb_array\": a picture of the flight (as render_view says); \"human\": the same in a window",
+            }
+            render_view {
+                kind: Kind::Choice(&RENDER_VIEWS),
+                optional: false,
+                default: DefaultValue::Str("top"),
+                unit: "",
+                help: "the picture of render_mode: \"top\" (top-down map), \"chase\" (3-D, behind and above the drone along its heading) or \"orbit\" (3-D, circling the scene); docs/rendering.md",
+            }
+        }
+    };
+}
+pub(crate) use with_env_arguments;
+
+/// Makes [`ARGUMENTS`] from the declarations of `with_env_arguments`.
+macro_rules! argument_table {
+    ($($name:ident $(in $field:ident)? $(within $part:ident . $pfield:ident)? { $($row:tt)* })*) => {
+        /// Every keyword argument of the env, in the order of its signature.
+        pub const ARGUMENTS: &[Argument] = &[$(Argument {
+            name: stringify!($name),
+            $($row)*
+        }),*];
+    };
+}
+
+with_env_arguments!(argument_table);
 
 /// The realism arguments, whose numbers may each be a range `(low, high)` drawn per episode
 /// (the vector `wind["velocity"]` excepted).

@@ -24,7 +24,7 @@ pub use arguments::{
 };
 pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
 pub use config::{
-    EnvArguments, EnvConfig, ScenarioChoice, TASK_KEYS, check_task_on, distance_range,
+    EnvArguments, EnvConfig, ScenarioChoice, TASK_KEYS, check_task_on, distance_range, key_default,
     task_from_options,
 };
 pub use observation::{

@@ -93,7 +93,7 @@ pub struct Drawn {
     pub high: f64,
 }
 
-/// The realism numbers drawn per episode: the ranges, in the table's order (src/env/config.rs)
+/// The realism numbers drawn per episode: the ranges, in the table's order (src/env/arguments.rs)
 /// whatever order they were given in, and the wind's `speed` (a horizontal wind whose
 /// direction is drawn too). The configuration's [`Realism`] holds each drawn field at its low
 /// bound.

@@ -2,7 +2,7 @@
 //! cruise altitude), where its target lies (the scenario's, or at a distance along the exact
 //! shortest path, fixed or drawn from a range), how the reward measures progress (straight line
 //! or along the exact shortest path), and the frame of velocity actions. Each is an env argument
-//! of `src/env/config.rs`, off by default; `start` and `target_distance` can also change per
+//! of `src/env/arguments.rs`, off by default; `start` and `target_distance` can also change per
 //! episode (`reset(options=...)`) or for every later episode ([`Env::set_task`](super::Env::set_task),
 //! what a curriculum calls).
 

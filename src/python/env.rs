@@ -8,7 +8,7 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 use super::scenario::{PyScenario, seed_from};
 use crate::env::{
     ARGUMENTS, DefaultValue, Env, EnvArguments, Kind, ObservationLayout, Realism, ScenarioChoice,
-    ScenarioSource, StepOutcome, TASK_KEYS, Task, Value, task_from_options,
+    ScenarioSource, StepOutcome, TASK_KEYS, Task, Value, key_default, task_from_options,
 };
 use crate::error::Error;
 use crate::model::{DT_S, wrap_angle};
@@ -76,7 +76,7 @@ fn read_action(
 }
 
 /// A Python value as the configuration table's [`Value`]: no argument is known here, each is
-/// converted by its row of `ARGUMENTS` (src/env/config.rs).
+/// converted by its row of `ARGUMENTS` (src/env/arguments.rs).
 pub(crate) fn value_from(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     let repr = || {
         v.repr()
@@ -177,9 +177,10 @@ fn default_to_py<'py>(py: Python<'py>, d: DefaultValue) -> PyResult<Bound<'py, P
 }
 
 /// Every keyword argument of the env, in signature order, from the one table
-/// (src/env/config.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
+/// (``with_env_arguments`` in src/env/arguments.rs): ``name``, ``type`` (the annotation), ``default``, ``allowed`` (text),
 /// ``unit``, ``help``, ``choices`` (the names of a choice, else ``None``) and ``keys`` (a
-/// realism group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``; else ``None``).
+/// group's keys: ``name``, ``min``, ``max``, ``unit``, ``help``, ``default`` (the camera's and
+/// the city's; ``None`` for a realism key, off unless given); else ``None``).
 #[pyfunction]
 fn env_arguments(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
     ARGUMENTS
@@ -207,6 +208,7 @@ fn env_arguments(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
                             e.set_item("max", k.max)?;
                             e.set_item("unit", k.unit)?;
                             e.set_item("help", k.help)?;
+                            e.set_item("default", key_default(a.name, k.name))?;
                             Ok(e)
                         })
                         .collect::<PyResult<Vec<_>>>()?;

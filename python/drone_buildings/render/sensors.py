@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from drone_buildings.config import key_defaults
+
 #: How far the drawn frustum of a depth camera reaches, m (at most its range).
 FRUSTUM_DRAW_M = 6.0
 
@@ -23,17 +25,18 @@ def body_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
 def camera_frustum(
     state: np.ndarray, camera: dict[str, Any], range_m: float, reach_m: float = FRUSTUM_DRAW_M
 ) -> np.ndarray:
-    """The frustum of a ``depth_camera`` (its ``width``, ``height``, ``fov_deg``, ``pitch_deg``;
-    docs/sensors.md) on the drone in ``state`` (x, y, z, velocity, roll, pitch, yaw) as (8, 6)
+    """The frustum of a ``depth_camera`` (its ``width``, ``height``, ``fov_deg``, ``pitch_deg``, a
+    key not given at the core's default; docs/sensors.md) on the drone in ``state`` (x, y, z, velocity, roll, pitch, yaw) as (8, 6)
     segments, m: the four edges from the camera to the corner rays' points at ``min(reach_m,
     range_m)``, and the rectangle joining those points. The corner rays are the image's outer
     edges (not the corner pixels' centres): body forward turned up by the camera's pitch, plus
     or minus ``tan(fov / 2)`` to the left and that times ``height / width`` up."""
+    camera = {**key_defaults("depth_camera"), **camera}
     state = np.asarray(state, dtype=np.float64)
-    w, h = int(camera.get("width", 64)), int(camera.get("height", 48))
-    tx = np.tan(np.radians(float(camera.get("fov_deg", 90.0))) / 2.0)
+    w, h = int(camera["width"]), int(camera["height"])
+    tx = np.tan(np.radians(float(camera["fov_deg"])) / 2.0)
     ty = tx * h / w
-    cp = np.radians(float(camera.get("pitch_deg", 0.0)))
+    cp = np.radians(float(camera["pitch_deg"]))
     fwd = np.array([np.cos(cp), 0.0, np.sin(cp)])
     left = np.array([0.0, 1.0, 0.0])
     up = np.array([-np.sin(cp), 0.0, np.cos(cp)])

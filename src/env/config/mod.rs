@@ -13,8 +13,8 @@ use crate::env::action::ActionType;
 use crate::env::arguments::*;
 use crate::env::observation::{ObservationKind, ObservationLayout};
 use crate::env::realism::RealismDraws;
-use crate::env::sensors::{DepthCamera, LidarRings, camera_from, rings_from};
-use crate::env::task::{ProgressKind, StartKind, Task, VelocityFrame};
+use crate::env::sensors::{DepthCamera, LidarRings};
+use crate::env::task::{ProgressKind, Task, VelocityFrame};
 use crate::env::value::Value;
 use crate::error::{ArgumentError, Error, Result, config_err};
 use crate::model::Params;
@@ -22,97 +22,123 @@ use crate::world::{BUILTIN_NAMES, CityParams, Scenario};
 
 mod city;
 mod realism;
+mod setting;
 mod task;
 
 pub use city::city_params;
 use realism::table_order;
 pub(crate) use realism::{check_draws, set_drawn, set_options};
+use setting::Setting;
 pub use task::{TASK_KEYS, check_task_on, distance_range, task_from_options};
 
-/// Everything that shapes an environment besides its scenario.
+/// Everything that shapes an environment besides its scenario. Each field that an argument
+/// sets takes its default, and its range, from the argument's row in `with_env_arguments`
+/// (crate::env::arguments); the field order is the snapshot's serde layout.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnvConfig {
-    /// How actions drive the drone (default `Rotor`).
+    /// How actions drive the drone.
     pub action_type: ActionType,
-    /// Number of horizontal range-sensor rays, 0 to 360 (default 16).
+    /// Number of horizontal range-sensor rays.
     pub lidar_rays: usize,
-    /// Range of the sensor, m (default 30); observed ranges are divided by it.
+    /// Range of the sensor, m; observed ranges are divided by it.
     pub lidar_range_m: f64,
-    /// Rate at which the agent acts, Hz; must divide 100 (default 100).
+    /// Rate at which the agent acts, Hz.
     pub control_hz: u32,
-    /// Quadrotor parameters (default: the paper's Table 1, TWR 2).
+    /// Quadrotor parameters.
     pub params: Params,
-    /// Episode time limit, s; `None` (default) means `1.5 * straight line / (1 m/s) +
+    /// Episode time limit, s; `None` means `1.5 * straight line / (1 m/s) +
     /// cruise altitude / (0.5 m/s) + 60 s`, long enough for the paper's baseline at 1 m/s.
     pub max_episode_s: Option<f64>,
-    /// The target is reached within this distance, m (default 1).
+    /// The target is reached within this distance, m.
     pub success_radius_m: f64,
-    /// Weight of the control-effort cost per agent step (default 0.01).
+    /// Weight of the control-effort cost per agent step.
     pub effort_weight: f64,
-    /// Reward on reaching the target (default 100).
+    /// Reward on reaching the target.
     pub success_reward: f64,
-    /// Penalty on a crash, subtracted (default 100).
+    /// Penalty on a crash, subtracted.
     pub crash_penalty: f64,
-    /// Wind, drag, randomisation, rotor lag, observation noise (default: all off, the paper's
-    /// model exactly).
+    /// Wind, drag, randomisation, rotor lag, observation noise.
     pub realism: super::realism::Realism,
-    /// The observation's layout (default `State`).
+    /// The observation's layout.
     pub observation: ObservationKind,
-    /// Side of the egocentric seen-map patch, cells (default 0: none).
+    /// Side of the egocentric seen-map patch, cells.
     pub seen_patch: usize,
-    /// Frame of velocity actions (default `World`).
+    /// Frame of velocity actions.
     pub velocity_frame: VelocityFrame,
-    /// Start and target of every episode (default: the scenario's).
+    /// Start and target of every episode.
     pub task: Task,
-    /// The reward's progress term (default `Euclidean`).
+    /// The reward's progress term.
     pub progress: ProgressKind,
-    /// Reward subtracted per second (default 0).
+    /// Reward subtracted per second.
     pub time_cost: f64,
-    /// Weight of the clearance cost per agent step (default 0).
+    /// Weight of the clearance cost per agent step.
     pub clearance_weight: f64,
-    /// Stall limit, s (default `None`: never).
+    /// Stall limit, s.
     pub stall_s: Option<f64>,
-    /// Rings of range rays (default `None`). Not in the serde form: snapshots carry the sensors
+    /// Rings of range rays. Not in the serde form: snapshots carry the sensors
     /// in a section of their own, after the rest, only when there are any (single::snapshot).
     #[serde(skip)]
     pub lidar_rings: Option<LidarRings>,
-    /// The depth camera (default `None`); not in the serde form, as `lidar_rings`.
+    /// The depth camera; not in the serde form, as `lidar_rings`.
     #[serde(skip)]
     pub depth_camera: Option<DepthCamera>,
-    /// The realism numbers drawn per episode (default `None`: every one fixed, `realism`'s);
+    /// The realism numbers drawn per episode;
     /// `realism` then holds each drawn field at its low bound. Not in the serde form: snapshots
     /// carry it in a section of its own, only when there is one (single::snapshot).
     #[serde(skip)]
     pub realism_draws: Option<RealismDraws>,
 }
 
-impl Default for EnvConfig {
-    fn default() -> Self {
-        EnvConfig {
-            action_type: ActionType::Rotor,
-            lidar_rays: 16,
-            lidar_range_m: 30.0,
-            control_hz: 100,
-            params: Params::paper(),
-            max_episode_s: None,
-            success_radius_m: super::termination::DEFAULT_SUCCESS_RADIUS_M,
-            effort_weight: 0.01,
-            success_reward: 100.0,
-            crash_penalty: 100.0,
-            realism: super::realism::Realism::default(),
-            observation: ObservationKind::State,
-            seen_patch: 0,
-            velocity_frame: VelocityFrame::World,
-            task: Task::default(),
-            progress: ProgressKind::Euclidean,
-            time_cost: 0.0,
-            clearance_weight: 0.0,
-            stall_s: None,
-            lidar_rings: None,
-            depth_camera: None,
-            realism_draws: None,
+/// Makes, from the declarations of `with_env_arguments` (crate::env::arguments), the defaults
+/// of [`EnvConfig`] and the lookup and parse of every argument a field holds: one arm per
+/// argument, through the field type's [`Setting`].
+macro_rules! config_fields {
+    ($($name:ident $(in $field:ident)? $(within $part:ident . $pfield:ident)? { $($row:tt)* })*) => {
+        impl Default for EnvConfig {
+            /// Every argument at its table default; the parts no argument sets whole at theirs:
+            /// the paper's drone, the realism off, the scenario's start and target.
+            fn default() -> Self {
+                #[allow(unused_mut)]
+                let mut c = EnvConfig {
+                    $($($field: Setting::from_default(row(stringify!($name))),)?)*
+                    params: Params::paper(),
+                    realism: super::realism::Realism::default(),
+                    task: Task::default(),
+                    realism_draws: None,
+                };
+                $($(c.$part.$pfield = Setting::from_default(row(stringify!($name)));)?)*
+                c
+            }
         }
-    }
+
+        impl EnvConfig {
+            /// The value of the field behind argument `name`, if a field holds it.
+            fn held(&self, name: &str) -> Option<Value> {
+                match name {
+                    $($(stringify!($name) => Some(self.$field.to_value()),)?)*
+                    $($(stringify!($name) => Some(self.$part.$pfield.to_value()),)?)*
+                    _ => None,
+                }
+            }
+
+            /// Sets the field behind `arg` from `v`; `Ok(false)` when no field holds it.
+            fn set_held(&mut self, arg: &Argument, v: &Value) -> Result<bool> {
+                match arg.name {
+                    $($(stringify!($name) => self.$field = Setting::from_value(arg, v)?,)?)*
+                    $($(stringify!($name) => self.$part.$pfield = Setting::from_value(arg, v)?,)?)*
+                    _ => return Ok(false),
+                }
+                Ok(true)
+            }
+        }
+    };
+}
+
+with_env_arguments!(config_fields);
+
+/// The row of an argument that the table declares.
+fn row(name: &str) -> &'static Argument {
+    argument(name).expect("with_env_arguments declares it")
 }
 
 impl EnvConfig {
@@ -178,55 +204,14 @@ impl EnvConfig {
     /// The value of the field behind argument `name` (`None` for arguments without one, such
     /// as `scenario`, and for the realism groups), as the bindings would give it.
     pub fn field(&self, name: &str) -> Option<Value> {
-        let f = |v: f64| Some(Value::Float(v));
         match name {
-            "action_type" => Some(Value::Str(self.action_type.name().to_string())),
-            "lidar_rays" => Some(Value::Int(self.lidar_rays as i128)),
-            "lidar_range" => f(self.lidar_range_m),
-            "control_hz" => Some(Value::Int(self.control_hz as i128)),
-            "max_episode_s" => Some(self.max_episode_s.map_or(Value::None, Value::Float)),
-            "twr" => f(self.params.twr),
-            "success_radius" => f(self.success_radius_m),
-            "effort_weight" => f(self.effort_weight),
-            "success_reward" => f(self.success_reward),
-            "crash_penalty" => f(self.crash_penalty),
+            // the rotor lag lives in the realism options, drawn or not (set_drawn)
             "motor_tau" => Some(if self.realism.motor_tau_s == 0.0 {
                 Value::None
             } else {
                 Value::Float(self.realism.motor_tau_s)
             }),
-            "observation" => Some(Value::Str(self.observation.name().to_string())),
-            "seen_patch" => Some(Value::Int(self.seen_patch as i128)),
-            "velocity_frame" => Some(Value::Str(self.velocity_frame.name().to_string())),
-            "start" => Some(Value::Str(self.task.start.name().to_string())),
-            "target_distance" => Some(match self.task.target_distance_m {
-                None => Value::None,
-                Some((lo, hi)) if lo == hi => Value::Float(lo),
-                Some((lo, hi)) => Value::Vector(vec![lo, hi]),
-            }),
-            "progress" => Some(Value::Str(self.progress.name().to_string())),
-            "time_cost" => f(self.time_cost),
-            "clearance_weight" => f(self.clearance_weight),
-            "stall_s" => Some(self.stall_s.map_or(Value::None, Value::Float)),
-            "lidar_rings" => Some(match &self.lidar_rings {
-                None => Value::None,
-                Some(r) => Value::Dict(vec![
-                    ("elevations".into(), Value::Vector(r.elevations_deg.clone())),
-                    ("rays".into(), Value::Int(r.rays as i128)),
-                    ("frame".into(), Value::Str(r.frame.name().into())),
-                ]),
-            }),
-            "depth_camera" => Some(match &self.depth_camera {
-                None => Value::None,
-                Some(c) => Value::Dict(vec![
-                    ("width".into(), Value::Int(c.width as i128)),
-                    ("height".into(), Value::Int(c.height as i128)),
-                    ("fov_deg".into(), Value::Float(c.fov_deg)),
-                    ("pitch_deg".into(), Value::Float(c.pitch_deg)),
-                    ("hz".into(), Value::Int(c.hz as i128)),
-                ]),
-            }),
-            _ => None,
+            _ => self.held(name),
         }
     }
 
@@ -269,6 +254,21 @@ impl EnvConfig {
     /// Bounds of the observation ([`ObservationLayout::bounds`]).
     pub fn observation_bounds(&self) -> (Vec<f32>, Vec<f32>) {
         self.observation_layout().bounds()
+    }
+}
+
+/// The default of key `key` of the options argument `arg`, where the key has one of its own:
+/// the depth camera's (`DepthCamera::default`) and the procedural city's (`CityParams::default`).
+/// The realism groups' keys have none: a group not given is off. Python reads these through
+/// `_core.env_arguments()`, as it reads the arguments' defaults.
+pub fn key_default(arg: &str, key: &str) -> Option<f64> {
+    match arg {
+        "depth_camera" => match DepthCamera::default().to_value() {
+            Value::Dict(d) => d.into_iter().find(|(k, _)| k == key)?.1.number(),
+            _ => None,
+        },
+        "city" => city::city_field(&mut CityParams::default(), key).map(|v| *v),
+        _ => None,
     }
 }
 
@@ -352,19 +352,9 @@ impl EnvArguments {
             if matches!(v, Value::None) && arg.optional {
                 continue;
             }
-            let int = || -> Result<i128> {
-                match v {
-                    Value::Int(i) => Ok(*i),
-                    _ => Err(arg.refuse(v)),
-                }
-            };
-            let float = || -> Result<f64> {
-                match v {
-                    Value::Int(i) => Ok(*i as f64),
-                    Value::Float(x) => Ok(*x),
-                    _ => Err(arg.refuse(v)),
-                }
-            };
+            if cfg.set_held(arg, v)? {
+                continue;
+            }
             let choice = || -> Result<&'static str> {
                 match (arg.kind, v) {
                     (Kind::Choice(names), Value::Str(s)) => names
@@ -375,49 +365,14 @@ impl EnvArguments {
                     _ => Err(arg.refuse(v)),
                 }
             };
-            // the field types hold every allowed value; a value they cannot hold is refused
-            // with the same message as one out of range
+            // the arguments no field of the config holds
             match name.as_str() {
                 "scenario" => scenario = Some(resolve_scenario(v)?),
-                "action_type" => {
-                    cfg.action_type = match v {
-                        Value::Str(s) => ActionType::parse(s)?,
-                        _ => return Err(arg.refuse(v)),
-                    }
-                }
-                "lidar_rays" => {
-                    cfg.lidar_rays = usize::try_from(int()?).map_err(|_| arg.refuse(v))?
-                }
-                "lidar_range" => cfg.lidar_range_m = float()?,
-                "control_hz" => {
-                    cfg.control_hz = u32::try_from(int()?).map_err(|_| arg.refuse(v))?
-                }
-                "max_episode_s" => cfg.max_episode_s = Some(float()?),
-                "max_episode_steps" => {
-                    steps = Some(u64::try_from(int()?).map_err(|_| arg.refuse(v))?)
-                }
-                "twr" => cfg.params.twr = float()?,
-                "success_radius" => cfg.success_radius_m = float()?,
-                "effort_weight" => cfg.effort_weight = float()?,
-                "success_reward" => cfg.success_reward = float()?,
-                "crash_penalty" => cfg.crash_penalty = float()?,
+                "max_episode_steps" => steps = Some(u64::from_value(arg, v)?),
                 "motor_tau" => set_drawn(&mut cfg.realism, &mut draws, name, "", name, v)?,
                 "render_mode" => render_mode = Some(choice()?),
                 "render_view" => render_view = choice()?,
-                "observation" => cfg.observation = ObservationKind::parse(choice()?)?,
-                "seen_patch" => {
-                    cfg.seen_patch = usize::try_from(int()?).map_err(|_| arg.refuse(v))?
-                }
-                "velocity_frame" => cfg.velocity_frame = VelocityFrame::parse(choice()?)?,
-                "start" => cfg.task.start = StartKind::parse(choice()?)?,
-                "target_distance" => cfg.task.target_distance_m = Some(distance_range(arg, v)?),
-                "progress" => cfg.progress = ProgressKind::parse(choice()?)?,
-                "time_cost" => cfg.time_cost = float()?,
-                "clearance_weight" => cfg.clearance_weight = float()?,
-                "stall_s" => cfg.stall_s = Some(float()?),
                 "city" => city = Some(v),
-                "lidar_rings" => cfg.lidar_rings = Some(rings_from(v)?),
-                "depth_camera" => cfg.depth_camera = Some(camera_from(v)?),
                 _ => match arg.kind {
                     Kind::Options { keys, scalar } => {
                         set_options(&mut cfg.realism, &mut draws, arg, keys, scalar, v)?
