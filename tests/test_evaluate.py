@@ -203,21 +203,25 @@ def test_every_policy_kind_is_one_registry_row():
     workers' build alike; the message for an unknown spec lists every kind of the registry."""
     from drone_buildings.evaluate import POLICY_KINDS, SIMPLE_POLICIES, build_policy, check_spec, parse_spec
 
-    assert [k.name for k in POLICY_KINDS] == ["random", "hover", "sb3", "planner-pid", "planner-pid-sensed"]
+    assert [k.name for k in POLICY_KINDS] == ["random", "hover", "sb3", "planner-pid", "planner-pid-sensed", "baseline"]
     assert SIMPLE_POLICIES == ("random", "hover")
     with pytest.raises(ConfigError, match="unknown policy spec") as e:
         parse_spec("nonsense")
     assert all(k.form in str(e.value) for k in POLICY_KINDS)
-    for spec in ("random", "hover", "planner-pid:visibility:speed=4", "planner-pid-sensed:hybrid"):
+    for spec in ("random", "hover", "planner-pid:visibility:speed=4", "planner-pid-sensed:hybrid", "baseline:sensed"):
         policy = build_policy(spec, seed=7)
         assert type(policy) is type(parse_spec(spec).build(seed=7))
         assert check_spec(spec) == dict(getattr(policy, "env_kwargs", {}) or {})
     p = build_policy("planner-pid-sensed:hybrid:speed=4", seed=7)
     assert (p.knowledge, p.speed, p.seed) == ("sensed", 4.0, 7)
     assert build_policy("planner-pid:hybrid:seed=3", seed=7).seed == 3  # a seed in the spec wins
-    assert [k.per_episode for k in POLICY_KINDS] == [False, False, False, True, True]
+    assert [k.per_episode for k in POLICY_KINDS] == [False, False, False, True, True, True]
     # the build reads a spec as the check does: what the check refuses, a worker refuses too
-    for bad, match in (("planner-pid:hybrid:nokw=1", "unexpected keyword"), ("sb3:dqn:m.zip", "expected sb3:<algo>")):
+    for bad, match in (
+        ("planner-pid:hybrid:nokw=1", "unexpected keyword"),
+        ("sb3:dqn:m.zip", "expected sb3:<algo>"),
+        ("baseline:pid:nokw=1", "unknown option 'nokw' of baseline 'pid'"),
+    ):
         with pytest.raises(ConfigError, match=match):
             build_policy(bad)
 

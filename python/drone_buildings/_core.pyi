@@ -34,6 +34,7 @@ __all__ = [
     "Trajectory",
     "__version__",
     "bench_plans",
+    "baseline_kinds",
     "env_arguments",
     "resolve_scenario",
     "gain_bounds",
@@ -271,6 +272,11 @@ class _Slice(TypedDict):
     low: float
     high: float
     doc: str
+
+def baseline_kinds() -> list[dict[str, Any]]:
+    """Every baseline ``Pilot.build`` makes, from the core's one table: a list of dicts ``name``,
+    ``help`` and ``options`` (a list of dicts ``name``, ``default``, ``help``; a flag's default
+    is 0 or 1)."""
 
 def env_arguments() -> list[dict[str, Any]]:
     """Every keyword argument of the env, in signature order, from the one table
@@ -594,6 +600,15 @@ class Pilot:
     (``action_type="rotor"``, 100 Hz) for the env's ``state`` observation (lidar ranges after
     it, read by pilots that use them)."""
 
+    @staticmethod
+    def build(kind: str, env: CoreEnv, **options: Any) -> Pilot:
+        """The baseline ``kind`` (a name of ``baseline_kinds()``) with its ``options``, for the
+        episode ``env`` (a ``CoreEnv`` with ``action_type="rotor"``, ``control_hz=100``,
+        ``observation="state"``) has just been reset to: built from its first observation, its
+        scenario (only a kind that knows the map reads the buildings), configuration and episode
+        realism, the GIL released (the full baseline plans here). An unknown kind or option, or
+        a value an option does not take, raises ``ConfigError`` naming what is allowed; a plan
+        that fails, ``PlanningError``."""
     def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
         """The rotor action (float32, (4,), in [-1, 1]) for this observation. A malformed
         observation raises ``ActionError`` and changes nothing."""
@@ -913,7 +928,7 @@ class SensedPilot(Pilot):
         clearance: float = ...,
         iterations: int = ...,
         population: int = ...,
-        lookahead: float = 8.0,
+        lookahead: float = ...,
         trigger: float = 0.85,
         brake_accel: float = 2.0,
         turn_accel: float = 2.0,

@@ -31,11 +31,13 @@ import numpy as np
 from drone_buildings._core import (
     ConfigError,
     PidPilot,
+    Pilot,
     PlanningError,
     ResetNeeded,
     Scenario,
     SensedPilot,
     Trajectory,
+    baseline_kinds,
     gain_bounds,
     hand_set_gains,
 )
@@ -48,6 +50,8 @@ from drone_buildings.loop import fly_episode
 from drone_buildings.planning import PLAN_DEFAULTS, PlanResult, plan
 
 __all__ = [
+    "BASELINE_KINDS",
+    "CoreBaseline",
     "PlannerPidPolicy",
     "TunedGains",
     "Trajectory",
@@ -56,6 +60,108 @@ __all__ = [
     "hand_set_gains",
     "tune_pid",
 ]
+
+#: Every baseline of the core's table (``_core.baseline_kinds()``), by name: its ``help`` and
+#: ``options`` (each ``name``, ``default``, ``help``). ``CoreBaseline`` flies any of them, and
+#: the harness takes each as ``baseline:<name>[:key=value,...]``.
+BASELINE_KINDS: dict[str, dict[str, Any]] = {k["name"]: k for k in baseline_kinds()}
+
+
+def check_baseline(kind: str, options: Mapping[str, Any]) -> None:
+    """``ConfigError`` naming what is allowed when ``kind`` is not a baseline of the core's
+    table or an option is not one of its options (their values are checked when it is built)."""
+    if kind not in BASELINE_KINDS:
+        raise ConfigError(f"unknown baseline {kind!r}; allowed: {', '.join(BASELINE_KINDS)}")
+    names = [o["name"] for o in BASELINE_KINDS[kind]["options"]]
+    for k in options:
+        if k not in names:
+            raise ConfigError(f"unknown option {k!r} of baseline {kind!r}; allowed: {', '.join(names)}")
+
+
+#: The sensed kind's option defaults, which ``PlannerPidPolicy(knowledge="sensed")`` shares.
+_SENSED_DEFAULTS: dict[str, Any] = {o["name"]: o["default"] for o in BASELINE_KINDS["sensed"]["options"]}
+
+
+class CoreBaseline:
+    """Any baseline of the core's table (``BASELINE_KINDS``: ``"pid"``, the paper's method on
+    the whole map; ``"sensed"``, the same knowing only what its lidar has seen), flown through
+    the env as an agent is, with stable-baselines3's ``predict``. ``reset(env)`` after each
+    ``env.reset``; the first ``predict`` builds the pilot from the env (``Pilot.build``: its
+    first observation, scenario, configuration and episode realism; the GIL released while the
+    full baseline plans), told the env's observation noise and, with wind or drag, running its
+    disturbance observer. ``options`` are the kind's (``BASELINE_KINDS[kind]["options"]``).
+
+    With the same options, ``CoreBaseline("pid", algorithm=a, speed=v, seed=s)`` flies exactly
+    as ``PlannerPidPolicy(a, v, seed=s)`` and ``CoreBaseline("sensed", ...)`` as
+    ``PlannerPidPolicy(..., knowledge="sensed")``, action for action (tests/test_baselines.py):
+    this is the contract's door, the policy class the paper pipeline's (its plan, trajectory and
+    gain tuning open to inspection)."""
+
+    env_kwargs: dict[str, Any] = {"action_type": "rotor", "control_hz": 100, "observation": "state"}
+
+    def __init__(self, kind: str, **options: Any) -> None:
+        check_baseline(kind, options)
+        self.kind = kind
+        self.options = dict(options)
+        self.name = f"baseline:{kind}"
+        self.pilot: Pilot | None = None
+        self._core: Any = None
+        self._reference: np.ndarray | None = None
+
+    def reset(self, env: gym.Env) -> None:
+        """Binds the policy to ``env``'s new episode (call after ``env.reset``); the pilot is
+        built on the first ``predict``."""
+        core = getattr(env.unwrapped, "core", None)
+        if core is None:
+            raise ConfigError(f"baseline {self.kind!r} needs a DroneBuildings-v0 env")
+        self._core = core
+        self.pilot = None
+        self._reference = None
+
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, Any]:
+        """The rotor action for ``observation``, as stable-baselines3's ``predict``."""
+        if self._core is None:
+            raise ResetNeeded("call policy.reset(env) after env.reset() before predict()")
+        obs = np.asarray(observation, dtype=np.float32)
+        batched = obs.ndim == 2
+        if batched and obs.shape[0] != 1:
+            raise ConfigError(f"a baseline flies one env; got a batch of {obs.shape[0]} observations")
+        flat = np.ascontiguousarray(obs[0] if batched else obs)
+        if self.pilot is None:
+            self.pilot = Pilot.build(self.kind, self._core, **self.options)
+        self._reference = self.pilot.reference()[0]
+        a = self.pilot.act(flat)
+        return (a[None, :] if batched else a), state
+
+    def reference(self) -> np.ndarray | None:
+        """The reference position (m) the last ``predict`` tracked (for a sensed pilot, the one
+        it held before that step's replan, if any); ``None`` before the first."""
+        return self._reference
+
+    def tracking_error(self) -> float | None:
+        """Largest tracking error after take-off so far, m, as the pilot sees it."""
+        return None if self.pilot is None else self.pilot.tracking_error
+
+    def finish(self, observation: np.ndarray, contact: bool) -> dict[str, Any]:
+        """Records the final observation; returns the flight's metrics."""
+        if self.pilot is None:
+            raise ResetNeeded("call policy.reset(env) and predict first")
+        return dict(self.pilot.finish(np.ascontiguousarray(np.asarray(observation, np.float32)), contact))
+
+    def log(self) -> dict[str, np.ndarray]:
+        """The pilot's per-step log (empty with ``record=False``)."""
+        if self.pilot is None:
+            raise ResetNeeded("call policy.reset(env) and predict first")
+        return self.pilot.log()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # pickled to the harness's workers before an episode: the kind and options
+        return {"kind": self.kind, "options": self.options, "name": self.name}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["kind"], **state["options"])
 
 
 @dataclass(frozen=True)
@@ -147,7 +253,7 @@ class PlannerPidPolicy:
         record: bool = True,
         knowledge: str = "full",
         bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
-        lookahead: float = 8.0,
+        lookahead: float = _SENSED_DEFAULTS["lookahead"],
         obs_noise: Mapping[str, float] | None = None,
         disturbance_observer: bool | None = None,
     ):

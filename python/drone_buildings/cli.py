@@ -28,6 +28,7 @@ import numpy as np
 import drone_buildings
 from drone_buildings import DroneBuildingsError, bench, config
 from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
+from drone_buildings._core import PLANNER_NAMES
 from drone_buildings.benchmark.cli import add_benchmark_arguments, benchmark_main
 from drone_buildings.env import resolve_scenario
 from drone_buildings.evaluate import RESULTS_JSONL, add_evaluate_arguments, evaluate_main
@@ -409,9 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=POLICIES,
         help="who flies: planner-pid (default), random (uniform actions) or hover (zero actions)",
     )
-    fly.add_argument(
-        "--algorithm", default="hybrid", help="planner: cpso, firefly, bees, hybrid (default) or visibility"
-    )
+    fly.add_argument("--algorithm", default="hybrid", help=f"planner: {', '.join(PLANNER_NAMES)} (default hybrid)")
     fly.add_argument("--speed", type=float, default=1.0, help="cruise speed, m/s (default 1)")
     fly.add_argument("--online", action="store_true", help="re-tune the PID gains online during flight")
     fly.add_argument("--tune", action="store_true", help="tune the PID gains offline with chaotic PSO first")
@@ -457,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
         "if the path touches a building's footprint grown by the clearance.",
     )
     pl.add_argument("scenario", nargs="?", default="case1", help="case1 (default), case2, random or a .toml path")
-    pl.add_argument("--algorithm", default="hybrid", help="cpso, firefly, bees, hybrid (default) or visibility")
+    pl.add_argument("--algorithm", default="hybrid", help=f"{', '.join(PLANNER_NAMES)} (default hybrid)")
     pl.add_argument("--seed", type=int, default=0, help="the planner's seed, also the city's for 'random' (default 0)")
     pl.add_argument("--iterations", type=int, default=50, help="iterations (default 50, the paper's Table 5)")
     pl.add_argument("--population", type=int, default=50, help="agents per iteration (default 50, the paper's Table 5)")

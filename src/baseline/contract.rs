@@ -4,18 +4,23 @@
 //! A pilot is made for one mission, then stepped once per env step: [`BaselinePilot::act`]
 //! on each observation (the env's flat `state` observation, lidar ranges after it) answers
 //! with rotor commands, [`BaselinePilot::finish`] on the last one closes the flight and gives
-//! its metrics. A new baseline implements this trait in its own file and is bound by the same
-//! class; only its constructor and what it alone has (a sensed pilot's map, say) are its own.
+//! its metrics.
+//!
+//! Every baseline is a [`BaselineKind`]: its name, its options with their defaults, and how it
+//! is built from the env it is about to fly ([`BaselineKind::build`]); the registry
+//! (`super::registry::BASELINES`) lists them. The one binding (`Pilot.build(kind, env,
+//! **options)`), the harness's `baseline:<kind>` policies and the command line read that
+//! table, so a new baseline is its own file (the pilot, its `impl BaselinePilot` and its
+//! `BaselineKind`), one row of the registry and its tests (docs/architecture.md, "A new
+//! policy").
 
 use std::any::Any;
 
 use super::estimator::Estimator;
 use super::flight::{FlightLog, FlightMetrics};
-use super::pilot::Pilot;
-use super::sensed::ReactivePilot;
 use super::trajectory::Reference;
-use crate::env::{ControlOutput, ObservationLayout};
-use crate::error::Result;
+use crate::env::{ControlOutput, DefaultValue, Env, Value};
+use crate::error::{Error, Result, config_err};
 
 /// A baseline pilot, stepped by the env's observations.
 pub trait BaselinePilot: Any + Send + Sync + std::fmt::Debug {
@@ -50,75 +55,118 @@ pub trait BaselinePilot: Any + Send + Sync + std::fmt::Debug {
     fn as_any(&self) -> &dyn Any;
 }
 
-/// The full-knowledge pilot reads the state slices of the observation (its trajectory was
-/// planned on the whole map; it reads no lidar).
-impl BaselinePilot for Pilot {
-    fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
-        let (s, _, _) = ObservationLayout::new(0).read(obs)?;
-        Ok(Pilot::act(self, &s))
-    }
-
-    fn finish(&mut self, obs: &[f32], contact: bool) -> Result<FlightMetrics> {
-        let (s, _, _) = ObservationLayout::new(0).read(obs)?;
-        Ok(Pilot::finish(self, &s, contact))
-    }
-
-    fn metrics(&self, contact: bool) -> FlightMetrics {
-        Pilot::metrics(self, contact)
-    }
-
-    fn log(&self) -> &FlightLog {
-        Pilot::log(self)
-    }
-
-    fn reference(&self) -> Reference {
-        self.trajectory().sample(self.time_s())
-    }
-
-    fn time_s(&self) -> f64 {
-        Pilot::time_s(self)
-    }
-
-    fn estimator(&self) -> Option<&Estimator> {
-        Pilot::estimator(self)
-    }
-
-    fn as_any(&self) -> &dyn Any {
-        self
-    }
+/// One option of a baseline kind: its name, default (which also gives its type: an integer, a
+/// number or a name) and help.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaselineOption {
+    pub name: &'static str,
+    pub default: DefaultValue,
+    pub help: &'static str,
 }
 
-/// The sensed pilot reads the state slices and its lidar rays.
-impl BaselinePilot for ReactivePilot {
-    fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
-        ReactivePilot::act(self, obs)
+/// A baseline that can be flown by name.
+#[derive(Debug, Clone, Copy)]
+pub struct BaselineKind {
+    pub name: &'static str,
+    /// What it is and what it knows, one sentence.
+    pub help: &'static str,
+    pub options: &'static [BaselineOption],
+    /// The pilot for the episode `env` has just been reset to (its first observation, its
+    /// scenario, configuration and episode realism). A kind that knows only what it senses
+    /// reads the observation and the mission (flight volume, lidar), never the buildings.
+    pub build: fn(&Env, &Options<'_>) -> Result<Box<dyn BaselinePilot>>,
+}
+
+/// The options given to a kind, by name; an option not given is its default.
+#[derive(Debug, Clone, Copy)]
+pub struct Options<'a> {
+    kind: &'static BaselineKind,
+    given: &'a [(String, Value)],
+}
+
+impl<'a> Options<'a> {
+    /// The options of `kind`; a name it does not declare is refused with the ones it does.
+    pub fn new(kind: &'static BaselineKind, given: &'a [(String, Value)]) -> Result<Self> {
+        for (name, _) in given {
+            if !kind.options.iter().any(|o| o.name == name) {
+                let names: Vec<&str> = kind.options.iter().map(|o| o.name).collect();
+                return Err(config_err(format!(
+                    "unknown option {name:?} of baseline {:?}; allowed: {}",
+                    kind.name,
+                    names.join(", ")
+                )));
+            }
+        }
+        Ok(Options { kind, given })
     }
 
-    fn finish(&mut self, obs: &[f32], contact: bool) -> Result<FlightMetrics> {
-        ReactivePilot::finish(self, obs, contact)
+    fn declared(&self, name: &str) -> &'static BaselineOption {
+        self.kind
+            .options
+            .iter()
+            .find(|o| o.name == name)
+            .unwrap_or_else(|| panic!("baseline {} declares no option {name}", self.kind.name))
     }
 
-    fn metrics(&self, contact: bool) -> FlightMetrics {
-        ReactivePilot::metrics(self, contact)
+    fn given(&self, name: &str) -> Option<&'a Value> {
+        self.given
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v)
     }
 
-    fn log(&self) -> &FlightLog {
-        ReactivePilot::log(self)
+    fn refuse(&self, name: &str, v: &Value, what: &str) -> Error {
+        config_err(format!(
+            "option {name} = {v} of baseline {:?} must be {what}",
+            self.kind.name
+        ))
     }
 
-    fn reference(&self) -> Reference {
-        ReactivePilot::reference(self)
+    /// A finite number (an integer is one).
+    pub fn number(&self, name: &str) -> Result<f64> {
+        match (self.given(name), self.declared(name).default) {
+            (Some(v), _) => match v.number() {
+                Some(x) if x.is_finite() => Ok(x),
+                _ => Err(self.refuse(name, v, "a finite number")),
+            },
+            (None, DefaultValue::Number(x)) => Ok(x),
+            (None, DefaultValue::Int(i)) => Ok(i as f64),
+            (None, d) => panic!("option {name} has the default {d:?}, not a number"),
+        }
     }
 
-    fn time_s(&self) -> f64 {
-        ReactivePilot::time_s(self)
+    /// A non-negative integer.
+    pub fn count(&self, name: &str) -> Result<u64> {
+        match (self.given(name), self.declared(name).default) {
+            (Some(v), _) => match v {
+                Value::Int(i) => {
+                    u64::try_from(*i).map_err(|_| self.refuse(name, v, "an integer from 0"))
+                }
+                _ => Err(self.refuse(name, v, "an integer from 0")),
+            },
+            (None, DefaultValue::Int(i)) => Ok(i as u64),
+            (None, d) => panic!("option {name} has the default {d:?}, not an integer"),
+        }
     }
 
-    fn estimator(&self) -> Option<&Estimator> {
-        ReactivePilot::estimator(self)
+    /// A name.
+    pub fn text(&self, name: &str) -> Result<String> {
+        match (self.given(name), self.declared(name).default) {
+            (Some(Value::Str(s)), _) => Ok(s.clone()),
+            (Some(v), _) => Err(self.refuse(name, v, "a string")),
+            (None, DefaultValue::Str(s)) => Ok(s.to_string()),
+            (None, d) => panic!("option {name} has the default {d:?}, not a name"),
+        }
     }
 
-    fn as_any(&self) -> &dyn Any {
-        self
+    /// A flag (`True` / `False`); its default is `Int(0)` or `Int(1)`.
+    pub fn flag(&self, name: &str) -> Result<bool> {
+        match (self.given(name), self.declared(name).default) {
+            (Some(Value::Bool(b)), _) => Ok(*b),
+            (Some(v), _) => Err(self.refuse(name, v, "True or False")),
+            (None, DefaultValue::Int(i)) => Ok(i != 0),
+            (None, d) => panic!("option {name} has the default {d:?}, not a flag"),
+        }
     }
 }

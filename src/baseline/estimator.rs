@@ -94,6 +94,26 @@ impl Default for EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// What a baseline is told of an env with these realism options: its observation noise
+    /// (the state's deviations; the lidar's are the lidar's), and the disturbance observer on
+    /// when the env has wind, gusts or drag, its model then knowing the linear drag coefficient
+    /// (not the wind). With neither, a pass-through: noiseless, windless flights are unchanged.
+    pub fn told(r: &crate::env::Realism) -> Self {
+        let windy =
+            r.wind_mps.iter().any(|w| *w != 0.0) || r.gust_sigma_mps > 0.0 || r.drag_linear > 0.0;
+        EstimatorConfig {
+            noise: SensorNoise {
+                position: r.noise_position,
+                velocity: r.noise_velocity,
+                attitude: r.noise_attitude,
+                rates: r.noise_rates,
+            },
+            disturbance: windy,
+            drag_linear: if windy { r.drag_linear } else { 0.0 },
+            ..EstimatorConfig::default()
+        }
+    }
+
     /// Whether the estimator does anything (noise told, or the disturbance observer on);
     /// otherwise it is a pass-through.
     pub fn filters(&self) -> bool {

@@ -21,7 +21,8 @@
 //! - [`Estimator`]: the pilot's Kalman filter on the observation and its disturbance observer.
 //! - [`ReactivePilot`]: the sensed-knowledge pilot, which knows only what its lidar has seen.
 //! - [`BaselinePilot`]: the one contract both pilots implement (act on the observation,
-//!   finish, metrics, log, reference), through which the env's loop and the bindings fly them.
+//!   finish, metrics, log, reference), through which the env's loop and the bindings fly them;
+//!   [`BASELINES`]: every baseline by name, with its options and how it is built from the env.
 
 pub mod plan;
 
@@ -30,18 +31,20 @@ pub(crate) mod estimator;
 pub(crate) mod flight;
 pub(crate) mod pilot;
 pub(crate) mod quintic;
+pub(crate) mod registry;
 pub(crate) mod sensed;
 pub(crate) mod tracking;
 pub(crate) mod trajectory;
 pub(crate) mod tuning;
 
-pub use contract::BaselinePilot;
+pub use contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
 pub use estimator::{AxisFilter, Estimator, EstimatorConfig, MEAS_FLOOR, SensorNoise};
 pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pilot::Pilot;
+pub use registry::{BASELINES, baseline_kind, build_baseline};
 pub use sensed::{
-    FREE_AHEAD_M, GOVERNOR_LAG_S, REPLAN_BUDGET_S, RETRY_S, ReactiveConfig, ReactivePilot, Replan,
-    SETTLE_S, STALL_S, STOP_MARGIN_M, thread_cpu_s,
+    DEFAULT_LOOKAHEAD_M, FREE_AHEAD_M, GOVERNOR_LAG_S, REPLAN_BUDGET_S, RETRY_S, ReactiveConfig,
+    ReactivePilot, Replan, SETTLE_S, STALL_S, STOP_MARGIN_M, sensed_ramp_mps2, thread_cpu_s,
 };
 pub use tracking::Controller;
 pub use trajectory::{Reference, RegionEquation, Trajectory, TrajectoryConfig};

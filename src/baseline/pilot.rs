@@ -10,14 +10,22 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use std::any::Any;
+
+use super::contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
 use super::estimator::{Estimator, EstimatorConfig};
-use super::flight::{FlightMetrics, FlightRecorder};
+use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
+use super::plan::{Algorithm, PlanOptions};
 use super::tracking::Controller;
 use super::trajectory::Trajectory;
+use super::trajectory::{Reference, TrajectoryConfig};
 use super::tuning::{OnlineTuning, retune};
-use crate::env::{ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains};
-use crate::error::Result;
-use crate::model::{Quadrotor, State};
+use crate::env::{
+    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, DefaultValue, Env, Gains,
+    ObservationLayout,
+};
+use crate::error::{Error, Result, config_err};
+use crate::model::{Params, Quadrotor, State};
 
 /// Trajectory plus controller plus recorder, stepped once per env step.
 #[derive(Debug, Clone)]
@@ -164,4 +172,153 @@ impl Pilot {
     pub fn max_tracking_error_m(&self) -> f64 {
         self.rec.log.metrics.max_tracking_error_m
     }
+}
+
+/// The full-knowledge pilot reads the state slices of the observation (its trajectory was
+/// planned on the whole map; it reads no lidar).
+impl BaselinePilot for Pilot {
+    fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
+        let (s, _, _) = ObservationLayout::new(0).read(obs)?;
+        Ok(Pilot::act(self, &s))
+    }
+
+    fn finish(&mut self, obs: &[f32], contact: bool) -> Result<FlightMetrics> {
+        let (s, _, _) = ObservationLayout::new(0).read(obs)?;
+        Ok(Pilot::finish(self, &s, contact))
+    }
+
+    fn metrics(&self, contact: bool) -> FlightMetrics {
+        Pilot::metrics(self, contact)
+    }
+
+    fn log(&self) -> &FlightLog {
+        Pilot::log(self)
+    }
+
+    fn reference(&self) -> Reference {
+        self.trajectory().sample(self.time_s())
+    }
+
+    fn time_s(&self) -> f64 {
+        Pilot::time_s(self)
+    }
+
+    fn estimator(&self) -> Option<&Estimator> {
+        Pilot::estimator(self)
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}
+
+/// The paper's baseline as a row of [`super::contract::BASELINES`]: the planner on the whole
+/// map, the trajectory through its waypoints at `speed`, and the six-PID controller with the
+/// hand-set gains, told the env's observation noise and, with wind or drag, running the
+/// disturbance observer ([`EstimatorConfig::told`]). It is what
+/// `PlannerPidPolicy(algorithm, speed, seed=...)` flies, built in one call.
+pub const PID_KIND: BaselineKind = BaselineKind {
+    name: "pid",
+    help: "the paper's method: the planner on the whole map (it knows every building), a trajectory at the cruise speed, the six-PID controller",
+    options: &[
+        BaselineOption {
+            name: "algorithm",
+            default: DefaultValue::Str("hybrid"),
+            help: "the planner (planning.ALGORITHMS)",
+        },
+        BaselineOption {
+            name: "speed",
+            default: DefaultValue::Number(1.0),
+            help: "cruise speed, m/s, in (0, 20]",
+        },
+        BaselineOption {
+            name: "seed",
+            default: DefaultValue::Int(0),
+            help: "the planner's seed",
+        },
+        BaselineOption {
+            name: "iterations",
+            default: DefaultValue::Int(PlanOptions::DEFAULT.iterations as i64),
+            help: "the planner's iterations",
+        },
+        BaselineOption {
+            name: "population",
+            default: DefaultValue::Int(PlanOptions::DEFAULT.population as i64),
+            help: "the planner's population",
+        },
+        BaselineOption {
+            name: "clearance",
+            default: DefaultValue::Number(PlanOptions::DEFAULT.clearance_m),
+            help: "the planner's clearance from the buildings, m",
+        },
+        BaselineOption {
+            name: "record",
+            default: DefaultValue::Int(1),
+            help: "keep the per-step log",
+        },
+    ],
+    build: build_pid,
+};
+
+/// The controller settings of a baseline flying the env's drone: the paper's parameters at the
+/// env's thrust-to-weight ratio (as the bindings compute it, `tf_max / tf_hover`).
+pub(crate) fn controller_for(env: &Env) -> Result<ControllerConfig> {
+    let p = env.config().params;
+    let mut params = Params::paper();
+    params.twr = p.tf_max() / p.tf_hover();
+    params.validate()?;
+    Ok(ControllerConfig {
+        params,
+        ..ControllerConfig::default()
+    })
+}
+
+/// Checks a baseline's cruise speed.
+pub(crate) fn checked_speed(speed: f64) -> Result<f64> {
+    if speed > 0.0 && speed <= 20.0 {
+        Ok(speed)
+    } else {
+        Err(config_err(format!(
+            "speed = {speed} must be in (0, 20] m/s"
+        )))
+    }
+}
+
+fn build_pid(env: &Env, o: &Options<'_>) -> Result<Box<dyn BaselinePilot>> {
+    let scenario = env.scenario();
+    let algorithm = Algorithm::parse(&o.text("algorithm")?)?;
+    let opts = PlanOptions {
+        seed: o.count("seed")?,
+        iterations: o.count("iterations")? as usize,
+        population: o.count("population")? as usize,
+        clearance_m: o.number("clearance")?,
+        reference: false,
+        ..PlanOptions::DEFAULT
+    };
+    let speed = checked_speed(o.number("speed")?)?;
+    let plan = super::plan::plan(scenario, algorithm, &opts)?;
+    if !plan.collision_free {
+        return Err(Error::Plan(format!(
+            "{} found no collision-free path on {}",
+            algorithm.name(),
+            scenario.name
+        )));
+    }
+    let traj = Trajectory::new(
+        scenario,
+        &plan.waypoints,
+        TrajectoryConfig {
+            cruise_speed_mps: speed,
+            ..TrajectoryConfig::default()
+        },
+    )?;
+    let pilot = Pilot::new(
+        Arc::new(traj),
+        Gains::hand_set(),
+        controller_for(env)?,
+        None,
+        o.flag("record")?,
+    )?
+    .with_estimator(EstimatorConfig::told(&env.realism()))?;
+    Ok(Box::new(pilot))
 }

@@ -167,7 +167,7 @@ pub(crate) fn source_of(choice: &ScenarioChoice) -> ScenarioSource {
 }
 
 /// Python's value of a table default.
-fn default_to_py<'py>(py: Python<'py>, d: DefaultValue) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn default_to_py<'py>(py: Python<'py>, d: DefaultValue) -> PyResult<Bound<'py, PyAny>> {
     Ok(match d {
         DefaultValue::None => py.None().into_bound(py),
         DefaultValue::Int(i) => i.into_pyobject(py)?.into_any(),
@@ -342,6 +342,11 @@ pub(crate) fn realism_dict<'py>(py: Python<'py>, r: &Realism) -> PyResult<Bound<
 }
 
 impl PyCoreEnv {
+    /// The Rust env (for the pilots' binding, which builds a baseline from it).
+    pub(crate) fn env(&self) -> &Env {
+        &self.env
+    }
+
     fn info<'py>(
         &self,
         py: Python<'py>,

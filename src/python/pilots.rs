@@ -7,8 +7,9 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::env::{PyCoreEnv, default_to_py, value_from};
 use crate::baseline::Reference;
-use crate::baseline::{BaselinePilot, FlightLog, FlightMetrics};
+use crate::baseline::{BASELINES, BaselinePilot, FlightLog, FlightMetrics, build_baseline};
 use crate::env::action;
 use crate::error::Error;
 
@@ -124,6 +125,49 @@ pub(crate) fn log_dict<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<
 
 #[pymethods]
 impl PyPilot {
+    /// The baseline ``kind`` (a name of ``baseline_kinds()``) with its ``options``, for the
+    /// episode ``env`` (a ``CoreEnv`` with ``action_type="rotor"``, ``control_hz=100``,
+    /// ``observation="state"``) has just been reset to: built from its first observation, its
+    /// scenario (only a kind that knows the map reads the buildings), configuration and episode
+    /// realism, the GIL released (the full baseline plans here). An unknown kind or option, or
+    /// a value an option does not take, raises ``ConfigError`` naming what is allowed; a plan
+    /// that fails, ``PlanningError``.
+    #[staticmethod]
+    #[pyo3(signature = (kind, env, **options))]
+    fn build(
+        py: Python<'_>,
+        kind: &str,
+        env: PyRef<'_, PyCoreEnv>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let e = env.env();
+        let cfg = e.config();
+        if cfg.action_type != crate::env::ActionType::Rotor
+            || cfg.control_hz != 100
+            || cfg.observation != crate::env::ObservationKind::State
+        {
+            return Err(Error::Config(format!(
+                "a baseline flies action_type=\"rotor\" at control_hz=100 with observation=\"state\"; the env has action_type={:?}, control_hz={}, observation={:?}",
+                cfg.action_type.name(),
+                cfg.control_hz,
+                cfg.observation.name()
+            ))
+            .into());
+        }
+        let mut given = Vec::new();
+        if let Some(d) = options {
+            for (k, v) in d.iter() {
+                given.push((k.extract::<String>()?, value_from(py, &v)?));
+            }
+        }
+        let tf_max = cfg.params.tf_max();
+        let pilot = py.detach(|| build_baseline(kind, e, &given))?;
+        Ok(PyPilot {
+            inner: pilot,
+            tf_max,
+        })
+    }
+
     /// The rotor action (float32, (4,), in [-1, 1]) for this observation. A malformed
     /// observation raises ``ActionError`` and changes nothing.
     fn act<'py>(
@@ -193,7 +237,36 @@ impl PyPilot {
     }
 }
 
+/// Every baseline ``Pilot.build`` makes, from the core's one table: a list of dicts ``name``,
+/// ``help`` and ``options`` (a list of dicts ``name``, ``default``, ``help``; a flag's default
+/// is 0 or 1).
+#[pyfunction]
+fn baseline_kinds(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    BASELINES
+        .iter()
+        .map(|k| {
+            let d = PyDict::new(py);
+            d.set_item("name", k.name)?;
+            d.set_item("help", k.help)?;
+            let opts = k
+                .options
+                .iter()
+                .map(|o| {
+                    let e = PyDict::new(py);
+                    e.set_item("name", o.name)?;
+                    e.set_item("default", default_to_py(py, o.default)?)?;
+                    e.set_item("help", o.help)?;
+                    Ok(e)
+                })
+                .collect::<PyResult<Vec<_>>>()?;
+            d.set_item("options", opts)?;
+            Ok(d)
+        })
+        .collect()
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPilot>()?;
+    m.add_function(wrap_pyfunction!(baseline_kinds, m)?)?;
     Ok(())
 }

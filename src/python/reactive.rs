@@ -9,7 +9,10 @@ use super::control::{gains_from, noise_from};
 use super::pilots::{PyPilot, ReferenceArrays, reference_arrays, slice};
 use super::scenario::PyScenario;
 use crate::baseline::plan::{Algorithm, PlanOptions};
-use crate::baseline::{EstimatorConfig, ReactiveConfig, ReactivePilot, TrajectoryConfig};
+use crate::baseline::{
+    DEFAULT_LOOKAHEAD_M, EstimatorConfig, ReactiveConfig, ReactivePilot, TrajectoryConfig,
+    sensed_ramp_mps2,
+};
 use crate::env::{ControllerConfig, ObservationLayout};
 use crate::model::Params;
 use crate::world::{Bounds, Rect, SeenMap};
@@ -203,7 +206,7 @@ impl PySensedPilot {
     #[pyo3(signature = (obs, algorithm = "hybrid", *, speed = 1.0, gains = None, seed = 0, twr = 2.0,
         lidar_rays = 16, lidar_range = 30.0, bounds_min = [0.0, 0.0, 0.0], bounds_max = [360.0, 200.0, 12.0],
         cruise_altitude = 5.0, clearance = PlanOptions::DEFAULT.clearance_m, iterations = PlanOptions::DEFAULT.iterations,
-        population = PlanOptions::DEFAULT.population, lookahead = 8.0,
+        population = PlanOptions::DEFAULT.population, lookahead = DEFAULT_LOOKAHEAD_M,
         trigger = 0.85, brake_accel = 2.0, turn_accel = 2.0, cell = 1.0, margin = 0.5, flying = true, record = true,
         obs_noise = None, disturbance_observer = false, drag = 0.0))]
     #[allow(clippy::too_many_arguments)]
@@ -254,7 +257,7 @@ impl PySensedPilot {
             trajectory: TrajectoryConfig {
                 cruise_speed_mps: speed,
                 margin_m: margin,
-                max_accel_mps2: (0.2 + 0.3 * (speed - 1.0)).clamp(0.2, 1.4),
+                max_accel_mps2: sensed_ramp_mps2(speed),
                 ..TrajectoryConfig::default()
             },
             bounds: bounds_from(bounds_min, bounds_max),

@@ -11,6 +11,7 @@ from pathlib import Path
 from drone_buildings._console import plural, verbosity, wrote
 from drone_buildings.benchmark.protocol import VERSION, VERSIONS
 from drone_buildings.benchmark.run import describe, run, table, table_markdown
+from drone_buildings.evaluate.policies import spec_forms
 from drone_buildings.evaluate.runners import BACKENDS
 
 TABLE_MD = "benchmark.md"
@@ -23,8 +24,7 @@ def add_benchmark_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         default=None,
         metavar="SPEC",
-        help="what `drone-buildings evaluate --policy` takes: random, hover, planner-pid:<algorithm>[:speed=5], "
-        "planner-pid-sensed:<algorithm>, sb3:<algo>:<model.zip>; repeat for more",
+        help=f"what `drone-buildings evaluate --policy` takes: {spec_forms()}; repeat for more",
     )
     p.add_argument(
         "--splits",

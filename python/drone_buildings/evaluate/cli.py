@@ -10,8 +10,9 @@ from pathlib import Path
 
 from drone_buildings import config
 from drone_buildings._console import plural, verbosity, wrote
-from drone_buildings._core import ConfigError
+from drone_buildings._core import PLANNER_NAMES, ConfigError
 from drone_buildings.evaluate.harness import evaluate
+from drone_buildings.evaluate.policies import spec_forms
 from drone_buildings.evaluate.records import RESULTS_CSV, RESULTS_JSONL, SUMMARY_MD, read_records
 from drone_buildings.evaluate.runners import BACKENDS
 from drone_buildings.evaluate.stats import summary_markdown
@@ -24,10 +25,9 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         required=True,
         metavar="SPEC",
-        help="random, hover, planner-pid:<algorithm> (the paper's planner and PID, knowing the map), "
-        "planner-pid-sensed:<algorithm> (the same, knowing only what its lidar has seen), "
-        "sb3:<ppo|sac|td3|a2c>:<model.zip>; algorithm: cpso, firefly, bees, hybrid or visibility; "
-        "repeat for more",
+        help=f"a policy spec: {spec_forms()} (planner-pid: the paper's planner and PID, knowing the map; "
+        "-sensed: knowing only what its lidar has seen; baseline:<kind>: a baseline of the core's table); "
+        f"algorithm: {', '.join(PLANNER_NAMES)}; repeat for more",
     )
     p.add_argument(
         "--scenarios",

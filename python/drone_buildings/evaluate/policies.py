@@ -10,6 +10,10 @@
   (the paper's planner with the PID controller), seeded with the episode seed.
 - ``planner-pid-sensed:<algorithm>[:key=value,...]``: the same with ``knowledge="sensed"``: it
   starts knowing no building and replans on what its lidar has seen (docs/sensed.md).
+- ``baseline:<kind>[:key=value,...]``: any baseline of the core's table
+  (``drone_buildings.baselines.BASELINE_KINDS``: ``pid``, ``sensed``, and any added in Rust),
+  flown by ``drone_buildings.baselines.CoreBaseline`` with the kind's options, seeded with the
+  episode seed.
 - any object with SB3's ``predict(obs, state=None, episode_start=None, deterministic=True)``;
   ``reset(env)`` is called after each ``env.reset()`` if it exists, ``reference()`` (where the
   last ``predict`` aimed the drone) after each ``predict`` if it exists, and an ``env_kwargs``
@@ -35,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario
+from drone_buildings._core import ConfigError, DroneBuildingsError, Scenario, baseline_kinds
 
 SB3_ALGOS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 
@@ -227,11 +231,33 @@ def _build_planner_pid(args: Mapping[str, Any], seed: int, knowledge: str | None
         raise ConfigError(f"policy spec {spec!r}: {e}") from e
 
 
+def _parse_baseline(spec: str, rest: str) -> dict[str, Any]:
+    from drone_buildings.baselines import check_baseline
+
+    kind, _, options = rest.partition(":")
+    kw = _parse_kv(options)
+    try:
+        check_baseline(kind, kw)
+    except ConfigError as e:
+        raise ConfigError(f"policy spec {spec!r}: {e}") from e
+    return {"spec": spec, "kind": kind, "options": kw}
+
+
+def _build_baseline(args: Mapping[str, Any], seed: int) -> Any:
+    from drone_buildings.baselines import BASELINE_KINDS, CoreBaseline
+
+    kw = dict(args["options"])
+    if any(o["name"] == "seed" for o in BASELINE_KINDS[args["kind"]]["options"]):
+        kw.setdefault("seed", seed)
+    return CoreBaseline(args["kind"], **kw)
+
+
 _PLANNER_PID_FORM = "planner-pid:<algorithm>[:key=value,...]"
 _PLANNER_PID_SENSED_FORM = "planner-pid-sensed:<algorithm>[:key=value,...]"
 
 #: Every kind of policy spec string, in the order the messages list them. A new kind is its
-#: policy class, one row here, and its tests.
+#: policy class, one row here, and its tests; a new baseline of the core's table
+#: (``BaselineKind`` in src/baseline/) needs no row: ``baseline:<name>`` flies every one.
 POLICY_KINDS: tuple[PolicyKind, ...] = (
     PolicyKind("random", "random", _build_random),
     PolicyKind("hover", "hover", _build_hover),
@@ -257,7 +283,20 @@ POLICY_KINDS: tuple[PolicyKind, ...] = (
         parse=functools.partial(_parse_planner_pid, form=_PLANNER_PID_SENSED_FORM),
         per_episode=True,
     ),
+    PolicyKind(
+        "baseline",
+        f"baseline:<{'|'.join(k['name'] for k in baseline_kinds())}>[:key=value,...]",
+        _build_baseline,
+        parse=_parse_baseline,
+        per_episode=True,
+    ),
 )
+
+
+def spec_forms() -> str:
+    """Every form a spec string takes, from ``POLICY_KINDS``, for the command-line help."""
+    return ", ".join(k.form for k in POLICY_KINDS)
+
 
 #: The kinds written as a bare name, with no arguments.
 SIMPLE_POLICIES = tuple(k.name for k in POLICY_KINDS if k.parse is None)

@@ -46,13 +46,17 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use std::any::Any;
+
+use super::contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
 use super::estimator::{Estimator, EstimatorConfig};
 use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
 use super::plan::{Algorithm, PlanOptions};
 use super::tracking::Controller;
 use super::trajectory::{Reference, Trajectory, TrajectoryConfig};
 use crate::env::{
-    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Gains, ObservationLayout,
+    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, DefaultValue, Env, Gains,
+    ObservationLayout,
 };
 use crate::error::{Error, Result};
 use crate::model::State;
@@ -119,7 +123,7 @@ impl Default for ReactiveConfig {
             lidar_rays: 16,
             lidar_range_m: 30.0,
             cell_m: 1.0,
-            lookahead_m: 8.0,
+            lookahead_m: DEFAULT_LOOKAHEAD_M,
             trigger_m: 0.85,
             brake_accel_mps2: 2.0,
             turn_accel_mps2: 2.0,
@@ -226,6 +230,8 @@ struct Sample {
 }
 
 const CHUNK: usize = 32;
+/// The default look-ahead of the conflict check, m ([`ReactiveConfig::lookahead_m`]).
+pub const DEFAULT_LOOKAHEAD_M: f64 = 8.0;
 /// How long the pilot sits on the ground for its filter when told of position noise, s.
 pub const SETTLE_S: f64 = 1.0;
 
@@ -551,4 +557,135 @@ impl ReactivePilot {
 /// (state, target, lidar ranges) of an observation.
 fn parse_obs(obs: &[f32], rays: usize) -> Result<(State, [f64; 3], &[f32])> {
     ObservationLayout::new(rays).read(obs)
+}
+
+/// The sensed pilot reads the state slices and its lidar rays.
+impl BaselinePilot for ReactivePilot {
+    fn act(&mut self, obs: &[f32]) -> Result<ControlOutput> {
+        ReactivePilot::act(self, obs)
+    }
+
+    fn finish(&mut self, obs: &[f32], contact: bool) -> Result<FlightMetrics> {
+        ReactivePilot::finish(self, obs, contact)
+    }
+
+    fn metrics(&self, contact: bool) -> FlightMetrics {
+        ReactivePilot::metrics(self, contact)
+    }
+
+    fn log(&self) -> &FlightLog {
+        ReactivePilot::log(self)
+    }
+
+    fn reference(&self) -> Reference {
+        ReactivePilot::reference(self)
+    }
+
+    fn time_s(&self) -> f64 {
+        ReactivePilot::time_s(self)
+    }
+
+    fn estimator(&self) -> Option<&Estimator> {
+        ReactivePilot::estimator(self)
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}
+
+/// The sensed baseline as a row of [`super::contract::BASELINES`]: the pilot of this module,
+/// built from the env's first observation (state, target offset, lidar) and the mission (the
+/// flight volume, the cruise altitude the target gives, the env's lidar), never the
+/// buildings; told the env's observation noise and, with wind or drag, running the
+/// disturbance observer. It is what `PlannerPidPolicy(algorithm, speed, knowledge="sensed")`
+/// flies, built in one call.
+pub const SENSED_KIND: BaselineKind = BaselineKind {
+    name: "sensed",
+    help: "the planner and the six-PID controller knowing only what the lidar has seen: it replans on every newly seen obstacle ahead and governs its speed to stop within seen free space",
+    options: &[
+        BaselineOption {
+            name: "algorithm",
+            default: DefaultValue::Str("hybrid"),
+            help: "the planner of every (re)plan (planning.ALGORITHMS)",
+        },
+        BaselineOption {
+            name: "speed",
+            default: DefaultValue::Number(1.0),
+            help: "cruise speed, m/s, in (0, 20]",
+        },
+        BaselineOption {
+            name: "seed",
+            default: DefaultValue::Int(0),
+            help: "the planner's seed",
+        },
+        BaselineOption {
+            name: "iterations",
+            default: DefaultValue::Int(PlanOptions::DEFAULT.iterations as i64),
+            help: "the planner's iterations",
+        },
+        BaselineOption {
+            name: "population",
+            default: DefaultValue::Int(PlanOptions::DEFAULT.population as i64),
+            help: "the planner's population",
+        },
+        BaselineOption {
+            name: "clearance",
+            default: DefaultValue::Number(PlanOptions::DEFAULT.clearance_m),
+            help: "the first clearance each plan tries, m",
+        },
+        BaselineOption {
+            name: "lookahead",
+            default: DefaultValue::Number(DEFAULT_LOOKAHEAD_M),
+            help: "path ahead within which a conflict starts a replan, m",
+        },
+        BaselineOption {
+            name: "record",
+            default: DefaultValue::Int(1),
+            help: "keep the per-step log",
+        },
+    ],
+    build: build_sensed,
+};
+
+/// The trajectory's speed-up ramp at cruise speed `speed`, m/s^2: `0.2 + 0.3 (speed - 1)` within
+/// [0.2, 1.4], steeper above 1 m/s so that a restart from rest after a replan regains the
+/// cruise speed in seconds.
+pub fn sensed_ramp_mps2(speed: f64) -> f64 {
+    (0.2 + 0.3 * (speed - 1.0)).clamp(0.2, 1.4)
+}
+
+fn build_sensed(env: &Env, o: &Options<'_>) -> Result<Box<dyn BaselinePilot>> {
+    let cfg = env.config();
+    let obs = env.observation();
+    let (_, target, _) = ObservationLayout::new(cfg.lidar_rays).read(obs)?;
+    let speed = super::pilot::checked_speed(o.number("speed")?)?;
+    let rc = ReactiveConfig {
+        algorithm: Algorithm::parse(&o.text("algorithm")?)?,
+        plan: PlanOptions {
+            seed: o.count("seed")?,
+            iterations: o.count("iterations")? as usize,
+            population: o.count("population")? as usize,
+            clearance_m: o.number("clearance")?,
+            reference: false,
+            ..PlanOptions::default()
+        },
+        trajectory: TrajectoryConfig {
+            cruise_speed_mps: speed,
+            max_accel_mps2: sensed_ramp_mps2(speed),
+            ..ReactiveConfig::default().trajectory
+        },
+        // the flight volume is mission knowledge (the egocentric observation's bounds slice
+        // gives it to an agent); the buildings are not read
+        bounds: env.scenario().bounds,
+        cruise_altitude_m: target[2],
+        lidar_rays: cfg.lidar_rays,
+        lidar_range_m: cfg.lidar_range_m,
+        lookahead_m: o.number("lookahead")?,
+        ..ReactiveConfig::default()
+    };
+    let ctl = super::pilot::controller_for(env)?;
+    let pilot = ReactivePilot::new(obs, Gains::hand_set(), ctl, rc, o.flag("record")?)?
+        .with_estimator(EstimatorConfig::told(&env.realism()))?;
+    Ok(Box::new(pilot))
 }
