@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::EnvConfig;
 use super::single::{
-    DrawSection, Env, EpisodeSnapshot, ScenarioSource, SensorSection, SourceSnapshot,
+    DrawSection, Env, EpisodeSnapshot, PoolSection, ScenarioSource, SensorSection, SourceSnapshot,
     decode_with_sections, encode, with_sections,
 };
 use super::termination::Collision;
@@ -142,7 +142,8 @@ impl VecEnv {
     }
 
     /// A batch over several scenario sources: env `i` takes `sources[i % sources.len()]` (a list
-    /// of scenarios, cities among them, trained on at once); one source is [`VecEnv::new`].
+    /// of scenarios, cities among them, trained on at once; a [`ScenarioSource::Pool`] among
+    /// them draws its entry per reset); one source is [`VecEnv::new`].
     pub fn with_sources(
         cfg: EnvConfig,
         sources: Vec<ScenarioSource>,
@@ -436,33 +437,43 @@ impl VecEnv {
             final_obs: Cow::Borrowed(&self.final_obs),
             rows: Cow::Borrowed(&self.rows),
         };
-        let (sensors, draws) = (
+        let (sensors, draws, pool) = (
             SensorSection::of(first.config(), self.envs.iter()),
             DrawSection::of(first.config(), self.envs.iter()),
+            PoolSection::of(self.envs.iter()),
         );
-        with_sections(encode(&snap, VEC_SNAPSHOT_TAG), sensors, draws)
+        with_sections(encode(&snap, VEC_SNAPSHOT_TAG), sensors, draws, pool)
     }
 
     /// A batch from [`VecEnv::snapshot`]'s bytes, stepped by `num_threads` threads (`None`: as
     /// many as the snapshot's batch had; the results do not depend on it).
     pub fn from_snapshot(bytes: &[u8], num_threads: Option<usize>) -> Result<VecEnv> {
-        let (snap, sensors, draws): (VecSnapshot<'_>, _, _) =
+        let (snap, sections): (VecSnapshot<'_>, _) =
             decode_with_sections(bytes, VEC_SNAPSHOT_TAG, "batch snapshot")?;
+        let (sensors, draws) = (&sections.sensors, &sections.draws);
         let bad =
             |m: String| Error::Config(format!("not a valid drone-buildings batch snapshot: {m}"));
         let n = snap.envs.len();
         let mut cfg = snap.cfg.into_owned();
-        if let Some(s) = &sensors {
+        if let Some(s) = sensors {
             s.configure(&mut cfg);
         }
-        if let Some(d) = &draws {
+        if let Some(d) = draws {
             d.configure(&mut cfg);
         }
-        let sources = snap
-            .sources
-            .into_iter()
-            .map(|s| s.into_source())
-            .collect::<Result<Vec<_>>>()?;
+        // sources stored alike (a list's repeated entries) share one source, worlds included
+        let mut made: Vec<(Vec<u8>, ScenarioSource)> = Vec::new();
+        let mut sources = Vec::with_capacity(snap.sources.len());
+        for s in snap.sources {
+            let key = postcard::to_stdvec(&s).map_err(|e| bad(e.to_string()))?;
+            if let Some((_, same)) = made.iter().find(|(k, _)| *k == key) {
+                sources.push(same.clone());
+                continue;
+            }
+            let source = s.into_source()?;
+            sources.push(source.clone());
+            made.push((key, source));
+        }
         let mut v = VecEnv::with_sources(
             cfg,
             sources,
@@ -476,8 +487,12 @@ impl VecEnv {
             return Err(bad(format!("buffers of the wrong size for {n} envs")));
         }
         for (i, (env, ep)) in v.envs.iter_mut().zip(snap.envs).enumerate() {
-            env.restore_episode(ep, draws.as_ref().map(|d| d.state(i)).transpose()?)?;
-            if let Some(s) = &sensors {
+            env.restore_episode(
+                ep,
+                draws.as_ref().map(|d| d.state(i)).transpose()?,
+                sections.pool_state(i)?,
+            )?;
+            if let Some(s) = sensors {
                 s.restore_frame(i, env)?;
             }
         }

@@ -38,7 +38,10 @@ pub use realism::{DEFAULT_DRAG_LINEAR, Realism, RealismState};
 pub use sensors::{
     DEFAULT_RING_RAYS, DepthCamera, LidarRings, MAX_RING_RAYS, MAX_RINGS, RingFrame,
 };
-pub use single::{Env, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioSource, StepOutcome};
+pub use single::{
+    Env, MAX_POOL_ENTRIES, MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG, ScenarioPool, ScenarioSource,
+    StepOutcome,
+};
 pub use task::{ProgressKind, StartKind, Task, VelocityFrame};
 pub use termination::{
     Collision, DEFAULT_SUCCESS_RADIUS_M, Ending, TAKEOFF_HEIGHT_M, Termination, airborne,

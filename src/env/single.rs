@@ -25,15 +25,15 @@ use crate::model::{DT_S, Quadrotor, rotor_power_w};
 use crate::world::CameraModel;
 use crate::world::{
     CityParams, DRONE_RADIUS_M, GEODESIC_CLEARANCE_M, Geodesic, Nearby, Scenario, SeenMap, World,
-    point_along,
+    point_along, scenario_shortest_path,
 };
 
 mod observe;
 mod snapshot;
 
 pub(crate) use snapshot::{
-    DrawSection, EpisodeSnapshot, SensorSection, SourceSnapshot, decode_with_sections, encode,
-    with_sections,
+    DrawSection, EpisodeSnapshot, PoolSection, SensorSection, SourceSnapshot, decode_with_sections,
+    encode, with_sections,
 };
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
 
@@ -78,6 +78,9 @@ pub enum ScenarioSource {
     Fixed(Arc<Scenario>, Arc<World>),
     /// A new procedural city per reset, from the reset seed.
     Random(CityParams),
+    /// Fixed and random sources, one of them drawn at each reset ([`ScenarioPool`]); shared by
+    /// the envs of a batch, worlds included.
+    Pool(Arc<ScenarioPool>),
 }
 
 impl ScenarioSource {
@@ -86,6 +89,93 @@ impl ScenarioSource {
         let world = Arc::new(World::new(&scenario, DRONE_RADIUS_M));
         ScenarioSource::Fixed(Arc::new(scenario), world)
     }
+
+    /// A pool of `entries` ([`ScenarioPool::new`]).
+    pub fn pool(entries: Vec<ScenarioSource>) -> Result<Self> {
+        Ok(ScenarioSource::Pool(Arc::new(ScenarioPool::new(entries)?)))
+    }
+}
+
+/// Most entries of a [`ScenarioPool`].
+pub const MAX_POOL_ENTRIES: usize = 4096;
+
+/// The seed of a pool env's entry stream is the reset seed xor this ("POOLDRAW" in ASCII), so
+/// that the entry draw takes nothing from the env's own generator: an episode of entry `k`
+/// is the episode an env on entry `k` alone has from the same reset seed.
+pub(crate) const POOL_STREAM: u64 = 0x504f_4f4c_4452_4157;
+
+/// A list of fixed and random sources (no pools), 1 to [`MAX_POOL_ENTRIES`] of them. An env
+/// on a pool draws one entry at each reset from its own stream of the reset seed
+/// ([`POOL_STREAM`]), uniformly, and flies that entry's episode.
+#[derive(Debug)]
+pub struct ScenarioPool {
+    entries: Vec<ScenarioSource>,
+    /// Each fixed entry's shortest-path length at the task clearance, computed the first time
+    /// a target-distance task needs it (`None` in the cells of random entries).
+    path_m: Vec<std::sync::OnceLock<f64>>,
+}
+
+impl ScenarioPool {
+    /// A pool of `entries`; refused ([`Error::Config`]) when empty, longer than
+    /// [`MAX_POOL_ENTRIES`] or holding a pool.
+    pub fn new(entries: Vec<ScenarioSource>) -> Result<Self> {
+        if entries.is_empty() || entries.len() > MAX_POOL_ENTRIES {
+            return Err(Error::Config(format!(
+                "a scenario pool of {} entries; allowed: 1 to {MAX_POOL_ENTRIES} fixed scenarios \
+                 or \"random\" sources",
+                entries.len()
+            )));
+        }
+        if let Some(k) = entries
+            .iter()
+            .position(|e| matches!(e, ScenarioSource::Pool(_)))
+        {
+            return Err(Error::Config(format!(
+                "scenario pool entry {k} is itself a pool; allowed: fixed scenarios or \
+                 \"random\" sources (no pool in a pool)"
+            )));
+        }
+        let path_m = entries.iter().map(|_| std::sync::OnceLock::new()).collect();
+        Ok(ScenarioPool { entries, path_m })
+    }
+
+    /// The entries, each a fixed or a random source.
+    pub fn entries(&self) -> &[ScenarioSource] {
+        &self.entries
+    }
+
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Always false: a pool has at least one entry.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The entry a draw `u` (a uniform `u64`) picks: `floor(u * len / 2^64)`.
+    fn pick(&self, u: u64) -> usize {
+        ((u as u128 * self.entries.len() as u128) >> 64) as usize
+    }
+
+    /// Entry `k`'s shortest-path length at the task clearance (a fixed entry; computed once).
+    fn path_m(&self, k: usize, s: &Scenario) -> Result<f64> {
+        if let Some(l) = self.path_m[k].get() {
+            return Ok(*l);
+        }
+        let l = scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m;
+        // two envs computing it at once both set the same value; the first one stays
+        let _ = self.path_m[k].set(l);
+        Ok(l)
+    }
+}
+
+/// A pool env's draw: its entry stream (seeded from the reset seed xor [`POOL_STREAM`], kept
+/// as [`ResetRng`] is) and the entry of the current episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct PoolDraw {
+    rng: ResetRng,
+    entry: usize,
 }
 
 /// What a step returns besides the observation.
@@ -157,6 +247,8 @@ pub struct Env {
     realism: Option<Box<RealismState>>,
     /// The per-episode draw of the realism options (boxed: envs without ranges carry none).
     draws: Option<Box<DrawState>>,
+    /// The entry draw of a pool source (boxed: envs on other sources carry none).
+    pool: Option<Box<PoolDraw>>,
     /// The sensors' directions and the camera's geometry, shared (per-env memory).
     rays: Arc<Rays>,
     /// The depth camera's latest frame (boxed: envs without a camera carry none).
@@ -206,6 +298,16 @@ struct DepthFrame {
     image: Vec<u8>,
 }
 
+/// Checks `task` against every fixed entry of `pool` (their path lengths computed once).
+fn check_pool_task(pool: &ScenarioPool, task: &Task) -> Result<()> {
+    for (k, e) in pool.entries.iter().enumerate() {
+        if let ScenarioSource::Fixed(s, _) = e {
+            task.check_path(pool.path_m(k, s)?, &s.name)?;
+        }
+    }
+    Ok(())
+}
+
 /// A uniform draw in [0, 1) from a `u64`.
 fn unit(u: u64) -> f64 {
     (u >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
@@ -235,12 +337,28 @@ impl Env {
                 raw: cfg.realism,
             })
         });
-        let (scenario, world) = match &source {
+        let pool = match &source {
+            ScenarioSource::Pool(_) => Some(Box::new(PoolDraw {
+                rng: ResetRng::seed_from_u64(POOL_STREAM),
+                entry: 0,
+            })),
+            _ => None,
+        };
+        // before the first reset, a pool env is on its first entry
+        let first = match &source {
+            ScenarioSource::Pool(p) => &p.entries[0],
+            s => s,
+        };
+        let (scenario, world) = match first {
             ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
             ScenarioSource::Random(p) => {
                 let s = Scenario::random(0, p)?;
                 let w = Arc::new(World::new(&s, DRONE_RADIUS_M));
                 (Arc::new(s), w)
+            }
+            // ScenarioPool::new refuses a pool in a pool
+            ScenarioSource::Pool(_) => {
+                return Err(Error::Config("a scenario pool inside a pool".into()));
             }
         };
         let n = cfg.lidar_rays;
@@ -278,6 +396,10 @@ impl Env {
                 task.check_path(l, &s.name)?;
                 Some(l)
             }
+            ScenarioSource::Pool(p) if task.target_distance_m.is_some() => {
+                check_pool_task(p, &task)?;
+                None
+            }
             _ => None,
         };
         let mut env = Env {
@@ -292,6 +414,7 @@ impl Env {
             inner,
             realism,
             draws,
+            pool,
             rays: Arc::new(Rays {
                 lidar: lidar_dirs,
                 rings,
@@ -329,6 +452,21 @@ impl Env {
     /// Where the env's scenarios come from.
     pub fn source(&self) -> &ScenarioSource {
         &self.source
+    }
+
+    /// The source of the current episode: [`Env::source`], or for a pool the entry drawn at
+    /// the last reset (its first entry before the first reset); never a pool.
+    pub fn entry_source(&self) -> &ScenarioSource {
+        match (self.source.as_ref(), self.pool.as_deref()) {
+            // the draw and the snapshot's check keep the entry within the pool
+            (ScenarioSource::Pool(p), Some(d)) => &p.entries[d.entry],
+            (s, _) => s,
+        }
+    }
+
+    /// For a pool source, the index of the entry drawn at the last reset (0 before the first).
+    pub fn pool_entry(&self) -> Option<usize> {
+        self.pool.as_deref().map(|d| d.entry)
     }
 
     /// The scenario of the current episode.
@@ -374,16 +512,36 @@ impl Env {
 
     /// The most agent steps an episode of this env can last: [`Env::max_steps`] for a fixed
     /// scenario; for procedural cities, the time limit of a straight line across the whole
-    /// city (no city's start and target are further apart).
+    /// city (no city's start and target are further apart); for a pool, the largest over its
+    /// entries (a fixed entry's time limit being that of its own start and target).
     pub fn time_limit_bound(&self) -> u64 {
-        match self.source.as_ref() {
-            ScenarioSource::Fixed(..) => self.max_steps,
-            ScenarioSource::Random(p) => termination::time_limit_steps_for(
+        let city = |p: &CityParams| {
+            termination::time_limit_steps_for(
                 p.size_x_m.hypot(p.size_y_m),
                 p.cruise_altitude_m,
                 self.cfg.max_episode_s,
                 self.cfg.control_hz,
-            ),
+            )
+        };
+        match self.source.as_ref() {
+            ScenarioSource::Fixed(..) => self.max_steps,
+            ScenarioSource::Random(p) => city(p),
+            ScenarioSource::Pool(pool) => pool
+                .entries
+                .iter()
+                .map(|e| match e {
+                    ScenarioSource::Fixed(s, _) => termination::time_limit_steps(
+                        s,
+                        self.cfg.max_episode_s,
+                        self.cfg.control_hz,
+                    ),
+                    ScenarioSource::Random(p) => city(p),
+                    // ScenarioPool::new refuses a pool in a pool
+                    ScenarioSource::Pool(_) => 0,
+                })
+                .max()
+                .unwrap_or(self.max_steps)
+                .max(self.max_steps),
         }
     }
 
@@ -440,6 +598,10 @@ impl Env {
                 .draws
                 .as_ref()
                 .map_or(0, |_| std::mem::size_of::<DrawState>())
+            + self
+                .pool
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<PoolDraw>())
             + self.obs.capacity() * std::mem::size_of::<f32>()
             + self.nearby.memory_bytes()
             + self.scratch.capacity() * std::mem::size_of::<f32>()
@@ -471,8 +633,8 @@ impl Env {
     }
 
     /// Sets the start and target choice of every later episode (autoresets included), after
-    /// checking it (a fixed scenario refuses a target distance beyond its shortest path); on an
-    /// error the env is left as it was.
+    /// checking it (a fixed scenario, or any fixed entry of a pool, refuses a target distance
+    /// beyond its shortest path); on an error the env is left as it was.
     pub fn set_task(&mut self, task: Task) -> Result<()> {
         self.check_task(&task)?;
         if task.target_distance_m.is_some()
@@ -486,17 +648,24 @@ impl Env {
         Ok(())
     }
 
-    /// Checks `task` against this env's source.
+    /// Checks `task` against this env's source (for a pool, against every entry).
     pub fn check_task(&self, task: &Task) -> Result<()> {
         task.validate()?;
-        if task.target_distance_m.is_some()
-            && let ScenarioSource::Fixed(s, _) = self.source.as_ref()
-        {
-            let l = match self.fixed_path_m {
-                Some(l) => l,
-                None => crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m,
-            };
-            task.check_path(l, &s.name)?;
+        if task.target_distance_m.is_none() {
+            return Ok(());
+        }
+        match self.source.as_ref() {
+            ScenarioSource::Fixed(s, _) => {
+                let l = match self.fixed_path_m {
+                    Some(l) => l,
+                    None => {
+                        crate::world::scenario_shortest_path(s, TASK_PATH_CLEARANCE_M)?.length_m
+                    }
+                };
+                task.check_path(l, &s.name)?;
+            }
+            ScenarioSource::Random(_) => {}
+            ScenarioSource::Pool(p) => check_pool_task(p, task)?,
         }
         Ok(())
     }
@@ -552,12 +721,29 @@ impl Env {
         if let Some(s) = seed {
             self.rng = ResetRng::seed_from_u64(s);
         }
-        if let ScenarioSource::Random(p) = self.source.as_ref() {
+        if let (ScenarioSource::Pool(pool), Some(d)) =
+            (self.source.as_ref(), self.pool.as_deref_mut())
+        {
+            // the entry, from the pool's own stream: the env's generator draws below exactly
+            // what it draws for an env on that entry alone
+            if let Some(s) = seed {
+                d.rng = ResetRng::seed_from_u64(s ^ POOL_STREAM);
+            }
+            d.entry = pool.pick(d.rng.next_u64());
+            if let ScenarioSource::Fixed(s, w) = &pool.entries[d.entry] {
+                self.scenario = s.clone();
+                self.world = w.clone();
+                self.max_steps =
+                    termination::time_limit_steps(s, self.cfg.max_episode_s, self.cfg.control_hz);
+            }
+        }
+        if let ScenarioSource::Random(p) = self.entry_source() {
+            let p = *p;
             let city_seed = match seed {
                 Some(s) => s,
                 None => self.rng.next_u64(),
             };
-            let s = Scenario::random(city_seed, p)?;
+            let s = Scenario::random(city_seed, &p)?;
             self.world = Arc::new(World::new(&s, DRONE_RADIUS_M));
             self.scenario = Arc::new(s);
             self.max_steps = self.time_limit_steps();
@@ -589,9 +775,9 @@ impl Env {
             None => self.cfg.params,
         };
         if let Some((lo, hi)) = task.target_distance_m {
-            let base = match self.source.as_ref() {
+            let base = match self.entry_source() {
                 ScenarioSource::Fixed(s, _) => s.clone(),
-                ScenarioSource::Random(_) => self.scenario.clone(),
+                _ => self.scenario.clone(),
             };
             let d = if hi > lo {
                 lo + (hi - lo) * unit(self.rng.next_u64())
@@ -607,7 +793,7 @@ impl Env {
                 base
             };
             self.max_steps = self.time_limit_steps();
-        } else if let ScenarioSource::Fixed(s, _) = self.source.as_ref()
+        } else if let ScenarioSource::Fixed(s, _) = self.entry_source()
             && !Arc::ptr_eq(s, &self.scenario)
         {
             self.scenario = s.clone();

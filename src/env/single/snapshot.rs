@@ -12,7 +12,9 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::{DrawState, Env, InnerLoops, ResetRng, ScenarioSource, StepOutcome};
+use super::{
+    DrawState, Env, InnerLoops, PoolDraw, ResetRng, ScenarioPool, ScenarioSource, StepOutcome,
+};
 use crate::env::action::ActionType;
 use crate::env::config::EnvConfig;
 use crate::env::realism::{Realism, RealismDraws, RealismState};
@@ -79,6 +81,55 @@ pub(crate) enum SourceSnapshot<'a> {
     Random(CityParams),
     /// Cities with them: the parameters, then (turn_deg, shapes).
     RandomVaried(CityParams, [f64; 2]),
+    /// A pool's entries (after the other variants, so that theirs keep their bytes; entries of
+    /// their own type, so that no pool in a pool can be stored).
+    Pool(Vec<EntrySnapshot<'a>>),
+}
+
+/// A pool's entry as stored: [`SourceSnapshot`] without pools.
+#[derive(Serialize, Deserialize)]
+pub(crate) enum EntrySnapshot<'a> {
+    Fixed(Cow<'a, Scenario>),
+    Random(CityParams),
+    RandomVaried(CityParams, [f64; 2]),
+}
+
+impl<'a> EntrySnapshot<'a> {
+    /// `source` as stored; `None` for a pool (no pool holds one).
+    fn of(source: &'a ScenarioSource) -> Option<Self> {
+        Some(match source {
+            ScenarioSource::Fixed(s, _) => EntrySnapshot::Fixed(Cow::Borrowed(s.as_ref())),
+            ScenarioSource::Random(p) if p.turn_deg == 0.0 && p.shapes == 0.0 => {
+                EntrySnapshot::Random(*p)
+            }
+            ScenarioSource::Random(p) => EntrySnapshot::RandomVaried(*p, [p.turn_deg, p.shapes]),
+            ScenarioSource::Pool(_) => return None,
+        })
+    }
+
+    /// The source back, its world rebuilt (after the scenario's checks).
+    fn into_source(self) -> Result<ScenarioSource> {
+        Ok(match self {
+            EntrySnapshot::Fixed(s) => {
+                let s = s.into_owned();
+                s.validate().map_err(bad)?;
+                ScenarioSource::fixed(s)
+            }
+            EntrySnapshot::Random(p) => {
+                p.validate().map_err(bad)?;
+                ScenarioSource::Random(p)
+            }
+            EntrySnapshot::RandomVaried(p, [turn_deg, shapes]) => {
+                let p = CityParams {
+                    turn_deg,
+                    shapes,
+                    ..p
+                };
+                p.validate().map_err(bad)?;
+                ScenarioSource::Random(p)
+            }
+        })
+    }
 }
 
 impl<'a> SourceSnapshot<'a> {
@@ -89,31 +140,29 @@ impl<'a> SourceSnapshot<'a> {
                 SourceSnapshot::Random(*p)
             }
             ScenarioSource::Random(p) => SourceSnapshot::RandomVaried(*p, [p.turn_deg, p.shapes]),
+            // (no entry is a pool: ScenarioPool::new refuses one)
+            ScenarioSource::Pool(p) => {
+                SourceSnapshot::Pool(p.entries().iter().filter_map(EntrySnapshot::of).collect())
+            }
         }
     }
 
-    /// The source back, its world rebuilt (after the scenario's checks).
+    /// The source back, its worlds rebuilt (after the scenarios' checks).
     pub(crate) fn into_source(self) -> Result<ScenarioSource> {
-        Ok(match self {
-            SourceSnapshot::Fixed(s) => {
-                let s = s.into_owned();
-                s.validate().map_err(bad)?;
-                ScenarioSource::fixed(s)
+        match self {
+            SourceSnapshot::Fixed(s) => EntrySnapshot::Fixed(s).into_source(),
+            SourceSnapshot::Random(p) => EntrySnapshot::Random(p).into_source(),
+            SourceSnapshot::RandomVaried(p, v) => EntrySnapshot::RandomVaried(p, v).into_source(),
+            SourceSnapshot::Pool(entries) => {
+                let entries = entries
+                    .into_iter()
+                    .map(EntrySnapshot::into_source)
+                    .collect::<Result<Vec<_>>>()?;
+                Ok(ScenarioSource::Pool(Arc::new(
+                    ScenarioPool::new(entries).map_err(bad)?,
+                )))
             }
-            SourceSnapshot::Random(p) => {
-                p.validate().map_err(bad)?;
-                ScenarioSource::Random(p)
-            }
-            SourceSnapshot::RandomVaried(p, [turn_deg, shapes]) => {
-                let p = CityParams {
-                    turn_deg,
-                    shapes,
-                    ..p
-                };
-                p.validate().map_err(bad)?;
-                ScenarioSource::Random(p)
-            }
-        })
+        }
     }
 }
 
@@ -241,17 +290,61 @@ impl<'a> DrawSection<'a> {
     }
 }
 
+/// The pool draws' section of a snapshot: after the body and the other sections, and only
+/// when an env is on a pool source, so that a snapshot without pools is byte for byte what it
+/// was before they existed.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct PoolSection {
+    /// Each env's entry stream and current entry (`None` for an env not on a pool).
+    envs: Vec<Option<PoolDraw>>,
+}
+
+impl PoolSection {
+    /// The section of `envs`, or `None` when none is on a pool.
+    pub(crate) fn of<'a>(envs: impl Iterator<Item = &'a Env>) -> Option<Self> {
+        let envs: Vec<_> = envs.map(|e| e.pool.as_deref().copied()).collect();
+        envs.iter()
+            .any(|d| d.is_some())
+            .then_some(PoolSection { envs })
+    }
+
+    /// Env `i`'s pool draw (checked by [`Env::restore_episode`]).
+    pub(crate) fn state(&self, i: usize) -> Result<Option<PoolDraw>> {
+        self.envs
+            .get(i)
+            .copied()
+            .ok_or_else(|| bad("a pool draw missing".to_string()))
+    }
+}
+
+/// The sections read after a snapshot's body ([`decode_with_sections`]).
+pub(crate) struct Sections<'de> {
+    pub(crate) sensors: Option<SensorSection<'de>>,
+    pub(crate) draws: Option<DrawSection<'de>>,
+    pub(crate) pool: Option<PoolSection>,
+}
+
+impl Sections<'_> {
+    /// Env `i`'s pool draw: `None` without a pool section.
+    pub(crate) fn pool_state(&self, i: usize) -> Result<Option<PoolDraw>> {
+        self.pool.as_ref().map_or(Ok(None), |p| p.state(i))
+    }
+}
+
 /// The tag's byte 6: the sections that follow the body.
 const SENSORS_FOLLOW: u8 = 1;
 const DRAWS_FOLLOW: u8 = 2;
+const POOL_FOLLOWS: u8 = 4;
 
-/// `bytes` (a tagged snapshot) with the sensors' and the realism draws' sections appended, if
-/// any; its tag then says which (byte 6: 1 sensors, 2 draws, 3 both), so that a snapshot cut
-/// before a section is refused rather than read as one without it.
+/// `bytes` (a tagged snapshot) with the sensors', the realism draws' and the pool draws'
+/// sections appended, if any; its tag then says which (byte 6: bit 1 sensors, 2 draws, 4
+/// pool), so that a snapshot cut before a section is refused rather than read as one without
+/// it.
 pub(crate) fn with_sections(
     mut bytes: Vec<u8>,
     sensors: Option<SensorSection<'_>>,
     draws: Option<DrawSection<'_>>,
+    pool: Option<PoolSection>,
 ) -> Vec<u8> {
     if let Some(s) = sensors {
         bytes[6] |= SENSORS_FOLLOW;
@@ -261,26 +354,34 @@ pub(crate) fn with_sections(
         bytes[6] |= DRAWS_FOLLOW;
         bytes.extend(postcard::to_stdvec(&d).expect("postcard encodes every snapshot type"));
     }
+    if let Some(p) = pool {
+        bytes[6] |= POOL_FOLLOWS;
+        bytes.extend(postcard::to_stdvec(&p).expect("postcard encodes every snapshot type"));
+    }
     bytes
 }
 
 /// `bytes` decoded after checking the tag, with the sections its byte 6 says follow the value
-/// (the sensors', then the draws'; nothing else may follow).
-#[allow(clippy::type_complexity)]
+/// (the sensors', then the draws', then the pool's; nothing else may follow).
 pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
     bytes: &'de [u8],
     tag: &[u8; 8],
     what: &str,
-) -> Result<(T, Option<SensorSection<'de>>, Option<DrawSection<'de>>)> {
+) -> Result<(T, Sections<'de>)> {
+    let none = || Sections {
+        sensors: None,
+        draws: None,
+        pool: None,
+    };
     let flags = match bytes.get(..8) {
         Some(h)
             if h[..6] == tag[..6]
                 && h[7] == tag[7]
-                && (1..=SENSORS_FOLLOW | DRAWS_FOLLOW).contains(&h[6]) =>
+                && (1..=SENSORS_FOLLOW | DRAWS_FOLLOW | POOL_FOLLOWS).contains(&h[6]) =>
         {
             h[6]
         }
-        _ => return decode::<T>(bytes, tag, what).map(|v| (v, None, None)),
+        _ => return decode::<T>(bytes, tag, what).map(|v| (v, none())),
     };
     if bytes.len() > MAX_SNAPSHOT_BYTES {
         return Err(bad(format!(
@@ -320,13 +421,35 @@ pub(crate) fn decode_with_sections<'de, T: Deserialize<'de>>(
             }
         }
     }
+    let mut pool = None;
+    if flags & POOL_FOLLOWS != 0 {
+        let left = rest.len();
+        match postcard::take_from_bytes::<PoolSection>(rest) {
+            Ok((sec, r)) => {
+                pool = Some(sec);
+                rest = r;
+            }
+            _ => {
+                return Err(bad(format!(
+                    "the {what}'s pool draws' section ({left} bytes) cannot be read"
+                )));
+            }
+        }
+    }
     if !rest.is_empty() {
         return Err(bad(format!(
             "{} bytes left over after the {what}'s sections",
             rest.len()
         )));
     }
-    Ok((value, sensors, draws))
+    Ok((
+        value,
+        Sections {
+            sensors,
+            draws,
+            pool,
+        },
+    ))
 }
 
 /// `bytes` decoded after checking the tag and that nothing follows the value.
@@ -373,7 +496,8 @@ impl Env {
         with_sections(
             encode(&snap, SNAPSHOT_TAG),
             SensorSection::of(&self.cfg, one.clone()),
-            DrawSection::of(&self.cfg, one),
+            DrawSection::of(&self.cfg, one.clone()),
+            PoolSection::of(one),
         )
     }
 
@@ -398,22 +522,23 @@ impl Env {
     /// An env from [`Env::snapshot`]'s bytes. Bytes that are not such a snapshot, or hold values
     /// an env cannot have, give [`Error::Config`].
     pub fn from_snapshot(bytes: &[u8]) -> Result<Env> {
-        let (snap, sensors, draws): (EnvSnapshot<'_>, _, _) =
+        let (snap, sections): (EnvSnapshot<'_>, _) =
             decode_with_sections(bytes, SNAPSHOT_TAG, "env snapshot")?;
         let mut cfg = snap.cfg.into_owned();
-        if let Some(s) = &sensors {
+        if let Some(s) = &sections.sensors {
             s.configure(&mut cfg);
         }
-        if let Some(d) = &draws {
+        if let Some(d) = &sections.draws {
             d.configure(&mut cfg);
         }
         let source = snap.source.into_source()?;
         let mut env = Env::new(cfg, source).map_err(bad)?;
         env.restore_episode(
             snap.episode,
-            draws.as_ref().map(|d| d.state(0)).transpose()?,
+            sections.draws.as_ref().map(|d| d.state(0)).transpose()?,
+            sections.pool_state(0)?,
         )?;
-        if let Some(s) = &sensors {
+        if let Some(s) = &sections.sensors {
             s.restore_frame(0, &mut env)?;
         }
         Ok(env)
@@ -421,7 +546,7 @@ impl Env {
 
     pub(crate) fn episode_snapshot(&self) -> EpisodeSnapshot<'_> {
         EpisodeSnapshot {
-            scenario: match self.source.as_ref() {
+            scenario: match self.entry_source() {
                 ScenarioSource::Fixed(s, _) if Arc::ptr_eq(s, &self.scenario) => None,
                 _ => Some(Cow::Borrowed(self.scenario.as_ref())),
             },
@@ -448,15 +573,32 @@ impl Env {
         }
     }
 
-    /// Puts `ep` and its realism draw `draw` into this env (made from the same configuration and
-    /// source), after checking that they fit them; on an error the env is left as it was.
+    /// Puts `ep`, its realism draw `draw` and its pool draw `pool` into this env (made from the
+    /// same configuration and source), after checking that they fit them; on an error the env
+    /// is left as it was.
     pub(crate) fn restore_episode(
         &mut self,
         ep: EpisodeSnapshot<'_>,
         draw: Option<DrawState>,
+        pool: Option<PoolDraw>,
     ) -> Result<()> {
         let cfg = &self.cfg;
-        let (scenario, world) = match (self.source.as_ref(), ep.scenario) {
+        // the source of the episode: the env's, or the pool's entry the draw says
+        let entry = match (self.source.as_ref(), pool) {
+            (ScenarioSource::Pool(p), Some(d)) => p.entries().get(d.entry).ok_or_else(|| {
+                bad(format!(
+                    "pool entry {} of a pool of {} entries",
+                    d.entry,
+                    p.len()
+                ))
+            })?,
+            (ScenarioSource::Pool(_), None) => {
+                return Err(bad("a pool env without its pool draw"));
+            }
+            (_, Some(_)) => return Err(bad("a pool draw for an env not on a pool")),
+            (s, None) => s,
+        };
+        let (scenario, world) = match (entry, ep.scenario) {
             (ScenarioSource::Fixed(s, w), None) => (s.clone(), w.clone()),
             (ScenarioSource::Random(_), Some(s)) => {
                 let s = s.into_owned();
@@ -476,6 +618,8 @@ impl Env {
             (ScenarioSource::Random(_), None) => {
                 return Err(bad("a random-city env without its city"));
             }
+            // ScenarioPool::new refuses a pool in a pool
+            (ScenarioSource::Pool(_), _) => return Err(bad("a scenario pool inside a pool")),
         };
         if ep.obs.len() != cfg.observation_len() {
             return Err(bad(format!(
@@ -618,6 +762,7 @@ impl Env {
         self.inner = ep.inner.map(|c| Box::new(c.into_owned()));
         self.realism = ep.realism.map(|r| Box::new(r.into_owned()));
         self.draws = draw.map(Box::new);
+        self.pool = pool.map(Box::new);
         self.obs.copy_from_slice(&ep.obs);
         self.steps = ep.steps;
         self.max_steps = ep.max_steps;
