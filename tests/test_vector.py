@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import drone_buildings as db
 import gymnasium as gym
 import numpy as np
@@ -145,3 +147,62 @@ def test_ppo_learns_on_the_rust_batch():
     obs = venv.reset()
     act, _ = model.predict(obs, deterministic=True)
     assert act.shape == (4, 4)
+
+
+def test_a_pool_in_the_scenario_list_draws_its_scenario_per_reset():
+    """An entry of the batch's scenario list that is itself a list is a pool: its envs draw one
+    of its scenarios at each reset, from the reset seed (env i's seed + i), and fly the episode
+    a single env on that scenario flies from that seed; pickle keeps the draws; bad pools raise
+    ConfigError and build nothing."""
+    pool = ["case1", "case2", "random"]
+    kw = dict(vectorization_mode="vector_entry_point", scenario=["case2", pool])
+    v = gym.make_vec("DroneBuildings-v0", num_envs=4, **kw)
+    core = v.unwrapped.core
+    names: dict[int, set[str]] = {i: set() for i in range(4)}
+    for seed in range(0, 120, 4):
+        v.reset(seed=seed)
+        for i in range(4):
+            name = core.scenario(i).name
+            names[i].add("random" if name.startswith("random/") else name)
+    assert names[0] == names[2] == {"paper-city/case2"}
+    assert names[1] == names[3] == {"paper-city/case1", "paper-city/case2", "random"}
+    # env 1 flies what a single env on its drawn scenario flies from seed s + 1, step for step
+    obs, _ = v.reset(seed=40)
+    drawn = core.scenario(1)
+    entry = "random" if drawn.name.startswith("random") else drawn.name.split("/")[1]
+    single = gym.make("DroneBuildings-v0", scenario=entry)
+    o, _ = single.reset(seed=41)
+    assert np.array_equal(obs[1], o)
+    acts = np.random.default_rng(5).uniform(-1, 1, (20, 4, 4)).astype(np.float32)
+    for t in range(20):
+        obs, rew, *_ = v.step(acts[t])
+        o, r, *_ = single.step(acts[t, 1])
+        assert np.array_equal(obs[1], o) and rew[1] == r
+    # the same seeds, the same draws, in a fresh batch; a pickled batch goes on as the original
+    w = gym.make_vec("DroneBuildings-v0", num_envs=4, **kw)
+    for seed in (3, 17, 3):
+        a, _ = v.reset(seed=seed)
+        b, _ = w.reset(seed=seed)
+        assert [core.scenario(i).name for i in range(4)] == [w.unwrapped.core.scenario(i).name for i in range(4)]
+        np.testing.assert_array_equal(a, b)
+    twin = pickle.loads(pickle.dumps(v.unwrapped))
+    hard = np.full((4, 4), 0.9, dtype=np.float32)  # climbs out of the bounds: episodes end
+    ends = 0
+    for t in range(400):
+        a = v.step(hard if t % 50 < 25 else acts[t % 20])
+        b = twin.step(hard if t % 50 < 25 else acts[t % 20])
+        for x, y in zip(a[:4], b[:4]):
+            np.testing.assert_array_equal(x, y)
+        ends += int(np.sum(a[2] | a[3]))
+        assert [core.scenario(i).name for i in range(4)] == [twin.core.scenario(i).name for i in range(4)]
+    assert ends > 4, "the test must cross autoresets"
+    # bad pools
+    for bad, match in (
+        ([[]], "a pool of 0 scenarios"),
+        ([["case1", ["case2"]]], r"scenario\[0\]\[1\] is a list: a pool in a pool"),
+        (["case1", ["random"] * 4097], "allowed: 1 to 4096"),
+    ):
+        with pytest.raises(db.ConfigError, match=match):
+            gym.make_vec("DroneBuildings-v0", num_envs=2, vectorization_mode="vector_entry_point", scenario=bad)
+    with pytest.raises(db.ConfigError, match=r"scenario\[1\] is a list"):
+        gym.make("DroneBuildings-v0", scenario=["case1", ["case2"]])

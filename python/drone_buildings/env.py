@@ -412,6 +412,12 @@ def _cores_for(scenarios: list[Any], kwargs: dict[str, Any]) -> list[CoreEnv]:
     is_random = [isinstance(v, str) and v == "random" for v in scenarios]
     if kwargs.get("city") is not None and not any(is_random):
         raise ConfigError('city needs a "random" entry in the scenario list; allowed otherwise: None')
+    for k, item in enumerate(scenarios):
+        if isinstance(item, (list, tuple)):
+            raise ConfigError(
+                f"scenario[{k}] is a list: gym.make's list already draws one entry per reset; "
+                "allowed: scenarios (a pool, a list inside the list, is for make_vec's batch)"
+            )
     cores = []
     for item, rnd in zip(scenarios, is_random):
         kw = {**kwargs, "scenario": item}

@@ -301,7 +301,7 @@ pub const ARGUMENTS: &[Argument] = &[
         optional: false,
         default: DefaultValue::Str("case1"),
         unit: "",
-        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len)",
+        help: "the map: a built-in case of the paper city, \"random\" (a new procedural city from each reset seed), a .toml file (docs/scenarios.md), a Scenario, or a list of them (each reset flies one entry, drawn from the reset seed; in make_vec env i flies entry i % len, and an entry that is itself a list of scenarios is a pool: that env draws one of them at each reset, from the reset seed)",
     },
     Argument {
         name: "action_type",

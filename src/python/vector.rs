@@ -8,7 +8,10 @@ use pyo3::types::{PyBytes, PyDict, PyList, PyString, PyTuple};
 
 use super::env::{arguments_from, source_of};
 use super::scenario::{PyScenario, seed_from};
-use crate::env::{Autoreset, Row, VecEnv};
+use crate::env::{
+    Autoreset, EnvArguments, EnvConfig, MAX_POOL_ENTRIES, Row, ScenarioChoice, ScenarioSource,
+    VecEnv,
+};
 use crate::error::Error;
 
 /// N environments stepped in one call, in Rust, without the GIL.
@@ -54,6 +57,32 @@ fn column<'py, T: Element + Copy>(
             p.add(i).write(f(r));
         }
         a
+    }
+}
+
+/// The items of a scenario-list entry that is a list or a tuple (a pool); `None` otherwise.
+fn pool_items<'py>(v: &Bound<'py, PyAny>) -> PyResult<Option<Vec<Bound<'py, PyAny>>>> {
+    if v.cast::<PyList>().is_ok() || v.cast::<PyTuple>().is_ok() {
+        Ok(Some(v.try_iter()?.collect::<PyResult<Vec<_>>>()?))
+    } else {
+        Ok(None)
+    }
+}
+
+/// What the spaces of an env are made from.
+#[derive(PartialEq)]
+struct Spaces {
+    observation_bounds: (Vec<f32>, Vec<f32>),
+    action_len: usize,
+    /// The depth image's (height, width), if any.
+    depth: Option<(usize, usize)>,
+}
+
+fn spaces_of(cfg: &EnvConfig) -> Spaces {
+    Spaces {
+        observation_bounds: cfg.observation_bounds(),
+        action_len: cfg.action_type.action_len(),
+        depth: cfg.depth_camera.map(|c| (c.height, c.width)),
     }
 }
 
@@ -162,6 +191,8 @@ impl PyCoreVecEnv {
     /// ``num_envs`` envs from the keyword arguments of ``DroneBuildings-v0``
     /// (``env_arguments()``), with ``autoreset`` ``"next_step"`` or ``"same_step"`` and
     /// ``num_threads`` (0: one per core); an unknown or invalid argument raises ``ConfigError``.
+    /// A ``scenario`` list puts env i on entry i % len; an entry that is itself a list (or
+    /// tuple) of 1 to 4096 scenarios is a pool, from which that env draws one at each reset.
     #[new]
     #[pyo3(signature = (num_envs, *, autoreset = "next_step", num_threads = 0, **kwargs))]
     fn new(
@@ -189,7 +220,8 @@ impl PyCoreVecEnv {
             .into());
         }
         let num_threads = threads_from(num_threads)?;
-        // a list of scenarios: env i takes scenario i % len (each parsed with the same arguments)
+        // a list of scenarios: env i takes scenario i % len (each parsed with the same
+        // arguments); an entry that is itself a list is a pool, drawn from at each reset
         let list = match kwargs
             .map(|d| d.get_item("scenario"))
             .transpose()?
@@ -216,23 +248,81 @@ impl PyCoreVecEnv {
                 }
                 let kw = kwargs.expect("a scenario list came from the kwargs");
                 let city = kw.get_item("city")?.filter(|c| !c.is_none());
+                // an entry that is a list (or tuple) is a pool: its scenarios drawn per reset
+                let mut entries: Vec<(bool, Vec<Bound<'_, PyAny>>)> =
+                    Vec::with_capacity(items.len());
+                for (i, item) in items.into_iter().enumerate() {
+                    entries.push(match pool_items(&item)? {
+                        Some(inner) => {
+                            for (j, x) in inner.iter().enumerate() {
+                                if pool_items(x)?.is_some() {
+                                    return Err(Error::Config(format!(
+                                        "scenario[{i}][{j}] is a list: a pool in a pool; \
+                                         allowed in a pool: scenarios (names, \"random\", \
+                                         .toml paths, Scenario objects)"
+                                    ))
+                                    .into());
+                                }
+                            }
+                            if inner.is_empty() || inner.len() > MAX_POOL_ENTRIES {
+                                return Err(Error::Config(format!(
+                                    "scenario[{i}]: a pool of {} scenarios; allowed: 1 to \
+                                     {MAX_POOL_ENTRIES}",
+                                    inner.len()
+                                ))
+                                .into());
+                            }
+                            (true, inner)
+                        }
+                        None => (false, vec![item]),
+                    });
+                }
                 let is_random =
                     |v: &Bound<'_, PyAny>| v.extract::<String>().is_ok_and(|s| s == "random");
-                if city.is_some() && !items.iter().any(is_random) {
+                if city.is_some() && !entries.iter().flat_map(|e| &e.1).any(is_random) {
                     return Err(Error::Config("city needs a \"random\" entry in the scenario list; allowed otherwise: None".into()).into());
                 }
-                let mut first = None;
-                let mut sources = Vec::with_capacity(items.len());
-                for item in items {
-                    // the city parameters are the random entries'
-                    let d = kw.copy()?;
-                    if city.is_some() && !is_random(&item) {
-                        d.del_item("city")?;
+                let mut first: Option<EnvArguments> = None;
+                let mut sources = Vec::with_capacity(entries.len());
+                // entries equal to an earlier one share its source (its worlds, built once)
+                let mut made: Vec<(Vec<ScenarioChoice>, ScenarioSource)> = Vec::new();
+                for (i, (pooled, entry)) in entries.into_iter().enumerate() {
+                    let mut choices = Vec::with_capacity(entry.len());
+                    for (j, item) in entry.into_iter().enumerate() {
+                        // the city parameters are the random entries'
+                        let d = kw.copy()?;
+                        if city.is_some() && !is_random(&item) {
+                            d.del_item("city")?;
+                        }
+                        d.set_item("scenario", item)?;
+                        let a = arguments_from(py, Some(&d), &["num_envs", "num_threads"])?;
+                        if let Some(f) = &first
+                            && spaces_of(&f.config) != spaces_of(&a.config)
+                        {
+                            let at = if pooled {
+                                format!("scenario[{i}][{j}]")
+                            } else {
+                                format!("scenario[{i}]")
+                            };
+                            return Err(Error::Config(format!(
+                                "{at} gives other observation or action spaces than \
+                                 scenario[0]; allowed: entries whose spaces match"
+                            ))
+                            .into());
+                        }
+                        choices.push(a.scenario.clone());
+                        first.get_or_insert(a);
                     }
-                    d.set_item("scenario", item)?;
-                    let a = arguments_from(py, Some(&d), &["num_envs", "num_threads"])?;
-                    sources.push(source_of(&a.scenario));
-                    first.get_or_insert(a);
+                    if let Some((_, s)) = made.iter().find(|(c, _)| *c == choices) {
+                        sources.push(s.clone());
+                        continue;
+                    }
+                    let source = match choices.as_slice() {
+                        [one] if !pooled => source_of(one),
+                        _ => ScenarioSource::pool(choices.iter().map(source_of).collect())?,
+                    };
+                    sources.push(source.clone());
+                    made.push((choices, source));
                 }
                 (first.expect("at least one scenario"), sources)
             }
