@@ -88,6 +88,30 @@ def test_no_test_tile_or_map_appears_in_training_or_validation():
             assert tuple(int(x) for x in entry.split("/")[1][1:].split("c")) in train.tiles
 
 
+def test_a_pooled_train_batch_flies_every_training_tile():
+    from drone_buildings.sb3 import make_vec_env
+
+    train = benchmark.get_split("train")
+    assert benchmark.train_env_kwargs(16, pool=False) == benchmark.train_env_kwargs(16)
+    kw = benchmark.train_env_kwargs(16, pool=True)
+    scen = kw["scenario"]
+    assert len(scen) == 16 and scen[:12] == ["random"] * 12
+    names = {f"helsinki/r{r}c{c}/{train.pairs.start + j}" for j, (r, c) in enumerate(train.tiles)}
+    assert all(isinstance(e, list) and set(e) == names and len(e) == len(train.tiles) for e in scen[12:])
+    with pytest.raises(ConfigError, match="pool"):
+        benchmark.train_env_kwargs(16, pool="yes")
+    venv = make_vec_env(16, **kw)
+    flown: set[str] = set()
+    for k in range(40):
+        venv.seed(1_000_000 + 16 * k)
+        venv.reset()
+        scenarios = venv.get_attr("scenario")
+        assert not {s.name for s in scenarios[:12]} & names  # the city envs fly cities
+        flown |= {s.name for s in scenarios[12:]}
+    assert flown == names
+    venv.close()
+
+
 def test_tiles_are_cut_as_documented():
     g = benchmark.grid()
     assert g["tile_m"] == 250.0 and g["rows"] == 7 and g["cols"] == 5

@@ -282,21 +282,33 @@ def get_split(name: str, version: str = VERSION) -> Split:
 TRAIN_CITY_SHARE = 0.75
 
 
-def train_env_kwargs(n_envs: int, version: str = VERSION) -> dict[str, Any]:
+def train_env_kwargs(n_envs: int, version: str = VERSION, pool: bool = False) -> dict[str, Any]:
     """The ``make_vec_env`` / ``gym.make_vec`` arguments of the train split for a batch of
     ``n_envs`` envs: ``scenario``, a list of ``n_envs`` entries (env ``i`` flies entry ``i``:
     ``TRAIN_CITY_SHARE`` of them ``"random"``, a new procedural city of the training generator
     from each reset seed; the rest Helsinki's training tiles in turn, tile ``j`` with its mission
     ``j``), ``city`` and the realism drawn per episode. A batch keeps each env on its entry, so a
     tile env keeps its map and start (the target moves with a ``target_distance`` curriculum).
+    With ``pool=True`` each tile env's entry is instead one pool of every training tile (tile
+    ``j`` with its mission ``j``), from which the env draws a tile at each reset, so that every
+    training tile is flown whatever ``n_envs``; the city entries are the same.
     Reset the batch with a seed in ``TRAIN_CITY_SEEDS``, far enough below its end (the recipe
     seeds from 1,000,000)."""
     if not (isinstance(n_envs, int) and n_envs >= 1):
         raise ConfigError(f"n_envs = {n_envs!r} must be a positive integer")
+    if not isinstance(pool, bool):
+        raise ConfigError(f"pool = {pool!r}; allowed: True or False")
     s = get_split("train", version)
     cities = max(1, round(TRAIN_CITY_SHARE * n_envs))
     scen: list[Any] = ["random"] * cities
-    for j in range(n_envs - cities):
+
+    def tile_name(j: int) -> str:
         r, c = s.tiles[j % len(s.tiles)]
-        scen.append(f"helsinki/r{r}c{c}/{s.pairs.start + j}")  # a tile's name (gym.make resolves it)
+        return f"helsinki/r{r}c{c}/{s.pairs.start + j}"  # a tile's name (gym.make resolves it)
+
+    if pool:
+        every_tile = [tile_name(j) for j in range(len(s.tiles))]
+        scen += [list(every_tile) for _ in range(n_envs - cities)]
+    else:
+        scen += [tile_name(j) for j in range(n_envs - cities)]
     return dict(scenario=scen, city=dict(s.city or {}), **_plain(s.env_kwargs))
