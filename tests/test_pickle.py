@@ -111,11 +111,12 @@ def test_pickled_vector_env_goes_on_bit_for_bit():
     assert resets > 0
 
 
-def test_pickled_sb3_vec_env_goes_on_bit_for_bit():
+@pytest.mark.parametrize("scenario", ["case1", ["random", ["case1", "case2", "random"]]], ids=["case1", "pool"])
+def test_pickled_sb3_vec_env_goes_on_bit_for_bit(scenario):
     pytest.importorskip("stable_baselines3")
     from drone_buildings.sb3 import make_vec_env
 
-    venv = make_vec_env(n_envs=4, scenario="case1", lidar_rays=8)
+    venv = make_vec_env(n_envs=4, scenario=scenario, lidar_rays=8)
     venv.seed(3)
     venv.reset()
     for a in actions(50 * 4, 4, 6).reshape(50, 4, 4):
@@ -130,6 +131,8 @@ def test_pickled_sb3_vec_env_goes_on_bit_for_bit():
         for x, y in zip(i1, i2):
             if "terminal_observation" in x:
                 np.testing.assert_array_equal(x["terminal_observation"], y["terminal_observation"])
+        # a pool env's scenario, drawn at its autoresets, is the same too
+        assert [s.name for s in venv.get_attr("scenario")] == [s.name for s in twin.get_attr("scenario")]
 
 
 def test_bad_snapshots_raise_config_error_and_say_why():
