@@ -106,12 +106,13 @@ pub(crate) const POOL_STREAM: u64 = 0x504f_4f4c_4452_4157;
 
 /// A list of fixed and random sources (no pools), 1 to [`MAX_POOL_ENTRIES`] of them. An env
 /// on a pool draws one entry at each reset from its own stream of the reset seed
-/// ([`POOL_STREAM`]), uniformly, and flies that entry's episode.
+/// ([`POOL_STREAM`]), each with probability 1 / len (to within len / 2^64), and flies that
+/// entry's episode.
 #[derive(Debug)]
 pub struct ScenarioPool {
     entries: Vec<ScenarioSource>,
     /// Each fixed entry's shortest-path length at the task clearance, computed the first time
-    /// a target-distance task needs it (`None` in the cells of random entries).
+    /// a target-distance task needs it (never set for random entries).
     path_m: Vec<std::sync::OnceLock<f64>>,
 }
 
