@@ -93,6 +93,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--no-realism", action="store_true", help="with --benchmark: without the realism draws")
     p.add_argument(
+        "--no-pool",
+        action="store_true",
+        help="with --benchmark: keep each tile env on one tile (train_env_kwargs(pool=False), the first "
+        "measured run's form) rather than drawing a training tile at each reset",
+    )
+    p.add_argument(
         "--scenario",
         default=",".join(RECIPE_SCENARIOS),
         help="random (a new city per episode), case1, case2, a .toml path, or a comma-separated list of "
@@ -170,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
 
         # the train split: a list of n_envs entries (cities and tiles), its city generator and
         # its rules; the realism ranges drawn per episode unless --no-realism
-        train = benchmark.train_env_kwargs(args.n_envs, version=bench)
+        train = benchmark.train_env_kwargs(args.n_envs, version=bench, pool=not args.no_pool)
         world = {k: v for k, v in train.items() if k not in ("scenario",)}
         if args.no_realism:
             world = {k: (None if k in REALISM_KEYS else v) for k, v in world.items()}
