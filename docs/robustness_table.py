@@ -5,14 +5,13 @@ tracking error (the env's true position, ``info["true_position"]``, against the 
 policy aimed at, over the whole flight including the take-off), as the evaluation harness
 measures them.
 
-The same script runs on an older build (``PYTHONPATH=<old build> python docs/robustness_table.py``):
-where that build's policy has no ``reference()``, the reference is read from its trajectory
-(full knowledge) or its pilot (sensed) at the same instant, so both builds are measured the same
-way. ``--json F`` writes the rows; ``--markdown OLD.json NEW.json`` prints the table of
-docs/robustness.md with both side by side.
+Each flight goes through the package's one episode loop, ``fly_episode``, with the harness's
+measurement (``drone_buildings.evaluate.episode``). ``--json F`` writes the rows; ``--markdown
+OLD.json NEW.json`` prints the table of docs/robustness.md with two runs side by side (the
+"before" column of that table came from an older build of this script, which read the
+reference itself where that build's policy had no ``reference()``).
 
     python docs/robustness_table.py --json new.json
-    PYTHONPATH=/path/to/old/build python docs/robustness_table.py --json old.json
     python docs/robustness_table.py --markdown old.json new.json
 """
 
@@ -25,8 +24,10 @@ import multiprocessing as mp
 import drone_buildings  # noqa: F401  (registers the env)
 import gymnasium as gym
 import numpy as np
-from drone_buildings import Scenario
+from drone_buildings import PlanningError, Scenario
 from drone_buildings.baselines import PlannerPidPolicy
+from drone_buildings.evaluate.episode import _TruePath
+from drone_buildings.loop import fly_episode
 
 NOISE = {
     "none": None,
@@ -38,16 +39,10 @@ SPEEDS = (1.0, 3.0, 5.0)
 SCENARIOS = ("case1", "case2", 0, 1, 2, 3)
 
 
-def _reference(policy, t_before):
-    if hasattr(policy, "reference"):
-        r = policy.reference()
-        return None if r is None else np.asarray(r, np.float64)
-    if policy.knowledge == "sensed":  # an older build: its pilot's reference at the step's time
-        return None if policy.pilot is None else np.asarray(policy.pilot.reference(t_before)[0])
-    return np.asarray(policy.trajectory.sample(t_before)[0])
-
-
 def fly(cell: tuple) -> dict:
+    """One flight through the package's one loop (``fly_episode``), the true maximum tracking
+    error measured as the harness measures it (``_TruePath``: the true position at each
+    observation against the reference the policy aimed at for it)."""
     knowledge, speed, wind, noise, sc = cell
     kw = {"lidar_rays": 16, **PlannerPidPolicy.env_kwargs}
     if WIND[wind] is not None:
@@ -56,29 +51,17 @@ def fly(cell: tuple) -> dict:
         kw["obs_noise"] = NOISE[noise]
     env = gym.make("DroneBuildings-v0", scenario=sc if isinstance(sc, str) else Scenario.random(seed=sc), **kw)
     policy = PlannerPidPolicy("hybrid", speed=speed, knowledge=knowledge, record=False)
-    obs, info = env.reset(seed=0)
-    core = env.unwrapped.core
+    measured = _TruePath(policy)
     try:
-        policy.reset(env)
-    except Exception as e:  # a plan that fails is a failed flight
+        r = fly_episode(env, policy, seed=0, on_step=measured, finish=False)
+    except PlanningError as e:  # a plan that fails is a failed flight
         return {"ok": False, "err": None, "why": type(e).__name__}
-    true = np.asarray(core.state()[:3])
-    err = 0.0
-    while True:
-        t_before = getattr(policy.pilot, "time", 0.0) if policy.pilot is not None else 0.0
-        action, _ = policy.predict(obs)
-        ref = _reference(policy, t_before)
-        if ref is not None:
-            err = max(err, float(np.linalg.norm(true - ref)))
-        obs, _, terminated, truncated, info = env.step(action)
-        true = np.asarray(core.state()[:3])
-        if terminated or truncated:
-            break
+    info = r["info"]
     ok = bool(info["is_success"]) and info["collision"] is None
     return {
         "ok": ok,
-        "err": err,
-        "why": info["collision"] or ("time limit" if truncated else None),
+        "err": measured.max_error or 0.0,
+        "why": info["collision"] or ("time limit" if r["truncated"] else None),
         "t": float(info["time"]),
     }
 
