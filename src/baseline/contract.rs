@@ -64,6 +64,50 @@ pub struct BaselineOption {
     pub help: &'static str,
 }
 
+/// The options a planner-and-PID baseline shares: the planner, the cruise speed, the planner's
+/// seed and budget, its clearance, and whether to keep the per-step log.
+pub(crate) mod planner_options {
+    use super::BaselineOption;
+    use crate::baseline::plan::PlanOptions;
+    use crate::env::DefaultValue;
+
+    pub const ALGORITHM: BaselineOption = BaselineOption {
+        name: "algorithm",
+        default: DefaultValue::Str("hybrid"),
+        help: "the planner (planning.ALGORITHMS)",
+    };
+    pub const SPEED: BaselineOption = BaselineOption {
+        name: "speed",
+        default: DefaultValue::Number(1.0),
+        help: "cruise speed, m/s, in (0, 20]",
+    };
+    pub const SEED: BaselineOption = BaselineOption {
+        name: "seed",
+        default: DefaultValue::Int(0),
+        help: "the planner's seed",
+    };
+    pub const ITERATIONS: BaselineOption = BaselineOption {
+        name: "iterations",
+        default: DefaultValue::Int(PlanOptions::DEFAULT.iterations as i64),
+        help: "the planner's iterations",
+    };
+    pub const POPULATION: BaselineOption = BaselineOption {
+        name: "population",
+        default: DefaultValue::Int(PlanOptions::DEFAULT.population as i64),
+        help: "the planner's population",
+    };
+    pub const CLEARANCE: BaselineOption = BaselineOption {
+        name: "clearance",
+        default: DefaultValue::Number(PlanOptions::DEFAULT.clearance_m),
+        help: "the clearance each plan keeps from the buildings (a sensed pilot's first try), m",
+    };
+    pub const RECORD: BaselineOption = BaselineOption {
+        name: "record",
+        default: DefaultValue::Int(1),
+        help: "keep the per-step log",
+    };
+}
+
 /// A baseline that can be flown by name.
 #[derive(Debug, Clone, Copy)]
 pub struct BaselineKind {

@@ -12,7 +12,10 @@ use nalgebra::Vector3;
 
 use std::any::Any;
 
-use super::contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
+use super::contract::planner_options::{
+    ALGORITHM, CLEARANCE, ITERATIONS, POPULATION, RECORD, SEED, SPEED,
+};
+use super::contract::{BaselineKind, BaselinePilot, Options};
 use super::estimator::{Estimator, EstimatorConfig};
 use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
 use super::plan::{Algorithm, PlanOptions};
@@ -21,8 +24,7 @@ use super::trajectory::Trajectory;
 use super::trajectory::{Reference, TrajectoryConfig};
 use super::tuning::{OnlineTuning, retune};
 use crate::env::{
-    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, DefaultValue, Env, Gains,
-    ObservationLayout,
+    ControlOutput, ControllerConfig, DEFAULT_SUCCESS_RADIUS_M, Env, Gains, ObservationLayout,
 };
 use crate::error::{Error, Result, config_err};
 use crate::model::{Params, Quadrotor, State};
@@ -221,41 +223,7 @@ pub const PID_KIND: BaselineKind = BaselineKind {
     name: "pid",
     help: "the paper's method: the planner on the whole map (it knows every building), a trajectory at the cruise speed, the six-PID controller",
     options: &[
-        BaselineOption {
-            name: "algorithm",
-            default: DefaultValue::Str("hybrid"),
-            help: "the planner (planning.ALGORITHMS)",
-        },
-        BaselineOption {
-            name: "speed",
-            default: DefaultValue::Number(1.0),
-            help: "cruise speed, m/s, in (0, 20]",
-        },
-        BaselineOption {
-            name: "seed",
-            default: DefaultValue::Int(0),
-            help: "the planner's seed",
-        },
-        BaselineOption {
-            name: "iterations",
-            default: DefaultValue::Int(PlanOptions::DEFAULT.iterations as i64),
-            help: "the planner's iterations",
-        },
-        BaselineOption {
-            name: "population",
-            default: DefaultValue::Int(PlanOptions::DEFAULT.population as i64),
-            help: "the planner's population",
-        },
-        BaselineOption {
-            name: "clearance",
-            default: DefaultValue::Number(PlanOptions::DEFAULT.clearance_m),
-            help: "the planner's clearance from the buildings, m",
-        },
-        BaselineOption {
-            name: "record",
-            default: DefaultValue::Int(1),
-            help: "keep the per-step log",
-        },
+        ALGORITHM, SPEED, SEED, ITERATIONS, POPULATION, CLEARANCE, RECORD,
     ],
     build: build_pid,
 };

@@ -48,6 +48,9 @@ use nalgebra::Vector3;
 
 use std::any::Any;
 
+use super::contract::planner_options::{
+    ALGORITHM, CLEARANCE, ITERATIONS, POPULATION, RECORD, SEED, SPEED,
+};
 use super::contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
 use super::estimator::{Estimator, EstimatorConfig};
 use super::flight::{FlightLog, FlightMetrics, FlightRecorder};
@@ -604,46 +607,18 @@ pub const SENSED_KIND: BaselineKind = BaselineKind {
     name: "sensed",
     help: "the planner and the six-PID controller knowing only what the lidar has seen: it replans on every newly seen obstacle ahead and governs its speed to stop within seen free space",
     options: &[
-        BaselineOption {
-            name: "algorithm",
-            default: DefaultValue::Str("hybrid"),
-            help: "the planner of every (re)plan (planning.ALGORITHMS)",
-        },
-        BaselineOption {
-            name: "speed",
-            default: DefaultValue::Number(1.0),
-            help: "cruise speed, m/s, in (0, 20]",
-        },
-        BaselineOption {
-            name: "seed",
-            default: DefaultValue::Int(0),
-            help: "the planner's seed",
-        },
-        BaselineOption {
-            name: "iterations",
-            default: DefaultValue::Int(PlanOptions::DEFAULT.iterations as i64),
-            help: "the planner's iterations",
-        },
-        BaselineOption {
-            name: "population",
-            default: DefaultValue::Int(PlanOptions::DEFAULT.population as i64),
-            help: "the planner's population",
-        },
-        BaselineOption {
-            name: "clearance",
-            default: DefaultValue::Number(PlanOptions::DEFAULT.clearance_m),
-            help: "the first clearance each plan tries, m",
-        },
+        ALGORITHM,
+        SPEED,
+        SEED,
+        ITERATIONS,
+        POPULATION,
+        CLEARANCE,
         BaselineOption {
             name: "lookahead",
             default: DefaultValue::Number(DEFAULT_LOOKAHEAD_M),
             help: "path ahead within which a conflict starts a replan, m",
         },
-        BaselineOption {
-            name: "record",
-            default: DefaultValue::Int(1),
-            help: "keep the per-step log",
-        },
+        RECORD,
     ],
     build: build_sensed,
 };

@@ -355,23 +355,13 @@ impl EnvArguments {
             if cfg.set_held(arg, v)? {
                 continue;
             }
-            let choice = || -> Result<&'static str> {
-                match (arg.kind, v) {
-                    (Kind::Choice(names), Value::Str(s)) => names
-                        .iter()
-                        .copied()
-                        .find(|n| n == s)
-                        .ok_or_else(|| arg.refuse(v)),
-                    _ => Err(arg.refuse(v)),
-                }
-            };
             // the arguments no field of the config holds
             match name.as_str() {
                 "scenario" => scenario = Some(resolve_scenario(v)?),
                 "max_episode_steps" => steps = Some(u64::from_value(arg, v)?),
                 "motor_tau" => set_drawn(&mut cfg.realism, &mut draws, name, "", name, v)?,
-                "render_mode" => render_mode = Some(choice()?),
-                "render_view" => render_view = choice()?,
+                "render_mode" => render_mode = Some(setting::choice(arg, v)?),
+                "render_view" => render_view = setting::choice(arg, v)?,
                 "city" => city = Some(v),
                 _ => match arg.kind {
                     Kind::Options { keys, scalar } => {

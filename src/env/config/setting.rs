@@ -48,7 +48,7 @@ fn int(arg: &Argument, v: &Value) -> Result<i128> {
 }
 
 /// One of a choice row's names, or the row's refusal.
-fn choice(arg: &Argument, v: &Value) -> Result<&'static str> {
+pub(super) fn choice(arg: &Argument, v: &Value) -> Result<&'static str> {
     match (arg.kind, v) {
         (Kind::Choice(names), Value::Str(s)) => names
             .iter()
