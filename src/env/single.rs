@@ -106,7 +106,7 @@ pub(crate) const POOL_STREAM: u64 = 0x504f_4f4c_4452_4157;
 
 /// A list of fixed and random sources (no pools), 1 to [`MAX_POOL_ENTRIES`] of them. An env
 /// on a pool draws one entry at each reset from its own stream of the reset seed
-/// ([`POOL_STREAM`]), each with probability 1 / len (to within len / 2^64), and flies that
+/// (`POOL_STREAM`), each with probability 1 / len (to within len / 2^64), and flies that
 /// entry's episode.
 #[derive(Debug)]
 pub struct ScenarioPool {
