@@ -81,7 +81,7 @@ def benchmark_full() -> str:
 
 
 def train_v1_runs() -> str:
-    """The first run of the recipe on ``train`` (docs/benchmark.md), from its records under
+    """The runs of the recipe on ``train`` (docs/benchmark.md), from their records under
     docs/eval/train-v1/<run>/<split>/ (``drone-buildings benchmark ... --out runs/<run>/bench``,
     moved there without the version folder), its policy named by the run."""
     from drone_buildings.evaluate.records import read_records
@@ -89,7 +89,9 @@ def train_v1_runs() -> str:
     out, labels = [], []
     for run in sorted(p for p in TRAIN_V1.iterdir() if p.is_dir()):
         res = {n: read_records(run / n) for n in benchmark.test_split_names() if (run / n).is_dir()}
-        labels.append(f"recipe v1, seed {run.name.removeprefix('s')}")
+        # s<seed> kept each tile env on one tile; s<seed>-pool drew a training tile per reset
+        seed, _, form = run.name.removeprefix("s").partition("-")
+        labels.append(f"recipe v1, seed {seed}" + (", tiles pooled" if form == "pool" else ", one tile per env"))
         out += [{**r, "policy": labels[-1]} for r in benchmark.table(res)]
     text = benchmark.table_markdown(out)
     # table_markdown quotes a policy as code; a run's label is plain text
