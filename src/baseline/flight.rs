@@ -318,6 +318,9 @@ pub fn fly(
                     Collision::Building(building) => Contact::Building { building, t_s: tn },
                     Collision::Ground => Contact::Ground { t_s: tn },
                     Collision::OutOfBounds => Contact::OutOfBounds { t_s: tn },
+                    // the single-drone rule never reports a drone; were it to, the flight
+                    // has still failed
+                    Collision::Drone(_) => Contact::Diverged { t_s: tn },
                 });
         }
         if contact.is_some() {

@@ -38,9 +38,9 @@ pub struct Row {
     pub terminated: bool,
     pub truncated: bool,
     pub is_success: bool,
-    /// 0 none, 1 building, 2 ground, 3 out of bounds.
+    /// 0 none, 1 building, 2 ground, 3 out of bounds, 4 another drone (a fleet's).
     pub collision_kind: u8,
-    /// Building index when `collision_kind == 1`.
+    /// Building index when `collision_kind == 1`, drone index when it is 4.
     pub collision_building: u32,
     /// This step reset the env (NextStep: its action was ignored).
     pub was_reset: bool,
@@ -59,6 +59,7 @@ impl Row {
             Some(Collision::Building(k)) => (1, k as u32),
             Some(Collision::Ground) => (2, 0),
             Some(Collision::OutOfBounds) => (3, 0),
+            Some(Collision::Drone(k)) => (4, k as u32),
         }
     }
 
@@ -68,6 +69,7 @@ impl Row {
             0 => None,
             1 => Some(Collision::Building(self.collision_building as usize)),
             2 => Some(Collision::Ground),
+            4 => Some(Collision::Drone(self.collision_building as usize)),
             _ => Some(Collision::OutOfBounds),
         }
     }

@@ -1,13 +1,14 @@
 //! Layer 3, the environment (uses `model` and `world`; used by `baseline` and the bindings):
 //! the configuration, declared once ([`EnvConfig`]); the observation's layout and the
 //! action's mapping, each in one place; the onboard loops that `attitude` and `velocity`
-//! actions run; the one termination rule; the single env's reset / step and the batch; the
+//! actions run; the one termination rule; the single env's reset / step and the batch; the fleet of drones in one world; the
 //! realism options; snapshots for pickle. See docs/architecture.md.
 
 pub mod action;
 pub(crate) mod arguments;
 pub(crate) mod batch;
 pub(crate) mod config;
+pub mod fleet;
 pub mod observation;
 pub(crate) mod onboard;
 pub(crate) mod realism;
@@ -26,6 +27,10 @@ pub use batch::{Autoreset, MAX_ENVS, Row, VEC_SNAPSHOT_TAG, VecEnv};
 pub use config::{
     EnvArguments, EnvConfig, ScenarioChoice, TASK_KEYS, check_task_on, distance_range, key_default,
     task_from_options,
+};
+pub use fleet::{
+    FLEET_STATE_LEN, Fleet, MAX_DRONES, MIN_MISSION_SEPARATION_M, MISSION_CLEARANCE_M, Mission,
+    Missions, NEIGHBOUR_LEN, check_missions, draw_missions, swept_min_distance,
 };
 pub use observation::{
     EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo,

@@ -280,6 +280,10 @@ pub struct Env {
     /// Best progress distance so far and agent steps since it last improved by 1 m (stall).
     best_distance_m: f64,
     stall_steps: u64,
+    /// The centres of the other drones of a fleet that the sensors see, as balls of
+    /// [`DRONE_RADIUS_M`] (set by [`crate::env::Fleet`] before each observation; empty, and
+    /// never read, for a single drone).
+    pub(crate) others: Vec<[f64; 3]>,
 }
 
 /// The sensors' rays, made once per configuration: the horizontal lidar's `(cos, sin)` per ray,
@@ -441,6 +445,7 @@ impl Env {
             geo_scratch: Vec::new(),
             best_distance_m: 0.0,
             stall_steps: 0,
+            others: Vec::new(),
         };
         env.max_steps = env.time_limit_steps();
         Ok(env)
@@ -611,6 +616,7 @@ impl Env {
                 .as_ref()
                 .map_or(0, |m| std::mem::size_of::<SeenMap>() + m.memory_bytes())
             + self.geo_scratch.capacity() * std::mem::size_of::<f64>()
+            + self.others.capacity() * std::mem::size_of::<[f64; 3]>()
             + self.frame.as_ref().map_or(0, |f| {
                 std::mem::size_of::<DepthFrame>()
                     + f.metres.capacity() * std::mem::size_of::<f32>()
@@ -692,6 +698,17 @@ impl Env {
     /// The seen map of this episode (with a seen patch).
     pub fn seen_map(&self) -> Option<&SeenMap> {
         self.seen.as_deref()
+    }
+
+    /// Replaces the scenario source (a fleet's drone gets its mission's scenario this way before
+    /// each reset); the task and the time limit follow at the next reset.
+    pub(crate) fn set_source(&mut self, source: Arc<ScenarioSource>) {
+        if let ScenarioSource::Fixed(s, w) = source.as_ref() {
+            // a fixed source's reset takes its scenario but keeps the world it has
+            self.world = w.clone();
+            self.scenario = s.clone();
+        }
+        self.source = source;
     }
 
     /// Whether the episode has ended (or never started) and `reset` is due.
@@ -847,6 +864,15 @@ impl Env {
     /// One agent step: `substeps` physics steps with the action held. A bad action or a step
     /// before reset returns an error and leaves the episode as it was.
     pub fn step(&mut self, action: &[f32]) -> Result<StepOutcome> {
+        self.begin_step(action)?;
+        let ending = self.advance();
+        Ok(self.finish_step(ending))
+    }
+
+    /// The first part of [`Env::step`]: checks the state and the action and holds the action
+    /// (nothing changes on an error). A fleet ([`crate::env::Fleet`]) runs the physics steps of
+    /// its drones in lock step between this and [`Env::finish_step`].
+    pub(crate) fn begin_step(&mut self, action: &[f32]) -> Result<()> {
         if self.needs_reset {
             return Err(Error::State(
                 "step() called before reset() or after the episode ended; call reset() first"
@@ -855,9 +881,15 @@ impl Env {
         }
         self.check_action(action)?;
         self.action = action::clipped(action);
-        let collision_or_success = self.advance();
+        Ok(())
+    }
+
+    /// The last part of [`Env::step`], after its physics steps ended with `ending`
+    /// ((terminated, success, collision)): progress, stall, truncation, the observation and the
+    /// reward.
+    pub(crate) fn finish_step(&mut self, ending: (bool, bool, Option<Collision>)) -> StepOutcome {
         self.steps += 1;
-        let (mut terminated, is_success, collision) = collision_or_success;
+        let (mut terminated, is_success, collision) = ending;
         let progress = self.progress_step();
         // counted on every step (as the snapshot records it), ending only an episode going on
         let stalled = self.stall_step() && !terminated;
@@ -875,7 +907,7 @@ impl Env {
         };
         self.last = Some(out);
         self.needs_reset = terminated || truncated;
-        Ok(out)
+        out
     }
 
     /// Rotor commands for this physics step from the held action: directly for `rotor`, through
@@ -924,48 +956,58 @@ impl Env {
     /// Returns (terminated, success, collision).
     fn advance(&mut self) -> (bool, bool, Option<Collision>) {
         for _ in 0..self.cfg.substeps() {
-            let (mut tf, limited) = self.command();
-            // the rotors' limits are the nominal drone's, whatever the episode's parameters
-            let tf_max = self.cfg.params.tf_max();
-            let mut clipped = limited;
-            for t in tf.iter_mut() {
-                let c = t.clamp(0.0, tf_max);
-                clipped |= c != *t;
-                *t = c;
-            }
-            if clipped {
-                self.saturated_steps += 1;
-            }
-            self.rotor_cmd = tf;
-            let before = self.drone.state.pos_world;
-            let touched_ground = match self.realism.as_mut() {
-                None => self.drone.step(&tf, DT_S),
-                Some(r) => {
-                    tf = r.lag(&tf, DT_S);
-                    let ext = r.disturbance(DT_S);
-                    self.drone.step_disturbed(&tf, DT_S, ext.as_ref())
-                }
-            };
-            let after = self.drone.state.pos_world;
-            self.energy_j += rotor_power_w(&self.drone.params, &tf) * DT_S;
-            self.path_length_m += (after - before).norm();
-            if termination::airborne(after.z) {
-                self.took_off = true;
-            }
-            let rule = Termination::new(&self.world, &self.scenario, self.cfg.success_radius_m);
-            match rule.check(
-                before,
-                after,
-                touched_ground,
-                self.took_off,
-                &mut self.nearby,
-            ) {
-                Some(Ending::Collision(c)) => return (true, false, Some(c)),
-                Some(Ending::Success) => return (true, true, None),
-                None => {}
+            if let Some(end) = self.physics_step() {
+                return end;
             }
         }
         (false, false, None)
+    }
+
+    /// One physics step with the held action: the rotor commands, the dynamics, the flown
+    /// length and energy, and the termination rule on the swept step. Returns the ending
+    /// ((terminated, success, collision)) when the step ended the episode.
+    #[inline]
+    pub(crate) fn physics_step(&mut self) -> Option<(bool, bool, Option<Collision>)> {
+        let (mut tf, limited) = self.command();
+        // the rotors' limits are the nominal drone's, whatever the episode's parameters
+        let tf_max = self.cfg.params.tf_max();
+        let mut clipped = limited;
+        for t in tf.iter_mut() {
+            let c = t.clamp(0.0, tf_max);
+            clipped |= c != *t;
+            *t = c;
+        }
+        if clipped {
+            self.saturated_steps += 1;
+        }
+        self.rotor_cmd = tf;
+        let before = self.drone.state.pos_world;
+        let touched_ground = match self.realism.as_mut() {
+            None => self.drone.step(&tf, DT_S),
+            Some(r) => {
+                tf = r.lag(&tf, DT_S);
+                let ext = r.disturbance(DT_S);
+                self.drone.step_disturbed(&tf, DT_S, ext.as_ref())
+            }
+        };
+        let after = self.drone.state.pos_world;
+        self.energy_j += rotor_power_w(&self.drone.params, &tf) * DT_S;
+        self.path_length_m += (after - before).norm();
+        if termination::airborne(after.z) {
+            self.took_off = true;
+        }
+        let rule = Termination::new(&self.world, &self.scenario, self.cfg.success_radius_m);
+        match rule.check(
+            before,
+            after,
+            touched_ground,
+            self.took_off,
+            &mut self.nearby,
+        ) {
+            Some(Ending::Collision(c)) => Some((true, false, Some(c))),
+            Some(Ending::Success) => Some((true, true, None)),
+            None => None,
+        }
     }
 
     /// Truncation: the episode time limit.

@@ -23,15 +23,19 @@ pub enum Collision {
     Ground,
     /// Left the bounds.
     OutOfBounds,
+    /// Contact with the drone of this index in a fleet ([`crate::env::Fleet`]; the
+    /// single-drone rule never gives it).
+    Drone(usize),
 }
 
 impl Collision {
-    /// The name given in `info["collision"]`: `"building 3"`, `"ground"`, `"out_of_bounds"`.
+    /// The name given in `info["collision"]`: `"building 3"`, `"ground"`, `"out_of_bounds"`, `"drone 2"`.
     pub fn describe(&self) -> String {
         match self {
             Collision::Building(k) => format!("building {k}"),
             Collision::Ground => "ground".to_string(),
             Collision::OutOfBounds => "out_of_bounds".to_string(),
+            Collision::Drone(k) => format!("drone {k}"),
         }
     }
 }

@@ -37,7 +37,7 @@ pub use seen::{
     FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap,
 };
 pub use sensor::{
-    CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, body_rotation, ring_direction,
-    yaw_rotation,
+    CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, balls_depth, balls_lidar,
+    balls_rings, body_rotation, ray_ball, ring_direction, yaw_rotation,
 };
 pub use shortest_path::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};

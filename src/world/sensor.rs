@@ -588,3 +588,99 @@ impl World {
         })
     }
 }
+
+/// Distance along the unit direction `d` from `o` to the ball of centre `c` and radius
+/// `radius_m` when it is met before `best`, else `best`; 0 from inside the ball. The entry
+/// root of `|o + t d - c|^2 = r^2` in its stable form (`t = c / q` beside `t = q`).
+#[inline]
+pub fn ray_ball(o: [f64; 3], d: [f64; 3], c: [f64; 3], radius_m: f64, best: f64) -> f64 {
+    let m = [o[0] - c[0], o[1] - c[1], o[2] - c[2]];
+    let b = m[0] * d[0] + m[1] * d[1] + m[2] * d[2];
+    let cc = m[0] * m[0] + m[1] * m[1] + m[2] * m[2] - radius_m * radius_m;
+    if cc <= 0.0 {
+        return 0.0; // the origin is inside the ball
+    }
+    if b >= 0.0 {
+        return best; // outside and pointing away
+    }
+    let disc = b * b - cc;
+    if disc < 0.0 {
+        return best;
+    }
+    // both roots positive: the nearer is cc / (-b + sqrt(disc)), free of cancellation
+    let t = cc / (-b + disc.sqrt());
+    t.min(best)
+}
+
+/// The balls within `range_m` (plus their radius) of `origin`, as an iterator.
+#[inline]
+fn balls_in_range<'a>(
+    origin: [f64; 3],
+    centres: &'a [[f64; 3]],
+    reach: f64,
+) -> impl Iterator<Item = &'a [f64; 3]> + 'a {
+    centres.iter().filter(move |c| {
+        let d2 = (0..3).map(|a| (c[a] - origin[a]).powi(2)).sum::<f64>();
+        d2 <= reach * reach
+    })
+}
+
+/// The other drones of a fleet in a horizontal scan ([`World::lidar_scan`]'s rays and
+/// output, in [0, 1] of `range_m`): each ray's range becomes the nearer of its building hit
+/// and the balls of `radius_m` at `centres`.
+pub fn balls_lidar(
+    origin: [f64; 3],
+    yaw: f64,
+    dirs: &[(f64, f64)],
+    range_m: f64,
+    out: &mut [f32],
+    centres: &[[f64; 3]],
+    radius_m: f64,
+) {
+    let (sy, cy) = yaw.sin_cos();
+    for c in balls_in_range(origin, centres, range_m + radius_m) {
+        for (k, &(ca, sa)) in dirs.iter().enumerate() {
+            let d = [cy * ca - sy * sa, sy * ca + cy * sa, 0.0];
+            let t = ray_ball(origin, d, *c, radius_m, range_m);
+            out[k] = out[k].min(((t / range_m) as f32).clamp(0.0, 1.0));
+        }
+    }
+}
+
+/// The other drones of a fleet in a ring scan ([`World::ring_scan`]'s rays, frame `m` and
+/// output).
+pub fn balls_rings(
+    origin: [f64; 3],
+    m: &Rot,
+    dirs: &[[f64; 3]],
+    range_m: f64,
+    out: &mut [f32],
+    centres: &[[f64; 3]],
+    radius_m: f64,
+) {
+    for c in balls_in_range(origin, centres, range_m + radius_m) {
+        for (k, local) in dirs.iter().enumerate() {
+            let t = ray_ball(origin, apply(m, *local), *c, radius_m, range_m);
+            out[k] = out[k].min(((t / range_m) as f32).clamp(0.0, 1.0));
+        }
+    }
+}
+
+/// The other drones of a fleet in a depth frame ([`World::depth_image`]'s camera, frame `m`
+/// and output in metres).
+pub fn balls_depth(
+    origin: [f64; 3],
+    m: &Rot,
+    cam: &CameraModel,
+    range_m: f64,
+    out: &mut [f32],
+    centres: &[[f64; 3]],
+    radius_m: f64,
+) {
+    for c in balls_in_range(origin, centres, range_m + radius_m) {
+        for (p, o) in out.iter_mut().enumerate().take(cam.width * cam.height) {
+            let t = ray_ball(origin, cam.world_direction(m, p), *c, radius_m, range_m);
+            *o = o.min(t as f32);
+        }
+    }
+}

@@ -6,7 +6,10 @@ use super::Env;
 use crate::env::config::EnvConfig;
 use crate::env::observation::{ObservationKind, ObservationLayout, STATE_LEN, write_egocentric};
 use crate::env::sensors::RingFrame;
-use crate::world::{Nearby, World, body_rotation, yaw_rotation};
+use crate::world::{
+    DRONE_RADIUS_M, Nearby, World, balls_depth, balls_lidar, balls_rings, body_rotation,
+    yaw_rotation,
+};
 
 impl Env {
     /// Observation: the slices of [`ObservationLayout`] (position, target minus position,
@@ -26,9 +29,20 @@ impl Env {
                 s.euler.z,
                 &self.rays.lidar,
                 self.cfg.lidar_range_m,
-                &mut o[ranges],
+                &mut o[ranges.clone()],
                 &mut self.nearby,
             );
+            if !self.others.is_empty() {
+                balls_lidar(
+                    s.pos_world.into(),
+                    s.euler.z,
+                    &self.rays.lidar,
+                    self.cfg.lidar_range_m,
+                    &mut o[ranges],
+                    &self.others,
+                    DRONE_RADIUS_M,
+                );
+            }
         }
         if !self.rays.rings.is_empty() {
             let r = self.cfg.observation_layout().rings_range();
@@ -39,6 +53,7 @@ impl Env {
                 &self.rays.rings,
                 &mut o[r],
                 &mut self.nearby,
+                &self.others,
             );
         }
         if let Some(r) = self.realism.as_mut() {
@@ -57,6 +72,7 @@ impl Env {
         dirs: &[[f64; 3]],
         out: &mut [f32],
         nearby: &mut Nearby,
+        others: &[[f64; 3]],
     ) {
         let frame = cfg
             .lidar_rings
@@ -67,6 +83,17 @@ impl Env {
             RingFrame::Body => body_rotation(s.euler.x, s.euler.y, s.euler.z),
         };
         world.ring_scan(s.pos_world.into(), &m, dirs, cfg.lidar_range_m, out, nearby);
+        if !others.is_empty() {
+            balls_rings(
+                s.pos_world.into(),
+                &m,
+                dirs,
+                cfg.lidar_range_m,
+                out,
+                others,
+                DRONE_RADIUS_M,
+            );
+        }
     }
 
     /// A new depth frame when one is due (at reset and every `control_hz / hz` agent steps;
@@ -94,6 +121,17 @@ impl Env {
             &mut frame.metres,
             &mut self.nearby,
         );
+        if !self.others.is_empty() {
+            balls_depth(
+                s.pos_world.into(),
+                &m,
+                cam,
+                r,
+                &mut frame.metres,
+                &self.others,
+                DRONE_RADIUS_M,
+            );
+        }
         self.quantize_depth();
     }
 
@@ -125,6 +163,17 @@ impl Env {
                 &mut o[STATE_LEN..STATE_LEN + n],
                 &mut self.nearby,
             );
+            if !self.others.is_empty() {
+                balls_lidar(
+                    s.pos_world.into(),
+                    s.euler.z,
+                    &self.rays.lidar,
+                    self.cfg.lidar_range_m,
+                    &mut o[STATE_LEN..STATE_LEN + n],
+                    &self.others,
+                    DRONE_RADIUS_M,
+                );
+            }
         }
         let nr = self.rays.rings.len();
         if nr > 0 {
@@ -135,6 +184,7 @@ impl Env {
                 &self.rays.rings,
                 &mut o[STATE_LEN + n..STATE_LEN + n + nr],
                 &mut self.nearby,
+                &self.others,
             );
         }
         if let Some(r) = self.realism.as_mut() {

@@ -1,0 +1,353 @@
+//! Fleets (`env::Fleet`, docs/fleets.md): a fleet of one is the single env bit for bit; the
+//! swept drone-drone contact against the analytic closing time and a brute-force sampling; the
+//! sensors see other drones as balls, checked against an independent ray-sphere construction;
+//! drawn missions keep their clearances; bad input is refused with the fleet unharmed.
+
+use drone_buildings::env::{
+    ActionType, Collision, Env, EnvConfig, Fleet, MAX_DRONES, MISSION_CLEARANCE_M, Mission,
+    Missions, NEIGHBOUR_LEN, ObservationKind, ScenarioSource, StartKind, draw_missions,
+    swept_min_distance,
+};
+use drone_buildings::world::{Bounds, CityParams, DRONE_RADIUS_M, Scenario, ray_ball};
+use nalgebra::Vector3;
+
+fn action(step: usize, k: usize) -> [f32; 4] {
+    std::array::from_fn(|j| {
+        let x = ((step * 7919 + (k * 4 + j) * 104_729) % 1000) as f32 / 1000.0;
+        0.3 * (x - 0.5) + 0.12
+    })
+}
+
+fn open_map() -> Scenario {
+    Scenario::new(
+        "open",
+        Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [200.0, 200.0, 12.0],
+        },
+        [20.0, 100.0, 0.0],
+        [180.0, 100.0, 5.0],
+        5.0,
+        Vec::new(),
+    )
+    .unwrap()
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A fleet of one flies the single env's episode, bit for bit: observation, reward, ending.
+#[test]
+fn fleet_of_one_is_the_single_env() {
+    let mut cases: Vec<(EnvConfig, ScenarioSource)> = Vec::new();
+    let mut cfg = EnvConfig::default();
+    cases.push((
+        cfg.clone(),
+        ScenarioSource::fixed(Scenario::builtin("case1").unwrap()),
+    ));
+    cfg.action_type = ActionType::Velocity;
+    cfg.observation = ObservationKind::Egocentric;
+    cfg.lidar_rays = 16;
+    cases.push((cfg.clone(), ScenarioSource::Random(CityParams::default())));
+    for (cfg, source) in cases {
+        for seed in [0u64, 7, 12345] {
+            let mut single = Env::new(cfg.clone(), source.clone()).unwrap();
+            let mut fleet = Fleet::new(cfg.clone(), source.clone(), Missions::Drawn(1), 0).unwrap();
+            single.reset(Some(seed)).unwrap();
+            fleet.reset(Some(seed)).unwrap();
+            assert_eq!(bits(single.observation()), bits(fleet.observations()));
+            for t in 0..400 {
+                let a = action(t, seed as usize);
+                let out = single.step(&a).unwrap();
+                fleet.step(&a).unwrap();
+                let f = fleet.outcomes()[0];
+                assert_eq!(
+                    out.reward.to_bits(),
+                    f.reward.to_bits(),
+                    "seed {seed} step {t}"
+                );
+                assert_eq!(out, f);
+                assert_eq!(bits(single.observation()), bits(fleet.observations()));
+                if out.terminated || out.truncated {
+                    assert!(fleet.needs_reset());
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// The swept distance: head-on at 20 m/s each, 0.2 m per physics step, the contact is found in
+/// the step in which the analytic gap (closing at 40 m/s) reaches 0.7 m; and two points that
+/// pass through each other within one step (tunnelling) are found though both ends are far.
+#[test]
+fn swept_contact_is_exact() {
+    let touch = 2.0 * DRONE_RADIUS_M;
+    let (v, dt, gap0) = (20.0, 0.01, 10.0);
+    let analytic = (gap0 - touch) / (2.0 * v); // s
+    let mut found = None;
+    for k in 0..200 {
+        let x = |t: f64| -> (Vector3<f64>, Vector3<f64>) {
+            (
+                Vector3::new(-gap0 / 2.0 + v * t, 0.0, 5.0),
+                Vector3::new(gap0 / 2.0 - v * t, 0.0, 5.0),
+            )
+        };
+        let (a0, b0) = x(k as f64 * dt);
+        let (a1, b1) = x((k + 1) as f64 * dt);
+        if swept_min_distance(&a0, &a1, &b0, &b1) <= touch {
+            found = Some(k);
+            break;
+        }
+    }
+    assert_eq!(found, Some((analytic / dt).floor() as usize));
+    // through each other in one step: 2 m apart before and after, 0 between
+    let a0 = Vector3::new(-1.0, 0.0, 5.0);
+    let a1 = Vector3::new(1.0, 0.0, 5.0);
+    assert!(swept_min_distance(&a0, &a1, &a1, &a0) < 1e-12);
+    // against a fine sampling of random segment pairs
+    let mut s = 1u64;
+    let mut r = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    for _ in 0..500 {
+        let p: Vec<Vector3<f64>> = (0..4).map(|_| Vector3::new(r(), r(), r())).collect();
+        let exact = swept_min_distance(&p[0], &p[1], &p[2], &p[3]);
+        let sampled = (0..=20_000)
+            .map(|i| {
+                let t = i as f64 / 20_000.0;
+                ((p[0] + (p[1] - p[0]) * t) - (p[2] + (p[3] - p[2]) * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(exact <= sampled + 1e-12, "{exact} > {sampled}");
+        assert!(sampled - exact < 1e-3, "{exact} vs {sampled}");
+    }
+}
+
+/// Two drones sent at each other (velocity actions, 5 m/s each) touch: both end with the
+/// other's index, in the step where their swept distance first falls to the touching distance.
+#[test]
+fn head_on_drones_touch_and_end() {
+    let map = open_map();
+    let missions = Missions::Given(vec![
+        Mission {
+            start: [90.0, 100.0, 0.0],
+            target: [180.0, 100.0, 5.0],
+        },
+        Mission {
+            start: [110.0, 100.0, 0.0],
+            target: [20.0, 100.0, 5.0],
+        },
+    ]);
+    let mut cfg = EnvConfig {
+        action_type: ActionType::Velocity,
+        ..Default::default()
+    };
+    cfg.task.start = StartKind::Air;
+    let mut f = Fleet::new(cfg, ScenarioSource::fixed(map), missions, 1).unwrap();
+    f.reset(Some(3)).unwrap();
+    let mut ended = false;
+    for _ in 0..1000 {
+        let before: Vec<_> = f.envs().iter().map(|e| e.drone().state.pos_world).collect();
+        f.step(&[1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0]).unwrap();
+        let o = f.outcomes();
+        if o[0].terminated || o[1].terminated {
+            assert_eq!(o[0].collision, Some(Collision::Drone(1)));
+            assert_eq!(o[1].collision, Some(Collision::Drone(0)));
+            assert!(f.needs_reset());
+            assert!(f.min_separation_m() <= 2.0 * DRONE_RADIUS_M);
+            // the drones stopped where they touched: within one physics step of 0.7 m
+            let d =
+                (f.envs()[0].drone().state.pos_world - f.envs()[1].drone().state.pos_world).norm();
+            assert!(d <= 2.0 * DRONE_RADIUS_M + 0.2, "{d}");
+            ended = true;
+            break;
+        }
+        let d = (before[0] - before[1]).norm();
+        assert!(d > 2.0 * DRONE_RADIUS_M);
+    }
+    assert!(ended, "the drones never touched");
+}
+
+/// The lidar of drone 0 sees drone 1 as a ball: the ray pointing at it reads the distance to
+/// the ball's surface, as an independent closest-approach construction gives it.
+#[test]
+fn sensors_see_other_drones() {
+    let map = open_map();
+    let missions = Missions::Given(vec![
+        Mission {
+            start: [100.0, 100.0, 0.0],
+            target: [180.0, 100.0, 5.0],
+        },
+        Mission {
+            start: [108.0, 100.0, 0.0],
+            target: [20.0, 60.0, 5.0],
+        },
+    ]);
+    let mut cfg = EnvConfig {
+        lidar_rays: 8,
+        ..Default::default()
+    };
+    cfg.task.start = StartKind::Air;
+    let range = cfg.lidar_range_m;
+    let mut f = Fleet::new(cfg.clone(), ScenarioSource::fixed(map.clone()), missions, 1).unwrap();
+    f.reset(Some(0)).unwrap();
+    let layout = cfg.observation_layout();
+    let row = f.observation_len();
+    let r0 = &f.observations()[layout.ranges()];
+    // ray 0 (yaw 0) points along +x at drone 1, 8 m away: 8 - 0.35 m
+    assert!(
+        (r0[0] as f64 * range - (8.0 - DRONE_RADIUS_M)).abs() < 1e-4,
+        "{}",
+        r0[0]
+    );
+    assert!(r0[4] == 1.0); // the ray pointing away sees nothing
+    // drone 1's ray 4 (along -x) sees drone 0
+    let r1 = &f.observations()[row + layout.ranges().start..row + layout.ranges().end];
+    assert!((r1[4] as f64 * range - (8.0 - DRONE_RADIUS_M)).abs() < 1e-4);
+    // the neighbour slot: present, 8 m ahead
+    let slot = &f.observations()[row - NEIGHBOUR_LEN..row];
+    assert_eq!(slot[0], 1.0);
+    assert!((slot[1] - 8.0).abs() < 1e-4 && slot[2].abs() < 1e-4);
+    // alone, the same drone sees nothing
+    let mut single = Env::new(cfg, ScenarioSource::fixed(map)).unwrap();
+    single.reset(Some(0)).unwrap();
+    assert!(
+        single.observation()[layout.ranges()]
+            .iter()
+            .all(|&v| v == 1.0)
+    );
+    // ray_ball against the closest-approach construction on random rays
+    let mut s = 9u64;
+    let mut r = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut hits = 0;
+    for _ in 0..20_000 {
+        let o = [r() * 5.0, r() * 5.0, r() * 5.0];
+        let mut d = [r(), r(), r()];
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        d = d.map(|c| c / n);
+        let c = [r() * 5.0, r() * 5.0, r() * 5.0];
+        let rad = 0.2 + r().abs() * 2.0;
+        let got = ray_ball(o, d, c, rad, 30.0);
+        // independent: the closest approach along the ray, then back by the half chord
+        let oc = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
+        let tc = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2];
+        let l2 = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2];
+        let h2 = l2 - tc * tc;
+        let want = if l2 <= rad * rad {
+            0.0
+        } else if tc < 0.0 || h2 > rad * rad {
+            30.0
+        } else {
+            (tc - (rad * rad - h2).sqrt()).min(30.0)
+        };
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        hits += (want < 30.0) as usize;
+    }
+    assert!(hits > 200, "too few hits to test: {hits}");
+}
+
+/// Drawn missions: deterministic, drone 0 the map's own, every point clear of the buildings,
+/// the sides and each other by the clearance.
+#[test]
+fn drawn_missions_keep_their_clearances() {
+    let map = Scenario::random(5, &CityParams::default()).unwrap();
+    let m = draw_missions(&map, 8, 99).unwrap();
+    assert_eq!(m, draw_missions(&map, 8, 99).unwrap());
+    assert_ne!(m, draw_missions(&map, 8, 100).unwrap());
+    assert_eq!(m[0].start, map.start);
+    assert_eq!(m[0].target, map.target);
+    let pts: Vec<[f64; 2]> = m
+        .iter()
+        .flat_map(|x| [[x.start[0], x.start[1]], [x.target[0], x.target[1]]])
+        .collect();
+    for (i, p) in pts.iter().enumerate().skip(2) {
+        for b in &map.buildings {
+            assert!(b.distance2(*p) >= MISSION_CLEARANCE_M);
+        }
+        for (j, q) in pts.iter().enumerate() {
+            if i != j {
+                assert!((p[0] - q[0]).hypot(p[1] - q[1]) >= MISSION_CLEARANCE_M);
+            }
+        }
+    }
+    let mut f = Fleet::new(
+        EnvConfig::default(),
+        ScenarioSource::Random(CityParams::default()),
+        Missions::Drawn(8),
+        3,
+    )
+    .unwrap();
+    f.reset(Some(11)).unwrap();
+    let first = f.observations().to_vec();
+    let missions = f.missions().to_vec();
+    f.reset(Some(11)).unwrap();
+    assert_eq!(bits(&first), bits(f.observations()));
+    assert_eq!(missions, f.missions());
+}
+
+/// Bad input: the fleet's size, missions that overlap or start in a building, a wrong action
+/// (the fleet unharmed).
+#[test]
+fn bad_input_is_refused() {
+    let map = open_map();
+    let src = || ScenarioSource::fixed(open_map());
+    let cfg = EnvConfig::default();
+    for n in [0, MAX_DRONES + 1] {
+        let e = Fleet::new(cfg.clone(), src(), Missions::Drawn(n), 0).unwrap_err();
+        assert!(e.to_string().contains("allowed: 1 to 64"), "{e}");
+    }
+    let m = |s: [f64; 3], t: [f64; 3]| Mission {
+        start: s,
+        target: t,
+    };
+    let close = Missions::Given(vec![
+        m([20.0, 20.0, 0.0], [150.0, 150.0, 5.0]),
+        m([20.5, 20.0, 0.0], [150.0, 120.0, 5.0]),
+    ]);
+    let e = Fleet::new(cfg.clone(), src(), close, 0).unwrap_err();
+    assert!(e.to_string().contains("at least 1 m"), "{e}");
+    let mut with_building = map.clone();
+    with_building
+        .buildings
+        .push(drone_buildings::world::Building::new(
+            40.0, 40.0, 60.0, 60.0, 10.0,
+        ));
+    let inside = Missions::Given(vec![m([50.0, 50.0, 0.0], [150.0, 150.0, 5.0])]);
+    let e = Fleet::new(cfg.clone(), ScenarioSource::fixed(with_building), inside, 0).unwrap_err();
+    assert!(e.to_string().contains("mission 0") && e.to_string().contains("inside building[0]"));
+    let random_given = Missions::Given(vec![m([50.0, 50.0, 0.0], [150.0, 150.0, 5.0])]);
+    assert!(
+        Fleet::new(
+            cfg.clone(),
+            ScenarioSource::Random(CityParams::default()),
+            random_given,
+            0
+        )
+        .is_err()
+    );
+    let mut f = Fleet::new(cfg, src(), Missions::Drawn(3), 2).unwrap();
+    assert!(f.step(&[0.0; 12]).is_err()); // before reset
+    f.reset(Some(1)).unwrap();
+    let obs = f.observations().to_vec();
+    let e = f.step(&[0.0; 8]).unwrap_err();
+    assert!(
+        e.to_string().contains("expected 3 actions of length 4"),
+        "{e}"
+    );
+    let mut bad = [0.1f32; 12];
+    bad[6] = f32::NAN;
+    let e = f.step(&bad).unwrap_err();
+    assert!(e.to_string().contains("drone 1"), "{e}");
+    assert_eq!(bits(&obs), bits(f.observations()));
+    assert!(f.envs().iter().all(|e| e.steps() == 0));
+}
