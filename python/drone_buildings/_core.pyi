@@ -545,6 +545,78 @@ class CoreVecEnv:
         """Bytes each env holds beyond the world its scenario shares."""
 
 @final
+class CoreFleet:
+    """The Rust fleet: ``n_drones`` drones (or one per mission of ``missions``) in one world,
+    stepped in lock step. Use it through ``drone_buildings.fleet.parallel_env``."""
+
+    def __new__(
+        cls,
+        *,
+        n_drones: int | None = None,
+        missions: list[dict[str, Sequence[float]]] | list[tuple[Sequence[float], Sequence[float]]] | None = None,
+        neighbours: int = 4,
+        separation_weight: float = 0.0,
+        separation_distance: float = 2.0,
+        **kwargs: Unpack[_EnvArguments],
+    ) -> CoreFleet: ...
+    def reset(self, seed: int | None = None) -> tuple[npt.NDArray[np.float32], list[dict[str, Any]]]:
+        """Starts an episode; returns ``(observations, infos)``: a float32 array of shape
+        ``(n_drones, observation_len)`` and one info dict per drone."""
+    def step(
+        self, actions: Any
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        list[dict[str, Any]],
+    ]:
+        """One step of every live drone: ``actions`` of shape ``(n_drones, action_len)`` (the
+        rows of ended drones are not read). Returns ``(observations, rewards, terminated,
+        truncated, infos)``, one row / entry per drone (an ended drone's as at its end)."""
+    def observations(self) -> npt.NDArray[np.float32]:
+        """The latest observations, shape ``(n_drones, observation_len)``."""
+    def state(self) -> npt.NDArray[np.float64]:
+        """The global state, shape ``(n_drones, 16)``: live (1 or 0), position, velocity, Euler
+        angles, Euler rates and target, world frame, SI units."""
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """``(low, high)`` of one drone's observation."""
+    @property
+    def live(self) -> list[bool]:
+        """Which drones are still flying."""
+    @property
+    def missions(self) -> list[tuple[list[float], list[float]]]:
+        """This episode's missions, ``[(start, target), ...]``."""
+    @property
+    def n_drones(self) -> int:
+        """Number of drones."""
+    @property
+    def neighbours(self) -> int:
+        """Neighbour slots in each observation."""
+    @property
+    def observation_len(self) -> int:
+        """Length of one drone's observation: the single env's, then 7 values per neighbour slot."""
+    @property
+    def single_observation_len(self) -> int:
+        """Length of the single env's part of an observation (the neighbour slots follow)."""
+    @property
+    def action_len(self) -> int:
+        """Length of one drone's action."""
+    @property
+    def max_steps(self) -> int:
+        """The most agent steps of an episode (the longest mission's time limit)."""
+    @property
+    def separation(self) -> tuple[float, float]:
+        """The reward's separation term, ``(weight, distance_m)``."""
+    @property
+    def min_separation(self) -> float:
+        """The smallest distance between two flying drones' centres this episode, m."""
+    @property
+    def scenario(self) -> Scenario:
+        """The map of the current episode (with drone 0's start and target)."""
+
+MAX_DRONES: int
+
 class Trajectory:
     """A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
     curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth

@@ -36,6 +36,10 @@ pub const MAX_DRONES: usize = 64;
 pub const MISSION_CLEARANCE_M: f64 = 3.0;
 /// Given missions: two starts (and two targets) at least this far apart, m.
 pub const MIN_MISSION_SEPARATION_M: f64 = 1.0;
+/// The separation term's default distance, m: the deconfliction's default separation.
+pub const DEFAULT_SEPARATION_M: f64 = 2.0;
+/// Most weight of the separation term (as the single env's reward terms).
+pub const MAX_SEPARATION_WEIGHT: f64 = crate::env::MAX_REWARD_TERM;
 /// Values per neighbour in an observation: present (1, or 0 for an empty slot), the relative
 /// position (3) and the relative velocity (3).
 pub const NEIGHBOUR_LEN: usize = 7;
@@ -134,6 +138,8 @@ pub struct Fleet {
     near: Vec<(f64, usize)>,
     /// The smallest distance between the centres of two live drones this episode, m.
     min_separation_m: f64,
+    /// The separation term of the reward: (weight, distance m) ([`Fleet::set_separation`]).
+    separation: (f64, f64),
     needs_reset: bool,
 }
 
@@ -237,8 +243,33 @@ impl Fleet {
             endings: vec![None; n],
             near: Vec::with_capacity(n),
             min_separation_m: f64::INFINITY,
+            separation: (0.0, DEFAULT_SEPARATION_M),
             needs_reset: true,
         })
+    }
+
+    /// The reward's separation term: each step, a flying drone's reward loses `weight` times
+    /// how far its nearest flying drone is inside `distance_m` (0 to 1: `1 - d / distance_m`,
+    /// `d` between their centres after the step). Off (weight 0) by default; refused outside
+    /// `[0, MAX_SEPARATION_WEIGHT]` and a distance in `(0, 1000]` m.
+    pub fn set_separation(&mut self, weight: f64, distance_m: f64) -> Result<()> {
+        if !(weight.is_finite() && (0.0..=MAX_SEPARATION_WEIGHT).contains(&weight)) {
+            return Err(config_err(format!(
+                "separation_weight = {weight}; allowed: 0 to {MAX_SEPARATION_WEIGHT}"
+            )));
+        }
+        if !(distance_m.is_finite() && distance_m > 0.0 && distance_m <= 1000.0) {
+            return Err(config_err(format!(
+                "separation_distance = {distance_m}; allowed: more than 0 and at most 1000 m"
+            )));
+        }
+        self.separation = (weight, distance_m);
+        Ok(())
+    }
+
+    /// The separation term's (weight, distance m).
+    pub fn separation(&self) -> (f64, f64) {
+        self.separation
     }
 
     pub fn n_drones(&self) -> usize {
@@ -457,6 +488,9 @@ impl Fleet {
             }
         }
         self.write_observations();
+        if self.separation.0 > 0.0 {
+            self.separation_term();
+        }
         for i in 0..n {
             if self.live[i] && self.envs[i].needs_reset() {
                 self.live[i] = false;
@@ -496,6 +530,23 @@ impl Fleet {
                     }
                 }
             }
+        }
+    }
+
+    /// Subtracts the separation term from the reward of every drone that flew this step.
+    fn separation_term(&mut self) {
+        let (w, dist) = self.separation;
+        let n = self.envs.len();
+        for i in 0..n {
+            if !self.live[i] {
+                continue;
+            }
+            let p = self.envs[i].drone().state.pos_world;
+            let nearest = (0..n)
+                .filter(|&j| j != i && self.live[j] && !self.envs[j].needs_reset())
+                .map(|j| (self.envs[j].drone().state.pos_world - p).norm())
+                .fold(f64::INFINITY, f64::min);
+            self.outcomes[i].reward -= w * (1.0 - nearest / dist).max(0.0);
         }
     }
 

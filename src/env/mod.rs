@@ -29,8 +29,9 @@ pub use config::{
     task_from_options,
 };
 pub use fleet::{
-    FLEET_STATE_LEN, Fleet, MAX_DRONES, MIN_MISSION_SEPARATION_M, MISSION_CLEARANCE_M, Mission,
-    Missions, NEIGHBOUR_LEN, check_missions, draw_missions, swept_min_distance,
+    DEFAULT_SEPARATION_M, FLEET_STATE_LEN, Fleet, MAX_DRONES, MAX_SEPARATION_WEIGHT,
+    MIN_MISSION_SEPARATION_M, MISSION_CLEARANCE_M, Mission, Missions, NEIGHBOUR_LEN,
+    check_missions, draw_missions, swept_min_distance,
 };
 pub use observation::{
     EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo,

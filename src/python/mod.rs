@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod control;
 mod env;
 mod error;
+mod fleet;
 mod pilots;
 mod plan;
 mod reactive;
@@ -20,6 +21,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scenario::register(m)?;
     env::register(m)?;
     vector::register(m)?;
+    fleet::register(m)?;
     pilots::register(m)?;
     control::register(m)?;
     plan::register(m)?;

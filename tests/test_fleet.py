@@ -1,0 +1,172 @@
+"""The fleet's PettingZoo env (drone_buildings.fleet, docs/fleets.md): PettingZoo's own API and
+seed tests, a fleet of one against DroneBuildings-v0 bit for bit, drones touching, the
+separation term against its formula, and bad input refused with the env unharmed."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+
+import drone_buildings  # noqa: E402, F401
+from drone_buildings import ActionError, ConfigError, ScenarioError  # noqa: E402
+from drone_buildings.fleet import ENV_NAME, STATE_LEN, env, parallel_env  # noqa: E402
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
+
+HEAD_ON = [
+    {"start": [90.0, 100.0, 0.0], "target": [180.0, 100.0, 5.0]},
+    {"start": [110.0, 100.0, 0.0], "target": [20.0, 100.0, 5.0]},
+]
+
+
+def open_map() -> drone_buildings.Scenario:
+    return drone_buildings.Scenario.from_toml(
+        """
+name = "open"
+start = [20.0, 100.0, 0.0]
+target = [180.0, 100.0, 5.0]
+cruise_altitude = 5.0
+[bounds]
+min = [0.0, 0.0, 0.0]
+max = [200.0, 200.0, 12.0]
+"""
+    )
+
+
+def test_pettingzoo_api_and_seed_tests_pass() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the API test warns on a live agent without an entry
+        parallel_api_test(
+            parallel_env(scenario="random", n_drones=4, lidar_rays=16, action_type="velocity"), num_cycles=300
+        )
+    parallel_seed_test(lambda: parallel_env(scenario="case1", n_drones=3, lidar_rays=8, neighbours=2), num_cycles=200)
+    api_test(env(scenario="case2", n_drones=2, lidar_rays=8), num_cycles=100)
+    assert parallel_env(n_drones=2).metadata["name"] == ENV_NAME
+
+
+def test_fleet_of_one_is_the_single_env() -> None:
+    kwargs = dict(scenario="random", lidar_rays=16, action_type="velocity", observation="egocentric")
+    single = gym.make("DroneBuildings-v0", **kwargs)
+    fleet = parallel_env(n_drones=1, neighbours=0, **kwargs)
+    o1, _ = single.reset(seed=5)
+    o2, _ = fleet.reset(seed=5)
+    np.testing.assert_array_equal(o1, o2["drone_0"])
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        a = rng.uniform(-1, 1, 4).astype(np.float32)
+        o1, r1, t1, u1, i1 = single.step(a)
+        o2, r2, t2, u2, i2 = fleet.step({"drone_0": a})
+        np.testing.assert_array_equal(o1, o2["drone_0"])
+        assert r1 == r2["drone_0"] and t1 == t2["drone_0"] and u1 == u2["drone_0"]
+        assert i1["collision"] == i2["drone_0"]["collision"]
+        if t1 or u1:
+            assert fleet.agents == []
+            break
+
+
+def test_spaces_hold_every_observation_and_state() -> None:
+    e = parallel_env(scenario="random", n_drones=6, lidar_rays=16, neighbours=3, observation="egocentric")
+    obs, _ = e.reset(seed=3)
+    space = e.observation_space("drone_0")
+    assert space is e.observation_space("drone_0")
+    assert space.shape == (e.core.single_observation_len + 3 * 7,)
+    for _ in range(100):
+        for a, o in obs.items():
+            assert e.observation_space(a).contains(o), a
+        assert e.state().shape == (6 * STATE_LEN,)
+        if not e.agents:
+            break
+        obs, *_ = e.step({a: e.action_space(a).sample() for a in e.agents})
+
+
+def test_drones_that_touch_end_with_each_other() -> None:
+    e = parallel_env(scenario=open_map(), missions=HEAD_ON, action_type="velocity", start="air", neighbours=1)
+    obs, _ = e.reset(seed=0)
+    # each sees the other 20 m ahead in its neighbour slot (state layout, world frame)
+    np.testing.assert_allclose(obs["drone_0"][-7:-3], [1.0, 20.0, 0.0, 0.0], atol=1e-4)
+    np.testing.assert_allclose(obs["drone_1"][-7:-3], [1.0, -20.0, 0.0, 0.0], atol=1e-4)
+    towards = {"drone_0": [1.0, 0, 0, 0], "drone_1": [-1.0, 0, 0, 0]}
+    for _ in range(1000):
+        _, _, term, _, infos = e.step(towards)
+        if any(term.values()):
+            break
+    assert infos["drone_0"]["collision"] == "drone 1"
+    assert infos["drone_1"]["collision"] == "drone 0"
+    assert term == {"drone_0": True, "drone_1": True} and e.agents == []
+    assert infos["drone_0"]["min_separation"] <= 0.7
+
+
+def test_separation_term_is_its_formula() -> None:
+    kw = dict(scenario=open_map(), missions=HEAD_ON, action_type="velocity", start="air")
+    plain = parallel_env(**kw)
+    sep = parallel_env(**kw, separation_weight=2.0, separation_distance=30.0)
+    plain.reset(seed=1)
+    sep.reset(seed=1)
+    for _ in range(20):
+        acts = {"drone_0": [0.5, 0, 0, 0], "drone_1": [-0.5, 0, 0, 0]}
+        _, r0, *_ = plain.step(acts)
+        _, r1, *_ = sep.step(acts)
+        s = sep.state().reshape(2, STATE_LEN)
+        d = float(np.linalg.norm(s[0, 1:4] - s[1, 1:4]))
+        want = 2.0 * max(0.0, 1.0 - d / 30.0)
+        for a in ("drone_0", "drone_1"):
+            assert r0[a] - r1[a] == pytest.approx(want, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, text",
+    [
+        (dict(n_drones=0), ConfigError, "allowed: 1 to 64"),
+        (dict(n_drones=65), ConfigError, "allowed: 1 to 64"),
+        (dict(n_drones="four"), ConfigError, "n_drones must be an int"),
+        (dict(n_drones=2, missions=HEAD_ON), ConfigError, "not both"),
+        (dict(scenario="random", missions=HEAD_ON), ConfigError, "missions need a fixed scenario"),
+        (dict(missions=[HEAD_ON[0], {"start": [90.5, 100, 0], "target": [10, 10, 5]}]), ScenarioError, "at least 1 m"),
+        (
+            dict(scenario="case1", missions=[{"start": [70.0, 50.0, 0.0], "target": [250, 150, 5]}]),
+            ScenarioError,
+            "inside building",
+        ),
+        (dict(missions=[{"start": [1, 2], "target": [3, 4, 5]}]), ScenarioError, "three finite numbers"),
+        (dict(missions=[{"start": [1, 2, 0], "goal": [3, 4, 5]}]), ScenarioError, "unknown key"),
+        (dict(n_drones=2, neighbours=64), ConfigError, "neighbours must be an int in 0..=63"),
+        (dict(n_drones=2, separation_weight=-1.0), ConfigError, "separation_weight"),
+        (dict(n_drones=2, target_distance=30.0), ConfigError, "target_distance is not available"),
+        (dict(n_drones=2, lidar_rays=-3), ConfigError, "lidar_rays"),
+    ],
+)
+def test_bad_arguments_are_refused(kwargs: dict, error: type, text: str) -> None:
+    kwargs = {"scenario": open_map(), **kwargs}
+    with pytest.raises(error, match=text):
+        parallel_env(**kwargs)
+
+
+def test_bad_actions_leave_the_env_unharmed() -> None:
+    e = parallel_env(scenario=open_map(), n_drones=3, lidar_rays=8)
+    with pytest.raises(ActionError, match="no agent flying"):
+        e.step({})
+    e.reset(seed=2)
+    before = e.state().copy()
+    good = {a: np.zeros(4, np.float32) for a in e.agents}
+    for bad, text in [
+        ({"drone_0": good["drone_0"], "drone_1": good["drone_1"]}, "no action for 'drone_2'"),
+        ({**good, "drone_7": np.zeros(4)}, "unknown 'drone_7'"),
+        ({**good, "drone_1": np.zeros(3)}, r"shape \(4,\)"),
+        ({**good, "drone_2": [0.0, np.nan, 0.0, 0.0]}, "drone 2"),
+        ({**good, "drone_0": "up"}, "cannot convert"),
+    ]:
+        with pytest.raises(ActionError, match=text):
+            e.step(bad)
+    np.testing.assert_array_equal(before, e.state())
+    # a drone that ended takes no more actions
+    e2 = parallel_env(scenario=open_map(), missions=HEAD_ON, action_type="velocity", start="air")
+    e2.reset(seed=0)
+    towards = {"drone_0": [1.0, 0, 0, 0], "drone_1": [-1.0, 0, 0, 0]}
+    while e2.agents:
+        e2.step(towards)
+    with pytest.raises(ActionError, match="no agent flying"):
+        e2.step(towards)
