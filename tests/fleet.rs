@@ -351,3 +351,106 @@ fn bad_input_is_refused() {
     assert_eq!(bits(&obs), bits(f.observations()));
     assert!(f.envs().iter().all(|e| e.steps() == 0));
 }
+
+fn batch(
+    threads: usize,
+    mode: drone_buildings::env::Autoreset,
+) -> drone_buildings::env::FleetBatch {
+    drone_buildings::env::FleetBatch::new(
+        EnvConfig {
+            lidar_rays: 16,
+            ..Default::default()
+        },
+        ScenarioSource::fixed(Scenario::builtin("case1").unwrap()),
+        Missions::Drawn(4),
+        2,
+        (0.0, 2.0),
+        6,
+        threads,
+        mode,
+    )
+    .unwrap()
+}
+
+/// The fleet batch: thread-count independent bit for bit; each fleet's slots are that fleet
+/// stepped alone (seed + e) until it ends; an ended drone's slot is idle (zero observation,
+/// reward 0, never done) until its fleet resets, in the same step once every drone has ended.
+#[test]
+fn fleet_batch_is_its_fleets() {
+    use drone_buildings::env::Autoreset;
+    let mut one = batch(1, Autoreset::SameStep);
+    let mut two = batch(2, Autoreset::SameStep);
+    let (slots, len) = (one.num_slots(), one.observation_len());
+    assert_eq!(slots, 24);
+    one.reset(Some(40)).unwrap();
+    two.reset(Some(40)).unwrap();
+    let mut alone: Vec<Fleet> = one.fleets().to_vec();
+    for (e, f) in alone.iter_mut().enumerate() {
+        f.reset(Some(40 + e as u64)).unwrap();
+    }
+    let mut ended_alone = [false; 6];
+    let (mut idle_seen, mut resets) = (0, 0);
+    for t in 0..1500 {
+        let acts: Vec<f32> = (0..slots).flat_map(|k| action(t, k)).collect();
+        one.step(&acts).unwrap();
+        two.step(&acts).unwrap();
+        assert_eq!(
+            bits(one.observations()),
+            bits(two.observations()),
+            "step {t}"
+        );
+        for (r1, r2) in one.rows().iter().zip(two.rows()) {
+            assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
+            assert_eq!((r1.terminated, r1.truncated), (r2.terminated, r2.truncated));
+        }
+        for (e, f) in alone.iter_mut().enumerate() {
+            if ended_alone[e] {
+                continue;
+            }
+            let live: Vec<bool> = f.live().to_vec();
+            f.step(&acts[e * 16..(e + 1) * 16]).unwrap();
+            for i in 0..4 {
+                let s = e * 4 + i;
+                let row = &one.rows()[s];
+                if !live[i] {
+                    assert!(!one.active()[s]);
+                    assert_eq!(row.reward, 0.0);
+                    assert!(!row.terminated && !row.truncated);
+                    if !row.was_reset {
+                        assert!(
+                            one.observations()[s * len..(s + 1) * len]
+                                .iter()
+                                .all(|&v| v == 0.0)
+                        );
+                        idle_seen += 1;
+                    }
+                    continue;
+                }
+                assert_eq!(row.reward.to_bits(), f.outcomes()[i].reward.to_bits());
+                let done = f.outcomes()[i].terminated || f.outcomes()[i].truncated;
+                let want = &f.observations()[i * len..(i + 1) * len];
+                let got = if done {
+                    &one.final_observations()[s * len..(s + 1) * len]
+                } else {
+                    &one.observations()[s * len..(s + 1) * len]
+                };
+                assert_eq!(bits(want), bits(got), "step {t} slot {s}");
+            }
+            if f.needs_reset() {
+                ended_alone[e] = true;
+                resets += 1;
+                assert!(one.rows()[e * 4..e * 4 + 4].iter().all(|r| r.was_reset));
+            }
+        }
+        if ended_alone.iter().all(|&x| x) {
+            break;
+        }
+    }
+    assert!(resets >= 3, "too few fleets ended to test: {resets}");
+    assert!(idle_seen > 0, "no idle slot seen");
+    let e = one.step(&[0.0; 4]).unwrap_err();
+    assert!(
+        e.to_string().contains("expected actions of shape (24, 4)"),
+        "{e}"
+    );
+}

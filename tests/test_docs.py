@@ -38,7 +38,7 @@ SHELL = ("bash", "console", "sh", "shell")
 SKIP_RE = re.compile(r"^\s*<!--\s*docs-test:\s*skip:\s*(?P<reason>.+?)\s*-->\s*$")
 FENCE_RE = re.compile(r"^(?P<fence>```+)\s*(?P<lang>[\w+-]*)\s*$")
 #: Modules a python block may need that are optional extras: without them the file's blocks skip.
-OPTIONAL = ("stable_baselines3", "ray")
+OPTIONAL = ("stable_baselines3", "ray", "pettingzoo")
 COMMAND_TIMEOUT_S = 300
 PYTHON_TIMEOUT_S = 600
 

@@ -170,3 +170,60 @@ def test_bad_actions_leave_the_env_unharmed() -> None:
         e2.step(towards)
     with pytest.raises(ActionError, match="no agent flying"):
         e2.step(towards)
+
+
+def test_fleet_vector_env_slots_and_idle_drones() -> None:
+    from drone_buildings.fleet_vector import FleetVectorEnv
+
+    v = FleetVectorEnv(3, scenario=open_map(), missions=HEAD_ON, action_type="velocity", start="air", num_threads=1)
+    assert v.num_envs == 6 and v.single_observation_space.shape == (v.core.observation_len,)
+    obs, infos = v.reset(seed=0)
+    assert obs.shape == (6, v.core.observation_len) and infos["active"].all()
+    towards = np.tile(np.array([[1.0, 0, 0, 0], [-1.0, 0, 0, 0]], np.float32), (3, 1))
+    for _ in range(1000):
+        obs, rew, term, trunc, infos = v.step(towards)
+        if term.any():
+            break
+    # every fleet's pair touched in the same step: all slots done, each naming the other drone
+    assert term.all()
+    assert list(infos["collision"]) == ["drone 1", "drone 0"] * 3
+    obs, rew, term, trunc, infos = v.step(towards)  # next-step autoreset of every fleet
+    assert infos["was_reset"].all() and not term.any() and (rew == 0).all()
+
+
+def test_fleet_sb3_vec_env_trains_and_reports_idle_slots() -> None:
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from drone_buildings.fleet_sb3 import make_fleet_vec_env
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    torch.set_num_threads(1)
+    third = {"start": [100.0, 40.0, 0.0], "target": [100.0, 180.0, 5.0]}
+    venv = make_fleet_vec_env(
+        2, scenario=open_map(), missions=[*HEAD_ON, third], action_type="velocity", start="air", neighbours=2
+    )
+    assert venv.num_envs == 6
+    venv.seed(4)
+    obs = venv.reset()
+    assert venv.observation_space.contains(obs[0])
+    # drones 0 and 1 of each fleet meet head-on and end; drone 2 flies on, so their slots idle
+    acts = np.tile(np.array([[1.0, 0, 0, 0], [-1.0, 0, 0, 0], [0, 0.2, 0, 0]], np.float32), (2, 1))
+    done_seen = idle_seen = False
+    for _ in range(1000):
+        obs, rew, dones, infos = venv.step(acts)
+        if dones[0]:
+            done_seen = True
+            assert not dones[2] and infos[0]["collision"] == "drone 1"
+            assert infos[0]["terminal_observation"].shape == obs[0].shape
+            assert (obs[0] == 0).all()  # no new episode yet: the slot is idle
+            continue
+        if done_seen:
+            idle_seen = True
+            assert not infos[0]["active"] and infos[2]["active"]
+            assert rew[0] == 0.0 and not dones[0] and (obs[0] == 0).all()
+            break
+    assert done_seen and idle_seen
+    model = PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1, seed=0)
+    model.learn(384)
+    assert model.num_timesteps >= 384

@@ -16,9 +16,12 @@ __all__ = [
     "ActionError",
     "ConfigError",
     "CoreEnv",
+    "CoreFleet",
+    "CoreFleetVecEnv",
     "CoreVecEnv",
     "DroneBuildingsError",
     "FileError",
+    "MAX_DRONES",
     "PLANNER_NAMES",
     "PLAN_DEFAULTS",
     "PathCost",
@@ -615,8 +618,77 @@ class CoreFleet:
     def scenario(self) -> Scenario:
         """The map of the current episode (with drone 0's start and target)."""
 
+@final
+class CoreFleetVecEnv:
+    """A batch of fleets in Rust, one slot per drone (slot ``e * n_drones + i`` is drone ``i`` of
+    fleet ``e``), stepped in one call without the GIL. Use it through
+    ``drone_buildings.fleet.FleetVecEnv`` (stable-baselines3) or ``FleetVectorEnv``
+    (Gymnasium)."""
+
+    def __new__(
+        cls,
+        num_envs: int,
+        *,
+        autoreset: Literal["same_step", "next_step"] = "same_step",
+        num_threads: int = 0,
+        n_drones: int | None = None,
+        missions: list[dict[str, Sequence[float]]] | list[tuple[Sequence[float], Sequence[float]]] | None = None,
+        neighbours: int = 4,
+        separation_weight: float = 0.0,
+        separation_distance: float = 2.0,
+        **kwargs: Unpack[_EnvArguments],
+    ) -> CoreFleetVecEnv:
+        """x"""
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]:
+        """Resets every fleet (fleet ``e`` with ``seed + e``); returns the (slots, obs_len)
+        observations."""
+    def step(
+        self, actions: Any
+    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """Steps every fleet with its slots' rows of the (slots, action_len) actions (an idle
+        slot's row is not read); returns ``(obs, rewards, terminated, truncated)``."""
+    def infos(self) -> dict[str, npt.NDArray[Any]]:
+        """Per-slot details of the last step as arrays: ``distance``, ``is_success``,
+        ``collision_kind`` (0 none, 1 building, 2 ground, 3 out of bounds, 4 a drone),
+        ``collision_index`` (the building's or the drone's), ``path_length``, ``energy``,
+        ``time``, ``was_reset`` and ``active`` (the slot flew this step)."""
+    def final_observations(self) -> npt.NDArray[np.float32]:
+        """SameStep: the last observations of the drones that ended in the last step, (slots,
+        obs_len) (other rows stale)."""
+    def observation_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """``(low, high)`` of one slot's observation."""
+    def run_actions(self, actions: npt.NDArray[np.float32]) -> float:
+        """Steps through a (T, slots, action_len) float32 array drawn beforehand, with the GIL
+        released; returns the seconds it took (the bench's raw rate)."""
+    def run_actions_alone(self, actions: npt.NDArray[np.float32], seed: int = 0) -> float:
+        """The same drones alone, for the bench: a single-drone batch of ``num_slots`` envs, each
+        on one drone's current mission (reset with ``seed``), stepped through the (T, slots,
+        action_len) ``actions`` with the GIL released; returns the seconds it took."""
+    @property
+    def num_envs(self) -> int:
+        """Number of fleets."""
+    @property
+    def n_drones(self) -> int:
+        """Drones per fleet."""
+    @property
+    def num_slots(self) -> int:
+        """Slots: fleets times drones."""
+    @property
+    def num_threads(self) -> int:
+        """Threads stepping the batch."""
+    @property
+    def observation_len(self) -> int:
+        """Length of one slot's observation."""
+    @property
+    def action_len(self) -> int:
+        """Length of one slot's action."""
+    @property
+    def control_hz(self) -> int:
+        """The control rate, Hz."""
+
 MAX_DRONES: int
 
+@final
 class Trajectory:
     """A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
     curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth

@@ -277,6 +277,103 @@ def format_table(rates: list[StepRate]) -> str:
     return "\n".join(lines)
 
 
+#: ``--fleet``: fleets times drones, and the batch steps per measurement.
+DEFAULT_FLEET_SHAPE = "256x8"
+DEFAULT_FLEET_STEPS = 400_000
+
+
+@dataclass
+class FleetRate:
+    """``--fleet``'s rates, drone-steps (or env-steps) per second, measured in turn in one round."""
+
+    fleets: int
+    drones: int
+    neighbours: int
+    lidar_rays: int
+    #: the single-drone batch of fleets x drones envs, every env from the scenario's own start
+    #: (``--vector``'s row)
+    single_batch: float
+    #: the same drones alone: a single-drone batch, each env on one drone's mission
+    same_missions: float
+    #: the fleet batch, every slot counted (idle slots included)
+    fleet_batch: float
+    steps: int = 0
+
+    @property
+    def ratio(self) -> float:
+        return self.fleet_batch / self.single_batch
+
+    @property
+    def ratio_same_missions(self) -> float:
+        return self.fleet_batch / self.same_missions
+
+
+def bench_fleet(
+    scenario: str = "case1",
+    fleets: int = 256,
+    drones: int = 8,
+    neighbours: int = 4,
+    lidar_rays: int = 16,
+    steps: int = DEFAULT_FLEET_STEPS,
+    rounds: int = 3,
+    num_threads: int = 0,
+    seed: int = 0,
+    progress: Any = None,
+) -> list[FleetRate]:
+    """Drone-steps per second of the fleet batch (``fleets`` x ``drones``, missions drawn,
+    ``neighbours`` slots, GIL released) beside the single-drone batch of as many envs, on the
+    scenario from its own start and on the fleet's own missions, with the same pre-drawn rotor
+    actions; ``rounds`` rounds, the three paths in turn in each (compare the ratios)."""
+    from drone_buildings._core import CoreFleetVecEnv, CoreVecEnv
+
+    n = fleets * drones
+    t_steps = max(steps // n, 20)
+    actions = bench_actions(t_steps * n, seed).reshape(t_steps, n, 4)
+    out = []
+    for _ in range(rounds):
+        if progress is not None:
+            status(progress, f"{fleets}x{drones} single batch")
+        single = CoreVecEnv(n, scenario=scenario, lidar_rays=lidar_rays, autoreset="same_step", num_threads=num_threads)
+        single.reset(seed)
+        r_single = t_steps * n / single.run_actions(actions)
+        del single
+        fleet = CoreFleetVecEnv(
+            fleets,
+            scenario=scenario,
+            lidar_rays=lidar_rays,
+            n_drones=drones,
+            neighbours=neighbours,
+            num_threads=num_threads,
+        )
+        fleet.reset(seed)
+        if progress is not None:
+            status(progress, f"{fleets}x{drones} same missions alone")
+        r_alone = t_steps * n / fleet.run_actions_alone(actions, seed)
+        if progress is not None:
+            status(progress, f"{fleets}x{drones} fleet batch")
+        r_fleet = t_steps * n / fleet.run_actions(actions)
+        if progress is not None:
+            progress.update(3 * t_steps * n)
+        out.append(FleetRate(fleets, drones, neighbours, lidar_rays, r_single, r_alone, r_fleet, t_steps * n))
+    return out
+
+
+def format_fleet_table(rates: list[FleetRate]) -> str:
+    rows = [
+        "| round | single batch, env-steps/s | same missions alone | fleet batch, drone-steps/s | ratio | ratio, same missions |",
+        "|---|---|---|---|---|---|",
+    ]
+    for k, r in enumerate(rates):
+        rows.append(
+            f"| {k + 1} | {r.single_batch:,.0f} | {r.same_missions:,.0f} | {r.fleet_batch:,.0f} | {r.ratio:.2f} | "
+            f"{r.ratio_same_missions:.2f} |"
+        )
+    med = sorted(r.ratio for r in rates)[len(rates) // 2]
+    med2 = sorted(r.ratio_same_missions for r in rates)[len(rates) // 2]
+    rows.append(f"| median | | | | {med:.2f} | {med2:.2f} |")
+    return "\n".join(rows)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--scenario",
@@ -307,6 +404,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--threads", type=int, default=0, help="threads of the batch for --vector (0: one per core)")
     p.add_argument(
+        "--fleet",
+        action="store_true",
+        help=f"the fleet batch (docs/fleets.md): drone-steps/s of {DEFAULT_FLEET_SHAPE} (--fleet-shape) "
+        "fleets x drones, 16 rays, beside the single-drone batch of as many envs, three rounds",
+    )
+    p.add_argument(
+        "--fleet-shape",
+        default=DEFAULT_FLEET_SHAPE,
+        help=f"fleets x drones for --fleet (default {DEFAULT_FLEET_SHAPE})",
+    )
+    p.add_argument("--neighbours", type=int, default=4, help="neighbour slots per drone for --fleet (default 4)")
+    p.add_argument(
         "--sensors",
         action="store_true",
         help="the 3-D sensors (docs/sensors.md): 16 rays, three 32-ray rings and a 64 x 48 depth camera at "
@@ -327,6 +436,38 @@ def _ints(text: str, option: str) -> tuple[int, ...]:
 def main_from_args(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps <= 0:
         raise SystemExit("--steps must be a positive integer")
+    if getattr(args, "fleet", False):
+        try:
+            fleets, drones = (int(x) for x in str(args.fleet_shape).lower().split("x"))
+        except ValueError:
+            raise SystemExit(f"--fleet-shape must be FLEETSxDRONES, e.g. 256x8; got {args.fleet_shape!r}") from None
+        if fleets < 1 or not 1 <= drones <= 64:
+            raise SystemExit("--fleet-shape: at least 1 fleet of 1 to 64 drones")
+        steps = DEFAULT_FLEET_STEPS if args.steps is None else args.steps
+        rays = _ints(DEFAULT_VECTOR_RAYS if args.rays is None else args.rays, "--rays")[0]
+        scenario = args.scenario if args.scenario != "random" else "case1"
+        n = fleets * drones
+        total = 3 * 3 * max(steps // n, 20) * n
+        with progress(args, total=total, desc="bench --fleet", unit="drone-step", unit_scale=True) as bar:
+            frates = bench_fleet(
+                scenario, fleets, drones, args.neighbours, rays, steps, 3, args.threads, args.seed, progress=bar
+            )
+        if args.json:
+            print(
+                json.dumps([dict(asdict(r), ratio=r.ratio, ratio_same_missions=r.ratio_same_missions) for r in frates])
+            )
+        else:
+            print(
+                f"drone-steps per second of {fleets} fleets x {drones} drones on {scenario} (missions drawn, "
+                f"{args.neighbours} neighbour slots, {rays} rays, rotor actions 0.1 + 0.1 N(0, 1), GIL released),"
+            )
+            print(
+                f"beside the single-drone batch of {n} envs from the scenario's start, and of the same drones "
+                "alone on their missions;"
+            )
+            print("ratio: fleet over single batch, in each round (the machine is shared: compare within a round)")
+            print(format_fleet_table(frates))
+        return 0
     if getattr(args, "sensors", False):
         n = _ints(args.sizes, "--sizes")[0] if args.sizes != "1,16,256,1024" else 256
         if n < 1:

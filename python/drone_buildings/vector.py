@@ -94,11 +94,17 @@ class Env0Picture:
 
 
 def collision_names(kind: np.ndarray, building: np.ndarray) -> np.ndarray:
-    """Object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"``."""
+    """Object array of ``None`` / ``"building K"`` / ``"ground"`` / ``"out_of_bounds"`` /
+    ``"drone K"`` (a fleet's kind 4, ``building`` then the drone's index)."""
     hit = np.flatnonzero(kind)
     names = np.full(len(kind), None, dtype=object)
     for i in hit:
-        names[i] = f"building {building[i]}" if kind[i] == 1 else _COLLISION[kind[i]]
+        if kind[i] == 1:
+            names[i] = f"building {building[i]}"
+        elif kind[i] == 4:
+            names[i] = f"drone {building[i]}"
+        else:
+            names[i] = _COLLISION[kind[i]]
     return names
 
 

@@ -53,7 +53,7 @@ pub struct Row {
 }
 
 impl Row {
-    fn collision_code(c: Option<Collision>) -> (u8, u32) {
+    pub(crate) fn collision_code(c: Option<Collision>) -> (u8, u32) {
         match c {
             None => (0, 0),
             Some(Collision::Building(k)) => (1, k as u32),

@@ -136,6 +136,9 @@ pub struct Fleet {
     moving: Vec<bool>,
     endings: Vec<Option<(bool, bool, Option<Collision>)>>,
     near: Vec<(f64, usize)>,
+    /// Each drone's velocity and whether it still flies, gathered once per observation.
+    vel: Vec<Vector3<f64>>,
+    flying: Vec<bool>,
     /// The smallest distance between the centres of two live drones this episode, m.
     min_separation_m: f64,
     /// The separation term of the reward: (weight, distance m) ([`Fleet::set_separation`]).
@@ -242,6 +245,8 @@ impl Fleet {
             moving: vec![false; n],
             endings: vec![None; n],
             near: Vec::with_capacity(n),
+            vel: vec![Vector3::zeros(); n],
+            flying: vec![false; n],
             min_separation_m: f64::INFINITY,
             separation: (0.0, DEFAULT_SEPARATION_M),
             needs_reset: true,
@@ -510,8 +515,18 @@ impl Fleet {
             if !self.moving[i] {
                 continue;
             }
+            let reach_i = (self.after[i] - self.before[i]).norm();
             for j in i + 1..n {
                 if !self.moving[j] {
+                    continue;
+                }
+                // far apart at the start of the step by more than both moved: no contact,
+                // and no nearer approach than the separation so far can record
+                let d0 = (self.before[i] - self.before[j]).norm_squared();
+                let reach = touch.max(self.min_separation_m.min(1e6))
+                    + reach_i
+                    + (self.after[j] - self.before[j]).norm();
+                if d0 > reach * reach {
                     continue;
                 }
                 let d = swept_min_distance(
@@ -591,6 +606,14 @@ impl Fleet {
         let k = self.neighbours;
         let ego = self.config().observation != ObservationKind::State;
         let range = self.config().lidar_range_m;
+        // positions, velocities and who flies, gathered once (each Env is large: reading them
+        // pair by pair costs more than the arithmetic)
+        for (i, e) in self.envs.iter().enumerate() {
+            let s = &e.drone().state;
+            self.after[i] = s.pos_world;
+            self.vel[i] = s.vel_world;
+            self.flying[i] = self.live[i] && !e.needs_reset();
+        }
         for i in 0..n {
             if !self.live[i] {
                 continue;
@@ -598,26 +621,37 @@ impl Fleet {
             let out = &mut self.obs[i * row..(i + 1) * row];
             let e = &self.envs[i];
             out[..self.single_len].copy_from_slice(e.observation());
-            let slots = &mut out[self.single_len..];
-            slots.fill(0.0);
             if k == 0 {
                 continue;
             }
-            let si = &e.drone().state;
+            let slots = &mut out[self.single_len..];
+            slots.fill(0.0);
+            let (pi, vi) = (self.after[i], self.vel[i]);
+            // the k nearest flying drones, nearest first (ties: the lower index), by insertion
+            // into a list kept sorted and at most k long
             self.near.clear();
-            for (j, o) in self.envs.iter().enumerate() {
-                if j != i && self.live[j] && !o.needs_reset() {
-                    let d = (o.drone().state.pos_world - si.pos_world).norm();
-                    self.near.push((d, j));
+            for j in 0..n {
+                if j == i || !self.flying[j] {
+                    continue;
                 }
+                let d2 = (self.after[j] - pi).norm_squared();
+                if self.near.len() == k && d2 >= self.near[k - 1].0 {
+                    continue;
+                }
+                let at = self.near.partition_point(|&(d, _)| d <= d2);
+                if self.near.len() == k {
+                    self.near.pop();
+                }
+                self.near.insert(at, (d2, j));
             }
-            self.near
-                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let (sy, cy) = si.euler.z.sin_cos();
-            for (slot, &(_, j)) in self.near.iter().take(k).enumerate() {
-                let sj = &self.envs[j].drone().state;
-                let dp = sj.pos_world - si.pos_world;
-                let dv = sj.vel_world - si.vel_world;
+            let (sy, cy) = if ego {
+                e.drone().state.euler.z.sin_cos()
+            } else {
+                (0.0, 1.0)
+            };
+            for (slot, &(_, j)) in self.near.iter().enumerate() {
+                let dp = self.after[j] - pi;
+                let dv = self.vel[j] - vi;
                 let s = &mut slots[slot * NEIGHBOUR_LEN..(slot + 1) * NEIGHBOUR_LEN];
                 s[0] = 1.0;
                 if ego {

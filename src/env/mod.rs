@@ -9,6 +9,7 @@ pub(crate) mod arguments;
 pub(crate) mod batch;
 pub(crate) mod config;
 pub mod fleet;
+pub(crate) mod fleet_batch;
 pub mod observation;
 pub(crate) mod onboard;
 pub(crate) mod realism;
@@ -33,6 +34,7 @@ pub use fleet::{
     MIN_MISSION_SEPARATION_M, MISSION_CLEARANCE_M, Mission, Missions, NEIGHBOUR_LEN,
     check_missions, draw_missions, swept_min_distance,
 };
+pub use fleet_batch::FleetBatch;
 pub use observation::{
     EGO_STATE_LEN, ObservationKind, ObservationLayout, STATE_LEN, Slice, SliceInfo,
 };

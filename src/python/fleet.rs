@@ -1,14 +1,16 @@
 //! `CoreFleet`: the Rust fleet behind `drone_buildings.fleet` (docs/fleets.md).
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::env::{arguments_from, saturate_f32, source_of};
 use super::scenario::seed_from;
+use super::vector::{column, threads_from};
 use crate::env::{
-    DEFAULT_SEPARATION_M, FLEET_STATE_LEN, Fleet, MAX_DRONES, Mission, Missions, StepOutcome,
+    Autoreset, DEFAULT_SEPARATION_M, FLEET_STATE_LEN, Fleet, FleetBatch, MAX_DRONES, Mission,
+    Missions, StepOutcome,
 };
 use crate::error::Error;
 
@@ -124,6 +126,86 @@ fn outcome_info<'py>(
     Ok(d)
 }
 
+/// What a fleet's keyword arguments say: the env's, the missions, the neighbour slots and the
+/// separation term.
+struct FleetArgs {
+    env: crate::env::EnvArguments,
+    missions: Missions,
+    neighbours: usize,
+    separation: (f64, f64),
+}
+
+fn fleet_args(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<FleetArgs> {
+    let env_kwargs = PyDict::new(py);
+    let (mut n, mut missions, mut neighbours) = (None, None, DEFAULT_NEIGHBOURS);
+    let (mut sep_w, mut sep_d) = (0.0, DEFAULT_SEPARATION_M);
+    let number = |v: &Bound<'_, PyAny>, what: &str| -> PyResult<f64> {
+        v.extract::<f64>().map_err(|_| {
+            config_err(format!(
+                "{what} must be a number, got {}",
+                v.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })
+    };
+    if let Some(d) = kwargs {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            match key.as_str() {
+                "n_drones" if !v.is_none() => {
+                    n = Some(v.extract::<i64>().map_err(|_| {
+                        config_err(format!(
+                            "n_drones must be an int in 1..={MAX_DRONES}, got {}",
+                            v.repr().map(|r| r.to_string()).unwrap_or_default()
+                        ))
+                    })?);
+                }
+                "missions" if !v.is_none() => missions = Some(missions_from(&v)?),
+                "neighbours" => {
+                    neighbours = v
+                        .extract::<usize>()
+                        .ok()
+                        .filter(|&k| k < MAX_DRONES)
+                        .ok_or_else(|| {
+                            config_err(format!(
+                                "neighbours must be an int in 0..={}, got {}",
+                                MAX_DRONES - 1,
+                                v.repr().map(|r| r.to_string()).unwrap_or_default()
+                            ))
+                        })?;
+                }
+                "separation_weight" => sep_w = number(&v, "separation_weight")?,
+                "separation_distance" => sep_d = number(&v, "separation_distance")?,
+                "n_drones" | "missions" => {}
+                _ => env_kwargs.set_item(k, v)?,
+            }
+        }
+    }
+    let args = arguments_from(py, Some(&env_kwargs), &FLEET_ARGUMENTS)?;
+    let missions = match (n, missions) {
+        (Some(_), Some(_)) => {
+            return Err(config_err(
+                "give n_drones or missions, not both (missions fix the number of drones)".into(),
+            ));
+        }
+        (None, Some(m)) => Missions::Given(m),
+        (Some(k), None) => {
+            if !(1..=MAX_DRONES as i64).contains(&k) {
+                return Err(config_err(format!(
+                    "n_drones = {k}; allowed: 1 to {MAX_DRONES}"
+                )));
+            }
+            Missions::Drawn(k as usize)
+        }
+        (None, None) => Missions::Drawn(1),
+    };
+    Ok(FleetArgs {
+        env: args,
+        missions,
+        neighbours,
+        separation: (sep_w, sep_d),
+    })
+}
+
 /// The Rust fleet: ``n_drones`` drones (or one per mission of ``missions``) in one world,
 /// stepped in lock step. Use it through ``drone_buildings.fleet.parallel_env``.
 #[pyclass(name = "CoreFleet", module = "drone_buildings._core")]
@@ -143,69 +225,12 @@ impl PyCoreFleet {
     #[new]
     #[pyo3(signature = (**kwargs))]
     fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let env_kwargs = PyDict::new(py);
-        let (mut n, mut missions, mut neighbours) = (None, None, DEFAULT_NEIGHBOURS);
-        let (mut sep_w, mut sep_d) = (0.0, DEFAULT_SEPARATION_M);
-        let number = |v: &Bound<'_, PyAny>, what: &str| -> PyResult<f64> {
-            v.extract::<f64>().map_err(|_| {
-                config_err(format!(
-                    "{what} must be a number, got {}",
-                    v.repr().map(|r| r.to_string()).unwrap_or_default()
-                ))
-            })
-        };
-        if let Some(d) = kwargs {
-            for (k, v) in d.iter() {
-                let key: String = k.extract()?;
-                match key.as_str() {
-                    "n_drones" if !v.is_none() => {
-                        n = Some(v.extract::<i64>().map_err(|_| {
-                            config_err(format!(
-                                "n_drones must be an int in 1..={MAX_DRONES}, got {}",
-                                v.repr().map(|r| r.to_string()).unwrap_or_default()
-                            ))
-                        })?);
-                    }
-                    "missions" if !v.is_none() => missions = Some(missions_from(&v)?),
-                    "neighbours" => {
-                        neighbours = v
-                            .extract::<usize>()
-                            .ok()
-                            .filter(|&k| k < MAX_DRONES)
-                            .ok_or_else(|| {
-                                config_err(format!(
-                                    "neighbours must be an int in 0..={}, got {}",
-                                    MAX_DRONES - 1,
-                                    v.repr().map(|r| r.to_string()).unwrap_or_default()
-                                ))
-                            })?;
-                    }
-                    "separation_weight" => sep_w = number(&v, "separation_weight")?,
-                    "separation_distance" => sep_d = number(&v, "separation_distance")?,
-                    "n_drones" | "missions" => {}
-                    _ => env_kwargs.set_item(k, v)?,
-                }
-            }
-        }
-        let args = arguments_from(py, Some(&env_kwargs), &FLEET_ARGUMENTS)?;
-        let missions = match (n, missions) {
-            (Some(_), Some(_)) => {
-                return Err(config_err(
-                    "give n_drones or missions, not both (missions fix the number of drones)"
-                        .into(),
-                ));
-            }
-            (None, Some(m)) => Missions::Given(m),
-            (Some(k), None) => {
-                if !(1..=MAX_DRONES as i64).contains(&k) {
-                    return Err(config_err(format!(
-                        "n_drones = {k}; allowed: 1 to {MAX_DRONES}"
-                    )));
-                }
-                Missions::Drawn(k as usize)
-            }
-            (None, None) => Missions::Drawn(1),
-        };
+        let FleetArgs {
+            env: args,
+            missions,
+            neighbours,
+            separation: (sep_w, sep_d),
+        } = fleet_args(py, kwargs)?;
         let source = source_of(&args.scenario);
         let mut fleet = py.detach(|| Fleet::new(args.config, source, missions, neighbours))?;
         fleet.set_separation(sep_w, sep_d)?;
@@ -389,8 +414,301 @@ impl PyCoreFleet {
     }
 }
 
+/// A batch of fleets in Rust, one slot per drone (slot ``e * n_drones + i`` is drone ``i`` of
+/// fleet ``e``), stepped in one call without the GIL. Use it through
+/// ``drone_buildings.fleet.FleetVecEnv`` (stable-baselines3) or ``FleetVectorEnv``
+/// (Gymnasium).
+#[pyclass(name = "CoreFleetVecEnv", module = "drone_buildings._core")]
+pub struct PyCoreFleetVecEnv {
+    inner: FleetBatch,
+    scratch: Vec<f32>,
+}
+
+type BatchArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
+impl PyCoreFleetVecEnv {
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<BatchArrays<'py>> {
+        let rows = self.inner.rows();
+        let obs = PyArray1::from_slice(py, self.inner.observations())
+            .reshape([self.inner.num_slots(), self.inner.observation_len()])?;
+        Ok((
+            obs,
+            column(py, rows, |r| r.reward),
+            column(py, rows, |r| r.terminated),
+            column(py, rows, |r| r.truncated),
+        ))
+    }
+}
+
+#[pymethods]
+impl PyCoreFleetVecEnv {
+    /// ``num_envs`` fleets from ``CoreFleet``'s keyword arguments, with ``autoreset``
+    /// ``"same_step"`` (stable-baselines3's) or ``"next_step"`` (Gymnasium's) and
+    /// ``num_threads`` (0: one per core).
+    #[new]
+    #[pyo3(signature = (num_envs, *, autoreset = "same_step", num_threads = 0, **kwargs))]
+    fn new(
+        py: Python<'_>,
+        num_envs: i64,
+        autoreset: &str,
+        num_threads: i64,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mode = match autoreset {
+            "same_step" => Autoreset::SameStep,
+            "next_step" => Autoreset::NextStep,
+            _ => {
+                return Err(config_err(format!(
+                    "autoreset = {autoreset:?}; allowed: \"same_step\", \"next_step\""
+                )));
+            }
+        };
+        let threads = threads_from(num_threads)?;
+        let n = usize::try_from(num_envs)
+            .map_err(|_| config_err(format!("num_envs = {num_envs} must be at least 1")))?;
+        let a = fleet_args(py, kwargs)?;
+        let source = source_of(&a.env.scenario);
+        let inner = py.detach(|| {
+            FleetBatch::new(
+                a.env.config,
+                source,
+                a.missions,
+                a.neighbours,
+                a.separation,
+                n,
+                threads,
+                mode,
+            )
+        })?;
+        Ok(PyCoreFleetVecEnv {
+            inner,
+            scratch: Vec::new(),
+        })
+    }
+
+    /// Resets every fleet (fleet ``e`` with ``seed + e``); returns the (slots, obs_len)
+    /// observations.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = match seed {
+            Some(s) if !s.is_none() => Some(seed_from(s, "seed")?),
+            _ => None,
+        };
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seed))?;
+        Ok(self.arrays(py)?.0)
+    }
+
+    /// Steps every fleet with its slots' rows of the (slots, action_len) actions (an idle
+    /// slot's row is not read); returns ``(obs, rewards, terminated, truncated)``.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<BatchArrays<'py>> {
+        let (n, a) = (self.inner.num_slots(), self.inner.action_len());
+        if let Ok(x) = actions.extract::<PyReadonlyArray2<'py, f32>>()
+            && x.is_c_contiguous()
+            && x.shape() == [n, a]
+        {
+            let slice = x
+                .as_slice()
+                .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+            let inner = &mut self.inner;
+            py.detach(|| inner.step(slice))?;
+            return self.arrays(py);
+        }
+        let np = py.import(intern!(py, "numpy"))?;
+        let conv = np
+            .getattr(intern!(py, "asarray"))?
+            .call1((actions, np.getattr(intern!(py, "float64"))?))
+            .map_err(|e| {
+                Error::Action(format!("cannot convert the actions to a float array: {e}"))
+            })?;
+        let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
+        if shape != [n, a] {
+            return Err(Error::Action(format!(
+                "expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped"
+            ))
+            .into());
+        }
+        let arr: PyReadonlyArray2<'py, f64> = conv.extract()?;
+        self.scratch.clear();
+        self.scratch
+            .extend(arr.as_array().iter().map(|&x| saturate_f32(x)));
+        let (inner, scratch) = (&mut self.inner, &self.scratch);
+        py.detach(|| inner.step(scratch))?;
+        self.arrays(py)
+    }
+
+    /// Per-slot details of the last step as arrays: ``distance``, ``is_success``,
+    /// ``collision_kind`` (0 none, 1 building, 2 ground, 3 out of bounds, 4 a drone),
+    /// ``collision_index`` (the building's or the drone's), ``path_length``, ``energy``,
+    /// ``time``, ``was_reset`` and ``active`` (the slot flew this step).
+    fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let rows = self.inner.rows();
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "distance"), column(py, rows, |r| r.distance_m))?;
+        d.set_item(
+            intern!(py, "path_length"),
+            column(py, rows, |r| r.path_length_m),
+        )?;
+        d.set_item(intern!(py, "energy"), column(py, rows, |r| r.energy_j))?;
+        d.set_item(intern!(py, "time"), column(py, rows, |r| r.time_s))?;
+        d.set_item(
+            intern!(py, "is_success"),
+            column(py, rows, |r| r.is_success),
+        )?;
+        d.set_item(intern!(py, "was_reset"), column(py, rows, |r| r.was_reset))?;
+        d.set_item(
+            intern!(py, "collision_kind"),
+            column(py, rows, |r| r.collision_kind),
+        )?;
+        d.set_item(
+            intern!(py, "collision_index"),
+            column(py, rows, |r| r.collision_building),
+        )?;
+        d.set_item(
+            intern!(py, "active"),
+            PyArray1::from_slice(py, self.inner.active()),
+        )?;
+        Ok(d)
+    }
+
+    /// SameStep: the last observations of the drones that ended in the last step, (slots,
+    /// obs_len) (other rows stale).
+    fn final_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        PyArray1::from_slice(py, self.inner.final_observations())
+            .reshape([self.inner.num_slots(), self.inner.observation_len()])
+    }
+
+    /// ``(low, high)`` of one slot's observation.
+    fn observation_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let (lo, hi) = self.inner.fleets()[0].observation_bounds();
+        (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
+    }
+
+    /// Steps through a (T, slots, action_len) float32 array drawn beforehand, with the GIL
+    /// released; returns the seconds it took (the bench's raw rate).
+    fn run_actions(
+        &mut self,
+        py: Python<'_>,
+        actions: numpy::PyReadonlyArray3<'_, f32>,
+    ) -> PyResult<f64> {
+        let (n, a) = (self.inner.num_slots(), self.inner.action_len());
+        if actions.shape()[1..] != [n, a] {
+            return Err(Error::Action(format!(
+                "actions must have shape (T, {n}, {a}), got {:?}",
+                actions.shape()
+            ))
+            .into());
+        }
+        let s = actions
+            .as_slice()
+            .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let inner = &mut self.inner;
+        py.detach(|| -> crate::Result<f64> {
+            let t0 = std::time::Instant::now();
+            for chunk in s.chunks_exact(n * a) {
+                inner.step(chunk)?;
+            }
+            Ok(t0.elapsed().as_secs_f64())
+        })
+        .map_err(PyErr::from)
+    }
+
+    /// The same drones alone, for the bench: a single-drone batch of ``num_slots`` envs, each
+    /// on one drone's current mission (reset with ``seed``), stepped through the (T, slots,
+    /// action_len) ``actions`` with the GIL released; returns the seconds it took.
+    #[pyo3(signature = (actions, seed = 0))]
+    fn run_actions_alone(
+        &self,
+        py: Python<'_>,
+        actions: numpy::PyReadonlyArray3<'_, f32>,
+        seed: u64,
+    ) -> PyResult<f64> {
+        let (n, a) = (self.inner.num_slots(), self.inner.action_len());
+        if actions.shape()[1..] != [n, a] {
+            return Err(Error::Action(format!(
+                "actions must have shape (T, {n}, {a}), got {:?}",
+                actions.shape()
+            ))
+            .into());
+        }
+        let s = actions
+            .as_slice()
+            .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+        let inner = &self.inner;
+        py.detach(|| -> crate::Result<f64> {
+            let mut v = inner.solo_batch()?;
+            v.reset(Some(seed))?;
+            let t0 = std::time::Instant::now();
+            for chunk in s.chunks_exact(n * a) {
+                v.step(chunk)?;
+            }
+            Ok(t0.elapsed().as_secs_f64())
+        })
+        .map_err(PyErr::from)
+    }
+
+    /// Number of fleets.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Drones per fleet.
+    #[getter]
+    fn n_drones(&self) -> usize {
+        self.inner.drones()
+    }
+
+    /// Slots: fleets times drones.
+    #[getter]
+    fn num_slots(&self) -> usize {
+        self.inner.num_slots()
+    }
+
+    /// Threads stepping the batch.
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.inner.num_threads()
+    }
+
+    /// Length of one slot's observation.
+    #[getter]
+    fn observation_len(&self) -> usize {
+        self.inner.observation_len()
+    }
+
+    /// Length of one slot's action.
+    #[getter]
+    fn action_len(&self) -> usize {
+        self.inner.action_len()
+    }
+
+    /// The control rate, Hz.
+    #[getter]
+    fn control_hz(&self) -> u32 {
+        self.inner.fleets()[0].config().control_hz
+    }
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCoreFleet>()?;
+    m.add_class::<PyCoreFleetVecEnv>()?;
     m.add("MAX_DRONES", MAX_DRONES)?;
     Ok(())
 }

@@ -43,7 +43,7 @@ fn array2<'py>(
 
 /// A new 1-D array of `f(row)` for each row, written straight into numpy's memory (no Vec and
 /// no base object, unlike `PyArray1::from_iter`).
-fn column<'py, T: Element + Copy>(
+pub(crate) fn column<'py, T: Element + Copy>(
     py: Python<'py>,
     rows: &[Row],
     f: impl Fn(&Row) -> T,
@@ -87,7 +87,7 @@ fn spaces_of(cfg: &EnvConfig) -> Spaces {
 }
 
 /// A thread count from Python: 0 (one per core) to 1024.
-fn threads_from(t: i64) -> PyResult<usize> {
+pub(crate) fn threads_from(t: i64) -> PyResult<usize> {
     if !(0..=1024).contains(&t) {
         return Err(Error::Config(format!(
             "num_threads = {t} must be between 0 (one per core) and 1024"

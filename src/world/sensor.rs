@@ -637,11 +637,28 @@ pub fn balls_lidar(
     centres: &[[f64; 3]],
     radius_m: f64,
 ) {
-    let (sy, cy) = yaw.sin_cos();
+    let mut turn = None;
     for c in balls_in_range(origin, centres, range_m + radius_m) {
+        let (sy, cy) = *turn.get_or_insert_with(|| yaw.sin_cos());
+        // ray_ball with what does not depend on the ray taken out of the loop (the rays are
+        // horizontal: d_z = 0)
+        let m = [origin[0] - c[0], origin[1] - c[1], origin[2] - c[2]];
+        let cc = m[0] * m[0] + m[1] * m[1] + m[2] * m[2] - radius_m * radius_m;
+        if cc <= 0.0 {
+            out.fill(0.0); // inside the ball: every ray starts in it
+            continue;
+        }
         for (k, &(ca, sa)) in dirs.iter().enumerate() {
-            let d = [cy * ca - sy * sa, sy * ca + cy * sa, 0.0];
-            let t = ray_ball(origin, d, *c, radius_m, range_m);
+            let (dx, dy) = (cy * ca - sy * sa, sy * ca + cy * sa);
+            let b = m[0] * dx + m[1] * dy;
+            if b >= 0.0 {
+                continue;
+            }
+            let disc = b * b - cc;
+            if disc < 0.0 {
+                continue;
+            }
+            let t = (cc / (-b + disc.sqrt())).min(range_m);
             out[k] = out[k].min(((t / range_m) as f32).clamp(0.0, 1.0));
         }
     }
