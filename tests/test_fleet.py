@@ -227,3 +227,42 @@ def test_fleet_sb3_vec_env_trains_and_reports_idle_slots() -> None:
     model = PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1, seed=0)
     model.learn(384)
     assert model.num_timesteps >= 384
+
+
+def test_bench_fleet_reports_rounds_and_ratios() -> None:
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "drone_buildings.cli", "bench", "--fleet", "--fleet-shape", "4x3", "--steps", "600"]
+        + ["--json", "--quiet"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    rows = json.loads(out.strip().splitlines()[-1])
+    assert len(rows) == 3
+    for r in rows:
+        assert (r["fleets"], r["drones"], r["lidar_rays"]) == (4, 3, 16)
+        assert r["fleet_batch"] > 0 and r["ratio"] == pytest.approx(r["fleet_batch"] / r["single_batch"])
+
+
+def test_missions_from_a_scenario_file(tmp_path) -> None:
+    text = open_map().to_toml() + (
+        "\n[[mission]]\nstart = [20.0, 20.0, 0.0]\ntarget = [180.0, 180.0, 5.0]\n"
+        "\n[[mission]]\nstart = [20.0, 180.0, 0.0]\ntarget = [180.0, 20.0, 5.0]\n"
+    )
+    path = tmp_path / "fleet.toml"
+    path.write_text(text)
+    assert drone_buildings.Scenario.from_toml(str(path)).name == "open"  # the scenario ignores them
+    e = parallel_env(scenario=str(path))
+    assert e.possible_agents == ["drone_0", "drone_1"]
+    e.reset(seed=0)
+    assert e.core.missions == [([20.0, 20.0, 0.0], [180.0, 180.0, 5.0]), ([20.0, 180.0, 0.0], [180.0, 20.0, 5.0])]
+    assert parallel_env(scenario=open_map(), missions=str(path)).core.n_drones == 2
+    assert parallel_env(scenario=str(path), n_drones=3).core.n_drones == 3  # n_drones draws instead
+    bad = tmp_path / "bad.toml"
+    bad.write_text(open_map().to_toml() + "\n[[mission]]\nstart = [20.0, 20.0, 0.0]\ngoal = [1.0, 1.0, 5.0]\n")
+    with pytest.raises(ScenarioError, match="goal"):
+        parallel_env(scenario=str(bad))

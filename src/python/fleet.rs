@@ -46,7 +46,8 @@ fn point(v: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
     }
 }
 
-/// `missions`: a list of `{"start": [x, y, z], "target": [x, y, z]}` or of `(start, target)`.
+/// `missions`: a list of `{"start": [x, y, z], "target": [x, y, z]}` or of `(start, target)`
+/// (a `.toml` path: its `[[mission]]` tables, read by the caller).
 fn missions_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Mission>> {
     let list = v.cast::<PyList>().map_err(|_| {
         config_err(format!(
@@ -91,6 +92,15 @@ fn missions_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Mission>> {
         });
     }
     Ok(out)
+}
+
+/// The `[[mission]]` tables of a scenario file.
+fn toml_file_missions(path: &str) -> PyResult<Vec<Mission>> {
+    let text = crate::world::read_toml_file(path)?;
+    Ok(crate::world::toml_missions(&text)?
+        .into_iter()
+        .map(|(start, target)| Mission { start, target })
+        .collect())
 }
 
 fn outcome_info<'py>(
@@ -159,7 +169,12 @@ fn fleet_args(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Fl
                         ))
                     })?);
                 }
-                "missions" if !v.is_none() => missions = Some(missions_from(&v)?),
+                "missions" if !v.is_none() => {
+                    missions = Some(match v.extract::<String>() {
+                        Ok(path) if path.ends_with(".toml") => toml_file_missions(&path)?,
+                        _ => missions_from(&v)?,
+                    })
+                }
                 "neighbours" => {
                     neighbours = v
                         .extract::<usize>()
@@ -196,7 +211,18 @@ fn fleet_args(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Fl
             }
             Missions::Drawn(k as usize)
         }
-        (None, None) => Missions::Drawn(1),
+        // a scenario file's own [[mission]] tables, else one drone
+        (None, None) => match kwargs.and_then(|d| d.get_item("scenario").ok().flatten()) {
+            Some(v) if v.extract::<String>().is_ok_and(|p| p.ends_with(".toml")) => {
+                let m = toml_file_missions(&v.extract::<String>()?)?;
+                if m.is_empty() {
+                    Missions::Drawn(1)
+                } else {
+                    Missions::Given(m)
+                }
+            }
+            _ => Missions::Drawn(1),
+        },
     };
     Ok(FleetArgs {
         env: args,

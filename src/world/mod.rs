@@ -31,7 +31,7 @@ pub use polygon::{
 pub use scenario::{
     BUILTIN_NAMES, Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M,
     MAX_FOOTPRINT_VERTICES, MAX_TOML_BYTES, MAX_TOTAL_VERTICES, PAPER_CITY, Scenario,
-    read_toml_file,
+    read_toml_file, toml_missions,
 };
 pub use seen::{
     FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap,

@@ -409,6 +409,7 @@ impl Scenario {
                     base: b.base_m,
                 })
                 .collect(),
+            mission: Vec::new(),
         };
         toml::to_string(&raw).expect("a scenario always serialises")
     }
@@ -658,6 +659,30 @@ struct RawScenario {
     cruise_altitude: f64,
     #[serde(default)]
     building: Vec<RawBuilding>,
+    /// A fleet's missions (`[[mission]]` tables; docs/fleets.md): not part of the scenario
+    /// itself, read by [`toml_missions`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    mission: Vec<RawMission>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMission {
+    start: [f64; 3],
+    target: [f64; 3],
+}
+
+/// The `[[mission]]` tables of a scenario file (docs/fleets.md): each `start` and `target`,
+/// in order; empty when the file has none. The file must parse as a scenario.
+pub fn toml_missions(text: &str) -> Result<Vec<([f64; 3], [f64; 3])>> {
+    if text.len() > MAX_TOML_BYTES {
+        return Err(Error::Toml(format!(
+            "the text has {} bytes; a scenario file may have at most {MAX_TOML_BYTES}",
+            text.len()
+        )));
+    }
+    let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Toml(e.to_string()))?;
+    Ok(raw.mission.iter().map(|m| (m.start, m.target)).collect())
 }
 
 fn default_name() -> String {
