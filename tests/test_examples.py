@@ -10,9 +10,9 @@ import pytest
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 # Training scripts take a budget argument; everything else runs as it is.
-ARGS = {"train_sb3.py": ["--smoke"], "train_depth.py": ["--smoke"]}
+ARGS = {"train_sb3.py": ["--smoke"], "train_depth.py": ["--smoke"], "train_fleet_sb3.py": ["--smoke"]}
 #: Scripts that need stable-baselines3 (skipped without it).
-NEEDS_SB3 = ("train_sb3.py", "train_depth.py")
+NEEDS_SB3 = ("train_sb3.py", "train_depth.py", "train_fleet_sb3.py")
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])

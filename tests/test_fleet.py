@@ -266,3 +266,35 @@ def test_missions_from_a_scenario_file(tmp_path) -> None:
     bad.write_text(open_map().to_toml() + "\n[[mission]]\nstart = [20.0, 20.0, 0.0]\ngoal = [1.0, 1.0, 5.0]\n")
     with pytest.raises(ScenarioError, match="goal"):
         parallel_env(scenario=str(bad))
+
+
+def test_fleet_policy_from_a_single_agent_flies_as_it() -> None:
+    """examples/train_fleet_sb3.py --init: the fleet's policy, its neighbour inputs at zero,
+    acts as the single-drone agent it starts from, on any observation."""
+    pytest.importorskip("stable_baselines3")
+    import importlib.util
+    from pathlib import Path
+
+    from drone_buildings.checkpoints import load_sb3
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("train_fleet_sb3", root / "examples" / "train_fleet_sb3.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    import stable_baselines3 as sb3
+    from drone_buildings.fleet_sb3 import make_fleet_vec_env
+
+    single_path = root / "docs" / "eval" / "train-v1" / "s0-pool" / "model.zip"
+    single = load_sb3(str(single_path))
+    import argparse
+
+    args = argparse.Namespace(drones=3, neighbours=2, separation_weight=0.0, separation_distance=2.0)
+    venv = make_fleet_vec_env(1, scenario="random", **mod.fleet_kwargs(args))
+    model = sb3.PPO("MlpPolicy", venv, n_steps=16, batch_size=16, policy_kwargs=dict(net_arch=[64, 64]), device="cpu")
+    n = single.observation_space.shape[0]
+    mod.init_from(model, str(single_path), n)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1, 1, (20, venv.observation_space.shape[0])).astype(np.float32)
+    a_fleet, _ = model.predict(x, deterministic=True)
+    a_single, _ = single.predict(x[:, :n], deterministic=True)
+    np.testing.assert_allclose(a_fleet, a_single, atol=1e-6)
