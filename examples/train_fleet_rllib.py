@@ -126,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
             episodes = runners.get("num_episodes_lifetime", runners.get("num_episodes", 0))
             ret = runners.get("episode_return_mean", float("nan"))
             print(
-                f"iteration {i + 1}: {steps} env steps, {drone_steps} drone steps, {episodes} episodes, "
+                f"iteration {i + 1}: {int(steps)} env steps, {int(drone_steps)} drone steps, {int(episodes)} episodes, "
                 f"mean episode return {ret:.2f} (fleet), {ret / args.n_drones:.2f} per drone",
                 flush=True,
             )

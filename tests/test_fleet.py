@@ -298,3 +298,29 @@ def test_fleet_policy_from_a_single_agent_flies_as_it() -> None:
     a_fleet, _ = model.predict(x, deterministic=True)
     a_single, _ = single.predict(x[:, :n], deterministic=True)
     np.testing.assert_allclose(a_fleet, a_single, atol=1e-6)
+
+
+def test_fleet_records_per_drone_and_per_fleet() -> None:
+    from drone_buildings import fleet_eval
+
+    # a fleet that flies into each other: both records name the other drone, no makespan
+    towards = {"drone_0": [1.0, 0, 0, 0], "drone_1": [-1.0, 0, 0, 0]}
+    rec = fleet_eval.fly(
+        lambda obs: {a: towards[a] for a in obs},
+        0,
+        scenario=open_map(),
+        missions=HEAD_ON,
+        action_type="velocity",
+        start="air",
+    )
+    assert [d.collision for d in rec.drones] == ["drone 1", "drone 0"]
+    assert rec.contacts == {"drone": 2} and not rec.fleet_success and rec.makespan_s is None
+    assert rec.min_separation_m <= 0.7
+    # drone 0's optimum is its mission's exact shortest path (the scenario's own here)
+    s = drone_buildings.Scenario.builtin("case1")
+    r = fleet_eval.evaluate("hover", seeds=[3], scenario="case1", n_drones=3)[0]
+    assert r.drones[0].optimum_m == pytest.approx(s.optimal_length(2.0), abs=1e-9)
+    summary = fleet_eval.summary([rec, r])
+    assert summary["episodes"] == 2 and summary["fleet_success"] == 0.0 and summary["contacts"] == {"drone": 2}
+    with pytest.raises(ConfigError, match="unknown fleet policy"):
+        fleet_eval.evaluate("nope", seeds=[0])

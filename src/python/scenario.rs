@@ -284,6 +284,17 @@ impl PyScenario {
         })
     }
 
+    /// The same map with another ``start`` and ``target`` (a fleet drone's mission, m),
+    /// checked as a scenario's own: ``ScenarioError`` for a point outside the bounds or in a
+    /// building.
+    fn with_ends(&self, start: [f64; 3], target: [f64; 3]) -> PyResult<Self> {
+        let mut s = (*self.inner).clone();
+        s.start = start;
+        s.target = target;
+        s.validate()?;
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
     /// The scenario as TOML text; ``Scenario.from_toml(s.to_toml()) == s``.
     fn to_toml(&self) -> String {
         self.inner.to_toml()
