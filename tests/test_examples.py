@@ -15,8 +15,14 @@ ARGS = {"train_sb3.py": ["--smoke"], "train_depth.py": ["--smoke"], "train_fleet
 NEEDS_SB3 = ("train_sb3.py", "train_depth.py", "train_fleet_sb3.py")
 
 
+#: Scripts whose smoke run is a test of its own (which also checks their output).
+OWN_TEST = {"train_fleet_rllib.py": "tests/test_fleet_rllib.py"}
+
+
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
+    if path.name in OWN_TEST:
+        pytest.skip(f"{path.name} runs in {OWN_TEST[path.name]}")
     if path.name in NEEDS_SB3:
         pytest.importorskip("stable_baselines3")
     out = subprocess.run(

@@ -324,3 +324,19 @@ def test_fleet_records_per_drone_and_per_fleet() -> None:
     assert summary["episodes"] == 2 and summary["fleet_success"] == 0.0 and summary["contacts"] == {"drone": 2}
     with pytest.raises(ConfigError, match="unknown fleet policy"):
         fleet_eval.evaluate("nope", seeds=[0])
+
+
+def test_top_view_draws_every_drone_in_its_colour() -> None:
+    from drone_buildings.render.top import FLEET_COLOURS
+
+    e = parallel_env(scenario="case1", n_drones=3, lidar_rays=8, render_mode="rgb_array", action_type="velocity")
+    assert parallel_env(n_drones=1).render() is None
+    e.reset(seed=1)
+    for _ in range(30):
+        e.step({a: np.array([0.5, 0.2, 0.5, 0.0], np.float32) for a in e.agents})
+    img = e.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+    for i in range(3):
+        assert (img == FLEET_COLOURS[i]).all(axis=2).sum() > 10, f"drone {i}'s colour missing"
+    with pytest.raises(ConfigError, match="render_mode"):
+        parallel_env(n_drones=2, render_mode="human")

@@ -613,6 +613,9 @@ class CoreFleet:
     def max_steps(self) -> int:
         """The most agent steps of an episode (the longest mission's time limit)."""
     @property
+    def control_hz(self) -> int:
+        """The control rate, Hz."""
+    @property
     def separation(self) -> tuple[float, float]:
         """The reward's separation term, ``(weight, distance_m)``."""
     @property

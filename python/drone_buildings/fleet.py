@@ -63,13 +63,18 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
     how far the nearest drone is inside the distance, 0 to 1; off by default), and every
     argument of ``DroneBuildings-v0``."""
 
-    metadata = {"name": ENV_NAME, "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": ENV_NAME, "render_modes": ["rgb_array"], "is_parallelizable": True}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        if render_mode is not None:
-            raise ConfigError(f"render_mode = {render_mode!r}; the fleet env has no render modes yet (allowed: None)")
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(
+                f"render_mode = {render_mode!r}; allowed: None or 'rgb_array' (the top view, every drone in its colour)"
+            )
         self.core = CoreFleet(**kwargs)
-        self.render_mode = None
+        self.render_mode = render_mode
+        self._renderer: Any = None
+        self._trails: list[list[np.ndarray]] = []
+        self._steps = 0
         n = self.core.n_drones
         self.possible_agents: list[str] = [agent_name(i) for i in range(n)]
         self.agents: list[str] = []
@@ -101,6 +106,9 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
         is accepted, as PettingZoo's API asks, and not used."""
         obs, infos = self.core.reset(seed)
         self.agents = list(self.possible_agents)
+        self._steps = 0
+        if self.render_mode is not None:
+            self._record(restart=True)
         return (
             {a: obs[i] for i, a in enumerate(self.agents)},
             {a: infos[i] for i, a in enumerate(self.agents)},
@@ -132,6 +140,9 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
                 raise ActionError(f"{a}: expected an action of shape ({a_len},), got shape {row.shape}")
             self._actions[self._index[a]] = row
         obs, rew, term, trunc, infos = self.core.step(self._actions)
+        self._steps += 1
+        if self.render_mode is not None:
+            self._record()
         idx = [(a, self._index[a]) for a in self.agents]
         out = (
             {a: obs[i] for a, i in idx},
@@ -142,6 +153,38 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
         )
         self.agents = [a for a, i in idx if not (term[i] or trunc[i])]
         return out
+
+    def _record(self, restart: bool = False) -> None:
+        s = self.core.state()
+        if restart:
+            self._trails = [[row[1:4].copy()] for row in s]
+            return
+        for trail, row in zip(self._trails, s):
+            if row[0] or not np.array_equal(trail[-1], row[1:4]):
+                trail.append(row[1:4].copy())
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: the top view, every drone with its trail, heading
+        and target in its own colour (an ended drone hollow), an (H, W, 3) uint8 array; else
+        ``None``."""
+        if self.render_mode is None:
+            return None
+        from drone_buildings.render.top import TopDownRenderer
+
+        scenario = self.core.scenario
+        if self._renderer is None or self._renderer.scenario != scenario:
+            self._renderer = TopDownRenderer(scenario)
+        s = self.core.state()
+        if not self._trails:
+            self._record(restart=True)
+        return self._renderer.draw_fleet(
+            s[:, 1:4],
+            s[:, 9],
+            [np.array(t) for t in self._trails],
+            s[:, 13:16],
+            s[:, 0] > 0,
+            time=self._steps / self.core.control_hz,
+        )
 
     def state(self) -> np.ndarray:
         """The global state: ``STATE_LEN`` values per drone, drone after drone."""

@@ -419,6 +419,12 @@ impl PyCoreFleet {
             .unwrap_or(0)
     }
 
+    /// The control rate, Hz.
+    #[getter]
+    fn control_hz(&self) -> u32 {
+        self.fleet.config().control_hz
+    }
+
     /// The reward's separation term, ``(weight, distance_m)``.
     #[getter]
     fn separation(&self) -> (f64, f64) {

@@ -17,6 +17,22 @@ DRONE = np.array([20, 60, 200], dtype=np.uint8)
 TRAIL = np.array([60, 110, 230], dtype=np.uint8)
 PLAN = np.array([250, 160, 20], dtype=np.uint8)
 RAY = np.array([250, 150, 20], dtype=np.uint8)
+#: A fleet's drones, each in its own colour (drone i in FLEET_COLOURS[i % 10]; Tableau's ten).
+FLEET_COLOURS = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    dtype=np.uint8,
+)
 
 
 def nice_length(max_m: float) -> float:
@@ -135,6 +151,41 @@ class TopDownRenderer:
         self._polyline(img, np.stack([pos[:2], heading]), DRONE)
         self._scale_bar(img)
         draw_text(img, status_text(time, pos, velocity), 8, 8)
+        return img
+
+    def draw_fleet(
+        self,
+        positions: np.ndarray,
+        yaws: np.ndarray,
+        trails: list[np.ndarray],
+        targets: np.ndarray,
+        live: np.ndarray,
+        time: float | None = None,
+    ) -> np.ndarray:
+        """A fleet's frame: the map, then drone i's target (a ring), trail and drone (a disk
+        with its heading; an ended drone hollow) in ``FLEET_COLOURS[i % 10]``, the scale bar and
+        the time."""
+        img = self._base.copy()
+        ring = max(1.0 * self.ppm, 3.0)
+        body = max(0.35 * self.ppm, 3.0)
+        for i in range(len(positions)):
+            colour = FLEET_COLOURS[i % len(FLEET_COLOURS)]
+            self._disk(img, targets[i][:2], ring, colour)
+            self._disk(img, targets[i][:2], max(ring - 1.5, 1.0), BACKGROUND)
+            if len(trails[i]) > 1:
+                self._polyline(img, trails[i], colour, 0.8)
+        for i in range(len(positions)):
+            colour = FLEET_COLOURS[i % len(FLEET_COLOURS)]
+            pos = np.asarray(positions[i], dtype=np.float64)
+            self._disk(img, pos[:2], body, colour)
+            if not live[i]:
+                self._disk(img, pos[:2], max(body - 1.5, 1.0), BACKGROUND)
+                continue
+            heading = pos[:2] + 3.0 * np.array([np.cos(yaws[i]), np.sin(yaws[i])]) * max(1.0, 4.0 / self.ppm)
+            self._polyline(img, np.stack([pos[:2], heading]), colour)
+        self._scale_bar(img)
+        if time is not None:
+            draw_text(img, f"T {time:5.1f} S  {int(np.sum(live))} OF {len(positions)} FLYING", 8, 8)
         return img
 
     def show(self, frame: np.ndarray, pause_s: float) -> None:
