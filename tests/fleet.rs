@@ -454,3 +454,47 @@ fn fleet_batch_is_its_fleets() {
         "{e}"
     );
 }
+
+/// A fleet snapshot mid-episode steps on exactly as the fleet does; bad bytes are refused.
+#[test]
+fn fleet_snapshot_round_trips_mid_episode() {
+    let cfg = EnvConfig {
+        lidar_rays: 16,
+        action_type: ActionType::Velocity,
+        observation: ObservationKind::Egocentric,
+        ..Default::default()
+    };
+    for source in [
+        ScenarioSource::Random(CityParams::default()),
+        ScenarioSource::fixed(Scenario::builtin("case2").unwrap()),
+    ] {
+        let mut f = Fleet::new(cfg.clone(), source, Missions::Drawn(5), 3).unwrap();
+        f.set_separation(0.5, 4.0).unwrap();
+        f.reset(Some(21)).unwrap();
+        let acts = |t: usize| -> Vec<f32> { (0..5).flat_map(|k| action(t, k)).collect() };
+        for t in 0..40 {
+            f.step(&acts(t)).unwrap();
+        }
+        let bytes = f.snapshot();
+        let mut g = Fleet::from_snapshot(&bytes).unwrap();
+        assert_eq!(bits(f.observations()), bits(g.observations()));
+        for t in 40..400 {
+            if f.needs_reset() {
+                f.reset(None).unwrap();
+                g.reset(None).unwrap();
+            }
+            f.step(&acts(t)).unwrap();
+            g.step(&acts(t)).unwrap();
+            assert_eq!(bits(f.observations()), bits(g.observations()), "step {t}");
+            for (a, b) in f.outcomes().iter().zip(g.outcomes()) {
+                assert_eq!(a.reward.to_bits(), b.reward.to_bits());
+            }
+            assert_eq!(f.live(), g.live());
+        }
+        assert!(Fleet::from_snapshot(&bytes[..bytes.len() - 3]).is_err());
+        let mut wrong = bytes.clone();
+        wrong[7] = 9;
+        let e = Fleet::from_snapshot(&wrong).unwrap_err().to_string();
+        assert!(e.contains("layout 9"), "{e}");
+    }
+}

@@ -340,3 +340,27 @@ def test_top_view_draws_every_drone_in_its_colour() -> None:
         assert (img == FLEET_COLOURS[i]).all(axis=2).sum() > 10, f"drone {i}'s colour missing"
     with pytest.raises(ConfigError, match="render_mode"):
         parallel_env(n_drones=2, render_mode="human")
+
+
+def test_pickle_holds_every_drone() -> None:
+    import pickle
+
+    e = parallel_env(scenario="random", n_drones=4, lidar_rays=16, observation="egocentric", action_type="velocity")
+    e.reset(seed=8)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        e.step({a: rng.uniform(-1, 1, 4).astype(np.float32) for a in e.agents})
+    twin = pickle.loads(pickle.dumps(e))
+    assert twin.agents == e.agents
+    np.testing.assert_array_equal(twin.state(), e.state())
+    for _ in range(200):
+        if not e.agents:
+            break
+        acts = {a: rng.uniform(-1, 1, 4).astype(np.float32) for a in e.agents}
+        o1, r1, t1, u1, _ = e.step(acts)
+        o2, r2, t2, u2, _ = twin.step(acts)
+        assert r1 == r2 and t1 == t2 and u1 == u2
+        for a in o1:
+            np.testing.assert_array_equal(o1[a], o2[a])
+    with pytest.raises(ConfigError, match="fleet snapshot"):
+        type(e.core).from_snapshot(b"nonsense bytes")

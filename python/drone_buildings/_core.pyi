@@ -581,6 +581,14 @@ class CoreFleet:
         """One step of every live drone: ``actions`` of shape ``(n_drones, action_len)`` (the
         rows of ended drones are not read). Returns ``(observations, rewards, terminated,
         truncated, infos)``, one row / entry per drone (an ended drone's as at its end)."""
+    def snapshot(self) -> bytes:
+        """The fleet as bytes, mid-episode or not (``CoreFleet.from_snapshot`` gives it back, every
+        drone included, and it then steps bit for bit as this one would). ``pickle`` uses it."""
+    @staticmethod
+    def from_snapshot(data: bytes) -> CoreFleet:
+        """A fleet from ``snapshot()``'s bytes; bytes that are not such a snapshot raise
+        ``ConfigError``."""
+    def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     def observations(self) -> npt.NDArray[np.float32]:
         """The latest observations, shape ``(n_drones, observation_len)``."""
     def state(self) -> npt.NDArray[np.float64]:

@@ -24,7 +24,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::EnvConfig;
 use super::observation::ObservationKind;
-use super::single::{Env, ScenarioSource, StepOutcome};
+use super::single::{Env, ScenarioSource, SourceSnapshot, StepOutcome, decode, encode};
 use super::termination::Collision;
 use crate::error::{Error, Result};
 use crate::world::{DRONE_RADIUS_M, Scenario, World};
@@ -685,6 +685,148 @@ impl Fleet {
                 o[10 + a] = s.euler_rates[a];
                 o[13 + a] = e.scenario().target[a];
             }
+        }
+    }
+}
+
+/// First bytes of every fleet snapshot; the last byte is the layout's version.
+pub const FLEET_SNAPSHOT_TAG: &[u8; 8] = b"DBFLTS\x00\x01";
+
+/// A fleet as stored: its map source, missions and state, and each drone's env snapshot
+/// (`Env::snapshot`, which carries the configuration and the drone's mission).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct FleetSnapshot<'a> {
+    map: SourceSnapshot<'a>,
+    /// `None`: drawn, this many drones; else the given missions.
+    given: Option<Vec<Mission>>,
+    drones: usize,
+    neighbours: usize,
+    separation: (f64, f64),
+    /// The current map scenario (with its own start and target).
+    scenario: std::borrow::Cow<'a, Scenario>,
+    current: Vec<Mission>,
+    rng: ChaCha8Rng,
+    obs: std::borrow::Cow<'a, [f32]>,
+    outcomes: Vec<StepOutcome>,
+    live: Vec<bool>,
+    min_separation_m: f64,
+    needs_reset: bool,
+    envs: Vec<Vec<u8>>,
+}
+
+impl Fleet {
+    /// The fleet as bytes, mid-episode or not: [`Fleet::from_snapshot`] gives it back, and it
+    /// then steps exactly as this fleet would.
+    pub fn snapshot(&self) -> Vec<u8> {
+        let snap = FleetSnapshot {
+            map: SourceSnapshot::of(&self.map),
+            given: match &self.missions {
+                Missions::Given(m) => Some(m.clone()),
+                Missions::Drawn(_) => None,
+            },
+            drones: self.envs.len(),
+            neighbours: self.neighbours,
+            separation: self.separation,
+            scenario: std::borrow::Cow::Borrowed(self.scenario.as_ref()),
+            current: self.current.clone(),
+            rng: self.rng.clone(),
+            obs: std::borrow::Cow::Borrowed(&self.obs),
+            outcomes: self.outcomes.clone(),
+            live: self.live.clone(),
+            min_separation_m: self.min_separation_m,
+            needs_reset: self.needs_reset,
+            envs: self.envs.iter().map(|e| e.snapshot()).collect(),
+        };
+        encode(&snap, FLEET_SNAPSHOT_TAG)
+    }
+
+    /// A fleet from [`Fleet::snapshot`]'s bytes, its drones sharing one world again. Bytes that
+    /// are not such a snapshot, or hold values a fleet cannot have, give [`Error::Config`].
+    pub fn from_snapshot(bytes: &[u8]) -> Result<Fleet> {
+        let bad =
+            |m: String| Error::Config(format!("not a valid drone-buildings fleet snapshot: {m}"));
+        let snap: FleetSnapshot<'_> = decode(bytes, FLEET_SNAPSHOT_TAG, "fleet snapshot")?;
+        let n = snap.drones;
+        if snap.envs.len() != n
+            || snap.live.len() != n
+            || snap.outcomes.len() != n
+            || snap.current.len() != n
+        {
+            return Err(bad(format!(
+                "a fleet of {n} drones with parts for another size"
+            )));
+        }
+        let envs = snap
+            .envs
+            .iter()
+            .map(|b| Env::from_snapshot(b))
+            .collect::<Result<Vec<_>>>()?;
+        let missions = match snap.given {
+            Some(m) => Missions::Given(m),
+            None => Missions::Drawn(n),
+        };
+        let map = snap.map.into_source()?;
+        let mut f = Fleet::new(envs[0].config().clone(), map, missions, snap.neighbours)?;
+        f.set_separation(snap.separation.0, snap.separation.1)?;
+        if snap.obs.len() != f.obs.len() {
+            return Err(bad(format!(
+                "{} observation values for {n} drones of {}",
+                snap.obs.len(),
+                f.observation_len()
+            )));
+        }
+        let scenario = snap.scenario.into_owned();
+        scenario.validate().map_err(|e| bad(e.to_string()))?;
+        let (scenario, world) = match &f.map {
+            ScenarioSource::Fixed(s, w) if **s == scenario => (s.clone(), w.clone()),
+            ScenarioSource::Fixed(..) => return Err(bad("a map other than the fleet's".into())),
+            _ => {
+                let w = Arc::new(World::new(&scenario, DRONE_RADIUS_M));
+                (Arc::new(scenario), w)
+            }
+        };
+        for (i, mut e) in envs.into_iter().enumerate() {
+            let s = e.scenario().clone();
+            if s.buildings != scenario.buildings || s.bounds != scenario.bounds {
+                return Err(bad(format!("drone {i} on another map")));
+            }
+            // the drones share the map's world again (each snapshot built its own)
+            e.set_source(Arc::new(ScenarioSource::Fixed(s, world.clone())));
+            e.others = Vec::with_capacity(n - 1);
+            f.envs[i] = e;
+        }
+        f.scenario = scenario;
+        f.world = world;
+        f.current = snap.current;
+        f.rng = snap.rng;
+        f.obs.copy_from_slice(&snap.obs);
+        f.outcomes = snap.outcomes;
+        f.live = snap.live;
+        f.min_separation_m = snap.min_separation_m;
+        f.needs_reset = snap.needs_reset;
+        // what the sensors see of the others, as after the last step
+        f.refresh_others_now();
+        Ok(f)
+    }
+
+    /// Each flying drone's view of the other flying drones, where they are now.
+    fn refresh_others_now(&mut self) {
+        let n = self.envs.len();
+        for i in 0..n {
+            self.after[i] = self.envs[i].drone().state.pos_world;
+            self.flying[i] = self.live[i] && !self.envs[i].needs_reset();
+        }
+        for i in 0..n {
+            let mut others = std::mem::take(&mut self.envs[i].others);
+            others.clear();
+            if self.flying[i] {
+                for j in 0..n {
+                    if j != i && self.flying[j] {
+                        others.push(self.after[j].into());
+                    }
+                }
+            }
+            self.envs[i].others = others;
         }
     }
 }

@@ -32,8 +32,8 @@ mod observe;
 mod snapshot;
 
 pub(crate) use snapshot::{
-    DrawSection, EpisodeSnapshot, PoolSection, SensorSection, SourceSnapshot, decode_with_sections,
-    encode, with_sections,
+    DrawSection, EpisodeSnapshot, PoolSection, SensorSection, SourceSnapshot, decode,
+    decode_with_sections, encode, with_sections,
 };
 pub use snapshot::{MAX_SNAPSHOT_BYTES, SNAPSHOT_TAG};
 

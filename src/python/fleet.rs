@@ -3,7 +3,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
 
 use super::env::{arguments_from, saturate_f32, source_of};
 use super::scenario::seed_from;
@@ -335,6 +335,34 @@ impl PyCoreFleet {
             .map(|i| outcome_info(py, &self.fleet, i, Some(&out[i])))
             .collect::<PyResult<Vec<_>>>()?;
         Ok((self.observations(py)?, rewards, term, trunc, infos))
+    }
+
+    /// The fleet as bytes, mid-episode or not (``CoreFleet.from_snapshot`` gives it back, every
+    /// drone included, and it then steps bit for bit as this one would). ``pickle`` uses it.
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let bytes = py.detach(|| self.fleet.snapshot());
+        PyBytes::new(py, &bytes)
+    }
+
+    /// A fleet from ``snapshot()``'s bytes; bytes that are not such a snapshot raise
+    /// ``ConfigError``.
+    #[staticmethod]
+    fn from_snapshot(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let fleet = py.detach(|| Fleet::from_snapshot(data))?;
+        let a = fleet.config().action_type.action_len();
+        let actions = vec![0.0; fleet.n_drones() * a];
+        Ok(PyCoreFleet { fleet, actions })
+    }
+
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let ctor = py
+            .get_type::<PyCoreFleet>()
+            .getattr(intern!(py, "from_snapshot"))?;
+        let args = PyTuple::new(py, [slf.borrow().snapshot(py)])?;
+        Ok((ctor, args))
     }
 
     /// The latest observations, shape ``(n_drones, observation_len)``.
