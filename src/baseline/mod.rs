@@ -23,10 +23,15 @@
 //! - [`BaselinePilot`]: the one contract both pilots implement (act on the observation,
 //!   finish, metrics, log, reference), through which the env's loop and the bindings fly them;
 //!   [`BASELINES`]: every baseline by name, with its options and how it is built from the env.
+//! - [`FleetPilot`]: the deconflicting fleet baseline, prioritised planning in space and time
+//!   (Erdmann and Lozano-Perez 1987; Silver 2005; Cap et al. 2015): every drone's exact path
+//!   and a start delay keeping a separation from the drones before it ([`plan_fleet`]), flown
+//!   by one PID pilot a drone through the fleet ([`fly_fleet`]).
 
 pub mod plan;
 
 pub(crate) mod contract;
+pub(crate) mod deconflict;
 pub(crate) mod estimator;
 pub(crate) mod flight;
 pub(crate) mod pilot;
@@ -38,6 +43,11 @@ pub(crate) mod trajectory;
 pub(crate) mod tuning;
 
 pub use contract::{BaselineKind, BaselineOption, BaselinePilot, Options};
+pub use deconflict::{
+    DEFAULT_DELAY_STEP_S, DEFAULT_FLEET_CLEARANCE_M, DeconflictConfig, DronePlan, DroneRecord,
+    FleetFlight, FleetPilot, FleetPlan, MAX_DELAY_STEP_S, MAX_FLEET_SEPARATION_M, TOUCH_DISTANCE_M,
+    fly_fleet, plan_fleet, plan_pair_separation_m,
+};
 pub use estimator::{AxisFilter, Estimator, EstimatorConfig, MEAS_FLOOR, SensorNoise};
 pub use flight::{Contact, FlightLog, FlightMetrics, FlightRecorder, FlyOptions, fly};
 pub use pilot::Pilot;
