@@ -132,6 +132,13 @@ pub struct PyCoreFleet {
     actions: Vec<f32>,
 }
 
+impl PyCoreFleet {
+    /// The core fleet (for the fleet baseline's binding, `fleet_pilot.rs`).
+    pub(crate) fn fleet_mut(&mut self) -> &mut Fleet {
+        &mut self.fleet
+    }
+}
+
 #[pymethods]
 impl PyCoreFleet {
     /// A fleet from the env's keyword arguments (``env_arguments()``) and its own:
