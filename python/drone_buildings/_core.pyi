@@ -617,6 +617,77 @@ class CoreFleet:
 
 MAX_DRONES: int
 
+@final
+class FleetPilot:
+    """The deconflicting fleet baseline: each drone's exact shortest path and flight path, then,
+    in priority order (drone 0 first), the smallest start delay on a grid that keeps its
+    reference ``separation`` metres from every drone before it at every physics step; flown
+    by one PID pilot a drone, waiting on the ground (zero rotors) until its delay is over."""
+
+    @staticmethod
+    def build(
+        fleet: CoreFleet,
+        *,
+        speed: float = 1.0,
+        separation: float = 2.0,
+        delay_step: float = 0.25,
+        clearance: float = 2.0,
+        deconflict: bool = True,
+    ) -> FleetPilot:
+        """The pilot for the episode ``fleet`` (a ``CoreFleet`` with ``action_type="rotor"``,
+        ``control_hz=100``, ``observation="state"``) has just been reset to, planned on its
+        map and missions with the GIL released: ``speed`` (m/s, in (0, 20]), ``separation``
+        (m, in (0, 100]), ``delay_step`` (the delays' grid, s: a whole number of 0.01 s steps
+        up to 60), ``clearance`` (the exact planner's, m, 0 to 50) and ``deconflict`` (False:
+        every delay zero, the drones flown at once as if each were alone). A bad value or a
+        time limit shorter than a delayed flight raises ``ConfigError`` naming what is
+        allowed; a mission the exact planner cannot serve, ``PlanningError``."""
+    def act(self, observations: npt.NDArray[np.float32], live: Sequence[bool]) -> npt.NDArray[np.float32]:
+        """The rotor actions, float32 ``(n_drones, 4)`` in [-1, 1], for the fleet's
+        ``observations`` (``(n_drones, observation_len)``) with ``live`` the fleet's live
+        flags (``CoreFleet.live``); the rows of ended drones are -1 and their observations
+        are not read. Call once per fleet step. A malformed input raises ``ActionError``."""
+    @property
+    def delays(self) -> list[float]:
+        """Each drone's start delay, s."""
+    @property
+    def optimal_lengths(self) -> list[float]:
+        """Each drone's exact optimum under the clearance, m."""
+    @property
+    def durations(self) -> list[float]:
+        """Each drone's flight-path duration (take-off to target, without its delay), s."""
+    @property
+    def planned_min_separation(self) -> float:
+        """The smallest distance between two drones' planned references (both in the world, not
+        both resting on the ground), m, sampled at every physics step."""
+    @property
+    def planned_makespan(self) -> float:
+        """When the last planned reference ends, s."""
+    def conflicts(self, distance: float | None = None) -> list[tuple[int, int]]:
+        """The pairs ``(i, j)`` of drones whose planned references come closer than
+        ``distance`` m (default: the separation planned for)."""
+    def reference_positions(self, t: float) -> npt.NDArray[np.float64]:
+        """Every drone's planned reference position at episode time ``t`` s (the nearest physics
+        step), float ``(n_drones, 3)``; NaN for a drone whose reference has ended."""
+
+def fly_fleet_baseline(
+    fleet: CoreFleet,
+    seed: int | None = None,
+    *,
+    speed: float = 1.0,
+    separation: float = 2.0,
+    delay_step: float = 0.25,
+    clearance: float = 2.0,
+    deconflict: bool = True,
+) -> dict[str, Any]:
+    """One episode of ``fleet`` from ``reset(seed)``, flown by the fleet baseline (the options
+    of ``FleetPilot.build``) in the core with the GIL released. Returns a dict: ``drones`` (one
+    dict a drone: ``success``, ``collision`` (None or ``"drone 2"``, ``"building 3"``, ...),
+    ``truncated``, ``time`` (its end, s), ``flown_length`` and ``optimal_length`` (m),
+    ``delay`` (s)), ``success`` (every drone reached), ``min_separation`` (the fleet's, m),
+    ``makespan`` (the last drone's end, s), ``planned_min_separation``, ``planned_makespan``
+    and ``planned_conflicts`` (pairs of references closer than the separation)."""
+
 class Trajectory:
     """A flyable reference from a plan: the paper's Region I vertical take-off, then a C2-smooth
     curve through the waypoints at the cruise altitude, timed at ``speed`` with smooth

@@ -7,6 +7,7 @@ mod control;
 mod env;
 mod error;
 mod fleet;
+mod fleet_pilot;
 mod pilots;
 mod plan;
 mod reactive;
@@ -22,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     env::register(m)?;
     vector::register(m)?;
     fleet::register(m)?;
+    fleet_pilot::register(m)?;
     pilots::register(m)?;
     control::register(m)?;
     plan::register(m)?;
