@@ -3,7 +3,8 @@
 //! the flight paths themselves; each delay is the smallest on the grid; a head-on pair on an
 //! open map is resolved by waiting where the undelayed flight touches; a fleet of one flies the
 //! single-drone exact-planner baseline action for action; the same seed flies the same
-//! episode bit for bit; bad input is refused naming what is allowed.
+//! episode bit for bit; a drone that cannot be placed is a planning error naming both drones;
+//! bad input is refused naming what is allowed.
 
 use drone_buildings::Error;
 use drone_buildings::baseline::{
@@ -361,4 +362,35 @@ fn bad_input_is_refused() {
     )
     .unwrap();
     assert!(matches!(FleetPilot::new(&f, &ok), Err(Error::State(_))));
+}
+
+/// The one case waiting cannot solve: with a separation (6 m) above the cruise altitude (5 m),
+/// drone 0 taking off 4 m from drone 1's start comes within the separation of drone 1 while it
+/// still waits there, and drone 1 cannot leave first either: a planning error naming both.
+#[test]
+fn unplaceable_drone_is_a_planning_error() {
+    let map = open_map();
+    let missions = [
+        Mission {
+            start: [20.0, 100.0, 0.0],
+            target: [80.0, 100.0, 5.0],
+        },
+        Mission {
+            start: [24.0, 100.0, 0.0],
+            target: [24.0, 160.0, 5.0],
+        },
+    ];
+    let cfg = DeconflictConfig {
+        separation_m: 6.0,
+        ..Default::default()
+    };
+    match plan_fleet(&map, &missions, &cfg) {
+        Err(Error::Plan(msg)) => {
+            assert!(msg.contains("drone 1") && msg.contains("drone 0"), "{msg}");
+            assert!(msg.contains("allowed"), "{msg}");
+        }
+        other => panic!("expected a planning error, got {other:?}"),
+    }
+    // at the default 2 m the same missions are placed
+    assert!(plan_fleet(&map, &missions, &DeconflictConfig::default()).is_ok());
 }
