@@ -95,11 +95,11 @@ def fly_fleet(
     ``action_type="rotor"`` at ``control_hz=100`` with ``observation="state"``). A bad value
     raises ``ConfigError`` naming what is allowed; a mission the exact planner cannot serve,
     ``PlanningError``."""
+    env_kwargs.setdefault("neighbours", 0)  # the pilots read only the single env's part of a row
     fleet = CoreFleet(
         scenario=scenario,
         n_drones=n_drones,
         missions=missions,
-        neighbours=0,
         max_episode_s=max_episode_s,
         **env_kwargs,
     )

@@ -57,6 +57,8 @@ pub const DEFAULT_FLEET_CLEARANCE_M: f64 = 2.0;
 pub const MAX_FLEET_SEPARATION_M: f64 = 100.0;
 /// Largest grid step of the delays, s.
 pub const MAX_DELAY_STEP_S: f64 = 60.0;
+/// The touching distance of two drones, m (twice [`DRONE_RADIUS_M`]).
+pub const TOUCH_DISTANCE_M: f64 = 2.0 * DRONE_RADIUS_M;
 
 /// How the fleet baseline plans. Every field says its unit, default and range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -562,6 +564,3 @@ pub fn fly_fleet(
         plan: pilot.plan.clone(),
     })
 }
-
-/// The touching distance of two drones, m (twice [`DRONE_RADIUS_M`]).
-pub const TOUCH_DISTANCE_M: f64 = 2.0 * DRONE_RADIUS_M;
