@@ -270,6 +270,12 @@ fn drawn_missions_keep_their_clearances() {
         .iter()
         .flat_map(|x| [[x.start[0], x.start[1]], [x.target[0], x.target[1]]])
         .collect();
+    for m in &m {
+        let mut s = map.clone();
+        s.start = m.start;
+        s.target = m.target;
+        assert!(drone_buildings::world::scenario_shortest_path(&s, 2.0).is_ok());
+    }
     for (i, p) in pts.iter().enumerate().skip(2) {
         for b in &map.buildings {
             assert!(b.distance2(*p) >= MISSION_CLEARANCE_M);

@@ -25,9 +25,10 @@ use rand_chacha::ChaCha8Rng;
 use super::config::EnvConfig;
 use super::observation::ObservationKind;
 use super::single::{Env, ScenarioSource, SourceSnapshot, StepOutcome, decode, encode};
+use super::task::TASK_PATH_CLEARANCE_M;
 use super::termination::Collision;
 use crate::error::{Error, Result};
-use crate::world::{DRONE_RADIUS_M, Scenario, World};
+use crate::world::{DRONE_RADIUS_M, Obstacles, Scenario, World, shortest_path};
 
 /// Most drones in one fleet.
 pub const MAX_DRONES: usize = 64;
@@ -54,6 +55,8 @@ const MISSION_STREAM: u64 = 0x464c_4545_544d_4953;
 const DRONE_SEED_STEP: u64 = 0x9e37_79b9_7f4a_7c15;
 /// Draws per point before a mission draw gives up.
 const DRAW_TRIES: usize = 4000;
+/// Starts per mission, and targets per start, before a mission draw gives up.
+const MISSION_TRIES: usize = 16;
 /// The egocentric neighbour slice's position scale is the lidar range; its velocity scale
 /// this, m/s (as the egocentric velocity slice's).
 const NEIGHBOUR_VELOCITY_SCALE: f64 = 5.0;
@@ -864,7 +867,8 @@ pub fn check_missions(map: &Scenario, missions: &[Mission]) -> Result<()> {
 /// `n` missions on `map`: the map's own first, the rest drawn from ChaCha8 of `seed` (starts
 /// on the ground, targets at the map's target height), each point at least
 /// [`MISSION_CLEARANCE_M`] from every footprint, the bounds' sides and every other point, each
-/// target at least a quarter of the bounds' diagonal from its start.
+/// target at least a quarter of the bounds' diagonal from its start and reachable from it (the
+/// exact shortest path under the task clearance, 2 m, exists).
 pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>> {
     let mut out = Vec::with_capacity(n);
     out.push(Mission {
@@ -902,27 +906,36 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
         }
         None
     };
+    // every drawn mission has a path: the exact shortest path under the task clearance (a start
+    // in a courtyard, or a target cut off, is drawn again)
+    let obstacles = Obstacles::new(map, TASK_PATH_CLEARANCE_M)?;
     while out.len() < n {
         let k = out.len();
         let fail = || {
             Error::Scenario(format!(
                 "{}: no room for mission {k} of {n} (every start and target {c} m from the \
                  buildings, the sides and each other, its target at least a quarter of the \
-                 bounds' diagonal away); allowed: fewer drones or a larger map",
+                 bounds' diagonal away and reachable under a {TASK_PATH_CLEARANCE_M} m \
+                 clearance); allowed: fewer drones or a larger map",
                 map.name
             ))
         };
-        let s = draw(&mut rng, &points).ok_or_else(fail)?;
-        points.push(s);
-        let mut t = None;
-        for _ in 0..64 {
-            let p = draw(&mut rng, &points).ok_or_else(fail)?;
-            if (p[0] - s[0]).hypot(p[1] - s[1]) >= diag / 4.0 {
-                t = Some(p);
-                break;
+        let mut found = None;
+        'starts: for _ in 0..MISSION_TRIES {
+            let s = draw(&mut rng, &points).ok_or_else(fail)?;
+            points.push(s);
+            for _ in 0..MISSION_TRIES {
+                let t = draw(&mut rng, &points).ok_or_else(fail)?;
+                if (t[0] - s[0]).hypot(t[1] - s[1]) >= diag / 4.0
+                    && shortest_path(&obstacles, s, t).is_ok()
+                {
+                    found = Some((s, t));
+                    break 'starts;
+                }
             }
+            points.pop();
         }
-        let t = t.ok_or_else(fail)?;
+        let (s, t) = found.ok_or_else(fail)?;
         points.push(t);
         out.push(Mission {
             start: [s[0], s[1], 0.0],
