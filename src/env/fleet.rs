@@ -464,7 +464,8 @@ impl Fleet {
         for i in 0..n {
             self.endings[i] = None;
             if self.live[i] {
-                self.envs[i].begin_step(&actions[i * a..(i + 1) * a])?;
+                // checked above, and a live drone's env never needs a reset
+                self.envs[i].hold_action(&actions[i * a..(i + 1) * a]);
             }
         }
         let substeps = self.config().substeps();

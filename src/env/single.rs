@@ -880,8 +880,15 @@ impl Env {
             ));
         }
         self.check_action(action)?;
-        self.action = action::clipped(action);
+        self.hold_action(action);
         Ok(())
+    }
+
+    /// Holds an action already checked ([`Env::check_action`]) on an env that does not need a
+    /// reset: [`Env::begin_step`] without its checks (the fleet checks every row first).
+    #[inline]
+    pub(crate) fn hold_action(&mut self, action: &[f32]) {
+        self.action = action::clipped(action);
     }
 
     /// The last part of [`Env::step`], after its physics steps ended with `ending`
