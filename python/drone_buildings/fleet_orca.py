@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from drone_buildings._core import ConfigError, CoreFleet
-from drone_buildings.fleet_baseline import summarise  # noqa: F401  (the records' form is the baseline's)
 
 #: The neighbour slots the variant reads (as many drones as it can avoid at once).
 NEIGHBOURS = 8
@@ -224,7 +223,8 @@ def fly_fleet_orca(
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """One episode flown by the sensed variant (``orca=False``: the same followers without the
-    avoidance); returns records in ``fleet_baseline.summarise``'s form."""
+    avoidance); returns ``{"drones": [...], "fleet": {...}}`` with the fields of
+    ``fleet_baseline.fly_fleet``'s records that apply (no delays, no plan)."""
     for name, v, lo, hi in (
         ("speed", speed, 0.0, 5.0),
         ("separation", separation, 0.0, 100.0),
