@@ -68,7 +68,8 @@ def test_orca_lines_of_two_drones_head_on_leave_both_room() -> None:
     lines = orca_lines(np.array([2.0, 0.0]), np.array([[10.0, 0.0]]), np.array([[-4.0, 0.0]]), 2.0, 5.0, 0.1)
     (p, d) = lines[0]
     side = lambda v: d[0] * (v[1] - p[1]) - d[1] * (v[0] - p[0])  # noqa: E731
-    assert side(np.array([2.0, 0.0])) < 0 and side(np.array([0.0, 2.0])) > 0 or side(np.array([0.0, -2.0])) > 0
+    assert side(np.array([2.0, 0.0])) < 0
+    assert side(np.array([0.0, 2.0])) > 0 or side(np.array([0.0, -2.0])) > 0
 
 
 def test_head_on_pair_is_resolved_without_contact() -> None:

@@ -103,6 +103,34 @@ fn toml_file_missions(path: &str) -> PyResult<Vec<Mission>> {
         .collect())
 }
 
+/// `actions` of shape `(n, a)` through `numpy.asarray(..., float64)` and [`saturate_f32`]
+/// into `out` (resized to `n * a`); a wrong shape or an unconvertible value is an
+/// `ActionError` and leaves `out` as it was.
+fn read_actions(
+    py: Python<'_>,
+    actions: &Bound<'_, PyAny>,
+    n: usize,
+    a: usize,
+    out: &mut Vec<f32>,
+) -> PyResult<()> {
+    let np = py.import(intern!(py, "numpy"))?;
+    let conv = np
+        .getattr(intern!(py, "asarray"))?
+        .call1((actions, np.getattr(intern!(py, "float64"))?))
+        .map_err(|e| Error::Action(format!("cannot convert the actions to a float array: {e}")))?;
+    let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
+    if shape != [n, a] {
+        return Err(Error::Action(format!(
+            "expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped"
+        ))
+        .into());
+    }
+    let arr: PyReadonlyArray2<'_, f64> = conv.extract()?;
+    out.clear();
+    out.extend(arr.as_array().iter().map(|&x| saturate_f32(x)));
+    Ok(())
+}
+
 fn outcome_info<'py>(
     py: Python<'py>,
     f: &Fleet,
@@ -310,28 +338,7 @@ impl PyCoreFleet {
     )> {
         let n = self.fleet.n_drones();
         let a = self.fleet.config().action_type.action_len();
-        let np = py.import(intern!(py, "numpy"))?;
-        let arr = np
-            .getattr(intern!(py, "asarray"))?
-            .call1((actions, np.getattr(intern!(py, "float64"))?))
-            .map_err(|e| {
-                Error::Action(format!("cannot convert the actions to a float array: {e}"))
-            })?;
-        let shape: Vec<usize> = arr.getattr(intern!(py, "shape"))?.extract()?;
-        if shape != [n, a] {
-            return Err(Error::Action(format!(
-                "expected actions of shape ({n}, {a}), got shape {shape:?}"
-            ))
-            .into());
-        }
-        let arr = arr.cast_into::<numpy::PyArray2<f64>>()?;
-        let ro = arr.readonly();
-        let src = ro.as_array();
-        for i in 0..n {
-            for j in 0..a {
-                self.actions[i * a + j] = saturate_f32(src[[i, j]]);
-            }
-        }
+        read_actions(py, actions, n, a, &mut self.actions)?;
         let (f, acts) = (&mut self.fleet, &self.actions);
         py.detach(|| f.step(acts))?;
         let out = self.fleet.outcomes();
@@ -594,24 +601,7 @@ impl PyCoreFleetVecEnv {
             py.detach(|| inner.step(slice))?;
             return self.arrays(py);
         }
-        let np = py.import(intern!(py, "numpy"))?;
-        let conv = np
-            .getattr(intern!(py, "asarray"))?
-            .call1((actions, np.getattr(intern!(py, "float64"))?))
-            .map_err(|e| {
-                Error::Action(format!("cannot convert the actions to a float array: {e}"))
-            })?;
-        let shape: Vec<usize> = conv.getattr(intern!(py, "shape"))?.extract()?;
-        if shape != [n, a] {
-            return Err(Error::Action(format!(
-                "expected actions of shape ({n}, {a}), got shape {shape:?}; nothing was stepped"
-            ))
-            .into());
-        }
-        let arr: PyReadonlyArray2<'py, f64> = conv.extract()?;
-        self.scratch.clear();
-        self.scratch
-            .extend(arr.as_array().iter().map(|&x| saturate_f32(x)));
+        read_actions(py, actions, n, a, &mut self.scratch)?;
         let (inner, scratch) = (&mut self.inner, &self.scratch);
         py.detach(|| inner.step(scratch))?;
         self.arrays(py)
