@@ -421,6 +421,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="the 3-D sensors (docs/sensors.md): 16 rays, three 32-ray rings and a 64 x 48 depth camera at "
         "every step, a batch of 256 envs (--sizes: its first size) on one thread and on two",
     )
+    p.add_argument(
+        "--scale",
+        action="store_true",
+        help="how cost grows with the map (docs/scale.md): load, exact optimum, env-steps/s and memory "
+        "on the shipped town tiled and on procedural cities of --scale-sizes buildings, with log-log slopes",
+    )
+    p.add_argument(
+        "--scale-sizes",
+        default="1000,5000,20000,100000",
+        help="building counts for --scale (default 1000,5000,20000,100000)",
+    )
 
 
 def _ints(text: str, option: str) -> tuple[int, ...]:
@@ -436,6 +447,17 @@ def _ints(text: str, option: str) -> tuple[int, ...]:
 def main_from_args(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps <= 0:
         raise SystemExit("--steps must be a positive integer")
+    if getattr(args, "scale", False):
+        from drone_buildings import scale
+
+        sizes = _ints(args.scale_sizes, "--scale-sizes")
+        if min(sizes) < 1:
+            raise SystemExit("--scale-sizes: building counts of at least 1")
+        steps = 5_000 if args.steps is None else args.steps
+        with progress(args, total=2 * len(sizes), desc="bench --scale", unit="map") as bar:
+            rows = scale.bench_scale(sizes, steps=steps, seed=args.seed, progress=bar)
+        print(json.dumps(scale.rows_json(rows)) if args.json else scale.format_scale_table(rows))
+        return 0
     if getattr(args, "fleet", False):
         try:
             fleets, drones = (int(x) for x in str(args.fleet_shape).lower().split("x"))

@@ -44,9 +44,20 @@ def osm_geojson(
         bbox = tuple(float(v) for v in bbox)  # type: ignore[assignment]
         if len(bbox) != 4 or not (bbox[0] < bbox[2] and bbox[1] < bbox[3]):
             raise _core.ConfigError(f"bbox = {bbox!r} must be (min_lon, min_lat, max_lon, max_lat) with min < max")
+        box = _extract_box(osmium, p)
+        if box is not None and not (
+            bbox[0] <= box[2] and box[0] <= bbox[2] and bbox[1] <= box[3] and box[1] <= bbox[3]
+        ):
+            raise _core.ConfigError(
+                f"bbox = {bbox!r} lies outside the extract {p!r}, whose header bounds are "
+                f"(min_lon, min_lat, max_lon, max_lat) = {box!r}; give a bbox that overlaps them"
+            )
     keys = ("height", "building:levels", "min_height", "building:min_level")
     features: list[dict[str, Any]] = []
-    for obj in osmium.FileProcessor(p).with_areas():
+    # areas are assembled for the building ways and relations only (osmium's filter, in C++): the
+    # rest of the extract never becomes a Python object
+    processor = osmium.FileProcessor(p).with_areas(osmium.filter.KeyFilter("building"))
+    for obj in processor:
         if not obj.is_area() or "building" not in obj.tags:
             continue
         props = {k: obj.tags.get(k) for k in keys if k in obj.tags}
@@ -60,7 +71,27 @@ def osm_geojson(
             features.append(
                 {"type": "Feature", "properties": props, "geometry": {"type": "Polygon", "coordinates": rings}}
             )
+    if bbox is not None and not features:
+        raise _core.ScenarioError(
+            f"no building of {p!r} lies wholly inside bbox = {bbox!r} (min_lon, min_lat, max_lon, max_lat); "
+            "give a bbox around some buildings"
+        )
     return {"type": "FeatureCollection", "features": features}
+
+
+def _extract_box(osmium: Any, path: str) -> tuple[float, float, float, float] | None:
+    """The extract's header bounding box (lon/lat), when it has a valid one."""
+    try:
+        reader = osmium.io.Reader(path, osmium.osm.osm_entity_bits.NOTHING)
+    except Exception:
+        return None
+    try:
+        b = reader.header().box()
+        if not b.valid():
+            return None
+        return (b.bottom_left.lon, b.bottom_left.lat, b.top_right.lon, b.top_right.lat)
+    finally:
+        reader.close()
 
 
 def from_osm(

@@ -28,7 +28,7 @@ use super::single::{Env, ScenarioSource, SourceSnapshot, StepOutcome, decode, en
 use super::task::TASK_PATH_CLEARANCE_M;
 use super::termination::Collision;
 use crate::error::{Error, Result};
-use crate::world::{DRONE_RADIUS_M, Obstacles, Scenario, World, shortest_path};
+use crate::world::{DRONE_RADIUS_M, Obstacles, Scenario, World, reachable};
 
 /// Most drones in one fleet.
 pub const MAX_DRONES: usize = 64;
@@ -927,9 +927,7 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
             points.push(s);
             for _ in 0..MISSION_TRIES {
                 let t = draw(&mut rng, &points).ok_or_else(fail)?;
-                if (t[0] - s[0]).hypot(t[1] - s[1]) >= diag / 4.0
-                    && shortest_path(&obstacles, s, t).is_ok()
-                {
+                if (t[0] - s[0]).hypot(t[1] - s[1]) >= diag / 4.0 && reachable(&obstacles, s, t) {
                     found = Some((s, t));
                     break 'starts;
                 }

@@ -342,6 +342,32 @@ impl Env {
                 raw: cfg.realism,
             })
         });
+        // a start within the success radius of its target would end the first step in success
+        let fixed: Vec<&Scenario> = match &source {
+            ScenarioSource::Fixed(s, _) => vec![s.as_ref()],
+            ScenarioSource::Pool(p) => p
+                .entries
+                .iter()
+                .filter_map(|e| match e {
+                    ScenarioSource::Fixed(s, _) => Some(s.as_ref()),
+                    _ => None,
+                })
+                .collect(),
+            ScenarioSource::Random(_) => Vec::new(),
+        };
+        for s in fixed {
+            let d = (0..3)
+                .map(|i| (s.target[i] - s.start[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if d <= cfg.success_radius_m {
+                return Err(Error::Scenario(format!(
+                    "scenario {:?}: its start {:?} lies {d:.3} m from its target {:?}, within the success radius {} m; \
+                     the start must lie farther than the success radius from the target",
+                    s.name, s.start, s.target, cfg.success_radius_m
+                )));
+            }
+        }
         let pool = match &source {
             ScenarioSource::Pool(_) => Some(Box::new(PoolDraw {
                 rng: ResetRng::seed_from_u64(POOL_STREAM),

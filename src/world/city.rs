@@ -23,12 +23,13 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario, Turn};
-use super::shortest_path::scenario_shortest_path;
+use super::shortest_path::scenario_reachable;
 use crate::error::{Error, Result};
 
-/// Most blocks a procedural city may have (64 x 64): each may hold a building, and the
-/// exact planner checks every city for a path.
-pub const MAX_CITY_BLOCKS: usize = 4096;
+/// Most blocks a procedural city may have: a city of 10 km x 10 km at the default block and
+/// street sizes (357 x 357 blocks at the smallest). Each may hold a building (and a scenario at
+/// most `MAX_BUILDINGS`); the lazy search checks every city for a path (docs/scale.md).
+pub const MAX_CITY_BLOCKS: usize = 131_072;
 
 /// Parameters of a procedural city. Every length is in metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -447,7 +448,7 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
             };
             scenario = turned;
         }
-        if scenario_shortest_path(&scenario, 2.0).is_ok() {
+        if matches!(scenario_reachable(&scenario, 2.0), Ok(true)) {
             return Ok(scenario);
         }
     }
@@ -466,6 +467,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::world::shortest_path::scenario_shortest_path;
 
     #[test]
     fn same_seed_same_city_and_reachable() {
@@ -642,10 +644,10 @@ mod tests {
         };
         // validate() is random_city's first step: nothing is cut or allocated before it
         let err = tiny.validate().unwrap_err().to_string();
-        assert!(err.contains("at most 4096"), "{err}");
+        assert!(err.contains("at most 131072"), "{err}");
         assert_eq!(random_city(0, &tiny).unwrap_err().to_string(), err);
         // the largest square city of default blocks and streets that fits is accepted
-        let side = 63.0 * 28.0;
+        let side = 357.0 * 28.0;
         let big = CityParams {
             size_x_m: side,
             size_y_m: side,

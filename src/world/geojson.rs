@@ -16,11 +16,11 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, Scenario};
-use super::shortest_path::scenario_shortest_path;
+use super::shortest_path::scenario_reachable;
 use crate::error::{Error, Result};
 
 /// Largest GeoJSON text, bytes.
-pub const MAX_GEOJSON_BYTES: usize = 64 << 20;
+pub const MAX_GEOJSON_BYTES: usize = 256 << 20;
 /// Mean Earth radius, m.
 pub const EARTH_RADIUS_M: f64 = 6_371_008.8;
 /// Height of one storey, m (`building:levels`).
@@ -438,7 +438,7 @@ pub fn pick_ground_points(
         ) else {
             continue;
         };
-        if scenario_shortest_path(&sc, 2.0).is_ok() {
+        if matches!(scenario_reachable(&sc, 2.0), Ok(true)) {
             return Ok((s, t));
         }
     }

@@ -10,11 +10,13 @@ pub(crate) mod collision;
 pub(crate) mod geodesic;
 pub(crate) mod geojson;
 pub(crate) mod geometry;
+pub(crate) mod grid;
 pub(crate) mod polygon;
 pub(crate) mod scenario;
 pub(crate) mod seen;
 pub(crate) mod sensor;
 pub(crate) mod shortest_path;
+pub(crate) mod visibility;
 
 pub use city::{CityParams, MAX_CITY_BLOCKS, SHAPE_KINDS, random_city};
 pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
@@ -40,4 +42,7 @@ pub use sensor::{
     CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, balls_depth, balls_lidar,
     balls_rings, body_rotation, ray_ball, ring_direction, yaw_rotation,
 };
-pub use shortest_path::{Obstacles, ShortestPath, scenario_shortest_path, shortest_path};
+pub use shortest_path::{
+    Obstacles, ShortestPath, reachable, scenario_reachable, scenario_shortest_path, shortest_path,
+    shortest_path_reference,
+};

@@ -478,6 +478,10 @@ pub struct GrownPolygon {
     /// The convex corners of the grown outline (mitre points and bevel pairs), anticlockwise:
     /// the only places a shortest path bends.
     pub corners: Vec<[f64; 2]>,
+    /// For each corner, the unit directions from it along the grown outline's two edges that
+    /// meet there (back, then forward): the obstacle lies between them. The exact planner keeps
+    /// only the visibility edges tangent to this wedge.
+    pub corner_edges: Vec<[[f64; 2]; 2]>,
     /// Anticlockwise convex hull of `corners`; holds the whole grown footprint.
     pub hull: Vec<[f64; 2]>,
     pub bbox: Rect,
@@ -489,6 +493,7 @@ impl GrownPolygon {
         let n = v.len();
         let mut pieces = Vec::with_capacity(2 * n);
         let mut corners = Vec::with_capacity(n);
+        let mut corner_edges = Vec::with_capacity(n);
         let dir = |i: usize| {
             let e = sub(v[(i + 1) % n], v[i]);
             let l = e[0].hypot(e[1]);
@@ -520,8 +525,10 @@ impl GrownPolygon {
                 continue;
             }
             let (n1, n2) = (normal(d1), normal(d2));
+            let back = [-d1[0], -d1[1]];
             if c == 0.0 {
                 corners.push(p);
+                corner_edges.push([back, d2]);
                 continue;
             }
             let at = |q: [f64; 2], m: [f64; 2], s: f64| [q[0] + m[0] * s, q[1] + m[1] * s];
@@ -531,14 +538,20 @@ impl GrownPolygon {
                 let k = c / (1.0 + n1[0] * n2[0] + n1[1] * n2[1]);
                 let m = [p[0] + (n1[0] + n2[0]) * k, p[1] + (n1[1] + n2[1]) * k];
                 corners.push(m);
+                corner_edges.push([back, d2]);
                 cap.push(m);
             } else {
                 let alpha = turn.atan2(cosang);
                 let t = c * (alpha / 4.0).tan();
                 let b1 = at(at(p, n1, c), d1, t);
                 let b2 = at(at(p, n2, c), d2, -t);
+                let e = sub(b2, b1);
+                let l = e[0].hypot(e[1]);
+                let e = if l > 0.0 { [e[0] / l, e[1] / l] } else { d2 };
                 corners.push(b1);
                 corners.push(b2);
+                corner_edges.push([back, e]);
+                corner_edges.push([[-e[0], -e[1]], d2]);
                 cap.push(b1);
                 cap.push(b2);
             }
@@ -556,6 +569,7 @@ impl GrownPolygon {
             footprint: v.to_vec(),
             pieces,
             corners,
+            corner_edges,
             hull,
             bbox: bb,
         }
@@ -569,9 +583,11 @@ impl GrownPolygon {
         if p[0] <= b.x0 || p[0] >= b.x1 || p[1] <= b.y0 || p[1] >= b.y1 {
             return false;
         }
-        self.pieces.iter().any(|pc| pc.contains_strict(p))
-            || (contains_closed(&self.footprint, p)
-                && boundary_distance(&self.footprint, p) > BOUNDARY_EPS_M)
+        self.pieces.iter().any(|pc| {
+            let q = &pc.bbox;
+            p[0] > q.x0 && p[0] < q.x1 && p[1] > q.y0 && p[1] < q.y1 && pc.contains_strict(p)
+        }) || (contains_closed(&self.footprint, p)
+            && boundary_distance(&self.footprint, p) > BOUNDARY_EPS_M)
     }
 
     /// Whether the segment passes through the grown footprint's open interior. Both ends are

@@ -14,7 +14,10 @@ use std::collections::BinaryHeap;
 use crate::error::{Error, Result};
 use crate::world::Scenario;
 use crate::world::geometry::{Rect, dist2};
+use crate::world::grid::CellGrid;
 use crate::world::polygon::GrownPolygon;
+use crate::world::visibility::Graph;
+use std::sync::OnceLock;
 
 /// The obstacles of a scenario in the plane of flight: the footprints that reach the cruise
 /// altitude (height plus clearance above it), grown by the clearance, and the flight area.
@@ -26,6 +29,11 @@ pub struct Obstacles {
     pub polys: Vec<GrownPolygon>,
     pub area: Rect,
     pub clearance_m: f64,
+    /// Every obstacle by its bounding box: ids `0..rects.len()` are the boxes, then the
+    /// polygons.
+    grid: CellGrid,
+    /// The search's corners and shadows, built by the first search.
+    graph: OnceLock<Graph>,
 }
 
 impl Obstacles {
@@ -59,12 +67,69 @@ impl Obstacles {
             .collect();
         let bmin = scenario.bounds.min;
         let bmax = scenario.bounds.max;
-        Ok(Obstacles {
+        Ok(Obstacles::from_parts(
             rects,
             polys,
-            area: Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]),
+            Rect::new(bmin[0], bmin[1], bmax[0], bmax[1]),
             clearance_m,
-        })
+        ))
+    }
+
+    /// The obstacles of grown boxes and polygons in `area`, indexed.
+    pub fn from_parts(
+        rects: Vec<Rect>,
+        polys: Vec<GrownPolygon>,
+        area: Rect,
+        clearance_m: f64,
+    ) -> Self {
+        let boxes: Vec<Rect> = rects
+            .iter()
+            .copied()
+            .chain(polys.iter().map(|g| g.bbox))
+            .collect();
+        let cell = CellGrid::cell_size(&area, &boxes);
+        let grid = CellGrid::new(&area, cell, &boxes);
+        Obstacles {
+            rects,
+            polys,
+            area,
+            clearance_m,
+            grid,
+            graph: OnceLock::new(),
+        }
+    }
+
+    /// The corners and shadows of the lazy search, built on first use.
+    pub(crate) fn graph(&self) -> &Graph {
+        self.graph.get_or_init(|| Graph::new(self))
+    }
+
+    /// Bytes held by the index (and the search's graph once built).
+    pub fn index_bytes(&self) -> usize {
+        self.grid.bytes() + self.graph.get().map_or(0, Graph::bytes)
+    }
+
+    /// The grid that indexes the obstacles.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    #[inline(always)]
+    fn item_crosses(&self, id: u32, a: [f64; 2], b: [f64; 2]) -> bool {
+        let i = id as usize;
+        match self.rects.get(i) {
+            Some(r) => r.segment_crosses(a, b),
+            None => self.polys[i - self.rects.len()].segment_crosses(a, b),
+        }
+    }
+
+    #[inline(always)]
+    fn item_contains(&self, id: u32, p: [f64; 2]) -> bool {
+        let i = id as usize;
+        match self.rects.get(i) {
+            Some(r) => r.contains_strict(p),
+            None => self.polys[i - self.rects.len()].contains_strict(p),
+        }
     }
 
     /// Whether the point is strictly inside a grown obstacle or outside the area.
@@ -73,42 +138,96 @@ impl Obstacles {
             || p[0] > self.area.x1
             || p[1] < self.area.y0
             || p[1] > self.area.y1
-            || self.rects.iter().any(|r| r.contains_strict(p))
-            || self.polys.iter().any(|g| g.contains_strict(p))
+            || self.grid.at(p).iter().any(|&id| self.item_contains(id, p))
     }
 
-    /// Whether the segment stays out of every grown obstacle's interior.
-    // a plain loop, always inlined: the visibility search calls it in its inner loop, and LLVM
-    // left `iter().any` out of line once this file moved to its own codegen unit (12% more
-    // instructions per city reset under callgrind)
-    #[inline(always)]
+    /// [`Obstacles::blocked`] without testing obstacle `id` (a corner of a convex obstacle is
+    /// never strictly inside it).
+    pub(crate) fn blocked_except(&self, p: [f64; 2], id: u32) -> bool {
+        p[0] < self.area.x0
+            || p[0] > self.area.x1
+            || p[1] < self.area.y0
+            || p[1] > self.area.y1
+            || self
+                .grid
+                .at(p)
+                .iter()
+                .any(|&i| i != id && self.item_contains(i, p))
+    }
+
+    /// Calls `f` once on every obstacle id whose grid cells the segment touches (a superset of
+    /// those whose bounding box it meets), in increasing id order: the boxes first, then the
+    /// polygons, as a loop over all of them would. No allocation below 256 ids.
+    #[inline]
+    pub fn near_segment(&self, a: [f64; 2], b: [f64; 2], mut f: impl FnMut(u32)) {
+        let mut buf = [0u32; 256];
+        let mut n = 0usize;
+        let mut spill: Vec<u32> = Vec::new();
+        self.grid.segment_any(a, b, |id| {
+            if n < buf.len() {
+                buf[n] = id;
+                n += 1;
+            } else {
+                spill.push(id);
+            }
+            false
+        });
+        if spill.is_empty() {
+            let ids = &mut buf[..n];
+            ids.sort_unstable();
+            let mut last = u32::MAX;
+            for &id in ids.iter() {
+                if id != last {
+                    f(id);
+                    last = id;
+                }
+            }
+        } else {
+            spill.extend_from_slice(&buf);
+            spill.sort_unstable();
+            spill.dedup();
+            spill.into_iter().for_each(f);
+        }
+    }
+
+    /// The obstacle ids near point `p` (its grid cell), in increasing id order after sorting by
+    /// the caller's test: every obstacle holding `p` strictly inside is among them.
+    #[inline]
+    pub fn near_point(&self, p: [f64; 2]) -> &[u32] {
+        self.grid.at(p)
+    }
+
+    /// Whether the segment stays out of every grown obstacle's interior: the obstacles of the
+    /// grid cells it touches, nearest first, until one is crossed.
+    #[inline]
     pub fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        for r in &self.rects {
-            if r.segment_crosses(a, b) {
-                return false;
-            }
-        }
-        for g in &self.polys {
-            if g.segment_crosses(a, b) {
-                return false;
-            }
-        }
-        true
+        !self
+            .grid
+            .segment_any(a, b, |id| self.item_crosses(id, a, b))
+    }
+
+    /// Whether the segment stays out of every grown obstacle's interior, testing every obstacle
+    /// (no index): the reference [`Obstacles::segment_free`] is checked against.
+    pub fn segment_free_all(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        self.rects.iter().all(|r| !r.segment_crosses(a, b))
+            && self.polys.iter().all(|g| !g.segment_crosses(a, b))
     }
 
     /// Total length of the path's parts inside grown obstacles, m.
     pub fn length_inside(&self, path: &[[f64; 2]]) -> f64 {
+        // summed as a loop over every obstacle sums it (boxes, then polygons, per leg): the
+        // obstacles away from a leg add exactly zero
         path.windows(2)
             .map(|w| {
-                self.rects
-                    .iter()
-                    .map(|r| r.length_inside(w[0], w[1]))
-                    .sum::<f64>()
-                    + self
-                        .polys
-                        .iter()
-                        .map(|g| g.length_inside(w[0], w[1]))
-                        .sum::<f64>()
+                let (mut rect, mut poly) = (0.0, 0.0);
+                self.near_segment(w[0], w[1], |id| {
+                    let i = id as usize;
+                    match self.rects.get(i) {
+                        Some(r) => rect += r.length_inside(w[0], w[1]),
+                        None => poly += self.polys[i - self.rects.len()].length_inside(w[0], w[1]),
+                    }
+                });
+                rect + poly
             })
             .sum()
     }
@@ -130,9 +249,9 @@ pub struct ShortestPath {
 }
 
 #[derive(Copy, Clone, PartialEq)]
-struct Item {
-    f: f64,
-    node: usize,
+pub(crate) struct Item {
+    pub(crate) f: f64,
+    pub(crate) node: usize,
 }
 impl Eq for Item {}
 impl Ord for Item {
@@ -148,14 +267,7 @@ impl PartialOrd for Item {
     }
 }
 
-/// The exact shortest path from `start` to `target` among `obstacles` (A* over the visibility
-/// graph, edges tested lazily). `Err(Error::Plan)` when an end is blocked or the target is
-/// unreachable.
-pub fn shortest_path(
-    obstacles: &Obstacles,
-    start: [f64; 2],
-    target: [f64; 2],
-) -> Result<ShortestPath> {
+fn check_ends(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> Result<()> {
     for (name, p) in [("start", start), ("target", target)] {
         if obstacles.blocked(p) {
             return Err(Error::Plan(format!(
@@ -164,6 +276,66 @@ pub fn shortest_path(
             )));
         }
     }
+    Ok(())
+}
+
+/// The exact shortest path from `start` to `target` among `obstacles`: A* over the reduced
+/// visibility graph, its edges found lazily around the expanded nodes through the grid
+/// ([`super::visibility`], docs/scale.md). `Err(Error::Plan)` when an end is blocked or the
+/// target is unreachable.
+pub fn shortest_path(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+) -> Result<ShortestPath> {
+    check_ends(obstacles, start, target)?;
+    match super::visibility::lazy_search(obstacles, start, target, 1.0) {
+        Some((waypoints, length_m)) => Ok(ShortestPath {
+            waypoints,
+            length_m,
+        }),
+        None => Err(unreachable(obstacles, start, target)),
+    }
+}
+
+/// Whether a collision-free path joins `start` and `target` among `obstacles` (both ends
+/// unblocked): the lazy search led greedily by the distance to the target, so that it reaches
+/// it after few expansions; the same answer as [`shortest_path`]'s `is_ok`, much faster on a
+/// large map.
+pub fn reachable(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> bool {
+    !obstacles.blocked(start)
+        && !obstacles.blocked(target)
+        && super::visibility::lazy_search(obstacles, start, target, 8.0).is_some()
+}
+
+/// Whether `scenario`'s target is reachable from its start under `clearance_m`.
+pub fn scenario_reachable(scenario: &Scenario, clearance_m: f64) -> Result<bool> {
+    let obs = Obstacles::new(scenario, clearance_m)?;
+    Ok(reachable(
+        &obs,
+        [scenario.start[0], scenario.start[1]],
+        [scenario.target[0], scenario.target[1]],
+    ))
+}
+
+fn unreachable(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> Error {
+    Error::Plan(format!(
+        "no collision-free path from {start:?} to {target:?} with clearance {} m",
+        obstacles.clearance_m
+    ))
+}
+
+/// The exact shortest path from `start` to `target` among `obstacles`, the reference the lazy
+/// search is checked against: A* over the whole visibility graph of every usable corner,
+/// each expansion testing every other node against every obstacle (no index, no tangent
+/// rule). `Err(Error::Plan)` when an end is blocked or the target is unreachable. Quadratic
+/// in the corners at best; use [`shortest_path`].
+pub fn shortest_path_reference(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+) -> Result<ShortestPath> {
+    check_ends(obstacles, start, target)?;
     let mut nodes = vec![start, target];
     for r in &obstacles.rects {
         for c in r.corners() {
@@ -202,7 +374,7 @@ pub fn shortest_path(
                 continue;
             }
             let d = g[u] + dist2(nodes[u], nodes[v]);
-            if d < g[v] && obstacles.segment_free(nodes[u], nodes[v]) {
+            if d < g[v] && obstacles.segment_free_all(nodes[u], nodes[v]) {
                 g[v] = d;
                 prev[v] = u;
                 heap.push(Item {
@@ -213,10 +385,7 @@ pub fn shortest_path(
         }
     }
     if !g[1].is_finite() {
-        return Err(Error::Plan(format!(
-            "no collision-free path from {start:?} to {target:?} with clearance {} m",
-            obstacles.clearance_m
-        )));
+        return Err(unreachable(obstacles, start, target));
     }
     let mut path = vec![target];
     let mut v = 1;

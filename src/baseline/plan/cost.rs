@@ -226,31 +226,38 @@ impl PathProblem {
         } else {
             (b[1], a[1])
         };
+        // the obstacles near the leg in increasing id order (the grid), so that the first of
+        // equal entries is the lowest id, as a loop over all of them finds it
         let mut first: Option<(f64, f64, &Rect)> = None;
-        for r in &self.obstacles.rects {
-            if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
-                continue;
-            }
-            if let Some((t0, t1)) = r.clip_segment(a, b)
-                && t1 > t0
-                && first.is_none_or(|f| t0 < f.0)
-                && r.segment_crosses(a, b)
-            {
-                first = Some((t0, t1, r));
-            }
-        }
         let mut first_poly: Option<(f64, usize)> = None;
-        for (j, g) in self.obstacles.polys.iter().enumerate() {
-            let bb = &g.bbox;
-            if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
-                continue;
+        let nr = self.obstacles.rects.len();
+        self.obstacles.near_segment(a, b, |id| {
+            let i = id as usize;
+            if let Some(r) = self.obstacles.rects.get(i) {
+                if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
+                    return;
+                }
+                if let Some((t0, t1)) = r.clip_segment(a, b)
+                    && t1 > t0
+                    && first.is_none_or(|f| t0 < f.0)
+                    && r.segment_crosses(a, b)
+                {
+                    first = Some((t0, t1, r));
+                }
+            } else {
+                let j = i - nr;
+                let g = &self.obstacles.polys[j];
+                let bb = &g.bbox;
+                if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
+                    return;
+                }
+                if let Some(t) = g.entry(a, b)
+                    && first_poly.is_none_or(|f| t < f.0)
+                {
+                    first_poly = Some((t, j));
+                }
             }
-            if let Some(t) = g.entry(a, b)
-                && first_poly.is_none_or(|f| t < f.0)
-            {
-                first_poly = Some((t, j));
-            }
-        }
+        });
         if let Some((tp, j)) = first_poly
             && first.is_none_or(|f| tp < f.0)
         {
@@ -390,12 +397,28 @@ impl PathProblem {
         p[0] = p[0].clamp(a.x0, a.x1);
         p[1] = p[1].clamp(a.y0, a.y1);
         for _ in 0..4 {
-            let Some(r) = self.obstacles.rects.iter().find(|r| r.contains_strict(p)) else {
+            // the lowest-id box holding p, else the lowest-id polygon: the grid cell of p holds
+            // every obstacle that holds p (ids: boxes first, then polygons)
+            let nr = self.obstacles.rects.len();
+            let near = self.obstacles.near_point(p);
+            let holder = |poly: bool| {
+                near.iter()
+                    .map(|&i| i as usize)
+                    .filter(|&i| {
+                        if poly {
+                            i >= nr && self.obstacles.polys[i - nr].contains_strict(p)
+                        } else {
+                            i < nr && self.obstacles.rects[i].contains_strict(p)
+                        }
+                    })
+                    .min()
+            };
+            let Some(r) = holder(false).map(|i| &self.obstacles.rects[i]) else {
                 // a polygon footprint: to the nearest point of its hull's boundary
-                let Some(g) = self.obstacles.polys.iter().find(|g| g.contains_strict(p)) else {
+                let Some(j) = holder(true) else {
                     break;
                 };
-                p = nearest_on_hull(&g.hull, p);
+                p = nearest_on_hull(&self.obstacles.polys[j - nr].hull, p);
                 continue;
             };
             let dx0 = p[0] - r.x0;
@@ -426,16 +449,23 @@ impl PathProblem {
     /// Cost of one leg: its length plus the penalty for its length inside grown footprints.
     #[inline]
     pub fn leg_cost(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
-        let poly: f64 = if self.obstacles.polys.is_empty() {
-            0.0
-        } else {
-            self.obstacles
-                .polys
-                .iter()
-                .map(|g| g.length_inside(a, b))
-                .sum()
-        };
-        dist2(a, b) + self.penalty_per_m * (inside_len(&self.obstacles.rects, a, b) + poly)
+        // the obstacles near the leg (the grid), each sum in id order as over all of them: the
+        // others add exactly zero
+        let (xmin, xmax) = (a[0].min(b[0]), a[0].max(b[0]));
+        let (ymin, ymax) = (a[1].min(b[1]), a[1].max(b[1]));
+        let nr = self.obstacles.rects.len();
+        let (mut rect, mut poly) = (0.0, 0.0);
+        self.obstacles.near_segment(a, b, |id| {
+            let i = id as usize;
+            if let Some(r) = self.obstacles.rects.get(i) {
+                if !(xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1) {
+                    rect += r.length_inside(a, b);
+                }
+            } else {
+                poly += self.obstacles.polys[i - nr].length_inside(a, b);
+            }
+        });
+        dist2(a, b) + self.penalty_per_m * (rect + poly)
     }
 
     /// Penalty of a waypoint outside the flight area.
@@ -493,30 +523,6 @@ fn nearest_on_hull(hull: &[[f64; 2]], p: [f64; 2]) -> [f64; 2] {
         }
     }
     best
-}
-
-/// Length of segment `a b` strictly inside any of `rects` (summed), with a bounding-box test
-/// first.
-#[inline]
-pub fn inside_len(rects: &[Rect], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (xmin, xmax) = if a[0] < b[0] {
-        (a[0], b[0])
-    } else {
-        (b[0], a[0])
-    };
-    let (ymin, ymax) = if a[1] < b[1] {
-        (a[1], b[1])
-    } else {
-        (b[1], a[1])
-    };
-    let mut sum = 0.0;
-    for r in rects {
-        if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
-            continue;
-        }
-        sum += r.length_inside(a, b);
-    }
-    sum
 }
 
 impl Problem for PathProblem {

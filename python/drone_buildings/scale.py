@@ -1,0 +1,205 @@
+"""How cost grows with the map (docs/scale.md): ``drone-buildings bench --scale``.
+
+For each building count it builds two maps and measures, on this machine, in one run:
+
+- **tiled town**: the shipped Helsinki town (446 real footprints, 1.05 km x 1.69 km) tiled
+  side by side as GeoJSON in metres until the count is reached; *load* is
+  ``Scenario.from_geojson`` on the mapping, the pick of start and target included;
+- **procedural**: ``Scenario.random`` with the size that gives about as many buildings; *load*
+  is the generation, its reachability check included.
+
+Then, on each map: *optimum*, the exact shortest path between the scenario's own ends (at least
+half the diagonal apart for the tiled town) under a 2 m clearance, the obstacles and the
+search's index built from scratch; *env-steps/s* of one env (16 rays, the bench's random rotor
+actions) beside the paper city's in the same run; and the process's resident memory after the
+map is loaded (*RSS*, MiB; a coarse figure, it includes the interpreter). Each time is the
+least of ``repeats`` runs. The slope of each time against the building count is a least-squares
+fit on log-log axes over the rows of one kind.
+"""
+
+from __future__ import annotations
+
+import math
+import resource
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drone_buildings._core import Scenario
+
+#: Building counts of ``bench --scale`` (docs/scale.md).
+DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)
+
+#: Buildings per square metre of ``Scenario.random`` at its defaults, measured (docs/scale.md):
+#: the procedural city of about ``n`` buildings is a square of side ``sqrt(n / density)``.
+PROCEDURAL_DENSITY_PER_M2 = 3.6e-4
+
+
+@dataclass(frozen=True)
+class ScaleRow:
+    kind: str
+    buildings: int
+    extent_km: tuple[float, float]
+    load_s: float
+    optimum_s: float
+    optimum_m: float
+    straight_m: float
+    steps_per_s: float
+    paper_steps_per_s: float
+    rss_mib: float
+
+    @property
+    def steps_ratio(self) -> float:
+        return self.steps_per_s / self.paper_steps_per_s
+
+
+def _town() -> tuple[list[np.ndarray], np.ndarray, tuple[float, float, float, float]]:
+    path = resources.files("drone_buildings") / "data" / "helsinki.toml"
+    town = Scenario.from_toml(str(path))
+    b = town.bounds
+    heights = np.asarray(town.buildings)[:, 4]
+    return [np.asarray(v) for v in town.footprints], heights, (b[0], b[1], b[3], b[4])
+
+
+def tiled_town(n: int) -> dict[str, Any]:
+    """A GeoJSON FeatureCollection (metres, ``lonlat=False``) of ``n`` buildings: the shipped
+    town tiled row by row on a near-square grid of tiles, 5 m apart, the last tile cut short."""
+    if n < 1:
+        raise ValueError(f"n = {n} must be at least 1")
+    fps, heights, (x0, y0, x1, y1) = _town()
+    w, h = x1 - x0 + 5.0, y1 - y0 + 5.0
+    tiles = math.ceil(n / len(fps))
+    cols = math.ceil(math.sqrt(tiles * h / w))
+    feats: list[dict[str, Any]] = []
+    k = 0
+    while len(feats) < n:
+        i, j = k % cols, k // cols
+        for v, z in zip(fps, heights, strict=True):
+            if len(feats) == n:
+                break
+            ring = (v + [i * w, j * h]).tolist()
+            feats.append(
+                {
+                    "type": "Feature",
+                    "properties": {"height": float(z)},
+                    "geometry": {"type": "Polygon", "coordinates": [[*ring, ring[0]]]},
+                }
+            )
+        k += 1
+    return {"type": "FeatureCollection", "features": feats}
+
+
+def _rss_mib() -> float:
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+    except OSError:
+        return float("nan")
+
+
+def _least(f: Any, repeats: int) -> tuple[float, Any]:
+    best, out = math.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _steps(scenario: Scenario, paper: str, steps: int, seed: int) -> tuple[float, float]:
+    from drone_buildings import bench
+
+    actions = bench.bench_actions(steps, seed=seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = str(Path(tmp) / "map.toml")
+        Path(path).write_text(scenario.to_toml())
+        rate = bench.bench_gym(path, 16, actions, seed=seed).steps_per_s
+    return rate, bench.bench_gym(paper, 16, actions, seed=seed).steps_per_s
+
+
+def measure(
+    kind: str, n: int, *, repeats: int = 2, steps: int = 5_000, seed: int = 0, clearance: float = 2.0
+) -> ScaleRow:
+    """One row of the table: ``kind`` is ``"tiled"`` or ``"procedural"``."""
+    if kind == "tiled":
+        fc = tiled_town(n)
+        load, sc = _least(lambda: Scenario.from_geojson(fc, lonlat=False, seed=seed, name=f"tiled-{n}"), repeats)
+    elif kind == "procedural":
+        side = math.sqrt(n / PROCEDURAL_DENSITY_PER_M2)
+        load, sc = _least(lambda: Scenario.random(seed, size_x=side, size_y=side), repeats)
+    else:
+        raise ValueError(f"kind = {kind!r}; allowed: 'tiled', 'procedural'")
+    rss = _rss_mib()
+    opt_s, opt_m = _least(lambda: sc.optimal_length(clearance), repeats)
+    rate, paper = _steps(sc, "case1", steps, seed) if steps > 0 else (math.nan, math.nan)
+    b = sc.bounds
+    return ScaleRow(
+        kind=kind,
+        buildings=len(sc),
+        extent_km=((b[3] - b[0]) / 1000.0, (b[4] - b[1]) / 1000.0),
+        load_s=load,
+        optimum_s=opt_s,
+        optimum_m=float(opt_m),
+        straight_m=float(sc.straight_line),
+        steps_per_s=rate,
+        paper_steps_per_s=paper,
+        rss_mib=rss,
+    )
+
+
+def slope(rows: list[ScaleRow], field: str) -> float:
+    """The least-squares slope of ``field`` against the building count on log-log axes."""
+    xs = [math.log(r.buildings) for r in rows]
+    ys = [math.log(getattr(r, field)) for r in rows]
+    if len(xs) < 2:
+        return math.nan
+    return float(np.polyfit(xs, ys, 1)[0])
+
+
+def bench_scale(
+    sizes: tuple[int, ...] = DEFAULT_SCALE_SIZES,
+    kinds: tuple[str, ...] = ("tiled", "procedural"),
+    *,
+    repeats: int = 2,
+    steps: int = 5_000,
+    seed: int = 0,
+    progress: Any = None,
+) -> list[ScaleRow]:
+    rows = []
+    for kind in kinds:
+        for n in sizes:
+            rows.append(measure(kind, n, repeats=repeats, steps=steps, seed=seed))
+            if progress is not None:
+                progress.update(1)
+    return rows
+
+
+def format_scale_table(rows: list[ScaleRow]) -> str:
+    out = [
+        "| map | buildings | extent (km) | load (s) | optimum (s) | optimum / straight (m) "
+        "| env-steps/s (/ paper city) | RSS (MiB) |",
+        "|---|---:|---|---:|---:|---|---|---:|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r.kind} | {r.buildings:,} | {r.extent_km[0]:.1f} x {r.extent_km[1]:.1f} | {r.load_s:.3f} "
+            f"| {r.optimum_s:.3f} | {r.optimum_m:,.0f} / {r.straight_m:,.0f} "
+            f"| {r.steps_per_s:,.0f} ({r.steps_ratio:.2f}) | {r.rss_mib:,.0f} |"
+        )
+    out.append("")
+    out.append("| map | slope of load | slope of optimum | slope of env-steps/s |")
+    out.append("|---|---:|---:|---:|")
+    for kind in dict.fromkeys(r.kind for r in rows):
+        sub = [r for r in rows if r.kind == kind]
+        steps = slope(sub, "steps_per_s") if all(r.steps_per_s > 0 for r in sub) else math.nan
+        out.append(f"| {kind} | {slope(sub, 'load_s'):.2f} | {slope(sub, 'optimum_s'):.2f} | {steps:.2f} |")
+    return "\n".join(out)
+
+
+def rows_json(rows: list[ScaleRow]) -> list[dict[str, Any]]:
+    return [dict(asdict(r), steps_ratio=r.steps_ratio) for r in rows]

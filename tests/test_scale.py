@@ -1,0 +1,112 @@
+"""City scale (docs/scale.md): the tiled town and the procedural city of ``bench --scale``, the
+lazy exact planner on them against the straight line, and the refusals of bad large inputs."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import drone_buildings as db
+import gymnasium as gym
+import numpy as np
+import pytest
+from drone_buildings import Scenario, scale
+from drone_buildings.cli import main
+
+
+def test_tiled_town_holds_as_many_buildings_as_asked_side_by_side():
+    fc = scale.tiled_town(1000)
+    assert len(fc["features"]) == 1000
+    s = Scenario.from_geojson(fc, lonlat=False, seed=0)
+    assert len(s) == 1000
+    town = Scenario.from_toml(str(db.__path__[0] + "/data/helsinki.toml"))
+    # three tiles: the first 446 footprints are the town's own
+    np.testing.assert_allclose(np.asarray(s.footprints[0]), np.asarray(town.footprints[0]), atol=1e-9)
+    b, t = s.bounds, town.bounds
+    assert b[3] - b[0] > 1.5 * (t[3] - t[0]) or b[4] - b[1] > 1.5 * (t[4] - t[1])
+    with pytest.raises(ValueError, match="at least 1"):
+        scale.tiled_town(0)
+
+
+def test_the_optimum_on_a_tiled_town_is_free_and_no_shorter_than_the_line():
+    s = Scenario.from_geojson(scale.tiled_town(3000), lonlat=False, seed=4)
+    path = s.optimal_path(2.0)
+    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    assert length == pytest.approx(s.optimal_length(2.0), abs=1e-6)
+    assert length >= s.straight_line - 1e-9
+    # the pick puts the ends at least half the diagonal apart
+    b = s.bounds
+    assert s.straight_line >= 0.5 * math.hypot(b[3] - b[0], b[4] - b[1]) - 1e-6
+    # the hybrid planner flies the same map with a path no shorter than the optimum
+    r = db.plan(s, algorithm="hybrid", seed=0)
+    assert r.collision_free and r.length >= length - 1e-6
+
+
+def test_measure_and_the_table():
+    row = scale.measure("tiled", 600, repeats=1, steps=200)
+    assert row.buildings == 600 and row.load_s > 0 and row.optimum_s > 0
+    assert row.optimum_m >= row.straight_m - 1e-9 and row.steps_per_s > 0 and row.paper_steps_per_s > 0
+    city = scale.measure("procedural", 600, repeats=1, steps=0)
+    assert 300 <= city.buildings <= 1200, city.buildings
+    table = scale.format_scale_table([row, city])
+    assert "| tiled | 600 |" in table and "slope of load" in table
+    rows = [row, row.__class__(**{**row.__dict__, "buildings": 6000, "load_s": row.load_s * 10})]
+    assert scale.slope(rows, "load_s") == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="allowed"):
+        scale.measure("moon", 10)
+
+
+def test_bench_scale_cli(capsys):
+    assert main(["bench", "--scale", "--scale-sizes", "500", "--steps", "100", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["kind"] for r in rows] == ["tiled", "procedural"]
+    assert rows[0]["buildings"] == 500
+    with pytest.raises(SystemExit, match="at least 1"):
+        main(["bench", "--scale", "--scale-sizes", "0"])
+
+
+def test_procedural_cities_reach_kilometres():
+    # beyond the old limit of 4,096 blocks (these sizes allow up to 8,000): 2.5 km x 2.5 km
+    s = Scenario.random(3, size_x=2500.0, size_y=2500.0)
+    assert len(s) > 1500
+    assert s.optimal_length(2.0) >= s.straight_line
+    with pytest.raises(db.ConfigError, match="at most 131072"):
+        Scenario.random(0, size_x=20_000.0, size_y=20_000.0)
+
+
+def test_a_start_within_the_success_radius_is_refused():
+    s = Scenario.builtin("case1")
+    near = s.with_ends([250.0, 150.0, 4.5], [250.0, 150.0, 5.0])
+    with pytest.raises(db.ScenarioError, match="within the success radius"):
+        gym.make("DroneBuildings-v0", scenario=near)
+    # just outside it is accepted
+    far = s.with_ends([250.0, 147.0, 5.0], [250.0, 150.0, 5.0])
+    env = gym.make("DroneBuildings-v0", scenario=far, success_radius=2.0)
+    env.reset(seed=0)
+    env.close()
+
+
+OSM_XML = """<?xml version='1.0' encoding='UTF-8'?>
+<osm version="0.6" generator="test">
+  <bounds minlat="60.1690" minlon="24.9390" maxlat="60.1720" maxlon="24.9430"/>
+  <node id="1" lat="60.1700" lon="24.9400" version="1"/>
+  <node id="2" lat="60.1700" lon="24.9405" version="1"/>
+  <node id="3" lat="60.1703" lon="24.9405" version="1"/>
+  <node id="4" lat="60.1703" lon="24.9400" version="1"/>
+  <way id="10" version="1"><nd ref="1"/><nd ref="2"/><nd ref="3"/><nd ref="4"/><nd ref="1"/>
+    <tag k="building" v="yes"/><tag k="height" v="18"/></way>
+</osm>
+"""
+
+
+def test_osm_boxes_outside_the_extract_or_without_buildings_are_refused(tmp_path):
+    pytest.importorskip("osmium")
+    p = tmp_path / "box.osm"
+    p.write_text(OSM_XML)
+    with pytest.raises(db.ConfigError, match="lies outside the extract"):
+        Scenario.from_osm(p, bbox=(10.0, 10.0, 11.0, 11.0))
+    with pytest.raises(db.ScenarioError, match="no building"):
+        Scenario.from_osm(p, bbox=(24.9410, 60.1705, 24.9420, 60.1710))
+    assert main(["import", str(p), "--bbox", "10", "10", "11", "11", "--out", str(tmp_path / "x.toml")]) != 0
+    s = Scenario.from_osm(p, bbox=(24.939, 60.169, 24.943, 60.172), start=(-30, -30, 0), target=(30, 30, 5))
+    assert len(s) == 1
