@@ -228,3 +228,30 @@ fn blocked_and_unreachable_ends_are_refused_alike() {
     assert!(e.to_string().contains("no collision-free path"), "{e}");
     assert!(shortest_path_reference(&obs, [5.0, 5.0], [50.0, 50.0]).is_err());
 }
+
+#[test]
+fn obstacles_are_shared_by_scenarios_of_the_same_map() {
+    use drone_buildings::world::shared_obstacles;
+    use std::sync::Arc;
+    let a = Arc::new(Scenario::builtin("case1").unwrap());
+    let b = Arc::new(Scenario::builtin("case2").unwrap()); // same city, other ends
+    let oa = shared_obstacles(&a, 2.0).unwrap();
+    assert!(Arc::ptr_eq(&oa, &shared_obstacles(&b, 2.0).unwrap()));
+    assert!(Arc::ptr_eq(&oa, &shared_obstacles(&a, 2.0).unwrap()));
+    // another clearance, another map: other obstacles, each the same as built afresh
+    let o1 = shared_obstacles(&a, 1.0).unwrap();
+    assert!(!Arc::ptr_eq(&oa, &o1) && o1.clearance_m == 1.0);
+    let turned = Arc::new(a.turned(90.0).unwrap());
+    let ot = shared_obstacles(&turned, 2.0).unwrap();
+    assert!(!Arc::ptr_eq(&ot, &oa));
+    assert_eq!(ot.polys.len() + ot.rects.len(), turned.buildings.len());
+    let fresh = Obstacles::new(&turned, 2.0).unwrap();
+    let (s, t) = (
+        [turned.start[0], turned.start[1]],
+        [turned.target[0], turned.target[1]],
+    );
+    assert_eq!(
+        shortest_path(&ot, s, t).unwrap().length_m,
+        shortest_path(&fresh, s, t).unwrap().length_m
+    );
+}

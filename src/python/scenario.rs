@@ -87,6 +87,16 @@ fn read_file(path: &str) -> PyResult<String> {
     Ok(crate::world::read_toml_file(path)?)
 }
 
+impl PyScenario {
+    /// The exact shortest path under `clearance`, on the obstacles kept for this scenario
+    /// (`world::shared_obstacles`): a repeated query pays only its search.
+    fn optimum(&self, clearance: f64) -> crate::error::Result<crate::world::ShortestPath> {
+        let obs = crate::world::shared_obstacles(&self.inner, clearance)?;
+        let s = &self.inner;
+        crate::world::shortest_path(&obs, [s.start[0], s.start[1]], [s.target[0], s.target[1]])
+    }
+}
+
 #[pymethods]
 impl PyScenario {
     #[new]
@@ -461,7 +471,7 @@ impl PyScenario {
     /// Length of the exact shortest path under the clearance (visibility graph), m.
     #[pyo3(signature = (clearance = 2.0))]
     fn optimal_length(&self, clearance: f64) -> PyResult<f64> {
-        Ok(scenario_shortest_path(&self.inner, clearance)?.length_m)
+        Ok(self.optimum(clearance)?.length_m)
     }
 
     /// The exact shortest path under the clearance as an (M, 2) array from start to target.
@@ -471,7 +481,7 @@ impl PyScenario {
         py: Python<'py>,
         clearance: f64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let sp = scenario_shortest_path(&self.inner, clearance)?;
+        let sp = self.optimum(clearance)?;
         let n = sp.waypoints.len();
         let flat: Vec<f64> = sp.waypoints.into_iter().flatten().collect();
         PyArray1::from_vec(py, flat).reshape([n, 2])

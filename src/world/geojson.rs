@@ -329,6 +329,8 @@ pub fn site_scenario(buildings: Vec<Building>, o: &SiteOptions) -> Result<Scenar
     if buildings.is_empty() {
         return Err(err("the map has no buildings"));
     }
+    // the limits first: the pick below would otherwise read them as no start and target found
+    super::scenario::check_counts(&buildings)?;
     if !(o.margin_m.is_finite() && o.margin_m >= 0.0) {
         return Err(Error::Config(format!(
             "margin = {} must be a finite number >= 0 m",

@@ -43,6 +43,6 @@ pub use sensor::{
     balls_rings, body_rotation, ray_ball, ring_direction, yaw_rotation,
 };
 pub use shortest_path::{
-    Obstacles, ShortestPath, reachable, scenario_reachable, scenario_shortest_path, shortest_path,
-    shortest_path_reference,
+    Obstacles, ShortestPath, reachable, scenario_reachable, scenario_shortest_path,
+    shared_obstacles, shortest_path, shortest_path_reference,
 };

@@ -12,12 +12,14 @@ use crate::error::{Error, Result};
 pub const DRONE_RADIUS_M: f64 = 0.35;
 /// At most this many buildings in a scenario.
 pub const MAX_BUILDINGS: usize = 100_000;
-/// Largest scenario TOML text, bytes (100 000 buildings take about 6 MB).
-pub const MAX_TOML_BYTES: usize = 16 << 20;
+/// Largest scenario TOML text, bytes (100 000 boxes take about 6 MB, 100 000 real footprints
+/// about 60 MB).
+pub const MAX_TOML_BYTES: usize = 256 << 20;
 /// No coordinate or size may exceed this magnitude, m.
 pub const MAX_COORD_M: f64 = 1.0e6;
-/// At most this many footprint vertices in a scenario, all polygons together.
-pub const MAX_TOTAL_VERTICES: usize = 1_000_000;
+/// At most this many footprint vertices in a scenario, all polygons together (100 000 real
+/// footprints hold about 1.4 million).
+pub const MAX_TOTAL_VERTICES: usize = 4_000_000;
 pub use super::polygon::MAX_FOOTPRINT_VERTICES;
 
 /// A building: a vertical prism over its footprint from `base_m` to `height_m` (m). The
@@ -172,6 +174,29 @@ fn scen_err(msg: impl Into<String>) -> Error {
     Error::Scenario(msg.into())
 }
 
+/// The limits on how many buildings and footprint vertices a scenario holds, checked before
+/// anything is built from them.
+pub fn check_counts(buildings: &[Building]) -> Result<()> {
+    if buildings.len() > MAX_BUILDINGS {
+        return Err(scen_err(format!(
+            "{} buildings: at most {MAX_BUILDINGS} are allowed",
+            buildings.len()
+        )));
+    }
+    let mut vertices = 0usize;
+    for (k, b) in buildings.iter().enumerate() {
+        if let Some(v) = &b.polygon {
+            vertices += v.len();
+            if vertices > MAX_TOTAL_VERTICES {
+                return Err(scen_err(format!(
+                    "the footprints have more than {MAX_TOTAL_VERTICES} vertices in all (at building[{k}])"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Scenario {
     /// Builds and validates a scenario.
     pub fn new(
@@ -183,21 +208,9 @@ impl Scenario {
         buildings: Vec<Building>,
     ) -> Result<Self> {
         let mut buildings = buildings;
-        if buildings.len() > MAX_BUILDINGS {
-            return Err(scen_err(format!(
-                "{} buildings: at most {MAX_BUILDINGS} are allowed",
-                buildings.len()
-            )));
-        }
-        let mut vertices = 0usize;
+        check_counts(&buildings)?;
         for (k, b) in buildings.iter_mut().enumerate() {
             if let Some(v) = &b.polygon {
-                vertices += v.len();
-                if vertices > MAX_TOTAL_VERTICES {
-                    return Err(scen_err(format!(
-                        "the footprints have more than {MAX_TOTAL_VERTICES} vertices in all (at building[{k}])"
-                    )));
-                }
                 let v = super::polygon::normalize_footprint(v, MAX_COORD_M)
                     .map_err(|e| scen_err(format!("building[{k}].footprint {e}")))?;
                 *b = Building::prism(&v, b.base_m, b.height_m);

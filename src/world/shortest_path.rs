@@ -17,7 +17,7 @@ use crate::world::geometry::{Rect, dist2};
 use crate::world::grid::CellGrid;
 use crate::world::polygon::GrownPolygon;
 use crate::world::visibility::Graph;
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 /// The obstacles of a scenario in the plane of flight: the footprints that reach the cruise
 /// altitude (height plus clearance above it), grown by the clearance, and the flight area.
@@ -398,6 +398,79 @@ pub fn shortest_path_reference(
         waypoints: path,
         length_m: g[1],
     })
+}
+
+/// How many obstacle sets [`shared_obstacles`] keeps.
+const SHARED_OBSTACLES: usize = 2;
+
+/// A kept obstacle set: the scenario it was built for, its map's fingerprint, the clearance.
+type Kept = (Weak<Scenario>, u64, u64, Arc<Obstacles>);
+
+static SHARED: Mutex<Vec<Kept>> = Mutex::new(Vec::new());
+
+/// FNV-1a over what the obstacles depend on: the buildings, the bounds' plane and the cruise
+/// altitude (not the ends).
+fn map_fingerprint(s: &Scenario) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: f64| {
+        h ^= x.to_bits();
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    eat(s.cruise_altitude_m);
+    for v in [s.bounds.min, s.bounds.max] {
+        v.iter().for_each(|&x| eat(x));
+    }
+    for b in &s.buildings {
+        for x in [b.x0, b.y0, b.x1, b.y1, b.height_m, b.base_m] {
+            eat(x);
+        }
+        if let Some(p) = &b.polygon {
+            eat(p.len() as f64);
+            p.iter().for_each(|q| {
+                eat(q[0]);
+                eat(q[1]);
+            });
+        }
+    }
+    h
+}
+
+fn same_map(a: &Scenario, b: &Scenario) -> bool {
+    a.cruise_altitude_m == b.cruise_altitude_m
+        && a.bounds.min[..2] == b.bounds.min[..2]
+        && a.bounds.max[..2] == b.bounds.max[..2]
+        && a.buildings == b.buildings
+}
+
+/// The obstacles of `scenario` under `clearance_m`, built once and kept for the last
+/// [`SHARED_OBSTACLES`] maps and clearances asked: a scenario with the same buildings, bounds
+/// and cruise altitude (another pair of ends on the same map, say) shares them, with the lazy
+/// search's graph once a search has built it. A repeated query on a large map then costs only
+/// its search (docs/scale.md). The map is recognised by a fingerprint, then compared whole; a
+/// set is dropped with the last scenario it was built for.
+pub fn shared_obstacles(scenario: &Arc<Scenario>, clearance_m: f64) -> Result<Arc<Obstacles>> {
+    let key = clearance_m.to_bits();
+    let print = map_fingerprint(scenario);
+    {
+        let kept = SHARED.lock().unwrap_or_else(|e| e.into_inner());
+        for (w, f, c, o) in kept.iter() {
+            if *c == key
+                && *f == print
+                && let Some(s) = w.upgrade()
+                && (Arc::ptr_eq(&s, scenario) || same_map(&s, scenario))
+            {
+                return Ok(o.clone());
+            }
+        }
+    }
+    let built = Arc::new(Obstacles::new(scenario, clearance_m)?);
+    let mut kept = SHARED.lock().unwrap_or_else(|e| e.into_inner());
+    kept.retain(|(w, _, _, _)| w.strong_count() > 0);
+    if kept.len() >= SHARED_OBSTACLES {
+        kept.remove(0);
+    }
+    kept.push((Arc::downgrade(scenario), print, key, built.clone()));
+    Ok(built)
 }
 
 /// The exact shortest path of a scenario in the plane of flight under `clearance_m`.
