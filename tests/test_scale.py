@@ -57,10 +57,15 @@ def test_measure_and_the_table():
 
 
 def test_bench_scale_cli(capsys):
-    assert main(["bench", "--scale", "--scale-sizes", "500", "--steps", "100", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    argv = ["bench", "--scale", "--scale-sizes", "1000", "--scale-pairs", "2", "--steps", "100", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["maps"]
     assert [r["kind"] for r in rows] == ["tiled", "procedural"]
-    assert rows[0]["buildings"] == 500
+    assert rows[0]["buildings"] == 1000
+    assert len(out["pairs"]) == 2
+    for p in out["pairs"]:
+        assert 2000 <= p["straight_m"] <= 5000 and p["optimum_m"] >= p["straight_m"] - 1e-9
     with pytest.raises(SystemExit, match="at least 1"):
         main(["bench", "--scale", "--scale-sizes", "0"])
 

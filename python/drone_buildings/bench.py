@@ -432,6 +432,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default="1000,5000,20000,100000",
         help="building counts for --scale (default 1000,5000,20000,100000)",
     )
+    p.add_argument(
+        "--scale-pairs", type=int, default=5, help="pairs of ends 2-5 km apart per size for --scale (default 5)"
+    )
 
 
 def _ints(text: str, option: str) -> tuple[int, ...]:
@@ -454,9 +457,18 @@ def main_from_args(args: argparse.Namespace) -> int:
         if min(sizes) < 1:
             raise SystemExit("--scale-sizes: building counts of at least 1")
         steps = 5_000 if args.steps is None else args.steps
-        with progress(args, total=2 * len(sizes), desc="bench --scale", unit="map") as bar:
+        with progress(args, total=3 * len(sizes), desc="bench --scale", unit="map") as bar:
             rows = scale.bench_scale(sizes, steps=steps, seed=args.seed, progress=bar)
-        print(json.dumps(scale.rows_json(rows)) if args.json else scale.format_scale_table(rows))
+            pairs = []
+            for n in sizes:
+                pairs += scale.pair_times(n, args.scale_pairs, seed=args.seed)
+                bar.update(1)
+        if args.json:
+            print(json.dumps({"maps": scale.rows_json(rows), "pairs": [asdict(p) for p in pairs]}))
+        else:
+            print(scale.format_scale_table(rows))
+            print(f"\nExact optima between ends 2-5 km apart on the tiled town ({args.scale_pairs} per size):\n")
+            print(scale.format_pair_table(pairs))
         return 0
     if getattr(args, "fleet", False):
         try:

@@ -5,8 +5,9 @@ For each building count it builds two maps and measures, on this machine, in one
 - **tiled town**: the shipped Helsinki town (446 real footprints, 1.05 km x 1.69 km) tiled
   side by side as GeoJSON in metres until the count is reached; *load* is
   ``Scenario.from_geojson`` on the mapping, the pick of start and target included;
-- **procedural**: ``Scenario.random`` with the size that gives about as many buildings; *load*
-  is the generation, its reachability check included.
+- **procedural**: ``Scenario.random`` with the size that gives about as many buildings (at most
+  the largest city allowed, 10 km x 10 km: about 36,000 buildings); *load* is the generation,
+  its reachability check included.
 
 Then, on each map: *optimum*, the exact shortest path between the scenario's own ends (at least
 half the diagonal apart for the tiled town) under a 2 m clearance, the obstacles and the
@@ -38,6 +39,10 @@ DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)
 #: Buildings per square metre of ``Scenario.random`` at its defaults, measured (docs/scale.md):
 #: the procedural city of about ``n`` buildings is a square of side ``sqrt(n / density)``.
 PROCEDURAL_DENSITY_PER_M2 = 3.6e-4
+
+#: The side of the largest square procedural city at the default block and street sizes (357
+#: blocks of at least 20 m and streets of at least 8 m: 131,072 blocks at most), m.
+PROCEDURAL_MAX_SIDE_M = 357 * 28.0
 
 
 @dataclass(frozen=True)
@@ -130,7 +135,7 @@ def measure(
         fc = tiled_town(n)
         load, sc = _least(lambda: Scenario.from_geojson(fc, lonlat=False, seed=seed, name=f"tiled-{n}"), repeats)
     elif kind == "procedural":
-        side = math.sqrt(n / PROCEDURAL_DENSITY_PER_M2)
+        side = min(math.sqrt(n / PROCEDURAL_DENSITY_PER_M2), PROCEDURAL_MAX_SIDE_M)
         load, sc = _least(lambda: Scenario.random(seed, size_x=side, size_y=side), repeats)
     else:
         raise ValueError(f"kind = {kind!r}; allowed: 'tiled', 'procedural'")
@@ -150,6 +155,58 @@ def measure(
         paper_steps_per_s=paper,
         rss_mib=rss,
     )
+
+
+@dataclass(frozen=True)
+class PairRow:
+    buildings: int
+    straight_m: float
+    optimum_m: float
+    first_s: float
+    again_s: float
+
+
+def pair_times(
+    n: int, pairs: int = 5, *, seed: int = 0, clearance: float = 2.0, lo: float = 2000.0, hi: float = 5000.0
+) -> list[PairRow]:
+    """Exact optima between random ends ``lo``..``hi`` m apart on the tiled town of ``n``
+    buildings (ends drawn from ``seed`` until ``pairs`` are valid and connected): each one's
+    first query (after the map's first optimum, whose cost of building the obstacles is the
+    table's *optimum*) and the same query again."""
+    sc = Scenario.from_geojson(tiled_town(n), lonlat=False, seed=seed)
+    sc.optimal_length(clearance)  # the map's obstacles, built and kept
+    rng = np.random.default_rng(seed)
+    b = sc.bounds
+    rows: list[PairRow] = []
+    for _ in range(200 * pairs):
+        if len(rows) == pairs:
+            break
+        p = [rng.uniform(b[0], b[3]), rng.uniform(b[1], b[4])]
+        a, d = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(lo, hi)
+        q = [p[0] + d * math.cos(a), p[1] + d * math.sin(a)]
+        try:
+            x = sc.with_ends([*p, 0.0], [*q, sc.cruise_altitude])
+            t0 = time.perf_counter()
+            length = x.optimal_length(clearance)
+            t1 = time.perf_counter()
+            x.optimal_length(clearance)
+            t2 = time.perf_counter()
+        except Exception:  # an end in a building or off the map, or no path: draw again
+            continue
+        rows.append(PairRow(len(sc), float(x.straight_line), float(length), t1 - t0, t2 - t1))
+    return rows
+
+
+def format_pair_table(rows: list[PairRow]) -> str:
+    out = [
+        "| buildings | straight (m) | optimum (m) | first query (s) | again (s) |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r.buildings:,} | {r.straight_m:,.0f} | {r.optimum_m:,.0f} | {r.first_s:.3f} | {r.again_s:.3f} |"
+        )
+    return "\n".join(out)
 
 
 def slope(rows: list[ScaleRow], field: str) -> float:
