@@ -4,6 +4,7 @@ separation term against its formula, and bad input refused with the env unharmed
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import gymnasium as gym
@@ -266,6 +267,42 @@ def test_missions_from_a_scenario_file(tmp_path) -> None:
     bad.write_text(open_map().to_toml() + "\n[[mission]]\nstart = [20.0, 20.0, 0.0]\ngoal = [1.0, 1.0, 5.0]\n")
     with pytest.raises(ScenarioError, match="goal"):
         parallel_env(scenario=str(bad))
+
+
+def test_missions_from_a_geojson_file(tmp_path) -> None:
+    def box(x: float, y: float) -> dict:
+        ring = [[x, y], [x + 20, y], [x + 20, y + 20], [x, y + 20], [x, y]]
+        return {"type": "Feature", "properties": {"height": 20}, "geometry": {"type": "Polygon", "coordinates": [ring]}}
+
+    doc = {
+        "type": "FeatureCollection",
+        "features": [box(60.0, 60.0), box(120.0, 120.0)],
+        "missions": [
+            {"start": [10.0, 10.0, 0.0], "target": [190.0, 190.0, 5.0]},
+            {"start": [10.0, 190.0, 0.0], "target": [190.0, 10.0, 5.0]},
+            {"start": [100.0, 10.0, 0.0], "target": [100.0, 190.0, 5.0]},
+        ],
+    }
+    path = tmp_path / "fleet.geojson"
+    path.write_text(json.dumps(doc))
+    city = drone_buildings.Scenario.from_geojson(
+        str(path), lonlat=False, margin=60.0, start=(10.0, 10.0, 0.0), target=(190.0, 190.0, 5.0)
+    )
+    assert len(city) == 2  # the scenario reads the features and ignores the missions
+    e = parallel_env(scenario=city, missions=str(path))
+    e.reset(seed=0)
+    assert e.core.missions == [(m["start"], m["target"]) for m in doc["missions"]]
+    for bad, match in [
+        ({k: v for k, v in doc.items() if k != "missions"}, 'no "missions" member'),
+        ({**doc, "missions": {"start": [0, 0, 0]}}, "must be a list"),
+        ({**doc, "missions": [{"start": [10.0, 10.0, 0.0], "goal": [1.0, 1.0, 5.0]}]}, "unknown key"),
+        ({**doc, "missions": [{"start": [10.0, 10.0], "target": [1.0, 1.0, 5.0]}]}, r"missions\[0\].start"),
+        ({**doc, "missions": [{"start": [10.0, 10.0, 0.0], "target": [70.0, 70.0, 5.0]}]}, "building"),
+    ]:
+        p = tmp_path / "bad.geojson"
+        p.write_text(json.dumps(bad))
+        with pytest.raises(ScenarioError, match=match):
+            parallel_env(scenario=city, missions=str(p))
 
 
 def test_fleet_policy_from_a_single_agent_flies_as_it() -> None:

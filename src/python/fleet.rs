@@ -103,6 +103,17 @@ fn toml_file_missions(path: &str) -> PyResult<Vec<Mission>> {
         .collect())
 }
 
+/// The `"missions"` member of a GeoJSON file.
+fn geojson_file_missions(path: &str) -> PyResult<Vec<Mission>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        crate::error::io_err(path, &e, format!("cannot read GeoJSON file {path:?}: {e}"))
+    })?;
+    Ok(crate::world::geojson_missions(&text)?
+        .into_iter()
+        .map(|(start, target)| Mission { start, target })
+        .collect())
+}
+
 /// `actions` of shape `(n, a)` through `numpy.asarray(..., float64)` and [`saturate_f32`]
 /// into `out` (resized to `n * a`); a wrong shape or an unconvertible value is an
 /// `ActionError` and leaves `out` as it was.
@@ -200,6 +211,9 @@ fn fleet_args(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Fl
                 "missions" if !v.is_none() => {
                     missions = Some(match v.extract::<String>() {
                         Ok(path) if path.ends_with(".toml") => toml_file_missions(&path)?,
+                        Ok(path) if path.ends_with(".geojson") || path.ends_with(".json") => {
+                            geojson_file_missions(&path)?
+                        }
                         _ => missions_from(&v)?,
                     })
                 }

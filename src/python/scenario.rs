@@ -7,7 +7,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::error::Error;
-use crate::world::scenario_shortest_path;
 use crate::world::{Bounds, Building, CityParams, GeoJsonOptions, Scenario, SiteOptions};
 
 /// A map of buildings (boxes and polygon prisms) with bounds, a start and a target

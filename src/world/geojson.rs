@@ -323,6 +323,71 @@ impl Default for SiteOptions {
     }
 }
 
+/// A fleet's missions kept in a GeoJSON file (docs/fleets.md): the top-level member
+/// `"missions": [{"start": [x, y, z], "target": [x, y, z]}, ...]` (a foreign member, which
+/// RFC 7946 allows beside `features`), in the scenario's local metres, in order. Every entry
+/// is checked: an object with exactly those two keys, each three finite numbers.
+pub fn geojson_missions(text: &str) -> Result<Vec<([f64; 3], [f64; 3])>> {
+    if text.len() > MAX_GEOJSON_BYTES {
+        return Err(err(format!(
+            "the GeoJSON text has {} bytes; at most {MAX_GEOJSON_BYTES} are allowed",
+            text.len()
+        )));
+    }
+    let doc: Value =
+        serde_json::from_str(text).map_err(|e| err(format!("not valid GeoJSON (JSON): {e}")))?;
+    let Some(list) = doc.get("missions") else {
+        return Err(err(
+            "the GeoJSON has no \"missions\" member; a fleet's missions are \"missions\": \
+             [{\"start\": [x, y, z], \"target\": [x, y, z]}, ...] beside \"features\"",
+        ));
+    };
+    let Some(list) = list.as_array() else {
+        return Err(err(
+            "\"missions\" must be a list of {\"start\": [x, y, z], \"target\": [x, y, z]}",
+        ));
+    };
+    let point = |v: Option<&Value>, what: String| -> Result<[f64; 3]> {
+        let xs: Option<Vec<f64>> = v
+            .and_then(Value::as_array)
+            .map(|a| a.iter().filter_map(Value::as_f64).collect());
+        match xs {
+            Some(x) if x.len() == 3 && v.and_then(Value::as_array).map(Vec::len) == Some(3) => {
+                if x.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORD_M) {
+                    Ok([x[0], x[1], x[2]])
+                } else {
+                    Err(err(format!(
+                        "{what} = {x:?}: every coordinate must be finite, at most {MAX_COORD_M:e} m"
+                    )))
+                }
+            }
+            _ => Err(err(format!(
+                "{what} must be three numbers [x, y, z] (m), got {}",
+                v.map_or("nothing".to_string(), |v| v.to_string())
+            ))),
+        }
+    };
+    list.iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let Some(obj) = m.as_object() else {
+                return Err(err(format!(
+                    "missions[{i}] must be {{\"start\": [x, y, z], \"target\": [x, y, z]}}"
+                )));
+            };
+            if let Some(k) = obj.keys().find(|k| *k != "start" && *k != "target") {
+                return Err(err(format!(
+                    "missions[{i}] has an unknown key {k:?}; allowed: \"start\", \"target\""
+                )));
+            }
+            Ok((
+                point(obj.get("start"), format!("missions[{i}].start"))?,
+                point(obj.get("target"), format!("missions[{i}].target"))?,
+            ))
+        })
+        .collect()
+}
+
 /// A scenario around `buildings`: bounds of their box plus the margin up to the ceiling, and a
 /// start and a target as given or picked on the ground (see [`pick_ground_points`]).
 pub fn site_scenario(buildings: Vec<Building>, o: &SiteOptions) -> Result<Scenario> {

@@ -23,7 +23,7 @@ pub use collision::{Hit, NEARBY_MARGIN_M, Nearby, SWEEP_SLACK_M, World};
 pub use geodesic::{GEODESIC_CLEARANCE_M, Geodesic, point_along};
 pub use geojson::{
     EARTH_RADIUS_M, GeoJsonOptions, ImportInfo, LEVEL_HEIGHT_M, MAX_GEOJSON_BYTES, SiteOptions,
-    buildings_from_geojson, pick_ground_points, site_scenario,
+    buildings_from_geojson, geojson_missions, pick_ground_points, site_scenario,
 };
 pub use geometry::{Rect, dist2, polyline_length};
 pub use polygon::{

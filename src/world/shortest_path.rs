@@ -281,7 +281,7 @@ fn check_ends(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> Resul
 
 /// The exact shortest path from `start` to `target` among `obstacles`: A* over the reduced
 /// visibility graph, its edges found lazily around the expanded nodes through the grid
-/// ([`super::visibility`], docs/scale.md). `Err(Error::Plan)` when an end is blocked or the
+/// (src/world/visibility.rs, docs/scale.md). `Err(Error::Plan)` when an end is blocked or the
 /// target is unreachable.
 pub fn shortest_path(
     obstacles: &Obstacles,
@@ -443,7 +443,7 @@ fn same_map(a: &Scenario, b: &Scenario) -> bool {
 }
 
 /// The obstacles of `scenario` under `clearance_m`, built once and kept for the last
-/// [`SHARED_OBSTACLES`] maps and clearances asked: a scenario with the same buildings, bounds
+/// two maps and clearances asked: a scenario with the same buildings, bounds
 /// and cruise altitude (another pair of ends on the same map, say) shares them, with the lazy
 /// search's graph once a search has built it. A repeated query on a large map then costs only
 /// its search (docs/scale.md). The map is recognised by a fingerprint, then compared whole; a
