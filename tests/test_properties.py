@@ -117,6 +117,10 @@ def test_scenario_constructor_plausible_values(buildings, start, target):
     except ValueError:
         return
     assert Scenario.from_toml(s.to_toml()) == s
+    if np.linalg.norm(np.subtract(target, start)) <= 1.0:  # within the default success radius
+        with pytest.raises(db.ScenarioError, match="within the success radius"):
+            gym.make("DroneBuildings-v0", scenario=s, lidar_rays=4)
+        return
     env = gym.make("DroneBuildings-v0", scenario=s, lidar_rays=4)
     obs, _ = env.reset(seed=0)
     assert obs in env.observation_space
@@ -185,7 +189,7 @@ def test_limits_refuse_before_allocating():
     with pytest.raises(db.ScenarioError, match="1e6"):
         Scenario(buildings=[], start=(5, 5, 0), target=(9, 9, 5), bounds=(0, 0, 0, 2e6, 10, 12))
     with pytest.raises(db.ScenarioError, match="at most"):
-        Scenario.from_toml("x = 1\n" + " " * (17 << 20))
+        Scenario.from_toml("x = 1\n" + " " * (257 << 20))
     with pytest.raises(db.ConfigError, match="largest budget"):
         db.plan("case1", "hybrid", iterations=100_000, population=1_000)
 

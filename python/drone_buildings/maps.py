@@ -64,9 +64,11 @@ def osm_geojson(
         props["osm_id"] = obj.orig_id()
         props["osm_type"] = "way" if obj.from_way() else "relation"
         for outer in obj.outer_rings():
-            ring = [[n.lon, n.lat] for n in outer]
-            if bbox is not None and not all(bbox[0] <= x <= bbox[2] and bbox[1] <= y <= bbox[3] for x, y in ring):
+            # the box first, on osmium's node references: a building outside it (usually at its
+            # first vertex) never becomes a Python list
+            if bbox is not None and not all(bbox[0] <= n.lon <= bbox[2] and bbox[1] <= n.lat <= bbox[3] for n in outer):
                 continue
+            ring = [[n.lon, n.lat] for n in outer]
             rings = [ring] + [[[n.lon, n.lat] for n in inner] for inner in obj.inner_rings(outer)]
             features.append(
                 {"type": "Feature", "properties": props, "geometry": {"type": "Polygon", "coordinates": rings}}

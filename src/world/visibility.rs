@@ -744,7 +744,10 @@ pub(crate) fn lazy_search(
         path.push(point(v));
     }
     path.reverse();
-    Some((path, g[1]))
+    // the length as the reference sums it (hypot, start to target), so that a straight path is
+    // exactly as long as the straight line
+    let length = path.windows(2).map(|w| dist2(w[0], w[1])).sum();
+    Some((path, length))
 }
 
 #[cfg(test)]
