@@ -231,11 +231,6 @@ impl CellGrid {
             c += step;
         }
     }
-
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        4 * (self.start.len() + self.items.len())
-    }
 }
 
 #[cfg(test)]

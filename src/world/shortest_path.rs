@@ -104,11 +104,6 @@ impl Obstacles {
         self.graph.get_or_init(|| Graph::new(self))
     }
 
-    /// Bytes held by the index (and the search's graph once built).
-    pub fn index_bytes(&self) -> usize {
-        self.grid.bytes() + self.graph.get().map_or(0, Graph::bytes)
-    }
-
     /// The grid that indexes the obstacles.
     pub fn grid(&self) -> &CellGrid {
         &self.grid

@@ -361,13 +361,7 @@ const MAX_PARTS_VERTICES: usize = 64;
 /// part stays convex.
 fn convex_parts(v: &[[f64; 2]]) -> Vec<Vec<usize>> {
     let mut parts: Vec<Vec<usize>> = Vec::new();
-    let turns_left = |part: &[usize]| {
-        let m = part.len();
-        (0..m).all(|i| {
-            let (a, b, c) = (v[part[i]], v[part[(i + 1) % m]], v[part[(i + 2) % m]]);
-            cross([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]) >= 0.0
-        })
-    };
+    let turns_left = |part: &[usize]| convex(&part.iter().map(|&i| v[i]).collect::<Vec<_>>());
     'tri: for t in super::polygon::triangulate(v) {
         for part in parts.iter_mut().rev().take(4) {
             for i in 0..3 {
@@ -484,15 +478,6 @@ impl Graph {
             shape_end,
             poly_shapes,
         }
-    }
-
-    /// Bytes held.
-    pub(crate) fn bytes(&self) -> usize {
-        self.corners.len() * std::mem::size_of::<Node>()
-            + self.at.bytes()
-            + 16 * self.shape_pts.len()
-            + 4 * self.shape_end.len()
-            + 8 * self.poly_shapes.len()
     }
 }
 
