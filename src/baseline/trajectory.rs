@@ -23,7 +23,7 @@ use super::quintic::Quintic;
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result, config_err};
-use crate::world::{DRONE_RADIUS_M, Scenario};
+use crate::world::{DRONE_RADIUS_M, NearIndex, Scenario};
 
 /// How a flight path is built from a plan. Every field says its unit and default.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -496,10 +496,12 @@ impl Trajectory {
             min_clearance_m: f64::INFINITY,
         };
         // The take-off column.
+        let near = NearIndex::new(scenario);
         let steps = ((zc - scenario.start[2]).abs() / config.check_step_m).ceil() as usize + 1;
         for i in 0..=steps {
             let z = scenario.start[2] + (zc - scenario.start[2]) * i as f64 / steps as f64;
-            let d = min_distance(scenario, [st[0], st[1], z]);
+            // exact below `required`, the only answer asked of it
+            let d = near.min_distance3_below(scenario, [st[0], st[1], z], required);
             if d < required {
                 return Err(Error::Plan(format!(
                     "the take-off column at {st:?} passes {d:.3} m from a building, needs {required:.3} m"
@@ -508,7 +510,7 @@ impl Trajectory {
         }
         for _round in 0..60 {
             traj.build_pieces();
-            match traj.check(scenario, required) {
+            match traj.check(&near, scenario, required) {
                 Ok(minc) => {
                     traj.min_clearance_m = minc;
                     traj.profile = SpeedProfile::new(
@@ -585,7 +587,12 @@ impl Trajectory {
     }
 
     /// Ok(min distance) or Err(Some(corner index)) / Err(None) for a leg.
-    fn check(&self, scenario: &Scenario, required: f64) -> std::result::Result<f64, Option<usize>> {
+    fn check(
+        &self,
+        near: &NearIndex,
+        scenario: &Scenario,
+        required: f64,
+    ) -> std::result::Result<f64, Option<usize>> {
         let total = *self.s_start.last().unwrap();
         let n = (total / self.config.check_step_m).ceil() as usize + 1;
         let mut minc = f64::INFINITY;
@@ -593,7 +600,10 @@ impl Trajectory {
         for i in 0..=n {
             let s = total * i as f64 / n as f64;
             let (p, _, _, piece) = self.curve_at(s);
-            let d = min_distance(scenario, [p[0], p[1], self.cruise_altitude_m]);
+            // Exact below the minimum so far, which is all the minimum and the worst sample
+            // (the minimum, when below `required`) need: the same as the exact distance at
+            // every sample, at the cost of the buildings within the minimum.
+            let d = near.min_distance3_below(scenario, [p[0], p[1], self.cruise_altitude_m], minc);
             minc = minc.min(d);
             if d < required && worst.is_none_or(|(_, w)| d < w) {
                 worst = Some((piece, d));
@@ -842,14 +852,6 @@ impl Trajectory {
         }
         out
     }
-}
-
-fn min_distance(scenario: &Scenario, p: [f64; 3]) -> f64 {
-    scenario
-        .buildings
-        .iter()
-        .map(|b| b.distance3(p))
-        .fold(f64::INFINITY, f64::min)
 }
 
 fn range2(p: &[[f64; 2]]) -> (f64, f64) {

@@ -502,15 +502,13 @@ impl PyScenario {
             ))
             .into());
         }
-        let b = &self.inner.buildings;
+        let sc = &self.inner;
         let out: Vec<f64> = py.detach(|| {
+            // the nearest building through a grid: the brute-force minimum, bit for bit
+            let near = crate::world::NearIndex::new(sc);
             a.rows()
                 .into_iter()
-                .map(|r| {
-                    b.iter()
-                        .map(|k| k.distance3([r[0], r[1], r[2]]))
-                        .fold(f64::INFINITY, f64::min)
-                })
+                .map(|r| near.min_distance3(sc, [r[0], r[1], r[2]]))
                 .collect()
         });
         Ok(PyArray1::from_vec(py, out))

@@ -48,6 +48,17 @@ impl CellGrid {
         (CELL_PER_ITEM_SIZE * mean).max(floor)
     }
 
+    /// [`Self::cell_size`], but never so small that the grid has more than `per_item` cells per
+    /// item: a few items over a large area (the sensed pilot's seen boxes over a district,
+    /// rebuilt at every replan) make a few large cells rather than millions of empty ones, which
+    /// a walk over empty space would visit one by one.
+    pub fn cell_size_at_most(area: &Rect, boxes: &[Rect], per_item: f64) -> f64 {
+        let sparse = ((area.x1 - area.x0).max(0.0) * (area.y1 - area.y0).max(0.0)
+            / (per_item * boxes.len().max(1) as f64))
+            .sqrt();
+        Self::cell_size(area, boxes).max(sparse)
+    }
+
     /// A grid over `area` with cells of side `cell_m`, each item `i` registered in the cells its
     /// box `boxes[i]` touches (clamped to the area).
     pub fn new(area: &Rect, cell_m: f64, boxes: &[Rect]) -> Self {
@@ -233,11 +244,224 @@ impl CellGrid {
     }
 }
 
+/// The most cells [`NearIndex`] makes per building.
+pub const NEAR_CELLS_PER_BUILDING: f64 = 4.0;
+
+/// The nearest building to a point, through a grid of the footprints' bounding boxes: the
+/// trajectory builder's clearance check, which asks it at every few centimetres of a path, so
+/// that a district's thousands of buildings cost what the few near the path cost. The answer
+/// is the brute-force minimum over every building bit for bit (a minimum does not depend on
+/// the order), found by walking rings of cells outward until no unseen building can be nearer.
+///
+/// The grid has at most [`NEAR_CELLS_PER_BUILDING`] cells per building (a cell is at least
+/// that large), so that a few buildings over a large area (the sensed pilot's seen boxes over a
+/// district, rebuilt at every replan) cost a few cells, and a ring walk over empty space costs
+/// no more than the brute force.
+#[derive(Debug, Clone)]
+pub struct NearIndex {
+    grid: CellGrid,
+    area: Rect,
+}
+
+impl NearIndex {
+    /// The index of `scenario`'s buildings over its bounds.
+    pub fn new(scenario: &super::Scenario) -> Self {
+        let b = &scenario.bounds;
+        let area = Rect::new(b.min[0], b.min[1], b.max[0], b.max[1]);
+        let boxes: Vec<Rect> = scenario
+            .buildings
+            .iter()
+            .map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1))
+            .collect();
+        let cell = CellGrid::cell_size_at_most(&area, &boxes, NEAR_CELLS_PER_BUILDING);
+        NearIndex {
+            grid: CellGrid::new(&area, cell, &boxes),
+            area,
+        }
+    }
+
+    /// The distance from `p` to the nearest of `scenario`'s buildings (the one the index was
+    /// made from), the solid prisms' [`super::Building::distance3`]; infinite with no building.
+    pub fn min_distance3(&self, scenario: &super::Scenario, p: [f64; 3]) -> f64 {
+        self.min_distance3_below(scenario, p, f64::INFINITY)
+    }
+
+    /// [`Self::min_distance3`] where it is below `cutoff`, bit for bit; where it is not, some
+    /// value at least `cutoff` (the search stops at that distance, and a building whose box is
+    /// farther is not measured). A running minimum over many points, with the minimum so far
+    /// as the cutoff, is the same as with [`Self::min_distance3`], at the cost of the
+    /// buildings within that minimum.
+    pub fn min_distance3_below(&self, scenario: &super::Scenario, p: [f64; 3], cutoff: f64) -> f64 {
+        // The box's distance is a lower bound of the prism's; the slack covers the rounding of
+        // the two computations, far above it (distances of kilometres have ulps of 1e-12 m).
+        let far = cutoff + CUTOFF_SLACK_M;
+        let d = |i: u32| {
+            let b = &scenario.buildings[i as usize];
+            let gap = (b.x0 - p[0])
+                .max(p[0] - b.x1)
+                .max(b.y0 - p[1])
+                .max(p[1] - b.y1);
+            if gap > far {
+                f64::INFINITY
+            } else {
+                b.distance3(p)
+            }
+        };
+        let a = &self.area;
+        if !(p[0] >= a.x0 && p[0] <= a.x1 && p[1] >= a.y0 && p[1] <= a.y1) {
+            // outside the grid the rings' bound does not hold: every building
+            return (0..scenario.buildings.len() as u32)
+                .map(d)
+                .fold(f64::INFINITY, f64::min);
+        }
+        let (nx, ny) = self.grid.dims();
+        let (cx, cy) = self.grid.cell_of([p[0], p[1]]);
+        let kmax = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy);
+        let c = self.grid.cell_m();
+        let mut best = f64::INFINITY;
+        for k in 0..=kmax {
+            let (x0, x1) = (cx as isize - k as isize, cx as isize + k as isize);
+            let (y0, y1) = (cy as isize - k as isize, cy as isize + k as isize);
+            let mut visit = |x: isize, y: isize| {
+                if x >= 0 && y >= 0 && (x as usize) < nx && (y as usize) < ny {
+                    for &id in self.grid.cell(x as usize, y as usize) {
+                        best = best.min(d(id));
+                    }
+                }
+            };
+            if k == 0 {
+                visit(x0, y0);
+            } else {
+                for x in x0..=x1 {
+                    visit(x, y0);
+                    visit(x, y1);
+                }
+                for y in y0 + 1..y1 {
+                    visit(x0, y);
+                    visit(x1, y);
+                }
+            }
+            // a building not yet seen touches only cells of ring k + 1 or beyond, at least
+            // k cells from p (p lies anywhere in its own cell)
+            let reach = k as f64 * c;
+            if best <= reach || reach > far {
+                break;
+            }
+        }
+        best
+    }
+}
+
+/// How far beyond its cutoff [`NearIndex::min_distance3_below`] still measures, m.
+const CUTOFF_SLACK_M: f64 = 1e-6;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_nearest_building_is_the_brute_force_minimum() {
+        // boxes and polygons, on raised bases, points inside and outside the bounds and at
+        // every height: the ring walk gives the minimum over every building, bit for bit
+        use crate::world::{Building, Scenario};
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut buildings = Vec::new();
+        for i in 0..150 {
+            let x = rng.random_range(10.0..180.0);
+            let y = rng.random_range(10.0..100.0);
+            let (w, h) = (rng.random_range(1.0..12.0), rng.random_range(1.0..12.0));
+            let top = rng.random_range(3.0..20.0);
+            let base = if i % 5 == 0 { 2.0 } else { 0.0 };
+            let b = if i % 3 == 0 {
+                let notch = [x + w / 2.0, y + h / 3.0];
+                Building::prism(
+                    &[[x, y], [x + w, y], [x + w, y + h], notch, [x, y + h]],
+                    base,
+                    top,
+                )
+            } else {
+                Building {
+                    base_m: base,
+                    ..Building::new(x, y, x + w, y + h, top)
+                }
+            };
+            buildings.push(b);
+        }
+        let bounds = crate::world::Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [200.0, 120.0, 30.0],
+        };
+        let (start, target) = ([1.0, 1.0, 0.0], [199.0, 119.0, 5.0]);
+        let sc = Scenario::new("near", bounds, start, target, 5.0, buildings).unwrap();
+        let idx = NearIndex::new(&sc);
+        for _ in 0..3000 {
+            let p = [
+                rng.random_range(-20.0..220.0),
+                rng.random_range(-20.0..140.0),
+                rng.random_range(0.0..30.0),
+            ];
+            let brute = sc
+                .buildings
+                .iter()
+                .map(|b| b.distance3(p))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(
+                idx.min_distance3(&sc, p).to_bits(),
+                brute.to_bits(),
+                "at {p:?}"
+            );
+            // below a cutoff the same bits; at or above it, at least the cutoff
+            let cutoff = rng.random_range(0.0..8.0);
+            let below = idx.min_distance3_below(&sc, p, cutoff);
+            if brute < cutoff {
+                assert_eq!(below.to_bits(), brute.to_bits(), "at {p:?} below {cutoff}");
+            } else {
+                assert!(
+                    below >= cutoff,
+                    "at {p:?}: {below} under the cutoff {cutoff}"
+                );
+            }
+        }
+        // a running minimum along a path, the minimum so far as the cutoff, is the same
+        let mut exact = f64::INFINITY;
+        let mut running = f64::INFINITY;
+        for i in 0..4000 {
+            let t = i as f64 / 4000.0;
+            let p = [5.0 + 190.0 * t, 5.0 + 110.0 * t * t, 5.0];
+            exact = exact.min(idx.min_distance3(&sc, p));
+            running = running.min(idx.min_distance3_below(&sc, p, running));
+        }
+        assert_eq!(running.to_bits(), exact.to_bits());
+        // few buildings over a large area: a few large cells, the same minimum
+        let far = crate::world::Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [20_000.0, 20_000.0, 30.0],
+        };
+        let few =
+            Scenario::new("few", far, start, target, 5.0, sc.buildings[..3].to_vec()).unwrap();
+        let idx_few = NearIndex::new(&few);
+        assert!(idx_few.grid.dims().0 * idx_few.grid.dims().1 <= 16);
+        for _ in 0..300 {
+            let p = [
+                rng.random_range(0.0..20_000.0),
+                rng.random_range(0.0..20_000.0),
+                5.0,
+            ];
+            let brute = few
+                .buildings
+                .iter()
+                .map(|b| b.distance3(p))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(idx_few.min_distance3(&few, p).to_bits(), brute.to_bits());
+        }
+        let empty = Scenario::new("empty", bounds, start, target, 5.0, vec![]).unwrap();
+        assert_eq!(
+            NearIndex::new(&empty).min_distance3(&empty, [5.0, 5.0, 5.0]),
+            f64::INFINITY
+        );
+    }
 
     #[test]
     fn a_segment_sees_every_box_it_meets() {

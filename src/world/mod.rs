@@ -26,6 +26,7 @@ pub use geojson::{
     buildings_from_geojson, geojson_missions, pick_ground_points, site_scenario,
 };
 pub use geometry::{Rect, dist2, polyline_length};
+pub use grid::NearIndex;
 pub use polygon::{
     BOUNDARY_EPS_M, ConvexPiece, GrownPolygon, contains_closed as polygon_contains,
     normalize_footprint, ray_distance as polygon_ray_distance, triangulate,

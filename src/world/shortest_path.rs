@@ -87,7 +87,10 @@ impl Obstacles {
             .copied()
             .chain(polys.iter().map(|g| g.bbox))
             .collect();
-        let cell = CellGrid::cell_size(&area, &boxes);
+        // At most OBSTACLE_CELLS_PER_ITEM cells per obstacle: the lazy search walks empty
+        // cells one by one, so a few obstacles over a district (the sensed pilot's seen map)
+        // need large cells; a city's buildings are far denser than that bound.
+        let cell = CellGrid::cell_size_at_most(&area, &boxes, OBSTACLE_CELLS_PER_ITEM);
         let grid = CellGrid::new(&area, cell, &boxes);
         Obstacles {
             rects,
@@ -394,6 +397,9 @@ pub fn shortest_path_reference(
         length_m: g[1],
     })
 }
+
+/// The most grid cells [`Obstacles`] makes per obstacle.
+pub const OBSTACLE_CELLS_PER_ITEM: f64 = 64.0;
 
 /// How many obstacle sets [`shared_obstacles`] keeps.
 const SHARED_OBSTACLES: usize = 2;
