@@ -1,30 +1,43 @@
-//! The collision world in rapier3d: buildings as static cuboid colliders (a polygon prism as a
-//! convex polyhedron or a compound of triangle prisms, docs/scenarios.md), the drone's ball
-//! swept against them every physics step (a shape cast, so no speed tunnels through a wall),
-//! and ray casts for the range sensor.
+//! The collision world: buildings as static shapes of rapier3d's geometry library, parry
+//! (a box as a cuboid, a polygon prism as a convex polyhedron or a compound of convex prisms,
+//! docs/scenarios.md), the drone's ball swept against them every physics step (parry's shape
+//! cast, so no speed tunnels through a wall), and ray casts for the range sensor.
 //!
 //! rapier3d 0.36 works in f32 with glam-style types; the conversion from the core's f64
 //! stays in this file. f32 resolves 3e-5 m at 300 m, well inside the 1 mm the sensor promises.
 //!
+//! The candidates of every query come from one uniform grid over the buildings' footprints
+//! ([`CellGrid`], the index the planners use), not from rapier's broad phase; each candidate
+//! is then asked exactly as rapier's query pipeline asks a collider (the same pose, the same
+//! parry call), so a hit is parry's own answer. A polygon's parry shape is built the first time
+//! a query reaches it and kept for the world's life (shared by every env of the scenario, the
+//! same shape whichever thread builds it): a district of tens of thousands of buildings costs
+//! what its footprints cost, not what their polyhedra would, until a drone flies near them
+//! (docs/scale.md).
+//!
 //! The env's hot path goes through a [`Nearby`] cache: the buildings around the drone, found
-//! by one broad-phase query and reused while the drone stays within [`NEARBY_MARGIN_M`] of
+//! by one grid query and reused while the drone stays within [`NEARBY_MARGIN_M`] of
 //! where it was made. With it the range scan is an exact f64 slab test against the few boxes
 //! in range, and the swept ball is first tested conservatively against the boxes' AABBs: only a
-//! step that comes within [`SWEEP_SLACK_M`] of a box asks rapier's shape cast, so every hit is
-//! still rapier's.
+//! step that comes within [`SWEEP_SLACK_M`] of a box asks parry's shape cast, so every hit is
+//! still parry's.
 //!
-//! Departure from a plain rapier ray cast per ray (docs/scenarios.md): the env's rays are
-//! cast by that f64 slab test against the candidates rapier's broad phase gives, for speed
-//! (the batch's step rate); [`World::lidar_scan_rapier`] keeps the rapier scan, used as the
+//! Departure from a plain parry ray cast per ray (docs/scenarios.md): the env's rays are
+//! cast by that f64 slab test against the candidates the grid gives, for speed
+//! (the batch's step rate); [`World::lidar_scan_rapier`] keeps the parry scan, used as the
 //! fallback and as the reference the tests compare against (tests/world.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use rapier3d::parry::query::{DefaultQueryDispatcher, RayCast, ShapeCastOptions};
+use rapier3d::parry::query::{
+    DefaultQueryDispatcher, QueryDispatcher, RayCast, ShapeCastHit, ShapeCastOptions,
+};
 use rapier3d::prelude::*;
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
+use super::geometry::Rect;
+use super::grid::CellGrid;
 use super::polygon;
 use super::scenario::Scenario;
 
@@ -137,29 +150,14 @@ impl Nearby {
         self.region_lo = centre.map(|c| c - half);
         self.region_hi = centre.map(|c| c + half);
         self.world_id = world.id;
-        // the broad phase works in f32: ask for a slightly larger box, then keep exactly the
-        // boxes that overlap the region in f64
-        let grow = |c: f64| 0.01 + 1e-5 * c.abs();
-        let q_lo = Vector::new(
-            (self.region_lo[0] - grow(self.region_lo[0])) as Real,
-            (self.region_lo[1] - grow(self.region_lo[1])) as Real,
-            (self.region_lo[2] - grow(self.region_lo[2])) as Real,
-        );
-        let q_hi = Vector::new(
-            (self.region_hi[0] + grow(self.region_hi[0])) as Real,
-            (self.region_hi[1] + grow(self.region_hi[1])) as Real,
-            (self.region_hi[2] + grow(self.region_hi[2])) as Real,
-        );
         self.candidates.clear();
         let (lo, hi) = (self.region_lo, self.region_hi);
-        self.candidates.extend(
-            world
-                .query()
-                .intersect_aabb_conservative(Aabb::new(q_lo, q_hi))
-                .map(|(_, co)| co.user_data as u32)
-                .filter(|&k| world.boxes64[k as usize].overlaps(&lo, &hi)),
-        );
-        // in building order, whatever order the tree gives
+        world.candidates_2d(lo[0], lo[1], hi[0], hi[1], |k| {
+            if world.boxes64[k as usize].overlaps(&lo, &hi) {
+                self.candidates.push(k);
+            }
+        });
+        // in building order, whatever order the grid gives
         self.candidates.sort_unstable();
     }
 }
@@ -173,23 +171,31 @@ pub struct Hit {
     pub fraction: f64,
 }
 
-/// Static buildings in a rapier3d broad-phase BVH, shared read-only by every env of a scenario.
+/// Static buildings on a grid, with their parry shapes, shared read-only by every env of a
+/// scenario.
 pub struct World {
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    broad_phase: BroadPhaseBvh,
     ball: Ball,
     radius_m: f64,
     /// World-space box of each building, by building index, for the range scan.
     boxes: Vec<Aabb>,
     /// The same boxes in f64, from the scenario's numbers (a polygon's bounding box).
     boxes64: Vec<Box3>,
-    /// The polygon footprints (anticlockwise), by building index; `None` for a box.
+    /// The polygon footprints (anticlockwise), by building index; `None` for a box (shared
+    /// with the scenario's).
     polygons: Vec<Option<Arc<[[f64; 2]]>>>,
     /// Whether any building is a polygon (the box-only scan skips their list).
     any_polygon: bool,
-    /// The collider of each building.
-    handles: Vec<ColliderHandle>,
+    /// Each building's pose: the translation to its centre (a box's middle; a polygon's
+    /// bounding-box middle at its base), f32 as rapier's collider would hold it.
+    poses: Vec<Pose>,
+    /// A box's half extents (f32); unused for a polygon.
+    halves: Vec<Vector>,
+    /// A polygon's parry shape, built on first use ([`prism_shape`]).
+    shapes: Vec<OnceLock<SharedShape>>,
+    /// Every building by its footprint's box, and the grid cell of its box's low corner (where
+    /// a query over several cells counts it once).
+    grid: CellGrid,
+    first_cell: Vec<(u32, u32)>,
     /// This world's id (see [`Nearby`]).
     id: u64,
 }
@@ -197,7 +203,7 @@ pub struct World {
 impl std::fmt::Debug for World {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("World")
-            .field("buildings", &self.colliders.len())
+            .field("buildings", &self.boxes64.len())
             .finish()
     }
 }
@@ -208,77 +214,132 @@ fn v3(p: [f64; 3]) -> Vector {
 }
 
 impl World {
-    /// Builds the colliders of `scenario`'s buildings and a drone ball of `radius_m`.
+    /// Indexes `scenario`'s buildings and makes a drone ball of `radius_m`. No polygon's
+    /// shape is built yet (see the module docs).
     pub fn new(scenario: &Scenario, radius_m: f64) -> Self {
-        let bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let mut broad_phase = BroadPhaseBvh::new();
-        let params = IntegrationParameters::default();
-        let mut boxes = Vec::with_capacity(scenario.buildings.len());
-        let mut boxes64 = Vec::with_capacity(scenario.buildings.len());
-        let mut polygons = Vec::with_capacity(scenario.buildings.len());
-        let mut handles = Vec::with_capacity(scenario.buildings.len());
-        for (k, b) in scenario.buildings.iter().enumerate() {
+        let n = scenario.buildings.len();
+        let mut boxes = Vec::with_capacity(n);
+        let mut boxes64 = Vec::with_capacity(n);
+        let mut polygons = Vec::with_capacity(n);
+        let mut poses = Vec::with_capacity(n);
+        let mut halves = Vec::with_capacity(n);
+        let mut footprints = Vec::with_capacity(n);
+        for b in &scenario.buildings {
             boxes64.push(Box3 {
                 lo: [b.x0, b.y0, b.base_m],
                 hi: [b.x1, b.y1, b.height_m],
             });
+            footprints.push(Rect::new(b.x0, b.y0, b.x1, b.y1));
             polygons.push(b.polygon.clone());
-            let co = match &b.polygon {
-                None => {
-                    let half = [
-                        (b.x1 - b.x0) / 2.0,
-                        (b.y1 - b.y0) / 2.0,
-                        (b.height_m - b.base_m) / 2.0,
-                    ];
-                    let centre = [
+            let (centre, half) = match &b.polygon {
+                None => (
+                    [
                         (b.x0 + b.x1) / 2.0,
                         (b.y0 + b.y1) / 2.0,
                         (b.base_m + b.height_m) / 2.0,
-                    ];
-                    ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
-                        .translation(v3(centre))
-                        .user_data(k as u128)
-                        .build()
-                }
-                Some(v) => {
-                    let centre = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.base_m];
-                    ColliderBuilder::new(prism_shape(v, centre, b.height_m - b.base_m))
-                        .translation(v3(centre))
-                        .user_data(k as u128)
-                        .build()
-                }
+                    ],
+                    [
+                        (b.x1 - b.x0) / 2.0,
+                        (b.y1 - b.y0) / 2.0,
+                        (b.height_m - b.base_m) / 2.0,
+                    ],
+                ),
+                Some(_) => (
+                    [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.base_m],
+                    [0.0; 3],
+                ),
             };
-            let aabb = co.compute_aabb();
-            boxes.push(aabb);
-            let h = colliders.insert(co);
-            handles.push(h);
-            broad_phase.set_aabb(&params, h, aabb);
+            let pose = Pose::from_translation(v3(centre));
+            let half = Vector::new(half[0] as Real, half[1] as Real, half[2] as Real);
+            // the box's AABB as rapier computes a cuboid collider's; a polygon's from its
+            // footprint's box (the prism's AABB up to f32 rounding; only the rapier scan reads it)
+            boxes.push(match &b.polygon {
+                None => Cuboid::new(half).compute_aabb(&pose),
+                Some(_) => Aabb::new(v3([b.x0, b.y0, b.base_m]), v3([b.x1, b.y1, b.height_m])),
+            });
+            poses.push(pose);
+            halves.push(half);
         }
+        let b = &scenario.bounds;
+        let area = Rect::new(b.min[0], b.min[1], b.max[0], b.max[1]);
+        let grid = CellGrid::new(&area, CellGrid::cell_size(&area, &footprints), &footprints);
+        let first_cell = footprints
+            .iter()
+            .map(|r| {
+                let (ix, iy) = grid.cell_of([r.x0, r.y0]);
+                (ix as u32, iy as u32)
+            })
+            .collect();
         let id = NEXT_WORLD_ID.fetch_add(1, Ordering::Relaxed);
         let any_polygon = polygons.iter().any(|p| p.is_some());
         World {
-            bodies,
-            colliders,
-            broad_phase,
             ball: Ball::new(radius_m as Real),
             radius_m,
             boxes,
             boxes64,
+            shapes: (0..n).map(|_| OnceLock::new()).collect(),
             polygons,
             any_polygon,
-            handles,
+            poses,
+            halves,
+            grid,
+            first_cell,
             id,
         }
     }
 
+    /// Calls `f` once on every building whose footprint's box may meet the closed rectangle
+    /// `[x0, x1] x [y0, y1]` (all those that do, and others in the same grid cells), in grid
+    /// order.
+    #[inline]
+    fn candidates_2d(&self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: impl FnMut(u32)) {
+        let (ix0, iy0) = self.grid.cell_of([x0, y0]);
+        let (ix1, iy1) = self.grid.cell_of([x1, y1]);
+        for iy in iy0..=iy1 {
+            for ix in ix0..=ix1 {
+                for &k in self.grid.cell(ix, iy) {
+                    // counted in the first cell of the query that holds it
+                    let (fx, fy) = self.first_cell[k as usize];
+                    if (fx as usize).max(ix0) == ix && (fy as usize).max(iy0) == iy {
+                        f(k);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Building `k`'s parry shape (a polygon's built on first use) and pose.
+    #[inline]
+    fn with_shape<R>(&self, k: usize, f: impl FnOnce(&dyn Shape, &Pose) -> R) -> R {
+        match &self.polygons[k] {
+            None => f(&Cuboid::new(self.halves[k]), &self.poses[k]),
+            Some(v) => {
+                let shape = self.shapes[k].get_or_init(|| {
+                    let b = &self.boxes64[k];
+                    let centre = [
+                        (b.lo[0] + b.hi[0]) / 2.0,
+                        (b.lo[1] + b.hi[1]) / 2.0,
+                        b.lo[2],
+                    ];
+                    prism_shape(v, centre, b.hi[2] - b.lo[2])
+                });
+                f(shape.as_ref(), &self.poses[k])
+            }
+        }
+    }
+
+    /// How many polygon shapes have been built so far (see the module docs).
+    pub fn shapes_built(&self) -> usize {
+        self.shapes.iter().filter(|s| s.get().is_some()).count()
+    }
+
     /// Number of buildings.
     pub fn len(&self) -> usize {
-        self.colliders.len()
+        self.boxes64.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.colliders.is_empty()
+        self.boxes64.is_empty()
     }
 
     /// The drone ball's radius, m.
@@ -286,28 +347,17 @@ impl World {
         self.radius_m
     }
 
+    /// The first hit of the ball moving from `from` by `motion` among the buildings `ks`
+    /// (increasing): each asked as rapier's query pipeline asks a collider (the ball's pose
+    /// relative to the building's, parry's shape cast), the earliest contact kept (the lowest
+    /// index on a tie).
     #[inline]
-    fn query(&self) -> QueryPipeline<'_> {
-        self.broad_phase.as_query_pipeline(
-            &DefaultQueryDispatcher,
-            &self.bodies,
-            &self.colliders,
-            QueryFilter::default(),
-        )
-    }
-
-    fn building_of(&self, h: ColliderHandle) -> usize {
-        self.colliders
-            .get(h)
-            .map(|c| c.user_data as usize)
-            .unwrap_or(usize::MAX)
-    }
-
-    /// Sweeps the drone's ball from `from` to `to` (world, m): the first building it touches.
-    #[inline]
-    pub fn sweep_ball(&self, from: [f64; 3], to: [f64; 3]) -> Option<Hit> {
-        let q = self.query();
-        let motion = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+    fn cast_ball(
+        &self,
+        from: [f64; 3],
+        motion: [f64; 3],
+        ks: impl Iterator<Item = u32>,
+    ) -> Option<Hit> {
         let opts = ShapeCastOptions {
             max_time_of_impact: 1.0,
             target_distance: 0.0,
@@ -315,11 +365,75 @@ impl World {
             compute_impact_geometry_on_penetration: false,
         };
         let pose = Pose::from_translation(v3(from));
-        q.cast_shape(&pose, v3(motion), &self.ball, opts)
-            .map(|(h, hit)| Hit {
-                building: self.building_of(h),
-                fraction: hit.time_of_impact as f64,
-            })
+        let vel = v3(motion);
+        let mut best: Option<(usize, ShapeCastHit)> = None;
+        for k in ks {
+            let k = k as usize;
+            let hit = self.with_shape(k, |shape, at| {
+                let o = ShapeCastOptions {
+                    max_time_of_impact: best
+                        .map_or(opts.max_time_of_impact, |(_, h)| h.time_of_impact),
+                    ..opts
+                };
+                DefaultQueryDispatcher
+                    .cast_shapes(
+                        &at.inv_mul(&pose),
+                        at.rotation.inverse() * vel,
+                        shape,
+                        &self.ball,
+                        o,
+                    )
+                    .ok()
+                    .flatten()
+            });
+            if let Some(h) = hit
+                && best.is_none_or(|(_, b)| h.time_of_impact < b.time_of_impact)
+            {
+                best = Some((k, h));
+            }
+        }
+        best.map(|(k, h)| Hit {
+            building: k,
+            fraction: h.time_of_impact as f64,
+        })
+    }
+
+    /// The buildings whose boxes overlap the ball's swept box from `from` to `to`, grown by
+    /// [`SWEEP_SLACK_M`] (and 1e-6 of the largest coordinate) beyond the ball, increasing.
+    fn swept_candidates(&self, from: [f64; 3], to: [f64; 3]) -> Vec<u32> {
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        let mut big = 0.0_f64;
+        for i in 0..3 {
+            lo[i] = from[i].min(to[i]);
+            hi[i] = from[i].max(to[i]);
+            big = big.max(lo[i].abs()).max(hi[i].abs());
+        }
+        let grow = self.radius_m + SWEEP_SLACK_M + 1e-6 * big;
+        for i in 0..3 {
+            lo[i] -= grow;
+            hi[i] += grow;
+        }
+        let mut out = Vec::new();
+        self.candidates_2d(lo[0], lo[1], hi[0], hi[1], |k| {
+            if self.boxes64[k as usize].overlaps(&lo, &hi) {
+                out.push(k);
+            }
+        });
+        out.sort_unstable();
+        out
+    }
+
+    /// Sweeps the drone's ball from `from` to `to` (world, m): the first building it touches.
+    #[inline]
+    pub fn sweep_ball(&self, from: [f64; 3], to: [f64; 3]) -> Option<Hit> {
+        let motion = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+        if !(from.iter().chain(to.iter()).all(|v| v.is_finite())) {
+            // no box to bound a non-finite motion: every building
+            return self.cast_ball(from, motion, 0..self.len() as u32);
+        }
+        let ks = self.swept_candidates(from, to);
+        self.cast_ball(from, motion, ks.into_iter())
     }
 
     /// [`World::sweep_ball`] with the buildings near the drone cached in `nearby`: the same
@@ -359,7 +473,13 @@ impl World {
             .iter()
             .any(|&k| boxes[k as usize].overlaps(&lo, &hi))
         {
-            return self.sweep_ball(from, to);
+            let motion = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+            let ks = nearby
+                .candidates
+                .iter()
+                .copied()
+                .filter(|&k| boxes[k as usize].overlaps(&lo, &hi));
+            return self.cast_ball(from, motion, ks);
         }
         None
     }
@@ -465,8 +585,9 @@ impl World {
         });
     }
 
-    /// The scan as it was before [`Nearby`]: one rapier broad-phase query, then parry's f32 ray
-    /// cast per box. Used for a non-finite origin and as a reference in tests.
+    /// The scan as it was before [`Nearby`]: one query of the buildings in range, then parry's
+    /// f32 ray cast per building (a box's AABB, a polygon's prism). Used for a non-finite origin
+    /// and as a reference in tests.
     #[doc(hidden)]
     pub fn lidar_scan_rapier(
         &self,
@@ -477,15 +598,24 @@ impl World {
         out: &mut [f32],
         scratch: &mut Vec<u32>,
     ) {
-        let q = self.query();
         let o = v3(origin);
         let r = range_m as Real;
         let aabb = Aabb::new(o - Vector::new(r, r, 1e-3), o + Vector::new(r, r, 1e-3));
         scratch.clear();
-        scratch.extend(
-            q.intersect_aabb_conservative(aabb)
-                .map(|(_, co)| co.user_data as u32),
-        );
+        if origin.iter().all(|v| v.is_finite()) && range_m.is_finite() {
+            let m = 0.01 + 1e-5 * (origin[0].abs().max(origin[1].abs()) + range_m);
+            self.candidates_2d(
+                origin[0] - range_m - m,
+                origin[1] - range_m - m,
+                origin[0] + range_m + m,
+                origin[1] + range_m + m,
+                |k| {
+                    if self.boxes[k as usize].intersects(&aabb) {
+                        scratch.push(k);
+                    }
+                },
+            );
+        }
         let (sy, cy) = yaw.sin_cos();
         for (k, &(c, s)) in dirs.iter().enumerate() {
             let dir = Vector::new((cy * c - sy * s) as Real, (sy * c + cy * s) as Real, 0.0);
@@ -495,8 +625,7 @@ impl World {
                 let t = if self.polygons[k as usize].is_none() {
                     self.boxes[k as usize].cast_local_ray(&ray, best, true)
                 } else {
-                    let co = &self.colliders[self.handles[k as usize]];
-                    co.shape().cast_ray(co.position(), &ray, best, true)
+                    self.with_shape(k as usize, |shape, at| shape.cast_ray(at, &ray, best, true))
                 };
                 if let Some(t) = t {
                     best = best.min(t);
@@ -545,8 +674,28 @@ impl World {
         }
         let d = [dir[0] / n, dir[1] / n, dir[2] / n];
         let ray = Ray::new(v3(origin), v3(d));
-        match self.query().cast_ray(&ray, max_m as Real, true) {
-            Some((_, toi)) => (toi as f64).min(max_m),
+        let mut best: Option<Real> = None;
+        if origin.iter().all(|v| v.is_finite()) && max_m.is_finite() {
+            // the buildings whose footprints' boxes meet the ray's reach in the plane, each cast
+            // as rapier's query pipeline casts a collider
+            let end = [origin[0] + d[0] * max_m, origin[1] + d[1] * max_m];
+            let m = 0.01 + 1e-5 * (origin[0].abs().max(origin[1].abs()) + max_m);
+            let (x0, x1) = (origin[0].min(end[0]) - m, origin[0].max(end[0]) + m);
+            let (y0, y1) = (origin[1].min(end[1]) - m, origin[1].max(end[1]) + m);
+            let mut ks = Vec::new();
+            self.candidates_2d(x0, y0, x1, y1, |k| ks.push(k));
+            ks.sort_unstable();
+            for k in ks {
+                let limit = best.unwrap_or(max_m as Real);
+                if let Some(t) = self.with_shape(k as usize, |shape, at| {
+                    shape.cast_ray(at, &ray, limit, true)
+                }) {
+                    best = Some(best.map_or(t, |b| b.min(t)));
+                }
+            }
+        }
+        match best {
+            Some(toi) => (toi as f64).min(max_m),
             None => max_m,
         }
     }
@@ -554,8 +703,9 @@ impl World {
 
 /// The collider shape of a prism over the anticlockwise footprint `v` of height `h`, relative
 /// to `centre` (x, y and the base): one convex polyhedron for a convex footprint, else the
-/// compound of the triangle prisms of an ear-clipping triangulation (exact: the union of the
-/// triangles is the footprint).
+/// compound of the prisms over its convex parts ([`polygon::convex_parts`]: ear-clipping
+/// triangles merged while convex; exact, the union of the parts is the footprint). Merging
+/// keeps a district's colliders small: one polyhedron per part instead of one per triangle.
 fn prism_shape(v: &[[f64; 2]], centre: [f64; 3], h: f64) -> SharedShape {
     let p = |q: [f64; 2], z: f64| {
         Vector::new(
@@ -575,7 +725,7 @@ fn prism_shape(v: &[[f64; 2]], centre: [f64; 3], h: f64) -> SharedShape {
             return s;
         }
     }
-    let parts: Vec<(Pose, SharedShape)> = polygon::triangulate(v)
+    let parts: Vec<(Pose, SharedShape)> = polygon::convex_parts(v)
         .into_iter()
         .filter_map(|t| {
             let pts: Vec<Vector> = t.iter().flat_map(|&i| [p(v[i], 0.0), p(v[i], h)]).collect();
@@ -652,6 +802,149 @@ mod tests {
             vec![Building::new(40.0, 40.0, 60.0, 60.0, 30.0)],
         )
         .unwrap()
+    }
+
+    /// The world as it was built before its grid: every building a rapier collider in
+    /// rapier's broad phase, asked through rapier's query pipeline.
+    struct RapierWorld {
+        bodies: RigidBodySet,
+        colliders: ColliderSet,
+        broad_phase: BroadPhaseBvh,
+    }
+
+    impl RapierWorld {
+        fn new(scenario: &Scenario) -> Self {
+            let bodies = RigidBodySet::new();
+            let mut colliders = ColliderSet::new();
+            let mut broad_phase = BroadPhaseBvh::new();
+            let params = IntegrationParameters::default();
+            for (k, b) in scenario.buildings.iter().enumerate() {
+                let co = match &b.polygon {
+                    None => ColliderBuilder::cuboid(
+                        ((b.x1 - b.x0) / 2.0) as Real,
+                        ((b.y1 - b.y0) / 2.0) as Real,
+                        ((b.height_m - b.base_m) / 2.0) as Real,
+                    )
+                    .translation(v3([
+                        (b.x0 + b.x1) / 2.0,
+                        (b.y0 + b.y1) / 2.0,
+                        (b.base_m + b.height_m) / 2.0,
+                    ])),
+                    Some(v) => {
+                        let c = [(b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0, b.base_m];
+                        ColliderBuilder::new(prism_shape(v, c, b.height_m - b.base_m))
+                            .translation(v3(c))
+                    }
+                }
+                .user_data(k as u128)
+                .build();
+                let aabb = co.compute_aabb();
+                let h = colliders.insert(co);
+                broad_phase.set_aabb(&params, h, aabb);
+            }
+            RapierWorld {
+                bodies,
+                colliders,
+                broad_phase,
+            }
+        }
+
+        fn sweep(&self, from: [f64; 3], to: [f64; 3]) -> Option<(usize, f32)> {
+            let q = self.broad_phase.as_query_pipeline(
+                &DefaultQueryDispatcher,
+                &self.bodies,
+                &self.colliders,
+                QueryFilter::default(),
+            );
+            let opts = ShapeCastOptions {
+                max_time_of_impact: 1.0,
+                target_distance: 0.0,
+                stop_at_penetration: true,
+                compute_impact_geometry_on_penetration: false,
+            };
+            let motion = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+            q.cast_shape(
+                &Pose::from_translation(v3(from)),
+                v3(motion),
+                &Ball::new(0.35),
+                opts,
+            )
+            .map(|(h, hit)| (self.colliders[h].user_data as usize, hit.time_of_impact))
+        }
+
+        fn ray(&self, origin: [f64; 3], dir: [f64; 3], max_m: f64) -> f64 {
+            let q = self.broad_phase.as_query_pipeline(
+                &DefaultQueryDispatcher,
+                &self.bodies,
+                &self.colliders,
+                QueryFilter::default(),
+            );
+            let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+            let ray = Ray::new(v3(origin), v3([dir[0] / n, dir[1] / n, dir[2] / n]));
+            match q.cast_ray(&ray, max_m as Real, true) {
+                Some((_, toi)) => (toi as f64).min(max_m),
+                None => max_m,
+            }
+        }
+    }
+
+    #[test]
+    fn the_grid_world_answers_as_rapier_s_pipeline() {
+        // cities of boxes and polygons (rotated blocks, L/T/U shapes, courtyards), sweeps of
+        // every length and direction from near the buildings, and rays: the hit building and
+        // the contact time bit for bit, the ray's range to the f32 bit
+        use crate::world::{CityParams, random_city};
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut hits = 0;
+        for seed in 0..6u64 {
+            let p = CityParams {
+                shapes: if seed < 2 { 0.0 } else { 1.0 },
+                turn_deg: if seed % 2 == 0 { 0.0 } else { 30.0 },
+                ..CityParams::default()
+            };
+            let sc = random_city(seed, &p).unwrap();
+            let w = World::new(&sc, 0.35);
+            let reference = RapierWorld::new(&sc);
+            let b = sc.bounds;
+            let mut nearby = Nearby::default();
+            for _ in 0..1500 {
+                let from = [
+                    rng.random_range(b.min[0]..b.max[0]),
+                    rng.random_range(b.min[1]..b.max[1]),
+                    rng.random_range(0.5..b.max[2]),
+                ];
+                let len = [0.05, 1.0, 30.0][rng.random_range(0..3usize)];
+                let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let to = [
+                    from[0] + len * a.cos(),
+                    from[1] + len * a.sin(),
+                    from[2] + rng.random_range(-0.3..0.3) * len,
+                ];
+                let want = reference.sweep(from, to);
+                let got = w.sweep_ball(from, to);
+                assert_eq!(
+                    got.map(|h| (h.building, h.fraction as f32)),
+                    want,
+                    "{} from {from:?} to {to:?}",
+                    sc.name
+                );
+                if len < 2.0 {
+                    let near = w.sweep_ball_near(from, to, &mut nearby);
+                    assert_eq!(near, got, "near, from {from:?} to {to:?}");
+                }
+                hits += want.is_some() as usize;
+                let dir = [a.cos(), a.sin(), rng.random_range(-0.2..0.2)];
+                assert_eq!(
+                    w.ray_distance(from, dir, 60.0).to_bits(),
+                    reference.ray(from, dir, 60.0).to_bits(),
+                    "ray from {from:?} along {dir:?}"
+                );
+            }
+            // the shapes built are those the queries reached
+            assert!(!p.shapes.eq(&1.0) || w.shapes_built() > 0);
+        }
+        assert!(hits > 500, "{hits} hits: the sweeps must meet buildings");
     }
 
     #[test]

@@ -300,6 +300,42 @@ pub fn ray_distance(
     best
 }
 
+/// Whether an anticlockwise polygon turns left (or goes straight) at every vertex.
+pub fn convex(v: &[[f64; 2]]) -> bool {
+    let n = v.len();
+    (0..n).all(|i| {
+        let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
+        cross([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]) >= 0.0
+    })
+}
+
+/// A few convex polygons (anticlockwise) inside the anticlockwise simple polygon `v`: its
+/// ear-clipping triangles, each merged into one of the last four parts across a shared edge
+/// while that part stays convex. Exact: the parts' union is the polygon, and they meet only
+/// along shared edges.
+pub fn convex_parts(v: &[[f64; 2]]) -> Vec<Vec<usize>> {
+    let mut parts: Vec<Vec<usize>> = Vec::new();
+    let turns_left = |part: &[usize]| convex(&part.iter().map(|&i| v[i]).collect::<Vec<_>>());
+    'tri: for t in triangulate(v) {
+        for part in parts.iter_mut().rev().take(4) {
+            for i in 0..3 {
+                let (p, q, r) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+                let m = part.len();
+                if let Some(j) = (0..m).find(|&j| part[j] == q && part[(j + 1) % m] == p) {
+                    let mut grown = part.clone();
+                    grown.insert(j + 1, r);
+                    if turns_left(&grown) {
+                        *part = grown;
+                        continue 'tri;
+                    }
+                }
+            }
+        }
+        parts.push(t.to_vec());
+    }
+    parts
+}
+
 /// Triangles of an ear-clipping triangulation of the anticlockwise simple polygon, as vertex
 /// indices (n - 2 of them). Every triangle is anticlockwise with positive area.
 pub fn triangulate(v: &[[f64; 2]]) -> Vec<[usize; 3]> {

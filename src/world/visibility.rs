@@ -23,7 +23,7 @@ use std::collections::BinaryHeap;
 
 use super::geometry::{Rect, dist2};
 use super::grid::CellGrid;
-use super::polygon::BOUNDARY_EPS_M;
+use super::polygon::{BOUNDARY_EPS_M, convex, convex_parts};
 use super::shortest_path::{Item, Obstacles};
 
 /// Gaps narrower than this (in pseudo-angle, about a radian per unit) between hidden angles
@@ -343,44 +343,9 @@ fn push_shrunk(v: &[[f64; 2]], out: &mut Vec<[f64; 2]>) -> bool {
     true
 }
 
-/// Whether an anticlockwise polygon turns left (or goes straight) at every vertex.
-fn convex(v: &[[f64; 2]]) -> bool {
-    let n = v.len();
-    (0..n).all(|i| {
-        let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
-        cross([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]) >= 0.0
-    })
-}
-
 /// The footprints of at most this many vertices hide behind their convex parts; larger ones
 /// behind their grown pieces (the ear clipping is cubic at worst).
 const MAX_PARTS_VERTICES: usize = 64;
-
-/// A few convex polygons (anticlockwise) inside the anticlockwise simple polygon `v`: its
-/// ear-clipping triangles, each merged into an earlier part across a shared edge while that
-/// part stays convex.
-fn convex_parts(v: &[[f64; 2]]) -> Vec<Vec<usize>> {
-    let mut parts: Vec<Vec<usize>> = Vec::new();
-    let turns_left = |part: &[usize]| convex(&part.iter().map(|&i| v[i]).collect::<Vec<_>>());
-    'tri: for t in super::polygon::triangulate(v) {
-        for part in parts.iter_mut().rev().take(4) {
-            for i in 0..3 {
-                let (p, q, r) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
-                let m = part.len();
-                if let Some(j) = (0..m).find(|&j| part[j] == q && part[(j + 1) % m] == p) {
-                    let mut grown = part.clone();
-                    grown.insert(j + 1, r);
-                    if turns_left(&grown) {
-                        *part = grown;
-                        continue 'tri;
-                    }
-                }
-            }
-        }
-        parts.push(t.to_vec());
-    }
-    parts
-}
 
 /// What the search needs of the obstacles besides their grid, built once per [`Obstacles`]
 /// (it does not depend on the ends): the usable corners with their wedges and their grid, and
