@@ -7,7 +7,7 @@ use drone_buildings::env::{ActionType, Env, EnvConfig, ScenarioSource};
 use drone_buildings::env::{ControllerConfig, Gains};
 use drone_buildings::world::Rect;
 use drone_buildings::world::{Bounds, Scenario};
-use drone_buildings::world::{MAX_CELLS, SeenMap};
+use drone_buildings::world::{MAX_CELLS, MAX_TILES, SeenMap, TILE};
 
 /// Exact horizontal ray ranges (over `range`) from `p` to the box, `rays` rays at 2 pi k / n.
 fn box_ranges(p: [f64; 2], b: Rect, rays: usize, range: f64) -> Vec<f32> {
@@ -96,12 +96,17 @@ fn seen_map_marks_exactly_the_hit_cells_and_is_deterministic() {
 fn seen_map_memory_is_bounded_by_the_area() {
     let huge = Bounds {
         min: [0.0; 3],
-        max: [1.0e5, 1.0e5, 12.0],
+        max: [1.0e7, 1.0e7, 12.0],
     };
     let m = SeenMap::new(huge, 16, 30.0, 1.0).unwrap();
     let (nx, ny) = m.shape();
     assert!(nx * ny <= MAX_CELLS, "{nx} x {ny}");
     assert!(m.cell_m() > 1.0);
+    assert!(
+        m.memory_bytes() <= MAX_TILES * 4 + 4096,
+        "{}",
+        m.memory_bytes()
+    );
     assert!(SeenMap::new(bounds(), 16, 30.0, 0.0).is_err());
     assert!(SeenMap::new(bounds(), 16, f64::NAN, 1.0).is_err());
     // Bad readings are ignored.
@@ -115,6 +120,85 @@ fn seen_map_memory_is_bounded_by_the_area() {
         0
     );
     assert_eq!(m.observe([f64::NAN, 50.0, 5.0], 0.0, &[0.5; 4]), 0);
+}
+
+#[test]
+fn a_district_s_seen_map_keeps_its_cells_and_follows_what_it_has_seen() {
+    // The same scans over a 200 m area and a 20 km one (same origin; the scans stay inside
+    // the smaller): the same occupied
+    // cells, hit boxes, rectangles and seen-free cells, at the cells asked for; the large
+    // map's memory is its tile table plus the tiles the scans reached, far below a dense grid.
+    let small = Bounds {
+        min: [0.0; 3],
+        max: [200.0, 200.0, 12.0],
+    };
+    let district = Bounds {
+        min: [0.0; 3],
+        max: [20_000.0, 20_000.0, 12.0],
+    };
+    let blocks = [
+        Rect {
+            x0: 60.0,
+            y0: 38.0,
+            x1: 70.0,
+            y1: 62.0,
+        },
+        Rect {
+            x0: 20.0,
+            y0: 70.0,
+            x1: 45.0,
+            y1: 80.0,
+        },
+        Rect {
+            x0: 30.0,
+            y0: 10.0,
+            x1: 40.0,
+            y1: 30.0,
+        },
+    ];
+    let mut a = SeenMap::new(small, 64, 30.0, 0.5).unwrap();
+    let mut b = SeenMap::new(district, 64, 30.0, 0.5).unwrap();
+    assert_eq!(b.cell_m(), 0.5);
+    let empty = b.memory_bytes();
+    for k in 0..40 {
+        let p = [10.0 + 2.0 * k as f64, 50.0 + 10.0 * (k as f64 * 0.3).sin()];
+        let yaw = 0.1 * k as f64;
+        // the nearest box along each ray
+        let mut ranges = vec![1.0f32; 64];
+        for blk in &blocks {
+            for (r, v) in ranges
+                .iter_mut()
+                .zip(box_ranges_yawed(p, *blk, 64, 30.0, yaw))
+            {
+                *r = r.min(v);
+            }
+        }
+        let pos = [p[0], p[1], 5.0];
+        assert_eq!(a.observe(pos, yaw, &ranges), b.observe(pos, yaw, &ranges));
+    }
+    assert!(a.cells().len() > 50 && a.free_count() > 1000);
+    assert_eq!(a.cells(), b.cells());
+    assert_eq!(a.rects(), b.rects());
+    assert_eq!(a.free_count(), b.free_count());
+    for iy in 0..a.shape().1 {
+        for ix in 0..a.shape().0 {
+            assert_eq!(a.free_cell(ix, iy), b.free_cell(ix, iy), "cell {ix}, {iy}");
+            assert_eq!(a.occupied(ix, iy), b.occupied(ix, iy));
+        }
+    }
+    assert!(!b.free_cell(30_000, 30_000) && !b.occupied(30_000, 30_000));
+    assert!(b.consistent());
+    // 40,000 x 40,000 cells: a dense grid would hold 6.4 GB; the sparse one its table and the
+    // tiles of the 120 m x 100 m seen
+    let tiles = b.tiles_made();
+    assert!(tiles <= 5 * 5, "{tiles}");
+    let cells = std::mem::size_of_val(a.cells());
+    assert!(
+        b.memory_bytes() <= empty + 2 * (tiles * TILE * TILE * 5 + cells) + 8192,
+        "{}",
+        b.memory_bytes()
+    );
+    assert!(b.memory_bytes() < 4 << 20, "{}", b.memory_bytes());
 }
 
 /// Flies `scenario` with the reactive pilot through the env (rotor actions at 100 Hz);

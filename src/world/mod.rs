@@ -37,7 +37,8 @@ pub use scenario::{
     read_toml_file, toml_missions,
 };
 pub use seen::{
-    FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MIN_THICKNESS_M, SeenCell, SeenMap,
+    FREE_MOVE_M, FREE_SHRINK_CELLS, FREE_TURN_RAD, MAX_CELLS, MAX_TILES, MIN_THICKNESS_M, SeenCell,
+    SeenMap, TILE,
 };
 pub use sensor::{
     CameraModel, GROUND_Z_M, MAX_FOV_DEG, MAX_IMAGE_SIDE, Rot, balls_depth, balls_lidar,

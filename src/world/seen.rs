@@ -3,9 +3,13 @@
 //! implies (docs/sensed.md, the "sensed" knowledge of the baseline).
 //!
 //! - Grid: square cells of `cell_m` over the bounds' footprint, with the origin shifted by half
-//!   a cell (faces on whole metres fall mid-cell). Memory is one `u32` per cell plus one box per
-//!   occupied cell: bounded by the area (at most [`MAX_CELLS`] cells; a larger area gets larger
-//!   cells).
+//!   a cell (faces on whole metres fall mid-cell), stored sparse: in tiles of
+//!   [`TILE`] x [`TILE`] cells, a tile made when a hit or a seen-free cell first falls in it.
+//!   Memory is one `u32` per tile of the area (the tile table), then one `u32` and one bit per
+//!   cell of the tiles seen, plus one box per occupied cell: it follows what the lidar has
+//!   seen, not the area, so a district keeps the cells asked for (at most [`MAX_TILES`]
+//!   tiles over the area, [`MAX_CELLS`] cells; a larger area gets larger cells). An unmade
+//!   tile reads as unseen: not occupied, not free.
 //! - A ray `k` of `n` points at `yaw + 2 pi k / n` in the horizontal plane; a reading below 1
 //!   (the range over `range_m`) is a hit at `pos + reading * range_m * dir`, which marks the
 //!   cell holding it occupied. Each occupied cell also keeps the bounding box of its hit points,
@@ -32,8 +36,14 @@ use super::geometry::Rect;
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, Scenario};
 use crate::error::{Error, Result};
 
-/// Largest number of grid cells; a larger area gets coarser cells.
-pub const MAX_CELLS: usize = 1 << 22;
+/// Side of a storage tile, cells.
+pub const TILE: usize = 64;
+const TILE_CELLS: usize = TILE * TILE;
+/// Largest number of tiles over the area (the tile table's entries); a larger area gets
+/// coarser cells.
+pub const MAX_TILES: usize = 1 << 22;
+/// Largest number of grid cells over the area: [`MAX_TILES`] full tiles.
+pub const MAX_CELLS: usize = MAX_TILES * TILE_CELLS;
 /// Smallest side of an obstacle rectangle, m (a face seen edge-on is a line of hits).
 pub const MIN_THICKNESS_M: f64 = 0.02;
 const EMPTY: u32 = u32::MAX;
@@ -64,15 +74,22 @@ pub struct SeenMap {
     cell_m: f64,
     nx: usize,
     ny: usize,
-    grid: Vec<u32>,
+    /// Tiles along x and y.
+    tx: usize,
+    ty: usize,
+    /// Per tile (row-major), its index into `occ` / `free` in tile units, [`EMPTY`] if unmade.
+    tile_of: Vec<u32>,
+    /// The made tiles' cells (row-major within a tile): the index into `cells` of an
+    /// occupied cell, else [`EMPTY`].
+    occ: Vec<u32>,
     cells: Vec<SeenCell>,
     range_m: f64,
     dirs: Vec<(f64, f64)>,
     /// Cells new or whose hit box grew in the last `observe`, indices into `cells`.
     changed: Vec<u32>,
     hits: u64,
-    /// Seen-free cells, one bit each (row-major like `grid`); empty until the first scan is
-    /// marked free ([`SeenMap::observe_hits`] alone never allocates it).
+    /// Seen-free cells of the made tiles, one bit each ([`TILE_CELLS`] / 64 words per tile,
+    /// in `occ`'s order).
     free: Vec<u64>,
     free_count: usize,
     /// Position and yaw of the last scan marked free.
@@ -113,11 +130,16 @@ impl SeenMap {
         }
         let (w, h) = (bounds.max[0] - bounds.min[0], bounds.max[1] - bounds.min[1]);
         let mut cell = cell_m;
-        while ((w / cell).ceil() + 1.0) * ((h / cell).ceil() + 1.0) > MAX_CELLS as f64 {
+        let tiles = |cell: f64| {
+            (((w / cell).ceil() + 1.0) / TILE as f64).ceil()
+                * (((h / cell).ceil() + 1.0) / TILE as f64).ceil()
+        };
+        while tiles(cell) > MAX_TILES as f64 {
             cell *= 2.0;
         }
         let nx = (w / cell).ceil() as usize + 1;
         let ny = (h / cell).ceil() as usize + 1;
+        let (tx, ty) = (nx.div_ceil(TILE), ny.div_ceil(TILE));
         let dirs = (0..rays)
             .map(|k| {
                 let a = std::f64::consts::TAU * k as f64 / rays as f64;
@@ -130,7 +152,10 @@ impl SeenMap {
             cell_m: cell,
             nx,
             ny,
-            grid: vec![EMPTY; nx * ny],
+            tx,
+            ty,
+            tile_of: vec![EMPTY; tx * ty],
+            occ: Vec::new(),
             cells: Vec::new(),
             range_m,
             dirs,
@@ -141,6 +166,52 @@ impl SeenMap {
             last_free: None,
             ends: Vec::with_capacity(rays),
         })
+    }
+
+    /// The made tile holding cell (ix, iy) (inside the grid), and the cell's index in it.
+    #[inline(always)]
+    fn tile(&self, ix: usize, iy: usize) -> Option<(usize, usize)> {
+        let t = self.tile_of[(iy / TILE) * self.tx + ix / TILE];
+        (t != EMPTY).then(|| (t as usize, (iy % TILE) * TILE + ix % TILE))
+    }
+
+    /// The tile holding cell (ix, iy) (inside the grid), made if need be; the cell's index in
+    /// it.
+    #[inline(always)]
+    fn tile_mut(&mut self, ix: usize, iy: usize) -> (usize, usize) {
+        let slot = (iy / TILE) * self.tx + ix / TILE;
+        let mut t = self.tile_of[slot];
+        if t == EMPTY {
+            t = (self.occ.len() / TILE_CELLS) as u32;
+            self.tile_of[slot] = t;
+            self.occ.resize(self.occ.len() + TILE_CELLS, EMPTY);
+            self.free.resize(self.free.len() + TILE_CELLS / 64, 0);
+        }
+        (t as usize, (iy % TILE) * TILE + ix % TILE)
+    }
+
+    /// The index into `cells` of occupied cell (ix, iy) (inside the grid), else [`EMPTY`].
+    #[inline(always)]
+    fn occ_at(&self, ix: usize, iy: usize) -> u32 {
+        match self.tile(ix, iy) {
+            Some((t, c)) => self.occ[t * TILE_CELLS + c],
+            None => EMPTY,
+        }
+    }
+
+    /// Marks cell (ix, iy) (inside the grid) seen free; whether it was not yet.
+    #[inline(always)]
+    fn set_free(&mut self, ix: usize, iy: usize) -> bool {
+        let (t, c) = self.tile_mut(ix, iy);
+        let (w, bit) = (t * (TILE_CELLS / 64) + c / 64, 1u64 << (c % 64));
+        let new = self.free[w] & bit == 0;
+        self.free[w] |= bit;
+        new
+    }
+
+    /// Tiles made so far.
+    pub fn tiles_made(&self) -> usize {
+        self.occ.len() / TILE_CELLS
     }
 
     /// Whether the cell holding `p` has been seen free (false outside the grid).
@@ -159,13 +230,13 @@ impl SeenMap {
         let Some((ix, iy)) = self.cell_of(p) else {
             return false;
         };
-        let g = iy * self.nx + ix;
-        if self.grid[g] != EMPTY {
+        if self.occ_at(ix, iy) != EMPTY {
             return false;
         }
         let x0 = self.origin[0] + ix as f64 * self.cell_m;
         let y0 = self.origin[1] + iy as f64 * self.cell_m;
-        self.grid[g] = self.cells.len() as u32;
+        let (t, c) = self.tile_mut(ix, iy);
+        self.occ[t * TILE_CELLS + c] = self.cells.len() as u32;
         self.changed.clear();
         self.changed.push(self.cells.len() as u32);
         self.cells.push(SeenCell {
@@ -187,10 +258,8 @@ impl SeenMap {
         if ix >= self.nx || iy >= self.ny {
             return false;
         }
-        let g = iy * self.nx + ix;
-        self.free
-            .get(g / 64)
-            .is_some_and(|w| w >> (g % 64) & 1 == 1)
+        self.tile(ix, iy)
+            .is_some_and(|(t, c)| self.free[t * (TILE_CELLS / 64) + c / 64] >> (c % 64) & 1 == 1)
     }
 
     /// Number of cells seen free so far.
@@ -215,9 +284,6 @@ impl SeenMap {
             }
         }
         self.last_free = Some((p, yaw));
-        if self.free.is_empty() {
-            self.free = vec![0; (self.nx * self.ny).div_ceil(64)];
-        }
         let shrink = FREE_SHRINK_CELLS * self.cell_m;
         let (sy, cy) = yaw.sin_cos();
         let mut ends = std::mem::take(&mut self.ends);
@@ -239,14 +305,11 @@ impl SeenMap {
         }
         let mut added = 0;
         // the drone's own cell: it is there, without contact
-        if let Some((ix, iy)) = self.cell_of(p) {
-            let g = iy * self.nx + ix;
-            let (wd, bit) = (g / 64, 1u64 << (g % 64));
-            if self.free[wd] & bit == 0 {
-                self.free[wd] |= bit;
-                self.free_count += 1;
-                added += 1;
-            }
+        if let Some((ix, iy)) = self.cell_of(p)
+            && self.set_free(ix, iy)
+        {
+            self.free_count += 1;
+            added += 1;
         }
         for k in 0..n {
             let (u, w) = (ends[k], ends[(k + 1) % n]);
@@ -315,7 +378,6 @@ impl SeenMap {
             if !(ix0 <= ix1) {
                 continue;
             }
-            let base = iy * self.nx;
             for ix in ix0 as usize..=ix1 as usize {
                 if let Some((m, r2)) = out {
                     let x = ox + (ix as f64 + 0.5) * cell;
@@ -323,10 +385,7 @@ impl SeenMap {
                         continue;
                     }
                 }
-                let g = base + ix;
-                let (w, bit) = (g / 64, 1u64 << (g % 64));
-                if self.free[w] & bit == 0 {
-                    self.free[w] |= bit;
+                if self.set_free(ix, iy) {
                     added += 1;
                 }
             }
@@ -377,14 +436,14 @@ impl SeenMap {
 
     /// Whether cell (ix, iy) is occupied.
     pub fn occupied(&self, ix: usize, iy: usize) -> bool {
-        ix < self.nx && iy < self.ny && self.grid[iy * self.nx + ix] != EMPTY
+        ix < self.nx && iy < self.ny && self.occ_at(ix, iy) != EMPTY
     }
 
     /// Whether `p` lies in an occupied cell; a point outside the grid counts as occupied (the
     /// bounds are walls).
     pub fn occupied_at(&self, p: [f64; 2]) -> bool {
         match self.cell_of(p) {
-            Some((ix, iy)) => self.grid[iy * self.nx + ix] != EMPTY,
+            Some((ix, iy)) => self.occ_at(ix, iy) != EMPTY,
             None => true,
         }
     }
@@ -392,29 +451,39 @@ impl SeenMap {
     /// Whether the map's parts agree with each other (grid size, cell indices, directions): what
     /// a map read back from bytes must satisfy before it is used.
     pub fn consistent(&self) -> bool {
-        self.grid.len() == self.nx * self.ny
+        let made = self.occ.len() / TILE_CELLS;
+        self.tx == self.nx.div_ceil(TILE)
+            && self.ty == self.ny.div_ceil(TILE)
+            && self.tile_of.len() == self.tx * self.ty
+            && self.occ.len().is_multiple_of(TILE_CELLS)
+            && self.free.len() == made * (TILE_CELLS / 64)
+            && self
+                .tile_of
+                .iter()
+                .all(|&t| t == EMPTY || (t as usize) < made)
+            && self.tile_of.iter().filter(|&&t| t != EMPTY).count() == made
             && self.cell_m.is_finite()
             && self.cell_m > 0.0
             && self.range_m.is_finite()
             && self.range_m > 0.0
             && self
-                .grid
+                .occ
                 .iter()
                 .all(|&g| g == EMPTY || (g as usize) < self.cells.len())
             && self.cells.iter().enumerate().all(|(i, c)| {
-                c.ix < self.nx && c.iy < self.ny && self.grid[c.iy * self.nx + c.ix] == i as u32
+                c.ix < self.nx && c.iy < self.ny && self.occ_at(c.ix, c.iy) == i as u32
             })
             && self
                 .changed
                 .iter()
                 .all(|&c| (c as usize) < self.cells.len())
-            && (self.free.is_empty() || self.free.len() == (self.nx * self.ny).div_ceil(64))
-            && self.free_count <= self.nx * self.ny
+            && self.free_count <= made * TILE_CELLS
     }
 
-    /// Bytes held on the heap (grid, cells, directions).
+    /// Bytes held on the heap (tile table, tiles, cells, directions).
     pub fn memory_bytes(&self) -> usize {
-        self.grid.capacity() * 4
+        self.tile_of.capacity() * 4
+            + self.occ.capacity() * 4
             + self.cells.capacity() * std::mem::size_of::<SeenCell>()
             + self.dirs.capacity() * 16
             + self.changed.capacity() * 4
@@ -491,10 +560,10 @@ impl SeenMap {
             let Some((ix, iy)) = self.cell_of(p) else {
                 continue;
             };
-            let g = iy * self.nx + ix;
-            let idx = self.grid[g];
+            let (t, c) = self.tile_mut(ix, iy);
+            let idx = self.occ[t * TILE_CELLS + c];
             if idx == EMPTY {
-                self.grid[g] = self.cells.len() as u32;
+                self.occ[t * TILE_CELLS + c] = self.cells.len() as u32;
                 self.changed.push(self.cells.len() as u32);
                 self.cells.push(SeenCell {
                     ix,
@@ -530,24 +599,41 @@ impl SeenMap {
         let mut open: Vec<(usize, usize, Rect)> = Vec::new();
         let mut out = Vec::new();
         let mut row: Vec<(usize, usize, Rect)> = Vec::new();
+        let mut made: Vec<usize> = Vec::new();
         for iy in 0..self.ny {
             row.clear();
-            let base = iy * self.nx;
-            let mut ix = 0;
-            while ix < self.nx {
-                if self.grid[base + ix] == EMPTY {
-                    ix += 1;
-                    continue;
-                }
-                let i0 = ix;
-                let mut b = self.cells[self.grid[base + ix] as usize].hits;
-                while ix + 1 < self.nx && self.grid[base + ix + 1] != EMPTY {
-                    ix += 1;
-                    b = union(b, self.cells[self.grid[base + ix] as usize].hits);
-                }
-                row.push((i0, ix, b));
-                ix += 1;
+            if iy % TILE == 0 {
+                // the made tiles of this row of tiles, left to right
+                made.clear();
+                let r = (iy / TILE) * self.tx;
+                made.extend((0..self.tx).filter(|&t| self.tile_of[r + t] != EMPTY));
             }
+            if made.is_empty() && open.is_empty() {
+                continue;
+            }
+            // the occupied cells of the row, left to right, merged into runs: an unmade tile
+            // holds none
+            let mut run: Option<(usize, usize, Rect)> = None;
+            for &t in &made {
+                let tile = self.tile_of[(iy / TILE) * self.tx + t] as usize;
+                let cells = &self.occ[tile * TILE_CELLS + (iy % TILE) * TILE..][..TILE];
+                for (lx, &g) in cells.iter().enumerate() {
+                    let ix = t * TILE + lx;
+                    if ix >= self.nx || g == EMPTY {
+                        continue;
+                    }
+                    let h = self.cells[g as usize].hits;
+                    run = match run {
+                        Some((a, z, b)) if z + 1 == ix => Some((a, ix, union(b, h))),
+                        Some(done) => {
+                            row.push(done);
+                            Some((ix, ix, h))
+                        }
+                        None => Some((ix, ix, h)),
+                    };
+                }
+            }
+            row.extend(run);
             // Extend the open runs with the same span; close the others.
             let mut next = Vec::with_capacity(row.len());
             let mut oi = 0;
