@@ -42,6 +42,29 @@ def test_the_optimum_on_a_tiled_town_is_free_and_no_shorter_than_the_line():
     assert r.collision_free and r.length >= length - 1e-6
 
 
+def test_district_pairs_are_named_apart_connected_and_the_same_from_the_same_seed():
+    s = Scenario.from_geojson(scale.tiled_town(1000), lonlat=False, seed=0, name="t1000")
+    pairs = scale.district_pairs(s, 3, seed=5, lo=800.0, hi=1500.0)
+    assert [x.name for x in pairs] == ["t1000-pair0", "t1000-pair1", "t1000-pair2"]
+    for x in pairs:
+        assert len(x) == len(s) and np.array_equal(x.bounds, s.bounds)
+        assert x.start[2] == 0.0 and x.target[2] == s.cruise_altitude
+        assert 800.0 - 1e-6 <= math.hypot(x.target[0] - x.start[0], x.target[1] - x.start[1]) <= 1500.0 + 1e-6
+        assert x.optimal_length(2.0) >= x.straight_line - 1e-9
+    again = scale.district_pairs(s, 3, seed=5, lo=800.0, hi=1500.0)
+
+    def ends(ps: list[Scenario]) -> list[tuple[float, ...]]:
+        return [(*x.start, *x.target) for x in ps]
+
+    assert ends(again) == ends(pairs)  # bit for bit
+    other = scale.district_pairs(s, 3, seed=6, lo=800.0, hi=1500.0)
+    assert ends(other) != ends(pairs)
+    # a copy keeps the map's name unless it is given one; a bad end is refused as before
+    assert s.with_ends(list(s.start), list(s.target)).name == "t1000"
+    with pytest.raises(db.ScenarioError):
+        s.with_ends([-1e6, 0.0, 0.0], list(s.target), name="off the map")
+
+
 def test_measure_and_the_table():
     row = scale.measure("tiled", 600, repeats=1, steps=200)
     assert row.buildings == 600 and row.load_s > 0 and row.optimum_s > 0

@@ -182,7 +182,8 @@ class Scenario:
     def with_ends(self, start: Sequence[float], target: Sequence[float]) -> Scenario:
         """The same map with another ``start`` and ``target`` (a fleet drone's mission, m),
         checked as a scenario's own: ``ScenarioError`` for a point outside the bounds or in a
-        building."""
+        building. ``name``: the copy's name (default: the same), so that copies flown side by
+        side in the harness are told apart."""
     def to_toml(self) -> str:
         """The scenario as TOML text; ``Scenario.from_toml(s.to_toml()) == s``."""
     @property

@@ -166,24 +166,57 @@ class PairRow:
     again_s: float
 
 
+def _ends(rng: np.random.Generator, b: Any, lo: float, hi: float) -> tuple[list[float], list[float]]:
+    """Two points of the plane ``lo``..``hi`` m apart, the first in the bounds ``b``."""
+    p = [rng.uniform(b[0], b[3]), rng.uniform(b[1], b[4])]
+    a, d = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(lo, hi)
+    return p, [p[0] + d * math.cos(a), p[1] + d * math.sin(a)]
+
+
+def district_pairs(
+    scenario: Scenario,
+    pairs: int = 10,
+    *,
+    seed: int = 0,
+    clearance: float = 2.0,
+    lo: float = 2000.0,
+    hi: float = 5000.0,
+) -> list[Scenario]:
+    """``pairs`` copies of ``scenario`` with new ends ``lo``..``hi`` m apart: the start on the
+    ground, the target at cruise altitude, both in the bounds, outside every building and
+    joined by an exact path under ``clearance`` (drawn from ``seed`` until ``pairs`` are valid,
+    at most 200 draws per pair; the ends of ``pair_times``). Copy ``k`` is named
+    ``<name>-pair<k>``. docs/scale.md's section 5 flies these on ``tiled_town(20000)``."""
+    rng = np.random.default_rng(seed)
+    out: list[Scenario] = []
+    for _ in range(200 * pairs):
+        if len(out) == pairs:
+            break
+        p, q = _ends(rng, scenario.bounds, lo, hi)
+        try:
+            x = scenario.with_ends([*p, 0.0], [*q, scenario.cruise_altitude], name=f"{scenario.name}-pair{len(out)}")
+            x.optimal_length(clearance)
+        except Exception:  # an end in a building or off the map, or no path: draw again
+            continue
+        out.append(x)
+    return out
+
+
 def pair_times(
     n: int, pairs: int = 5, *, seed: int = 0, clearance: float = 2.0, lo: float = 2000.0, hi: float = 5000.0
 ) -> list[PairRow]:
     """Exact optima between random ends ``lo``..``hi`` m apart on the tiled town of ``n``
-    buildings (ends drawn from ``seed`` until ``pairs`` are valid and connected): each one's
-    first query (after the map's first optimum, whose cost of building the obstacles is the
-    table's *optimum*) and the same query again."""
+    buildings (the ends of ``district_pairs``): each one's first query (after the map's first
+    optimum, whose cost of building the obstacles is the table's *optimum*) and the same query
+    again."""
     sc = Scenario.from_geojson(tiled_town(n), lonlat=False, seed=seed)
     sc.optimal_length(clearance)  # the map's obstacles, built and kept
     rng = np.random.default_rng(seed)
-    b = sc.bounds
     rows: list[PairRow] = []
     for _ in range(200 * pairs):
         if len(rows) == pairs:
             break
-        p = [rng.uniform(b[0], b[3]), rng.uniform(b[1], b[4])]
-        a, d = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(lo, hi)
-        q = [p[0] + d * math.cos(a), p[1] + d * math.sin(a)]
+        p, q = _ends(rng, sc.bounds, lo, hi)
         try:
             x = sc.with_ends([*p, 0.0], [*q, sc.cruise_altitude])
             t0 = time.perf_counter()

@@ -295,11 +295,16 @@ impl PyScenario {
 
     /// The same map with another ``start`` and ``target`` (a fleet drone's mission, m),
     /// checked as a scenario's own: ``ScenarioError`` for a point outside the bounds or in a
-    /// building.
-    fn with_ends(&self, start: [f64; 3], target: [f64; 3]) -> PyResult<Self> {
+    /// building. ``name``: the copy's name (default: the same), so that copies flown side by
+    /// side in the harness are told apart.
+    #[pyo3(signature = (start, target, *, name = None))]
+    fn with_ends(&self, start: [f64; 3], target: [f64; 3], name: Option<String>) -> PyResult<Self> {
         let mut s = (*self.inner).clone();
         s.start = start;
         s.target = target;
+        if let Some(n) = name {
+            s.name = n;
+        }
         s.validate()?;
         Ok(PyScenario { inner: Arc::new(s) })
     }
