@@ -253,7 +253,7 @@ pub const NEAR_CELLS_PER_BUILDING: f64 = 4.0;
 /// is the brute-force minimum over every building bit for bit (a minimum does not depend on
 /// the order), found by walking rings of cells outward until no unseen building can be nearer.
 ///
-/// The grid has at most [`NEAR_CELLS_PER_BUILDING`] cells per building (a cell is at least
+/// The grid has at most `NEAR_CELLS_PER_BUILDING` (4) cells per building (a cell is at least
 /// that large), so that a few buildings over a large area (the sensed pilot's seen boxes over a
 /// district, rebuilt at every replan) cost a few cells, and a ring walk over empty space costs
 /// no more than the brute force.
