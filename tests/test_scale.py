@@ -138,3 +138,25 @@ def test_osm_boxes_outside_the_extract_or_without_buildings_are_refused(tmp_path
     assert main(["import", str(p), "--bbox", "10", "10", "11", "11", "--out", str(tmp_path / "x.toml")]) != 0
     s = Scenario.from_osm(p, bbox=(24.939, 60.169, 24.943, 60.172), start=(-30, -30, 0), target=(30, 30, 5))
     assert len(s) == 1
+
+
+def test_the_plot_of_docs_scale_md_is_drawn_from_its_tables_and_they_agree(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "scale_plot.py"
+    spec = importlib.util.spec_from_file_location("scale_plot", path)
+    assert spec is not None and spec.loader is not None
+    plot = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plot)
+    text = plot.DOC.read_text()
+    table = plot.rows(text)
+    assert {r["kind"] for r in table} == {"tiled", "procedural"} and len(table) == 8
+    given = plot.slopes(text)
+    assert len(given) == 6
+    for (kind, col), slope in given.items():
+        # the bench fitted unrounded times; the table holds them to a millisecond
+        assert plot.fit(table, kind, col) == pytest.approx(slope, abs=0.05), (kind, col)
+    out = tmp_path / "scale.png"
+    plot.main(out)
+    assert out.stat().st_size > 10_000
