@@ -179,7 +179,7 @@ class Scenario:
         """The flight the other way: start under (or at) the old target, target above the old
         start at the cruise altitude; the name gets ``@reversed``. Raises ``ScenarioError`` when
         the new start is inside a building or outside the bounds."""
-    def with_ends(self, start: Sequence[float], target: Sequence[float]) -> Scenario:
+    def with_ends(self, start: Sequence[float], target: Sequence[float], *, name: str | None = None) -> Scenario:
         """The same map with another ``start`` and ``target`` (a fleet drone's mission, m),
         checked as a scenario's own: ``ScenarioError`` for a point outside the bounds or in a
         building. ``name``: the copy's name (default: the same), so that copies flown side by
