@@ -941,8 +941,12 @@ mod tests {
                     "ray from {from:?} along {dir:?}"
                 );
             }
-            // the shapes built are those the queries reached
-            assert!(!p.shapes.eq(&1.0) || w.shapes_built() > 0);
+            // polygon shapes are built only for polygons, and only once a query reaches one
+            let polys = sc.buildings.iter().filter(|b| b.polygon.is_some()).count();
+            assert!(w.shapes_built() <= polys, "{} of {polys}", w.shapes_built());
+            if polys > 0 {
+                assert!(w.shapes_built() > 0, "{polys} polygons, none built");
+            }
         }
         assert!(hits > 500, "{hits} hits: the sweeps must meet buildings");
     }
