@@ -3,11 +3,13 @@
 //! obstacle, no index): the same optimum to 1e-6 m on the maps of the test suite (the paper
 //! city at four clearances, turned by 30 and 90 degrees, procedural cities plain, turned,
 //! walled and shaped, footprints of every shape, the shipped Helsinki town), from the
-//! scenarios' own ends and from random ends; the same refusals; the path collision-free.
+//! scenarios' own ends and from random ends; the same refusals; the path collision-free. The
+//! corridor search (`shortest_path_within`) gives the optimum back within a corridor of no
+//! width around it and within one as wide as the map, and never a shorter path.
 
 use drone_buildings::world::{
     Bounds, Building, CityParams, Obstacles, Scenario, random_city, shortest_path,
-    shortest_path_reference,
+    shortest_path_reference, shortest_path_within,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -53,6 +55,7 @@ fn agree(s: &Scenario, clearances: &[f64], pairs: usize, seed: u64) -> usize {
                         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
                         .sum();
                     assert!((l - g.length_m).abs() < 1e-6);
+                    corridor_agrees(s, &obs, a, b, g);
                     compared += 1;
                 }
                 (Err(_), Err(_)) => {}
@@ -64,6 +67,44 @@ fn agree(s: &Scenario, clearances: &[f64], pairs: usize, seed: u64) -> usize {
         }
     }
     compared
+}
+
+/// The corridor search (`shortest_path_within`) against the optimum `best`: a corridor of no
+/// width around the optimal path gives it back, one as wide as the area is the whole search,
+/// and a corridor around the straight line gives a collision-free path no shorter.
+fn corridor_agrees(
+    s: &Scenario,
+    obs: &Obstacles,
+    a: [f64; 2],
+    b: [f64; 2],
+    best: &drone_buildings::world::ShortestPath,
+) {
+    let span = (obs.area.x1 - obs.area.x0).hypot(obs.area.y1 - obs.area.y0);
+    for (guide, w) in [(best.waypoints.clone(), 0.0), (vec![a, b], span)] {
+        let (got, tests) = shortest_path_within(obs, a, b, &guide, w);
+        let got = got.unwrap_or_else(|| panic!("{} {a:?} -> {b:?}: no path within {w} m", s.name));
+        assert!(
+            (got.length_m - best.length_m).abs() <= 1e-6,
+            "{} {a:?} -> {b:?} within {w} m: {} m, optimum {} m",
+            s.name,
+            got.length_m,
+            best.length_m
+        );
+        assert!(tests > 0 || got.waypoints.len() == 2);
+    }
+    let (got, _) = shortest_path_within(obs, a, b, &[a, b], 10.0);
+    if let Some(got) = got {
+        assert!(
+            got.length_m >= best.length_m - 1e-6,
+            "{} {a:?} -> {b:?}",
+            s.name
+        );
+        assert!(obs.path_free(&got.waypoints), "{} {a:?} -> {b:?}", s.name);
+        assert_eq!(
+            (got.waypoints.first(), got.waypoints.last()),
+            (Some(&a), Some(&b))
+        );
+    }
 }
 
 #[test]

@@ -42,6 +42,33 @@ def test_the_optimum_on_a_tiled_town_is_free_and_no_shorter_than_the_line():
     assert r.collision_free and r.length >= length - 1e-6
 
 
+def test_the_corridor_search_makes_the_hybrid_s_district_path_collision_free():
+    # on the tiled town of 5,000 buildings the hybrid's few waypoints cannot follow the route:
+    # its polished path crosses footprints; the corridor search around it finds a free one
+    s = Scenario.from_geojson(scale.tiled_town(5000), lonlat=False, seed=0)
+    plain = db.plan(s, algorithm="hybrid", seed=0)
+    assert not plain.collision_free
+    r = db.plan(s, algorithm="hybrid", seed=0, corridor=100.0)
+    assert r.collision_free
+    assert r.length >= r.optimal_length - 1e-6 and r.gap == pytest.approx(r.length / r.optimal_length - 1)
+    assert r.raw_length == plain.raw_length  # the same metaheuristic run, refined after it
+    assert r.polish_evaluations > plain.polish_evaluations
+    path = np.asarray(r.waypoints)
+    assert float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) == pytest.approx(r.length, abs=1e-6)
+    again = db.plan(s, algorithm="hybrid", seed=0, corridor=100.0)
+    assert np.array_equal(np.asarray(again.waypoints), path)  # bit for bit
+    # on the paper city the corridor keeps the shorter of the two paths
+    case = db.plan("case1", algorithm="hybrid", seed=0)
+    near = db.plan("case1", algorithm="hybrid", seed=0, corridor=20.0)
+    assert near.collision_free and near.length <= case.length + 1e-9
+    assert near.length >= near.optimal_length - 1e-6
+    zero = db.plan("case1", algorithm="hybrid", seed=0, corridor=0.0)
+    assert np.array_equal(np.asarray(zero.waypoints), np.asarray(case.waypoints))
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(db.ConfigError, match="corridor must be a finite number >= 0"):
+            db.plan("case1", algorithm="hybrid", corridor=bad)
+
+
 def test_district_pairs_are_named_apart_connected_and_the_same_from_the_same_seed():
     s = Scenario.from_geojson(scale.tiled_town(1000), lonlat=False, seed=0, name="t1000")
     pairs = scale.district_pairs(s, 3, seed=5, lo=800.0, hi=1500.0)

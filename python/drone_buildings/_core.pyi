@@ -949,6 +949,7 @@ def plan_path(
     penalty: float = ...,
     repair: bool = ...,
     polish: bool = ...,
+    corridor: float = ...,
 ) -> dict[str, Any]:
     """Plans a path in the plane of flight from the scenario's start to its target, keeping
     ``clearance`` m from every building (``collision_free`` in the result says whether the
@@ -958,7 +959,9 @@ def plan_path(
     times the start-target distance) over ``iterations`` iterations of ``population``
     candidates, seeded by ``seed`` (``None``: 0), with ``penalty`` per metre inside a building
     grown by the clearance, the repair decoder (``repair``) and the shortcut post-processing
-    (``polish``); the GIL is released. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
+    (``polish``), then, when ``corridor`` > 0 (m), the corridor search (the shortest path that
+    bends only at corners within ``corridor`` m of the polished path; docs/scale.md); the GIL is
+    released. The map's obstacles are built once and shared by its later plans. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
     float64, m, start and target included), ``length`` (m), ``cost``, ``history`` (best cost
     per iteration), ``history_evaluations``, ``evaluations``, ``polish_evaluations``,
     ``evaluations_to_1pct``, ``raw_length`` (m, before polishing), ``raw_collision_free``,
@@ -980,6 +983,7 @@ def bench_plans(
     penalty: float = ...,
     repair: bool = ...,
     polish: bool = ...,
+    corridor: float = ...,
 ) -> dict[str, npt.NDArray[Any]]:
     """Plans every scenario of ``scenarios`` (``Scenario``s or built-in names) with every seed of
     ``seeds`` as ``plan_path`` does (same keyword arguments), one after the other with the GIL

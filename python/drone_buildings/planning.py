@@ -91,6 +91,7 @@ def plan(
     penalty: float = PLAN_DEFAULTS["penalty"],
     repair: bool = PLAN_DEFAULTS["repair"],
     polish: bool = PLAN_DEFAULTS["polish"],
+    corridor: float = PLAN_DEFAULTS["corridor"],
 ) -> PlanResult:
     """Plans a path through ``scenario`` (a ``Scenario`` or a built-in name like ``"case1"``).
 
@@ -105,6 +106,10 @@ def plan(
         penalty: cost per metre inside a grown footprint or outside the area, > 1.
         repair: decode waypoints with the repair (push out of footprints, detour legs).
         polish: apply the shortcut + pattern-search post-processing.
+        corridor: half-width, m, of the corridor search after the polish (0: none, the
+            default): the shortest path that bends only at corners within this distance of the
+            polished path, the corridor doubled until its corners join the ends; the shorter
+            collision-free path is kept. For districts (docs/scale.md), >= 0.
 
     Raises:
         ConfigError (a ``ValueError``): unknown algorithm, non-positive budget, negative
@@ -124,6 +129,7 @@ def plan(
         penalty=float(penalty),
         repair=bool(repair),
         polish=bool(polish),
+        corridor=float(corridor),
     )
     return PlanResult(
         algorithm=d["algorithm"],

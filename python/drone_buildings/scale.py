@@ -33,6 +33,9 @@ import numpy as np
 
 from drone_buildings._core import Scenario
 
+#: Half-width of the hybrid planner's corridor search in ``bench --scale``'s pairs, m.
+HYBRID_CORRIDOR_M = 100.0
+
 #: Building counts of ``bench --scale`` (docs/scale.md).
 DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)
 
@@ -164,6 +167,12 @@ class PairRow:
     optimum_m: float
     first_s: float
     again_s: float
+    #: The hybrid planner between the same ends, its corridor search on (``HYBRID_CORRIDOR_M``):
+    #: its ``seconds`` (the metaheuristic, the polish and the corridor search), its gap to the
+    #: optimum and whether its path is collision-free.
+    hybrid_s: float = math.nan
+    hybrid_gap: float = math.nan
+    hybrid_free: bool = False
 
 
 def _ends(rng: np.random.Generator, b: Any, lo: float, hi: float) -> tuple[list[float], list[float]]:
@@ -208,7 +217,9 @@ def pair_times(
     """Exact optima between random ends ``lo``..``hi`` m apart on the tiled town of ``n``
     buildings (the ends of ``district_pairs``): each one's first query (after the map's first
     optimum, whose cost of building the obstacles is the table's *optimum*) and the same query
-    again."""
+    again; then the hybrid planner between them with its corridor search."""
+    from drone_buildings.planning import plan
+
     sc = Scenario.from_geojson(tiled_town(n), lonlat=False, seed=seed)
     sc.optimal_length(clearance)  # the map's obstacles, built and kept
     rng = np.random.default_rng(seed)
@@ -226,19 +237,44 @@ def pair_times(
             t2 = time.perf_counter()
         except Exception:  # an end in a building or off the map, or no path: draw again
             continue
-        rows.append(PairRow(len(sc), float(x.straight_line), float(length), t1 - t0, t2 - t1))
+        h = plan(x, "hybrid", seed=seed, clearance=clearance, corridor=HYBRID_CORRIDOR_M)
+        rows.append(
+            PairRow(
+                len(sc),
+                float(x.straight_line),
+                float(length),
+                t1 - t0,
+                t2 - t1,
+                float(h.seconds),
+                float(h.gap) if h.gap is not None else math.nan,
+                bool(h.collision_free),
+            )
+        )
     return rows
 
 
 def format_pair_table(rows: list[PairRow]) -> str:
     out = [
-        "| buildings | straight (m) | optimum (m) | first query (s) | again (s) |",
-        "|---:|---:|---:|---:|---:|",
+        "| buildings | straight (m) | optimum (m) | first query (s) | again (s) | hybrid (s) | hybrid gap | hybrid free |",
+        "|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         out.append(
-            f"| {r.buildings:,} | {r.straight_m:,.0f} | {r.optimum_m:,.0f} | {r.first_s:.3f} | {r.again_s:.3f} |"
+            f"| {r.buildings:,} | {r.straight_m:,.0f} | {r.optimum_m:,.0f} | {r.first_s:.3f} | {r.again_s:.3f} "
+            f"| {r.hybrid_s:.3f} | {100 * r.hybrid_gap:.2f}% | {'yes' if r.hybrid_free else 'no'} |"
         )
+    sizes = sorted({r.buildings for r in rows})
+    if len(sizes) >= 2:
+        med = {
+            f: [float(np.median([getattr(r, f) for r in rows if r.buildings == n])) for n in sizes]
+            for f in ("again_s", "hybrid_s")
+        }
+        xs = [math.log(n) for n in sizes]
+        fit = {f: float(np.polyfit(xs, [math.log(v) for v in vs], 1)[0]) for f, vs in med.items()}
+        out.append("")
+        out.append("| pairs | slope of the optimum (median) | slope of the hybrid plan (median) |")
+        out.append("|---|---:|---:|")
+        out.append(f"| 2-5 km | {fit['again_s']:.2f} | {fit['hybrid_s']:.2f} |")
     return "\n".join(out)
 
 

@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyString};
 
 use super::scenario::PyScenario;
 use crate::baseline::plan::{
-    Algorithm, PathProblem, PlanOptions, PlanResult, Problem, bench, plan,
+    Algorithm, PathProblem, PlanOptions, PlanResult, Problem, bench, plan_shared,
 };
 use crate::error::Error;
 use crate::world::Scenario;
@@ -51,6 +51,7 @@ fn options(
     penalty: f64,
     repair: bool,
     polish: bool,
+    corridor: f64,
 ) -> PyResult<PlanOptions> {
     let o = PlanOptions {
         seed,
@@ -63,6 +64,7 @@ fn options(
         repair,
         polish,
         reference: true,
+        corridor_m: corridor,
     };
     o.validate()?;
     Ok(o)
@@ -101,7 +103,9 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
 /// times the start-target distance) over ``iterations`` iterations of ``population``
 /// candidates, seeded by ``seed`` (``None``: 0), with ``penalty`` per metre inside a building
 /// grown by the clearance, the repair decoder (``repair``) and the shortcut post-processing
-/// (``polish``); the GIL is released. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
+/// (``polish``), then, when ``corridor`` > 0 (m), the corridor search (the shortest path that
+/// bends only at corners within ``corridor`` m of the polished path; docs/scale.md); the GIL is
+/// released. The map's obstacles are built once and shared by its later plans. Returns a dict: ``algorithm``, ``waypoints`` ((M, 2)
 /// float64, m, start and target included), ``length`` (m), ``cost``, ``history`` (best cost
 /// per iteration), ``history_evaluations``, ``evaluations``, ``polish_evaluations``,
 /// ``evaluations_to_1pct``, ``raw_length`` (m, before polishing), ``raw_collision_free``,
@@ -112,7 +116,8 @@ fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyDi
 #[pyfunction]
 #[pyo3(signature = (scenario, algorithm = "hybrid", *, seed = None, iterations = PlanOptions::DEFAULT.iterations as i64,
     population = PlanOptions::DEFAULT.population as i64, clearance = PlanOptions::DEFAULT.clearance_m, waypoints = PlanOptions::DEFAULT.waypoints as i64,
-    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish))]
+    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish,
+    corridor = PlanOptions::DEFAULT.corridor_m))]
 #[allow(clippy::too_many_arguments)]
 fn plan_path<'py>(
     py: Python<'py>,
@@ -127,6 +132,7 @@ fn plan_path<'py>(
     penalty: f64,
     repair: bool,
     polish: bool,
+    corridor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let alg = Algorithm::parse(algorithm)?;
     let seed = match seed {
@@ -135,9 +141,10 @@ fn plan_path<'py>(
     };
     let o = options(
         seed, iterations, population, clearance, waypoints, spread, penalty, repair, polish,
+        corridor,
     )?;
     let sc = scenario_from(scenario)?;
-    let r = py.detach(|| plan(&sc, alg, &o))?;
+    let r = py.detach(|| plan_shared(&sc, alg, &o))?;
     result_dict(py, &r)
 }
 
@@ -151,7 +158,8 @@ fn plan_path<'py>(
 #[pyfunction]
 #[pyo3(signature = (scenarios, algorithm, seeds, *, iterations = PlanOptions::DEFAULT.iterations as i64,
     population = PlanOptions::DEFAULT.population as i64, clearance = PlanOptions::DEFAULT.clearance_m, waypoints = PlanOptions::DEFAULT.waypoints as i64,
-    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish))]
+    spread = PlanOptions::DEFAULT.spread, penalty = PlanOptions::DEFAULT.penalty_per_m, repair = PlanOptions::DEFAULT.repair, polish = PlanOptions::DEFAULT.polish,
+    corridor = PlanOptions::DEFAULT.corridor_m))]
 #[allow(clippy::too_many_arguments)]
 fn bench_plans<'py>(
     py: Python<'py>,
@@ -166,10 +174,11 @@ fn bench_plans<'py>(
     penalty: f64,
     repair: bool,
     polish: bool,
+    corridor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let alg = Algorithm::parse(algorithm)?;
     let o = options(
-        0, iterations, population, clearance, waypoints, spread, penalty, repair, polish,
+        0, iterations, population, clearance, waypoints, spread, penalty, repair, polish, corridor,
     )?;
     let scs: Vec<Scenario> = scenarios
         .iter()
@@ -227,7 +236,9 @@ impl PyPathCost {
         penalty: f64,
         repair: bool,
     ) -> PyResult<Self> {
-        let o = options(0, 1, 1, clearance, waypoints, spread, penalty, repair, true)?;
+        let o = options(
+            0, 1, 1, clearance, waypoints, spread, penalty, repair, true, 0.0,
+        )?;
         let sc = scenario_from(scenario)?;
         let obs = Obstacles::new(&sc, o.clearance_m)?;
         let problem = PathProblem::new(
@@ -354,6 +365,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     d.set_item("penalty", o.penalty_per_m)?;
     d.set_item("repair", o.repair)?;
     d.set_item("polish", o.polish)?;
+    d.set_item("corridor", o.corridor_m)?;
     m.add("PLAN_DEFAULTS", d)?;
     Ok(())
 }

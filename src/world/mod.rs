@@ -46,5 +46,5 @@ pub use sensor::{
 };
 pub use shortest_path::{
     Obstacles, ShortestPath, reachable, scenario_reachable, scenario_shortest_path,
-    shared_obstacles, shortest_path, shortest_path_reference,
+    shared_obstacles, shortest_path, shortest_path_reference, shortest_path_within,
 };

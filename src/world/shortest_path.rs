@@ -296,6 +296,36 @@ pub fn shortest_path(
     }
 }
 
+/// The shortest path from `start` to `target` among `obstacles` that bends only at the
+/// corners within `half_width_m` of the polyline `guide` (a corridor around it; its legs are
+/// tested exactly against every obstacle and may leave the corridor), and the exact segment
+/// tests it took. `None` when an end is blocked or the corridor's corners do not join the
+/// ends. With a corridor that holds every corner it is [`shortest_path`]; a narrow one costs
+/// only the corners near the guide. The hybrid planner's corridor search (`PlanOptions::
+/// corridor_m`, docs/scale.md) refines its path with it.
+pub fn shortest_path_within(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+    guide: &[[f64; 2]],
+    half_width_m: f64,
+) -> (Option<ShortestPath>, usize) {
+    let mut tests = 0;
+    if obstacles.blocked(start) || obstacles.blocked(target) {
+        return (None, tests);
+    }
+    let mask = super::visibility::corridor_cells(obstacles.grid(), guide, half_width_m);
+    let found =
+        super::visibility::lazy_search_in(obstacles, start, target, 1.0, Some(&mask), &mut tests);
+    (
+        found.map(|(waypoints, length_m)| ShortestPath {
+            waypoints,
+            length_m,
+        }),
+        tests,
+    )
+}
+
 /// Whether a collision-free path joins `start` and `target` among `obstacles` (both ends
 /// unblocked): the lazy search led greedily by the distance to the target, so that it reaches
 /// it after few expansions; the same answer as [`shortest_path`]'s `is_ok`, much faster on a

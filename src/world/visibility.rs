@@ -472,6 +472,68 @@ pub(crate) fn lazy_search(
     target: [f64; 2],
     greed: f64,
 ) -> Option<(Vec<[f64; 2]>, f64)> {
+    lazy_search_in(obstacles, start, target, greed, None, &mut 0)
+}
+
+/// The grid cells (row-major, `iy * nx + ix`, on `grid`) whose centre lies within
+/// `half_width_m` plus half the cell's diagonal of the polyline `path`: every cell that comes
+/// within `half_width_m` of it is marked.
+pub(crate) fn corridor_cells(grid: &CellGrid, path: &[[f64; 2]], half_width_m: f64) -> Vec<bool> {
+    let (nx, ny) = grid.dims();
+    let cell_m = grid.cell_m();
+    let reach = half_width_m + cell_m * std::f64::consts::FRAC_1_SQRT_2;
+    let mut mask = vec![false; nx * ny];
+    let o = grid.cell_rect(0, 0);
+    for (i, w) in path.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let lo = [a[0].min(b[0]) - reach, a[1].min(b[1]) - reach];
+        let hi = [a[0].max(b[0]) + reach, a[1].max(b[1]) + reach];
+        let (ix0, iy0) = grid.cell_of(lo);
+        let (ix1, iy1) = grid.cell_of(hi);
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let dd = d[0] * d[0] + d[1] * d[1];
+        for iy in iy0..=iy1 {
+            for ix in ix0..=ix1 {
+                let c = [
+                    o.x0 + (ix as f64 + 0.5) * cell_m,
+                    o.y0 + (iy as f64 + 0.5) * cell_m,
+                ];
+                let t = if dd > 0.0 {
+                    (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / dd).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let q = [a[0] + d[0] * t - c[0], a[1] + d[1] * t - c[1]];
+                if q[0] * q[0] + q[1] * q[1] <= reach * reach {
+                    mask[iy * nx + ix] = true;
+                }
+            }
+        }
+        // a path of one point still marks its cell
+        if i == 0 {
+            let (ix, iy) = grid.cell_of(a);
+            mask[iy * nx + ix] = true;
+        }
+    }
+    if let Some(&p) = path.last() {
+        let (ix, iy) = grid.cell_of(p);
+        mask[iy * nx + ix] = true;
+    }
+    mask
+}
+
+/// [`lazy_search`] whose nodes are only the corners in the cells `allow` marks (as
+/// [`corridor_cells`] makes it; `None`: every corner) and the target: the shortest path
+/// that bends only at those corners (its legs may leave the cells; every leg gets the exact
+/// test against every obstacle near it). Adds the exact segment tests done to `tests`.
+pub(crate) fn lazy_search_in(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+    greed: f64,
+    allow: Option<&[bool]>,
+    tests: &mut usize,
+) -> Option<(Vec<[f64; 2]>, f64)> {
     let graph = obstacles.graph();
     let grid = obstacles.grid();
     let (nx, ny) = grid.dims();
@@ -579,7 +641,13 @@ pub(crate) fn lazy_search(
                         }
                     }
                 }
-                let here = graph.at.cell(ix, iy).iter().map(|&id| id as usize + 2);
+                let usable = allow.is_none_or(|m| m[iy * nx + ix]);
+                let here = graph
+                    .at
+                    .cell(ix, iy)
+                    .iter()
+                    .filter(|_| usable)
+                    .map(|&id| id as usize + 2);
                 let tgt = ((ix, iy) == target_cell).then_some(1);
                 for v in here.chain(tgt) {
                     if closed[v] {
@@ -604,6 +672,7 @@ pub(crate) fn lazy_search(
                     if s.hidden.hides(pseudo(w)) {
                         continue;
                     }
+                    *tests += 1;
                     if obstacles.segment_free(pu, pv) {
                         g[v] = d;
                         prev[v] = u;

@@ -34,6 +34,8 @@
 
 use super::optimizer::Problem;
 use crate::error::{Error, Result};
+use std::sync::Arc;
+
 use crate::world::Obstacles;
 use crate::world::geometry::{Rect, dist2};
 
@@ -47,7 +49,8 @@ pub const MAX_DETOUR: usize = 24;
 /// The path problem of a scenario (see the module docs).
 #[derive(Debug, Clone)]
 pub struct PathProblem {
-    pub obstacles: Obstacles,
+    /// Shared with the map's other plans ([`crate::world::shared_obstacles`]).
+    pub obstacles: Arc<Obstacles>,
     pub start: [f64; 2],
     pub target: [f64; 2],
     /// Intermediate waypoints K.
@@ -67,7 +70,7 @@ impl PathProblem {
     /// The problem for `waypoints` guide waypoints, offsets up to `spread` times the
     /// start-target distance, penalty `penalty_per_m`, with or without the repair decoder.
     pub fn new(
-        obstacles: Obstacles,
+        obstacles: impl Into<Arc<Obstacles>>,
         start: [f64; 2],
         target: [f64; 2],
         waypoints: usize,
@@ -75,6 +78,7 @@ impl PathProblem {
         penalty_per_m: f64,
         repair: bool,
     ) -> Result<Self> {
+        let obstacles: Arc<Obstacles> = obstacles.into();
         if !(spread.is_finite() && spread > 0.0) {
             return Err(Error::Config(format!(
                 "spread must be a finite number > 0, got {spread}"

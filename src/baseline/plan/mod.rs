@@ -18,12 +18,15 @@ mod hybrid;
 mod optimizer;
 mod polish;
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::world::{Obstacles, scenario_shortest_path, shortest_path};
+use crate::world::{
+    Obstacles, scenario_shortest_path, shared_obstacles, shortest_path, shortest_path_within,
+};
 pub use bees::Bees;
 pub use cost::PathProblem;
 pub use cpso::Cpso;
@@ -126,6 +129,13 @@ pub struct PlanOptions {
     pub polish: bool,
     /// Also compute the exact optimum and the gap (true).
     pub reference: bool,
+    /// Half-width of the corridor search after the polish, m (0: none, the default). When
+    /// positive, the polished path is refined by the shortest path that bends only at the
+    /// corners within this distance of it ([`crate::world::shortest_path_within`]); the
+    /// corridor doubles until its corners join start and target, and the shorter
+    /// collision-free path of the two is kept. Not in the paper: for districts, where a
+    /// few guide waypoints cannot follow a route that turns many times (docs/scale.md). >= 0.
+    pub corridor_m: f64,
 }
 
 impl PlanOptions {
@@ -142,6 +152,7 @@ impl PlanOptions {
         penalty_per_m: 100.0,
         polish: true,
         reference: true,
+        corridor_m: 0.0,
     };
 }
 
@@ -191,6 +202,12 @@ impl PlanOptions {
             return Err(Error::Config(format!(
                 "spread must be a finite number > 0, got {}",
                 self.spread
+            )));
+        }
+        if !(self.corridor_m.is_finite() && self.corridor_m >= 0.0) {
+            return Err(Error::Config(format!(
+                "corridor must be a finite number >= 0 m (0: no corridor search), got {}",
+                self.corridor_m
             )));
         }
         if !(self.penalty_per_m.is_finite() && self.penalty_per_m > 1.0) {
@@ -262,7 +279,29 @@ impl PlanResult {
 /// Plans a path through `scenario` with `algorithm` (see the module docs).
 pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Result<PlanResult> {
     opts.validate()?;
-    let obstacles = Obstacles::new(scenario, opts.clearance_m)?;
+    let obstacles = Arc::new(Obstacles::new(scenario, opts.clearance_m)?);
+    plan_on(scenario, obstacles, algorithm, opts)
+}
+
+/// [`plan`] on the obstacles the scenario's map shares ([`shared_obstacles`]): a plan on a
+/// map already planned on (another pair of ends, another seed) does not build them again,
+/// nor the exact search's corners.
+pub fn plan_shared(
+    scenario: &Arc<Scenario>,
+    algorithm: Algorithm,
+    opts: &PlanOptions,
+) -> Result<PlanResult> {
+    opts.validate()?;
+    let obstacles = shared_obstacles(scenario, opts.clearance_m)?;
+    plan_on(scenario, obstacles, algorithm, opts)
+}
+
+fn plan_on(
+    scenario: &Scenario,
+    obstacles: Arc<Obstacles>,
+    algorithm: Algorithm,
+    opts: &PlanOptions,
+) -> Result<PlanResult> {
     let start = [scenario.start[0], scenario.start[1]];
     let target = [scenario.target[0], scenario.target[1]];
     for (name, p) in [("start", start), ("target", target)] {
@@ -329,11 +368,14 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
     let mut pts = problem.decode(&res.best_x);
     let raw_length_m = polyline_length(&pts);
     let raw_collision_free = problem.obstacles.path_free(&pts);
-    let polish_evaluations = if opts.polish {
+    let mut polish_evaluations = if opts.polish {
         polish::polish(&problem, &mut pts, &PolishParams::default())
     } else {
         0
     };
+    if opts.corridor_m > 0.0 {
+        polish_evaluations += corridor_search(&problem.obstacles, &mut pts, opts.corridor_m);
+    }
     let seconds = t0.elapsed().as_secs_f64();
     let length_m = polyline_length(&pts);
     let collision_free = problem.obstacles.path_free(&pts);
@@ -354,6 +396,34 @@ pub fn plan(scenario: &Scenario, algorithm: Algorithm, opts: &PlanOptions) -> Re
         optimal_length_m: optimal,
         gap: optimal.map(|o| length_m / o - 1.0),
     })
+}
+
+/// The corridor search of [`PlanOptions::corridor_m`] on `pts` (start to target): the
+/// shortest path bending only at corners within `half_width_m` of `pts`, the corridor doubled
+/// until they join the ends or it spans the area; `pts` becomes that path when `pts` is not
+/// collision-free or the path is shorter. Returns the exact segment tests done.
+fn corridor_search(obstacles: &Obstacles, pts: &mut Vec<[f64; 2]>, half_width_m: f64) -> usize {
+    let (Some(&start), Some(&target)) = (pts.first(), pts.last()) else {
+        return 0;
+    };
+    let a = &obstacles.area;
+    let span = (a.x1 - a.x0).hypot(a.y1 - a.y0);
+    let mut tests = 0;
+    let mut w = half_width_m;
+    loop {
+        let (found, t) = shortest_path_within(obstacles, start, target, pts, w);
+        tests += t;
+        if let Some(sp) = found {
+            if !obstacles.path_free(pts) || sp.length_m < polyline_length(pts) {
+                *pts = sp.waypoints;
+            }
+            return tests;
+        }
+        if w >= span {
+            return tests;
+        }
+        w *= 2.0;
+    }
 }
 
 /// Many plans for a benchmark: every scenario x every seed with one algorithm.
