@@ -182,8 +182,9 @@ def test_the_plot_of_docs_scale_md_is_drawn_from_its_tables_and_they_agree(tmp_p
     given = plot.slopes(text)
     assert len(given) == 6
     for (kind, col), slope in given.items():
-        # the bench fitted unrounded times; the table holds them to a millisecond
-        assert plot.fit(table, kind, col) == pytest.approx(slope, abs=0.05), (kind, col)
+        # the bench fitted unrounded times; the table holds them to a millisecond (the
+        # procedural loads of 2-38 ms move by 0.07 so)
+        assert plot.fit(table, kind, col) == pytest.approx(slope, abs=0.1), (kind, col)
     out = tmp_path / "scale.png"
     plot.main(out)
     assert out.stat().st_size > 10_000
