@@ -222,3 +222,27 @@ def test_seen_map_free_cells_are_never_behind_a_hit():
     for x in np.arange(60.5, 70.0, 1.0):
         for y in np.arange(38.5, 62.0, 1.0):
             assert not m.is_free((float(x), float(y))), (x, y)
+
+
+def test_sensed_leaves_a_wall_it_starts_closer_to_than_half_the_check_step():
+    # The start 0.38 m from a wall: closer than the drone's radius plus half the trajectory
+    # check's sample step (0.35 + 0.05 m), so no trajectory from there passed the check with its
+    # usual step, every plan failed and the drone stayed on the ground (on a district this is
+    # the drone braked to rest beside a wall seen late: it hovered there for good). The replan
+    # now checks with a finer step, and the drone flies out first.
+    from drone_buildings import Scenario
+
+    sc = Scenario(
+        buildings=[(10.0, 10.0, 30.0, 30.0, 20.0)],
+        start=(20.0, 9.62, 0.0),
+        target=(20.0, -40.0, 5.0),
+        bounds=(-20.0, -60.0, 0.0, 60.0, 60.0, 12.0),
+        name="beside a wall",
+    )
+    env = gym.make("DroneBuildings-v0", scenario=sc, lidar_rays=16, max_episode_s=120.0, **PlannerPidPolicy.env_kwargs)
+    policy = PlannerPidPolicy("visibility", knowledge="sensed")
+    out = fly_episode(env, policy, seed=0)
+    assert out["info"]["collision"] is None
+    assert out["metrics"]["reached_target"], out["metrics"]
+    first = next(r for r in policy.replans() if r["ok"])
+    assert first["t"] < 5.0  # planned at once, not after minutes of failed replans

@@ -667,24 +667,37 @@ impl SeenMap {
         target: [f64; 3],
         cruise_altitude_m: f64,
     ) -> Result<Scenario> {
+        self.scenario_and_left_out(name, start, target, cruise_altitude_m)
+            .map(|(s, _)| s)
+    }
+
+    /// [`SeenMap::scenario`], and the buildings it left out (those closer to `start` or
+    /// `target` than the drone's radius).
+    pub fn scenario_and_left_out(
+        &self,
+        name: &str,
+        start: [f64; 3],
+        target: [f64; 3],
+        cruise_altitude_m: f64,
+    ) -> Result<(Scenario, Vec<Building>)> {
         let height = self.bounds.max[2] + 10.0;
-        let buildings = self
+        let (buildings, left_out): (Vec<Building>, Vec<Building>) = self
             .rects()
             .into_iter()
             .map(|r| Building::new(r.x0, r.y0, r.x1, r.y1, height))
-            .filter(|b| {
+            .partition(|b| {
                 b.distance3(start) >= DRONE_RADIUS_M * 1.01
                     && b.distance3(target) >= DRONE_RADIUS_M * 1.01
-            })
-            .collect();
-        Scenario::new(
+            });
+        let s = Scenario::new(
             name,
             self.bounds,
             start,
             target,
             cruise_altitude_m,
             buildings,
-        )
+        )?;
+        Ok((s, left_out))
     }
 }
 

@@ -96,9 +96,19 @@ impl ReactivePilot {
     /// face the path runs along, hidden between two rays, is the planner's to avoid once a ray
     /// sees it; asking the cells beside the path to be free too stalled the pilot along walls
     /// it had seen, for fewer successes.)
+    ///
+    /// On an escape's way out (its first `exempt_s.0` m), a cell that holds hits, those of the
+    /// wall being left, does not stop the drone: those hits are known, the leg moves away from
+    /// them, and the conflict check keeps its floor. Without this a drone braked to rest in a
+    /// cell with a hit of the wall beside it never moved again (docs/scale.md, section 5).
+    /// Unseen space still stops it.
     pub(super) fn unseen_at(&self, i: usize) -> Option<[f64; 2]> {
-        let x = self.samples[i].xy;
-        (!self.map.is_free(x)).then_some(x)
+        let x = &self.samples[i];
+        if self.map.is_free(x.xy) || (x.s < self.exempt_s.0 && self.map.occupied_at(x.xy)) {
+            None
+        } else {
+            Some(x.xy)
+        }
     }
 
     /// Advances the governor by one control period after an action.

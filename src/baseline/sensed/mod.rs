@@ -31,9 +31,13 @@
 //!   round a building's corner) first steps straight out to the clearance: away from the nearest
 //!   obstacle, or else along the clear direction closest to the target, never getting closer on
 //!   the way; if the stop point is inside the trajectory's own margin, the new trajectory is
-//!   built with the margin it has. On that leg a newly seen hit conflicts only within
-//!   `ESCAPE_FLOOR_M` (otherwise the hits of the wall being left, growing at every scan, would
-//!   restart the plan at every step).
+//!   built with the margin it has (and, closer than half the check's sample step allows, with
+//!   a finer step). The seen boxes the planning scenario leaves out (within the drone's radius
+//!   of the stop point) count for the escape too, and the plan then starts from the escape
+//!   point, where they are back in the scenario. On that leg a newly seen hit conflicts only
+//!   within `ESCAPE_FLOOR_M`, or within the stop point's own distance if that is less
+//!   (otherwise the hits of the wall being left, growing at every scan, would restart the plan
+//!   at every step), and a cell holding hits does not stop the governor (unseen space does).
 //! - CPU time is the thread's (`CLOCK_THREAD_CPUTIME_ID` on Linux), so background load does
 //!   not count; wall time is recorded too.
 //! - Layout: the governor is in `governor.rs`, the replanning, escape and conflict check in

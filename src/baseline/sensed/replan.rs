@@ -134,11 +134,13 @@ impl ReactivePilot {
             waypoints: Vec::new(),
             ok: false,
         };
-        let sc = match self
-            .map
-            .scenario("sensed", start, self.target, self.cfg.cruise_altitude_m)
-        {
-            Ok(sc) => sc,
+        let (sc, left_out) = match self.map.scenario_and_left_out(
+            "sensed",
+            start,
+            self.target,
+            self.cfg.cruise_altitude_m,
+        ) {
+            Ok(x) => x,
             Err(_) => {
                 rec.wall_s = c0.elapsed().as_secs_f64();
                 rec.cpu_s = thread_cpu_s() - cpu0;
@@ -182,8 +184,47 @@ impl ReactivePilot {
         // Closer than the clearance to a seen obstacle: first step straight out to the full
         // clearance (away from the nearest obstacle if that is clear, else the clear direction
         // closest to the target), and plan from there.
+        // The seen boxes the scenario left out (within the drone's radius of the start: the
+        // hits of a wall the drone hovers beside) count for the escape too. Without them the
+        // plan runs straight through that wall, whose cells are never seen free, and the
+        // governor holds the drone there for good (docs/scale.md, section 5). Escaping, the
+        // plan starts where they are back in the scenario.
+        let near_start =
+            |b: &&crate::world::Building| b.distance3(start) < crate::world::DRONE_RADIUS_M * 1.01;
+        let hidden: Vec<crate::world::Building> =
+            left_out.iter().filter(near_start).cloned().collect();
+        let d_hidden = hidden
+            .iter()
+            .map(|b| box_gap(&b.footprint(), [start[0], start[1]]))
+            .fold(f64::INFINITY, f64::min);
+        // the nearest seen box, the left-out ones included (Euclidean)
+        let d_near = hidden
+            .iter()
+            .map(|b| b.footprint().distance([start[0], start[1]]))
+            .fold(d_start, f64::min);
         let mut escape: Option<(Scenario, [f64; 2])> = None;
-        if d_box < c_first {
+        if d_hidden < d_box.min(c_first) {
+            let mut all = sc.clone();
+            all.buildings.extend(hidden.iter().cloned());
+            escape = escape_point(
+                &all,
+                [start[0], start[1]],
+                [self.target[0], self.target[1]],
+                d_hidden,
+                c_first,
+            )
+            .and_then(|e| {
+                self.map
+                    .scenario(
+                        "sensed",
+                        [e[0], e[1], start[2]],
+                        self.target,
+                        self.cfg.cruise_altitude_m,
+                    )
+                    .ok()
+                    .map(|se| (se, e))
+            });
+        } else if d_box < c_first {
             escape = escape_point(
                 &sc,
                 [start[0], start[1]],
@@ -231,7 +272,14 @@ impl ReactivePilot {
             }
             let mut tcfg = self.cfg.trajectory;
             if d_start < required + 0.01 {
-                // Already closer than the margin (seen late): fly out with the margin it has.
+                // Already closer than the margin (seen late): fly out with the margin it has,
+                // and closer than half the check's sample step allows (braked to rest beside a
+                // wall seen late), with a finer step: else no trajectory from here passes the
+                // check, and the drone hovers there for good (docs/scale.md, section 5).
+                let room = d_start - crate::world::DRONE_RADIUS_M - 0.005;
+                if room > 1e-3 && room < tcfg.check_step_m / 2.0 {
+                    tcfg.check_step_m = 2.0 * room;
+                }
                 tcfg.margin_m =
                     (d_start - crate::world::DRONE_RADIUS_M - tcfg.check_step_m / 2.0 - 0.02)
                         .max(0.0);
@@ -250,9 +298,13 @@ impl ReactivePilot {
             };
             rec.clearance_m = c;
             self.exempt_s = match pre {
+                // (a stop point closer than the floor to a wall: only hits closer than the
+                // stop point itself conflict on the way out)
                 Some(e) => (
                     (e[0] - start[0]).hypot(e[1] - start[1]) + 0.3,
-                    ESCAPE_FLOOR_M,
+                    ESCAPE_FLOOR_M
+                        .min(d_near - 0.01)
+                        .max(crate::world::DRONE_RADIUS_M),
                 ),
                 None => (0.0, 0.0),
             };
