@@ -379,6 +379,37 @@ def test_top_view_draws_every_drone_in_its_colour() -> None:
         parallel_env(n_drones=2, render_mode="human")
 
 
+def test_3d_views_draw_every_drone_of_the_fleet() -> None:
+    from drone_buildings.render.top import FLEET_COLOURS
+    from drone_buildings.render.view3d import View3D
+
+    for view in ("chase", "orbit"):
+        e = parallel_env(
+            scenario="case1",
+            n_drones=6,
+            lidar_rays=8,
+            render_mode="rgb_array",
+            render_view=view,
+            action_type="velocity",
+        )
+        e.reset(seed=0)
+        for k in range(40):
+            e.step(
+                {a: np.array([0.3 if k > 20 else 0.0, 0.0, 0.5 if k < 20 else 0.0, 0.0], np.float32) for a in e.agents}
+            )
+        img = e.render()
+        assert img.shape == (480, 640, 3) and img.dtype == np.uint8
+        s = e.core.state()
+        # the same frame without the other drones: the view follows drone 0, still flying
+        alone = View3D(e.core.scenario).draw(
+            view, s[0, 1:10], 40 / e.core.control_hz, target=s[0, 13:16], colour=tuple(int(v) for v in FLEET_COLOURS[0])
+        )
+        if view == "orbit":  # the orbit camera sees the whole map: the others are in it
+            assert (img != alone).any(axis=2).sum() > 200
+    with pytest.raises(ConfigError, match="render_view = 'side'; allowed: 'top', 'chase', 'orbit'"):
+        parallel_env(n_drones=2, render_mode="rgb_array", render_view="side")
+
+
 def test_pickle_holds_every_drone() -> None:
     import pickle
 

@@ -1066,12 +1066,18 @@ class SceneRenderer:
         rays: npt.NDArray[np.float64] | None = None,
         arm: float = 0.23,
         segments: npt.NDArray[np.float64] | None = None,
+        colour: tuple[int, int, int] | None = None,
+        others: list[tuple[Any, ...]] | None = None,
     ) -> None:
         """Draws a frame into ``out`` (a C-contiguous ``(height, width, 3)`` uint8 array) seen from
         the camera ``eye`` -> ``look_at`` with vertical field of view ``fov_y_deg``: the drone at
         ``position`` turned by ``euler`` (roll, pitch, yaw, rad), ``arm`` m long arms, its
         ``trail`` ((N, 3) m), the ``target``, the lidar ``rays`` ((M, 3) end points, m) and
-        other ``segments`` ((K, 6): x0, y0, z0, x1, y1, z1 in m; a camera sensor's frustum, say)."""
+        other ``segments`` ((K, 6): x0, y0, z0, x1, y1, z1 in m; a camera sensor's frustum, say).
+        ``colour`` ((r, g, b), 0-255) is the drone's body and, beside ``others``, its trail's.
+        ``others`` are a fleet's other drones, each ``(position, euler, target, colour, trail,
+        ended)``: drawn as the drone is, in its colour, with its trail ((N, 3) m or ``None``) and
+        its target; an ended one greyed, without its target."""
 
 @final
 class SeenMap:

@@ -47,6 +47,8 @@ except ImportError as e:  # pragma: no cover - the [fleet] extra
 ENV_NAME = "drone_buildings_fleet_v0"
 #: Values per drone in ``state()``.
 STATE_LEN = 16
+#: The fleet's picture views (``render_view``): the top view and the two 3-D views.
+RENDER_VIEWS = ("top", "chase", "orbit")
 
 
 def agent_name(i: int) -> str:
@@ -68,10 +70,14 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(
-                f"render_mode = {render_mode!r}; allowed: None or 'rgb_array' (the top view, every drone in its colour)"
+                f"render_mode = {render_mode!r}; allowed: None or 'rgb_array' (a picture, every drone in its colour)"
             )
+        view = kwargs.get("render_view", "top")
+        if view not in RENDER_VIEWS:
+            raise ConfigError(f"render_view = {view!r}; allowed: {', '.join(map(repr, RENDER_VIEWS))}")
         self.core = CoreFleet(**kwargs)
         self.render_mode = render_mode
+        self.render_view = view
         self._renderer: Any = None
         self._trails: list[list[np.ndarray]] = []
         self._steps = 0
@@ -164,26 +170,54 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
                 trail.append(row[1:4].copy())
 
     def render(self) -> np.ndarray | None:
-        """With ``render_mode="rgb_array"``: the top view, every drone with its trail, heading
-        and target in its own colour (an ended drone hollow), an (H, W, 3) uint8 array; else
-        ``None``."""
+        """With ``render_mode="rgb_array"``: a picture in ``render_view``, an (H, W, 3) uint8
+        array; else ``None``. ``"top"`` (default): the map from above, every drone with its
+        trail, heading and target in its own colour (``FLEET_COLOURS[i % 10]``; an ended drone
+        hollow). ``"chase"`` or ``"orbit"``: the 3-D view of the first drone still flying (drone
+        0 once all have ended), every other drone drawn in its colour with its trail and target
+        (an ended one greyed, without its target)."""
         if self.render_mode is None:
             return None
-        from drone_buildings.render.top import TopDownRenderer
+        from drone_buildings.render.top import FLEET_COLOURS, TopDownRenderer
+        from drone_buildings.render.view3d import View3D
 
         scenario = self.core.scenario
-        if self._renderer is None or self._renderer.scenario != scenario:
-            self._renderer = TopDownRenderer(scenario)
+        kind = TopDownRenderer if self.render_view == "top" else View3D
+        if not isinstance(self._renderer, kind) or self._renderer.scenario != scenario:
+            self._renderer = kind(scenario)
         s = self.core.state()
         if not self._trails:
             self._record(restart=True)
+        time = self._steps / self.core.control_hz
+        if self.render_view != "top":
+            live = np.flatnonzero(s[:, 0] > 0)
+            focus = int(live[0]) if len(live) else 0
+
+            def colour(i: int) -> tuple[int, int, int]:
+                r, g, b = (int(v) for v in FLEET_COLOURS[i % len(FLEET_COLOURS)])
+                return r, g, b
+
+            others = [
+                (s[i, 1:4], s[i, 7:10], s[i, 13:16], colour(i), np.array(self._trails[i]), not s[i, 0] > 0)
+                for i in range(len(s))
+                if i != focus
+            ]
+            return self._renderer.draw(
+                self.render_view,
+                s[focus, 1:10],
+                time,
+                trail=np.array(self._trails[focus]),
+                target=s[focus, 13:16],
+                colour=colour(focus),
+                others=others,
+            )
         return self._renderer.draw_fleet(
             s[:, 1:4],
             s[:, 9],
             [np.array(t) for t in self._trails],
             s[:, 13:16],
             s[:, 0] > 0,
-            time=self._steps / self.core.control_hz,
+            time=time,
         )
 
     def state(self) -> np.ndarray:

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 
 use super::scenario::PyScenario;
 use crate::error::Error;
-use crate::render::{Camera, FrameInput, Rasterizer, Scene, view_camera};
+use crate::render::{Camera, DRONE, FrameInput, OtherDrone, Rasterizer, Scene, view_camera};
 use crate::world::Scenario;
 
 /// `(eye, target, fov_y_deg)` as Python gets it.
@@ -57,7 +57,20 @@ pub struct PySceneRenderer {
     trail: Vec<[f64; 3]>,
     rays: Vec<[f64; 3]>,
     segments: Vec<([f64; 3], [f64; 3])>,
+    /// The other drones' position, euler, target, colour and ended flag, and their trails.
+    others: Vec<([f64; 3], [f64; 3], [f64; 3], [u8; 3], bool)>,
+    other_trails: Vec<Vec<[f64; 3]>>,
 }
+
+/// One other drone of ``draw``'s ``others``: ``(position, euler, target, colour, trail, ended)``.
+type OtherArg<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    (u8, u8, u8),
+    Option<PyReadonlyArray2<'py, f64>>,
+    bool,
+);
 
 #[pymethods]
 impl PySceneRenderer {
@@ -81,6 +94,8 @@ impl PySceneRenderer {
             trail: Vec::new(),
             rays: Vec::new(),
             segments: Vec::new(),
+            others: Vec::new(),
+            other_trails: Vec::new(),
         })
     }
 
@@ -132,7 +147,11 @@ impl PySceneRenderer {
     /// ``position`` turned by ``euler`` (roll, pitch, yaw, rad), ``arm`` m long arms, its
     /// ``trail`` ((N, 3) m), the ``target``, the lidar ``rays`` ((M, 3) end points, m) and
     /// other ``segments`` ((K, 6): x0, y0, z0, x1, y1, z1 in m; a camera sensor's frustum, say).
-    #[pyo3(signature = (out, eye, look_at, fov_y_deg, position, euler, target, trail = None, rays = None, arm = 0.23, segments = None))]
+    /// ``colour`` ((r, g, b), 0-255) is the drone's body and, beside ``others``, its trail's.
+    /// ``others`` are a fleet's other drones, each ``(position, euler, target, colour, trail,
+    /// ended)``: drawn as the drone is, in its colour, with its trail ((N, 3) m or ``None``) and
+    /// its target; an ended one greyed, without its target.
+    #[pyo3(signature = (out, eye, look_at, fov_y_deg, position, euler, target, trail = None, rays = None, arm = 0.23, segments = None, colour = None, others = None))]
     #[allow(clippy::too_many_arguments)]
     fn draw(
         &mut self,
@@ -148,6 +167,8 @@ impl PySceneRenderer {
         rays: Option<PyReadonlyArray2<'_, f64>>,
         arm: f64,
         segments: Option<PyReadonlyArray2<'_, f64>>,
+        colour: Option<(u8, u8, u8)>,
+        others: Option<Vec<OtherArg<'_>>>,
     ) -> PyResult<()> {
         let (w, h) = self.raster.size();
         if out.shape() != [h, w, 3] {
@@ -204,6 +225,25 @@ impl PySceneRenderer {
                     .map(|r| ([r[0], r[1], r[2]], [r[3], r[4], r[5]])),
             );
         }
+        self.others.clear();
+        let others = others.unwrap_or_default();
+        self.other_trails.resize_with(others.len(), Vec::new);
+        for (i, (p, e, t, c, tr, ended)) in others.iter().enumerate() {
+            let what = format!("others[{i}]");
+            let (p, e, t) = (
+                vec3(p, &format!("{what}'s position"))?,
+                vec3(e, &format!("{what}'s euler"))?,
+                vec3(t, &format!("{what}'s target"))?,
+            );
+            if !p.iter().chain(&e).chain(&t).all(|v| v.is_finite()) {
+                return Err(Error::Config(format!(
+                    "{what}'s position, euler and target must be finite"
+                ))
+                .into());
+            }
+            points(tr, &format!("{what}'s trail"), &mut self.other_trails[i])?;
+            self.others.push((p, e, t, [c.0, c.1, c.2], *ended));
+        }
         let buf = out
             .as_slice_mut()
             .map_err(|_| Error::Config("out must be C-contiguous".into()))?;
@@ -214,6 +254,22 @@ impl PySceneRenderer {
             &self.rays,
             &self.segments,
         );
+        let marks: Vec<OtherDrone<'_>> = self
+            .others
+            .iter()
+            .zip(&self.other_trails)
+            .map(
+                |(&(position, euler, target, colour, ended), trail)| OtherDrone {
+                    position,
+                    euler,
+                    target,
+                    colour,
+                    trail,
+                    ended,
+                },
+            )
+            .collect();
+        let colour = colour.map_or(DRONE, |c| [c.0, c.1, c.2]);
         py.detach(|| {
             let f = FrameInput {
                 position,
@@ -223,6 +279,8 @@ impl PySceneRenderer {
                 target,
                 rays,
                 segments,
+                colour,
+                others: &marks,
             };
             raster.draw(scene, &camera, &f, buf);
         });

@@ -359,6 +359,27 @@ pub struct FrameInput<'a> {
     pub rays: &'a [V3],
     /// Other lines to draw, `(from, to)` (a camera sensor's frustum, say).
     pub segments: &'a [(V3, V3)],
+    /// The drone's body and trail colour ([`DRONE`] and [`TRAIL`] for a single drone).
+    pub colour: [u8; 3],
+    /// Other drones (a fleet's), each in its own colour.
+    pub others: &'a [OtherDrone<'a>],
+}
+
+/// Another drone of the frame: drawn as the drone is (its front arm red), in its own colour,
+/// with its trail and its target; an ended one without its target, its body greyed.
+#[derive(Debug, Clone, Copy)]
+pub struct OtherDrone<'a> {
+    pub position: V3,
+    pub euler: V3,
+    pub target: V3,
+    pub colour: [u8; 3],
+    pub trail: &'a [V3],
+    pub ended: bool,
+}
+
+/// Halfway from `c` to the ground's colour: an ended drone's body.
+fn greyed(c: [u8; 3]) -> [u8; 3] {
+    [0, 1, 2].map(|i| ((c[i] as u16 + GROUND[i] as u16) / 2) as u8)
 }
 
 /// The body-to-world rotation of Euler angles (roll, pitch, yaw), Z-Y-X as the model's.
@@ -423,10 +444,22 @@ impl Rasterizer {
             out,
             1e-4,
         );
-        // the drone, drawn larger when far so that it stays visible (at least ~20 px across)
-        let dist = dot(sub(frame.position, view.eye), view.fwd).max(NEAR_M);
-        let k = (dist * 20.0 / view.f / (2.0 * frame.arm_m.max(0.05))).max(1.0);
-        self.build_drone(frame, k);
+        // the drone, drawn larger when far so that it stays visible (at least ~20 px across);
+        // then the other drones, each as large as its own distance asks
+        let size = |p: V3| {
+            let dist = dot(sub(p, view.eye), view.fwd).max(NEAR_M);
+            (dist * 20.0 / view.f / (2.0 * frame.arm_m.max(0.05))).max(1.0)
+        };
+        self.dynamic.clear();
+        let body = std::iter::once((frame.position, frame.euler, frame.colour)).chain(
+            frame.others.iter().map(|o| {
+                let c = if o.ended { greyed(o.colour) } else { o.colour };
+                (o.position, o.euler, c)
+            }),
+        );
+        for (p, e, c) in body {
+            self.build_drone(p, e, frame.arm_m, size(p), c);
+        }
         let dynamic = std::mem::take(&mut self.dynamic);
         for t in &dynamic {
             let mut t = *t;
@@ -436,8 +469,27 @@ impl Rasterizer {
             self.triangle(&view, &t, out);
         }
         self.dynamic = dynamic;
+        let trail_colour = if frame.others.is_empty() {
+            TRAIL
+        } else {
+            frame.colour
+        };
         for w in frame.trail.windows(2) {
-            self.line(&view, w[0], w[1], TRAIL, out, 1e-4);
+            self.line(&view, w[0], w[1], trail_colour, out, 1e-4);
+        }
+        for o in frame.others {
+            for w in o.trail.windows(2) {
+                self.line(&view, w[0], w[1], o.colour, out, 1e-4);
+            }
+            if !o.ended {
+                let tg = o.target;
+                let dt = dot(sub(tg, view.eye), view.fwd).max(NEAR_M);
+                let s = (dt * 10.0 / view.f).max(0.5);
+                self.line(&view, [tg[0], tg[1], 0.0], tg, o.colour, out, 1e-4);
+                for d in [[s, 0.0, 0.0], [0.0, s, 0.0]] {
+                    self.line(&view, sub(tg, d), add(tg, d), o.colour, out, 1e-4);
+                }
+            }
         }
         for &r in frame.rays {
             self.line(&view, frame.position, r, RAY, out, 1e-4);
@@ -497,13 +549,14 @@ impl Rasterizer {
     }
 
     /// The drone's triangles (world frame) into `self.dynamic`, scaled by `k` about its centre.
-    fn build_drone(&mut self, f: &FrameInput<'_>, k: f64) {
-        self.dynamic.clear();
-        let r = rotation(f.euler);
-        let l = f.arm_m * k;
+    /// Appends the triangles of a drone at `position` turned by `euler`, arms `arm_m * k`
+    /// long, its body in `colour` (the front arm red), to the frame's dynamic triangles.
+    fn build_drone(&mut self, position: V3, euler: V3, arm_m: f64, k: f64, colour: [u8; 3]) {
+        let r = rotation(euler);
+        let l = arm_m * k;
         let to_world = |b: V3| {
             add(
-                f.position,
+                position,
                 add(add(scale(r[0], b[0]), scale(r[1], b[1])), scale(r[2], b[2])),
             )
         };
@@ -547,7 +600,7 @@ impl Rasterizer {
         };
         let mut tris = std::mem::take(&mut self.dynamic);
         let (a, t) = (0.08 * l, 0.06 * l);
-        cuboid([0.0; 3], [0.25 * l, 0.25 * l, 0.12 * l], DRONE, &mut tris);
+        cuboid([0.0; 3], [0.25 * l, 0.25 * l, 0.12 * l], colour, &mut tris);
         // the front arm (+x) red, the others blue
         cuboid(
             [l / 2.0, 0.0, 0.0],
@@ -558,10 +611,10 @@ impl Rasterizer {
         cuboid(
             [-l / 2.0, 0.0, 0.0],
             [l / 2.0, a / 2.0, t / 2.0],
-            DRONE,
+            colour,
             &mut tris,
         );
-        cuboid([0.0, 0.0, 0.0], [a / 2.0, l, t / 2.0], DRONE, &mut tris);
+        cuboid([0.0, 0.0, 0.0], [a / 2.0, l, t / 2.0], colour, &mut tris);
         // rotors: flat octagons at the arm ends
         let rr = 0.45 * l;
         for c in [[l, 0.0], [0.0, -l], [-l, 0.0], [0.0, l]] {
@@ -802,6 +855,8 @@ mod tests {
             target: s.target,
             rays: &[],
             segments: &[],
+            colour: DRONE,
+            others: &[],
         };
         r.draw(&scene, &cam, &f, &mut out);
         let px = |x: usize, y: usize| {
@@ -822,6 +877,60 @@ mod tests {
             (0..3).all(|i| p[i] >= GRID[i].min(GROUND[i]) && p[i] <= GRID[i].max(GROUND[i])),
             "{p:?}"
         );
+    }
+
+    #[test]
+    fn other_drones_are_drawn_in_their_colour_and_greyed_when_ended() {
+        let s = one_box();
+        let scene = Scene::new(&s);
+        let (w, h) = (120, 90);
+        let mut r = Rasterizer::new(w, h);
+        // looking down at open ground beside the box, an other drone straight ahead
+        let cam = Camera {
+            eye: [5.0, 5.0, 6.0],
+            target: [5.0, 5.1, 0.0],
+            fov_y_deg: 40.0,
+        };
+        let green = [0, 200, 0];
+        let mut frame = |others: &[OtherDrone<'_>]| {
+            let mut out = vec![0u8; w * h * 3];
+            let f = FrameInput {
+                position: [35.0, 35.0, 1.0],
+                euler: [0.0; 3],
+                arm_m: 0.23,
+                trail: &[],
+                target: s.target,
+                rays: &[],
+                segments: &[],
+                colour: DRONE,
+                others,
+            };
+            r.draw(&scene, &cam, &f, &mut out);
+            let c = 3 * ((h / 2) * w + w / 2);
+            [out[c], out[c + 1], out[c + 2]]
+        };
+        let alone = frame(&[]);
+        let other = |ended| OtherDrone {
+            position: [5.0, 5.1, 0.5],
+            euler: [0.0; 3],
+            target: [50.0, 50.0, 5.0],
+            colour: green,
+            trail: &[],
+            ended,
+        };
+        let flying = frame(&[other(false)]);
+        let ended = frame(&[other(true)]);
+        // the ground alone; the other drone's body in its (shaded) colour; greyed once ended
+        assert!(alone[1] < 210 && alone[0] > 150, "{alone:?}");
+        assert!(
+            flying[1] > 2 * flying[0] && flying[1] > 2 * flying[2],
+            "{flying:?}"
+        );
+        assert_eq!(ended, {
+            let g = greyed(green);
+            let up = [0.0, 0.0, 1.0];
+            shade(g, up)
+        });
     }
 
     #[test]
@@ -853,6 +962,8 @@ mod tests {
             target: [20.0, 20.0, 1.0],
             rays: &[],
             segments: &[],
+            colour: DRONE,
+            others: &[],
         };
         r.draw(&scene, &cam, &f, &mut out);
         assert!(

@@ -38,10 +38,14 @@ class View3D:
         arm: float = 0.23,
         text: bool = True,
         segments: np.ndarray | None = None,
+        colour: tuple[int, int, int] | None = None,
+        others: list[tuple[Any, ...]] | None = None,
     ) -> np.ndarray:
         """The frame of ``view`` for the drone's state (x, y, z, velocity, then roll, pitch,
         yaw at 6-8) at episode time ``time`` (s), with the text line unless ``text`` is false;
-        ``segments`` ((K, 6), m): other lines to draw, such as a camera sensor's frustum."""
+        ``segments`` ((K, 6), m): other lines to draw, such as a camera sensor's frustum.
+        ``colour``: the drone's body (r, g, b); ``others``: a fleet's other drones, each
+        ``(position, euler, target, colour, trail, ended)`` (the core's ``draw``)."""
         state = np.asarray(state, dtype=np.float64)
         pos, euler = state[:3].copy(), state[6:9].copy()
         eye, look_at, fov = self.core.camera(view, pos, chase_heading(float(euler[2]), state[3:5]), float(time))
@@ -49,7 +53,21 @@ class View3D:
         tr = None if trail is None or len(trail) < 2 else np.ascontiguousarray(trail, dtype=np.float64)[:, :3]
         ry = None if rays is None else np.ascontiguousarray(rays, dtype=np.float64)
         sg = None if segments is None else np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 6)
-        self.core.draw(self._out, eye, look_at, fov, pos, euler, np.asarray(tg, dtype=np.float64), tr, ry, arm, sg)
+        self.core.draw(
+            self._out,
+            eye,
+            look_at,
+            fov,
+            pos,
+            euler,
+            np.asarray(tg, dtype=np.float64),
+            tr,
+            ry,
+            arm,
+            sg,
+            colour=colour,
+            others=others,
+        )
         frame = self._out.copy()
         if text:
             draw_text(frame, status_text(time, pos, state[3:6]), 8, 8)
