@@ -58,9 +58,12 @@ pub struct PySceneRenderer {
     rays: Vec<[f64; 3]>,
     segments: Vec<([f64; 3], [f64; 3])>,
     /// The other drones' position, euler, target, colour and ended flag, and their trails.
-    others: Vec<([f64; 3], [f64; 3], [f64; 3], [u8; 3], bool)>,
+    others: Vec<OtherPose>,
     other_trails: Vec<Vec<[f64; 3]>>,
 }
+
+/// An other drone as kept between frames: position, euler, target, colour, ended.
+type OtherPose = ([f64; 3], [f64; 3], [f64; 3], [u8; 3], bool);
 
 /// One other drone of ``draw``'s ``others``: ``(position, euler, target, colour, trail, ended)``.
 type OtherArg<'py> = (
