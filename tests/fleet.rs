@@ -4,9 +4,9 @@
 //! drawn missions keep their clearances; bad input is refused with the fleet unharmed.
 
 use drone_buildings::env::{
-    ActionType, Collision, Env, EnvConfig, Fleet, MAX_DRONES, MISSION_CLEARANCE_M, Mission,
-    Missions, NEIGHBOUR_LEN, ObservationKind, ScenarioSource, StartKind, draw_missions,
-    swept_min_distance,
+    ActionType, Collision, Env, EnvConfig, Fleet, LidarRings, MAX_DRONES, MISSION_CLEARANCE_M,
+    Mission, Missions, NEIGHBOUR_LEN, ObservationKind, RingFrame, ScenarioSource, StartKind,
+    draw_missions, swept_min_distance,
 };
 use drone_buildings::world::{Bounds, CityParams, DRONE_RADIUS_M, Scenario, ray_ball};
 use nalgebra::Vector3;
@@ -254,6 +254,68 @@ fn sensors_see_other_drones() {
         hits += (want < 30.0) as usize;
     }
     assert!(hits > 200, "too few hits to test: {hits}");
+}
+
+/// The lidar rings of drone 0 see drone 1 as a ball: every ring ray reads the nearer of what
+/// the same drone alone reads (the ground, for the rays below the horizontal) and the range an
+/// independent closest-approach construction gives for the ball.
+#[test]
+fn rings_see_other_drones() {
+    let map = open_map();
+    let missions = Missions::Given(vec![
+        Mission {
+            start: [100.0, 100.0, 0.0],
+            target: [180.0, 100.0, 5.0],
+        },
+        Mission {
+            start: [106.0, 103.464_101_615_137_75, 0.0],
+            target: [20.0, 60.0, 5.0],
+        },
+    ]);
+    let rings = LidarRings {
+        elevations_deg: vec![-10.0, 0.0, 2.0, 20.0],
+        rays: 36,
+        frame: RingFrame::Heading,
+    };
+    let mut cfg = EnvConfig {
+        lidar_rays: 4,
+        lidar_rings: Some(rings.clone()),
+        ..Default::default()
+    };
+    cfg.task.start = StartKind::Air;
+    let range = cfg.lidar_range_m;
+    let mut f = Fleet::new(cfg.clone(), ScenarioSource::fixed(map.clone()), missions, 1).unwrap();
+    f.reset(Some(0)).unwrap();
+    let layout = cfg.observation_layout();
+    let got = &f.observations()[layout.rings_range()];
+    let mut single = Env::new(cfg, ScenarioSource::fixed(map)).unwrap();
+    single.reset(Some(0)).unwrap();
+    let alone = &single.observation()[layout.rings_range()];
+    // both start in the air at the same height and heading 0 (the ring frame is the world's)
+    let c = [6.0, 3.464_101_615_137_75, 0.0]; // at azimuth 30 degrees: ray 3 of each ring
+    let mut hits = 0;
+    for (k, d) in rings.directions().iter().enumerate() {
+        let tc = c[0] * d[0] + c[1] * d[1] + c[2] * d[2];
+        let l2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        let h2 = l2 - tc * tc;
+        let r2 = DRONE_RADIUS_M * DRONE_RADIUS_M;
+        let ball = if tc < 0.0 || h2 > r2 {
+            range
+        } else {
+            tc - (r2 - h2).sqrt()
+        };
+        let want = ball.min(alone[k] as f64 * range);
+        assert!(
+            (got[k] as f64 * range - want).abs() < 1e-4,
+            "ring ray {k}: {} m, want {want} m",
+            got[k] as f64 * range
+        );
+        hits += (ball < alone[k] as f64 * range) as usize;
+    }
+    assert!(
+        hits >= 2,
+        "the rings should see the other drone: {hits} rays"
+    );
 }
 
 /// Drawn missions: deterministic, drone 0 the map's own, every point clear of the buildings,

@@ -171,6 +171,21 @@ def test_bad_actions_leave_the_env_unharmed() -> None:
         e2.step(towards)
     with pytest.raises(ActionError, match="no agent flying"):
         e2.step(towards)
+    # mid-episode: drones 0 and 1 touch head-on, drone 2 flies on; an action for an ended
+    # drone is refused by name, and the fleet is unharmed
+    third = [*HEAD_ON, {"start": [100.0, 40.0, 0.0], "target": [100.0, 160.0, 5.0]}]
+    e3 = parallel_env(scenario=open_map(), missions=third, action_type="velocity", start="air")
+    e3.reset(seed=0)
+    moves = {"drone_0": [1.0, 0, 0, 0], "drone_1": [-1.0, 0, 0, 0], "drone_2": [0, 0.2, 0, 0]}
+    while len(e3.agents) == 3:
+        e3.step(moves)
+    assert e3.agents == ["drone_2"]
+    before = e3.state().copy()
+    with pytest.raises(ActionError, match=r"\('drone_0' ended before\); allowed: the live agents \['drone_2'\]"):
+        e3.step({"drone_0": [0, 0, 0, 0], "drone_2": [0, 0.2, 0, 0]})
+    np.testing.assert_array_equal(before, e3.state())
+    e3.step({"drone_2": [0, 0.2, 0, 0]})  # the live drone still flies
+    assert e3.agents == ["drone_2"] and not np.array_equal(before, e3.state())
 
 
 def test_fleet_vector_env_slots_and_idle_drones() -> None:
