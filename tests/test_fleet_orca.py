@@ -1,6 +1,7 @@
 """The sensed variant of the fleet baseline (drone_buildings.fleet_orca): its linear program
 against a brute-force search of the velocity disk, a head-on pair resolved without contact
-where the same followers without avoidance touch, and bad input."""
+where the same followers without avoidance touch, the same pair beside a wall that ORCA alone
+pushes a drone into and the buildings' half-planes keep it from, and bad input."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ pytest.importorskip("pettingzoo")
 
 import drone_buildings  # noqa: E402
 from drone_buildings import ConfigError  # noqa: E402
-from drone_buildings.fleet_orca import fly_fleet_orca, orca_lines, orca_velocity  # noqa: E402
+from drone_buildings.fleet_orca import fly_fleet_orca, lidar_points, orca_lines, orca_velocity  # noqa: E402
 
 
 def open_map() -> drone_buildings.Scenario:
@@ -86,7 +87,46 @@ def test_head_on_pair_is_resolved_without_contact() -> None:
     assert again == r  # deterministic
 
 
-@pytest.mark.parametrize("kw", [dict(speed=0.0), dict(separation=math.nan), dict(horizon=-1.0), dict(speed=9.0)])
+def test_lidar_points_are_the_hits_in_reach() -> None:
+    # four rays, yaw 90 degrees: ray 0 points +y, ray 1 -x, ray 2 -y, ray 3 +x; 30 m range
+    pts = lidar_points(np.array([0.1, 1.0, 0.5, 0.2]), math.pi / 2, 30.0, 10.0)
+    np.testing.assert_allclose(pts, [[0.0, 3.0], [6.0, 0.0]], atol=1e-12)  # 15 m is out of reach
+    assert lidar_points(np.ones(8), 0.0, 30.0, 100.0).shape == (0, 2)  # nothing hit
+
+
+def test_the_buildings_keep_orca_from_pushing_a_drone_into_a_wall() -> None:
+    # the head-on pair of the test above along a wall whose face is 1.2 m from the second
+    # drone's path (planned with 0.5 m clearance): avoiding each other, ORCA alone pushes it
+    # into the wall; with the lidar's hits as still obstacles both pass
+    walled = drone_buildings.Scenario(
+        buildings=[(40.0, 101.5, 160.0, 109.5, 10.0)],
+        start=(20.0, 90.0, 0.0),
+        target=(180.0, 90.0, 5.0),
+        bounds=(0.0, 0.0, 0.0, 200.0, 200.0, 12.0),
+        name="walled street",
+    )
+    missions = [
+        {"start": [60.0, 100.0, 0.0], "target": [140.0, 100.0, 5.0]},
+        {"start": [140.0, 100.3, 0.0], "target": [60.0, 100.3, 5.0]},
+    ]
+    blind = fly_fleet_orca(walled, missions=missions, seed=0, clearance=0.5, buildings=False)
+    assert blind["fleet"]["contacts"]["building"] == 1 and not blind["fleet"]["success"]
+    r = fly_fleet_orca(walled, missions=missions, seed=0, clearance=0.5)
+    assert r["fleet"]["success"] and r["fleet"]["contacts"] == dict(drone=0, building=0, ground=0, out_of_bounds=0)
+    assert r["fleet"]["min_separation"] >= 1.95
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(speed=0.0),
+        dict(separation=math.nan),
+        dict(horizon=-1.0),
+        dict(speed=9.0),
+        dict(building_radius=0.0),
+        dict(building_horizon=math.inf),
+    ],
+)
 def test_bad_options_are_refused(kw: dict) -> None:
     with pytest.raises(ConfigError, match="allowed"):
         fly_fleet_orca("case1", n_drones=2, **kw)

@@ -1,10 +1,11 @@
 """The sensed variant of the fleet baseline: every drone follows its own exact shortest path and
 avoids the other drones by optimal reciprocal collision avoidance (ORCA; van den Berg, Guy, Lin
 and Manocha 2011, "Reciprocal n-body collision avoidance"), computed from what it observes of
-its neighbours: the fleet's neighbour slots (relative position and velocity). No plan is shared
-and no drone waits; each chooses, at every agent step, the horizontal velocity nearest to its
-preferred one outside the velocity obstacles of its neighbours, each drone taking half of the
-avoidance (docs/fleet-baseline.md).
+its neighbours: the fleet's neighbour slots (relative position and velocity), and of the
+buildings: its horizontal lidar's hits. No plan is shared and no drone waits; each chooses, at
+every agent step, the horizontal velocity nearest to its preferred one outside the velocity
+obstacles of its neighbours, each drone taking half of the avoidance, and of the hits near it,
+which it avoids wholly as still obstacles (docs/fleet-baseline.md).
 
     from drone_buildings.fleet_orca import fly_fleet_orca
     rec = fly_fleet_orca("case1", n_drones=4, seed=0)
@@ -29,6 +30,11 @@ from drone_buildings._core import ConfigError, CoreFleet
 
 #: The neighbour slots the variant reads (as many drones as it can avoid at once).
 NEIGHBOURS = 8
+#: Where the lidar's ranges start in the ``"state"`` observation, and where its yaw is.
+STATE_RANGES_AT = 15
+YAW_AT = 11
+#: The env's default lidar range, m.
+DEFAULT_LIDAR_RANGE_M = 30.0
 EPS = 1e-9
 
 
@@ -37,13 +43,20 @@ def _det(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def orca_lines(
-    vel: np.ndarray, rel_pos: np.ndarray, rel_vel: np.ndarray, radius: float, horizon: float, dt: float
+    vel: np.ndarray,
+    rel_pos: np.ndarray,
+    rel_vel: np.ndarray,
+    radius: float,
+    horizon: float,
+    dt: float,
+    share: float = 0.5,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """The ORCA half-planes (point, unit direction; the permitted side is to the left of the
     direction) of a drone with horizontal velocity ``vel`` against neighbours at ``rel_pos``
-    (theirs minus its) moving at ``rel_vel`` (theirs minus its), each taking half of the
-    avoidance, for a combined ``radius`` and time ``horizon``; a neighbour already within the
-    radius is resolved within one agent step ``dt``."""
+    (theirs minus its) moving at ``rel_vel`` (theirs minus its), each taking ``share`` of the
+    avoidance (a half; all of it against what does not avoid back, a building), for a combined
+    ``radius`` and time ``horizon``; a neighbour already within the radius is resolved within
+    one agent step ``dt``."""
     lines = []
     for p, dv in zip(rel_pos, rel_vel):
         v = -dv  # own velocity relative to the neighbour's
@@ -73,8 +86,19 @@ def orca_lines(
             unit = w / wl
             direction = np.array([unit[1], -unit[0]])
             u = (radius / dt - wl) * unit
-        lines.append((vel + 0.5 * u, direction))
+        lines.append((vel + share * u, direction))
     return lines
+
+
+def lidar_points(ranges: np.ndarray, yaw: float, lidar_range: float, within: float) -> np.ndarray:
+    """The horizontal lidar's hits within ``within`` m, as points relative to the drone ((K, 2),
+    m): ray ``k`` of ``n`` points ``yaw + 2 pi k / n`` (anticlockwise from ahead), ``ranges`` over
+    ``lidar_range`` as the observation holds them; a ray that reads its full range hit nothing."""
+    r = np.asarray(ranges, dtype=np.float64) * lidar_range
+    n = len(r)
+    a = yaw + 2.0 * np.pi * np.arange(n) / max(n, 1)
+    hit = (r < within) & (r < lidar_range * (1.0 - 1e-6))
+    return np.stack([r[hit] * np.cos(a[hit]), r[hit] * np.sin(a[hit])], axis=1)
 
 
 def _lp1(lines, i, radius, opt, direction_opt, result):
@@ -219,17 +243,27 @@ def fly_fleet_orca(
     lookahead: float = 2.0,
     clearance: float = 2.0,
     orca: bool = True,
+    buildings: bool = True,
+    building_radius: float = 1.0,
+    building_horizon: float = 2.0,
     max_episode_s: float = 3600.0,
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """One episode flown by the sensed variant (``orca=False``: the same followers without the
     avoidance); returns ``{"drones": [...], "fleet": {...}}`` with the fields of
-    ``fleet_baseline.fly_fleet``'s records that apply (no delays, no plan)."""
+    ``fleet_baseline.fly_fleet``'s records that apply (no delays, no plan). With ``buildings``
+    (the default), each drone also avoids what its horizontal lidar sees: every hit within
+    reach is a still obstacle of radius ``building_radius`` (the drone's 0.35 m and a margin)
+    over ``building_horizon`` s, avoided wholly by the drone (ORCA's half-planes with no share
+    for the other side), so that the avoidance of the other drones does not push it into a
+    building."""
     for name, v, lo, hi in (
         ("speed", speed, 0.0, 5.0),
         ("separation", separation, 0.0, 100.0),
         ("horizon", horizon, 0.0, 60.0),
         ("lookahead", lookahead, 0.0, 50.0),
+        ("building_radius", building_radius, 0.0, 10.0),
+        ("building_horizon", building_horizon, 0.0, 60.0),
     ):
         if not (math.isfinite(v) and lo < v <= hi):
             raise ConfigError(f"{name} = {v!r}; allowed: more than {lo} and at most {hi}")
@@ -247,6 +281,9 @@ def fly_fleet_orca(
     obs, _ = core.reset(seed)
     n = core.n_drones
     single = core.single_observation_len
+    rays = single - STATE_RANGES_AT
+    lidar_range = float(env_kwargs.get("lidar_range", DEFAULT_LIDAR_RANGE_M))
+    reach = speed * building_horizon + building_radius
     map_ = core.scenario
     followers, optima = [], []
     for start, target in core.missions:
@@ -272,8 +309,14 @@ def fly_fleet_orca(
                 near = slots[
                     (slots[:, 0] > 0) & (np.linalg.norm(slots[:, 1:3], axis=1) < speed * horizon * 2 + separation)
                 ]
+                lines = []
+                if buildings and rays > 0:
+                    hits = lidar_points(row[STATE_RANGES_AT:single], float(row[YAW_AT]), lidar_range, reach)
+                    if len(hits):
+                        still = np.zeros_like(hits) - vel[:2]  # their velocity (none) minus its
+                        lines += orca_lines(vel[:2], hits, still, building_radius, building_horizon, dt, share=1.0)
                 if len(near):
-                    lines = orca_lines(
+                    lines += orca_lines(
                         vel[:2],
                         near[:, 1:3].astype(np.float64),
                         near[:, 4:6].astype(np.float64),
@@ -281,6 +324,7 @@ def fly_fleet_orca(
                         horizon,
                         dt,
                     )
+                if lines:
                     v = orca_velocity(pref, lines, speed)
             actions[i, 0] = v[0] / 5.0
             actions[i, 1] = v[1] / 5.0
