@@ -128,6 +128,13 @@ def test_separation_term_is_its_formula() -> None:
         (dict(scenario="random", missions=HEAD_ON), ConfigError, "missions need a fixed scenario"),
         (dict(missions=[HEAD_ON[0], {"start": [90.5, 100, 0], "target": [10, 10, 5]}]), ScenarioError, "at least 1 m"),
         (
+            # a start where another drone is to arrive (the same point, at cruise altitude)
+            dict(missions=[HEAD_ON[0], {"start": [180.0, 100.4, 5.0], "target": [20, 100, 5]}]),
+            ScenarioError,
+            r"missions 0 and 1: their target \(of the first\) and start \(of the second\).*0\.400 m apart; "
+            "allowed: at least 1 m",
+        ),
+        (
             dict(scenario="case1", missions=[{"start": [70.0, 50.0, 0.0], "target": [250, 150, 5]}]),
             ScenarioError,
             "inside building",

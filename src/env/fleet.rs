@@ -836,8 +836,9 @@ impl Fleet {
 }
 
 /// Checks given missions on `map`: each a valid start and target of the map (inside the
-/// bounds, clear of every building by the drone radius), no two starts and no two targets
-/// within [`MIN_MISSION_SEPARATION_M`].
+/// bounds, clear of every building by the drone radius), no two starts, no two targets and no
+/// start and another mission's target within [`MIN_MISSION_SEPARATION_M`] (a drone would sit
+/// where another is to arrive).
 pub fn check_missions(map: &Scenario, missions: &[Mission]) -> Result<()> {
     for (i, m) in missions.iter().enumerate() {
         let mut s = map.clone();
@@ -851,6 +852,16 @@ pub fn check_missions(map: &Scenario, missions: &[Mission]) -> Result<()> {
             for (what, a, b) in [
                 ("starts", missions[i].start, missions[j].start),
                 ("targets", missions[i].target, missions[j].target),
+                (
+                    "start (of the first) and target (of the second)",
+                    missions[i].start,
+                    missions[j].target,
+                ),
+                (
+                    "target (of the first) and start (of the second)",
+                    missions[i].target,
+                    missions[j].start,
+                ),
             ] {
                 let d = (Vector3::from(a) - Vector3::from(b)).norm();
                 if d < MIN_MISSION_SEPARATION_M {
