@@ -484,7 +484,7 @@ pub(crate) fn corridor_cells(grid: &CellGrid, path: &[[f64; 2]], half_width_m: f
     let reach = half_width_m + cell_m * std::f64::consts::FRAC_1_SQRT_2;
     let mut mask = vec![false; nx * ny];
     let o = grid.cell_rect(0, 0);
-    for (i, w) in path.windows(2).enumerate() {
+    for w in path.windows(2) {
         let (a, b) = (w[0], w[1]);
         let lo = [a[0].min(b[0]) - reach, a[1].min(b[1]) - reach];
         let hi = [a[0].max(b[0]) + reach, a[1].max(b[1]) + reach];
@@ -509,12 +509,8 @@ pub(crate) fn corridor_cells(grid: &CellGrid, path: &[[f64; 2]], half_width_m: f
                 }
             }
         }
-        // a path of one point still marks its cell
-        if i == 0 {
-            let (ix, iy) = grid.cell_of(a);
-            mask[iy * nx + ix] = true;
-        }
     }
+    // (a path of one point still marks its cell)
     if let Some(&p) = path.last() {
         let (ix, iy) = grid.cell_of(p);
         mask[iy * nx + ix] = true;

@@ -202,40 +202,21 @@ impl ReactivePilot {
             .iter()
             .map(|b| b.footprint().distance([start[0], start[1]]))
             .fold(d_start, f64::min);
+        let d_esc = d_box.min(d_hidden);
         let mut escape: Option<(Scenario, [f64; 2])> = None;
-        if d_hidden < d_box.min(c_first) {
+        if d_esc < c_first {
             let mut all = sc.clone();
             all.buildings.extend(hidden.iter().cloned());
             escape = escape_point(
                 &all,
                 [start[0], start[1]],
                 [self.target[0], self.target[1]],
-                d_hidden,
+                d_esc,
                 c_first,
             )
             .and_then(|e| {
-                self.map
-                    .scenario(
-                        "sensed",
-                        [e[0], e[1], start[2]],
-                        self.target,
-                        self.cfg.cruise_altitude_m,
-                    )
-                    .ok()
-                    .map(|se| (se, e))
-            });
-        } else if d_box < c_first {
-            escape = escape_point(
-                &sc,
-                [start[0], start[1]],
-                [self.target[0], self.target[1]],
-                d_box,
-                c_first,
-            )
-            .and_then(|e| {
-                let mut se = sc.clone();
-                se.start = [e[0], e[1], start[2]];
-                se.validate().ok().map(|_| (se, e))
+                all.start = [e[0], e[1], start[2]];
+                all.validate().ok().map(|_| (all, e))
             });
         }
         if escape.is_some() {
