@@ -4,9 +4,9 @@
 //! drawn missions keep their clearances; bad input is refused with the fleet unharmed.
 
 use drone_buildings::env::{
-    ActionType, Collision, Env, EnvConfig, Fleet, LidarRings, MAX_DRONES, MISSION_CLEARANCE_M,
-    Mission, Missions, NEIGHBOUR_LEN, ObservationKind, RingFrame, ScenarioSource, StartKind,
-    draw_missions, swept_min_distance,
+    ActionType, Collision, DepthCamera, Env, EnvConfig, Fleet, LidarRings, MAX_DRONES,
+    MISSION_CLEARANCE_M, Mission, Missions, NEIGHBOUR_LEN, ObservationKind, RingFrame,
+    ScenarioSource, StartKind, draw_missions, swept_min_distance,
 };
 use drone_buildings::world::{Bounds, CityParams, DRONE_RADIUS_M, Scenario, ray_ball};
 use nalgebra::Vector3;
@@ -316,6 +316,92 @@ fn rings_see_other_drones() {
         hits >= 2,
         "the rings should see the other drone: {hits} rays"
     );
+}
+
+/// The depth camera of drone 0 sees drone 1 as a ball: every pixel reads the nearer of what
+/// the same drone alone reads and the range an independent closest-approach construction gives
+/// for the ball along the pixel's pinhole ray (built here from the focal length, not from the
+/// camera model's directions).
+#[test]
+fn depth_camera_sees_other_drones() {
+    let map = open_map();
+    let missions = Missions::Given(vec![
+        Mission {
+            start: [100.0, 100.0, 0.0],
+            target: [180.0, 100.0, 5.0],
+        },
+        Mission {
+            start: [103.0, 100.5, 0.0],
+            target: [20.0, 60.0, 5.0],
+        },
+    ]);
+    let (w, h) = (32usize, 24usize);
+    let mut cfg = EnvConfig {
+        lidar_rays: 4,
+        depth_camera: Some(DepthCamera {
+            width: w,
+            height: h,
+            fov_deg: 90.0,
+            pitch_deg: 0.0,
+            hz: 0,
+        }),
+        ..Default::default()
+    };
+    cfg.task.start = StartKind::Air;
+    let range = cfg.lidar_range_m;
+    let mut f = Fleet::new(cfg.clone(), ScenarioSource::fixed(map.clone()), missions, 1).unwrap();
+    f.reset(Some(0)).unwrap();
+    let got = f.envs()[0].depth_metres().to_vec();
+    assert_eq!(got.len(), w * h);
+    let mut single = Env::new(cfg, ScenarioSource::fixed(map)).unwrap();
+    single.reset(Some(0)).unwrap();
+    let alone = single.depth_metres();
+    // both in the air at the same height, level, heading 0: the camera's forward, left and up
+    // are the world's x, y and z
+    let c = [3.0, 0.5, 0.0];
+    let focal = w as f64 / 2.0; // tan(45 degrees) = 1
+    let r2 = DRONE_RADIUS_M * DRONE_RADIUS_M;
+    let mut hits = 0;
+    for i in 0..h {
+        for j in 0..w {
+            let l = -(j as f64 + 0.5 - w as f64 / 2.0) / focal;
+            let u = -(i as f64 + 0.5 - h as f64 / 2.0) / focal;
+            let n = (1.0 + l * l + u * u).sqrt();
+            let d = [1.0 / n, l / n, u / n];
+            let tc = c[0] * d[0] + c[1] * d[1] + c[2] * d[2];
+            let l2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+            let h2 = l2 - tc * tc;
+            let ball = if tc < 0.0 || h2 > r2 {
+                range
+            } else {
+                tc - (r2 - h2).sqrt()
+            };
+            let p = i * w + j;
+            let want = ball.min(alone[p] as f64);
+            assert!(
+                (got[p] as f64 - want).abs() < 1e-4,
+                "pixel ({i}, {j}): {} m, want {want} m",
+                got[p]
+            );
+            hits += (ball < alone[p] as f64) as usize;
+        }
+    }
+    assert!(
+        hits >= 6,
+        "the camera should see the other drone: {hits} pixels"
+    );
+    // the image is the frame quantised, as the single env's
+    let k = 255.0 / range as f32;
+    let image: Vec<u8> = got
+        .iter()
+        .map(|&d| (d * k).round().clamp(0.0, 255.0) as u8)
+        .collect();
+    assert_eq!(f.depth_image(0), &image[..]);
+    assert_ne!(f.depth_image(0), single.depth_image());
+    // after a snapshot, the same images
+    let g = Fleet::from_snapshot(&f.snapshot()).unwrap();
+    assert_eq!(g.depth_image(0), f.depth_image(0));
+    assert_eq!(g.depth_image(1), f.depth_image(1));
 }
 
 /// Drawn missions: deterministic, drone 0 the map's own, every point clear of the buildings,

@@ -49,6 +49,53 @@ def test_pettingzoo_api_and_seed_tests_pass() -> None:
     assert parallel_env(n_drones=2).metadata["name"] == ENV_NAME
 
 
+def test_depth_camera_fleet_passes_the_api_tests_and_sees_the_other_drone() -> None:
+    cam = {"width": 16, "height": 12, "fov_deg": 90.0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        parallel_api_test(parallel_env(scenario="random", n_drones=3, lidar_rays=8, depth_camera=cam), num_cycles=60)
+    parallel_seed_test(lambda: parallel_env(scenario="case1", n_drones=2, depth_camera=cam), num_cycles=60)
+    # a fleet of one is the single env with its camera, bit for bit
+    single = gym.make("DroneBuildings-v0", scenario="case1", depth_camera=cam)
+    one = parallel_env(scenario="case1", n_drones=1, neighbours=0, depth_camera=cam)
+    o1, _ = single.reset(seed=4)
+    o2, _ = one.reset(seed=4)
+    space = one.observation_space("drone_0")
+    assert isinstance(space, gym.spaces.Dict) and space["depth"].shape == (1, 12, 16)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        np.testing.assert_array_equal(o1["state"], o2["drone_0"]["state"])
+        np.testing.assert_array_equal(o1["depth"], o2["drone_0"]["depth"])
+        a = rng.uniform(-1, 1, 4).astype(np.float32)
+        o1, *_ = single.step(a)
+        o2, *_ = one.step({"drone_0": a})
+    # two drones 3 m apart in the air, both heading along +x: drone 0's image holds drone 1
+    # where the same drone alone sees open sky; drone 1 sees drone 0 behind it, so not at all
+    missions = [
+        {"start": [100.0, 100.0, 0.0], "target": [180.0, 100.0, 5.0]},
+        {"start": [103.0, 100.0, 0.0], "target": [170.0, 100.0, 5.0]},
+    ]
+
+    def first_images(ms: list[dict]) -> dict[str, np.ndarray]:
+        e = parallel_env(scenario=open_map(), missions=ms, start="air", depth_camera=cam, lidar_rays=4)
+        obs, _ = e.reset(seed=0)
+        return {a: o["depth"] for a, o in obs.items()}
+
+    pair = first_images(missions)
+    alone0 = first_images(missions[:1])["drone_0"]
+    alone1 = first_images(missions[1:])["drone_0"]
+    centre = (0, slice(5, 7), slice(7, 9))
+    assert (alone0[centre] == 255).all()
+    assert (pair["drone_0"][centre] < 255 * 2.8 / 30.0 + 1).all()
+    assert (pair["drone_0"] != alone0).sum() >= 4
+    np.testing.assert_array_equal(pair["drone_1"], alone1)
+    # the fleet batch holds vectors only: a camera there is refused, naming the way that has one
+    from drone_buildings.fleet_vector import FleetVectorEnv
+
+    with pytest.raises(ConfigError, match="depth_camera is not available in the fleet batch.*parallel_env"):
+        FleetVectorEnv(num_envs=2, n_drones=2, scenario="case1", depth_camera=cam)
+
+
 def test_fleet_of_one_is_the_single_env() -> None:
     kwargs = dict(scenario="random", lidar_rays=16, action_type="velocity", observation="egocentric")
     single = gym.make("DroneBuildings-v0", **kwargs)
@@ -144,6 +191,7 @@ def test_separation_term_is_its_formula() -> None:
         (dict(n_drones=2, neighbours=64), ConfigError, "neighbours must be an int in 0..=63"),
         (dict(n_drones=2, separation_weight=-1.0), ConfigError, "separation_weight"),
         (dict(n_drones=2, target_distance=30.0), ConfigError, "target_distance is not available"),
+        (dict(n_drones=2, depth_camera={"width": 0}), ConfigError, "depth_camera"),
         (dict(n_drones=2, lidar_rays=-3), ConfigError, "lidar_rays"),
     ],
 )

@@ -594,6 +594,13 @@ class CoreFleet:
     def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     def observations(self) -> npt.NDArray[np.float32]:
         """The latest observations, shape ``(n_drones, observation_len)``."""
+    @property
+    def depth_shape(self) -> tuple[int, int, int] | None:
+        """``(1, height, width)`` of each drone's depth image, or ``None`` without a camera."""
+    def depth_images(self) -> npt.NDArray[np.uint8] | None:
+        """Every drone's latest depth image, a new ``(n_drones, 1, height, width)`` uint8 array
+        (255 * distance / lidar_range, rounded; the other drones seen as balls; an ended
+        drone's image its last); ``None`` without a camera."""
     def state(self) -> npt.NDArray[np.float64]:
         """The global state, shape ``(n_drones, 16)``: live (1 or 0), position, velocity, Euler
         angles, Euler rates and target, world frame, SI units."""

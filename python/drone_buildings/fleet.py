@@ -11,10 +11,12 @@
         observations, rewards, terminations, truncations, infos = env.step(actions)
 
 The drones are ``"drone_0"`` ... ``"drone_{n-1}"``; each flies the single env's physics, realism,
-onboard loops and reward (every ``DroneBuildings-v0`` argument applies to each drone, but the
-depth camera and ``target_distance``), on its own mission, in one world with the others. Two
-drones touch when their 0.35 m balls meet within a physics step (swept): both end, with
-``info["collision"] == "drone K"``. The lidar and rings see the other drones. A drone that ends
+onboard loops and reward (every ``DroneBuildings-v0`` argument applies to each drone, but
+``target_distance``), on its own mission, in one world with the others. Two drones touch when
+their 0.35 m balls meet within a physics step (swept): both end, with
+``info["collision"] == "drone K"``. The lidar, the rings and the depth camera see the other
+drones. With ``depth_camera`` each observation is a ``Dict`` as the single env's: ``"state"``,
+the vector below, and ``"depth"``, the drone's own uint8 ``(1, height, width)`` image. A drone that ends
 leaves ``agents`` and the world. Each observation is the single env's (``observation="state"``
 or ``"egocentric"``) followed by ``neighbours`` slots of 7 values, nearest drone first: present
 (1, or 0 for an empty slot), relative position and relative velocity (the state layout: world
@@ -34,6 +36,7 @@ import numpy as np
 from gymnasium import spaces
 
 from drone_buildings._core import ActionError, ConfigError, CoreFleet
+from drone_buildings.env import observation_space
 
 try:
     from pettingzoo import ParallelEnv
@@ -86,14 +89,19 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         low, high = self.core.observation_bounds()
-        self._observation_spaces = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
+        self._depth = self.core.depth_shape is not None
+        self._observation_spaces = {
+            a: observation_space(spaces.Box(low, high, dtype=np.float32), self.core.depth_shape)
+            for a in self.possible_agents
+        }
         shape = (self.core.action_len,)
         self._action_spaces = {a: spaces.Box(-1.0, 1.0, shape, np.float32) for a in self.possible_agents}
         self.state_space = spaces.Box(-np.inf, np.inf, (n * STATE_LEN,), np.float64)
         self._actions = np.zeros((n, self.core.action_len), np.float64)
 
-    def observation_space(self, agent: str) -> spaces.Box:
-        """The agent's observation space (the same object at every call)."""
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        """The agent's observation space (the same object at every call): a ``Box``, or with
+        ``depth_camera`` a ``Dict`` of it as ``"state"`` and the image as ``"depth"``."""
         return self._observation_spaces[self._known(agent)]
 
     def action_space(self, agent: str) -> spaces.Box:
@@ -105,9 +113,15 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
             raise ConfigError(f"unknown agent {agent!r}; allowed: {', '.join(self.possible_agents)}")
         return agent
 
+    def _observations(self, obs: np.ndarray, agents: list[tuple[str, int]]) -> dict[str, Any]:
+        if not self._depth:
+            return {a: obs[i] for a, i in agents}
+        depth = self.core.depth_images()
+        return {a: {"state": obs[i], "depth": depth[i]} for a, i in agents}
+
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+    ) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
         """Starts an episode (the map, the missions and every drone from ``seed``). ``options``
         is accepted, as PettingZoo's API asks, and not used."""
         obs, infos = self.core.reset(seed)
@@ -116,7 +130,7 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
         if self.render_mode is not None:
             self._record(restart=True)
         return (
-            {a: obs[i] for i, a in enumerate(self.agents)},
+            self._observations(obs, [(a, i) for i, a in enumerate(self.agents)]),
             {a: infos[i] for i, a in enumerate(self.agents)},
         )
 
@@ -151,7 +165,7 @@ class FleetParallelEnv(ParallelEnv):  # type: ignore[misc]
             self._record()
         idx = [(a, self._index[a]) for a in self.agents]
         out = (
-            {a: obs[i] for a, i in idx},
+            self._observations(obs, idx),
             {a: float(rew[i]) for a, i in idx},
             {a: bool(term[i]) for a, i in idx},
             {a: bool(trunc[i]) for a, i in idx},

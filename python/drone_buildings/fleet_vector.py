@@ -9,7 +9,8 @@ until its fleet resets, its slot is idle (``infos["active"]`` false): observatio
 drones have ended, here at the next step (Gymnasium's next-step autoreset: that step's actions
 are not read, ``infos["was_reset"]``). Keyword arguments: ``drone_buildings.fleet``'s
 (``n_drones`` or ``missions``, ``neighbours``, ``separation_weight``, ``separation_distance``)
-and every ``DroneBuildings-v0`` argument but the depth camera and ``target_distance``
+and every ``DroneBuildings-v0`` argument but the depth camera (the PettingZoo env has it) and
+``target_distance``
 (docs/fleets.md).
 """
 

@@ -8,7 +8,7 @@
 //!   time within a physics step (the exact minimum distance of two straight, uniformly flown
 //!   segments, [`swept_min_distance`]); both end with `Collision::Drone(other)`;
 //! - the sensors see the other drones as those balls (the lidar, the rings and the depth
-//!   camera, `Env::others`);
+//!   camera, `Env::others`); each drone's depth image is its env's ([`Fleet::depth_image`]);
 //! - each drone's observation ends with the relative position and velocity of its
 //!   `neighbours` nearest drones ([`NEIGHBOUR_LEN`] values each).
 //!
@@ -181,13 +181,6 @@ impl Fleet {
                     .into(),
             ));
         }
-        if cfg.depth_camera.is_some() {
-            return Err(config_err(
-                "depth_camera is not available with a fleet yet; allowed: the state or \
-                 egocentric vector, with lidar_rays and lidar_rings"
-                    .into(),
-            ));
-        }
         let (scenario, world) = match &map {
             ScenarioSource::Fixed(s, w) => (s.clone(), w.clone()),
             ScenarioSource::Random(p) => {
@@ -286,6 +279,13 @@ impl Fleet {
 
     pub fn neighbours(&self) -> usize {
         self.neighbours
+    }
+
+    /// Drone `i`'s latest depth image (row-major, height x width, 255 * distance / range,
+    /// rounded; empty without a camera), as the single env's: it sees the other flying drones
+    /// as balls. The image of a drone that has ended stays its last.
+    pub fn depth_image(&self, i: usize) -> &[u8] {
+        self.envs[i].depth_image()
     }
 
     /// The drones' envs (drone `i` is `envs()[i]`).

@@ -70,6 +70,16 @@ impl FleetBatch {
                 "num_threads = {num_threads} must be between 0 (one per core) and 1024"
             )));
         }
+        if cfg.depth_camera.is_some() {
+            // the batch's buffers hold the vectors only; a fleet with a camera is the
+            // PettingZoo env (`Fleet` itself)
+            return Err(Error::Config(
+                "depth_camera is not available in the fleet batch; allowed: the state or \
+                 egocentric vector with lidar_rays and lidar_rings (a fleet with a depth camera: \
+                 drone_buildings.fleet.parallel_env)"
+                    .into(),
+            ));
+        }
         let mut first = Fleet::new(cfg, map, missions, neighbours)?;
         first.set_separation(separation.0, separation.1)?;
         let drones = first.n_drones();

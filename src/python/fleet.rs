@@ -400,6 +400,35 @@ impl PyCoreFleet {
         flat.reshape([n, self.fleet.observation_len()])
     }
 
+    /// ``(1, height, width)`` of each drone's depth image, or ``None`` without a camera.
+    #[getter]
+    fn depth_shape(&self) -> Option<(usize, usize, usize)> {
+        self.fleet
+            .config()
+            .depth_camera
+            .map(|c| (1, c.height, c.width))
+    }
+
+    /// Every drone's latest depth image, a new ``(n_drones, 1, height, width)`` uint8 array
+    /// (255 * distance / lidar_range, rounded; the other drones seen as balls; an ended
+    /// drone's image its last); ``None`` without a camera.
+    fn depth_images<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<Bound<'py, numpy::PyArray4<u8>>>> {
+        let Some(c) = self.fleet.config().depth_camera else {
+            return Ok(None);
+        };
+        let n = self.fleet.n_drones();
+        let mut v = Vec::with_capacity(n * c.pixels());
+        for i in 0..n {
+            v.extend_from_slice(self.fleet.depth_image(i));
+        }
+        Ok(Some(
+            PyArray1::from_vec(py, v).reshape([n, 1, c.height, c.width])?,
+        ))
+    }
+
     /// The global state, shape ``(n_drones, 16)``: live (1 or 0), position, velocity, Euler
     /// angles, Euler rates and target, world frame, SI units.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
