@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the core: one physics step, one env step with 0 and 16 rays, and
-//! the 3-D sensors (docs/sensors.md): one 64 x 48 depth frame and three 32-ray rings at poses
+//! the sensors (docs/sensors.md): one 64 x 48 depth frame, three 32-ray rings and the 16-ray
+//! horizontal lidar at poses
 //! along the paper city's street.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -66,6 +67,20 @@ fn bench_sensors(c: &mut Criterion) {
             let m = cam.to_world(0.05, -0.05, yaw);
             w.depth_image(p, &m, &cam, 30.0, &mut out, &mut nearby);
             black_box(&out);
+        })
+    });
+    // the horizontal lidar of the env (16 rays), at the same poses
+    let lidar: Vec<(f64, f64)> = (0..16)
+        .map(|k| (k as f64 * std::f64::consts::TAU / 16.0).sin_cos())
+        .map(|(s, c)| (c, s))
+        .collect();
+    let mut ranges = vec![0f32; lidar.len()];
+    c.bench_function("sensor/lidar_16", |b| {
+        b.iter(|| {
+            let (p, yaw) = poses[k % poses.len()];
+            k += 1;
+            w.lidar_scan(p, yaw, &lidar, 30.0, &mut ranges, &mut nearby);
+            black_box(&ranges);
         })
     });
     let rings = LidarRings {

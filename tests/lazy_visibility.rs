@@ -4,11 +4,12 @@
 //! city at four clearances, turned by 30 and 90 degrees, procedural cities plain, turned,
 //! walled and shaped, footprints of every shape, the shipped Helsinki town), from the
 //! scenarios' own ends and from random ends; the same refusals; the path collision-free. The
+//! reachability test (`reachable`) answers as the reference on every pair. The
 //! corridor search (`shortest_path_within`) gives the optimum back within a corridor of no
 //! width around it and within one as wide as the map, and never a shorter path.
 
 use drone_buildings::world::{
-    Bounds, Building, CityParams, Obstacles, Scenario, random_city, shortest_path,
+    Bounds, Building, CityParams, Obstacles, Scenario, random_city, reachable, shortest_path,
     shortest_path_reference, shortest_path_within,
 };
 use rand::{RngExt, SeedableRng};
@@ -37,6 +38,12 @@ fn agree(s: &Scenario, clearances: &[f64], pairs: usize, seed: u64) -> usize {
         for (a, b) in ends {
             let want = shortest_path_reference(&obs, a, b);
             let got = shortest_path(&obs, a, b);
+            assert_eq!(
+                reachable(&obs, a, b),
+                want.is_ok(),
+                "{} clearance {c} {a:?} -> {b:?}: reachable against the reference",
+                s.name
+            );
             match (&want, &got) {
                 (Ok(w), Ok(g)) => {
                     assert!(

@@ -685,10 +685,11 @@ class CoreFleetVecEnv:
     def run_actions(self, actions: npt.NDArray[np.float32]) -> float:
         """Steps through a (T, slots, action_len) float32 array drawn beforehand, with the GIL
         released; returns the seconds it took (the bench's raw rate)."""
-    def run_actions_alone(self, actions: npt.NDArray[np.float32], seed: int = 0) -> float:
-        """The same drones alone, for the bench: a single-drone batch of ``num_slots`` envs, each
-        on one drone's current mission (reset with ``seed``), stepped through the (T, slots,
-        action_len) ``actions`` with the GIL released; returns the seconds it took."""
+    def solo_vec_env(self, seed: int = 0) -> CoreVecEnv:
+        """The same drones alone, as a new ``CoreVecEnv`` of ``num_slots`` envs (env ``e * N + i``
+        on drone ``i`` of fleet ``e``'s current mission, the map and world shared; this batch's
+        configuration, threads and autoreset), reset with ``seed``: the bench's like-for-like
+        comparison, stepped in turn with the fleet batch."""
     @property
     def num_envs(self) -> int:
         """Number of fleets."""

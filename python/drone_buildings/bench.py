@@ -280,6 +280,8 @@ def format_table(rates: list[StepRate]) -> str:
 #: ``--fleet``: fleets times drones, and the batch steps per measurement.
 DEFAULT_FLEET_SHAPE = "256x8"
 DEFAULT_FLEET_STEPS = 400_000
+#: Agent steps each path of the fleet bench takes before the next path's turn.
+FLEET_CHUNK_STEPS = 10
 
 
 @dataclass
@@ -319,24 +321,26 @@ def bench_fleet(
     num_threads: int = 0,
     seed: int = 0,
     progress: Any = None,
+    chunk: int = FLEET_CHUNK_STEPS,
 ) -> list[FleetRate]:
     """Drone-steps per second of the fleet batch (``fleets`` x ``drones``, missions drawn,
     ``neighbours`` slots, GIL released) beside the single-drone batch of as many envs, on the
     scenario from its own start and on the fleet's own missions, with the same pre-drawn rotor
-    actions; ``rounds`` rounds, the three paths in turn in each (compare the ratios)."""
+    actions; ``rounds`` rounds. Within a round the three paths take ``chunk`` agent steps in
+    turn until each has taken them all, and each path's rate is its steps over its own summed
+    time: a machine that speeds up or slows down mid-round does so for all three alike."""
     from drone_buildings._core import CoreFleetVecEnv, CoreVecEnv
 
     n = fleets * drones
     t_steps = max(steps // n, 20)
     actions = bench_actions(t_steps * n, seed).reshape(t_steps, n, 4)
+    parts = [np.ascontiguousarray(actions[k : k + chunk]) for k in range(0, t_steps, chunk)]
     out = []
-    for _ in range(rounds):
+    for r in range(rounds):
         if progress is not None:
-            status(progress, f"{fleets}x{drones} single batch")
+            status(progress, f"{fleets}x{drones} round {r + 1}: building")
         single = CoreVecEnv(n, scenario=scenario, lidar_rays=lidar_rays, autoreset="same_step", num_threads=num_threads)
         single.reset(seed)
-        r_single = t_steps * n / single.run_actions(actions)
-        del single
         fleet = CoreFleetVecEnv(
             fleets,
             scenario=scenario,
@@ -346,21 +350,29 @@ def bench_fleet(
             num_threads=num_threads,
         )
         fleet.reset(seed)
+        alone = fleet.solo_vec_env(seed)
+        paths = [single, alone, fleet]
+        seconds = [0.0] * len(paths)
         if progress is not None:
-            status(progress, f"{fleets}x{drones} same missions alone")
-        r_alone = t_steps * n / fleet.run_actions_alone(actions, seed)
+            status(progress, f"{fleets}x{drones} round {r + 1}: the three paths in turn")
+        for k, part in enumerate(parts):
+            # the order turns each chunk, so that no path always follows the same one
+            for m in range(len(paths)):
+                p = (k + m) % len(paths)
+                seconds[p] += paths[p].run_actions(part)
+        del single, alone
         if progress is not None:
-            status(progress, f"{fleets}x{drones} fleet batch")
-        r_fleet = t_steps * n / fleet.run_actions(actions)
-        if progress is not None:
-            progress.update(3 * t_steps * n)
-        out.append(FleetRate(fleets, drones, neighbours, lidar_rays, r_single, r_alone, r_fleet, t_steps * n))
+            progress.update(len(paths) * t_steps * n)
+        total = t_steps * n
+        r_single, r_alone, r_fleet = (total / s for s in seconds)
+        out.append(FleetRate(fleets, drones, neighbours, lidar_rays, r_single, r_alone, r_fleet, total))
     return out
 
 
 def format_fleet_table(rates: list[FleetRate]) -> str:
     rows = [
-        "| round | single batch, env-steps/s | same missions alone | fleet batch, drone-steps/s | ratio | ratio, same missions |",
+        "| round | single batch, env-steps/s | same missions alone | fleet batch, drone-steps/s | ratio | "
+        "ratio, same missions |",
         "|---|---|---|---|---|---|",
     ]
     for k, r in enumerate(rates):
@@ -368,8 +380,12 @@ def format_fleet_table(rates: list[FleetRate]) -> str:
             f"| {k + 1} | {r.single_batch:,.0f} | {r.same_missions:,.0f} | {r.fleet_batch:,.0f} | {r.ratio:.2f} | "
             f"{r.ratio_same_missions:.2f} |"
         )
-    med = sorted(r.ratio for r in rates)[len(rates) // 2]
-    med2 = sorted(r.ratio_same_missions for r in rates)[len(rates) // 2]
+
+    def median(v: list[float]) -> float:
+        return sorted(v)[len(v) // 2]
+
+    med = median([r.ratio for r in rates])
+    med2 = median([r.ratio_same_missions for r in rates])
     rows.append(f"| median | | | | {med:.2f} | {med2:.2f} |")
     return "\n".join(rows)
 
@@ -497,7 +513,7 @@ def main_from_args(args: argparse.Namespace) -> int:
             )
             print(
                 f"beside the single-drone batch of {n} envs from the scenario's start, and of the same drones "
-                "alone on their missions;"
+                f"alone on their missions, the three in turn, {FLEET_CHUNK_STEPS} agent steps at a time;"
             )
             print("ratio: fleet over single batch, in each round (the machine is shared: compare within a round)")
             print(format_fleet_table(frates))

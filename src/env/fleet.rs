@@ -639,14 +639,21 @@ impl Fleet {
                     continue;
                 }
                 let d2 = (self.after[j] - pi).norm_squared();
-                if self.near.len() == k && d2 >= self.near[k - 1].0 {
-                    continue;
-                }
-                let at = self.near.partition_point(|&(d, _)| d <= d2);
                 if self.near.len() == k {
-                    self.near.pop();
+                    if d2 >= self.near[k - 1].0 {
+                        continue;
+                    }
+                    self.near[k - 1] = (d2, j);
+                } else {
+                    self.near.push((d2, j));
                 }
-                self.near.insert(at, (d2, j));
+                // down into place (after any equal distance: the lower index stays first), a
+                // swap at a time: the list is short, and Vec::insert's copy costs more here
+                let mut m = self.near.len() - 1;
+                while m > 0 && self.near[m - 1].0 > d2 {
+                    self.near.swap(m - 1, m);
+                    m -= 1;
+                }
             }
             let (sy, cy) = if ego {
                 e.drone().state.euler.z.sin_cos()
@@ -921,6 +928,31 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
     // every drawn mission has a path: the exact shortest path under the task clearance (a start
     // in a courtyard, or a target cut off, is drawn again)
     let obstacles = Obstacles::new(map, TASK_PATH_CLEARANCE_M)?;
+    // the ends of the missions drawn so far, all in one component of the free space (that of
+    // the first): a point with a free straight segment to one of them is in it too, so two
+    // such points join without a search (the same answer as `reachable`, found sooner)
+    let mut anchors: Vec<[f64; 2]> = Vec::with_capacity(2 * n);
+    let joined =
+        |p: [f64; 2], anchors: &[[f64; 2]]| anchors.iter().any(|&q| obstacles.segment_free(p, q));
+    let connected = |s: [f64; 2], t: [f64; 2], anchors: &mut Vec<[f64; 2]>| {
+        if obstacles.blocked(s) || obstacles.blocked(t) {
+            return false;
+        }
+        let (js, jt) = (joined(s, anchors), joined(t, anchors));
+        if js && jt {
+            anchors.push(s);
+            anchors.push(t);
+            return true;
+        }
+        if !reachable(&obstacles, s, t) {
+            return false;
+        }
+        if anchors.is_empty() || js || jt {
+            anchors.push(s);
+            anchors.push(t);
+        }
+        true
+    };
     while out.len() < n {
         let k = out.len();
         let fail = || {
@@ -938,7 +970,7 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
             points.push(s);
             for _ in 0..MISSION_TRIES {
                 let t = draw(&mut rng, &points).ok_or_else(fail)?;
-                if (t[0] - s[0]).hypot(t[1] - s[1]) >= diag / 4.0 && reachable(&obstacles, s, t) {
+                if (t[0] - s[0]).hypot(t[1] - s[1]) >= diag / 4.0 && connected(s, t, &mut anchors) {
                     found = Some((s, t));
                     break 'starts;
                 }

@@ -729,38 +729,21 @@ impl PyCoreFleetVecEnv {
         .map_err(PyErr::from)
     }
 
-    /// The same drones alone, for the bench: a single-drone batch of ``num_slots`` envs, each
-    /// on one drone's current mission (reset with ``seed``), stepped through the (T, slots,
-    /// action_len) ``actions`` with the GIL released; returns the seconds it took.
-    #[pyo3(signature = (actions, seed = 0))]
-    fn run_actions_alone(
-        &self,
-        py: Python<'_>,
-        actions: numpy::PyReadonlyArray3<'_, f32>,
-        seed: u64,
-    ) -> PyResult<f64> {
-        let (n, a) = (self.inner.num_slots(), self.inner.action_len());
-        if actions.shape()[1..] != [n, a] {
-            return Err(Error::Action(format!(
-                "actions must have shape (T, {n}, {a}), got {:?}",
-                actions.shape()
-            ))
-            .into());
-        }
-        let s = actions
-            .as_slice()
-            .map_err(|_| Error::Action("actions must be C-contiguous".into()))?;
+    /// The same drones alone, as a new ``CoreVecEnv`` of ``num_slots`` envs (env ``e * N + i``
+    /// on drone ``i`` of fleet ``e``'s current mission, the map and world shared; this batch's
+    /// configuration, threads and autoreset), reset with ``seed``: the bench's like-for-like
+    /// comparison, stepped in turn with the fleet batch.
+    #[pyo3(signature = (seed = 0))]
+    fn solo_vec_env(&self, py: Python<'_>, seed: u64) -> PyResult<super::vector::PyCoreVecEnv> {
         let inner = &self.inner;
-        py.detach(|| -> crate::Result<f64> {
-            let mut v = inner.solo_batch()?;
-            v.reset(Some(seed))?;
-            let t0 = std::time::Instant::now();
-            for chunk in s.chunks_exact(n * a) {
-                v.step(chunk)?;
-            }
-            Ok(t0.elapsed().as_secs_f64())
-        })
-        .map_err(PyErr::from)
+        let v = py
+            .detach(|| -> crate::Result<crate::env::VecEnv> {
+                let mut v = inner.solo_batch()?;
+                v.reset(Some(seed))?;
+                Ok(v)
+            })
+            .map_err(PyErr::from)?;
+        Ok(super::vector::PyCoreVecEnv::from_inner(v))
     }
 
     /// Number of fleets.

@@ -24,6 +24,18 @@ pub struct PyCoreVecEnv {
     scratch: Vec<f32>,
 }
 
+impl PyCoreVecEnv {
+    /// A batch built in Rust (no render mode; the top view).
+    pub(crate) fn from_inner(inner: VecEnv) -> Self {
+        PyCoreVecEnv {
+            inner,
+            render_mode: None,
+            render_view: "top",
+            scratch: Vec::new(),
+        }
+    }
+}
+
 /// A new (rows, cols) array holding a copy of `data` (numpy owns the memory).
 fn array2<'py>(
     py: Python<'py>,

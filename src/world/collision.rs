@@ -771,6 +771,27 @@ fn box_in_reach(b: &Box3, ox: f64, oy: f64, oz: f64, r: f64) -> Option<[f64; 4]>
 #[inline]
 fn ray_boxes_2d(boxes: &[[f64; 4]], dx: f64, dy: f64, max_m: f64) -> f64 {
     let (ix, iy) = (1.0 / dx, 1.0 / dy);
+    if dx != 0.0 && dy != 0.0 {
+        // without a branch per box: each box's entry and exit against the range alone, the
+        // nearest entry of those hit kept. The same value as the clipped test below: a box
+        // hit within the range but beyond a nearer hit does not lower the minimum, and the
+        // two slabs' clips in one step miss exactly when either misses (they only narrow)
+        let mut best = max_m;
+        for b in boxes {
+            let (mut a, mut z) = (b[0] * ix, b[1] * ix);
+            if a > z {
+                std::mem::swap(&mut a, &mut z);
+            }
+            let (mut c, mut w) = (b[2] * iy, b[3] * iy);
+            if c > w {
+                std::mem::swap(&mut c, &mut w);
+            }
+            let tmin = 0.0_f64.max(a).max(c);
+            let tmax = max_m.min(z).min(w);
+            best = if tmin <= tmax { best.min(tmin) } else { best };
+        }
+        return best;
+    }
     let mut best = max_m;
     for b in boxes {
         let (mut tmin, mut tmax) = (0.0_f64, best);

@@ -331,9 +331,12 @@ pub fn shortest_path_within(
 /// it after few expansions; the same answer as [`shortest_path`]'s `is_ok`, much faster on a
 /// large map.
 pub fn reachable(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> bool {
+    // a free straight segment is a path (the search's first expansion would find it, after
+    // sweeping every cell around the start)
     !obstacles.blocked(start)
         && !obstacles.blocked(target)
-        && super::visibility::lazy_search(obstacles, start, target, 8.0).is_some()
+        && (obstacles.segment_free(start, target)
+            || super::visibility::lazy_search(obstacles, start, target, 8.0).is_some())
 }
 
 /// Whether `scenario`'s target is reachable from its start under `clearance_m`.
