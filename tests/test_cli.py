@@ -75,7 +75,18 @@ def _check_help(parser: argparse.ArgumentParser, text: str, where: str) -> None:
 def test_every_subcommand_has_a_description_and_help_for_every_option(capsys):
     top = build_parser()
     subs = _subparsers(top)
-    assert set(subs) == {"fly", "plan", "bench", "paper", "evaluate", "benchmark", "report", "scenario", "import"}
+    assert set(subs) == {
+        "fly",
+        "plan",
+        "bench",
+        "paper",
+        "evaluate",
+        "benchmark",
+        "report",
+        "scenario",
+        "import",
+        "fleet-eval",
+    }
     for name, parser in [("drone-buildings", top), *subs.items()]:
         argv = ["--help"] if name == "drone-buildings" else [name, "--help"]
         with pytest.raises(SystemExit) as e:
@@ -117,9 +128,9 @@ def test_quiet_and_verbose_before_or_after_the_subcommand():
 
 
 def test_the_readme_commands_are_the_ones_tested_here():
-    shown = set(re.findall(r"drone-buildings (\w+)", README))
-    # import: tests/test_polygons.py; benchmark: tests/test_benchmark.py
-    assert shown <= {"paper", "plan", "fly", "bench", "evaluate", "report", "import", "benchmark"}, shown
+    shown = set(re.findall(r"drone-buildings ([\w-]+)", README))
+    # import: tests/test_polygons.py; benchmark: tests/test_benchmark.py; fleet-eval: tests/test_fleet.py
+    assert shown <= {"paper", "plan", "fly", "bench", "evaluate", "report", "import", "benchmark", "fleet-eval"}, shown
 
 
 def test_plan(tmp_path):

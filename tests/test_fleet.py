@@ -433,6 +433,48 @@ def test_fleet_records_per_drone_and_per_fleet() -> None:
         fleet_eval.evaluate("nope", seeds=[0])
 
 
+def test_fleet_eval_command_records_baselines_and_resumes(tmp_path, capsys) -> None:
+    import json as _json
+
+    from drone_buildings.cli import main
+
+    out = tmp_path / "fe"
+    argv = ["fleet-eval", "--policy", "deconflict", "--policy", "hover", "--drones", "3", "--cities", "2"]
+    assert main([*argv, "--scenario", "case1", "--out", str(out)]) == 0
+    table = capsys.readouterr().out
+    lines = (out / "fleet_results.jsonl").read_text().splitlines()
+    recs = [_json.loads(x) for x in lines]
+    assert [(r["policy"], r["seed"]) for r in recs] == [
+        ("deconflict", 0),
+        ("deconflict", 1),
+        ("hover", 0),
+        ("hover", 1),
+    ]
+    s = drone_buildings.Scenario.builtin("case1")
+    for r in recs:
+        assert r["n_drones"] == 3 and len(r["drones"]) == 3
+        # the same missions for every policy at a seed, drone 0 on the map's own
+        other = next(x for x in recs if x["seed"] == r["seed"] and x["policy"] != r["policy"])
+        assert [d["start"] for d in r["drones"]] == [d["start"] for d in other["drones"]]
+        assert r["drones"][0]["optimum_m"] == pytest.approx(s.optimal_length(2.0), abs=1e-6)
+    for r in recs[:2]:  # the baseline: every drone there, kept apart by its separation
+        assert r["fleet_success"] and r["contacts"] == {} and r["min_separation_m"] >= 2.0 - 1e-6
+        assert r["makespan_s"] == max(d["time_s"] for d in r["drones"])
+    assert "| deconflict | 2 | 100% | 100% | none |" in table
+    # a rerun into the same folder flies nothing again and prints the same table
+    assert main([*argv, "--scenario", "case1", "--out", str(out)]) == 0
+    assert capsys.readouterr().out == table
+    assert (out / "fleet_results.jsonl").read_text().splitlines() == lines
+    # bad input: an error naming what is allowed, and no record written
+    for bad, text in [
+        (["--policy", "nope"], "allowed: hover, random"),
+        (["--policy", "hover", "--drones", "0"], "1 to 64"),
+    ]:
+        assert main(["fleet-eval", *bad, "--cities", "1", "--out", str(tmp_path / "bad")]) == 2
+        assert text in capsys.readouterr().err
+        assert not (tmp_path / "bad").exists()
+
+
 def test_top_view_draws_every_drone_in_its_colour() -> None:
     from drone_buildings.render.top import FLEET_COLOURS
 

@@ -7,6 +7,8 @@ Subcommands:
 - ``plan SCENARIO``: plan a path with a metaheuristic, beside the exact optimum.
 - ``paper``: the main job, the four planners with the PID on the paper's cases, Table 7 and the report.
 - ``evaluate`` / ``report``: the evaluation harness (``drone_buildings.evaluate``).
+- ``fleet-eval``: fleets of drones, the deconflicting baseline beside fleet policies, per-drone
+  and per-fleet records (``drone_buildings.fleet_eval``).
 - ``bench``: env-steps per second (see ``drone_buildings.bench``).
 - ``scenario NAME``: print a scenario as TOML, with its straight-line and optimal lengths.
 - ``import MAP --out FILE``: a scenario from an OpenStreetMap extract or a GeoJSON map.
@@ -26,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import drone_buildings
-from drone_buildings import DroneBuildingsError, bench, config
+from drone_buildings import DroneBuildingsError, bench, config, fleet_eval
 from drone_buildings._console import add_output_arguments, folder, note, plural, progress, status, verbosity, wrote
 from drone_buildings._core import PLANNER_NAMES
 from drone_buildings.benchmark.cli import add_benchmark_arguments, benchmark_main
@@ -524,6 +526,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_benchmark_arguments(bm)
     bm.set_defaults(func=benchmark_main)
+
+    fe = command(
+        "fleet-eval",
+        "fleets of drones: the deconflicting baseline and fleet policies, per-drone and per-fleet records",
+        "Fly fleets (missions drawn from each reset seed, a procedural city each by default) with "
+        "each policy: the deconflicting baseline (deconflict), its plans without the delays "
+        "(undelayed), hover, random or a shared stable-baselines3 policy (sb3:<path> with its "
+        "model.fleet.json); one record per fleet with one per drone (success, what it touched, "
+        "time, flown length, the exact optimum) in DIR/fleet_results.jsonl with --out (a rerun "
+        "flies only the missing episodes), and a table: fleet success, drone success, contacts by "
+        "kind, minimum separation, makespan, flown / optimum (docs/fleets.md).",
+    )
+    fleet_eval.add_arguments(fe)
+    fe.set_defaults(func=fleet_eval.run)
 
     rp = command(
         "report",

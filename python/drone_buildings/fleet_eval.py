@@ -2,13 +2,18 @@
 the exact optimum of its mission) and per fleet (every drone reached, contacts by kind, the
 minimum separation, the makespan, flown / optimum); docs/fleets.md.
 
-    python -m drone_buildings.fleet_eval --policy sb3:runs/fleet/model.zip --drones 4 --cities 20
+    drone-buildings fleet-eval --policy deconflict --policy sb3:runs/fleet/model.zip --drones 4 --cities 20 --out runs/fleet-eval
     python -m drone_buildings.fleet_eval --policy hover --drones 4 --cities 5 --json
 
 A policy is a callable ``policy(observations: dict[agent, array]) -> dict[agent, action]``, or one
-of the names ``hover`` (zero actions), ``random`` (uniform actions from a seeded generator) and
+of the names ``hover`` (zero actions), ``random`` (uniform actions from a seeded generator),
 ``sb3:<path>`` (a stable-baselines3 zip with its ``model.fleet.json`` beside it, which gives the
-fleet's arguments; acting deterministically, one batch per step for every drone).
+fleet's arguments; acting deterministically, one batch per step for every drone),
+``deconflict`` (the deconflicting baseline, ``fleet_baseline.fly_fleet``, at ``speed``) and
+``undelayed`` (the same plans flown at once, without the delays). With ``out``, every record
+goes to ``out/fleet_results.jsonl`` as it is flown, and a rerun into the same folder flies only
+the episodes not recorded there yet (a record is keyed by policy, scenario, drones, speed and
+seed).
 """
 
 from __future__ import annotations
@@ -29,6 +34,10 @@ from drone_buildings._core import ConfigError, Scenario
 OPTIMUM_CLEARANCE_M = 2.0
 #: Cities of the held-out test (reset seeds; training draws from 1,000,000 up).
 TEST_CITY_SEEDS = range(0, 100)
+#: The fleet baselines by name: ``fleet_baseline.fly_fleet``'s ``deconflict`` argument.
+BASELINES = {"deconflict": True, "undelayed": False}
+#: The records' file in an ``out`` folder.
+FLEET_RESULTS_JSONL = "fleet_results.jsonl"
 
 Policy = Callable[[dict[str, np.ndarray]], dict[str, Any]]
 
@@ -85,6 +94,16 @@ class FleetRecord:
         r = [d.path_length_m / d.optimum_m for d in self.drones if d.success and d.optimum_m]
         return float(np.mean(r)) if r else None
 
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FleetRecord:
+        """A record from ``as_dict``'s dict (the derived fields are recomputed)."""
+        names = {f.name for f in dataclasses.fields(DroneRecord)}
+        drones = [DroneRecord(**{k: v for k, v in x.items() if k in names}) for x in d["drones"]]
+        sep = d["min_separation_m"]
+        return cls(
+            d["scenario"], int(d["seed"]), int(d["n_drones"]), drones, math.inf if sep is None else sep, d["steps"]
+        )
+
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d.update(
@@ -131,7 +150,9 @@ def load_policy(spec: str | Policy, seed: int = 0) -> tuple[Policy, dict[str, An
             return dict(zip(agents, a))
 
         return act, kwargs
-    raise ConfigError(f"unknown fleet policy {spec!r}; allowed: hover, random, sb3:<path>, or a callable")
+    raise ConfigError(
+        f"unknown fleet policy {spec!r}; allowed: hover, random, sb3:<path>, {', '.join(BASELINES)}, or a callable"
+    )
 
 
 class _SpacesOf:
@@ -181,6 +202,38 @@ def fly(policy: Policy, seed: int, **fleet_kwargs: Any) -> FleetRecord:
     return FleetRecord(scenario.name, seed, len(drones), drones, sep if math.isfinite(sep) else math.inf, steps)
 
 
+def fly_baseline(name: str, seed: int, speed: float = 1.0, **fleet_kwargs: Any) -> FleetRecord:
+    """One fleet episode from reset seed ``seed`` flown by the fleet baseline ``name``
+    (``BASELINES``), as a ``FleetRecord``: the same missions as ``fly`` with the same
+    arguments (drawn from the seed), the baseline's time limit unless told."""
+    from drone_buildings._core import CoreFleet
+    from drone_buildings.fleet_baseline import fly_fleet
+
+    kw = {k: v for k, v in fleet_kwargs.items() if k not in ("neighbours",)}
+    rec = fly_fleet(seed=seed, deconflict=BASELINES[name], speed=speed, **kw)
+    ends = CoreFleet(**{k: v for k, v in kw.items() if k != "max_episode_s"})
+    ends.reset(seed)
+    drones = []
+    for i, (d, (start, target)) in enumerate(zip(rec["drones"], ends.missions)):
+        drones.append(
+            DroneRecord(
+                agent=f"drone_{i}",
+                start=list(start),
+                target=list(target),
+                success=bool(d["success"]),
+                collision=d["collision"],
+                truncated=bool(d["truncated"]),
+                time_s=float(d["time"]),
+                path_length_m=float(d["flown_length"]),
+                optimum_m=float(d["optimal_length"]) if d["optimal_length"] > 0 else None,
+            )
+        )
+    sep = rec["fleet"]["min_separation"]
+    # the baseline's pilots act at every physics step (control_hz 100)
+    steps = max((round(x.time_s * 100) for x in drones), default=0)
+    return FleetRecord(ends.scenario.name, seed, len(drones), drones, math.inf if sep is None else sep, steps)
+
+
 def summary(records: list[FleetRecord]) -> dict[str, Any]:
     """Fleet success, drone success, contacts by kind, the minimum separation, makespan and
     flown / optimum over the records."""
@@ -202,18 +255,63 @@ def summary(records: list[FleetRecord]) -> dict[str, Any]:
     )
 
 
+def record_key(policy: str, scenario: Any, n_drones: int, speed: float, seed: int) -> str:
+    """What identifies a record in an ``out`` folder."""
+    return json.dumps([policy, str(scenario), n_drones, speed, seed])
+
+
 def evaluate(
     policy: str | Policy,
     seeds: Iterable[int] = TEST_CITY_SEEDS,
     scenario: Any = "random",
     n_drones: int = 4,
+    out: str | Path | None = None,
+    speed: float = 1.0,
     **fleet_kwargs: Any,
 ) -> list[FleetRecord]:
     """One episode per reset seed (a city each for ``scenario="random"``), the policy's own
-    fleet arguments under ``fleet_kwargs``."""
-    act, own = load_policy(policy)
-    kw: Mapping[str, Any] = {**own, **fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
-    return [fly(act, s, **kw) for s in seeds]
+    fleet arguments under ``fleet_kwargs``; the baselines fly at ``speed`` m/s (the learned and
+    simple policies fly as the env lets them). With ``out`` (a folder, made if missing), each
+    record is appended to ``out/fleet_results.jsonl`` as it is flown, and the episodes recorded
+    there already are read back instead of flown again. Nothing is written for a policy that
+    cannot be loaded or an argument the fleet refuses: both are checked before the first
+    episode."""
+    seeds = list(seeds)
+    name = policy if isinstance(policy, str) else getattr(policy, "__name__", "callable")
+    if isinstance(policy, str) and policy in BASELINES:
+        act: Policy | None = None
+        from drone_buildings.fleet import parallel_env
+
+        parallel_env(scenario=scenario, n_drones=n_drones, **fleet_kwargs)  # refuses bad arguments here
+        kw: dict[str, Any] = {**fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
+    else:
+        act, own = load_policy(policy)
+        kw = {**own, **fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
+        from drone_buildings.fleet import parallel_env
+
+        parallel_env(**kw)  # refuses bad arguments before anything is written
+    done: dict[str, FleetRecord] = {}
+    path = None
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        path = Path(out) / FLEET_RESULTS_JSONL
+        if path.is_file():
+            for line in path.read_text().splitlines():
+                if line.strip():
+                    d = json.loads(line)
+                    done[d["key"]] = FleetRecord.from_dict(d)
+    records = []
+    for s in seeds:
+        key = record_key(name, scenario, n_drones, speed, s)
+        if key in done:
+            records.append(done[key])
+            continue
+        r = fly_baseline(str(policy), s, speed=speed, **kw) if act is None else fly(act, s, **kw)
+        if path is not None:
+            with path.open("a") as f:
+                f.write(json.dumps({"key": key, "policy": name, "speed": speed, **r.as_dict()}) + "\n")
+        records.append(r)
+    return records
 
 
 def format_summary(name: str, s: dict[str, Any]) -> str:
@@ -232,22 +330,41 @@ TABLE_HEAD = (
 )
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m drone_buildings.fleet_eval", description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", action="append", required=True, help="hover, random or sb3:<path> (repeatable)")
-    p.add_argument("--scenario", default="random")
-    p.add_argument("--drones", type=int, default=4)
-    p.add_argument("--cities", type=int, default=20, help="reset seeds 0..N-1 (held-out cities)")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--out", default=None, help="write every record as JSON lines here")
-    args = p.parse_args(argv)
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``fleet-eval`` options."""
+    p.add_argument(
+        "--policy",
+        action="append",
+        required=True,
+        help=f"hover, random, sb3:<path>, {', '.join(BASELINES)} (repeatable)",
+    )
+    p.add_argument("--scenario", default="random", help="random (default: a city per seed), case1, case2 or a .toml")
+    p.add_argument("--drones", type=int, default=4, help="drones per fleet, missions drawn from each seed (default 4)")
+    p.add_argument("--cities", type=int, default=20, help="reset seeds 0..N-1 (held-out cities; default 20)")
+    p.add_argument("--speed", type=float, default=1.0, help="the baselines' cruise speed, m/s (default 1)")
+    p.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help=f"append every record to DIR/{FLEET_RESULTS_JSONL}; a rerun flies only the missing episodes",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """``fleet-eval``: every policy on the seeds, one table row (or JSON summary) each."""
+    try:
+        import drone_buildings.fleet  # noqa: F401
+    except ImportError as e:  # the [fleet] extra: an error the command line prints, not a traceback
+        raise ConfigError(str(e)) from e
+    scenario: Any = args.scenario
+    if str(scenario).endswith(".toml"):
+        scenario = Scenario.from_toml(scenario)
     rows = []
     for spec in args.policy:
-        records = evaluate(spec, range(args.cities), scenario=args.scenario, n_drones=args.drones)
-        if args.out:
-            with open(args.out, "a") as f:
-                for r in records:
-                    f.write(json.dumps({"policy": spec, **r.as_dict()}) + "\n")
+        records = evaluate(
+            spec, range(args.cities), scenario=scenario, n_drones=args.drones, out=args.out, speed=args.speed
+        )
         rows.append((spec, summary(records)))
     if args.json:
         print(json.dumps({name: s for name, s in rows}))
@@ -256,6 +373,12 @@ def main(argv: list[str] | None = None) -> int:
         for name, s in rows:
             print(format_summary(name, s))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m drone_buildings.fleet_eval", description=__doc__.split("\n\n")[0])
+    add_arguments(p)
+    return run(p.parse_args(argv))
 
 
 if __name__ == "__main__":
