@@ -69,6 +69,20 @@ def test_the_corridor_search_makes_the_hybrid_s_district_path_collision_free():
             db.plan("case1", algorithm="hybrid", corridor=bad)
 
 
+def test_the_corridor_rounds_reach_the_optimum_on_a_district_pair():
+    # pair 1 of docs/scale.md's district: a single search in a 100 m corridor around the
+    # polished path ended 13.3% above the optimum (docs/scale.md, section 2); with the rounds,
+    # each around the last path found, a 300 m corridor reaches the exact optimum
+    s = Scenario.from_geojson(scale.tiled_town(20000), lonlat=False, seed=0, name="tiled-20000")
+    pair = scale.district_pairs(s, 2, seed=0)[1]
+    r = db.plan(pair, algorithm="hybrid", seed=0, corridor=300.0)
+    assert r.collision_free
+    assert r.length == pytest.approx(pair.optimal_length(2.0), abs=1e-6)
+    narrow = db.plan(pair, algorithm="hybrid", seed=0, corridor=100.0)
+    assert narrow.collision_free and narrow.length >= r.length - 1e-6
+    assert narrow.raw_length == r.raw_length  # the same metaheuristic run, refined after it
+
+
 def test_district_pairs_are_named_apart_connected_and_the_same_from_the_same_seed():
     s = Scenario.from_geojson(scale.tiled_town(1000), lonlat=False, seed=0, name="t1000")
     pairs = scale.district_pairs(s, 3, seed=5, lo=800.0, hi=1500.0)

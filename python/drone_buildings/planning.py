@@ -109,7 +109,9 @@ def plan(
         corridor: half-width, m, of the corridor search after the polish (0: none, the
             default): the shortest path that bends only at corners within this distance of the
             polished path, the corridor doubled until its corners join the ends; the shorter
-            collision-free path is kept. For districts (docs/scale.md), >= 0.
+            collision-free path is kept, and while the search improves it, up to 8 more
+            rounds search the same width around the last path found. For districts
+            (docs/scale.md), >= 0.
 
     Raises:
         ConfigError (a ``ValueError``): unknown algorithm, non-positive budget, negative

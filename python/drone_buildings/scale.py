@@ -34,7 +34,7 @@ import numpy as np
 from drone_buildings._core import Scenario
 
 #: Half-width of the hybrid planner's corridor search in ``bench --scale``'s pairs, m.
-HYBRID_CORRIDOR_M = 100.0
+HYBRID_CORRIDOR_M = 300.0
 
 #: Building counts of ``bench --scale`` (docs/scale.md).
 DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)

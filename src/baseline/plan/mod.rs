@@ -133,7 +133,9 @@ pub struct PlanOptions {
     /// positive, the polished path is refined by the shortest path that bends only at the
     /// corners within this distance of it ([`crate::world::shortest_path_within`]); the
     /// corridor doubles until its corners join start and target, and the shorter
-    /// collision-free path of the two is kept. Not in the paper: for districts, where a
+    /// collision-free path of the two is kept; while the search improves the path, up to
+    /// [`CORRIDOR_ROUNDS`] more rounds search the same width around the last path found (each
+    /// reaches corners the one before did not). Not in the paper: for districts, where a
     /// few guide waypoints cannot follow a route that turns many times (docs/scale.md). >= 0.
     pub corridor_m: f64,
 }
@@ -416,6 +418,17 @@ fn corridor_search(obstacles: &Obstacles, pts: &mut Vec<[f64; 2]>, half_width_m:
         if let Some(sp) = found {
             if !obstacles.path_free(pts) || sp.length_m < polyline_length(pts) {
                 *pts = sp.waypoints;
+                // again around the better path: its corridor reaches corners the first did not
+                for _ in 0..CORRIDOR_ROUNDS {
+                    let (again, t) = shortest_path_within(obstacles, start, target, pts, w);
+                    tests += t;
+                    match again {
+                        Some(sp) if sp.length_m < polyline_length(pts) * (1.0 - 1e-9) => {
+                            *pts = sp.waypoints;
+                        }
+                        _ => break,
+                    }
+                }
             }
             return tests;
         }
@@ -425,6 +438,9 @@ fn corridor_search(obstacles: &Obstacles, pts: &mut Vec<[f64; 2]>, half_width_m:
         w *= 2.0;
     }
 }
+
+/// Most further rounds of the corridor search, each around the path the last one found.
+pub const CORRIDOR_ROUNDS: usize = 8;
 
 /// Many plans for a benchmark: every scenario x every seed with one algorithm.
 pub mod bench {
