@@ -28,7 +28,7 @@ use super::single::{Env, ScenarioSource, SourceSnapshot, StepOutcome, decode, en
 use super::task::TASK_PATH_CLEARANCE_M;
 use super::termination::Collision;
 use crate::error::{Error, Result};
-use crate::world::{DRONE_RADIUS_M, Obstacles, Scenario, World, reachable};
+use crate::world::{DRONE_RADIUS_M, Obstacles, Scenario, World, reachable, shared_obstacles};
 
 /// Most drones in one fleet.
 pub const MAX_DRONES: usize = 64;
@@ -382,7 +382,7 @@ impl Fleet {
         };
         let missions = match &self.missions {
             Missions::Given(m) => m.clone(),
-            Missions::Drawn(n) => draw_missions(&scenario, *n, seed ^ MISSION_STREAM)?,
+            Missions::Drawn(n) => draw_missions_shared(&scenario, *n, seed ^ MISSION_STREAM)?,
         };
         // each drone's sensors see the others where they start, from its first observation
         let air = self.config().task.start == super::task::StartKind::Air;
@@ -889,6 +889,26 @@ pub fn check_missions(map: &Scenario, missions: &[Mission]) -> Result<()> {
 /// target at least a quarter of the bounds' diagonal from its start and reachable from it (the
 /// exact shortest path under the task clearance, 2 m, exists).
 pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>> {
+    draw_with(map, n, seed, || {
+        Ok(Arc::new(Obstacles::new(map, TASK_PATH_CLEARANCE_M)?))
+    })
+}
+
+/// [`draw_missions`] on a shared map: its obstacles under the task clearance are the ones every
+/// plan and optimum of the same map shares ([`shared_obstacles`]), built once, not at every
+/// reset (on a district, building them is most of a reset). The same missions.
+pub fn draw_missions_shared(map: &Arc<Scenario>, n: usize, seed: u64) -> Result<Vec<Mission>> {
+    draw_with(map, n, seed, || {
+        shared_obstacles(map, TASK_PATH_CLEARANCE_M)
+    })
+}
+
+fn draw_with(
+    map: &Scenario,
+    n: usize,
+    seed: u64,
+    obstacles: impl FnOnce() -> Result<Arc<Obstacles>>,
+) -> Result<Vec<Mission>> {
     let mut out = Vec::with_capacity(n);
     out.push(Mission {
         start: map.start,
@@ -927,7 +947,8 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
     };
     // every drawn mission has a path: the exact shortest path under the task clearance (a start
     // in a courtyard, or a target cut off, is drawn again)
-    let obstacles = Obstacles::new(map, TASK_PATH_CLEARANCE_M)?;
+    let obstacles = obstacles()?;
+    let obstacles = obstacles.as_ref();
     // the ends of the missions drawn so far, all in one component of the free space (that of
     // the first): a point with a free straight segment to one of them is in it too, so two
     // such points join without a search (the same answer as `reachable`, found sooner)
@@ -944,7 +965,7 @@ pub fn draw_missions(map: &Scenario, n: usize, seed: u64) -> Result<Vec<Mission>
             anchors.push(t);
             return true;
         }
-        if !reachable(&obstacles, s, t) {
+        if !reachable(obstacles, s, t) {
             return false;
         }
         if anchors.is_empty() || js || jt {

@@ -331,13 +331,39 @@ pub fn shortest_path_within(
 /// it after few expansions; the same answer as [`shortest_path`]'s `is_ok`, much faster on a
 /// large map.
 pub fn reachable(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> bool {
+    if obstacles.blocked(start) || obstacles.blocked(target) {
+        return false;
+    }
     // a free straight segment is a path (the search's first expansion would find it, after
     // sweeping every cell around the start)
-    !obstacles.blocked(start)
-        && !obstacles.blocked(target)
-        && (obstacles.segment_free(start, target)
-            || super::visibility::lazy_search(obstacles, start, target, 8.0).is_some())
+    if obstacles.segment_free(start, target) {
+        return true;
+    }
+    // from both ends in turn, each search capped and the cap growing: an end in a pocket (a
+    // courtyard, a corner cut off) is exhausted from inside long before a search from outside
+    // has explored the rest of the map; either answer is the answer (a path is one both ways)
+    let mut cap = REACHABLE_FIRST_CAP;
+    loop {
+        for (a, b) in [(start, target), (target, start)] {
+            let found = super::visibility::lazy_search_capped(
+                obstacles,
+                a,
+                b,
+                8.0,
+                None,
+                &mut 0,
+                Some(cap),
+            );
+            if let Some(path) = found {
+                return path.is_some();
+            }
+        }
+        cap = cap.saturating_mul(4);
+    }
 }
+
+/// [`reachable`]'s first cap on a search's node expansions (then four times more each turn).
+const REACHABLE_FIRST_CAP: usize = 64;
 
 /// Whether `scenario`'s target is reachable from its start under `clearance_m`.
 pub fn scenario_reachable(scenario: &Scenario, clearance_m: f64) -> Result<bool> {

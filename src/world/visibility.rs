@@ -530,6 +530,22 @@ pub(crate) fn lazy_search_in(
     allow: Option<&[bool]>,
     tests: &mut usize,
 ) -> Option<(Vec<[f64; 2]>, f64)> {
+    lazy_search_capped(obstacles, start, target, greed, allow, tests, None).unwrap_or(None)
+}
+
+/// [`lazy_search_in`] that gives up after `cap` node expansions (`None`: never): `None` when
+/// it gave up, else the search's answer.
+#[allow(clippy::type_complexity)]
+pub(crate) fn lazy_search_capped(
+    obstacles: &Obstacles,
+    start: [f64; 2],
+    target: [f64; 2],
+    greed: f64,
+    allow: Option<&[bool]>,
+    tests: &mut usize,
+    cap: Option<usize>,
+) -> Option<Option<(Vec<[f64; 2]>, f64)>> {
+    let mut expanded = 0usize;
     let graph = obstacles.graph();
     let grid = obstacles.grid();
     let (nx, ny) = grid.dims();
@@ -573,6 +589,12 @@ pub(crate) fn lazy_search_in(
         closed[u] = true;
         if u == 1 {
             break;
+        }
+        if let Some(c) = cap {
+            if expanded >= c {
+                return None;
+            }
+            expanded += 1;
         }
         let pu = point(u);
         let wu = wedge(u);
@@ -750,7 +772,7 @@ pub(crate) fn lazy_search_in(
         }
     }
     if !g[1].is_finite() {
-        return None;
+        return Some(None);
     }
     let mut path = vec![target];
     let mut v = 1;
@@ -762,7 +784,7 @@ pub(crate) fn lazy_search_in(
     // the length as the reference sums it (hypot, start to target), so that a straight path is
     // exactly as long as the straight line
     let length = path.windows(2).map(|w| dist2(w[0], w[1])).sum();
-    Some((path, length))
+    Some(Some((path, length)))
 }
 
 #[cfg(test)]
