@@ -33,6 +33,21 @@ fn open_map() -> Scenario {
     .unwrap()
 }
 
+/// The range along the unit ray `d` from the origin to the drone ball centred at `c` (outside
+/// it), or `range` when the ray misses it: the closest approach along the ray, then back by the
+/// half chord (independent of the core's `ray_ball`).
+fn ball_along(c: [f64; 3], d: [f64; 3], range: f64) -> f64 {
+    let tc = c[0] * d[0] + c[1] * d[1] + c[2] * d[2];
+    let l2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let h2 = l2 - tc * tc;
+    let r2 = DRONE_RADIUS_M * DRONE_RADIUS_M;
+    if tc < 0.0 || h2 > r2 {
+        range
+    } else {
+        tc - (r2 - h2).sqrt()
+    }
+}
+
 fn bits(v: &[f32]) -> Vec<u32> {
     v.iter().map(|x| x.to_bits()).collect()
 }
@@ -295,15 +310,7 @@ fn rings_see_other_drones() {
     let c = [6.0, 3.464_101_615_137_75, 0.0]; // at azimuth 30 degrees: ray 3 of each ring
     let mut hits = 0;
     for (k, d) in rings.directions().iter().enumerate() {
-        let tc = c[0] * d[0] + c[1] * d[1] + c[2] * d[2];
-        let l2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-        let h2 = l2 - tc * tc;
-        let r2 = DRONE_RADIUS_M * DRONE_RADIUS_M;
-        let ball = if tc < 0.0 || h2 > r2 {
-            range
-        } else {
-            tc - (r2 - h2).sqrt()
-        };
+        let ball = ball_along(c, *d, range);
         let want = ball.min(alone[k] as f64 * range);
         assert!(
             (got[k] as f64 * range - want).abs() < 1e-4,
@@ -360,7 +367,6 @@ fn depth_camera_sees_other_drones() {
     // are the world's x, y and z
     let c = [3.0, 0.5, 0.0];
     let focal = w as f64 / 2.0; // tan(45 degrees) = 1
-    let r2 = DRONE_RADIUS_M * DRONE_RADIUS_M;
     let mut hits = 0;
     for i in 0..h {
         for j in 0..w {
@@ -368,14 +374,7 @@ fn depth_camera_sees_other_drones() {
             let u = -(i as f64 + 0.5 - h as f64 / 2.0) / focal;
             let n = (1.0 + l * l + u * u).sqrt();
             let d = [1.0 / n, l / n, u / n];
-            let tc = c[0] * d[0] + c[1] * d[1] + c[2] * d[2];
-            let l2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-            let h2 = l2 - tc * tc;
-            let ball = if tc < 0.0 || h2 > r2 {
-                range
-            } else {
-                tc - (r2 - h2).sqrt()
-            };
+            let ball = ball_along(c, d, range);
             let p = i * w + j;
             let want = ball.min(alone[p] as f64);
             assert!(

@@ -276,20 +276,16 @@ def evaluate(
     there already are read back instead of flown again. Nothing is written for a policy that
     cannot be loaded or an argument the fleet refuses: both are checked before the first
     episode."""
+    from drone_buildings.fleet import parallel_env
+
     seeds = list(seeds)
     name = policy if isinstance(policy, str) else getattr(policy, "__name__", "callable")
-    if isinstance(policy, str) and policy in BASELINES:
-        act: Policy | None = None
-        from drone_buildings.fleet import parallel_env
-
-        parallel_env(scenario=scenario, n_drones=n_drones, **fleet_kwargs)  # refuses bad arguments here
-        kw: dict[str, Any] = {**fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
-    else:
+    act: Policy | None = None
+    own: dict[str, Any] = {}
+    if not (isinstance(policy, str) and policy in BASELINES):
         act, own = load_policy(policy)
-        kw = {**own, **fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
-        from drone_buildings.fleet import parallel_env
-
-        parallel_env(**kw)  # refuses bad arguments before anything is written
+    kw: dict[str, Any] = {**own, **fleet_kwargs, "scenario": scenario, "n_drones": n_drones}
+    parallel_env(**kw)  # refuses bad arguments before anything is written
     done: dict[str, FleetRecord] = {}
     path = None
     if out is not None:
