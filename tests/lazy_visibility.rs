@@ -88,7 +88,7 @@ fn corridor_agrees(
 ) {
     let span = (obs.area.x1 - obs.area.x0).hypot(obs.area.y1 - obs.area.y0);
     for (guide, w) in [(best.waypoints.clone(), 0.0), (vec![a, b], span)] {
-        let (got, tests) = shortest_path_within(obs, a, b, &guide, w);
+        let (got, tests) = shortest_path_within(obs, a, b, &guide, w, f64::INFINITY);
         let got = got.unwrap_or_else(|| panic!("{} {a:?} -> {b:?}: no path within {w} m", s.name));
         assert!(
             (got.length_m - best.length_m).abs() <= 1e-6,
@@ -99,7 +99,21 @@ fn corridor_agrees(
         );
         assert!(tests > 0 || got.waypoints.len() == 2);
     }
-    let (got, _) = shortest_path_within(obs, a, b, &[a, b], 10.0);
+    // a bound: at the optimum's length the whole search still finds it, just below it nothing
+    let bounded = |bound: f64| shortest_path_within(obs, a, b, &[a, b], span, bound).0;
+    let at = bounded(best.length_m * (1.0 + 1e-9) + 1e-9)
+        .unwrap_or_else(|| panic!("{} {a:?} -> {b:?}: none within its length", s.name));
+    assert!(
+        (at.length_m - best.length_m).abs() <= 1e-6,
+        "{} {a:?} -> {b:?}",
+        s.name
+    );
+    assert!(
+        bounded(best.length_m * (1.0 - 1e-6) - 1e-6).is_none(),
+        "{} {a:?} -> {b:?}: a path below the optimum's length",
+        s.name
+    );
+    let (got, _) = shortest_path_within(obs, a, b, &[a, b], 10.0, f64::INFINITY);
     if let Some(got) = got {
         assert!(
             got.length_m >= best.length_m - 1e-6,

@@ -36,6 +36,11 @@ from drone_buildings._core import Scenario
 #: Half-width of the hybrid planner's corridor search in ``bench --scale``'s pairs, m.
 HYBRID_CORRIDOR_M = 300.0
 
+#: The hybrid planner's iterations and population in ``bench --scale``'s pairs: below the
+#: paper's 50 x 50, since on a district the corridor rounds do the route's work
+#: (docs/scale.md, section 2).
+HYBRID_BUDGET = 20
+
 #: Building counts of ``bench --scale`` (docs/scale.md).
 DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)
 
@@ -217,7 +222,8 @@ def pair_times(
     """Exact optima between random ends ``lo``..``hi`` m apart on the tiled town of ``n``
     buildings (the ends of ``district_pairs``): each one's first query (after the map's first
     optimum, whose cost of building the obstacles is the table's *optimum*) and the same query
-    again; then the hybrid planner between them with its corridor search."""
+    again; then the hybrid planner between them with its corridor search and a budget of
+    ``HYBRID_BUDGET`` x ``HYBRID_BUDGET``."""
     from drone_buildings.planning import plan
 
     sc = Scenario.from_geojson(tiled_town(n), lonlat=False, seed=seed)
@@ -237,7 +243,15 @@ def pair_times(
             t2 = time.perf_counter()
         except Exception:  # an end in a building or off the map, or no path: draw again
             continue
-        h = plan(x, "hybrid", seed=seed, clearance=clearance, corridor=HYBRID_CORRIDOR_M)
+        h = plan(
+            x,
+            "hybrid",
+            seed=seed,
+            clearance=clearance,
+            corridor=HYBRID_CORRIDOR_M,
+            iterations=HYBRID_BUDGET,
+            population=HYBRID_BUDGET,
+        )
         rows.append(
             PairRow(
                 len(sc),

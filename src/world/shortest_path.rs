@@ -16,7 +16,7 @@ use crate::world::Scenario;
 use crate::world::geometry::{Rect, dist2};
 use crate::world::grid::CellGrid;
 use crate::world::polygon::GrownPolygon;
-use crate::world::visibility::Graph;
+use crate::world::visibility::{Graph, Query, lazy_search_capped};
 use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 /// The obstacles of a scenario in the plane of flight: the footprints that reach the cruise
@@ -287,7 +287,21 @@ pub fn shortest_path(
     target: [f64; 2],
 ) -> Result<ShortestPath> {
     check_ends(obstacles, start, target)?;
-    match super::visibility::lazy_search(obstacles, start, target, 1.0) {
+    // a first path, found greedily from both ends in turn (or the answer that there is none),
+    // bounds the exact search: what could only lead to a longer path is never looked at
+    let Some((_, first)) = first_path(obstacles, start, target, FIRST_PATH_GREED) else {
+        return Err(unreachable(obstacles, start, target));
+    };
+    let bound = first * (1.0 + 1e-9) + 1e-9;
+    let query = Query {
+        bound,
+        ..Query::default()
+    };
+    let found = lazy_search_capped(obstacles, start, target, &query, &mut 0)
+        .flatten()
+        // (the bound holds a path, so the bounded search finds the optimum; never reached)
+        .or_else(|| super::visibility::lazy_search(obstacles, start, target, 1.0));
+    match found {
         Some((waypoints, length_m)) => Ok(ShortestPath {
             waypoints,
             length_m,
@@ -296,27 +310,79 @@ pub fn shortest_path(
     }
 }
 
-/// The shortest path from `start` to `target` among `obstacles` that bends only at the
+/// How greedily [`shortest_path`]'s first path is found: more expands fewer corners, less
+/// gives a shorter first path and so a tighter bound (on the tiled town of 20,000 buildings,
+/// 2-8% above the optimum at 1.3, 7-29% at 2).
+const FIRST_PATH_GREED: f64 = 1.3;
+
+/// Some collision-free path from `a` to `b` (both unblocked), found by the lazy search led
+/// by `greed` times the distance to the target, from both ends in turn, each search capped
+/// and the cap growing fourfold a turn: an end in a pocket (a courtyard, a corner cut off)
+/// is exhausted from inside long before a search from outside has explored the rest of the
+/// map. `None` when the target is unreachable.
+fn first_path(
+    obstacles: &Obstacles,
+    a: [f64; 2],
+    b: [f64; 2],
+    greed: f64,
+) -> Option<(Vec<[f64; 2]>, f64)> {
+    // a free straight segment is a path (the search's first expansion would find it, after
+    // sweeping every cell around the start)
+    if obstacles.segment_free(a, b) {
+        return Some((vec![a, b], dist2(a, b)));
+    }
+    let mut cap = REACHABLE_FIRST_CAP;
+    loop {
+        // either answer is the answer (a path is one both ways)
+        for (from, to) in [(a, b), (b, a)] {
+            let query = Query {
+                greed,
+                cap: Some(cap),
+                ..Query::default()
+            };
+            let found = lazy_search_capped(obstacles, from, to, &query, &mut 0);
+            if let Some(path) = found {
+                return path.map(|(mut p, l)| {
+                    if from != a {
+                        p.reverse();
+                    }
+                    (p, l)
+                });
+            }
+        }
+        cap = cap.saturating_mul(4);
+    }
+}
+
+/// The shortest taut path from `start` to `target` among `obstacles` that bends only at the
 /// corners within `half_width_m` of the polyline `guide` (a corridor around it; its legs are
-/// tested exactly against every obstacle and may leave the corridor), and the exact segment
-/// tests it took. `None` when an end is blocked or the corridor's corners do not join the
-/// ends. With a corridor that holds every corner it is [`shortest_path`]; a narrow one costs
-/// only the corners near the guide. The hybrid planner's corridor search (`PlanOptions::
-/// corridor_m`, docs/scale.md) refines its path with it.
+/// tested exactly against every obstacle and may leave the corridor; taut: it bends at a
+/// corner only around the corner's own obstacle, as every shortest path does), and the exact
+/// segment tests it took. `None` when an end is blocked or the corridor's corners do not join the
+/// ends, or when every such path is longer than `bound_m` (infinite: any path; a finite bound
+/// prunes what could only lead to a longer path). With a corridor that holds every corner it
+/// is [`shortest_path`]; a narrow one costs only the corners near the guide. The hybrid
+/// planner's corridor search (`PlanOptions::corridor_m`, docs/scale.md) refines its path
+/// with it.
 pub fn shortest_path_within(
     obstacles: &Obstacles,
     start: [f64; 2],
     target: [f64; 2],
     guide: &[[f64; 2]],
     half_width_m: f64,
+    bound_m: f64,
 ) -> (Option<ShortestPath>, usize) {
     let mut tests = 0;
     if obstacles.blocked(start) || obstacles.blocked(target) {
         return (None, tests);
     }
     let mask = super::visibility::corridor_cells(obstacles.grid(), guide, half_width_m);
-    let found =
-        super::visibility::lazy_search_in(obstacles, start, target, 1.0, Some(&mask), &mut tests);
+    let query = Query {
+        allow: Some(&mask),
+        bound: bound_m,
+        ..Query::default()
+    };
+    let found = lazy_search_capped(obstacles, start, target, &query, &mut tests).flatten();
     (
         found.map(|(waypoints, length_m)| ShortestPath {
             waypoints,
@@ -334,35 +400,13 @@ pub fn reachable(obstacles: &Obstacles, start: [f64; 2], target: [f64; 2]) -> bo
     if obstacles.blocked(start) || obstacles.blocked(target) {
         return false;
     }
-    // a free straight segment is a path (the search's first expansion would find it, after
-    // sweeping every cell around the start)
-    if obstacles.segment_free(start, target) {
-        return true;
-    }
-    // from both ends in turn, each search capped and the cap growing: an end in a pocket (a
-    // courtyard, a corner cut off) is exhausted from inside long before a search from outside
-    // has explored the rest of the map; either answer is the answer (a path is one both ways)
-    let mut cap = REACHABLE_FIRST_CAP;
-    loop {
-        for (a, b) in [(start, target), (target, start)] {
-            let found = super::visibility::lazy_search_capped(
-                obstacles,
-                a,
-                b,
-                8.0,
-                None,
-                &mut 0,
-                Some(cap),
-            );
-            if let Some(path) = found {
-                return path.is_some();
-            }
-        }
-        cap = cap.saturating_mul(4);
-    }
+    first_path(obstacles, start, target, REACHABLE_GREED).is_some()
 }
 
-/// [`reachable`]'s first cap on a search's node expansions (then four times more each turn).
+/// How greedily [`reachable`] searches (see [`first_path`]).
+const REACHABLE_GREED: f64 = 8.0;
+
+/// [`first_path`]'s first cap on a search's node expansions (then four times more each turn).
 const REACHABLE_FIRST_CAP: usize = 64;
 
 /// Whether `scenario`'s target is reachable from its start under `clearance_m`.

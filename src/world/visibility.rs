@@ -70,6 +70,63 @@ fn tangent(w: [f64; 2], wedge: &[[f64; 2]; 2]) -> bool {
     c1 * c2 >= -1e-12 * (w[0] * w[0] + w[1] * w[1])
 }
 
+/// The pseudo-angle turned anticlockwise from `a` to `b`, in [0, TURN).
+#[inline]
+fn ccw(a: f64, b: f64) -> f64 {
+    let d = b - a;
+    if d < 0.0 { d + TURN } else { d }
+}
+
+/// How far inside its ends [`beyond_taut`]'s angle stops (pseudo-angle): the directions at
+/// the ends stay open.
+const TAUT_MARGIN: f64 = 1e-9;
+
+/// The directions from corner `u` (its obstacle's `wedge`) that no shortest path arriving
+/// from `p` leaves by: a shortest path bends at a corner around the corner's own obstacle,
+/// so it leaves between its incoming direction (straight on) and the near edge of the
+/// obstacle, on the obstacle's side. The rest of the turn, as a closed pseudo-angle `(lo,
+/// hi)` for [`Hidden::add`] held [`TAUT_MARGIN`] inside its ends; `None` when the incoming
+/// line does not clearly pass the obstacle on one side.
+fn beyond_taut(p: [f64; 2], u: [f64; 2], wedge: &[[f64; 2]; 2]) -> Option<(f64, f64)> {
+    let a = [u[0] - p[0], u[1] - p[1]];
+    let la = len(a);
+    if la == 0.0 {
+        return None;
+    }
+    let a = [a[0] / la, a[1] / la];
+    let (c1, c2) = (cross(a, wedge[0]), cross(a, wedge[1]));
+    // the obstacle's side of the incoming line: both edges on one side of it
+    if c1 * c2 < 0.0 || (c1 + c2).abs() < 1e-9 {
+        return None;
+    }
+    let ta = pseudo(a);
+    let (t1, t2) = (pseudo(wedge[0]), pseudo(wedge[1]));
+    let (from, to) = if c1 + c2 < 0.0 {
+        // on the right: the path turns clockwise, from straight on to the nearer edge
+        let near = if ccw(t1, ta) <= ccw(t2, ta) { t1 } else { t2 };
+        if ccw(near, ta) > 0.5 * TURN {
+            return None;
+        }
+        (ta, near)
+    } else {
+        let near = if ccw(ta, t1) <= ccw(ta, t2) { t1 } else { t2 };
+        if ccw(ta, near) > 0.5 * TURN {
+            return None;
+        }
+        (near, ta)
+    };
+    // hidden: anticlockwise from `from` to `to`, the margin inside each end
+    let width = ccw(from, to) - 2.0 * TAUT_MARGIN;
+    if width <= 0.0 {
+        return None;
+    }
+    let mut lo = from + TAUT_MARGIN;
+    if lo >= TURN {
+        lo -= TURN;
+    }
+    Some((lo, lo + width))
+}
+
 /// The closed angle `(lo, hi)` (pseudo-angles, `hi` may exceed [`TURN`] when it wraps) that
 /// points subtend from `u`, and their farthest distance; `None` when it is half a turn or more
 /// (`u` on or in their hull) or the points all sit on `u`. The extreme directions by cross
@@ -519,9 +576,10 @@ pub(crate) fn corridor_cells(grid: &CellGrid, path: &[[f64; 2]], half_width_m: f
 }
 
 /// [`lazy_search`] whose nodes are only the corners in the cells `allow` marks (as
-/// [`corridor_cells`] makes it; `None`: every corner) and the target: the shortest path
+/// [`corridor_cells`] makes it; `None`: every corner) and the target: the shortest taut path
 /// that bends only at those corners (its legs may leave the cells; every leg gets the exact
-/// test against every obstacle near it). Adds the exact segment tests done to `tests`.
+/// test against every obstacle near it; see [`lazy_search_capped`] for taut). Adds the exact
+/// segment tests done to `tests`.
 pub(crate) fn lazy_search_in(
     obstacles: &Obstacles,
     start: [f64; 2],
@@ -530,22 +588,69 @@ pub(crate) fn lazy_search_in(
     allow: Option<&[bool]>,
     tests: &mut usize,
 ) -> Option<(Vec<[f64; 2]>, f64)> {
-    lazy_search_capped(obstacles, start, target, greed, allow, tests, None).unwrap_or(None)
+    let query = Query {
+        greed,
+        allow,
+        ..Query::default()
+    };
+    lazy_search_capped(obstacles, start, target, &query, tests).unwrap_or(None)
 }
 
-/// [`lazy_search_in`] that gives up after `cap` node expansions (`None`: never): `None` when
-/// it gave up, else the search's answer.
+/// How [`lazy_search_capped`] searches.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Query<'a> {
+    /// The heuristic's weight: 1 is A* (the optimum), more a greedy search.
+    pub(crate) greed: f64,
+    /// The cells whose corners are nodes (`None`: every corner), as [`corridor_cells`] marks.
+    pub(crate) allow: Option<&'a [bool]>,
+    /// Most node expansions before giving up (`None`: never).
+    pub(crate) cap: Option<usize>,
+    /// Longest path looked for, m (infinite: any).
+    pub(crate) bound: f64,
+}
+
+impl Default for Query<'_> {
+    fn default() -> Self {
+        Query {
+            greed: 1.0,
+            allow: None,
+            cap: None,
+            bound: f64::INFINITY,
+        }
+    }
+}
+
+/// [`lazy_search_in`] that gives up after `cap` node expansions, and looks only for paths no
+/// longer than `bound` (the [`Query`]): `None` when it gave up, else the search's answer
+/// (`Some(None)` also when every path is longer than `bound`).
+///
+/// The bound prunes what could only lead to a longer path: a candidate `v` from `u` when
+/// `g(u) + |uv| + |v target|` exceeds it, and the walk around `u` beyond the ellipse with
+/// foci `u` and the target whose distances sum to `bound - g(u)`. The A* search (`greed` 1)
+/// also keeps only the taut continuations at a corner ([`beyond_taut`]): each expanded node's
+/// path is then a shortest one, and a shortest path bends at a corner only around the
+/// corner's own obstacle. Over every corner that loses no shortest path; with `allow` the
+/// search finds the shortest *taut* path through the allowed corners (a path that must bend
+/// the wrong way at a corner, around an obstacle whose corners are not allowed, is not
+/// followed).
 #[allow(clippy::type_complexity)]
 pub(crate) fn lazy_search_capped(
     obstacles: &Obstacles,
     start: [f64; 2],
     target: [f64; 2],
-    greed: f64,
-    allow: Option<&[bool]>,
+    query: &Query,
     tests: &mut usize,
-    cap: Option<usize>,
 ) -> Option<Option<(Vec<[f64; 2]>, f64)>> {
+    let Query {
+        greed,
+        allow,
+        cap,
+        bound,
+    } = *query;
     let mut expanded = 0usize;
+    // the A* search keeps only the taut continuations of the path to an expanded corner (that
+    // path is then a shortest one)
+    let taut = greed == 1.0;
     let graph = obstacles.graph();
     let grid = obstacles.grid();
     let (nx, ny) = grid.dims();
@@ -598,10 +703,42 @@ pub(crate) fn lazy_search_capped(
         }
         let pu = point(u);
         let wu = wedge(u);
+        // what is left of the bound for the rest of a path through u, and u's distance to the
+        // target: the points worth finding from u lie in the ellipse with foci u and the target
+        // whose distances sum to `left`
+        let left = bound - g[u];
+        let ut = [target[0] - pu[0], target[1] - pu[1]];
+        let dt = len(ut);
+        let bounded = left.is_finite();
+        if bounded && left < dt {
+            continue;
+        }
+        // the ellipse's farthest point from u along the unit direction `e`
+        let ellipse_reach = |e: [f64; 2]| {
+            let c = if dt > 0.0 {
+                (e[0] * ut[0] + e[1] * ut[1]) / dt
+            } else {
+                0.0
+            };
+            (left * left - dt * dt) / (2.0 * (left - dt * c))
+        };
+        // whether a closed pseudo-angle holds the target's direction
+        let pt = pseudo(ut);
+        let toward = |a: f64, b: f64| (a <= pt && pt <= b) || (a <= pt + TURN && pt + TURN <= b);
         s.now += 1;
         s.hidden.clear();
+        if taut
+            && let Some(wd) = wu
+            && prev[u] != usize::MAX
+            && let Some((lo, hi)) = beyond_taut(point(prev[u]), pu, wd)
+        {
+            s.hidden.add(lo, hi);
+        }
         let (cx, cy) = grid.cell_of(pu);
-        let kmax = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy);
+        let mut kmax = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy);
+        if bounded {
+            kmax = kmax.min(ring_from(0.5 * (left + dt)));
+        }
         for due in s.pending.iter_mut() {
             due.clear();
         }
@@ -690,12 +827,16 @@ pub(crate) fn lazy_search_capped(
                     if s.hidden.hides(pseudo(w)) {
                         continue;
                     }
+                    let h = len([target[0] - pv[0], target[1] - pv[1]]);
+                    if d + h > bound {
+                        continue;
+                    }
                     *tests += 1;
                     if obstacles.segment_free(pu, pv) {
                         g[v] = d;
                         prev[v] = u;
                         heap.push(Item {
-                            f: d + greed * len([target[0] - pv[0], target[1] - pv[1]]),
+                            f: d + greed * h,
                             node: v,
                         });
                     }
@@ -731,6 +872,16 @@ pub(crate) fn lazy_search_capped(
                 s.hidden.open_pieces(&mut gaps);
                 for &(pa, pb) in &gaps {
                     let (da, db) = (direction(pa), direction(pb));
+                    if bounded && !toward(pa, pb) {
+                        let unit = |d: [f64; 2]| {
+                            let l = len(d);
+                            [d[0] / l, d[1] / l]
+                        };
+                        let r = ellipse_reach(unit(da)).max(ellipse_reach(unit(db)));
+                        if (k as f64 - 1.0) * cell_m > r {
+                            continue;
+                        }
+                    }
                     let q = (pa.floor() as i32).clamp(0, 3);
                     // rows: above u for quadrants 0 and 1, below for 2 and 3
                     let row = if q <= 1 { y1 } else { y0 };
@@ -848,5 +999,44 @@ mod tests {
         assert!(tangent([1.0, 0.0], &wedge)); // along an edge
         assert!(!tangent([1.0, 1.0], &wedge)); // into the box
         assert!(!tangent([-1.0, -1.0], &wedge)); // the same line, the other way
+    }
+
+    #[test]
+    fn a_shortest_path_leaves_a_corner_around_its_obstacle() {
+        // the corner (0, 0) of the box [0, 1] x [0, 1], passed from (1, -1) going north-west:
+        // the box on the right, so a shortest path leaves between straight on (135 degrees)
+        // and the box's west edge (90 degrees); all the rest is hidden
+        let wedge = [[1.0, 0.0], [0.0, 1.0]];
+        let (lo, hi) = beyond_taut([1.0, -1.0], [0.0, 0.0], &wedge).unwrap();
+        assert!(
+            (lo - 1.5).abs() < 1e-8 && (hi - 5.0).abs() < 1e-8,
+            "{lo} {hi}"
+        );
+        let mut h = Hidden::default();
+        h.add(lo, hi);
+        for (deg, hidden) in [(90.0, false), (100.0, false), (135.0, false), (136.0, true)] {
+            let a = f64::to_radians(deg);
+            assert_eq!(h.hides(pseudo([a.cos(), a.sin()])), hidden, "{deg} degrees");
+        }
+        for deg in [180.0, 270.0, 315.0, 1.0, 45.0, 89.0] {
+            let a = f64::to_radians(deg);
+            assert!(h.hides(pseudo([a.cos(), a.sin()])), "{deg} degrees");
+        }
+        // mirrored, from (-1, 1) going south-east with the box on the left: from the south
+        // edge (0 degrees) round to straight on (315 degrees) stays open
+        let (lo, hi) = beyond_taut([-1.0, 1.0], [0.0, 0.0], &wedge).unwrap();
+        let mut h = Hidden::default();
+        h.add(lo, hi);
+        for deg in [0.0, 330.0, 315.0] {
+            let a = f64::to_radians(deg);
+            assert!(!h.hides(pseudo([a.cos(), a.sin()])), "{deg} degrees");
+        }
+        for deg in [314.0, 180.0, 90.0, 1.0] {
+            let a = f64::to_radians(deg);
+            assert!(h.hides(pseudo([a.cos(), a.sin()])), "{deg} degrees");
+        }
+        // an incoming line into the box, or along its edge, leaves everything open
+        assert!(beyond_taut([-1.0, -1.0], [0.0, 0.0], &wedge).is_none());
+        assert!(beyond_taut([-1.0, 0.0], [0.0, 0.0], &wedge).is_none());
     }
 }

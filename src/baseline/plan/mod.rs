@@ -413,17 +413,19 @@ fn corridor_search(obstacles: &Obstacles, pts: &mut Vec<[f64; 2]>, half_width_m:
     let mut tests = 0;
     let mut w = half_width_m;
     loop {
-        let (found, t) = shortest_path_within(obstacles, start, target, pts, w);
+        let (found, t) = shortest_path_within(obstacles, start, target, pts, w, f64::INFINITY);
         tests += t;
         if let Some(sp) = found {
             if !obstacles.path_free(pts) || sp.length_m < polyline_length(pts) {
                 *pts = sp.waypoints;
-                // again around the better path: its corridor reaches corners the first did not
+                // again around the better path: its corridor reaches corners the first did not;
+                // only a shorter path counts, and the bound prunes the rest
                 for _ in 0..CORRIDOR_ROUNDS {
-                    let (again, t) = shortest_path_within(obstacles, start, target, pts, w);
+                    let bound = polyline_length(pts) * (1.0 - 1e-9);
+                    let (again, t) = shortest_path_within(obstacles, start, target, pts, w, bound);
                     tests += t;
                     match again {
-                        Some(sp) if sp.length_m < polyline_length(pts) * (1.0 - 1e-9) => {
+                        Some(sp) if sp.length_m < bound => {
                             *pts = sp.waypoints;
                         }
                         _ => break,
