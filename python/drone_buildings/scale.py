@@ -34,7 +34,7 @@ import numpy as np
 from drone_buildings._core import Scenario
 
 #: Half-width of the hybrid planner's corridor search in ``bench --scale``'s pairs, m.
-HYBRID_CORRIDOR_M = 300.0
+HYBRID_CORRIDOR_M = 500.0
 
 #: The hybrid planner's iterations and population in ``bench --scale``'s pairs: below the
 #: paper's 50 x 50, since on a district the corridor rounds do the route's work
@@ -131,12 +131,21 @@ def _steps(scenario: Scenario, paper: str, steps: int, seed: int) -> tuple[float
     with tempfile.TemporaryDirectory() as tmp:
         path = str(Path(tmp) / "map.toml")
         Path(path).write_text(scenario.to_toml())
-        rate = bench.bench_gym(path, 16, actions, seed=seed).steps_per_s
-    return rate, bench.bench_gym(paper, 16, actions, seed=seed).steps_per_s
+        # the map and the paper city in turn, the best of each: the machine's swings fall on
+        # both alike
+        rate = ref = 0.0
+        for _ in range(STEP_ROUNDS):
+            rate = max(rate, bench.bench_gym(path, 16, actions, seed=seed).steps_per_s)
+            ref = max(ref, bench.bench_gym(paper, 16, actions, seed=seed).steps_per_s)
+    return rate, ref
+
+
+#: Rounds of ``measure``'s env-steps/s, the map and the paper city in turn.
+STEP_ROUNDS = 3
 
 
 def measure(
-    kind: str, n: int, *, repeats: int = 2, steps: int = 5_000, seed: int = 0, clearance: float = 2.0
+    kind: str, n: int, *, repeats: int = 2, steps: int = 20_000, seed: int = 0, clearance: float = 2.0
 ) -> ScaleRow:
     """One row of the table: ``kind`` is ``"tiled"`` or ``"procedural"``."""
     if kind == "tiled":
@@ -148,7 +157,9 @@ def measure(
     else:
         raise ValueError(f"kind = {kind!r}; allowed: 'tiled', 'procedural'")
     rss = _rss_mib()
-    opt_s, opt_m = _least(lambda: sc.optimal_length(clearance), repeats)
+    # once: a second query would find the map's obstacles kept (shared_obstacles), and so
+    # not time their building
+    opt_s, opt_m = _least(lambda: sc.optimal_length(clearance), 1)
     rate, paper = _steps(sc, "case1", steps, seed) if steps > 0 else (math.nan, math.nan)
     b = sc.bounds
     return ScaleRow(
@@ -301,12 +312,20 @@ def slope(rows: list[ScaleRow], field: str) -> float:
     return float(np.polyfit(xs, ys, 1)[0])
 
 
+def _let_go_of_obstacles() -> None:
+    """Two optima on two small maps, so that the obstacles the process keeps (those of the last
+    two maps asked, ``shared_obstacles``) are theirs: the next map's first optimum then does
+    not pay for freeing a large map's (0.27 s after the 100,000-building town)."""
+    for seed in (1, 2):
+        Scenario.random(seed, size_x=200.0, size_y=200.0).optimal_length()
+
+
 def bench_scale(
     sizes: tuple[int, ...] = DEFAULT_SCALE_SIZES,
     kinds: tuple[str, ...] = ("tiled", "procedural"),
     *,
     repeats: int = 2,
-    steps: int = 5_000,
+    steps: int = 20_000,
     seed: int = 0,
     progress: Any = None,
 ) -> list[ScaleRow]:
@@ -314,6 +333,7 @@ def bench_scale(
     for kind in kinds:
         for n in sizes:
             rows.append(measure(kind, n, repeats=repeats, steps=steps, seed=seed))
+            _let_go_of_obstacles()
             if progress is not None:
                 progress.update(1)
     return rows
