@@ -55,16 +55,14 @@ impl Obstacles {
             .filter(reaches)
             .map(|b| b.footprint().grown(clearance_m))
             .collect();
-        let polys = scenario
+        let shaped: Vec<_> = scenario
             .buildings
             .iter()
             .filter(reaches)
-            .filter_map(|b| {
-                b.polygon
-                    .as_ref()
-                    .map(|v| GrownPolygon::new(v, clearance_m))
-            })
+            .filter_map(|b| b.polygon.as_ref())
             .collect();
+        // each footprint grown on its own, across the pool for a large map, in order
+        let polys = super::visibility::par_map(&shaped, |_, v| GrownPolygon::new(v, clearance_m));
         let bmin = scenario.bounds.min;
         let bmax = scenario.bounds.max;
         Ok(Obstacles::from_parts(

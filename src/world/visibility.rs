@@ -52,7 +52,7 @@ fn pseudo(d: [f64; 2]) -> f64 {
 }
 
 /// A node: its point and, for a corner, the wedge of its obstacle (two unit directions).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct Node {
     p: [f64; 2],
     wedge: Option<[[f64; 2]; 2]>,
@@ -422,9 +422,9 @@ pub(crate) struct Graph {
 
 impl Graph {
     pub(crate) fn new(obstacles: &Obstacles) -> Self {
-        let mut corners = Vec::new();
-        for (id, r) in obstacles.rects.iter().enumerate() {
+        let rect_corners = par_map(&obstacles.rects, |id, r| {
             let c = r.corners();
+            let mut out = Vec::with_capacity(4);
             for i in 0..4 {
                 let p = c[i];
                 if obstacles.blocked_except(p, id as u32) {
@@ -437,10 +437,11 @@ impl Graph {
                 };
                 let wedge = (r.x1 > r.x0 && r.y1 > r.y0)
                     .then(|| [unit(c[(i + 3) % 4]), unit(c[(i + 1) % 4])]);
-                corners.push(Node { p, wedge });
+                out.push(Node { p, wedge });
             }
-        }
-        for (j, g) in obstacles.polys.iter().enumerate() {
+            out
+        });
+        let poly_corners = par_map(&obstacles.polys, |j, g| {
             // a convex footprint's corners lie on its outline; a concave one's may lie inside
             // its other pieces
             let own = if convex(&g.footprint) {
@@ -448,15 +449,21 @@ impl Graph {
             } else {
                 u32::MAX
             };
-            for (k, &p) in g.corners.iter().enumerate() {
-                if !obstacles.blocked_except(p, own) {
-                    corners.push(Node {
-                        p,
-                        wedge: g.corner_edges.get(k).copied(),
-                    });
-                }
-            }
-        }
+            g.corners
+                .iter()
+                .enumerate()
+                .filter(|&(_, &p)| !obstacles.blocked_except(p, own))
+                .map(|(k, &p)| Node {
+                    p,
+                    wedge: g.corner_edges.get(k).copied(),
+                })
+                .collect::<Vec<_>>()
+        });
+        let corners: Vec<Node> = rect_corners
+            .into_iter()
+            .chain(poly_corners)
+            .flatten()
+            .collect();
         let grid = obstacles.grid();
         let points: Vec<Rect> = corners
             .iter()
@@ -464,14 +471,13 @@ impl Graph {
             .collect();
         let at = CellGrid::new(&obstacles.area, grid.cell_m(), &points);
         debug_assert_eq!(at.dims(), grid.dims());
-        let mut shape_pts: Vec<[f64; 2]> = Vec::new();
-        let mut shape_end: Vec<u32> = Vec::new();
-        let mut poly_shapes = Vec::with_capacity(obstacles.polys.len());
-        for gp in &obstacles.polys {
-            let first = shape_end.len() as u32;
+        // each polygon's shapes, then laid end to end
+        let shapes = par_map(&obstacles.polys, |_, gp| {
+            let mut pts: Vec<[f64; 2]> = Vec::new();
+            let mut ends: Vec<usize> = Vec::new();
             if convex(&gp.footprint) {
-                if push_shrunk(&gp.hull, &mut shape_pts) {
-                    shape_end.push(shape_pts.len() as u32);
+                if push_shrunk(&gp.hull, &mut pts) {
+                    ends.push(pts.len());
                 }
             } else if obstacles.clearance_m > 4.0 * BOUNDARY_EPS_M
                 && gp.footprint.len() <= MAX_PARTS_VERTICES
@@ -479,18 +485,28 @@ impl Graph {
                 // the footprint lies inside its grown outline by the clearance: a segment
                 // through it crosses the grown pieces around it
                 for part in convex_parts(&gp.footprint) {
-                    let pts: Vec<[f64; 2]> = part.iter().map(|&i| gp.footprint[i]).collect();
-                    if push_shrunk(&pts, &mut shape_pts) {
-                        shape_end.push(shape_pts.len() as u32);
+                    let v: Vec<[f64; 2]> = part.iter().map(|&i| gp.footprint[i]).collect();
+                    if push_shrunk(&v, &mut pts) {
+                        ends.push(pts.len());
                     }
                 }
             } else {
                 for pc in &gp.pieces {
-                    if push_shrunk(&pc.vertices, &mut shape_pts) {
-                        shape_end.push(shape_pts.len() as u32);
+                    if push_shrunk(&pc.vertices, &mut pts) {
+                        ends.push(pts.len());
                     }
                 }
             }
+            (pts, ends)
+        });
+        let mut shape_pts: Vec<[f64; 2]> = Vec::new();
+        let mut shape_end: Vec<u32> = Vec::new();
+        let mut poly_shapes = Vec::with_capacity(obstacles.polys.len());
+        for (pts, ends) in shapes {
+            let first = shape_end.len() as u32;
+            let base = shape_pts.len();
+            shape_pts.extend(pts);
+            shape_end.extend(ends.into_iter().map(|e| (base + e) as u32));
             poly_shapes.push((first, shape_end.len() as u32));
         }
         Graph {
@@ -500,6 +516,21 @@ impl Graph {
             shape_end,
             poly_shapes,
         }
+    }
+}
+
+/// Below this many items [`par_map`] maps on the calling thread (a few seen boxes of the
+/// sensed pilot's replans are not worth the pool).
+const PAR_MIN_ITEMS: usize = 2048;
+
+/// `f(i, item)` for every item, in order: across rayon's pool for many items. The same result
+/// on any number of threads (each item's value depends on it alone).
+pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(usize, &T) -> R + Sync) -> Vec<R> {
+    if items.len() < PAR_MIN_ITEMS {
+        items.iter().enumerate().map(|(i, t)| f(i, t)).collect()
+    } else {
+        use rayon::prelude::*;
+        items.par_iter().enumerate().map(|(i, t)| f(i, t)).collect()
     }
 }
 
@@ -1038,5 +1069,69 @@ mod tests {
         // an incoming line into the box, or along its edge, leaves everything open
         assert!(beyond_taut([-1.0, -1.0], [0.0, 0.0], &wedge).is_none());
         assert!(beyond_taut([-1.0, 0.0], [0.0, 0.0], &wedge).is_none());
+    }
+
+    #[test]
+    fn a_large_map_builds_the_same_on_any_number_of_threads() {
+        use crate::world::{Bounds, Building, Scenario};
+        // 3,600 footprints (above PAR_MIN_ITEMS): L shapes, bevelled hexagons and boxes, some
+        // touching
+        let mut buildings = Vec::new();
+        for i in 0..60 {
+            for j in 0..60 {
+                let c = [20.0 + 30.0 * i as f64, 20.0 + 30.0 * j as f64];
+                let at = |p: [f64; 2]| [c[0] + p[0], c[1] + p[1]];
+                match (i + 2 * j) % 3 {
+                    0 => {
+                        let l = [[-10.0, -10.0], [10.0, -10.0], [10.0, -4.0], [-4.0, -4.0]];
+                        let l2 = [[-4.0, 10.0], [-10.0, 10.0]];
+                        let v: Vec<_> = l.iter().chain(&l2).map(|&p| at(p)).collect();
+                        buildings.push(Building::prism(&v, 0.0, 20.0));
+                    }
+                    1 => {
+                        let v: Vec<_> = (0..6)
+                            .map(|k| {
+                                let t = std::f64::consts::TAU * k as f64 / 6.0;
+                                at([11.0 * t.cos(), 8.0 * t.sin()])
+                            })
+                            .collect();
+                        buildings.push(Building::prism(&v, 0.0, 20.0));
+                    }
+                    _ => buildings.push(Building::new(
+                        c[0] - 15.0,
+                        c[1] - 6.0,
+                        c[0] + 15.0,
+                        c[1] + 6.0,
+                        20.0,
+                    )),
+                }
+            }
+        }
+        let s = Scenario::new(
+            "large",
+            Bounds {
+                min: [0.0, 0.0, 0.0],
+                max: [1820.0, 1820.0, 30.0],
+            },
+            [1.0, 1.0, 0.0],
+            [1815.0, 1815.0, 5.0],
+            5.0,
+            buildings,
+        )
+        .unwrap();
+        let build = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let o = Obstacles::new(&s, 2.0).unwrap();
+                let g = Graph::new(&o);
+                (o.polys, g.corners, g.shape_pts, g.shape_end, g.poly_shapes)
+            })
+        };
+        let (one, two) = (build(1), build(2));
+        assert!(one.0.len() > PAR_MIN_ITEMS && one.1.len() > 4 * PAR_MIN_ITEMS);
+        assert!(one == two, "the obstacles differ between 1 and 2 threads");
     }
 }
