@@ -841,10 +841,7 @@ pub(crate) fn lazy_search_capped(
                     }
                     let pv = point(v);
                     let w = [pv[0] - pu[0], pv[1] - pu[1]];
-                    let d = g[u] + len(w);
-                    if d >= g[v] {
-                        continue;
-                    }
+                    // the tests without a square root first
                     if let Some(wd) = wu
                         && !tangent(w, wd)
                     {
@@ -853,6 +850,10 @@ pub(crate) fn lazy_search_capped(
                     if let Some(wd) = wedge(v)
                         && !tangent(w, wd)
                     {
+                        continue;
+                    }
+                    let d = g[u] + len(w);
+                    if d >= g[v] {
                         continue;
                     }
                     if s.hidden.hides(pseudo(w)) {
