@@ -202,3 +202,19 @@ def test_the_plot_of_docs_scale_md_is_drawn_from_its_tables_and_they_agree(tmp_p
     out = tmp_path / "scale.png"
     plot.main(out)
     assert out.stat().st_size > 10_000
+
+
+def test_the_district_sweep_script_plans_a_turned_town_to_the_optimum():
+    # scripts/district_sweep.py --quick: the tiled town turned by 30 degrees (not the direction
+    # HYBRID_CORRIDOR_M and HYBRID_BUDGET were chosen on), two pairs 2-5 km apart
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "district_sweep.py"
+    out = subprocess.run([sys.executable, str(script), "--quick"], capture_output=True, text=True, check=True).stdout
+    cells = [c.strip() for c in out.strip().splitlines()[-1].strip("|").split("|")]
+    assert cells[0] == "tiled-2k-turned30" and cells[2] == "2,000"
+    # both hybrid plans collision-free and within 1% of the exact optimum
+    assert cells[5] == "2 of 2" and cells[7] == "2 of 2", out
+    assert float(cells[6].rstrip("%")) <= 1.0
