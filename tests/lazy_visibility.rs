@@ -317,3 +317,78 @@ fn obstacles_are_shared_by_scenarios_of_the_same_map() {
         shortest_path(&fresh, s, t).unwrap().length_m
     );
 }
+
+/// One box or polygon at no clearance, 20 m tall, in `bounds` (x0, y0, x1, y1).
+fn one_footprint(footprint: Building, bounds: [f64; 4]) -> Obstacles {
+    let s = Scenario::new(
+        "one",
+        Bounds {
+            min: [bounds[0], bounds[1], 0.0],
+            max: [bounds[2], bounds[3], 12.0],
+        },
+        [bounds[0], bounds[1], 0.0],
+        [bounds[2], bounds[3], 5.0],
+        5.0,
+        vec![footprint],
+    )
+    .unwrap();
+    Obstacles::new(&s, 0.0).unwrap()
+}
+
+/// The lazy search's length against the reference's, and `reachable` against both.
+fn same_optimum(obs: &Obstacles, a: [f64; 2], b: [f64; 2]) {
+    let want = shortest_path_reference(obs, a, b).unwrap();
+    let got = shortest_path(obs, a, b).unwrap_or_else(|e| panic!("{a:?} -> {b:?}: {e}"));
+    assert!(
+        (got.length_m - want.length_m).abs() <= 1e-6,
+        "{a:?} -> {b:?}: lazy {} m, reference {} m",
+        got.length_m,
+        want.length_m
+    );
+    assert!(reachable(obs, a, b));
+}
+
+#[test]
+fn segments_to_a_corner_that_round_inside_still_touch() {
+    // found by an adversarial search over coordinates that are not binary fractions: the
+    // segment from (2, -2.5) to the corner (0.1, 0.1) rebuilt its touching point as
+    // 0.10000000000000009, inside the box, and was refused. The taut search then gave a path
+    // 0.9 m longer, and with the target on a 1 cm box's top edge, none at all
+    let square = one_footprint(
+        Building::new(0.1, 0.1, 3.0, 3.0, 20.0),
+        [-3.0, -3.0, 6.0, 6.0],
+    );
+    same_optimum(&square, [2.0, -2.5], [-1.0, 3.0]);
+    same_optimum(&square, [4.0, -2.5], [-1.0, 2.0]);
+    let thin = one_footprint(
+        Building::new(8.0, 0.5, 12.5, 0.51, 20.0),
+        [-2.5, -2.5, 24.5, 23.5],
+    );
+    same_optimum(&thin, [5.5, 15.5], [11.0, 0.51]);
+}
+
+#[test]
+fn a_segment_through_a_concave_vertex_crosses_the_footprint() {
+    // a plus-shaped footprint: the leg between two outer corners runs through the top and left
+    // arms and the concave vertex (26.5, 33.1) at its middle; that vertex's edge parameter
+    // rounded just outside [0, 1], the leg was tested only at its middle (on the boundary) and
+    // called free, by the reference too
+    let v = [
+        [33.1, 29.8],
+        [33.1, 33.1],
+        [29.8, 33.1],
+        [29.8, 36.4],
+        [26.5, 36.4],
+        [26.5, 33.1],
+        [23.2, 33.1],
+        [23.2, 29.8],
+        [26.5, 29.8],
+        [26.5, 26.5],
+        [29.8, 26.5],
+        [29.8, 29.8],
+    ];
+    let obs = one_footprint(Building::prism(&v, 0.0, 20.0), [-3.2, 0.1, 59.5, 46.3]);
+    let (a, b) = ([29.8, 36.4], [23.2, 29.8]);
+    assert!(!obs.segment_free_all(a, b) && !obs.segment_free(a, b));
+    same_optimum(&obs, [40.0, 46.3], [10.0, 5.0]);
+}

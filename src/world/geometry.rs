@@ -102,23 +102,32 @@ impl Rect {
     }
 
     /// Whether the segment `a b` passes through the open interior (touching the boundary or
-    /// running along an edge is allowed). Exact up to floating point.
+    /// running along an edge is allowed): the middle of its piece in the closed box lies
+    /// inside by more than `SEGMENT_MARGIN_M` (1e-9 m). A segment that meets the box in one point
+    /// only touches it; that point, rebuilt from the clip's parameter, may round to just
+    /// inside (a segment ending at a corner), so it is not tested.
     #[inline]
     pub fn segment_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         match self.clip_segment(a, b) {
-            Some((t0, t1)) => {
-                if t1 > t0 {
-                    let tm = 0.5 * (t0 + t1);
-                    let mid = [a[0] + (b[0] - a[0]) * tm, a[1] + (b[1] - a[1]) * tm];
-                    self.contains_strict(mid)
-                } else {
-                    self.contains_strict([a[0] + (b[0] - a[0]) * t0, a[1] + (b[1] - a[1]) * t0])
-                }
+            Some((t0, t1)) if t1 > t0 => {
+                let tm = 0.5 * (t0 + t1);
+                let mid = [a[0] + (b[0] - a[0]) * tm, a[1] + (b[1] - a[1]) * tm];
+                let e = SEGMENT_MARGIN_M;
+                mid[0] > self.x0 + e
+                    && mid[0] < self.x1 - e
+                    && mid[1] > self.y0 + e
+                    && mid[1] < self.y1 - e
             }
-            None => false,
+            _ => false,
         }
     }
 }
+
+/// How far inside a box the middle of a segment's piece in it must lie for
+/// [`Rect::segment_crosses`] to call the segment crossing, m: a piece that grazes the boundary
+/// within rounding (a segment from a corner along a face, rebuilt a few ulps inside) is a
+/// touch.
+pub const SEGMENT_MARGIN_M: f64 = 1e-9;
 
 /// Euclidean distance between two points.
 #[inline]

@@ -14,6 +14,10 @@ pub const MAX_FOOTPRINT_VERTICES: usize = 4096;
 /// visibility graph lie on the boundary, computed by other arithmetic than the pieces' edges.
 pub const BOUNDARY_EPS_M: f64 = 1e-7;
 
+/// How far outside an edge's ends (as a fraction of the edge) a crossing still counts in
+/// [`GrownPolygon`]'s footprint test: a segment through a vertex must split there.
+const EDGE_PARAM_TOL: f64 = 1e-9;
+
 #[inline]
 fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
@@ -668,7 +672,8 @@ impl GrownPolygon {
         })
     }
 
-    /// 0, 1 and the parameters where segment `a b` meets the footprint's edges, sorted.
+    /// 0, 1 and the parameters where segment `a b` meets the footprint's edges (within
+    /// [`EDGE_PARAM_TOL`] of an edge's ends), sorted.
     fn footprint_params(&self, a: [f64; 2], b: [f64; 2]) -> Vec<f64> {
         let v = &self.footprint;
         let n = v.len();
@@ -682,7 +687,10 @@ impl GrownPolygon {
             if den != 0.0 {
                 let t = cross(w, e) / den;
                 let s = cross(w, d) / den;
-                if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&s) {
+                // an edge met at its vertex may give an `s` a rounding outside [0, 1]: the
+                // parameter is kept (one more split point only adds a middle to test)
+                if (0.0..=1.0).contains(&t) && (-EDGE_PARAM_TOL..=1.0 + EDGE_PARAM_TOL).contains(&s)
+                {
                     ts.push(t);
                 }
             } else if cross(w, d) == 0.0 {

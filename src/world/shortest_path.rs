@@ -297,8 +297,16 @@ pub fn shortest_path(
     };
     let found = lazy_search_capped(obstacles, start, target, &query, &mut 0)
         .flatten()
-        // (the bound holds a path, so the bounded search finds the optimum; never reached)
-        .or_else(|| super::visibility::lazy_search(obstacles, start, target, 1.0));
+        // the bound holds a path, so the bounded taut search finds the optimum; should the
+        // segment tests' rounding have refused every taut path, the search that keeps every
+        // tangent continuation still finds one
+        .or_else(|| {
+            let every = Query {
+                taut: false,
+                ..Query::default()
+            };
+            lazy_search_capped(obstacles, start, target, &every, &mut 0).flatten()
+        });
     match found {
         Some((waypoints, length_m)) => Ok(ShortestPath {
             waypoints,

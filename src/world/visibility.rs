@@ -550,19 +550,6 @@ fn len(d: [f64; 2]) -> f64 {
     (d[0] * d[0] + d[1] * d[1]).sqrt()
 }
 
-/// The exact shortest path's nodes and length, `None` when the target is unreachable (both
-/// ends are expected unblocked). `greed` weighs the heuristic: 1 is A* (the optimum); more
-/// finds some collision-free path after fewer expansions (a reachability test: it still
-/// explores the whole component before saying `None`).
-pub(crate) fn lazy_search(
-    obstacles: &Obstacles,
-    start: [f64; 2],
-    target: [f64; 2],
-    greed: f64,
-) -> Option<(Vec<[f64; 2]>, f64)> {
-    lazy_search_in(obstacles, start, target, greed, None, &mut 0)
-}
-
 /// The grid cells (row-major, `iy * nx + ix`, on `grid`) whose centre lies within
 /// `half_width_m` plus half the cell's diagonal of the polyline `path`: every cell that comes
 /// within `half_width_m` of it is marked.
@@ -606,27 +593,6 @@ pub(crate) fn corridor_cells(grid: &CellGrid, path: &[[f64; 2]], half_width_m: f
     mask
 }
 
-/// [`lazy_search`] whose nodes are only the corners in the cells `allow` marks (as
-/// [`corridor_cells`] makes it; `None`: every corner) and the target: the shortest taut path
-/// that bends only at those corners (its legs may leave the cells; every leg gets the exact
-/// test against every obstacle near it; see [`lazy_search_capped`] for taut). Adds the exact
-/// segment tests done to `tests`.
-pub(crate) fn lazy_search_in(
-    obstacles: &Obstacles,
-    start: [f64; 2],
-    target: [f64; 2],
-    greed: f64,
-    allow: Option<&[bool]>,
-    tests: &mut usize,
-) -> Option<(Vec<[f64; 2]>, f64)> {
-    let query = Query {
-        greed,
-        allow,
-        ..Query::default()
-    };
-    lazy_search_capped(obstacles, start, target, &query, tests).unwrap_or(None)
-}
-
 /// How [`lazy_search_capped`] searches.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Query<'a> {
@@ -638,6 +604,8 @@ pub(crate) struct Query<'a> {
     pub(crate) cap: Option<usize>,
     /// Longest path looked for, m (infinite: any).
     pub(crate) bound: f64,
+    /// Whether the A* search (`greed` 1) keeps only taut continuations.
+    pub(crate) taut: bool,
 }
 
 impl Default for Query<'_> {
@@ -647,23 +615,29 @@ impl Default for Query<'_> {
             allow: None,
             cap: None,
             bound: f64::INFINITY,
+            taut: true,
         }
     }
 }
 
-/// [`lazy_search_in`] that gives up after `cap` node expansions, and looks only for paths no
-/// longer than `bound` (the [`Query`]): `None` when it gave up, else the search's answer
-/// (`Some(None)` also when every path is longer than `bound`).
+/// The shortest path's nodes and length from `start` to `target` (both expected unblocked)
+/// as the [`Query`] asks: `None` when the search gave up after `cap` expansions, else its
+/// answer, `Some(None)` when the target is unreachable or every path is longer than `bound`.
+/// `greed` 1 is A* (the optimum); more finds some collision-free path after fewer expansions
+/// (it still explores the whole component before saying none). With `allow` the nodes are
+/// only the corners in the cells it marks (as [`corridor_cells`] makes it) and the target; the
+/// legs may leave the cells, and every leg gets the exact test against every obstacle near
+/// it. Adds the exact segment tests done to `tests`.
 ///
 /// The bound prunes what could only lead to a longer path: a candidate `v` from `u` when
 /// `g(u) + |uv| + |v target|` exceeds it, and the walk around `u` beyond the ellipse with
-/// foci `u` and the target whose distances sum to `bound - g(u)`. The A* search (`greed` 1)
-/// also keeps only the taut continuations at a corner ([`beyond_taut`]): each expanded node's
-/// path is then a shortest one, and a shortest path bends at a corner only around the
-/// corner's own obstacle. Over every corner that loses no shortest path; with `allow` the
-/// search finds the shortest *taut* path through the allowed corners (a path that must bend
-/// the wrong way at a corner, around an obstacle whose corners are not allowed, is not
-/// followed).
+/// foci `u` and the target whose distances sum to `bound - g(u)`. The A* search (`greed` 1,
+/// `taut`) also keeps only the taut continuations at a corner ([`beyond_taut`]): each
+/// expanded node's path is then a shortest one, and a shortest path bends at a corner only
+/// around the corner's own obstacle. Over every corner that loses no shortest path; with
+/// `allow` the search finds the shortest *taut* path through the allowed corners (a path that
+/// must bend the wrong way at a corner, around an obstacle whose corners are not allowed, is
+/// not followed).
 #[allow(clippy::type_complexity)]
 pub(crate) fn lazy_search_capped(
     obstacles: &Obstacles,
@@ -677,11 +651,12 @@ pub(crate) fn lazy_search_capped(
         allow,
         cap,
         bound,
+        taut,
     } = *query;
     let mut expanded = 0usize;
     // the A* search keeps only the taut continuations of the path to an expanded corner (that
     // path is then a shortest one)
-    let taut = greed == 1.0;
+    let taut = taut && greed == 1.0;
     let graph = obstacles.graph();
     let grid = obstacles.grid();
     let (nx, ny) = grid.dims();
