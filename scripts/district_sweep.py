@@ -1,5 +1,6 @@
 """The exact planner and the hybrid planner on districts that differ from the tiled town of
-``bench --scale`` (docs/scale.md, section 2): the same town turned by 30 degrees, and
+``bench --scale`` (docs/scale.md, section 2): the same town turned by 30 degrees
+(``Scenario.turned``), and
 procedural cities of 20,000 and 35,000 box buildings, each with two draws of ten start/target
 pairs 2-5 km apart (``scale.district_pairs``). Prints one markdown row per map and draw:
 the exact optimum's time (the map's obstacles already built), the hybrid plan's time at
@@ -14,26 +15,12 @@ how many are collision-free.
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import time
 from collections.abc import Callable
-from typing import Any
 
 from drone_buildings import Scenario, scale
 from drone_buildings.planning import plan
-
-
-def turned(fc: dict[str, Any], degrees: float) -> dict[str, Any]:
-    """A GeoJSON mapping in metres turned anticlockwise about the origin."""
-    a = math.radians(degrees)
-    c, s = math.cos(a), math.sin(a)
-    features = []
-    for f in fc["features"]:
-        g = dict(f["geometry"])
-        g["coordinates"] = [[[c * x - s * y, s * x + c * y] for x, y in ring] for ring in g["coordinates"]]
-        features.append({**f, "geometry": g})
-    return {"type": "FeatureCollection", "features": features}
 
 
 def row(name: str, sc: Scenario, pair_seed: int, pairs: int, clearance: float = 2.0) -> str:
@@ -73,16 +60,16 @@ def main() -> None:
     maps: dict[str, Callable[[], Scenario]]
     if args.quick:
         maps = {
-            "tiled-2k-turned30": lambda: Scenario.from_geojson(
-                turned(scale.tiled_town(2000), 30.0), lonlat=False, seed=0
+            "tiled-2k-turned30": lambda: Scenario.from_geojson(scale.tiled_town(2000), lonlat=False, seed=0).turned(
+                30.0
             )
         }
         draws, pairs = (0,), 2
     else:
         maps = {
             "tiled-20k": lambda: Scenario.from_geojson(scale.tiled_town(20_000), lonlat=False, seed=0),
-            "tiled-20k-turned30": lambda: Scenario.from_geojson(
-                turned(scale.tiled_town(20_000), 30.0), lonlat=False, seed=0
+            "tiled-20k-turned30": lambda: Scenario.from_geojson(scale.tiled_town(20_000), lonlat=False, seed=0).turned(
+                30.0
             ),
             "procedural-20k": lambda: Scenario.random(0, size_x=7500.0, size_y=7500.0),
             "procedural-35k": lambda: Scenario.random(1, size_x=10_000.0, size_y=10_000.0),
