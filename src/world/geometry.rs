@@ -46,6 +46,22 @@ impl Rect {
         ]
     }
 
+    /// Whether the rectangle lies clearly on one side of the line through `a` and `b` (more than
+    /// a billionth of a metre from it, well beyond rounding): then no segment on that line
+    /// reaches the rectangle's interior. A cheap first test for a long diagonal segment, whose
+    /// bounding box overlaps many boxes its line passes by.
+    #[inline]
+    pub fn beside_line(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        let n = [a[1] - b[1], b[0] - a[0]];
+        let c = [
+            0.5 * (self.x0 + self.x1) - a[0],
+            0.5 * (self.y0 + self.y1) - a[1],
+        ];
+        let mid = n[0] * c[0] + n[1] * c[1];
+        let half = 0.5 * (n[0].abs() * (self.x1 - self.x0) + n[1].abs() * (self.y1 - self.y0));
+        mid.abs() - half > 1e-9 * (n[0].abs() + n[1].abs())
+    }
+
     /// The parameter interval `[t0, t1]` of segment `a + t (b - a)`, `t` in `[0, 1]`, that lies
     /// inside the closed rectangle (Liang-Barsky clipping), or `None`.
     #[inline]
@@ -143,6 +159,47 @@ pub fn polyline_length(points: &[[f64; 2]]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_box_beside_a_line_is_missed_by_the_whole_line() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut beside, mut through) = (0, 0);
+        for _ in 0..20_000 {
+            let mut v = || rng.random_range(-50.0..50.0_f64);
+            let (x0, y0) = (v(), v());
+            let r = Rect::new(x0, y0, x0 + v().abs(), y0 + v().abs());
+            // a third of the lines through a corner of the box, where the test must not refuse
+            let a = [v(), v()];
+            let b = if v() < -16.0 {
+                r.corners()[(v().abs() as usize) % 4]
+            } else {
+                [v(), v()]
+            };
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let far = [a[0] - 1e3 * d[0], a[1] - 1e3 * d[1]];
+            let far2 = [b[0] + 1e3 * d[0], b[1] + 1e3 * d[1]];
+            // the line meets the box's interior: its piece in the box has a middle inside
+            let meets = r.clip_segment(far, far2).is_some_and(|(t0, t1)| {
+                let t = 0.5 * (t0 + t1);
+                let m = [
+                    far[0] + (far2[0] - far[0]) * t,
+                    far[1] + (far2[1] - far[1]) * t,
+                ];
+                t1 > t0 && m[0] > r.x0 && m[0] < r.x1 && m[1] > r.y0 && m[1] < r.y1
+            });
+            if r.beside_line(a, b) {
+                assert!(!meets, "{r:?} {a:?} {b:?}");
+                beside += 1;
+            } else {
+                through += 1;
+            }
+        }
+        assert!(
+            beside > 5_000 && through > 5_000,
+            "{beside} beside, {through} not"
+        );
+    }
 
     #[test]
     fn clip_and_inside_length() {

@@ -6,6 +6,38 @@
 //! Plain f64, no rapier. A footprint is stored anticlockwise, without a closing vertex.
 
 use super::geometry::{Rect, dist2};
+use std::cell::RefCell;
+
+/// [`GrownPolygon::length_inside`]'s parameter intervals and edge parameters.
+type LengthScratch = (Vec<(f64, f64)>, Vec<f64>);
+
+thread_local! {
+    /// [`GrownPolygon::length_inside`]'s scratch, kept between calls.
+    static LENGTH_SCRATCH: RefCell<LengthScratch> =
+        const { RefCell::new((Vec::new(), Vec::new())) };
+}
+
+/// The total length of the union of the parameter intervals `iv` (sorted here by their
+/// starts); 0 for none.
+fn union_length(iv: &mut [(f64, f64)]) -> f64 {
+    if iv.is_empty() {
+        return 0.0;
+    }
+    iv.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut total = 0.0;
+    let (mut s, mut e) = iv[0];
+    for &(x0, x1) in &iv[1..] {
+        if x0 > e {
+            total += e - s;
+            s = x0;
+            e = x1;
+        } else {
+            e = e.max(x1);
+        }
+    }
+    total += e - s;
+    total
+}
 
 /// At most this many vertices in one footprint.
 pub const MAX_FOOTPRINT_VERTICES: usize = 4096;
@@ -642,12 +674,16 @@ impl GrownPolygon {
         {
             return false;
         }
+        if bb.beside_line(a, b) {
+            return false;
+        }
         for pc in &self.pieces {
             let q = &pc.bbox;
             if a[0].max(b[0]) <= q.x0
                 || a[0].min(b[0]) >= q.x1
                 || a[1].max(b[1]) <= q.y0
                 || a[1].min(b[1]) >= q.y1
+                || q.beside_line(a, b)
             {
                 continue;
             }
@@ -662,7 +698,8 @@ impl GrownPolygon {
     /// interior: it crosses an edge properly, or a piece of it between boundary points lies
     /// inside.
     fn footprint_crosses(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        let ts = self.footprint_params(a, b);
+        let mut ts = Vec::new();
+        self.footprint_params(a, b, &mut ts);
         ts.windows(2).any(|w| {
             let t = 0.5 * (w[0] + w[1]);
             let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
@@ -673,12 +710,13 @@ impl GrownPolygon {
     }
 
     /// 0, 1 and the parameters where segment `a b` meets the footprint's edges (within
-    /// [`EDGE_PARAM_TOL`] of an edge's ends), sorted.
-    fn footprint_params(&self, a: [f64; 2], b: [f64; 2]) -> Vec<f64> {
+    /// [`EDGE_PARAM_TOL`] of an edge's ends), sorted, in `ts` (cleared first).
+    fn footprint_params(&self, a: [f64; 2], b: [f64; 2], ts: &mut Vec<f64>) {
         let v = &self.footprint;
         let n = v.len();
         let d = sub(b, a);
-        let mut ts = vec![0.0, 1.0];
+        ts.clear();
+        ts.extend([0.0, 1.0]);
         for i in 0..n {
             let (p, q) = (v[i], v[(i + 1) % n]);
             let e = sub(q, p);
@@ -706,7 +744,6 @@ impl GrownPolygon {
             }
         }
         ts.sort_by(f64::total_cmp);
-        ts
     }
 
     /// Length of segment `a b` inside the grown footprint, m: the union of its intervals in the
@@ -717,39 +754,25 @@ impl GrownPolygon {
             || a[0].min(b[0]) >= bb.x1
             || a[1].max(b[1]) <= bb.y0
             || a[1].min(b[1]) >= bb.y1
+            || bb.beside_line(a, b)
         {
             return 0.0;
         }
-        let mut iv: Vec<(f64, f64)> = self
-            .pieces
-            .iter()
-            .filter_map(|pc| pc.clip_strict(a, b))
-            .collect();
-        let ts = self.footprint_params(a, b);
-        for w in ts.windows(2) {
-            let t = 0.5 * (w[0] + w[1]);
-            let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
-            if w[1] > w[0] && contains_closed(&self.footprint, m) {
-                iv.push((w[0], w[1]));
+        // the intervals and the edge parameters in this thread's scratch vectors: the
+        // metaheuristics' cost calls this for every polygon near every leg
+        LENGTH_SCRATCH.with_borrow_mut(|(iv, ts)| {
+            iv.clear();
+            iv.extend(self.pieces.iter().filter_map(|pc| pc.clip_strict(a, b)));
+            self.footprint_params(a, b, ts);
+            for w in ts.windows(2) {
+                let t = 0.5 * (w[0] + w[1]);
+                let m = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+                if w[1] > w[0] && contains_closed(&self.footprint, m) {
+                    iv.push((w[0], w[1]));
+                }
             }
-        }
-        if iv.is_empty() {
-            return 0.0;
-        }
-        iv.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let mut total = 0.0;
-        let (mut s, mut e) = iv[0];
-        for &(x0, x1) in &iv[1..] {
-            if x0 > e {
-                total += e - s;
-                s = x0;
-                e = x1;
-            } else {
-                e = e.max(x1);
-            }
-        }
-        total += e - s;
-        total * dist2(a, b)
+            union_length(iv) * dist2(a, b)
+        })
     }
 
     /// The first parameter `t` in [0, 1] at which segment `a b` enters the grown footprint, if it
