@@ -180,6 +180,21 @@ impl CellGrid {
     /// segment's piece in it, widened by a billionth of a cell.
     #[inline]
     pub fn segment_any(&self, a: [f64; 2], b: [f64; 2], mut f: impl FnMut(u32) -> bool) -> bool {
+        self.segment_any_from(a, b, |_, id| f(id))
+    }
+
+    /// [`CellGrid::segment_any`], with each id the parameter `t` (of `a + t (b - a)`) at which
+    /// the segment's piece in the id's column starts (0 for a segment within one column). The
+    /// columns come in increasing `t`, and a point of the segment at `t` lies in a column
+    /// whose piece starts at or before `t` (to rounding): an item whose box holds that point
+    /// is seen by then.
+    #[inline]
+    pub fn segment_any_from(
+        &self,
+        a: [f64; 2],
+        b: [f64; 2],
+        mut f: impl FnMut(f64, u32) -> bool,
+    ) -> bool {
         let (ua, va) = ((a[0] - self.x0) * self.inv, (a[1] - self.y0) * self.inv);
         let (ub, vb) = ((b[0] - self.x0) * self.inv, (b[1] - self.y0) * self.inv);
         let (ca, cb) = (self.col(a[0]), self.col(b[0]));
@@ -201,12 +216,12 @@ impl CellGrid {
             } else {
                 ua.max(ub).min(cl + 1.0)
             };
-            let (v0, v1) = if du == 0.0 {
-                (va, vb)
+            let (v0, v1, from) = if du == 0.0 {
+                (va, vb, 0.0)
             } else {
                 let t0 = ((lo_u - ua) / du).clamp(0.0, 1.0);
                 let t1 = ((hi_u - ua) / du).clamp(0.0, 1.0);
-                (va + (vb - va) * t0, va + (vb - va) * t1)
+                (va + (vb - va) * t0, va + (vb - va) * t1, t0.min(t1))
             };
             let (vlo, vhi) = (v0.min(v1) - 1e-9, v0.max(v1) + 1e-9);
             let r0 = if vlo <= 0.0 {
@@ -222,7 +237,7 @@ impl CellGrid {
             if vb >= va {
                 for r in r0..=r1 {
                     for &id in self.cell(cu, r) {
-                        if f(id) {
+                        if f(from, id) {
                             return true;
                         }
                     }
@@ -230,7 +245,7 @@ impl CellGrid {
             } else {
                 for r in (r0..=r1).rev() {
                     for &id in self.cell(cu, r) {
-                        if f(id) {
+                        if f(from, id) {
                             return true;
                         }
                     }

@@ -66,6 +66,15 @@ pub struct PathProblem {
     upper: Vec<f64>,
 }
 
+/// The first box a leg enters ([`PathProblem::first_crossed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FirstBox<'a> {
+    t0: f64,
+    t1: f64,
+    id: u32,
+    rect: &'a Rect,
+}
+
 impl PathProblem {
     /// The problem for `waypoints` guide waypoints, offsets up to `spread` times the
     /// start-target distance, penalty `penalty_per_m`, with or without the repair decoder.
@@ -206,6 +215,82 @@ impl PathProblem {
         n
     }
 
+    /// The first box and the first polygon leg `a b` enters (the grown footprints it
+    /// crosses): for the box its entry and exit parameters (of `a + t (b - a)`) and id, for
+    /// the polygon its entry parameter and index; the least entry, and of equal entries the
+    /// lowest id, as a loop over every obstacle in id order finds them
+    /// ([`PathProblem::detour`] takes the earlier of the two, the box on a tie).
+    #[inline]
+    fn first_crossed(
+        &self,
+        a: [f64; 2],
+        b: [f64; 2],
+    ) -> (Option<FirstBox<'_>>, Option<(f64, usize)>) {
+        let (xmin, xmax) = if a[0] < b[0] {
+            (a[0], b[0])
+        } else {
+            (b[0], a[0])
+        };
+        let (ymin, ymax) = if a[1] < b[1] {
+            (a[1], b[1])
+        } else {
+            (b[1], a[1])
+        };
+        // the obstacles along the leg, column by column from `a`: the first one entered is the
+        // least entry parameter, and of equal entries the lowest id (boxes before polygons on
+        // a tie), as a loop over all of them in id order finds it; the walk stops once a
+        // column starts beyond the first entry found, since an obstacle's entry point lies in
+        // a cell of its box that the walk has passed by then (a polygon without a clearance
+        // reports an entry of 0 wherever it is crossed: then every obstacle is looked at)
+        let mut first: Option<FirstBox<'_>> = None;
+        let mut first_poly: Option<(f64, usize)> = None;
+        let nr = self.obstacles.rects.len();
+        let stops = self.obstacles.clearance_m > 0.0;
+        self.obstacles.grid().segment_any_from(a, b, |from, id| {
+            if stops {
+                let best = first
+                    .map_or(f64::INFINITY, |f| f.t0)
+                    .min(first_poly.map_or(f64::INFINITY, |f| f.0));
+                if from > best + 1e-9 {
+                    return true;
+                }
+            }
+            let i = id as usize;
+            if let Some(r) = self.obstacles.rects.get(i) {
+                if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
+                    return false;
+                }
+                if let Some((t0, t1)) = r.clip_segment(a, b)
+                    && t1 > t0
+                    && first.is_none_or(|f| (t0, id) < (f.t0, f.id))
+                    && r.segment_crosses(a, b)
+                {
+                    first = Some(FirstBox {
+                        t0,
+                        t1,
+                        id,
+                        rect: r,
+                    });
+                }
+            } else {
+                let j = i - nr;
+                let g = &self.obstacles.polys[j];
+                let bb = &g.bbox;
+                if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
+                    return false;
+                }
+                if first_poly.is_none_or(|f| j != f.1)
+                    && let Some(t) = g.entry(a, b)
+                    && first_poly.is_none_or(|f| (t, j) < (f.0, f.1))
+                {
+                    first_poly = Some((t, j));
+                }
+            }
+            false
+        });
+        (first, first_poly)
+    }
+
     /// The detour of leg `a b` around the first grown footprint it crosses: for a box, the
     /// corners (1 to 3, in order) of the shorter way around its boundary that stays in the area;
     /// for a polygon, the shorter way around the convex hull of its grown corners (at most
@@ -220,50 +305,9 @@ impl PathProblem {
         room: bool,
         room_poly: bool,
     ) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
-        let (xmin, xmax) = if a[0] < b[0] {
-            (a[0], b[0])
-        } else {
-            (b[0], a[0])
-        };
-        let (ymin, ymax) = if a[1] < b[1] {
-            (a[1], b[1])
-        } else {
-            (b[1], a[1])
-        };
-        // the obstacles near the leg in increasing id order (the grid), so that the first of
-        // equal entries is the lowest id, as a loop over all of them finds it
-        let mut first: Option<(f64, f64, &Rect)> = None;
-        let mut first_poly: Option<(f64, usize)> = None;
-        let nr = self.obstacles.rects.len();
-        self.obstacles.near_segment(a, b, |id| {
-            let i = id as usize;
-            if let Some(r) = self.obstacles.rects.get(i) {
-                if xmax <= r.x0 || xmin >= r.x1 || ymax <= r.y0 || ymin >= r.y1 {
-                    return;
-                }
-                if let Some((t0, t1)) = r.clip_segment(a, b)
-                    && t1 > t0
-                    && first.is_none_or(|f| t0 < f.0)
-                    && r.segment_crosses(a, b)
-                {
-                    first = Some((t0, t1, r));
-                }
-            } else {
-                let j = i - nr;
-                let g = &self.obstacles.polys[j];
-                let bb = &g.bbox;
-                if xmax <= bb.x0 || xmin >= bb.x1 || ymax <= bb.y0 || ymin >= bb.y1 {
-                    return;
-                }
-                if let Some(t) = g.entry(a, b)
-                    && first_poly.is_none_or(|f| t < f.0)
-                {
-                    first_poly = Some((t, j));
-                }
-            }
-        });
+        let (first, first_poly) = self.first_crossed(a, b);
         if let Some((tp, j)) = first_poly
-            && first.is_none_or(|f| tp < f.0)
+            && first.is_none_or(|f| tp < f.t0)
         {
             return if room_poly {
                 self.hull_detour(&self.obstacles.polys[j].hull, a, b)
@@ -274,7 +318,9 @@ impl PathProblem {
         if !room {
             return None;
         }
-        let (t0, t1, r) = first?;
+        let FirstBox {
+            t0, t1, rect: r, ..
+        } = first?;
         // an end on the boundary is fine (t0 = 0 or t1 = 1): the walk starts or ends there
         if r.contains_strict(a) || r.contains_strict(b) {
             return None;
@@ -620,6 +666,108 @@ mod tests {
             ],
             [0, 1, 2, 3]
         );
+    }
+
+    /// The first box (entry, exit, id) and polygon (entry, index) a leg crosses.
+    type AllFound = (Option<(f64, f64, u32)>, Option<(f64, usize)>);
+
+    /// [`PathProblem::first_crossed`] as a loop over every obstacle in id order.
+    fn first_crossed_all(p: &PathProblem, a: [f64; 2], b: [f64; 2]) -> AllFound {
+        let mut first: Option<(f64, f64, u32)> = None;
+        for (i, r) in p.obstacles.rects.iter().enumerate() {
+            if let Some((t0, t1)) = r.clip_segment(a, b)
+                && t1 > t0
+                && first.is_none_or(|f| t0 < f.0)
+                && r.segment_crosses(a, b)
+            {
+                first = Some((t0, t1, i as u32));
+            }
+        }
+        let mut first_poly: Option<(f64, usize)> = None;
+        for (j, g) in p.obstacles.polys.iter().enumerate() {
+            if let Some(t) = g.entry(a, b)
+                && first_poly.is_none_or(|f| t < f.0)
+            {
+                first_poly = Some((t, j));
+            }
+        }
+        (first, first_poly)
+    }
+
+    #[test]
+    fn the_first_footprint_a_leg_crosses_is_the_one_a_loop_over_all_finds() {
+        use crate::world::{CityParams, random_city};
+        use rand::{RngExt, SeedableRng};
+        let town = Scenario::from_toml(
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/python/drone_buildings/data/helsinki.toml"
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        let shapes = CityParams {
+            shapes: 0.8,
+            turn_deg: 25.0,
+            ..CityParams::default()
+        };
+        let maps = [
+            (Scenario::builtin("case1").unwrap(), 2.0),
+            (
+                Scenario::builtin("case2").unwrap().turned(30.0).unwrap(),
+                1.0,
+            ),
+            (random_city(3, &CityParams::default()).unwrap(), 2.0),
+            (random_city(4, &shapes).unwrap(), 2.0),
+            (random_city(5, &shapes).unwrap(), 0.0),
+            (town, 2.0),
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut crossed = 0;
+        for (s, clearance) in maps {
+            let obs = Obstacles::new(&s, clearance).unwrap();
+            let b = s.bounds;
+            let p = PathProblem::new(
+                obs,
+                [s.start[0], s.start[1]],
+                [s.target[0], s.target[1]],
+                3,
+                0.3,
+                100.0,
+                true,
+            )
+            .unwrap();
+            let mut point = |snap: bool| {
+                let mut q = [
+                    rng.random_range(b.min[0]..b.max[0]),
+                    rng.random_range(b.min[1]..b.max[1]),
+                ];
+                // a third of the ends on a footprint's corner, where ties and touches are
+                if snap && !p.obstacles.rects.is_empty() && rng.random_bool(0.3) {
+                    let r = &p.obstacles.rects[rng.random_range(0..p.obstacles.rects.len())];
+                    q = r.corners()[rng.random_range(0..4)];
+                } else if snap && !p.obstacles.polys.is_empty() && rng.random_bool(0.3) {
+                    let g = &p.obstacles.polys[rng.random_range(0..p.obstacles.polys.len())];
+                    q = g.corners[rng.random_range(0..g.corners.len())];
+                }
+                q
+            };
+            for k in 0..600 {
+                let a = point(k % 2 == 0);
+                let b = point(true);
+                let (got, got_poly) = p.first_crossed(a, b);
+                let want = first_crossed_all(&p, a, b);
+                assert_eq!(
+                    got.map(|f| (f.t0, f.t1, f.id)),
+                    want.0,
+                    "{} {a:?} {b:?}",
+                    s.name
+                );
+                assert_eq!(got_poly, want.1, "{} {a:?} {b:?}", s.name);
+                crossed += usize::from(want.0.is_some() || want.1.is_some());
+            }
+        }
+        assert!(crossed > 2000, "{crossed} legs crossed a footprint");
     }
 
     #[test]
