@@ -23,8 +23,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario, Turn};
-use super::shortest_path::scenario_reachable;
+use super::shortest_path::{Obstacles, offer_obstacles, reachable};
 use crate::error::{Error, Result};
+use std::sync::Arc;
 
 /// Most blocks a procedural city may have: a city of 10 km x 10 km at the default block and
 /// street sizes (357 x 357 blocks at the smallest). Each may hold a building (and a scenario at
@@ -448,7 +449,13 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
             };
             scenario = turned;
         }
-        if matches!(scenario_reachable(&scenario, 2.0), Ok(true)) {
+        let Ok(obs) = Obstacles::new(&scenario, 2.0) else {
+            continue;
+        };
+        let (s, t) = (scenario.start, scenario.target);
+        if reachable(&obs, [s[0], s[1]], [t[0], t[1]]) {
+            // the first optimum or plan on the city takes them over
+            offer_obstacles(scenario.clone(), 2.0, Arc::new(obs));
             return Ok(scenario);
         }
     }

@@ -16,8 +16,9 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, Scenario};
-use super::shortest_path::scenario_reachable;
+use super::shortest_path::{Obstacles, offer_obstacles, reachable};
 use crate::error::{Error, Result};
+use std::sync::Arc;
 
 /// Largest GeoJSON text, bytes.
 pub const MAX_GEOJSON_BYTES: usize = 256 << 20;
@@ -443,6 +444,9 @@ pub fn site_scenario(buildings: Vec<Building>, o: &SiteOptions) -> Result<Scenar
     )
 }
 
+/// The clearance under which [`pick_ground_points`] checks that its ends are connected, m.
+const CHECK_CLEARANCE_M: f64 = 2.0;
+
 /// A start on the ground and a target at the cruise altitude, each at least `clearance_m`
 /// from every footprint and inside the bounds by as much, at least half the bounds' diagonal
 /// apart, connected by the exact shortest path under a 2 m clearance; drawn from ChaCha8 of
@@ -477,6 +481,7 @@ pub fn pick_ground_points(
         }
         None
     };
+    let mut obstacles: Option<Arc<Obstacles>> = None;
     for _ in 0..64 {
         let s = match start {
             Some(s) => s,
@@ -505,7 +510,14 @@ pub fn pick_ground_points(
         ) else {
             continue;
         };
-        if matches!(scenario_reachable(&sc, 2.0), Ok(true)) {
+        // the obstacles depend on the map, not on the ends: built once for every draw
+        if obstacles.is_none() {
+            obstacles = Obstacles::new(&sc, CHECK_CLEARANCE_M).ok().map(Arc::new);
+        }
+        let Some(obs) = &obstacles else { break };
+        if reachable(obs, [s[0], s[1]], [t[0], t[1]]) {
+            // the first optimum or plan on the loaded map takes them over
+            offer_obstacles(sc, CHECK_CLEARANCE_M, obs.clone());
             return Ok((s, t));
         }
     }

@@ -105,6 +105,12 @@ impl Obstacles {
         self.graph.get_or_init(|| Graph::new(self))
     }
 
+    /// Whether a search has built the lazy search's corners and shapes yet (a first search on
+    /// a large map pays for them; [`shared_obstacles`] keeps them).
+    pub fn graph_built(&self) -> bool {
+        self.graph.get().is_some()
+    }
+
     /// The grid that indexes the obstacles.
     pub fn grid(&self) -> &CellGrid {
         &self.grid
@@ -518,6 +524,37 @@ type Kept = (Weak<Scenario>, u64, u64, Arc<Obstacles>);
 
 static SHARED: Mutex<Vec<Kept>> = Mutex::new(Vec::new());
 
+/// The obstacles a loader built to check its ends ([`offer_obstacles`]), with the scenario
+/// they were built for: one slot, claimed by the first scenario of the same map that asks
+/// [`shared_obstacles`] under that clearance, else replaced by the next loader's.
+type Offered = (Arc<Scenario>, u64, u64, Arc<Obstacles>);
+
+static OFFERED: Mutex<Option<Offered>> = Mutex::new(None);
+
+/// Offers obstacles just built for `scenario` (a loader's check of its start and target:
+/// the city's, the imported map's) to the next [`shared_obstacles`] of the same map, so that
+/// the first optimum or plan after loading a large map pays for its search only, not for
+/// building the obstacles again. Replaces the last offer.
+pub(crate) fn offer_obstacles(scenario: Scenario, clearance_m: f64, obstacles: Arc<Obstacles>) {
+    let print = map_fingerprint(&scenario);
+    let offer = (Arc::new(scenario), print, clearance_m.to_bits(), obstacles);
+    *OFFERED.lock().unwrap_or_else(|e| e.into_inner()) = Some(offer);
+}
+
+/// The offered obstacles when they are `scenario`'s map's under clearance `key`: taken out of
+/// the slot.
+fn claim_offered(scenario: &Scenario, print: u64, key: u64) -> Option<Arc<Obstacles>> {
+    let mut slot = OFFERED.lock().unwrap_or_else(|e| e.into_inner());
+    let fits = slot
+        .as_ref()
+        .is_some_and(|(s, f, c, _)| *c == key && *f == print && same_map(s, scenario));
+    if fits {
+        slot.take().map(|(_, _, _, o)| o)
+    } else {
+        None
+    }
+}
+
 /// FNV-1a over what the obstacles depend on: the buildings, the bounds' plane and the cruise
 /// altitude (not the ends).
 fn map_fingerprint(s: &Scenario) -> u64 {
@@ -573,7 +610,10 @@ pub fn shared_obstacles(scenario: &Arc<Scenario>, clearance_m: f64) -> Result<Ar
             }
         }
     }
-    let built = Arc::new(Obstacles::new(scenario, clearance_m)?);
+    let built = match claim_offered(scenario, print, key) {
+        Some(o) => o,
+        None => Arc::new(Obstacles::new(scenario, clearance_m)?),
+    };
     let mut kept = SHARED.lock().unwrap_or_else(|e| e.into_inner());
     kept.retain(|(w, _, _, _)| w.strong_count() > 0);
     if kept.len() >= SHARED_OBSTACLES {
