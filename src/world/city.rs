@@ -23,7 +23,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario, Turn};
-use super::shortest_path::{Obstacles, offer_obstacles, reachable};
+use super::shortest_path::{Obstacles, offer_obstacles, reachable, withdraw_offer};
 use crate::error::{Error, Result};
 use std::sync::Arc;
 
@@ -374,6 +374,7 @@ fn shaped(rng: &mut ChaCha8Rng, lot: [f64; 4], h: f64, out: &mut Vec<Building>) 
 /// scenario on every machine.
 pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
     p.validate()?;
+    withdraw_offer();
     for attempt in 0..64u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ attempt.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let (bx, sx) = cut(&mut rng, p.size_x_m, p);

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, Scenario};
-use super::shortest_path::{Obstacles, offer_obstacles, reachable};
+use super::shortest_path::{Obstacles, offer_obstacles, reachable, withdraw_offer};
 use crate::error::{Error, Result};
 use std::sync::Arc;
 
@@ -459,6 +459,7 @@ pub fn pick_ground_points(
     start: Option<[f64; 3]>,
     target: Option<[f64; 3]>,
 ) -> Result<([f64; 3], [f64; 3])> {
+    withdraw_offer();
     let b = frame.bounds;
     let c = clearance_m.max(DRONE_RADIUS_M);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -541,6 +541,13 @@ pub(crate) fn offer_obstacles(scenario: Scenario, clearance_m: f64, obstacles: A
     *OFFERED.lock().unwrap_or_else(|e| e.into_inner()) = Some(offer);
 }
 
+/// Drops the offered obstacles, if any: a loader withdraws the last offer before building its
+/// own, so that two maps' obstacles are not held at once for its sake.
+pub(crate) fn withdraw_offer() {
+    let old = OFFERED.lock().unwrap_or_else(|e| e.into_inner()).take();
+    drop(old);
+}
+
 /// The offered obstacles when they are `scenario`'s map's under clearance `key`: taken out of
 /// the slot.
 fn claim_offered(scenario: &Scenario, print: u64, key: u64) -> Option<Arc<Obstacles>> {
