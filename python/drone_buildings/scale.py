@@ -36,10 +36,9 @@ from drone_buildings._core import Scenario
 #: Half-width of the hybrid planner's corridor search in ``bench --scale``'s pairs, m.
 HYBRID_CORRIDOR_M = 500.0
 
-#: The hybrid planner's iterations and population in ``bench --scale``'s pairs: below the
-#: paper's 50 x 50, since on a district the corridor rounds do the route's work
-#: (docs/scale.md, section 2).
-HYBRID_BUDGET = 20
+#: The hybrid planner's iterations and population in ``bench --scale``'s pairs: the paper's
+#: 50 x 50 (docs/scale.md, section 2).
+HYBRID_BUDGET = 50
 
 #: Building counts of ``bench --scale`` (docs/scale.md).
 DEFAULT_SCALE_SIZES: tuple[int, ...] = (1_000, 5_000, 20_000, 100_000)
