@@ -35,7 +35,10 @@ fn the_first_query_after_loading_takes_over_the_loaders_obstacles() {
     let (s, t) = ends(&city);
     let fresh = Obstacles::new(&city, 2.0).unwrap();
     assert!(!fresh.graph_built());
-    assert!(kept.graph_built(), "the city's first query built its obstacles again");
+    assert!(
+        kept.graph_built(),
+        "the city's first query built its obstacles again"
+    );
     // the same as built afresh
     assert_eq!(
         shortest_path(&kept, s, t).unwrap(),
@@ -69,7 +72,10 @@ fn the_first_query_after_loading_takes_over_the_loaders_obstacles() {
     let (s, t) = ends(&loaded);
     let fresh = Obstacles::new(&loaded, 2.0).unwrap();
     assert!(!fresh.segment_free(s, t));
-    assert!(taken.graph_built(), "the import's first query built its obstacles again");
+    assert!(
+        taken.graph_built(),
+        "the import's first query built its obstacles again"
+    );
     assert_eq!(
         shortest_path(&taken, s, t).unwrap(),
         shortest_path(&fresh, s, t).unwrap()
@@ -83,6 +89,9 @@ fn the_first_query_after_loading_takes_over_the_loaders_obstacles() {
     let city2 = searched_city(40);
     let turned = Arc::new(city2.turned(90.0).unwrap());
     let built = shared_obstacles(&turned, 2.0).unwrap();
-    assert!(!built.graph_built(), "a map claimed another map's obstacles");
+    assert!(
+        !built.graph_built(),
+        "a map claimed another map's obstacles"
+    );
     assert!(shared_obstacles(&city2, 2.0).unwrap().graph_built());
 }
