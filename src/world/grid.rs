@@ -184,10 +184,10 @@ impl CellGrid {
     }
 
     /// [`CellGrid::segment_any`], with each id the parameter `t` (of `a + t (b - a)`) at which
-    /// the segment's piece in the id's column starts (0 for a segment within one column). The
-    /// columns come in increasing `t`, and a point of the segment at `t` lies in a column
-    /// whose piece starts at or before `t` (to rounding): an item whose box holds that point
-    /// is seen by then.
+    /// the segment's piece in the id's column starts, held a billionth of a cell early (0 for
+    /// a segment within one column). The columns come in increasing `t`, and a point of the
+    /// segment at `t` lies in a column whose piece starts at or before `t`: an item whose box
+    /// holds that point is seen by then.
     #[inline]
     pub fn segment_any_from(
         &self,
@@ -221,7 +221,14 @@ impl CellGrid {
             } else {
                 let t0 = ((lo_u - ua) / du).clamp(0.0, 1.0);
                 let t1 = ((hi_u - ua) / du).clamp(0.0, 1.0);
-                (va + (vb - va) * t0, va + (vb - va) * t1, t0.min(t1))
+                // the column's start held a billionth of a cell early, as the rows are
+                // widened: in grid units a nearly vertical segment's parameter at the
+                // border rounds by far more than the segment's length
+                (
+                    va + (vb - va) * t0,
+                    va + (vb - va) * t1,
+                    (t0.min(t1) - 1e-9 / du.abs()).max(0.0),
+                )
             };
             let (vlo, vhi) = (v0.min(v1) - 1e-9, v0.max(v1) + 1e-9);
             let r0 = if vlo <= 0.0 {

@@ -605,17 +605,21 @@ fn same_map(a: &Scenario, b: &Scenario) -> bool {
 pub fn shared_obstacles(scenario: &Arc<Scenario>, clearance_m: f64) -> Result<Arc<Obstacles>> {
     let key = clearance_m.to_bits();
     let print = map_fingerprint(scenario);
-    {
+    let hit = {
         let kept = SHARED.lock().unwrap_or_else(|e| e.into_inner());
-        for (w, f, c, o) in kept.iter() {
-            if *c == key
-                && *f == print
-                && let Some(s) = w.upgrade()
-                && (Arc::ptr_eq(&s, scenario) || same_map(&s, scenario))
-            {
-                return Ok(o.clone());
-            }
-        }
+        kept.iter()
+            .find(|(w, f, c, _)| {
+                *c == key
+                    && *f == print
+                    && w.upgrade()
+                        .is_some_and(|s| Arc::ptr_eq(&s, scenario) || same_map(&s, scenario))
+            })
+            .map(|(_, _, _, o)| o.clone())
+    };
+    if let Some(o) = hit {
+        // an offer of a map already kept (the same map loaded again) is not needed
+        drop(claim_offered(scenario, print, key));
+        return Ok(o);
     }
     let built = match claim_offered(scenario, print, key) {
         Some(o) => o,

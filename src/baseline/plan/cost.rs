@@ -66,13 +66,21 @@ pub struct PathProblem {
     upper: Vec<f64>,
 }
 
-/// The first box a leg enters ([`PathProblem::first_crossed`]).
+/// A box a leg enters: its entry and exit parameters, its id and itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct FirstBox<'a> {
-    t0: f64,
-    t1: f64,
-    id: u32,
-    rect: &'a Rect,
+pub(crate) struct FirstBox<'a> {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) id: u32,
+    pub(crate) rect: &'a Rect,
+}
+
+/// The first grown footprint a leg enters ([`PathProblem::first_crossed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Crossed<'a> {
+    Box(FirstBox<'a>),
+    /// Its entry parameter and polygon index.
+    Polygon(f64, usize),
 }
 
 impl PathProblem {
@@ -215,17 +223,11 @@ impl PathProblem {
         n
     }
 
-    /// The first box and the first polygon leg `a b` enters (the grown footprints it
-    /// crosses): for the box its entry and exit parameters (of `a + t (b - a)`) and id, for
-    /// the polygon its entry parameter and index; the least entry, and of equal entries the
-    /// lowest id, as a loop over every obstacle in id order finds them
-    /// ([`PathProblem::detour`] takes the earlier of the two, the box on a tie).
+    /// The first grown footprint leg `a b` enters: the least entry parameter (of `a + t (b -
+    /// a)`), of equal entries the lowest id, a box before a polygon, as a loop over every
+    /// obstacle in id order finds it (the tests in `first_crossed_tests.rs` compare the two).
     #[inline]
-    fn first_crossed(
-        &self,
-        a: [f64; 2],
-        b: [f64; 2],
-    ) -> (Option<FirstBox<'_>>, Option<(f64, usize)>) {
+    pub(crate) fn first_crossed(&self, a: [f64; 2], b: [f64; 2]) -> Option<Crossed<'_>> {
         let (xmin, xmax) = if a[0] < b[0] {
             (a[0], b[0])
         } else {
@@ -236,12 +238,12 @@ impl PathProblem {
         } else {
             (b[1], a[1])
         };
-        // the obstacles along the leg, column by column from `a`: the first one entered is the
-        // least entry parameter, and of equal entries the lowest id (boxes before polygons on
-        // a tie), as a loop over all of them in id order finds it; the walk stops once a
-        // column starts beyond the first entry found, since an obstacle's entry point lies in
-        // a cell of its box that the walk has passed by then (a polygon without a clearance
-        // reports an entry of 0 wherever it is crossed: then every obstacle is looked at)
+        // the obstacles along the leg, column by column from `a`, the first box and the first
+        // polygon entered so far; the walk stops once a column starts beyond the earlier of
+        // the two, since an obstacle's entry point lies in a cell of its box that the walk
+        // has passed by then (the later of the two may then not be the first of its kind; a
+        // polygon without a clearance reports an entry of 0 wherever it is crossed: then
+        // every obstacle is looked at)
         let mut first: Option<FirstBox<'_>> = None;
         let mut first_poly: Option<(f64, usize)> = None;
         let nr = self.obstacles.rects.len();
@@ -288,7 +290,11 @@ impl PathProblem {
             }
             false
         });
-        (first, first_poly)
+        match (first, first_poly) {
+            (f, Some((tp, j))) if f.is_none_or(|f| tp < f.t0) => Some(Crossed::Polygon(tp, j)),
+            (Some(f), _) => Some(Crossed::Box(f)),
+            _ => None,
+        }
     }
 
     /// The detour of leg `a b` around the first grown footprint it crosses: for a box, the
@@ -305,22 +311,19 @@ impl PathProblem {
         room: bool,
         room_poly: bool,
     ) -> Option<([[f64; 2]; MAX_DETOUR], usize)> {
-        let (first, first_poly) = self.first_crossed(a, b);
-        if let Some((tp, j)) = first_poly
-            && first.is_none_or(|f| tp < f.t0)
-        {
-            return if room_poly {
-                self.hull_detour(&self.obstacles.polys[j].hull, a, b)
-            } else {
-                None
-            };
-        }
-        if !room {
-            return None;
-        }
         let FirstBox {
             t0, t1, rect: r, ..
-        } = first?;
+        } = match self.first_crossed(a, b)? {
+            Crossed::Polygon(_, j) => {
+                return if room_poly {
+                    self.hull_detour(&self.obstacles.polys[j].hull, a, b)
+                } else {
+                    None
+                };
+            }
+            Crossed::Box(_) if !room => return None,
+            Crossed::Box(f) => f,
+        };
         // an end on the boundary is fine (t0 = 0 or t1 = 1): the walk starts or ends there
         if r.contains_strict(a) || r.contains_strict(b) {
             return None;
@@ -668,108 +671,6 @@ mod tests {
         );
     }
 
-    /// The first box (entry, exit, id) and polygon (entry, index) a leg crosses.
-    type AllFound = (Option<(f64, f64, u32)>, Option<(f64, usize)>);
-
-    /// [`PathProblem::first_crossed`] as a loop over every obstacle in id order.
-    fn first_crossed_all(p: &PathProblem, a: [f64; 2], b: [f64; 2]) -> AllFound {
-        let mut first: Option<(f64, f64, u32)> = None;
-        for (i, r) in p.obstacles.rects.iter().enumerate() {
-            if let Some((t0, t1)) = r.clip_segment(a, b)
-                && t1 > t0
-                && first.is_none_or(|f| t0 < f.0)
-                && r.segment_crosses(a, b)
-            {
-                first = Some((t0, t1, i as u32));
-            }
-        }
-        let mut first_poly: Option<(f64, usize)> = None;
-        for (j, g) in p.obstacles.polys.iter().enumerate() {
-            if let Some(t) = g.entry(a, b)
-                && first_poly.is_none_or(|f| t < f.0)
-            {
-                first_poly = Some((t, j));
-            }
-        }
-        (first, first_poly)
-    }
-
-    #[test]
-    fn the_first_footprint_a_leg_crosses_is_the_one_a_loop_over_all_finds() {
-        use crate::world::{CityParams, random_city};
-        use rand::{RngExt, SeedableRng};
-        let town = Scenario::from_toml(
-            &std::fs::read_to_string(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/python/drone_buildings/data/helsinki.toml"
-            ))
-            .unwrap(),
-        )
-        .unwrap();
-        let shapes = CityParams {
-            shapes: 0.8,
-            turn_deg: 25.0,
-            ..CityParams::default()
-        };
-        let maps = [
-            (Scenario::builtin("case1").unwrap(), 2.0),
-            (
-                Scenario::builtin("case2").unwrap().turned(30.0).unwrap(),
-                1.0,
-            ),
-            (random_city(3, &CityParams::default()).unwrap(), 2.0),
-            (random_city(4, &shapes).unwrap(), 2.0),
-            (random_city(5, &shapes).unwrap(), 0.0),
-            (town, 2.0),
-        ];
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut crossed = 0;
-        for (s, clearance) in maps {
-            let obs = Obstacles::new(&s, clearance).unwrap();
-            let b = s.bounds;
-            let p = PathProblem::new(
-                obs,
-                [s.start[0], s.start[1]],
-                [s.target[0], s.target[1]],
-                3,
-                0.3,
-                100.0,
-                true,
-            )
-            .unwrap();
-            let mut point = |snap: bool| {
-                let mut q = [
-                    rng.random_range(b.min[0]..b.max[0]),
-                    rng.random_range(b.min[1]..b.max[1]),
-                ];
-                // a third of the ends on a footprint's corner, where ties and touches are
-                if snap && !p.obstacles.rects.is_empty() && rng.random_bool(0.3) {
-                    let r = &p.obstacles.rects[rng.random_range(0..p.obstacles.rects.len())];
-                    q = r.corners()[rng.random_range(0..4)];
-                } else if snap && !p.obstacles.polys.is_empty() && rng.random_bool(0.3) {
-                    let g = &p.obstacles.polys[rng.random_range(0..p.obstacles.polys.len())];
-                    q = g.corners[rng.random_range(0..g.corners.len())];
-                }
-                q
-            };
-            for k in 0..600 {
-                let a = point(k % 2 == 0);
-                let b = point(true);
-                let (got, got_poly) = p.first_crossed(a, b);
-                let want = first_crossed_all(&p, a, b);
-                assert_eq!(
-                    got.map(|f| (f.t0, f.t1, f.id)),
-                    want.0,
-                    "{} {a:?} {b:?}",
-                    s.name
-                );
-                assert_eq!(got_poly, want.1, "{} {a:?} {b:?}", s.name);
-                crossed += usize::from(want.0.is_some() || want.1.is_some());
-            }
-        }
-        assert!(crossed > 2000, "{crossed} legs crossed a footprint");
-    }
-
     #[test]
     fn outside_area_is_penalised() {
         let p = problem();
@@ -778,3 +679,7 @@ mod tests {
         assert!(outside > inside + 100.0 * 10.0 - 1e-6);
     }
 }
+
+#[cfg(test)]
+#[path = "first_crossed_tests.rs"]
+mod first_crossed_tests;
