@@ -434,21 +434,22 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
         return p;
     }
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = h.len();
-        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in it {
-            while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-                h.pop();
-            }
-            h.push(q);
+    // the lower chain left to right, then the upper one right to left
+    let chain = |h: &mut Vec<[f64; 2]>, q: [f64; 2], start: usize| {
+        while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+            h.pop();
         }
-        h.pop();
+        h.push(q);
+    };
+    for &q in &p {
+        chain(&mut h, q, 0);
     }
+    h.pop();
+    let start = h.len();
+    for &q in p.iter().rev() {
+        chain(&mut h, q, start);
+    }
+    h.pop();
     h
 }
 
