@@ -538,7 +538,12 @@ static OFFERED: Mutex<Option<Offered>> = Mutex::new(None);
 pub(crate) fn offer_obstacles(scenario: Scenario, clearance_m: f64, obstacles: Arc<Obstacles>) {
     let print = map_fingerprint(&scenario);
     let offer = (Arc::new(scenario), print, clearance_m.to_bits(), obstacles);
-    *OFFERED.lock().unwrap_or_else(|e| e.into_inner()) = Some(offer);
+    let old = OFFERED
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .replace(offer);
+    // freed outside the lock (a large map's obstacles take a while)
+    drop(old);
 }
 
 /// Drops the offered obstacles, if any: a loader withdraws the last offer before building its
@@ -555,11 +560,10 @@ fn claim_offered(scenario: &Scenario, print: u64, key: u64) -> Option<Arc<Obstac
     let fits = slot
         .as_ref()
         .is_some_and(|(s, f, c, _)| *c == key && *f == print && same_map(s, scenario));
-    if fits {
-        slot.take().map(|(_, _, _, o)| o)
-    } else {
-        None
-    }
+    let taken = if fits { slot.take() } else { None };
+    drop(slot);
+    // the scenario the offer was built for is freed outside the lock
+    taken.map(|(_, _, _, o)| o)
 }
 
 /// FNV-1a over what the obstacles depend on: the buildings, the bounds' plane and the cruise
