@@ -23,7 +23,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::scenario::{Bounds, Building, Scenario, Turn};
-use super::shortest_path::{Obstacles, offer_obstacles, reachable, withdraw_offer};
+use super::shortest_path::{
+    LOAD_CHECK_CLEARANCE_M, Obstacles, offer_obstacles, reachable, withdraw_offer,
+};
 use crate::error::{Error, Result};
 use std::sync::Arc;
 
@@ -450,13 +452,13 @@ pub fn random_city(seed: u64, p: &CityParams) -> Result<Scenario> {
             };
             scenario = turned;
         }
-        let Ok(obs) = Obstacles::new(&scenario, 2.0) else {
+        let Ok(obs) = Obstacles::new(&scenario, LOAD_CHECK_CLEARANCE_M) else {
             continue;
         };
         let (s, t) = (scenario.start, scenario.target);
         if reachable(&obs, [s[0], s[1]], [t[0], t[1]]) {
             // the first optimum or plan on the city takes them over
-            offer_obstacles(scenario.clone(), 2.0, Arc::new(obs));
+            offer_obstacles(scenario.clone(), LOAD_CHECK_CLEARANCE_M, Arc::new(obs));
             return Ok(scenario);
         }
     }

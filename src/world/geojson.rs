@@ -16,7 +16,9 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 use super::scenario::{Bounds, Building, DRONE_RADIUS_M, MAX_BUILDINGS, MAX_COORD_M, Scenario};
-use super::shortest_path::{Obstacles, offer_obstacles, reachable, withdraw_offer};
+use super::shortest_path::{
+    LOAD_CHECK_CLEARANCE_M, Obstacles, offer_obstacles, reachable, withdraw_offer,
+};
 use crate::error::{Error, Result};
 use std::sync::Arc;
 
@@ -444,9 +446,6 @@ pub fn site_scenario(buildings: Vec<Building>, o: &SiteOptions) -> Result<Scenar
     )
 }
 
-/// The clearance under which [`pick_ground_points`] checks that its ends are connected, m.
-const CHECK_CLEARANCE_M: f64 = 2.0;
-
 /// A start on the ground and a target at the cruise altitude, each at least `clearance_m`
 /// from every footprint and inside the bounds by as much, at least half the bounds' diagonal
 /// apart, connected by the exact shortest path under a 2 m clearance; drawn from ChaCha8 of
@@ -513,12 +512,14 @@ pub fn pick_ground_points(
         };
         // the obstacles depend on the map, not on the ends: built once for every draw
         if obstacles.is_none() {
-            obstacles = Obstacles::new(&sc, CHECK_CLEARANCE_M).ok().map(Arc::new);
+            obstacles = Obstacles::new(&sc, LOAD_CHECK_CLEARANCE_M)
+                .ok()
+                .map(Arc::new);
         }
         let Some(obs) = &obstacles else { break };
         if reachable(obs, [s[0], s[1]], [t[0], t[1]]) {
             // the first optimum or plan on the loaded map takes them over
-            offer_obstacles(sc, CHECK_CLEARANCE_M, obs.clone());
+            offer_obstacles(sc, LOAD_CHECK_CLEARANCE_M, obs.clone());
             return Ok((s, t));
         }
     }

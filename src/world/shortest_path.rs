@@ -524,6 +524,11 @@ type Kept = (Weak<Scenario>, u64, u64, Arc<Obstacles>);
 
 static SHARED: Mutex<Vec<Kept>> = Mutex::new(Vec::new());
 
+/// The clearance under which the loaders (the procedural city's draw, the import's pick of
+/// ends) check that start and target are connected, m: the planners' default, so that the
+/// obstacles they build serve the first query ([`offer_obstacles`]).
+pub(crate) const LOAD_CHECK_CLEARANCE_M: f64 = 2.0;
+
 /// The obstacles a loader built to check its ends ([`offer_obstacles`]), with the scenario
 /// they were built for: one slot, claimed by the first scenario of the same map that asks
 /// [`shared_obstacles`] under that clearance, else replaced by the next loader's.

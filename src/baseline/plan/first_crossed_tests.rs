@@ -97,18 +97,8 @@ fn the_first_footprint_a_leg_crosses_is_the_one_a_loop_over_all_finds() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut crossed = 0;
     for (s, clearance) in maps {
-        let obs = Obstacles::new(&s, clearance).unwrap();
         let b = s.bounds;
-        let p = PathProblem::new(
-            obs,
-            [s.start[0], s.start[1]],
-            [s.target[0], s.target[1]],
-            3,
-            0.3,
-            100.0,
-            true,
-        )
-        .unwrap();
+        let p = problem(Obstacles::new(&s, clearance).unwrap());
         let mut point = |snap: bool| {
             let mut q = [
                 rng.random_range(b.min[0]..b.max[0]),
