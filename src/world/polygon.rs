@@ -7,6 +7,7 @@
 
 use super::geometry::{Rect, dist2};
 use std::cell::RefCell;
+use std::cmp::Ordering;
 
 /// [`GrownPolygon::length_inside`]'s parameter intervals and edge parameters.
 type LengthScratch = (Vec<(f64, f64)>, Vec<f64>);
@@ -351,19 +352,33 @@ pub fn convex(v: &[[f64; 2]]) -> bool {
 /// along shared edges.
 pub fn convex_parts(v: &[[f64; 2]]) -> Vec<Vec<usize>> {
     let mut parts: Vec<Vec<usize>> = Vec::new();
-    let turns_left = |part: &[usize]| convex(&part.iter().map(|&i| v[i]).collect::<Vec<_>>());
+    // whether `part` with `r` inserted after its `j`-th index turns left at every corner:
+    // `convex` of that polygon, computed in place
+    let turns_left_with = |part: &[usize], j: usize, r: usize| {
+        let m = part.len() + 1;
+        let at = |k: usize| {
+            let k = k % m;
+            v[match k.cmp(&(j + 1)) {
+                Ordering::Less => part[k],
+                Ordering::Equal => r,
+                Ordering::Greater => part[k - 1],
+            }]
+        };
+        (0..m).all(|i| {
+            let (a, b, c) = (at(i), at(i + 1), at(i + 2));
+            cross([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]) >= 0.0
+        })
+    };
     'tri: for t in triangulate(v) {
         for part in parts.iter_mut().rev().take(4) {
             for i in 0..3 {
                 let (p, q, r) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
                 let m = part.len();
-                if let Some(j) = (0..m).find(|&j| part[j] == q && part[(j + 1) % m] == p) {
-                    let mut grown = part.clone();
-                    grown.insert(j + 1, r);
-                    if turns_left(&grown) {
-                        *part = grown;
-                        continue 'tri;
-                    }
+                if let Some(j) = (0..m).find(|&j| part[j] == q && part[(j + 1) % m] == p)
+                    && turns_left_with(part, j, r)
+                {
+                    part.insert(j + 1, r);
+                    continue 'tri;
                 }
             }
         }
@@ -425,67 +440,116 @@ pub fn triangulate(v: &[[f64; 2]]) -> Vec<[usize; 3]> {
     tris
 }
 
+/// At most this many points, [`convex_hull`] works in buffers on the stack (the grown
+/// footprints' edge rectangles and corner caps: most of a district's hulls).
+const SMALL_HULL: usize = 8;
+
 /// Anticlockwise convex hull (Andrew's monotone chain), collinear points dropped.
 pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    if points.len() <= SMALL_HULL {
+        let mut p = [[0.0; 2]; SMALL_HULL];
+        let mut h = [[0.0; 2]; 2 * SMALL_HULL];
+        p[..points.len()].copy_from_slice(points);
+        let k = hull_into(&mut p[..points.len()], &mut h);
+        return h[..k].to_vec();
+    }
     let mut p: Vec<[f64; 2]> = points.to_vec();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
-    // the lower chain left to right, then the upper one right to left
-    let chain = |h: &mut Vec<[f64; 2]>, q: [f64; 2], start: usize| {
-        while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-            h.pop();
-        }
-        h.push(q);
-    };
-    for &q in &p {
-        chain(&mut h, q, 0);
-    }
-    h.pop();
-    let start = h.len();
-    for &q in p.iter().rev() {
-        chain(&mut h, q, start);
-    }
-    h.pop();
+    let mut h = vec![[0.0; 2]; 2 * p.len()];
+    let k = hull_into(&mut p, &mut h);
+    h.truncate(k);
     h
 }
 
+/// [`convex_hull`] of `p` (sorted in place) written to `h` (at least twice `p`'s length):
+/// the number of its points.
+fn hull_into(p: &mut [[f64; 2]], h: &mut [[f64; 2]]) -> usize {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    // the first of each run of equal points, as `Vec::dedup` keeps it
+    let mut m = 0;
+    for i in 0..p.len() {
+        if m == 0 || p[i] != p[m - 1] {
+            p[m] = p[i];
+            m += 1;
+        }
+    }
+    if m < 3 {
+        h[..m].copy_from_slice(&p[..m]);
+        return m;
+    }
+    // the lower chain left to right, then the upper one right to left (from `start`), each
+    // point popping those it leaves on its right; each chain's last point is the other's first
+    let mut len = 0;
+    for upper in [false, true] {
+        let start = if upper { len } else { 0 };
+        for i in 0..m {
+            let q = if upper { p[m - 1 - i] } else { p[i] };
+            while len >= start + 2 && orient(h[len - 2], h[len - 1], q) <= 0.0 {
+                len -= 1;
+            }
+            h[len] = q;
+            len += 1;
+        }
+        len -= 1;
+    }
+    len
+}
+
+/// At most this many vertices in a [`ConvexPiece`]: an edge's rectangle has four, a corner's
+/// cap at most six.
+pub const MAX_PIECE_VERTICES: usize = 6;
+
 /// A convex polygon (anticlockwise) with its bounding box: one piece of a grown footprint.
+/// Held inline (no allocation of its own): a district's grown footprints are hundreds of
+/// thousands of pieces, built whenever the planners meet a new clearance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConvexPiece {
-    pub vertices: Vec<[f64; 2]>,
-    pub bbox: Rect,
+    vertices: [[f64; 2]; MAX_PIECE_VERTICES],
     /// Unit outward normal and offset of each edge: inside is `n . p < off`.
-    planes: Vec<([f64; 2], f64)>,
+    planes: [([f64; 2], f64); MAX_PIECE_VERTICES],
+    len: usize,
+    pub bbox: Rect,
 }
 
 impl ConvexPiece {
-    /// The piece of the anticlockwise convex vertices.
-    pub fn new(vertices: Vec<[f64; 2]>) -> Self {
+    /// The piece of the anticlockwise convex vertices (at most [`MAX_PIECE_VERTICES`]).
+    pub(crate) fn new(vertices: &[[f64; 2]]) -> Self {
         let n = vertices.len();
-        let planes = (0..n)
-            .map(|i| {
-                let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-                let e = sub(b, a);
-                let l = e[0].hypot(e[1]);
-                let nn = [e[1] / l, -e[0] / l];
-                (nn, nn[0] * a[0] + nn[1] * a[1])
-            })
-            .collect();
-        ConvexPiece {
-            bbox: bbox(&vertices),
-            vertices,
-            planes,
+        assert!(
+            n <= MAX_PIECE_VERTICES,
+            "a convex piece has at most {MAX_PIECE_VERTICES} vertices, got {n}"
+        );
+        let mut piece = ConvexPiece {
+            vertices: [[0.0; 2]; MAX_PIECE_VERTICES],
+            planes: [([0.0; 2], 0.0); MAX_PIECE_VERTICES],
+            len: n,
+            bbox: bbox(vertices),
+        };
+        piece.vertices[..n].copy_from_slice(vertices);
+        for i in 0..n {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let e = sub(b, a);
+            let l = e[0].hypot(e[1]);
+            let nn = [e[1] / l, -e[0] / l];
+            piece.planes[i] = (nn, nn[0] * a[0] + nn[1] * a[1]);
         }
+        piece
+    }
+
+    /// The vertices, anticlockwise.
+    #[inline]
+    pub fn vertices(&self) -> &[[f64; 2]] {
+        &self.vertices[..self.len]
+    }
+
+    #[inline]
+    fn planes(&self) -> &[([f64; 2], f64)] {
+        &self.planes[..self.len]
     }
 
     /// Inside by more than [`BOUNDARY_EPS_M`].
     #[inline]
     pub fn contains_strict(&self, p: [f64; 2]) -> bool {
-        self.planes
+        self.planes()
             .iter()
             .all(|(n, off)| n[0] * p[0] + n[1] * p[1] < off - BOUNDARY_EPS_M)
     }
@@ -497,7 +561,7 @@ impl ConvexPiece {
     pub fn clip_strict(&self, a: [f64; 2], b: [f64; 2]) -> Option<(f64, f64)> {
         let d = sub(b, a);
         let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
-        for (n, off) in &self.planes {
+        for (n, off) in self.planes() {
             // n . (a + t d) < off - eps
             let num = off - BOUNDARY_EPS_M - (n[0] * a[0] + n[1] * a[1]);
             let den = n[0] * d[0] + n[1] * d[1];
@@ -564,14 +628,22 @@ impl GrownPolygon {
     /// Grows the anticlockwise footprint `v` by `c` >= 0.
     pub fn new(v: &[[f64; 2]], c: f64) -> Self {
         let n = v.len();
-        let mut pieces = Vec::with_capacity(2 * n);
+        // each edge's unit direction, once
+        let dirs: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let e = sub(v[(i + 1) % n], v[i]);
+                let l = e[0].hypot(e[1]);
+                [e[0] / l, e[1] / l]
+            })
+            .collect();
+        let dir = |i: usize| dirs[i];
+        // a rectangle per edge and a cap per convex corner, allocated once
+        let convex_corners = (0..n)
+            .filter(|&i| cross(dir((i + n - 1) % n), dir(i)) > 0.0)
+            .count();
+        let mut pieces = Vec::with_capacity(if c > 0.0 { n + convex_corners } else { 0 });
         let mut corners = Vec::with_capacity(n);
         let mut corner_edges = Vec::with_capacity(n);
-        let dir = |i: usize| {
-            let e = sub(v[(i + 1) % n], v[i]);
-            let l = e[0].hypot(e[1]);
-            [e[0] / l, e[1] / l]
-        };
         let normal = |d: [f64; 2]| [d[1], -d[0]]; // outward for an anticlockwise polygon
         for i in 0..n {
             let (a, b) = (v[i], v[(i + 1) % n]);
@@ -579,12 +651,10 @@ impl GrownPolygon {
             let nn = normal(d);
             if c > 0.0 {
                 let off = |p: [f64; 2], s: f64| [p[0] + nn[0] * c * s, p[1] + nn[1] * c * s];
-                pieces.push(ConvexPiece::new(convex_hull(&[
-                    off(a, -1.0),
-                    off(b, -1.0),
-                    off(b, 1.0),
-                    off(a, 1.0),
-                ])));
+                let mut rect = [off(a, -1.0), off(b, -1.0), off(b, 1.0), off(a, 1.0)];
+                let mut hull = [[0.0; 2]; 8];
+                let k = hull_into(&mut rect, &mut hull);
+                pieces.push(ConvexPiece::new(&hull[..k]));
             }
         }
         for i in 0..n {
@@ -605,14 +675,18 @@ impl GrownPolygon {
                 continue;
             }
             let at = |q: [f64; 2], m: [f64; 2], s: f64| [q[0] + m[0] * s, q[1] + m[1] * s];
-            let mut cap = vec![at(p, n1, c), at(p, n2, c), at(p, n1, -c), at(p, n2, -c)];
+            // at most six points: on the stack
+            let mut cap = [[0.0; 2]; 6];
+            let mut caps = 4;
+            cap[..4].copy_from_slice(&[at(p, n1, c), at(p, n2, c), at(p, n1, -c), at(p, n2, -c)]);
             if cosang >= -1e-12 {
                 // turn <= 90 degrees: mitre, the offset edges' intersection
                 let k = c / (1.0 + n1[0] * n2[0] + n1[1] * n2[1]);
                 let m = [p[0] + (n1[0] + n2[0]) * k, p[1] + (n1[1] + n2[1]) * k];
                 corners.push(m);
                 corner_edges.push([back, d2]);
-                cap.push(m);
+                cap[caps] = m;
+                caps += 1;
             } else {
                 let alpha = turn.atan2(cosang);
                 let t = c * (alpha / 4.0).tan();
@@ -625,10 +699,13 @@ impl GrownPolygon {
                 corners.push(b2);
                 corner_edges.push([back, e]);
                 corner_edges.push([[-e[0], -e[1]], d2]);
-                cap.push(b1);
-                cap.push(b2);
+                cap[caps] = b1;
+                cap[caps + 1] = b2;
+                caps += 2;
             }
-            pieces.push(ConvexPiece::new(convex_hull(&cap)));
+            let mut hull = [[0.0; 2]; 12];
+            let k = hull_into(&mut cap[..caps], &mut hull);
+            pieces.push(ConvexPiece::new(&hull[..k]));
         }
         let hull = convex_hull(&corners);
         let mut bb = bbox(v);
@@ -806,6 +883,112 @@ impl GrownPolygon {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The hull as it was written before it worked on the stack: the sorted points in a
+    /// vector, deduplicated, the chains pushed and popped.
+    fn hull_reference(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        let mut p: Vec<[f64; 2]> = points.to_vec();
+        p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        p.dedup();
+        if p.len() < 3 {
+            return p;
+        }
+        let mut h: Vec<[f64; 2]> = Vec::new();
+        let chain = |h: &mut Vec<[f64; 2]>, q: [f64; 2], start: usize| {
+            while h.len() >= start + 2 && orient(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        };
+        for &q in &p {
+            chain(&mut h, q, 0);
+        }
+        h.pop();
+        let start = h.len();
+        for &q in p.iter().rev() {
+            chain(&mut h, q, start);
+        }
+        h.pop();
+        h
+    }
+
+    #[test]
+    fn hull_is_the_reference_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for case in 0..20_000 {
+            let n = 1 + case % 14;
+            // a coarse lattice for duplicates and collinear points, signed zeros included
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    let mut q = |k: u32| {
+                        if case % 2 == 0 {
+                            let v = rng.random_range(0..k) as f64 - 1.0;
+                            if v == 0.0 && rng.random_bool(0.5) {
+                                -0.0
+                            } else {
+                                v
+                            }
+                        } else {
+                            rng.random_range(-1e3..1e3)
+                        }
+                    };
+                    [q(3), q(3)]
+                })
+                .collect();
+            let (got, want) = (convex_hull(&pts), hull_reference(&pts));
+            let bits = |v: &[[f64; 2]]| -> Vec<[u64; 2]> {
+                v.iter().map(|p| [p[0].to_bits(), p[1].to_bits()]).collect()
+            };
+            assert_eq!(bits(&got), bits(&want), "{pts:?}");
+        }
+    }
+
+    #[test]
+    fn convex_parts_keep_the_merge_of_cloned_parts() {
+        // the parts as they were found before the merge test worked in place: each candidate
+        // cloned with the vertex inserted, then tested for convexity
+        let reference = |v: &[[f64; 2]]| {
+            let mut parts: Vec<Vec<usize>> = Vec::new();
+            let turns_left =
+                |part: &[usize]| convex(&part.iter().map(|&i| v[i]).collect::<Vec<_>>());
+            'tri: for t in triangulate(v) {
+                for part in parts.iter_mut().rev().take(4) {
+                    for i in 0..3 {
+                        let (p, q, r) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+                        let m = part.len();
+                        if let Some(j) = (0..m).find(|&j| part[j] == q && part[(j + 1) % m] == p) {
+                            let mut grown = part.clone();
+                            grown.insert(j + 1, r);
+                            if turns_left(&grown) {
+                                *part = grown;
+                                continue 'tri;
+                            }
+                        }
+                    }
+                }
+                parts.push(t.to_vec());
+            }
+            parts
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut concave = 0;
+        for _ in 0..2_000 {
+            // a star-shaped polygon: random radii at increasing angles (anticlockwise, simple)
+            let n = rng.random_range(4..24);
+            let v: Vec<[f64; 2]> = (0..n)
+                .map(|k| {
+                    let a =
+                        std::f64::consts::TAU * (k as f64 + rng.random_range(0.0..0.8)) / n as f64;
+                    let r = rng.random_range(5.0..40.0);
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            concave += usize::from(!convex(&v));
+            assert_eq!(convex_parts(&v), reference(&v), "{v:?}");
+        }
+        assert!(concave > 1_000, "{concave} concave polygons");
+    }
 
     #[test]
     fn grown_box_is_the_grown_rect() {

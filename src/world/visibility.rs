@@ -492,7 +492,7 @@ impl Graph {
                 }
             } else {
                 for pc in &gp.pieces {
-                    if push_shrunk(&pc.vertices, &mut pts) {
+                    if push_shrunk(pc.vertices(), &mut pts) {
                         ends.push(pts.len());
                     }
                 }
