@@ -137,7 +137,10 @@ pub struct Fleet {
     before: Vec<Vector3<f64>>,
     after: Vec<Vector3<f64>>,
     moving: Vec<bool>,
+    /// How far each moving drone moved in the physics step just taken, m.
+    moved: Vec<f64>,
     endings: Vec<Option<(bool, bool, Option<Collision>)>>,
+    /// The nearest drones' (squared distance, index) while one row is written.
     near: Vec<(f64, usize)>,
     /// Each drone's velocity and whether it still flies, gathered once per observation.
     vel: Vec<Vector3<f64>>,
@@ -239,8 +242,9 @@ impl Fleet {
             before: vec![Vector3::zeros(); n],
             after: vec![Vector3::zeros(); n],
             moving: vec![false; n],
+            moved: vec![0.0; n],
             endings: vec![None; n],
-            near: Vec::with_capacity(n),
+            near: vec![(0.0, 0); neighbours],
             vel: vec![Vector3::zeros(); n],
             flying: vec![false; n],
             min_separation_m: f64::INFINITY,
@@ -515,31 +519,34 @@ impl Fleet {
     fn drone_contacts(&mut self) {
         let n = self.envs.len();
         let touch = 2.0 * DRONE_RADIUS_M;
+        // each moving drone's move, once per physics step rather than once per pair
+        for i in 0..n {
+            if self.moving[i] {
+                self.moved[i] = (self.after[i] - self.before[i]).norm();
+            }
+        }
+        // the reach beyond both moves: the touch distance, or the separation so far when
+        // larger (made again whenever the separation shrinks)
+        let mut base = touch.max(self.min_separation_m.min(1e6));
         for i in 0..n {
             if !self.moving[i] {
                 continue;
             }
-            let reach_i = (self.after[i] - self.before[i]).norm();
+            let (bi, ai, reach_i) = (self.before[i], self.after[i], self.moved[i]);
             for j in i + 1..n {
                 if !self.moving[j] {
                     continue;
                 }
                 // far apart at the start of the step by more than both moved: no contact,
                 // and no nearer approach than the separation so far can record
-                let d0 = (self.before[i] - self.before[j]).norm_squared();
-                let reach = touch.max(self.min_separation_m.min(1e6))
-                    + reach_i
-                    + (self.after[j] - self.before[j]).norm();
+                let d0 = (bi - self.before[j]).norm_squared();
+                let reach = base + reach_i + self.moved[j];
                 if d0 > reach * reach {
                     continue;
                 }
-                let d = swept_min_distance(
-                    &self.before[i],
-                    &self.after[i],
-                    &self.before[j],
-                    &self.after[j],
-                );
+                let d = swept_min_distance(&bi, &ai, &self.before[j], &self.after[j]);
                 self.min_separation_m = self.min_separation_m.min(d);
+                base = touch.max(self.min_separation_m.min(1e6));
                 if d <= touch {
                     if self.endings[i].is_none() {
                         self.endings[i] = Some((true, false, Some(Collision::Drone(j))));
@@ -618,52 +625,50 @@ impl Fleet {
             self.vel[i] = s.vel_world;
             self.flying[i] = self.live[i] && !e.needs_reset();
         }
+        // the k nearest flying drones, nearest first (ties: the lower index), by insertion
+        // into a list kept sorted and at most k long (shifted down a place at a time: the list
+        // is short)
+        let near = &mut self.near[..k];
         for i in 0..n {
             if !self.live[i] {
                 continue;
             }
-            let out = &mut self.obs[i * row..(i + 1) * row];
+            let (own, slots) = self.obs[i * row..(i + 1) * row].split_at_mut(self.single_len);
             let e = &self.envs[i];
-            out[..self.single_len].copy_from_slice(e.observation());
+            own.copy_from_slice(e.observation());
             if k == 0 {
                 continue;
             }
-            let slots = &mut out[self.single_len..];
-            slots.fill(0.0);
             let (pi, vi) = (self.after[i], self.vel[i]);
-            // the k nearest flying drones, nearest first (ties: the lower index), by insertion
-            // into a list kept sorted and at most k long
-            self.near.clear();
+            let mut len = 0;
             for j in 0..n {
                 if j == i || !self.flying[j] {
                     continue;
                 }
                 let d2 = (self.after[j] - pi).norm_squared();
-                if self.near.len() == k {
-                    if d2 >= self.near[k - 1].0 {
-                        continue;
-                    }
-                    self.near[k - 1] = (d2, j);
+                let mut m = if len < k {
+                    len += 1;
+                    len - 1
+                } else if d2 < near[k - 1].0 {
+                    k - 1
                 } else {
-                    self.near.push((d2, j));
-                }
-                // down into place (after any equal distance: the lower index stays first), a
-                // swap at a time: the list is short, and Vec::insert's copy costs more here
-                let mut m = self.near.len() - 1;
-                while m > 0 && self.near[m - 1].0 > d2 {
-                    self.near.swap(m - 1, m);
+                    continue;
+                };
+                // down into place, after any equal distance: the lower index stays first
+                while m > 0 && near[m - 1].0 > d2 {
+                    near[m] = near[m - 1];
                     m -= 1;
                 }
+                near[m] = (d2, j);
             }
             let (sy, cy) = if ego {
                 e.drone().state.euler.z.sin_cos()
             } else {
                 (0.0, 1.0)
             };
-            for (slot, &(_, j)) in self.near.iter().enumerate() {
+            for (s, &(_, j)) in slots.chunks_exact_mut(NEIGHBOUR_LEN).zip(&near[..len]) {
                 let dp = self.after[j] - pi;
                 let dv = self.vel[j] - vi;
-                let s = &mut slots[slot * NEIGHBOUR_LEN..(slot + 1) * NEIGHBOUR_LEN];
                 s[0] = 1.0;
                 if ego {
                     // the heading frame: forward, left, up
@@ -680,6 +685,8 @@ impl Fleet {
                     }
                 }
             }
+            // the empty slots
+            slots[len * NEIGHBOUR_LEN..].fill(0.0);
         }
     }
 

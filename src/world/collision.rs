@@ -519,14 +519,19 @@ impl World {
                     active.push(b);
                 }
             }
+            if active.is_empty() {
+                // every ray at its full range
+                let best = r;
+                out[..dirs.len()].fill(((best / r) as f32).clamp(0.0, 1.0));
+                return;
+            }
             let (sy, cy) = yaw.sin_cos();
-            for (k, &(c, s)) in dirs.iter().enumerate() {
-                let best = if active.is_empty() {
-                    r
-                } else {
-                    ray_boxes_2d(active, cy * c - sy * s, sy * c + cy * s, r)
-                };
-                out[k] = ((best / r) as f32).clamp(0.0, 1.0);
+            for (chunk, o) in dirs.chunks(RAY_LANES).zip(out.chunks_mut(RAY_LANES)) {
+                let mut best = [r; RAY_LANES];
+                ray_boxes_2d_lanes(active, &lane_directions(chunk, sy, cy), r, &mut best);
+                for (o, b) in o.iter_mut().zip(best) {
+                    *o = ((b / r) as f32).clamp(0.0, 1.0);
+                }
             }
         });
     }
@@ -561,28 +566,41 @@ impl World {
                     }
                 }
                 let (sy, cy) = yaw.sin_cos();
-                for (j, &(c, s)) in dirs.iter().enumerate() {
-                    let (dx, dy) = (cy * c - sy * s, sy * c + cy * s);
-                    let mut best = if active.is_empty() {
-                        r
-                    } else {
-                        ray_boxes_2d(active, dx, dy, r)
-                    };
-                    for &(k, inside) in polys.iter() {
-                        let b = &self.boxes64[k as usize];
-                        let bb = [[b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy]];
-                        if ray_boxes_2d(&bb, dx, dy, best) >= best {
-                            continue; // its bounding box is not nearer than the best so far
-                        }
-                        let v = self.polygons[k as usize]
-                            .as_ref()
-                            .expect("a polygon building");
-                        best = best.min(polygon::ray_distance(v, [ox, oy], inside, dx, dy, best));
+                for (chunk, o) in dirs.chunks(RAY_LANES).zip(out.chunks_mut(RAY_LANES)) {
+                    let d = lane_directions(chunk, sy, cy);
+                    let mut boxes_best = [r; RAY_LANES];
+                    if !active.is_empty() {
+                        ray_boxes_2d_lanes(active, &d, r, &mut boxes_best);
                     }
-                    out[j] = ((best / r) as f32).clamp(0.0, 1.0);
+                    for (j, o) in o.iter_mut().enumerate() {
+                        let (dx, dy) = (d[0][j], d[1][j]);
+                        let best = self.polygons_ray(polys, [ox, oy], dx, dy, boxes_best[j]);
+                        *o = ((best / r) as f32).clamp(0.0, 1.0);
+                    }
                 }
             })
         });
+    }
+
+    /// The nearest of `best` and the polygons `polys` (building, whether the origin is
+    /// inside) hit by the horizontal ray from `(ox, oy)` along `(dx, dy)` (unit): each by the
+    /// exact ray-edge test after its bounding box's slab test.
+    #[inline]
+    fn polygons_ray(&self, polys: &[(u32, bool)], o: [f64; 2], dx: f64, dy: f64, best: f64) -> f64 {
+        let [ox, oy] = o;
+        let mut best = best;
+        for &(k, inside) in polys.iter() {
+            let b = &self.boxes64[k as usize];
+            let bb = [[b.lo[0] - ox, b.hi[0] - ox, b.lo[1] - oy, b.hi[1] - oy]];
+            if ray_boxes_2d(&bb, dx, dy, best) >= best {
+                continue; // its bounding box is not nearer than the best so far
+            }
+            let v = self.polygons[k as usize]
+                .as_ref()
+                .expect("a polygon building");
+            best = best.min(polygon::ray_distance(v, o, inside, dx, dy, best));
+        }
+        best
     }
 
     /// The scan as it was before [`Nearby`]: one query of the buildings in range, then parry's
@@ -763,6 +781,65 @@ fn box_in_reach(b: &Box3, ox: f64, oy: f64, oz: f64, r: f64) -> Option<[f64; 4]>
     let dx = x0.max(-x1).max(0.0);
     let dy = y0.max(-y1).max(0.0);
     (dx * dx + dy * dy <= r * r).then_some([x0, x1, y0, y1])
+}
+
+/// Rays cast together by [`ray_boxes_2d_lanes`]: a few vector registers' worth, so that the
+/// loop over a scan's boxes runs once per eight rays instead of once per ray.
+const RAY_LANES: usize = 8;
+
+/// The unit directions `(dx, dy)` of up to [`RAY_LANES`] scan rays `dirs` (`(cos, sin)` of
+/// each ray's angle from the heading) turned by the heading `(sin, cos)`, as the scans turn
+/// them; lanes past the rays hold a diagonal (a direction the fast path takes, its value
+/// unused).
+#[inline]
+fn lane_directions(dirs: &[(f64, f64)], sy: f64, cy: f64) -> [[f64; RAY_LANES]; 2] {
+    let mut d = [[std::f64::consts::FRAC_1_SQRT_2; RAY_LANES]; 2];
+    for (k, &(c, s)) in dirs.iter().enumerate().take(RAY_LANES) {
+        d[0][k] = cy * c - sy * s;
+        d[1][k] = sy * c + cy * s;
+    }
+    d
+}
+
+/// [`ray_boxes_2d`] for [`RAY_LANES`] rays at once (directions `d[0][k]`, `d[1][k]`), into
+/// `best`: the same value for each ray, bit for bit (the same operations in the same order
+/// per ray; `tests::lanes_are_the_scalar_test_bit_for_bit`), with the loop over the boxes
+/// outside the loop over the rays so that the rays fill the vector lanes. A ray along an axis
+/// takes the scalar test's clipped path.
+#[inline]
+fn ray_boxes_2d_lanes(
+    boxes: &[[f64; 4]],
+    d: &[[f64; RAY_LANES]; 2],
+    max_m: f64,
+    best: &mut [f64; RAY_LANES],
+) {
+    let mut ix = [0.0; RAY_LANES];
+    let mut iy = [0.0; RAY_LANES];
+    for k in 0..RAY_LANES {
+        ix[k] = 1.0 / d[0][k];
+        iy[k] = 1.0 / d[1][k];
+    }
+    *best = [max_m; RAY_LANES];
+    for b in boxes {
+        for k in 0..RAY_LANES {
+            let (p, q) = (b[0] * ix[k], b[1] * ix[k]);
+            let (a, z) = if p > q { (q, p) } else { (p, q) };
+            let (p, q) = (b[2] * iy[k], b[3] * iy[k]);
+            let (c, w) = if p > q { (q, p) } else { (p, q) };
+            let tmin = 0.0_f64.max(a).max(c);
+            let tmax = max_m.min(z).min(w);
+            best[k] = if tmin <= tmax {
+                best[k].min(tmin)
+            } else {
+                best[k]
+            };
+        }
+    }
+    for k in 0..RAY_LANES {
+        if d[0][k] == 0.0 || d[1][k] == 0.0 {
+            best[k] = ray_boxes_2d(boxes, d[0][k], d[1][k], max_m);
+        }
+    }
 }
 
 /// Distance to the first of the boxes `(x0, x1, y0, y1)` (relative to the ray's origin) hit
@@ -970,6 +1047,61 @@ mod tests {
             }
         }
         assert!(hits > 500, "{hits} hits: the sweeps must meet buildings");
+    }
+
+    #[test]
+    fn lanes_are_the_scalar_test_bit_for_bit() {
+        // boxes around, touching, containing and behind the origin (signed zeros, faces on the
+        // origin, degenerate boxes), rays in every direction and along both axes (either sign
+        // of zero): each lane's value is the one-ray test's, to the bit
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| -> f64 {
+            match rng.random_range(0..8u32) {
+                0 => 0.0,
+                1 => -0.0,
+                2 => rng.random_range(-1.0..1.0) * 1e-9,
+                _ => rng.random_range(-40.0..40.0),
+            }
+        };
+        let mut hits = 0;
+        for round in 0..4000 {
+            let n = rng.random_range(0..12usize);
+            let boxes: Vec<[f64; 4]> = (0..n)
+                .map(|_| {
+                    let (a, b) = (pick(&mut rng), pick(&mut rng));
+                    let (c, d) = (pick(&mut rng), pick(&mut rng));
+                    [a.min(b), a.max(b), c.min(d), c.max(d)]
+                })
+                .collect();
+            let mut d = [[0.0; RAY_LANES]; 2];
+            for k in 0..RAY_LANES {
+                let (dy, dx) = match rng.random_range(0..6u32) {
+                    0 => (0.0, 1.0),
+                    1 => (-0.0, -1.0),
+                    2 => (1.0, 0.0),
+                    3 => (-1.0, -0.0),
+                    _ => rng.random_range(0.0..std::f64::consts::TAU).sin_cos(),
+                };
+                (d[0][k], d[1][k]) = (dx, dy);
+            }
+            let max_m = [20.0, 1e-3, 0.0, 1e6][round % 4];
+            let mut best = [f64::NAN; RAY_LANES];
+            ray_boxes_2d_lanes(&boxes, &d, max_m, &mut best);
+            for k in 0..RAY_LANES {
+                let want = ray_boxes_2d(&boxes, d[0][k], d[1][k], max_m);
+                assert_eq!(
+                    best[k].to_bits(),
+                    want.to_bits(),
+                    "lane {k}: {} against {want}, boxes {boxes:?}, ray ({}, {}), range {max_m}",
+                    best[k],
+                    d[0][k],
+                    d[1][k]
+                );
+                hits += (want < max_m) as usize;
+            }
+        }
+        assert!(hits > 5000, "{hits} hits: the rays must meet boxes");
     }
 
     #[test]
