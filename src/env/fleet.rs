@@ -145,6 +145,9 @@ pub struct Fleet {
     /// Each drone's velocity and whether it still flies, gathered once per observation.
     vel: Vec<Vector3<f64>>,
     flying: Vec<bool>,
+    /// The drones that still fly, in order (gathered with `flying`; in a physics step, the
+    /// drones that move in it).
+    fly: Vec<usize>,
     /// The smallest distance between the centres of two live drones this episode, m.
     min_separation_m: f64,
     /// The separation term of the reward: (weight, distance m) ([`Fleet::set_separation`]).
@@ -247,6 +250,7 @@ impl Fleet {
             near: vec![(0.0, 0); neighbours],
             vel: vec![Vector3::zeros(); n],
             flying: vec![false; n],
+            fly: Vec::with_capacity(n),
             min_separation_m: f64::INFINITY,
             separation: (0.0, DEFAULT_SEPARATION_M),
             needs_reset: true,
@@ -520,23 +524,19 @@ impl Fleet {
         let n = self.envs.len();
         let touch = 2.0 * DRONE_RADIUS_M;
         // each moving drone's move, once per physics step rather than once per pair
+        self.fly.clear();
         for i in 0..n {
             if self.moving[i] {
                 self.moved[i] = (self.after[i] - self.before[i]).norm();
+                self.fly.push(i);
             }
         }
         // the reach beyond both moves: the touch distance, or the separation so far when
         // larger (made again whenever the separation shrinks)
         let mut base = touch.max(self.min_separation_m.min(1e6));
-        for i in 0..n {
-            if !self.moving[i] {
-                continue;
-            }
+        for (a, &i) in self.fly.iter().enumerate() {
             let (bi, ai, reach_i) = (self.before[i], self.after[i], self.moved[i]);
-            for j in i + 1..n {
-                if !self.moving[j] {
-                    continue;
-                }
+            for &j in &self.fly[a + 1..] {
                 // far apart at the start of the step by more than both moved: no contact,
                 // and no nearer approach than the separation so far can record
                 let d0 = (bi - self.before[j]).norm_squared();
@@ -591,15 +591,19 @@ impl Fleet {
     /// still flying, where they are (those the physics ended have left the world).
     fn refresh_others_after_step(&mut self) {
         let n = self.envs.len();
+        self.fly.clear();
         for i in 0..n {
             self.after[i] = self.envs[i].drone().state.pos_world;
+            if self.live[i] && self.endings[i].is_none() {
+                self.fly.push(i);
+            }
         }
         for i in 0..n {
             let mut others = std::mem::take(&mut self.envs[i].others);
             others.clear();
             if self.live[i] {
-                for j in 0..n {
-                    if j != i && self.live[j] && self.endings[j].is_none() {
+                for &j in &self.fly {
+                    if j != i {
                         others.push(self.after[j].into());
                     }
                 }
@@ -619,11 +623,15 @@ impl Fleet {
         let range = self.config().lidar_range_m;
         // positions, velocities and who flies, gathered once (each Env is large: reading them
         // pair by pair costs more than the arithmetic)
+        self.fly.clear();
         for (i, e) in self.envs.iter().enumerate() {
             let s = &e.drone().state;
             self.after[i] = s.pos_world;
             self.vel[i] = s.vel_world;
             self.flying[i] = self.live[i] && !e.needs_reset();
+            if self.flying[i] {
+                self.fly.push(i);
+            }
         }
         // the k nearest flying drones, nearest first (ties: the lower index), by insertion
         // into a list kept sorted and at most k long (shifted down a place at a time: the list
@@ -641,8 +649,8 @@ impl Fleet {
             }
             let (pi, vi) = (self.after[i], self.vel[i]);
             let mut len = 0;
-            for j in 0..n {
-                if j == i || !self.flying[j] {
+            for &j in &self.fly {
+                if j == i {
                     continue;
                 }
                 let d2 = (self.after[j] - pi).norm_squared();
@@ -667,6 +675,7 @@ impl Fleet {
                 (0.0, 1.0)
             };
             for (s, &(_, j)) in slots.chunks_exact_mut(NEIGHBOUR_LEN).zip(&near[..len]) {
+                let s: &mut [f32; NEIGHBOUR_LEN] = s.try_into().expect("a whole slot");
                 let dp = self.after[j] - pi;
                 let dv = self.vel[j] - vi;
                 s[0] = 1.0;
