@@ -651,3 +651,79 @@ fn fleet_snapshot_round_trips_mid_episode() {
         assert!(e.contains("layout 9"), "{e}");
     }
 }
+
+/// The neighbour slots are the nearest flying drones, nearest first with ties to the lower
+/// index, each its relative position and velocity: checked step by step against a sort of every
+/// other flying drone by (distance, index), on a grid of starts (equal distances at the start)
+/// flown apart, through drones ending and a new episode.
+#[test]
+fn neighbour_slots_are_the_nearest_flying_drones() {
+    let map = open_map();
+    let mut given = Vec::new();
+    for a in 0..4 {
+        for b in 0..3 {
+            given.push(Mission {
+                start: [60.0 + 10.0 * a as f64, 80.0 + 10.0 * b as f64, 0.0],
+                target: [180.0 - 10.0 * b as f64, 20.0 + 40.0 * a as f64, 5.0],
+            });
+        }
+    }
+    let n = given.len();
+    let k = 5;
+    let cfg = EnvConfig::default();
+    let mut f = Fleet::new(cfg, ScenarioSource::fixed(map), Missions::Given(given), k).unwrap();
+    let (row, single) = (f.observation_len(), f.single_len());
+    let (mut checked, mut partial) = (0, 0);
+    for episode in 0..2u64 {
+        f.reset(Some(episode)).unwrap();
+        for t in 0..400 {
+            let flying: Vec<bool> = (0..n)
+                .map(|i| f.live()[i] && !f.envs()[i].needs_reset())
+                .collect();
+            partial += flying.iter().any(|&x| !x) as usize;
+            for i in 0..n {
+                if !f.live()[i] {
+                    continue;
+                }
+                let p = f.envs()[i].drone().state.pos_world;
+                let v = f.envs()[i].drone().state.vel_world;
+                let mut others: Vec<(f64, usize)> = (0..n)
+                    .filter(|&j| j != i && flying[j])
+                    .map(|j| ((f.envs()[j].drone().state.pos_world - p).norm_squared(), j))
+                    .collect();
+                others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let slots = &f.observations()[i * row + single..(i + 1) * row];
+                for s in 0..k {
+                    let got = &slots[s * NEIGHBOUR_LEN..(s + 1) * NEIGHBOUR_LEN];
+                    let want: Vec<f32> = match others.get(s) {
+                        None => vec![0.0; NEIGHBOUR_LEN],
+                        Some(&(_, j)) => {
+                            let e = &f.envs()[j].drone().state;
+                            let (dp, dv) = (e.pos_world - p, e.vel_world - v);
+                            let mut w = vec![1.0f32];
+                            w.extend((0..3).map(|a| dp[a] as f32));
+                            w.extend((0..3).map(|a| dv[a] as f32));
+                            w
+                        }
+                    };
+                    assert_eq!(
+                        bits(got),
+                        bits(&want),
+                        "episode {episode} step {t} drone {i} slot {s}"
+                    );
+                }
+                checked += 1;
+            }
+            if f.needs_reset() {
+                break;
+            }
+            let acts: Vec<f32> = (0..n).flat_map(|d| action(t, d)).collect();
+            f.step(&acts).unwrap();
+        }
+    }
+    assert!(checked > 2000, "{checked} rows checked");
+    assert!(
+        partial > 20,
+        "{partial} steps with a drone ended: the fleet must thin out"
+    );
+}

@@ -142,6 +142,11 @@ pub struct Fleet {
     endings: Vec<Option<(bool, bool, Option<Collision>)>>,
     /// The nearest drones' (squared distance, index) while one row is written.
     near: Vec<(f64, usize)>,
+    /// The candidates of one row, and each drone's other flying drones in the order of the
+    /// last step's distances (row `i` of `n`, `order_len[i]` long).
+    cand: Vec<(f64, usize)>,
+    order: Vec<usize>,
+    order_len: Vec<usize>,
     /// Each drone's velocity and whether it still flies, gathered once per observation.
     vel: Vec<Vector3<f64>>,
     flying: Vec<bool>,
@@ -248,6 +253,9 @@ impl Fleet {
             moved: vec![0.0; n],
             endings: vec![None; n],
             near: vec![(0.0, 0); neighbours],
+            cand: vec![(0.0, 0); n],
+            order: vec![0; n * n],
+            order_len: vec![0; n],
             vel: vec![Vector3::zeros(); n],
             flying: vec![false; n],
             fly: Vec::with_capacity(n),
@@ -633,9 +641,10 @@ impl Fleet {
                 self.fly.push(i);
             }
         }
-        // the k nearest flying drones, nearest first (ties: the lower index), by insertion
-        // into a list kept sorted and at most k long (shifted down a place at a time: the list
-        // is short)
+        // the k nearest flying drones, nearest first (ties: the lower index): every other
+        // flying drone sorted by (distance, index) from the last step's order
+        // (`tests/fleet.rs`'s `neighbour_slots_are_the_nearest_flying_drones` checks the slots
+        // against a sort of its own)
         let near = &mut self.near[..k];
         for i in 0..n {
             if !self.live[i] {
@@ -648,26 +657,55 @@ impl Fleet {
                 continue;
             }
             let (pi, vi) = (self.after[i], self.vel[i]);
-            let mut len = 0;
-            for &j in &self.fly {
-                if j == i {
-                    continue;
+            // the other flying drones in the order of the last step's distances (they change
+            // little from one step to the next, so the sort below seldom moves one, and its
+            // branches go the same way step after step), made again from the flying list when
+            // a drone has joined (a new episode)
+            let row_order = &mut self.order[i * n..(i + 1) * n];
+            let mut m = 0;
+            for q in 0..self.order_len[i] {
+                let j = row_order[q];
+                row_order[m] = j;
+                m += self.flying[j] as usize;
+            }
+            let others = self.fly.len() - self.flying[i] as usize;
+            if m != others {
+                m = 0;
+                for &j in &self.fly {
+                    row_order[m] = j;
+                    m += (j != i) as usize;
                 }
+            }
+            self.order_len[i] = m;
+            let cand = &mut self.cand[..m];
+            let mut nan = false;
+            for (c, &j) in cand.iter_mut().zip(row_order.iter()) {
                 let d2 = (self.after[j] - pi).norm_squared();
-                let mut m = if len < k {
-                    len += 1;
-                    len - 1
-                } else if d2 < near[k - 1].0 {
-                    k - 1
-                } else {
-                    continue;
-                };
-                // down into place, after any equal distance: the lower index stays first
-                while m > 0 && near[m - 1].0 > d2 {
-                    near[m] = near[m - 1];
-                    m -= 1;
+                nan |= d2.is_nan();
+                *c = (d2, j);
+            }
+            let len = k.min(m);
+            if nan {
+                // no order to sort by: the nearest by insertion in drone order, as before
+                cand.sort_unstable_by_key(|c| c.1);
+                insertion_nearest(cand, near, k);
+            } else {
+                // by (distance, drone), a total order: nearest first, ties to the lower index
+                for a in 1..m {
+                    let x = cand[a];
+                    let mut b = a;
+                    while b > 0
+                        && (cand[b - 1].0 > x.0 || (cand[b - 1].0 == x.0 && cand[b - 1].1 > x.1))
+                    {
+                        cand[b] = cand[b - 1];
+                        b -= 1;
+                    }
+                    cand[b] = x;
                 }
-                near[m] = (d2, j);
+                for (o, c) in row_order.iter_mut().zip(cand.iter()) {
+                    *o = c.1;
+                }
+                near[..len].copy_from_slice(&cand[..len]);
             }
             let (sy, cy) = if ego {
                 e.drone().state.euler.z.sin_cos()
@@ -855,6 +893,28 @@ impl Fleet {
             }
             self.envs[i].others = others;
         }
+    }
+}
+
+/// The `k` nearest of `cand` ((squared distance, drone) in drone order) by insertion into a
+/// list kept sorted and at most `k` long, into `near[..k]`: after any equal distance, the lower
+/// index stays first.
+fn insertion_nearest(cand: &[(f64, usize)], near: &mut [(f64, usize)], k: usize) {
+    let mut len = 0;
+    for &(d2, j) in cand {
+        let mut m = if len < k {
+            len += 1;
+            len - 1
+        } else if d2 < near[k - 1].0 {
+            k - 1
+        } else {
+            continue;
+        };
+        while m > 0 && near[m - 1].0 > d2 {
+            near[m] = near[m - 1];
+            m -= 1;
+        }
+        near[m] = (d2, j);
     }
 }
 
