@@ -140,10 +140,9 @@ pub struct Fleet {
     /// How far each moving drone moved in the physics step just taken, m.
     moved: Vec<f64>,
     endings: Vec<Option<(bool, bool, Option<Collision>)>>,
-    /// The nearest drones' (squared distance, index) while one row is written.
-    near: Vec<(f64, usize)>,
-    /// The candidates of one row, and each drone's other flying drones in the order of the
-    /// last step's distances (row `i` of `n`, `order_len[i]` long).
+    /// The candidates of one row ((squared distance, index), nearest first once sorted), and
+    /// each drone's other flying drones in the order of the last step's distances (row `i` of
+    /// `n`, `order_len[i]` long).
     cand: Vec<(f64, usize)>,
     order: Vec<usize>,
     order_len: Vec<usize>,
@@ -252,7 +251,6 @@ impl Fleet {
             moving: vec![false; n],
             moved: vec![0.0; n],
             endings: vec![None; n],
-            near: vec![(0.0, 0); neighbours],
             cand: vec![(0.0, 0); n],
             order: vec![0; n * n],
             order_len: vec![0; n],
@@ -645,7 +643,6 @@ impl Fleet {
         // flying drone sorted by (distance, index) from the last step's order
         // (`tests/fleet.rs`'s `neighbour_slots_are_the_nearest_flying_drones` checks the slots
         // against a sort of its own)
-        let near = &mut self.near[..k];
         for i in 0..n {
             if !self.live[i] {
                 continue;
@@ -678,41 +675,32 @@ impl Fleet {
             }
             self.order_len[i] = m;
             let cand = &mut self.cand[..m];
-            let mut nan = false;
             for (c, &j) in cand.iter_mut().zip(row_order.iter()) {
-                let d2 = (self.after[j] - pi).norm_squared();
-                nan |= d2.is_nan();
-                *c = (d2, j);
+                *c = ((self.after[j] - pi).norm_squared(), j);
+            }
+            // by (distance, drone): nearest first, ties to the lower index (a flying drone is
+            // inside the bounds, so every distance is finite and the order total)
+            for a in 1..m {
+                let x = cand[a];
+                let mut b = a;
+                while b > 0
+                    && (cand[b - 1].0 > x.0 || (cand[b - 1].0 == x.0 && cand[b - 1].1 > x.1))
+                {
+                    cand[b] = cand[b - 1];
+                    b -= 1;
+                }
+                cand[b] = x;
+            }
+            for (o, c) in row_order.iter_mut().zip(cand.iter()) {
+                *o = c.1;
             }
             let len = k.min(m);
-            if nan {
-                // no order to sort by: the nearest by insertion in drone order, as before
-                cand.sort_unstable_by_key(|c| c.1);
-                insertion_nearest(cand, near, k);
-            } else {
-                // by (distance, drone), a total order: nearest first, ties to the lower index
-                for a in 1..m {
-                    let x = cand[a];
-                    let mut b = a;
-                    while b > 0
-                        && (cand[b - 1].0 > x.0 || (cand[b - 1].0 == x.0 && cand[b - 1].1 > x.1))
-                    {
-                        cand[b] = cand[b - 1];
-                        b -= 1;
-                    }
-                    cand[b] = x;
-                }
-                for (o, c) in row_order.iter_mut().zip(cand.iter()) {
-                    *o = c.1;
-                }
-                near[..len].copy_from_slice(&cand[..len]);
-            }
             let (sy, cy) = if ego {
                 e.drone().state.euler.z.sin_cos()
             } else {
                 (0.0, 1.0)
             };
-            for (s, &(_, j)) in slots.chunks_exact_mut(NEIGHBOUR_LEN).zip(&near[..len]) {
+            for (s, &(_, j)) in slots.chunks_exact_mut(NEIGHBOUR_LEN).zip(&self.cand[..len]) {
                 let s: &mut [f32; NEIGHBOUR_LEN] = s.try_into().expect("a whole slot");
                 let dp = self.after[j] - pi;
                 let dv = self.vel[j] - vi;
@@ -893,28 +881,6 @@ impl Fleet {
             }
             self.envs[i].others = others;
         }
-    }
-}
-
-/// The `k` nearest of `cand` ((squared distance, drone) in drone order) by insertion into a
-/// list kept sorted and at most `k` long, into `near[..k]`: after any equal distance, the lower
-/// index stays first.
-fn insertion_nearest(cand: &[(f64, usize)], near: &mut [(f64, usize)], k: usize) {
-    let mut len = 0;
-    for &(d2, j) in cand {
-        let mut m = if len < k {
-            len += 1;
-            len - 1
-        } else if d2 < near[k - 1].0 {
-            k - 1
-        } else {
-            continue;
-        };
-        while m > 0 && near[m - 1].0 > d2 {
-            near[m] = near[m - 1];
-            m -= 1;
-        }
-        near[m] = (d2, j);
     }
 }
 

@@ -527,8 +527,7 @@ impl World {
             }
             let (sy, cy) = yaw.sin_cos();
             for (chunk, o) in dirs.chunks(RAY_LANES).zip(out.chunks_mut(RAY_LANES)) {
-                let mut best = [r; RAY_LANES];
-                ray_boxes_2d_lanes(active, &lane_directions(chunk, sy, cy), r, &mut best);
+                let best = ray_boxes_2d_lanes(active, &lane_directions(chunk, sy, cy), r);
                 for (o, b) in o.iter_mut().zip(best) {
                     *o = ((b / r) as f32).clamp(0.0, 1.0);
                 }
@@ -568,10 +567,11 @@ impl World {
                 let (sy, cy) = yaw.sin_cos();
                 for (chunk, o) in dirs.chunks(RAY_LANES).zip(out.chunks_mut(RAY_LANES)) {
                     let d = lane_directions(chunk, sy, cy);
-                    let mut boxes_best = [r; RAY_LANES];
-                    if !active.is_empty() {
-                        ray_boxes_2d_lanes(active, &d, r, &mut boxes_best);
-                    }
+                    let boxes_best = if active.is_empty() {
+                        [r; RAY_LANES]
+                    } else {
+                        ray_boxes_2d_lanes(active, &d, r)
+                    };
                     for (j, o) in o.iter_mut().enumerate() {
                         let (dx, dy) = (d[0][j], d[1][j]);
                         let best = self.polygons_ray(polys, [ox, oy], dx, dy, boxes_best[j]);
@@ -801,8 +801,8 @@ fn lane_directions(dirs: &[(f64, f64)], sy: f64, cy: f64) -> [[f64; RAY_LANES]; 
     d
 }
 
-/// [`ray_boxes_2d`] for [`RAY_LANES`] rays at once (directions `d[0][k]`, `d[1][k]`), into
-/// `best`: the same value for each ray, bit for bit (the same operations in the same order
+/// [`ray_boxes_2d`] for [`RAY_LANES`] rays at once (directions `d[0][k]`, `d[1][k]`): the
+/// same value for each ray, bit for bit (the same operations in the same order
 /// per ray; `tests::lanes_are_the_scalar_test_bit_for_bit`), with the loop over the boxes
 /// outside the loop over the rays so that the rays fill the vector lanes. A ray along an axis
 /// takes the scalar test's clipped path.
@@ -811,15 +811,14 @@ fn ray_boxes_2d_lanes(
     boxes: &[[f64; 4]],
     d: &[[f64; RAY_LANES]; 2],
     max_m: f64,
-    best: &mut [f64; RAY_LANES],
-) {
+) -> [f64; RAY_LANES] {
     let mut ix = [0.0; RAY_LANES];
     let mut iy = [0.0; RAY_LANES];
     for k in 0..RAY_LANES {
         ix[k] = 1.0 / d[0][k];
         iy[k] = 1.0 / d[1][k];
     }
-    *best = [max_m; RAY_LANES];
+    let mut best = [max_m; RAY_LANES];
     for b in boxes {
         for k in 0..RAY_LANES {
             let (p, q) = (b[0] * ix[k], b[1] * ix[k]);
@@ -840,6 +839,7 @@ fn ray_boxes_2d_lanes(
             best[k] = ray_boxes_2d(boxes, d[0][k], d[1][k], max_m);
         }
     }
+    best
 }
 
 /// Distance to the first of the boxes `(x0, x1, y0, y1)` (relative to the ray's origin) hit
@@ -1086,8 +1086,7 @@ mod tests {
                 (d[0][k], d[1][k]) = (dx, dy);
             }
             let max_m = [20.0, 1e-3, 0.0, 1e6][round % 4];
-            let mut best = [f64::NAN; RAY_LANES];
-            ray_boxes_2d_lanes(&boxes, &d, max_m, &mut best);
+            let best = ray_boxes_2d_lanes(&boxes, &d, max_m);
             for k in 0..RAY_LANES {
                 let want = ray_boxes_2d(&boxes, d[0][k], d[1][k], max_m);
                 assert_eq!(
